@@ -166,6 +166,14 @@ pub fn orient3d(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> Option<Si
 /// and `TINY`.
 #[inline(always)]
 pub fn incircle(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<Sign> {
+    let (det, bound) = incircle_det_bound(a, b, c, d);
+    decide(det, bound)
+}
+
+/// The f64 incircle determinant and its error bound (the two numbers [`fn@incircle`] compares),
+/// for callers that branch on them directly.
+#[inline(always)]
+pub fn incircle_det_bound(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> (f64, f64) {
     let adx = a[0] - d[0];
     let bdx = b[0] - d[0];
     let cdx = c[0] - d[0];
@@ -187,8 +195,7 @@ pub fn incircle(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<Si
     let perm = (bdxcdy.abs() + cdxbdy.abs() + MINOR_UNIT) * alift
         + (cdxady.abs() + adxcdy.abs() + MINOR_UNIT) * blift
         + (adxbdy.abs() + bdxady.abs() + MINOR_UNIT) * clift;
-    let bound = INCIRCLE_A * perm + TINY;
-    decide(det, bound)
+    (det, INCIRCLE_A * perm + TINY)
 }
 
 /// Filter for `Σ a_i·b_i` evaluated as `fl(…fl(fl(a_0 b_0) + fl(a_1 b_1)) + …)`.

@@ -30,10 +30,28 @@ const HI4: i32 = 240;
 /// `Sign::Zero` (see [`incircle_checked`]).
 #[inline]
 pub fn incircle(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Sign {
-    match filter::incircle(a, b, c, d) {
-        Some(s) => s,
-        None => incircle_exact(a, b, c, d).unwrap_or(Sign::Zero),
+    // Branch on `det` against `±bound` directly (not on `filter::incircle`'s `Option`): LLVM
+    // keeps these as branches, and that form streams 10^6 inputs from memory about 1.6× faster
+    // than the branch-free sign select it makes of the `Option` (measured, see the README's
+    // predicates benchmark).
+    let (det, bound) = filter::incircle_det_bound(a, b, c, d);
+    if det > bound {
+        Sign::Positive
+    } else if -det > bound {
+        Sign::Negative
+    } else {
+        incircle_fallback(a[0], a[1], b[0], b[1], c[0], c[1], d[0], d[1])
     }
+}
+
+/// Out-of-line exact stage of [`incircle`]. Scalar arguments travel in registers, so the
+/// inlined filter never spills its inputs to the stack to prepare this rare call (measured:
+/// the spill made streaming 10^6 inputs from memory up to 1.6× slower).
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn incircle_fallback(ax: f64, ay: f64, bx: f64, by: f64, cx: f64, cy: f64, dx: f64, dy: f64) -> Sign {
+    incircle_exact([ax, ay], [bx, by], [cx, cy], [dx, dy]).unwrap_or(Sign::Zero)
 }
 
 /// [`incircle`] that also reports which stage decided. Non-finite input: `(Zero, Exact)`.
