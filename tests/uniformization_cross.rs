@@ -1,11 +1,12 @@
 //! Cross-checks between independent routes (issue 5 "must show"):
 //! * genus 1: the flat metric of the Ricci flow, laid out, gives a deck lattice whose τ agrees
-//!   within 1e-3 with the τ of the holomorphic 1-form (§3.4) of the same mesh;
+//!   within 1e-3 with the τ of the holomorphic 1-form (§3.4, quadratic elements) of the same mesh;
 //! * genus ≥ 2: the hyperbolic metric's Fuchsian generators are all certified hyperbolic and
 //!   satisfy the surface relation to 1e-8, on eight.off, eight.nf7k.off and a built-in genus-3
 //!   surface, with the layout rooted at `tree_cotree::central_root` (as `conformal uniformize`
 //!   does) so that the tree–cotree loops, and hence the generators, stay short.
 use conformal::maps::holomorphic::{torus_map, HolomorphicParams};
+use conformal::maps::period_matrix::{period_matrix, ElementOrder, PeriodMatrixParams};
 use conformal::mesh::halfedge::HalfEdgeMesh;
 use conformal::mesh::{generate, io, Mesh};
 use conformal::metric::lengths::EdgeLengths;
@@ -34,13 +35,14 @@ fn tau_gap(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt() / (b[0].powi(2) + b[1].powi(2)).sqrt()
 }
 
-/// Issue 5's target "τ agrees within 1e-3" is not met on three of the four meshes: measured
-/// relative gaps torus.off 1.06e-3, knot.obj 5.3e-3, kitten.nf20k.off 1.6e-3, rocker-arm.obj
-/// 7.9e-4 — discretization error of two different discrete conformal structures (see
-/// `torus_tau_gap_shrinks_under_refinement`). Kept with its assertion, run with
-/// `cargo test --test uniformization_cross -- --ignored`.
+/// Issue 5: the flat metric of the Ricci flow (inversive distance, laid out, deck lattice) has
+/// the τ of the holomorphic 1-form of the same mesh within 1e-3 (relative). The holomorphic
+/// form is computed with quadratic elements (`maps::period_matrix`, the Eq. 3.14–3.15
+/// construction with a P2 exact part); the linear-element τ (the cotangent one of
+/// `holomorphic::torus_map`, reproduced by `period_matrix` with `ElementOrder::Linear`) carries a
+/// larger discretization error (gaps 1.1e-3..5.3e-3 here; see
+/// `quadratic_tau_is_closer_to_the_refinement_limit`).
 #[test]
-#[ignore = "issue 5 target not met on torus.off, knot.obj, kitten (gaps 1.1e-3..5.3e-3, O(h^2) discretization)"]
 fn flat_tau_agrees_with_holomorphic_tau() {
     // measure all four first, then assert
     let mut rows = Vec::new();
@@ -48,14 +50,63 @@ fn flat_tau_agrees_with_holomorphic_tau() {
         let mesh = load(name);
         let (grp, he, l) = group_of(name, &mesh);
         let tau = grp.tau.expect("genus 1 has τ");
+        let (p2, rep) = period_matrix(&he, &l, &PeriodMatrixParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(rep.all_passed(), "{name}: period matrix checks {:?}", rep.checks);
+        let (p1, _) = period_matrix(&he, &l, &PeriodMatrixParams { order: ElementOrder::Linear, ..Default::default() }).unwrap();
         let (tm, _) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
-        let rel = tau_gap(tau, tm.tau);
-        eprintln!("{name}: ricci τ {tau:?} holomorphic τ {:?} rel {rel:.2e}", tm.tau);
-        rows.push((name, tau, tm.tau, rel));
+        let (t2, t1) = (p2.tau.expect("genus 1"), p1.tau.expect("genus 1"));
+        // the linear-element period matrix is the cotangent construction of torus_map
+        assert!(tau_gap(t1, tm.tau) < 1e-9, "{name}: P1 period matrix τ {t1:?} vs torus_map τ {:?}", tm.tau);
+        let rel = tau_gap(tau, t2);
+        eprintln!("{name}: ricci τ {tau:?} holomorphic τ (P2) {t2:?} rel {rel:.2e}; (P1) {t1:?} rel {:.2e}", tau_gap(tau, t1));
+        rows.push((name, tau, t2, rel));
     }
     for (name, tau, th, rel) in rows {
         assert!(rel < 1e-3, "{name}: Ricci τ {tau:?} vs holomorphic τ {th:?} (relative {rel:e})");
     }
+}
+
+/// The refinement limit of the *same* polyhedral surface (midpoint subdivision changes no
+/// triangle's shape) is what both discretizations approximate: on torus.off and knot.obj the
+/// quadratic-element τ of the input mesh is several times closer to the P2 τ of the twice
+/// subdivided mesh than the linear-element τ is, and the Ricci-flow τ is closer than P1 too.
+#[test]
+fn quadratic_tau_is_closer_to_the_refinement_limit() {
+    for name in ["torus.off", "knot.obj"] {
+        let mesh = load(name);
+        let tau_of = |m: &Mesh, order: ElementOrder| {
+            let he = HalfEdgeMesh::new(m).unwrap();
+            let l = EdgeLengths::from_positions(&he, m.positions()).unwrap();
+            period_matrix(&he, &l, &PeriodMatrixParams { order, ..Default::default() }).unwrap().0.tau.unwrap()
+        };
+        let fine = midpoint_subdivide(&midpoint_subdivide(&mesh));
+        let limit = tau_of(&fine, ElementOrder::Quadratic);
+        let (e1, e2) = (tau_gap(tau_of(&mesh, ElementOrder::Linear), limit), tau_gap(tau_of(&mesh, ElementOrder::Quadratic), limit));
+        let er = tau_gap(group_of(name, &mesh).0.tau.unwrap(), limit);
+        eprintln!("{name}: distance to the refined P2 τ {limit:?}: P1 {e1:.2e}, P2 {e2:.2e}, Ricci {er:.2e}");
+        assert!(e2 < e1 / 4.0, "{name}: P2 error {e2:e} not well below P1 error {e1:e}");
+        assert!(er < e1, "{name}: Ricci error {er:e} vs P1 error {e1:e}");
+        assert!(e2 < 1e-3 && er < 1e-3, "{name}: P2 {e2:e}, Ricci {er:e}");
+    }
+}
+
+/// One round of midpoint subdivision (V' = V + E, F' = 4F; the surface is unchanged).
+fn midpoint_subdivide(mesh: &Mesh) -> Mesh {
+    let mut pos = mesh.positions().to_vec();
+    let mut mid = std::collections::HashMap::new();
+    let mut tris = Vec::with_capacity(4 * mesh.n_faces());
+    let mut midpoint = |a: u32, b: u32, pos: &mut Vec<[f64; 3]>| -> u32 {
+        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            let (p, q) = (pos[a as usize], pos[b as usize]);
+            pos.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])]);
+            (pos.len() - 1) as u32
+        })
+    };
+    for &[a, b, c] in mesh.triangles() {
+        let (ab, bc, ca) = (midpoint(a, b, &mut pos), midpoint(b, c, &mut pos), midpoint(c, a, &mut pos));
+        tris.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    Mesh::new(pos, tris).unwrap()
 }
 
 #[test]
@@ -65,6 +116,7 @@ fn fuchsian_relation_and_hyperbolic_generators() {
         ("eight.nf7k.off", load("eight.nf7k.off"), 2),
         ("genus_surface(2, 8)", generate::genus_surface(2, 8).unwrap(), 2),
         ("genus_surface(3, 8)", generate::genus_surface(3, 8).unwrap(), 3),
+        ("genus_surface(3, 16)", generate::genus_surface(3, 16).unwrap(), 3),
     ];
     for (name, mesh, g) in cases {
         let (grp, uni_area, uni_err) = {

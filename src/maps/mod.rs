@@ -9,5 +9,6 @@ pub mod quadrilateral;
 pub mod holomorphic;
 pub mod slit;
 pub mod periods;
+pub mod period_matrix;
 
 pub use error::MapError;

@@ -738,6 +738,10 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     // domain's far points; see `disk_two_point_hp`)
     let mut hp_pairings: Vec<HpMatrix> = Vec::new();
     let mut placed_worst = 0.0f64;
+    // H² placed from a central face: every pairing in the placement frame (rounded to f64) and
+    // the cut-vertex copies there, for verify's independent f64 consistency check
+    let mut placed_maps: Vec<Option<Mobius>> = Vec::new();
+    let mut placed_copies: Vec<(usize, [f64; 2], [f64; 2])> = Vec::new();
     // the normalising move of an H² layout placed from a central face, `T` and `T⁻¹`
     let frame = match (g, layout.placed_frame) {
         (Geometry::Hyperbolic, Some((p, rot))) if layout.placed_coords.len() == layout.coords.len() => {
@@ -789,8 +793,10 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                             for (&va, &vb) in side_a.iter().zip(&side_b) {
                                 if let (Some(za), Some(zb)) = (q(va), q(vb)) {
                                     placed_worst = placed_worst.max(hp_disk_mismatch(&m, za, zb));
+                                    placed_copies.push((bi, from_c(za), from_c(zb)));
                                 }
                             }
+                            placed_maps.push(hp_round(&m).and_then(|m| su11_projection(&m)));
                             hp_mul(&hp_mul(t, &m), ti)
                         })
                     }
@@ -821,16 +827,32 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         Geometry::Hyperbolic => verify::fuchsian::Transformations::Disk(&maps),
         _ => verify::fuchsian::Transformations::Plane(&maps),
     };
-    let consistency_check = verify::fuchsian::layout_consistency(&copies, transforms, params.consistency_tolerance);
+    let root_frame_check = verify::fuchsian::layout_consistency(&copies, transforms, params.consistency_tolerance);
+    // H² placed from a central face: verify checks the placement frame, where the domain is
+    // centred. In the root frame (root at the origin, the far side of the domain within
+    // 1 − |z| ≈ 10⁻⁵ of the circle) f64 points and f64 pairings with entries ~10³ resolve a
+    // copy only to about ε·|entry|/(1 − |z|) ≈ 10⁻⁸ hyperbolic units, whatever the layout's
+    // accuracy; that value is reported as a note.
+    let placed_maps: Option<Vec<[[f64; 2]; 4]>> =
+        placed_maps.iter().map(|m| m.as_ref().map(to_pairs)).collect::<Option<Vec<_>>>().filter(|m| m.len() == pairings.len());
+    let consistency_check = match (&frame, &placed_maps) {
+        (Some(_), Some(pm)) => {
+            let pc: Vec<verify::fuchsian::CutCopy> = placed_copies
+                .iter()
+                .map(|&(bi, a, b)| verify::fuchsian::CutCopy { source: a, image: b, generator: bi, inverse: false })
+                .collect();
+            let c = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), params.consistency_tolerance);
+            report.note(format!(
+                "layout consistency in the placement frame: f64 (verify) {:.3e}, 256-bit {placed_worst:.3e}; in the root frame (f64) {:.3e}",
+                c.value,
+                root_frame_check.value.max(own_worst)
+            ));
+            c
+        }
+        _ => root_frame_check,
+    };
     let layout_consistency = if frame.is_some() {
-        // H² placed from a central face: measured in the placement frame (256-bit), since
-        // in the root frame f64 resolves the far points only to ε/(1 − |z|) ≈ 10⁻⁹ and the
-        // f64 evaluation of the large pairings loses more (verify's f64 value is reported)
-        report.note(format!(
-            "layout consistency in the placement frame (256-bit) {placed_worst:.3e}; in the root frame (f64) {:.3e}",
-            consistency_check.value.max(own_worst)
-        ));
-        placed_worst
+        placed_worst.max(if consistency_check.value.is_finite() { consistency_check.value } else { f64::MAX })
     } else if consistency_check.value.is_finite() {
         consistency_check.value.max(own_worst)
     } else {
