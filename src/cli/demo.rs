@@ -313,7 +313,7 @@ fn harmonic_section(out: &Path, md: &mut String) -> Result<bool, String> {
 /// H² with their Fuchsian groups and Poincaré-disk tilings, a torus to E² (τ cross-checked
 /// against the holomorphic 1-form), an ellipsoid to S².
 fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
-    use conformal::maps::holomorphic::{torus_map, HolomorphicParams};
+    use conformal::maps::period_matrix::{period_matrix, PeriodMatrixParams};
     use conformal::ricci::cover::{cover_pictures, universal_cover, CoverParams};
     use conformal::ricci::fuchsian::{deck_group, FuchsianParams};
     use conformal::ricci::layout::{layout, LayoutParams};
@@ -382,15 +382,13 @@ fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
                 }
                 if g == 1 {
                     let tau = grp.tau.unwrap_or([f64::NAN; 2]);
-                    // cross-check against the holomorphic 1-form of the same mesh
-                    let (tm, _) = torus_map(&he, &l, &HolomorphicParams::default()).map_err(|e| format!("{name}: {e}"))?;
-                    // two discretizations of the same τ: their gap is a discretization error
-                    // (O(h²)), shown, not gated (tests/uniformization_cross.rs gates the corpus)
-                    let d = ((tau[0] - tm.tau[0]).powi(2) + (tau[1] - tm.tau[1]).powi(2)).sqrt();
-                    format!(
-                        "τ = {:.5} + {:.5}i (holomorphic 1-form: {:.5} + {:.5}i, |Δ| = {d:.1e})",
-                        tau[0], tau[1], tm.tau[0], tm.tau[1]
-                    )
+                    // cross-check against the holomorphic 1-form (quadratic elements) of the
+                    // same mesh: two discretizations of the same τ, their gap is shown here and
+                    // gated on the corpus by tests/uniformization_cross.rs
+                    let (pm, _) = period_matrix(&he, &l, &PeriodMatrixParams::default()).map_err(|e| format!("{name}: {e}"))?;
+                    let th = pm.tau.unwrap_or([f64::NAN; 2]);
+                    let d = ((tau[0] - th[0]).powi(2) + (tau[1] - th[1]).powi(2)).sqrt();
+                    format!("τ = {:.5} + {:.5}i (holomorphic 1-form, P2: {:.5} + {:.5}i, |Δ| = {d:.1e})", tau[0], tau[1], th[0], th[1])
                 } else {
                     let tr: Vec<String> = grp.generators.iter().map(|gg| format!("{:.3}", gg.trace.abs())).collect();
                     format!(
