@@ -448,6 +448,7 @@ mod tests {
         let x2 = x.map(|t| t * t);
         assert!((energy(x2) - 1.0 / 3.0).abs() < 1e-15, "{}", energy(x2));
         let c = [1.0; 6];
-        assert!(energy(c).abs() < 1e-15);
+        // constants are in the kernel: zero up to the rounding of O(1) entries
+        assert!(energy(c).abs() < 1e-13, "{}", energy(c));
     }
 }
