@@ -333,11 +333,14 @@ impl Mobius {
         // (r_n + q r_d)/(|dd| − r_d) ≤ (r_n + q r_d)·L/(|dd|² − e) ≤ (r_n + q r_d)·L·inv·(1 + 2.5t);
         // the midpoint's own rounding is ≤ 8u·|q| ≤ 16u·l1(mid). The final factor 1 + 64u covers
         // the rounding of this bound computation and q = l1(mid) vs |n/dd| (≤ 32u).
-        let t = rd * ld * inv;
+        let ldi = ld * inv;
+        let t = rd * ldi;
         let q = mid.l1();
-        let rad = ((rn + q * rd) * ld * inv * (1.0 + 2.5 * t) + 16.0 * U * q) * (1.0 + 64.0 * U)
-            + 4.0 * f64::MIN_POSITIVE;
-        if d2 > 1e-280 && d2 < 1e280 && t < 0.25 && rad.is_finite() && mid.is_finite() {
+        // `t < 2⁻¹⁰` is required below, so `1 + 2.5t ≤ 1 + 2.5·2⁻¹⁰` is folded into a constant
+        const K1: f64 = (1.0 + 2.5 / 1024.0) * (1.0 + 64.0 * U);
+        const K2: f64 = 16.0 * U * (1.0 + 64.0 * U);
+        let rad = (rn + q * rd) * ldi * K1 + q * K2 + 4.0 * f64::MIN_POSITIVE;
+        if d2 > 1e-280 && d2 < 1e280 && t < 1.0 / 1024.0 && rad.is_finite() && mid.is_finite() {
             return Some(CBall::new(mid, rad));
         }
         // extreme magnitudes or a denominator near 0: the general ball division
