@@ -16,31 +16,10 @@ use conformal::linalg::SparseCholesky;
 use conformal::metric::EdgeLengths;
 use conformal::ricci::flow::{ricci_flow, BoundaryTarget, InitialScale, RicciParams, Targets};
 use conformal::{HalfEdgeMesh, Mesh};
-use std::collections::HashMap;
 use std::time::Instant;
 
-/// One round of midpoint subdivision: every triangle `(a, b, c)` becomes the four triangles
-/// `(a, ab, ca)`, `(ab, b, bc)`, `(ca, bc, c)`, `(ab, bc, ca)` with new vertices at the edge
-/// midpoints (the surface is unchanged; V' = V + E, F' = 4F).
 fn midpoint_subdivide(mesh: &Mesh) -> Mesh {
-    let mut pos = mesh.positions().to_vec();
-    let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * mesh.n_faces() / 2);
-    let mut tris = Vec::with_capacity(4 * mesh.n_faces());
-    let mut midpoint = |a: u32, b: u32, pos: &mut Vec<[f64; 3]>| -> u32 {
-        let key = (a.min(b), a.max(b));
-        *mid.entry(key).or_insert_with(|| {
-            let (p, q) = (pos[a as usize], pos[b as usize]);
-            pos.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])]);
-            (pos.len() - 1) as u32
-        })
-    };
-    for &[a, b, c] in mesh.triangles() {
-        let ab = midpoint(a, b, &mut pos);
-        let bc = midpoint(b, c, &mut pos);
-        let ca = midpoint(c, a, &mut pos);
-        tris.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-    }
-    Mesh::new(pos, tris).expect("subdivided mesh")
+    conformal::mesh::generate::midpoint_subdivide(mesh).expect("subdivided mesh")
 }
 
 fn main() {

@@ -90,23 +90,8 @@ fn quadratic_tau_is_closer_to_the_refinement_limit() {
     }
 }
 
-/// One round of midpoint subdivision (V' = V + E, F' = 4F; the surface is unchanged).
 fn midpoint_subdivide(mesh: &Mesh) -> Mesh {
-    let mut pos = mesh.positions().to_vec();
-    let mut mid = std::collections::HashMap::new();
-    let mut tris = Vec::with_capacity(4 * mesh.n_faces());
-    let mut midpoint = |a: u32, b: u32, pos: &mut Vec<[f64; 3]>| -> u32 {
-        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-            let (p, q) = (pos[a as usize], pos[b as usize]);
-            pos.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])]);
-            (pos.len() - 1) as u32
-        })
-    };
-    for &[a, b, c] in mesh.triangles() {
-        let (ab, bc, ca) = (midpoint(a, b, &mut pos), midpoint(b, c, &mut pos), midpoint(c, a, &mut pos));
-        tris.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-    }
-    Mesh::new(pos, tris).unwrap()
+    generate::midpoint_subdivide(mesh).unwrap()
 }
 
 #[test]

@@ -616,3 +616,30 @@ pub fn genus_surface(g: usize, resolution: usize) -> Result<Mesh, GenerateError>
     let tris = faces_all.iter().map(|f| [new_id[f[0] as usize], new_id[f[1] as usize], new_id[f[2] as usize]]).collect();
     Ok(Mesh::new(new_pos, tris)?)
 }
+
+/// One round of midpoint subdivision: every triangle `(a, b, c)` becomes `(a, ab, ca)`,
+/// `(ab, b, bc)`, `(ca, bc, c)`, `(ab, bc, ca)` with new vertices at the edge midpoints
+/// (numbered after the input vertices, in order of first use). The polyhedral surface is
+/// unchanged (every new triangle is similar to its parent, halved); `V' = V + E`, `F' = 4F`.
+/// Errors: [`GenerateError::TooLarge`] above [`MAX_FACES`].
+pub fn midpoint_subdivide(mesh: &Mesh) -> Result<Mesh, GenerateError> {
+    let faces = 4 * mesh.n_faces() as u64;
+    if faces > MAX_FACES {
+        return Err(GenerateError::TooLarge { faces, limit: MAX_FACES });
+    }
+    let mut pos = mesh.positions().to_vec();
+    let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * mesh.n_faces() / 2);
+    let mut tris = Vec::with_capacity(4 * mesh.n_faces());
+    let mut midpoint = |a: u32, b: u32, pos: &mut Vec<[f64; 3]>| -> u32 {
+        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            let (p, q) = (pos[a as usize], pos[b as usize]);
+            pos.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])]);
+            (pos.len() - 1) as u32
+        })
+    };
+    for &[a, b, c] in mesh.triangles() {
+        let (ab, bc, ca) = (midpoint(a, b, &mut pos), midpoint(b, c, &mut pos), midpoint(c, a, &mut pos));
+        tris.extend_from_slice(&[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    Ok(Mesh::new(pos, tris)?)
+}
