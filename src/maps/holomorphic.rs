@@ -136,7 +136,7 @@ impl HolomorphicBasis {
     }
 }
 
-fn topology_string(mesh: &HalfEdgeMesh) -> String {
+pub(crate) fn topology_string(mesh: &HalfEdgeMesh) -> String {
     let g = mesh.genus().map_or("undefined".to_string(), |g| g.to_string());
     format!(
         "genus {g}, {} boundary loops, {} components, chi {}",

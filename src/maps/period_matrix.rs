@@ -26,7 +26,7 @@
 //!    sign of `γ_2` chosen so that `Im τ > 0`), reduced by
 //!    [`super::holomorphic::reduce_modular_detailed`] — the same convention as
 //!    [`super::holomorphic::torus_map`], whose `τ` the order-1 result reproduces.
-use super::holomorphic::{dense_solve, reduce_modular_detailed};
+use super::holomorphic::{dense_solve, reduce_modular_detailed, topology_string};
 use super::MapError;
 use crate::dec::wedge::wedge_integral;
 use crate::linalg::sparse::Triplets;
@@ -187,12 +187,7 @@ pub fn period_matrix(
     if mesh.n_components() != 1 || !mesh.boundary_loops().is_empty() || genus < 1 {
         return Err(MapError::WrongTopology {
             expected: "a connected closed surface of genus >= 1".into(),
-            found: format!(
-                "{} components, {} boundary loops, genus {}",
-                mesh.n_components(),
-                mesh.boundary_loops().len(),
-                mesh.genus().map_or("undefined".to_string(), |g| g.to_string())
-            ),
+            found: topology_string(mesh),
         });
     }
     for (name, v) in [("solve_tolerance", params.solve_tolerance), ("wedge_tolerance", params.wedge_tolerance)] {
