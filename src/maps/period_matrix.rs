@@ -418,6 +418,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn genus_zero_is_refused_with_its_topology() {
+        let m = crate::mesh::generate::icosphere(1).unwrap();
+        let he = HalfEdgeMesh::new(&m).unwrap();
+        let l = EdgeLengths::from_positions(&he, m.positions()).unwrap();
+        match period_matrix(&he, &l, &PeriodMatrixParams::default()) {
+            Err(MapError::WrongTopology { found, .. }) => assert!(found.contains("genus 0"), "{found}"),
+            other => panic!("expected WrongTopology, got {other:?}"),
+        }
+        let bad = PeriodMatrixParams { solve_tolerance: f64::NAN, ..Default::default() };
+        let t = crate::mesh::generate::torus(1.0, 0.3, 12, 6).unwrap();
+        let th = HalfEdgeMesh::new(&t).unwrap();
+        let tl = EdgeLengths::from_positions(&th, t.positions()).unwrap();
+        assert!(matches!(period_matrix(&th, &tl, &bad), Err(MapError::InvalidParameter(_))));
+    }
+
+    #[test]
     fn local_stiffness_reproduces_linear_and_quadratic_energies() {
         // right triangle (0,0), (1,0), (0,1): ∫|∇x|² = 1/2, ∫|∇(x²)|² = ∫4x² = 1/3
         let lf = local_face([1.0, 2f64.sqrt(), 1.0], 0.5).unwrap();
