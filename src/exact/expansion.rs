@@ -84,10 +84,10 @@ fn two_product_presplit(_a: f64, _b: f64, x: f64, ahi: f64, alo: f64, bhi: f64, 
     (x, alo * blo - err3)
 }
 
-/// `a − b` as an expansion of at most two components, written to `h`; returns the length.
+/// The exact pair `x + y` (`x` the rounded value, `y` its error) as an expansion of at most
+/// two components, zeros dropped, written to `h`; returns the length.
 #[inline(always)]
-pub fn diff_expansion(a: f64, b: f64, h: &mut [f64; 2]) -> usize {
-    let (x, y) = two_diff(a, b);
+fn store_pair(x: f64, y: f64, h: &mut [f64; 2]) -> usize {
     if y != 0.0 {
         h[0] = y;
         h[1] = x;
@@ -98,6 +98,13 @@ pub fn diff_expansion(a: f64, b: f64, h: &mut [f64; 2]) -> usize {
     } else {
         0
     }
+}
+
+/// `a − b` as an expansion of at most two components, written to `h`; returns the length.
+#[inline(always)]
+pub fn diff_expansion(a: f64, b: f64, h: &mut [f64; 2]) -> usize {
+    let (x, y) = two_diff(a, b);
+    store_pair(x, y, h)
 }
 
 /// Append `v` to `h[..n]` unless it is zero. Branch-free: `h[*n]` is always written, which is
@@ -239,16 +246,7 @@ pub fn sign(e: &[f64]) -> super::Sign {
 #[inline(always)]
 pub fn product_expansion(a: f64, b: f64, h: &mut [f64; 2]) -> usize {
     let (x, y) = two_product(a, b);
-    if y != 0.0 {
-        h[0] = y;
-        h[1] = x;
-        2
-    } else if x != 0.0 {
-        h[0] = x;
-        1
-    } else {
-        0
-    }
+    store_pair(x, y, h)
 }
 
 /// `a·b ± c·d` (sign `+` if `plus`) as an expansion of at most four components.

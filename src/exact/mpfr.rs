@@ -748,32 +748,39 @@ impl Sub for &MpInterval {
         MpInterval { lo: rd(p, &self.lo - &o.hi), hi: ru(p, &self.hi - &o.lo) }.fix()
     }
 }
+/// The hull of `f(x, y, ·)` rounded down and up over the four endpoint pairs of `a` and `b`
+/// (interval product and quotient: `f` is monotone in each argument on the intervals it is
+/// used on); `[−∞, +∞]` if an endpoint value is NaN.
+fn endpoint_hull(p: u32, a: &MpInterval, b: &MpInterval, f: impl Fn(&Float, &Float, Round) -> Float) -> MpInterval {
+    let ends = [(&a.lo, &b.lo), (&a.lo, &b.hi), (&a.hi, &b.lo), (&a.hi, &b.hi)];
+    let mut lo: Option<Float> = None;
+    let mut hi: Option<Float> = None;
+    for (x, y) in ends {
+        let l = f(x, y, Round::Down);
+        let h = f(x, y, Round::Up);
+        if l.is_nan() || h.is_nan() {
+            return MpInterval::whole(p);
+        }
+        lo = Some(match lo {
+            Some(c) if c <= l => c,
+            _ => l,
+        });
+        hi = Some(match hi {
+            Some(c) if c >= h => c,
+            _ => h,
+        });
+    }
+    match (lo, hi) {
+        (Some(lo), Some(hi)) => MpInterval { lo, hi },
+        _ => MpInterval::whole(p),
+    }
+}
+
 impl Mul for &MpInterval {
     type Output = MpInterval;
     fn mul(self, o: &MpInterval) -> MpInterval {
         let p = self.prec2(o);
-        let ends = [(&self.lo, &o.lo), (&self.lo, &o.hi), (&self.hi, &o.lo), (&self.hi, &o.hi)];
-        let mut lo: Option<Float> = None;
-        let mut hi: Option<Float> = None;
-        for (x, y) in ends {
-            let l = rd(p, x * y);
-            let h = ru(p, x * y);
-            if l.is_nan() || h.is_nan() {
-                return MpInterval::whole(p);
-            }
-            lo = Some(match lo {
-                Some(c) if c <= l => c,
-                _ => l,
-            });
-            hi = Some(match hi {
-                Some(c) if c >= h => c,
-                _ => h,
-            });
-        }
-        match (lo, hi) {
-            (Some(lo), Some(hi)) => MpInterval { lo, hi },
-            _ => MpInterval::whole(p),
-        }
+        endpoint_hull(p, self, o, |x, y, r| Float::with_val_round(p, x * y, r).0)
     }
 }
 impl Div for &MpInterval {
@@ -784,28 +791,7 @@ impl Div for &MpInterval {
         if o.contains_zero() {
             return MpInterval::whole(p);
         }
-        let ends = [(&self.lo, &o.lo), (&self.lo, &o.hi), (&self.hi, &o.lo), (&self.hi, &o.hi)];
-        let mut lo: Option<Float> = None;
-        let mut hi: Option<Float> = None;
-        for (x, y) in ends {
-            let l = rd(p, x / y);
-            let h = ru(p, x / y);
-            if l.is_nan() || h.is_nan() {
-                return MpInterval::whole(p);
-            }
-            lo = Some(match lo {
-                Some(c) if c <= l => c,
-                _ => l,
-            });
-            hi = Some(match hi {
-                Some(c) if c >= h => c,
-                _ => h,
-            });
-        }
-        match (lo, hi) {
-            (Some(lo), Some(hi)) => MpInterval { lo, hi },
-            _ => MpInterval::whole(p),
-        }
+        endpoint_hull(p, self, o, |x, y, r| Float::with_val_round(p, x / y, r).0)
     }
 }
 macro_rules! by_value {

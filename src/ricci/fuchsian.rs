@@ -547,48 +547,10 @@ fn rotate_to(
     counts: &dyn Fn(HalfedgeId) -> bool,
     cross: &mut impl FnMut(HalfedgeId),
 ) -> bool {
-    let cap = mesh.n_halfedges() + 1;
     // clockwise: o -> next(twin(o)), crossing edge(o) from face(o)
-    let mut cw = Some(Vec::new());
-    let mut o = start;
-    for _ in 0..=cap {
-        if o == target {
-            break;
-        }
-        let t = mesh.twin(o);
-        if mesh.is_boundary_halfedge(t) {
-            cw = None;
-            break;
-        }
-        if let Some(v) = cw.as_mut() {
-            v.push(o);
-        }
-        o = mesh.next(t);
-    }
-    if o != target {
-        cw = None;
-    }
+    let cw = rotation_crossings(mesh, start, target, |o| (o, mesh.twin(o), mesh.next(mesh.twin(o))));
     // counter-clockwise: o -> twin(prev(o)), crossing edge(prev(o)) from face(o)
-    let mut ccw = Some(Vec::new());
-    let mut o = start;
-    for _ in 0..=cap {
-        if o == target {
-            break;
-        }
-        let p = mesh.prev(o);
-        let t = mesh.twin(p);
-        if mesh.is_boundary_halfedge(t) {
-            ccw = None;
-            break;
-        }
-        if let Some(v) = ccw.as_mut() {
-            v.push(p);
-        }
-        o = t;
-    }
-    if o != target {
-        ccw = None;
-    }
+    let ccw = rotation_crossings(mesh, start, target, |o| (mesh.prev(o), mesh.twin(mesh.prev(o)), mesh.twin(mesh.prev(o))));
     let n = |v: &Vec<HalfedgeId>| v.iter().filter(|&&x| counts(x)).count();
     let way = match (cw, ccw) {
         (Some(a), Some(b)) => {
@@ -606,6 +568,31 @@ fn rotate_to(
         cross(x);
     }
     true
+}
+
+/// The half-edges crossed rotating from `start` to `target` around their common tail, one
+/// `step(o) = (crossed, twin of crossed, next o)` at a time; `None` when a boundary blocks the
+/// way or `target` is not reached within one turn.
+fn rotation_crossings(
+    mesh: &HalfEdgeMesh,
+    start: HalfedgeId,
+    target: HalfedgeId,
+    step: impl Fn(HalfedgeId) -> (HalfedgeId, HalfedgeId, HalfedgeId),
+) -> Option<Vec<HalfedgeId>> {
+    let mut way = Vec::new();
+    let mut o = start;
+    for _ in 0..=mesh.n_halfedges() + 1 {
+        if o == target {
+            return Some(way);
+        }
+        let (crossed, t, next) = step(o);
+        if mesh.is_boundary_halfedge(t) {
+            return None;
+        }
+        way.push(crossed);
+        o = next;
+    }
+    None
 }
 
 /// The deck transformation of the closed loop `lp` (original half-edges, consecutive head to
