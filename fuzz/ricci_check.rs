@@ -62,7 +62,7 @@ fn check_error(e: &RicciError) {
             report_finite(report);
             assert!(residual.is_finite(), "non-finite residual {residual}");
         }
-        RicciError::CheckFailed { report, .. } => report_finite(report),
+        RicciError::CheckFailed(f) => report_finite(&f.report),
         _ => {}
     }
 }

@@ -64,5 +64,24 @@ pub enum Error {
     MassCenter(#[from] crate::hyperbolic::MassCenterError),
 }
 
+impl Error {
+    /// The [`crate::report::CheckFailure`] (report and result) when this error is a failed
+    /// check of any algorithm, else `None`.
+    pub fn check_failure(&self) -> Option<&crate::report::CheckFailure> {
+        use crate::{maps::MapError, ricci};
+        match self {
+            Error::Map(MapError::CheckFailed(f))
+            | Error::Ricci(ricci::flow::RicciError::CheckFailed(f))
+            | Error::Uniformize(ricci::uniformize::UniformizeError::CheckFailed(f))
+            | Error::Uniformize(ricci::uniformize::UniformizeError::Ricci(ricci::flow::RicciError::CheckFailed(f)))
+            | Error::Layout(ricci::layout::LayoutError::CheckFailed(f))
+            | Error::Fuchsian(ricci::fuchsian::FuchsianError::CheckFailed(f))
+            | Error::GeodesicLoop(ricci::geodesic_loop::GeodesicLoopError::CheckFailed(f))
+            | Error::MassCenter(crate::hyperbolic::MassCenterError::CheckFailed(f)) => Some(f),
+            _ => None,
+        }
+    }
+}
+
 /// Result alias using [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;

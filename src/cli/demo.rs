@@ -38,6 +38,7 @@ pub fn run(args: DemoArgs) -> Result<i32, String> {
     println!("wrote {}", path.display());
     if !all_ok {
         eprintln!("demo: some checks did not pass; they are listed in {}", path.display());
+        return Ok(3);
     }
     Ok(0)
 }

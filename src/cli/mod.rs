@@ -5,6 +5,7 @@ pub mod demo;
 pub mod flatten;
 pub mod info;
 pub mod uniformize;
+pub mod verdict;
 
 /// conformal: computational conformal geometry with certified predicates and invariant checks.
 #[derive(Parser, Debug)]

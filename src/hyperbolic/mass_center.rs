@@ -10,6 +10,10 @@ use thiserror::Error;
 /// Errors of [`mass_center`].
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum MassCenterError {
+    /// A check of the result failed: the full report and the result (see
+    /// [`crate::report`] for the policy; `CheckPolicy::Lenient` returns `Ok` instead).
+    #[error(transparent)]
+    CheckFailed(Box<crate::report::CheckFailure>),
     /// No points were given.
     #[error("no points")]
     Empty,

@@ -5,6 +5,10 @@ use thiserror::Error;
 /// Errors of the conformal and harmonic maps.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum MapError {
+    /// A check of the result failed: the full report and the result (see
+    /// [`crate::report`] for the policy; `CheckPolicy::Lenient` returns `Ok` instead).
+    #[error(transparent)]
+    CheckFailed(Box<crate::report::CheckFailure>),
     /// The mesh itself is unusable.
     #[error(transparent)]
     Mesh(#[from] crate::mesh::MeshError),

@@ -124,6 +124,9 @@ pub struct RicciParams {
     pub line_search: LineSearch,
     /// Scaling of the input lengths before fitting the packing.
     pub initial_scale: InitialScale,
+    /// What a failed final check does (see [`crate::report`]): an error (default) or,
+    /// lenient, `Ok` with the report marked.
+    pub policy: crate::report::CheckPolicy,
 }
 
 impl Default for RicciParams {
@@ -136,6 +139,7 @@ impl Default for RicciParams {
             max_iterations: 200,
             line_search: LineSearch::default(),
             initial_scale: InitialScale::Input,
+            policy: crate::report::CheckPolicy::Gate,
         }
     }
 }
@@ -326,34 +330,20 @@ pub enum RicciError {
         /// The solver error.
         source: LinalgError,
     },
-    /// The flow converged but an independent check of the result failed.
-    #[error("check {name} failed after convergence: value {value:e} > tolerance {tolerance:e}: {detail}")]
-    CheckFailed {
-        /// Check name.
-        name: String,
-        /// Measured value.
-        value: f64,
-        /// Tolerance.
-        tolerance: f64,
-        /// Check detail.
-        detail: String,
-        /// The full report.
-        report: Box<Report>,
-    },
+    /// The flow converged but an independent check of the result failed: the full report and
+    /// the [`RicciResult`] (see [`crate::report`]; `CheckPolicy::Lenient` returns `Ok`).
+    #[error(transparent)]
+    CheckFailed(Box<crate::report::CheckFailure>),
 }
 
 impl RicciError {
-    /// `CheckFailed` for the first check of `report` that did not pass (carrying a copy of
-    /// the report), or `None` when every check passed.
+    /// `CheckFailed` carrying a copy of `report` when one of its checks did not pass,
+    /// or `None` when every check passed (the result is not attached: see `gate`).
     pub fn first_failed_check(report: &Report) -> Option<RicciError> {
-        let c = report.checks.iter().find(|c| !c.pass).cloned()?;
-        Some(RicciError::CheckFailed {
-            name: c.name,
-            value: c.value,
-            tolerance: c.tolerance,
-            detail: c.detail,
-            report: Box::new(report.clone()),
-        })
+        if report.all_passed() {
+            return None;
+        }
+        Some(RicciError::CheckFailed(Box::new(crate::report::CheckFailure::new(report.clone(), ()))))
     }
 }
 
@@ -1320,11 +1310,9 @@ impl<'a> Flow<'a> {
         for c in checks {
             report.push_check(c);
         }
-        if let Some(e) = RicciError::first_failed_check(&report) {
-            return Err(e);
-        }
+        report.lenient = self.params.policy == crate::report::CheckPolicy::Lenient;
         let radii = std::mem::take(&mut self.ev.r);
-        Ok(RicciResult {
+        let result = RicciResult {
             geometry: g,
             model: self.params.model,
             u,
@@ -1336,7 +1324,9 @@ impl<'a> Flow<'a> {
             input_scale: 1.0,
             initial_length_error: 0.0,
             report,
-        })
+        };
+        let policy = self.params.policy;
+        result.report.clone().gate(result, policy).map_err(RicciError::CheckFailed)
     }
 }
 

@@ -338,6 +338,10 @@ pub fn translation_length(m: &Mobius) -> f64 {
 /// Errors of [`deck_group`].
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum FuchsianError {
+    /// A check of the result failed: the full report and the result (see
+    /// [`crate::report`] for the policy; `CheckPolicy::Lenient` returns `Ok` instead).
+    #[error(transparent)]
+    CheckFailed(Box<crate::report::CheckFailure>),
     /// The layout geometry has no deck group of this kind.
     #[error("{0}")]
     Unsupported(String),

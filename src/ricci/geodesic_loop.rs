@@ -40,6 +40,10 @@ use thiserror::Error;
 /// Errors of [`geodesic_loop`].
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum GeodesicLoopError {
+    /// A check of the result failed: the full report and the result (see
+    /// [`crate::report`] for the policy; `CheckPolicy::Lenient` returns `Ok` instead).
+    #[error(transparent)]
+    CheckFailed(Box<crate::report::CheckFailure>),
     /// The loop is empty, not closed, or names a half-edge that does not exist.
     #[error(transparent)]
     Loop(#[from] TopologyError),

@@ -46,6 +46,10 @@ use thiserror::Error;
 /// Errors of [`layout`].
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum LayoutError {
+    /// A check of the result failed: the full report and the result (see
+    /// [`crate::report`] for the policy; `CheckPolicy::Lenient` returns `Ok` instead).
+    #[error(transparent)]
+    CheckFailed(Box<crate::report::CheckFailure>),
     /// Generators, cut graph or slicing failed (not connected, not a disk after cutting, …).
     #[error(transparent)]
     Topology(#[from] TopologyError),

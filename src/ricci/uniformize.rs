@@ -61,6 +61,8 @@ pub struct UniformizeParams {
     /// always satisfy the triangle inequality and have a convex energy. The retry is noted in
     /// the report (and the result's `model` says which model was used); `None` disables it.
     pub fallback_model: Option<PackingScheme>,
+    /// What a failed check does (see [`crate::report`]).
+    pub policy: crate::report::CheckPolicy,
 }
 
 impl Default for UniformizeParams {
@@ -73,6 +75,7 @@ impl Default for UniformizeParams {
             disk_boundary: BoundaryTarget::Free,
             sphere_tol: 1e-9,
             fallback_model: Some(PackingScheme::Thurston),
+            policy: crate::report::CheckPolicy::Gate,
         }
     }
 }
@@ -80,6 +83,10 @@ impl Default for UniformizeParams {
 /// Why uniformization failed.
 #[derive(Debug, Error)]
 pub enum UniformizeError {
+    /// A check of the result failed: the full report and the result (see
+    /// [`crate::report`] for the policy; `CheckPolicy::Lenient` returns `Ok` instead).
+    #[error(transparent)]
+    CheckFailed(Box<crate::report::CheckFailure>),
     /// The Ricci flow failed (the error names the elements).
     #[error(transparent)]
     Ricci(#[from] RicciError),
@@ -152,6 +159,7 @@ pub fn uniformize(
         max_iterations: params.max_iterations,
         line_search: params.line_search,
         initial_scale: InitialScale::MatchTargetArea,
+        policy: params.policy,
     };
     let (geometry, targets) = if b == 0 {
         match genus {
@@ -386,9 +394,7 @@ fn uniformize_sphere(
         1e-8,
         format!("worst edge {worst_edge}: geodesic distance of the circle centres vs packing length"),
     ));
-    if let Some(e) = RicciError::first_failed_check(&report) {
-        return Err(e.into());
-    }
+    report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
     let ricci = RicciResult {
         geometry: Geometry::Spherical,
         model: flat.model,
@@ -402,13 +408,14 @@ fn uniformize_sphere(
         initial_length_error: flat.initial_length_error,
         report,
     };
-    Ok(Uniformization {
+    let result = Uniformization {
         geometry: Geometry::Spherical,
         genus: 0,
         boundary_loops: 0,
         ricci,
         sphere: Some(SphereEmbedding { positions, removed_face: f0, plane, layout_consistency: consistency }),
-    })
+    };
+    result.ricci.report.clone().gate(result, params.policy).map_err(UniformizeError::CheckFailed)
 }
 
 /// The Euclidean flow on the disk `mesh − f0`: interior `K = 0`, boundary geodesic

@@ -72,6 +72,14 @@ pub struct BeltramiReport {
     pub mean_abs_mu: f64,
     /// Source-area-weighted mean `|μ|`.
     pub area_weighted_mean_abs_mu: f64,
+    /// Source-area-weighted 95th percentile of `|μ|` (the smallest value below which 95 % of
+    /// the source area lies).
+    #[serde(default)]
+    pub p95_abs_mu: f64,
+    /// Dimensionless mesh size `h = mean side length / √(total source area)`; it halves under
+    /// one midpoint refinement, so a bound `C·h` shrinks under refinement.
+    #[serde(default)]
+    pub mesh_size: f64,
     /// The face attaining `max |μ|`.
     pub worst_face: Option<usize>,
     /// Faces with `|μ| > 1` (orientation reversed).
@@ -110,6 +118,48 @@ impl BeltramiReport {
         }
         Check::at_most(name, value, tolerance, detail)
     }
+
+    /// `beltrami_mean_abs_mu`, the conformality check: the source-area-weighted mean `|μ|`
+    /// against `constant · h` ([`BeltramiReport::mesh_size`]). A piecewise-linear
+    /// approximation of a conformal map has `|μ| = O(h)` on shape-regular meshes, so the bound
+    /// shrinks under refinement, while a smooth non-conformal stretch keeps its `|μ|` whatever
+    /// the refinement. `constant` is the algorithm's promise (state it in the reason). Malformed
+    /// input or undefined faces fail.
+    pub fn conformality_check(&self, constant: f64) -> Check {
+        let name = "beltrami_mean_abs_mu";
+        let tolerance = constant * self.mesh_size;
+        if let Some(e) = &self.input_error {
+            return failed(name, tolerance, e.clone());
+        }
+        let value = if self.undefined_faces.is_empty() { self.area_weighted_mean_abs_mu } else { UNBOUNDED };
+        let detail = format!(
+            "area-weighted mean |mu| {:.3e}, 95th percentile {:.3e}, max {:.3e} (face {:?}); bound {constant} * h, h = {:.3e}; {} undefined faces",
+            self.area_weighted_mean_abs_mu,
+            self.p95_abs_mu,
+            self.max_abs_mu,
+            self.worst_face,
+            self.mesh_size,
+            self.undefined_faces.len()
+        );
+        Check::at_most(name, value, tolerance, detail)
+    }
+}
+
+/// The source-area-weighted `q`-quantile of `values` (pairs `(value, area)`), 0 if empty.
+fn weighted_quantile(mut pairs: Vec<(f64, f64)>, q: f64) -> f64 {
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = pairs.iter().map(|p| p.1).sum();
+    if pairs.is_empty() || !(total > 0.0) {
+        return pairs.last().map(|p| p.0).unwrap_or(0.0);
+    }
+    let mut acc = 0.0;
+    for (v, w) in &pairs {
+        acc += w;
+        if acc >= q * total {
+            return *v;
+        }
+    }
+    pairs.last().map(|p| p.0).unwrap_or(0.0)
 }
 
 fn error_report(e: InputError) -> BeltramiReport {
@@ -118,6 +168,8 @@ fn error_report(e: InputError) -> BeltramiReport {
         max_abs_mu: 0.0,
         mean_abs_mu: 0.0,
         area_weighted_mean_abs_mu: 0.0,
+        p95_abs_mu: 0.0,
+        mesh_size: 0.0,
         worst_face: None,
         orientation_reversing: 0,
         undefined_faces: Vec::new(),
@@ -171,7 +223,11 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
     let mut faces = Vec::with_capacity(triangles.len());
     let (mut max, mut sum, mut wsum, mut wtot, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
     let (mut worst, mut reversed, mut undefined) = (None, 0usize, Vec::new());
+    let mut pairs = Vec::with_capacity(triangles.len());
+    let (mut side_sum, mut area_sum) = (0.0f64, 0.0f64);
     for (f, (t, l)) in triangles.iter().zip(face_lengths).enumerate() {
+        side_sum += l[0] + l[1] + l[2];
+        area_sum += crate::gauss_bonnet::heron_area(*l).unwrap_or(0.0);
         let w = [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]];
         let fb = face_beltrami(*l, w);
         match fb {
@@ -188,6 +244,7 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
                 let area = crate::gauss_bonnet::heron_area(*l).unwrap_or(0.0);
                 wsum += area * b.abs_mu;
                 wtot += area;
+                pairs.push((b.abs_mu, area));
             }
             None => undefined.push(f),
         }
@@ -205,6 +262,12 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
         max_abs_mu: max,
         mean_abs_mu: if n > 0 { sum / n as f64 } else { 0.0 },
         area_weighted_mean_abs_mu: if wtot > 0.0 { wsum / wtot } else { 0.0 },
+        p95_abs_mu: weighted_quantile(pairs, 0.95),
+        mesh_size: if area_sum > 0.0 && !triangles.is_empty() {
+            finite_or_unbounded(side_sum / (3.0 * triangles.len() as f64) / area_sum.sqrt())
+        } else {
+            0.0
+        },
         worst_face: worst,
         orientation_reversing: reversed,
         undefined_faces: undefined,

@@ -42,7 +42,7 @@ pub const UNBOUNDED: f64 = f64::MAX;
 
 /// A failing check for an input the checker could not evaluate.
 pub(crate) fn failed(name: &str, tolerance: f64, detail: impl Into<String>) -> Check {
-    Check { name: name.to_string(), value: UNBOUNDED, tolerance, pass: false, detail: detail.into() }
+    Check { name: name.to_string(), value: UNBOUNDED, tolerance, pass: false, detail: detail.into(), reason: String::new() }
 }
 
 /// Does `x` replace `worst` in a running maximum? True for larger values and for NaN, so a
