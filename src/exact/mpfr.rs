@@ -868,10 +868,10 @@ impl MpComplex {
         let d = o.norm_sqr();
         MpComplex { re: &n.re / &d, im: &n.im / &d }
     }
-    /// The nearest-f64 midpoint and an f64 radius bounding the distance from it to every
-    /// point of the rectangle (`+∞` when unbounded).
-    pub fn to_ball(&self) -> crate::hyperbolic::complex::CBall {
-        use crate::hyperbolic::complex::{CBall, C64};
+    /// The nearest-f64 midpoint `[re, im]` and an f64 radius bounding the distance from it to
+    /// every point of the rectangle (`+∞` when unbounded). Plain data, so that `exact` needs
+    /// no complex type from the layers above it (`hyperbolic::CBall::from_mp` wraps it).
+    pub fn enclosing_disk(&self) -> ([f64; 2], f64) {
         let mre = self.re.mid_f64();
         let mim = self.im.mid_f64();
         let p = self.re.prec().max(self.im.prec());
@@ -887,6 +887,6 @@ impl MpComplex {
         let rre = dist(&self.re, mre);
         let rim = dist(&self.im, mim);
         let rad = (rre + rim) * (1.0 + 4.0 * U);
-        CBall { mid: C64::new(mre, mim), rad }
+        ([mre, mim], rad)
     }
 }

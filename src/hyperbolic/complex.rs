@@ -332,6 +332,15 @@ pub struct CBall {
 }
 
 impl CBall {
+    /// The f64 ball enclosing an MPFR complex rectangle
+    /// ([`crate::exact::mpfr::MpComplex::enclosing_disk`]).
+    pub fn from_mp(z: &crate::exact::mpfr::MpComplex) -> CBall {
+        let (mid, rad) = z.enclosing_disk();
+        CBall { mid: C64::new(mid[0], mid[1]), rad }
+    }
+}
+
+impl CBall {
     /// The exact point `z` (radius 0).
     #[inline]
     pub fn exact(z: C64) -> CBall {

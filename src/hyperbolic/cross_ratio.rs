@@ -204,7 +204,7 @@ fn certified_slow(z: [Point; 4], rel_tol: f64) -> Result<CertifiedCrossRatio, Cr
     for &p in PRECISIONS.iter() {
         let n = mp_bracket(p, z[0], z[2]).mul(&mp_bracket(p, z[1], z[3]));
         let d = mp_bracket(p, z[0], z[3]).mul(&mp_bracket(p, z[1], z[2]));
-        let b = n.div(&d).to_ball();
+        let b = CBall::from_mp(&n.div(&d));
         if b.relative_radius_at_most(rel_tol) {
             return Ok(CertifiedCrossRatio { value: Point::Finite(b.mid), bound: b.rad, stage: Stage::Mpfr(p) });
         }
