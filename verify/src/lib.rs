@@ -31,6 +31,8 @@ pub mod cauchy_riemann;
 pub mod forms;
 pub mod fuchsian;
 pub mod harmonic_measure;
+pub mod intersections;
+pub mod distortion;
 
 pub use check::Check;
 pub use error::InputError;
