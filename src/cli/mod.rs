@@ -6,6 +6,7 @@ pub mod flatten;
 pub mod info;
 pub mod uniformize;
 pub mod verdict;
+pub mod verify;
 
 /// conformal: computational conformal geometry with certified predicates and invariant checks.
 #[derive(Parser, Debug)]
@@ -27,6 +28,10 @@ pub enum Command {
     /// Uniformize a surface with the discrete Ricci flow (sphere, flat, hyperbolic) and write
     /// its layout, metric, picture and report.
     Uniformize(uniformize::UniformizeArgs),
+    /// Check any program's map of MESH (a UV OBJ/OFF/PLY with MESH's faces, a map to the unit
+    /// sphere, or `--metric` edge lengths) with the independent `verify` checks; exit 3 when a
+    /// check fails.
+    Verify(verify::VerifyArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -44,6 +49,7 @@ pub fn run() -> i32 {
         Command::Demo(a) => demo::run(a),
         Command::Flatten(a) => flatten::run(a),
         Command::Uniformize(a) => uniformize::run(a),
+        Command::Verify(a) => verify::run(a),
     };
     match result {
         Ok(code) => code,
