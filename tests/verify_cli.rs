@@ -1,0 +1,444 @@
+//! `conformal verify`: runs the built binary on maps written by this project, by the library
+//! (a folded cotangent map), by planted defects and on bad input, and compares what it reports
+//! with the `verify` crate called directly.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use conformal::maps::harmonic::{disk_harmonic_map, DiskMap, DiskMapOptions};
+use conformal::maps::weights::WeightKind;
+use conformal::maps::MapError;
+use conformal::mesh::{io, validate::validated, Mesh};
+use conformal::metric::EdgeLengths;
+use serde_json::Value;
+use verify::flips::{flip_report, sphere_flips, ExpectedOrientation};
+
+const BIN: &str = env!("CARGO_BIN_EXE_conformal");
+
+fn mesh_path(name: &str) -> String {
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/").to_string() + name
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("verify_cli_{tag}_{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+impl Run {
+    fn json(&self) -> Value {
+        serde_json::from_str(&self.stdout).unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}\n{}", self.stdout, self.stderr))
+    }
+}
+
+fn run(args: &[&str]) -> Run {
+    let out = Command::new(BIN).args(args).output().expect("run conformal");
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).to_string(),
+        stderr: String::from_utf8_lossy(&out.stderr).to_string(),
+    }
+}
+
+fn verify_json(mesh: &str, map: &Path) -> Run {
+    run(&["verify", mesh, map.to_str().unwrap(), "--json"])
+}
+
+fn check<'a>(r: &'a Value, name: &str) -> &'a Value {
+    r["checks"].as_array().unwrap().iter().find(|c| c["name"] == name).unwrap_or_else(|| panic!("no check {name} in {r}"))
+}
+
+fn ids(v: &Value) -> Vec<usize> {
+    v.as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect()
+}
+
+/// Write `(u, v, 0)` as an OBJ with `mesh`'s faces (how libigl users write a flattening).
+fn write_planar(path: &Path, mesh: &Mesh, uv: &[[f64; 2]]) {
+    let pos: Vec<[f64; 3]> = uv.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    io::write(path, &Mesh::new(pos, mesh.triangles().to_vec()).unwrap(), None).unwrap();
+}
+
+/// The cotangent harmonic disk map of bunny.obj without fallback: bunny's slivers (min angle
+/// 0.45°) give negative cotangent weights, and the map folds.
+fn cotangent_bunny() -> (Mesh, Vec<[f64; 2]>) {
+    let mesh = io::read(Path::new(&mesh_path("bunny.obj"))).unwrap();
+    let (mesh, he) = validated(mesh).unwrap();
+    let lengths = EdgeLengths::from_positions(&he, mesh.positions()).unwrap();
+    let opts = DiskMapOptions { weights: WeightKind::Cotangent, fallback: vec![], allow_flips: true, ..Default::default() };
+    let uv = match disk_harmonic_map(&he, &lengths, &opts) {
+        Ok((d, _)) => d.uv,
+        Err(MapError::CheckFailed(f)) => f.result::<DiskMap>().map(|d| d.uv.clone()).expect("the failure carries the map"),
+        Err(e) => panic!("cotangent map: {e}"),
+    };
+    (mesh, uv)
+}
+
+#[test]
+fn flipped_cotangent_map_of_bunny_reports_exactly_the_flips_verify_counts() {
+    let d = out_dir("cot");
+    let (mesh, mut uv) = cotangent_bunny();
+    let tris = mesh.triangles();
+    let direct = flip_report(tris, &uv, ExpectedOrientation::SignedArea);
+    assert!(direct.flipped > 0, "the cotangent map of bunny.obj should fold");
+    let path = d.join("bunny_cot.obj");
+    write_planar(&path, &mesh, &uv);
+    let r = verify_json(&mesh_path("bunny.obj"), &path);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    let j = r.json();
+    assert_eq!(j["kind"], "planar");
+    assert_eq!(j["flipped_faces"].as_u64().unwrap() as usize, direct.flipped);
+    assert_eq!(ids(&j["flipped"]), direct.flipped_faces);
+    assert_eq!(j["zero_area_faces"].as_u64().unwrap() as usize, direct.zero_area);
+    assert_eq!(j["all_checks_passed"], false);
+    assert_eq!(check(&j, "flipped_faces")["pass"], false);
+    assert_eq!(check(&j, "beltrami_max_abs_mu")["pass"], false, "a folded face has |mu| > 1");
+    assert!(r.stderr.lines().any(|l| l.starts_with("check flipped_faces: value ")), "{}", r.stderr);
+    // every failed check has its stderr line, and only those
+    let failed = j["checks"].as_array().unwrap().iter().filter(|c| c["pass"] == false).count();
+    assert_eq!(r.stderr.lines().filter(|l| l.starts_with("check ")).count(), failed);
+
+    // Plant more flips: reflect three interior vertices through the centroid of their first
+    // neighbour face side, which turns their fans over.
+    let boundary = verify::lengths::boundary_vertices(tris, uv.len());
+    let mut moved = 0;
+    for v in (0..uv.len()).step_by(97) {
+        if boundary[v] || moved == 3 {
+            continue;
+        }
+        let t = tris.iter().find(|t| t.contains(&(v as u32))).unwrap();
+        let k = t.iter().position(|&x| x == v as u32).unwrap();
+        let (a, b) = (uv[t[(k + 1) % 3] as usize], uv[t[(k + 2) % 3] as usize]);
+        // reflect v across the line ab
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let s = ((uv[v][0] - a[0]) * dx + (uv[v][1] - a[1]) * dy) / (dx * dx + dy * dy);
+        let foot = [a[0] + s * dx, a[1] + s * dy];
+        uv[v] = [2.0 * foot[0] - uv[v][0], 2.0 * foot[1] - uv[v][1]];
+        moved += 1;
+    }
+    let planted = flip_report(tris, &uv, ExpectedOrientation::SignedArea);
+    assert!(planted.flipped > direct.flipped, "{} vs {}", planted.flipped, direct.flipped);
+    // the same map written as per-vertex vt on bunny's own positions
+    let path_vt = d.join("bunny_cot_vt.obj");
+    io::write(&path_vt, &mesh, Some(&uv)).unwrap();
+    let r = verify_json(&mesh_path("bunny.obj"), &path_vt);
+    assert_eq!(r.code, 3);
+    let j = r.json();
+    assert_eq!(j["kind"], "uv");
+    assert_eq!(ids(&j["flipped"]), planted.flipped_faces);
+    assert_eq!(ids(&j["zero_area"]), planted.zero_area_faces);
+    // --lenient: same report, exit 0, named lenient
+    let r = run(&["verify", &mesh_path("bunny.obj"), path_vt.to_str().unwrap(), "--json", "--lenient"]);
+    assert_eq!(r.code, 0);
+    let j = r.json();
+    assert_eq!((j["lenient"].clone(), j["all_checks_passed"].clone()), (Value::Bool(true), Value::Bool(false)));
+    // the human summary names the count
+    let r = run(&["verify", &mesh_path("bunny.obj"), path_vt.to_str().unwrap()]);
+    assert_eq!(r.code, 3);
+    assert!(r.stdout.contains(&format!("flipped faces: {}", planted.flipped)), "{}", r.stdout);
+}
+
+/// flatten's torus cut of kitten.nf20k.off keeps a dangling cut edge (the root stem: vertex 0
+/// joins the genus loops by one edge), so the written fundamental domain has a zero-width
+/// slit whose two sides coincide in the plane. `verify` reports it as boundary
+/// self-intersections; this is a defect of the cut (topology::cut keeps the stems to the
+/// root), not of verify. Allowed here only with exactly that signature.
+const KNOWN_SLIT: [(&str, &str); 1] = [("kitten.nf20k.off", "torus")];
+
+/// The only failed check is `boundary_self_intersections`, and every intersecting pair has
+/// both edges at a slit: a boundary vertex `t` whose boundary neighbours `a`, `b` have
+/// bitwise equal uv (the two sides of a dangling cut edge), the vertices `{a, t, b}`.
+fn assert_slit_only(j: &Value, out: &Path, what: &str) {
+    let failed: Vec<&str> = j["checks"].as_array().unwrap().iter().filter(|c| c["pass"] == false).map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(failed, vec!["boundary_self_intersections"], "{what}");
+    assert_eq!(j["flipped_faces"], 0, "{what}");
+    let data = io::obj::parse_obj(&std::fs::read(out).unwrap()).unwrap();
+    let uv = data.texcoords;
+    let edges = verify::intersections::boundary_edges(data.mesh.triangles());
+    let mut slit = std::collections::BTreeSet::new();
+    for e in &edges {
+        for f in &edges {
+            if e[1] == f[0] && uv[e[0] as usize] == uv[f[1] as usize] && e[0] != f[1] {
+                slit.extend([e[0], e[1], f[1]]);
+            }
+        }
+    }
+    assert!(!slit.is_empty(), "{what}: no slit found");
+    let pairs: Vec<[[u32; 2]; 2]> = serde_json::from_value(j["boundary_intersecting_pairs"].clone()).unwrap();
+    assert!(!pairs.is_empty());
+    for p in &pairs {
+        assert!(p.iter().all(|e| e.iter().any(|v| slit.contains(v))), "{what}: pair {p:?} is not at the slit {slit:?}");
+    }
+}
+
+/// Every real mesh that `conformal flatten --method disk|sphere|torus` accepts: its output
+/// passes `conformal verify` with 0 flips (or, where flatten itself reports flipped faces and
+/// exits 3, verify reports the same count).
+#[test]
+fn own_disk_sphere_torus_outputs_of_every_real_mesh_pass() {
+    let d = out_dir("own");
+    let manifest = std::fs::read_to_string(mesh_path("MANIFEST.tsv")).unwrap();
+    let mut verified = Vec::new();
+    let mut refused = Vec::new();
+    let mut slits = Vec::new();
+    for line in manifest.lines().skip(1) {
+        let name = line.split('\t').next().unwrap();
+        if name == "ogre.obj" || name == "stanford-bunny.obj" {
+            // ogre: dirty (zero-area faces, 44 components), refused by every method; the
+            // stanford bunny has 5 boundary loops: not a disk, not closed. Both are large;
+            // skip reading them here (flatten's refusal is tested in flatten_cli).
+            continue;
+        }
+        for method in ["disk", "sphere", "torus"] {
+            let out = d.join(format!("{name}.{method}.obj"));
+            let rep = d.join(format!("{name}.{method}.json"));
+            let _ = std::fs::remove_file(&out);
+            let f = run(&["flatten", &mesh_path(name), "--method", method, "-o", out.to_str().unwrap(), "--report", rep.to_str().unwrap()]);
+            if f.code == 1 {
+                assert!(!out.exists(), "{name} {method}: exit 1 but output written");
+                refused.push(format!("{name}/{method}"));
+                continue;
+            }
+            assert!(f.code == 0 || f.code == 3, "{name} {method}: flatten exit {} {}", f.code, f.stderr);
+            let frep: Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+            let v = verify_json(&mesh_path(name), &out);
+            assert_ne!(v.code, 1, "{name} {method}: verify could not read flatten's output: {}", v.stderr);
+            let j = v.json();
+            if f.code == 0 && KNOWN_SLIT.contains(&(name, method)) && v.code == 3 {
+                assert_slit_only(&j, &out, &format!("{name} {method}"));
+                slits.push(format!("{name}/{method}"));
+            } else if f.code == 0 {
+                assert_eq!(v.code, 0, "{name} {method}: {}", v.stderr);
+                assert_eq!(j["all_checks_passed"], true);
+                assert_eq!(j["flipped_faces"], 0, "{name} {method}");
+                assert_eq!(j["zero_area_faces"], 0, "{name} {method}");
+                assert_eq!(j["boundary_self_intersections"], 0, "{name} {method}");
+            } else {
+                assert_eq!(j["flipped_faces"], frep["flipped_faces"], "{name} {method}: flatten and verify disagree");
+            }
+            let kind = j["kind"].as_str().unwrap().to_string();
+            match method {
+                "disk" => assert_eq!(kind, "uv"),
+                "sphere" => assert_eq!(kind, "sphere"),
+                _ => assert_eq!(kind, "uv_cut"),
+            }
+            verified.push(format!("{name}/{method}:{}", f.code));
+        }
+    }
+    eprintln!("verified {verified:?}; refused {refused:?}; fundamental domains with a slit {slits:?}");
+    for must in ["face.off/disk", "bunny.obj/disk", "woody.obj/disk", "sphere.off/sphere", "spot.obj/sphere", "torus.off/torus", "knot.obj/torus"] {
+        assert!(verified.iter().any(|v| v.starts_with(must)), "{must} was not verified: {verified:?}");
+    }
+}
+
+#[test]
+fn boundary_crossing_is_found_and_counted_exactly() {
+    let d = out_dir("cross");
+    let face = mesh_path("face.off");
+    let out = d.join("face_disk.obj");
+    let f = run(&["flatten", &face, "--method", "disk", "-o", out.to_str().unwrap()]);
+    assert_eq!(f.code, 0, "{}", f.stderr);
+    let r = verify_json(&face, &out);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j = r.json();
+    assert_eq!(j["boundary_self_intersections"], 0);
+    assert!(j["boundary_edges"].as_u64().unwrap() > 50);
+    // Move one boundary vertex across the disk, beyond the far side.
+    let data = io::obj::parse_obj(&std::fs::read(&out).unwrap()).unwrap();
+    let mesh = io::read(Path::new(&face)).unwrap();
+    let mut uv = data.texcoords.clone();
+    let edges = verify::intersections::boundary_edges(mesh.triangles());
+    let v = edges[0][0] as usize;
+    uv[v] = [-1.3 * uv[v][0], -1.3 * uv[v][1]];
+    let planted = d.join("face_crossed.obj");
+    write_planar(&planted, &mesh, &uv);
+    let r = verify_json(&face, &planted);
+    assert_eq!(r.code, 3);
+    let j = r.json();
+    let brute = verify::intersections::segment_self_intersections_brute_force(&edges, &uv);
+    assert!(!brute.is_empty());
+    assert_eq!(j["boundary_self_intersections"].as_u64().unwrap() as usize, brute.len());
+    let pairs: Vec<[[u32; 2]; 2]> = brute.iter().map(|p| [edges[p[0]], edges[p[1]]]).collect();
+    let reported: Vec<[[u32; 2]; 2]> = serde_json::from_value(j["boundary_intersecting_pairs"].clone()).unwrap();
+    assert_eq!(reported, pairs);
+    // both edges at the moved vertex are involved, no other edge pair
+    assert!(pairs.iter().all(|p| p.iter().any(|e| e.contains(&(v as u32)))), "{pairs:?}");
+    assert_eq!(check(&j, "boundary_self_intersections")["pass"], false);
+    assert!(r.stderr.contains("check boundary_self_intersections: value "));
+}
+
+#[test]
+fn sphere_maps_planted_inward_faces_and_off_sphere_points() {
+    let d = out_dir("sphere");
+    let src = mesh_path("sphere.off");
+    let out = d.join("sphere_map.obj");
+    assert_eq!(run(&["flatten", &src, "--method", "sphere", "-o", out.to_str().unwrap()]).code, 0);
+    let r = verify_json(&src, &out);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(r.json()["orientation"], "outward");
+    let map = io::read(&out).unwrap();
+    let mut p = map.positions().to_vec();
+    // the antipode of one vertex turns its fan inward
+    p[7] = [-p[7][0], -p[7][1], -p[7][2]];
+    let direct = sphere_flips(map.triangles(), &p, ExpectedOrientation::SignedArea);
+    assert!(direct.flipped > 0);
+    let planted = d.join("sphere_inward.obj");
+    io::write(&planted, &Mesh::new(p.clone(), map.triangles().to_vec()).unwrap(), None).unwrap();
+    let r = verify_json(&src, &planted);
+    assert_eq!(r.code, 3);
+    let j = r.json();
+    assert_eq!(ids(&j["flipped"]), direct.flipped_faces);
+    assert_eq!(check(&j, "sphere_inward_faces")["pass"], false);
+    assert!(r.stderr.contains("check sphere_inward_faces"));
+    // a point 1e-6 off the sphere: a sphere map, but on_unit_sphere fails
+    let mut q = map.positions().to_vec();
+    q[3] = [q[3][0] * (1.0 + 1e-6), q[3][1] * (1.0 + 1e-6), q[3][2] * (1.0 + 1e-6)];
+    let off = d.join("sphere_off.obj");
+    io::write(&off, &Mesh::new(q, map.triangles().to_vec()).unwrap(), None).unwrap();
+    let r = verify_json(&src, &off);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    let j = r.json();
+    assert_eq!(check(&j, "on_unit_sphere")["pass"], false);
+    assert_eq!(check(&j, "sphere_inward_faces")["pass"], true);
+    assert!(r.stderr.contains("check on_unit_sphere"));
+}
+
+#[test]
+fn seamed_texture_atlas_is_verified_on_the_vt_connectivity() {
+    // spot.obj carries its own texture atlas (3225 vt for 2930 vertices: seams).
+    let spot = mesh_path("spot.obj");
+    let r = run(&["verify", &spot, &spot, "--json"]);
+    assert_ne!(r.code, 1, "{}", r.stderr);
+    let j = r.json();
+    assert_eq!(j["kind"], "uv_seamed");
+    let data = io::obj::parse_obj(&std::fs::read(&spot).unwrap()).unwrap();
+    let tc = data.triangle_texcoords.unwrap();
+    let direct = flip_report(&tc, &data.texcoords, ExpectedOrientation::SignedArea);
+    assert_eq!(ids(&j["flipped"]), direct.flipped_faces);
+    assert_eq!(j["map_vertices"], data.texcoords.len());
+    let bsi = verify::intersections::boundary_self_intersections(&tc, &data.texcoords);
+    assert_eq!(j["boundary_self_intersections"].as_u64().unwrap() as usize, bsi.pairs.len());
+    assert_eq!(j["boundary_edges"].as_u64().unwrap() as usize, bsi.segments.len());
+    assert_eq!(r.code == 0, j["checks"].as_array().unwrap().iter().all(|c| c["pass"] == true));
+}
+
+#[test]
+fn metric_lengths_triangle_inequality_and_gauss_bonnet() {
+    let d = out_dir("metric");
+    let torus = mesh_path("torus.off");
+    let mesh = io::read(Path::new(&torus)).unwrap();
+    // the induced metric, in the format uniformize writes
+    let edges = verify::lengths::undirected_edges(mesh.triangles());
+    let p = mesh.positions();
+    let mut s = String::from("# final metric: one edge per line (input vertex numbering)\nedge\tv0\tv1\tlength\n");
+    for (e, (a, b, _)) in edges.iter().enumerate() {
+        s += &format!("{e}\t{a}\t{b}\t{:e}\n", verify::lengths::distance(p[*a as usize], p[*b as usize]));
+    }
+    let good = d.join("good.tsv");
+    std::fs::write(&good, &s).unwrap();
+    let r = run(&["verify", &torus, "--metric", good.to_str().unwrap(), "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j = r.json();
+    assert_eq!((j["geometry"].as_str(), j["euler_characteristic"].as_i64()), (Some("euclidean"), Some(0)));
+    let gb = check(&j, "gauss_bonnet_residual");
+    assert!(gb["value"].as_f64().unwrap() <= gb["tolerance"].as_f64().unwrap());
+    assert!(gb["tolerance"].as_f64().unwrap() < 1e-8);
+    // one length far too long: that face and its neighbour violate the triangle inequality
+    let lines: Vec<String> = s.lines().map(String::from).collect();
+    let mut bad = lines.clone();
+    let f: Vec<&str> = lines[5].split('\t').collect();
+    bad[5] = format!("{}\t{}\t{}\t100", f[0], f[1], f[2]);
+    let badp = d.join("bad.tsv");
+    std::fs::write(&badp, bad.join("\n")).unwrap();
+    let r = run(&["verify", &torus, "--metric", badp.to_str().unwrap(), "--json"]);
+    assert_eq!(r.code, 3);
+    let j = r.json();
+    assert_eq!(check(&j, "triangle_inequality")["value"], 2.0);
+    assert_eq!(check(&j, "gauss_bonnet_residual")["pass"], false);
+    assert!(r.stderr.contains("check triangle_inequality: value 2e0"), "{}", r.stderr);
+    // a length file of another mesh, a per-vertex u file, a missing edge
+    let mut other = lines.clone();
+    other[4] = "0\t0\t999\t1.0".into();
+    std::fs::write(&badp, other.join("\n")).unwrap();
+    let r = run(&["verify", &torus, "--metric", badp.to_str().unwrap()]);
+    assert_eq!(r.code, 1);
+    assert!(r.stderr.starts_with("error:") && r.stderr.contains("line 5: 0-999 is not an edge of MESH"), "{}", r.stderr);
+    std::fs::write(&badp, "# conformal factor u per vertex (input vertex order)\nu\n0.1\n").unwrap();
+    let r = run(&["verify", &torus, "--metric", badp.to_str().unwrap()]);
+    assert_eq!(r.code, 1);
+    assert!(r.stderr.contains("per-vertex conformal factor"), "{}", r.stderr);
+    std::fs::write(&badp, lines[..lines.len() - 1].join("\n")).unwrap();
+    let r = run(&["verify", &torus, "--metric", badp.to_str().unwrap()]);
+    assert_eq!(r.code, 1);
+    assert!(r.stderr.contains("face"), "{}", r.stderr);
+}
+
+#[test]
+fn bad_input_exits_1_with_one_error_line() {
+    let d = out_dir("bad");
+    let face = mesh_path("face.off");
+    let mesh = io::read(Path::new(&face)).unwrap();
+    let one_error = |r: &Run| {
+        assert_eq!(r.code, 1, "stdout {} stderr {}", r.stdout, r.stderr);
+        assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+        assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
+    };
+    // unreadable / missing / garbage
+    let r = run(&["verify", &face, d.join("missing.obj").to_str().unwrap()]);
+    one_error(&r);
+    let garbage = d.join("garbage.obj");
+    std::fs::write(&garbage, "v 1 2\nf 1 2 3\n").unwrap();
+    one_error(&run(&["verify", &face, garbage.to_str().unwrap()]));
+    one_error(&run(&["verify", d.join("nope.off").to_str().unwrap(), garbage.to_str().unwrap()]));
+    one_error(&run(&["verify", &face]));
+    // different connectivity: face 17 with its corners rotated is a different face
+    let mut tris = mesh.triangles().to_vec();
+    tris[17] = [tris[17][1], tris[17][0], tris[17][2]];
+    let uv: Vec<[f64; 3]> = mesh.positions().iter().map(|p| [p[0], p[1], 0.0]).collect();
+    let other = d.join("other.obj");
+    io::write(&other, &Mesh::new(uv.clone(), tris).unwrap(), None).unwrap();
+    let r = run(&["verify", &face, other.to_str().unwrap()]);
+    one_error(&r);
+    assert!(r.stderr.contains("face 17 is"), "{}", r.stderr);
+    // fewer faces
+    let fewer = d.join("fewer.obj");
+    io::write(&fewer, &Mesh::new(uv.clone(), mesh.triangles()[..10].to_vec()).unwrap(), None).unwrap();
+    let r = run(&["verify", &face, fewer.to_str().unwrap()]);
+    one_error(&r);
+    assert!(r.stderr.contains("MAP has 10 faces but MESH has 2000: face 10"), "{}", r.stderr);
+    // NaN coordinate in the map
+    let mut nan = uv.clone();
+    nan[5][1] = f64::NAN;
+    let nanp = d.join("nan.obj");
+    io::write(&nanp, &Mesh::new(nan, mesh.triangles().to_vec()).unwrap(), None).unwrap();
+    let r = run(&["verify", &face, nanp.to_str().unwrap()]);
+    one_error(&r);
+    assert!(r.stderr.contains("vertex 5 has a non-finite coordinate"), "{}", r.stderr);
+    // NaN in the source
+    let r = run(&["verify", nanp.to_str().unwrap(), other.to_str().unwrap()]);
+    one_error(&r);
+    // an extra (unreferenced) vertex: mismatched vertex counts
+    let mut extra = uv.clone();
+    extra.push([0.0, 0.0, 0.0]);
+    let extrap = d.join("extra.obj");
+    io::write(&extrap, &Mesh::new(extra, mesh.triangles().to_vec()).unwrap(), None).unwrap();
+    let r = run(&["verify", &face, extrap.to_str().unwrap()]);
+    one_error(&r);
+    assert!(r.stderr.contains("MAP has 1181 vertices but MESH has 1180"), "{}", r.stderr);
+    // neither planar nor spherical: the source itself as the map
+    let r = run(&["verify", &face, &face]);
+    one_error(&r);
+    assert!(r.stderr.contains("neither in the plane"), "{}", r.stderr);
+    // an empty mesh
+    let empty = d.join("empty.obj");
+    std::fs::write(&empty, "v 0 0 0\n").unwrap();
+    let r = run(&["verify", empty.to_str().unwrap(), other.to_str().unwrap()]);
+    one_error(&r);
+    assert!(r.stderr.contains("no faces"), "{}", r.stderr);
+    // both MAP and --metric
+    one_error(&run(&["verify", &face, other.to_str().unwrap(), "--metric", garbage.to_str().unwrap()]));
+}
