@@ -378,7 +378,19 @@ fn verify_map(args: &VerifyArgs, mesh: &Mesh, map_path: &Path) -> Result<Value, 
             // map is measured as its mirror image.
             let uv_b: Vec<[f64; 2]> = if ccw { uv.clone() } else { uv.iter().map(|p| [-p[0], p[1]]).collect() };
             let b = verify::cauchy_riemann::beltrami_lengths(&triangles, &src, &uv_b);
-            checks.push(b.check(FOLD_TOLERANCE).because(
+            let mut fold = b.check(FOLD_TOLERANCE);
+            fold.detail = format!(
+                "max |mu| {:.3e} (face {}), {} faces with |mu| > 1, {} with undefined mu{}",
+                b.max_abs_mu,
+                b.worst_face.map_or("none".to_string(), |f| f.to_string()),
+                b.orientation_reversing,
+                b.undefined_faces.len(),
+                b.undefined_faces.first().map(|f| format!(" (first {f})")).unwrap_or_default()
+            );
+            if let Some(e) = &b.input_error {
+                fold.detail = e.clone();
+            }
+            checks.push(fold.because(
                 "fold test: |mu| < 1 exactly when a face keeps its orientation (det J = |f_z|^2 (1 - |mu|^2) > 0); tolerance = the largest f64 below 1; faces with undefined mu fail",
             ));
             measure(&mut m, "beltrami_max_abs_mu", b.max_abs_mu, &format!("max |mu| over faces (face {:?})", b.worst_face));
