@@ -442,3 +442,34 @@ fn bad_input_exits_1_with_one_error_line() {
     // both MAP and --metric
     one_error(&run(&["verify", &face, other.to_str().unwrap(), "--metric", garbage.to_str().unwrap()]));
 }
+
+/// `conformal uniformize`'s outputs: its `OUT.lengths.tsv` passes `--metric` (Euclidean for
+/// the torus, hyperbolic for genus 2, chosen by `auto`) and its fundamental domain (MESH cut
+/// open, `vt` = layout) passes as a `uv_cut` map; a PLY with `u, v` from `flatten` passes too.
+#[test]
+fn uniformize_metric_and_domain_and_ply_uv_pass() {
+    let d = out_dir("uni");
+    for (name, geometry, lambda_area) in [("torus.off", "euclidean", 0.0), ("eight.off", "hyperbolic", -4.0 * std::f64::consts::PI)] {
+        let src = mesh_path(name);
+        let out = d.join(format!("{name}.obj"));
+        let u = run(&["uniformize", &src, "-o", out.to_str().unwrap()]);
+        assert_eq!(u.code, 0, "{name}: {}", u.stderr);
+        let lengths = d.join(format!("{name}.lengths.tsv"));
+        let r = run(&["verify", &src, "--metric", lengths.to_str().unwrap(), "--json"]);
+        assert_eq!(r.code, 0, "{name}: {}", r.stderr);
+        let j = r.json();
+        assert_eq!(j["geometry"], geometry);
+        let la = j["measurements"].as_array().unwrap().iter().find(|m| m["name"] == "lambda_area").unwrap()["value"].as_f64().unwrap();
+        // λ·Area = 2πχ − ΣK, and ΣK ≈ 0 for a uniformization: −4π(g − 1)
+        assert!((la - lambda_area).abs() < 1e-6, "{name}: lambda*area {la}");
+        let r = verify_json(&src, &out);
+        assert_eq!(r.code, 0, "{name}: {}", r.stderr);
+        assert_eq!(r.json()["kind"], "uv_cut");
+    }
+    let face = mesh_path("face.off");
+    let ply = d.join("face.ply");
+    assert_eq!(run(&["flatten", &face, "--method", "disk", "-o", ply.to_str().unwrap()]).code, 0);
+    let r = verify_json(&face, &ply);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!((r.json()["kind"].as_str(), r.json()["map_source"].as_str()), (Some("uv"), Some("ply_uv")));
+}
