@@ -15,14 +15,15 @@
 //! that meets (crossing, touching, overlapping, or sharing a point at two different vertex
 //! ids) counts once. A boundary edge with a non-finite endpoint is *invalid*, counted apart.
 //!
-//! **Cost** ([`segment_self_intersections`]): segments are bucketed in a uniform grid of
-//! about `n` cells over the bounding box of the finite endpoints (cells of a segment = the
-//! cells its bounding box covers; the floor of a monotone f64 expression, so two segments
-//! whose boxes overlap always share a cell) and only segments sharing a cell are tested; a
-//! pair is tested in one cell only (the first cell of the overlap of their cell ranges). For
-//! edges of comparable lengths this is `O(n + k)` tests (`k` reported pairs). When the cells
-//! covered by all boxes would exceed `32·n + 4096` (very long segments), the grid is coarsened
-//! by halves until they do not; the decision never depends on the grid, only the cost does.
+//! **Cost** ([`segment_self_intersections`]): segments are bucketed in a sparse uniform grid
+//! whose cell width is the median segment extent (at least 2⁻²⁰ of the coordinates'
+//! magnitude); a short segment covers the cells of its bounding box, a long one the cells
+//! along it (see `cover_all`), so two segments that meet always share a cell; only pairs
+//! sharing a cell are tested, each once. For a boundary curve of `n` edges of comparable
+//! lengths this is `O(n log n)` (the sort of the cell incidences) plus `O(n + k)` exact tests
+//! (`k` reported pairs). When the incidences would exceed `64·n + 4096` (many long segments)
+//! the cells are doubled until they do not; the decision never depends on the grid, only the
+//! cost does. `benches/intersections.rs` measures it against the all-pairs test.
 use crate::check::Check;
 use crate::exact::{orient2d, Sign};
 use serde::{Deserialize, Serialize};
@@ -149,7 +150,7 @@ pub struct IntersectionReport {
     pub pairs: Vec<[usize; 2]>,
     /// Segments with an endpoint out of range or not finite.
     pub invalid: Vec<usize>,
-    /// Grid cells per side used for the bucketing (informational).
+    /// (cell, segment) incidences of the bucketing (informational: the cost).
     pub grid: usize,
     /// Segment pairs tested exactly (informational: the cost).
     pub tests: usize,
@@ -210,93 +211,141 @@ pub fn segment_self_intersections(segments: &[[u32; 2]], uv: &[[f64; 2]]) -> Int
     if valid.is_empty() {
         return report;
     }
+    let ends = |i: usize| (uv[segments[i][0] as usize], uv[segments[i][1] as usize]);
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for &i in &valid {
-        for &v in &segments[i] {
-            let q = uv[v as usize];
-            for k in 0..2 {
-                lo[k] = lo[k].min(q[k]);
-                hi[k] = hi[k].max(q[k]);
-            }
+        let (p, q) = ends(i);
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]).min(q[k]);
+            hi[k] = hi[k].max(p[k]).max(q[k]);
         }
     }
     let n = valid.len();
-    let budget = 32 * n + 4096;
-    let mut g = ((n as f64).sqrt().ceil() as usize).clamp(1, 1 << 15);
-    // Cell index of a coordinate: floor((x − lo)/w), clamped; monotone in x.
-    let width = |k: usize, g: usize| {
-        let w = (hi[k] - lo[k]) / g as f64;
-        if w > 0.0 && w.is_finite() {
-            w
-        } else {
-            1.0
-        }
-    };
-    let cell = |x: f64, k: usize, g: usize, w: f64| -> usize {
-        let c = ((x - lo[k]) / w).floor();
-        if c.is_nan() || c < 0.0 {
-            0
-        } else {
-            (c as usize).min(g - 1)
-        }
-    };
-    let ranges = |g: usize| -> Vec<[usize; 4]> {
-        let (wx, wy) = (width(0, g), width(1, g));
-        valid
-            .iter()
-            .map(|&i| {
-                let (p, q) = (uv[segments[i][0] as usize], uv[segments[i][1] as usize]);
-                [
-                    cell(p[0].min(q[0]), 0, g, wx),
-                    cell(p[0].max(q[0]), 0, g, wx),
-                    cell(p[1].min(q[1]), 1, g, wy),
-                    cell(p[1].max(q[1]), 1, g, wy),
-                ]
-            })
-            .collect()
-    };
-    let mut r = ranges(g);
+    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    let magnitude = lo[0].abs().max(lo[1].abs()).max(hi[0].abs()).max(hi[1].abs()).max(extent);
+    // Cell width: the median segment extent, but never below 2^-20 of the coordinates'
+    // magnitude (so the f64 rounding of the cell walk below, a few ulps, is far below a cell).
+    let mut spans: Vec<f64> = valid
+        .iter()
+        .map(|&i| {
+            let (p, q) = ends(i);
+            (p[0] - q[0]).abs().max((p[1] - q[1]).abs())
+        })
+        .collect();
+    spans.sort_by(|a, b| a.total_cmp(b));
+    let floor = magnitude * 2f64.powi(-20);
+    let mut w = spans[n / 2].max(floor);
+    if !(w > 0.0 && w.is_finite()) {
+        w = if magnitude > 0.0 && magnitude.is_finite() { magnitude } else { 1.0 };
+    }
+    let budget = 64 * n + 4096;
     loop {
-        let covered: usize = r.iter().map(|c| (c[1] - c[0] + 1).saturating_mul(c[3] - c[2] + 1)).fold(0usize, |a, b| a.saturating_add(b));
-        if covered <= budget || g == 1 {
-            break;
-        }
-        g = g.div_ceil(2);
-        r = ranges(g);
-    }
-    report.grid = g;
-    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); g * g];
-    for (s, c) in r.iter().enumerate() {
-        for x in c[0]..=c[1] {
-            for y in c[2]..=c[3] {
-                cells[y * g + x].push(s);
+        let covered = cover_all(&valid, &ends, lo, w, usize::MAX);
+        if let Some(cells) = covered.filter(|c| c.len() <= budget) {
+            report.grid = cells.len();
+            // Candidate pairs: segments sharing a cell, each tested once.
+            let mut by_cell: Vec<((i64, i64), u32)> = cells;
+            by_cell.sort_unstable();
+            let mut cand: Vec<(u32, u32)> = Vec::new();
+            let mut a = 0;
+            while a < by_cell.len() {
+                let mut b = a;
+                while b < by_cell.len() && by_cell[b].0 == by_cell[a].0 {
+                    b += 1;
+                }
+                for x in a..b {
+                    for y in x + 1..b {
+                        let (s, t) = (by_cell[x].1, by_cell[y].1);
+                        if s != t {
+                            cand.push((s.min(t), s.max(t)));
+                        }
+                    }
+                }
+                a = b;
             }
+            cand.sort_unstable();
+            cand.dedup();
+            let mut pairs = Vec::new();
+            for (s, t) in cand {
+                report.tests += 1;
+                let (i, j) = (valid[s as usize], valid[t as usize]);
+                if pair_intersects(segments[i], segments[j], uv) {
+                    pairs.push([i.min(j), i.max(j)]);
+                }
+            }
+            pairs.sort_unstable();
+            report.pairs = pairs;
+            return report;
         }
+        w *= 2.0;
     }
-    let mut pairs = Vec::new();
-    for y in 0..g {
-        for x in 0..g {
-            let here = &cells[y * g + x];
-            for (ia, &sa) in here.iter().enumerate() {
-                for &sb in &here[ia + 1..] {
-                    let (ca, cb) = (r[sa], r[sb]);
-                    // Test the pair only in the first cell of the overlap of their ranges.
-                    if ca[0].max(cb[0]) != x || ca[2].max(cb[2]) != y {
-                        continue;
-                    }
-                    report.tests += 1;
-                    let (i, j) = (valid[sa], valid[sb]);
-                    if pair_intersects(segments[i], segments[j], uv) {
-                        pairs.push([i.min(j), i.max(j)]);
-                    }
+}
+
+/// Cell index of a coordinate: `floor((x − lo)/w)`, monotone in `x`.
+fn cell_of(x: f64, lo: f64, w: f64) -> i64 {
+    let c = ((x - lo) / w).floor();
+    if c.is_nan() {
+        0
+    } else {
+        c.clamp(-(1i64 << 52) as f64, (1i64 << 52) as f64) as i64
+    }
+}
+
+/// The `(cell, segment)` incidences of all valid segments, or `None` when they exceed `cap`.
+/// A segment covers the cells of its bounding box when that box spans at most 4 cells per
+/// side; a longer one covers, column by column (or row by row, along its longer extent), the
+/// cells between the rounded ordinates of its ends in the column, widened by one cell on each
+/// side (the rounding is a few ulps, far below a cell) and kept within its bounding box.
+/// Either way every cell that contains a point of the segment is covered, so two segments
+/// that meet share a cell.
+fn cover_all(
+    valid: &[usize],
+    ends: &dyn Fn(usize) -> ([f64; 2], [f64; 2]),
+    lo: [f64; 2],
+    w: f64,
+    cap: usize,
+) -> Option<Vec<((i64, i64), u32)>> {
+    let mut out: Vec<((i64, i64), u32)> = Vec::new();
+    for (s, &i) in valid.iter().enumerate() {
+        let (p, q) = ends(i);
+        let (x0, x1) = (cell_of(p[0].min(q[0]), lo[0], w), cell_of(p[0].max(q[0]), lo[0], w));
+        let (y0, y1) = (cell_of(p[1].min(q[1]), lo[1], w), cell_of(p[1].max(q[1]), lo[1], w));
+        if x1 - x0 <= 4 && y1 - y0 <= 4 {
+            for x in x0..=x1 {
+                for y in y0..=y1 {
+                    out.push(((x, y), s as u32));
+                }
+            }
+        } else {
+            // Walk along the longer axis `a`; the other axis is `b`.
+            let (a, b) = if x1 - x0 >= y1 - y0 { (0, 1) } else { (1, 0) };
+            let (c0, c1, d0, d1) = if a == 0 { (x0, x1, y0, y1) } else { (y0, y1, x0, x1) };
+            let (pa, pb, qa, qb) = (p[a], p[b], q[a], q[b]);
+            let at = |t: f64| -> f64 {
+                // ordinate on axis b of the segment's point with abscissa t on axis a
+                if qa == pa {
+                    pb
+                } else {
+                    pb + (t - pa) * ((qb - pb) / (qa - pa))
+                }
+            };
+            let (amin, amax) = (pa.min(qa), pa.max(qa));
+            for c in c0..=c1 {
+                let left = (lo[a] + c as f64 * w).max(amin);
+                let right = (lo[a] + (c + 1) as f64 * w).min(amax);
+                let (yl, yr) = (at(left), at(right));
+                let lo_b = (cell_of(yl.min(yr), lo[b], w) - 1).max(d0);
+                let hi_b = (cell_of(yl.max(yr), lo[b], w) + 1).min(d1);
+                for d in lo_b..=hi_b {
+                    out.push((if a == 0 { (c, d) } else { (d, c) }, s as u32));
                 }
             }
         }
+        if out.len() > cap {
+            return None;
+        }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
-    report.pairs = pairs;
-    report
+    Some(out)
 }
 
 /// Self-intersections of the boundary of the planar map `uv` on `triangles`
@@ -466,6 +515,31 @@ mod tests {
         let r = segment_self_intersections(&segs, &uv);
         assert_eq!(r.pairs, segment_self_intersections_brute_force(&segs, &uv));
         assert!(r.tests < segs.len() * segs.len() / 8, "{} tests", r.tests);
+    }
+
+    #[test]
+    fn grid_matches_brute_force_far_from_the_origin_with_long_spokes() {
+        // Tiny segments at 1e6 (cells near the 2^-20 floor) plus spokes across everything,
+        // in both axis directions, and exact touching at shared points.
+        let mut s = 0x2545f4914f6cdd1du64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut uv, mut segs) = (Vec::new(), Vec::new());
+        for i in 0..300u32 {
+            let p = [1e6 + 1e-3 * rnd(), -1e6 + 1e-3 * rnd()];
+            let len = if i % 30 == 0 { 1e-3 } else { 2e-5 };
+            uv.push(p);
+            uv.push([p[0] + len * (rnd() - 0.5), p[1] + len * (rnd() - 0.5) * if i % 2 == 0 { 0.1 } else { 3.0 }]);
+            segs.push([2 * i, 2 * i + 1]);
+        }
+        let r = segment_self_intersections(&segs, &uv);
+        let brute = segment_self_intersections_brute_force(&segs, &uv);
+        assert!(!brute.is_empty());
+        assert_eq!(r.pairs, brute);
     }
 
     #[test]
