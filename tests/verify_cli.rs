@@ -269,6 +269,24 @@ fn boundary_crossing_is_found_and_counted_exactly() {
     assert!(pairs.iter().all(|p| p.iter().any(|e| e.contains(&(v as u32)))), "{pairs:?}");
     assert_eq!(check(&j, "boundary_self_intersections")["pass"], false);
     assert!(r.stderr.contains("check boundary_self_intersections: value "));
+
+    // Planted zero-area face: an interior vertex moved exactly onto a neighbour (two corners
+    // at one point: exactly zero signed area).
+    let mut uv = data.texcoords.clone();
+    let interior = verify::lengths::boundary_vertices(mesh.triangles(), uv.len());
+    let (f, t) = mesh.triangles().iter().enumerate().find(|(_, t)| !interior[t[0] as usize]).unwrap();
+    uv[t[0] as usize] = uv[t[1] as usize];
+    let direct = flip_report(mesh.triangles(), &uv, ExpectedOrientation::SignedArea);
+    let planted = d.join("face_zero.obj");
+    write_planar(&planted, &mesh, &uv);
+    let r = verify_json(&face, &planted);
+    assert_eq!(r.code, 3);
+    let j = r.json();
+    assert_eq!(ids(&j["zero_area"]), direct.zero_area_faces);
+    assert_eq!(j["zero_area_faces"].as_u64().unwrap() as usize, direct.zero_area);
+    assert_eq!(check(&j, "zero_area_faces")["pass"], false);
+    assert!(r.stderr.contains("check zero_area_faces: value "), "{}", r.stderr);
+    assert!(direct.zero_area_faces.contains(&f));
 }
 
 #[test]
@@ -294,6 +312,19 @@ fn sphere_maps_planted_inward_faces_and_off_sphere_points() {
     assert_eq!(ids(&j["flipped"]), direct.flipped_faces);
     assert_eq!(check(&j, "sphere_inward_faces")["pass"], false);
     assert!(r.stderr.contains("check sphere_inward_faces"));
+    // a face through the centre: its third corner moved to the antipode of its first
+    let mut z = map.positions().to_vec();
+    let t = map.triangles()[11];
+    z[t[2] as usize] = [-z[t[0] as usize][0], -z[t[0] as usize][1], -z[t[0] as usize][2]];
+    let direct = sphere_flips(map.triangles(), &z, ExpectedOrientation::SignedArea);
+    assert!(direct.zero_area_faces.contains(&11));
+    let zp = d.join("sphere_zero.obj");
+    io::write(&zp, &Mesh::new(z, map.triangles().to_vec()).unwrap(), None).unwrap();
+    let r = verify_json(&src, &zp);
+    assert_eq!(r.code, 3);
+    let j = r.json();
+    assert_eq!(ids(&j["zero_area"]), direct.zero_area_faces);
+    assert_eq!(check(&j, "zero_area_faces")["pass"], false);
     // a point 1e-6 off the sphere: a sphere map, but on_unit_sphere fails
     let mut q = map.positions().to_vec();
     q[3] = [q[3][0] * (1.0 + 1e-6), q[3][1] * (1.0 + 1e-6), q[3][2] * (1.0 + 1e-6)];
