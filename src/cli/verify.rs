@@ -232,9 +232,12 @@ fn per_vertex_uv(triangles: &[[u32; 3]], tex: &[[u32; 3]], texcoords: &[[f64; 2]
     Ok(uv.into_iter().map(|x| x.unwrap_or([0.0, 0.0])).collect())
 }
 
+/// Texture coordinates and, for an OBJ, the per-corner texture indices.
+type TexData = (Vec<[f64; 2]>, Option<Vec<[u32; 3]>>);
+
 fn read_map(path: &Path, mesh: &Mesh, notes: &mut Vec<String>) -> Result<MapData, VerifyError> {
     let (format, bytes) = read_file(path)?;
-    let (map_mesh, tex): (Mesh, Option<(Vec<[f64; 2]>, Option<Vec<[u32; 3]>>)>) = match format {
+    let (map_mesh, tex): (Mesh, Option<TexData>) = match format {
         Format::Obj => {
             let d = io::obj::parse_obj(&bytes).map_err(|e| parse_err(path, e))?;
             let tex = match d.triangle_texcoords {
@@ -291,7 +294,8 @@ fn read_map(path: &Path, mesh: &Mesh, notes: &mut Vec<String>) -> Result<MapData
     }
     for (i, p) in pos.iter().enumerate() {
         let d = ((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() - 1.0).abs();
-        if used[i] && !(d <= SPHERE_CLASSIFY) {
+        // NaN excluded above; a deviation above the bound is not a sphere map
+        if used[i] && d > SPHERE_CLASSIFY {
             return Err(VerifyError::NotAMap { vertex: i, position: *p, deviation: d });
         }
     }
@@ -677,7 +681,7 @@ fn summary(r: &Value) -> String {
 
 /// Run `verify`; returns the exit code or a one-line error (exit 1).
 pub fn run(args: VerifyArgs) -> Result<i32, String> {
-    let mut report = run_checks(&args).map_err(|e| one_line(e))?;
+    let mut report = run_checks(&args).map_err(one_line)?;
     let code = super::verdict::finish(&mut report, args.lenient);
     if args.json {
         let s = serde_json::to_string_pretty(&report).map_err(|e| one_line(format!("cannot encode JSON: {e}")))?;
