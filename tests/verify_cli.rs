@@ -504,3 +504,104 @@ fn uniformize_metric_and_domain_and_ply_uv_pass() {
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert_eq!((r.json()["kind"].as_str(), r.json()["map_source"].as_str()), (Some("uv"), Some("ply_uv")));
 }
+
+/// Random small valid and degenerate inputs (repeated corners, zero-area and needle faces,
+/// coordinates at ±1e308 and 5e-324, NaN, out-of-range indices, seamed vt, metrics with
+/// violating or non-finite lengths): `conformal verify` exits 0, 1 or 3, never panics, and
+/// when it writes a report every check and measurement value is a finite number.
+#[test]
+fn random_degenerate_inputs_never_panic() {
+    let d = out_dir("rand");
+    let mut s = 0x853c49e6748fea9bu64;
+    let mut rnd = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    };
+    let pick = |r: u64| -> f64 {
+        match r % 16 {
+            0 => 0.0,
+            1 => 1e308,
+            2 => -1e308,
+            3 => 5e-324,
+            4 => 1.0,
+            5 if r % 64 == 5 => f64::NAN,
+            _ => ((r >> 16) % 2000) as f64 / 1000.0 - 1.0,
+        }
+    };
+    let fmt = |x: f64| if x.is_nan() { "nan".to_string() } else { format!("{x:?}") };
+    let mut codes = [0usize; 4];
+    for case in 0..60 {
+        let n = 3 + (rnd() % 6) as usize;
+        let f = 1 + (rnd() % 7) as usize;
+        let tris: Vec<[u64; 3]> = (0..f).map(|_| [rnd() % (n as u64 + (case % 7 == 0) as u64), rnd() % n as u64, rnd() % n as u64]).collect();
+        let src: Vec<[f64; 3]> = (0..n).map(|_| [pick(rnd()), pick(rnd()), pick(rnd())]).collect();
+        let mut off = format!("OFF\n{n} {f} 0\n");
+        for p in &src {
+            off += &format!("{} {} {}\n", fmt(p[0]), fmt(p[1]), fmt(p[2]));
+        }
+        for t in &tris {
+            off += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
+        }
+        let mesh = d.join(format!("m{case}.off"));
+        std::fs::write(&mesh, off).unwrap();
+        let map = d.join(format!("m{case}.obj"));
+        let mut obj = String::new();
+        let mode = rnd() % 3;
+        for _ in 0..n {
+            let p = [pick(rnd()), pick(rnd()), pick(rnd())];
+            match mode {
+                0 => obj += &format!("v {} {} 0\n", fmt(p[0]), fmt(p[1])),
+                1 => {
+                    let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+                    obj += &format!("v {} {} {}\n", fmt(p[0] / r), fmt(p[1] / r), fmt(p[2] / r))
+                }
+                _ => obj += &format!("v {} {} {}\nvt {} {}\n", fmt(p[0]), fmt(p[1]), fmt(p[2]), fmt(pick(rnd())), fmt(pick(rnd()))),
+            }
+        }
+        for t in &tris {
+            if mode == 2 {
+                // vt indices: usually the vertex's own, sometimes another (a seam)
+                let vt = |v: u64, r: u64| if r % 5 == 0 { r % n as u64 + 1 } else { v + 1 };
+                obj += &format!("f {}/{} {}/{} {}/{}\n", t[0] + 1, vt(t[0], rnd()), t[1] + 1, vt(t[1], rnd()), t[2] + 1, vt(t[2], rnd()));
+            } else {
+                obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+            }
+        }
+        std::fs::write(&map, obj).unwrap();
+        let metric = d.join(format!("m{case}.tsv"));
+        let mut tsv = String::from("edge\tv0\tv1\tlength\n");
+        let mut e = 0;
+        for t in &tris {
+            for k in 0..3 {
+                tsv += &format!("{e}\t{}\t{}\t{}\n", t[k], t[(k + 1) % 3], fmt(pick(rnd()).abs()));
+                e += 1;
+            }
+        }
+        std::fs::write(&metric, tsv).unwrap();
+        for args in [
+            vec!["verify", mesh.to_str().unwrap(), map.to_str().unwrap(), "--json"],
+            vec!["verify", mesh.to_str().unwrap(), "--metric", metric.to_str().unwrap(), "--json"],
+        ] {
+            let r = run(&args);
+            assert!([0, 1, 3].contains(&r.code), "case {case} {args:?}: exit {} {}", r.code, r.stderr);
+            assert!(!r.stderr.contains("panicked"), "case {case}: {}", r.stderr);
+            codes[r.code as usize] += 1;
+            if r.code == 1 {
+                assert_eq!(r.stderr.lines().count(), 1, "case {case}: {}", r.stderr);
+                assert!(r.stderr.starts_with("error: "));
+                continue;
+            }
+            let j = r.json();
+            for list in ["checks", "measurements"] {
+                for c in j[list].as_array().unwrap() {
+                    assert!(c["value"].as_f64().is_some_and(f64::is_finite), "case {case}: {list} {c}");
+                }
+            }
+            assert_eq!(j["all_checks_passed"] == true, r.code == 0, "case {case}");
+        }
+    }
+    eprintln!("exit codes 0/1/3: {} / {} / {}", codes[0], codes[1], codes[3]);
+    assert!(codes[3] > 0 && codes[1] > 0);
+}

@@ -236,11 +236,17 @@ pub fn segment_self_intersections(segments: &[[u32; 2]], uv: &[[f64; 2]]) -> Int
     let floor = magnitude * 2f64.powi(-20);
     let mut w = spans[n / 2].max(floor);
     if !(w > 0.0 && w.is_finite()) {
-        w = if magnitude > 0.0 && magnitude.is_finite() { magnitude } else { 1.0 };
+        w = if magnitude > 0.0 && magnitude.is_finite() {
+            magnitude
+        } else if magnitude.is_infinite() {
+            f64::MAX // coordinates near ±f64::MAX: a few cells
+        } else {
+            1.0
+        };
     }
     let budget = 64 * n + 4096;
     loop {
-        let covered = cover_all(&valid, &ends, lo, w, usize::MAX);
+        let covered = cover_all(&valid, &ends, lo, w, budget);
         if let Some(cells) = covered.filter(|c| c.len() <= budget) {
             report.grid = cells.len();
             // Candidate pairs: segments sharing a cell, each tested once.
@@ -281,9 +287,10 @@ pub fn segment_self_intersections(segments: &[[u32; 2]], uv: &[[f64; 2]]) -> Int
     }
 }
 
-/// Cell index of a coordinate: `floor((x − lo)/w)`, monotone in `x`.
+/// Cell index of a coordinate: `floor(x/w − lo/w)`, monotone in `x` (and free of the
+/// overflow of `x − lo` near ±f64::MAX).
 fn cell_of(x: f64, lo: f64, w: f64) -> i64 {
-    let c = ((x - lo) / w).floor();
+    let c = (x / w - lo / w).floor();
     if c.is_nan() {
         0
     } else {
@@ -291,7 +298,8 @@ fn cell_of(x: f64, lo: f64, w: f64) -> i64 {
     }
 }
 
-/// The `(cell, segment)` incidences of all valid segments, or `None` when they exceed `cap`.
+/// The `(cell, segment)` incidences of all valid segments, or `None` as soon as they exceed
+/// `cap` (so a segment spanning 2⁵² cells costs no more than `cap` steps).
 /// A segment covers the cells of its bounding box when that box spans at most 4 cells per
 /// side; a longer one covers, column by column (or row by row, along its longer extent), the
 /// cells between the rounded ordinates of its ends in the column, widened by one cell on each
@@ -316,6 +324,9 @@ fn cover_all(
                     out.push(((x, y), s as u32));
                 }
             }
+            if out.len() > cap {
+                return None;
+            }
         } else {
             // Walk along the longer axis `a`; the other axis is `b`.
             let (a, b) = if x1 - x0 >= y1 - y0 { (0, 1) } else { (1, 0) };
@@ -331,13 +342,16 @@ fn cover_all(
             };
             let (amin, amax) = (pa.min(qa), pa.max(qa));
             for c in c0..=c1 {
-                let left = (lo[a] + c as f64 * w).max(amin);
-                let right = (lo[a] + (c + 1) as f64 * w).min(amax);
+                let left = ((lo[a] / w + c as f64) * w).max(amin);
+                let right = ((lo[a] / w + (c + 1) as f64) * w).min(amax);
                 let (yl, yr) = (at(left), at(right));
                 let lo_b = (cell_of(yl.min(yr), lo[b], w) - 1).max(d0);
                 let hi_b = (cell_of(yl.max(yr), lo[b], w) + 1).min(d1);
                 for d in lo_b..=hi_b {
                     out.push((if a == 0 { (c, d) } else { (d, c) }, s as u32));
+                }
+                if out.len() > cap {
+                    return None;
                 }
             }
         }
@@ -540,6 +554,17 @@ mod tests {
         let brute = segment_self_intersections_brute_force(&segs, &uv);
         assert!(!brute.is_empty());
         assert_eq!(r.pairs, brute);
+    }
+
+    #[test]
+    fn extreme_coordinates_terminate_and_agree_with_brute_force() {
+        let m = f64::MAX;
+        let t = 5e-324;
+        let uv = vec![[-m, -m], [m, m], [-m, m], [m, -m], [0.0, 0.0], [t, t], [m, 0.0], [1.0, 1e300]];
+        let segs = vec![[0, 1], [2, 3], [4, 5], [5, 6], [6, 7], [7, 0]];
+        let r = segment_self_intersections(&segs, &uv);
+        assert_eq!(r.pairs, segment_self_intersections_brute_force(&segs, &uv));
+        assert!(!r.pairs.is_empty());
     }
 
     #[test]
