@@ -605,3 +605,25 @@ fn random_degenerate_inputs_never_panic() {
     eprintln!("exit codes 0/1/3: {} / {} / {}", codes[0], codes[1], codes[3]);
     assert!(codes[3] > 0 && codes[1] > 0);
 }
+
+/// `uniformize`'s genus-0 output: the positions are the sphere (`--positions`: passes), the
+/// `vt` the stereographic plane, where exactly the face around ∞ (the report's
+/// `removed_face`) is flipped.
+#[test]
+fn uniformize_sphere_positions_and_plane_vt() {
+    let d = out_dir("unisph");
+    let src = mesh_path("sphere.off");
+    let out = d.join("sph.obj");
+    let rep = d.join("sph.json");
+    let u = run(&["uniformize", &src, "-o", out.to_str().unwrap(), "--report", rep.to_str().unwrap()]);
+    assert_eq!(u.code, 0, "{}", u.stderr);
+    let removed = serde_json::from_str::<Value>(&std::fs::read_to_string(&rep).unwrap()).unwrap()["removed_face"].as_u64().unwrap() as usize;
+    let r = run(&["verify", &src, out.to_str().unwrap(), "--json", "--positions"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(r.json()["kind"], "sphere");
+    let r = verify_json(&src, &out);
+    assert_eq!(r.code, 3);
+    let j = r.json();
+    assert_eq!(j["kind"], "uv");
+    assert_eq!(ids(&j["flipped"]), vec![removed]);
+}

@@ -12,7 +12,7 @@
 //!    different `vt` values the OBJ is a *seamed* parameterization and everything is verified on
 //!    the `vt`-indexed connectivity (kind `uv_seamed`: its boundary is the charts' boundary,
 //!    seams included);
-//! 2. otherwise the positions: all referenced `z` exactly 0 → a planar map `(u, v, 0)` (kind
+//! 2. otherwise (or with `--positions`) the positions: all referenced `z` exactly 0 → a planar map `(u, v, 0)` (kind
 //!    `planar`, how libigl users write a flattening); otherwise, when every referenced point is
 //!    within 1e-3 of the unit sphere (`| |p| − 1 | ≤ 1e-3`), a map to the sphere (kind
 //!    `sphere`), gated by the check `on_unit_sphere` at 1e-9; otherwise an error.
@@ -98,6 +98,11 @@ pub struct VerifyArgs {
     /// Report failed checks but exit 0 (the report says `"lenient": true`).
     #[arg(long)]
     pub lenient: bool,
+    /// Ignore MAP's texture coordinates (`vt`, PLY `u, v`) and take the map from its vertex
+    /// positions (e.g. the sphere of `conformal uniformize`'s genus-0 output, whose `vt` are
+    /// the stereographic plane coordinates).
+    #[arg(long)]
+    pub positions: bool,
 }
 
 /// Why the input cannot be verified (exit 1). Every variant names the element.
@@ -235,7 +240,7 @@ fn per_vertex_uv(triangles: &[[u32; 3]], tex: &[[u32; 3]], texcoords: &[[f64; 2]
 /// Texture coordinates and, for an OBJ, the per-corner texture indices.
 type TexData = (Vec<[f64; 2]>, Option<Vec<[u32; 3]>>);
 
-fn read_map(path: &Path, mesh: &Mesh, notes: &mut Vec<String>) -> Result<MapData, VerifyError> {
+fn read_map(path: &Path, mesh: &Mesh, positions_only: bool, notes: &mut Vec<String>) -> Result<MapData, VerifyError> {
     let (format, bytes) = read_file(path)?;
     let (map_mesh, tex): (Mesh, Option<TexData>) = match format {
         Format::Obj => {
@@ -255,6 +260,14 @@ fn read_map(path: &Path, mesh: &Mesh, notes: &mut Vec<String>) -> Result<MapData
     if map_mesh.n_faces() == 0 {
         return Err(VerifyError::Empty { file: path.display().to_string() });
     }
+    let tex = if positions_only {
+        if tex.is_some() {
+            notes.push("--positions: MAP's texture coordinates ignored, the map is its vertex positions".into());
+        }
+        None
+    } else {
+        tex
+    };
     let cut = compare_faces(mesh, &map_mesh, tex.is_some())?;
     let triangles = map_mesh.triangles().to_vec();
     let n = map_mesh.n_vertices();
@@ -351,7 +364,7 @@ fn distortion_measurements(
 
 fn verify_map(args: &VerifyArgs, mesh: &Mesh, map_path: &Path) -> Result<Value, VerifyError> {
     let mut notes = Vec::new();
-    let data = read_map(map_path, mesh, &mut notes)?;
+    let data = read_map(map_path, mesh, args.positions, &mut notes)?;
     // The source metric, face by face: face f of any MAP connectivity is MESH's face f.
     let src = lengths_of(mesh.triangles(), mesh.positions())?;
     let mut checks: Vec<Check> = Vec::new();
