@@ -1,4 +1,4 @@
-//! `conformal verify MESH MAP [--json] [--lenient]` and
+//! `conformal verify MESH MAP [--json] [--lenient] [--positions]` and
 //! `conformal verify MESH --metric M.tsv [--geometry G] [--json] [--lenient]`: the invariant
 //! checks of the independent `verify` crate run on the output of ANY program.
 //!
