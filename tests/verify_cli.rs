@@ -250,6 +250,15 @@ fn boundary_crossing_is_found_and_counted_exactly() {
     // Move one boundary vertex across the disk, beyond the far side.
     let data = io::obj::parse_obj(&std::fs::read(&out).unwrap()).unwrap();
     let mesh = io::read(Path::new(&face)).unwrap();
+    // A mirrored (clockwise) map is not flipped: the reference is the total signed area.
+    let mirrored: Vec<[f64; 2]> = data.texcoords.iter().map(|p| [-p[0], p[1]]).collect();
+    let mirror = d.join("face_mirror.obj");
+    write_planar(&mirror, &mesh, &mirrored);
+    let r = verify_json(&face, &mirror);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j = r.json();
+    assert_eq!((j["orientation"].as_str(), j["flipped_faces"].as_u64()), (Some("clockwise"), Some(0)));
+    assert_eq!(check(&j, "beltrami_max_abs_mu")["value"], check(&verify_json(&face, &out).json(), "beltrami_max_abs_mu")["value"]);
     let mut uv = data.texcoords.clone();
     let edges = verify::intersections::boundary_edges(mesh.triangles());
     let v = edges[0][0] as usize;
