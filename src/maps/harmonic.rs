@@ -22,7 +22,7 @@ use crate::dec::laplace::cotan_weights;
 use crate::linalg::{DirichletSolver, Solved};
 use crate::metric::lengths::face_lengths_of;
 use crate::metric::EdgeLengths;
-use crate::report::{Check, Report};
+use crate::report::{Check, CheckPolicy, Report};
 use crate::{FaceId, HalfEdgeMesh, VertexId};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -52,9 +52,15 @@ pub struct DiskMapOptions {
     /// The boundary vertex sent to `(1, 0)`; the loop then runs counter-clockwise (surface on
     /// the left). Default: the first vertex of the mesh's boundary loop.
     pub start: Option<VertexId>,
-    /// When every attempt folds: `false` (default) returns [`MapError::Flipped`]; `true`
-    /// returns the last attempt with its failing checks (for diagnostics).
+    /// Kept for compatibility: `true` is the same as `policy: CheckPolicy::Lenient` (the
+    /// last, folded attempt comes back as `Ok` with its failing `flips` check). With the
+    /// default `false` a map that still folds after every fallback is a
+    /// [`MapError::CheckFailed`] carrying the map and the report.
     pub allow_flips: bool,
+    /// The verdict policy ([`crate::report`]): `Gate` (default) turns any failed check into
+    /// [`MapError::CheckFailed`] (the [`DiskMap`] inside, `failure.result::<DiskMap>()`),
+    /// `Lenient` returns `Ok` and marks the report `lenient`.
+    pub policy: CheckPolicy,
 }
 
 impl Default for DiskMapOptions {
@@ -65,6 +71,7 @@ impl Default for DiskMapOptions {
             spacing: BoundarySpacing::ArcLength,
             start: None,
             allow_flips: false,
+            policy: CheckPolicy::Gate,
         }
     }
 }
@@ -85,6 +92,13 @@ pub struct PlanarQuality {
     pub mean_beltrami: f64,
     /// Source-area-weighted mean `|μ|`.
     pub area_weighted_beltrami: f64,
+    /// Source-area-weighted 95th percentile of `|μ|`.
+    #[serde(default)]
+    pub p95_beltrami: f64,
+    /// Dimensionless mesh size `h = mean side / √area` of the source (halves under midpoint
+    /// refinement); the conformality checks bound the area-weighted mean `|μ|` by `C·h`.
+    #[serde(default)]
+    pub mesh_size: f64,
     /// `max |ln(θ'/θ)|` over corners (angle distortion; 0 = angles preserved).
     pub max_angle_distortion: f64,
     /// Mean `|ln(θ'/θ)|` over corners.
@@ -178,16 +192,78 @@ pub fn face_lengths(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Vec<[f64; 3]>
     (0..mesh.n_faces()).map(|f| face_lengths_of(mesh, lengths.as_slice(), f)).collect()
 }
 
+/// Why `beltrami_max_abs_mu` (the fold test) has the tolerance `1 − 1e-12`.
+pub const FOLD_TEST_REASON: &str = "fold test: |mu| < 1 exactly when the affine map of a face preserves orientation and \
+     is non-degenerate; 1e-12 below 1 so that a face collapsed to rounding does not pass";
+
+/// Why `flips` has tolerance 0.
+pub const FLIPS_REASON: &str = "a map that is an embedding has no face of negative or zero exact orientation (exact \
+     orient2d, no rounding); any such face is a fold";
+
+/// Why `solve_residual` has tolerance 1e-8.
+pub const SOLVE_RESIDUAL_REASON: &str = "the sparse direct solves leave relative residuals of 1e-15..1e-12 on the meshes \
+     tested (condition ~ 1/h^2); 1e-8 flags a solve that lost more than half the digits";
+
 /// Measure a planar map: exact flips, Beltrami coefficient and angle distortion (computed by
 /// the independent `verify` crate on the source metric), cotangent Dirichlet energy and image
-/// area. Returns the numbers and the checks (`flips` with tolerance 0, `beltrami_max_abs_mu`
-/// below 1, i.e. orientation-preserving and non-degenerate, and the informational
-/// `angle_distortion`).
+/// area. Returns the numbers and the checks `flips` (tolerance 0) and the fold test
+/// `beltrami_max_abs_mu` (below 1, i.e. orientation-preserving and non-degenerate); angle
+/// distortion, energy and area are measurements ([`planar_measurements`]).
 pub fn planar_quality(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
     uv: &[[f64; 2]],
 ) -> Result<(PlanarQuality, Vec<Check>), MapError> {
+    let (q, checks, _) = planar_quality_full(mesh, lengths, uv)?;
+    Ok((q, checks))
+}
+
+/// The informational numbers of a planar map, for a report's measurements.
+pub fn planar_measurements(report: &mut Report, q: &PlanarQuality) {
+    report.measure("angle_distortion_max", q.max_angle_distortion, "max |ln(mapped/source corner angle)| (0: angles kept)");
+    report.measure("angle_distortion_mean", q.mean_angle_distortion, "mean |ln(mapped/source corner angle)|");
+    report.measure("beltrami_mean_abs_mu", q.mean_beltrami, "mean |mu| over faces (unweighted)");
+    report.measure("beltrami_area_weighted_abs_mu", q.area_weighted_beltrami, "source-area-weighted mean |mu|");
+    report.measure("beltrami_p95_abs_mu", q.p95_beltrami, "source-area-weighted 95th percentile of |mu|");
+    report.measure("beltrami_max_abs_mu", q.max_beltrami, "max |mu| over faces");
+    report.measure("mesh_size", q.mesh_size, "h = mean side length / sqrt(source area)");
+    if q.mesh_size > 0.0 {
+        report.measure("beltrami_mean_over_h", q.area_weighted_beltrami / q.mesh_size, "area-weighted mean |mu| / h");
+    }
+    report.measure("harmonic_energy", q.harmonic_energy, "cotangent Dirichlet energy 1/2 sum w_e |f_a - f_b|^2");
+    report.measure("image_area", q.image_area, "signed area of the image");
+}
+
+/// Directed weights `(i, j, w_ij)` of a Laplacian matrix (`w_ij = −L_ij`, `i ≠ j`), for the
+/// `verify` residual checks.
+pub(crate) fn weight_triplets(lap: &faer::sparse::SparseColMat<usize, f64>) -> Vec<(u32, u32, f64)> {
+    let (rows, vals) = (lap.row_idx(), lap.val());
+    let mut out = Vec::with_capacity(vals.len());
+    for j in 0..lap.ncols() {
+        let r = lap.col_range(j);
+        for (&i, &v) in rows[r.clone()].iter().zip(&vals[r]) {
+            if i != j && v != 0.0 {
+                out.push((i as u32, j as u32, -v));
+            }
+        }
+    }
+    out
+}
+
+/// `solve_residual` of a harmonic map: the `verify` residual of Eq. 4.8 at the free vertices.
+pub(crate) fn residual_check(lap: &faer::sparse::SparseColMat<usize, f64>, values: &[Vec<f64>], fixed: &[bool], what: &str) -> Check {
+    let mut c = verify::maps::dirichlet_residual("solve_residual", &weight_triplets(lap), values, fixed, 1e-8)
+        .because(SOLVE_RESIDUAL_REASON);
+    c.detail = format!("{what}: {}", c.detail);
+    c
+}
+
+/// [`planar_quality`] and the `verify` Beltrami report it came from.
+pub(crate) fn planar_quality_full(
+    mesh: &HalfEdgeMesh,
+    lengths: &EdgeLengths,
+    uv: &[[f64; 2]],
+) -> Result<(PlanarQuality, Vec<Check>, verify::cauchy_riemann::BeltramiReport), MapError> {
     if uv.len() != mesh.n_vertices() {
         return Err(MapError::InvalidParameter(format!(
             "{} uv points for {} vertices",
@@ -229,25 +305,18 @@ pub fn planar_quality(
         max_beltrami: b.max_abs_mu,
         mean_beltrami: b.mean_abs_mu,
         area_weighted_beltrami: b.area_weighted_mean_abs_mu,
+        p95_beltrami: b.p95_abs_mu,
+        mesh_size: b.mesh_size,
         max_angle_distortion: b.max_abs_log_angle_ratio,
         mean_angle_distortion: if n_log > 0 { sum_log / n_log as f64 } else { 0.0 },
         harmonic_energy: energy,
         image_area: area,
     };
     let checks = vec![
-        verify::flips::flip_report(tris, uv, verify::flips::ExpectedOrientation::CounterClockwise).check(),
-        b.check(1.0 - 1e-12),
-        Check::at_most(
-            "angle_distortion",
-            q.max_angle_distortion,
-            f64::MAX,
-            format!(
-                "max |ln(angle ratio)| {:.3e}, mean {:.3e} (informational)",
-                q.max_angle_distortion, q.mean_angle_distortion
-            ),
-        ),
+        verify::flips::flip_report(tris, uv, verify::flips::ExpectedOrientation::CounterClockwise).check().because(FLIPS_REASON),
+        b.check(1.0 - 1e-12).because(FOLD_TEST_REASON),
     ];
-    Ok((q, checks))
+    Ok((q, checks, b))
 }
 
 /// The boundary loop of a disk starting at `start` (default: the loop's first vertex),
@@ -329,13 +398,28 @@ fn check_fixed(mesh: &HalfEdgeMesh, fixed: &[VertexId]) -> Result<(), MapError> 
 /// weights `kind`. One factorization serves all right-hand sides. Every connected component
 /// must hold a fixed vertex.
 ///
-/// Returns one full per-vertex array per data set, and a report with the solve residuals.
+/// Returns one full per-vertex array per data set, and a report with the solve residuals and
+/// the check `solve_residual` (the `verify` residual of Eq. 4.8 at the free vertices). A
+/// failed check is [`MapError::CheckFailed`] carrying the functions (`Vec<Vec<f64>>`); see
+/// [`harmonic_functions_with`] for a lenient run.
 pub fn harmonic_functions(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
     kind: WeightKind,
     fixed: &[VertexId],
     values: &[Vec<f64>],
+) -> Result<(Vec<Vec<f64>>, Report), MapError> {
+    harmonic_functions_with(mesh, lengths, kind, fixed, values, CheckPolicy::Gate)
+}
+
+/// [`harmonic_functions`] with an explicit verdict policy.
+pub fn harmonic_functions_with(
+    mesh: &HalfEdgeMesh,
+    lengths: &EdgeLengths,
+    kind: WeightKind,
+    fixed: &[VertexId],
+    values: &[Vec<f64>],
+    policy: CheckPolicy,
 ) -> Result<(Vec<Vec<f64>>, Report), MapError> {
     lengths.check_mesh(mesh)?;
     check_fixed(mesh, fixed)?;
@@ -357,10 +441,16 @@ pub fn harmonic_functions(
     let sols = solver.solve_many(values, None)?;
     let mut report = Report::new("harmonic_functions");
     report.note(format!("weights {kind}, {} negative, {} fixed vertices", lap.negative_weights, fixed.len()));
-    let worst = sols.iter().map(|s| s.residual).fold(0.0, f64::max);
     report.residuals = sols.iter().map(|s| s.residual).collect();
-    report.push_check(Check::at_most("solve_residual", worst, 1e-8, "largest relative residual of the reduced systems"));
-    Ok((sols.into_iter().map(|s| s.x).collect(), report))
+    let out: Vec<Vec<f64>> = sols.into_iter().map(|s| s.x).collect();
+    let mut is_fixed = vec![false; mesh.n_vertices()];
+    for &i in &idx {
+        is_fixed[i] = true;
+    }
+    report.push_check(residual_check(&lap.matrix, &out, &is_fixed, &format!("{kind} weights")));
+    report.lenient = policy == CheckPolicy::Lenient;
+    let out = report.gate(out, policy).map_err(MapError::CheckFailed)?;
+    Ok((out, report))
 }
 
 /// [`harmonic_functions`] for one data set given as `(vertex, value)` pairs.
@@ -376,14 +466,14 @@ pub fn harmonic_function(
 }
 
 /// Solve the two coordinates of a planar map with Dirichlet data `pts` on `fixed` for the
-/// weights `kind`; returns the map, the Laplacian's negative-weight count and the residual.
+/// weights `kind`; returns the map, the Laplacian and the solver's residual.
 pub(crate) fn solve_planar(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
     kind: WeightKind,
     fixed: &[VertexId],
     pts: &[[f64; 2]],
-) -> Result<(Vec<[f64; 2]>, usize, f64), MapError> {
+) -> Result<(Vec<[f64; 2]>, super::weights::WeightedLaplacian, f64), MapError> {
     let lap = laplacian(mesh, lengths, kind)?;
     let idx: Vec<usize> = fixed.iter().map(|v| v.idx()).collect();
     let solver = DirichletSolver::new(&lap.matrix, &idx)?;
@@ -392,7 +482,28 @@ pub(crate) fn solve_planar(
     let sols: Vec<Solved> = solver.solve_many(&[xs, ys], None)?;
     let res = sols.iter().map(|s| s.residual).fold(0.0, f64::max);
     let uv = sols[0].x.iter().zip(&sols[1].x).map(|(&u, &v)| [u, v]).collect();
-    Ok((uv, lap.negative_weights, res))
+    Ok((uv, lap, res))
+}
+
+/// The constant `C` of the conformality check `beltrami_mean_abs_mu ≤ C·h` of every map
+/// whose continuum limit is conformal (rectangle, annulus, cylinder, slit, sphere maps):
+/// the area-weighted mean `|μ|` of a piecewise-linear approximation of a conformal map is
+/// `O(h)`. Measured `mean |μ| / h`: spot.obj 2.90 (2.90 after one midpoint refinement),
+/// woody.obj rectangle 2.44 (2.77), eight.open.off slit 2.12 (2.14), maxplanck sphere 1.78,
+/// face.off rectangle 1.70, built-in meshes ≤ 1.7. A smooth 1.3× stretch of a correct map
+/// has `|μ| = 0.13` at every resolution and fails once `h < 0.13/C`.
+pub const CONFORMALITY_CONSTANT: f64 = 4.0;
+
+/// The reason stated with every `beltrami_mean_abs_mu` check.
+pub const CONFORMALITY_REASON: &str = "a piecewise-linear approximation of a conformal map has area-weighted mean |mu| = \
+     O(h); measured mean|mu|/h <= 2.9 on the real meshes (spot 2.90, woody rectangle 2.77, eight.open slit 2.14) and \
+     constant under midpoint refinement; C = 4 leaves a 1.4x margin, and a 1.3x stretch (|mu| = 0.13) fails for h < 0.033";
+
+/// The conformality check of a map with a conformal continuum limit (see
+/// [`CONFORMALITY_CONSTANT`]), or, for weights that are not conformal (mean-value, Tutte),
+/// the same check: their maps are not conformal and the check says so.
+pub fn conformality_check(b: &verify::cauchy_riemann::BeltramiReport) -> Check {
+    b.conformality_check(CONFORMALITY_CONSTANT).because(CONFORMALITY_REASON)
 }
 
 /// The harmonic map of a topological disk onto the unit disk (Eq. 4.8): the boundary loop
@@ -402,11 +513,18 @@ pub(crate) fn solve_planar(
 ///
 /// Each attempt is checked exactly for flipped and zero-area faces; a folded attempt is
 /// replaced by the next weights of [`DiskMapOptions::fallback`], and the report notes the
-/// fallback with `max/mean |μ|` before and after. If every attempt folds the result is
-/// [`MapError::Flipped`] (unless [`DiskMapOptions::allow_flips`]).
+/// fallback with `max/mean |μ|` before and after. If every attempt folds, the last one fails
+/// its `flips` check and comes back as [`MapError::CheckFailed`] (the [`DiskMap`] inside),
+/// unless the policy is lenient (or [`DiskMapOptions::allow_flips`]).
 ///
-/// Report checks: `solve_residual`, `flips` (exact, tolerance 0), `beltrami_max_abs_mu`
-/// (< 1), `angle_distortion` (informational); residuals: one per attempt.
+/// Report checks (all from `verify`): `solve_residual` (Eq. 4.8 at the interior vertices,
+/// ≤ 1e-8 relative), `boundary_on_unit_circle` (1e-12), `flips` (exact, 0),
+/// `beltrami_max_abs_mu` (fold test, < 1). The harmonic map with a prescribed (arc-length)
+/// boundary is **not** conformal — its continuum limit has `μ ≠ 0` (face.off: area-weighted
+/// mean `|μ|` 0.070, 0.061, 0.058 under two midpoint refinements; woody.obj 0.44, 0.43) — so
+/// its `|μ|` distribution is a measurement, not a check. Measurements: angle distortion,
+/// `|μ|` (mean, area-weighted, p95, max, mean/h), energy, image area. Residuals: one per
+/// attempt.
 pub fn disk_harmonic_map(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -421,13 +539,15 @@ pub fn disk_harmonic_map(
         quality: PlanarQuality,
         checks: Vec<Check>,
         kind: WeightKind,
+        lap: super::weights::WeightedLaplacian,
     }
     let mut last: Option<Candidate> = None;
     for (i, &kind) in kinds.iter().enumerate() {
         if i > 0 && kinds[..i].contains(&kind) {
             continue;
         }
-        let (uv, negative_weights, residual) = solve_planar(mesh, lengths, kind, &boundary, &pts)?;
+        let (uv, lap, residual) = solve_planar(mesh, lengths, kind, &boundary, &pts)?;
+        let negative_weights = lap.negative_weights;
         let (q, checks) = planar_quality(mesh, lengths, &uv)?;
         report.residuals.push(residual);
         attempts.push(Attempt {
@@ -451,12 +571,12 @@ pub fn disk_harmonic_map(
                 q.mean_beltrami
             ));
         }
-        last = Some(Candidate { uv, quality: q, checks, kind });
+        last = Some(Candidate { uv, quality: q, checks, kind, lap });
         if ok {
             break;
         }
     }
-    let Some(Candidate { uv, quality, checks, kind }) = last else {
+    let Some(Candidate { uv, quality, checks, kind, lap }) = last else {
         return Err(MapError::InvalidParameter("no weights to try".into()));
     };
     let fell_back = kind != opts.weights;
@@ -469,14 +589,26 @@ pub fn disk_harmonic_map(
             first.weights, first.max_beltrami, quality.max_beltrami, first.mean_beltrami, quality.mean_beltrami
         ));
     }
-    let residual = attempts.last().map(|a| a.residual).unwrap_or(0.0);
-    report.push_check(Check::at_most("solve_residual", residual, 1e-8, format!("{kind} weights")));
+    let mut fixed = vec![false; mesh.n_vertices()];
+    for v in &boundary {
+        fixed[v.idx()] = true;
+    }
+    let xs: Vec<f64> = uv.iter().map(|p| p[0]).collect();
+    let ys: Vec<f64> = uv.iter().map(|p| p[1]).collect();
+    report.push_check(residual_check(&lap.matrix, &[xs, ys], &fixed, &format!("{kind} weights")));
+    let bverts: Vec<u32> = boundary.iter().map(|v| v.0).collect();
+    report.push_check(
+        verify::maps::on_circle("boundary_on_unit_circle", &uv, &bverts, [0.0, 0.0], 1.0, 1e-12)
+            .because("the boundary is Dirichlet data (cos, sin) of the arc-length angle: only rounding, ~1e-16"),
+    );
     for c in checks {
         report.push_check(c);
     }
+    planar_measurements(&mut report, &quality);
     report.iterations = attempts.len();
-    if !ok && !opts.allow_flips {
-        return Err(MapError::Flipped { faces: quality.flipped_faces + quality.zero_area_faces });
-    }
-    Ok((DiskMap { uv, boundary, weights: kind, fell_back, attempts, quality }, report))
+    let policy = if opts.allow_flips { CheckPolicy::Lenient } else { opts.policy };
+    report.lenient = policy == CheckPolicy::Lenient;
+    let map = DiskMap { uv, boundary, weights: kind, fell_back, attempts, quality };
+    let map = report.gate(map, policy).map_err(MapError::CheckFailed)?;
+    Ok((map, report))
 }

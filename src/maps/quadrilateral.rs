@@ -16,12 +16,13 @@
 //! true values on the polyhedral surface: `1/M̃_h ≤ M ≤ M_h`, and `M_h·M̃_h − 1 ≥ 0` is an
 //! a-posteriori error estimate (the reciprocal identity `M(Q)·M(Q̃) = 1`). The map's height is
 //! the geometric mean `√(M_h/M̃_h)`.
-use super::harmonic::{check_disk, exact_orientation, planar_quality, Attempt, PlanarQuality};
+use super::harmonic::{check_disk, conformality_check, exact_orientation, planar_measurements, planar_quality};
+use super::harmonic::{residual_check, Attempt, PlanarQuality, FLIPS_REASON, FOLD_TEST_REASON};
 use super::weights::{laplacian, WeightKind};
 use super::MapError;
 use crate::linalg::{matvec, DirichletSolver};
 use crate::metric::EdgeLengths;
-use crate::report::{Check, Report};
+use crate::report::{Check, CheckPolicy, Report};
 use crate::{FaceId, HalfEdgeMesh, VertexId};
 use serde::{Deserialize, Serialize};
 
@@ -35,8 +36,11 @@ pub struct QuadOptions {
     /// after them, the interior is re-solved with mean-value weights and the boundary fixed on
     /// the rectangle (an embedding by Floater's theorem, the rectangle being convex).
     pub fallback: Vec<WeightKind>,
-    /// When the map still folds: `false` (default) returns [`MapError::Flipped`].
+    /// Kept for compatibility: `true` is the same as `policy: CheckPolicy::Lenient`.
     pub allow_flips: bool,
+    /// The verdict policy ([`crate::report`]): `Gate` (default) turns a failed check into
+    /// [`MapError::CheckFailed`] carrying the [`QuadMap`]; `Lenient` returns `Ok`.
+    pub policy: CheckPolicy,
 }
 
 impl Default for QuadOptions {
@@ -45,6 +49,7 @@ impl Default for QuadOptions {
             weights: WeightKind::Cotangent,
             fallback: vec![WeightKind::IntrinsicDelaunay, WeightKind::MeanValue],
             allow_flips: false,
+            policy: CheckPolicy::Gate,
         }
     }
 }
@@ -222,8 +227,13 @@ fn side_ears(mesh: &HalfEdgeMesh, lp: &[VertexId], at: [usize; 4], faces: &[Face
 /// boundary fixed on the rectangle; zero-area faces with all corners on one side ("ears")
 /// cannot be avoided by any map with straight sides and are reported, not refused.
 ///
-/// Report checks: `solve_residual`, `module_reciprocity` (`|M·M̃ − 1|`, informational),
-/// `flips`, `beltrami_max_abs_mu`, `angle_distortion`.
+/// Report checks (all from `verify`): `solve_residual` (Eq. 4.8 at the free vertices of
+/// both mixed problems), `rectangle_sides` (each side on its line), `flips` (exact, ears
+/// allowed), `beltrami_max_abs_mu` (fold test, ears excluded) and the conformality check
+/// `beltrami_mean_abs_mu ≤ 4h` ([`super::harmonic::CONFORMALITY_CONSTANT`]; a mean-value
+/// fallback is not conformal and may fail it). Measurements: `module`, `module_swapped`,
+/// `module_reciprocity` (`|M·M̃ − 1|`, the a-posteriori error), angle distortion, `|μ|`.
+/// A failed check is [`MapError::CheckFailed`] carrying the [`QuadMap`] unless lenient.
 pub fn quadrilateral_map(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -366,30 +376,60 @@ pub fn quadrilateral_map(
             ears[0]
         ));
     }
-    let worst_res = report.residuals.iter().copied().fold(0.0, f64::max);
-    report.push_check(Check::at_most("solve_residual", worst_res, 1e-8, "mixed Dirichlet/Neumann solves"));
-    report.push_check(Check::at_most(
+    let _ = checks;
+    let nb = lp.len();
+    let side = |a: usize, b: usize| -> Vec<u32> { (a..=b).map(|i| lp[i % nb].0).collect() };
+    let (s0, s1, s2, s3) = (side(at[0], at[1]), side(at[1], at[2]), side(at[2], at[3]), side(at[3], nb));
+    let mut fixed_u = vec![false; mesh.n_vertices()];
+    let mut fixed_v = vec![false; mesh.n_vertices()];
+    for &i in s1.iter().chain(&s3) {
+        fixed_u[i as usize] = true;
+    }
+    for &i in s0.iter().chain(&s2) {
+        fixed_v[i as usize] = true;
+    }
+    let cu = residual_check(&lap_e.matrix, std::slice::from_ref(&u), &fixed_u, &format!("u with {module_kind} weights"));
+    let cv = residual_check(&lap_e.matrix, std::slice::from_ref(&v), &fixed_v, &format!("v with {module_kind} weights"));
+    report.push_check(if cv.value > cu.value || !cv.pass { cv } else { cu });
+    let sides = [
+        verify::maps::on_line("rectangle_sides", &uv, &s0, 1, 0.0, 1e-12),
+        verify::maps::on_line("rectangle_sides", &uv, &s1, 0, 1.0, 1e-12),
+        verify::maps::on_line("rectangle_sides", &uv, &s2, 1, height, 1e-12 * height.max(1.0)),
+        verify::maps::on_line("rectangle_sides", &uv, &s3, 0, 0.0, 1e-12),
+    ];
+    let worst_side = sides.iter().position(|c| !c.pass).unwrap_or_else(|| {
+        (0..4).fold(0, |b, k| if sides[k].value > sides[b].value { k } else { b })
+    });
+    let mut sc = sides[worst_side].clone();
+    sc.detail = format!("side S{worst_side} (worst of the four): {}", sc.detail);
+    report.push_check(sc.because("the sides are Dirichlet data 0, 1 (x) and 0, h (y): exact up to rounding of h*1"));
+    let ear_ids: Vec<usize> = ears.iter().map(|f| f.idx()).collect();
+    report.push_check(verify::maps::flips_allowing(mesh.triangles(), &uv, &ear_ids).because(FLIPS_REASON));
+    let mut is_ear = vec![false; mesh.n_faces()];
+    for &f in &ear_ids {
+        is_ear[f] = true;
+    }
+    let fl = super::harmonic::face_lengths(mesh, lengths);
+    let keep: Vec<usize> = (0..mesh.n_faces()).filter(|&f| !is_ear[f]).collect();
+    let tris: Vec<[u32; 3]> = keep.iter().map(|&f| mesh.triangles()[f]).collect();
+    let kfl: Vec<[f64; 3]> = keep.iter().map(|&f| fl[f]).collect();
+    let b = verify::cauchy_riemann::beltrami_lengths(&tris, &kfl, &uv);
+    let mut fold = b.check(1.0 - 1e-12).because(FOLD_TEST_REASON);
+    fold.detail.push_str(&format!("; {} side ears excluded", ears.len()));
+    report.push_check(fold);
+    report.push_check(conformality_check(&b));
+    report.measure("module", m, "M(Q) = integral |grad u|^2 = height/width (Dirichlet upper bound)");
+    report.measure("module_swapped", mt, "M(Q~) = integral |grad v|^2 (upper bound of 1/M(Q))");
+    report.measure(
         "module_reciprocity",
         (product - 1.0).abs(),
-        f64::MAX,
-        format!(
-            "M(Q) = {m:.10}, M(Q~) = {mt:.10}, M(Q) M(Q~) = {product:.10} (1 in the continuum; a-posteriori error \
-             estimate, informational); module bracket [{:.10}, {m:.10}]",
-            1.0 / mt
-        ),
-    ));
-    for c in checks {
-        report.push_check(c);
-    }
+        format!("|M(Q) M(Q~) - 1| (a-posteriori error estimate); module bracket [{:.10}, {m:.10}]", 1.0 / mt),
+    );
+    planar_measurements(&mut report, &quality);
     report.iterations = attempts.len();
-    if quality.flipped_faces > 0 && !opts.allow_flips {
-        return Err(MapError::Flipped { faces: quality.flipped_faces });
-    }
-    if quality.zero_area_faces > ears.len() && !opts.allow_flips {
-        return Err(MapError::Flipped { faces: quality.zero_area_faces - ears.len() });
-    }
-    Ok((
-        QuadMap {
+    let policy = if opts.allow_flips { CheckPolicy::Lenient } else { opts.policy };
+    report.lenient = policy == CheckPolicy::Lenient;
+    let result = QuadMap {
             uv,
             corners,
             module: m,
@@ -404,7 +444,7 @@ pub fn quadrilateral_map(
             attempts,
             quality,
             side_ears: ears,
-        },
-        report,
-    ))
+        };
+    let result = report.gate(result, policy).map_err(MapError::CheckFailed)?;
+    Ok((result, report))
 }

@@ -31,15 +31,15 @@
 //! doubly connected surface is `ln(R/r)/(2π) = height/width = 1/C_11 = 1/(f_1ᵀ L f_1)` (the
 //! inverse capacity).
 use super::holomorphic::{dense_solve, harmonic_projection};
-use super::periods::{close_check, edge_list, face_lengths, form_checks, integrate, integrate_sliced, layout_checks};
-use super::periods::{loop_period, CheckTolerances};
+use super::periods::{edge_list, face_lengths, form_checks, integrate, integrate_sliced, layout_checks};
+use super::periods::CheckTolerances;
 use super::MapError;
 use crate::dec::laplace::{cotan_weights, laplacian_from_weights};
 use crate::dec::operators::{apply_d0, halfedge_form, halfedge_sign};
 use crate::dec::wedge::{star_wedge_integral, wedge_integral};
 use crate::linalg::DirichletSolver;
 use crate::metric::EdgeLengths;
-use crate::report::{Check, Report};
+use crate::report::{Check, CheckPolicy, Report};
 use crate::topology::cut::{fundamental_domain, Sliced};
 use crate::topology::loops::loop_length;
 use crate::{FaceId, HalfEdgeMesh, HalfedgeId, VertexId};
@@ -173,14 +173,25 @@ fn dual_path_cochain(mesh: &HalfEdgeMesh, from: usize, to: usize) -> Result<Vec<
 /// `outer` is the boundary loop index of `γ_0` (default [`longest_boundary`]).
 ///
 /// Report: solve residuals; closedness and harmonicity of every `ω_k` (interior vertices),
-/// `h_j` and `⋆ω_k` (all vertices); `|W − I|`; the periods of `h_j` on every boundary.
+/// `h_j` and `⋆ω_k` (all vertices); `|W − I|`; the periods of `h_j` on every boundary (all
+/// from `verify`). A failed check is [`MapError::CheckFailed`] carrying the basis.
 pub fn genus_zero_basis(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
     outer: Option<usize>,
 ) -> Result<(GenusZeroBasis, Report), MapError> {
-    genus_zero_basis_with(mesh, lengths, outer, &CheckTolerances::default())
+    let (b, report) = genus_zero_basis_with(mesh, lengths, outer, &CheckTolerances::default())?;
+    let b = report.gate(b, CheckPolicy::Gate).map_err(MapError::CheckFailed)?;
+    Ok((b, report))
 }
+
+/// Why the closedness/harmonicity checks of the forms have their relative tolerance.
+const FORM_REASON: &str = "dω = 0 holds exactly for d of a function and to rounding for the projected fields; δω = 0 \
+     holds to the solve residual (~1e-12 relative): 1e-8 relative to the size of the form flags a lost solve";
+
+/// Why period and Stokes checks have tolerance 1e-8.
+const PERIOD_REASON: &str = "periods are sums of O(n) form values, exact by construction (Stokes, Eq. 6.16) up to \
+     rounding and the solve residual (~1e-12); 1e-8 flags a wrong cochain or a lost solve";
 
 fn genus_zero_basis_with(
     mesh: &HalfEdgeMesh,
@@ -245,18 +256,9 @@ fn genus_zero_basis_with(
             }
         }
     }
-    let mut w_err = 0.0f64;
-    for (i, row) in wedge.iter().enumerate() {
-        for (j, w) in row.iter().enumerate() {
-            w_err = w_err.max((w - if i == j { 1.0 } else { 0.0 }).abs());
-        }
-    }
-    report.push_check(Check::at_most(
-        "wedge_matrix_identity_error",
-        if w_err.is_finite() { w_err } else { verify::UNBOUNDED },
-        1e-8,
-        "max |W - I| with W_ij = ∫ df_i ∧ h_j = ∮_{γ_i} h_j (Stokes)",
-    ));
+    let mut wc = verify::maps::identity_error("wedge_matrix_identity_error", &wedge, 1e-8).because(PERIOD_REASON);
+    wc.detail = format!("W_ij = ∫ df_i ∧ h_j = ∮_{{γ_i}} h_j (Stokes): {}", wc.detail);
+    report.push_check(wc);
     let ct = dense_solve(&wedge, &energy, "conjugate system W C^T = B")?;
     let coeffs: Vec<Vec<f64>> = (0..n).map(|k| (0..n).map(|j| ct[j][k]).collect()).collect();
     let ne = mesh.n_edges();
@@ -272,10 +274,13 @@ fn genus_zero_basis_with(
             s
         })
         .collect();
-    // periods of the Neumann fields on every boundary
-    let mut p_err = 0.0f64;
+    // periods of the Neumann fields on every boundary (verify::forms::period_check)
+    let edges = edge_list(mesh);
+    let loops: Vec<Vec<u32>> =
+        (0..mesh.boundary_loops().len()).map(|i| mesh.boundary_loop_vertices(i).iter().map(|v| v.0).collect()).collect();
+    let mut worst: Option<Check> = None;
     for (j, h) in closed.iter().enumerate() {
-        for (i, lp) in mesh.boundary_loops().iter().enumerate() {
+        for (i, lp) in loops.iter().enumerate() {
             let expect = if i == inner[j] {
                 1.0
             } else if i == outer {
@@ -283,20 +288,27 @@ fn genus_zero_basis_with(
             } else {
                 0.0
             };
-            p_err = p_err.max((loop_period(mesh, h, lp)? - expect).abs());
+            let mut c = verify::forms::period_check(lp, &edges, h, expect, 1e-8);
+            c.detail = format!("h_{j} on boundary {i}: {}", c.detail);
+            if worst.as_ref().is_none_or(|w| !c.pass || (w.pass && c.value > w.value)) {
+                worst = Some(c);
+            }
         }
     }
-    report.push_check(Check::at_most(
-        "neumann_field_period_error",
-        if p_err.is_finite() { p_err } else { verify::UNBOUNDED },
-        1e-8,
-        "max |∮_{γ_i} h_j − (δ_ij, −1 on the outer loop)|",
-    ));
+    if let Some(mut c) = worst {
+        c.name = "neumann_field_period_error".into();
+        c.detail = format!("worst of max |∮_{{γ_i}} h_j − (δ_ij, −1 on the outer loop)|: {}", c.detail);
+        report.push_check(c.because(PERIOD_REASON));
+    }
     let tris = mesh.triangles().to_vec();
-    let edges = edge_list(mesh);
     let fl = face_lengths(mesh, lengths);
     for k in 0..n {
-        let f = |name: &str, w: &[f64], all: bool| form_checks(&tris, &edges, &fl, &weights, w, name, all, tol.form);
+        let f = |name: &str, w: &[f64], all: bool| {
+            form_checks(&tris, &edges, &fl, &weights, w, name, all, tol.form)
+                .into_iter()
+                .map(|c| if c.reason.is_empty() { c.because(FORM_REASON) } else { c })
+                .collect::<Vec<_>>()
+        };
         report.checks.extend(f(&format!("omega_{k}"), &exact[k], false));
         report.checks.extend(f(&format!("h_{k}"), &closed[k], true));
         report.checks.extend(f(&format!("star_omega_{k}"), &conjugate[k], true));
@@ -402,6 +414,9 @@ pub struct SlitParams {
     pub inner_circle: Option<usize>,
     /// Tolerances of the report's checks.
     pub tolerances: CheckTolerances,
+    /// The verdict policy ([`crate::report`]): `Gate` (default) turns a failed check into
+    /// [`MapError::CheckFailed`] carrying the [`PlanarMap`]; `Lenient` returns `Ok`.
+    pub policy: CheckPolicy,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -466,6 +481,10 @@ fn planar_map(
     let y = integrate(mesh, &im, p)?;
     let z: Vec<[f64; 2]> = x.iter().zip(&y).map(|(a, b)| [*a, *b]).collect();
     // boundary images and period checks
+    let edges = edge_list(mesh);
+    let loops: Vec<Vec<u32>> =
+        (0..mesh.boundary_loops().len()).map(|i| mesh.boundary_loop_vertices(i).iter().map(|v| v.0).collect()).collect();
+    let w_all: Vec<[f64; 2]> = z.iter().map(|q| [q[0].exp() * q[1].cos(), q[0].exp() * q[1].sin()]).collect();
     let mut boundaries = Vec::with_capacity(mesh.boundary_loops().len());
     for (i, lp) in mesh.boundary_loops().iter().enumerate() {
         let role = if i == outer {
@@ -480,16 +499,16 @@ fn planar_map(
             BoundaryRole::InnerCircle => -2.0 * PI,
             BoundaryRole::Slit => 0.0,
         };
-        let per_im = loop_period(mesh, &im, lp)?;
-        let per_re = loop_period(mesh, &re, lp)?;
-        report.push_check(close_check(
-            &format!("boundary_{i}_imaginary_period"),
-            per_im,
-            expect,
-            1e-8,
-            "Im ∮ η (Eq. 6.16)",
-        ));
-        report.push_check(close_check(&format!("boundary_{i}_real_period"), per_re, 0.0, 1e-8, "Re ∮ η"));
+        let lv = &loops[i];
+        let per_im = verify::forms::period(lv, &edges, &im).unwrap_or(f64::NAN);
+        let mut ci = verify::forms::period_check(lv, &edges, &im, expect, 1e-8).because(PERIOD_REASON);
+        ci.name = format!("boundary_{i}_imaginary_period");
+        ci.detail = format!("Im ∮ η (Eq. 6.16): {}", ci.detail);
+        report.push_check(ci);
+        let mut cr = verify::forms::period_check(lv, &edges, &re, 0.0, 1e-8).because(PERIOD_REASON);
+        cr.name = format!("boundary_{i}_real_period");
+        cr.detail = format!("Re ∮ η = ∮ d(Σ λ_k f_k): {}", cr.detail);
+        report.push_check(cr);
         let (mut rmin, mut rmax, mut rsum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
         let mut theta = y[mesh.tail(lp[0]).idx()];
         let (mut tmin, mut tmax) = (theta, theta);
@@ -512,21 +531,18 @@ fn planar_map(
             winding: per_im / (2.0 * PI),
         });
     }
-    if let Some(b) = boundaries.get(outer) {
-        report.push_check(Check::at_most(
-            "outer_boundary_on_unit_circle",
-            (b.radius - 1.0).abs().max(b.radius_spread),
-            1e-12,
-            format!("mean |w| {:.15} spread {:.3e}", b.radius, b.radius_spread),
-        ));
-    }
-    let spread = boundaries.iter().map(|b| b.radius_spread / b.radius).fold(0.0f64, f64::max);
-    report.push_check(Check::at_most(
-        "boundary_radius_spread",
-        if spread.is_finite() { spread } else { verify::UNBOUNDED },
-        1e-9,
-        "max over boundaries of (max |w| − min |w|)/mean |w|: circles and concentric slits",
-    ));
+    report.push_check(
+        verify::maps::on_circle("outer_boundary_on_unit_circle", &w_all, &loops[outer], [0.0, 0.0], 1.0, 1e-12).because(
+            "Re z = Σ λ_k f_k is exactly 0 on the outer loop (Dirichlet data), so |w| = exp(0) = 1 up to rounding of \
+             cos/sin",
+        ),
+    );
+    let mut sc = verify::maps::radius_spread("boundary_radius_spread", &w_all, &loops, 1e-9).because(
+        "Re z is constant on each boundary up to the Dirichlet solve (the f_k are exact constants there); 1e-9 \
+         relative leaves room for exp of sums of λ_k f_k",
+    );
+    sc.detail = format!("circles and concentric slits: {}", sc.detail);
+    report.push_check(sc);
     let fl = face_lengths(mesh, lengths);
     let module = if basis.inner.len() == 1 { Some(-lambda[0] / (2.0 * PI)) } else { None };
     let (uv, triangles, sliced) = match kind {
@@ -536,20 +552,43 @@ fn planar_map(
         }
         Kind::Rectangle => {
             let sliced = fundamental_domain(mesh, lengths.as_slice())?;
-            report.checks.extend(sliced.report.checks.iter().cloned());
+            report.notes.extend(sliced.report.notes.iter().cloned());
             let root = sliced.to_original.iter().position(|&v| v == p).map(VertexId::from_idx).unwrap_or(VertexId(0));
             let ys = integrate_sliced(mesh, &sliced, &im, root)?;
             let base = y[p.idx()];
             let uv: Vec<[f64; 2]> =
                 sliced.to_original.iter().zip(&ys).map(|(o, yy)| [yy + base, -x[o.idx()]]).collect();
             let t = sliced.triangles.clone();
+            let pos: Vec<[f64; 3]> = uv.iter().map(|p| [p[0], p[1], 0.0]).collect();
+            let ms = verify::mesh::mesh_summary(&pos, &t);
+            let bad = (ms.euler_characteristic - 1).unsigned_abs() as f64 + (ms.n_components as f64 - 1.0).abs();
+            report.push_check(
+                Check::at_most(
+                    "fundamental_domain_is_disk",
+                    bad,
+                    0.0,
+                    format!("sliced surface: chi {} (1 expected), {} components (1 expected)", ms.euler_characteristic, ms.n_components),
+                )
+                .because("the cylinder cut along one path between its boundaries is a topological disk: exact counts"),
+            );
             (uv, t, Some(sliced))
         }
     };
     let n_slits = boundaries.iter().filter(|b| b.role == BoundaryRole::Slit).count();
+    let mu_reason = format!(
+        "fold test with margin: |mu| <= {} (dilatation K <= {:.0}) on every face; a folded face has |mu| >= 1",
+        params.tolerances.mu,
+        (1.0 + params.tolerances.mu) / (1.0 - params.tolerances.mu)
+    );
     if n_slits == 0 {
         let (checks, bad) = layout_checks(&triangles, &fl, &uv, "layout", params.tolerances.mu);
-        report.checks.extend(checks);
+        for c in checks {
+            let r = if c.name.ends_with("_flips") { super::harmonic::FLIPS_REASON.to_string() } else { mu_reason.clone() };
+            report.push_check(c.because(r));
+        }
+        let b = verify::cauchy_riemann::beltrami_lengths(&triangles, &fl, &uv);
+        report.push_check(super::harmonic::conformality_check(&b));
+        measure_beltrami(&mut report, &b);
         report.note(format!("{bad} flipped or degenerate faces in the layout"));
     } else {
         // The map folds the boundary at both ends of every slit (a critical point of the
@@ -566,31 +605,42 @@ fn planar_map(
         let bad: Vec<usize> = fr.flipped_faces.iter().chain(&fr.zero_area_faces).chain(&fr.invalid_faces).copied().collect();
         let away = bad.iter().filter(|&&f| !near[f]).count();
         let at = bad.len() - away;
-        report.push_check(Check::at_most(
-            "layout_flips_away_from_slits",
-            away as f64,
-            0.0,
-            format!("{away} flipped/degenerate faces not touching a slit ({})", fr.check().detail),
-        ));
-        report.push_check(Check::at_most(
-            "layout_flips_at_slit_tips",
-            at as f64,
-            2.0 * n_slits as f64,
-            format!("{at} flipped/degenerate faces touching a slit (at most one per slit tip expected)"),
+        let mut c_away = fr.check();
+        c_away.name = "layout_flips_away_from_slits".into();
+        c_away.value = away as f64;
+        c_away.tolerance = 0.0;
+        c_away.pass = away == 0;
+        c_away.detail = format!("{away} flipped/degenerate faces not touching a slit ({})", c_away.detail);
+        report.push_check(c_away.because(super::harmonic::FLIPS_REASON));
+        let mut c_at = fr.check();
+        c_at.name = "layout_flips_at_slit_tips".into();
+        c_at.value = at as f64;
+        c_at.tolerance = 2.0 * n_slits as f64;
+        c_at.pass = at <= 2 * n_slits;
+        c_at.detail = format!("{at} flipped/degenerate faces touching a slit (at most one per slit tip expected)");
+        report.push_check(c_at.because(
+            "the continuous slit map folds the boundary at both tips of each slit (a boundary critical point): the \
+             face at each tip may flip, nowhere else",
         ));
         let far_tris: Vec<[u32; 3]> =
             triangles.iter().zip(&near).filter(|(_, &n)| !n).map(|(t, _)| *t).collect();
         let far_fl: Vec<[f64; 3]> = fl.iter().zip(&near).filter(|(_, &n)| !n).map(|(l, _)| *l).collect();
-        let mut m = verify::cauchy_riemann::beltrami_lengths(&far_tris, &far_fl, &uv).check(params.tolerances.mu);
+        let b = verify::cauchy_riemann::beltrami_lengths(&far_tris, &far_fl, &uv);
+        let mut m = b.check(params.tolerances.mu);
         m.name = "layout_max_abs_mu_away_from_slits".into();
-        report.push_check(m);
+        report.push_check(m.because(mu_reason));
+        let mut c = super::harmonic::conformality_check(&b);
+        c.detail = format!("faces not touching a slit: {}", c.detail);
+        report.push_check(c);
+        measure_beltrami(&mut report, &b);
         report.note(format!("{} flipped or degenerate faces in the layout, {at} of them at slits", bad.len()));
     }
     if let Some(m) = module {
         report.note(format!("conformal module {m:.12}"));
+        report.measure("module", m, "ln(R/r)/(2 pi) = height/width");
     }
-    Ok((
-        PlanarMap {
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let result = PlanarMap {
             uv,
             triangles,
             sliced,
@@ -603,9 +653,20 @@ fn planar_map(
             form_re: re,
             form_im: im,
             basis,
-        },
-        report,
-    ))
+        };
+    let result = report.gate(result, params.policy).map_err(MapError::CheckFailed)?;
+    Ok((result, report))
+}
+
+/// The `|μ|` distribution of a layout, as measurements.
+fn measure_beltrami(report: &mut Report, b: &verify::cauchy_riemann::BeltramiReport) {
+    report.measure("beltrami_area_weighted_abs_mu", b.area_weighted_mean_abs_mu, "source-area-weighted mean |mu|");
+    report.measure("beltrami_p95_abs_mu", b.p95_abs_mu, "source-area-weighted 95th percentile of |mu|");
+    report.measure("beltrami_max_abs_mu", b.max_abs_mu, "max |mu|");
+    report.measure("mesh_size", b.mesh_size, "h = mean side length / sqrt(source area)");
+    if b.mesh_size > 0.0 {
+        report.measure("beltrami_mean_over_h", b.area_weighted_mean_abs_mu / b.mesh_size, "area-weighted mean |mu| / h");
+    }
 }
 
 /// Conformal map of a doubly connected genus-0 surface (two boundary loops) onto the planar
@@ -617,8 +678,13 @@ pub fn annulus_map(
     lengths: &EdgeLengths,
     outer: Option<usize>,
 ) -> Result<(PlanarMap, Report), MapError> {
+    annulus_map_with(mesh, lengths, &SlitParams { outer, ..Default::default() })
+}
+
+/// [`annulus_map`] with explicit parameters (outer boundary, tolerances, verdict policy).
+pub fn annulus_map_with(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &SlitParams) -> Result<(PlanarMap, Report), MapError> {
     check_genus_zero(mesh, 2, Some(2), "a connected genus-0 surface with exactly 2 boundary loops")?;
-    planar_map(mesh, lengths, &SlitParams { outer, ..Default::default() }, Kind::Annulus)
+    planar_map(mesh, lengths, params, Kind::Annulus)
 }
 
 /// Conformal map of a topological cylinder (genus 0, two boundary loops) onto a rectangle
@@ -631,8 +697,13 @@ pub fn rectangle_map(
     lengths: &EdgeLengths,
     outer: Option<usize>,
 ) -> Result<(PlanarMap, Report), MapError> {
+    rectangle_map_with(mesh, lengths, &SlitParams { outer, ..Default::default() })
+}
+
+/// [`rectangle_map`] with explicit parameters (outer boundary, tolerances, verdict policy).
+pub fn rectangle_map_with(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &SlitParams) -> Result<(PlanarMap, Report), MapError> {
     check_genus_zero(mesh, 2, Some(2), "a connected genus-0 surface with exactly 2 boundary loops")?;
-    planar_map(mesh, lengths, &SlitParams { outer, ..Default::default() }, Kind::Rectangle)
+    planar_map(mesh, lengths, params, Kind::Rectangle)
 }
 
 /// Circular slit map of a genus-0 surface with `n + 1 ≥ 2` boundaries (§6.4.2, Eq. 6.16–6.17,

@@ -35,7 +35,7 @@ use crate::dec::laplace::{cotan_weights, mass_lumped};
 use crate::linalg::{DirichletSolver, SparseCholesky, SparseLu};
 use crate::metric::angles::face_areas;
 use crate::metric::EdgeLengths;
-use crate::report::{Check, Report};
+use crate::report::{Check, CheckPolicy, Report};
 use crate::{EdgeId, FaceId, HalfEdgeMesh, VertexId};
 use faer::sparse::SparseColMat;
 use serde::{Deserialize, Serialize};
@@ -63,8 +63,12 @@ pub struct SphereOptions {
     /// On flips, try the intrinsic-Delaunay Laplacian and then the mean-value puncture map
     /// (default true).
     pub fallback: bool,
-    /// When every attempt has flips: `false` (default) returns [`MapError::Flipped`].
+    /// When every attempt has flips, keep the last attempt (else the best earlier one). Kept
+    /// for compatibility: `true` also means `policy: CheckPolicy::Lenient`.
     pub allow_flips: bool,
+    /// The verdict policy ([`crate::report`]): `Gate` (default) turns a failed check into
+    /// [`MapError::CheckFailed`] carrying the [`SphereMap`]; `Lenient` returns `Ok`.
+    pub policy: CheckPolicy,
 }
 
 impl Default for SphereOptions {
@@ -79,6 +83,7 @@ impl Default for SphereOptions {
             mobius_max_iterations: 100,
             fallback: true,
             allow_flips: false,
+            policy: CheckPolicy::Gate,
         }
     }
 }
@@ -101,6 +106,15 @@ pub struct SphereQuality {
     pub max_beltrami: f64,
     /// Mean `|μ|`.
     pub mean_beltrami: f64,
+    /// Source-area-weighted mean `|μ|` of the chordal map.
+    #[serde(default)]
+    pub area_weighted_beltrami: f64,
+    /// Source-area-weighted 95th percentile of `|μ|`.
+    #[serde(default)]
+    pub p95_beltrami: f64,
+    /// Mesh size `h = mean side / √area` of the source.
+    #[serde(default)]
+    pub mesh_size: f64,
     /// Harmonic energy `½ Σ_e w_e |φ_a − φ_b|²` with the source's cotangent weights
     /// (`4π` for a smooth conformal map; ≥ the image area).
     pub harmonic_energy: f64,
@@ -272,9 +286,13 @@ fn tri_lengths(p: [[f64; 3]; 3]) -> [f64; 3] {
     [norm(sub(p[2], p[1])), norm(sub(p[0], p[2])), norm(sub(p[1], p[0]))]
 }
 
-/// Measure a map to the unit sphere on the source metric `lengths`, with the checks
-/// `sphere_flips` (exact, tolerance 0), `on_unit_sphere` (1e-12), `mass_center` (1e-9),
-/// `beltrami_max_abs_mu` (< 1) and the informational `angle_distortion`.
+/// Measure a map to the unit sphere on the source metric `lengths`, with the checks (all
+/// from `verify`) `sphere_flips` (exact, tolerance 0), `on_unit_sphere` (1e-12),
+/// `mass_center` (1e-9), the fold test `beltrami_max_abs_mu` (< 1) and the conformality check
+/// `beltrami_mean_abs_mu ≤ 4h`, both on the **chordal** map (each source face to the flat
+/// triangle of its image points, [`verify::cauchy_riemann::beltrami_chordal`]; flips are
+/// `sphere_flips`' business). Angle distortion, energy, image area, tangential residual are
+/// measurements ([`sphere_measurements`]).
 pub fn sphere_quality(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -291,7 +309,6 @@ pub fn sphere_quality(
     let (flipped, zero) = exact_sphere_orientation(tris, points);
     let fl = face_lengths(mesh, lengths);
     let (mut max_log, mut sum_log, mut n_log) = (0.0f64, 0.0f64, 0usize);
-    let (mut max_mu, mut sum_mu, mut n_mu) = (0.0f64, 0.0f64, 0usize);
     let mut undefined = 0usize;
     let mut image_area = 0.0;
     for (t, l) in tris.iter().zip(&fl) {
@@ -311,17 +328,9 @@ pub fn sphere_quality(
                 n_log += 1;
             }
         }
-        // isometric layout of the image triangle, counter-clockwise
-        let w = [[0.0, 0.0], [m[2], 0.0], [m[1] * b[0].cos(), m[1] * b[0].sin()]];
-        match verify::cauchy_riemann::face_beltrami(*l, w) {
-            Some(fb) => {
-                max_mu = max_mu.max(fb.abs_mu);
-                sum_mu += fb.abs_mu;
-                n_mu += 1;
-            }
-            None => undefined += 1,
-        }
     }
+    let _ = undefined;
+    let br = verify::cauchy_riemann::beltrami_chordal(tris, &fl, points);
     let w = cotan_weights(mesh, lengths)?;
     let mut energy = 0.0;
     let mut lphi = vec![[0.0f64; 3]; mesh.n_vertices()];
@@ -361,8 +370,11 @@ pub fn sphere_quality(
         first_flipped: flipped.first().copied(),
         max_angle_distortion: max_log,
         mean_angle_distortion: if n_log > 0 { sum_log / n_log as f64 } else { 0.0 },
-        max_beltrami: if undefined > 0 { verify::UNBOUNDED } else { max_mu },
-        mean_beltrami: if n_mu > 0 { sum_mu / n_mu as f64 } else { 0.0 },
+        max_beltrami: if br.undefined_faces.is_empty() { br.max_abs_mu } else { verify::UNBOUNDED },
+        mean_beltrami: br.mean_abs_mu,
+        area_weighted_beltrami: br.area_weighted_mean_abs_mu,
+        p95_beltrami: br.p95_abs_mu,
+        mesh_size: br.mesh_size,
         harmonic_energy: energy,
         image_area,
         mass_center: norm(c),
@@ -370,30 +382,36 @@ pub fn sphere_quality(
         unit_error,
     };
     let checks = vec![
-        verify::flips::sphere_flips(tris, points, verify::flips::ExpectedOrientation::CounterClockwise).check(),
-        verify::flips::on_unit_sphere(points, 1e-12),
-        Check::at_most("mass_center", q.mass_center, 1e-9, "|sum A_i phi_i| / sum A_i (section 3.3 normalisation)"),
-        Check::at_most(
-            "beltrami_max_abs_mu",
-            q.max_beltrami,
-            1.0 - 1e-12,
-            format!("max |mu| {:.3e}, mean {:.3e}, {undefined} undefined faces", q.max_beltrami, q.mean_beltrami),
+        verify::flips::sphere_flips(tris, points, verify::flips::ExpectedOrientation::CounterClockwise)
+            .check()
+            .because(super::harmonic::FLIPS_REASON),
+        verify::flips::on_unit_sphere(points, 1e-12)
+            .because("every point is normalised by p/|p| in f64: |p| = 1 to a few ulps"),
+        verify::maps::mass_center(tris, &fl, points, 1e-9).because(
+            "the Mobius Newton iteration stops at |centre| <= 1e-12 (quadratic convergence); 1e-9 leaves room for \
+             the mass matrix being recomputed independently",
         ),
-        Check::at_most(
-            "angle_distortion",
-            q.max_angle_distortion,
-            f64::MAX,
-            format!(
-                "max |ln(angle ratio)| {:.3e}, mean {:.3e} (informational); harmonic energy {:.6} (4 pi = {:.6}), image area {:.6}",
-                q.max_angle_distortion,
-                q.mean_angle_distortion,
-                q.harmonic_energy,
-                4.0 * PI,
-                q.image_area
-            ),
-        ),
+        br.check(1.0 - 1e-12).because(super::harmonic::FOLD_TEST_REASON),
+        super::harmonic::conformality_check(&br),
     ];
     Ok((q, checks))
+}
+
+/// The informational numbers of a sphere map, for a report's measurements.
+pub fn sphere_measurements(report: &mut Report, q: &SphereQuality) {
+    report.measure("angle_distortion_max", q.max_angle_distortion, "max |ln(chordal/source corner angle)|");
+    report.measure("angle_distortion_mean", q.mean_angle_distortion, "mean |ln(chordal/source corner angle)|");
+    report.measure("beltrami_area_weighted_abs_mu", q.area_weighted_beltrami, "chordal map, source-area-weighted mean |mu|");
+    report.measure("beltrami_p95_abs_mu", q.p95_beltrami, "chordal map, area-weighted 95th percentile of |mu|");
+    report.measure("beltrami_max_abs_mu", q.max_beltrami, "chordal map, max |mu|");
+    report.measure("mesh_size", q.mesh_size, "h = mean side length / sqrt(source area)");
+    if q.mesh_size > 0.0 {
+        report.measure("beltrami_mean_over_h", q.area_weighted_beltrami / q.mesh_size, "area-weighted mean |mu| / h");
+    }
+    report.measure("harmonic_energy", q.harmonic_energy, "cotangent Dirichlet energy (4 pi for a smooth conformal map)");
+    report.measure("image_area", q.image_area, "area of the chordal image triangles (< 4 pi)");
+    report.measure("tangential_residual", q.tangential_residual, "max |tangential Laplacian| / local weight scale");
+    report.measure("mass_center", q.mass_center, "|sum A_i phi_i| / sum A_i (library mass matrix)");
 }
 
 /// The default puncture face: largest area, lowest id among ties.
@@ -693,7 +711,8 @@ pub fn gauss_map(mesh: &HalfEdgeMesh, positions: &[[f64; 3]]) -> Result<Vec<[f64
 /// §3.3 literally: the tangential-Laplacian heat flow from a given initial map (e.g.
 /// [`gauss_map`]) with the mass centre kept at the origin, using the weights of `opts` and
 /// its flow parameters. Returns the map and a report (residuals: the largest point motion
-/// of each step; checks as in [`sphere_quality`] plus `flow_converged`).
+/// of each step; checks as in [`sphere_quality`]; measurement `flow_last_motion`). Gated by
+/// [`SphereOptions::policy`].
 pub fn spherical_heat_flow(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -714,15 +733,14 @@ pub fn spherical_heat_flow(
     let (steps, converged, last) = tangential_flow(&lap, &mass, area, &mut pts, opts, &mut report.residuals)?;
     let (quality, checks) = sphere_quality(mesh, lengths, &pts)?;
     report.iterations = steps;
-    report.push_check(Check::at_most(
-        "flow_converged",
-        if converged { 0.0 } else { last },
-        opts.flow_tolerance,
-        format!("{steps} implicit tangential-Laplacian steps, last motion {last:.3e}"),
-    ));
+    report.measure("flow_last_motion", last, format!("{steps} implicit tangential-Laplacian steps; converged: {converged}"));
+    if !converged {
+        report.note(format!("the flow stopped at its cap of {} steps (last motion {last:.3e})", opts.max_flow_steps));
+    }
     for c in checks {
         report.push_check(c);
     }
+    sphere_measurements(&mut report, &quality);
     let attempt = SphereAttempt {
         method: "heat_flow".into(),
         weights: opts.weights,
@@ -743,6 +761,9 @@ pub fn spherical_heat_flow(
         attempts: vec![attempt],
         quality,
     };
+    let policy = if opts.allow_flips { CheckPolicy::Lenient } else { opts.policy };
+    report.lenient = policy == CheckPolicy::Lenient;
+    let map = report.gate(map, policy).map_err(MapError::CheckFailed)?;
     Ok((map, report))
 }
 
@@ -755,8 +776,11 @@ pub fn spherical_heat_flow(
 /// [`SphereOptions::fallback`]), and never returned as a success unless
 /// [`SphereOptions::allow_flips`].
 ///
-/// Report: residuals = largest point motion per flow step; checks `flow_converged`,
-/// `sphere_flips`, `on_unit_sphere`, `mass_center`, `beltrami_max_abs_mu`, `angle_distortion`.
+/// Report: residuals = largest point motion per flow step; checks (from `verify`, see
+/// [`sphere_quality`]) `sphere_flips`, `on_unit_sphere`, `mass_center`, `beltrami_max_abs_mu`
+/// (fold test of the chordal map), `beltrami_mean_abs_mu` (conformality, ≤ 4h);
+/// measurements `flow_last_motion`, angle distortion, `|μ|`, energy, image area. A failed
+/// check is [`MapError::CheckFailed`] carrying the [`SphereMap`] unless the policy is lenient.
 pub fn spherical_conformal_map(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -882,38 +906,26 @@ pub fn spherical_conformal_map(
         return Err(MapError::InvalidParameter("no attempt was made".into()));
     };
     report.iterations = steps;
-    report.push_check(Check::at_most(
-        "flow_converged",
+    report.measure(
+        "flow_last_motion",
         if converged { 0.0 } else { last },
-        opts.flow_tolerance,
-        format!("{method}: {steps} implicit tangential-Laplacian steps (time step {} x area/4pi)", opts.time_step),
-    ));
+        format!("{method}: {steps} implicit tangential-Laplacian steps (time step {} x area/4pi); converged: {converged}", opts.time_step),
+    );
     if !converged {
         report.note(format!("the flow stopped at its cap of {} steps (last motion {last:.3e})", opts.max_flow_steps));
     }
     for c in checks {
         report.push_check(c);
     }
+    sphere_measurements(&mut report, &quality);
     let ok = quality.flipped_faces == 0 && quality.zero_area_faces == 0;
-    if !ok && !opts.allow_flips {
-        return Err(MapError::Flipped { faces: quality.flipped_faces + quality.zero_area_faces });
-    }
     let fell_back = kind != opts.weights || method != "pole_flow";
     if fell_back && ok {
         report.note(format!("returned map: {method} with {kind} weights"));
     }
-    Ok((
-        SphereMap {
-            points,
-            method,
-            weights: kind,
-            fell_back,
-            puncture: f,
-            flow_steps: steps,
-            converged,
-            attempts,
-            quality,
-        },
-        report,
-    ))
+    let map = SphereMap { points, method, weights: kind, fell_back, puncture: f, flow_steps: steps, converged, attempts, quality };
+    let policy = if opts.allow_flips { CheckPolicy::Lenient } else { opts.policy };
+    report.lenient = policy == CheckPolicy::Lenient;
+    let map = report.gate(map, policy).map_err(MapError::CheckFailed)?;
+    Ok((map, report))
 }

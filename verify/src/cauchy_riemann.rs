@@ -220,6 +220,54 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
         Ok(r) => r,
         Err(e) => return error_report(e),
     };
+    aggregate(triangles, face_lengths, ratios, |_, t, l| {
+        face_beltrami(*l, [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]])
+    })
+}
+
+/// Beltrami coefficients of a map into 3-space, e.g. onto the unit sphere: each face goes to
+/// its **chordal** image triangle `points[t]`, laid out isometrically in its own frame,
+/// counter-clockwise (so `|μ| < 1` whatever the orientation: flips are the business of
+/// [`crate::flips::sphere_flips`]). For a smooth conformal map onto a smooth surface the
+/// chordal triangles are `O(h²)`-close in angle to the curved ones, so `|μ| = O(h)` as in
+/// the plane and [`BeltramiReport::conformality_check`] applies unchanged.
+pub fn beltrami_chordal(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], points: &[[f64; 3]]) -> BeltramiReport {
+    if let Err(e) = check_indices(triangles, points.len()) {
+        return error_report(e);
+    }
+    if triangles.len() != face_lengths.len() {
+        return error_report(InputError::LengthMismatch {
+            what: "face_lengths vs triangles",
+            expected: triangles.len(),
+            found: face_lengths.len(),
+        });
+    }
+    let image = match face_lengths_from_positions(points, triangles) {
+        Ok(m) => m,
+        Err(e) => return error_report(e),
+    };
+    let ratios: Vec<Option<[f64; 3]>> = face_lengths
+        .iter()
+        .zip(&image)
+        .map(|(l, m)| {
+            let (a, b) = (euclidean_angles(*l)?, euclidean_angles(*m)?);
+            Some([b[0] / a[0], b[1] / a[1], b[2] / a[2]])
+        })
+        .collect();
+    aggregate(triangles, face_lengths, ratios, |f, _, l| {
+        let m = image[f];
+        let b = euclidean_angles(m)?;
+        face_beltrami(*l, [[0.0, 0.0], [m[2], 0.0], [m[1] * b[0].cos(), m[1] * b[0].sin()]])
+    })
+}
+
+/// The statistics of per-face Beltrami coefficients `face(f, triangle, lengths)`.
+fn aggregate(
+    triangles: &[[u32; 3]],
+    face_lengths: &[[f64; 3]],
+    ratios: Vec<Option<[f64; 3]>>,
+    face: impl Fn(usize, &[u32; 3], &[f64; 3]) -> Option<FaceBeltrami>,
+) -> BeltramiReport {
     let mut faces = Vec::with_capacity(triangles.len());
     let (mut max, mut sum, mut wsum, mut wtot, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
     let (mut worst, mut reversed, mut undefined) = (None, 0usize, Vec::new());
@@ -228,8 +276,7 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
     for (f, (t, l)) in triangles.iter().zip(face_lengths).enumerate() {
         side_sum += l[0] + l[1] + l[2];
         area_sum += crate::gauss_bonnet::heron_area(*l).unwrap_or(0.0);
-        let w = [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]];
-        let fb = face_beltrami(*l, w);
+        let fb = face(f, t, l);
         match fb {
             Some(b) => {
                 if b.abs_mu > max || worst.is_none() {
