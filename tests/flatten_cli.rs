@@ -102,22 +102,93 @@ fn bunny_disk_reports_the_fallback() {
     assert_eq!(rep["fell_back"], true);
     assert!(rep["attempts"][0]["flipped_faces"].as_u64().unwrap() > 0);
     assert!(rep["notes"].as_array().unwrap().iter().any(|n| n.as_str().unwrap().contains("fell back")));
-    // without fallback, the folded map is an error and nothing is written
+    assert_eq!(rep["all_checks_passed"], true);
+    assert_eq!(rep["lenient"], false);
+    // without fallback, the folded map fails its checks: written for inspection, exit 3
     let r = flatten(&mesh("bunny.obj"), "disk", &["--no-fallback"], "bunny_strict");
-    assert_eq!(r.code, 1);
-    assert!(r.stderr.contains("flipped"), "{}", r.stderr);
-    assert!(r.obj.is_none() && r.report.is_none());
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(r.stderr.contains("check flips: value 1.33e2 > tolerance 0e0"), "{}", r.stderr);
+    assert!(r.obj.is_some() && r.report.is_some());
+    assert_eq!(r.report.unwrap()["all_checks_passed"], false);
+}
+
+/// `(vt, faces)` of an OBJ written by `flatten` (0-based faces).
+fn read_vt_obj(obj: &str) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
+    let vt = obj
+        .lines()
+        .filter(|l| l.starts_with("vt "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().skip(1).map(|x| x.parse().unwrap()).collect();
+            [c[0], c[1]]
+        })
+        .collect();
+    let f = obj
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .map(|l| {
+            let c: Vec<u32> = l.split_whitespace().skip(1).map(|x| x.split('/').next().unwrap().parse::<u32>().unwrap() - 1).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect();
+    (vt, f)
+}
+
+#[test]
+fn bunny_allow_flips_writes_the_flipped_cotangent_map() {
+    let r = flatten(&mesh("bunny.obj"), "disk", &["--allow-flips"], "bunny_flips");
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(r.stderr.contains("check flips:"), "{}", r.stderr);
+    let rep = r.report.expect("report written");
+    assert_eq!(rep["weights"], "cotangent");
+    assert_eq!(rep["fell_back"], false);
+    assert_eq!(rep["all_checks_passed"], false);
+    // the written file has exactly the flipped faces the report claims, by verify's own count
+    let (vt, f) = read_vt_obj(&r.obj.expect("obj written"));
+    let fr = verify::flips::flip_report(&f, &vt, verify::flips::ExpectedOrientation::CounterClockwise);
+    assert_eq!(fr.flipped as u64, rep["flipped_faces"].as_u64().unwrap());
+    assert_eq!(fr.flipped, 133, "README: cotangent flips 133 faces of bunny.obj");
+    // lenient: same outputs and failed-check lines, exit 0, the report says lenient
+    let r = flatten(&mesh("bunny.obj"), "disk", &["--allow-flips", "--lenient"], "bunny_flips_lenient");
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stderr.contains("check flips:"), "{}", r.stderr);
+    let rep = r.report.unwrap();
+    assert_eq!((rep["lenient"].as_bool(), rep["all_checks_passed"].as_bool()), (Some(true), Some(false)));
+}
+
+/// The written rectangle and the reported modules agree: width 1, height `√(M/M̃)` inside
+/// the Dirichlet bracket `[1/M̃, M]`, and `M·M̃ ≥ 1` (both are upper bounds).
+fn rect_consistent(vt: &[[f64; 2]], rep: &serde_json::Value) -> Result<(), String> {
+    let (m, mt) = (rep["module"].as_f64().unwrap(), rep["module_swapped"].as_f64().unwrap());
+    let (lo, hi) = vt.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+    });
+    let (w, h) = (hi[0] - lo[0], hi[1] - lo[1]);
+    if (w - 1.0).abs() > 1e-12 || lo[0].abs() > 1e-12 || lo[1].abs() > 1e-12 {
+        return Err(format!("not [0, 1] x [0, h]: {lo:?} .. {hi:?}"));
+    }
+    if (h - (m / mt).sqrt()).abs() > 1e-12 * h.max(1.0) || h < 1.0 / mt - 1e-12 || h > m + 1e-12 {
+        return Err(format!("height {h} vs M = {m}, M~ = {mt}"));
+    }
+    if m * mt < 1.0 - 1e-12 {
+        return Err(format!("M M~ = {} < 1", m * mt));
+    }
+    Ok(())
 }
 
 #[test]
 fn face_rect_is_the_quadrilateral_map() {
     let r = flatten(&mesh("face.off"), "rect", &[], "rect");
     let rep = assert_common(&r, "rect");
-    let (m, mt, p) = (rep["module"].as_f64().unwrap(), rep["module_swapped"].as_f64().unwrap(), rep["reciprocal_product"].as_f64().unwrap());
-    assert!(m > 0.0 && mt > 0.0 && (m * mt - p).abs() < 1e-12 && p >= 1.0 - 1e-12);
+    let obj = r.obj.clone().unwrap();
+    let (vt, _) = read_vt_obj(&obj);
+    rect_consistent(&vt, &rep).unwrap();
+    // planted defect: a rectangle stretched by 1.3 in height no longer matches its module
+    let stretched: Vec<[f64; 2]> = vt.iter().map(|p| [p[0], 1.3 * p[1]]).collect();
+    assert!(rect_consistent(&stretched, &rep).is_err());
     assert_eq!(rep["corners"].as_array().unwrap().len(), 4);
     assert_eq!(rep["zero_area_faces"], rep["side_ears"]);
-    assert_eq!(count_lines(&r.obj.unwrap(), "vt "), 1180);
+    assert_eq!(rep["all_checks_passed"], true);
+    assert_eq!(count_lines(&obj, "vt "), 1180);
     // explicit corners, and bad ones
     let c: Vec<String> = rep["corners"].as_array().unwrap().iter().map(|x| x.to_string()).collect();
     let r2 = flatten(&mesh("face.off"), "rect", &["--corners", &c.join(",")], "rect2");

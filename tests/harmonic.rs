@@ -60,6 +60,25 @@ fn assert_on_circle_ccw(d: &DiskMap) {
     }
 }
 
+/// Σ_f |area(f(face))| − area of the boundary polygon: 0 (to rounding) exactly when the
+/// image triangles cover the polygon once.
+fn unsigned_area_excess(tris: &[[u32; 3]], d: &DiskMap) -> f64 {
+    let poly: f64 = (0..d.boundary.len())
+        .map(|k| {
+            let (p, q) = (d.uv[d.boundary[k].idx()], d.uv[d.boundary[(k + 1) % d.boundary.len()].idx()]);
+            0.5 * (p[0] * q[1] - p[1] * q[0])
+        })
+        .sum();
+    let unsigned: f64 = tris
+        .iter()
+        .map(|t| {
+            let (p, q, r) = (d.uv[t[0] as usize], d.uv[t[1] as usize], d.uv[t[2] as usize]);
+            (0.5 * ((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))).abs()
+        })
+        .sum();
+    unsigned - poly
+}
+
 #[test]
 fn every_disk_mesh_flattens_without_flips_by_default() {
     for name in disk_meshes() {
@@ -73,14 +92,11 @@ fn every_disk_mesh_flattens_without_flips_by_default() {
         assert!(r.all_passed(), "{name}: {:?}", r.checks);
         assert!(d.quality.max_beltrami < 1.0, "{name}");
         assert_on_circle_ccw(&d);
-        // the map covers the disk once: image area = area of the inscribed boundary polygon
-        let poly: f64 = (0..d.boundary.len())
-            .map(|k| {
-                let (p, q) = (d.uv[d.boundary[k].idx()], d.uv[d.boundary[(k + 1) % d.boundary.len()].idx()]);
-                0.5 * (p[0] * q[1] - p[1] * q[0])
-            })
-            .sum();
-        assert!((d.quality.image_area - poly).abs() < 1e-12, "{name}");
+        // the map covers the boundary polygon once: the UNSIGNED image areas add up to the
+        // polygon's area (a fold covers some region three times, so the unsigned sum exceeds
+        // it; the signed sum equals it for any map, which is why that is not asserted)
+        let cover = unsigned_area_excess(m.triangles(), &d);
+        assert!(cover.abs() < 1e-12, "{name}: unsigned image area - polygon area = {cover:e}");
         // every vertex strictly inside or on the unit circle
         assert!(d.uv.iter().all(|p| p[0].hypot(p[1]) <= 1.0 + 1e-14), "{name}");
     }
@@ -102,19 +118,27 @@ fn tutte_and_mean_value_never_flip_on_disk_meshes() {
 
 #[test]
 fn bunny_cotangent_map_folds_and_the_default_falls_back() {
-    let (_m, he, l) = load("bunny.obj");
-    // cotangent weights alone: a folded map is an error, never a success
+    let (m, he, l) = load("bunny.obj");
+    // cotangent weights alone: a folded map is an error carrying the map, never a success
     let strict = DiskMapOptions { fallback: vec![], ..Default::default() };
     match disk_harmonic_map(&he, &l, &strict) {
-        Err(MapError::Flipped { faces }) => assert!((100..=170).contains(&faces), "{faces} flipped faces"),
+        Err(MapError::CheckFailed(f)) => {
+            let d = f.result::<DiskMap>().expect("the folded map is inside the error");
+            assert!((100..=170).contains(&d.quality.flipped_faces), "{} flipped faces", d.quality.flipped_faces);
+            assert!(f.failed().iter().any(|c| c.name == "flips"), "{:?}", f.failed());
+        }
         other => panic!("expected a folded cotangent map, got {other:?}"),
     }
-    // asked for explicitly, the folded map comes back with failing checks
-    let diag = DiskMapOptions { fallback: vec![], allow_flips: true, ..Default::default() };
+    // asked for explicitly (lenient), the folded map comes back with failing checks
+    let diag = DiskMapOptions { fallback: vec![], policy: conformal::report::CheckPolicy::Lenient, ..Default::default() };
     let (folded, r) = disk_harmonic_map(&he, &l, &diag).unwrap();
     assert!(folded.quality.flipped_faces > 0);
-    assert!(!r.all_passed());
+    assert!(!r.all_passed() && r.lenient);
     assert!(r.checks.iter().any(|c| c.name == "flips" && !c.pass));
+    // planted defect for the covering assertion of the test above: a folded map covers part
+    // of the disk three times, so its unsigned image area exceeds the polygon's
+    let excess = unsigned_area_excess(m.triangles(), &folded);
+    assert!(excess > 1e-12, "folded map: unsigned area excess {excess:e}");
     // default: falls back, says so, with max/mean |mu| before and after
     let (d, r) = disk_harmonic_map(&he, &l, &DiskMapOptions::default()).unwrap();
     assert!(d.fell_back);
@@ -376,7 +400,9 @@ fn disk_quadrilateral_module_matches_the_elliptic_integral_formula() {
         errs.push((q.height - exact).abs() / exact);
         products.push(q.reciprocity_error);
     }
-    assert!(errs[2] < 2e-3, "{errs:?} (exact {exact})");
+    println!("disk quadrilateral module relative errors {errs:?}, reciprocity {products:?}");
+    // README: "on a disk quad it matches the elliptic-integral value to 3e-5" (finest mesh)
+    assert!(errs[2] <= 2.0 * 3e-5, "{errs:?} (exact {exact})");
     assert!(errs[1] < errs[0] && errs[2] < errs[1], "{errs:?}");
     assert!(products[1] < products[0] && products[2] < products[1], "{products:?}");
 }
@@ -391,7 +417,10 @@ fn face_quadrilateral_with_quarter_corners() {
     assert_eq!(q.quality.zero_area_faces, q.side_ears.len());
     assert!(q.module > 0.0 && q.module_swapped > 0.0 && q.reciprocal_product >= 1.0 - 1e-12);
     assert!(q.module_bounds[0] <= q.height && q.height <= q.module_bounds[1]);
-    assert!(r.checks.iter().any(|c| c.name == "module_reciprocity"));
+    // the reciprocity gap is informational (a measurement), every check passes
+    assert!(r.measurements.iter().any(|m| m.name == "module_reciprocity"));
+    assert!(r.checks.iter().all(|c| c.name != "module_reciprocity"));
+    assert!(r.all_passed(), "{:?}", r.failed_checks());
     // swapping the roles of the sides swaps the modules
     let (s, _) = quadrilateral_map(&he, &l, [c[1], c[2], c[3], c[0]], &QuadOptions::default()).unwrap();
     assert!((s.module - q.module_swapped).abs() < 1e-10 && (s.module_swapped - q.module).abs() < 1e-10);

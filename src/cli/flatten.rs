@@ -1,6 +1,6 @@
 //! `conformal flatten IN --method disk|rect|annulus|slit|torus|sphere -o OUT.obj
 //! [--report R.json] [--png P.png] [--weights W] [--no-fallback] [--corners a,b,c,d]
-//! [--outer N] [--color distortion|checker] [--size PX] [--repair]`.
+//! [--outer N] [--color distortion|checker] [--size PX] [--repair] [--allow-flips] [--lenient]`.
 //!
 //! Reads a mesh, validates it strictly (the first problem, naming its element, is an error;
 //! `--repair` applies the explicit default repairs first and lists them in the report), maps
@@ -13,7 +13,9 @@
 //!   `harmonic_energy`, and where they apply `module` (quadrilateral: height/width;
 //!   cylinder/annulus: `ln(R/r)/2π`), `module_swapped`, `reciprocal_product`, `tau`
 //!   (`[re, im]`, reduced), `corners`, `outer`, `mass_center`, plus `weights`, `fell_back`,
-//!   `attempts`, `repairs`, `checks`, `notes`;
+//!   `attempts`, `repairs`, `checks` (every check of the algorithm, each with its tolerance
+//!   and the reason for it), `measurements` (informational numbers: angle distortion, `|μ|`
+//!   distribution, energy, module reciprocity), `notes`, `all_checks_passed`, `lenient`;
 //! * `P.png` (`--png`): the layout (or the sphere) coloured by distortion `|μ|` or a
 //!   checkerboard.
 //!
@@ -22,11 +24,21 @@
 //! (two boundaries → `r ≤ |w| ≤ 1`), `slit` (≥ 2 boundaries → circular slit domain), `torus`
 //! (genus 1 → flat torus, modulus τ), `sphere` (closed genus 0 → unit sphere, §3.3).
 //!
-//! Exit status: 0 success; 1 unreadable/invalid input, wrong topology or a map that folds
-//! (nothing written); 2 bad command line; 3 the map was written but has flipped or zero-area
-//! faces (possible with the holomorphic methods). Zero-area "ears" of `rect` (faces with all
-//! corners on one side, which no straight-sided map avoids) are reported in `side_ears` and
-//! do not change the exit status. Vertices with duplicate positions (slits) are allowed.
+//! Exit status (the verdict of [`super::verdict::finish`]): 0 every check passed; 3 a check
+//! failed (a folded map, a map that is not conformal enough, a boundary condition, a residual):
+//! the outputs are still written for inspection and each failed check is printed on stderr as
+//! `check NAME: value V > tolerance T (detail)`; with `--lenient` the same lines are printed,
+//! the report says `"lenient": true` and the exit status is 0. 1 unreadable/invalid input or
+//! wrong topology (nothing written); 2 bad command line. Zero-area "ears" of `rect` (faces
+//! with all corners on one side, which no straight-sided map avoids) are reported in
+//! `side_ears` and allowed by its `flips` check. Vertices with duplicate positions (slits)
+//! are allowed.
+//!
+//! `--allow-flips` (disk, rect on a disk, sphere): the map with the `--weights` given
+//! (default cotangent) and no fallback to positive weights; a folded result is written, its
+//! flips are reported (`flipped_faces`, the `flips` check) and the exit status is 3 unless
+//! `--lenient`. This reproduces, e.g., the flipped cotangent map of `bunny.obj` (133 flipped
+//! faces). `--no-fallback` is the same (kept for compatibility).
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
@@ -42,7 +54,8 @@ use conformal::mesh::validate::{validate, validated_allowing, ProblemKind};
 use conformal::mesh::{io, Mesh};
 use conformal::metric::EdgeLengths;
 use conformal::render::{self, png, Rgb};
-use conformal::report::{Check, Report};
+use conformal::maps::MapError;
+use conformal::report::{Check, CheckPolicy, Measurement, Report};
 use conformal::{HalfEdgeMesh, VertexId};
 
 /// The target domain.
@@ -104,9 +117,17 @@ pub struct FlattenArgs {
     /// Edge weights for disk/rect/sphere: cotangent, tutte, mean-value, intrinsic-delaunay.
     #[arg(long, default_value = "cotangent")]
     pub weights: String,
-    /// Do not fall back to positive weights when the map folds (a folded map is an error).
+    /// Do not fall back to positive weights when the map folds (same as `--allow-flips`).
     #[arg(long)]
     pub no_fallback: bool,
+    /// Keep the map of `--weights` even if it folds (no fallback): written, flips reported,
+    /// exit 3 unless `--lenient`.
+    #[arg(long)]
+    pub allow_flips: bool,
+    /// Exit 0 even when a check fails (the failed checks are still printed and the report
+    /// says `"lenient": true`).
+    #[arg(long)]
+    pub lenient: bool,
     /// Four boundary vertex ids `a,b,c,d` (counter-clockwise) for `rect` on a disk
     /// (default: boundary vertices at quarter arc lengths).
     #[arg(long)]
@@ -174,8 +195,23 @@ struct FlattenReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     repairs: Option<Vec<RepairAction>>,
     all_checks_passed: bool,
+    lenient: bool,
     checks: Vec<Check>,
+    measurements: Vec<Measurement>,
     notes: Vec<String>,
+}
+
+/// The result of an algorithm, also when its checks failed (then taken out of the
+/// [`conformal::report::CheckFailure`], so that it is written for inspection).
+fn take<T: Clone + 'static>(r: Result<(T, Report), MapError>) -> Result<(T, Report), String> {
+    match r {
+        Ok(x) => Ok(x),
+        Err(MapError::CheckFailed(f)) => match f.result::<T>() {
+            Some(t) => Ok((t.clone(), f.report.clone())),
+            None => Err(one_line(f.to_string())),
+        },
+        Err(e) => Err(one_line(e.to_string())),
+    }
 }
 
 fn one_line(s: String) -> String {
@@ -241,7 +277,10 @@ fn sliced_output(
     let sl = EdgeLengths::new_unchecked(&sliced.mesh, sl).map_err(|e| e.to_string())?;
     let (q, c) = planar_quality(&sliced.mesh, &sl, &uv).map_err(|e| e.to_string())?;
     fill_quality(r, &q);
-    checks.extend(c);
+    checks.extend(c.into_iter().map(|mut c| {
+        c.name = format!("written_layout_{}", c.name);
+        c
+    }));
     let fl = conformal::maps::harmonic::face_lengths(&sliced.mesh, &sl);
     let mu = face_mu(&sliced.triangles, &fl, &uv);
     let out_mesh = Mesh::new(pos, sliced.triangles.clone()).map_err(|e| e.to_string())?;
@@ -249,10 +288,11 @@ fn sliced_output(
 }
 
 fn merge_report(r: &mut FlattenReport, rep: Report, checks: Vec<Check>) {
+    r.checks.extend(rep.all_checks().into_iter().cloned());
+    r.checks.extend(checks);
     r.algorithm = rep.algorithm;
     r.notes.extend(rep.notes);
-    r.checks.extend(rep.checks);
-    r.checks.extend(checks);
+    r.measurements.extend(rep.measurements);
 }
 
 fn run_method(
@@ -265,15 +305,17 @@ fn run_method(
     let weights = WeightKind::parse(&args.weights)
         .ok_or_else(|| format!("unknown --weights {:?} (cotangent, tutte, mean-value, intrinsic-delaunay)", args.weights))?;
     let map_err = |e: conformal::maps::MapError| one_line(e.to_string());
+    let policy = CheckPolicy::lenient_if(args.lenient);
+    let no_fallback = args.no_fallback || args.allow_flips;
     let fl = conformal::maps::harmonic::face_lengths(he, lengths);
     let mut extra = Vec::new();
     let out = match args.method {
         Method::Disk => {
-            let mut o = DiskMapOptions { weights, ..Default::default() };
-            if args.no_fallback {
+            let mut o = DiskMapOptions { weights, policy, ..Default::default() };
+            if no_fallback {
                 o.fallback.clear();
             }
-            let (d, rep) = disk_harmonic_map(he, lengths, &o).map_err(map_err)?;
+            let (d, rep) = take(disk_harmonic_map(he, lengths, &o))?;
             fill_quality(r, &d.quality);
             r.weights = Some(d.weights);
             r.fell_back = d.fell_back;
@@ -287,11 +329,11 @@ fn run_method(
                 Some(s) => parse_corners(s, he.n_vertices())?,
                 None => quarter_corners(he, lengths).map_err(map_err)?,
             };
-            let mut o = QuadOptions { weights, ..Default::default() };
-            if args.no_fallback {
+            let mut o = QuadOptions { weights, policy, ..Default::default() };
+            if no_fallback {
                 o.fallback.clear();
             }
-            let (qm, rep) = quadrilateral_map(he, lengths, corners, &o).map_err(map_err)?;
+            let (qm, rep) = take(quadrilateral_map(he, lengths, corners, &o))?;
             fill_quality(r, &qm.quality);
             r.weights = Some(qm.weights);
             r.fell_back = qm.fell_back;
@@ -306,7 +348,8 @@ fn run_method(
             Output { mesh: mesh.clone(), uv: Some(qm.uv), mu }
         }
         Method::Rect => {
-            let (pm, rep) = slit::rectangle_map(he, lengths, args.outer).map_err(map_err)?;
+            let p = slit::SlitParams { outer: args.outer, policy, ..Default::default() };
+            let (pm, rep) = take(slit::rectangle_map_with(he, lengths, &p))?;
             r.module = pm.module;
             r.outer = Some(pm.outer);
             let out = match &pm.sliced {
@@ -317,22 +360,23 @@ fn run_method(
             out
         }
         Method::Annulus | Method::Slit => {
-            let (pm, rep) = if args.method == Method::Annulus {
-                slit::annulus_map(he, lengths, args.outer)
+            let p = slit::SlitParams { outer: args.outer, policy, ..Default::default() };
+            let (pm, rep) = take(if args.method == Method::Annulus {
+                slit::annulus_map_with(he, lengths, &p)
             } else {
-                slit::slit_map(he, lengths, args.outer)
-            }
-            .map_err(map_err)?;
+                slit::slit_map_with(he, lengths, &p)
+            })?;
             r.module = pm.module;
             r.outer = Some(pm.outer);
-            let (q, c) = planar_quality(he, lengths, &pm.uv).map_err(map_err)?;
+            // the numbers only: the map's own report checks flips (slit tips apart) and |mu|
+            let (q, _) = planar_quality(he, lengths, &pm.uv).map_err(map_err)?;
             fill_quality(r, &q);
-            merge_report(r, rep, c);
+            merge_report(r, rep, vec![]);
             let mu = face_mu(he.triangles(), &fl, &pm.uv);
             Output { mesh: mesh.clone(), uv: Some(pm.uv), mu }
         }
         Method::Torus => {
-            let (tm, rep) = holomorphic::torus_map(he, lengths, &holomorphic::HolomorphicParams::default()).map_err(map_err)?;
+            let (tm, rep) = take(holomorphic::torus_map(he, lengths, &holomorphic::HolomorphicParams::default()))?;
             r.tau = Some(tm.tau);
             r.tau_unreduced = Some(tm.tau_unreduced);
             let out = sliced_output(mesh, lengths, &tm.sliced, tm.uv.clone(), r, &mut extra)?;
@@ -340,8 +384,8 @@ fn run_method(
             out
         }
         Method::Sphere => {
-            let o = SphereOptions { weights, fallback: !args.no_fallback, ..Default::default() };
-            let (sm, rep) = spherical_conformal_map(he, lengths, &o).map_err(map_err)?;
+            let o = SphereOptions { weights, fallback: !no_fallback, policy, ..Default::default() };
+            let (sm, rep) = take(spherical_conformal_map(he, lengths, &o))?;
             let q = &sm.quality;
             r.flipped_faces = q.flipped_faces;
             r.zero_area_faces = q.zero_area_faces;
@@ -352,6 +396,7 @@ fn run_method(
             r.harmonic_energy = q.harmonic_energy;
             r.image_area = q.image_area;
             r.mass_center = Some(q.mass_center);
+            r.area_weighted_beltrami = q.area_weighted_beltrami;
             r.weights = Some(sm.weights);
             r.fell_back = sm.fell_back;
             r.attempts = serde_json::to_value(&sm.attempts).ok();
@@ -464,22 +509,21 @@ pub fn run(args: FlattenArgs) -> Result<i32, String> {
     report.output = args.output.display().to_string();
     report.output_vertices = out.mesh.n_vertices();
     report.output_faces = out.mesh.n_faces();
-    report.all_checks_passed = report.checks.iter().all(|c| c.pass);
     io::write(&args.output, &out.mesh, out.uv.as_deref()).map_err(|e| one_line(e.to_string()))?;
     if let Some(p) = &args.png {
         write_png(&args, &out, p)?;
     }
+    let mut json = serde_json::to_value(&report).map_err(|e| one_line(format!("cannot encode JSON: {e}")))?;
+    let code = super::verdict::finish(&mut json, args.lenient);
     if let Some(p) = &args.report {
-        let s = serde_json::to_string_pretty(&report).map_err(|e| one_line(format!("cannot encode JSON: {e}")))?;
+        let s = serde_json::to_string_pretty(&json).map_err(|e| one_line(format!("cannot encode JSON: {e}")))?;
         std::fs::write(p, s + "\n").map_err(|e| one_line(format!("{}: {e}", p.display())))?;
     }
-    let ears = report.side_ears.unwrap_or(0);
-    if report.flipped_faces > 0 || report.zero_area_faces > ears {
+    if code != 0 {
         eprintln!(
-            "warning: the {} map has {} flipped and {} zero-area faces (written for inspection)",
+            "the {} map failed a check ({} flipped, {} zero-area faces); its outputs were written for inspection",
             report.method, report.flipped_faces, report.zero_area_faces
         );
-        return Ok(3);
     }
-    Ok(0)
+    Ok(code)
 }
