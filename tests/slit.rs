@@ -24,7 +24,7 @@ fn failed(rep: &Report) -> Vec<&conformal::report::Check> {
 /// Relative module error of the annulus `r_in ≤ |x| ≤ 1` meshed with `nr × na`, and the
 /// largest distance of the map from a rotation of the identity (the exact conformal map of a
 /// round annulus onto `r_in ≤ |w| ≤ 1`).
-fn annulus_errors(nr: usize, na: usize) -> (f64, f64) {
+fn annulus_errors(nr: usize, na: usize) -> (f64, f64, f64) {
     let r_in = 0.4;
     let m = generate::annulus(r_in, 1.0, nr, na).unwrap();
     let (he, l) = setup(&m);
@@ -48,20 +48,34 @@ fn annulus_errors(nr: usize, na: usize) -> (f64, f64) {
         .zip(&map.uv)
         .map(|(z, w)| (w[0] - (c * z[0] - s * z[1])).hypot(w[1] - (s * z[0] + c * z[1])))
         .fold(0.0, f64::max);
-    (((module - exact) / exact).abs(), dist)
+    (((module - exact) / exact).abs(), dist, mesh_size(&he, &l))
+}
+
+/// `h = mean side / √area` (verify's mesh size, halves under midpoint refinement).
+fn mesh_size(he: &HalfEdgeMesh, l: &EdgeLengths) -> f64 {
+    let fl = conformal::maps::harmonic::face_lengths(he, l);
+    verify::cauchy_riemann::beltrami_lengths(he.triangles(), &fl, &vec![[0.0, 0.0]; he.n_vertices()]).mesh_size
+}
+
+/// The convergence order `ln(e_c/e_f) / ln(h_c/h_f)` between two resolutions.
+fn order(e_c: f64, e_f: f64, h_c: f64, h_f: f64) -> f64 {
+    (e_c / e_f).ln() / (h_c / h_f).ln()
 }
 
 #[test]
 fn annulus_module_matches_ln_ratio_and_converges() {
     // 34 circles × 300 = 10200 vertices, then 48 × 424 = 20352
-    let (coarse, dc) = annulus_errors(33, 300);
-    let (fine, df) = annulus_errors(47, 424);
-    assert!(coarse <= 1e-3, "module relative error {coarse:e} at 10k vertices");
-    assert!(fine < coarse, "no convergence: {fine:e} >= {coarse:e}");
+    let (coarse, dc, hc) = annulus_errors(33, 300);
+    let (fine, df, hf) = annulus_errors(47, 424);
+    let p = order(coarse, fine, hc, hf);
+    println!("annulus module relative error {coarse:e} (h {hc:e}), {fine:e} (h {hf:e}), order {p:.3}");
+    // README: "Annulus: module within 1.2e-4 of ln(R/r)/2π" at 10k vertices, O(h²)
+    assert!(coarse <= 2.0 * 1.2e-4, "module relative error {coarse:e} at 10k vertices");
+    assert!(p >= 1.8, "measured order {p} < 1.8 ({coarse:e} -> {fine:e})");
     assert!(dc < 2e-3 && df < dc, "distance to the exact map: {dc:e}, {df:e}");
 }
 
-fn cylinder_errors(na: usize, nu: usize) -> (f64, f64) {
+fn cylinder_errors(na: usize, nu: usize) -> (f64, f64, f64) {
     let (r, h) = (1.0, 2.0);
     let m = generate::open_cylinder(r, h, na, nu).unwrap();
     let (he, l) = setup(&m);
@@ -86,16 +100,19 @@ fn cylinder_errors(na: usize, nu: usize) -> (f64, f64) {
         .zip(&map.uv)
         .map(|(o, uv)| (uv[1] - (p[o.idx()][2] - z_outer).abs() / r).abs())
         .fold(0.0, f64::max);
-    (((module - exact) / exact).abs(), dist)
+    (((module - exact) / exact).abs(), dist, mesh_size(&he, &l))
 }
 
 #[test]
 fn cylinder_rectangle_module_matches_h_over_2pi_r_and_converges() {
     // 150 × 61 = 9150 vertices, then 212 × 86 = 18232
-    let (coarse, dc) = cylinder_errors(150, 60);
-    let (fine, df) = cylinder_errors(212, 85);
-    assert!(coarse <= 1e-3, "module relative error {coarse:e} at 9k vertices");
-    assert!(fine < coarse, "no convergence: {fine:e} >= {coarse:e}");
+    let (coarse, dc, hc) = cylinder_errors(150, 60);
+    let (fine, df, hf) = cylinder_errors(212, 85);
+    let p = order(coarse, fine, hc, hf);
+    println!("cylinder module relative error {coarse:e} (h {hc:e}), {fine:e} (h {hf:e}), order {p:.3}");
+    // README: "Cylinder: module within 1e-4 of h/2πr" at 9k vertices, O(h²)
+    assert!(coarse <= 2.0 * 1e-4, "module relative error {coarse:e} at 9k vertices");
+    assert!(p >= 1.8, "measured order {p} < 1.8 ({coarse:e} -> {fine:e})");
     assert!(dc < 2e-3 && df < dc, "height error: {dc:e}, {df:e}");
 }
 
@@ -245,9 +262,12 @@ fn slit_radii_are_conformal_invariants() {
     let (he2, l2) = setup(&mm);
     let (b, rep) = slit_map_with(&he2, &l2, &SlitParams { outer: Some(a.outer), inner_circle: Some(a.inner_circle), ..Default::default() }).unwrap();
     assert_slit_domain(&b, &rep, &he2, 2);
+    let worst = a.boundaries.iter().zip(&b.boundaries).map(|(x, y)| (x.radius - y.radius).abs()).fold(0.0, f64::max);
+    println!("slit radii: largest difference {worst:e}");
+    // README: "slit radii agree to 3e-6"
+    assert!(worst <= 2.0 * 3e-6, "slit radii differ by {worst:e}");
     for (x, y) in a.boundaries.iter().zip(&b.boundaries) {
         assert_eq!(x.role, y.role);
-        assert!((x.radius - y.radius).abs() < 3e-5, "{x:?} vs {y:?}");
         if x.role == BoundaryRole::Slit {
             assert!((x.angular_extent - y.angular_extent).abs() < 1e-4, "{x:?} vs {y:?}");
         }

@@ -124,6 +124,10 @@ pub struct FlattenArgs {
     /// exit 3 unless `--lenient`.
     #[arg(long)]
     pub allow_flips: bool,
+    /// Largest accepted `|μ|` of a face in the `annulus`, `slit` and cylinder `rect` layouts
+    /// (their fold test with margin; default 0.9, i.e. dilatation ≤ 19).
+    #[arg(long, default_value_t = 0.9)]
+    pub max_abs_mu: f64,
     /// Exit 0 even when a check fails (the failed checks are still printed and the report
     /// says `"lenient": true`).
     #[arg(long)]
@@ -295,6 +299,11 @@ fn merge_report(r: &mut FlattenReport, rep: Report, checks: Vec<Check>) {
     r.measurements.extend(rep.measurements);
 }
 
+fn slit_params(args: &FlattenArgs, policy: CheckPolicy) -> slit::SlitParams {
+    let tolerances = conformal::maps::periods::CheckTolerances { mu: args.max_abs_mu, ..Default::default() };
+    slit::SlitParams { outer: args.outer, policy, tolerances, ..Default::default() }
+}
+
 fn run_method(
     args: &FlattenArgs,
     mesh: &Mesh,
@@ -348,7 +357,7 @@ fn run_method(
             Output { mesh: mesh.clone(), uv: Some(qm.uv), mu }
         }
         Method::Rect => {
-            let p = slit::SlitParams { outer: args.outer, policy, ..Default::default() };
+            let p = slit_params(args, policy);
             let (pm, rep) = take(slit::rectangle_map_with(he, lengths, &p))?;
             r.module = pm.module;
             r.outer = Some(pm.outer);
@@ -360,7 +369,7 @@ fn run_method(
             out
         }
         Method::Annulus | Method::Slit => {
-            let p = slit::SlitParams { outer: args.outer, policy, ..Default::default() };
+            let p = slit_params(args, policy);
             let (pm, rep) = take(if args.method == Method::Annulus {
                 slit::annulus_map_with(he, lengths, &p)
             } else {
