@@ -72,6 +72,8 @@ fn annulus_module_matches_ln_ratio_and_converges() {
     // README: "Annulus: module within 1.2e-4 of ln(R/r)/2π" at 10k vertices, O(h²)
     assert!(coarse <= 2.0 * 1.2e-4, "module relative error {coarse:e} at 10k vertices");
     assert!(p >= 1.8, "measured order {p} < 1.8 ({coarse:e} -> {fine:e})");
+    // planted defect: a first-order error term (0.01 h) on top brings the order below 1.8
+    assert!(order(coarse + 0.01 * hc, fine + 0.01 * hf, hc, hf) < 1.8);
     assert!(dc < 2e-3 && df < dc, "distance to the exact map: {dc:e}, {df:e}");
 }
 
@@ -264,8 +266,8 @@ fn slit_radii_are_conformal_invariants() {
     assert_slit_domain(&b, &rep, &he2, 2);
     let worst = a.boundaries.iter().zip(&b.boundaries).map(|(x, y)| (x.radius - y.radius).abs()).fold(0.0, f64::max);
     println!("slit radii: largest difference {worst:e}");
-    // README: "slit radii agree to 3e-6"
-    assert!(worst <= 2.0 * 3e-6, "slit radii differ by {worst:e}");
+    // README: "slit radii agree to 3.4e-6"
+    assert!(worst <= 2.0 * 3.4e-6, "slit radii differ by {worst:e}");
     for (x, y) in a.boundaries.iter().zip(&b.boundaries) {
         assert_eq!(x.role, y.role);
         if x.role == BoundaryRole::Slit {

@@ -386,3 +386,24 @@ pub fn angle_distortion_histogram(
     }
     Ok(AngleHistogram { bin_edges, counts, max, mean, n_corners: vals.len(), n_skipped: skipped })
 }
+
+#[cfg(test)]
+mod chordal_tests {
+    use super::*;
+
+    #[test]
+    fn chordal_map_of_an_isometry_is_conformal_and_a_stretch_is_not() {
+        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.3, 0.8, 0.0]];
+        let t = [[0u32, 1, 2]];
+        let l = face_lengths_from_positions(&p, &t).unwrap();
+        // the image rotated into 3-space: an isometry
+        let q: Vec<[f64; 3]> = p.iter().map(|x| [x[0], 0.6 * x[1], 0.8 * x[1]]).collect();
+        let b = beltrami_chordal(&t, &l, &q);
+        assert!(b.max_abs_mu < 1e-12, "{b:?}");
+        // a 1.3x stretch along x: |mu| = 0.3/2.3
+        let s: Vec<[f64; 3]> = p.iter().map(|x| [1.3 * x[0], x[1], 5.0]).collect();
+        let b = beltrami_chordal(&t, &l, &s);
+        assert!((b.max_abs_mu - 0.3 / 2.3).abs() < 1e-12, "{b:?}");
+        assert!(beltrami_chordal(&[[0, 1, 7]], &l, &q).input_error.is_some());
+    }
+}

@@ -230,3 +230,51 @@ pub fn flips_allowing(triangles: &[[u32; 3]], uv: &[[f64; 2]], allowed_zero_area
     ));
     c
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circle_line_spread_and_malformed_input() {
+        let p = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.5, 0.0]];
+        assert!(on_circle("c", &p, &[0, 1, 2], [0.0, 0.0], 1.0, 1e-15).pass);
+        let c = on_circle("c", &p, &[0, 1, 3], [0.0, 0.0], 1.0, 1e-12);
+        assert!(!c.pass && (c.value - 0.5).abs() < 1e-15 && c.detail.contains("Some(3)"), "{c:?}");
+        assert!(!on_circle("c", &p, &[7], [0.0, 0.0], 1.0, 1.0).pass);
+        assert!(on_line("l", &p, &[0, 2, 3], 1, 0.0, 0.0).pass && !on_line("l", &p, &[1], 1, 0.0, 0.5).pass);
+        assert!(radius_spread("s", &p, &[vec![0, 1, 2], vec![3]], 1e-15).pass);
+        assert!(!radius_spread("s", &p, &[vec![0, 3]], 1e-3).pass);
+    }
+
+    #[test]
+    fn mass_center_of_an_octahedron_and_of_a_moved_one() {
+        let p = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+        let t = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [1, 0, 5], [2, 1, 5], [3, 2, 5], [0, 3, 5]];
+        let l = [[2f64.sqrt(); 3]; 8];
+        assert!(mass_center(&t, &l, &p, 1e-15).pass);
+        let mut q = p;
+        q[5] = [0.0, 0.0, 1.0];
+        let c = mass_center(&t, &l, &q, 1e-3);
+        assert!(!c.pass && (c.value - 1.0 / 3.0).abs() < 1e-12, "{c:?}");
+        assert!(!mass_center(&[[0, 1, 9]], &[[1.0; 3]], &p, 1.0).pass);
+    }
+
+    #[test]
+    fn residual_identity_and_ears() {
+        // path 0 - 1 - 2 with unit weights: f = (0, 1, 2) is harmonic at 1, (0, 2, 2) is not
+        let w = [(0, 1, 1.0), (1, 0, 1.0), (1, 2, 1.0), (2, 1, 1.0)];
+        let fixed = [true, false, true];
+        assert!(dirichlet_residual("r", &w, &[vec![0.0, 1.0, 2.0]], &fixed, 1e-15).pass);
+        let c = dirichlet_residual("r", &w, &[vec![0.0, 2.0, 2.0]], &fixed, 1e-3);
+        assert!(!c.pass && (c.value - 1.0).abs() < 1e-15, "{c:?}");
+        assert!(!dirichlet_residual("r", &[(0, 5, 1.0)], &[vec![0.0; 3]], &fixed, 1.0).pass);
+        assert!(identity_error("i", &[vec![1.0, 0.0], vec![0.0, 1.0]], 0.0).pass);
+        assert!(!identity_error("i", &[vec![1.0, 1e-6], vec![0.0, 1.0]], 1e-9).pass);
+        assert!(!identity_error("i", &[vec![1.0, 0.0]], 1.0).pass, "not square");
+        let uv = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 1.0]];
+        let tris = [[0, 1, 2], [0, 1, 3]];
+        assert!(flips_allowing(&tris, &uv, &[0]).pass);
+        assert!(!flips_allowing(&tris, &uv, &[]).pass);
+    }
+}
