@@ -499,11 +499,30 @@ pub const CONFORMALITY_REASON: &str = "a piecewise-linear approximation of a con
      O(h); measured mean|mu|/h <= 2.9 on the real meshes (spot 2.90, woody rectangle 2.77, eight.open slit 2.14) and \
      constant under midpoint refinement; C = 4 leaves a 1.4x margin, and a 1.3x stretch (|mu| = 0.13) fails for h < 0.033";
 
-/// The conformality check of a map with a conformal continuum limit (see
-/// [`CONFORMALITY_CONSTANT`]), or, for weights that are not conformal (mean-value, Tutte),
-/// the same check: their maps are not conformal and the check says so.
+/// `beltrami_mean_abs_mu ≤ 4h`, the conformality check of every map with a conformal
+/// continuum limit (rectangle, annulus, cylinder, slit, sphere; see
+/// [`CONFORMALITY_CONSTANT`]), from `verify`'s Beltrami report. Maps built with weights that
+/// are not conformal (mean-value, Tutte fallbacks) are not conformal maps, and the check
+/// says so by failing when their distortion exceeds the bound (bunny's rectangle map with
+/// the mean-value fallback: mean `|μ|/h` 4.5).
 pub fn conformality_check(b: &verify::cauchy_riemann::BeltramiReport) -> Check {
     b.conformality_check(CONFORMALITY_CONSTANT).because(CONFORMALITY_REASON)
+}
+
+/// The constant of `beltrami_p95_abs_mu ≤ 12·h` (see [`p95_check`]). Measured p95/h:
+/// maxplanck sphere 7.98, spot 7.26 (7.32 refined), woody rectangle 5.73 (6.44), face.off
+/// rectangle 5.27, eight.open slit 3.86 (3.96), built-in meshes ≤ 4.2.
+pub const P95_CONSTANT: f64 = 12.0;
+
+/// `beltrami_p95_abs_mu ≤ 12·h`: the 95th percentile of `|μ|` (source-area weighted), which a
+/// patch of badly mapped faces cannot average away, for the same maps as
+/// [`conformality_check`].
+pub fn p95_check(b: &verify::cauchy_riemann::BeltramiReport) -> Check {
+    b.p95_check(P95_CONSTANT).because(
+        "the 95th percentile of |mu| of a PL approximation of a conformal map is O(h) too; measured p95/h <= 8.0 on \
+         the real meshes (maxplanck sphere 7.98, spot 7.3, woody rectangle 6.4 refined), constant under refinement; \
+         C = 12 leaves a 1.5x margin",
+    )
 }
 
 /// The harmonic map of a topological disk onto the unit disk (Eq. 4.8): the boundary loop

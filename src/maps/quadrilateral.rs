@@ -418,6 +418,7 @@ pub fn quadrilateral_map(
     fold.detail.push_str(&format!("; {} side ears excluded", ears.len()));
     report.push_check(fold);
     report.push_check(conformality_check(&b));
+    report.push_check(super::harmonic::p95_check(&b));
     report.measure("module", m, "M(Q) = integral |grad u|^2 = height/width (Dirichlet upper bound)");
     report.measure("module_swapped", mt, "M(Q~) = integral |grad v|^2 (upper bound of 1/M(Q))");
     report.measure(

@@ -588,6 +588,7 @@ fn planar_map(
         }
         let b = verify::cauchy_riemann::beltrami_lengths(&triangles, &fl, &uv);
         report.push_check(super::harmonic::conformality_check(&b));
+        report.push_check(super::harmonic::p95_check(&b));
         measure_beltrami(&mut report, &b);
         report.note(format!("{bad} flipped or degenerate faces in the layout"));
     } else {
@@ -629,9 +630,10 @@ fn planar_map(
         let mut m = b.check(params.tolerances.mu);
         m.name = "layout_max_abs_mu_away_from_slits".into();
         report.push_check(m.because(mu_reason));
-        let mut c = super::harmonic::conformality_check(&b);
-        c.detail = format!("faces not touching a slit: {}", c.detail);
-        report.push_check(c);
+        for mut c in [super::harmonic::conformality_check(&b), super::harmonic::p95_check(&b)] {
+            c.detail = format!("faces not touching a slit: {}", c.detail);
+            report.push_check(c);
+        }
         measure_beltrami(&mut report, &b);
         report.note(format!("{} flipped or degenerate faces in the layout, {at} of them at slits", bad.len()));
     }

@@ -393,6 +393,7 @@ pub fn sphere_quality(
         ),
         br.check(1.0 - 1e-12).because(super::harmonic::FOLD_TEST_REASON),
         super::harmonic::conformality_check(&br),
+        super::harmonic::p95_check(&br),
     ];
     Ok((q, checks))
 }

@@ -145,6 +145,29 @@ impl BeltramiReport {
     }
 }
 
+impl BeltramiReport {
+    /// `beltrami_p95_abs_mu`: the source-area-weighted 95th percentile of `|μ|` against
+    /// `constant · h`, the companion of [`BeltramiReport::conformality_check`] that a
+    /// localized defect (a patch of badly mapped faces the mean averages away) cannot pass.
+    /// Malformed input or undefined faces fail.
+    pub fn p95_check(&self, constant: f64) -> Check {
+        let name = "beltrami_p95_abs_mu";
+        let tolerance = constant * self.mesh_size;
+        if let Some(e) = &self.input_error {
+            return failed(name, tolerance, e.clone());
+        }
+        let value = if self.undefined_faces.is_empty() { self.p95_abs_mu } else { UNBOUNDED };
+        let detail = format!(
+            "area-weighted 95th percentile of |mu| {:.3e}, mean {:.3e}; bound {constant} * h, h = {:.3e}; {} undefined faces",
+            self.p95_abs_mu,
+            self.area_weighted_mean_abs_mu,
+            self.mesh_size,
+            self.undefined_faces.len()
+        );
+        Check::at_most(name, value, tolerance, detail)
+    }
+}
+
 /// The source-area-weighted `q`-quantile of `values` (pairs `(value, area)`), 0 if empty.
 fn weighted_quantile(mut pairs: Vec<(f64, f64)>, q: f64) -> f64 {
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
