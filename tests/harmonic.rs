@@ -196,7 +196,10 @@ fn harmonic_extension_converges_to_the_harmonic_polynomial() {
         errs.push(e);
     }
     assert!(errs[0] < 1e-2, "{errs:?}");
-    assert!(errs[1] < errs[0] / 3.0 && errs[2] < errs[1] / 3.0, "not second order: {errs:?}");
+    // h halves with each doubling of the rings: the measured order log2(e_k / e_{k+1})
+    let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    println!("harmonic extension errors {errs:?}, orders {orders:?}");
+    assert!(orders.iter().all(|&p| p >= 1.8), "not second order: errors {errs:?}, orders {orders:?}");
 }
 
 /// Dirichlet's principle: with the same boundary values, the cotangent harmonic map has the

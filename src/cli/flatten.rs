@@ -314,6 +314,9 @@ fn run_method(
     let weights = WeightKind::parse(&args.weights)
         .ok_or_else(|| format!("unknown --weights {:?} (cotangent, tutte, mean-value, intrinsic-delaunay)", args.weights))?;
     let map_err = |e: conformal::maps::MapError| one_line(e.to_string());
+    if !(args.max_abs_mu.is_finite() && args.max_abs_mu >= 0.0) {
+        return Err(format!("--max-abs-mu must be a finite number >= 0, got {}", args.max_abs_mu));
+    }
     let policy = CheckPolicy::lenient_if(args.lenient);
     let no_fallback = args.no_fallback || args.allow_flips;
     let fl = conformal::maps::harmonic::face_lengths(he, lengths);
