@@ -22,7 +22,7 @@ use super::weights::{laplacian, WeightKind};
 use super::MapError;
 use crate::linalg::{matvec, DirichletSolver};
 use crate::metric::EdgeLengths;
-use crate::report::{Check, CheckPolicy, Report};
+use crate::report::{CheckPolicy, Report};
 use crate::{FaceId, HalfEdgeMesh, VertexId};
 use serde::{Deserialize, Serialize};
 
@@ -92,11 +92,11 @@ pub struct QuadMap {
 /// positions of the four corners.
 type CornerLoop = (Vec<VertexId>, Vec<f64>, [usize; 4]);
 
-/// A candidate map: uv, its quality and checks, the weights, and the side ears.
+/// A candidate map: uv, its quality, the weights, and the side ears (its checks are made
+/// once, for the chosen map).
 struct Chosen {
     uv: Vec<[f64; 2]>,
     quality: PlanarQuality,
-    checks: Vec<Check>,
     kind: WeightKind,
     ears: Vec<FaceId>,
 }
@@ -273,7 +273,7 @@ pub fn quadrilateral_map(
         if first_boundary.is_none() {
             first_boundary = Some(lp.iter().map(|b| uv[b.idx()]).collect());
         }
-        let (q, checks) = planar_quality(mesh, lengths, &uv)?;
+        let (q, _) = planar_quality(mesh, lengths, &uv)?;
         let (_, zero) = exact_orientation(mesh.triangles(), &uv);
         let ears = side_ears(mesh, &lp, at, &zero);
         attempts.push(Attempt {
@@ -293,7 +293,7 @@ pub fn quadrilateral_map(
                 q.flipped_faces, q.zero_area_faces
             ));
         }
-        chosen = Some(Chosen { uv, quality: q, checks, kind, ears });
+        chosen = Some(Chosen { uv, quality: q, kind, ears });
         if acceptable {
             break;
         }
@@ -338,7 +338,7 @@ pub fn quadrilateral_map(
         let sols = solver.solve_many(&[xs, ys], None)?;
         let uv: Vec<[f64; 2]> = sols[0].x.iter().zip(&sols[1].x).map(|(&x, &y)| [x, y]).collect();
         let res = sols.iter().map(|s| s.residual).fold(0.0, f64::max);
-        let (q, checks) = planar_quality(mesh, lengths, &uv)?;
+        let (q, _) = planar_quality(mesh, lengths, &uv)?;
         let (_, zero) = exact_orientation(mesh.triangles(), &uv);
         let ears = side_ears(mesh, &lp, at, &zero);
         report.note(format!(
@@ -355,9 +355,9 @@ pub fn quadrilateral_map(
             residual: res,
         });
         report.residuals.push(res);
-        chosen = Some(Chosen { uv, quality: q, checks, kind: WeightKind::MeanValue, ears });
+        chosen = Some(Chosen { uv, quality: q, kind: WeightKind::MeanValue, ears });
     }
-    let Some(Chosen { uv, quality, checks, kind, ears }) = chosen else {
+    let Some(Chosen { uv, quality, kind, ears }) = chosen else {
         return Err(MapError::InvalidParameter("no weights to try".into()));
     };
     let fell_back = attempts.len() > 1;
@@ -376,7 +376,6 @@ pub fn quadrilateral_map(
             ears[0]
         ));
     }
-    let _ = checks;
     let nb = lp.len();
     let side = |a: usize, b: usize| -> Vec<u32> { (a..=b).map(|i| lp[i % nb].0).collect() };
     let (s0, s1, s2, s3) = (side(at[0], at[1]), side(at[1], at[2]), side(at[2], at[3]), side(at[3], nb));

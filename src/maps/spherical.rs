@@ -309,7 +309,6 @@ pub fn sphere_quality(
     let (flipped, zero) = exact_sphere_orientation(tris, points);
     let fl = face_lengths(mesh, lengths);
     let (mut max_log, mut sum_log, mut n_log) = (0.0f64, 0.0f64, 0usize);
-    let mut undefined = 0usize;
     let mut image_area = 0.0;
     for (t, l) in tris.iter().zip(&fl) {
         let p = [points[t[0] as usize], points[t[1] as usize], points[t[2] as usize]];
@@ -317,7 +316,6 @@ pub fn sphere_quality(
         image_area += crate::metric::angles::triangle_area(m);
         let (Some(a), Some(b)) = (verify::gauss_bonnet::euclidean_angles(*l), verify::gauss_bonnet::euclidean_angles(m))
         else {
-            undefined += 1;
             continue;
         };
         for k in 0..3 {
@@ -329,7 +327,6 @@ pub fn sphere_quality(
             }
         }
     }
-    let _ = undefined;
     let br = verify::cauchy_riemann::beltrami_chordal(tris, &fl, points);
     let w = cotan_weights(mesh, lengths)?;
     let mut energy = 0.0;
