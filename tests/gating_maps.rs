@@ -376,6 +376,55 @@ fn conformality_of_the_slit_map_of_eight_open_shrinks() {
 }
 
 #[test]
+fn conformality_of_the_slit_map_shrinks_and_a_stretch_fails() {
+    let m = refine(&generate::disk_with_holes(3, 16).unwrap());
+    let runs: Vec<_> = [m.clone(), refine(&m)]
+        .into_iter()
+        .map(|m| {
+            let (_m, he, l) = prepare(m);
+            let (pm, rep) = slit_map_with(&he, &l, &SlitParams::default()).unwrap();
+            assert!(rep.all_passed(), "{:?}", rep.failed_checks());
+            // the faces away from the slits, as in the map's own check
+            let mut on_slit = vec![false; he.n_vertices()];
+            for b in pm.boundaries.iter().filter(|b| b.role == conformal::maps::slit::BoundaryRole::Slit) {
+                for v in he.boundary_loop_vertices(b.loop_index) {
+                    on_slit[v.idx()] = true;
+                }
+            }
+            let fl = face_lengths(&he, &l);
+            let keep: Vec<usize> = (0..he.n_faces()).filter(|&f| pm.triangles[f].iter().all(|&v| !on_slit[v as usize])).collect();
+            let tris: Vec<[u32; 3]> = keep.iter().map(|&f| pm.triangles[f]).collect();
+            let kfl: Vec<[f64; 3]> = keep.iter().map(|&f| fl[f]).collect();
+            conformality(&tris, &kfl, &pm.uv)
+        })
+        .collect();
+    assert_shrinks_and_stretch_fails("slit (3 holes)", &runs);
+}
+
+#[test]
+fn sphere_and_rectangle_checks_all_have_finite_tolerances_and_reasons() {
+    let (_m, he, l) = load("spot.obj");
+    let (_s, rep) = spherical_conformal_map(&he, &l, &SphereOptions::default()).unwrap();
+    let (_m, he2, l2) = load("woody.obj");
+    let c = quarter_corners(&he2, &l2).unwrap();
+    let (_q, rep2) = quadrilateral_map(&he2, &l2, c, &QuadOptions::default()).unwrap();
+    for (what, rep, names) in [
+        ("sphere", &rep, &["sphere_flips", "on_unit_sphere", "mass_center", "beltrami_max_abs_mu", "beltrami_mean_abs_mu", "beltrami_p95_abs_mu"][..]),
+        ("rectangle", &rep2, &["solve_residual", "rectangle_sides", "flips", "beltrami_max_abs_mu", "beltrami_mean_abs_mu", "beltrami_p95_abs_mu"][..]),
+    ] {
+        for n in names {
+            assert!(rep.check(n).is_some(), "{what}: no check {n}");
+        }
+        for c in rep.all_checks() {
+            assert!(c.tolerance.is_finite() && c.tolerance < f64::MAX && !c.reason.is_empty(), "{what}: {c:?}");
+        }
+        assert!(rep.all_passed(), "{what}: {:?}", rep.failed_checks());
+    }
+    assert!(rep.check("flow_converged").is_none() && rep.measurements.iter().any(|m| m.name == "flow_last_motion"));
+    assert!(rep2.measurements.iter().any(|m| m.name == "module_reciprocity"));
+}
+
+#[test]
 fn conformality_of_the_sphere_map_of_spot_shrinks_and_a_stretch_fails() {
     let (m, _, _) = load("spot.obj");
     let runs: Vec<_> = [m.clone(), refine(&m)]
