@@ -145,6 +145,29 @@ impl BeltramiReport {
     }
 }
 
+impl BeltramiReport {
+    /// `beltrami_p95_abs_mu`: the source-area-weighted 95th percentile of `|μ|` against
+    /// `constant · h`, the companion of [`BeltramiReport::conformality_check`] that a
+    /// localized defect (a patch of badly mapped faces the mean averages away) cannot pass.
+    /// Malformed input or undefined faces fail.
+    pub fn p95_check(&self, constant: f64) -> Check {
+        let name = "beltrami_p95_abs_mu";
+        let tolerance = constant * self.mesh_size;
+        if let Some(e) = &self.input_error {
+            return failed(name, tolerance, e.clone());
+        }
+        let value = if self.undefined_faces.is_empty() { self.p95_abs_mu } else { UNBOUNDED };
+        let detail = format!(
+            "area-weighted 95th percentile of |mu| {:.3e}, mean {:.3e}; bound {constant} * h, h = {:.3e}; {} undefined faces",
+            self.p95_abs_mu,
+            self.area_weighted_mean_abs_mu,
+            self.mesh_size,
+            self.undefined_faces.len()
+        );
+        Check::at_most(name, value, tolerance, detail)
+    }
+}
+
 /// The source-area-weighted `q`-quantile of `values` (pairs `(value, area)`), 0 if empty.
 fn weighted_quantile(mut pairs: Vec<(f64, f64)>, q: f64) -> f64 {
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -220,6 +243,54 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
         Ok(r) => r,
         Err(e) => return error_report(e),
     };
+    aggregate(triangles, face_lengths, ratios, |_, t, l| {
+        face_beltrami(*l, [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]])
+    })
+}
+
+/// Beltrami coefficients of a map into 3-space, e.g. onto the unit sphere: each face goes to
+/// its **chordal** image triangle `points[t]`, laid out isometrically in its own frame,
+/// counter-clockwise (so `|μ| < 1` whatever the orientation: flips are the business of
+/// [`crate::flips::sphere_flips`]). For a smooth conformal map onto a smooth surface the
+/// chordal triangles are `O(h²)`-close in angle to the curved ones, so `|μ| = O(h)` as in
+/// the plane and [`BeltramiReport::conformality_check`] applies unchanged.
+pub fn beltrami_chordal(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], points: &[[f64; 3]]) -> BeltramiReport {
+    if let Err(e) = check_indices(triangles, points.len()) {
+        return error_report(e);
+    }
+    if triangles.len() != face_lengths.len() {
+        return error_report(InputError::LengthMismatch {
+            what: "face_lengths vs triangles",
+            expected: triangles.len(),
+            found: face_lengths.len(),
+        });
+    }
+    let image = match face_lengths_from_positions(points, triangles) {
+        Ok(m) => m,
+        Err(e) => return error_report(e),
+    };
+    let ratios: Vec<Option<[f64; 3]>> = face_lengths
+        .iter()
+        .zip(&image)
+        .map(|(l, m)| {
+            let (a, b) = (euclidean_angles(*l)?, euclidean_angles(*m)?);
+            Some([b[0] / a[0], b[1] / a[1], b[2] / a[2]])
+        })
+        .collect();
+    aggregate(triangles, face_lengths, ratios, |f, _, l| {
+        let m = image[f];
+        let b = euclidean_angles(m)?;
+        face_beltrami(*l, [[0.0, 0.0], [m[2], 0.0], [m[1] * b[0].cos(), m[1] * b[0].sin()]])
+    })
+}
+
+/// The statistics of per-face Beltrami coefficients `face(f, triangle, lengths)`.
+fn aggregate(
+    triangles: &[[u32; 3]],
+    face_lengths: &[[f64; 3]],
+    ratios: Vec<Option<[f64; 3]>>,
+    face: impl Fn(usize, &[u32; 3], &[f64; 3]) -> Option<FaceBeltrami>,
+) -> BeltramiReport {
     let mut faces = Vec::with_capacity(triangles.len());
     let (mut max, mut sum, mut wsum, mut wtot, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
     let (mut worst, mut reversed, mut undefined) = (None, 0usize, Vec::new());
@@ -228,8 +299,7 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
     for (f, (t, l)) in triangles.iter().zip(face_lengths).enumerate() {
         side_sum += l[0] + l[1] + l[2];
         area_sum += crate::gauss_bonnet::heron_area(*l).unwrap_or(0.0);
-        let w = [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]];
-        let fb = face_beltrami(*l, w);
+        let fb = face(f, t, l);
         match fb {
             Some(b) => {
                 if b.abs_mu > max || worst.is_none() {
@@ -338,4 +408,25 @@ pub fn angle_distortion_histogram(
         counts[i] += 1;
     }
     Ok(AngleHistogram { bin_edges, counts, max, mean, n_corners: vals.len(), n_skipped: skipped })
+}
+
+#[cfg(test)]
+mod chordal_tests {
+    use super::*;
+
+    #[test]
+    fn chordal_map_of_an_isometry_is_conformal_and_a_stretch_is_not() {
+        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.3, 0.8, 0.0]];
+        let t = [[0u32, 1, 2]];
+        let l = face_lengths_from_positions(&p, &t).unwrap();
+        // the image rotated into 3-space: an isometry
+        let q: Vec<[f64; 3]> = p.iter().map(|x| [x[0], 0.6 * x[1], 0.8 * x[1]]).collect();
+        let b = beltrami_chordal(&t, &l, &q);
+        assert!(b.max_abs_mu < 1e-12, "{b:?}");
+        // a 1.3x stretch along x: |mu| = 0.3/2.3
+        let s: Vec<[f64; 3]> = p.iter().map(|x| [1.3 * x[0], x[1], 5.0]).collect();
+        let b = beltrami_chordal(&t, &l, &s);
+        assert!((b.max_abs_mu - 0.3 / 2.3).abs() < 1e-12, "{b:?}");
+        assert!(beltrami_chordal(&[[0, 1, 7]], &l, &q).input_error.is_some());
+    }
 }

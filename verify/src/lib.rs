@@ -33,6 +33,7 @@ pub mod fuchsian;
 pub mod harmonic_measure;
 pub mod intersections;
 pub mod distortion;
+pub mod maps;
 
 pub use check::Check;
 pub use error::InputError;
