@@ -22,8 +22,8 @@
 //! Conventions: `⋆dx = dy` (Eq. 6.5, rotation by +90° in the oriented tangent plane), so
 //! `∫ ω∧⋆ω = ∫|ω|² dA > 0` and `η = du + i dv` for a holomorphic `u + iv`.
 use super::periods::{
-    check_sliced, edge_list, face_lengths, form_checks, integrate_sliced, layout_checks, loop_period,
-    CheckTolerances,
+    check_sliced, conformality_check, edge_list, face_lengths, form_checks, integrate_sliced, layout_checks,
+    loop_period, loop_vertices, CheckTolerances,
 };
 use super::MapError;
 use crate::dec::laplace::{codifferential, cotan_weights, laplacian_from_weights};
@@ -31,7 +31,7 @@ use crate::dec::operators::{apply_d0, halfedge_form};
 use crate::dec::wedge::{star_wedge_integral, wedge_integral};
 use crate::linalg::NeumannSolver;
 use crate::metric::EdgeLengths;
-use crate::report::{Check, Report};
+use crate::report::{CheckPolicy, Report};
 use crate::topology::cut::{cut_graph_with_report, slice, Sliced};
 use crate::topology::loops::dual_cochain;
 use crate::topology::tree_cotree::{generators, Generators};
@@ -43,15 +43,42 @@ use nalgebra::DMatrix;
 pub struct HolomorphicParams {
     /// Base point of the tree–cotree generators (default: vertex 0).
     pub root: Option<VertexId>,
-    /// Tolerances of the report's checks (relative form residuals, `max |μ|`).
+    /// Tolerances of the report's checks (relative form residuals, `max |μ|` fold test).
     pub tolerances: CheckTolerances,
     /// Largest accepted `max_ij |(C² + I)_ij|` (dimensionless): the discrete conjugation
-    /// should square to `−1`; the deviation measures the discretization error (default 0.05).
+    /// should square to `−1`; the deviation measures the discretization error (default 0.05;
+    /// measured 3.4e-4 … 9e-3 on the corpus tori, 1.3e-2 on eight.off, 4.0e-2 on the coarse
+    /// `genus_surface(3, 6)`).
     pub conjugacy_tolerance: f64,
+    /// The conformality promise: the layout of [`torus_map`] / [`global_parameterization`] has
+    /// area-weighted mean `|μ|` at most `constant · h` (`h` = mean side / √area,
+    /// `verify::cauchy_riemann::BeltramiReport::conformality_check`). Default `None`: the
+    /// algorithm's own promise, [`TORUS_CONFORMALITY_CONSTANT`] or
+    /// [`GLOBAL_CONFORMALITY_CONSTANT`].
+    pub conformality_constant: Option<f64>,
     /// [`global_parameterization`] only: the complex coefficients `c_k = [re, im]` of the
     /// integrated form `η = Σ_k c_k η_k` (default `None`: `η = η_1`, the first basis form).
     pub coefficients: Option<Vec<[f64; 2]>>,
+    /// What a failed check does (default [`CheckPolicy::Gate`]: the function returns
+    /// [`MapError::CheckFailed`] carrying the report and the result; `Lenient`: `Ok`, with
+    /// `report.lenient` set). See [`crate::report`].
+    pub policy: CheckPolicy,
 }
+
+/// The conformality promise of [`torus_map`] (see [`HolomorphicParams::conformality_constant`]):
+/// area-weighted mean `|μ| ≤ 5 h`. Measured `mean |μ| / h`: 0.63–0.64 on torus.off and its
+/// two midpoint refinements, 1.31–1.33 on knot.obj, 2.19–2.21 on kitten.nf20k.off, 2.26–2.30
+/// on rocker-arm.obj (input and one refinement: the ratio is constant, so the mean is O(h)),
+/// 0.72–1.12 on generated tori; 5 is about 2.2× the largest. A smooth stretch
+/// `Im z ↦ 1.3 Im z` has `|μ| = 0.13` on every face and fails once `h < 0.026`.
+pub const TORUS_CONFORMALITY_CONSTANT: f64 = 5.0;
+
+/// The conformality promise of [`global_parameterization`]: area-weighted mean `|μ| ≤ 6 h`.
+/// Near the `2g − 2` zeros the map folds (|μ| ≥ 1 on a few faces, whose area share is
+/// O(h²)); measured `mean |μ| / h`: 1.65–1.73 on eight.off and its refinement, 2.67–2.75 on
+/// `genus_surface(3, 6)` and its refinement, 1.93 on `genus_surface(2, 8)`; 6 is about 2.2×
+/// the largest.
+pub const GLOBAL_CONFORMALITY_CONSTANT: f64 = 6.0;
 
 impl Default for HolomorphicParams {
     fn default() -> Self {
@@ -59,7 +86,9 @@ impl Default for HolomorphicParams {
             root: None,
             tolerances: CheckTolerances::default(),
             conjugacy_tolerance: 0.05,
+            conformality_constant: None,
             coefficients: None,
+            policy: CheckPolicy::Gate,
         }
     }
 }
@@ -194,14 +223,44 @@ pub(crate) fn harmonic_projection(
 /// with the periods `∮_{γ_j} η_k` (see the module docs for the equations).
 ///
 /// Errors: [`MapError::WrongTopology`] unless the mesh is connected, closed, with genus ≥ 1;
-/// metric/solver errors. The report holds the solve residuals, closedness and harmonicity
-/// of every `ω_k` and `⋆ω_k` (`verify::forms`), the periods of `ω_k` against the integer
-/// periods of `τ_k`, and `max |C² + I|`.
+/// metric/solver errors; [`MapError::CheckFailed`] (report and `HolomorphicBasis` inside,
+/// `failure.result::<HolomorphicBasis>()`) when a check fails, unless
+/// `params.policy` is `Lenient`. Every check comes from `verify`: closedness and harmonicity
+/// of every `ω_k` and `⋆ω_k` (`verify::forms`), the conjugation (Eq. 3.14 residual and
+/// `max |C² + I|`, `verify::periods::conjugation`), the periods of `ω_k` against the integer
+/// periods of `τ_k` and the stored periods (`verify::periods`), the integer intersection form
+/// `W` and the positive definite Gram matrix `B`. Solve residuals go to `report.residuals`.
 pub fn holomorphic_basis(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
     params: &HolomorphicParams,
 ) -> Result<(HolomorphicBasis, Report), MapError> {
+    let (basis, mut report) = basis_with_checks(mesh, lengths, params)?;
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let basis = report.gate(basis, params.policy).map_err(MapError::CheckFailed)?;
+    Ok((basis, report))
+}
+
+/// Largest accepted `max B_ii / min pivot` of the Gram matrix (see
+/// `verify::periods::positive_definite_check`).
+pub(crate) const GRAM_CONDITION_TOLERANCE: f64 = 1e8;
+/// Why [`GRAM_CONDITION_TOLERANCE`] is what it is.
+pub(crate) const GRAM_REASON: &str = "B is the Gram matrix of 2g independent harmonic forms: measured max B_ii / min pivot <= 52 (knot.obj) on the corpus; a pivot below 1e-8 of the diagonal means numerically dependent forms (entries carry ~1e-14 relative rounding)";
+
+/// [`holomorphic_basis`] without the verdict: the basis and its full report.
+fn basis_with_checks(
+    mesh: &HalfEdgeMesh,
+    lengths: &EdgeLengths,
+    params: &HolomorphicParams,
+) -> Result<(HolomorphicBasis, Report), MapError> {
+    for (name, v) in [
+        ("conjugacy_tolerance", params.conjugacy_tolerance),
+        ("conformality_constant", params.conformality_constant.unwrap_or(1.0)),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(MapError::InvalidParameter(format!("{name} = {v} must be finite and positive")));
+        }
+    }
     lengths.check_mesh(mesh)?;
     let genus = mesh.genus();
     if mesh.n_components() != 1 || !mesh.boundary_loops().is_empty() || genus.unwrap_or(0) < 1 {
@@ -259,39 +318,38 @@ pub fn holomorphic_basis(
             s
         })
         .collect();
-    let mut conj_err = 0.0f64;
-    for i in 0..n {
-        for j in 0..n {
-            let c2: f64 = (0..n).map(|k| coeffs[i][k] * coeffs[k][j]).sum();
-            conj_err = conj_err.max((c2 + if i == j { 1.0 } else { 0.0 }).abs());
-        }
-    }
-    report.push_check(Check::at_most(
-        "conjugation_squared_plus_identity",
-        if conj_err.is_finite() { conj_err } else { verify::UNBOUNDED },
-        params.conjugacy_tolerance,
-        format!("max |C^2 + I| = {conj_err:.3e} (the discrete conjugation should square to -1)"),
-    ));
-    let mut periods = vec![vec![[0.0; 2]; n]; n];
-    let mut integer_periods = vec![vec![0i64; n]; n];
-    let mut period_err = 0.0f64;
-    for k in 0..n {
-        for (j, lp) in gens.genus_loops.iter().enumerate() {
-            let p_tau = loop_period(mesh, &cohomology[k], lp)?;
-            integer_periods[k][j] = p_tau.round() as i64;
-            periods[k][j] = [loop_period(mesh, &harmonic[k], lp)?, loop_period(mesh, &conjugate[k], lp)?];
-            period_err = period_err.max((periods[k][j][0] - p_tau).abs());
-        }
-    }
-    report.push_check(Check::at_most(
-        "harmonic_period_error",
-        if period_err.is_finite() { period_err } else { verify::UNBOUNDED },
-        1e-8,
-        "max_jk |∮_{γ_j} ω_k − ∮_{γ_j} τ_k| (the projection must keep the cohomology class)",
-    ));
     let tris = mesh.triangles().to_vec();
     let edges = edge_list(mesh);
     let fl = face_lengths(mesh, lengths);
+    let conj = verify::periods::conjugation(&tris, &edges, &fl, &harmonic, &conjugate);
+    report.push_check(conj.defining_check(1e-9).because(
+        "W C^T = B is a 2g x 2g solve of O(1) entries: Eq. 3.14 holds to rounding (measured <= 1e-12); a wrong conjugate misses it by O(1)",
+    ));
+    report.push_check(conj.square_check(params.conjugacy_tolerance).because(
+        "the discrete conjugation squares to -1 only in the limit: measured max |C^2 + I| 3.4e-4 .. 9e-3 on the corpus tori, 1.3e-2 on eight.off, 4.0e-2 on genus_surface(3, 6) (492 vertices); 0.05 bounds the discretization error the algorithm promises",
+    ));
+    let mut periods = vec![vec![[0.0; 2]; n]; n];
+    let mut integer_periods = vec![vec![0i64; n]; n];
+    for k in 0..n {
+        for (j, lp) in gens.genus_loops.iter().enumerate() {
+            integer_periods[k][j] = loop_period(mesh, &cohomology[k], lp)?.round() as i64;
+            periods[k][j] = [loop_period(mesh, &harmonic[k], lp)?, loop_period(mesh, &conjugate[k], lp)?];
+        }
+    }
+    let loops: Vec<Vec<u32>> = gens.genus_loops.iter().map(|lp| loop_vertices(mesh, lp)).collect();
+    report.push_check(
+        verify::periods::cohomology_periods_check(&loops, &edges, &cohomology, &harmonic, 1e-8).because(
+            "omega_k = tau_k + d g_k has the integer periods of tau_k exactly; loop sums of O(1) values over <= 1e4 edges round to <= 1e-11",
+        ),
+    );
+    report.push_check(
+        verify::periods::stored_periods_check(&loops, &edges, &harmonic, &conjugate, &periods, 1e-9)
+            .because("the same loop sums in another order: equal to rounding (relative 1e-12)"),
+    );
+    report.push_check(verify::periods::intersection_form_check(&tris, &edges, &harmonic, &wedge, 1e-8).because(
+        "exact parts d g_k integrate to 0 against closed forms, so W is the integer intersection form up to the rounding of the face sums (measured <= 1e-12)",
+    ));
+    report.push_check(verify::periods::positive_definite_check(&gram, GRAM_CONDITION_TOLERANCE).because(GRAM_REASON));
     for k in 0..n {
         report.checks.extend(form_checks(
             &tris,
@@ -451,11 +509,8 @@ fn fundamental_domain_of(mesh: &HalfEdgeMesh, gens: &Generators, report: &mut Re
     let sliced = slice(mesh, &cut)?;
     let m = &sliced.mesh;
     let (chi, nb, nc) = (m.euler_characteristic(), m.boundary_loops().len(), m.n_components());
-    report.push_check(Check::at_most(
-        "fundamental_domain_is_disk",
-        ((chi - 1).abs() + (nb as i64 - 1).abs() + (nc as i64 - 1).abs()) as f64,
-        0.0,
-        format!("sliced surface: chi {chi}, {nb} boundary loops, {nc} components (disk: 1, 1, 1)"),
+    report.push_check(verify::periods::disk_check(&sliced.triangles, 0.0).because(
+        "topology is exact: a fundamental domain is a disk (chi 1, one boundary loop, one component) or the cut is wrong",
     ));
     if chi != 1 || nb != 1 || nc != 1 {
         return Err(MapError::Topology(crate::topology::TopologyError::NotADisk {
@@ -482,9 +537,16 @@ fn layout(mesh: &HalfEdgeMesh, sliced: &Sliced, re: &[f64], im: &[f64]) -> Resul
 /// conformal modulus `τ = B/A` (the surface is conformal to `ℂ/(ℤ + τℤ)`), which is then
 /// reduced to the fundamental domain of `SL(2, ℤ)` ([`reduce_modular`]).
 ///
-/// The report adds to the basis checks: the lattice consistency of the layout (the two
-/// copies of each cut edge differ by `m + nτ` with integers `m, n`), flips of the layout
-/// (exact `orient2d`) and its `max |μ|`.
+/// The report adds to the basis checks (all from `verify`): the disk topology of the
+/// fundamental domain, the lattice consistency of the layout (all copies of a vertex differ by
+/// `m + nτ` with integers `m, n`, `verify::periods::lattice_check`), flips of the layout
+/// (exact `orient2d`), its `max |μ| < 1` (the fold test), the conformality check
+/// `beltrami_mean_abs_mu` (area-weighted mean `|μ| ≤ conformality_constant · h`, shrinking
+/// under refinement) and the modular reduction (`verify::periods::modular_reduction_check`).
+///
+/// Errors: as [`holomorphic_basis`]; [`MapError::CheckFailed`] carrying the report and the
+/// [`TorusMap`] (`failure.result::<TorusMap>()`) when a check fails, unless
+/// `params.policy` is `Lenient`.
 pub fn torus_map(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -496,7 +558,7 @@ pub fn torus_map(
             found: topology_string(mesh),
         });
     }
-    let (basis, mut report) = holomorphic_basis(mesh, lengths, params)?;
+    let (basis, mut report) = basis_with_checks(mesh, lengths, params)?;
     report.algorithm = "torus_map".into();
     let a = basis.periods[0][0];
     let b = basis.periods[0][1];
@@ -523,33 +585,23 @@ pub fn torus_map(
     }
     let sliced = fundamental_domain_of(mesh, &basis.generators, &mut report)?;
     let uv = layout(mesh, &sliced, &re, &im)?;
-    // lattice consistency across every cut edge
-    let mut lattice_err = 0.0f64;
-    for &[h, t] in &sliced.cut_sides {
-        for (p, q) in [(sliced.mesh.tail(h), sliced.mesh.head(t)), (sliced.mesh.head(h), sliced.mesh.tail(t))] {
-            let d = [uv[p.idx()][0] - uv[q.idx()][0], uv[p.idx()][1] - uv[q.idx()][1]];
-            let nb = d[1] / tau[1];
-            let ma = d[0] - nb * tau[0];
-            lattice_err = lattice_err.max((nb - nb.round()).abs()).max((ma - ma.round()).abs());
-        }
-    }
-    report.push_check(Check::at_most(
-        "torus_lattice_consistency",
-        if lattice_err.is_finite() { lattice_err } else { verify::UNBOUNDED },
-        1e-6,
-        "max over cut edges of the distance of (copy difference) to the lattice Z + tau Z, in lattice coordinates",
+    let copies: Vec<u32> = sliced.to_original.iter().map(|v| v.0).collect();
+    report.push_check(verify::periods::lattice_check(&copies, &uv, [[1.0, 0.0], tau], 1e-6).because(
+        "copies differ by integrals of a closed form (closedness <= 1e-8 relative) along two tree paths; measured <= 5.3e-15 on the corpus and refinements, a wrong period or cut gives O(1)",
     ));
     let fl = face_lengths(mesh, lengths);
     let (checks, bad) = layout_checks(&sliced.triangles, &fl, &uv, "torus_layout", params.tolerances.mu);
     report.checks.extend(checks);
+    let constant = params.conformality_constant.unwrap_or(TORUS_CONFORMALITY_CONSTANT);
+    report.push_check(conformality_check(&sliced.triangles, &fl, &uv, "torus_layout", constant));
     report.note(format!("{bad} flipped or degenerate faces in the torus layout"));
     let red = reduce_modular_detailed(tau);
-    report.push_check(Check::at_most(
-        "modular_reduction_converged",
-        if red.converged { 0.0 } else { 1.0 },
-        0.0,
-        format!("{} steps, matrix {:?}", red.iterations, red.matrix),
+    report.push_check(verify::periods::modular_reduction_check(tau, red.tau, red.matrix, 1e-9).because(
+        "the reduction is O(10) exact integer steps on an O(1) modulus: its image is in the fundamental domain and equals M(tau) to rounding",
     ));
+    report.note(format!("modular reduction: {} steps, matrix {:?}, converged {}", red.iterations, red.matrix, red.converged));
+    report.measure("tau_re", red.tau[0], "reduced modulus, real part");
+    report.measure("tau_im", red.tau[1], "reduced modulus, imaginary part");
     report.note(format!(
         "tau (unreduced) = {:.12} + {:.12} i, reduced = {:.12} + {:.12} i",
         tau[0], tau[1], red.tau[0], red.tau[1]
@@ -566,6 +618,8 @@ pub fn torus_map(
         form_im: im,
         basis,
     };
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let map = report.gate(map, params.policy).map_err(MapError::CheckFailed)?;
     Ok((map, report))
 }
 
@@ -667,7 +721,7 @@ pub fn global_parameterization(
         });
     }
     let g = g.unwrap_or(0);
-    let (basis, mut report) = holomorphic_basis(mesh, lengths, params)?;
+    let (basis, mut report) = basis_with_checks(mesh, lengths, params)?;
     report.algorithm = "global_parameterization".into();
     let coefficients = match &params.coefficients {
         Some(c) => c.clone(),
@@ -697,21 +751,20 @@ pub fn global_parameterization(
             .map(|&f| FormZero { location: ZeroLocation::Face(crate::FaceId::from_idx(f)), order: 1 }),
     );
     // Σ_v 2π·index_v = Σ_f (signed image angle sum) = π(F − 2·flipped) and χ = V − F/2 give
-    // Σ_v (index_v − 1) = 2g − 2 − flipped: vertex and face zeros together have order 2g − 2.
-    let total: i64 = index.iter().map(|i| i - 1).sum::<i64>() + fr.flipped as i64;
-    let expected = 2 * g as i64 - 2;
-    report.push_check(Check::at_most(
-        "zero_order_sum",
-        (total - expected).abs() as f64,
-        0.0,
-        format!(
-            "total order of the zeros {total} ({} at vertices, {} in flipped faces), expected 2g - 2 = {expected}; {} zero-area faces",
-            zeros.len() - fr.flipped,
-            fr.flipped,
-            fr.zero_area
-        ),
-    ));
+    // Σ_v (index_v − 1) = 2g − 2 − flipped: vertex and face zeros together have order 2g − 2
+    // (re-derived by verify from the per-edge form and the layout)
+    report.push_check(
+        verify::periods::zero_order_check(&mesh.triangles().to_vec(), &edge_list(mesh), &re, &im, &sliced.triangles, &uv, 0.0)
+            .because("an identity of angle sums (Poincare-Hopf for a holomorphic 1-form): integers, so any deviation is a wrong form or a zero-area image face"),
+    );
+    let constant = params.conformality_constant.unwrap_or(GLOBAL_CONFORMALITY_CONSTANT);
+    report.push_check(conformality_check(&sliced.triangles, &fl, &uv, "layout", constant));
     let bel = verify::cauchy_riemann::beltrami_lengths(&sliced.triangles, &fl, &uv);
+    report.measure("layout_flipped_faces", fr.flipped as f64, "faces of the layout with reversed image (simple zeros of the form)");
+    report.measure("beltrami_area_weighted_mean_abs_mu", bel.area_weighted_mean_abs_mu, "large near the zeros");
+    report.measure("beltrami_p95_abs_mu", bel.p95_abs_mu, "area-weighted 95th percentile of |mu|");
+    report.measure("beltrami_max_abs_mu", bel.max_abs_mu, "largest |mu| (at a zero: a fold)");
+    report.measure("mesh_size", bel.mesh_size, "h = mean side / sqrt(area)");
     report.note(format!(
         "layout: {} flipped faces (zeros); |mu| mean {:.3e}, area-weighted {:.3e}, max {:.3e} (large near the zeros)",
         fr.flipped, bel.mean_abs_mu, bel.area_weighted_mean_abs_mu, bel.max_abs_mu
@@ -727,5 +780,7 @@ pub fn global_parameterization(
         periods,
         basis,
     };
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let map = report.gate(map, params.policy).map_err(MapError::CheckFailed)?;
     Ok((map, report))
 }

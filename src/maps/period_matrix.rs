@@ -28,11 +28,10 @@
 //!    [`super::holomorphic::torus_map`], whose `τ` the order-1 result reproduces.
 use super::holomorphic::{dense_solve, reduce_modular_detailed, topology_string};
 use super::MapError;
-use crate::dec::wedge::wedge_integral;
 use crate::linalg::sparse::Triplets;
 use crate::linalg::NeumannSolver;
 use crate::metric::EdgeLengths;
-use crate::report::{Check, Report};
+use crate::report::{CheckPolicy, Report};
 use crate::topology::loops::dual_cochain;
 use crate::topology::tree_cotree::generators;
 use crate::{HalfEdgeMesh, HalfedgeId, VertexId};
@@ -58,11 +57,20 @@ pub struct PeriodMatrixParams {
     /// Largest accepted `max |W − round(W)|`: the wedge pairing must be the integer
     /// intersection form (default 1e-8).
     pub wedge_tolerance: f64,
+    /// What a failed check does (default [`CheckPolicy::Gate`]: [`MapError::CheckFailed`]
+    /// carrying the report and the [`PeriodMatrix`]; `Lenient`: `Ok` with `report.lenient`).
+    pub policy: CheckPolicy,
 }
 
 impl Default for PeriodMatrixParams {
     fn default() -> Self {
-        PeriodMatrixParams { order: ElementOrder::Quadratic, root: None, solve_tolerance: 1e-9, wedge_tolerance: 1e-8 }
+        PeriodMatrixParams {
+            order: ElementOrder::Quadratic,
+            root: None,
+            solve_tolerance: 1e-9,
+            wedge_tolerance: 1e-8,
+            policy: CheckPolicy::Gate,
+        }
     }
 }
 
@@ -173,10 +181,13 @@ fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// Eq. 3.8, 3.10, 3.14–3.15); for genus 1 also `τ`.
 ///
 /// Errors: [`MapError::WrongTopology`] unless the mesh is connected, closed, of genus ≥ 1; a
-/// degenerate face (named); solver errors. The report holds the solve residuals and checks
-/// `solve_residual`, `wedge_integrality` (`W` is the integer intersection form, and equals
-/// the cochain wedge of [`crate::dec::wedge::wedge_integral`]) and `gram_positive` (the
-/// smallest eigenvalue of `B` relative to its largest).
+/// degenerate face (named); solver errors; [`MapError::CheckFailed`] carrying the report and
+/// the [`PeriodMatrix`] (`failure.result::<PeriodMatrix>()`) when a check fails, unless
+/// `params.policy` is `Lenient`. The report holds the solve residuals and the checks, all from
+/// `verify::periods` on plain data: `solve_residual` (`‖K g + b‖/‖b‖` recomputed from the CSC
+/// arrays), `wedge_integrality` (`W` is the unimodular integer intersection form and equals
+/// verify's own wedge of the cochains), `gram_positive_definite` (verify's own Cholesky of `B`)
+/// and, for genus 1, `modular_reduction`. `max |C² + I|` is a measurement.
 pub fn period_matrix(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -274,20 +285,22 @@ pub fn period_matrix(
     let kmat = trip.to_csc()?;
     let solver = NeumannSolver::new(&kmat)?;
     let mut exact_parts = Vec::with_capacity(n);
-    let mut worst_res = 0.0f64;
+    let mut negs = Vec::with_capacity(n);
     for b in &rhs {
         let neg: Vec<f64> = b.iter().map(|x| -x).collect();
         let s = solver.solve(&neg)?;
-        worst_res = worst_res.max(s.residual);
         report.residuals.push(s.residual);
         exact_parts.push(s.x);
+        negs.push(neg);
     }
-    report.push_check(Check::at_most(
-        "solve_residual",
-        if worst_res.is_finite() { worst_res } else { verify::UNBOUNDED },
-        params.solve_tolerance,
-        format!("max relative residual of the {n} Neumann solves K g = −b ({n_unknowns} unknowns, one factorization)"),
-    ));
+    {
+        let sym = kmat.symbolic();
+        let systems: Vec<(&[f64], &[f64])> = exact_parts.iter().zip(&negs).map(|(x, b)| (&x[..], &b[..])).collect();
+        report.push_check(
+            verify::periods::linear_residual_check(n_unknowns, sym.col_ptr(), sym.row_idx(), kmat.val(), &systems, params.solve_tolerance)
+                .because(format!("one sparse Cholesky of an SPD stiffness matrix: backward stable, measured relative residual <= 1e-12; {:e} is the caller's bound", params.solve_tolerance)),
+        );
+    }
     // B and W, face by face: ω = v + Σ_n g_n ∇φ_n, ∫ω_k·ω_l = A(v_k·v_l + v_k·⟨∇g_l⟩ + v_l·⟨∇g_k⟩ + ⟨∇g_k·∇g_l⟩)
     let mut gram = vec![vec![0.0; n]; n];
     let mut wedge = vec![vec![0.0; n]; n];
@@ -335,28 +348,18 @@ pub fn period_matrix(
             wedge[k][m] = -wedge[m][k];
         }
     }
-    // W must be the integer intersection pairing, and the cochain wedge of `dec::wedge`
-    let mut wedge_dev = 0.0f64;
-    for k in 0..n {
-        for m in (k + 1)..n {
-            let w_dec = wedge_integral(mesh, &cochains[k], &cochains[m])?;
-            wedge_dev = wedge_dev.max((wedge[k][m] - wedge[k][m].round()).abs()).max((wedge[k][m] - w_dec).abs());
-        }
-    }
-    report.push_check(Check::at_most(
-        "wedge_integrality",
-        if wedge_dev.is_finite() { wedge_dev } else { verify::UNBOUNDED },
-        params.wedge_tolerance,
-        "max |W − round(W)| and |W − ∫τ_k∧τ_l (dec::wedge)|: W is the intersection pairing",
-    ));
-    let eig = nalgebra::DMatrix::from_fn(n, n, |i, j| gram[i][j]).symmetric_eigenvalues();
-    let (emin, emax) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| (lo.min(e), hi.max(e.abs())));
-    report.push_check(Check::at_most(
-        "gram_not_positive",
-        if emin > 0.0 && emax.is_finite() { 0.0 } else { 1.0 },
-        0.0,
-        format!("eigenvalues of B in [{emin:.6e}, {emax:.6e}] (an inner product must be positive definite)"),
-    ));
+    // W must be the integer intersection pairing, and verify's own wedge of the cochains
+    let tris = mesh.triangles().to_vec();
+    let edges = super::periods::edge_list(mesh);
+    report.push_check(
+        verify::periods::intersection_form_check(&tris, &edges, &cochains, &wedge, params.wedge_tolerance).because(
+            "W sums A_f (v_k x v_l) of integer cochains: the exact intersection numbers up to the rounding of the face sums (measured <= 1e-12)",
+        ),
+    );
+    report.push_check(
+        verify::periods::positive_definite_check(&gram, super::holomorphic::GRAM_CONDITION_TOLERANCE)
+            .because(super::holomorphic::GRAM_REASON),
+    );
     // W Cᵀ = B
     let ct = dense_solve(&wedge, &gram, "conjugate system W C^T = B (Eq. 3.15)")?;
     let coeffs: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| ct[j][i]).collect()).collect();
@@ -389,6 +392,11 @@ pub fn period_matrix(
             return Err(MapError::Solver(format!("degenerate modulus tau = {t:?} (periods {a:?}, {b:?})")));
         }
         let red = reduce_modular_detailed(t);
+        report.push_check(verify::periods::modular_reduction_check(t, red.tau, red.matrix, 1e-9).because(
+            "the reduction is O(10) exact integer steps on an O(1) modulus: its image is in the fundamental domain and equals M(tau) to rounding",
+        ));
+        report.measure("tau_re", red.tau[0], "reduced modulus, real part");
+        report.measure("tau_im", red.tau[1], "reduced modulus, imaginary part");
         report.note(format!(
             "{:?} elements: tau (unreduced) = {:.12} + {:.12} i, reduced = {:.12} + {:.12} i",
             params.order, t[0], t[1], red.tau[0], red.tau[1]
@@ -396,21 +404,29 @@ pub fn period_matrix(
         tau = Some(red.tau);
         tau_unreduced = Some(t);
     }
+    let mut sq = 0.0f64;
+    for i in 0..n {
+        for j in 0..n {
+            let c2: f64 = (0..n).map(|k| coeffs[i][k] * coeffs[k][j]).sum::<f64>() + if i == j { 1.0 } else { 0.0 };
+            sq = sq.max(c2.abs());
+        }
+    }
+    report.measure("conjugation_squared_plus_identity", sq, "max |C^2 + I| (discretization error of the conjugation)");
     report.note(format!("{:?} elements, {n_unknowns} unknowns, {} faces", params.order, nf));
-    Ok((
-        PeriodMatrix {
-            genus,
-            order: params.order,
-            gram,
-            wedge,
-            conjugate_coefficients: coeffs,
-            periods,
-            tau,
-            tau_unreduced,
-            n_unknowns,
-        },
-        report,
-    ))
+    let result = PeriodMatrix {
+        genus,
+        order: params.order,
+        gram,
+        wedge,
+        conjugate_coefficients: coeffs,
+        periods,
+        tau,
+        tau_unreduced,
+        n_unknowns,
+    };
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let result = report.gate(result, params.policy).map_err(MapError::CheckFailed)?;
+    Ok((result, report))
 }
 
 #[cfg(test)]

@@ -196,7 +196,9 @@ pub fn form_checks(
         }
     }
     let scale_v = vertex_scale.iter().fold(0.0f64, |m, x| m.max(*x));
-    let mut c = verify::forms::closedness(triangles, edges, omega, rel_tol * scale_e.max(f64::MIN_POSITIVE));
+    let mut c = verify::forms::closedness(triangles, edges, omega, rel_tol * scale_e.max(f64::MIN_POSITIVE)).because(
+        format!("relative {rel_tol:e} of max |omega_e|: the form is built closed (integer cochain plus an exact part), so dω is rounding of three O(max |omega|) terms"),
+    );
     c.name = format!("{name}_closedness");
     let mask: Option<Vec<bool>> = if all_vertices { Some(vec![true; n]) } else { None };
     let mut h = verify::forms::harmonicity(
@@ -206,7 +208,10 @@ pub fn form_checks(
         face_lengths,
         mask.as_deref(),
         rel_tol * scale_v.max(f64::MIN_POSITIVE),
-    );
+    )
+    .because(format!(
+        "relative {rel_tol:e} of max_i sum_j |w_ij omega_ij|: the co-closedness is a sparse direct solve (relative residual ~1e-13), so δω is rounding of the vertex sums"
+    ));
     h.name = format!("{name}_harmonicity");
     vec![c, h]
 }
@@ -224,11 +229,41 @@ pub fn layout_checks(
 ) -> (Vec<Check>, usize) {
     let fr = verify::flips::flip_report(triangles, uv, verify::flips::ExpectedOrientation::CounterClockwise);
     let bad = fr.flipped + fr.zero_area + fr.invalid;
-    let mut c = fr.check();
+    let mut c = fr
+        .check()
+        .because("exact orient2d: a conformal layout keeps every face's orientation, one flipped face is a fold");
     c.name = format!("{name}_flips");
-    let mut m = verify::cauchy_riemann::beltrami_lengths(triangles, face_lengths, uv).check(mu_tol);
+    let mut m = verify::cauchy_riemann::beltrami_lengths(triangles, face_lengths, uv).check(mu_tol).because(format!(
+        "fold test: |mu| < 1 means the face keeps its orientation; {mu_tol} leaves room for the O(h) |mu| of coarse faces (this is not the conformality check)"
+    ));
     m.name = format!("{name}_max_abs_mu");
     (vec![c, m], bad)
+}
+
+/// The conformality check of a planar layout `uv` of `triangles` against the source metric
+/// `face_lengths`: `verify::cauchy_riemann::BeltramiReport::conformality_check(constant)`,
+/// area-weighted mean `|μ| ≤ constant · h` (`h` = mean side / √area, halving under midpoint
+/// refinement), named `"{name}_mean_abs_mu"`. `constant` is the algorithm's promise (for
+/// [`super::holomorphic::torus_map`]: [`super::holomorphic::TORUS_CONFORMALITY_CONSTANT`]).
+/// The reason names the measured figures and `constant`.
+pub fn conformality_check(
+    triangles: &[[u32; 3]],
+    face_lengths: &[[f64; 3]],
+    uv: &[[f64; 2]],
+    name: &str,
+    constant: f64,
+) -> Check {
+    let mut c = verify::cauchy_riemann::beltrami_lengths(triangles, face_lengths, uv).conformality_check(constant).because(
+        format!("a piecewise-linear approximation of a conformal map has |mu| = O(h): measured mean |mu| / h constant under midpoint refinement, <= 2.3 on the corpus tori, <= 2.8 for genus >= 2 with zeros; {constant} is the promise; a smooth stretch keeps |mu| fixed and fails once h is small"),
+    );
+    c.name = format!("{name}_mean_abs_mu");
+    c
+}
+
+/// The vertices of a closed half-edge loop, in order (tail of each half-edge), for the
+/// `verify` period checkers.
+pub fn loop_vertices(mesh: &HalfEdgeMesh, lp: &[HalfedgeId]) -> Vec<u32> {
+    lp.iter().map(|&h| mesh.tail(h).0).collect()
 }
 
 /// `|a − b| ≤ tol` as a check named `name`.

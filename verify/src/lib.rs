@@ -29,6 +29,7 @@ pub mod laplacian;
 pub mod flips;
 pub mod cauchy_riemann;
 pub mod forms;
+pub mod periods;
 pub mod fuchsian;
 pub mod harmonic_measure;
 
