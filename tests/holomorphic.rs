@@ -80,27 +80,43 @@ fn torus_error(nu: usize, nv: usize) -> (f64, f64) {
     let (big_r, r) = (3.0, 1.0);
     let m = generate::torus(big_r, r, nu, nv).unwrap();
     let (he, l) = setup(&m);
-    let (map, rep) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
-    assert!(rep.all_passed(), "{:#?}", rep.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>());
+    // Ok only when every check passed (the verdict policy gates torus_map)
+    let (map, _rep) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
     // reduced: i·√(R² − r²)/r = i·√8 (R² ≥ 2r²)
     let want = (big_r * big_r - r * r).sqrt() / r;
     let err_red = map.tau[0].hypot(map.tau[1] - want) / want;
     // unreduced: the analytic ratio of periods for the homology classes of the loops used
     let t = analytic_tau(&he, m.positions(), big_r, r, &map);
     let err_unred = (map.tau_unreduced[0] - t[0]).hypot(map.tau_unreduced[1] - t[1]) / t[0].hypot(t[1]);
-    assert!(check(&rep, "torus_layout_flips").value == 0.0);
     (err_red, err_unred)
+}
+
+/// The order `ln(e0/e1) / ln(h0/h1)` of an error between two resolutions.
+fn order(e0: f64, e1: f64, h0: f64, h1: f64) -> f64 {
+    (e0 / e1).ln() / (h0 / h1).ln()
 }
 
 #[test]
 fn torus_of_revolution_modulus_matches_analytic_value_and_converges() {
-    // 174 × 58 = 10092 vertices, then 246 × 82 = 20172 vertices
+    // 174 × 58 = 10092 vertices, then 246 × 82 = 20172 vertices (h ratio 246/174)
     let (coarse, coarse_u) = torus_error(174, 58);
     let (fine, fine_u) = torus_error(246, 82);
-    assert!(coarse <= 1e-3, "relative error of reduced tau {coarse:e} at 10k vertices");
-    assert!(coarse_u <= 1e-3, "relative error of unreduced tau {coarse_u:e} at 10k vertices");
-    assert!(fine < coarse, "no convergence: {fine:e} >= {coarse:e}");
-    assert!(fine_u < coarse_u, "no convergence: {fine_u:e} >= {coarse_u:e}");
+    eprintln!("tau errors: reduced {coarse:.3e} -> {fine:.3e}, unreduced {coarse_u:.3e} -> {fine_u:.3e}");
+    // README: "about 10k vertices: τ is within 3.6e-4" (measured 3.56e-4): at most 2× that
+    assert!(coarse <= 7.2e-4, "relative error of reduced tau {coarse:e} at 10k vertices");
+    assert!(coarse_u <= 7.2e-4, "relative error of unreduced tau {coarse_u:e} at 10k vertices");
+    // README: "each error falls as O(h²)": the measured order between the two resolutions
+    let (p, pu) = (order(coarse, fine, 246.0, 174.0), order(coarse_u, fine_u, 246.0, 174.0));
+    assert!(p >= 1.8, "order of the reduced tau error {p:.3} < 1.8 ({coarse:e} -> {fine:e})");
+    assert!(pu >= 1.8, "order of the unreduced tau error {pu:.3} < 1.8 ({coarse_u:e} -> {fine_u:e})");
+}
+
+#[test]
+fn order_assertion_fails_on_a_first_order_error() {
+    // planted defect for the order check above: an error that only halves when h halves
+    // (first order) is refused, a second-order one is accepted
+    assert!(order(1e-3, 0.5e-3, 2.0, 1.0) < 1.8);
+    assert!(order(1e-3, 0.25e-3, 2.0, 1.0) >= 1.8);
 }
 
 #[test]
@@ -110,8 +126,7 @@ fn torus_with_longitude_as_first_generator_gives_i_r_over_sqrt() {
     let (big_r, r) = (1.3, 1.0);
     let m = generate::torus(big_r, r, 80, 110).unwrap();
     let (he, l) = setup(&m);
-    let (map, rep) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
-    assert!(rep.all_passed(), "{:#?}", rep.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>());
+    let (map, _) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
     let t = analytic_tau(&he, m.positions(), big_r, r, &map);
     let err = (map.tau_unreduced[0] - t[0]).hypot(map.tau_unreduced[1] - t[1]) / t[0].hypot(t[1]);
     assert!(err < 2e-3, "unreduced {:?} vs analytic {t:?}", map.tau_unreduced);
@@ -125,7 +140,9 @@ fn torus_layout_is_a_lattice_fundamental_domain() {
     let m = generate::torus(2.0, 0.7, 60, 24).unwrap();
     let (he, l) = setup(&m);
     let (map, rep) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
-    assert!(check(&rep, "torus_lattice_consistency").pass);
+    // the verify check ran (and passed: torus_map is gated), far below its tolerance
+    let lc = check(&rep, "torus_lattice_consistency");
+    assert!(lc.value <= 1e-12, "{lc:?}");
     // the two copies of every cut edge differ by an element m + nτ of the lattice, and both
     // generators occur (the domain is not degenerate)
     let t = map.tau_unreduced;
@@ -191,8 +208,7 @@ fn conjugate_forms_are_pointwise_rotations_and_converge() {
     for &(nu, nv) in &[(60usize, 24usize), (120, 48)] {
         let m = generate::torus(2.0, 0.7, nu, nv).unwrap();
         let (he, l) = setup(&m);
-        let (b, rep) = holomorphic_basis(&he, &l, &HolomorphicParams::default()).unwrap();
-        assert!(rep.all_passed(), "{:#?}", rep.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>());
+        let (b, _) = holomorphic_basis(&he, &l, &HolomorphicParams::default()).unwrap();
         let e = (0..2).map(|k| conjugacy_error(&he, &l, &b.harmonic[k], &b.conjugate[k])).fold(0.0, f64::max);
         errs.push(e);
     }
@@ -206,8 +222,7 @@ fn conjugate_forms_are_pointwise_rotations_and_converge() {
 fn holomorphic_basis_invariants_genus_two() {
     let m = generate::genus_surface(2, 8).unwrap();
     let (he, l) = setup(&m);
-    let (b, rep) = holomorphic_basis(&he, &l, &HolomorphicParams::default()).unwrap();
-    assert!(rep.all_passed(), "{:#?}", rep.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>());
+    let (b, _) = holomorphic_basis(&he, &l, &HolomorphicParams::default()).unwrap();
     assert_eq!(b.genus, 2);
     assert_eq!(b.harmonic.len(), 4);
     let n = 4;
@@ -255,17 +270,14 @@ fn real_torus(name: &str) -> TorusMap {
     let m = real_mesh(name);
     let (he, l) = setup(&m);
     assert_eq!(he.genus(), Some(1));
-    let (map, rep) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
+    // Ok only when every check passed: closedness, harmonicity, conjugation, periods, lattice,
+    // 0 flips (exact), |mu| < 1, mean |mu| <= 5 h, disk domain, modular reduction
+    let (map, rep) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
     let t = map.tau;
     assert!(t[1] > 0.0 && t[0].abs() <= 0.5 + 1e-12 && t[0].hypot(t[1]) >= 1.0 - 1e-12, "{name}: tau {t:?}");
-    for c in &rep.checks {
-        if c.name.ends_with("_closedness") || c.name.ends_with("_harmonicity") {
-            assert!(c.pass, "{name}: {c:?}");
-        }
+    for name in ["torus_layout_flips", "torus_layout_mean_abs_mu", "torus_lattice_consistency", "modular_reduction", "conjugate_defining_residual"] {
+        assert!(rep.check(name).is_some(), "{name} missing from the report");
     }
-    assert_eq!(check(&rep, "torus_layout_flips").value, 0.0, "{name}: {:?}", check(&rep, "torus_layout_flips"));
-    assert!(check(&rep, "torus_lattice_consistency").pass, "{name}");
-    assert!(check(&rep, "fundamental_domain_is_disk").pass, "{name}");
     assert_eq!(map.uv.len(), map.sliced.to_original.len());
     assert!(map.uv.iter().flatten().all(|x| x.is_finite()));
     map
@@ -332,19 +344,18 @@ fn modular_reduction_properties() {
 fn global_parameterization_genus_two_zeros() {
     let m = real_mesh("eight.off");
     let (he, l) = setup(&m);
+    // gated: zero_order_sum (verify re-derives the winding indices) and mean |mu| <= 6 h passed
     let (gp, rep) = global_parameterization(&he, &l, &HolomorphicParams::default()).unwrap();
-    assert!(check(&rep, "zero_order_sum").pass, "{:?}", check(&rep, "zero_order_sum"));
     assert_eq!(gp.zeros.iter().map(|z| z.order).sum::<usize>(), 2);
     assert_eq!(gp.uv.len(), gp.sliced.to_original.len());
-    // away from its zeros the map is conformal: mean |μ| small
-    let fl = conformal::maps::periods::face_lengths(&he, &l);
-    let bel = verify::cauchy_riemann::beltrami_lengths(&gp.sliced.triangles, &fl, &gp.uv);
-    assert!(bel.area_weighted_mean_abs_mu < 0.15, "{}", bel.area_weighted_mean_abs_mu);
+    // away from its zeros the map is conformal: mean |μ| 0.070 (h = 0.042), well below the
+    // 6 h = 0.25 it promises
+    let mu = check(&rep, "layout_mean_abs_mu");
+    assert!(mu.value < 0.1, "{mu:?}");
     // a genus-3 surface: 4 = 2g - 2
     let m = generate::genus_surface(3, 6).unwrap();
     let (he, l) = setup(&m);
-    let (gp, rep) = global_parameterization(&he, &l, &HolomorphicParams::default()).unwrap();
-    assert!(check(&rep, "zero_order_sum").pass, "{:?}", check(&rep, "zero_order_sum"));
+    let (gp, _) = global_parameterization(&he, &l, &HolomorphicParams::default()).unwrap();
     assert_eq!(gp.zeros.iter().map(|z| z.order).sum::<usize>(), 4);
 }
 
@@ -369,4 +380,37 @@ fn wrong_topology_is_a_typed_error() {
     let he2 = HalfEdgeMesh::new(&m2).unwrap();
     let l2 = EdgeLengths::from_positions(&he2, m2.positions()).unwrap();
     assert!(matches!(torus_map(&he, &l2, &HolomorphicParams::default()), Err(MapError::Metric(_))));
+}
+
+/// The conformality check (`torus_layout_mean_abs_mu`: area-weighted mean |μ| ≤ 5 h) on
+/// torus.off: the value halves under one midpoint refinement (|μ| = O(h)), while a smooth
+/// non-conformal stretch of the correct map (`Im z ↦ 1.3 Im z`, |μ| = 0.13 everywhere) keeps
+/// its value and fails the check on the refined mesh; the fold test (`max |μ| < 1`) lets the
+/// stretch pass, which is why the conformality check is needed.
+#[test]
+fn conformality_check_shrinks_under_refinement_and_refuses_a_stretch() {
+    let coarse = real_mesh("torus.off");
+    let fine = generate::midpoint_subdivide(&coarse).unwrap();
+    let mut values = Vec::new();
+    for m in [&coarse, &fine] {
+        let (he, l) = setup(m);
+        let (map, rep) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
+        let c = check(&rep, "torus_layout_mean_abs_mu").clone();
+        values.push((c.value, c.tolerance));
+        let fl = conformal::maps::periods::face_lengths(&he, &l);
+        let stretched: Vec<[f64; 2]> = map.uv.iter().map(|p| [p[0], 1.3 * p[1]]).collect();
+        let st = conformal::maps::periods::conformality_check(&map.sliced.triangles, &fl, &stretched, "stretched", TORUS_CONFORMALITY_CONSTANT);
+        let fold = verify::cauchy_riemann::beltrami_lengths(&map.sliced.triangles, &fl, &stretched).check(0.9);
+        assert!(fold.pass, "the stretch folds nothing: {fold:?}");
+        assert!((st.value - 0.13).abs() < 0.01, "{st:?}");
+        values.push((st.value, st.tolerance));
+        if m.positions().len() > coarse.positions().len() {
+            assert!(!st.pass, "a 1.3 stretch passed the conformality check on the refined torus: {st:?}");
+        }
+    }
+    eprintln!("(value, tolerance): coarse {:?}, coarse stretched {:?}, fine {:?}, fine stretched {:?}", values[0], values[1], values[2], values[3]);
+    // O(h): the mean |μ| of the correct map halves (measured 2.10e-2 -> 1.07e-2)
+    assert!(values[2].0 < 0.55 * values[0].0, "{values:?}");
+    // the tolerance 5 h halves too, the stretch's |μ| does not
+    assert!((values[2].1 / values[0].1 - 0.5).abs() < 0.01 && values[3].0 > 0.95 * values[1].0, "{values:?}");
 }

@@ -44,25 +44,35 @@ fn tau_gap(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// `quadratic_tau_is_closer_to_the_refinement_limit`).
 #[test]
 fn flat_tau_agrees_with_holomorphic_tau() {
-    // measure all four first, then assert
+    // README (known limitations): the P2 τ is within 3.8e-4, 8.0e-4, 2.5e-4, 2.3e-5 of the
+    // Ricci-flow τ, the P1 (torus_map) τ within 1.1e-3, 5.3e-3, 1.6e-3, 7.9e-4; each gap is
+    // asserted at most 2× its published figure. Measure all four first, then assert.
+    let cases = [
+        ("torus.off", 3.8e-4, 1.1e-3),
+        ("knot.obj", 8.0e-4, 5.3e-3),
+        ("kitten.nf20k.off", 2.5e-4, 1.6e-3),
+        ("rocker-arm.obj", 2.3e-5, 7.9e-4),
+    ];
     let mut rows = Vec::new();
-    for name in ["torus.off", "knot.obj", "kitten.nf20k.off", "rocker-arm.obj"] {
+    for (name, p2_gap, p1_gap) in cases {
         let mesh = load(name);
         let (grp, he, l) = group_of(name, &mesh);
         let tau = grp.tau.expect("genus 1 has τ");
-        let (p2, rep) = period_matrix(&he, &l, &PeriodMatrixParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(rep.all_passed(), "{name}: period matrix checks {:?}", rep.checks);
+        // gated: Ok only when solve residual, intersection form, Gram and reduction checks passed
+        let (p2, _) = period_matrix(&he, &l, &PeriodMatrixParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (p1, _) = period_matrix(&he, &l, &PeriodMatrixParams { order: ElementOrder::Linear, ..Default::default() }).unwrap();
         let (tm, _) = torus_map(&he, &l, &HolomorphicParams::default()).unwrap();
         let (t2, t1) = (p2.tau.expect("genus 1"), p1.tau.expect("genus 1"));
         // the linear-element period matrix is the cotangent construction of torus_map
         assert!(tau_gap(t1, tm.tau) < 1e-9, "{name}: P1 period matrix τ {t1:?} vs torus_map τ {:?}", tm.tau);
-        let rel = tau_gap(tau, t2);
-        eprintln!("{name}: ricci τ {tau:?} holomorphic τ (P2) {t2:?} rel {rel:.2e}; (P1) {t1:?} rel {:.2e}", tau_gap(tau, t1));
-        rows.push((name, tau, t2, rel));
+        let (rel, rel1) = (tau_gap(tau, t2), tau_gap(tau, t1));
+        eprintln!("{name}: ricci τ {tau:?} holomorphic τ (P2) {t2:?} rel {rel:.2e}; (P1) {t1:?} rel {rel1:.2e}");
+        rows.push((name, tau, t2, rel, p2_gap, rel1, p1_gap));
     }
-    for (name, tau, th, rel) in rows {
+    for (name, tau, th, rel, p2_gap, rel1, p1_gap) in rows {
         assert!(rel < 1e-3, "{name}: Ricci τ {tau:?} vs holomorphic τ {th:?} (relative {rel:e})");
+        assert!(rel <= 2.0 * p2_gap, "{name}: Ricci vs P2 gap {rel:.2e} > 2 × README figure {p2_gap:e}");
+        assert!(rel1 <= 2.0 * p1_gap, "{name}: Ricci vs P1 gap {rel1:.2e} > 2 × README figure {p1_gap:e}");
     }
 }
 
@@ -72,7 +82,9 @@ fn flat_tau_agrees_with_holomorphic_tau() {
 /// subdivided mesh than the linear-element τ is, and the Ricci-flow τ is closer than P1 too.
 #[test]
 fn quadratic_tau_is_closer_to_the_refinement_limit() {
-    for name in ["torus.off", "knot.obj"] {
+    // README: P2 τ lies 3.9e-6 (torus.off) and 4.2e-5 (knot.obj) from the refinement limit,
+    // P1 1.45e-3 and 5.8e-3: each asserted at most 2× the published figure
+    for (name, p2_fig, p1_fig) in [("torus.off", 3.9e-6, 1.45e-3), ("knot.obj", 4.2e-5, 5.8e-3)] {
         let mesh = load(name);
         let tau_of = |m: &Mesh, order: ElementOrder| {
             let he = HalfEdgeMesh::new(m).unwrap();
@@ -84,9 +96,10 @@ fn quadratic_tau_is_closer_to_the_refinement_limit() {
         let (e1, e2) = (tau_gap(tau_of(&mesh, ElementOrder::Linear), limit), tau_gap(tau_of(&mesh, ElementOrder::Quadratic), limit));
         let er = tau_gap(group_of(name, &mesh).0.tau.unwrap(), limit);
         eprintln!("{name}: distance to the refined P2 τ {limit:?}: P1 {e1:.2e}, P2 {e2:.2e}, Ricci {er:.2e}");
+        assert!(e2 <= 2.0 * p2_fig, "{name}: P2 distance {e2:.2e} > 2 × README figure {p2_fig:e}");
+        assert!(e1 <= 2.0 * p1_fig, "{name}: P1 distance {e1:.2e} > 2 × README figure {p1_fig:e}");
         assert!(e2 < e1 / 4.0, "{name}: P2 error {e2:e} not well below P1 error {e1:e}");
         assert!(er < e1, "{name}: Ricci error {er:e} vs P1 error {e1:e}");
-        assert!(e2 < 1e-3 && er < 1e-3, "{name}: P2 {e2:e}, Ricci {er:e}");
     }
 }
 
@@ -157,9 +170,10 @@ fn torus_tau_gap_shrinks_under_refinement() {
     }
     for w in rows.windows(2) {
         let ((er0, eh0, g0), (er1, eh1, g1)) = (w[0], w[1]);
-        // O(h²): halving h divides each error by about 4; ask for at least 3
-        assert!(er1 < er0 / 3.0, "Ricci-flow τ error does not shrink: {er0:e} -> {er1:e}");
-        assert!(eh1 < eh0 / 3.0, "holomorphic τ error does not shrink: {eh0:e} -> {eh1:e}");
-        assert!(g1 < g0 / 3.0, "τ gap does not shrink: {g0:e} -> {g1:e}");
+        // O(h²): h halves between rows, so the measured order log2(e0/e1) must be >= 1.8
+        for (what, e0, e1) in [("Ricci-flow τ error", er0, er1), ("holomorphic τ error", eh0, eh1), ("τ gap", g0, g1)] {
+            let p = (e0 / e1).log2();
+            assert!(p >= 1.8, "{what}: order {p:.3} < 1.8 ({e0:e} -> {e1:e})");
+        }
     }
 }

@@ -272,7 +272,13 @@ fn basis_with_checks(
     let genus = genus.unwrap_or(0);
     let mut report = Report::new("holomorphic_basis");
     let gens = generators(mesh, lengths.as_slice(), params.root)?;
-    report.checks.extend(gens.report.checks.iter().cloned());
+    report.checks.extend(gens.report.checks.iter().cloned().map(|c| {
+        if c.reason.is_empty() {
+            c.because("topology is exact (integer counts of the tree-cotree generators): any deviation is a wrong cut")
+        } else {
+            c
+        }
+    }));
     let n = gens.genus_cycles.len();
     if n != 2 * genus {
         return Err(MapError::Solver(format!("tree-cotree returned {n} generators for genus {genus}")));

@@ -713,7 +713,11 @@ pub fn winding_indices(
 /// ([`winding_indices`]) plus the faces of the integrated `layout` (`layout_triangles`, any
 /// cut-open copy of the surface) that are reversed (exact orientation, [`crate::flips`]);
 /// g comes from χ of `triangles`. Value `|total − (2g − 2)|` (an integer); a vertex where the
-/// form vanishes on an edge fails.
+/// form vanishes on an edge fails. For a layout integrated from the form this is an identity
+/// of angle sums (`Σ_v 2π index_v = π(F − 2·reversed)`), so it checks the consistency of the
+/// form, its layout and the zeros reported, not holomorphicity (that is the conformality
+/// check's job): it fails when the layout does not come from the form or an image face has
+/// zero area.
 pub fn zero_order_check(
     triangles: &[[u32; 3]],
     edges: &[[u32; 2]],
