@@ -73,6 +73,8 @@ fn flat_tau_agrees_with_holomorphic_tau() {
         assert!(rel < 1e-3, "{name}: Ricci τ {tau:?} vs holomorphic τ {th:?} (relative {rel:e})");
         assert!(rel <= 2.0 * p2_gap, "{name}: Ricci vs P2 gap {rel:.2e} > 2 × README figure {p2_gap:e}");
         assert!(rel1 <= 2.0 * p1_gap, "{name}: Ricci vs P1 gap {rel1:.2e} > 2 × README figure {p1_gap:e}");
+        // planted defect: the P1 τ in place of the P2 one fails the P2 bound
+        assert!(rel1 > 2.0 * p2_gap, "{name}: the P2 bound {p2_gap:e} cannot tell P1 ({rel1:e}) from P2");
     }
 }
 
@@ -98,6 +100,8 @@ fn quadratic_tau_is_closer_to_the_refinement_limit() {
         eprintln!("{name}: distance to the refined P2 τ {limit:?}: P1 {e1:.2e}, P2 {e2:.2e}, Ricci {er:.2e}");
         assert!(e2 <= 2.0 * p2_fig, "{name}: P2 distance {e2:.2e} > 2 × README figure {p2_fig:e}");
         assert!(e1 <= 2.0 * p1_fig, "{name}: P1 distance {e1:.2e} > 2 × README figure {p1_fig:e}");
+        // planted defect: the P1 τ in place of the P2 one fails the P2 bound
+        assert!(e1 > 2.0 * p2_fig, "{name}: the P2 bound {p2_fig:e} cannot tell P1 ({e1:e}) from P2");
         assert!(e2 < e1 / 4.0, "{name}: P2 error {e2:e} not well below P1 error {e1:e}");
         assert!(er < e1, "{name}: Ricci error {er:e} vs P1 error {e1:e}");
     }

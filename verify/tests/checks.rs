@@ -846,3 +846,89 @@ fn probability_vectors() {
     assert!(sums_to(&[1.0, 2.0, 3.5], 6.5, 0.0).pass);
     assert!(!sums_to(&[1.0, 2.0], 3.1, 1e-3).pass);
 }
+
+// ---------------------------------------------------------------- periods (holomorphic forms)
+
+/// A flat 3 × 3 grid torus (unit squares split along one diagonal), vertex (i, j) = 3i + j,
+/// with its edge list and the closed forms dx, dy (edge values = coordinate differences).
+fn grid_torus() -> (Vec<[u32; 3]>, Vec<[u32; 2]>, Vec<f64>, Vec<f64>) {
+    let n = 3u32;
+    let v = |i: u32, j: u32| (i % n) * n + (j % n);
+    let mut tris = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            tris.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
+            tris.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
+        }
+    }
+    let mut edges = Vec::new();
+    let (mut dx, mut dy) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        for j in 0..n {
+            for (di, dj) in [(1u32, 0u32), (0, 1), (1, 1)] {
+                edges.push([v(i, j), v(i + di, j + dj)]);
+                dx.push(di as f64);
+                dy.push(dj as f64);
+            }
+        }
+    }
+    (tris, edges, dx, dy)
+}
+
+#[test]
+fn periods_wedge_conjugation_and_lattice_on_a_flat_grid_torus() {
+    use verify::periods::*;
+    let (tris, edges, dx, dy) = grid_torus();
+    // ∫dx∧dy = area of the flat torus 3 × 3 = 9; antisymmetric
+    let w = wedge(&tris, &edges, &dx, &dy).unwrap();
+    assert!((w - 9.0).abs() < 1e-12, "{w}");
+    assert!((wedge(&tris, &edges, &dy, &dx).unwrap() + 9.0).abs() < 1e-12);
+    // ⋆dx = dy, ⋆dy = −dx on the flat torus: C = [[0, 1], [−1, 0]], C² = −I exactly
+    let lengths: Vec<[f64; 3]> = tris
+        .iter()
+        .enumerate()
+        .map(|(f, _)| if f % 2 == 0 { [1.0, 2f64.sqrt(), 1.0] } else { [1.0, 1.0, 2f64.sqrt()] })
+        .collect();
+    let minus_dx: Vec<f64> = dx.iter().map(|x| -x).collect();
+    let forms = vec![dx.clone(), dy.clone()];
+    let r = conjugation(&tris, &edges, &lengths, &forms, &[dy.clone(), minus_dx.clone()]);
+    assert!(r.input_error.is_none(), "{r:?}");
+    assert!(r.defining_check(1e-12).pass && r.square_check(1e-12).pass, "{r:?}");
+    // a wrong conjugate (⋆dx = 2 dy) breaks Eq. 3.14
+    let twice: Vec<f64> = dy.iter().map(|x| 2.0 * x).collect();
+    assert!(!conjugation(&tris, &edges, &lengths, &forms, &[twice, minus_dx]).defining_check(1e-9).pass);
+    // periods along the loop (0,0) → (1,0) → (2,0) → (0,0): ∮dx = 3, ∮dy = 0
+    let lp = vec![vec![0u32, 3, 6]];
+    let p = loop_periods(&lp, &edges, &forms).unwrap();
+    assert!((p[0][0] - 3.0).abs() < 1e-15 && p[1][0].abs() < 1e-15);
+    assert!(loop_periods(&[vec![0u32, 4, 5]], &edges, &forms).is_err(), "4 -> 5 -> 0: 5 -> 0 is not an edge");
+    // a lattice of copies: vertex 0 laid out at 0 and at 3 + 3i (periods 3, 3i)
+    let copies = [0u32, 1, 0];
+    let uv = [[0.0, 0.0], [1.0, 0.0], [3.0, 3.0]];
+    assert!(lattice_check(&copies, &uv, [[3.0, 0.0], [0.0, 3.0]], 1e-9).pass);
+    assert!(!lattice_check(&copies, &[[0.0, 0.0], [1.0, 0.0], [3.0, 2.9]], [[3.0, 0.0], [0.0, 3.0]], 1e-9).pass);
+    assert!(!lattice_check(&copies, &uv, [[3.0, 0.0], [6.0, 0.0]], 1e-9).pass, "degenerate lattice");
+    // the closed torus is not a disk; one triangle is
+    assert!(!disk_check(&tris, 0.0).pass);
+    assert!(disk_check(&[[0, 1, 2]], 0.0).pass);
+}
+
+#[test]
+fn period_matrix_checkers_on_small_matrices() {
+    use verify::periods::*;
+    assert_eq!(dense_solve(&[vec![2.0, 1.0], vec![1.0, 3.0]], &[3.0, 5.0]).map(|x| x.iter().map(|v| (v * 1e9).round() / 1e9).collect::<Vec<_>>()), Some(vec![0.8, 1.4]));
+    assert!(dense_solve(&[vec![1.0, 2.0], vec![2.0, 4.0]], &[1.0, 1.0]).is_none());
+    assert!(positive_definite_check(&[vec![2.0, 1.0], vec![1.0, 2.0]], 10.0).pass);
+    assert!(!positive_definite_check(&[vec![1.0, 2.0], vec![2.0, 1.0]], 10.0).pass);
+    assert!(!positive_definite_check(&[vec![1.0, 0.5], vec![0.4, 1.0]], 10.0).pass, "not symmetric");
+    // modular reduction: 3.25 + 2i → 0.25 + 2i by T^-3
+    assert!(modular_reduction_check([3.25, 2.0], [0.25, 2.0], [[1, -3], [0, 1]], 1e-12).pass);
+    assert!(!modular_reduction_check([3.25, 2.0], [0.25, 2.0], [[1, -2], [0, 1]], 1e-12).pass);
+    assert!(!modular_reduction_check([3.25, 2.0], [0.25, 2.0], [[2, -3], [0, 1]], 1e-12).pass, "det 2");
+    // CSC residual
+    let (cp, ri, va) = ([0usize, 2, 4], [0usize, 1, 0, 1], [2.0, 1.0, 1.0, 3.0]);
+    let (x, b) = ([1.0, 1.0], [3.0, 4.0]);
+    assert!(linear_residual_check(2, &cp, &ri, &va, &[(&x, &b)], 1e-15).pass);
+    assert!(!linear_residual_check(2, &cp, &ri, &va, &[(&[1.0, 1.1], &b)], 1e-6).pass);
+    assert!(!linear_residual_check(2, &cp, &[0, 5, 0, 1], &va, &[(&x, &b)], 1e-6).pass, "row out of range");
+}
