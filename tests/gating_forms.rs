@@ -226,3 +226,23 @@ fn zero_order_and_conformality_checkers_refuse_planted_defects() {
         assert_eq!(*a, Some(*b), "vertex {v}");
     }
 }
+
+#[test]
+fn a_coarse_torus_fails_the_conjugation_check() {
+    // a genuine input, not a tightened tolerance: 8 segments around the axis of the torus
+    // R = 3, r = 1 are too coarse for the discrete conjugation to square to −1 within the
+    // promised 0.05 (measured max |C² + I| = 7.8e-2); the map is still inspectable
+    let (he, l) = setup(&generate::torus(3.0, 1.0, 8, 60).unwrap());
+    let f = failure(torus_map(&he, &l, &HolomorphicParams::default()), "conjugation_squared_plus_identity");
+    let c = f.report.check("conjugation_squared_plus_identity").unwrap();
+    assert!(c.value > 0.05 && c.value < 0.2, "{c:?}");
+    let map = f.result::<TorusMap>().expect("the torus map travels with the failure");
+    assert!(map.tau[1] > 0.0);
+    assert!(matches!(holomorphic_basis(&he, &l, &HolomorphicParams::default()), Err(MapError::CheckFailed(_))));
+    let (map2, rep) = torus_map(&he, &l, &HolomorphicParams { policy: CheckPolicy::Lenient, ..Default::default() }).unwrap();
+    lenient_ok(&rep, "conjugation_squared_plus_identity");
+    assert_eq!(map2.tau, map.tau);
+    // refined 4× around the axis it passes
+    let (he, l) = setup(&generate::torus(3.0, 1.0, 32, 60).unwrap());
+    assert!(torus_map(&he, &l, &HolomorphicParams::default()).is_ok());
+}

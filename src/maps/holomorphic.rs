@@ -19,6 +19,13 @@
 //!    (diagonal-star) product `Σ_e w_e ω_k(e) ω_i(e)` exactly.
 //! 5. **Holomorphic basis**: `η_k = ω_k + i⋆ω_k` (§2.3.3), and its periods on the generators.
 //!
+//! Checks and verdict: every check of the reports comes from the independent `verify` crate
+//! (`verify::forms`, `verify::periods`, `verify::flips`, `verify::cauchy_riemann`) on plain
+//! data, each with a finite tolerance and its reason; a failed check makes
+//! [`holomorphic_basis`], [`torus_map`] and [`global_parameterization`] return
+//! [`MapError::CheckFailed`] with the report and the result, unless
+//! [`HolomorphicParams::policy`] is [`CheckPolicy::Lenient`] (the policy of [`crate::report`]).
+//!
 //! Conventions: `⋆dx = dy` (Eq. 6.5, rotation by +90° in the oriented tangent plane), so
 //! `∫ ω∧⋆ω = ∫|ω|² dA > 0` and `η = du + i dv` for a holomorphic `u + iv`.
 use super::periods::{
