@@ -279,13 +279,15 @@ fn basis_with_checks(
     let genus = genus.unwrap_or(0);
     let mut report = Report::new("holomorphic_basis");
     let gens = generators(mesh, lengths.as_slice(), params.root)?;
-    report.checks.extend(gens.report.checks.iter().cloned().map(|c| {
-        if c.reason.is_empty() {
-            c.because("topology is exact (integer counts of the tree-cotree generators): any deviation is a wrong cut")
-        } else {
-            c
-        }
-    }));
+    // the tree-cotree's own self-checks become measurements; the checks are verify's
+    // (generator count here, basis property through the unimodular intersection form below)
+    for c in &gens.report.checks {
+        report.measure(&format!("tree_cotree_{}", c.name), c.value, c.detail.clone());
+    }
+    report.push_check(
+        verify::periods::generator_count_check(mesh.triangles(), gens.genus_cycles.len(), 0.0)
+            .because("topology is exact: a closed genus-g surface has 2g generators"),
+    );
     let n = gens.genus_cycles.len();
     if n != 2 * genus {
         return Err(MapError::Solver(format!("tree-cotree returned {n} generators for genus {genus}")));

@@ -759,3 +759,26 @@ pub fn zero_order_check(
         ),
     )
 }
+
+/// `generator_count`: a closed orientable surface of genus g has `2g` homology generators,
+/// with g from this crate's own χ of `triangles` (`χ = 2 − 2g`): value `|n_loops − 2g|`
+/// (an integer). A surface with boundary or odd χ fails. Whether the loops form a basis is
+/// checked by [`intersection_form_check`] on their dual forms (unimodular pairing).
+pub fn generator_count_check(triangles: &[[u32; 3]], n_loops: usize, tolerance: f64) -> Check {
+    let name = "generator_count";
+    let ec = euler_counts(triangles);
+    if ec.boundary_edges != 0 || ec.euler_characteristic % 2 != 0 || ec.euler_characteristic > 2 {
+        return failed(
+            name,
+            tolerance,
+            format!("not a closed orientable surface (chi {}, {} boundary edges)", ec.euler_characteristic, ec.boundary_edges),
+        );
+    }
+    let two_g = 2 - ec.euler_characteristic;
+    Check::at_most(
+        name,
+        (n_loops as i64 - two_g).abs() as f64,
+        tolerance,
+        format!("{n_loops} loops, 2g = {two_g} (chi {})", ec.euler_characteristic),
+    )
+}
