@@ -338,7 +338,7 @@ fn basis_with_checks(
     let fl = face_lengths(mesh, lengths);
     let conj = verify::periods::conjugation(&tris, &edges, &fl, &harmonic, &conjugate);
     report.push_check(conj.defining_check(1e-9).because(
-        "W C^T = B is a 2g x 2g solve of O(1) entries: Eq. 3.14 holds to rounding (measured <= 1e-12); a wrong conjugate misses it by O(1)",
+        "W C^T = B is a 2g x 2g solve of O(1) entries: Eq. 3.14 holds to rounding (measured <= 1.5e-16); a wrong conjugate misses it by O(1)",
     ));
     report.push_check(conj.square_check(params.conjugacy_tolerance).because(
         "the discrete conjugation squares to -1 only in the limit: measured max |C^2 + I| 3.4e-4 .. 9e-3 on the corpus tori, 1.3e-2 on eight.off, 4.0e-2 on genus_surface(3, 6) (492 vertices); 0.05 bounds the discretization error the algorithm promises",
@@ -354,15 +354,15 @@ fn basis_with_checks(
     let loops: Vec<Vec<u32>> = gens.genus_loops.iter().map(|lp| loop_vertices(mesh, lp)).collect();
     report.push_check(
         verify::periods::cohomology_periods_check(&loops, &edges, &cohomology, &harmonic, 1e-8).because(
-            "omega_k = tau_k + d g_k has the integer periods of tau_k exactly; loop sums of O(1) values over <= 1e4 edges round to <= 1e-11",
+            "omega_k = tau_k + d g_k has the integer periods of tau_k exactly; loop sums of O(1) values round far below (measured <= 1.1e-16)",
         ),
     );
     report.push_check(
         verify::periods::stored_periods_check(&loops, &edges, &harmonic, &conjugate, &periods, 1e-9)
-            .because("the same loop sums in another order: equal to rounding (relative 1e-12)"),
+            .because("the same loop sums in another order: equal to rounding (measured 0)"),
     );
     report.push_check(verify::periods::intersection_form_check(&tris, &edges, &harmonic, &wedge, 1e-8).because(
-        "exact parts d g_k integrate to 0 against closed forms, so W is the integer intersection form up to the rounding of the face sums (measured <= 1e-12)",
+        "exact parts d g_k integrate to 0 against closed forms, so W is the integer intersection form up to the rounding of the face sums (measured <= 6.4e-17)",
     ));
     report.push_check(verify::periods::positive_definite_check(&gram, GRAM_CONDITION_TOLERANCE).because(GRAM_REASON));
     for k in 0..n {
