@@ -388,7 +388,7 @@ fn run_method(
             Output { mesh: mesh.clone(), uv: Some(pm.uv), mu }
         }
         Method::Torus => {
-            let (tm, rep) = take(holomorphic::torus_map(he, lengths, &holomorphic::HolomorphicParams::default()))?;
+            let (tm, rep) = take(holomorphic::torus_map(he, lengths, &holomorphic::HolomorphicParams { policy, ..Default::default() }))?;
             r.tau = Some(tm.tau);
             r.tau_unreduced = Some(tm.tau_unreduced);
             let out = sliced_output(mesh, lengths, &tm.sliced, tm.uv.clone(), r, &mut extra)?;

@@ -266,13 +266,3 @@ pub fn loop_vertices(mesh: &HalfEdgeMesh, lp: &[HalfedgeId]) -> Vec<u32> {
     lp.iter().map(|&h| mesh.tail(h).0).collect()
 }
 
-/// `|a − b| ≤ tol` as a check named `name`.
-pub(crate) fn close_check(name: &str, value: f64, expected: f64, tol: f64, what: &str) -> Check {
-    let err = (value - expected).abs();
-    Check::at_most(
-        name,
-        if err.is_finite() { err } else { verify::UNBOUNDED },
-        tol,
-        format!("{what}: {value:.12e} vs expected {expected:.12e}"),
-    )
-}
