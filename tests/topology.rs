@@ -817,3 +817,45 @@ fn integer_determinant_exact() {
     assert_eq!(integer_determinant(&[]), BigInt::from(1));
 }
 
+
+/// Slits of a sliced surface: boundary vertices whose two boundary neighbours are copies of the
+/// same original vertex (the two sides of a dangling cut edge).
+fn slit_tips(s: &Sliced) -> usize {
+    let m = &s.mesh;
+    let mut tips = 0;
+    for i in 0..m.boundary_loops().len() {
+        let lv = m.boundary_loop_vertices(i);
+        let n = lv.len();
+        for k in 0..n {
+            let (a, b) = (lv[(k + n - 1) % n], lv[(k + 1) % n]);
+            if a != b && s.to_original[a.idx()] == s.to_original[b.idx()] {
+                tips += 1;
+            }
+        }
+    }
+    tips
+}
+
+/// kitten.nf20k.off's tree–cotree cut keeps a stem from the root (vertex 0) to the genus loops:
+/// sliced, it is a zero-width slit (a boundary vertex between two copies of one vertex), which
+/// overlapped itself in the torus flattening. `prune_dangling` removes exactly those chains and
+/// the result is still a disk without any slit; the unpruned cut is the planted defect.
+#[test]
+fn prune_dangling_removes_the_root_stem_slit_and_keeps_a_disk() {
+    let mesh = conformal::mesh::io::read(std::path::Path::new(&mesh_path("kitten.nf20k.off"))).unwrap();
+    let he = HalfEdgeMesh::new(&mesh).unwrap();
+    let l = conformal::metric::lengths::EdgeLengths::from_positions(&he, mesh.positions()).unwrap();
+    let gens = generators(&he, l.as_slice(), None).unwrap();
+    let cut = cut_graph(&he, &gens).unwrap();
+    let pruned = conformal::topology::cut::prune_dangling(&he, &cut);
+    assert!(pruned.len() < cut.len(), "kitten's cut has a root stem");
+    assert!(pruned.iter().all(|e| cut.contains(e)));
+    let (full, thin) = (slice(&he, &cut).unwrap(), slice(&he, &pruned).unwrap());
+    assert!(slit_tips(&full) >= 1, "the unpruned cut is a slit at the stem's end");
+    assert_eq!(slit_tips(&thin), 0);
+    for s in [&full, &thin] {
+        assert_eq!((s.mesh.euler_characteristic(), s.mesh.boundary_loops().len(), s.mesh.n_components()), (1, 1, 1));
+    }
+    // a cut without dangling edges is left as it is
+    assert_eq!(conformal::topology::cut::prune_dangling(&he, &pruned), pruned);
+}

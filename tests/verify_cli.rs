@@ -142,39 +142,6 @@ fn flipped_cotangent_map_of_bunny_reports_exactly_the_flips_verify_counts() {
     assert!(r.stdout.contains(&format!("flipped faces: {}", planted.flipped)), "{}", r.stdout);
 }
 
-/// flatten's torus cut of kitten.nf20k.off keeps a dangling cut edge (the root stem: vertex 0
-/// joins the genus loops by one edge), so the written fundamental domain has a zero-width
-/// slit whose two sides coincide in the plane. `verify` reports it as boundary
-/// self-intersections; this is a defect of the cut (topology::cut keeps the stems to the
-/// root), not of verify. Allowed here only with exactly that signature.
-const KNOWN_SLIT: [(&str, &str); 1] = [("kitten.nf20k.off", "torus")];
-
-/// The only failed check is `boundary_self_intersections`, and every intersecting pair has
-/// both edges at a slit: a boundary vertex `t` whose boundary neighbours `a`, `b` have
-/// bitwise equal uv (the two sides of a dangling cut edge), the vertices `{a, t, b}`.
-fn assert_slit_only(j: &Value, out: &Path, what: &str) {
-    let failed: Vec<&str> = j["checks"].as_array().unwrap().iter().filter(|c| c["pass"] == false).map(|c| c["name"].as_str().unwrap()).collect();
-    assert_eq!(failed, vec!["boundary_self_intersections"], "{what}");
-    assert_eq!(j["flipped_faces"], 0, "{what}");
-    let data = io::obj::parse_obj(&std::fs::read(out).unwrap()).unwrap();
-    let uv = data.texcoords;
-    let edges = verify::intersections::boundary_edges(data.mesh.triangles());
-    let mut slit = std::collections::BTreeSet::new();
-    for e in &edges {
-        for f in &edges {
-            if e[1] == f[0] && uv[e[0] as usize] == uv[f[1] as usize] && e[0] != f[1] {
-                slit.extend([e[0], e[1], f[1]]);
-            }
-        }
-    }
-    assert!(!slit.is_empty(), "{what}: no slit found");
-    let pairs: Vec<[[u32; 2]; 2]> = serde_json::from_value(j["boundary_intersecting_pairs"].clone()).unwrap();
-    assert!(!pairs.is_empty());
-    for p in &pairs {
-        assert!(p.iter().all(|e| e.iter().any(|v| slit.contains(v))), "{what}: pair {p:?} is not at the slit {slit:?}");
-    }
-}
-
 /// Every real mesh that `conformal flatten --method disk|sphere|torus` accepts: its output
 /// passes `conformal verify` with 0 flips (or, where flatten itself reports flipped faces and
 /// exits 3, verify reports the same count).
@@ -184,7 +151,6 @@ fn own_disk_sphere_torus_outputs_of_every_real_mesh_pass() {
     let manifest = std::fs::read_to_string(mesh_path("MANIFEST.tsv")).unwrap();
     let mut verified = Vec::new();
     let mut refused = Vec::new();
-    let mut slits = Vec::new();
     for line in manifest.lines().skip(1) {
         let name = line.split('\t').next().unwrap();
         if name == "ogre.obj" || name == "stanford-bunny.obj" {
@@ -208,10 +174,7 @@ fn own_disk_sphere_torus_outputs_of_every_real_mesh_pass() {
             let v = verify_json(&mesh_path(name), &out);
             assert_ne!(v.code, 1, "{name} {method}: verify could not read flatten's output: {}", v.stderr);
             let j = v.json();
-            if f.code == 0 && KNOWN_SLIT.contains(&(name, method)) && v.code == 3 {
-                assert_slit_only(&j, &out, &format!("{name} {method}"));
-                slits.push(format!("{name}/{method}"));
-            } else if f.code == 0 {
+            if f.code == 0 {
                 assert_eq!(v.code, 0, "{name} {method}: {}", v.stderr);
                 assert_eq!(j["all_checks_passed"], true);
                 assert_eq!(j["flipped_faces"], 0, "{name} {method}");
@@ -229,8 +192,8 @@ fn own_disk_sphere_torus_outputs_of_every_real_mesh_pass() {
             verified.push(format!("{name}/{method}:{}", f.code));
         }
     }
-    eprintln!("verified {verified:?}; refused {refused:?}; fundamental domains with a slit {slits:?}");
-    for must in ["face.off/disk", "bunny.obj/disk", "woody.obj/disk", "sphere.off/sphere", "spot.obj/sphere", "torus.off/torus", "knot.obj/torus"] {
+    eprintln!("verified {verified:?}; refused {refused:?}");
+    for must in ["face.off/disk", "bunny.obj/disk", "woody.obj/disk", "sphere.off/sphere", "spot.obj/sphere", "torus.off/torus", "knot.obj/torus", "kitten.nf20k.off/torus"] {
         assert!(verified.iter().any(|v| v.starts_with(must)), "{must} was not verified: {verified:?}");
     }
 }

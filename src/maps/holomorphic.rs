@@ -521,7 +521,12 @@ pub struct TorusMap {
 fn fundamental_domain_of(mesh: &HalfEdgeMesh, gens: &Generators, report: &mut Report) -> Result<Sliced, MapError> {
     let (cut, cut_report) = cut_graph_with_report(mesh, gens)?;
     report.notes.extend(cut_report.notes);
-    let sliced = slice(mesh, &cut)?;
+    // the root stem of the cut graph would be a slit of the flattening (its two sides coincide)
+    let pruned = crate::topology::cut::prune_dangling(mesh, &cut);
+    if pruned.len() < cut.len() {
+        report.note(format!("{} dangling cut edges (the stem to the tree root) not cut", cut.len() - pruned.len()));
+    }
+    let sliced = slice(mesh, &pruned)?;
     let m = &sliced.mesh;
     let (chi, nb, nc) = (m.euler_characteristic(), m.boundary_loops().len(), m.n_components());
     report.push_check(verify::periods::disk_check(&sliced.triangles, 0.0).because(

@@ -314,6 +314,45 @@ pub fn cut_graph_with_report(mesh: &HalfEdgeMesh, gens: &Generators) -> Result<(
     Ok((cutset, report))
 }
 
+/// The cut graph without its dangling chains: repeatedly removes every interior cut edge with
+/// an endpoint that has no other cut edge and is not on the boundary. [`cut_graph`] keeps the
+/// stem from the tree root to the genus loops (so the generators, based at the root, lie on
+/// the domain's boundary, as the deck group needs); sliced, that stem is a slit whose two
+/// sides coincide in any layout, so the boundary of a *flattening* overlaps itself there.
+/// Maps that only need a disk (the flat torus) cut along this pruned graph instead; slicing
+/// the complement of a dual spanning tree minus dangling edges is still a disk.
+pub fn prune_dangling(mesh: &HalfEdgeMesh, cut: &[EdgeId]) -> Vec<EdgeId> {
+    let nv = mesh.n_vertices();
+    let mut in_k = vec![false; mesh.n_edges()];
+    let mut deg = vec![0u32; nv];
+    for &e in cut {
+        if e.idx() < in_k.len() && !in_k[e.idx()] {
+            in_k[e.idx()] = true;
+            let [a, b] = mesh.edge_vertices(e);
+            deg[a.idx()] += 1;
+            deg[b.idx()] += 1;
+        }
+    }
+    let mut stack: Vec<VertexId> =
+        (0..nv).map(VertexId::from_idx).filter(|&v| deg[v.idx()] == 1 && !mesh.is_boundary_vertex(v)).collect();
+    while let Some(v) = stack.pop() {
+        if deg[v.idx()] != 1 {
+            continue;
+        }
+        let Some(h) = mesh.outgoing(v).find(|&h| in_k[mesh.edge(h).idx()]) else { continue };
+        in_k[mesh.edge(h).idx()] = false;
+        deg[v.idx()] -= 1;
+        let w = mesh.head(h);
+        deg[w.idx()] -= 1;
+        if deg[w.idx()] == 1 && !mesh.is_boundary_vertex(w) {
+            stack.push(w);
+        }
+    }
+    let mut out: Vec<EdgeId> = (0..in_k.len()).filter(|&e| in_k[e]).map(EdgeId::from_idx).collect();
+    out.sort();
+    out
+}
+
 /// Fundamental domain: [`generators`] (tree–cotree) → [`cut_graph`] → [`slice()`]. The
 /// result is one topological disk (χ = 1, one boundary loop, one component), checked in
 /// its report; otherwise [`TopologyError::NotADisk`]. A closed genus-0 surface is
