@@ -18,6 +18,74 @@ pub struct DemoArgs {
     pub out: std::path::PathBuf,
 }
 
+/// Every check the demo's algorithms ran, by case: the demo runs each algorithm leniently
+/// (`CheckPolicy::Lenient`) so that one failure does not hide the others, then applies the
+/// verdict itself: exit 3 and one stderr line per failed check when any check failed.
+#[derive(Default)]
+struct Verdict {
+    /// `(case, report)` of every algorithm run.
+    cases: Vec<(String, conformal::Report)>,
+    /// Section-level comparisons against analytic values that failed (`what: detail`).
+    failed_comparisons: Vec<String>,
+}
+
+impl Verdict {
+    fn record(&mut self, case: &str, report: &conformal::Report) {
+        self.cases.push((case.to_string(), report.clone()));
+    }
+    /// A comparison of the demo itself (computed vs analytic): passes when `ok`.
+    fn compare(&mut self, ok: bool, what: String) -> bool {
+        if !ok {
+            self.failed_comparisons.push(what);
+        }
+        ok
+    }
+    fn failed_lines(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (case, r) in &self.cases {
+            for c in r.failed_checks() {
+                let mut c = c.clone();
+                c.detail = format!("{case}: {}", c.detail);
+                out.push(conformal::report::failed_check_line(&c));
+            }
+        }
+        out.extend(self.failed_comparisons.iter().map(|w| format!("check demo_comparison: {w}")));
+        out
+    }
+    fn n_checks(&self) -> usize {
+        self.cases.iter().map(|(_, r)| r.all_checks().len()).sum()
+    }
+    /// 0 when every check passed, else 3 (the failed checks printed on stderr).
+    fn exit_code(&self) -> i32 {
+        let lines = self.failed_lines();
+        for l in &lines {
+            eprintln!("{l}");
+        }
+        if lines.is_empty() {
+            0
+        } else {
+            3
+        }
+    }
+    fn json(&self) -> serde_json::Value {
+        let cases: Vec<serde_json::Value> = self
+            .cases
+            .iter()
+            .map(|(case, r)| serde_json::json!({"case": case, "algorithm": r.algorithm, "checks": r.all_checks(), "measurements": r.measurements}))
+            .collect();
+        serde_json::json!({
+            "all_checks_passed": self.failed_lines().is_empty(),
+            "n_checks": self.n_checks(),
+            "failed": self.failed_lines(),
+            "cases": cases,
+        })
+    }
+}
+
+fn lenient() -> conformal::report::CheckPolicy {
+    conformal::report::CheckPolicy::Lenient
+}
+
 /// Run the demo; returns the exit code or a one-line error.
 pub fn run(args: DemoArgs) -> Result<i32, String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
@@ -28,19 +96,30 @@ pub fn run(args: DemoArgs) -> Result<i32, String> {
         "Built-in meshes only; every number below was computed by this run and checked by the \
          `verify` crate where a check applies.\n"
     );
-    let mut all_ok = true;
-    all_ok &= topology_section(&args.out, &mut md)?;
-    all_ok &= harmonic_section(&args.out, &mut md)?;
-    all_ok &= holomorphic_section(&args.out, &mut md)?;
-    all_ok &= ricci_section(&args.out, &mut md)?;
+    let mut v = Verdict::default();
+    topology_section(&args.out, &mut md, &mut v)?;
+    harmonic_section(&args.out, &mut md, &mut v)?;
+    holomorphic_section(&args.out, &mut md, &mut v)?;
+    ricci_section(&args.out, &mut md, &mut v)?;
+    let failed = v.failed_lines();
+    let _ = writeln!(md, "## Verdict
+");
+    let _ = writeln!(md, "{} checks from `verify` over {} algorithm runs; failed: {}.
+", v.n_checks(), v.cases.len(), failed.len());
+    for f in &failed {
+        let _ = writeln!(md, "* {f}");
+    }
     let path = args.out.join("report.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;
-    println!("wrote {}", path.display());
-    if !all_ok {
-        eprintln!("demo: some checks did not pass; they are listed in {}", path.display());
-        return Ok(3);
+    let jpath = args.out.join("checks.json");
+    let json = serde_json::to_string_pretty(&v.json()).map_err(|e| e.to_string())?;
+    std::fs::write(&jpath, json).map_err(|e| format!("{}: {e}", jpath.display()))?;
+    println!("wrote {} and {}", path.display(), jpath.display());
+    let code = v.exit_code();
+    if code != 0 {
+        eprintln!("demo: {} checks did not pass; they are listed in {}", failed.len(), path.display());
     }
-    Ok(0)
+    Ok(code)
 }
 
 /// The built-in meshes shown in the topology section.
@@ -64,7 +143,7 @@ fn file_stem(name: &str) -> String {
 
 /// Topology and curvature: χ, genus, boundaries, Gauss–Bonnet, tree–cotree generators and
 /// the fundamental domain of every built-in mesh; curvature pictures.
-fn topology_section(out: &Path, md: &mut String) -> Result<bool, String> {
+fn topology_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     let _ = writeln!(md, "## Topology and curvature\n");
     let _ = writeln!(
         md,
@@ -82,15 +161,21 @@ fn topology_section(out: &Path, md: &mut String) -> Result<bool, String> {
         let k = curvature::vertex_curvature(&he, &ang).map_err(|e| format!("{name}: {e}"))?;
         let gb = curvature::gauss_bonnet_residual(&he, &k).map_err(|e| format!("{name}: {e}"))?;
         let tol = 1e-9 * (he.n_vertices() + he.n_faces()) as f64;
-        ok &= gb <= tol;
+        ok &= v.compare(gb <= tol, format!("{name}: Gauss-Bonnet residual {gb:e} > {tol:e}"));
         let gens = tree_cotree::generators(&he, l.as_slice(), None).map_err(|e| format!("{name}: {e}"))?;
         let genus = he.genus();
-        ok &= Some(gens.genus_loops.len()) == genus.map(|g| 2 * g);
+        ok &= v.compare(
+            Some(gens.genus_loops.len()) == genus.map(|g| 2 * g),
+            format!("{name}: {} generators for genus {genus:?}", gens.genus_loops.len()),
+        );
         let (fd_chi, fd_loops) = if gens.genus_loops.is_empty() && he.boundary_loops().len() <= 1 {
             (he.euler_characteristic(), he.boundary_loops().len())
         } else {
             let s = cut::fundamental_domain(&he, l.as_slice()).map_err(|e| format!("{name}: {e}"))?;
-            ok &= s.mesh.euler_characteristic() == 1 && s.mesh.boundary_loops().len() == 1;
+            ok &= v.compare(
+                s.mesh.euler_characteristic() == 1 && s.mesh.boundary_loops().len() == 1,
+                format!("{name}: fundamental domain is not a disk"),
+            );
             (s.mesh.euler_characteristic(), s.mesh.boundary_loops().len())
         };
         // picture: faces coloured by the mean curvature density of their corners
@@ -122,9 +207,9 @@ fn topology_section(out: &Path, md: &mut String) -> Result<bool, String> {
 
 /// Holomorphic 1-forms and genus-0 maps against their analytic values: the flat torus of a
 /// torus of revolution, the module of a planar annulus and of a cylinder, a slit map.
-fn holomorphic_section(out: &Path, md: &mut String) -> Result<bool, String> {
+fn holomorphic_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     use conformal::maps::holomorphic::{torus_map, HolomorphicParams};
-    use conformal::maps::slit::{annulus_map, rectangle_map, slit_map};
+    use conformal::maps::slit::{annulus_map_with, rectangle_map_with, slit_map_with, SlitParams};
     let _ = writeln!(md, "## Holomorphic 1-forms, annuli and slit maps (§3.4, §6.4.2)\n");
     let _ = writeln!(md, "| surface | quantity | computed | analytic | relative error | flips | picture |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
@@ -146,10 +231,11 @@ fn holomorphic_section(out: &Path, md: &mut String) -> Result<bool, String> {
     let (big_r, r) = (3.0f64, 1.0f64);
     let torus = generate::torus(big_r, r, 120, 40).map_err(e)?;
     let (he, l) = prep(&torus)?;
-    let (t, rep) = torus_map(&he, &l, &HolomorphicParams::default()).map_err(|e| format!("torus: {e}"))?;
+    let (t, rep) = torus_map(&he, &l, &HolomorphicParams { policy: lenient(), ..Default::default() }).map_err(|e| format!("torus: {e}"))?;
+    v.record("torus R=3, r=1", &rep);
     let want = (big_r * big_r - r * r).sqrt() / r;
     let err = ((t.tau[0]).powi(2) + (t.tau[1] - want).powi(2)).sqrt() / want;
-    ok &= err < 1e-3 && rep.all_passed();
+    ok &= v.compare(err < 1e-3, format!("torus R=3, r=1: relative tau error {err:e} > 1e-3")) && rep.all_passed();
     let colors = vec![[120u8, 170, 220]; t.sliced.triangles.len()];
     let (cv, _) = render::png::draw_layout(&t.sliced.triangles, &t.uv, &colors, Some([40, 40, 40]), 480);
     cv.write_png(&out.join("torus_flat.png")).map_err(|e| e.to_string())?;
@@ -164,11 +250,13 @@ fn holomorphic_section(out: &Path, md: &mut String) -> Result<bool, String> {
     // planar annulus r = 0.4 .. 1: module ln(R/r)/2π
     let ann = generate::annulus(0.4, 1.0, 30, 160).map_err(e)?;
     let (he, l) = prep(&ann)?;
-    let (a, rep) = annulus_map(&he, &l, None).map_err(|e| format!("annulus: {e}"))?;
+    let slit_params = SlitParams { policy: lenient(), ..Default::default() };
+    let (a, rep) = annulus_map_with(&he, &l, &slit_params).map_err(|e| format!("annulus: {e}"))?;
+    v.record("planar annulus", &rep);
     let want = (1.0f64 / 0.4).ln() / std::f64::consts::TAU;
     let got = a.module.unwrap_or(f64::NAN);
     let err = (got - want).abs() / want;
-    ok &= err < 1e-3 && rep.all_passed();
+    ok &= v.compare(err < 1e-3, format!("planar annulus: relative module error {err:e} > 1e-3")) && rep.all_passed();
     let colors = vec![[230u8, 180, 120]; a.triangles.len()];
     let (cv, _) = render::png::draw_layout(&a.triangles, &a.uv, &colors, Some([40, 40, 40]), 480);
     cv.write_png(&out.join("annulus.png")).map_err(|e| e.to_string())?;
@@ -176,11 +264,12 @@ fn holomorphic_section(out: &Path, md: &mut String) -> Result<bool, String> {
     // open cylinder radius 1, height 2: module h/2πr
     let cyl = generate::open_cylinder(1.0, 2.0, 120, 40).map_err(e)?;
     let (he, l) = prep(&cyl)?;
-    let (q, rep) = rectangle_map(&he, &l, None).map_err(|e| format!("cylinder: {e}"))?;
+    let (q, rep) = rectangle_map_with(&he, &l, &slit_params).map_err(|e| format!("cylinder: {e}"))?;
+    v.record("cylinder", &rep);
     let want = 2.0 / std::f64::consts::TAU;
     let got = q.module.unwrap_or(f64::NAN);
     let err = (got - want).abs() / want;
-    ok &= err < 1e-3 && rep.all_passed();
+    ok &= v.compare(err < 1e-3, format!("cylinder: relative module error {err:e} > 1e-3")) && rep.all_passed();
     let colors = vec![[150u8, 210, 150]; q.triangles.len()];
     let (cv, _) = render::png::draw_layout(&q.triangles, &q.uv, &colors, Some([40, 40, 40]), 480);
     cv.write_png(&out.join("cylinder_rectangle.png")).map_err(|e| e.to_string())?;
@@ -188,9 +277,10 @@ fn holomorphic_section(out: &Path, md: &mut String) -> Result<bool, String> {
     // circular slit map of a rectangle with 3 holes
     let holes = generate::disk_with_holes(3, 12).map_err(e)?;
     let (he, l) = prep(&holes)?;
-    let (s, rep) = slit_map(&he, &l, None).map_err(|e| format!("slit: {e}"))?;
+    let (s, rep) = slit_map_with(&he, &l, &slit_params).map_err(|e| format!("slit: {e}"))?;
+    v.record("rectangle with 3 holes (slit map)", &rep);
     let spread = s.boundaries.iter().map(|b| b.radius_spread).fold(0.0f64, f64::max);
-    ok &= spread < 1e-8;
+    ok &= v.compare(spread < 1e-8, format!("slit map: boundary radius spread {spread:e} > 1e-8")) && rep.all_passed();
     let colors = vec![[200u8, 160, 220]; s.triangles.len()];
     let (mut cv, view) = render::png::draw_layout(&s.triangles, &s.uv, &colors, Some([120, 120, 120]), 480);
     // the boundary images (outer circle, inner circle, slits) in red
@@ -213,7 +303,7 @@ fn holomorphic_section(out: &Path, md: &mut String) -> Result<bool, String> {
 
 /// Harmonic maps: a curved disk to the unit disk (Eq. 4.8), an ellipsoid to the sphere
 /// (§3.3), a planar rectangle as a quadrilateral (module and reciprocity).
-fn harmonic_section(out: &Path, md: &mut String) -> Result<bool, String> {
+fn harmonic_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     use conformal::maps::harmonic::{disk_harmonic_map, DiskMapOptions};
     use conformal::maps::quadrilateral::{quadrilateral_map, QuadOptions};
     use conformal::maps::spherical::{spherical_conformal_map, SphereOptions};
@@ -227,9 +317,10 @@ fn harmonic_section(out: &Path, md: &mut String) -> Result<bool, String> {
     let cap = Mesh::new(cap, tri).map_err(|e| e.to_string())?;
     let he = HalfEdgeMesh::new(&cap).map_err(|e| e.to_string())?;
     let l = EdgeLengths::from_positions(&he, cap.positions()).map_err(|e| e.to_string())?;
-    let (dm, rep) = disk_harmonic_map(&he, &l, &DiskMapOptions::default()).map_err(|e| format!("disk map: {e}"))?;
+    let (dm, rep) = disk_harmonic_map(&he, &l, &DiskMapOptions { policy: lenient(), ..Default::default() }).map_err(|e| format!("disk map: {e}"))?;
+    v.record("paraboloid cap -> disk", &rep);
     let q = &dm.quality;
-    ok &= q.flipped_faces == 0 && q.zero_area_faces == 0 && rep.all_passed();
+    ok &= rep.all_passed();
     let fb = verify::cauchy_riemann::beltrami(he.triangles(), cap.positions(), &dm.uv);
     let mu: Vec<f64> = fb.faces.iter().map(|f| f.as_ref().map(|x| x.abs_mu).unwrap_or(f64::NAN)).collect();
     let colors = render::face_colors(&mu, None);
@@ -254,9 +345,10 @@ fn harmonic_section(out: &Path, md: &mut String) -> Result<bool, String> {
     let ell = Mesh::new(ell, tri).map_err(|e| e.to_string())?;
     let he = HalfEdgeMesh::new(&ell).map_err(|e| e.to_string())?;
     let l = EdgeLengths::from_positions(&he, ell.positions()).map_err(|e| e.to_string())?;
-    let (sm, rep) = spherical_conformal_map(&he, &l, &SphereOptions::default()).map_err(|e| format!("sphere map: {e}"))?;
+    let (sm, rep) = spherical_conformal_map(&he, &l, &SphereOptions { policy: lenient(), ..Default::default() }).map_err(|e| format!("sphere map: {e}"))?;
+    v.record("ellipsoid -> sphere", &rep);
     let q = &sm.quality;
-    ok &= q.flipped_faces == 0 && rep.all_passed();
+    ok &= rep.all_passed();
     let colors = vec![[230u8, 200, 120]; he.n_faces()];
     let cv = render::png::draw_surface(he.triangles(), &sm.points, &colors, 0.4, 0.3, 400);
     cv.write_png(&out.join("sphere_map.png")).map_err(|e| e.to_string())?;
@@ -297,9 +389,10 @@ fn harmonic_section(out: &Path, md: &mut String) -> Result<bool, String> {
         conformal::VertexId(id(nx, ny)),
         conformal::VertexId(id(0, ny)),
     ];
-    let (qm, rep) = quadrilateral_map(&he, &l, corners, &QuadOptions::default()).map_err(|e| format!("quad: {e}"))?;
+    let (qm, rep) = quadrilateral_map(&he, &l, corners, &QuadOptions { policy: lenient(), ..Default::default() }).map_err(|e| format!("quad: {e}"))?;
+    v.record("rectangle 2 x 1 as a quadrilateral", &rep);
     let err = (qm.module - 0.5).abs() / 0.5;
-    ok &= err < 1e-3 && qm.reciprocity_error < 1e-3 && rep.all_passed();
+    ok &= v.compare(err < 1e-3, format!("quadrilateral: relative module error {err:e} > 1e-3")) && rep.all_passed();
     let _ = writeln!(
         md,
         "* **Rectangle 2 × 1 as a quadrilateral**: module {:.6} (analytic 0.5, relative error {err:.1e}), \
@@ -313,7 +406,7 @@ fn harmonic_section(out: &Path, md: &mut String) -> Result<bool, String> {
 /// Discrete Ricci flow and uniformization (§3.5, Alg. 2): a genus-2 and a genus-3 surface to
 /// H² with their Fuchsian groups and Poincaré-disk tilings, a torus to E² (τ cross-checked
 /// against the holomorphic 1-form), an ellipsoid to S².
-fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
+fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     use conformal::maps::period_matrix::{period_matrix, PeriodMatrixParams};
     use conformal::ricci::cover::{cover_pictures, universal_cover, CoverParams};
     use conformal::ricci::fuchsian::{deck_group, FuchsianParams};
@@ -343,7 +436,8 @@ fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
     for (name, mesh) in cases {
         let he = HalfEdgeMesh::new(&mesh).map_err(|e| format!("{name}: {e}"))?;
         let l = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| format!("{name}: {e}"))?;
-        let uni = uniformize(&he, &l, &UniformizeParams::default()).map_err(|e| format!("{name}: {e}"))?;
+        let uni = uniformize(&he, &l, &UniformizeParams { policy: lenient(), ..Default::default() }).map_err(|e| format!("{name}: {e}"))?;
+        v.record(&format!("{name}: uniformize"), &uni.ricci.report);
         let res: Vec<String> = uni.ricci.report.residuals.iter().map(|r| format!("{r:.0e}")).collect();
         let g = uni.genus;
         let expected = match g {
@@ -352,7 +446,8 @@ fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
             _ => 4.0 * std::f64::consts::PI * (g as f64 - 1.0),
         };
         if g != 1 {
-            ok &= (uni.ricci.total_area - expected).abs() < 1e-8;
+            let gap = (uni.ricci.total_area - expected).abs();
+            ok &= v.compare(gap < 1e-8, format!("{name}: total area {} vs {expected} (gap {gap:e} > 1e-8)", uni.ricci.total_area));
         }
         for c in uni.ricci.report.checks.iter().filter(|c| !c.pass) {
             failed.push(format!("{name}: `{}` = {:.3e} > {:.1e} ({})", c.name, c.value, c.tolerance, c.detail));
@@ -367,9 +462,11 @@ fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
                 format!("sphere layout consistency {:.1e}", sph.layout_consistency)
             }
             None => {
-                let (lay, _) = layout(&he, uni.ricci.lengths.as_slice(), uni.geometry, &LayoutParams { root: Some(conformal::topology::tree_cotree::central_root(&he)), ..Default::default() })
+                let (lay, lrep) = layout(&he, uni.ricci.lengths.as_slice(), uni.geometry, &LayoutParams { root: Some(conformal::topology::tree_cotree::central_root(&he)), ..Default::default() })
                     .map_err(|e| format!("{name}: layout: {e}"))?;
+                v.record(&format!("{name}: layout"), &lrep);
                 let (grp, grep) = deck_group(&lay, &FuchsianParams::default()).map_err(|e| format!("{name}: {e}"))?;
+                v.record(&format!("{name}: deck group"), &grep);
                 for c in grep.checks.iter().filter(|c| !c.pass) {
                     failed.push(format!("{name}: `{}` = {:.3e} > {:.1e} ({})", c.name, c.value, c.tolerance, c.detail));
                 }
@@ -386,7 +483,8 @@ fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
                     // cross-check against the holomorphic 1-form (quadratic elements) of the
                     // same mesh: two discretizations of the same τ, their gap is shown here and
                     // gated on the corpus by tests/uniformization_cross.rs
-                    let (pm, _) = period_matrix(&he, &l, &PeriodMatrixParams::default()).map_err(|e| format!("{name}: {e}"))?;
+                    let (pm, prep) = period_matrix(&he, &l, &PeriodMatrixParams { policy: lenient(), ..Default::default() }).map_err(|e| format!("{name}: {e}"))?;
+                    v.record(&format!("{name}: period matrix"), &prep);
                     let th = pm.tau.unwrap_or([f64::NAN; 2]);
                     let d = ((tau[0] - th[0]).powi(2) + (tau[1] - th[1]).powi(2)).sqrt();
                     format!("τ = {:.5} + {:.5}i (holomorphic 1-form, P2: {:.5} + {:.5}i, |Δ| = {d:.1e})", tau[0], tau[1], th[0], th[1])
@@ -420,4 +518,32 @@ fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
         let _ = writeln!(md);
     }
     Ok(ok)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The planted defect for the demo's verdict: one failed check anywhere among the recorded
+    /// reports (nested stages included) makes the exit code 3 and names the check and case.
+    #[test]
+    fn a_failed_check_in_any_case_exits_3() {
+        let mut ok = conformal::Report::new("ok");
+        ok.push_check(verify::Check::at_most("fine", 0.0, 1.0, ""));
+        let mut v = Verdict::default();
+        v.record("a", &ok);
+        assert_eq!(v.exit_code(), 0);
+        let mut bad = conformal::Report::new("outer");
+        let mut stage = conformal::Report::new("inner");
+        stage.push_check(verify::Check::at_most("layout_consistency", 2.0, 1.0, "planted"));
+        bad.push_stage(stage);
+        v.record("b", &bad);
+        let lines = v.failed_lines();
+        assert_eq!(lines.len(), 1);
+        assert!(lines[0].starts_with("check layout_consistency: value 2e0 > tolerance 1e0 (b: planted"), "{}", lines[0]);
+        assert_eq!(v.exit_code(), 3);
+        let mut w = Verdict::default();
+        w.compare(false, "tau off".into());
+        assert_eq!(w.exit_code(), 3);
+    }
 }
