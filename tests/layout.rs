@@ -14,7 +14,8 @@ use conformal::hyperbolic::cosine_law::{triangle_area, Geometry};
 use conformal::mesh::generate;
 use conformal::metric::EdgeLengths;
 use conformal::ricci::uniformize::{uniformize, UniformizeParams};
-use conformal::ricci::cover::{cover_pictures, domain_center, geodesic_path, path_polyline, universal_cover, CoverParams};
+use conformal::render::cover::cover_pictures;
+use conformal::ricci::cover::{domain_center, geodesic_path, path_polyline, universal_cover, CoverParams};
 use conformal::ricci::fuchsian::{
     apply2, deck_group, distance_to_identity, loop_deck_transformation, to_c, to_pairs, translation_length, DeckGroup,
     FuchsianParams, Mobius, MobiusKind, C64,

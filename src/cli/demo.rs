@@ -315,7 +315,8 @@ fn harmonic_section(out: &Path, md: &mut String) -> Result<bool, String> {
 /// against the holomorphic 1-form), an ellipsoid to S².
 fn ricci_section(out: &Path, md: &mut String) -> Result<bool, String> {
     use conformal::maps::period_matrix::{period_matrix, PeriodMatrixParams};
-    use conformal::ricci::cover::{cover_pictures, universal_cover, CoverParams};
+    use conformal::render::cover::cover_pictures;
+    use conformal::ricci::cover::{universal_cover, CoverParams};
     use conformal::ricci::fuchsian::{deck_group, FuchsianParams};
     use conformal::ricci::layout::{layout, LayoutParams};
     use conformal::ricci::uniformize::{uniformize, UniformizeParams};

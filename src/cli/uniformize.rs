@@ -1,5 +1,5 @@
 //! `conformal uniformize IN -o OUT.obj [--model tangential|thurston|inversive] [--report R.json]
-//! [--png P.png] [--metric M.tsv]`.
+//! [--png P.png] [--metric M.tsv] [--tolerance T] [--lenient]`.
 //!
 //! Uniformizes the surface in `IN` with the discrete Ricci flow
 //! ([`conformal::ricci::uniformize`]): genus 0 → the unit sphere, genus 1 → a flat metric,
@@ -18,25 +18,38 @@
 //! * `--png P.png`: the Poincaré disk with the fundamental domain and its translates (genus ≥
 //!   2), the flat-torus tiling (genus 1), the flat layout (other flat surfaces), the sphere
 //!   (genus 0).
-//! * `--report R.json`: `geometry`, `model`, `iterations`, `residuals`,
-//!   `max_curvature_error`, `total_area`, `gauss_bonnet_residual`, every check, the notes; for
-//!   genus 1 `tau`; for genus ≥ 2 `generators` (`trace`, `translation_length`) and
-//!   `relation_residual`.
+//! * `--report R.json`: `all_checks_passed` (every check anywhere in the report: flow,
+//!   layout, deck group), `lenient`, `geometry`, `model`, `iterations`, `residuals`,
+//!   `max_curvature_error`, `total_area`, `gauss_bonnet_residual`, the flow's `checks`, the
+//!   notes; other than genus 0 also `layout_checks`, `layout_measurements`,
+//!   `layout_max_length_mismatch` (absolute), `layout_max_relative_length_mismatch`,
+//!   `deck_group_checks`, `layout_consistency`; for genus 1 `tau`; for genus ≥ 2 `generators`
+//!   (`trace`, `translation_length`), `relation_word` and `relation_residual`; and `timings`:
+//!   seconds per stage `read`, `flow`, `layout`, `deck_group`, `cover` (the tiles and the
+//!   picture, 0 without `--png`), `write` (every output but the report) and `total`.
+//! * `--tolerance T`: the flow's curvature tolerance (radians, default 1e-11). A loose
+//!   tolerance leaves a metric that is not flat enough to lay out isometrically: the layout and
+//!   deck-group checks then fail (exit 3), which the tests use as a planted defect.
 //!
-//! Exit status 0 on success; 1 with one line `error: ...` on stderr otherwise (unreadable
-//! input, a mesh that is not a connected manifold, a flow that fails — the error names the
-//! element); 2 on a bad command line.
+//! Exit status 0 when every check passed (or with `--lenient`, which the report records);
+//! 3 when a check failed — one line `check NAME: value V > tolerance T (detail)` per failed
+//! check on stderr, every output still written for inspection; 1 with one line `error: ...`
+//! on stderr otherwise (unreadable input, a mesh that is not a connected manifold, a flow that
+//! fails — the error names the element); 2 on a bad command line.
 use clap::{Args, ValueEnum};
 use conformal::hyperbolic::cosine_law::Geometry;
 use conformal::mesh::{io, Mesh};
 use conformal::metric::EdgeLengths;
 use conformal::report::Check;
 use conformal::ricci::circle_packing::PackingScheme;
-use conformal::ricci::cover::{cover_pictures, universal_cover, CoverParams};
-use conformal::ricci::fuchsian::{deck_group, DeckGroup, FuchsianParams};
-use conformal::ricci::layout::{layout, Layout, LayoutParams};
+use conformal::render::cover::cover_pictures;
+use conformal::report::CheckPolicy;
+use conformal::ricci::cover::{universal_cover, CoverParams};
+use conformal::ricci::fuchsian::DeckGroup;
+use conformal::ricci::layout::Layout;
 use conformal::ricci::uniformize::{uniformize, Uniformization, UniformizeParams};
 use conformal::{EdgeId, HalfEdgeMesh};
+use super::verdict;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -72,53 +85,70 @@ pub struct UniformizeArgs {
     /// Write the final conformal factor per vertex (TSV) here.
     #[arg(long)]
     pub metric: Option<PathBuf>,
+    /// Curvature tolerance of the flow (radians).
+    #[arg(long, default_value_t = 1e-11)]
+    pub tolerance: f64,
+    /// Exit 0 even when a check fails (the failed checks are still printed and the report
+    /// says `"lenient": true`).
+    #[arg(long)]
+    pub lenient: bool,
 }
 
 fn err(path: &Path, e: impl std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
 }
 
-/// Run `uniformize`; returns the exit code or a one-line error.
+/// Run `uniformize`; returns the exit code (0, or 3 when a check failed) or a one-line error.
 pub fn run(args: UniformizeArgs) -> Result<i32, String> {
+    let t_total = std::time::Instant::now();
+    let t = std::time::Instant::now();
     let mesh = io::read(&args.input).map_err(|e| e.to_string())?;
     let he = HalfEdgeMesh::new(&mesh).map_err(|e| err(&args.input, e))?;
     let lengths = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| err(&args.input, e))?;
+    let t_read = t.elapsed().as_secs_f64();
     let model = match args.model {
         Model::Tangential => PackingScheme::Tangential,
         Model::Thurston => PackingScheme::Thurston,
         Model::Inversive => PackingScheme::InversiveDistance,
     };
-    let params = UniformizeParams { model, ..Default::default() };
+    if !(args.tolerance.is_finite() && args.tolerance > 0.0) {
+        return Err(format!("--tolerance {}: must be finite and > 0", args.tolerance));
+    }
+    // lenient inside: the verdict below covers every check written to the report
+    let params = UniformizeParams { model, tol: args.tolerance, policy: CheckPolicy::Lenient, ..Default::default() };
     let uni = uniformize(&he, &lengths, &params).map_err(|e| err(&args.input, e))?;
     let mut report = base_report(&args.input, &he, &uni);
     let picture_size = 800;
-    match &uni.sphere {
-        Some(s) => {
+    let mut t_cover = 0.0;
+    let t = std::time::Instant::now();
+    match (&uni.sphere, &uni.layout, &uni.group) {
+        (Some(s), _, _) => {
             // genus 0: the sphere
             let out = Mesh::new(s.positions.clone(), mesh.triangles().to_vec()).map_err(|e| err(&args.output, e))?;
             io::write(&args.output, &out, Some(&s.plane)).map_err(|e| err(&args.output, e))?;
             if let Some(p) = &args.png {
+                let tc = std::time::Instant::now();
                 let colors = curvature_colors(&he, &uni.ricci.curvature);
                 let cv = conformal::render::tiling::sphere_png(he.triangles(), &s.positions, &colors, picture_size);
+                t_cover = tc.elapsed().as_secs_f64();
                 cv.write_png(p).map_err(|e| err(p, e))?;
             }
             report["removed_face"] = json!(s.removed_face);
             report["sphere_layout_consistency"] = json!(s.layout_consistency);
         }
-        None => {
-            let (lay, lrep) = layout(&he, uni.ricci.lengths.as_slice(), uni.geometry, &LayoutParams { root: Some(conformal::topology::tree_cotree::central_root(&he)), ..Default::default() })
-                .map_err(|e| err(&args.input, format!("layout: {e}")))?;
-            let (group, grep) = deck_group(&lay, &FuchsianParams::default())
-                .map_err(|e| err(&args.input, format!("deck group: {e}")))?;
+        (None, Some(lay), Some(group)) => {
             let domain = lay.sliced.to_mesh(mesh.positions()).map_err(|e| err(&args.output, e))?;
             io::write(&args.output, &domain, Some(&lay.coords)).map_err(|e| err(&args.output, e))?;
             if let Some(p) = &args.png {
-                let tiles = universal_cover(&lay, &group, &CoverParams::default());
-                let pics = cover_pictures(&lay, &group, &tiles, picture_size);
+                let tc = std::time::Instant::now();
+                let tiles = universal_cover(lay, group, &CoverParams::default());
+                let pics = cover_pictures(lay, group, &tiles, picture_size);
+                t_cover = tc.elapsed().as_secs_f64();
                 pics.png.write_png(p).map_err(|e| err(p, e))?;
             }
-            add_group(&mut report, &lay, &group, &lrep.checks, &grep.checks);
+            add_group(&mut report, &uni, lay, group);
         }
+        _ => return Err(err(&args.input, "uniformize returned neither a sphere nor a layout")),
     }
     write_lengths(&args.output, &he, uni.ricci.lengths.as_slice())?;
     if let Some(p) = &args.metric {
@@ -128,20 +158,33 @@ pub fn run(args: UniformizeArgs) -> Result<i32, String> {
         }
         std::fs::write(p, s).map_err(|e| err(p, e))?;
     }
+    let t_write = t.elapsed().as_secs_f64() - t_cover;
+    let stage = |name: &str| uni.report.timings.iter().filter(|x| x.stage == name).map(|x| x.seconds).sum::<f64>();
+    report["timings"] = json!({
+        "read": t_read,
+        "flow": stage("flow"),
+        "layout": stage("layout"),
+        "deck_group": stage("deck_group"),
+        "cover": t_cover,
+        "write": t_write,
+        "total": t_total.elapsed().as_secs_f64(),
+    });
+    let code = verdict::finish(&mut report, args.lenient);
     if let Some(p) = &args.report {
         let text = serde_json::to_string_pretty(&report).map_err(|e| err(p, e))?;
         std::fs::write(p, text + "\n").map_err(|e| err(p, e))?;
     }
     println!(
-        "{}: {} metric after {} Newton iterations, max curvature error {:.3e}, total area {:.12}; wrote {}",
+        "{}: {} metric after {} Newton iterations, max curvature error {:.3e}, total area {:.12}; wrote {}{}",
         args.input.display(),
         geometry_name(uni.geometry),
         uni.ricci.report.iterations,
         report["max_curvature_error"].as_f64().unwrap_or(f64::NAN),
         uni.ricci.total_area,
-        args.output.display()
+        args.output.display(),
+        if code == 0 { "" } else { " (checks failed)" }
     );
-    Ok(0)
+    Ok(code)
 }
 
 fn geometry_name(g: Geometry) -> &'static str {
@@ -183,16 +226,22 @@ fn base_report(input: &Path, he: &HalfEdgeMesh, uni: &Uniformization) -> Value {
         "gauss_bonnet_residual": check_value(&r.report.checks, "gauss_bonnet_residual"),
         "initial_length_error": r.initial_length_error,
         "input_scale": r.input_scale,
-        "all_checks_passed": r.report.all_passed(),
+        "all_checks_passed": uni.report.all_passed(),
         "checks": r.report.checks,
         "notes": r.report.notes,
     })
 }
 
-fn add_group(report: &mut Value, lay: &Layout, group: &DeckGroup, layout_checks: &[Check], group_checks: &[Check]) {
+fn add_group(report: &mut Value, uni: &Uniformization, lay: &Layout, group: &DeckGroup) {
+    let stage = |name: &str| uni.report.stages.iter().find(|s| s.algorithm == name);
+    let (lrep, grep) = (stage("layout"), stage("deck_group"));
     report["layout_max_length_mismatch"] = json!(lay.max_length_mismatch);
-    report["layout_checks"] = json!(layout_checks);
-    report["deck_group_checks"] = json!(group_checks);
+    report["layout_max_relative_length_mismatch"] = json!(lay.max_relative_length_mismatch);
+    report["layout_checks"] = json!(lrep.map(|r| &r.checks));
+    report["layout_measurements"] = json!(lrep.map(|r| &r.measurements));
+    report["layout_notes"] = json!(lrep.map(|r| &r.notes));
+    report["deck_group_checks"] = json!(grep.map(|r| &r.checks));
+    report["deck_group_notes"] = json!(grep.map(|r| &r.notes));
     report["layout_consistency"] = json!(group.layout_consistency);
     if let Some(t) = group.tau {
         report["tau"] = json!(t);

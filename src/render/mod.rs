@@ -4,6 +4,7 @@
 pub mod png;
 pub mod svg;
 pub mod tiling;
+pub mod cover;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];

@@ -1347,22 +1347,29 @@ pub fn final_checks(
         Geometry::Spherical => verify::triangle_inequality::Geometry::Spherical,
     };
     let tris = mesh.triangles();
-    let mut out = vec![verify::triangle_inequality::triangle_inequality(face_lengths, vg).check()];
+    let mut out = vec![verify::triangle_inequality::triangle_inequality(face_lengths, vg)
+        .check()
+        .because("a metric is only defined when every face satisfies the triangle inequality of its geometry (exact)")];
     let nf = face_lengths.len() as f64;
     let gb_tol = 1e-10 + 1e-13 * nf;
     let gb = verify::gauss_bonnet::gauss_bonnet(tris, face_lengths, g.curvature(), gb_tol);
-    out.push(gb.check());
+    out.push(gb.check().because(
+        "Gauss-Bonnet holds exactly for any metric; the tolerance is the rounding of F angle sums (1e-13 per face) plus 1e-10",
+    ));
     // Two independent f64 evaluations of the same angles: allow a rounding-level slack.
     let ce_tol = tol + 1e-13;
     if gb.curvature.len() == target.len() {
-        out.push(verify::gauss_bonnet::curvature_error_masked(&gb.curvature, target, Some(active), ce_tol));
+        out.push(
+            verify::gauss_bonnet::curvature_error_masked(&gb.curvature, target, Some(active), ce_tol)
+                .because("the flow's stopping tolerance, plus 1e-13 for two independent f64 evaluations of the same angles"),
+        );
     } else {
         out.push(Check::at_most(
             "curvature_error",
             verify::UNBOUNDED,
             ce_tol,
             format!("verify recomputed {} curvatures for {} vertices", gb.curvature.len(), target.len()),
-        ));
+        ).because("the flow's stopping tolerance, plus 1e-13 for two independent f64 evaluations of the same angles"));
     }
     out
 }

@@ -368,11 +368,18 @@ pub struct FuchsianParams {
     /// E² only: tolerance on the rotation angle (radians) of the deck transformations, which
     /// must be translations for a flat torus.
     pub rotation_tolerance: f64,
+    /// What a failed check does (see [`crate::report`]).
+    pub policy: crate::report::CheckPolicy,
 }
 
 impl Default for FuchsianParams {
     fn default() -> Self {
-        FuchsianParams { consistency_tolerance: 1e-8, relation_tolerance: 1e-8, rotation_tolerance: 1e-8 }
+        FuchsianParams {
+            consistency_tolerance: 1e-9,
+            relation_tolerance: 1e-8,
+            rotation_tolerance: 1e-8,
+            policy: crate::report::CheckPolicy::Gate,
+        }
     }
 }
 
@@ -849,7 +856,10 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     } else {
         f64::MAX
     };
-    report.push_check(consistency_check);
+    report.push_check(consistency_check.because(
+        "the frame layout places every copy to ~1e-12 at 800k vertices (rounding accumulated along the \
+         breadth-first chains); 1e-9 is the accuracy promised at any size",
+    ));
     report.note(format!("{} cut edges in {} branches (side pairings)", sl.cut_sides.len(), pairings.len()));
 
     // generators: transformations of the tree-cotree loops
@@ -923,7 +933,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             balanced as f64 + (relation_word.len() as f64 - 4.0 * genus as f64).abs(),
             0.0,
             format!("boundary word {:?} (each generator once in each direction, length 4g)", relation_word),
-        ));
+        ).because("combinatorial: the boundary of a fundamental domain crosses every generator edge once each way (count, must be 0)"));
         // the product of the (f64) generator matrices, evaluated in HP_BITS-bit arithmetic
         let mut prod = hp_identity();
         for &l in &relation_word {
@@ -966,26 +976,30 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 vc.value,
                 relation_residual / relation_condition
             ),
-        ));
-        report.push_check(vc);
+        ).because(RELATION_REASON));
+        report.push_check(vc.because(RELATION_REASON));
     }
     let mut tau = None;
     let mut tau_unreduced = None;
     match g {
         Geometry::Hyperbolic => {
             let gm: Vec<[[f64; 2]; 4]> = generators.iter().map(|x| to_pairs(&x.map)).collect();
-            report.push_check(verify::fuchsian::generators_hyperbolic(&gm));
+            report.push_check(verify::fuchsian::generators_hyperbolic(&gm).because(
+                "every non-trivial element of a closed hyperbolic surface group is hyperbolic (exact decision, count must be 0)",
+            ));
             let bad = generators.iter().filter(|x| x.kind != MobiusKind::Hyperbolic).count();
             report.push_check(Check::at_most(
                 "generators_certified_hyperbolic",
                 bad as f64,
                 0.0,
                 format!("{bad} of {} generators not certified |tr| > 2 (exact rational test)", generators.len()),
-            ));
+            ).because("every non-trivial element of a closed hyperbolic surface group is hyperbolic (exact decision, count must be 0)"));
             let pm: Vec<[[f64; 2]; 4]> = pairings.iter().map(|x| to_pairs(&x.map)).collect();
             let mut all = gm.clone();
             all.extend(pm);
-            report.push_check(verify::fuchsian::disk_automorphism_residual(&all, 1e-9));
+            report.push_check(verify::fuchsian::disk_automorphism_residual(&all, 1e-9).because(
+                "pairings and generators are stored in exact SU(1,1) form; 1e-9 absorbs the rounding of a normalisation",
+            ));
         }
         Geometry::Euclidean => {
             let rot = generators.iter().map(|x| x.rotation.abs()).fold(0.0, f64::max);
@@ -994,7 +1008,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 rot,
                 params.rotation_tolerance,
                 "largest rotation angle (rad) of a deck transformation; 0 on a flat torus",
-            ));
+            ).because("a flat torus has translations as deck transformations; 1e-8 rad is far above the rounding of the layout (~1e-13)"));
             if genus == 1 && closed && generators.len() == 2 {
                 let t1 = to_c(generators[0].translation);
                 let t2 = to_c(generators[1].translation);
@@ -1024,8 +1038,18 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         tau,
         tau_unreduced,
     };
-    Ok((group, report))
+    report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
+    match report.gate(group, params.policy) {
+        Ok(group) => Ok((group, report)),
+        Err(f) => Err(FuchsianError::CheckFailed(f)),
+    }
 }
+
+/// Why the relation residual's tolerance is what it is.
+const RELATION_REASON: &str = "the relation product of exact generators is the identity; the f64 metric \
+     is flat only to ~1e-15 per vertex and the product amplifies the generators' relative error by the \
+     relation condition (~4e3 for eight.off), measured <= 1e-9 up to 49k vertices and a few 1e-9 beyond; \
+     1e-8 keeps a factor >= 2 above the largest measured value";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {

@@ -83,11 +83,13 @@ pub struct GeodesicLoopParams {
     /// Tolerance on `|Σθ − 2π|` at the loop vertices (radians): the charts are isometric
     /// only where the curvature vanishes.
     pub curvature_tolerance: f64,
+    /// What a failed check does (see [`crate::report`]).
+    pub policy: crate::report::CheckPolicy,
 }
 
 impl Default for GeodesicLoopParams {
     fn default() -> Self {
-        GeodesicLoopParams { curvature_tolerance: 1e-8 }
+        GeodesicLoopParams { curvature_tolerance: 1e-8, policy: crate::report::CheckPolicy::Gate }
     }
 }
 
@@ -268,7 +270,7 @@ pub fn geodesic_loop(
         worst_k,
         params.curvature_tolerance,
         "max |angle sum - 2pi| at the loop vertices (radians)",
-    ));
+    ).because("the one-ring charts glue isometrically only at flat vertices; the Ricci flow reaches 1e-11 or better, 1e-8 leaves room for a caller's metric"));
     let gl = match geometry {
         Geometry::Hyperbolic => {
             let hol = su11_projection(&acc).ok_or(GeodesicLoopError::Degenerate(n))?;
@@ -279,7 +281,7 @@ pub fn geodesic_loop(
                 if kind == MobiusKind::Hyperbolic { 0.0 } else { 1.0 },
                 0.0,
                 format!("holonomy is {kind:?} (exact |tr|^2 vs 4|det|), tr = {:.17}", hol.trace().re),
-            ));
+            ).because("a non-trivial closed loop of a hyperbolic surface has hyperbolic holonomy (exact decision, 0 or 1)"));
             GeodesicLoop {
                 geometry,
                 holonomy: hol,
@@ -329,9 +331,13 @@ pub fn geodesic_loop(
         (gl.length - gl.edge_loop_length * (1.0 + 1e-12)).max(0.0),
         0.0,
         format!("geodesic length {:.12} vs edge loop length {:.12}", gl.length, gl.edge_loop_length),
-    ));
+    ).because("the closed geodesic is the shortest curve in its free homotopy class; 1e-12 relative absorbs the rounding of the two lengths"));
     report.note(format!("{n} one-ring charts glued"));
-    Ok((gl, report))
+    report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
+    match report.gate(gl, params.policy) {
+        Ok(gl) => Ok((gl, report)),
+        Err(f) => Err(GeodesicLoopError::CheckFailed(f)),
+    }
 }
 
 /// A face developed into a model plane: `pts[i]` is the position (Poincaré disk for H², the

@@ -30,6 +30,8 @@ use super::flow::{
     evaluate_packing, final_checks, ricci_flow, BoundaryTarget, InitialScale, LineSearch, Method, RicciError,
     RicciParams, RicciResult, Targets,
 };
+use super::fuchsian::{deck_group, DeckGroup, FuchsianError, FuchsianParams};
+use super::layout::{layout, Layout, LayoutError, LayoutParams};
 use crate::hyperbolic::cosine_law::{self, Geometry};
 use crate::metric::EdgeLengths;
 use crate::report::{Check, Report};
@@ -61,8 +63,15 @@ pub struct UniformizeParams {
     /// always satisfy the triangle inequality and have a convex energy. The retry is noted in
     /// the report (and the result's `model` says which model was used); `None` disables it.
     pub fallback_model: Option<PackingScheme>,
-    /// What a failed check does (see [`crate::report`]).
+    /// What a failed check does (see [`crate::report`]); the verdict covers every check of
+    /// the run: the flow, and with [`UniformizeParams::with_layout`] the layout and the deck
+    /// group (nested stages of [`Uniformization::report`]).
     pub policy: crate::report::CheckPolicy,
+    /// Surfaces other than genus 0: lay out the fundamental domain
+    /// ([`crate::ricci::layout::layout`], tree root [`crate::topology::tree_cotree::central_root`])
+    /// and build its deck group ([`crate::ricci::fuchsian::deck_group`]) after the flow
+    /// (default `true`). Their checks gate the result like the flow's.
+    pub with_layout: bool,
 }
 
 impl Default for UniformizeParams {
@@ -76,6 +85,7 @@ impl Default for UniformizeParams {
             sphere_tol: 1e-9,
             fallback_model: Some(PackingScheme::Thurston),
             policy: crate::report::CheckPolicy::Gate,
+            with_layout: true,
         }
     }
 }
@@ -105,6 +115,14 @@ pub enum UniformizeError {
     /// A metric array is inconsistent with the mesh.
     #[error(transparent)]
     Metric(#[from] crate::metric::MetricError),
+    /// The layout of the fundamental domain failed (not a check: a typed error naming the
+    /// element; failed layout checks are [`UniformizeError::CheckFailed`]).
+    #[error("layout: {0}")]
+    Layout(#[from] LayoutError),
+    /// The deck group could not be built (typed error; failed checks are
+    /// [`UniformizeError::CheckFailed`]).
+    #[error("deck group: {0}")]
+    DeckGroup(#[from] FuchsianError),
 }
 
 /// The spherical realization of a genus-0 surface.
@@ -135,10 +153,24 @@ pub struct Uniformization {
     pub ricci: RicciResult,
     /// Genus 0 only: the spherical embedding.
     pub sphere: Option<SphereEmbedding>,
+    /// Other surfaces with [`UniformizeParams::with_layout`]: the isometric layout of the
+    /// fundamental domain.
+    pub layout: Option<Layout>,
+    /// With the layout: the deck group (side pairings, generators, relation).
+    pub group: Option<DeckGroup>,
+    /// The whole run: stages `flow` (= `ricci.report`), `layout`, `deck_group` (when run),
+    /// `timings` in seconds per stage (`flow`, `layout`, `deck_group`). Its verdict
+    /// (`all_passed`) covers every check of the run.
+    pub report: Report,
 }
 
 /// Uniformize `mesh` with metric `lengths` according to its topology (see the module doc):
-/// Ricci flow (dissertation §3.5, Alg. 2) to constant curvature with the targets of the table.
+/// Ricci flow (dissertation §3.5, Alg. 2) to constant curvature with the targets of the table;
+/// then (genus ≥ 1 and surfaces with boundary, [`UniformizeParams::with_layout`]) the
+/// isometric layout of the fundamental domain and its deck group (§3.1). The result's
+/// [`Uniformization::report`] nests the three reports as stages; any failed check among them
+/// is [`UniformizeError::CheckFailed`] carrying that report and the [`Uniformization`]
+/// (unless `params.policy` is lenient).
 pub fn uniformize(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -163,7 +195,17 @@ pub fn uniformize(
     };
     let (geometry, targets) = if b == 0 {
         match genus {
-            0 => return uniformize_sphere(mesh, lengths, params, &flow_params(Geometry::Euclidean)),
+            0 => {
+                let t = std::time::Instant::now();
+                let mut r = uniformize_sphere(mesh, lengths, params, &flow_params(Geometry::Euclidean));
+                let secs = t.elapsed().as_secs_f64();
+                match &mut r {
+                    Ok(u) => u.report.time("flow", secs),
+                    Err(UniformizeError::CheckFailed(f)) => f.report.time("flow", secs),
+                    Err(_) => {}
+                }
+                return r;
+            }
             1 => (Geometry::Euclidean, Targets::uniform(mesh, 0.0, BoundaryTarget::GeodesicCurvature(0.0))),
             _ => (Geometry::Hyperbolic, Targets::uniform(mesh, 0.0, BoundaryTarget::GeodesicCurvature(0.0))),
         }
@@ -174,8 +216,34 @@ pub fn uniformize(
     } else {
         (Geometry::Euclidean, Targets::uniform(mesh, 0.0, params.disk_boundary))
     };
+    let t = std::time::Instant::now();
     let ricci = flow_with_fallback(mesh, lengths, &targets, &flow_params(geometry), params.fallback_model)?;
-    Ok(Uniformization { geometry, genus, boundary_loops: b, ricci, sphere: None })
+    let mut report = Report::new("uniformize");
+    report.time("flow", t.elapsed().as_secs_f64());
+    report.push_stage(ricci.report.clone());
+    let (mut lay_out, mut group) = (None, None);
+    if params.with_layout {
+        // run leniently: their checks are gated below, with the flow's, by the caller's policy
+        let lp = LayoutParams {
+            root: Some(crate::topology::tree_cotree::central_root(mesh)),
+            policy: crate::report::CheckPolicy::Lenient,
+            ..Default::default()
+        };
+        let (lay, lrep) = report.timed("layout", || layout(mesh, ricci.lengths.as_slice(), geometry, &lp))?;
+        let fp = FuchsianParams { policy: crate::report::CheckPolicy::Lenient, ..Default::default() };
+        let (grp, grep) = report.timed("deck_group", || deck_group(&lay, &fp))?;
+        let mut lrep = lrep;
+        let mut grep = grep;
+        lrep.lenient = false;
+        grep.lenient = false;
+        report.push_stage(lrep);
+        report.push_stage(grep);
+        lay_out = Some(lay);
+        group = Some(grp);
+    }
+    report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
+    let result = Uniformization { geometry, genus, boundary_loops: b, ricci, sphere: None, layout: lay_out, group, report };
+    result.report.clone().gate(result, params.policy).map_err(UniformizeError::CheckFailed)
 }
 
 /// [`ricci_flow`], retried once with `fallback` when the inversive-distance flow fails.
@@ -381,19 +449,19 @@ fn uniformize_sphere(
     }
     let tris = mesh.triangles();
     let flips = verify::flips::sphere_flips(tris, &positions, verify::flips::ExpectedOrientation::CounterClockwise);
-    report.push_check(flips.check());
+    report.push_check(flips.check().because("a geodesic triangulation of S^2 has no flipped face (exact orientation, count must be 0)"));
     report.push_check(Check::at_most(
         "sphere_total_area",
         (sph.total_area - 4.0 * PI).abs(),
         1e-9 + 1e-12 * mesh.n_faces() as f64,
         format!("total spherical area {:.15} vs 4*pi", sph.total_area),
-    ));
+    ).because("a flat vertex set on S^2 covers it once: area 4*pi; tolerance 1e-9 plus 1e-12 per face of rounding"));
     report.push_check(Check::at_most(
         "sphere_layout_consistency",
         consistency,
         1e-8,
         format!("worst edge {worst_edge}: geodesic distance of the circle centres vs packing length"),
-    ));
+    ).because("the stereographic projection of the planar layout is exact up to the rounding of the planar layout (~1e-12 relative on the corpus)"));
     report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
     let ricci = RicciResult {
         geometry: Geometry::Spherical,
@@ -408,14 +476,20 @@ fn uniformize_sphere(
         initial_length_error: flat.initial_length_error,
         report,
     };
+    let mut top = Report::new("uniformize");
+    top.push_stage(ricci.report.clone());
+    top.lenient = ricci.report.lenient;
     let result = Uniformization {
         geometry: Geometry::Spherical,
         genus: 0,
         boundary_loops: 0,
         ricci,
         sphere: Some(SphereEmbedding { positions, removed_face: f0, plane, layout_consistency: consistency }),
+        layout: None,
+        group: None,
+        report: top,
     };
-    result.ricci.report.clone().gate(result, params.policy).map_err(UniformizeError::CheckFailed)
+    result.report.clone().gate(result, params.policy).map_err(UniformizeError::CheckFailed)
 }
 
 /// The Euclidean flow on the disk `mesh − f0`: interior `K = 0`, boundary geodesic

@@ -31,6 +31,7 @@ pub mod cauchy_riemann;
 pub mod forms;
 pub mod fuchsian;
 pub mod harmonic_measure;
+pub mod layout;
 
 pub use check::Check;
 pub use error::InputError;

@@ -1,0 +1,190 @@
+//! Isometric-layout check on plain data: does a placed triangulation realise its target
+//! metric?
+//!
+//! Input: the placed vertex coordinates (plane `[x, y]`, Poincaré disk `[x, y]` with
+//! `|z| < 1`, or unit sphere `[x, y, z]`), the triangles indexing them (so every face corner
+//! has its placed coordinate) and the target side lengths per face (`l[k]` opposite corner
+//! `k`, the crate convention). Every face side is measured with this module's own distance
+//! formulas:
+//!
+//! * E²: `|p − q|` (overflow-safe, [`crate::lengths::distance`]);
+//! * H² (curvature −1): `2·asinh(|z − w| / √((1 − |z|²)(1 − |w|²)))`, with `1 − |z|²`
+//!   evaluated as `(1 − |z|)(1 + |z|)` (no cancellation beyond the one in `1 − |z|`);
+//! * S²: `atan2(|p × q|, p·q)` (accurate at every angle, unlike `acos(p·q)`).
+//!
+//! The result gives the largest absolute mismatch `|d − l|` and the largest mismatch relative
+//! to the side, `|d − l| / l` — the scale-free figure a layout can promise at any mesh size
+//! (the side lengths of a refined mesh shrink like `h`, so an absolute tolerance would be
+//! meaningless across sizes).
+use crate::check::Check;
+use crate::{failed, finite_or_unbounded, worse};
+
+/// The placed coordinates and their geometry.
+#[derive(Debug, Clone, Copy)]
+pub enum Placement<'a> {
+    /// Euclidean plane.
+    Plane(&'a [[f64; 2]]),
+    /// Poincaré disk of curvature −1 (points strictly inside the unit circle).
+    Disk(&'a [[f64; 2]]),
+    /// Unit sphere (points normalised by this module before measuring).
+    Sphere(&'a [[f64; 3]]),
+}
+
+impl Placement<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Placement::Plane(p) | Placement::Disk(p) => p.len(),
+            Placement::Sphere(p) => p.len(),
+        }
+    }
+    /// Distance between vertices `a` and `b` (indices checked by the caller); NaN when a
+    /// disk point is not strictly inside.
+    fn distance(&self, a: usize, b: usize) -> f64 {
+        match self {
+            Placement::Plane(p) => crate::lengths::distance(p[a], p[b]),
+            Placement::Disk(p) => disk_distance(p[a], p[b]),
+            Placement::Sphere(p) => sphere_distance(p[a], p[b]),
+        }
+    }
+}
+
+/// Hyperbolic distance (curvature −1) of two Poincaré-disk points,
+/// `2·asinh(|z − w| / √((1 − |z|²)(1 − |w|²)))`; NaN unless both lie strictly inside.
+pub fn disk_distance(z: [f64; 2], w: [f64; 2]) -> f64 {
+    let rz = z[0].hypot(z[1]);
+    let rw = w[0].hypot(w[1]);
+    if !(rz < 1.0 && rw < 1.0) {
+        return f64::NAN;
+    }
+    let den = ((1.0 - rz) * (1.0 + rz) * (1.0 - rw) * (1.0 + rw)).sqrt();
+    let num = crate::lengths::distance(z, w);
+    2.0 * (num / den).asinh()
+}
+
+/// Great-circle distance of two points of R³ \ {0} (normalised first),
+/// `atan2(|p × q|, p·q)`.
+pub fn sphere_distance(p: [f64; 3], q: [f64; 3]) -> f64 {
+    let n = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let (np, nq) = (n(p), n(q));
+    let p = [p[0] / np, p[1] / np, p[2] / np];
+    let q = [q[0] / nq, q[1] / nq, q[2] / nq];
+    let c = [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]];
+    n(c).atan2(p[0] * q[0] + p[1] * q[1] + p[2] * q[2])
+}
+
+/// The measured mismatch of a layout with its target side lengths.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LengthMismatch {
+    /// Face sides measured (3 per face).
+    pub sides: usize,
+    /// `max |d − l|` over every face side (length units of the metric).
+    pub max_abs: f64,
+    /// `max |d − l| / l` over every face side (dimensionless).
+    pub max_rel: f64,
+    /// `(face, corner)` of the side (opposite that corner) with the largest relative mismatch.
+    pub worst: (usize, usize),
+    /// Why the input could not be measured (the values are then [`crate::UNBOUNDED`]).
+    pub error: Option<String>,
+}
+
+impl LengthMismatch {
+    /// The check `layout_edge_length_mismatch`: `max |d − l| / l ≤ rel_tolerance`.
+    pub fn check(&self, rel_tolerance: f64) -> Check {
+        let name = "layout_edge_length_mismatch";
+        if let Some(e) = &self.error {
+            return failed(name, rel_tolerance, e.clone());
+        }
+        Check::at_most(
+            name,
+            finite_or_unbounded(self.max_rel),
+            rel_tolerance,
+            format!(
+                "max |d(layout) - l| / l over {} face sides (worst: face {} side opposite corner {}); max |d - l| = {:.3e}",
+                self.sides, self.worst.0, self.worst.1, self.max_abs
+            ),
+        )
+    }
+}
+
+/// Measure every face side of a layout against its target length (see the module doc).
+/// Never panics: an out-of-range index, a count mismatch, a non-positive target or a disk
+/// point not strictly inside gives `error` / an unbounded value naming the face.
+pub fn edge_length_mismatch(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[[f64; 3]]) -> LengthMismatch {
+    let bad = |e: String| LengthMismatch {
+        sides: 3 * triangles.len(),
+        max_abs: crate::UNBOUNDED,
+        max_rel: crate::UNBOUNDED,
+        worst: (0, 0),
+        error: Some(e),
+    };
+    if lengths.len() != triangles.len() {
+        return bad(format!("{} face length triples for {} triangles", lengths.len(), triangles.len()));
+    }
+    let n = placement.len();
+    let mut out = LengthMismatch { sides: 3 * triangles.len(), max_abs: 0.0, max_rel: 0.0, worst: (0, 0), error: None };
+    for (f, (t, l)) in triangles.iter().zip(lengths).enumerate() {
+        if let Some(k) = (0..3).find(|&k| t[k] as usize >= n) {
+            return bad(format!("face {f} corner {k}: vertex {} out of range ({n} placed)", t[k]));
+        }
+        for k in 0..3 {
+            let target = l[k];
+            if !(target.is_finite() && target > 0.0) {
+                return bad(format!("face {f}: target length {target} opposite corner {k} is not finite and > 0"));
+            }
+            let d = placement.distance(t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+            let abs = (d - target).abs();
+            let rel = abs / target;
+            if worse(abs, out.max_abs) {
+                out.max_abs = abs;
+            }
+            if worse(rel, out.max_rel) {
+                out.max_rel = rel;
+                out.worst = (f, k);
+            }
+        }
+    }
+    if out.max_rel.is_nan() {
+        out.max_rel = crate::UNBOUNDED;
+        out.max_abs = crate::UNBOUNDED;
+        out.error = Some(format!(
+            "face {}: a side could not be measured (a disk point not strictly inside, or a non-finite coordinate)",
+            out.worst.0
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_triangles_pass_and_a_moved_vertex_fails() {
+        // an equilateral Euclidean triangle of side 1
+        let p = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.75f64.sqrt()]];
+        let t = [[0u32, 1, 2]];
+        let l = [[1.0, 1.0, 1.0]];
+        let m = edge_length_mismatch(Placement::Plane(&p), &t, &l);
+        assert!(m.max_rel < 1e-15 && m.check(1e-12).pass);
+        let q = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.75f64.sqrt() + 1e-6]];
+        let m = edge_length_mismatch(Placement::Plane(&q), &t, &l);
+        assert!(!m.check(1e-9).pass && m.max_rel > 1e-7);
+        // hyperbolic: the disk point at distance d from 0 on the real axis is tanh(d/2)
+        let d = 0.3f64;
+        let z = [[0.0, 0.0], [(d / 2.0).tanh(), 0.0], [0.0, (d / 2.0).tanh()]];
+        let c = (d.cosh() * d.cosh()).acosh(); // right angle at the origin
+        let m = edge_length_mismatch(Placement::Disk(&z), &t, &[[c, d, d]]);
+        assert!(m.max_rel < 1e-14, "{m:?}");
+        // a point outside the disk is an unbounded failure naming the face
+        let w = [[0.0, 0.0], [1.5, 0.0], [0.0, 0.5]];
+        let m = edge_length_mismatch(Placement::Disk(&w), &t, &[[1.0, 1.0, 1.0]]);
+        assert!(!m.check(1.0).pass && m.error.is_some());
+        // sphere: an octant triangle, sides π/2
+        let s = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let h = std::f64::consts::FRAC_PI_2;
+        assert!(edge_length_mismatch(Placement::Sphere(&s), &t, &[[h, h, h]]).max_rel < 1e-15);
+        // malformed input
+        assert!(edge_length_mismatch(Placement::Plane(&p), &[[0, 1, 7]], &l).error.is_some());
+        assert!(edge_length_mismatch(Placement::Plane(&p), &t, &[]).error.is_some());
+    }
+}
