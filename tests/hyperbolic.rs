@@ -186,6 +186,46 @@ fn complex_dist(a: &Complex, z: C64) -> f64 {
     r.to_f64()
 }
 
+/// The forward-error bound of evaluating `(a z + b)/(c z + d)` in f64, `~1e3·u` times its
+/// condition `((|a||z| + |b|) + |w|(|c||z| + |d|))/|c z + d| + |w|` (`w` the value).
+fn tight_bound(m: &Mobius, z: C64, w: C64) -> f64 {
+    let [a, b, cc, d] = m.entries();
+    let den = (cc * z + d).abs();
+    1e-13 * (((a.abs() * z.abs() + b.abs()) + w.abs() * (cc.abs() * z.abs() + d.abs())) / den + w.abs())
+}
+
+/// A certified ball is *useful*: where the denominator is well away from zero (relative to
+/// its terms) its radius is within the forward-error bound (a certified but absurdly
+/// pessimistic ball fails this; see `certified_ball_assertions_fail_on_planted_defects`).
+fn ball_is_tight(m: &Mobius, z: C64, ball: &CBall) -> bool {
+    let [_, _, cc, d] = m.entries();
+    let den = (cc * z + d).abs();
+    if den <= 1e-6 * (cc.abs() * z.abs() + d.abs()) {
+        return true; // near the pole the certified radius may be as large as it must be
+    }
+    ball.rad <= tight_bound(m, z, ball.mid)
+}
+
+#[test]
+fn certified_ball_assertions_fail_on_planted_defects() {
+    let m = Mobius::new(c(1.3, -0.2), c(0.4, 0.9), c(-0.3, 0.5), c(2.0, 0.1)).unwrap();
+    let z = c(0.7, -1.1);
+    let ball = m.apply_certified(z).expect("ball");
+    let p = ORACLE_BITS;
+    let [a, b, cc, d] = m.entries();
+    let cx = |v: C64| Complex::with_val(p, (v.re, v.im));
+    let oracle = Complex::with_val(p, Complex::with_val(p, &cx(a) * &cx(z)) + cx(b))
+        / Complex::with_val(p, Complex::with_val(p, &cx(cc) * &cx(z)) + cx(d));
+    // the real ball encloses the 1024-bit value and is tight
+    assert!(complex_dist(&oracle, ball.mid) <= ball.rad && ball_is_tight(&m, z, &ball));
+    // planted: a pessimistic ball (radius × 1e6) still encloses but is not tight
+    let fat = CBall::new(ball.mid, ball.rad * 1e6);
+    assert!(complex_dist(&oracle, fat.mid) <= fat.rad && !ball_is_tight(&m, z, &fat));
+    // planted: the centre moved by 10 radii no longer encloses the oracle
+    let moved = CBall::new(ball.mid + C64::new(10.0 * ball.rad, 0.0), ball.rad);
+    assert!(complex_dist(&oracle, moved.mid) > moved.rad);
+}
+
 fn next_up(x: f64) -> f64 {
     if x >= 0.0 { f64::from_bits(x.to_bits() + 1) } else { f64::from_bits(x.to_bits() - 1) }
 }
@@ -443,7 +483,7 @@ proptest! {
         };
         if let Some(ball) = m.apply_certified(z) {
             prop_assert!(complex_dist(&oracle_at(z), ball.mid) <= ball.rad);
-            prop_assert!(ball.rad <= 1e-10 * (1.0 + ball.mid.abs()) || ball.rad.is_finite());
+            prop_assert!(ball_is_tight(&m, z, &ball), "radius {:e} vs condition bound {:e}", ball.rad, tight_bound(&m, z, ball.mid));
         }
         // a ball of input points: every point of it maps into the output ball
         if let Some(ball) = m.apply_ball(CBall::new(z, r)) {

@@ -17,10 +17,11 @@ use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 use conformal::render::cover::cover_pictures;
 use conformal::ricci::cover::{domain_center, geodesic_path, path_polyline, universal_cover, CoverParams};
 use conformal::ricci::fuchsian::{
-    apply2, deck_group, distance_to_identity, loop_deck_transformation, to_c, to_pairs, translation_length, DeckGroup,
+    apply2, deck_group, distance_to_identity, loop_deck_transformation, to_c, to_pairs, translation_length, DeckGroup, FuchsianError,
     FuchsianParams, Mobius, MobiusKind, C64,
 };
 use conformal::ricci::geodesic_loop::{geodesic_loop, GeodesicLoopError, GeodesicLoopParams};
+use conformal::report::CheckPolicy;
 use conformal::ricci::layout::{layout, Layout, LayoutError, LayoutParams};
 use conformal::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId};
 use std::f64::consts::PI;
@@ -226,12 +227,18 @@ fn genus2_metric_is_hyperbolic() {
 fn genus2_layout_and_fuchsian_group() {
     let g = genus2();
     assert_eq!(g.lay.genus(), 2);
-    assert!(g.lay.max_length_mismatch < 1e-8, "edge mismatch {}", g.lay.max_length_mismatch);
+    eprintln!(
+        "eight.off: edge mismatch {:.2e} (relative {:.2e}), consistency {:.2e}, relation residual {:.2e}",
+        g.lay.max_length_mismatch, g.lay.max_relative_length_mismatch, g.grp.layout_consistency, g.grp.relation_residual
+    );
+    // the README's figures (eight.off, default root), asserted at most 2x above them
+    assert!(g.lay.max_relative_length_mismatch < 4.1e-12, "relative edge mismatch {}", g.lay.max_relative_length_mismatch);
+    assert!(g.lay.max_length_mismatch < 3.3e-13, "edge mismatch {}", g.lay.max_length_mismatch);
     assert!(g.lay.coords.iter().all(|z| z[0] * z[0] + z[1] * z[1] < 1.0));
     assert_eq!(g.grp.generators.len(), 4);
-    assert!(g.grp.relation_residual < 1e-8, "relation residual {}", g.grp.relation_residual);
+    assert!(g.grp.relation_residual < 1.0e-10, "relation residual {}", g.grp.relation_residual);
     assert_eq!(g.grp.relation_word.len(), 8);
-    assert!(g.grp.layout_consistency < 1e-8, "consistency {}", g.grp.layout_consistency);
+    assert!(g.grp.layout_consistency < 1.4e-13, "consistency {}", g.grp.layout_consistency);
     for (k, x) in g.grp.generators.iter().enumerate() {
         assert_eq!(x.kind, MobiusKind::Hyperbolic, "generator {k}");
         assert!(x.trace.abs() > 2.0 && x.trace_imag.abs() < 1e-9);
@@ -400,9 +407,19 @@ fn bad_inputs_are_typed_errors() {
         layout(&he, &l, Geometry::Euclidean, &LayoutParams { first_face: Some(FaceId(1_000_000)), ..Default::default() }),
         Err(LayoutError::FirstFace { .. })
     ));
-    // a flat metric laid out as hyperbolic is not consistent: the report says so
-    let (lay, rep) = layout(&he, &l, Geometry::Hyperbolic, &LayoutParams::default()).expect("layout runs");
-    assert!(!rep.all_passed() && lay.max_length_mismatch > 1e-3);
+    // a flat metric laid out as hyperbolic is not consistent: the layout returns the error
+    // carrying the report and the layout; a lenient run returns them
+    let lenient = LayoutParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    let (lay, rep) = layout(&he, &l, Geometry::Hyperbolic, &lenient).expect("lenient layout runs");
+    assert!(!rep.all_passed() && rep.lenient && lay.max_length_mismatch > 1e-3);
+    match layout(&he, &l, Geometry::Hyperbolic, &LayoutParams::default()) {
+        Err(LayoutError::CheckFailed(f)) => {
+            assert_eq!(f.failed()[0].name, "layout_edge_length_mismatch");
+            let failed_lay = f.result::<Layout>().expect("the failure carries the layout");
+            assert_eq!(failed_lay.coords, lay.coords);
+        }
+        other => panic!("expected CheckFailed, got {other:?}"),
+    }
     // geodesic loop: an open path is refused, spherical geometry is refused
     let h0 = he.edge_halfedge(EdgeId(0));
     assert!(matches!(
@@ -423,10 +440,21 @@ fn curved_torus_metric_fails_consistency() {
     // one edge 1% longer: two vertices get curvature, the cut copies no longer match
     let (he, mut l) = flat_torus();
     l[40] *= 1.01;
-    let (lay, rep) = layout(&he, &l, Geometry::Euclidean, &LayoutParams::default()).expect("layout");
-    let (grp, grep) = deck_group(&lay, &FuchsianParams::default()).expect("deck");
-    assert!(!(rep.all_passed() && grep.all_passed()));
-    assert!(grp.layout_consistency > 1e-6 || lay.max_length_mismatch > 1e-6);
+    let lenient = LayoutParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    let (lay, rep) = layout(&he, &l, Geometry::Euclidean, &lenient).expect("layout");
+    assert!(!rep.all_passed() && lay.max_relative_length_mismatch > 1e-4);
+    assert!(matches!(layout(&he, &l, Geometry::Euclidean, &LayoutParams::default()), Err(LayoutError::CheckFailed(_))));
+    let fl = FuchsianParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    let (grp, grep) = deck_group(&lay, &fl).expect("deck");
+    assert!(!grep.all_passed() && grp.layout_consistency > 1e-6);
+    // the gated deck group returns the error naming the consistency check
+    match deck_group(&lay, &FuchsianParams::default()) {
+        Err(FuchsianError::CheckFailed(f)) => {
+            assert!(f.failed().iter().any(|c| c.name == "layout_consistency"), "{f}");
+            assert!(f.result::<DeckGroup>().is_some());
+        }
+        other => panic!("expected CheckFailed, got {other:?}"),
+    }
 }
 
 #[test]

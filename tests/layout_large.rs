@@ -1,62 +1,87 @@
-//! scratch
-use conformal::hyperbolic::cosine_law::Geometry;
+//! Issue 10: the hyperbolic layout and the Fuchsian group stay correct at 50k–800k vertices.
+//!
+//! `uniformize` (flow + layout + deck group, one verdict) on `eight.off` refined by midpoint
+//! subdivision and on the built-in genus-3 surface. Each run asserts the issue's figures:
+//! layout edge-length mismatch ≤ 1e-9 *relative to the edge*, layout consistency ≤ 1e-9,
+//! relation residual ≤ 1e-9, every check passing.
+//!
+//! * `eight_49k_layout_and_group_are_exact` (3 rounds, 49k vertices) runs in CI;
+//! * the 196k / 786k / genus-3 runs are `#[ignore]`d (minutes on a 2-core machine): run them
+//!   with `cargo test --release --test layout_large -- --ignored --nocapture`.
 use conformal::metric::EdgeLengths;
-use conformal::ricci::fuchsian::{deck_group, FuchsianParams};
-use conformal::ricci::layout::{layout, LayoutParams};
-use conformal::ricci::uniformize::{uniformize, UniformizeParams};
-use conformal::HalfEdgeMesh;
-use std::time::Instant;
+use conformal::report::CheckPolicy;
+use conformal::ricci::uniformize::{uniformize, Uniformization, UniformizeParams};
+use conformal::{HalfEdgeMesh, Mesh};
 
 const EIGHT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/eight.off");
 
-fn run(rounds: usize) {
+fn eight(rounds: usize) -> Mesh {
     let mut m = conformal::mesh::io::read(std::path::Path::new(EIGHT)).expect("eight.off");
     for _ in 0..rounds {
-        m = conformal::mesh::generate::midpoint_subdivide(&m).unwrap();
+        m = conformal::mesh::generate::midpoint_subdivide(&m).expect("subdivision");
     }
-    let he = HalfEdgeMesh::new(&m).unwrap();
-    let l0 = EdgeLengths::from_positions(&he, m.positions()).unwrap();
-    let t = Instant::now();
-    let u = uniformize(&he, &l0, &UniformizeParams::default()).expect("flow");
-    eprintln!("V={} flow {:.2}s", he.n_vertices(), t.elapsed().as_secs_f64());
-    let ks: f64 = u.ricci.curvature.iter().sum();
-    let ka: f64 = u.ricci.curvature.iter().map(|x| x.abs()).sum();
-    let km = u.ricci.curvature.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    eprintln!("sum K {ks:e} sum|K| {ka:e} max {km:e} residuals {:?}", u.ricci.report.residuals);
-    let l = u.ricci.lengths.as_slice().to_vec();
-    let t = Instant::now();
-    let (lay, rep) = layout(&he, &l, Geometry::Hyperbolic, &LayoutParams { root: Some(conformal::topology::tree_cotree::central_root(&he)), policy: conformal::report::CheckPolicy::Lenient, ..Default::default() }).expect("layout");
-    eprintln!("layout {:.2}s mismatch {:e} rel {:e}", t.elapsed().as_secs_f64(), lay.max_length_mismatch, lay.max_relative_length_mismatch);
-    for c in &rep.checks { eprintln!("  {} {:e} {}", c.name, c.value, c.detail); }
-    for c in &rep.measurements { eprintln!("  {} {:e}", c.name, c.value); }
-    let t = Instant::now();
-    let (grp, grep) = deck_group(&lay, &FuchsianParams::default()).expect("deck");
-    eprintln!("deck {:.2}s consistency {:e} relation {:e}", t.elapsed().as_secs_f64(), grp.layout_consistency, grp.relation_residual);
-    for c in &grep.checks { eprintln!("  {} {:e} {}", c.name, c.value, c.detail); }
-    if let Some((p, rot)) = lay.placed_frame {
-        use conformal::hyperbolic::{Mobius, C64};
-        let p = C64::new(p[0], p[1]);
-        let s = C64::new(rot[0], rot[1]).sqrt();
-        let t = Mobius::new(s, -(s * p), -(s.conj() * p.conj()), s.conj()).unwrap();
-        let gm: Vec<[[f64; 2]; 4]> = grp.generators.iter().map(|x| conformal::ricci::fuchsian::to_pairs(&t.inverse().compose(&x.map).compose(&t))).collect();
-        let c = verify::fuchsian::word_residual(&gm, &grp.relation_word, 1e-9);
-        eprintln!("relation in placement frame {:e} {}", c.value, c.detail);
-        let g0: Vec<[[f64; 2]; 4]> = grp.generators.iter().map(|x| conformal::ricci::fuchsian::to_pairs(&x.map)).collect();
-        let c = verify::fuchsian::word_residual(&g0, &grp.relation_word, 1e-9);
-        eprintln!("relation in root frame {:e} {} cond {:e}", c.value, c.detail, grp.relation_condition);
+    m
+}
+
+/// The issue's bound, for all three figures.
+const BOUND: f64 = 1e-9;
+
+fn run(name: &str, m: &Mesh) -> Uniformization {
+    let he = HalfEdgeMesh::new(m).expect("connectivity");
+    let l = EdgeLengths::from_positions(&he, m.positions()).expect("lengths");
+    // lenient: the test's own assertions below decide (and print every figure first)
+    let u = uniformize(&he, &l, &UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() }).expect("uniformize");
+    let lay = u.layout.as_ref().expect("layout");
+    let grp = u.group.as_ref().expect("deck group");
+    let secs = |s: &str| u.report.timings.iter().find(|t| t.stage == s).map(|t| t.seconds).unwrap_or(f64::NAN);
+    eprintln!(
+        "{name}: V = {}, F = {}: edge mismatch {:.2e} relative ({:.2e} absolute), layout consistency {:.2e}, \
+         relation residual {:.2e} (condition {:.2e}); flow {:.2} s, layout {:.2} s, deck group {:.2} s",
+        he.n_vertices(),
+        he.n_faces(),
+        lay.max_relative_length_mismatch,
+        lay.max_length_mismatch,
+        grp.layout_consistency,
+        grp.relation_residual,
+        grp.relation_condition,
+        secs("flow"),
+        secs("layout"),
+        secs("deck_group"),
+    );
+    for c in u.report.failed_checks() {
+        eprintln!("  {}", conformal::report::failed_check_line(c));
     }
-    for n in &grep.notes { eprintln!("  note {n}"); }
+    assert!(lay.max_relative_length_mismatch <= BOUND, "{name}: edge mismatch {:e}", lay.max_relative_length_mismatch);
+    assert!(grp.layout_consistency <= BOUND, "{name}: consistency {:e}", grp.layout_consistency);
+    assert!(grp.relation_residual <= BOUND, "{name}: relation residual {:e}", grp.relation_residual);
+    assert!(u.report.all_passed(), "{name}: {:?}", u.report.failed_checks());
+    u
 }
 
 #[test]
-#[ignore]
-fn scratch0() { run(0); }
+fn eight_49k_layout_and_group_are_exact() {
+    let u = run("eight.off x3 (49k)", &eight(3));
+    // the layout and the deck group cost less than the flow (issue 10: end-to-end ≤ 2× flow)
+    let secs = |s: &str| u.report.timings.iter().find(|t| t.stage == s).map(|t| t.seconds).unwrap_or(f64::NAN);
+    eprintln!("layout + deck group = {:.2} x flow", (secs("layout") + secs("deck_group")) / secs("flow"));
+}
+
 #[test]
-#[ignore]
-fn scratch2() { run(2); }
+#[ignore = "196k vertices: ~10 s in release"]
+fn eight_196k_layout_and_group_are_exact() {
+    run("eight.off x4 (196k)", &eight(4));
+}
+
 #[test]
-#[ignore]
-fn scratch3() { run(3); }
+#[ignore = "786k vertices: ~1 min in release"]
+fn eight_786k_layout_and_group_are_exact() {
+    run("eight.off x5 (786k)", &eight(5));
+}
+
 #[test]
-#[ignore]
-fn scratch4() { run(4); }
+#[ignore = "genus 3 at >= 100k vertices"]
+fn genus3_100k_layout_and_group_are_exact() {
+    let m = conformal::mesh::generate::genus_surface(3, 80).expect("genus 3");
+    assert!(m.n_vertices() >= 100_000, "{} vertices", m.n_vertices());
+    run("genus_surface(3, 80)", &m);
+}

@@ -7,7 +7,8 @@ use conformal::mesh::generate;
 use conformal::metric::EdgeLengths;
 use conformal::ricci::circle_packing::{initial_packing, PackingScheme};
 use conformal::ricci::flow::*;
-use conformal::ricci::uniformize::{uniformize, UniformizeParams};
+use conformal::report::CheckPolicy;
+use conformal::ricci::uniformize::{uniformize, UniformizeError, UniformizeParams};
 use conformal::{HalfEdgeMesh, Mesh, VertexId};
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
@@ -26,8 +27,19 @@ fn built(m: Mesh) -> (Mesh, HalfEdgeMesh, EdgeLengths) {
     (m, h, l)
 }
 
+/// Lenient runs: the flow returns its result whatever its checks say, so the tests' own
+/// `report.all_passed()` assertions can fail (with the default `Gate` a failed check would
+/// already be an error). `flow_checks_fail_on_a_planted_defect` shows they do.
+fn lenient() -> RicciParams {
+    RicciParams { policy: CheckPolicy::Lenient, ..Default::default() }
+}
+
 fn hyperbolic() -> RicciParams {
-    RicciParams { geometry: Geometry::Hyperbolic, ..Default::default() }
+    RicciParams { geometry: Geometry::Hyperbolic, ..lenient() }
+}
+
+fn lenient_uniformize() -> UniformizeParams {
+    UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() }
 }
 
 fn closed_zero(h: &HalfEdgeMesh) -> Targets {
@@ -120,7 +132,7 @@ fn genus_one_meshes_become_flat() {
     for name in ["torus.off", "knot.obj", "kitten.nf20k.off", "rocker-arm.obj"] {
         let (_, h, l) = load(name);
         assert_eq!(h.genus(), Some(1), "{name}");
-        let r = ricci_flow(&h, &l, &closed_zero(&h), &RicciParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let r = ricci_flow(&h, &l, &closed_zero(&h), &lenient()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(r.report.all_passed(), "{name}: {:?}", r.report.checks);
         let kv = verify_curvature(&h, &r);
         assert!(max_abs(&kv) < 1e-10, "{name}: max |K| = {:e}", max_abs(&kv));
@@ -276,7 +288,7 @@ fn euclidean_disk_with_prescribed_boundary_curvature() {
     for v in &lp {
         t.curvature[v.idx()] = 2.0 * PI / lp.len() as f64;
     }
-    let r = ricci_flow(&h, &l, &t, &RicciParams::default()).unwrap();
+    let r = ricci_flow(&h, &l, &t, &lenient()).unwrap();
     assert!(r.report.all_passed());
     for v in &lp {
         assert!((r.curvature[v.idx()] - 2.0 * PI / lp.len() as f64).abs() < 1e-10);
@@ -291,7 +303,7 @@ fn spherical_newton_on_a_cap_with_fixed_boundary() {
     let pos: Vec<[f64; 3]> = m.positions().iter().map(|p| [0.3 * p[0], 0.3 * p[1], 0.3 * p[2]]).collect();
     let l = EdgeLengths::from_positions(&h, &pos).unwrap();
     let t = Targets::uniform(&h, 0.0, BoundaryTarget::Free);
-    let p = RicciParams { geometry: Geometry::Spherical, ..Default::default() };
+    let p = RicciParams { geometry: Geometry::Spherical, ..lenient() };
     let r = ricci_flow(&h, &l, &t, &p).unwrap();
     assert!(r.report.all_passed(), "{:?}", r.report.checks);
     assert_eq!(r.report.algorithm, "ricci_flow_newton_spherical");
@@ -402,8 +414,9 @@ fn invalid_inputs_are_typed_errors() {
 fn genus_zero_meshes_uniformize_to_the_sphere() {
     for name in ["sphere.off", "spot.obj"] {
         let (_, h, l) = load(name);
-        let u = uniformize(&h, &l, &UniformizeParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let u = uniformize(&h, &l, &lenient_uniformize()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(u.geometry, Geometry::Spherical);
+        assert!(u.report.all_passed(), "{name}: {:?}", u.report.failed_checks());
         let r = &u.ricci;
         assert!(r.report.all_passed(), "{name}: {:?}", r.report.checks);
         assert!((r.total_area - 4.0 * PI).abs() < 1e-9, "{name}: area {}", r.total_area);
@@ -437,9 +450,13 @@ fn uniformize_picks_the_geometry_by_topology() {
         ("face.off", Geometry::Euclidean),
     ] {
         let (_, h, l) = load(name);
-        let u = uniformize(&h, &l, &UniformizeParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let u = uniformize(&h, &l, &lenient_uniformize()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(u.geometry, g, "{name}");
-        assert!(u.ricci.report.all_passed(), "{name}");
+        // the verdict covers the flow, the layout and the deck group (nested stages)
+        assert!(u.report.all_passed(), "{name}: {:?}", u.report.failed_checks());
+        let stages: Vec<&str> = u.report.stages.iter().map(|s| s.algorithm.as_str()).collect();
+        assert_eq!(stages[1..], ["layout", "deck_group"], "{name}");
+        assert!(u.layout.is_some() && u.group.is_some());
         if g == Geometry::Hyperbolic {
             let want = -2.0 * PI * h.euler_characteristic() as f64;
             assert!((u.ricci.total_area - want).abs() < 1e-8, "{name}: {} vs {want}", u.ricci.total_area);
@@ -450,4 +467,43 @@ fn uniformize_picks_the_geometry_by_topology() {
     let u = uniformize(&h, &l, &UniformizeParams::default()).unwrap();
     assert_eq!(u.geometry, Geometry::Euclidean);
     assert!(max_abs(&u.ricci.curvature) < 1e-10);
+}
+
+/// The assertions above can fail: a planted defect (one edge of a converged hyperbolic metric
+/// lengthened by 1e-6) fails the independent curvature check, and a flow stopped at a loose
+/// tolerance (1e-3) leaves a metric whose layout and deck group fail their checks — a lenient
+/// `uniformize` reports it (`all_passed` false), the default one returns the error carrying
+/// the report and the result.
+#[test]
+fn flow_checks_fail_on_a_planted_defect() {
+    let (_, h, l) = load("eight.off");
+    let r = ricci_flow(&h, &l, &closed_zero(&h), &hyperbolic()).unwrap();
+    assert!(r.report.all_passed());
+    let mut bad = r.lengths.as_slice().to_vec();
+    bad[17] *= 1.0 + 1e-6;
+    let fl: Vec<[f64; 3]> = (0..h.n_faces())
+        .map(|f| {
+            let e = h.face_edges(conformal::FaceId::from_idx(f));
+            [bad[e[1].idx()], bad[e[2].idx()], bad[e[0].idx()]]
+        })
+        .collect();
+    let active = vec![true; h.n_vertices()];
+    let checks = final_checks(&h, Geometry::Hyperbolic, &fl, &vec![0.0; h.n_vertices()], &active, 1e-11);
+    let ce = checks.iter().find(|c| c.name == "curvature_error").unwrap();
+    assert!(!ce.pass && ce.value > 1e-8, "{ce:?}");
+    // a loose flow tolerance: the flow's own checks pass, the layout's do not
+    let loose = UniformizeParams { tol: 1e-3, ..lenient_uniformize() };
+    let u = uniformize(&h, &l, &loose).unwrap();
+    assert!(u.ricci.report.all_passed());
+    assert!(!u.report.all_passed());
+    let failed: Vec<&str> = u.report.failed_checks().iter().map(|c| c.name.as_str()).collect();
+    assert!(failed.contains(&"layout_edge_length_mismatch") && failed.contains(&"layout_consistency"), "{failed:?}");
+    match uniformize(&h, &l, &UniformizeParams { tol: 1e-3, ..Default::default() }) {
+        Err(UniformizeError::CheckFailed(f)) => {
+            assert!(f.failed().iter().any(|c| c.name == "layout_edge_length_mismatch"));
+            let res = f.result::<conformal::ricci::uniformize::Uniformization>().expect("the result travels with the error");
+            assert!(res.layout.is_some());
+        }
+        other => panic!("expected CheckFailed, got {:?}", other.map(|_| ())),
+    }
 }

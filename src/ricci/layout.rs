@@ -646,9 +646,15 @@ pub fn layout(
             }
         }
         if normalise.is_some() {
-            // the root itself exactly at the origin
+            // the root's face exactly in its standard position (root at the origin, the next
+            // corner on the positive real axis)
+            let (rf, rk) = (out_first.0.idx(), out_first.1);
             let fv = sm.face_vertices(out_first.0);
-            p2[fv[out_first.1].idx()] = C64::ZERO;
+            let (l, t) = (face_l[rf], face_t[rf]);
+            let r1 = if hyperbolic { (0.5 * l[(rk + 2) % 3]).tanh() } else { l[(rk + 2) % 3] };
+            p2[fv[rk].idx()] = C64::ZERO;
+            p2[fv[(rk + 1) % 3].idx()] = C64::new(r1, 0.0);
+            p2[fv[(rk + 2) % 3].idx()] = corner_point(t[rk], l[(rk + 1) % 3], hyperbolic);
         }
         if keep_placed {
             // coords = rot·(z − p)/(1 − p̄ z) of the placement-frame points
