@@ -85,3 +85,70 @@ fn genus3_100k_layout_and_group_are_exact() {
     assert!(m.n_vertices() >= 100_000, "{} vertices", m.n_vertices());
     run("genus_surface(3, 80)", &m);
 }
+
+fn cli(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_conformal")).arg("uniformize").args(args).output().expect("run conformal")
+}
+
+fn out_dir(name: &str) -> std::path::PathBuf {
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("layout_large").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("out dir");
+    d
+}
+
+fn read_json(p: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).expect("report")).expect("json")
+}
+
+/// The report contract: `all_checks_passed`, `layout_max_length_mismatch`,
+/// `layout_consistency`, `relation_residual` and `timings` with every stage.
+#[test]
+fn cli_report_has_the_contract_fields_and_timings() {
+    let d = out_dir("contract");
+    let (obj, rep) = (d.join("out.obj"), d.join("r.json"));
+    let out = cli(&[EIGHT, "-o", obj.to_str().unwrap(), "--report", rep.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read_json(&rep);
+    assert_eq!(r["all_checks_passed"], true);
+    assert_eq!(r["lenient"], false);
+    for k in ["layout_max_length_mismatch", "layout_max_relative_length_mismatch", "layout_consistency", "relation_residual"] {
+        assert!(r[k].as_f64().is_some_and(|x| (0.0..1e-9).contains(&x)), "{k}: {}", r[k]);
+    }
+    let t = &r["timings"];
+    let stages = ["read", "flow", "layout", "deck_group", "cover", "write"];
+    let mut sum = 0.0;
+    for k in stages {
+        let x = t[k].as_f64().unwrap_or_else(|| panic!("timings.{k} missing: {t}"));
+        assert!(x >= 0.0, "{k}");
+        sum += x;
+    }
+    let total = t["total"].as_f64().expect("total");
+    assert!(total >= sum * (1.0 - 1e-9) && t["flow"].as_f64().unwrap() > 0.0, "{t}");
+}
+
+/// Planted defect: a flow stopped at curvature 1e-3 (`--tolerance 1e-3`) passes the flow's
+/// own checks, but its metric is not flat enough for an isometric layout: the CLI names the
+/// failed layout and deck-group checks on stderr, writes every output and exits 3; with
+/// `--lenient` it exits 0 and the report says so.
+#[test]
+fn cli_exits_3_on_an_inconsistent_layout() {
+    let d = out_dir("planted");
+    let (obj, rep) = (d.join("out.obj"), d.join("r.json"));
+    let out = cli(&[EIGHT, "-o", obj.to_str().unwrap(), "--report", rep.to_str().unwrap(), "--tolerance", "1e-3"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.lines().any(|l| l.starts_with("check layout_edge_length_mismatch: value ")), "{err}");
+    assert!(err.lines().any(|l| l.starts_with("check layout_consistency: value ")), "{err}");
+    assert!(!err.contains("check curvature_error"), "the flow's own checks pass: {err}");
+    let r = read_json(&rep);
+    assert_eq!(r["all_checks_passed"], false);
+    assert!(r["layout_max_relative_length_mismatch"].as_f64().unwrap() > 1e-6);
+    assert!(obj.exists() && d.join("out.lengths.tsv").exists(), "outputs are written for inspection");
+    // lenient: same report verdict, exit 0
+    let out = cli(&[EIGHT, "-o", obj.to_str().unwrap(), "--report", rep.to_str().unwrap(), "--tolerance", "1e-3", "--lenient"]);
+    assert_eq!(out.status.code(), Some(0));
+    let r = read_json(&rep);
+    assert_eq!(r["all_checks_passed"], false);
+    assert_eq!(r["lenient"], true);
+}
