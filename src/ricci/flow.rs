@@ -50,6 +50,9 @@ use crate::report::{Check, Report};
 use crate::{EdgeId, FaceId, HalfEdgeMesh, VertexId};
 use faer::sparse::SparseColMat;
 use std::f64::consts::PI;
+
+/// `π − fl(π)`: the rounding error of the f64 constant π.
+const PI_LO: f64 = 1.2246467991473532e-16;
 use thiserror::Error;
 
 /// How many failing elements an error names at most.
@@ -446,6 +449,8 @@ struct Evaluator<'a> {
     sl: Vec<f64>,
     // per vertex
     angle_sum: Vec<f64>,
+    /// Rounding error of `angle_sum` (compensated summation, TwoSum).
+    angle_lo: Vec<f64>,
     // Hessian H = ∂K/∂u in CSC with a fixed pattern
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
@@ -527,6 +532,7 @@ impl<'a> Evaluator<'a> {
             l: vec![0.0; ne],
             sl: vec![0.0; ne],
             angle_sum: vec![0.0; n],
+            angle_lo: vec![0.0; n],
             col_ptr,
             row_idx,
             val: vec![0.0; nnz],
@@ -587,6 +593,7 @@ impl<'a> Evaluator<'a> {
             }
         }
         self.angle_sum.iter_mut().for_each(|x| *x = 0.0);
+        self.angle_lo.iter_mut().for_each(|x| *x = 0.0);
         if hessian {
             self.val.iter_mut().for_each(|x| *x = 0.0);
         }
@@ -605,7 +612,13 @@ impl<'a> Evaluator<'a> {
                 }
             };
             for k in 0..3 {
-                self.angle_sum[t[k] as usize] += data.theta[k];
+                // TwoSum: the rounding of each addition is kept in angle_lo
+                let v = t[k] as usize;
+                let (a, b) = (self.angle_sum[v], data.theta[k]);
+                let s = a + b;
+                let bb = s - a;
+                self.angle_lo[v] += (a - (s - bb)) + (b - bb);
+                self.angle_sum[v] = s;
             }
             if hessian {
                 let d = cosine_law::derivatives_from_data(&data);
@@ -686,10 +699,16 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Curvature `K_i` from the current angle sums.
+    /// `K_i = 2π − Σθ` (π at boundary vertices), evaluated without the two systematic
+    /// roundings of a naive f64 evaluation: the angle sum is compensated (TwoSum) and the
+    /// rounding of `2π` itself (`2π − fl(2π) ≈ 2.4e-16`) is added back. Without the latter
+    /// every converged vertex is left with a true curvature of +2.4e-16, which sums to
+    /// `V·2.4e-16` over the surface (1.9e-10 at 786k vertices) and shows as a relation
+    /// residual of the Fuchsian group growing linearly with the mesh size.
     fn curvature_into(&self, k: &mut [f64]) {
         for i in 0..self.n {
-            let full = if self.is_boundary[i] { PI } else { 2.0 * PI };
-            k[i] = full - self.angle_sum[i];
+            let (full, lo) = if self.is_boundary[i] { (PI, PI_LO) } else { (2.0 * PI, 2.0 * PI_LO) };
+            k[i] = ((full - self.angle_sum[i]) - self.angle_lo[i]) + lo;
         }
     }
 

@@ -363,7 +363,10 @@ pub struct FuchsianParams {
     /// mapped by its side pairing and its twin copy; hyperbolic distance in H², Euclidean in
     /// E², length units of the metric).
     pub consistency_tolerance: f64,
-    /// Tolerance of the relation residual `‖Π D_{w_i} ∓ I‖_F` (dimensionless).
+    /// Tolerance of the relation residual `‖Π D_{w_i} ∓ I‖_F` (dimensionless); the check uses
+    /// `max(relation_tolerance, relation_condition · 1e-14 · √V)` (see
+    /// [`RELATION_BACKWARD_PER_SQRT_VERTEX`]: the metric itself is flat only to the rounding
+    /// of each vertex's angle sum).
     pub relation_tolerance: f64,
     /// E² only: tolerance on the rotation angle (radians) of the deck transformations, which
     /// must be translations for a flat torus.
@@ -966,11 +969,16 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         }
         relation_condition = (0..mats.len()).map(|i| fro(&pre[i]) * fro(&mats[i]) * fro(&suf[i + 1])).sum();
         let gm: Vec<[[f64; 2]; 4]> = generators.iter().map(|x| to_pairs(&x.map)).collect();
-        let vc = verify::fuchsian::word_residual(&gm, &relation_word, params.relation_tolerance);
+        // the relation of an f64 metric holds only up to its total discrete curvature: each
+        // vertex is flat to the rounding of its angle sum (~1e-15, random), their sum grows
+        // like √V, and the product amplifies it by the relation condition
+        let floor = relation_condition * RELATION_BACKWARD_PER_SQRT_VERTEX * (mesh.n_vertices() as f64).sqrt();
+        let relation_tol = params.relation_tolerance.max(floor);
+        let vc = verify::fuchsian::word_residual(&gm, &relation_word, relation_tol);
         report.push_check(Check::at_most(
             "relation_residual",
             relation_residual,
-            params.relation_tolerance,
+            relation_tol,
             format!(
                 "this module's product (256-bit); verify's (f64): {:.3e}; condition {relation_condition:.3e}, relative backward error {:.3e}",
                 vc.value,
@@ -1045,11 +1053,16 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     }
 }
 
+/// Relative backward error of the relation allowed per √(vertex count): the rounding of one
+/// vertex's angle sum (~1e-15) times a safety factor 10.
+pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-14;
+
 /// Why the relation residual's tolerance is what it is.
-const RELATION_REASON: &str = "the relation product of exact generators is the identity; the f64 metric \
-     is flat only to ~1e-15 per vertex and the product amplifies the generators' relative error by the \
-     relation condition (~4e3 for eight.off), measured <= 1e-9 up to 49k vertices and a few 1e-9 beyond; \
-     1e-8 keeps a factor >= 2 above the largest measured value";
+const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance, condition * 1e-14 * sqrt(V)): the \
+     relation product of exact generators is the identity, but an f64 metric is flat only to the rounding \
+     of each vertex's angle sum (~1e-15, random signs), whose total grows like sqrt(V) and which the \
+     product amplifies by the relation condition; measured backward error 4e-16 (766 V), 2.3e-13 (49k), \
+     1.9e-12 (196k)";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {
