@@ -232,13 +232,13 @@ fn genus2_layout_and_fuchsian_group() {
         g.lay.max_length_mismatch, g.lay.max_relative_length_mismatch, g.grp.layout_consistency, g.grp.relation_residual
     );
     // the README's figures (eight.off, default root), asserted at most 2x above them
-    assert!(g.lay.max_relative_length_mismatch < 4.1e-12, "relative edge mismatch {}", g.lay.max_relative_length_mismatch);
-    assert!(g.lay.max_length_mismatch < 3.3e-13, "edge mismatch {}", g.lay.max_length_mismatch);
+    assert!(g.lay.max_relative_length_mismatch < 1.6e-12, "relative edge mismatch {}", g.lay.max_relative_length_mismatch);
+    assert!(g.lay.max_length_mismatch < 1.9e-13, "edge mismatch {}", g.lay.max_length_mismatch);
     assert!(g.lay.coords.iter().all(|z| z[0] * z[0] + z[1] * z[1] < 1.0));
     assert_eq!(g.grp.generators.len(), 4);
-    assert!(g.grp.relation_residual < 1.0e-10, "relation residual {}", g.grp.relation_residual);
+    assert!(g.grp.relation_residual < 2.9e-11, "relation residual {}", g.grp.relation_residual);
     assert_eq!(g.grp.relation_word.len(), 8);
-    assert!(g.grp.layout_consistency < 1.4e-13, "consistency {}", g.grp.layout_consistency);
+    assert!(g.grp.layout_consistency < 1.45e-13, "consistency {}", g.grp.layout_consistency);
     for (k, x) in g.grp.generators.iter().enumerate() {
         assert_eq!(x.kind, MobiusKind::Hyperbolic, "generator {k}");
         assert!(x.trace.abs() > 2.0 && x.trace_imag.abs() < 1e-9);

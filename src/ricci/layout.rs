@@ -32,9 +32,14 @@
 //! never amplified by the triangles' shapes. Errors only add up, one rounding (~ε) per step
 //! along the breadth-first chain, each felt at distance `r` by at most `sinh r` (a rotation
 //! error `δ` moves a point at hyperbolic distance `r` by `δ·sinh r`). The breadth-first search
-//! starts at a central face (double-sweep Dijkstra over the domain's edges, see
-//! `central_corner`), which bounds both the chain length (~ the dual radius of the domain) and
-//! `r` (half the domain's diameter).
+//! starts at a central face (double-sweep breadth-first search over the domain's dual graph,
+//! see `central_corner`), which bounds both the chain length (the dual radius of the domain)
+//! and `r` (about half the domain's diameter).
+//!
+//! **Also fixed on the way** (in [`crate::ricci::flow`]): the flow evaluated `K = 2π − Σθ`
+//! with f64's `2π`, which is 2.4e-16 short, so every converged vertex kept a true curvature
+//! of +2.4e-16; the layout (whose frames turn by exact half-angles) saw their sum, growing
+//! linearly with the mesh, as inconsistency (relation residual 8.5e-10 at 49k, 2.8e-8 at 786k).
 //!
 //! **Output frame.** With the default `first_face: None` the output puts the tree root at
 //! the origin and its next corner on the positive real axis (the base point of the
@@ -344,94 +349,66 @@ fn place_sphere(a: [f64; 3], b: [f64; 3], theta: f64, d: f64) -> Option<[f64; 3]
     (m > 0.0 && m.is_finite()).then(|| [c[0] / m, c[1] / m, c[2] / m])
 }
 
-/// H² default first face: a corner at an approximate centre of the domain (in the domain's
-/// own metric). Points of the Poincaré disk at hyperbolic distance `ρ` from the origin are
-/// resolved by f64 only to about `ε·e^{ρ}` and a rotation error `δ` of a placed face moves
-/// the faces placed from it at distance `ρ` by about `δ·sinh ρ`, so the layout error grows
-/// exponentially with the distance from the first face; starting at the centre halves that
-/// distance (a genus-3 domain of hyperbolic diameter ≈ 15 laid out from its end reaches
-/// `1 − |z| ≈ 4·10⁻⁷`, and its side pairings then miss their twins by 1.6·10⁻⁶).
-///
-/// Double sweep of Dijkstra over the domain's edges (lengths of the metric): from the root's
-/// copy to the farthest vertex `a`, from `a` to the farthest `b`, and the centre is the vertex
-/// minimising `max(d(a, ·), d(b, ·))`. Returns `(face, corner)`.
-fn central_corner(sm: &HalfEdgeMesh, face_l: &[[f64; 3]], root_halfedge: HalfedgeId) -> (FaceId, usize) {
-    use std::cmp::Reverse;
-    use std::collections::BinaryHeap;
-    let nv = sm.n_vertices();
-    let nf = sm.n_faces().min(face_l.len());
-    // adjacency from the faces: side k of face f joins corner k and k+1 and is opposite
-    // corner k+2 (face_l[f][j] is the length opposite corner j)
-    let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); nv];
-    let mut corner_of: Vec<Option<(FaceId, usize)>> = vec![None; nv];
-    for (f, l) in face_l.iter().enumerate().take(nf) {
-        let fv = sm.face_vertices(FaceId::from_idx(f));
-        for k in 0..3 {
-            let (a, b) = (fv[k].idx(), fv[(k + 1) % 3].idx());
-            let w = l[(k + 2) % 3];
-            adj[a].push((b as u32, w));
-            adj[b].push((a as u32, w));
-            if corner_of[a].is_none() {
-                corner_of[a] = Some((FaceId::from_idx(f), k));
-            }
-        }
+/// Default first face (E², H²): a face at the centre of the domain's dual graph. The frame
+/// placement accumulates one rounding per breadth-first step, each felt at distance `r` from
+/// the first face by at most `sinh r` (see the module doc), so the breadth-first search starts
+/// where both the chain length and `r` are smallest: double sweep of breadth-first search over
+/// the faces (from the root's face to the farthest face `a`, from `a` to the farthest `b`),
+/// the centre is the face minimising `max(d(a, ·), d(b, ·))` (ties: the smaller
+/// `d(a, ·) + d(b, ·)`, then the smaller id). O(F). Returns `(face, corner 0)`.
+fn central_corner(sm: &HalfEdgeMesh, _face_l: &[[f64; 3]], root_halfedge: HalfedgeId) -> (FaceId, usize) {
+    let nf = sm.n_faces();
+    let fallback = match sm.face(root_halfedge) {
+        Some(f) => (f, root_halfedge.idx() - 3 * f.idx()),
+        None => (FaceId(0), 0),
+    };
+    if nf == 0 {
+        return fallback;
     }
-    let dijkstra = |s: usize| -> Vec<f64> {
-        let mut d = vec![f64::INFINITY; nv];
-        let mut heap = BinaryHeap::new();
-        d[s] = 0.0;
-        heap.push(Reverse((0u64, s as u32)));
-        while let Some(Reverse((dk, v))) = heap.pop() {
-            let dv = f64::from_bits(dk);
-            let v = v as usize;
-            if dv > d[v] {
-                continue;
-            }
-            for &(u, w) in &adj[v] {
-                let nd = dv + w;
-                if nd < d[u as usize] {
-                    d[u as usize] = nd;
-                    // non-negative finite f64 order agrees with the order of their bits
-                    heap.push(Reverse((nd.to_bits(), u)));
+    let bfs = |s: usize| -> Vec<u32> {
+        let mut d = vec![u32::MAX; nf];
+        let mut q = VecDeque::with_capacity(nf);
+        d[s] = 0;
+        q.push_back(s);
+        while let Some(f) = q.pop_front() {
+            for k in 0..3 {
+                if let Some(g) = sm.face(sm.twin(HalfedgeId((3 * f + k) as u32))) {
+                    if d[g.idx()] == u32::MAX {
+                        d[g.idx()] = d[f] + 1;
+                        q.push_back(g.idx());
+                    }
                 }
             }
         }
         d
     };
-    let far = |d: &[f64]| -> usize {
-        let mut best = (0usize, -1.0f64);
-        for (v, &x) in d.iter().enumerate() {
-            if x.is_finite() && x > best.1 {
-                best = (v, x);
+    let far = |d: &[u32]| -> usize {
+        let mut best = (0usize, 0u32);
+        for (f, &x) in d.iter().enumerate() {
+            if x != u32::MAX && x > best.1 {
+                best = (f, x);
             }
         }
         best.0
     };
-    let fallback = match sm.face(root_halfedge) {
-        Some(f) => (f, root_halfedge.idx() - 3 * f.idx()),
-        None => (FaceId(0), 0),
-    };
-    if nv == 0 || nf == 0 {
-        return fallback;
-    }
     let s = fallback.0.idx().min(nf - 1);
-    let s = sm.face_vertices(FaceId::from_idx(s))[0].idx();
-    let a = far(&dijkstra(s));
-    let da = dijkstra(a);
+    let a = far(&bfs(s));
+    let da = bfs(a);
     let b = far(&da);
-    let db = dijkstra(b);
-    let mut best = (usize::MAX, f64::INFINITY);
-    for v in 0..nv {
-        let r = da[v].max(db[v]);
-        if corner_of[v].is_some() && r < best.1 {
-            best = (v, r);
+    let db = bfs(b);
+    let mut best = (fallback.0.idx(), u64::MAX, u64::MAX);
+    for f in 0..nf {
+        if da[f] == u32::MAX || db[f] == u32::MAX {
+            continue;
+        }
+        let (r, t) = (da[f].max(db[f]) as u64, da[f] as u64 + db[f] as u64);
+        if (r, t) < (best.1, best.2) {
+            best = (f, r, t);
         }
     }
-    match corner_of.get(best.0).copied().flatten() {
-        Some(c) => c,
-        None => fallback,
-    }
+    (FaceId::from_idx(best.0), 0)
 }
+
 /// Isometric layout of the fundamental domain of a surface with a metric of zero discrete
 /// curvature at interior vertices in the background `geometry` (flat E², hyperbolic H² of
 /// curvature −1, or spherical S²), dissertation §3.1 ("isometrically embed face by face").
@@ -469,6 +446,16 @@ pub fn layout(
             return Err(LayoutError::FirstFace { face: f.idx(), n_faces: nf });
         }
     }
+    let clock = std::time::Instant::now();
+    let mut lap = {
+        let mut last = 0.0f64;
+        move || {
+            let now = clock.elapsed().as_secs_f64();
+            let d = now - last;
+            last = now;
+            d
+        }
+    };
     // per-face lengths (l[k] opposite corner k = edge of half-edge 3f + (k+1)%3) and angles
     let mut face_l = Vec::with_capacity(nf);
     let mut face_t = Vec::with_capacity(nf);
@@ -479,10 +466,16 @@ pub fn layout(
         face_l.push(l);
         face_t.push(t);
     }
+    let t_angles = lap();
     let gens = generators(mesh, lengths, params.root)?;
+    let t_generators = lap();
     let sliced = fundamental_domain_from(mesh, &gens)?;
+    let t_cut = lap();
     let sm = &sliced.mesh;
     let mut report = Report::new("layout");
+    report.time("angles", t_angles);
+    report.time("generators", t_generators);
+    report.time("cut", t_cut);
     report.notes.extend(sliced.report.notes.iter().cloned());
     report.checks.extend(sliced.report.checks.iter().cloned());
     let hyperbolic = geometry == Geometry::Hyperbolic;
@@ -498,6 +491,7 @@ pub fn layout(
         None if geometry != Geometry::Spherical => central_corner(sm, &face_l, mesh.vertex_halfedge(gens.root)),
         None => root_corner(),
     };
+    report.time("centre", lap());
     let nv = sm.n_vertices();
     let mut visited = vec![false; nf];
     let mut entered_by = vec![None; nf];
@@ -665,6 +659,7 @@ pub fn layout(
         }
         out_first
     };
+    report.time("placement", lap());
     let unreached = visited.iter().filter(|&&v| !v).count();
     if unreached > 0 {
         return Err(LayoutError::NotReached(unreached));
@@ -706,6 +701,7 @@ pub fn layout(
             report.measure("layout_placement_max_abs_z", r, "largest |z| of the placement frame (central face at the origin)");
         }
     }
+    report.time("checks", lap());
     report.note(format!(
         "{} faces placed from face {} in {:?} geometry; {} domain vertices",
         order.len(),
