@@ -5,7 +5,11 @@
 //! same mesh's cotangent Laplacian with a small diagonal shift, timed in the same process.
 //!
 //! Prints, per size: vertices, Newton iterations, residual history, flow seconds, the
-//! baseline factorization seconds and their ratio ("factorization equivalents").
+//! baseline factorization seconds and their ratio ("factorization equivalents"); then the
+//! per-stage timings of the rest of `conformal uniformize` on the same metric — layout
+//! (with its sub-stages), deck group, cover (universal-cover tiles), write (the domain OBJ
+//! with its Poincaré-disk `vt`) — and their sum as a ratio to the flow (issue 10: at most 1×,
+//! growing near-linearly with the mesh; the default sizes are ¼×, 1× and 4× of 196k).
 //!
 //! Run: `cargo bench --bench ricci` (or, reusing the optimized dependencies of the dev
 //! profile, `CARGO_PROFILE_DEV_OPT_LEVEL=3 CARGO_PROFILE_DEV_DEBUG=0 cargo bench --profile dev
@@ -14,7 +18,11 @@ use conformal::dec::laplace::cotan_laplacian;
 use conformal::hyperbolic::cosine_law::Geometry;
 use conformal::linalg::SparseCholesky;
 use conformal::metric::EdgeLengths;
+use conformal::ricci::cover::{universal_cover, CoverParams};
 use conformal::ricci::flow::{ricci_flow, BoundaryTarget, InitialScale, RicciParams, Targets};
+use conformal::ricci::fuchsian::{deck_group, FuchsianParams};
+use conformal::ricci::layout::{layout, LayoutParams};
+use conformal::topology::tree_cotree::central_root;
 use conformal::{HalfEdgeMesh, Mesh};
 use std::time::Instant;
 
@@ -79,6 +87,25 @@ fn main() {
         let res = ricci_flow(&he, &lengths, &targets, &params).expect("ricci flow");
         let flow_s = t.elapsed().as_secs_f64();
         let kmax = res.curvature.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        // the rest of the pipeline on the same metric
+        let t = Instant::now();
+        let lp = LayoutParams { root: Some(central_root(&he)), ..Default::default() };
+        let (lay, lrep) = layout(&he, res.lengths.as_slice(), Geometry::Hyperbolic, &lp).expect("layout");
+        let layout_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let (grp, _) = deck_group(&lay, &FuchsianParams::default()).expect("deck group");
+        let deck_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let tiles = universal_cover(&lay, &grp, &CoverParams::default());
+        let cover_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let out = std::env::temp_dir().join(format!("conformal_bench_ricci_{k}.obj"));
+        let domain = lay.sliced.to_mesh(mesh.positions()).expect("domain");
+        conformal::mesh::io::write(&out, &domain, Some(&lay.coords)).expect("write");
+        let write_s = t.elapsed().as_secs_f64();
+        let _ = std::fs::remove_file(&out);
+        let sub: Vec<String> = lrep.timings.iter().map(|x| format!("{} {:.3}", x.stage, x.seconds)).collect();
+        let rest = layout_s + deck_s + cover_s + write_s;
         println!(
             "{:>7} {:>9} {:>9} {:>6} {:>10.3} {:>12.3} {:>10.2} {:>14.3e}",
             k,
@@ -95,6 +122,16 @@ fn main() {
             res.total_area,
             4.0 * std::f64::consts::PI,
             res.report.residuals.iter().map(|r| format!("{r:.2e}")).collect::<Vec<_>>()
+        );
+        println!(
+            "        stages (s): flow {flow_s:.3}, layout {layout_s:.3} [{}], deck group {deck_s:.3}, cover {cover_s:.3} ({} tiles), write {write_s:.3}; rest / flow = {:.2}",
+            sub.join(", "),
+            tiles.len(),
+            rest / flow_s
+        );
+        println!(
+            "        layout: edge mismatch {:.2e} relative; deck group: consistency {:.2e}, relation residual {:.2e}",
+            lay.max_relative_length_mismatch, grp.layout_consistency, grp.relation_residual
         );
     }
 }

@@ -364,7 +364,7 @@ pub struct FuchsianParams {
     /// E², length units of the metric).
     pub consistency_tolerance: f64,
     /// Tolerance of the relation residual `‖Π D_{w_i} ∓ I‖_F` (dimensionless); the check uses
-    /// `max(relation_tolerance, relation_condition · 1e-14 · √V)` (see
+    /// `max(relation_tolerance, relation_condition · 1e-15 · √V)` (see
     /// [`RELATION_BACKWARD_PER_SQRT_VERTEX`]: the metric itself is flat only to the rounding
     /// of each vertex's angle sum).
     pub relation_tolerance: f64,
@@ -379,7 +379,7 @@ impl Default for FuchsianParams {
     fn default() -> Self {
         FuchsianParams {
             consistency_tolerance: 1e-9,
-            relation_tolerance: 1e-8,
+            relation_tolerance: 1e-9,
             rotation_tolerance: 1e-8,
             policy: crate::report::CheckPolicy::Gate,
         }
@@ -445,7 +445,9 @@ pub struct DeckGroup {
     /// the surface is closed with genus ≥ 1).
     pub relation_word: Vec<i32>,
     /// `‖Π D_{w_i} ∓ I‖_F` over the relation word (0 for genus 0), the product of the f64
-    /// generator matrices evaluated in [`HP_BITS`]-bit arithmetic. An absolute measure: it
+    /// generator matrices evaluated in [`HP_BITS`]-bit arithmetic, in the frame (root frame, or
+    /// for an H² layout placed from a central face the placement frame) where the product has
+    /// the smaller [`DeckGroup::relation_condition`]. An absolute measure: it
     /// does not account for the sensitivity of the product (see
     /// [`DeckGroup::relation_condition`]).
     pub relation_residual: f64,
@@ -911,6 +913,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     let mut relation_word = Vec::new();
     let mut relation_residual = 0.0;
     let mut relation_condition = 0.0;
+    let mut relation_mats: Option<Vec<HpMatrix>> = None;
     if closed && genus >= 1 {
         let loops = sl.mesh.boundary_loops();
         let Some(bl) = loops.first() else {
@@ -938,37 +941,49 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             format!("boundary word {:?} (each generator once in each direction, length 4g)", relation_word),
         ).because("combinatorial: the boundary of a fundamental domain crosses every generator edge once each way (count, must be 0)"));
         // the product of the (f64) generator matrices, evaluated in HP_BITS-bit arithmetic
-        let mut prod = hp_identity();
+        let mut mats: Vec<HpMatrix> = Vec::with_capacity(relation_word.len());
         for &l in &relation_word {
             let Some(gk) = generators.get((l.unsigned_abs() - 1) as usize).map(|x| x.map) else {
                 return Err(FuchsianError::Inconsistent(format!("relation letter {l} names no generator")));
             };
-            prod = hp_mul(&prod, &hp_from(&if l > 0 { gk } else { gk.inverse() }));
+            mats.push(hp_from(&if l > 0 { gk } else { gk.inverse() }));
         }
-        relation_residual = hp_distance_to_identity(&prod);
-        // first-order sensitivity: Σ_i ‖P_{<i}‖ ‖D_i‖ ‖P_{>i}‖ (Frobenius)
-        let mats: Vec<HpMatrix> = relation_word
-            .iter()
-            .filter_map(|&l| generators.get((l.unsigned_abs() - 1) as usize).map(|x| hp_from(&if l > 0 { x.map } else { x.map.inverse() })))
-            .collect();
-        let fro = |m: &HpMatrix| -> f64 {
-            let mut acc = rug::Float::with_val(HP_BITS, 0);
-            for z in m {
-                acc += rug::Float::with_val(HP_BITS, z.norm_ref());
+        let (res_root, cond_root) = relation_product(&mats);
+        relation_residual = res_root;
+        relation_condition = cond_root;
+        // H² placed from a central face: the same product conjugated into the placement frame
+        // (domain centred). The residual ‖P ∓ I‖ depends on the frame (a defect δ at distance
+        // ρ from the origin reads ~δ·e^ρ); the frame with the smaller condition — the one in
+        // which the relation is best conditioned — is the meaningful one and is checked.
+        let mut frame_name = "root frame (tree root at the origin)";
+        if let Some((t, ti)) = &frame {
+            let conj: Vec<HpMatrix> = mats.iter().map(|m| hp_mul(&hp_mul(ti, m), t)).collect();
+            let (res_p, cond_p) = relation_product(&conj);
+            report.note(format!(
+                "relation residual: root frame {res_root:.3e} (condition {cond_root:.3e}), placement frame {res_p:.3e} (condition {cond_p:.3e})"
+            ));
+            if cond_p < cond_root {
+                relation_residual = res_p;
+                relation_condition = cond_p;
+                frame_name = "placement frame (central face at the origin)";
+                relation_mats = Some(conj);
             }
-            acc.sqrt().to_f64()
+        }
+        // verify's independent f64 product, on the generators of the chosen frame
+        let gm: Vec<[[f64; 2]; 4]> = match &relation_mats {
+            Some(conj) => {
+                let (t, ti) = frame.as_ref().ok_or_else(|| FuchsianError::Inconsistent("no frame".into()))?;
+                let mut out = Vec::with_capacity(generators.len());
+                for x in &generators {
+                    let m = hp_round(&hp_mul(&hp_mul(ti, &hp_from(&x.map)), t))
+                        .ok_or_else(|| FuchsianError::Inconsistent("a conjugated generator is singular".into()))?;
+                    out.push(to_pairs(&m));
+                }
+                let _ = conj;
+                out
+            }
+            None => generators.iter().map(|x| to_pairs(&x.map)).collect(),
         };
-        let mut pre = vec![hp_identity()];
-        for m in &mats {
-            let next = hp_mul(pre.last().unwrap_or(&hp_identity()), m);
-            pre.push(next);
-        }
-        let mut suf = vec![hp_identity(); mats.len() + 1];
-        for i in (0..mats.len()).rev() {
-            suf[i] = hp_mul(&mats[i], &suf[i + 1]);
-        }
-        relation_condition = (0..mats.len()).map(|i| fro(&pre[i]) * fro(&mats[i]) * fro(&suf[i + 1])).sum();
-        let gm: Vec<[[f64; 2]; 4]> = generators.iter().map(|x| to_pairs(&x.map)).collect();
         // the relation of an f64 metric holds only up to its total discrete curvature: each
         // vertex is flat to the rounding of its angle sum (~1e-15, random), their sum grows
         // like √V, and the product amplifies it by the relation condition
@@ -980,7 +995,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             relation_residual,
             relation_tol,
             format!(
-                "this module's product (256-bit); verify's (f64): {:.3e}; condition {relation_condition:.3e}, relative backward error {:.3e}",
+                "{frame_name}: this module's product (256-bit); verify's (f64): {:.3e}; condition {relation_condition:.3e}, relative backward error {:.3e}",
                 vc.value,
                 relation_residual / relation_condition
             ),
@@ -1053,16 +1068,40 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     }
 }
 
+/// `(‖Π M_i ∓ I‖_F, Σ_i ‖M_1⋯M_{i−1}‖_F ‖M_i‖_F ‖M_{i+1}⋯M_n‖_F)` of a relation product in
+/// [`HP_BITS`]-bit arithmetic: the residual and its first-order sensitivity.
+fn relation_product(mats: &[HpMatrix]) -> (f64, f64) {
+    let fro = |m: &HpMatrix| -> f64 {
+        let mut acc = rug::Float::with_val(HP_BITS, 0);
+        for z in m {
+            acc += rug::Float::with_val(HP_BITS, z.norm_ref());
+        }
+        acc.sqrt().to_f64()
+    };
+    let mut pre = vec![hp_identity()];
+    for m in mats {
+        let next = hp_mul(pre.last().unwrap_or(&hp_identity()), m);
+        pre.push(next);
+    }
+    let mut suf = vec![hp_identity(); mats.len() + 1];
+    for i in (0..mats.len()).rev() {
+        suf[i] = hp_mul(&mats[i], &suf[i + 1]);
+    }
+    let residual = hp_distance_to_identity(pre.last().unwrap_or(&hp_identity()));
+    let condition = (0..mats.len()).map(|i| fro(&pre[i]) * fro(&mats[i]) * fro(&suf[i + 1])).sum();
+    (residual, condition)
+}
+
 /// Relative backward error of the relation allowed per √(vertex count): the rounding of one
-/// vertex's angle sum (~1e-15) times a safety factor 10.
-pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-14;
+/// vertex's (compensated) angle sum, ~1e-16, times a safety factor 10.
+pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-15;
 
 /// Why the relation residual's tolerance is what it is.
-const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance, condition * 1e-14 * sqrt(V)): the \
-     relation product of exact generators is the identity, but an f64 metric is flat only to the rounding \
-     of each vertex's angle sum (~1e-15, random signs), whose total grows like sqrt(V) and which the \
-     product amplifies by the relation condition; measured backward error 4e-16 (766 V), 2.3e-13 (49k), \
-     1.9e-12 (196k)";
+const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance = 1e-9, condition * 1e-15 * sqrt(V)): \
+     the relation product of exact generators is the identity, but an f64 metric is flat only to the \
+     rounding of each vertex's angle sum (~1e-16 with compensated sums, random signs), whose total grows \
+     like sqrt(V) and which the product amplifies by the relation condition; measured on eight.off refined \
+     to 49k/196k/786k vertices: 1.0e-11/9.2e-11/see README (condition 3.8e3)";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {
