@@ -578,3 +578,29 @@ fn genus2_closed_geodesics_on_the_surface() {
         .expect("alg 5");
     assert!((0.0..=1.0).contains(&gl.coverage));
 }
+
+/// Planted defect for Alg. 5: a loop vertex made curved (one incident edge 1% longer) fails
+/// `loop_vertex_curvature`; the default policy returns the error with the report and the
+/// loop, a lenient run returns them with `all_passed() == false`.
+#[test]
+fn geodesic_loop_gates_on_a_curved_loop_vertex() {
+    let (he, mut l) = flat_torus();
+    let (lay, _) = layout(&he, &l, Geometry::Euclidean, &LayoutParams::default()).expect("layout");
+    let lp = lay.generators.genus_loops[0].clone();
+    let (gl, rep) = geodesic_loop(&he, &l, &lp, Geometry::Euclidean, &GeodesicLoopParams::default()).expect("flat loop");
+    assert!(rep.all_passed() && gl.rotation.abs() < 1e-12);
+    // lengthen an edge at the loop's second vertex that is not on the loop
+    let v = he.head(lp[0]);
+    let e = he.outgoing(v).map(|h| he.edge(h)).find(|e| lp.iter().all(|&h| he.edge(h) != *e)).expect("off-loop edge");
+    l[e.idx()] *= 1.01;
+    let lenient = GeodesicLoopParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    let (_, rep) = geodesic_loop(&he, &l, &lp, Geometry::Euclidean, &lenient).expect("lenient");
+    assert!(!rep.all_passed() && rep.lenient);
+    match geodesic_loop(&he, &l, &lp, Geometry::Euclidean, &GeodesicLoopParams::default()) {
+        Err(GeodesicLoopError::CheckFailed(f)) => {
+            assert_eq!(f.failed()[0].name, "loop_vertex_curvature");
+            assert!(f.result::<conformal::ricci::geodesic_loop::GeodesicLoop>().is_some());
+        }
+        other => panic!("expected CheckFailed, got {:?}", other.map(|_| ())),
+    }
+}
