@@ -361,7 +361,8 @@ pub enum FuchsianError {
 pub struct FuchsianParams {
     /// Tolerance of the layout-consistency check (largest distance between a cut-vertex copy
     /// mapped by its side pairing and its twin copy; hyperbolic distance in H², Euclidean in
-    /// E², length units of the metric).
+    /// E², where it is multiplied by the layout's bounding-box diagonal when that exceeds 1,
+    /// a flat metric having no intrinsic scale). Default 1e-9.
     pub consistency_tolerance: f64,
     /// Tolerance of the relation residual `‖Π D_{w_i} ∓ I‖_F` (dimensionless); the check uses
     /// `max(relation_tolerance, relation_condition · 1e-15 · √V)` (see
@@ -830,7 +831,23 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         Geometry::Hyperbolic => verify::fuchsian::Transformations::Disk(&maps),
         _ => verify::fuchsian::Transformations::Plane(&maps),
     };
-    let root_frame_check = verify::fuchsian::layout_consistency(&copies, transforms, params.consistency_tolerance);
+    // E² lengths have no intrinsic scale (a flat metric is defined up to scaling): there the
+    // tolerance is relative to the extent of the layout (bounding-box diagonal, at least 1);
+    // H² distances are absolute (curvature −1 fixes the unit)
+    let consistency_tol = if g == Geometry::Euclidean {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for z in &layout.coords {
+            for k in 0..2 {
+                lo[k] = lo[k].min(z[k]);
+                hi[k] = hi[k].max(z[k]);
+            }
+        }
+        let diag = (hi[0] - lo[0]).hypot(hi[1] - lo[1]);
+        params.consistency_tolerance * if diag.is_finite() { diag.max(1.0) } else { 1.0 }
+    } else {
+        params.consistency_tolerance
+    };
+    let root_frame_check = verify::fuchsian::layout_consistency(&copies, transforms, consistency_tol);
     // H² placed from a central face: verify checks the placement frame, where the domain is
     // centred. In the root frame (root at the origin, the far side of the domain within
     // 1 − |z| ≈ 10⁻⁵ of the circle) f64 points and f64 pairings with entries ~10³ resolve a
@@ -844,7 +861,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 .iter()
                 .map(|&(bi, a, b)| verify::fuchsian::CutCopy { source: a, image: b, generator: bi, inverse: false })
                 .collect();
-            let c = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), params.consistency_tolerance);
+            let c = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), consistency_tol);
             report.note(format!(
                 "layout consistency in the placement frame: f64 (verify) {:.3e}, 256-bit {placed_worst:.3e}; in the root frame (f64) {:.3e}",
                 c.value,
@@ -862,8 +879,9 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         f64::MAX
     };
     report.push_check(consistency_check.because(
-        "the frame layout places every copy to ~1e-12 at 800k vertices (rounding accumulated along the \
-         breadth-first chains); 1e-9 is the accuracy promised at any size",
+        "the frame layout places every copy to ~1e-12 (H², hyperbolic units) at 800k vertices (rounding \
+         accumulated along the breadth-first chains); 1e-9 is the accuracy promised at any size; E²: times \
+         the layout's extent (a flat metric has no intrinsic scale)",
     ));
     report.note(format!("{} cut edges in {} branches (side pairings)", sl.cut_sides.len(), pairings.len()));
 
