@@ -356,7 +356,7 @@ fn place_sphere(a: [f64; 3], b: [f64; 3], theta: f64, d: f64) -> Option<[f64; 3]
 /// the faces (from the root's face to the farthest face `a`, from `a` to the farthest `b`),
 /// the centre is the face minimising `max(d(a, ·), d(b, ·))` (ties: the smaller
 /// `d(a, ·) + d(b, ·)`, then the smaller id). O(F). Returns `(face, corner 0)`.
-fn central_corner(sm: &HalfEdgeMesh, _face_l: &[[f64; 3]], root_halfedge: HalfedgeId) -> (FaceId, usize) {
+fn central_corner(sm: &HalfEdgeMesh, root_halfedge: HalfedgeId) -> (FaceId, usize) {
     let nf = sm.n_faces();
     let fallback = match sm.face(root_halfedge) {
         Some(f) => (f, root_halfedge.idx() - 3 * f.idx()),
@@ -488,7 +488,7 @@ pub fn layout(
     };
     let (first, k0) = match params.first_face {
         Some(f) => (f, 0usize),
-        None if geometry != Geometry::Spherical => central_corner(sm, &face_l, mesh.vertex_halfedge(gens.root)),
+        None if geometry != Geometry::Spherical => central_corner(sm, mesh.vertex_halfedge(gens.root)),
         None => root_corner(),
     };
     report.time("centre", lap());
