@@ -686,9 +686,10 @@ fn loop_crossings(
 ///
 /// Report checks: `layout_consistency` (every cut-vertex copy maps onto its twin, via
 /// `verify::fuchsian::layout_consistency`), `fuchsian_relation_residual` (via
-/// `verify::fuchsian::word_residual`), `relation_word_balanced` (each letter once each way),
-/// H² `fuchsian_generators_hyperbolic` (verify, exact), `generators_certified_hyperbolic`
-/// (this module, exact) and `fuchsian_disk_automorphism`; E² `deck_rotation`.
+/// `verify::fuchsian::word_residual`; this module's 256-bit product and the condition are
+/// measurements), `relation_word_balanced` (`verify::relation`, each letter once each way),
+/// H² `fuchsian_generators_hyperbolic` (verify, exact; this module's own certified
+/// classification is a measurement) and `fuchsian_disk_automorphism`; E² `deck_rotation`.
 pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup, Report), FuchsianError> {
     let mesh = &layout.mesh;
     let sl = &layout.sliced;
@@ -947,17 +948,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 relation_word.push(s * (k as i32 + 1));
             }
         }
-        let balanced = (1..=2 * genus as i32)
-            .filter(|&k| {
-                relation_word.iter().filter(|&&x| x == k).count() != 1 || relation_word.iter().filter(|&&x| x == -k).count() != 1
-            })
-            .count();
-        report.push_check(Check::at_most(
-            "relation_word_balanced",
-            balanced as f64 + (relation_word.len() as f64 - 4.0 * genus as f64).abs(),
-            0.0,
-            format!("boundary word {:?} (each generator once in each direction, length 4g)", relation_word),
-        ).because("combinatorial: the boundary of a fundamental domain crosses every generator edge once each way (count, must be 0)"));
+        report.push_check(verify::relation::word_balanced(&relation_word, 2 * genus));
         // the product of the (f64) generator matrices, evaluated in HP_BITS-bit arithmetic
         let mut mats: Vec<HpMatrix> = Vec::with_capacity(relation_word.len());
         for &l in &relation_word {
@@ -1008,16 +999,17 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         let floor = relation_condition * RELATION_BACKWARD_PER_SQRT_VERTEX * (mesh.n_vertices() as f64).sqrt();
         let relation_tol = params.relation_tolerance.max(floor);
         let vc = verify::fuchsian::word_residual(&gm, &relation_word, relation_tol);
-        report.push_check(Check::at_most(
-            "relation_residual",
+        // this module's 256-bit product is a measurement; the check is verify's own product
+        report.measure(
+            "relation_residual_256bit",
             relation_residual,
-            relation_tol,
             format!(
-                "{frame_name}: this module's product (256-bit); verify's (f64): {:.3e}; condition {relation_condition:.3e}, relative backward error {:.3e}",
+                "{frame_name}: the product of the f64 generators in 256-bit; verify's (f64): {:.3e}; condition {relation_condition:.3e}, relative backward error {:.3e}",
                 vc.value,
                 relation_residual / relation_condition
             ),
-        ).because(RELATION_REASON));
+        );
+        report.measure("relation_condition", relation_condition, "first-order sensitivity of the relation product (Frobenius)");
         report.push_check(vc.because(RELATION_REASON));
     }
     let mut tau = None;
@@ -1029,12 +1021,11 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 "every non-trivial element of a closed hyperbolic surface group is hyperbolic (exact decision, count must be 0)",
             ));
             let bad = generators.iter().filter(|x| x.kind != MobiusKind::Hyperbolic).count();
-            report.push_check(Check::at_most(
-                "generators_certified_hyperbolic",
+            report.measure(
+                "generators_not_certified_hyperbolic",
                 bad as f64,
-                0.0,
-                format!("{bad} of {} generators not certified |tr| > 2 (exact rational test)", generators.len()),
-            ).because("every non-trivial element of a closed hyperbolic surface group is hyperbolic (exact decision, count must be 0)"));
+                format!("{bad} of {} generators not certified |tr| > 2 by this module's exact classification (verify checks the same)", generators.len()),
+            );
             let pm: Vec<[[f64; 2]; 4]> = pairings.iter().map(|x| to_pairs(&x.map)).collect();
             let mut all = gm.clone();
             all.extend(pm);
@@ -1119,7 +1110,7 @@ const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance = 1e-9, co
      the relation product of exact generators is the identity, but an f64 metric is flat only to the \
      rounding of each vertex's angle sum (~1e-16 with compensated sums, random signs), whose total grows \
      like sqrt(V) and which the product amplifies by the relation condition; measured on eight.off refined \
-     to 49k/196k/786k vertices: 1.0e-11/9.2e-11/see README (condition 3.8e3)";
+     to 49k/196k/786k vertices: 1.0e-11/9.2e-11/9.3e-11 (condition 3.8e3)";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {

@@ -32,6 +32,7 @@ pub mod forms;
 pub mod fuchsian;
 pub mod harmonic_measure;
 pub mod layout;
+pub mod relation;
 
 pub use check::Check;
 pub use error::InputError;
