@@ -217,7 +217,10 @@ pub fn uniformize(
         (Geometry::Euclidean, Targets::uniform(mesh, 0.0, params.disk_boundary))
     };
     let t = std::time::Instant::now();
-    let ricci = flow_with_fallback(mesh, lengths, &targets, &flow_params(geometry), params.fallback_model)?;
+    let mut ricci = flow_with_fallback(mesh, lengths, &targets, &flow_params(geometry), params.fallback_model)?;
+    if params.with_layout {
+        ricci = polish(mesh, ricci, &targets, &flow_params(geometry));
+    }
     let mut report = Report::new("uniformize");
     report.time("flow", t.elapsed().as_secs_f64());
     report.push_stage(ricci.report.clone());
@@ -269,6 +272,55 @@ fn flow_with_fallback(
             Ok(res)
         }
         _ => first,
+    }
+}
+
+/// Curvature residual below which a metric is left as it is before its layout.
+const POLISH_TOL: f64 = 1e-12;
+
+/// Before a layout, for a flow run at the default tolerance (1e-11) or tighter: Newton steps
+/// from the converged metric down to [`POLISH_TOL`] (at most 3, same model and weights). A metric that stopped at the flow's tolerance (e.g. 2e-12 after a
+/// quadratic step from 1e-5) is curved by that much at every vertex, and the layout — which
+/// develops the metric along chains of hundreds of faces — shows the enclosed curvature as an
+/// edge mismatch above 1e-9 (torus(3, 1, 90, 30): 1.3e-9). One more Newton step costs one
+/// factorization and lands at the rounding level. When it fails, the metric is kept as it was
+/// (noted), and the layout's checks decide.
+fn polish(mesh: &HalfEdgeMesh, r: RicciResult, targets: &Targets, params: &RicciParams) -> RicciResult {
+    let last = r.report.residuals.last().copied().unwrap_or(0.0);
+    // only a flow asked for a layout-ready metric (the default tolerance 1e-11 or tighter) is
+    // polished; a caller's loose tolerance is respected, and the layout checks then report it
+    if !(last > POLISH_TOL) || params.method != Method::Newton || params.tol > 1e-11 {
+        return r;
+    }
+    let p = RicciParams { model: r.model, tol: POLISH_TOL, max_iterations: 3, ..*params };
+    match super::flow::ricci_flow_packing(mesh, &r.eta, &r.u, targets, &p) {
+        Ok(mut q) if q.report.all_passed() && q.report.residuals.last().is_some_and(|&x| x < last) => {
+            let mut residuals = r.report.residuals.clone();
+            residuals.extend(q.report.residuals.iter().skip(1));
+            q.report.note(format!(
+                "polished before the layout: {} more Newton step(s) from residual {last:.3e} to {:.3e}",
+                q.report.iterations,
+                q.report.residuals.last().copied().unwrap_or(last)
+            ));
+            let mut notes = r.report.notes.clone();
+            notes.extend(q.report.notes.drain(..));
+            q.report.notes = notes;
+            q.report.iterations += r.report.iterations;
+            q.report.residuals = residuals;
+            q.report.algorithm = r.report.algorithm.clone();
+            q.input_scale = r.input_scale;
+            q.initial_length_error = r.initial_length_error;
+            q
+        }
+        other => {
+            let mut r = r;
+            let why = match other {
+                Ok(_) => "no improvement".to_string(),
+                Err(e) => e.to_string(),
+            };
+            r.report.note(format!("polishing before the layout failed ({why}); metric kept at residual {last:.3e}"));
+            r
+        }
     }
 }
 
