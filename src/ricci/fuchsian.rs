@@ -365,7 +365,7 @@ pub struct FuchsianParams {
     /// a flat metric having no intrinsic scale). Default 1e-9.
     pub consistency_tolerance: f64,
     /// Tolerance of the relation residual `‖Π D_{w_i} ∓ I‖_F` (dimensionless); the check uses
-    /// `max(relation_tolerance, relation_condition · 1e-15 · √V)` (see
+    /// `max(relation_tolerance, relation_condition · 1e-14 · √V)` (see
     /// [`RELATION_BACKWARD_PER_SQRT_VERTEX`]: the metric itself is flat only to the rounding
     /// of each vertex's angle sum).
     pub relation_tolerance: f64,
@@ -1101,16 +1101,19 @@ fn relation_product(mats: &[HpMatrix]) -> (f64, f64) {
     (residual, condition)
 }
 
-/// Relative backward error of the relation allowed per √(vertex count): the rounding of one
-/// vertex's (compensated) angle sum, ~1e-16, times a safety factor 10.
-pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-15;
+/// Relative backward error of the relation allowed per √(vertex count): the rounding of the
+/// vertices' angle sums and of the frames along the layout's chains (~1e-16 each, random
+/// signs); measured 5e-17 (eight.off at 196k) to 1.1e-15 (genus 3 at 110k) per √V, and this
+/// bound is ~10× the largest.
+pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-14;
 
 /// Why the relation residual's tolerance is what it is.
-const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance = 1e-9, condition * 1e-15 * sqrt(V)): \
+const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance = 1e-9, condition * 1e-14 * sqrt(V)): \
      the relation product of exact generators is the identity, but an f64 metric is flat only to the \
-     rounding of each vertex's angle sum (~1e-16 with compensated sums, random signs), whose total grows \
-     like sqrt(V) and which the product amplifies by the relation condition; measured on eight.off refined \
-     to 49k/196k/786k vertices: 1.0e-11/9.2e-11/9.3e-11 (condition 3.8e3)";
+     rounding of each vertex's angle sum and of the layout's frames (~1e-16, random signs), whose total \
+     grows like sqrt(V) and which the product amplifies by the relation condition; measured backward error \
+     per sqrt(V): 5e-17 (eight.off, 196k V) to 1.1e-15 (genus 3, 110k V, condition 5.7e7); eight.off refined \
+     to 49k/196k/786k vertices: residual 5.1e-11/3.6e-11/2.6e-11 (condition 3.8e3)";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {

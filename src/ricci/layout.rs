@@ -675,8 +675,8 @@ pub fn layout(
     report.push_check(mm.check(params.length_tolerance).because(
         "f64 frames: each face frame is its parent's times one exact local isometry, so the rounding \
          (~1e-16 per step) only adds up along the breadth-first chain, felt at distance r by at most sinh r; \
-         measured 1.2e-11 / 2.7e-11 / 9.3e-11 relative on eight.off refined to 49k / 196k / 786k vertices \
-         and 2.9e-10 on the genus-3 surface at 110k; 1e-9 relative is the accuracy the layout promises at any size",
+         measured 1.8e-11 / 4.7e-11 / 1.6e-10 relative on eight.off refined to 49k / 196k / 786k vertices \
+         and 3.8e-10 on the genus-3 surface at 110k; 1e-9 relative is the accuracy the layout promises at any size",
     ));
     report.measure("layout_max_abs_length_mismatch", mm.max_abs, "max |d(layout) - l| over every face side (metric units)");
     report.measure("layout_max_rel_length_mismatch", mm.max_rel, "max |d(layout) - l| / l over every face side");
