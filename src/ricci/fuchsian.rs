@@ -361,18 +361,29 @@ pub enum FuchsianError {
 pub struct FuchsianParams {
     /// Tolerance of the layout-consistency check (largest distance between a cut-vertex copy
     /// mapped by its side pairing and its twin copy; hyperbolic distance in H², Euclidean in
-    /// E², length units of the metric).
+    /// E², where it is multiplied by the layout's bounding-box diagonal when that exceeds 1,
+    /// a flat metric having no intrinsic scale). Default 1e-9.
     pub consistency_tolerance: f64,
-    /// Tolerance of the relation residual `‖Π D_{w_i} ∓ I‖_F` (dimensionless).
+    /// Tolerance of the relation residual `‖Π D_{w_i} ∓ I‖_F` (dimensionless); the check uses
+    /// `max(relation_tolerance, relation_condition · 1e-14 · √V)` (see
+    /// [`RELATION_BACKWARD_PER_SQRT_VERTEX`]: the metric itself is flat only to the rounding
+    /// of each vertex's angle sum).
     pub relation_tolerance: f64,
     /// E² only: tolerance on the rotation angle (radians) of the deck transformations, which
     /// must be translations for a flat torus.
     pub rotation_tolerance: f64,
+    /// What a failed check does (see [`crate::report`]).
+    pub policy: crate::report::CheckPolicy,
 }
 
 impl Default for FuchsianParams {
     fn default() -> Self {
-        FuchsianParams { consistency_tolerance: 1e-8, relation_tolerance: 1e-8, rotation_tolerance: 1e-8 }
+        FuchsianParams {
+            consistency_tolerance: 1e-9,
+            relation_tolerance: 1e-9,
+            rotation_tolerance: 1e-8,
+            policy: crate::report::CheckPolicy::Gate,
+        }
     }
 }
 
@@ -435,7 +446,9 @@ pub struct DeckGroup {
     /// the surface is closed with genus ≥ 1).
     pub relation_word: Vec<i32>,
     /// `‖Π D_{w_i} ∓ I‖_F` over the relation word (0 for genus 0), the product of the f64
-    /// generator matrices evaluated in [`HP_BITS`]-bit arithmetic. An absolute measure: it
+    /// generator matrices evaluated in [`HP_BITS`]-bit arithmetic, in the frame (root frame, or
+    /// for an H² layout placed from a central face the placement frame) where the product has
+    /// the smaller [`DeckGroup::relation_condition`]. An absolute measure: it
     /// does not account for the sensitivity of the product (see
     /// [`DeckGroup::relation_condition`]).
     pub relation_residual: f64,
@@ -673,9 +686,10 @@ fn loop_crossings(
 ///
 /// Report checks: `layout_consistency` (every cut-vertex copy maps onto its twin, via
 /// `verify::fuchsian::layout_consistency`), `fuchsian_relation_residual` (via
-/// `verify::fuchsian::word_residual`), `relation_word_balanced` (each letter once each way),
-/// H² `fuchsian_generators_hyperbolic` (verify, exact), `generators_certified_hyperbolic`
-/// (this module, exact) and `fuchsian_disk_automorphism`; E² `deck_rotation`.
+/// `verify::fuchsian::word_residual`; this module's 256-bit product and the condition are
+/// measurements), `relation_word_balanced` (`verify::relation`, each letter once each way),
+/// H² `fuchsian_generators_hyperbolic` (verify, exact; this module's own certified
+/// classification is a measurement) and `fuchsian_disk_automorphism`; E² `deck_rotation`.
 pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup, Report), FuchsianError> {
     let mesh = &layout.mesh;
     let sl = &layout.sliced;
@@ -818,7 +832,23 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         Geometry::Hyperbolic => verify::fuchsian::Transformations::Disk(&maps),
         _ => verify::fuchsian::Transformations::Plane(&maps),
     };
-    let root_frame_check = verify::fuchsian::layout_consistency(&copies, transforms, params.consistency_tolerance);
+    // E² lengths have no intrinsic scale (a flat metric is defined up to scaling): there the
+    // tolerance is relative to the extent of the layout (bounding-box diagonal, at least 1);
+    // H² distances are absolute (curvature −1 fixes the unit)
+    let consistency_tol = if g == Geometry::Euclidean {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for z in &layout.coords {
+            for k in 0..2 {
+                lo[k] = lo[k].min(z[k]);
+                hi[k] = hi[k].max(z[k]);
+            }
+        }
+        let diag = (hi[0] - lo[0]).hypot(hi[1] - lo[1]);
+        params.consistency_tolerance * if diag.is_finite() { diag.max(1.0) } else { 1.0 }
+    } else {
+        params.consistency_tolerance
+    };
+    let root_frame_check = verify::fuchsian::layout_consistency(&copies, transforms, consistency_tol);
     // H² placed from a central face: verify checks the placement frame, where the domain is
     // centred. In the root frame (root at the origin, the far side of the domain within
     // 1 − |z| ≈ 10⁻⁵ of the circle) f64 points and f64 pairings with entries ~10³ resolve a
@@ -832,7 +862,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 .iter()
                 .map(|&(bi, a, b)| verify::fuchsian::CutCopy { source: a, image: b, generator: bi, inverse: false })
                 .collect();
-            let c = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), params.consistency_tolerance);
+            let c = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), consistency_tol);
             report.note(format!(
                 "layout consistency in the placement frame: f64 (verify) {:.3e}, 256-bit {placed_worst:.3e}; in the root frame (f64) {:.3e}",
                 c.value,
@@ -849,7 +879,11 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     } else {
         f64::MAX
     };
-    report.push_check(consistency_check);
+    report.push_check(consistency_check.because(
+        "the frame layout places every copy to ~1e-12 (H², hyperbolic units) at 800k vertices (rounding \
+         accumulated along the breadth-first chains); 1e-9 is the accuracy promised at any size; E²: times \
+         the layout's extent (a flat metric has no intrinsic scale)",
+    ));
     report.note(format!("{} cut edges in {} branches (side pairings)", sl.cut_sides.len(), pairings.len()));
 
     // generators: transformations of the tree-cotree loops
@@ -898,6 +932,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     let mut relation_word = Vec::new();
     let mut relation_residual = 0.0;
     let mut relation_condition = 0.0;
+    let mut relation_mats: Option<Vec<HpMatrix>> = None;
     if closed && genus >= 1 {
         let loops = sl.mesh.boundary_loops();
         let Some(bl) = loops.first() else {
@@ -913,79 +948,90 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 relation_word.push(s * (k as i32 + 1));
             }
         }
-        let balanced = (1..=2 * genus as i32)
-            .filter(|&k| {
-                relation_word.iter().filter(|&&x| x == k).count() != 1 || relation_word.iter().filter(|&&x| x == -k).count() != 1
-            })
-            .count();
-        report.push_check(Check::at_most(
-            "relation_word_balanced",
-            balanced as f64 + (relation_word.len() as f64 - 4.0 * genus as f64).abs(),
-            0.0,
-            format!("boundary word {:?} (each generator once in each direction, length 4g)", relation_word),
-        ));
+        report.push_check(verify::relation::word_balanced(&relation_word, 2 * genus));
         // the product of the (f64) generator matrices, evaluated in HP_BITS-bit arithmetic
-        let mut prod = hp_identity();
+        let mut mats: Vec<HpMatrix> = Vec::with_capacity(relation_word.len());
         for &l in &relation_word {
             let Some(gk) = generators.get((l.unsigned_abs() - 1) as usize).map(|x| x.map) else {
                 return Err(FuchsianError::Inconsistent(format!("relation letter {l} names no generator")));
             };
-            prod = hp_mul(&prod, &hp_from(&if l > 0 { gk } else { gk.inverse() }));
+            mats.push(hp_from(&if l > 0 { gk } else { gk.inverse() }));
         }
-        relation_residual = hp_distance_to_identity(&prod);
-        // first-order sensitivity: Σ_i ‖P_{<i}‖ ‖D_i‖ ‖P_{>i}‖ (Frobenius)
-        let mats: Vec<HpMatrix> = relation_word
-            .iter()
-            .filter_map(|&l| generators.get((l.unsigned_abs() - 1) as usize).map(|x| hp_from(&if l > 0 { x.map } else { x.map.inverse() })))
-            .collect();
-        let fro = |m: &HpMatrix| -> f64 {
-            let mut acc = rug::Float::with_val(HP_BITS, 0);
-            for z in m {
-                acc += rug::Float::with_val(HP_BITS, z.norm_ref());
+        let (res_root, cond_root) = relation_product(&mats);
+        relation_residual = res_root;
+        relation_condition = cond_root;
+        // H² placed from a central face: the same product conjugated into the placement frame
+        // (domain centred). The residual ‖P ∓ I‖ depends on the frame (a defect δ at distance
+        // ρ from the origin reads ~δ·e^ρ); the frame with the smaller condition — the one in
+        // which the relation is best conditioned — is the meaningful one and is checked.
+        let mut frame_name = "root frame (tree root at the origin)";
+        if let Some((t, ti)) = &frame {
+            let conj: Vec<HpMatrix> = mats.iter().map(|m| hp_mul(&hp_mul(ti, m), t)).collect();
+            let (res_p, cond_p) = relation_product(&conj);
+            report.note(format!(
+                "relation residual: root frame {res_root:.3e} (condition {cond_root:.3e}), placement frame {res_p:.3e} (condition {cond_p:.3e})"
+            ));
+            if cond_p < cond_root {
+                relation_residual = res_p;
+                relation_condition = cond_p;
+                frame_name = "placement frame (central face at the origin)";
+                relation_mats = Some(conj);
             }
-            acc.sqrt().to_f64()
+        }
+        // verify's independent f64 product, on the generators of the chosen frame
+        let gm: Vec<[[f64; 2]; 4]> = match &relation_mats {
+            Some(conj) => {
+                let (t, ti) = frame.as_ref().ok_or_else(|| FuchsianError::Inconsistent("no frame".into()))?;
+                let mut out = Vec::with_capacity(generators.len());
+                for x in &generators {
+                    let m = hp_round(&hp_mul(&hp_mul(ti, &hp_from(&x.map)), t))
+                        .ok_or_else(|| FuchsianError::Inconsistent("a conjugated generator is singular".into()))?;
+                    out.push(to_pairs(&m));
+                }
+                let _ = conj;
+                out
+            }
+            None => generators.iter().map(|x| to_pairs(&x.map)).collect(),
         };
-        let mut pre = vec![hp_identity()];
-        for m in &mats {
-            let next = hp_mul(pre.last().unwrap_or(&hp_identity()), m);
-            pre.push(next);
-        }
-        let mut suf = vec![hp_identity(); mats.len() + 1];
-        for i in (0..mats.len()).rev() {
-            suf[i] = hp_mul(&mats[i], &suf[i + 1]);
-        }
-        relation_condition = (0..mats.len()).map(|i| fro(&pre[i]) * fro(&mats[i]) * fro(&suf[i + 1])).sum();
-        let gm: Vec<[[f64; 2]; 4]> = generators.iter().map(|x| to_pairs(&x.map)).collect();
-        let vc = verify::fuchsian::word_residual(&gm, &relation_word, params.relation_tolerance);
-        report.push_check(Check::at_most(
-            "relation_residual",
+        // the relation of an f64 metric holds only up to its total discrete curvature: each
+        // vertex is flat to the rounding of its angle sum (~1e-15, random), their sum grows
+        // like √V, and the product amplifies it by the relation condition
+        let floor = relation_condition * RELATION_BACKWARD_PER_SQRT_VERTEX * (mesh.n_vertices() as f64).sqrt();
+        let relation_tol = params.relation_tolerance.max(floor);
+        let vc = verify::fuchsian::word_residual(&gm, &relation_word, relation_tol);
+        // this module's 256-bit product is a measurement; the check is verify's own product
+        report.measure(
+            "relation_residual_256bit",
             relation_residual,
-            params.relation_tolerance,
             format!(
-                "this module's product (256-bit); verify's (f64): {:.3e}; condition {relation_condition:.3e}, relative backward error {:.3e}",
+                "{frame_name}: the product of the f64 generators in 256-bit; verify's (f64): {:.3e}; condition {relation_condition:.3e}, relative backward error {:.3e}",
                 vc.value,
                 relation_residual / relation_condition
             ),
-        ));
-        report.push_check(vc);
+        );
+        report.measure("relation_condition", relation_condition, "first-order sensitivity of the relation product (Frobenius)");
+        report.push_check(vc.because(RELATION_REASON));
     }
     let mut tau = None;
     let mut tau_unreduced = None;
     match g {
         Geometry::Hyperbolic => {
             let gm: Vec<[[f64; 2]; 4]> = generators.iter().map(|x| to_pairs(&x.map)).collect();
-            report.push_check(verify::fuchsian::generators_hyperbolic(&gm));
-            let bad = generators.iter().filter(|x| x.kind != MobiusKind::Hyperbolic).count();
-            report.push_check(Check::at_most(
-                "generators_certified_hyperbolic",
-                bad as f64,
-                0.0,
-                format!("{bad} of {} generators not certified |tr| > 2 (exact rational test)", generators.len()),
+            report.push_check(verify::fuchsian::generators_hyperbolic(&gm).because(
+                "every non-trivial element of a closed hyperbolic surface group is hyperbolic (exact decision, count must be 0)",
             ));
+            let bad = generators.iter().filter(|x| x.kind != MobiusKind::Hyperbolic).count();
+            report.measure(
+                "generators_not_certified_hyperbolic",
+                bad as f64,
+                format!("{bad} of {} generators not certified |tr| > 2 by this module's exact classification (verify checks the same)", generators.len()),
+            );
             let pm: Vec<[[f64; 2]; 4]> = pairings.iter().map(|x| to_pairs(&x.map)).collect();
             let mut all = gm.clone();
             all.extend(pm);
-            report.push_check(verify::fuchsian::disk_automorphism_residual(&all, 1e-9));
+            report.push_check(verify::fuchsian::disk_automorphism_residual(&all, 1e-9).because(
+                "pairings and generators are stored in exact SU(1,1) form; 1e-9 absorbs the rounding of a normalisation",
+            ));
         }
         Geometry::Euclidean => {
             let rot = generators.iter().map(|x| x.rotation.abs()).fold(0.0, f64::max);
@@ -994,7 +1040,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 rot,
                 params.rotation_tolerance,
                 "largest rotation angle (rad) of a deck transformation; 0 on a flat torus",
-            ));
+            ).because("a flat torus has translations as deck transformations; 1e-8 rad is far above the rounding of the layout (~1e-13)"));
             if genus == 1 && closed && generators.len() == 2 {
                 let t1 = to_c(generators[0].translation);
                 let t2 = to_c(generators[1].translation);
@@ -1024,8 +1070,50 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         tau,
         tau_unreduced,
     };
-    Ok((group, report))
+    report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
+    match report.gate(group, params.policy) {
+        Ok(group) => Ok((group, report)),
+        Err(f) => Err(FuchsianError::CheckFailed(f)),
+    }
 }
+
+/// `(‖Π M_i ∓ I‖_F, Σ_i ‖M_1⋯M_{i−1}‖_F ‖M_i‖_F ‖M_{i+1}⋯M_n‖_F)` of a relation product in
+/// [`HP_BITS`]-bit arithmetic: the residual and its first-order sensitivity.
+fn relation_product(mats: &[HpMatrix]) -> (f64, f64) {
+    let fro = |m: &HpMatrix| -> f64 {
+        let mut acc = rug::Float::with_val(HP_BITS, 0);
+        for z in m {
+            acc += rug::Float::with_val(HP_BITS, z.norm_ref());
+        }
+        acc.sqrt().to_f64()
+    };
+    let mut pre = vec![hp_identity()];
+    for m in mats {
+        let next = hp_mul(pre.last().unwrap_or(&hp_identity()), m);
+        pre.push(next);
+    }
+    let mut suf = vec![hp_identity(); mats.len() + 1];
+    for i in (0..mats.len()).rev() {
+        suf[i] = hp_mul(&mats[i], &suf[i + 1]);
+    }
+    let residual = hp_distance_to_identity(pre.last().unwrap_or(&hp_identity()));
+    let condition = (0..mats.len()).map(|i| fro(&pre[i]) * fro(&mats[i]) * fro(&suf[i + 1])).sum();
+    (residual, condition)
+}
+
+/// Relative backward error of the relation allowed per √(vertex count): the rounding of the
+/// vertices' angle sums and of the frames along the layout's chains (~1e-16 each, random
+/// signs); measured 5e-17 (eight.off at 196k) to 1.1e-15 (genus 3 at 110k) per √V, and this
+/// bound is ~10× the largest.
+pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-14;
+
+/// Why the relation residual's tolerance is what it is.
+const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance = 1e-9, condition * 1e-14 * sqrt(V)): \
+     the relation product of exact generators is the identity, but an f64 metric is flat only to the \
+     rounding of each vertex's angle sum and of the layout's frames (~1e-16, random signs), whose total \
+     grows like sqrt(V) and which the product amplifies by the relation condition; measured backward error \
+     per sqrt(V): 5e-17 (eight.off, 196k V) to 1.1e-15 (genus 3, 110k V, condition 5.7e7); eight.off refined \
+     to 49k/196k/786k vertices: residual 5.1e-11/3.6e-11/2.6e-11 (condition 3.8e3)";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {

@@ -35,6 +35,8 @@ pub mod harmonic_measure;
 pub mod intersections;
 pub mod distortion;
 pub mod maps;
+pub mod layout;
+pub mod relation;
 
 pub use check::Check;
 pub use error::InputError;
