@@ -410,8 +410,6 @@ fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
     use conformal::maps::period_matrix::{period_matrix, PeriodMatrixParams};
     use conformal::render::cover::cover_pictures;
     use conformal::ricci::cover::{universal_cover, CoverParams};
-    use conformal::ricci::fuchsian::{deck_group, FuchsianParams};
-    use conformal::ricci::layout::{layout, LayoutParams};
     use conformal::ricci::uniformize::{uniformize, UniformizeParams};
     let _ = writeln!(md, "## Ricci flow and uniformization (§3.5, Alg. 2, §3.1)\n");
     let _ = writeln!(
@@ -422,7 +420,6 @@ fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
     let _ = writeln!(md, "| surface | geometry | Newton residuals | total area (expected) | group | picture |");
     let _ = writeln!(md, "|---|---|---|---|---|---|");
     let mut ok = true;
-    let mut failed: Vec<String> = Vec::new();
     let e = |x: generate::GenerateError| x.to_string();
     let ellipsoid = {
         let (pos, tri, _) = generate::icosphere(3).map_err(e)?.into_parts();
@@ -438,7 +435,7 @@ fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
         let he = HalfEdgeMesh::new(&mesh).map_err(|e| format!("{name}: {e}"))?;
         let l = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| format!("{name}: {e}"))?;
         let uni = uniformize(&he, &l, &UniformizeParams { policy: lenient(), ..Default::default() }).map_err(|e| format!("{name}: {e}"))?;
-        v.record(&format!("{name}: uniformize"), &uni.ricci.report);
+        v.record(&format!("{name}: uniformize (flow, layout, deck group)"), &uni.report);
         let res: Vec<String> = uni.ricci.report.residuals.iter().map(|r| format!("{r:.0e}")).collect();
         let g = uni.genus;
         let expected = match g {
@@ -450,10 +447,7 @@ fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
             let gap = (uni.ricci.total_area - expected).abs();
             ok &= v.compare(gap < 1e-8, format!("{name}: total area {} vs {expected} (gap {gap:e} > 1e-8)", uni.ricci.total_area));
         }
-        for c in uni.ricci.report.checks.iter().filter(|c| !c.pass) {
-            failed.push(format!("{name}: `{}` = {:.3e} > {:.1e} ({})", c.name, c.value, c.tolerance, c.detail));
-        }
-        ok &= uni.ricci.report.all_passed();
+        ok &= uni.report.all_passed();
         let png = format!("ricci_{}.png", file_stem(name));
         let group = match &uni.sphere {
             Some(sph) => {
@@ -463,15 +457,9 @@ fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
                 format!("sphere layout consistency {:.1e}", sph.layout_consistency)
             }
             None => {
-                let (lay, lrep) = layout(&he, uni.ricci.lengths.as_slice(), uni.geometry, &LayoutParams { root: Some(conformal::topology::tree_cotree::central_root(&he)), ..Default::default() })
-                    .map_err(|e| format!("{name}: layout: {e}"))?;
-                v.record(&format!("{name}: layout"), &lrep);
-                let (grp, grep) = deck_group(&lay, &FuchsianParams::default()).map_err(|e| format!("{name}: {e}"))?;
-                v.record(&format!("{name}: deck group"), &grep);
-                for c in grep.checks.iter().filter(|c| !c.pass) {
-                    failed.push(format!("{name}: `{}` = {:.3e} > {:.1e} ({})", c.name, c.value, c.tolerance, c.detail));
-                }
-                ok &= grep.all_passed();
+                let (Some(lay), Some(grp)) = (uni.layout.as_ref(), uni.group.as_ref()) else {
+                    return Err(format!("{name}: uniformize returned no layout or deck group"));
+                };
                 let tiles = universal_cover(&lay, &grp, &CoverParams::default());
                 let pics = cover_pictures(&lay, &grp, &tiles, 520);
                 pics.png.write_png(&out.join(&png)).map_err(|e| e.to_string())?;
@@ -510,14 +498,7 @@ fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
             if expected.is_nan() { "scale of the input".to_string() } else { format!("{expected:.10}") }
         );
     }
-    let _ = writeln!(md, "\nAll Ricci-flow checks passed: **{ok}**.\n");
-    for f in &failed {
-        let _ = writeln!(md, "* check not passed: {f}");
-        eprintln!("demo: check not passed: {f}");
-    }
-    if !failed.is_empty() {
-        let _ = writeln!(md);
-    }
+    let _ = writeln!(md, "\nAll Ricci-flow checks passed: **{ok}** (failed checks, if any, are listed in the verdict below).\n");
     Ok(ok)
 }
 
