@@ -378,19 +378,24 @@ pub fn fundamental_domain_from(mesh: &HalfEdgeMesh, gens: &Generators) -> Result
     report.notes.append(&mut sliced.report.notes);
     report.checks.extend(gens.report.checks.iter().cloned());
     let (want_chi, want_b) = if sphere { (2, 0) } else { (1, 1) };
-    report.push_check(Check::at_most("components_minus_one", nc as f64 - 1.0, 0.0, format!("{nc} components")));
-    report.push_check(Check::at_most(
-        "euler_characteristic_error",
-        (chi - want_chi).abs() as f64,
-        0.0,
-        format!("chi = {chi}, expected {want_chi}"),
-    ));
-    report.push_check(Check::at_most(
-        "boundary_loop_count_error",
-        (nb as f64 - want_b as f64).abs(),
-        0.0,
-        format!("{nb} boundary loops, expected {want_b}"),
-    ));
+    // the disk (or, uncut, sphere) topology re-derived by the independent checker
+    if sphere {
+        let zeros = vec![[0.0f64; 3]; m.n_vertices()];
+        let sm = verify::mesh::mesh_summary(&zeros, &sliced.triangles);
+        report.push_check(
+            Check::at_most(
+                "fundamental_domain_is_sphere",
+                ((sm.euler_characteristic - 2).abs() + sm.n_components as i64 - 1 + sm.n_boundary_edges as i64).unsigned_abs() as f64,
+                0.0,
+                format!("chi {}, {} components, {} boundary edges (sphere: 2, 1, 0)", sm.euler_characteristic, sm.n_components, sm.n_boundary_edges),
+            )
+            .because("topology is exact: a closed genus-0 surface is its own fundamental domain (chi 2, connected, no boundary)"),
+        );
+    } else {
+        report.push_check(verify::periods::disk_check(&sliced.triangles, 0.0).because(
+            "topology is exact: slicing along a cut graph gives a disk (chi 1, one boundary loop, one component) or the cut is wrong",
+        ));
+    }
     if nc != 1 || chi != want_chi || nb != want_b {
         return Err(TopologyError::NotADisk { chi, boundaries: nb, components: nc });
     }

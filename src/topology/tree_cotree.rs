@@ -237,9 +237,11 @@ pub fn generators(mesh: &HalfEdgeMesh, lengths: &[f64], root: Option<VertexId>) 
         (genus_loops.len() as f64 - 2.0 * g as f64).abs(),
         0.0,
         format!("{} loops for genus {g}", genus_loops.len()),
-    ));
+    ).because("exact count: a surface of genus g has 2g tree-cotree generators"));
     let open = genus_loops.iter().enumerate().filter(|(i, lp)| check_loop(mesh, lp, *i).is_err()).count();
-    report.push_check(Check::at_most("open_loops", open as f64, 0.0, "loops that are not closed"));
+    report.push_check(
+        Check::at_most("open_loops", open as f64, 0.0, "loops that are not closed").because("exact: every generator is a closed edge loop"),
+    );
     if g > 0 && 2 * g <= 64 {
         match intersection_matrix(mesh, &genus_loops) {
             Ok(m) => {
@@ -251,7 +253,7 @@ pub fn generators(mesh: &HalfEdgeMesh, lengths: &[f64], root: Option<VertexId>) 
                     dev,
                     0.0,
                     format!("det of the {}x{} intersection matrix = {det}", 2 * g, 2 * g),
-                ));
+                ).because("exact integer determinant: the loops form a basis of H1 exactly when their intersection form is unimodular"));
             }
             Err(e) => report.note(format!("intersection matrix not computed: {e}")),
         }
