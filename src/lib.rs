@@ -36,3 +36,4 @@ pub use error::Error;
 pub use mesh::{Mesh, VertexId, FaceId, EdgeId, HalfedgeId};
 pub use mesh::halfedge::HalfEdgeMesh;
 pub use report::Report;
+pub mod walks;

@@ -35,3 +35,116 @@ pub fn sums_to(p: &[f64], target: f64, tolerance: f64) -> Check {
     let s = neumaier_sum(p.iter().copied());
     Check::at_most(name, finite_or_unbounded((s - target).abs()), tolerance, format!("sum {s:.17} vs target {target:.17}"))
 }
+
+/// Every row of `rows` (one exit distribution `ω_v(·)` per source `v`) is a probability
+/// vector within `tolerance` ([`probability_vector`]). Value = the worst row's value; the
+/// detail names that row.
+pub fn exit_distributions(rows: &[Vec<f64>], tolerance: f64) -> Check {
+    let name = "harmonic_measure_rows";
+    if rows.is_empty() {
+        return failed(name, tolerance, "no row");
+    }
+    let mut worst = (0usize, -1.0f64, String::new());
+    for (i, r) in rows.iter().enumerate() {
+        let c = probability_vector(r, tolerance);
+        let v = if c.value.is_nan() { f64::INFINITY } else { c.value };
+        if v > worst.1 {
+            worst = (i, v, c.detail);
+        }
+    }
+    Check::at_most(name, finite_or_unbounded(worst.1), tolerance, format!("worst row {}: {}", worst.0, worst.2))
+}
+
+/// Reproduction of linear functions (Thm 5.12): for each source `v` with position
+/// `sources[v]` and exit distribution `rows[v]` over boundary nodes at `boundary`,
+/// `|Σ_b z_b ω_v(b) − z_v|` (Euclidean, in length units). Value = the maximum over sources.
+/// Holds up to rounding for cotangent weights on a planar Delaunay mesh (the coordinates are
+/// discrete-harmonic), not for uniform weights.
+pub fn linear_reproduction(boundary: &[[f64; 3]], rows: &[Vec<f64>], sources: &[[f64; 3]], tolerance: f64) -> Check {
+    let name = "harmonic_measure_linear_reproduction";
+    if rows.len() != sources.len() || rows.is_empty() {
+        return failed(name, tolerance, format!("{} rows for {} sources", rows.len(), sources.len()));
+    }
+    let mut worst = (0usize, -1.0f64);
+    for (v, r) in rows.iter().enumerate() {
+        if r.len() != boundary.len() {
+            return failed(name, tolerance, format!("row {v} has {} entries for {} boundary nodes", r.len(), boundary.len()));
+        }
+        let mut e = 0.0f64;
+        for k in 0..3 {
+            let s = neumaier_sum(r.iter().zip(boundary).map(|(w, p)| w * p[k]));
+            e += (s - sources[v][k]).powi(2);
+        }
+        let e = e.sqrt();
+        let e = if e.is_nan() { f64::INFINITY } else { e };
+        if e > worst.1 {
+            worst = (v, e);
+        }
+    }
+    Check::at_most(name, finite_or_unbounded(worst.1), tolerance, format!("worst source row {}", worst.0))
+}
+
+/// Monte Carlo exit counts against the exact distribution: the largest standardized deviation
+/// `max_b |c_b − n p_b| / sqrt(n p_b (1 − p_b))` over boundary nodes (`n = Σ c_b`). A count on
+/// a node with `p_b = 0` is an unbounded deviation. Dimensionless (standard errors).
+pub fn monte_carlo_agreement(counts: &[u64], exact: &[f64], tolerance: f64) -> Check {
+    let name = "monte_carlo_vs_exact";
+    if counts.len() != exact.len() {
+        return failed(name, tolerance, format!("{} counts for {} probabilities", counts.len(), exact.len()));
+    }
+    let n: u64 = counts.iter().sum();
+    if n == 0 {
+        return failed(name, tolerance, "no walk");
+    }
+    let nf = n as f64;
+    let (mut worst, mut at, mut beyond3) = (0.0f64, 0usize, 0usize);
+    for (b, (&c, &p)) in counts.iter().zip(exact).enumerate() {
+        let p = p.clamp(0.0, 1.0);
+        let var = nf * p * (1.0 - p);
+        let dev = (c as f64 - nf * p).abs();
+        let z = if var > 0.0 { dev / var.sqrt() } else if dev > 0.0 { f64::INFINITY } else { 0.0 };
+        if z > 3.0 {
+            beyond3 += 1;
+        }
+        if z > worst || z.is_nan() {
+            worst = z;
+            at = b;
+        }
+    }
+    Check::at_most(
+        name,
+        finite_or_unbounded(worst),
+        tolerance,
+        format!("{n} walks; worst boundary node {at}: count {} vs expected {:.2}; {beyond3} of {} nodes beyond 3 standard errors", counts[at], nf * exact[at], counts.len()),
+    )
+}
+
+/// The two-sided standard-normal quantile `z` with `P(|Z| > z) = alpha / m` (Bonferroni:
+/// the family of `m` standardized deviations all stay below `z` with probability ≥ 1 − alpha).
+/// Bisection on an erfc approximation with relative error < 1.2e-7.
+pub fn bonferroni_z(m: usize, alpha: f64) -> f64 {
+    let target = alpha / (m.max(1) as f64);
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if erfc(mid / std::f64::consts::SQRT_2) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Complementary error function (Numerical Recipes `erfcc`, relative error < 1.2e-7).
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let r = t * (-z * z - 1.26551223
+        + t * (1.00002368
+            + t * (0.37409196
+                + t * (0.09678418
+                    + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+        .exp();
+    if x >= 0.0 { r } else { 2.0 - r }
+}
