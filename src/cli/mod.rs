@@ -4,8 +4,10 @@ use clap::{Parser, Subcommand};
 pub mod demo;
 pub mod flatten;
 pub mod info;
+pub mod locate;
 pub mod uniformize;
 pub mod verdict;
+pub mod walks;
 
 /// conformal: computational conformal geometry with certified predicates and invariant checks.
 #[derive(Parser, Debug)]
@@ -27,6 +29,10 @@ pub enum Command {
     /// Uniformize a surface with the discrete Ricci flow (sphere, flat, hyperbolic) and write
     /// its layout, metric, picture and report.
     Uniformize(uniformize::UniformizeArgs),
+    /// Locate the source(s) of random-walk messages from their first boundary hits.
+    Locate(locate::LocateArgs),
+    /// Random-walk experiments (source localization on the chapter's domains).
+    Walks(walks::WalksArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -44,6 +50,8 @@ pub fn run() -> i32 {
         Command::Demo(a) => demo::run(a),
         Command::Flatten(a) => flatten::run(a),
         Command::Uniformize(a) => uniformize::run(a),
+        Command::Locate(a) => locate::run(a),
+        Command::Walks(a) => walks::run(a),
     };
     match result {
         Ok(code) => code,

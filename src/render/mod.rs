@@ -1,6 +1,7 @@
 //! Pictures from plain data (triangles, 2D/3D coordinates, per-face values), so every
 //! algorithm gets them the same way: flattenings coloured by distortion, Poincaré-disk
 //! tilings, sphere views. PNG through the `png` crate, SVG as plain text.
+pub mod plot;
 pub mod png;
 pub mod svg;
 pub mod tiling;

@@ -13,7 +13,7 @@
 //!   `k` indistinguishable sources: the mixture `ω = (1/k) Σ_j ω_{z_j}`, coordinate ascent.
 //!   Only the columns `h_b` of the boundary nodes that were hit are solved for.
 //! * The bound: `I(z) = Σ_b ∇ω_z(b) ∇ω_z(b)ᵀ / ω_z(b)` in the tangent plane at `z`
-//!   (`∇` by a least-squares fit over the one-ring), `CRB_rms(N) = sqrt(tr I⁻¹ / N)`.
+//!   (`∇` by a least-squares fit over the one-ring; two hops on a UDG), `CRB_rms(N) = sqrt(tr I⁻¹ / N)`.
 use super::{HarmonicMeasure, Network, WalksError};
 use std::collections::BTreeMap;
 
@@ -308,13 +308,25 @@ pub fn vertex_faces(net: &Network) -> Vec<Vec<usize>> {
 /// The Fisher information of `{ω_z}` at the interior node `v` (2×2, in an orthonormal
 /// tangent frame at `v`: the xy axes for planar networks, the principal directions of the
 /// one-ring otherwise) and `tr I⁻¹` (the Cramér–Rao bound on `E|ẑ − z|²` for one message).
-/// `∇ω(b)` is the least-squares gradient of `u ↦ ω_u(b)` over the one-ring of `v` (a boundary
-/// neighbour `c` has `ω_c = δ_c`). `deg(v) + 1` row solves.
+/// `∇ω(b)` is the least-squares gradient of `u ↦ ω_u(b)` over the one-ring of `v` on a TM
+/// network, the two-hop neighbourhood on a UDG (a boundary neighbour `c` has `ω_c = δ_c`);
+/// one row solve per neighbour.
 pub fn fisher(hm: &HarmonicMeasure, v: usize) -> Result<([[f64; 2]; 2], f64), WalksError> {
     let net = hm.network();
     let p0 = hm.row(v)?;
     let nb = net.boundary.len();
-    let nbrs: Vec<usize> = net.row(v).map(|(u, _)| u).collect();
+    // TM: the one-ring; UDG (no faces, ω irregular from node to node): the two-hop ring
+    let mut nbrs: Vec<usize> = net.row(v).map(|(u, _)| u).collect();
+    if net.faces.is_empty() {
+        let mut set: std::collections::BTreeSet<usize> = nbrs.iter().copied().collect();
+        for &u in &nbrs {
+            if !net.is_boundary[u] {
+                set.extend(net.row(u).map(|(x, _)| x));
+            }
+        }
+        set.remove(&v);
+        nbrs = set.into_iter().collect();
+    }
     let x0 = net.positions[v];
     let offs: Vec<[f64; 3]> = nbrs.iter().map(|&u| sub(net.positions[u], x0)).collect();
     let (e1, e2) = tangent_frame(&offs);

@@ -1,0 +1,76 @@
+//! Line plots (no text: the caller documents axes and colours beside the PNG).
+use super::png::{Canvas, View};
+use super::Rgb;
+use std::path::Path;
+
+/// One series: points `(x, y)` and a colour.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Data points (non-finite or non-positive-on-a-log-axis points are skipped).
+    pub points: Vec<[f64; 2]>,
+    /// Line colour.
+    pub color: Rgb,
+}
+
+/// Draw the series on a `width × height` canvas with a frame and grid lines at the decades
+/// (log axes) or at 10 equal steps (linear axes), markers at every point; write a PNG.
+pub fn line_plot(series: &[Series], log_x: bool, log_y: bool, width: usize, height: usize, path: &Path) -> std::io::Result<()> {
+    let tx = |x: f64| if log_x { x.log10() } else { x };
+    let ty = |y: f64| if log_y { y.log10() } else { y };
+    let pts: Vec<Vec<[f64; 2]>> = series
+        .iter()
+        .map(|s| s.points.iter().filter(|p| (!log_x || p[0] > 0.0) && (!log_y || p[1] > 0.0)).map(|p| [tx(p[0]), ty(p[1])]).filter(|p| p[0].is_finite() && p[1].is_finite()).collect())
+        .collect();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in pts.iter().flatten() {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if !lo[0].is_finite() {
+        lo = [0.0, 0.0];
+        hi = [1.0, 1.0];
+    }
+    for k in 0..2 {
+        let is_log = if k == 0 { log_x } else { log_y };
+        if is_log {
+            lo[k] = lo[k].floor();
+            hi[k] = hi[k].ceil().max(lo[k] + 1.0);
+        } else if hi[k] <= lo[k] {
+            hi[k] = lo[k] + 1.0;
+        }
+    }
+    // stretch to the canvas (independent axis scales)
+    let mut canvas = Canvas::new(width, height, [255, 255, 255]);
+    let view = View::fit([0.0, 0.0], [1.0, 1.0], width.min(height), width.min(height), 30.0);
+    let sx = width as f64 / width.min(height) as f64;
+    let to_px = |p: [f64; 2]| {
+        let u = [(p[0] - lo[0]) / (hi[0] - lo[0]), (p[1] - lo[1]) / (hi[1] - lo[1])];
+        let q = view.px(u);
+        [q[0] * sx, q[1] * height as f64 / width.min(height) as f64]
+    };
+    let grey = [210, 210, 210];
+    for k in 0..2 {
+        let is_log = if k == 0 { log_x } else { log_y };
+        let steps: Vec<f64> = if is_log { ((lo[k] as i64)..=(hi[k] as i64)).map(|e| e as f64).collect() } else { (0..=10).map(|i| lo[k] + (hi[k] - lo[k]) * i as f64 / 10.0).collect() };
+        for s in steps {
+            let (a, b) = if k == 0 { ([s, lo[1]], [s, hi[1]]) } else { ([lo[0], s], [hi[0], s]) };
+            canvas.line(to_px(a), to_px(b), grey);
+        }
+    }
+    let black = [0, 0, 0];
+    let c = [[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]];
+    for i in 0..4 {
+        canvas.line(to_px(c[i]), to_px(c[(i + 1) % 4]), black);
+    }
+    for (s, p) in series.iter().zip(&pts) {
+        for w in p.windows(2) {
+            canvas.line(to_px(w[0]), to_px(w[1]), s.color);
+        }
+        for q in p {
+            canvas.circle(to_px(*q), 3.0, s.color);
+        }
+    }
+    canvas.write_png(path)
+}

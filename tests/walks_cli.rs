@@ -1,0 +1,113 @@
+//! `conformal locate` and `conformal walks experiment`: contracts, typed errors, exit codes.
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_conformal"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("walks_cli_{}_{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A disk mesh file, the boundary vertex ids and simulated hits from a known source.
+fn setup(dir: &PathBuf) -> (PathBuf, conformal::walks::Network, usize) {
+    use conformal::walks::{Domain, WeightKind};
+    let mesh = Domain::Disk.tm_mesh(400).unwrap();
+    let path = dir.join("disk.obj");
+    conformal::mesh::io::write(&path, &mesh, None).unwrap();
+    let net = conformal::walks::Network::from_mesh(&mesh, WeightKind::Uniform).unwrap();
+    let src = net.interior[100];
+    (path, net, src)
+}
+
+#[test]
+fn locate_contract_and_accuracy() {
+    use conformal::walks::random_walk::{simulate, WalkParams};
+    let dir = tmp("locate");
+    let (mesh, net, src) = setup(&dir);
+    let h = simulate(&net, src, &WalkParams { n_walks: 20_000, seed: 3, max_steps: 10_000_000 }).unwrap();
+    let mut tsv = String::from("# vertex\tcount\n");
+    for (k, &c) in h.counts.iter().enumerate() {
+        if c > 0 {
+            tsv.push_str(&format!("{}\t{c}\n", net.boundary[k]));
+        }
+    }
+    let hits = dir.join("hits.tsv");
+    std::fs::write(&hits, tsv).unwrap();
+    for method in ["mle", "integrate"] {
+        let out = bin().args(["locate", mesh.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--method", method, "--json"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(j["method"], method);
+        assert_eq!(j["n_messages"], 20_000);
+        let s = j["sources"][0].as_array().unwrap();
+        let p = net.positions[src];
+        let d = ((s[0].as_f64().unwrap() - p[0]).powi(2) + (s[1].as_f64().unwrap() - p[1]).powi(2)).sqrt();
+        let crb = j["crb_rms"].as_f64().unwrap();
+        assert!(crb > 0.0 && crb < 0.05, "{crb}");
+        // 20 000 messages: the MLE lands within a few CRB of the truth; ALG1 (uniform weights,
+        // biased) within 0.1
+        let bound = if method == "mle" { 5.0 * crb } else { 0.1 };
+        assert!(d < bound, "{method}: {d} vs {bound}");
+        assert_eq!(j["all_checks_passed"], true);
+        if method == "mle" {
+            assert!(j["log_likelihood"].as_f64().unwrap() < 0.0);
+        } else {
+            assert!(j["log_likelihood"].is_null());
+        }
+    }
+}
+
+#[test]
+fn locate_bad_hits_name_the_line() {
+    let dir = tmp("bad");
+    let (mesh, net, _) = setup(&dir);
+    let interior = net.interior[5];
+    let b = net.boundary[0];
+    let cases = [
+        (format!("{b}\t3\n{interior}\t2\n"), "line 2: vertex"),
+        (format!("{b}\t3\n99999\t1\n"), "line 2: unknown vertex 99999"),
+        ("".to_string(), "no message"),
+        (format!("{b} 3\n"), "line 1"),
+        (format!("{b}\t-3\n"), "line 1: count"),
+    ];
+    for (i, (text, expect)) in cases.iter().enumerate() {
+        let hits = dir.join(format!("bad{i}.tsv"));
+        std::fs::write(&hits, text).unwrap();
+        let out = bin().args(["locate", mesh.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--json"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "case {i}: {err}");
+        assert!(err.contains(expect), "case {i}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn walks_experiment_writes_summary_csv_png() {
+    let dir = tmp("exp");
+    let out = bin()
+        .args(["walks", "experiment", "irregular", "--model", "tm", "--nodes", "300", "--messages", "50", "200", "--sources", "8", "--seed", "4", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for m in ["mle", "integrate"] {
+        for k in ["error_ave", "error_max", "crb_rms"] {
+            assert!(j[m][k].as_f64().unwrap() > 0.0, "{m}.{k}");
+        }
+    }
+    assert!(j["area"].as_f64().unwrap() > 1.0 && j["perimeter"].as_f64().unwrap() > 4.0);
+    assert_eq!(j["all_checks_passed"], true);
+    let r = j["results"].as_array().unwrap();
+    assert_eq!(r.len(), 2);
+    // more messages, smaller bound
+    assert!(r[1]["mle"]["crb_rms"].as_f64().unwrap() < r[0]["mle"]["crb_rms"].as_f64().unwrap());
+    for f in ["errors.csv", "per_source.csv", "error_vs_messages.png", "error_vs_distance.png"] {
+        assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 50, "{f}");
+    }
+    let bad = bin().args(["walks", "experiment", "moon", "--out", dir.to_str().unwrap()]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+}
