@@ -1,1 +1,82 @@
-fn main() {}
+//! Walks benchmarks (harness = false; run `cargo bench --bench walks`).
+//!
+//! 1. Monte Carlo vs exact: `WALKS` walks (default 10⁶; env `WALKS_N`) from a source near the
+//!    centre of the uniform-weight disk TM of 10k nodes, against the exact exit distribution of
+//!    the same source by one factorization + one transposed solve, in the same run; also at
+//!    ×¼ and ×4 nodes (walk counts scaled by the same factor's inverse for ×4 so that the run
+//!    stays short: the reported figure is walks per second and seconds per 10⁶ walks).
+//! 2. The UDG with two holes (mean degree 10) at 25k / 100k / 400k nodes: factorization, the
+//!    columns of the sensors hit by 100 messages from one source, and the MLE; total against
+//!    the full interior-by-boundary matrix (all boundary columns), which is timed at 25k only
+//!    and extrapolated linearly in the boundary count for the larger sizes (printed as such).
+use conformal::walks::localize::{mle, ColumnCache};
+use conformal::walks::random_walk::{simulate, WalkParams};
+use conformal::walks::{Domain, HarmonicMeasure, WeightKind};
+use std::time::Instant;
+
+fn centre(net: &conformal::walks::Network) -> usize {
+    *net.interior.iter().min_by(|&&a, &&b| {
+        let (p, q) = (net.positions[a], net.positions[b]);
+        (p[0].hypot(p[1])).total_cmp(&q[0].hypot(q[1]))
+    }).unwrap()
+}
+
+fn main() {
+    let walks: usize = std::env::var("WALKS_N").ok().and_then(|s| s.parse().ok()).unwrap_or(1_000_000);
+    println!("threads: {}", rayon::current_num_threads());
+    for (scale, n) in [("x1/4", 2_500usize), ("x1", 10_000), ("x4", 40_000)] {
+        let net = Domain::Disk.tm(n, WeightKind::Uniform).unwrap();
+        let v = centre(&net);
+        let nw = if scale == "x4" { walks / 4 } else { walks };
+        let t = Instant::now();
+        let h = simulate(&net, v, &WalkParams { n_walks: nw, seed: 1, max_steps: usize::MAX }).unwrap();
+        let t_mc = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let hm = HarmonicMeasure::new(&net).unwrap();
+        let row = hm.row(v).unwrap();
+        let t_ex = t.elapsed().as_secs_f64();
+        assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        println!(
+            "disk TM {scale}: {} nodes, {nw} walks ({:.0} steps/walk) {t_mc:.3} s = {:.3} s per 1e6 walks; exact one source (factor + solve) {t_ex:.4} s; ratio MC/exact {:.0}",
+            net.n_nodes(),
+            h.total_steps as f64 / nw as f64,
+            t_mc * 1e6 / nw as f64,
+            t_mc / t_ex
+        );
+    }
+    let mut full_per_col = 0.0;
+    for (scale, n) in [("x1/4", 25_000usize), ("x1", 100_000), ("x4", 400_000)] {
+        let t = Instant::now();
+        let net = Domain::Holes.udg(n, 10.0, 1).unwrap();
+        let t_gen = t.elapsed().as_secs_f64();
+        let v = centre(&net);
+        let h = simulate(&net, v, &WalkParams { n_walks: 100, seed: 2, max_steps: usize::MAX }).unwrap();
+        let t = Instant::now();
+        let hm = HarmonicMeasure::new(&net).unwrap();
+        let t_f = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let mut cache = ColumnCache::new();
+        let fit = mle(&hm, &h.counts, 1, &mut cache).unwrap();
+        let t_mle = t.elapsed().as_secs_f64();
+        let hit = h.counts.iter().filter(|&&c| c > 0).count();
+        let nb = net.boundary.len();
+        let full = if scale == "x1/4" {
+            let t = Instant::now();
+            let all: Vec<usize> = (0..nb).collect();
+            let _ = hm.columns(&all).unwrap();
+            let s = t.elapsed().as_secs_f64();
+            full_per_col = s / nb as f64 / net.n_nodes() as f64;
+            format!("full matrix {s:.3} s (measured)")
+        } else {
+            format!("full matrix ~{:.1} s (extrapolated from x1/4 per column and node)", full_per_col * nb as f64 * net.n_nodes() as f64)
+        };
+        println!(
+            "holes UDG {scale}: {} nodes, valence {:.1}, {nb} sensors, {hit} hit; generate {t_gen:.3} s; factor {t_f:.3} s; hit columns + MLE {t_mle:.3} s ({} solves); total (factor + MLE) {:.3} s; {full}; error {:.4}",
+            net.n_nodes(),
+            net.mean_valence(),
+            fit.solves,
+            t_f + t_mle,
+            conformal::walks::localize::distance(fit.sources[0], net.positions[v])
+        );
+    }
+}
