@@ -105,7 +105,7 @@ fn walks_experiment_writes_summary_csv_png() {
     assert_eq!(r.len(), 2);
     // more messages, smaller bound
     assert!(r[1]["mle"]["crb_rms"].as_f64().unwrap() < r[0]["mle"]["crb_rms"].as_f64().unwrap());
-    for f in ["errors.csv", "per_source.csv", "error_vs_messages.png", "error_vs_distance.png"] {
+    for f in ["errors.csv", "per_source.csv", "error_vs_messages.png", "error_vs_distance.png", "exit_distribution.png"] {
         assert!(std::fs::metadata(dir.join(f)).unwrap().len() > 50, "{f}");
     }
     let bad = bin().args(["walks", "experiment", "moon", "--out", dir.to_str().unwrap()]).output().unwrap();

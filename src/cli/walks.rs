@@ -18,7 +18,9 @@
 //! * `errors.csv` (`messages,method,error_ave,error_max,rms,crb_rms`), `per_source.csv`;
 //! * `error_vs_messages.png` (log–log: MLE Error_ave blue, MLE Error_max red, ALG1 Error_ave
 //!   green, CRB black), `error_vs_distance.png` (first `M`: MLE error blue and CRB black against
-//!   the source's distance from the centre).
+//!   the source's distance from the centre), `exit_distribution.png` (the exact exit
+//!   distribution of the first source on the domain, xy projection: boundary nodes coloured by
+//!   ω, source ringed in black; the picture on the conformal disk is not drawn).
 //!
 //! Exit status: 0; 1 bad input; 2 bad command line; 3 a failed check (outputs still written).
 use clap::{Args, Subcommand, ValueEnum};
@@ -253,6 +255,16 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         c.sort_by(|x, y| x[0].total_cmp(&y[0]));
         line_plot(&[Series { points: e, color: [30, 80, 220] }, Series { points: c, color: [0, 0, 0] }], false, false, 640, 480, &a.out.join("error_vs_distance.png")).map_err(|e| e.to_string())?;
     }
+    // one exit distribution on the domain (Fig. 44), for the first source
+    let v0 = draws[0][0];
+    let omega = hm.row(v0).map_err(|e| e.to_string())?;
+    let edges: Vec<[u32; 2]> = if net.faces.is_empty() {
+        (0..net.n_nodes()).flat_map(|u| net.row(u).filter(move |&(w, _)| w > u).map(move |(w, _)| [u as u32, w as u32])).collect()
+    } else {
+        Vec::new()
+    };
+    conformal::render::plot::exit_distribution(&net.positions, &net.faces, &edges, &net.boundary, &omega, net.positions[v0], 640, &a.out.join("exit_distribution.png"))
+        .map_err(|e| e.to_string())?;
     Ok(code)
 }
 

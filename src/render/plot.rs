@@ -74,3 +74,41 @@ pub fn line_plot(series: &[Series], log_x: bool, log_y: bool, width: usize, heig
     }
     canvas.write_png(path)
 }
+
+/// A picture of one exit distribution on a network (xy projection, as Fig. 44): faces (TM) in
+/// light grey or edges (UDG), each boundary node a disk coloured by its exit probability
+/// (colour map scaled to the largest), the source a black ring. `omega` in boundary order.
+pub fn exit_distribution(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    edges: &[[u32; 2]],
+    boundary: &[usize],
+    omega: &[f64],
+    source: [f64; 3],
+    size: usize,
+    path: &Path,
+) -> std::io::Result<()> {
+    let pts: Vec<[f64; 2]> = positions.iter().map(|p| [p[0], p[1]]).collect();
+    let view = View::fit_points(&pts, size, size, 20.0);
+    let mut canvas = Canvas::new(size, size, [255, 255, 255]);
+    for t in faces {
+        let p = t.map(|v| view.px(pts[v as usize]));
+        canvas.fill_triangle(p, [0.0; 3], [225, 225, 225]);
+    }
+    for e in edges {
+        canvas.line(view.px(pts[e[0] as usize]), view.px(pts[e[1] as usize]), [215, 215, 215]);
+    }
+    let max = omega.iter().cloned().fold(0.0f64, f64::max).max(1e-300);
+    for (k, &b) in boundary.iter().enumerate() {
+        let c = super::colormap(omega.get(k).copied().unwrap_or(0.0) / max);
+        let q = view.px(pts[b]);
+        for r in 1..=4 {
+            canvas.circle(q, r as f64, c);
+        }
+    }
+    let s = view.px([source[0], source[1]]);
+    for r in 4..=6 {
+        canvas.circle(s, r as f64, [0, 0, 0]);
+    }
+    canvas.write_png(path)
+}
