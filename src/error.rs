@@ -62,6 +62,9 @@ pub enum Error {
     /// The geodesic mass center failed.
     #[error(transparent)]
     MassCenter(#[from] crate::hyperbolic::MassCenterError),
+    /// A random-walk network, harmonic measure or localization failed.
+    #[error(transparent)]
+    Walks(#[from] crate::walks::WalksError),
 }
 
 impl Error {
@@ -77,7 +80,8 @@ impl Error {
             | Error::Layout(ricci::layout::LayoutError::CheckFailed(f))
             | Error::Fuchsian(ricci::fuchsian::FuchsianError::CheckFailed(f))
             | Error::GeodesicLoop(ricci::geodesic_loop::GeodesicLoopError::CheckFailed(f))
-            | Error::MassCenter(crate::hyperbolic::MassCenterError::CheckFailed(f)) => Some(f),
+            | Error::MassCenter(crate::hyperbolic::MassCenterError::CheckFailed(f))
+            | Error::Walks(crate::walks::WalksError::CheckFailed(f)) => Some(f),
             _ => None,
         }
     }

@@ -174,3 +174,14 @@ fn disk_measure_converges_to_poisson_kernel() {
     assert!(o1 >= 0.9 && o2 >= 0.9, "orders {o1} {o2}, errors {errs:?}");
     assert!(errs[2] < 0.05, "{errs:?}");
 }
+
+/// A failed harmonic-measure check reaches `conformal::Error::check_failure`.
+#[test]
+fn crate_error_finds_the_walks_check_failure() {
+    let net = Domain::Disk.tm(200, WeightKind::Uniform).unwrap();
+    let hm = HarmonicMeasure::new(&net).unwrap();
+    let params = HarmonicMeasureParams { linear_reproduction: Some(1e-10), ..Default::default() };
+    let e: conformal::Error = hm.matrix(&params).unwrap_err().into();
+    let f = e.check_failure().expect("check failure");
+    assert_eq!(f.failed()[0].name, "harmonic_measure_linear_reproduction");
+}
