@@ -143,8 +143,13 @@ pub fn run(args: LocateArgs) -> Result<i32, String> {
     let (_, r) = hm.source(v, &params).map_err(|e| e.to_string())?;
     report.push_stage(r);
     let crb = if sources.len() == 1 {
-        let (_, tr) = fisher(&hm, v).map_err(|e| e.to_string())?;
-        Some(crb_rms(tr, n_msg as usize))
+        match fisher(&hm, v) {
+            Ok((_, tr)) => Some(crb_rms(tr, n_msg as usize)).filter(|c| c.is_finite()),
+            Err(e) => {
+                report.note(format!("no Cramér–Rao bound: {e}"));
+                None
+            }
+        }
     } else {
         report.note("crb_rms is given for one source only");
         None

@@ -142,7 +142,8 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
     for d in &draws {
         for &v in d {
             if let std::collections::btree_map::Entry::Vacant(e) = tr_inv.entry(v) {
-                let (_, tr) = fisher(&hm, v).map_err(|e| e.to_string())?;
+                // a one-ring too degenerate for a gradient gives no bound (null in the JSON)
+                let tr = fisher(&hm, v).map(|f| f.1).unwrap_or(f64::INFINITY);
                 e.insert(tr);
                 rows.push(hm.row(v).map_err(|e| e.to_string())?);
             }
