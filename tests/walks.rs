@@ -185,3 +185,23 @@ fn crate_error_finds_the_walks_check_failure() {
     let f = e.check_failure().expect("check failure");
     assert_eq!(f.failed()[0].name, "harmonic_measure_linear_reproduction");
 }
+
+/// Direct sampling of exits from the exact measure (alias method) agrees with the exact
+/// distribution under the same Bonferroni check as the walks, and is seeded.
+#[test]
+fn sampled_exits_match_exact_measure() {
+    use conformal::walks::random_walk::sample_exits;
+    let net = Domain::Holes.udg(2000, 10.0, 5).unwrap();
+    let hm = HarmonicMeasure::new(&net).unwrap();
+    let w = hm.row(net.interior[17]).unwrap();
+    let c = sample_exits(&w, 500_000, 9).unwrap();
+    assert_eq!(c, sample_exits(&w, 500_000, 9).unwrap());
+    assert_eq!(c.iter().sum::<u64>(), 500_000);
+    let zmax = verify::harmonic_measure::bonferroni_z(w.len(), 1e-3);
+    let chk = verify::harmonic_measure::monte_carlo_agreement(&c, &w, zmax);
+    assert!(chk.pass, "{chk:?}");
+    // planted: sampling a different source's distribution fails
+    let w2 = hm.row(net.interior[net.interior.len() / 2]).unwrap();
+    assert!(!verify::harmonic_measure::monte_carlo_agreement(&sample_exits(&w2, 500_000, 9).unwrap(), &w, zmax).pass);
+    assert!(sample_exits(&[0.0, -1.0], 10, 1).is_err());
+}

@@ -139,3 +139,42 @@ pub fn simulate_mixture(net: &Network, sources: &[usize], n_messages: usize, see
     }
     Ok(total)
 }
+
+/// Exit nodes of `n` messages drawn directly from a known exit distribution `omega`
+/// (boundary order; e.g. [`super::HarmonicMeasure::row`]) instead of walking: Walker's alias
+/// method, one ChaCha8 stream (`seed`), O(|∂|) setup + O(1) per message. The counts have the
+/// law of [`simulate`]'s (the exit distribution *is* ω), not its sample path; use it where
+/// only exits matter and the walk itself is too slow (large networks, many messages).
+/// Negative entries (rounding) count as 0; errors when nothing is positive.
+pub fn sample_exits(omega: &[f64], n: usize, seed: u64) -> Result<Vec<u64>, WalksError> {
+    let m = omega.len();
+    let w: Vec<f64> = omega.iter().map(|&x| if x.is_finite() && x > 0.0 { x } else { 0.0 }).collect();
+    let total: f64 = w.iter().sum();
+    if !(total > 0.0) {
+        return Err(WalksError::BadHits("the exit distribution has no positive entry".into()));
+    }
+    // alias table (Vose)
+    let mut prob: Vec<f64> = w.iter().map(|x| x * m as f64 / total).collect();
+    let mut alias = vec![0usize; m];
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..m).partition(|&i| prob[i] < 1.0);
+    while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
+        alias[s] = l;
+        prob[l] -= 1.0 - prob[s];
+        if prob[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    for i in large.into_iter().chain(small) {
+        prob[i] = 1.0;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut counts = vec![0u64; m];
+    for _ in 0..n {
+        let i = rng.random_range(0..m);
+        let u: f64 = rng.random();
+        let k = if u < prob[i] { i } else { alias[i] };
+        counts[k] += 1;
+    }
+    Ok(counts)
+}
