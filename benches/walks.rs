@@ -5,6 +5,7 @@
 //!    the same source by one factorization + one transposed solve, in the same run; also at
 //!    ×¼ and ×4 nodes (walk counts scaled by the same factor's inverse for ×4 so that the run
 //!    stays short: the reported figure is walks per second and seconds per 10⁶ walks).
+//!    Also: 10⁶ exits sampled directly from the exact measure (`sample_exits`, alias method).
 //! 2. The UDG with two holes (mean degree 10) at 25k / 100k / 400k nodes: factorization, the
 //!    columns of the sensors hit by 100 messages from one source, and the MLE; total against
 //!    the full interior-by-boundary matrix (all boundary columns), which is timed at 25k only
@@ -36,6 +37,11 @@ fn main() {
         let row = hm.row(v).unwrap();
         let t_ex = t.elapsed().as_secs_f64();
         assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        let t = Instant::now();
+        let c = conformal::walks::random_walk::sample_exits(&row, walks, 3).unwrap();
+        let t_s = t.elapsed().as_secs_f64();
+        assert_eq!(c.iter().sum::<u64>() as usize, walks);
+        println!("disk TM {scale}: {walks} exits sampled from the exact measure (alias) {t_s:.4} s; exact + sampling {:.4} s", t_ex + t_s);
         println!(
             "disk TM {scale}: {} nodes, {nw} walks ({:.0} steps/walk) {t_mc:.3} s = {:.3} s per 1e6 walks; exact one source (factor + solve) {t_ex:.4} s; ratio MC/exact {:.0}",
             net.n_nodes(),
