@@ -4,9 +4,11 @@ use clap::{Parser, Subcommand};
 pub mod demo;
 pub mod flatten;
 pub mod info;
+pub mod locate;
 pub mod uniformize;
 pub mod verdict;
 pub mod verify;
+pub mod walks;
 
 /// conformal: computational conformal geometry with certified predicates and invariant checks.
 #[derive(Parser, Debug)]
@@ -32,6 +34,10 @@ pub enum Command {
     /// sphere, or `--metric` edge lengths) with the independent `verify` checks; exit 3 when a
     /// check fails.
     Verify(verify::VerifyArgs),
+    /// Locate the source(s) of random-walk messages from their first boundary hits.
+    Locate(locate::LocateArgs),
+    /// Random-walk experiments (source localization on the chapter's domains).
+    Walks(walks::WalksArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -50,6 +56,8 @@ pub fn run() -> i32 {
         Command::Flatten(a) => flatten::run(a),
         Command::Uniformize(a) => uniformize::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Locate(a) => locate::run(a),
+        Command::Walks(a) => walks::run(a),
     };
     match result {
         Ok(code) => code,
