@@ -128,6 +128,9 @@ impl BeltramiReport {
     pub fn conformality_check(&self, constant: f64) -> Check {
         let name = "beltrami_mean_abs_mu";
         let tolerance = constant * self.mesh_size;
+        if !(tolerance.is_finite() && tolerance < UNBOUNDED) {
+            return failed(name, 0.0, format!("mesh size {:e} gives no finite bound {constant} * h", self.mesh_size));
+        }
         if let Some(e) = &self.input_error {
             return failed(name, tolerance, e.clone());
         }
@@ -153,6 +156,9 @@ impl BeltramiReport {
     pub fn p95_check(&self, constant: f64) -> Check {
         let name = "beltrami_p95_abs_mu";
         let tolerance = constant * self.mesh_size;
+        if !(tolerance.is_finite() && tolerance < UNBOUNDED) {
+            return failed(name, 0.0, format!("mesh size {:e} gives no finite bound {constant} * h", self.mesh_size));
+        }
         if let Some(e) = &self.input_error {
             return failed(name, tolerance, e.clone());
         }
@@ -296,9 +302,14 @@ fn aggregate(
     let (mut worst, mut reversed, mut undefined) = (None, 0usize, Vec::new());
     let mut pairs = Vec::with_capacity(triangles.len());
     let (mut side_sum, mut area_sum) = (0.0f64, 0.0f64);
+    // the area weights and the mesh size are scale-invariant: compute them on lengths brought
+    // near 1 by one exact power of two, so huge or tiny meshes neither overflow nor underflow
+    let lmax = face_lengths.iter().flatten().copied().filter(|x| x.is_finite()).fold(0.0f64, f64::max);
+    let sc = crate::gauss_bonnet::Pow2Scale::for_max(lmax);
     for (f, (t, l)) in triangles.iter().zip(face_lengths).enumerate() {
-        side_sum += l[0] + l[1] + l[2];
-        area_sum += crate::gauss_bonnet::heron_area(*l).unwrap_or(0.0);
+        let ls = [sc.apply(l[0]), sc.apply(l[1]), sc.apply(l[2])];
+        side_sum += ls[0] + ls[1] + ls[2];
+        area_sum += crate::gauss_bonnet::heron_area(ls).unwrap_or(0.0);
         let fb = face(f, t, l);
         match fb {
             Some(b) => {
@@ -311,7 +322,7 @@ fn aggregate(
                 }
                 sum += b.abs_mu;
                 n += 1;
-                let area = crate::gauss_bonnet::heron_area(*l).unwrap_or(0.0);
+                let area = crate::gauss_bonnet::heron_area(ls).unwrap_or(0.0);
                 wsum += area * b.abs_mu;
                 wtot += area;
                 pairs.push((b.abs_mu, area));

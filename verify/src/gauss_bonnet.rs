@@ -48,6 +48,10 @@ pub fn euclidean_angles(l: [f64; 3]) -> Option<[f64; 3]> {
     if !triangle_valid(l, Geometry::Euclidean) {
         return None;
     }
+    // angles do not depend on scale: bring the lengths near 1 by an exact power of two, so
+    // subnormal or huge lengths keep full accuracy in the products below
+    let sc = Pow2Scale::for_max(l[0].max(l[1]).max(l[2]));
+    let l = [sc.apply(l[0]), sc.apply(l[1]), sc.apply(l[2])];
     let f = heron_factors(l);
     let r = [f[0].sqrt(), f[1].sqrt(), f[2].sqrt(), f[3].sqrt()];
     let mut th = [0.0; 3];
@@ -56,6 +60,45 @@ pub fn euclidean_angles(l: [f64; 3]) -> Option<[f64; 3]> {
         th[k] = 2.0 * (r[i] * r[j]).atan2(r[3] * r[k]);
     }
     finite(th)
+}
+
+/// Exact power-of-two rescaling: the factors (each `2^±600`, applied left to right by
+/// [`Pow2Scale::apply`]) that bring a finite `m > 0` into `[2^-300, 2^300]`; none otherwise.
+/// Used where a quantity is scale-invariant (Euclidean angles, area ratios), so that subnormal
+/// or huge inputs neither underflow nor overflow. (A single factor could itself overflow:
+/// subnormal inputs need `2^1200`.)
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pow2Scale {
+    /// `+k`: multiply by `2^600` k times; `-k`: by `2^-600` k times.
+    steps: i32,
+}
+
+impl Pow2Scale {
+    /// The rescaling for the largest magnitude `m`.
+    pub fn for_max(m: f64) -> Pow2Scale {
+        let mut steps = 0;
+        if m.is_finite() && m > 0.0 {
+            let (lo, hi) = (2f64.powi(-300), 2f64.powi(300));
+            let mut x = m;
+            while x < lo {
+                x *= 2f64.powi(600);
+                steps += 1;
+            }
+            while x > hi {
+                x *= 2f64.powi(-600);
+                steps -= 1;
+            }
+        }
+        Pow2Scale { steps }
+    }
+    /// `x` times the factors (exact unless the result underflows).
+    pub fn apply(self, mut x: f64) -> f64 {
+        let f = if self.steps > 0 { 2f64.powi(600) } else { 2f64.powi(-600) };
+        for _ in 0..self.steps.unsigned_abs() {
+            x *= f;
+        }
+        x
+    }
 }
 
 /// `Some(th)` when every angle is finite (extreme inputs can overflow or underflow).

@@ -932,3 +932,32 @@ fn period_matrix_checkers_on_small_matrices() {
     assert!(!linear_residual_check(2, &cp, &ri, &va, &[(&[1.0, 1.1], &b)], 1e-6).pass);
     assert!(!linear_residual_check(2, &cp, &[0, 5, 0, 1], &va, &[(&x, &b)], 1e-6).pass, "row out of range");
 }
+
+/// Scale invariance of the Euclidean checks (fuzz findings): a valid metric with subnormal or
+/// huge lengths has exactly the angles and |μ| statistics of the same metric near unit size.
+#[test]
+fn euclidean_checks_are_scale_invariant_down_to_subnormal_and_up_to_huge_lengths() {
+    use verify::cauchy_riemann::beltrami_lengths;
+    use verify::gauss_bonnet::euclidean_angles;
+    // few-bit lengths, so the scaled copies are exact even as subnormals
+    let l = [0.75, 0.875, 1.125];
+    let th = euclidean_angles(l).unwrap();
+    for s in [2f64.powi(-1000), 2f64.powi(-1060), 2f64.powi(1000)] {
+        let t = euclidean_angles([l[0] * s, l[1] * s, l[2] * s]).unwrap();
+        for k in 0..3 {
+            assert!((t[k] - th[k]).abs() < 1e-14, "scale {s:e}: {t:?} vs {th:?}");
+        }
+    }
+    // a square of two triangles mapped by a 1.3 stretch: mean |mu| and h do not depend on scale
+    let tris = [[0u32, 1, 2], [0, 2, 3]];
+    let uv = [[0.0, 0.0], [1.3, 0.0], [1.3, 1.0], [0.0, 1.0]];
+    let fl = |s: f64| vec![[s, s * 2f64.sqrt(), s], [s, s, s * 2f64.sqrt()]];
+    let base = beltrami_lengths(&tris, &fl(1.0), &uv);
+    for s in [1e-300, 1e300] {
+        let r = beltrami_lengths(&tris, &fl(s), &uv);
+        assert!(r.area_weighted_mean_abs_mu.is_finite() && r.mesh_size.is_finite(), "scale {s:e}");
+        assert!((r.mesh_size - base.mesh_size).abs() < 1e-12 * base.mesh_size, "scale {s:e}: h {} vs {}", r.mesh_size, base.mesh_size);
+        let c = r.conformality_check(4.0);
+        assert!(c.tolerance.is_finite() && c.value.is_finite(), "{c:?}");
+    }
+}
