@@ -1087,7 +1087,17 @@ fn typed_errors_on_bad_input() {
 fn mass_center_reports_non_convergence() {
     let pts = [c(0.5, 0.1), c(-0.3, 0.4), c(0.1, -0.6)];
     let params = MassCenterParams { max_iterations: 2, tolerance: 1e-14, ..Default::default() };
+    // gated (default): non-convergence is an error carrying the report and the centre
+    match mass_center(&pts, &[1.0, 2.0, 3.0], &params) {
+        Err(MassCenterError::CheckFailed(f)) => {
+            assert!(f.failed().iter().any(|c| c.name == "mass_center_step"));
+            assert!(f.result::<conformal::hyperbolic::MassCenter>().is_some_and(|m| !m.converged));
+        }
+        other => panic!("expected CheckFailed, got {other:?}"),
+    }
+    let params = MassCenterParams { policy: conformal::report::CheckPolicy::Lenient, ..params };
     let r = mass_center(&pts, &[1.0, 2.0, 3.0], &params).unwrap();
+    assert!(r.report.lenient);
     assert!(!r.converged);
     assert_eq!(r.report.iterations, 2);
     assert_eq!(r.report.residuals.len(), 2);

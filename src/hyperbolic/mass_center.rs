@@ -68,11 +68,21 @@ pub struct MassCenterParams {
     /// `L < 2`; when `L` exceeds this threshold the step is damped to `2/(1+L)` (contraction
     /// `(L−1)/(L+1)`). Default `1.5` (concentrated point sets, `ρ ≲ 1.2`, run Alg. 7 unchanged).
     pub unit_step_max_curvature: f64,
+    /// What a failed check (no convergence, gradient not small) does: an error carrying the
+    /// report and the [`MassCenter`] (default), or lenient `Ok` (see [`crate::report`]).
+    #[serde(default)]
+    pub policy: crate::report::CheckPolicy,
 }
 
 impl Default for MassCenterParams {
     fn default() -> Self {
-        MassCenterParams { tolerance: 1e-12, max_iterations: 200, initial: None, unit_step_max_curvature: 1.5 }
+        MassCenterParams {
+            tolerance: 1e-12,
+            max_iterations: 200,
+            initial: None,
+            unit_step_max_curvature: 1.5,
+            policy: crate::report::CheckPolicy::Gate,
+        }
     }
 }
 
@@ -191,18 +201,23 @@ pub fn mass_center(points: &[C64], weights: &[f64], params: &MassCenterParams) -
         report.note(format!("{damped} iteration(s) used the damped step 2/(1+L) (spread point set)"));
     }
     let last = report.residuals.last().copied().unwrap_or(f64::INFINITY);
-    report.push_check(Check::at_most("mass_center_step", last, tol, format!("after {iterations} iterations")));
+    report.push_check(
+        Check::at_most("mass_center_step", last, tol, format!("after {iterations} iterations"))
+            .because("Alg. 7's stopping rule: the last step is below the requested tolerance (hyperbolic distance)"),
+    );
     let gnorm = grad.abs();
     report.push_check(Check::at_most(
         "mass_center_gradient",
         gnorm,
         (1e3 * tol).max(1e-9),
         "|Σ λ_i log_c(z_i)| / Σ λ_i at the returned centre",
-    ));
+    ).because("first-order optimality of the weighted geodesic centre; the gradient is at most the Lipschitz bound L times the last step, so 1e3 x the step tolerance (at least 1e-9) leaves room for L up to 1e3"));
     if !converged {
         report.note(format!(
             "did not converge: last step {last:e} ≥ tolerance {tol:e} after {iterations} iterations"
         ));
     }
-    Ok(MassCenter { center: c, converged, energy, report })
+    report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
+    let result = MassCenter { center: c, converged, energy, report };
+    result.report.clone().gate(result, params.policy).map_err(MassCenterError::CheckFailed)
 }
