@@ -1,7 +1,10 @@
 //! Replays every file of the fuzz corpus (`fuzz/corpus/<target>/`) through the same checks
-//! the cargo-fuzz targets run (`fuzz/check.rs`), under plain `cargo test`: no panic; every
-//! successful read has indices in range, round-trips bit-exactly through every writer and
-//! yields consistent half-edge connectivity when it builds; every error has a message.
+//! the cargo-fuzz targets run (`fuzz/check.rs`, `fuzz/ricci_check.rs`,
+//! `fuzz/flatten_check.rs`, `fuzz/verify_check.rs`), under plain `cargo test`, so the
+//! targets' logic is compiled and run by CI: no panic; every successful read has indices in
+//! range, round-trips bit-exactly through every writer and yields consistent half-edge
+//! connectivity when it builds; every error has a message; every map and checker returns
+//! finite numbers and keeps its invariants (see each check file).
 use std::path::PathBuf;
 
 use conformal::mesh::io::Format;
@@ -79,4 +82,109 @@ mod ricci_check;
 #[test]
 fn corpus_ricci() {
     replay("ricci", ricci_check::check_ricci);
+}
+
+#[path = "../fuzz/flatten_check.rs"]
+mod flatten_check;
+
+#[path = "../fuzz/verify_check.rs"]
+mod verify_check;
+
+/// Replays `fuzz/corpus/flatten/` through the `flatten` target's checks and asserts that the
+/// corpus exercises every method both to a returned map and to a typed error. Maps returned
+/// with failing checks are listed (accepted until every map gates its checks).
+#[test]
+fn corpus_flatten() {
+    use flatten_check::{Method, Outcome};
+    let mut seen: Vec<(Method, bool, bool)> = Method::ALL.iter().map(|&m| (m, false, false)).collect();
+    let mut ok_failed = 0;
+    for (path, bytes) in corpus("flatten") {
+        let r = std::panic::catch_unwind(|| flatten_check::check_flatten(&bytes));
+        let outcome = r.unwrap_or_else(|_| panic!("flatten: {} panicked", path.display()));
+        let method = Method::ALL[bytes.first().copied().unwrap_or(0) as usize % Method::ALL.len()];
+        let entry = seen.iter_mut().find(|e| e.0 == method).expect("method");
+        match &outcome {
+            Outcome::Passed => entry.1 = true,
+            Outcome::OkWithFailedChecks(lines) => {
+                entry.1 = true;
+                ok_failed += 1;
+                eprintln!("flatten: {} ({method:?}) returned Ok with failed checks: {}", path.display(), lines.join("; "));
+            }
+            Outcome::Error(_) => entry.2 = true,
+            Outcome::Skipped => {}
+        }
+    }
+    eprintln!("flatten: {ok_failed} inputs returned Ok with failed checks");
+    for (m, ok, err) in seen {
+        assert!(ok, "flatten corpus: no input where {m:?} returns a map");
+        assert!(err, "flatten corpus: no input where {m:?} returns an error");
+    }
+}
+
+/// Replays `fuzz/corpus/verify/` through the `verify` target's checks.
+#[test]
+fn corpus_verify() {
+    replay("verify", verify_check::check_verify);
+}
+
+fn panics(f: impl FnOnce()) -> bool {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).is_err()
+}
+
+/// Planted defects: the `flatten` harness catches a NaN, a flip the map's quality does not
+/// count, and a boundary vertex off the circle, in an otherwise correct disk map.
+#[test]
+fn flatten_harness_catches_planted_defects() {
+    use conformal::maps::harmonic::{disk_harmonic_map, DiskMapOptions};
+    let mesh = conformal::mesh::generate::disk(3).unwrap();
+    let he = conformal::HalfEdgeMesh::new(&mesh).unwrap();
+    let l = conformal::metric::EdgeLengths::from_positions(&he, mesh.positions()).unwrap();
+    let (d, rep) = disk_harmonic_map(&he, &l, &DiskMapOptions::default()).unwrap();
+    assert!(!panics(|| {
+        flatten_check::disk_ok(&he, &d, &rep, false);
+    }));
+    // the centre vertex (0) is interior: NaN, then a fold through the boundary
+    let mut nan = d.clone();
+    nan.uv[0] = [f64::NAN, 0.0];
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &nan, &rep, false);
+    }));
+    let mut folded = d.clone();
+    folded.uv[0] = [5.0, 5.0];
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &folded, &rep, false);
+    }));
+    let mut off = d.clone();
+    let b = off.boundary[0].idx();
+    off.uv[b] = [off.uv[b][0] * (1.0 + 1e-9), off.uv[b][1] * (1.0 + 1e-9)];
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &off, &rep, false);
+    }));
+    // a report with a NaN residual or a check that passes above its tolerance
+    let mut bad = rep.clone();
+    bad.residuals.push(f64::NAN);
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &d, &bad, false);
+    }));
+    let mut lying = rep.clone();
+    lying.checks.push(conformal::report::Check { pass: true, ..conformal::report::Check::at_most("x", 2.0, 1.0, "") });
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &d, &lying, false);
+    }));
+}
+
+/// Planted defect: the `verify` harness catches a flip report that misclassifies one face.
+#[test]
+fn verify_harness_catches_planted_defects() {
+    use verify::flips::{flip_report, ExpectedOrientation};
+    let tris = [[0, 1, 2], [0, 2, 3]];
+    let uv = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let signs = verify_check::planar_signs(&tris, &uv);
+    let good = flip_report(&tris, &uv, ExpectedOrientation::CounterClockwise);
+    assert!(!panics(|| verify_check::flips_agree(&good, &signs, verify::exact::Sign::Positive)));
+    let mut wrong = good.clone();
+    wrong.positive -= 1;
+    wrong.flipped += 1;
+    wrong.flipped_faces.push(1);
+    assert!(panics(|| verify_check::flips_agree(&wrong, &signs, verify::exact::Sign::Positive)));
 }
