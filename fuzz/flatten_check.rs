@@ -23,7 +23,7 @@
 #![allow(dead_code)]
 
 #[path = "fuzz_input.rs"]
-mod fuzz_input;
+pub mod fuzz_input;
 
 use conformal::maps::harmonic::{disk_harmonic_map, BoundarySpacing, DiskMap, DiskMapOptions, PlanarQuality};
 use conformal::report::Report;

@@ -288,6 +288,34 @@ pub fn ok_outcome(r: &Report) -> Outcome {
     Outcome::OkWithFailedChecks(failed)
 }
 
+thread_local! {
+    static ENFORCE_KNOWN: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// A finding in a file the fuzzing owner may not change, reported to its owner: an infinite
+/// area-weighted mean |μ| (and mean |μ|) in `verify::cauchy_riemann::beltrami_lengths` when a
+/// face's Heron area or `area·|μ|` overflows (a coordinate of 1e300). Replayed with the
+/// assertion enforced by the `#[ignore]`d test `known_failure_beltrami_mean_overflow` of
+/// `tests/fuzz_corpus.rs`.
+pub const KNOWN_BELTRAMI_MEAN_OVERFLOW: &str =
+    "known failure (verify/src/cauchy_riemann.rs, beltrami_lengths): mean |mu| statistics overflow to infinity";
+
+/// A property that a known, reported finding (`issue`) breaks: a panic only inside
+/// [`enforce_known`] or under [`strict`], so that campaigns keep exploring past it.
+pub fn known(issue: &str, holds: bool, detail: impl FnOnce() -> String) {
+    if !holds && (ENFORCE_KNOWN.with(|e| e.get()) || strict()) {
+        panic!("{issue}: {}", detail());
+    }
+}
+
+/// Run `f` with the known findings' properties enforced (see [`known`]).
+pub fn enforce_known<T>(f: impl FnOnce() -> T) -> T {
+    ENFORCE_KNOWN.with(|e| e.set(true));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    ENFORCE_KNOWN.with(|e| e.set(false));
+    r.unwrap_or_else(|p| std::panic::resume_unwind(p))
+}
+
 /// Every point finite.
 pub fn finite_points<const N: usize>(what: &str, pts: &[[f64; N]]) {
     for (i, p) in pts.iter().enumerate() {

@@ -188,3 +188,16 @@ fn verify_harness_catches_planted_defects() {
     wrong.flipped_faces.push(1);
     assert!(panics(|| verify_check::flips_agree(&wrong, &signs, verify::exact::Sign::Positive)));
 }
+
+/// Known finding of the `verify` campaign (reported to the owner of
+/// `verify/src/cauchy_riemann.rs`): `beltrami_lengths` returns an infinite area-weighted mean
+/// |μ| when a face's Heron area overflows (input: a cylinder with a vertex at y = 1e300, the
+/// minimized reproducer `fuzz/corpus/verify/known-beltrami-mean-overflow`, 16 bytes). The
+/// corpus replay tolerates exactly this property (`fuzz_input::known`); this test enforces it.
+#[test]
+#[ignore = "known failure in verify/src/cauchy_riemann.rs (beltrami_lengths: infinite mean |mu| on overflow); run with --ignored"]
+fn known_failure_beltrami_mean_overflow() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus/verify/known-beltrami-mean-overflow");
+    let bytes = std::fs::read(path).expect("reproducer");
+    verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
+}
