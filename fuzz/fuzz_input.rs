@@ -300,6 +300,22 @@ thread_local! {
 pub const KNOWN_BELTRAMI_MEAN_OVERFLOW: &str =
     "known failure (verify/src/cauchy_riemann.rs, beltrami_lengths): mean |mu| statistics overflow to infinity";
 
+/// A finding in a file the fuzzing owner may not change, reported: `verify::cauchy_riemann::
+/// BeltramiReport::conformality_check` multiplies its constant by `mesh_size`, which is
+/// `UNBOUNDED` (`f64::MAX`) when the mesh size overflows, so the tolerance becomes infinite
+/// (not JSON-safe). Enforced by the `#[ignore]`d test `known_failure_beltrami_tolerance_overflow`.
+pub const KNOWN_BELTRAMI_TOLERANCE_OVERFLOW: &str =
+    "known failure (verify/src/cauchy_riemann.rs, conformality_check): constant * UNBOUNDED mesh size = infinite tolerance";
+
+/// A finding in a file the fuzzing owner may not change, reported: `verify::gauss_bonnet::
+/// gauss_bonnet` fails a valid E² metric whose lengths are tiny (subnormal, e.g. 1e-320: the
+/// angle formulas lose their precision; angles are scale-invariant, so a power-of-two rescaling
+/// would avoid it) — residual 2e-3 rad for tolerance 5e-8. Tolerated for lengths outside
+/// [1e-75, 1e75] (where `l^4` in Heron's formula leaves the normal range); enforced by the
+/// `#[ignore]`d test `known_failure_gauss_bonnet_tiny_lengths`.
+pub const KNOWN_GAUSS_BONNET_EXTREME_SCALE: &str =
+    "known failure (verify/src/gauss_bonnet.rs, gauss_bonnet): a valid metric with extreme-scale lengths fails the check";
+
 /// A property that a known, reported finding (`issue`) breaks: a panic only inside
 /// [`enforce_known`] or under [`strict`], so that campaigns keep exploring past it.
 pub fn known(issue: &str, holds: bool, detail: impl FnOnce() -> String) {

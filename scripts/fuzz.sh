@@ -9,7 +9,7 @@
 # One process, one core (-jobs=1 -workers=1); logs go to target/fuzz-logs/TARGET.log, crash
 # and timeout inputs to fuzz/artifacts/TARGET/ (minimize one with
 # `RUSTC_BOOTSTRAP=1 cargo fuzz tmin -s none TARGET fuzz/artifacts/TARGET/crash-...`, then copy
-# it into fuzz/corpus/TARGET/ so that the corpus replay keeps it).
+# it into fuzz/regressions/TARGET/, which the corpus replay reads and cmin leaves alone).
 #
 # Sanitizer: none (-s none). The library is safe Rust, so AddressSanitizer finds nothing the
 # Rust checks do not, while it slows every execution several-fold; the C code (GMP/MPFR) is
@@ -55,7 +55,10 @@ for t in "${targets[@]}"; do
   echo "== $t: ${seconds}s campaign, log $logs/$t.log" >&2
   before=$(ls "$corpus" | wc -l)
   # libFuzzer's job mode writes fuzz-0.log into the working directory: run from the log folder
-  if (cd "$logs" && cargo fuzz run --fuzz-dir "$root/fuzz" -s none "$t" "$corpus" -- \
+  # fuzz/regressions/TARGET (minimized findings, never minimized away) seeds the run read-only
+  seeds=()
+  [ -d "$root/fuzz/regressions/$t" ] && seeds=("$root/fuzz/regressions/$t")
+  if (cd "$logs" && cargo fuzz run --fuzz-dir "$root/fuzz" -s none "$t" "$corpus" "${seeds[@]}" -- \
         -max_total_time="$seconds" -jobs=1 -workers=1 -timeout=10 -rss_limit_mb=2048 \
         "${extra[@]}" >"$logs/$t.run.log" 2>&1); then
     :

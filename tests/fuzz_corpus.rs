@@ -12,15 +12,21 @@ use conformal::mesh::io::Format;
 #[path = "../fuzz/check.rs"]
 mod check;
 
+/// The corpus `fuzz/corpus/<target>/` (minimized by `cargo fuzz cmin`) and the findings
+/// `fuzz/regressions/<target>/` (minimized reproducers, kept whatever cmin does).
 fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus")).join(target);
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz");
+    let dir = root.join("corpus").join(target);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_file())
         .collect();
-    files.sort();
     assert!(files.len() >= 10, "{target}: corpus has only {} files", files.len());
+    if let Ok(found) = std::fs::read_dir(root.join("regressions").join(target)) {
+        files.extend(found.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()));
+    }
+    files.sort();
     files.into_iter().map(|p| {
         let b = std::fs::read(&p).unwrap();
         (p, b)
@@ -192,12 +198,44 @@ fn verify_harness_catches_planted_defects() {
 /// Known finding of the `verify` campaign (reported to the owner of
 /// `verify/src/cauchy_riemann.rs`): `beltrami_lengths` returns an infinite area-weighted mean
 /// |μ| when a face's Heron area overflows (input: a cylinder with a vertex at y = 1e300, the
-/// minimized reproducer `fuzz/corpus/verify/known-beltrami-mean-overflow`, 16 bytes). The
-/// corpus replay tolerates exactly this property (`fuzz_input::known`); this test enforces it.
+/// minimized reproducers `fuzz/regressions/verify/known-beltrami-mean-overflow*`, 16 bytes; in
+/// the second the infinity reaches the `beltrami_mean_abs_mu` check's value). The corpus
+/// replay tolerates exactly this property (`fuzz_input::known`); this test enforces it.
 #[test]
 #[ignore = "known failure in verify/src/cauchy_riemann.rs (beltrami_lengths: infinite mean |mu| on overflow); run with --ignored"]
 fn known_failure_beltrami_mean_overflow() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus/verify/known-beltrami-mean-overflow");
+    // the second reproducer reaches the `beltrami_mean_abs_mu` check: value inf
+    for name in ["known-beltrami-mean-overflow", "known-beltrami-mean-overflow-check"] {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions/verify").join(name);
+        let bytes = std::fs::read(&path).expect("reproducer");
+        assert!(
+            !panics(|| verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes))),
+            "{name}: the known failure still reproduces"
+        );
+    }
+}
+
+/// Known finding of the `verify` campaign (reported; `verify/src/gauss_bonnet.rs`):
+/// `gauss_bonnet` fails a valid Euclidean metric whose lengths are subnormal (a disk with 3
+/// holes scaled by 1e-20, lengths by 1e-300: residual 2e-3 rad > 4.9e-8), although the theorem
+/// holds exactly and angles do not depend on scale. Reproducer (17 bytes):
+/// `fuzz/regressions/verify/known-gauss-bonnet-tiny-lengths`.
+#[test]
+#[ignore = "known failure in verify/src/gauss_bonnet.rs (gauss_bonnet: valid subnormal lengths fail); run with --ignored"]
+fn known_failure_gauss_bonnet_tiny_lengths() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-gauss-bonnet-tiny-lengths");
+    let bytes = std::fs::read(path).expect("reproducer");
+    verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
+}
+
+/// Known finding of the `verify` campaign (reported; `verify/src/cauchy_riemann.rs`):
+/// `conformality_check` returns an infinite tolerance (`2 · UNBOUNDED`) when the mesh size
+/// overflows (arbitrary UVs on a disk with huge coordinates). Reproducer (17 bytes):
+/// `fuzz/regressions/verify/known-beltrami-tolerance-overflow`.
+#[test]
+#[ignore = "known failure in verify/src/cauchy_riemann.rs (conformality_check: infinite tolerance); run with --ignored"]
+fn known_failure_beltrami_tolerance_overflow() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-beltrami-tolerance-overflow");
     let bytes = std::fs::read(path).expect("reproducer");
     verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
 }
