@@ -85,30 +85,19 @@ const WEIGHTS: [WeightKind; 4] = [WeightKind::Cotangent, WeightKind::IntrinsicDe
 /// check; numbers in the error are not NaN.
 pub fn error_outcome(e: &MapError) -> Outcome {
     assert!(!e.to_string().is_empty(), "empty error message: {e:?}");
-    let name = match e {
+    match e {
         MapError::CheckFailed(f) => {
             report_ok(&f.report);
             assert!(!f.failed().is_empty(), "CheckFailed without a failed check");
-            "CheckFailed"
         }
-        MapError::NotConverged { residual, .. } => {
-            assert!(!residual.is_nan(), "NotConverged with a NaN residual");
-            "NotConverged"
-        }
-        MapError::Flipped { faces } => {
-            assert!(*faces > 0, "Flipped with 0 faces");
-            "Flipped"
-        }
-        MapError::Mesh(_) => "Mesh",
-        MapError::Topology(_) => "Topology",
-        MapError::Linalg(_) => "Linalg",
-        MapError::Metric(_) => "Metric",
-        MapError::Dec(_) => "Dec",
-        MapError::WrongTopology { .. } => "WrongTopology",
-        MapError::InvalidParameter(_) => "InvalidParameter",
-        MapError::Solver(_) => "Solver",
-    };
-    Outcome::Error(name.to_string())
+        MapError::NotConverged { residual, .. } => assert!(!residual.is_nan(), "NotConverged with a NaN residual"),
+        MapError::Flipped { faces } => assert!(*faces > 0, "Flipped with 0 faces"),
+        _ => {}
+    }
+    // the variant name (no exhaustive match, so that new variants keep this compiling)
+    let debug = format!("{e:?}");
+    let name = debug.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("").to_string();
+    Outcome::Error(name)
 }
 
 /// Planar quality: finite numbers (`max_beltrami` may be verify's `UNBOUNDED` for degenerate

@@ -51,7 +51,7 @@ for t in "${targets[@]}"; do
   mkdir -p "$corpus" "$artifacts"
   # the map and checker inputs are a few hundred bytes; the readers keep libFuzzer's default
   extra=()
-  case "$t" in flatten|verify|ricci) extra=(-max_len=2048) ;; esac
+  case "$t" in flatten|verify) extra=(-max_len=2048) ;; esac
   echo "== $t: ${seconds}s campaign, log $logs/$t.log" >&2
   before=$(ls "$corpus" | wc -l)
   # libFuzzer's job mode writes fuzz-0.log into the working directory: run from the log folder
