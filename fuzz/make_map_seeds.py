@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Writes the hand-made seeds fuzz/corpus/{flatten,verify}/seed-* of the `flatten` and
 `verify` targets (input layouts: fuzz/flatten_check.rs, fuzz/verify_check.rs and
-fuzz/fuzz_input.rs). Run from fuzz/. Files the fuzzer found (SHA-1 names) live beside them."""
+fuzz/fuzz_input.rs). Run from fuzz/. `cargo fuzz cmin` (scripts/fuzz.sh) keeps the seeds that add
+coverage under SHA-1 names, beside the files the fuzzer found."""
 import os, random
 
 random.seed(7)
