@@ -1,7 +1,10 @@
 //! Replays every file of the fuzz corpus (`fuzz/corpus/<target>/`) through the same checks
-//! the cargo-fuzz targets run (`fuzz/check.rs`), under plain `cargo test`: no panic; every
-//! successful read has indices in range, round-trips bit-exactly through every writer and
-//! yields consistent half-edge connectivity when it builds; every error has a message.
+//! the cargo-fuzz targets run (`fuzz/check.rs`, `fuzz/ricci_check.rs`,
+//! `fuzz/flatten_check.rs`, `fuzz/verify_check.rs`), under plain `cargo test`, so the
+//! targets' logic is compiled and run by CI: no panic; every successful read has indices in
+//! range, round-trips bit-exactly through every writer and yields consistent half-edge
+//! connectivity when it builds; every error has a message; every map and checker returns
+//! finite numbers and keeps its invariants (see each check file).
 use std::path::PathBuf;
 
 use conformal::mesh::io::Format;
@@ -9,15 +12,21 @@ use conformal::mesh::io::Format;
 #[path = "../fuzz/check.rs"]
 mod check;
 
+/// The corpus `fuzz/corpus/<target>/` (minimized by `cargo fuzz cmin`) and the findings
+/// `fuzz/regressions/<target>/` (minimized reproducers, kept whatever cmin does).
 fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus")).join(target);
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz");
+    let dir = root.join("corpus").join(target);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_file())
         .collect();
-    files.sort();
     assert!(files.len() >= 10, "{target}: corpus has only {} files", files.len());
+    if let Ok(found) = std::fs::read_dir(root.join("regressions").join(target)) {
+        files.extend(found.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_file()));
+    }
+    files.sort();
     files.into_iter().map(|p| {
         let b = std::fs::read(&p).unwrap();
         (p, b)
@@ -79,4 +88,154 @@ mod ricci_check;
 #[test]
 fn corpus_ricci() {
     replay("ricci", ricci_check::check_ricci);
+}
+
+#[path = "../fuzz/flatten_check.rs"]
+mod flatten_check;
+
+#[path = "../fuzz/verify_check.rs"]
+mod verify_check;
+
+/// Replays `fuzz/corpus/flatten/` through the `flatten` target's checks and asserts that the
+/// corpus exercises every method both to a returned map and to a typed error. Maps returned
+/// with failing checks are listed (accepted until every map gates its checks).
+#[test]
+fn corpus_flatten() {
+    use flatten_check::{Method, Outcome};
+    let mut seen: Vec<(Method, bool, bool)> = Method::ALL.iter().map(|&m| (m, false, false)).collect();
+    let mut ok_failed = 0;
+    for (path, bytes) in corpus("flatten") {
+        let r = std::panic::catch_unwind(|| flatten_check::check_flatten(&bytes));
+        let outcome = r.unwrap_or_else(|_| panic!("flatten: {} panicked", path.display()));
+        let method = Method::ALL[bytes.first().copied().unwrap_or(0) as usize % Method::ALL.len()];
+        let entry = seen.iter_mut().find(|e| e.0 == method).expect("method");
+        match &outcome {
+            Outcome::Passed => entry.1 = true,
+            Outcome::OkWithFailedChecks(lines) => {
+                entry.1 = true;
+                ok_failed += 1;
+                eprintln!("flatten: {} ({method:?}) returned Ok with failed checks: {}", path.display(), lines.join("; "));
+            }
+            Outcome::Error(_) => entry.2 = true,
+            Outcome::Skipped => {}
+        }
+    }
+    eprintln!("flatten: {ok_failed} inputs returned Ok with failed checks");
+    for (m, ok, err) in seen {
+        assert!(ok, "flatten corpus: no input where {m:?} returns a map");
+        assert!(err, "flatten corpus: no input where {m:?} returns an error");
+    }
+}
+
+/// Replays `fuzz/corpus/verify/` through the `verify` target's checks.
+#[test]
+fn corpus_verify() {
+    replay("verify", verify_check::check_verify);
+}
+
+fn panics(f: impl FnOnce()) -> bool {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).is_err()
+}
+
+/// Planted defects: the `flatten` harness catches a NaN, a flip the map's quality does not
+/// count, and a boundary vertex off the circle, in an otherwise correct disk map.
+#[test]
+fn flatten_harness_catches_planted_defects() {
+    use conformal::maps::harmonic::{disk_harmonic_map, DiskMapOptions};
+    let mesh = conformal::mesh::generate::disk(3).unwrap();
+    let he = conformal::HalfEdgeMesh::new(&mesh).unwrap();
+    let l = conformal::metric::EdgeLengths::from_positions(&he, mesh.positions()).unwrap();
+    let (d, rep) = disk_harmonic_map(&he, &l, &DiskMapOptions::default()).unwrap();
+    assert!(!panics(|| {
+        flatten_check::disk_ok(&he, &d, &rep, false);
+    }));
+    // the centre vertex (0) is interior: NaN, then a fold through the boundary
+    let mut nan = d.clone();
+    nan.uv[0] = [f64::NAN, 0.0];
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &nan, &rep, false);
+    }));
+    let mut folded = d.clone();
+    folded.uv[0] = [5.0, 5.0];
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &folded, &rep, false);
+    }));
+    let mut off = d.clone();
+    let b = off.boundary[0].idx();
+    off.uv[b] = [off.uv[b][0] * (1.0 + 1e-9), off.uv[b][1] * (1.0 + 1e-9)];
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &off, &rep, false);
+    }));
+    // a report with a NaN residual or a check that passes above its tolerance
+    let mut bad = rep.clone();
+    bad.residuals.push(f64::NAN);
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &d, &bad, false);
+    }));
+    let mut lying = rep.clone();
+    lying.checks.push(conformal::report::Check { pass: true, ..conformal::report::Check::at_most("x", 2.0, 1.0, "") });
+    assert!(panics(|| {
+        flatten_check::disk_ok(&he, &d, &lying, false);
+    }));
+}
+
+/// Planted defect: the `verify` harness catches a flip report that misclassifies one face.
+#[test]
+fn verify_harness_catches_planted_defects() {
+    use verify::flips::{flip_report, ExpectedOrientation};
+    let tris = [[0, 1, 2], [0, 2, 3]];
+    let uv = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let signs = verify_check::planar_signs(&tris, &uv);
+    let good = flip_report(&tris, &uv, ExpectedOrientation::CounterClockwise);
+    assert!(!panics(|| verify_check::flips_agree(&good, &signs, verify::exact::Sign::Positive)));
+    let mut wrong = good.clone();
+    wrong.positive -= 1;
+    wrong.flipped += 1;
+    wrong.flipped_faces.push(1);
+    assert!(panics(|| verify_check::flips_agree(&wrong, &signs, verify::exact::Sign::Positive)));
+}
+
+/// Known finding of the `verify` campaign (reported to the owner of
+/// `verify/src/cauchy_riemann.rs`): `beltrami_lengths` returns an infinite area-weighted mean
+/// |μ| when a face's Heron area overflows (input: a cylinder with a vertex at y = 1e300, the
+/// minimized reproducers `fuzz/regressions/verify/known-beltrami-mean-overflow*`, 16 bytes; in
+/// the second the infinity reaches the `beltrami_mean_abs_mu` check's value). The corpus
+/// replay tolerates exactly this property (`fuzz_input::known`); this test enforces it.
+#[test]
+#[ignore = "known failure in verify/src/cauchy_riemann.rs (beltrami_lengths: infinite mean |mu| on overflow); run with --ignored"]
+fn known_failure_beltrami_mean_overflow() {
+    // the second reproducer reaches the `beltrami_mean_abs_mu` check: value inf
+    for name in ["known-beltrami-mean-overflow", "known-beltrami-mean-overflow-check"] {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions/verify").join(name);
+        let bytes = std::fs::read(&path).expect("reproducer");
+        assert!(
+            !panics(|| verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes))),
+            "{name}: the known failure still reproduces"
+        );
+    }
+}
+
+/// Known finding of the `verify` campaign (reported; `verify/src/gauss_bonnet.rs`):
+/// `gauss_bonnet` fails a valid Euclidean metric whose lengths are subnormal (a disk with 3
+/// holes scaled by 1e-20, lengths by 1e-300: residual 2e-3 rad > 4.9e-8), although the theorem
+/// holds exactly and angles do not depend on scale. Reproducer (17 bytes):
+/// `fuzz/regressions/verify/known-gauss-bonnet-tiny-lengths`.
+#[test]
+#[ignore = "known failure in verify/src/gauss_bonnet.rs (gauss_bonnet: valid subnormal lengths fail); run with --ignored"]
+fn known_failure_gauss_bonnet_tiny_lengths() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-gauss-bonnet-tiny-lengths");
+    let bytes = std::fs::read(path).expect("reproducer");
+    verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
+}
+
+/// Known finding of the `verify` campaign (reported; `verify/src/cauchy_riemann.rs`):
+/// `conformality_check` returns an infinite tolerance (`2 · UNBOUNDED`) when the mesh size
+/// overflows (arbitrary UVs on a disk with huge coordinates). Reproducer (17 bytes):
+/// `fuzz/regressions/verify/known-beltrami-tolerance-overflow`.
+#[test]
+#[ignore = "known failure in verify/src/cauchy_riemann.rs (conformality_check: infinite tolerance); run with --ignored"]
+fn known_failure_beltrami_tolerance_overflow() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-beltrami-tolerance-overflow");
+    let bytes = std::fs::read(path).expect("reproducer");
+    verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
 }
