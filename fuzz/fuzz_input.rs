@@ -226,8 +226,8 @@ pub enum Outcome {
     Skipped,
     /// `Ok`, every check passed.
     Passed,
-    /// `Ok` although these checks failed (accepted until every algorithm gates its checks;
-    /// with `CONFORMAL_FUZZ_STRICT=1` it is a finding).
+    /// `Ok` although these checks failed: only for a lenient run (`allow_flips`); with
+    /// `CONFORMAL_FUZZ_STRICT=1` it is a finding too.
     OkWithFailedChecks(Vec<String>),
     /// A typed error (the variant name).
     Error(String),
@@ -276,14 +276,16 @@ pub fn report_ok(r: &Report) {
     }
 }
 
-/// The outcome of an `Ok` with this report: `Passed`, or the failing checks (printed; a panic
-/// under [`strict`]).
+/// The outcome of an `Ok` with this report: `Passed`, or — only for a run that asked to be
+/// lenient (`report.lenient`) — the failing checks. A non-lenient `Ok` with a failed check
+/// breaks the verdict policy (every algorithm gates its checks) and is a finding.
 pub fn ok_outcome(r: &Report) -> Outcome {
     report_ok(r);
     let failed: Vec<String> = r.failed_checks().iter().map(|c| conformal::report::failed_check_line(c)).collect();
     if failed.is_empty() {
         return Outcome::Passed;
     }
+    assert!(r.lenient, "{}: Ok with failed checks from a run that was not lenient: {failed:?}", r.algorithm);
     assert!(!strict(), "{}: Ok with failed checks: {failed:?}", r.algorithm);
     Outcome::OkWithFailedChecks(failed)
 }
@@ -292,29 +294,15 @@ thread_local! {
     static ENFORCE_KNOWN: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// A finding in a file the fuzzing owner may not change, reported to its owner: an infinite
-/// area-weighted mean |μ| (and mean |μ|) in `verify::cauchy_riemann::beltrami_lengths` when a
-/// face's Heron area or `area·|μ|` overflows (a coordinate of 1e300). Replayed with the
-/// assertion enforced by the `#[ignore]`d test `known_failure_beltrami_mean_overflow` of
-/// `tests/fuzz_corpus.rs`.
-pub const KNOWN_BELTRAMI_MEAN_OVERFLOW: &str =
-    "known failure (verify/src/cauchy_riemann.rs, beltrami_lengths): mean |mu| statistics overflow to infinity";
-
-/// A finding in a file the fuzzing owner may not change, reported: `verify::cauchy_riemann::
-/// BeltramiReport::conformality_check` multiplies its constant by `mesh_size`, which is
-/// `UNBOUNDED` (`f64::MAX`) when the mesh size overflows, so the tolerance becomes infinite
-/// (not JSON-safe). Enforced by the `#[ignore]`d test `known_failure_beltrami_tolerance_overflow`.
-pub const KNOWN_BELTRAMI_TOLERANCE_OVERFLOW: &str =
-    "known failure (verify/src/cauchy_riemann.rs, conformality_check): constant * UNBOUNDED mesh size = infinite tolerance";
-
-/// A finding in a file the fuzzing owner may not change, reported: `verify::gauss_bonnet::
-/// gauss_bonnet` fails a valid E² metric whose lengths are tiny (subnormal, e.g. 1e-320: the
-/// angle formulas lose their precision; angles are scale-invariant, so a power-of-two rescaling
-/// would avoid it) — residual 2e-3 rad for tolerance 5e-8. Tolerated for lengths outside
-/// [1e-75, 1e75] (where `l^4` in Heron's formula leaves the normal range); enforced by the
-/// `#[ignore]`d test `known_failure_gauss_bonnet_tiny_lengths`.
-pub const KNOWN_GAUSS_BONNET_EXTREME_SCALE: &str =
-    "known failure (verify/src/gauss_bonnet.rs, gauss_bonnet): a valid metric with extreme-scale lengths fails the check";
+/// An open finding of the `verify` campaign: `verify::gauss_bonnet::gauss_bonnet` fails valid
+/// Euclidean metrics whose side lengths span more than ~2^1000 within one face (a needle with
+/// sides 1e308 and 1e-12: after rescaling the longest side to 1 the short one is subnormal or
+/// zero and the corner angles collapse), residual a multiple of π. Subnormal-only and huge-only
+/// lengths are fixed (exact power-of-two rescaling). Reproducer:
+/// `fuzz/regressions/verify/known-gauss-bonnet-extreme-ratio`; enforced by the `#[ignore]`d
+/// test `known_failure_gauss_bonnet_extreme_ratio`.
+pub const KNOWN_GAUSS_BONNET_EXTREME_RATIO: &str =
+    "known failure (verify/src/gauss_bonnet.rs): a valid metric with side ratios beyond ~2^1000 in one face fails Gauss-Bonnet";
 
 /// A property that a known, reported finding (`issue`) breaks: a panic only inside
 /// [`enforce_known`] or under [`strict`], so that campaigns keep exploring past it.

@@ -35,8 +35,7 @@ use conformal::exact::Sign as LibSign;
 use conformal::hyperbolic::cosine_law::{self, Geometry as LibGeometry};
 use conformal::HalfEdgeMesh;
 use fuzz_input::{
-    check_ok, decode_surface, known, Bytes, Shape, KNOWN_BELTRAMI_MEAN_OVERFLOW, KNOWN_BELTRAMI_TOLERANCE_OVERFLOW,
-    KNOWN_GAUSS_BONNET_EXTREME_SCALE,
+    check_ok, decode_surface, known, Bytes, Shape, KNOWN_GAUSS_BONNET_EXTREME_RATIO,
 };
 use verify::exact::Sign;
 use verify::flips::{flip_report, sphere_flips, ExpectedOrientation, FlipReport};
@@ -206,21 +205,8 @@ fn check_mesh_summary(pos: &[[f64; 3]], tris: &[[u32; 3]]) {
 fn check_beltrami(tris: &[[u32; 3]], pos: &[[f64; 3]], uv: &[[f64; 2]], similarity: bool) {
     let r = verify::cauchy_riemann::beltrami(tris, pos, uv);
     check_ok(&r.check(0.999));
-    let conformality = r.conformality_check(2.0);
-    let (value_inf, tolerance_inf) = (
-        conformality.value.is_infinite() && r.area_weighted_mean_abs_mu.is_infinite(),
-        conformality.tolerance.is_infinite() && r.mesh_size == verify::UNBOUNDED,
-    );
-    // the known overflows reach the check's value or tolerance (not JSON-safe)
-    if value_inf {
-        known(KNOWN_BELTRAMI_MEAN_OVERFLOW, false, || format!("check {}: value {}", conformality.name, conformality.value));
-    }
-    if tolerance_inf {
-        known(KNOWN_BELTRAMI_TOLERANCE_OVERFLOW, false, || format!("check {}: tolerance {}", conformality.name, conformality.tolerance));
-    }
-    if !value_inf && !tolerance_inf {
-        check_ok(&conformality);
-    }
+    check_ok(&r.conformality_check(2.0));
+    check_ok(&r.p95_check(6.0));
     if r.input_error.is_some() {
         return;
     }
@@ -244,7 +230,7 @@ fn check_beltrami(tris: &[[u32; 3]], pos: &[[f64; 3]], uv: &[[f64; 2]], similari
     assert_eq!(r.orientation_reversing, reversed, "faces with |mu| > 1");
     assert_eq!(r.max_abs_mu, max, "max |mu|");
     for (what, x) in [("mean", r.mean_abs_mu), ("area-weighted mean", r.area_weighted_mean_abs_mu)] {
-        known(KNOWN_BELTRAMI_MEAN_OVERFLOW, x.is_finite() && x >= 0.0, || format!("beltrami {what} = {x}"));
+        assert!(x.is_finite() && x >= 0.0, "beltrami {what} = {x}");
     }
     for (what, x) in [
         ("p95", r.p95_abs_mu),
@@ -255,8 +241,7 @@ fn check_beltrami(tris: &[[u32; 3]], pos: &[[f64; 3]], uv: &[[f64; 2]], similari
         assert!(x.is_finite() && x >= 0.0, "beltrami {what} = {x}");
     }
     let slack = 1e-12 * (1.0 + max);
-    let means_finite = r.mean_abs_mu.is_finite() && r.area_weighted_mean_abs_mu.is_finite();
-    assert!(!means_finite || (r.mean_abs_mu <= max + slack && r.area_weighted_mean_abs_mu <= max + slack),
+    assert!(r.mean_abs_mu <= max + slack && r.area_weighted_mean_abs_mu <= max + slack,
         "mean {} / weighted {} above max {max}", r.mean_abs_mu, r.area_weighted_mean_abs_mu);
     assert!(r.p95_abs_mu <= max + slack, "p95 {} above max {max}", r.p95_abs_mu);
     if let Some(w) = r.worst_face {
@@ -290,10 +275,13 @@ fn check_gauss_bonnet(tris: &[[u32; 3]], fl: &[[f64; 3]], lambda: f64, manifold:
     assert!(!r.residual.is_nan() && !r.total_curvature.is_nan() && !r.lambda_area.is_nan());
     assert!(r.curvature.iter().all(|k| k.is_finite()), "non-finite curvature");
     if manifold && r.input_error.is_none() && r.invalid_faces.is_empty() && r.nonmanifold_edges == 0 {
-        let extreme = fl.iter().flatten().any(|x| x.abs() < 1e-75 || x.abs() > 1e75);
         let msg = || format!("Gauss-Bonnet fails on a valid metric (lambda {lambda}): residual {} > {tol}", r.residual);
-        if extreme {
-            known(KNOWN_GAUSS_BONNET_EXTREME_SCALE, r.residual <= tol, msg);
+        let ratio = fl.iter().any(|l| {
+            let (lo, hi) = (l[0].min(l[1]).min(l[2]), l[0].max(l[1]).max(l[2]));
+            lo < hi * 2f64.powi(-1000)
+        });
+        if ratio {
+            known(KNOWN_GAUSS_BONNET_EXTREME_RATIO, r.residual <= tol, msg);
             return;
         }
         assert!(r.residual <= tol, "{}", msg());

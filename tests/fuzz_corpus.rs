@@ -97,8 +97,8 @@ mod flatten_check;
 mod verify_check;
 
 /// Replays `fuzz/corpus/flatten/` through the `flatten` target's checks and asserts that the
-/// corpus exercises every method both to a returned map and to a typed error. Maps returned
-/// with failing checks are listed (accepted until every map gates its checks).
+/// corpus exercises every method both to a computed map and to a typed error. A map returned
+/// `Ok` with failing checks is a finding unless the run was lenient (`allow_flips`).
 #[test]
 fn corpus_flatten() {
     use flatten_check::{Method, Outcome};
@@ -116,13 +116,19 @@ fn corpus_flatten() {
                 ok_failed += 1;
                 eprintln!("flatten: {} ({method:?}) returned Ok with failed checks: {}", path.display(), lines.join("; "));
             }
-            Outcome::Error(_) => entry.2 = true,
+            // a failed check still computed the map: it is carried inside the error
+            Outcome::Error(name) => {
+                entry.2 = true;
+                if name == "CheckFailed" {
+                    entry.1 = true;
+                }
+            }
             Outcome::Skipped => {}
         }
     }
-    eprintln!("flatten: {ok_failed} inputs returned Ok with failed checks");
+    eprintln!("flatten: {ok_failed} lenient inputs returned Ok with failed checks");
     for (m, ok, err) in seen {
-        assert!(ok, "flatten corpus: no input where {m:?} returns a map");
+        assert!(ok, "flatten corpus: no input where {m:?} computes a map (Ok, or CheckFailed carrying it)");
         assert!(err, "flatten corpus: no input where {m:?} returns an error");
     }
 }
@@ -195,47 +201,33 @@ fn verify_harness_catches_planted_defects() {
     assert!(panics(|| verify_check::flips_agree(&wrong, &signs, verify::exact::Sign::Positive)));
 }
 
-/// Known finding of the `verify` campaign (reported to the owner of
-/// `verify/src/cauchy_riemann.rs`): `beltrami_lengths` returns an infinite area-weighted mean
-/// |μ| when a face's Heron area overflows (input: a cylinder with a vertex at y = 1e300, the
-/// minimized reproducers `fuzz/regressions/verify/known-beltrami-mean-overflow*`, 16 bytes; in
-/// the second the infinity reaches the `beltrami_mean_abs_mu` check's value). The corpus
-/// replay tolerates exactly this property (`fuzz_input::known`); this test enforces it.
+/// The open finding of the `verify` campaign (see `fuzz_input::KNOWN_GAUSS_BONNET_EXTREME_RATIO`):
+/// side ratios beyond ~2^1000 within one face collapse the corner angles. Tolerated by the
+/// corpus replay so campaigns explore past it; this test enforces the property.
 #[test]
-#[ignore = "known failure in verify/src/cauchy_riemann.rs (beltrami_lengths: infinite mean |mu| on overflow); run with --ignored"]
-fn known_failure_beltrami_mean_overflow() {
-    // the second reproducer reaches the `beltrami_mean_abs_mu` check: value inf
-    for name in ["known-beltrami-mean-overflow", "known-beltrami-mean-overflow-check"] {
+#[ignore = "open finding in verify/src/gauss_bonnet.rs (side ratios beyond 2^1000 in one face); run with --ignored"]
+fn known_failure_gauss_bonnet_extreme_ratio() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-gauss-bonnet-extreme-ratio");
+    let bytes = std::fs::read(path).expect("reproducer");
+    verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
+}
+
+/// The findings of the `verify` campaign, fixed in `verify` (exact power-of-two rescaling of
+/// scale-invariant quantities): an infinite area-weighted mean |μ| when a face's area overflows
+/// (a vertex at 1e300), an infinite conformality tolerance from an overflowing mesh size, and
+/// Gauss–Bonnet failing a valid Euclidean metric with subnormal lengths. The minimized
+/// reproducers (`fuzz/regressions/verify/known-*`, 16–17 bytes) are replayed by
+/// `corpus_verify` too; this test names them.
+#[test]
+fn verify_findings_stay_fixed() {
+    for name in [
+        "known-beltrami-mean-overflow",
+        "known-beltrami-mean-overflow-check",
+        "known-beltrami-tolerance-overflow",
+        "known-gauss-bonnet-tiny-lengths",
+    ] {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions/verify").join(name);
         let bytes = std::fs::read(&path).expect("reproducer");
-        assert!(
-            !panics(|| verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes))),
-            "{name}: the known failure still reproduces"
-        );
+        assert!(!panics(|| verify_check::check_verify(&bytes)), "{name} reproduces again");
     }
-}
-
-/// Known finding of the `verify` campaign (reported; `verify/src/gauss_bonnet.rs`):
-/// `gauss_bonnet` fails a valid Euclidean metric whose lengths are subnormal (a disk with 3
-/// holes scaled by 1e-20, lengths by 1e-300: residual 2e-3 rad > 4.9e-8), although the theorem
-/// holds exactly and angles do not depend on scale. Reproducer (17 bytes):
-/// `fuzz/regressions/verify/known-gauss-bonnet-tiny-lengths`.
-#[test]
-#[ignore = "known failure in verify/src/gauss_bonnet.rs (gauss_bonnet: valid subnormal lengths fail); run with --ignored"]
-fn known_failure_gauss_bonnet_tiny_lengths() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-gauss-bonnet-tiny-lengths");
-    let bytes = std::fs::read(path).expect("reproducer");
-    verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
-}
-
-/// Known finding of the `verify` campaign (reported; `verify/src/cauchy_riemann.rs`):
-/// `conformality_check` returns an infinite tolerance (`2 · UNBOUNDED`) when the mesh size
-/// overflows (arbitrary UVs on a disk with huge coordinates). Reproducer (17 bytes):
-/// `fuzz/regressions/verify/known-beltrami-tolerance-overflow`.
-#[test]
-#[ignore = "known failure in verify/src/cauchy_riemann.rs (conformality_check: infinite tolerance); run with --ignored"]
-fn known_failure_beltrami_tolerance_overflow() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-beltrami-tolerance-overflow");
-    let bytes = std::fs::read(path).expect("reproducer");
-    verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));
 }

@@ -62,42 +62,35 @@ pub fn euclidean_angles(l: [f64; 3]) -> Option<[f64; 3]> {
     finite(th)
 }
 
-/// Exact power-of-two rescaling: the factors (each `2^±600`, applied left to right by
-/// [`Pow2Scale::apply`]) that bring a finite `m > 0` into `[2^-300, 2^300]`; none otherwise.
-/// Used where a quantity is scale-invariant (Euclidean angles, area ratios), so that subnormal
-/// or huge inputs neither underflow nor overflow. (A single factor could itself overflow:
-/// subnormal inputs need `2^1200`.)
+/// Exact power-of-two rescaling that brings the largest magnitude `m` (finite, `> 0`) into
+/// `[1, 2)`: `2^-e` applied as two representable factors (a single `2^1074` would overflow for
+/// subnormal `m`). Used where a quantity is scale-invariant (Euclidean angles, area ratios), so
+/// that subnormal or huge inputs neither underflow nor overflow in products of lengths; values
+/// far below `m` (ratios under 2^-1074) may still underflow, as they would at unit scale.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pow2Scale {
-    /// `+k`: multiply by `2^600` k times; `-k`: by `2^-600` k times.
-    steps: i32,
+    factors: [f64; 2],
 }
 
 impl Pow2Scale {
-    /// The rescaling for the largest magnitude `m`.
+    /// The rescaling for the largest magnitude `m` (identity for 0, NaN, infinity).
     pub fn for_max(m: f64) -> Pow2Scale {
-        let mut steps = 0;
-        if m.is_finite() && m > 0.0 {
-            let (lo, hi) = (2f64.powi(-300), 2f64.powi(300));
-            let mut x = m;
-            while x < lo {
-                x *= 2f64.powi(600);
-                steps += 1;
-            }
-            while x > hi {
-                x *= 2f64.powi(-600);
-                steps -= 1;
-            }
+        if !(m.is_finite() && m > 0.0) {
+            return Pow2Scale { factors: [1.0, 1.0] };
         }
-        Pow2Scale { steps }
+        // exponent of m: m in [2^e, 2^(e+1)), also for subnormals
+        let mut e = m.log2().floor() as i32;
+        if 2f64.powi(e) > m {
+            e -= 1;
+        } else if 2f64.powi(e + 1) <= m {
+            e += 1;
+        }
+        let h = -e / 2;
+        Pow2Scale { factors: [2f64.powi(h), 2f64.powi(-e - h)] }
     }
-    /// `x` times the factors (exact unless the result underflows).
-    pub fn apply(self, mut x: f64) -> f64 {
-        let f = if self.steps > 0 { 2f64.powi(600) } else { 2f64.powi(-600) };
-        for _ in 0..self.steps.unsigned_abs() {
-            x *= f;
-        }
-        x
+    /// `x` times `2^-e` (exact unless the result underflows).
+    pub fn apply(self, x: f64) -> f64 {
+        x * self.factors[0] * self.factors[1]
     }
 }
 
