@@ -1156,3 +1156,23 @@ fn common_perpendicular_analytic_cases() {
     assert!(g.euclidean_distance(x) < 1e-14 && k.euclidean_distance(x) < 1e-14);
     assert_eq!(Geodesic::from_endpoints(C64::cis(2.0), C64::ONE).unwrap().relation(&g), GeodesicRelation::Equal);
 }
+
+/// The mass-center check comes from `verify` (its own Möbius normalisation and log map): it
+/// agrees with the iteration's own gradient at the returned centre, vanishes at the centre of
+/// a symmetric configuration and is the (weighted mean) distance when the centre is planted off.
+#[test]
+fn mass_center_gradient_is_rederived_by_verify() {
+    let pts = [c(0.5, 0.1), c(-0.3, 0.4), c(0.1, -0.6)];
+    let w = [1.0, 2.0, 3.0];
+    let r = mass_center(&pts, &w, &MassCenterParams::default()).unwrap();
+    let lib = r.report.measurements.iter().find(|m| m.name == "mass_center_gradient_library").unwrap().value;
+    let chk = r.report.checks.iter().find(|c| c.name == "mass_center_gradient").unwrap();
+    assert!(chk.pass && (chk.value - lib).abs() < 1e-12, "verify {} vs library {lib}", chk.value);
+    let sym = [[0.5, 0.0], [-0.5, 0.0]];
+    assert!(verify::layout::mass_center_gradient(&sym, &[1.0, 1.0], [0.0, 0.0]) < 1e-15);
+    // planted: the centre moved to 0.1 — both points pull it back by their distances
+    let d = |a: f64, b: f64| 2.0 * ((a - b) / (1.0 - a * b)).abs().atanh();
+    let g = verify::layout::mass_center_gradient(&sym, &[1.0, 1.0], [0.1, 0.0]);
+    assert!((g - 0.5 * (d(-0.5, 0.1) - d(0.5, 0.1))).abs() < 1e-13, "{g}");
+    assert!(verify::layout::mass_center_gradient(&sym, &[1.0, 1.0], [1.0, 0.0]).is_nan());
+}

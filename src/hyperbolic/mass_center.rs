@@ -205,7 +205,11 @@ pub fn mass_center(points: &[C64], weights: &[f64], params: &MassCenterParams) -
         Check::at_most("mass_center_step", last, tol, format!("after {iterations} iterations"))
             .because("Alg. 7's stopping rule: the last step is below the requested tolerance (hyperbolic distance)"),
     );
-    let gnorm = grad.abs();
+    report.measure("mass_center_gradient_library", grad.abs(), "the iteration's own |sum l_i log_c(z_i)| / sum l_i");
+    // the optimality residual re-derived by the independent checker
+    let pts: Vec<[f64; 2]> = points.iter().map(|z| [z.re, z.im]).collect();
+    let gnorm = verify::layout::mass_center_gradient(&pts, weights, [c.re, c.im]);
+    let gnorm = if gnorm.is_finite() { gnorm } else { verify::UNBOUNDED };
     report.push_check(Check::at_most(
         "mass_center_gradient",
         gnorm,

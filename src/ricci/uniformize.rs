@@ -465,10 +465,8 @@ fn uniformize_sphere(
     let mut worst_edge = 0;
     for e in 0..mesh.n_edges() {
         let [a, b] = mesh.edge_vertices(EdgeId::from_idx(e));
-        let (p, q) = (positions[a.idx()], positions[b.idx()]);
-        let cross = [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]];
-        let dot = p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
-        let geo = (cross[0].hypot(cross[1]).hypot(cross[2])).atan2(dot);
+        // great-circle distance re-derived by the independent checker
+        let geo = verify::layout::sphere_distance(positions[a.idx()], positions[b.idx()]);
         let le = sph.lengths.as_slice()[e];
         let rel = (geo - le).abs() / le;
         if rel > consistency || rel.is_nan() {
@@ -502,11 +500,15 @@ fn uniformize_sphere(
     let tris = mesh.triangles();
     let flips = verify::flips::sphere_flips(tris, &positions, verify::flips::ExpectedOrientation::CounterClockwise);
     report.push_check(flips.check().because("a geodesic triangulation of S^2 has no flipped face (exact orientation, count must be 0)"));
+    // the total area as verify computes it: with background curvature +1 the Gauss-Bonnet
+    // "lambda area" is the sum of the faces' angle excesses, i.e. the spherical area
+    let area_tol = 1e-9 + 1e-12 * mesh.n_faces() as f64;
+    let vgb = verify::gauss_bonnet::gauss_bonnet(tris, &sph.face_lengths, 1.0, area_tol);
     report.push_check(Check::at_most(
         "sphere_total_area",
-        (sph.total_area - 4.0 * PI).abs(),
-        1e-9 + 1e-12 * mesh.n_faces() as f64,
-        format!("total spherical area {:.15} vs 4*pi", sph.total_area),
+        (vgb.lambda_area - 4.0 * PI).abs(),
+        area_tol,
+        format!("total spherical area {:.15} (verify) vs 4*pi; the flow's own total {:.15}", vgb.lambda_area, sph.total_area),
     ).because("a flat vertex set on S^2 covers it once: area 4*pi; tolerance 1e-9 plus 1e-12 per face of rounding"));
     report.push_check(Check::at_most(
         "sphere_layout_consistency",

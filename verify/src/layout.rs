@@ -188,3 +188,39 @@ mod tests {
         assert!(edge_length_mismatch(Placement::Plane(&p), &t, &[]).error.is_some());
     }
 }
+
+/// The optimality residual of a weighted geodesic mass center (dissertation Alg. 7) in the
+/// Poincaré disk of curvature −1: `|Σ λ_i log_c(z_i)| / Σ λ_i`, the log map in the orthonormal
+/// frame at `c`, re-derived here: the disk automorphism `w = (z − c)/(1 − c̄z)` moves `c` to 0
+/// with a real positive derivative (no rotation of the frame), and `log_0(w) = 2·atanh|w| ·
+/// w/|w|`. NaN when a point or the centre is not strictly inside the disk, the counts differ or
+/// the total weight is not positive.
+pub fn mass_center_gradient(points: &[[f64; 2]], weights: &[f64], center: [f64; 2]) -> f64 {
+    let inside = |p: [f64; 2]| p[0].hypot(p[1]) < 1.0;
+    if points.len() != weights.len() || !inside(center) {
+        return f64::NAN;
+    }
+    let total: f64 = weights.iter().sum();
+    if !(total > 0.0) {
+        return f64::NAN;
+    }
+    let (cr, ci) = (center[0], center[1]);
+    let (mut gx, mut gy) = (0.0f64, 0.0f64);
+    for (p, &l) in points.iter().zip(weights) {
+        if !inside(*p) {
+            return f64::NAN;
+        }
+        // w = (z − c) / (1 − conj(c) z)
+        let (nr, ni) = (p[0] - cr, p[1] - ci);
+        let (dr, di) = (1.0 - (cr * p[0] + ci * p[1]), -(cr * p[1] - ci * p[0]));
+        let d2 = dr * dr + di * di;
+        let (wr, wi) = ((nr * dr + ni * di) / d2, (ni * dr - nr * di) / d2);
+        let r = wr.hypot(wi);
+        if r > 0.0 {
+            let s = 2.0 * r.atanh() / r;
+            gx += l * s * wr;
+            gy += l * s * wi;
+        }
+    }
+    gx.hypot(gy) / total
+}
