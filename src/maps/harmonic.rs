@@ -220,18 +220,31 @@ pub fn planar_quality(
 
 /// The informational numbers of a planar map, for a report's measurements.
 pub fn planar_measurements(report: &mut Report, q: &PlanarQuality) {
-    report.measure("angle_distortion_max", q.max_angle_distortion, "max |ln(mapped/source corner angle)| (0: angles kept)");
-    report.measure("angle_distortion_mean", q.mean_angle_distortion, "mean |ln(mapped/source corner angle)|");
     report.measure("beltrami_mean_abs_mu", q.mean_beltrami, "mean |mu| over faces (unweighted)");
-    report.measure("beltrami_area_weighted_abs_mu", q.area_weighted_beltrami, "source-area-weighted mean |mu|");
-    report.measure("beltrami_p95_abs_mu", q.p95_beltrami, "source-area-weighted 95th percentile of |mu|");
-    report.measure("beltrami_max_abs_mu", q.max_beltrami, "max |mu| over faces");
-    report.measure("mesh_size", q.mesh_size, "h = mean side length / sqrt(source area)");
-    if q.mesh_size > 0.0 {
-        report.measure("beltrami_mean_over_h", q.area_weighted_beltrami / q.mesh_size, "area-weighted mean |mu| / h");
-    }
+    distortion_measurements(
+        report,
+        "",
+        [q.max_angle_distortion, q.mean_angle_distortion],
+        [q.area_weighted_beltrami, q.p95_beltrami, q.max_beltrami, q.mesh_size],
+    );
     report.measure("harmonic_energy", q.harmonic_energy, "cotangent Dirichlet energy 1/2 sum w_e |f_a - f_b|^2");
     report.measure("image_area", q.image_area, "signed area of the image");
+}
+
+/// The distortion measurements shared by the planar and the sphere maps: angle distortion
+/// `[max, mean]` and the |μ| statistics `[area-weighted mean, p95, max, h]`; `what` prefixes the
+/// details (e.g. `"chordal map, "`).
+pub(crate) fn distortion_measurements(report: &mut Report, what: &str, angle: [f64; 2], mu: [f64; 4]) {
+    let [aw, p95, max, h] = mu;
+    report.measure("angle_distortion_max", angle[0], format!("{what}max |ln(mapped/source corner angle)| (0: angles kept)"));
+    report.measure("angle_distortion_mean", angle[1], format!("{what}mean |ln(mapped/source corner angle)|"));
+    report.measure("beltrami_area_weighted_abs_mu", aw, format!("{what}source-area-weighted mean |mu|"));
+    report.measure("beltrami_p95_abs_mu", p95, format!("{what}source-area-weighted 95th percentile of |mu|"));
+    report.measure("beltrami_max_abs_mu", max, format!("{what}max |mu| over faces"));
+    report.measure("mesh_size", h, "h = mean side length / sqrt(source area)");
+    if h > 0.0 {
+        report.measure("beltrami_mean_over_h", aw / h, "area-weighted mean |mu| / h");
+    }
 }
 
 /// Directed weights `(i, j, w_ij)` of a Laplacian matrix (`w_ij = −L_ij`, `i ≠ j`), for the

@@ -397,15 +397,12 @@ pub fn sphere_quality(
 
 /// The informational numbers of a sphere map, for a report's measurements.
 pub fn sphere_measurements(report: &mut Report, q: &SphereQuality) {
-    report.measure("angle_distortion_max", q.max_angle_distortion, "max |ln(chordal/source corner angle)|");
-    report.measure("angle_distortion_mean", q.mean_angle_distortion, "mean |ln(chordal/source corner angle)|");
-    report.measure("beltrami_area_weighted_abs_mu", q.area_weighted_beltrami, "chordal map, source-area-weighted mean |mu|");
-    report.measure("beltrami_p95_abs_mu", q.p95_beltrami, "chordal map, area-weighted 95th percentile of |mu|");
-    report.measure("beltrami_max_abs_mu", q.max_beltrami, "chordal map, max |mu|");
-    report.measure("mesh_size", q.mesh_size, "h = mean side length / sqrt(source area)");
-    if q.mesh_size > 0.0 {
-        report.measure("beltrami_mean_over_h", q.area_weighted_beltrami / q.mesh_size, "area-weighted mean |mu| / h");
-    }
+    super::harmonic::distortion_measurements(
+        report,
+        "chordal map, ",
+        [q.max_angle_distortion, q.mean_angle_distortion],
+        [q.area_weighted_beltrami, q.p95_beltrami, q.max_beltrami, q.mesh_size],
+    );
     report.measure("harmonic_energy", q.harmonic_energy, "cotangent Dirichlet energy (4 pi for a smooth conformal map)");
     report.measure("image_area", q.image_area, "area of the chordal image triangles (< 4 pi)");
     report.measure("tangential_residual", q.tangential_residual, "max |tangential Laplacian| / local weight scale");
