@@ -46,7 +46,7 @@ use super::layout::Layout;
 use crate::hyperbolic::cosine_law::Geometry;
 pub use crate::hyperbolic::{Mobius, MobiusKind, C64};
 use crate::hyperbolic::FixedPoints;
-use crate::report::{Check, Report};
+use crate::report::Report;
 use crate::{EdgeId, HalfEdgeMesh, HalfedgeId, VertexId};
 use thiserror::Error;
 
@@ -1034,13 +1034,10 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             ));
         }
         Geometry::Euclidean => {
-            let rot = generators.iter().map(|x| x.rotation.abs()).fold(0.0, f64::max);
-            report.push_check(Check::at_most(
-                "deck_rotation",
-                rot,
-                params.rotation_tolerance,
-                "largest rotation angle (rad) of a deck transformation; 0 on a flat torus",
-            ).because("a flat torus has translations as deck transformations; 1e-8 rad is far above the rounding of the layout (~1e-13)"));
+            let gm: Vec<[[f64; 2]; 4]> = generators.iter().map(|x| to_pairs(&x.map)).collect();
+            report.push_check(verify::fuchsian::euclidean_rotation(&gm, params.rotation_tolerance).because(
+                "a flat torus has translations as deck transformations; 1e-8 rad is far above the rounding of the layout (~1e-13)",
+            ));
             if genus == 1 && closed && generators.len() == 2 {
                 let t1 = to_c(generators[0].translation);
                 let t2 = to_c(generators[1].translation);

@@ -265,23 +265,44 @@ pub fn geodesic_loop(
     }
     let edge_loop_length = loop_length(mesh, lp, lengths);
     let mut report = Report::new("geodesic_loop");
+    report.measure("loop_vertex_curvature_library", worst_k, "max |angle sum - 2pi| at the loop vertices, this module's angles");
+    // the angle sums re-derived by the independent checker (its own half-angle formulas)
+    let lambda = if geometry == Geometry::Hyperbolic { -1.0 } else { 0.0 };
+    let mut worst_v = 0.0f64;
+    for &h in lp {
+        let v = mesh.tail(h);
+        let mut sum = 0.0f64;
+        let mut bad = false;
+        for o in mesh.outgoing(v) {
+            let Some(f) = mesh.face(o) else { continue };
+            let fi = f.idx();
+            let e = |k: usize| mesh.edge(HalfedgeId((3 * fi + k) as u32)).idx();
+            match verify::gauss_bonnet::corner_angles([lengths[e(1)], lengths[e(2)], lengths[e(0)]], lambda) {
+                Some(t) => sum += t[o.idx() - 3 * fi],
+                None => bad = true,
+            }
+        }
+        let k = if bad { verify::UNBOUNDED } else { (sum - TAU).abs() };
+        if k > worst_v || k.is_nan() {
+            worst_v = k;
+        }
+    }
     report.push_check(Check::at_most(
         "loop_vertex_curvature",
-        worst_k,
+        if worst_v.is_finite() { worst_v } else { verify::UNBOUNDED },
         params.curvature_tolerance,
-        "max |angle sum - 2pi| at the loop vertices (radians)",
+        "max |angle sum - 2pi| at the loop vertices (radians, verify's angles)",
     ).because("the one-ring charts glue isometrically only at flat vertices; the Ricci flow reaches 1e-11 or better, 1e-8 leaves room for a caller's metric"));
     let gl = match geometry {
         Geometry::Hyperbolic => {
             let hol = su11_projection(&acc).ok_or(GeodesicLoopError::Degenerate(n))?;
             let kind = hol.classify().kind;
             let length = super::fuchsian::translation_length(&hol);
-            report.push_check(Check::at_most(
-                "holonomy_certified_hyperbolic",
-                if kind == MobiusKind::Hyperbolic { 0.0 } else { 1.0 },
-                0.0,
-                format!("holonomy is {kind:?} (exact |tr|^2 vs 4|det|), tr = {:.17}", hol.trace().re),
-            ).because("a non-trivial closed loop of a hyperbolic surface has hyperbolic holonomy (exact decision, 0 or 1)"));
+            // verify's own exact |tr|^2 > 4|det| decision on the stored matrix
+            let mut c = verify::fuchsian::generators_hyperbolic(&[super::fuchsian::to_pairs(&hol)]);
+            c.name = "holonomy_certified_hyperbolic".into();
+            c.detail = format!("{}; this module's classification: {kind:?}, tr = {:.17}", c.detail, hol.trace().re);
+            report.push_check(c.because("a non-trivial closed loop of a hyperbolic surface has hyperbolic holonomy (exact decision, 0 or 1)"));
             GeodesicLoop {
                 geometry,
                 holonomy: hol,

@@ -274,6 +274,35 @@ pub fn generators_hyperbolic(ms: &[Mobius]) -> Check {
     Check::at_most("fuchsian_generators_hyperbolic", bad.len() as f64, 0.0, detail)
 }
 
+/// `deck_rotation`: the largest rotation angle (radians, in `[0, π]`) of Euclidean motions
+/// `z ↦ (a z + b)/d` given as matrices `[[a, b], [0, d]]` (a flat torus's deck group consists of
+/// translations: angle 0). A matrix with `c ≠ 0` or `d = 0` is not a Euclidean motion and
+/// gives [`crate::UNBOUNDED`].
+pub fn euclidean_rotation(ms: &[Mobius], tolerance: f64) -> Check {
+    let mut worst = 0.0f64;
+    let mut which = None;
+    for (i, m) in ms.iter().enumerate() {
+        let [a, _b, c, d] = *m;
+        let r = if c != [0.0, 0.0] || d == [0.0, 0.0] || m.iter().flatten().any(|x| !x.is_finite()) {
+            crate::UNBOUNDED
+        } else {
+            // arg(a / d) = arg(a · conj(d))
+            let (re, im) = (a[0] * d[0] + a[1] * d[1], a[1] * d[0] - a[0] * d[1]);
+            im.atan2(re).abs()
+        };
+        if crate::worse(r, worst) {
+            worst = r;
+            which = Some(i);
+        }
+    }
+    Check::at_most(
+        "deck_rotation",
+        crate::finite_or_unbounded(worst),
+        tolerance,
+        format!("largest rotation angle (rad) of {} Euclidean motions (matrix {which:?}); 0 for translations", ms.len()),
+    )
+}
+
 /// How far each matrix is from an automorphism of the unit disk: after normalising to
 /// SL(2,C), `max(|d − ā|, |c − b̄|)` (0 exactly for SU(1,1) `[[a, b], [b̄, ā]]`); the maximum
 /// over the matrices, dimensionless.

@@ -961,3 +961,20 @@ fn euclidean_checks_are_scale_invariant_down_to_subnormal_and_up_to_huge_lengths
         assert!(c.tolerance.is_finite() && c.value.is_finite(), "{c:?}");
     }
 }
+
+/// `deck_rotation` from verify: translations have angle 0; a planted rotation by 0.3 rad is
+/// measured exactly and fails a 1e-8 tolerance; a matrix that is not a Euclidean motion fails.
+#[test]
+fn euclidean_rotation_of_deck_transformations() {
+    use verify::fuchsian::euclidean_rotation;
+    let translation = [[1.0, 0.0], [0.7, -0.2], [0.0, 0.0], [1.0, 0.0]];
+    let c = euclidean_rotation(&[translation, [[1.0, 0.0], [0.0, 1.5], [0.0, 0.0], [1.0, 0.0]]], 1e-8);
+    assert!(c.pass && c.value == 0.0, "{c:?}");
+    let (s, co) = 0.3f64.sin_cos();
+    let rotated = [[co, s], [0.1, 0.0], [0.0, 0.0], [1.0, 0.0]];
+    let c = euclidean_rotation(&[translation, rotated], 1e-8);
+    assert!(!c.pass && (c.value - 0.3).abs() < 1e-15, "{c:?}");
+    let mobius = [[1.0, 0.0], [0.0, 0.0], [0.5, 0.0], [1.0, 0.0]];
+    let c = euclidean_rotation(&[mobius], 1e-8);
+    assert!(!c.pass && c.value == verify::UNBOUNDED, "{c:?}");
+}
