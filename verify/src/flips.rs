@@ -259,15 +259,28 @@ pub fn signed_area_sign(triangles: &[[u32; 3]], uv: &[[f64; 2]]) -> Sign {
     if safe && s.is_finite() && bound.is_finite() && s.abs() > bound {
         return Sign::of(s);
     }
+    exact_total_sign(&faces, |c| {
+        let mut t = num_bigint::BigInt::from(0);
+        for k in 0..3 {
+            let j = (k + 1) % 3;
+            t += &c[2 * k] * &c[2 * j + 1] - &c[2 * j] * &c[2 * k + 1];
+        }
+        t
+    })
+}
+
+/// The exact sign of `Σ_f term(face)`, each face's coordinates (flattened, `N·3` per face)
+/// scaled to integers over the common power-of-two denominator of all coordinates: the exact
+/// fallback of [`signed_area_sign`] and [`signed_volume_sign`].
+fn exact_total_sign<const N: usize>(
+    faces: &[[[f64; N]; 3]],
+    term: impl Fn(&[num_bigint::BigInt]) -> num_bigint::BigInt,
+) -> Sign {
     let coords: Vec<f64> = faces.iter().flat_map(|f| f.iter().flat_map(|p| p.iter().copied())).collect();
     let n = crate::exact::common_scale(&coords);
     let mut total = num_bigint::BigInt::from(0);
-    for f in 0..faces.len() {
-        let c = |k: usize, i: usize| &n[6 * f + 2 * k + i];
-        for k in 0..3 {
-            let j = (k + 1) % 3;
-            total += c(k, 0) * c(j, 1) - c(j, 0) * c(k, 1);
-        }
+    for c in n.chunks(3 * N) {
+        total += term(c);
     }
     Sign::of_bigint(&total)
 }
@@ -295,21 +308,18 @@ pub fn signed_volume_sign(triangles: &[[u32; 3]], points: &[[f64; 3]]) -> Sign {
     if safe && s.is_finite() && bound.is_finite() && s.abs() > bound {
         return Sign::of(s);
     }
-    let coords: Vec<f64> = faces.iter().flat_map(|f| f.iter().flat_map(|p| p.iter().copied())).collect();
-    let n = crate::exact::common_scale(&coords);
-    let mut total = num_bigint::BigInt::from(0);
-    for f in 0..faces.len() {
-        let c = |k: usize, i: usize| &n[9 * f + 3 * k + i];
+    exact_total_sign(&faces, |c| {
+        let mut t = num_bigint::BigInt::from(0);
         for (p, plus) in PERMS {
-            let t = c(0, p[0]) * c(1, p[1]) * c(2, p[2]);
+            let x = &c[p[0]] * &c[3 + p[1]] * &c[6 + p[2]];
             if plus {
-                total += t;
+                t += x;
             } else {
-                total -= t;
+                t -= x;
             }
         }
-    }
-    Sign::of_bigint(&total)
+        t
+    })
 }
 
 /// `max_i | |p_i| − 1 |` (how far the points are from the unit sphere), absolute, in units of
