@@ -339,17 +339,6 @@ pub enum RicciError {
     CheckFailed(Box<crate::report::CheckFailure>),
 }
 
-impl RicciError {
-    /// `CheckFailed` carrying a copy of `report` when one of its checks did not pass,
-    /// or `None` when every check passed (the result is not attached: see `gate`).
-    pub fn first_failed_check(report: &Report) -> Option<RicciError> {
-        if report.all_passed() {
-            return None;
-        }
-        Some(RicciError::CheckFailed(Box::new(crate::report::CheckFailure::new(report.clone(), ()))))
-    }
-}
-
 /// The converged circle-packing metric.
 #[derive(Debug, Clone)]
 pub struct RicciResult {
