@@ -126,35 +126,28 @@ impl BeltramiReport {
     /// the refinement. `constant` is the algorithm's promise (state it in the reason). Malformed
     /// input or undefined faces fail.
     pub fn conformality_check(&self, constant: f64) -> Check {
-        let name = "beltrami_mean_abs_mu";
-        let tolerance = constant * self.mesh_size;
-        if !(tolerance.is_finite() && tolerance < UNBOUNDED) {
-            return failed(name, 0.0, format!("mesh size {:e} gives no finite bound {constant} * h", self.mesh_size));
-        }
-        if let Some(e) = &self.input_error {
-            return failed(name, tolerance, e.clone());
-        }
-        let value = if self.undefined_faces.is_empty() { self.area_weighted_mean_abs_mu } else { UNBOUNDED };
         let detail = format!(
-            "area-weighted mean |mu| {:.3e}, 95th percentile {:.3e}, max {:.3e} (face {:?}); bound {constant} * h, h = {:.3e}; {} undefined faces",
-            self.area_weighted_mean_abs_mu,
-            self.p95_abs_mu,
-            self.max_abs_mu,
-            self.worst_face,
-            self.mesh_size,
-            self.undefined_faces.len()
+            "area-weighted mean |mu| {:.3e}, 95th percentile {:.3e}, max {:.3e} (face {:?})",
+            self.area_weighted_mean_abs_mu, self.p95_abs_mu, self.max_abs_mu, self.worst_face
         );
-        Check::at_most(name, value, tolerance, detail)
+        self.mesh_size_bound("beltrami_mean_abs_mu", self.area_weighted_mean_abs_mu, constant, detail)
     }
-}
 
-impl BeltramiReport {
     /// `beltrami_p95_abs_mu`: the source-area-weighted 95th percentile of `|μ|` against
     /// `constant · h`, the companion of [`BeltramiReport::conformality_check`] that a
     /// localized defect (a patch of badly mapped faces the mean averages away) cannot pass.
     /// Malformed input or undefined faces fail.
     pub fn p95_check(&self, constant: f64) -> Check {
-        let name = "beltrami_p95_abs_mu";
+        let detail = format!(
+            "area-weighted 95th percentile of |mu| {:.3e}, mean {:.3e}",
+            self.p95_abs_mu, self.area_weighted_mean_abs_mu
+        );
+        self.mesh_size_bound("beltrami_p95_abs_mu", self.p95_abs_mu, constant, detail)
+    }
+
+    /// A statistic of `|μ|` against `constant · h`: fails (with a finite tolerance) when `h`
+    /// gives no finite bound, on malformed input, and when some face has no `μ`.
+    fn mesh_size_bound(&self, name: &str, statistic: f64, constant: f64, detail: String) -> Check {
         let tolerance = constant * self.mesh_size;
         if !(tolerance.is_finite() && tolerance < UNBOUNDED) {
             return failed(name, 0.0, format!("mesh size {:e} gives no finite bound {constant} * h", self.mesh_size));
@@ -162,11 +155,9 @@ impl BeltramiReport {
         if let Some(e) = &self.input_error {
             return failed(name, tolerance, e.clone());
         }
-        let value = if self.undefined_faces.is_empty() { self.p95_abs_mu } else { UNBOUNDED };
+        let value = if self.undefined_faces.is_empty() { statistic } else { UNBOUNDED };
         let detail = format!(
-            "area-weighted 95th percentile of |mu| {:.3e}, mean {:.3e}; bound {constant} * h, h = {:.3e}; {} undefined faces",
-            self.p95_abs_mu,
-            self.area_weighted_mean_abs_mu,
+            "{detail}; bound {constant} * h, h = {:.3e}; {} undefined faces",
             self.mesh_size,
             self.undefined_faces.len()
         );
