@@ -35,16 +35,17 @@ fn collect<'a>(v: &'a Value, out: &mut Vec<&'a serde_json::Map<String, Value>>) 
     }
 }
 
-/// The stderr line of one failed check object.
+/// The stderr line of one failed check object, in the library's format
+/// ([`conformal::report::failed_check_line`]); a check-like object that is not exactly a
+/// `Check` (missing detail, non-numeric value) is read field by field.
 pub fn failed_line(m: &serde_json::Map<String, Value>) -> String {
-    let num = |k: &str| match m.get(k) {
-        Some(Value::Number(n)) => n.as_f64().map(|x| format!("{x:e}")).unwrap_or_else(|| n.to_string()),
-        Some(other) => other.to_string(),
-        None => "?".into(),
-    };
-    let name = m.get("name").and_then(Value::as_str).unwrap_or("?");
-    let detail = m.get("detail").and_then(Value::as_str).unwrap_or("").replace('\n', " ");
-    format!("check {name}: value {} > tolerance {} ({detail})", num("value"), num("tolerance"))
+    let c = serde_json::from_value::<conformal::report::Check>(Value::Object(m.clone())).unwrap_or_else(|_| {
+        let num = |k: &str| m.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+        let text = |k: &str| m.get(k).and_then(Value::as_str).unwrap_or("?").to_string();
+        let detail = m.get("detail").and_then(Value::as_str).unwrap_or("").to_string();
+        conformal::report::Check { name: text("name"), value: num("value"), tolerance: num("tolerance"), pass: false, detail, reason: String::new() }
+    });
+    conformal::report::failed_check_line(&c)
 }
 
 /// Apply the verdict to a report: set `all_checks_passed` (and `lenient`) at the top level,
