@@ -7,6 +7,8 @@
 //! * [`cut`]: cut graph, slicing a surface open, fundamental domain.
 //! * [`loops`]: closed edge loops: closedness, reduction to simple cycles, the dual
 //!   (cohomology) cochain of a cycle, algebraic intersection numbers.
+//! * [`landmarks`], [`landmark_cut`]: landmark curve files, cutting along them (§4.4.1), the
+//!   hyperbolic metric of the cut surface.
 use thiserror::Error;
 
 pub mod tree;
@@ -14,6 +16,8 @@ pub mod tree_cotree;
 pub mod cut;
 pub mod loops;
 pub mod soup;
+pub mod landmarks;
+pub mod landmark_cut;
 
 /// Errors of topological algorithms; each names the offending element.
 #[derive(Debug, Error, Clone, PartialEq)]
