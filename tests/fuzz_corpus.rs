@@ -133,6 +133,58 @@ fn corpus_flatten() {
     }
 }
 
+#[path = "../fuzz/landmarks_check.rs"]
+mod landmarks_check;
+
+/// Replays `fuzz/corpus/landmarks/` through the `landmarks` target's checks.
+#[test]
+fn corpus_landmarks() {
+    replay("landmarks", landmarks_check::check_landmarks);
+    let (mut ok, mut err, mut cut_hyperbolic) = (0, 0, 0);
+    for (_, b) in corpus("landmarks") {
+        let Some((&k, text)) = b.split_first() else { continue };
+        let h = conformal::HalfEdgeMesh::new(&landmarks_check::base_mesh(k).unwrap()).unwrap();
+        match conformal::topology::landmarks::parse_landmark_bytes(text, &h) {
+            Ok(l) => {
+                ok += 1;
+                let c = conformal::topology::landmark_cut::cut_along_landmarks(&h, &l).unwrap();
+                if c.euler_characteristic < 0 && c.components == 1 {
+                    cut_hyperbolic += 1;
+                }
+            }
+            Err(_) => err += 1,
+        }
+    }
+    assert!(ok > 0 && err > 0 && cut_hyperbolic > 0, "landmarks corpus: {ok} accepted, {err} rejected, {cut_hyperbolic} hyperbolic cuts");
+}
+
+/// Planted defect: the `landmarks` harness's independent rule check catches curves that a
+/// reader without the edge, simplicity, disjointness or boundary checks would accept.
+#[test]
+fn landmarks_harness_catches_planted_defects() {
+    use conformal::topology::landmarks::{Landmark, LandmarkKind};
+    use conformal::VertexId;
+    let h = conformal::HalfEdgeMesh::new(&conformal::mesh::generate::disk(4).unwrap()).unwrap();
+    let deep: Vec<VertexId> = (0..h.n_vertices())
+        .map(VertexId::from_idx)
+        .filter(|&v| !h.is_boundary_vertex(v) && h.neighbors(v).iter().all(|n| !h.is_boundary_vertex(*n)))
+        .collect();
+    let v = deep[0];
+    let ring = h.neighbors(v);
+    let lm = |vs: Vec<VertexId>| Landmark { name: None, kind: LandmarkKind::Slit, vertices: vs, line: 1 };
+    let good = lm(vec![ring[0], v, ring[2]]);
+    assert!(!panics(|| landmarks_check::obeys_rules(&[good.clone()], &h)));
+    let far = (0..h.n_vertices()).map(VertexId::from_idx).find(|w| !h.neighbors(v).contains(w) && *w != v).unwrap();
+    for bad in [
+        vec![lm(vec![ring[0], v, far])],                    // not an edge
+        vec![lm(vec![ring[0], v, ring[0]])],                // repeated vertex
+        vec![good.clone(), lm(vec![ring[2], ring[3], ring[4]])], // shares ring[2]
+        vec![lm(vec![ring[0], v])],                         // too short
+    ] {
+        assert!(panics(|| landmarks_check::obeys_rules(&bad, &h)), "{bad:?}");
+    }
+}
+
 /// Replays `fuzz/corpus/verify/` through the `verify` target's checks.
 #[test]
 fn corpus_verify() {

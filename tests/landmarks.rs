@@ -531,3 +531,58 @@ fn arc_length_correspondence_across_meshes() {
     assert!(matches!(pair_landmarks(&ua[..1], &ub), Err(LandmarkError::Unpaired { line: 1, side: "first", .. }) | Err(LandmarkError::KindMismatch { .. })));
     assert!(matches!(pair_landmarks(&a, &b[..1]), Err(LandmarkError::Unpaired { line: 1, side: "second", .. })));
 }
+
+// ---------------------------------------------------------------------------------------------
+// fuzz seeds
+
+#[path = "../fuzz/landmarks_check.rs"]
+mod landmarks_check;
+
+/// Writes the seed corpus of the `landmarks` fuzz target (`fuzz/corpus/landmarks/seed_*`):
+/// `cargo test --test landmarks write_fuzz_seeds -- --ignored`. Each seed is one byte choosing
+/// the base mesh (`landmarks_check::base_mesh`) and a landmark file, valid or broken in one
+/// of the ways the reader must name.
+#[test]
+#[ignore]
+fn write_fuzz_seeds() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/landmarks");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut n = 0;
+    let mut put = |k: u8, text: &str| {
+        let mut b = vec![k];
+        b.extend_from_slice(text.as_bytes());
+        std::fs::write(dir.join(format!("seed_{n:02}")), b).unwrap();
+        n += 1;
+    };
+    for k in 0..5u8 {
+        let m = landmarks_check::base_mesh(k).unwrap();
+        let he = HalfEdgeMesh::new(&m).unwrap();
+        let deep_v: Vec<usize> = (0..he.n_vertices()).filter(|&v| deep(&he, v, &HashSet::new())).collect();
+        let slits = |c: usize, s: usize| std::panic::catch_unwind(|| spread_slits(&m, &he, c, s)).ok();
+        if let Some(t) = slits(1, 2) {
+            put(k, &t);
+        }
+        if let Some(t) = slits(3, 2) {
+            put(k, &t);
+        }
+        if let Some(&v) = deep_v.first() {
+            let ring = link_loop(&he, v);
+            put(k, &format!("# a ring\nname=r loop {} {}\n", join(&ring), ring[0]));
+            put(k, &format!("loop {}\nslit {}\n", join(&ring), join(&ring[..3])));
+            let mut sw = ring.clone();
+            sw.swap(0, 2);
+            put(k, &format!("loop {}\n", join(&sw)));
+        }
+        put(k, "\n\n# nothing\n");
+        put(k, "slit 0 1\n");
+        put(k, &format!("slit 0 1 {}\n", he.n_vertices()));
+        put(k, "name=a name=b slit 1 2 3\n");
+        put(k, "loop x y z\n");
+    }
+    // torus meridian (non-separating) and a genus-2 loop around a tube
+    put(1, &format!("name=m loop {}\n", join(&(0..6).map(|j| 2 * 6 + j).collect::<Vec<_>>())));
+    put(1, &format!("loop {}\nloop {}\n", join(&(0..6).map(|j| 2 * 6 + j).collect::<Vec<_>>()), join(&(0..6).map(|j| 5 * 6 + j).collect::<Vec<_>>())));
+    let mut b = vec![0u8];
+    b.extend_from_slice(b"slit 1 \xff 2\n");
+    std::fs::write(dir.join("seed_utf8"), b).unwrap();
+}
