@@ -62,6 +62,12 @@ pub enum Error {
     /// The geodesic mass center failed.
     #[error(transparent)]
     MassCenter(#[from] crate::hyperbolic::MassCenterError),
+    /// A landmark file or landmark set was rejected (names the line).
+    #[error(transparent)]
+    Landmark(#[from] crate::topology::landmarks::LandmarkError),
+    /// Cutting along landmarks or the hyperbolic metric of the cut failed.
+    #[error(transparent)]
+    LandmarkCut(#[from] crate::topology::landmark_cut::LandmarkCutError),
     /// A random-walk network, harmonic measure or localization failed.
     #[error(transparent)]
     Walks(#[from] crate::walks::WalksError),
@@ -81,7 +87,11 @@ impl Error {
             | Error::Fuchsian(ricci::fuchsian::FuchsianError::CheckFailed(f))
             | Error::GeodesicLoop(ricci::geodesic_loop::GeodesicLoopError::CheckFailed(f))
             | Error::MassCenter(crate::hyperbolic::MassCenterError::CheckFailed(f))
-            | Error::Walks(crate::walks::WalksError::CheckFailed(f)) => Some(f),
+            | Error::Walks(crate::walks::WalksError::CheckFailed(f))
+            | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::CheckFailed(f))
+            | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::Uniformize(
+                ricci::uniformize::UniformizeError::CheckFailed(f),
+            )) => Some(f),
             _ => None,
         }
     }

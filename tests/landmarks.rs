@@ -291,7 +291,8 @@ fn face_with_four_slits_is_hyperbolic() {
         assert!(c.pass && c.tolerance <= 2e-8, "{c:?}");
     }
     let area = rep.measurements.iter().find(|x| x.name == "area").unwrap().value;
-    assert!((area - 6.0 * PI).abs() < 1e-8, "area {area}");
+    // the README states 6π within 1e-12
+    assert!((area - 6.0 * PI).abs() < 1e-12, "area {area}");
     assert_eq!(u.ricci.lengths.len(), cut.mesh.n_edges());
 }
 
