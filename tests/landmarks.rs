@@ -404,6 +404,27 @@ fn separating_loop_is_reported_and_split() {
     assert!(rep.all_passed());
 }
 
+/// A slit that turns around a single face (`v0 v1 v2` a triangle) leaves a copy of `v1` in
+/// that one face: the cut says so and the metric refuses with a typed error naming it.
+#[test]
+fn sharp_turn_leaves_an_ear_that_the_metric_refuses() {
+    let (m, he) = ico(3);
+    let ring = link_loop(&he, 200);
+    let (a, b) = (ring[0], ring[1]);
+    let lms = parse_landmarks(&format!("slit {a} 200 {b}\n{}", spread_slits(&m, &he, 3, 3).lines().skip(2).collect::<Vec<_>>().join("\n")), &he);
+    let lms = lms.unwrap();
+    let cut = cut_along_landmarks(&he, &lms).unwrap();
+    assert!(cut.report.notes.iter().any(|n| n.contains("single face")), "{:?}", cut.report.notes);
+    let l = EdgeLengths::from_positions(&he, m.positions()).unwrap();
+    match hyperbolic_metric(&cut, &l, &HyperbolicMetricParams::default()) {
+        Err(LandmarkCutError::BoundaryEar { vertex, count: 1 }) => {
+            assert_eq!(cut.to_original[vertex].idx(), 200);
+            assert_eq!(cut.mesh.outgoing(VertexId::from_idx(vertex)).count(), 1);
+        }
+        other => panic!("expected BoundaryEar, got {:?}", other.map(|_| ())),
+    }
+}
+
 /// Planted defects in a correct cut: each topology check fails on the corruption it is
 /// about and passes on the untouched cut.
 #[test]

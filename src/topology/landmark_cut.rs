@@ -204,7 +204,7 @@ impl LandmarkCut {
     /// The cut mesh split into its connected components (one piece when no loop separates),
     /// in order of their smallest face id.
     pub fn pieces(&self) -> Result<Vec<CutPiece>, TopologyError> {
-        let nc = self.components;
+        let nc = self.mesh.n_components();
         let mut faces: Vec<Vec<FaceId>> = vec![Vec::new(); nc];
         for f in 0..self.mesh.n_faces() {
             let f = FaceId::from_idx(f);
@@ -393,6 +393,19 @@ pub fn cut_along_landmarks_with(
     report.notes.extend(slice_report.notes);
     let components = cut_mesh.n_components();
     report.measure("components", components as f64, "connected components of the cut surface");
+    let ears: Vec<usize> = (0..cut_mesh.n_vertices())
+        .filter(|&v| {
+            let v = VertexId::from_idx(v);
+            cut_mesh.is_boundary_vertex(v) && cut_mesh.outgoing(v).count() == 1
+        })
+        .collect();
+    if let Some(&v) = ears.first() {
+        report.note(format!(
+            "{} boundary vertices of the cut lie in a single face (e.g. cut vertex {v}, original {}): no geodesic boundary exists there (hyperbolic_metric refuses; trim_boundary_ears, or a landmark that does not turn around one face)",
+            ears.len(),
+            to_original.get(v).map(|x| x.idx()).unwrap_or(v)
+        ));
+    }
     let separating: Vec<usize> = sides_out.iter().filter(|s| s.separating).map(|s| s.line).collect();
     if components > 1 {
         report.note(format!(
