@@ -265,15 +265,22 @@ fn assert_gluing(cut: &conformal::topology::landmark_cut::LandmarkCut, he: &Half
 /// geodesic boundary passes every check (area −2πχ = 6π).
 #[test]
 fn face_with_four_slits_is_hyperbolic() {
-    // untrimmed: the ears make a geodesic boundary impossible, a typed error says so
+    // tests/data/face.4slits.landmarks (face.off's vertex ids) is what spread_slits picks
     let (m0, he0) = load("../shared/meshes/face.off");
-    let lms0 = parse_landmarks(&spread_slits(&m0, &he0, 4, 4), &he0).unwrap();
+    let generated = parse_landmarks(&spread_slits(&m0, &he0, 4, 4), &he0).unwrap();
+    let lms0 = read_landmarks(std::path::Path::new("tests/data/face.4slits.landmarks"), &he0).unwrap();
+    let strip = |v: &[Landmark]| v.iter().map(|l| (l.name.clone(), l.kind, l.vertices.clone())).collect::<Vec<_>>();
+    assert_eq!(strip(&lms0), strip(&generated));
+    // untrimmed: the ears make a geodesic boundary impossible, a typed error says so
     let cut0 = cut_along_landmarks(&he0, &lms0).unwrap();
     let l0 = EdgeLengths::from_positions(&he0, m0.positions()).unwrap();
     assert!(matches!(hyperbolic_metric(&cut0, &l0, &HyperbolicMetricParams::default()), Err(LandmarkCutError::BoundaryEar { .. })));
     let (m, he) = face_trimmed();
-    let text = spread_slits(&m, &he, 4, 4);
-    let lms = parse_landmarks(&text, &he).unwrap();
+    let trim = trim_boundary_ears(&m0).unwrap();
+    let lms = trim.landmarks_to_trimmed(&lms0).unwrap();
+    for (a, b) in lms.iter().zip(&lms0) {
+        assert!(a.vertices.iter().zip(&b.vertices).all(|(x, y)| m.positions()[x.idx()] == m0.positions()[y.idx()]));
+    }
     let cut = cut_along_landmarks(&he, &lms).unwrap();
     assert!(cut.report.all_passed());
     assert_eq!(cut.mesh.boundary_loops().len(), 5);

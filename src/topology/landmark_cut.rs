@@ -717,6 +717,33 @@ pub struct TrimmedEars {
     pub removed_faces: Vec<FaceId>,
 }
 
+impl TrimmedEars {
+    /// Landmarks given in the original mesh's vertex ids, renumbered for the trimmed mesh.
+    /// Trimming removes boundary vertices only, so valid (interior) landmarks always map; a
+    /// removed vertex is [`LandmarkError::OnBoundary`] naming the landmark's line.
+    pub fn landmarks_to_trimmed(&self, landmarks: &[Landmark]) -> Result<Vec<Landmark>, LandmarkError> {
+        let n = self.to_original.iter().map(|v| v.idx() + 1).max().unwrap_or(0);
+        let mut inv = vec![u32::MAX; n];
+        for (i, v) in self.to_original.iter().enumerate() {
+            inv[v.idx()] = i as u32;
+        }
+        landmarks
+            .iter()
+            .map(|lm| {
+                let vertices = lm
+                    .vertices
+                    .iter()
+                    .map(|v| match inv.get(v.idx()) {
+                        Some(&i) if i != u32::MAX => Ok(VertexId(i)),
+                        _ => Err(LandmarkError::OnBoundary { line: lm.line, vertex: v.idx() }),
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok(Landmark { vertices, ..lm.clone() })
+            })
+            .collect()
+    }
+}
+
 /// Remove the boundary "ears" of a mesh: repeatedly, every triangle with a vertex that lies
 /// in no other triangle (a boundary vertex of valence 2). Such a vertex cannot have geodesic
 /// curvature 0 (its single corner angle would have to be π), so [`hyperbolic_metric`] refuses

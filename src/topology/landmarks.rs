@@ -513,7 +513,7 @@ pub fn normalized_arc_length(
         total += l;
         cum.push(total);
     }
-    if !(total.is_finite() && total > 0.0) || cum.windows(2).any(|w| !(w[1] >= w[0])) {
+    if !(total.is_finite() && total > 0.0) || cum.windows(2).any(|w| w[1] < w[0]) {
         return Err(LandmarkError::BadLength { line: lm.line, length: total });
     }
     Ok((cum.into_iter().map(|c| c / total).collect(), total))
