@@ -615,3 +615,49 @@ fn write_fuzz_seeds() {
     b.extend_from_slice(b"slit 1 \xff 2\n");
     std::fs::write(dir.join("seed_utf8"), b).unwrap();
 }
+
+/// Random landmark sets (self-avoiding walks as slits, vertex links as loops, some breaking a
+/// rule) on every base mesh of the fuzz target, run through the target's checks: a valid set
+/// always cuts with passing checks and consistent counts and maps, an invalid one is a typed
+/// error naming an existing line. Deterministic (seeded).
+#[test]
+fn random_landmark_sets_through_the_fuzz_checks() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (mut accepted, mut rejected) = (0, 0);
+    for k in 0..5u8 {
+        let m = landmarks_check::base_mesh(k).unwrap();
+        let he = HalfEdgeMesh::new(&m).unwrap();
+        let nv = he.n_vertices();
+        for _ in 0..40 {
+            let mut text = String::new();
+            for _ in 0..rng.random_range(1..=4) {
+                let start = rng.random_range(0..nv);
+                if rng.random_bool(0.3) {
+                    text.push_str(&format!("loop {}\n", join(&link_loop(&he, start))));
+                } else {
+                    let mut path = vec![start];
+                    for _ in 0..rng.random_range(1..8) {
+                        let nb = link_loop(&he, *path.last().unwrap());
+                        let next = nb[rng.random_range(0..nb.len())];
+                        if path.contains(&next) && rng.random_bool(0.8) {
+                            break;
+                        }
+                        path.push(next);
+                    }
+                    text.push_str(&format!("slit {}\n", join(&path)));
+                }
+            }
+            let mut bytes = vec![k];
+            bytes.extend_from_slice(text.as_bytes());
+            landmarks_check::check_landmarks(&bytes);
+            if parse_landmarks(&text, &he).is_ok() {
+                accepted += 1;
+            } else {
+                rejected += 1;
+            }
+        }
+    }
+    eprintln!("{accepted} accepted, {rejected} rejected");
+    assert!(accepted >= 20 && rejected >= 20, "{accepted} accepted, {rejected} rejected");
+}
