@@ -329,6 +329,12 @@ fn sphere_with_three_slits_is_a_pair_of_pants() {
     let area = rep.measurements.iter().find(|x| x.name == "area").unwrap().value;
     assert!((area - 2.0 * PI).abs() < 1e-8, "area {area}");
     assert!(rep.all_passed());
+    // with the layout of the fundamental domain and the deck group, all gated
+    let mut p = HyperbolicMetricParams::default();
+    p.uniformize.with_layout = true;
+    let (u, rep) = hyperbolic_metric(&cut, &l, &p).unwrap();
+    assert!(u.layout.is_some() && u.group.is_some());
+    assert!(rep.all_passed() && rep.check("layout_edge_length_mismatch").is_some_and(|c| c.pass));
 }
 
 /// A meridian loop on a torus does not separate: 2 boundaries (left and right), χ = 0, one

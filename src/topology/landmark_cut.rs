@@ -585,7 +585,10 @@ pub fn cut_checks(mesh: &HalfEdgeMesh, landmarks: &[Landmark], cut: &LandmarkCut
 // ---------------------------------------------------------------------------------------------
 // the hyperbolic metric of the cut surface
 
-/// Parameters of [`hyperbolic_metric`].
+/// Parameters of [`hyperbolic_metric`]. The default runs the flow only
+/// (`uniformize.with_layout = false`); with `with_layout = true` uniformize also lays out the
+/// fundamental domain in the Poincaré disk and builds its deck group, whose checks are gated
+/// with the rest (tested on an icosphere with 3 slits).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HyperbolicMetricParams {
     /// Passed to [`uniformize`] (its own policy is overridden to lenient: its checks are
