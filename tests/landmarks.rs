@@ -5,9 +5,9 @@ use std::f64::consts::PI;
 
 use conformal::mesh::generate;
 use conformal::metric::EdgeLengths;
-use conformal::report::Check;
+use conformal::report::{Check, CheckPolicy};
 use conformal::topology::landmark_cut::{
-    cut_along_landmarks, cut_checks, trim_boundary_ears, hyperbolic_checks, hyperbolic_metric, hyperbolic_metric_of_piece,
+    cut_along_landmarks, cut_checks, trim_boundary_ears, verify_cut, verify_hyperbolic_metric, hyperbolic_checks, hyperbolic_metric, hyperbolic_metric_of_piece,
     HyperbolicMetricParams, LandmarkCutError, Side,
 };
 use conformal::topology::landmarks::{
@@ -464,6 +464,17 @@ fn cut_checks_catch_planted_defects() {
     for name in ["landmark_cut_euler_characteristic", "landmark_cut_boundary_edges", "landmark_cut_boundary_loops"] {
         assert!(!check_passes(&cs, name), "{name}");
     }
+    // the verdict: a corrupted cut comes back as CheckFailed carrying it; lenient returns it
+    assert!(verify_cut(&he, &lms, cut.clone(), CheckPolicy::Gate).is_ok());
+    match verify_cut(&he, &lms, fewer.clone(), CheckPolicy::Gate) {
+        Err(LandmarkCutError::CheckFailed(f)) => {
+            assert!(f.report.failed_checks().iter().any(|c| c.name == "landmark_cut_boundary_loops"));
+            assert_eq!(f.result::<conformal::topology::landmark_cut::LandmarkCut>().unwrap().landmarks.len(), 2);
+        }
+        other => panic!("expected CheckFailed, got {:?}", other.map(|_| ())),
+    }
+    let lenient = verify_cut(&he, &lms, fewer, CheckPolicy::Lenient).unwrap();
+    assert!(lenient.report.lenient && !lenient.report.all_passed());
 }
 
 /// Planted defects in a correct hyperbolic metric: one edge 1e-6 longer bends the vertices
@@ -494,8 +505,20 @@ fn hyperbolic_checks_catch_planted_defects() {
     let (cs, _) = hyperbolic_checks(&cut.mesh, &EdgeLengths::new_unchecked(&cut.mesh, v).unwrap(), tol);
     assert!(!check_passes(&cs, "hyperbolic_boundary_geodesic_curvature"));
     let scaled: Vec<f64> = u.ricci.lengths.as_slice().iter().map(|x| x * 1.01).collect();
-    let (cs, _) = hyperbolic_checks(&cut.mesh, &EdgeLengths::new_unchecked(&cut.mesh, scaled).unwrap(), tol);
+    let scaled = EdgeLengths::new_unchecked(&cut.mesh, scaled).unwrap();
+    let (cs, _) = hyperbolic_checks(&cut.mesh, &scaled, tol);
     assert!(!check_passes(&cs, "hyperbolic_area"));
+    // the verdict: the perturbed metric comes back as CheckFailed carrying (metric, report)
+    let mut bad = u.clone();
+    bad.ricci.lengths = scaled;
+    match verify_hyperbolic_metric(&cut.mesh, bad, tol, CheckPolicy::Gate) {
+        Err(LandmarkCutError::CheckFailed(f)) => {
+            assert!(f.report.failed_checks().iter().any(|c| c.name == "hyperbolic_area"));
+            assert!(f.result::<(conformal::ricci::uniformize::Uniformization, conformal::Report)>().is_some());
+        }
+        other => panic!("expected CheckFailed, got {:?}", other.map(|_| ())),
+    }
+    assert!(verify_hyperbolic_metric(&cut.mesh, u, tol, CheckPolicy::Gate).is_ok());
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -440,6 +440,21 @@ pub fn cut_along_landmarks_with(
     cut.report.clone().gate(cut, params.policy).map_err(LandmarkCutError::CheckFailed)
 }
 
+/// Re-check a cut (e.g. one modified by a later stage) against the original mesh and its
+/// landmarks: its report's checks are replaced by [`cut_checks`] and the verdict is applied
+/// as in [`cut_along_landmarks_with`] (a failure is [`LandmarkCutError::CheckFailed`]
+/// carrying the cut).
+pub fn verify_cut(
+    mesh: &HalfEdgeMesh,
+    landmarks: &[Landmark],
+    mut cut: LandmarkCut,
+    policy: CheckPolicy,
+) -> Result<LandmarkCut, LandmarkCutError> {
+    cut.report.checks = cut_checks(mesh, landmarks, &cut);
+    cut.report.lenient = policy == CheckPolicy::Lenient;
+    cut.report.clone().gate(cut, policy).map_err(LandmarkCutError::CheckFailed)
+}
+
 
 /// The index of the boundary loop that `chain` is exactly (same half-edges, cyclically in
 /// order), if any.
@@ -847,15 +862,34 @@ pub fn hyperbolic_metric_on(
         return Err(LandmarkCutError::BoundaryEar { vertex, count: ears.len() });
     }
     let up = UniformizeParams { policy: CheckPolicy::Lenient, ..params.uniformize };
-    let mut report = Report::new("landmark_hyperbolic_metric");
-    let mut u = report.timed("uniformize", || uniformize(mesh, lengths, &up))?;
+    let t = std::time::Instant::now();
+    let mut u = uniformize(mesh, lengths, &up)?;
+    let secs = t.elapsed().as_secs_f64();
     u.report.lenient = false;
-    let (checks, area) = hyperbolic_checks(mesh, &u.ricci.lengths, params.uniformize.tol);
+    let mut out = verify_hyperbolic_metric(mesh, u, params.uniformize.tol, CheckPolicy::Lenient)?;
+    out.1.time("uniformize", secs);
+    out.1.lenient = params.policy == CheckPolicy::Lenient;
+    out.1.clone().gate(out, params.policy).map_err(LandmarkCutError::CheckFailed)
+}
+
+/// The report of [`hyperbolic_metric`] for a uniformization `u` of `mesh` (flow stopping
+/// tolerance `flow_tol`): [`hyperbolic_checks`] on `u.ricci.lengths`, the area and boundary
+/// count as measurements, `u.report` as the nested stage; then the verdict by `policy` (a
+/// failure is [`LandmarkCutError::CheckFailed`] carrying `(u, report)`). Public so that a
+/// metric modified later can be re-checked the same way.
+pub fn verify_hyperbolic_metric(
+    mesh: &HalfEdgeMesh,
+    u: Uniformization,
+    flow_tol: f64,
+    policy: CheckPolicy,
+) -> Result<(Uniformization, Report), LandmarkCutError> {
+    let mut report = Report::new("landmark_hyperbolic_metric");
+    let (checks, area) = hyperbolic_checks(mesh, &u.ricci.lengths, flow_tol);
     report.checks.extend(checks);
     report.measure("area", area, "hyperbolic area of the cut surface");
-    report.measure("boundary_loops", nb as f64, "boundary loops of the cut surface");
+    report.measure("boundary_loops", mesh.boundary_loops().len() as f64, "boundary loops of the cut surface");
     report.push_stage(u.report.clone());
-    report.lenient = params.policy == CheckPolicy::Lenient;
+    report.lenient = policy == CheckPolicy::Lenient;
     let out = (u, report.clone());
-    report.gate(out, params.policy).map_err(LandmarkCutError::CheckFailed)
+    report.gate(out, policy).map_err(LandmarkCutError::CheckFailed)
 }
