@@ -12,7 +12,7 @@
 //!    and extrapolated linearly in the boundary count for the larger sizes (printed as such).
 use conformal::walks::localize::{mle, ColumnCache};
 use conformal::walks::random_walk::{simulate, WalkParams};
-use conformal::walks::{Domain, HarmonicMeasure, WeightKind};
+use conformal::walks::{Domain, HarmonicMeasure, JumpParams, JumpTable, WeightKind};
 use std::time::Instant;
 
 fn centre(net: &conformal::walks::Network) -> usize {
@@ -24,31 +24,57 @@ fn centre(net: &conformal::walks::Network) -> usize {
 
 fn main() {
     let walks: usize = std::env::var("WALKS_N").ok().and_then(|s| s.parse().ok()).unwrap_or(1_000_000);
+    // the plain stepping sampler is ~30x slower: it runs on a fraction of the walks (printed)
+    let plain_frac: usize = std::env::var("WALKS_PLAIN_DIV").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let core_radius: usize = std::env::var("WALKS_CORE").ok().and_then(|s| s.parse().ok()).unwrap_or(JumpParams::default().core_radius);
     println!("threads: {}", rayon::current_num_threads());
     for (scale, n) in [("x1/4", 2_500usize), ("x1", 10_000), ("x4", 40_000)] {
         let net = Domain::Disk.tm(n, WeightKind::Uniform).unwrap();
         let v = centre(&net);
-        let nw = if scale == "x4" { walks / 4 } else { walks };
         let t = Instant::now();
-        let h = simulate(&net, v, &WalkParams { n_walks: nw, seed: 1, max_steps: usize::MAX }).unwrap();
+        let table = JumpTable::new(&net, &JumpParams { core_radius }).unwrap();
+        let t_tab = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let hj = table.simulate(&net, v, &WalkParams { n_walks: walks, seed: 1, max_steps: usize::MAX }).unwrap();
+        let t_jump = t.elapsed().as_secs_f64();
+        let np = (walks / plain_frac).max(1);
+        let t = Instant::now();
+        let h = simulate(&net, v, &WalkParams { n_walks: np, seed: 1, max_steps: usize::MAX }).unwrap();
         let t_mc = t.elapsed().as_secs_f64();
+        let plain_per_walk = t_mc / np as f64;
         let t = Instant::now();
         let hm = HarmonicMeasure::new(&net).unwrap();
         let row = hm.row(v).unwrap();
         let t_ex = t.elapsed().as_secs_f64();
         assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        let zmax = verify::harmonic_measure::bonferroni_z(row.len(), 1e-3);
+        let agree = verify::harmonic_measure::monte_carlo_agreement(&hj.counts, &row, zmax);
         let t = Instant::now();
         let c = conformal::walks::random_walk::sample_exits(&row, walks, 3).unwrap();
         let t_s = t.elapsed().as_secs_f64();
         assert_eq!(c.iter().sum::<u64>() as usize, walks);
-        println!("disk TM {scale}: {walks} exits sampled from the exact measure (alias) {t_s:.4} s; exact + sampling {:.4} s", t_ex + t_s);
         println!(
-            "disk TM {scale}: {} nodes, {nw} walks ({:.0} steps/walk) {t_mc:.3} s = {:.3} s per 1e6 walks; exact one source (factor + solve) {t_ex:.4} s; ratio MC/exact {:.0}",
+            "disk TM {scale}: {} nodes; jump table (core radius {core_radius}) {t_tab:.3} s ({} regions, {} slots, {:.1} MB); {walks} jump walks {t_jump:.3} s ({:.1} jumps/walk), table + walks {:.3} s; \
+             plain stepping {np} walks {t_mc:.3} s ({:.0} steps/walk) = {:.2} s per {walks} walks; ratio plain/jump (walks only) {:.1}, (with table) {:.1}; \
+             exact one source (factor + solve) {t_ex:.4} s; ratio jump walks/exact {:.1}; jump hits vs exact: {} ({})",
             net.n_nodes(),
-            h.total_steps as f64 / nw as f64,
-            t_mc * 1e6 / nw as f64,
-            t_mc / t_ex
+            table.n_regions,
+            table.n_slots(),
+            table.n_slots() as f64 * 12e-6,
+            hj.total_steps as f64 / walks as f64,
+            t_tab + t_jump,
+            h.total_steps as f64 / np as f64,
+            plain_per_walk * walks as f64,
+            plain_per_walk * walks as f64 / t_jump,
+            plain_per_walk * walks as f64 / (t_tab + t_jump),
+            t_jump / t_ex,
+            if agree.pass { "pass" } else { "FAIL" },
+            agree.detail
         );
+        println!("disk TM {scale}: {walks} exits sampled from the exact measure (alias) {t_s:.4} s; exact + sampling {:.4} s", t_ex + t_s);
+    }
+    if std::env::var("WALKS_SKIP_UDG").is_ok() {
+        return;
     }
     let mut full_per_col = 0.0;
     for (scale, n) in [("x1/4", 25_000usize), ("x1", 100_000), ("x4", 400_000)] {

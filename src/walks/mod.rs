@@ -9,7 +9,9 @@
 //! * [`harmonic_measure`]: the exact discrete harmonic measure `ω_v(b)` (the exit
 //!   distribution of the walk from `v`) from one sparse Cholesky factorization of the
 //!   interior block of `L = D − W`.
-//! * [`random_walk`]: seeded parallel Monte Carlo walks recording first boundary hits.
+//! * [`random_walk`]: seeded parallel Monte Carlo walks recording first boundary hits (the
+//!   plain stepping sampler, the reference).
+//! * [`jump`]: the same walks by exact jumps over precomputed local exit distributions.
 //! * [`localize`]: ALG1 (boundary integration), ALG2 (maximum likelihood), Fisher information
 //!   and the Cramér–Rao bound.
 use thiserror::Error;
@@ -17,11 +19,13 @@ use thiserror::Error;
 pub mod network;
 pub mod harmonic_measure;
 pub mod random_walk;
+pub mod jump;
 pub mod localize;
 
 pub use network::{Domain, Network, WeightKind};
 pub use harmonic_measure::{HarmonicMeasure, HarmonicMeasureParams};
 pub use random_walk::{simulate, Hits, WalkParams};
+pub use jump::{JumpParams, JumpTable};
 
 /// Errors of the walks module; each names the node, edge or line that caused it.
 #[derive(Debug, Error)]

@@ -119,6 +119,57 @@ pub fn monte_carlo_agreement(counts: &[u64], exact: &[f64], tolerance: f64) -> C
     )
 }
 
+/// Two samples of exit counts from the same law? The two-sample chi-square statistic
+/// `χ² = Σ_b (a_b √(n_b/n_a) − c_b √(n_a/n_b))² / (a_b + c_b)` over the boundary nodes (nodes
+/// with fewer than 10 walks in both samples together are pooled into one bin, so every bin
+/// has a usable normal approximation), `k` = bins − 1 degrees of freedom, reported as the
+/// Wilson–Hilferty standard-normal score `z = ((χ²/k)^{1/3} − 1 + 2/(9k)) / √(2/(9k))`
+/// (accurate to ~0.01 in the upper tail for `k ≥ 10`); the check is `z ≤ tolerance`
+/// (one-sided: e.g. 4.26 for α = 1e-5). The detail also gives the total variation distance
+/// of the two empirical distributions. Dimensionless.
+pub fn two_sample_agreement(a: &[u64], c: &[u64], tolerance: f64) -> Check {
+    let name = "two_sample_chi_square";
+    if a.len() != c.len() {
+        return failed(name, tolerance, format!("{} counts against {}", a.len(), c.len()));
+    }
+    let (na, nc): (u64, u64) = (a.iter().sum(), c.iter().sum());
+    if na == 0 || nc == 0 {
+        return failed(name, tolerance, "an empty sample");
+    }
+    let (fa, fc) = (na as f64, nc as f64);
+    let (ra, rc) = ((fc / fa).sqrt(), (fa / fc).sqrt());
+    let (mut chi2, mut bins, mut pool_a, mut pool_c, mut tv) = (0.0f64, 0usize, 0u64, 0u64, 0.0f64);
+    for (&x, &y) in a.iter().zip(c) {
+        tv += (x as f64 / fa - y as f64 / fc).abs();
+        if x + y == 0 {
+            continue;
+        }
+        if x + y < 10 {
+            pool_a += x;
+            pool_c += y;
+            continue;
+        }
+        chi2 += (x as f64 * ra - y as f64 * rc).powi(2) / (x + y) as f64;
+        bins += 1;
+    }
+    if pool_a + pool_c > 0 {
+        chi2 += (pool_a as f64 * ra - pool_c as f64 * rc).powi(2) / (pool_a + pool_c) as f64;
+        bins += 1;
+    }
+    if bins < 2 {
+        return Check::at_most(name, 0.0, tolerance, format!("{na} and {nc} walks all in one bin (nothing to compare)"));
+    }
+    let k = (bins - 1) as f64;
+    let v = 2.0 / (9.0 * k);
+    let z = ((chi2 / k).cbrt() - 1.0 + v) / v.sqrt();
+    Check::at_most(
+        name,
+        finite_or_unbounded(z),
+        tolerance,
+        format!("{na} vs {nc} walks: chi2 {chi2:.1} on {k} degrees of freedom (Wilson-Hilferty z {z:.2}); total variation {:.4}", 0.5 * tv),
+    )
+}
+
 /// The two-sided standard-normal quantile `z` with `P(|Z| > z) = alpha / m` (Bonferroni:
 /// the family of `m` standardized deviations all stay below `z` with probability ≥ 1 − alpha).
 /// Bisection on an erfc approximation with relative error < 1.2e-7.

@@ -1,0 +1,324 @@
+//! Fast exact Monte Carlo walks by jumps over precomputed local exit distributions
+//! (strong Markov property; the same first-hit law as [`super::random_walk::simulate`]).
+//!
+//! Regions: the interior nodes are covered greedily (increasing id) by centers `c` such that
+//! every interior node `v` is within `s` steps (through interior nodes) of its center `c(v)`
+//! (`s = core_radius`). The region of `c` is `R(c)` = the interior nodes within `2s` steps
+//! of `c`, its exits `X(c)` the nodes outside `R(c)` adjacent to it (boundary nodes, and
+//! interior nodes `2s + 1` steps from `c`, hence at least `s + 1` steps from every node it
+//! serves). The walk from `v ∈ R(c)` stopped when it first leaves `R(c)` exits at `e ∈ X(c)`
+//! with probability
+//!
+//! `q_v(e) = h_e(v)`, `L_RR h_e = W_Re`, `L = D − W`
+//!
+//! (the local Dirichlet problem of §5.3.5 on `R(c)`, the harmonic measure of `R(c)`: one
+//! sparse Cholesky factorization of `L_RR` per region, one solve per exit node). By the
+//! strong Markov property the walk that jumps `v → e ~ q_v` (with the region of `c(v)`) and
+//! repeats from `e` until `e` is a boundary node has exactly the first boundary hit law of the
+//! plain walk `P = D⁻¹W`; it only skips the steps inside each region. Each `q_v` is stored as
+//! a Walker alias table; one jump is one 64-bit draw (the slot from the high 32 bits by
+//! Lemire's multiply-shift, the alias coin from the low 32 bits against a 32-bit threshold).
+//! Deviations from the exact law: the rounding of the local solves (relative residual
+//! ≤ 1e-10, measured row sums within ~1e-14 of 1, reported as `max_sum_error`) and the 2⁻³²
+//! quantization of slot and coin (relative ~1e-9 per jump), both far below any Monte Carlo
+//! resolution.
+//!
+//! Seeded and thread-count independent: the walks are cut into fixed chunks of 4096; chunk
+//! `c` draws from ChaCha8 (`seed`, stream `c`) walk after walk, and the chunks' integer counts
+//! are summed.
+use super::random_walk::{Hits, WalkParams};
+use super::{Network, WalksError};
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// Parameters of [`JumpTable::new`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct JumpParams {
+    /// `s`: every interior node is within `s` steps of its region's center; regions have
+    /// radius `2s` steps, so one jump moves at least `s + 1` steps (or ends on the boundary).
+    pub core_radius: usize,
+}
+
+impl Default for JumpParams {
+    /// `core_radius = 12` (regions of radius 24 steps: ~1800 nodes and ~150 exits on a TM);
+    /// measured faster than 8 for table + 10⁶ walks on the 10k-node disk (see
+    /// `benches/walks.rs`, which takes `WALKS_CORE` to compare).
+    fn default() -> Self {
+        JumpParams { core_radius: 12 }
+    }
+}
+
+/// The alias tables of the local exit distributions `q_v` of every interior node.
+#[derive(Debug, Clone)]
+pub struct JumpTable {
+    /// Per node id: `(first slot, slot count)`; count 0 for boundary (absorbing) nodes.
+    span: Vec<(u32, u32)>,
+    /// Slots `[threshold, target, alias]` (node ids): keep `target` when the low 32 bits of
+    /// the draw are below `threshold`, else go to `alias`. Interleaved: one cache line a jump.
+    slots: Vec<[u32; 3]>,
+    /// Number of regions (centers).
+    pub n_regions: usize,
+    /// Largest `|Σ_e q_v(e) − 1|` over the local solves (rounding).
+    pub max_sum_error: f64,
+    /// Smallest `q_v(e)` before clamping (≥ −rounding).
+    pub min_entry: f64,
+    /// Seconds spent building the tables.
+    pub build_seconds: f64,
+}
+
+impl JumpTable {
+    /// Build the tables for every interior node of `net` (parallel over nodes, deterministic).
+    pub fn new(net: &Network, params: &JumpParams) -> Result<JumpTable, WalksError> {
+        let sr = params.core_radius;
+        if sr == 0 || sr > 1000 {
+            return Err(WalksError::BadParameter { name: "core_radius".into(), value: sr as f64, why: "must be in 1..=1000".into() });
+        }
+        let t0 = std::time::Instant::now();
+        let n = net.n_nodes();
+        let mut slot_of = vec![u32::MAX; n];
+        for (i, &v) in net.interior.iter().enumerate() {
+            slot_of[v] = i as u32;
+        }
+        let n_interior = net.interior.len();
+        // greedy cover: centers in increasing id, each claims the uncovered nodes within s steps
+        let mut owner = vec![usize::MAX; n];
+        let mut centers: Vec<(usize, Vec<usize>)> = Vec::new();
+        for &v in &net.interior {
+            if owner[v] != usize::MAX {
+                continue;
+            }
+            let ball = interior_ball(net, v, sr);
+            let core: Vec<usize> = ball.into_iter().filter(|&u| owner[u] == usize::MAX).collect();
+            for &u in &core {
+                owner[u] = centers.len();
+            }
+            centers.push((v, core));
+        }
+        let parts: Vec<Result<Vec<Local>, WalksError>> = centers.par_iter().map(|(c, core)| region_exits(net, *c, core, 2 * sr)).collect();
+        let mut locals: Vec<Option<Local>> = (0..net.interior.len()).map(|_| None).collect();
+        for p in parts {
+            for l in p? {
+                let i = slot_of[l.node] as usize;
+                locals[i] = Some(l);
+            }
+        }
+        let mut span = vec![(0u32, 0u32); n];
+        let mut slots: Vec<[u32; 3]> = Vec::new();
+        let (mut max_sum_error, mut min_entry) = (0.0f64, f64::INFINITY);
+        for (i, l) in locals.into_iter().enumerate() {
+            let l = l.ok_or(WalksError::Unreachable { node: net.interior[i] })?;
+            max_sum_error = max_sum_error.max(l.sum_error);
+            min_entry = min_entry.min(l.min_entry);
+            let (t, a, th) = alias_table(&l.exits, &l.probs).ok_or(WalksError::Unreachable { node: l.node })?;
+            if slots.len() + t.len() > u32::MAX as usize {
+                return Err(WalksError::BadParameter { name: "core_radius".into(), value: sr as f64, why: "the tables exceed 2^32 slots: use a smaller core radius".into() });
+            }
+            span[l.node] = (slots.len() as u32, t.len() as u32);
+            slots.extend(th.into_iter().zip(t).zip(a).map(|((th, t), a)| [th, t, a]));
+        }
+        let _ = n_interior;
+        Ok(JumpTable { span, slots, n_regions: centers.len(), max_sum_error, min_entry, build_seconds: t0.elapsed().as_secs_f64() })
+    }
+
+    /// Total number of alias slots (memory: 12 bytes each).
+    pub fn n_slots(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// The local exit distribution `q_v` of interior node `v` as `(node, probability)` pairs
+    /// reconstructed from its alias table (for checks).
+    pub fn exit_distribution(&self, v: usize) -> Option<Vec<(usize, f64)>> {
+        let (a, len) = *self.span.get(v)?;
+        if len == 0 {
+            return None;
+        }
+        let m = len as f64;
+        let mut acc: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+        for s in &self.slots[a as usize..(a + len) as usize] {
+            let keep = s[0] as f64 / 4294967296.0;
+            *acc.entry(s[1] as usize).or_default() += keep / m;
+            *acc.entry(s[2] as usize).or_default() += (1.0 - keep) / m;
+        }
+        Some(acc.into_iter().filter(|e| e.1 > 0.0).collect())
+    }
+
+    /// One walk from `source` (node id) on stream `index`: the boundary node it hits and the
+    /// number of jumps.
+    fn walk(&self, rng: &mut ChaCha8Rng, source: usize, index: usize, cap: usize) -> Result<(usize, u64), WalksError> {
+        let mut u = source;
+        let mut jumps = 0u64;
+        loop {
+            let (a, len) = self.span[u];
+            if len == 0 {
+                return Ok((u, jumps));
+            }
+            if jumps as usize >= cap {
+                return Err(WalksError::StepCap { walk: index, source_node: source, cap });
+            }
+            let r = rng.next_u64();
+            let s = &self.slots[a as usize + (((r >> 32) * len as u64) >> 32) as usize];
+            u = if (r as u32) < s[0] { s[1] } else { s[2] } as usize;
+            jumps += 1;
+        }
+    }
+
+    /// `params.n_walks` walks from the interior node `source`, in parallel (rayon, chunks of
+    /// 4096 walks, one ChaCha8 stream per chunk), counting first boundary hits (in [`Network::boundary`] order) exactly as
+    /// [`super::random_walk::simulate`] does; `Hits::total_steps` counts *jumps*, and
+    /// `params.max_steps` caps the jumps of one walk. `net` must be the network the table was
+    /// built from.
+    pub fn simulate(&self, net: &Network, source: usize, params: &WalkParams) -> Result<Hits, WalksError> {
+        if source >= net.n_nodes() || net.is_boundary[source] || self.span.len() != net.n_nodes() {
+            return Err(WalksError::BadNode { node: source, why: "a walk source must be an interior node of the table's network".into() });
+        }
+        if params.n_walks == 0 {
+            return Err(WalksError::BadParameter { name: "n_walks".into(), value: 0.0, why: "need at least one walk".into() });
+        }
+        let nb = net.boundary.len();
+        const CHUNK: usize = 4096;
+        let n_chunks = params.n_walks.div_ceil(CHUNK);
+        let parts: Vec<Result<(Vec<u64>, u64), WalksError>> = (0..n_chunks)
+            .into_par_iter()
+            .map(|c| {
+                let mut counts = vec![0u64; nb];
+                let mut jumps = 0u64;
+                let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+                rng.set_stream(c as u64);
+                for i in c * CHUNK..((c + 1) * CHUNK).min(params.n_walks) {
+                    let (b, s) = self.walk(&mut rng, source, i, params.max_steps)?;
+                    counts[net.local[b]] += 1;
+                    jumps += s;
+                }
+                Ok((counts, jumps))
+            })
+            .collect();
+        let mut counts = vec![0u64; nb];
+        let mut total = 0u64;
+        for p in parts {
+            let (c, s) = p?;
+            for (x, y) in counts.iter_mut().zip(c) {
+                *x += y;
+            }
+            total += s;
+        }
+        Ok(Hits { source, n_walks: params.n_walks, seed: params.seed, counts, total_steps: total })
+    }
+}
+
+struct Local {
+    node: usize,
+    exits: Vec<u32>,
+    probs: Vec<f64>,
+    sum_error: f64,
+    min_entry: f64,
+}
+
+/// Interior nodes within `k` steps of `v` through interior nodes (positive weights), BFS
+/// order (layer by layer, ids increasing within a layer).
+fn interior_ball(net: &Network, v: usize, k: usize) -> Vec<usize> {
+    let mut seen = std::collections::HashSet::new();
+    seen.insert(v);
+    let mut out = vec![v];
+    let mut frontier = vec![v];
+    for _ in 0..k {
+        let mut next = Vec::new();
+        for &u in &frontier {
+            for (x, w) in net.row(u) {
+                if w > 0.0 && !net.is_boundary[x] && seen.insert(x) {
+                    next.push(x);
+                }
+            }
+        }
+        if next.is_empty() {
+            break;
+        }
+        next.sort_unstable();
+        out.extend_from_slice(&next);
+        frontier = next;
+    }
+    out
+}
+
+/// The region `R(c)` (radius `k`), one factorization of `L_RR`, one solve per exit node, and
+/// the exit distribution `q_v` of every core node `v`.
+fn region_exits(net: &Network, c: usize, core: &[usize], k: usize) -> Result<Vec<Local>, WalksError> {
+    use crate::linalg::{SparseCholesky, Triplets};
+    let region = interior_ball(net, c, k);
+    let pos: std::collections::HashMap<usize, usize> = region.iter().enumerate().map(|(i, &u)| (u, i)).collect();
+    let m = region.len();
+    let mut t = Triplets::with_capacity(m, m, 8 * m);
+    let mut exits: std::collections::BTreeMap<usize, Vec<(usize, f64)>> = std::collections::BTreeMap::new();
+    for (i, &u) in region.iter().enumerate() {
+        let mut d = 0.0;
+        for (x, w) in net.row(u) {
+            d += w;
+            match pos.get(&x) {
+                Some(&j) => t.push(i, j, -w),
+                None if w > 0.0 => exits.entry(x).or_default().push((i, w)),
+                None => {}
+            }
+        }
+        t.push(i, i, d);
+    }
+    let chol = SparseCholesky::new(&t.to_csc()?)?;
+    let exit_ids: Vec<usize> = exits.keys().copied().collect();
+    let rhs: Vec<Vec<f64>> = exits
+        .values()
+        .map(|col| {
+            let mut r = vec![0.0; m];
+            for &(i, w) in col {
+                r[i] += w;
+            }
+            r
+        })
+        .collect();
+    let mut cols = Vec::with_capacity(rhs.len());
+    for chunk in rhs.chunks(64) {
+        for s in chol.solve_many(chunk)? {
+            cols.push(s.x);
+        }
+    }
+    let mut out = Vec::with_capacity(core.len());
+    for &v in core {
+        let i = pos[&v];
+        let q: Vec<f64> = cols.iter().map(|h| h[i]).collect();
+        let sum: f64 = q.iter().sum();
+        let min_entry = q.iter().cloned().fold(f64::INFINITY, f64::min);
+        let (mut ex, mut pr) = (Vec::new(), Vec::new());
+        for (e, &p) in exit_ids.iter().zip(&q) {
+            if p > 0.0 {
+                ex.push(*e as u32);
+                pr.push(p);
+            }
+        }
+        out.push(Local { node: v, exits: ex, probs: pr, sum_error: (sum - 1.0).abs(), min_entry });
+    }
+    Ok(out)
+}
+
+/// Vose's alias table with 32-bit thresholds; `None` when nothing is positive.
+fn alias_table(items: &[u32], w: &[f64]) -> Option<(Vec<u32>, Vec<u32>, Vec<u32>)> {
+    let m = w.len();
+    let total: f64 = w.iter().sum();
+    if m == 0 || !(total > 0.0) || !total.is_finite() {
+        return None;
+    }
+    let mut prob: Vec<f64> = w.iter().map(|x| x * m as f64 / total).collect();
+    let mut alias: Vec<usize> = (0..m).collect();
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..m).partition(|&i| prob[i] < 1.0);
+    while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
+        alias[s] = l;
+        prob[l] -= 1.0 - prob[s];
+        if prob[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    for i in large.into_iter().chain(small) {
+        prob[i] = 1.0;
+        alias[i] = i;
+    }
+    let th: Vec<u32> = prob.iter().map(|&p| if p >= 1.0 { u32::MAX } else { (p * 4294967296.0).round().clamp(0.0, u32::MAX as f64) as u32 }).collect();
+    Some((items.to_vec(), alias.iter().map(|&a| items[a]).collect(), th))
+}
