@@ -10,7 +10,9 @@
 //! * ALG2 (§5.4.3): maximize `ℓ(z) = Σ_b n_b log ω_z(b)`: the grid start is the best interior
 //!   node; on a TM network the maximum is then refined continuously inside the faces around it,
 //!   `ω_z` interpolated linearly from the corners (log of a linear function: concave per face).
-//!   `k` indistinguishable sources: the mixture `ω = (1/k) Σ_j ω_{z_j}`, coordinate ascent.
+//!   `k` indistinguishable sources: the mixture `ω = (1/k) Σ_j ω_{z_j}`: for `k = 2` the
+//!   exhaustive search over node pairs (networks up to 4000 interior nodes), else greedy
+//!   insertion and coordinate ascent; then the face refinement of each source in turn.
 //!   Only the columns `h_b` of the boundary nodes that were hit are solved for.
 //! * The bound: `I(z) = Σ_b ∇ω_z(b) ∇ω_z(b)ᵀ / ω_z(b)` in the tangent plane at `z`
 //!   (`∇` by a least-squares fit over the one-ring; two hops on a UDG), `CRB_rms(N) = sqrt(tr I⁻¹ / N)`.
@@ -68,6 +70,11 @@ impl ColumnCache {
         Ok(())
     }
     fn get(&self, b: usize) -> &[f64] {
+        &self.cols[&b]
+    }
+    /// The column `h_b` of boundary index `b` (over interior nodes); panics when absent —
+    /// call [`Self::ensure`] first (crate-internal use only).
+    pub(crate) fn column(&self, b: usize) -> &[f64] {
         &self.cols[&b]
     }
 }
@@ -173,7 +180,33 @@ pub fn mle(hm: &HarmonicMeasure, counts: &[u64], k: usize, cache: &mut ColumnCac
     let best = argmax(&single);
     let mut idx = vec![best; k];
     let mut cur = if k == 1 { single[best] } else { f64::NEG_INFINITY };
-    if k > 1 {
+    if k == 2 && net.interior.len() <= 4000 {
+        // two sources: the exhaustive node-pair search (the global optimum over node pairs;
+        // coordinate ascent from the one-source optimum, which sits between the sources, gets
+        // stuck), O(|I|² · hits)
+        let ni = net.interior.len();
+        let (mut bp, mut bl) = ((best, best), f64::NEG_INFINITY);
+        for i in 0..ni {
+            for j in i..ni {
+                let (a, b) = (&node_vals[i], &node_vals[j]);
+                let mut l = 0.0;
+                for (h, &(_, n)) in lik.hits.iter().enumerate() {
+                    let p = 0.5 * (a[h] + b[h]);
+                    if p <= 0.0 {
+                        l = f64::NEG_INFINITY;
+                        break;
+                    }
+                    l += n * p.ln();
+                }
+                if l > bl {
+                    bl = l;
+                    bp = (i, j);
+                }
+            }
+        }
+        idx = vec![bp.0, bp.1];
+        cur = bl;
+    } else if k > 1 {
         // greedy: add sources one at a time, then sweep
         for j in 1..k {
             let mut bj = (0usize, f64::NEG_INFINITY);
@@ -305,13 +338,12 @@ pub fn vertex_faces(net: &Network) -> Vec<Vec<usize>> {
     v2f
 }
 
-/// The Fisher information of `{ω_z}` at the interior node `v` (2×2, in an orthonormal
-/// tangent frame at `v`: the xy axes for planar networks, the principal directions of the
-/// one-ring otherwise) and `tr I⁻¹` (the Cramér–Rao bound on `E|ẑ − z|²` for one message).
-/// `∇ω(b)` is the least-squares gradient of `u ↦ ω_u(b)` over the one-ring of `v` on a TM
-/// network, the two-hop neighbourhood on a UDG (a boundary neighbour `c` has `ω_c = δ_c`);
-/// one row solve per neighbour.
-pub fn fisher(hm: &HarmonicMeasure, v: usize) -> Result<([[f64; 2]; 2], f64), WalksError> {
+/// `ω_v(·)` and the gradients `∇ω_z(b)|_{z=v}` (in the tangent frame at `v`: the xy axes
+/// for planar networks, the principal directions of the neighbourhood otherwise), by the
+/// least-squares fit of `u ↦ ω_u(b)` over the one-ring of `v` on a TM network, the two-hop
+/// neighbourhood on a UDG (a boundary neighbour `c` has `ω_c = δ_c`); one row solve per
+/// neighbour.
+pub fn gradients(hm: &HarmonicMeasure, v: usize) -> Result<(Vec<f64>, Vec<[f64; 2]>), WalksError> {
     let net = hm.network();
     let p0 = hm.row(v)?;
     let nb = net.boundary.len();
@@ -359,12 +391,23 @@ pub fn fisher(hm: &HarmonicMeasure, v: usize) -> Result<([[f64; 2]; 2], f64), Wa
             rhs[b][1] += q[1] * dp;
         }
     }
+    let grads = rhs.iter().map(|r| [inv[0][0] * r[0] + inv[0][1] * r[1], inv[1][0] * r[0] + inv[1][1] * r[1]]).collect();
+    Ok((p0, grads))
+}
+
+/// The Fisher information of `{ω_z}` at the interior node `v` (2×2, in an orthonormal
+/// tangent frame at `v`: the xy axes for planar networks, the principal directions of the
+/// one-ring otherwise) and `tr I⁻¹` (the Cramér–Rao bound on `E|ẑ − z|²` for one message),
+/// from [`gradients`].
+pub fn fisher(hm: &HarmonicMeasure, v: usize) -> Result<([[f64; 2]; 2], f64), WalksError> {
+    let (p0, g) = gradients(hm, v)?;
+    let nb = p0.len();
     let mut fi = [[0.0; 2]; 2];
     for b in 0..nb {
         if p0[b] <= 1e-300 {
             continue;
         }
-        let g = [inv[0][0] * rhs[b][0] + inv[0][1] * rhs[b][1], inv[1][0] * rhs[b][0] + inv[1][1] * rhs[b][1]];
+        let g = g[b];
         for i in 0..2 {
             for j in 0..2 {
                 fi[i][j] += g[i] * g[j] / p0[b];

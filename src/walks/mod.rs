@@ -14,6 +14,8 @@
 //! * [`jump`]: the same walks by exact jumps over precomputed local exit distributions.
 //! * [`localize`]: ALG1 (boundary integration), ALG2 (maximum likelihood), Fisher information
 //!   and the Cramér–Rao bound.
+//! * [`multi`]: a source moving on a line, the bound of `k` indistinguishable sources, the
+//!   chapter's two-source grid experiment.
 use thiserror::Error;
 
 pub mod network;
@@ -21,6 +23,7 @@ pub mod harmonic_measure;
 pub mod random_walk;
 pub mod jump;
 pub mod localize;
+pub mod multi;
 
 pub use network::{Domain, Network, WeightKind};
 pub use harmonic_measure::{HarmonicMeasure, HarmonicMeasureParams};
