@@ -113,6 +113,26 @@ impl<'a> HarmonicMeasure<'a> {
         Ok(out)
     }
 
+    /// The discrete harmonic extension of boundary values `g` (in [`Network::boundary`]
+    /// order) for this network's walk: `f_I = L_II⁻¹ W_IB g`, i.e. `f(v) = Σ_b ω_v(b) g(b)`
+    /// (the expected value of `g` at the exit), over interior nodes ([`Network::interior`]
+    /// order). One solve.
+    pub fn harmonic_extension(&self, g: &[f64]) -> Result<Vec<f64>, WalksError> {
+        let net = self.net;
+        if g.len() != net.boundary.len() {
+            return Err(WalksError::BadParameter { name: "boundary values".into(), value: g.len() as f64, why: format!("need one per boundary node ({})", net.boundary.len()) });
+        }
+        let mut rhs = vec![0.0; net.interior.len()];
+        for (k, &b) in net.boundary.iter().enumerate() {
+            for (u, w) in net.row(b) {
+                if !net.is_boundary[u] {
+                    rhs[net.local[u]] += w * g[k];
+                }
+            }
+        }
+        Ok(self.chol.solve(&rhs)?.x)
+    }
+
     /// `xᵀ W_IB` for an interior vector `x`.
     fn apply_w_ib(&self, x: &[f64]) -> Vec<f64> {
         let net = self.net;

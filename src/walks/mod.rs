@@ -16,6 +16,8 @@
 //!   and the Cramér–Rao bound.
 //! * [`multi`]: a source moving on a line, the bound of `k` indistinguishable sources, the
 //!   chapter's two-source grid experiment.
+//! * [`coords`]: ALG1 through harmonic disk coordinates of the network's own walk (surfaces,
+//!   and an unbiased ALG1 for the uniform walk).
 use thiserror::Error;
 
 pub mod network;
@@ -24,6 +26,7 @@ pub mod random_walk;
 pub mod jump;
 pub mod localize;
 pub mod multi;
+pub mod coords;
 
 pub use network::{Domain, Network, WeightKind};
 pub use harmonic_measure::{HarmonicMeasure, HarmonicMeasureParams};

@@ -33,25 +33,30 @@ pub struct FaceLocator {
 impl FaceLocator {
     /// Buckets of about one face each. Errors for a network without faces (a UDG).
     pub fn new(net: &Network) -> Result<FaceLocator, WalksError> {
-        if net.faces.is_empty() {
+        FaceLocator::from_parts(&net.positions, &net.faces)
+    }
+
+    /// The same over explicit positions (xy used) and triangles.
+    pub fn from_parts(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<FaceLocator, WalksError> {
+        if faces.is_empty() {
             return Err(WalksError::BadParameter { name: "network".into(), value: 0.0, why: "point location needs a TM network (faces)".into() });
         }
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in &net.positions {
+        for p in positions {
             for k in 0..2 {
                 lo[k] = lo[k].min(p[k]);
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        let nf = net.faces.len() as f64;
+        let nf = faces.len() as f64;
         let area = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(1e-300);
         let cell = (area / nf).sqrt().max(1e-12);
         let dims = [((hi[0] - lo[0]) / cell).ceil().max(1.0) as usize, ((hi[1] - lo[1]) / cell).ceil().max(1.0) as usize];
         let mut buckets = vec![Vec::new(); dims[0] * dims[1]];
-        for (f, t) in net.faces.iter().enumerate() {
+        for (f, t) in faces.iter().enumerate() {
             let (mut a, mut b) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
             for &v in t {
-                let p = net.positions[v as usize];
+                let p = positions[v as usize];
                 for k in 0..2 {
                     a[k] = a[k].min(p[k]);
                     b[k] = b[k].max(p[k]);
@@ -73,6 +78,11 @@ impl FaceLocator {
     /// The face containing `(x, y)` (xy projection) and its barycentric coordinates, or `None`
     /// outside the mesh.
     pub fn locate(&self, net: &Network, x: f64, y: f64) -> Option<(usize, [f64; 3])> {
+        self.locate_in(&net.positions, &net.faces, x, y)
+    }
+
+    /// [`Self::locate`] over the positions and triangles given to [`Self::from_parts`].
+    pub fn locate_in(&self, positions: &[[f64; 3]], faces: &[[u32; 3]], x: f64, y: f64) -> Option<(usize, [f64; 3])> {
         if !(x.is_finite() && y.is_finite()) {
             return None;
         }
@@ -83,8 +93,8 @@ impl FaceLocator {
         }
         let mut best: Option<(usize, [f64; 3], f64)> = None;
         for &f in &self.buckets[j as usize * self.dims[0] + i as usize] {
-            let t = net.faces[f as usize];
-            let p: Vec<[f64; 3]> = t.iter().map(|&v| net.positions[v as usize]).collect();
+            let t = faces[f as usize];
+            let p: Vec<[f64; 3]> = t.iter().map(|&v| positions[v as usize]).collect();
             let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
             if det == 0.0 {
                 continue;

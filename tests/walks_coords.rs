@@ -1,0 +1,65 @@
+//! ALG1 through harmonic disk coordinates of the network's own walk (§5.4.2; non-planar
+//! domains and the uniform walk).
+use conformal::walks::coords::DiskCoordinates;
+use conformal::walks::localize::{distance, integrate};
+use conformal::walks::network::{Domain, WeightKind};
+use conformal::walks::random_walk::simulate;
+use conformal::walks::{HarmonicMeasure, WalkParams};
+use rand::{Rng, SeedableRng};
+
+/// The exit mean of the disk coordinates equals the source's coordinates (two computations:
+/// row solves vs the harmonic extension), so ALG1 mapped back is unbiased at every node for
+/// the uniform walk, where the plain positions are biased (planted contrast: raw ALG1's exact
+/// bias ≥ 0.01 somewhere, the mapped one ≤ 1e-9 everywhere); on the terrain the raw
+/// positions' exit mean lies in the boundary plane (bias ≥ the height), the mapped one is 0.
+#[test]
+fn mapped_alg1_is_unbiased_for_the_walk_that_ran() {
+    for dom in [Domain::Disk, Domain::Irregular, Domain::Terrain] {
+        let net = dom.tm(600, WeightKind::Uniform).unwrap();
+        let hm = HarmonicMeasure::new(&net).unwrap();
+        let dc = DiskCoordinates::new(&hm).unwrap();
+        let (mut worst_map, mut worst_raw) = (0.0f64, 0.0f64);
+        for &v in net.interior.iter().step_by(7) {
+            let w = hm.row(v).unwrap();
+            let (mut m, mut r) = ([0.0; 2], [0.0; 3]);
+            for (k, &b) in net.boundary.iter().enumerate() {
+                for d in 0..2 {
+                    m[d] += w[k] * dc.uv[b][d];
+                }
+                for d in 0..3 {
+                    r[d] += w[k] * net.positions[b][d];
+                }
+            }
+            assert!((m[0] - dc.uv[v][0]).hypot(m[1] - dc.uv[v][1]) < 1e-10, "{dom:?} node {v}");
+            let back = dc.to_surface(&net, m).unwrap();
+            worst_map = worst_map.max(distance(back, net.positions[v]));
+            worst_raw = worst_raw.max(distance(r, net.positions[v]));
+        }
+        eprintln!("{dom:?}: exact ALG1 bias, mapped {worst_map:.2e}, raw positions {worst_raw:.4}");
+        assert!(worst_map < 1e-9 && worst_raw > 0.01, "{dom:?}: {worst_map} {worst_raw}");
+    }
+    let holes = Domain::Holes.tm(600, WeightKind::Uniform).unwrap();
+    assert!(DiskCoordinates::new(&HarmonicMeasure::new(&holes).unwrap()).is_err());
+}
+
+/// The chapter's non-planar experiment for ALG1 (terrain TM ≈ 1000 nodes, uniform walk,
+/// 100 messages, 100 seeded random sources): mapped ALG1's Error_ave, beside raw-position
+/// ALG1 on the planar irregular domain for scale. Asserted ≤ 0.12 (measured 0.069, README; the chapter 0.08 for its MLE).
+#[test]
+fn terrain_alg1_through_the_disk() {
+    let net = Domain::Terrain.tm(1000, WeightKind::Uniform).unwrap();
+    let hm = HarmonicMeasure::new(&net).unwrap();
+    let dc = DiskCoordinates::new(&hm).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let (mut tot, mut raw) = (0.0, 0.0);
+    for s in 0..100u64 {
+        let v = net.interior[rng.random_range(0..net.interior.len())];
+        let h = simulate(&net, v, &WalkParams { n_walks: 100, seed: 77 + s, max_steps: 10_000_000 }).unwrap();
+        let (p, _) = dc.integrate(&net, &h.counts).unwrap();
+        tot += distance(p, net.positions[v]);
+        raw += distance(integrate(&net, &h.counts).unwrap(), net.positions[v]);
+    }
+    let (ave, ave_raw) = (tot / 100.0, raw / 100.0);
+    eprintln!("terrain TM ALG1 Error_ave: through the disk {ave:.4}, raw positions {ave_raw:.4}");
+    assert!(ave <= 0.12 && ave < ave_raw, "{ave} vs raw {ave_raw}");
+}
