@@ -24,10 +24,12 @@
 //!
 //! Exit status: 0; 1 bad input; 2 bad command line; 3 a failed check (outputs still written).
 use clap::{Args, Subcommand, ValueEnum};
-use conformal::render::plot::{line_plot, Series};
+use conformal::render::plot::{line_plot_labeled, Series};
 use conformal::report::{CheckPolicy, Report};
 use conformal::walks::localize::{crb_rms, distance, fisher, integrate, mle, ColumnCache};
-use conformal::walks::random_walk::simulate_mixture;
+use conformal::walks::coords::DiskCoordinates;
+use conformal::walks::multi::{best_pair, crb_line, crb_mixture, grid_candidates, mle_line, FaceLocator};
+use conformal::walks::random_walk::{sample_exits, simulate_mixture};
 use conformal::walks::{Domain, HarmonicMeasure, Network, WeightKind};
 use rand::{Rng, SeedableRng};
 use std::io::Write;
@@ -79,6 +81,18 @@ pub struct ExperimentArgs {
     /// Seed of the network (UDG), the source draws and the walks.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Two-source grid experiment (the chapter's Fig. 46, with --k 2): candidate sources at
+    /// the centres of an N × N grid over the box; the estimate is the best candidate pair.
+    #[arg(long)]
+    pub grid: Option<usize>,
+    /// Moving-source experiment: message i leaves z0 + i·SPACING·e^{iθ} (TM, planar); the MLE
+    /// estimates (z0, θ).
+    #[arg(long)]
+    pub line: Option<f64>,
+    /// Also sweep N_domain over these node counts (first message count): error_vs_nodes.csv
+    /// and error_vs_nodes.png.
+    #[arg(long, num_args = 1..)]
+    pub domain_sizes: Vec<usize>,
     /// Output folder.
     #[arg(long, default_value = "walks_out")]
     pub out: PathBuf,
@@ -123,6 +137,17 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
     if a.sources == 0 || a.k == 0 || a.messages.is_empty() || a.messages.contains(&0) {
         return Err("--sources, --k and every --messages value must be at least 1".into());
     }
+    if a.grid.is_some() && a.k != 2 {
+        return Err("--grid is the two-source experiment: use it with --k 2".into());
+    }
+    if a.grid.is_some() && a.line.is_some() {
+        return Err("--grid and --line are separate experiments".into());
+    }
+    if let Some(e) = a.line {
+        if !(e.is_finite() && e > 0.0) || a.k != 1 {
+            return Err("--line SPACING needs a positive finite spacing and --k 1".into());
+        }
+    }
     let net: Network = match a.model {
         Model::Tm => domain.tm(a.nodes, WeightKind::Uniform),
         Model::Udg => domain.udg(a.nodes, 10.0, a.seed),
@@ -152,14 +177,29 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
     report.push_check(
         verify::harmonic_measure::exit_distributions(&rows, 1e-9).because(conformal::walks::harmonic_measure::SUM_TOLERANCE_REASON),
     );
+    // ALG1 through the harmonic disk coordinates of the walk (one boundary loop: disk,
+    // irregular, terrain TM); None for holes and UDG networks
+    let disk = if net.faces.is_empty() { None } else { DiskCoordinates::new(&hm).ok() };
     let mut cache = ColumnCache::new();
     let mut results = Vec::new();
+    let progress = indicatif::ProgressBar::new((a.messages.len() * a.sources) as u64);
+    progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} experiments, {elapsed} elapsed, eta {eta} {msg}").map_err(|e| e.to_string())?);
+    let special = if let Some(n) = a.grid {
+        Some(grid_experiment(&a, &net, &hm, n, &progress)?)
+    } else if let Some(eps) = a.line {
+        Some(line_experiment(&a, &net, &hm, eps, &progress)?)
+    } else {
+        None
+    };
     let mut csv = String::from("messages,method,error_ave,error_max,rms,crb_rms\n");
     let mut per = String::from("messages,experiment,source,x,y,z,distance_from_centre,error_mle,error_alg1,crb_rms\n");
     let mut first_scatter: Option<(Vec<[f64; 2]>, Vec<[f64; 2]>)> = None;
     let t0 = std::time::Instant::now();
     for (mi, &m) in a.messages.iter().enumerate() {
-        let (mut e_mle, mut e_int, mut crb2) = (Vec::new(), Vec::new(), Vec::new());
+        if special.is_some() {
+            break;
+        }
+        let (mut e_mle, mut e_int, mut e_disk, mut crb2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let (mut sc_e, mut sc_c) = (Vec::new(), Vec::new());
         for (si, d) in draws.iter().enumerate() {
             let seed = a.seed.wrapping_mul(1_000_003).wrapping_add(((mi as u64) << 32) | si as u64);
@@ -171,8 +211,13 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
                 _ => matched_error(&fit.sources, &truth),
             };
             e_mle.push(err);
-            let c: f64 = d.iter().map(|v| crb_rms(tr_inv[v], m / a.k).powi(2)).sum::<f64>() / a.k as f64;
+            let c: f64 = if a.k == 1 { crb_rms(tr_inv[&d[0]], m).powi(2) } else { crb_mixture(&hm, d, m).map_err(|e| e.to_string())?.powi(2) };
             crb2.push(c);
+            if let (Some(dc), 1) = (&disk, a.k) {
+                let (p, _) = dc.integrate(&net, &counts).map_err(|e| e.to_string())?;
+                e_disk.push(distance(p, truth[0]));
+            }
+            progress.inc(1);
             let e1 = if a.k == 1 && domain.is_planar() {
                 let z = integrate(&net, &counts).map_err(|e| e.to_string())?;
                 let e = distance(z, truth[0]);
@@ -200,12 +245,36 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         }
         let s_mle = stats(&e_mle, &crb2);
         let s_int = if e_int.is_empty() { None } else { Some(stats(&e_int, &crb2)) };
+        let s_disk = if e_disk.is_empty() { None } else { Some(stats(&e_disk, &crb2)) };
         csv.push_str(&format!("{m},mle,{},{},{},{}\n", s_mle.error_ave, s_mle.error_max, s_mle.rms, s_mle.crb_rms));
         if let Some(s) = s_int {
             csv.push_str(&format!("{m},integrate,{},{},{},{}\n", s.error_ave, s.error_max, s.rms, s.crb_rms));
         }
-        eprintln!("[{}/{}] N_msg = {m}: MLE Error_ave {:.4}, rms {:.4}, CRB {:.4} ({:.1} s)", mi + 1, a.messages.len(), s_mle.error_ave, s_mle.rms, s_mle.crb_rms, t0.elapsed().as_secs_f64());
-        results.push(serde_json::json!({ "messages": m, "mle": s_mle, "integrate": s_int }));
+        if let Some(s) = s_disk {
+            csv.push_str(&format!("{m},integrate_disk,{},{},{},{}\n", s.error_ave, s.error_max, s.rms, s.crb_rms));
+        }
+        progress.println(format!("[{}/{}] N_msg = {m}: MLE Error_ave {:.4}, rms {:.4}, CRB {:.4} ({:.1} s)", mi + 1, a.messages.len(), s_mle.error_ave, s_mle.rms, s_mle.crb_rms, t0.elapsed().as_secs_f64()));
+        results.push(serde_json::json!({ "messages": m, "walks_per_source": m / a.k, "mle": s_mle, "integrate": s_int, "integrate_disk": s_disk }));
+    }
+    let experiment_kind = match (a.grid, a.line) {
+        (Some(_), _) => "two_source_grid",
+        (_, Some(_)) => "moving_source_line",
+        _ if a.k > 1 => "k_sources",
+        _ => "single_source",
+    };
+    if let Some((r, rows)) = special {
+        results = r;
+        csv.push_str(&rows);
+    }
+    progress.finish_and_clear();
+    // N_domain sweep (first message count)
+    let mut nodes_csv = String::from("nodes,boundary_nodes,method,error_ave,error_max,rms,crb_rms\n");
+    let mut nodes_rows = Vec::new();
+    for &n in &a.domain_sizes {
+        let r = sweep_point(&a, domain, n)?;
+        nodes_csv.push_str(&r.1);
+        progress.println(format!("N_domain = {n}: {}", r.0));
+        nodes_rows.push(r.0);
     }
     report.time("experiments", t0.elapsed().as_secs_f64());
     report.measure("column_solves", cache.solves as f64, "solves of L_II for boundary nodes that were hit (cached across experiments)");
@@ -223,12 +292,19 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         "seed": a.seed,
         "sources": a.sources,
         "k": a.k,
-        "walks_per_source": a.messages,
-        "mle": results[0]["mle"],
-        "integrate": results[0]["integrate"],
+        "experiment": experiment_kind,
+        "grid": a.grid,
+        "line_spacing": a.line,
+        "messages": a.messages,
+        "walks_per_source": a.messages.iter().map(|m| m / a.k).collect::<Vec<_>>(),
+        "mle": results.first().map(|r| r["mle"].clone()),
+        "integrate": results.first().map(|r| r["integrate"].clone()),
+        "integrate_disk": results.first().map(|r| r["integrate_disk"].clone()),
         "results": results,
+        "domain_sizes": nodes_rows,
         "plots": {
-            "error_vs_messages.png": "log-log, x = N_msg, y = error: MLE Error_ave blue, MLE Error_max red, ALG1 Error_ave green, CRB rms black",
+            "error_vs_messages.png": "log-log, x = N_msg, y = error: MLE Error_ave blue, MLE Error_max red, ALG1 (planar positions) Error_ave green, ALG1 through the disk coordinates Error_ave purple, CRB rms black",
+            "error_vs_nodes.png": "log-log, x = N_domain, y = error at the first N_msg: MLE Error_ave blue, ALG1 Error_ave green, CRB rms black (with --domain-sizes)",
             "error_vs_distance.png": "x = distance of the source from the centre, y = error (first N_msg): MLE blue, CRB black"
         },
         "report": report,
@@ -241,6 +317,19 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
     write("summary.json", &serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?)?;
     write("errors.csv", &csv)?;
     write("per_source.csv", &per)?;
+    if !a.domain_sizes.is_empty() {
+        write("error_vs_nodes.csv", &nodes_csv)?;
+        let pick = |key: &str, method: &str| -> Vec<[f64; 2]> {
+            summary["domain_sizes"].as_array().map(|r| r.iter().filter_map(|e| Some([e["nodes"].as_f64()?, e[method][key].as_f64()?])).collect()).unwrap_or_default()
+        };
+        let series = vec![
+            Series { points: pick("error_ave", "mle"), color: [30, 80, 220] },
+            Series { points: pick("error_ave", "integrate"), color: [30, 160, 60] },
+            Series { points: pick("crb_rms", "mle"), color: [0, 0, 0] },
+        ];
+        let title = format!("{} {}: error vs N_domain, N_msg = {}, seed {}", domain.name(), model_name(a.model), a.messages[0], a.seed);
+        line_plot_labeled(&series, true, true, 640, 480, "N_domain (nodes)", "Error_ave (box unit): MLE blue, ALG1 green, CRB black", &title, &a.out.join("error_vs_nodes.png")).map_err(|e| e.to_string())?;
+    }
     let col = |method: &str, key: &str| -> Vec<[f64; 2]> {
         summary["results"].as_array().map(|r| r.iter().filter_map(|e| Some([e["messages"].as_f64()?, e[method][key].as_f64()?])).collect()).unwrap_or_default()
     };
@@ -248,13 +337,16 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         Series { points: col("mle", "error_ave"), color: [30, 80, 220] },
         Series { points: col("mle", "error_max"), color: [220, 40, 40] },
         Series { points: col("integrate", "error_ave"), color: [30, 160, 60] },
+        Series { points: col("integrate_disk", "error_ave"), color: [150, 50, 180] },
         Series { points: col("mle", "crb_rms"), color: [0, 0, 0] },
     ];
-    line_plot(&series, true, true, 640, 480, &a.out.join("error_vs_messages.png")).map_err(|e| e.to_string())?;
+    let title = format!("{} {} ({experiment_kind}), {} sources, seed {}", domain.name(), model_name(a.model), a.sources, a.seed);
+    line_plot_labeled(&series, true, true, 640, 480, "N_msg (messages per experiment)", "error: MLE ave blue, max red, ALG1 green/purple, CRB black", &title, &a.out.join("error_vs_messages.png")).map_err(|e| e.to_string())?;
     if let Some((mut e, mut c)) = first_scatter {
         e.sort_by(|x, y| x[0].total_cmp(&y[0]));
         c.sort_by(|x, y| x[0].total_cmp(&y[0]));
-        line_plot(&[Series { points: e, color: [30, 80, 220] }, Series { points: c, color: [0, 0, 0] }], false, false, 640, 480, &a.out.join("error_vs_distance.png")).map_err(|e| e.to_string())?;
+        let title = format!("{} {}: N_msg = {}, seed {}", domain.name(), model_name(a.model), a.messages[0], a.seed);
+        line_plot_labeled(&[Series { points: e, color: [30, 80, 220] }, Series { points: c, color: [0, 0, 0] }], false, false, 640, 480, "distance of the source from the centre", "error: MLE blue, CRB black", &title, &a.out.join("error_vs_distance.png")).map_err(|e| e.to_string())?;
     }
     // one exit distribution on the domain (Fig. 44), for the first source
     let v0 = draws[0][0];
@@ -292,4 +384,131 @@ fn permute(p: &mut Vec<usize>, i: usize, f: &mut dyn FnMut(&[usize])) {
         permute(p, i + 1, f);
         p.swap(i, j);
     }
+}
+
+fn model_name(m: Model) -> &'static str {
+    match m {
+        Model::Tm => "tm",
+        Model::Udg => "udg",
+    }
+}
+
+type Special = (Vec<serde_json::Value>, String);
+
+/// The chapter's two-source grid experiment: for each message count, `a.sources` seeded
+/// random pairs of grid candidates, exits drawn from the exact law at each candidate point
+/// (half the messages each), located by the best candidate pair; matched error, and the
+/// mixture Cramér–Rao bound at the nodes nearest the two candidates.
+fn grid_experiment(a: &ExperimentArgs, net: &Network, hm: &HarmonicMeasure, n: usize, progress: &indicatif::ProgressBar) -> Result<Special, String> {
+    let cand = grid_candidates(hm, n).map_err(|e| e.to_string())?;
+    if cand.len() < 2 {
+        return Err(format!("--grid {n}: fewer than two candidates inside the domain"));
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x96d);
+    let pairs: Vec<(usize, usize)> = (0..a.sources).map(|_| (rng.random_range(0..cand.len()), rng.random_range(0..cand.len()))).collect();
+    let near = |p: [f64; 3]| -> usize { *net.interior.iter().min_by(|&&x, &&y| distance(net.positions[x], p).total_cmp(&distance(net.positions[y], p))).unwrap_or(&net.interior[0]) };
+    let (mut out, mut csv) = (Vec::new(), String::new());
+    for (mi, &m) in a.messages.iter().enumerate() {
+        let (mut errs, mut crb2) = (Vec::new(), Vec::new());
+        for (r, &(i, j)) in pairs.iter().enumerate() {
+            let seed = a.seed.wrapping_mul(1_000_003).wrapping_add(((mi as u64) << 32) | r as u64);
+            let mut c = sample_exits(&cand[i].1, m / 2, seed).map_err(|e| e.to_string())?;
+            for (x, y) in c.iter_mut().zip(sample_exits(&cand[j].1, m - m / 2, seed ^ 0xabcdef).map_err(|e| e.to_string())?) {
+                *x += y;
+            }
+            let (bi, bj, _) = best_pair(&cand, &c).map_err(|e| e.to_string())?;
+            let (p, q, x, y) = (cand[i].0, cand[j].0, cand[bi].0, cand[bj].0);
+            errs.push(((distance(x, p) + distance(y, q)) / 2.0).min((distance(x, q) + distance(y, p)) / 2.0));
+            crb2.push(crb_mixture(hm, &[near(p), near(q)], m).map_err(|e| e.to_string())?.powi(2));
+            progress.inc(1);
+        }
+        let st = stats(&errs, &crb2);
+        csv.push_str(&format!("{m},grid_pair,{},{},{},{}\n", st.error_ave, st.error_max, st.rms, st.crb_rms));
+        out.push(serde_json::json!({ "messages": m, "walks_per_source": m / 2, "candidates": cand.len(), "mle": st, "integrate": null, "integrate_disk": null }));
+    }
+    Ok((out, csv))
+}
+
+/// Moving-source experiments: `z₀` a seeded random interior node and `θ` a seeded random
+/// direction, redrawn until all `M` positions lie inside the domain; message `i` exits by the
+/// exact law at `z_i`; error `|ẑ₀ − z₀|` beside the line's Cramér–Rao bound on `z₀`.
+fn line_experiment(a: &ExperimentArgs, net: &Network, hm: &HarmonicMeasure, eps: f64, progress: &indicatif::ProgressBar) -> Result<Special, String> {
+    let loc = FaceLocator::new(net).map_err(|e| e.to_string())?;
+    let mut cache = ColumnCache::new();
+    let (mut out, mut csv) = (Vec::new(), String::new());
+    for (mi, &m) in a.messages.iter().enumerate() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x11e);
+        let (mut errs, mut crb2, mut terr) = (Vec::new(), Vec::new(), Vec::new());
+        for r in 0..a.sources {
+            let mut draw = None;
+            for _ in 0..1000 {
+                let v = net.interior[rng.random_range(0..net.interior.len())];
+                let th: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                let z0 = [net.positions[v][0], net.positions[v][1]];
+                let pts: Option<Vec<(usize, [f64; 3])>> = (0..m).map(|i| loc.locate(net, z0[0] + i as f64 * eps * th.cos(), z0[1] + i as f64 * eps * th.sin())).collect();
+                if let Some(p) = pts {
+                    draw = Some((z0, th, p));
+                    break;
+                }
+            }
+            let (z0, th, pts) = draw.ok_or_else(|| format!("--line {eps}: no segment of {m} messages fits in the domain"))?;
+            let seed = a.seed.wrapping_mul(1_000_003).wrapping_add(((mi as u64) << 32) | r as u64);
+            let mut hits = Vec::with_capacity(m);
+            for (i, &(f, bary)) in pts.iter().enumerate() {
+                let w = hm.row_at(f, bary).map_err(|e| e.to_string())?;
+                let c = sample_exits(&w, 1, seed.wrapping_add((i as u64) << 20)).map_err(|e| e.to_string())?;
+                hits.push(c.iter().position(|&k| k == 1).unwrap_or(0));
+            }
+            let fit = mle_line(hm, &hits, eps, &mut cache).map_err(|e| e.to_string())?;
+            errs.push((fit.z0[0] - z0[0]).hypot(fit.z0[1] - z0[1]));
+            let dt = (fit.theta - th + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+            terr.push(dt.abs());
+            crb2.push(crb_line(hm, z0, th, eps, m).map_err(|e| e.to_string())?.0.powi(2));
+            progress.inc(1);
+        }
+        let st = stats(&errs, &crb2);
+        let theta_ave = terr.iter().sum::<f64>() / terr.len().max(1) as f64;
+        csv.push_str(&format!("{m},line_z0,{},{},{},{}\n", st.error_ave, st.error_max, st.rms, st.crb_rms));
+        out.push(serde_json::json!({ "messages": m, "walks_per_source": 1, "mle": st, "theta_error_ave": theta_ave, "integrate": null, "integrate_disk": null }));
+    }
+    Ok((out, csv))
+}
+
+/// One N_domain point: a fresh network of `n` nodes, `a.sources` seeded sources, the first
+/// message count; MLE and ALG1 (disk coordinates when available, else planar positions).
+fn sweep_point(a: &ExperimentArgs, domain: Domain, n: usize) -> Result<(serde_json::Value, String), String> {
+    let net = match a.model {
+        Model::Tm => domain.tm(n, WeightKind::Uniform),
+        Model::Udg => domain.udg(n, 10.0, a.seed),
+    }
+    .map_err(|e| e.to_string())?;
+    let hm = HarmonicMeasure::new(&net).map_err(|e| e.to_string())?;
+    let disk = if net.faces.is_empty() { None } else { DiskCoordinates::new(&hm).ok() };
+    let m = a.messages[0];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x5eed_5eed);
+    let mut cache = ColumnCache::new();
+    let (mut e_mle, mut e_int, mut crb2) = (Vec::new(), Vec::new(), Vec::new());
+    for si in 0..a.sources {
+        let v = net.interior[rng.random_range(0..net.interior.len())];
+        let seed = a.seed.wrapping_mul(1_000_003).wrapping_add(si as u64);
+        let counts = simulate_mixture(&net, &[v], m, seed, 100_000_000).map_err(|e| e.to_string())?;
+        let fit = mle(&hm, &counts, 1, &mut cache).map_err(|e| e.to_string())?;
+        e_mle.push(distance(fit.sources[0], net.positions[v]));
+        let z = match &disk {
+            Some(dc) => Some(dc.integrate(&net, &counts).map_err(|e| e.to_string())?.0),
+            None if domain.is_planar() => Some(integrate(&net, &counts).map_err(|e| e.to_string())?),
+            None => None,
+        };
+        if let Some(z) = z {
+            e_int.push(distance(z, net.positions[v]));
+        }
+        crb2.push(fisher(&hm, v).map(|f| crb_rms(f.1, m).powi(2)).unwrap_or(f64::INFINITY));
+    }
+    let sm = stats(&e_mle, &crb2);
+    let si = if e_int.is_empty() { None } else { Some(stats(&e_int, &crb2)) };
+    let mut csv = format!("{},{},mle,{},{},{},{}\n", net.n_nodes(), net.boundary.len(), sm.error_ave, sm.error_max, sm.rms, sm.crb_rms);
+    if let Some(s) = si {
+        csv.push_str(&format!("{},{},integrate,{},{},{},{}\n", net.n_nodes(), net.boundary.len(), s.error_ave, s.error_max, s.rms, s.crb_rms));
+    }
+    Ok((serde_json::json!({ "nodes": net.n_nodes(), "boundary_nodes": net.boundary.len(), "messages": m, "walks_per_source": m, "seed": a.seed, "mle": sm, "integrate": si }), csv))
 }

@@ -15,6 +15,41 @@ pub struct Series {
 /// Draw the series on a `width × height` canvas with a frame and grid lines at the decades
 /// (log axes) or at 10 equal steps (linear axes), markers at every point; write a PNG.
 pub fn line_plot(series: &[Series], log_x: bool, log_y: bool, width: usize, height: usize, path: &Path) -> std::io::Result<()> {
+    plot_canvas(series, log_x, log_y, width, height).0.write_png(path)
+}
+
+/// [`line_plot`] with text (8×8 bitmap font, ASCII): `title` at the top, `x_label` and
+/// `y_label` with the axis ranges (`log` marked) at the bottom and top left.
+pub fn line_plot_labeled(series: &[Series], log_x: bool, log_y: bool, width: usize, height: usize, x_label: &str, y_label: &str, title: &str, path: &Path) -> std::io::Result<()> {
+    let (mut canvas, lo, hi) = plot_canvas(series, log_x, log_y, width, height);
+    let range = |k: usize, is_log: bool| {
+        if is_log { format!("[1e{} .. 1e{}] log", lo[k], hi[k]) } else { format!("[{:.3} .. {:.3}]", lo[k], hi[k]) }
+    };
+    let black = [0, 0, 0];
+    text(&mut canvas, 4, 2, title, black);
+    text(&mut canvas, 4, 14, &format!("y: {y_label} {}", range(1, log_y)), black);
+    text(&mut canvas, 4, height.saturating_sub(10), &format!("x: {x_label} {}", range(0, log_x)), black);
+    canvas.write_png(path)
+}
+
+/// Draw ASCII `s` with its top-left corner at pixel `(x, y)` (8×8 glyphs, others as `?`).
+pub fn text(canvas: &mut Canvas, x: usize, y: usize, s: &str, c: super::Rgb) {
+    for (i, ch) in s.chars().enumerate() {
+        let code = if (ch as u32) < 128 { ch as usize } else { b'?' as usize };
+        let glyph = font8x8::legacy::BASIC_LEGACY[code];
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8 {
+                if bits & (1 << col) != 0 {
+                    let p = [(x + 8 * i + col) as f64, (y + row) as f64];
+                    canvas.line(p, p, c);
+                }
+            }
+        }
+    }
+}
+
+/// The canvas of a line plot and the axis ranges drawn (log10 for log axes).
+fn plot_canvas(series: &[Series], log_x: bool, log_y: bool, width: usize, height: usize) -> (Canvas, [f64; 2], [f64; 2]) {
     let tx = |x: f64| if log_x { x.log10() } else { x };
     let ty = |y: f64| if log_y { y.log10() } else { y };
     let pts: Vec<Vec<[f64; 2]>> = series
@@ -72,7 +107,7 @@ pub fn line_plot(series: &[Series], log_x: bool, log_y: bool, width: usize, heig
             canvas.circle(to_px(*q), 3.0, s.color);
         }
     }
-    canvas.write_png(path)
+    (canvas, lo, hi)
 }
 
 /// A picture of one exit distribution on a network (xy projection, as Fig. 44): faces (TM) in
