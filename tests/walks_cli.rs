@@ -111,3 +111,39 @@ fn walks_experiment_writes_summary_csv_png() {
     let bad = bin().args(["walks", "experiment", "moon", "--out", dir.to_str().unwrap()]).output().unwrap();
     assert_eq!(bad.status.code(), Some(1));
 }
+
+/// The experiment runner's new outputs: the N_domain sweep (CSV + labelled PNG, walks per
+/// source and seed in the JSON), the two-source grid experiment (Error_ave falls with N_msg,
+/// the mixture CRB beside it) and the moving-source experiment (z0 error and CRB).
+#[test]
+fn experiment_sweeps_grid_and_line() {
+    let bin = env!("CARGO_BIN_EXE_conformal");
+    let dir = std::env::temp_dir().join(format!("walks_cli_sweep_{}", std::process::id()));
+    let run = |args: &[&str], sub: &str| -> serde_json::Value {
+        let out = std::process::Command::new(bin).args(args).args(["--out", dir.join(sub).to_str().unwrap()]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_str(&std::fs::read_to_string(dir.join(sub).join("summary.json")).unwrap()).unwrap()
+    };
+    let j = run(&["walks", "experiment", "irregular", "--nodes", "300", "--messages", "50", "--sources", "10", "--seed", "4", "--domain-sizes", "200", "600"], "sweep");
+    assert_eq!(j["seed"], 4);
+    assert_eq!(j["walks_per_source"][0], 50);
+    let d = j["domain_sizes"].as_array().unwrap();
+    assert_eq!(d.len(), 2);
+    assert!(d.iter().all(|r| r["mle"]["error_ave"].as_f64().unwrap() > 0.0 && r["seed"] == 4 && r["walks_per_source"] == 50));
+    assert!(j["integrate_disk"]["error_ave"].as_f64().is_some());
+    for f in ["error_vs_nodes.png", "error_vs_nodes.csv", "error_vs_messages.png", "error_vs_distance.png", "exit_distribution.png"] {
+        assert!(dir.join("sweep").join(f).exists(), "{f}");
+    }
+    let g = run(&["walks", "experiment", "disk", "--nodes", "400", "--k", "2", "--grid", "12", "--messages", "40", "1600", "--sources", "15"], "grid");
+    assert_eq!(g["experiment"], "two_source_grid");
+    let r = g["results"].as_array().unwrap();
+    let (e0, e1) = (r[0]["mle"]["error_ave"].as_f64().unwrap(), r[1]["mle"]["error_ave"].as_f64().unwrap());
+    assert!(e1 < 0.5 * e0, "{e0} -> {e1}");
+    assert!(r[0]["mle"]["crb_rms"].as_f64().unwrap() > r[1]["mle"]["crb_rms"].as_f64().unwrap());
+    let l = run(&["walks", "experiment", "disk", "--nodes", "400", "--line", "0.02", "--messages", "40", "--sources", "4"], "line");
+    assert_eq!(l["experiment"], "moving_source_line");
+    assert!(l["mle"]["error_ave"].as_f64().unwrap() < 0.5 && l["mle"]["crb_rms"].as_f64().unwrap() > 0.0);
+    // typed refusals
+    let bad = std::process::Command::new(bin).args(["walks", "experiment", "disk", "--grid", "10", "--out", dir.join("bad").to_str().unwrap()]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+}
