@@ -27,12 +27,13 @@ fn tm_figures() {
     }
 }
 
-/// UDG (mean degree 10): irregular ≤ 0.08, holes ≤ 0.07 (the chapter's bounds). The non-planar
-/// UDG does not reach the chapter's 0.09 here (measured 0.103, see README), so it is not
-/// asserted against it.
+/// UDG (mean degree 10): irregular ≤ 0.08, holes ≤ 0.07, non-planar ≤ 0.09 (the chapter's
+/// bounds). The terrain UDG met it only once its sensors were drawn uniformly per unit
+/// surface area with the radius from the surface area (planar-uniform points lifted onto the
+/// bump: mean degree 8.7, Error_ave 0.103; now 9.7 and 0.080, see README).
 #[test]
 fn udg_figures() {
-    for (domain, bound) in [("irregular", 0.08), ("holes", 0.07)] {
+    for (domain, bound) in [("irregular", 0.08), ("holes", 0.07), ("terrain", 0.09)] {
         let j = run(domain, "udg");
         let ave = j["mle"]["error_ave"].as_f64().unwrap();
         eprintln!("{domain} UDG: Error_ave {ave:.4} (chapter {bound})");

@@ -343,6 +343,14 @@ impl Domain {
         }
     }
 
+    /// `sqrt(1 + |∇h|²)` at `(x, y)` (1 for planar domains; central differences).
+    pub fn area_element(self, x: f64, y: f64) -> f64 {
+        let e = 1e-6;
+        let hx = (self.height(x + e, y) - self.height(x - e, y)) / (2.0 * e);
+        let hy = (self.height(x, y + e) - self.height(x, y - e)) / (2.0 * e);
+        (1.0 + hx * hx + hy * hy).sqrt()
+    }
+
     /// Distance-like margin of the planar point `(x, y)` inside the domain (negative
     /// outside): exact for the disk and the holes domain, `R(θ) − |x|` (radial) for the
     /// irregular domain, the planar disk margin for the terrain.
@@ -386,15 +394,12 @@ impl Domain {
                 // surface area ∫∫ sqrt(1 + |∇h|²) over the disk, midpoint rule in polar coordinates
                 let (nr, nt) = (400usize, 800usize);
                 let mut a = 0.0;
-                let eps = 1e-6;
                 for i in 0..nr {
                     let rho = (i as f64 + 0.5) / nr as f64;
                     for j in 0..nt {
                         let t = 2.0 * PI * (j as f64 + 0.5) / nt as f64;
                         let (x, y) = (rho * t.cos(), rho * t.sin());
-                        let hx = (self.height(x + eps, y) - self.height(x - eps, y)) / (2.0 * eps);
-                        let hy = (self.height(x, y + eps) - self.height(x, y - eps)) / (2.0 * eps);
-                        a += (1.0 + hx * hx + hy * hy).sqrt() * rho * (1.0 / nr as f64) * (2.0 * PI / nt as f64);
+                        a += self.area_element(x, y) * rho * (1.0 / nr as f64) * (2.0 * PI / nt as f64);
                     }
                 }
                 (a, 2.0 * PI)
@@ -455,7 +460,9 @@ impl Domain {
     }
 
     /// A UDG network: `n_nodes` points uniform in the domain (seeded ChaCha8; terrain: uniform
-    /// in the planar disk, lifted), radius `r = sqrt(mean_degree · area / (π N))` (planar area),
+    /// per unit surface area, by rejection from the planar disk, lifted), radius
+    /// `r = sqrt(mean_degree · area / (π N))` (surface area for the terrain: uniform in the
+    /// planar disk with the planar area, as before, gave mean degree 8.7 and Error_ave 0.103),
     /// boundary sensors = nodes within `r/2` of the boundary ([`Domain::margin`]). Nodes that
     /// cannot reach the boundary are dropped (the returned network may have a few fewer nodes).
     pub fn udg(self, n_nodes: usize, mean_degree: f64, seed: u64) -> Result<Network, WalksError> {
@@ -471,14 +478,17 @@ impl Domain {
             let x = rng.random::<f64>() * 2.0 - 1.0;
             let y = rng.random::<f64>() * 2.0 - 1.0;
             if self.margin(x, y) > 0.0 {
+                // terrain: uniform per unit *surface* area (accept with probability
+                // sqrt(1 + |∇h|²) / 1.7; max sqrt(1 + |∇h|²) = 1.663 for this bump)
+                if self == Domain::Terrain && rng.random::<f64>() * 1.7 >= self.area_element(x, y) {
+                    continue;
+                }
                 pts.push([x, y, self.height(x, y)]);
             }
         }
-        let planar_area = match self {
-            Domain::Terrain => PI,
-            d => d.area_perimeter().0,
-        };
-        let r = (mean_degree * planar_area / (PI * n_nodes as f64)).sqrt();
+        // the (surface) area of the domain: the radius that gives the mean degree
+        let area = self.area_perimeter().0;
+        let r = (mean_degree * area / (PI * n_nodes as f64)).sqrt();
         let flags: Vec<bool> = pts.iter().map(|p| self.margin(p[0], p[1]) <= 0.5 * r).collect();
         // keep the nodes that reach a boundary sensor
         let edges = udg_edges(&pts, r)?;
