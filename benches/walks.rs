@@ -1,11 +1,14 @@
 //! Walks benchmarks (harness = false; run `cargo bench --bench walks`).
 //!
 //! 1. Monte Carlo vs exact: `WALKS` walks (default 10⁶; env `WALKS_N`) from a source near the
-//!    centre of the uniform-weight disk TM of 10k nodes, against the exact exit distribution of
-//!    the same source by one factorization + one transposed solve, in the same run; also at
-//!    ×¼ and ×4 nodes (walk counts scaled by the same factor's inverse for ×4 so that the run
-//!    stays short: the reported figure is walks per second and seconds per 10⁶ walks).
-//!    Also: 10⁶ exits sampled directly from the exact measure (`sample_exits`, alias method).
+//!    centre of the uniform-weight disk TM at 2.5k / 10k / 40k nodes by the jump sampler
+//!    (`JumpTable`, core radius `WALKS_CORE`, default `JumpParams::default()`; table build
+//!    timed apart), against the plain stepping sampler on `WALKS / WALKS_PLAIN_DIV` walks
+//!    (default 1/20, scaled to `WALKS` walks in the ratio) and the exact exit distribution of
+//!    the same source by one factorization + one transposed solve, in the same run; the jump
+//!    hits are checked against the exact measure (Bonferroni). Also: 10⁶ exits sampled
+//!    directly from the exact measure (`sample_exits`, alias method). `WALKS_SKIP_UDG=1` stops
+//!    here.
 //! 2. The UDG with two holes (mean degree 10) at 25k / 100k / 400k nodes: factorization, the
 //!    columns of the sensors hit by 100 messages from one source, and the MLE; total against
 //!    the full interior-by-boundary matrix (all boundary columns), which is timed at 25k only

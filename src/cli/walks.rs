@@ -1,5 +1,6 @@
 //! `conformal walks experiment DOMAIN [--model tm|udg] [--nodes N] [--messages M...]
-//! [--sources S] [--k K] [--seed X] [--out DIR] [--lenient]`: source-localization
+//! [--sources S] [--k K] [--seed X] [--grid N] [--line SPACING] [--domain-sizes N...]
+//! [--out DIR] [--lenient]`: source-localization
 //! experiments of dissertation §5.5 on the built-in domains (`disk`, `irregular`, `holes`,
 //! `terrain`, in the 2×2 box).
 //!
@@ -21,6 +22,12 @@
 //!   the source's distance from the centre), `exit_distribution.png` (the exact exit
 //!   distribution of the first source on the domain, xy projection: boundary nodes coloured by
 //!   ω, source ringed in black; the picture on the conformal disk is not drawn).
+//!
+//! `--k 2 --grid N`: the two-source grid experiment (Fig. 46, [`conformal::walks::multi`]);
+//! `--line SPACING`: the moving-source experiment; `--domain-sizes`: the N_domain sweep
+//! (`error_vs_nodes.csv`, `error_vs_nodes.png`). ALG1 through the harmonic disk coordinates of
+//! the walk is `integrate_disk` ([`conformal::walks::coords`]). Plots carry a title, axis labels
+//! and ranges; a progress bar runs on stderr.
 //!
 //! Exit status: 0; 1 bad input; 2 bad command line; 3 a failed check (outputs still written).
 use clap::{Args, Subcommand, ValueEnum};
