@@ -1,0 +1,113 @@
+"""Measurements of the Python layer (run: `python python/bench/bench.py [--quick]`).
+
+1. Python call overhead of `conformal.flatten` on a ~100k-vertex disk against the Rust side
+   of the same call (`conformal._native._flatten_rust_seconds`: validation, metric, map and
+   report timed inside Rust, no NumPy conversion, no dict), interleaved in the same process.
+2. `conformal.batch` over 8 disks: LocalCluster of 2 worker processes x 1 thread against the
+   same per-mesh function run serially in this process; one compute thread everywhere
+   (RAYON_NUM_THREADS=1, set before the library starts its pool; faer factorizations are
+   sequential). Outputs compared byte for byte.
+
+Prints one JSON object with the figures.
+"""
+import os
+
+os.environ.setdefault("RAYON_NUM_THREADS", "1")
+
+import json
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import conformal
+from conformal import batch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from conftest import grid_disk  # noqa: E402
+
+
+def overhead(n, repeats):
+    V, F = grid_disk(n, bump=0.3, seed=1)
+    conformal.flatten(V, F)  # warm up (page faults, allocator)
+    py, rs = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        uv, rep = conformal.flatten(V, F)
+        py.append(time.perf_counter() - t)
+        rs.append(conformal._native._flatten_rust_seconds(V, F, "disk", 1)[0])
+    assert rep["all_checks_passed"]
+    return {
+        "vertices": len(V),
+        "faces": len(F),
+        "repeats": repeats,
+        "python_seconds_median": statistics.median(py),
+        "rust_seconds_median": statistics.median(rs),
+        "python_seconds_min": min(py),
+        "rust_seconds_min": min(rs),
+        "overhead_median": statistics.median(py) / statistics.median(rs) - 1,
+        "overhead_min": min(py) / min(rs) - 1,
+        "python_seconds": py,
+        "rust_seconds": rs,
+    }
+
+
+def cohort_bench(n, count):
+    tmp = Path(tempfile.mkdtemp(prefix="conformal-bench-"))
+    try:
+        src = tmp / "in"
+        src.mkdir()
+        for k in range(count):
+            V, F = grid_disk(n, bump=0.2 + 0.02 * k, seed=k)
+            conformal.write(src / f"disk{k}.obj", V, F)
+        t = time.perf_counter()
+        rows_s = batch.run(src, tmp / "serial", scheduler="serial")
+        serial = time.perf_counter() - t
+        t = time.perf_counter()
+        rows_d = batch.run(src, tmp / "dask", n_workers=2, threads_per_worker=1)
+        dask_total = time.perf_counter() - t
+        # the same with the cluster already running (start-up excluded)
+        from dask.distributed import Client, LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, Client(cl) as c:
+            c.run(lambda: __import__("conformal"))
+            t = time.perf_counter()
+            batch.run(src, tmp / "dask2", scheduler=c)
+            dask_warm = time.perf_counter() - t
+        same = all((tmp / "serial" / f"disk{k}.obj").read_bytes() == (tmp / d / f"disk{k}.obj").read_bytes()
+                   for k in range(count) for d in ("dask", "dask2"))
+        return {
+            "meshes": count,
+            "vertices_each": (n + 1) ** 2,
+            "serial_seconds": serial,
+            "dask_seconds_with_cluster_start": dask_total,
+            "dask_seconds_running_cluster": dask_warm,
+            "ratio_with_cluster_start": dask_total / serial,
+            "ratio_running_cluster": dask_warm / serial,
+            "identical_outputs": same,
+            "all_ok": all(r["status"] == "ok" for r in rows_s + rows_d),
+            "per_mesh_seconds_serial": [r["seconds"] for r in rows_s],
+        }
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def main():
+    quick = "--quick" in sys.argv
+    out = {
+        "cpu_count": os.cpu_count(),
+        "loadavg_before": os.getloadavg(),
+        "RAYON_NUM_THREADS": os.environ.get("RAYON_NUM_THREADS"),
+        "overhead": overhead(100 if quick else 316, 3 if quick else 7),
+        "batch": cohort_bench(60 if quick else 150, 8),
+        "loadavg_after": os.getloadavg(),
+    }
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,12 @@
+//! The CLI modules reused verbatim (same code as the `conformal` binary, so that the Python
+//! verdict, `verify` checks and hits parsing cannot drift from the command line).
+#![allow(dead_code)]
+
+#[path = "../../src/cli/verdict.rs"]
+pub mod verdict;
+
+#[path = "../../src/cli/verify.rs"]
+pub mod verify_cmd;
+
+#[path = "../../src/cli/locate.rs"]
+pub mod locate;

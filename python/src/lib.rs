@@ -1,0 +1,538 @@
+//! `conformal._native`: the PyO3 extension behind the `conformal` Python package.
+//!
+//! Every function takes NumPy arrays (`V (n, 3) float64`, `F (m, 3) int64`; the Python
+//! wrappers in `conformal/__init__.py` convert other dtypes and layouts first), releases the
+//! GIL while the library computes (`Python::detach`), and returns NumPy arrays plus the report
+//! as a dict. The verdict is the CLI's ([`cli::verdict`]): `report["all_checks_passed"]`; a
+//! failed check raises `conformal.CheckFailed` (with `.report` and `.result`) unless
+//! `lenient=True`. Library errors raise the `conformal.Error` subclass of their module.
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use numpy::PyReadonlyArray2;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde::Serialize;
+use serde_json::{json, Value};
+
+use conformal::hyperbolic::cosine_law::Geometry;
+use conformal::mesh::repair::{repair as lib_repair, RepairOptions};
+use conformal::mesh::validate::{inspect, summarize, Problem, ProblemKind};
+use conformal::mesh::io;
+use conformal::metric::EdgeLengths;
+use conformal::report::CheckPolicy;
+use conformal::ricci::circle_packing::PackingScheme;
+use conformal::ricci::uniformize::{uniformize as lib_uniformize, UniformizeParams};
+use conformal::topology::soup::{ComponentTopology, SoupTopology};
+use conformal::HalfEdgeMesh;
+
+mod cli;
+mod convert;
+mod flat;
+
+use convert::*;
+
+type F64s<'py> = PyReadonlyArray2<'py, f64>;
+type I64s<'py> = PyReadonlyArray2<'py, i64>;
+
+/// `read(path) -> (V, F)`: a mesh file (.obj, .off, .ply) as `V (n, 3) float64`,
+/// `F (m, 3) int64` (polygons fan-triangulated as the library reads them).
+#[pyfunction]
+fn read<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let mesh = py.detach(|| io::read(&path)).map_err(|e| lib_error(py, e))?;
+    Ok((array_f64(py, mesh.positions()), array_i64(py, mesh.triangles())))
+}
+
+/// `write(path, V, F, uv=None)`: write a mesh (OBJ with `vt` when `uv` is given).
+#[pyfunction]
+#[pyo3(signature = (path, v, f, uv=None))]
+fn write(py: Python<'_>, path: std::path::PathBuf, v: F64s<'_>, f: I64s<'_>, uv: Option<F64s<'_>>) -> PyResult<()> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let uv = match uv {
+        Some(a) => Some(points2(py, &a, "uv")?),
+        None => None,
+    };
+    py.detach(|| io::write(&path, &mesh, uv.as_deref())).map_err(|e| lib_error(py, e))
+}
+
+/// The fields of `conformal info --json` for one mesh (src/cli/info.rs, `MeshReport`).
+#[derive(Serialize)]
+struct MeshReport {
+    vertices: usize,
+    referenced_vertices: usize,
+    unreferenced_vertices: usize,
+    faces: usize,
+    triangles: usize,
+    polygons: usize,
+    edges: usize,
+    boundary_edges: usize,
+    nonmanifold_edges: usize,
+    nonmanifold_vertices: usize,
+    misoriented_edges: usize,
+    components: usize,
+    boundary_loops: usize,
+    boundary_components: usize,
+    boundary_loops_traced: bool,
+    euler_characteristic: i64,
+    genus: Option<usize>,
+    orientable: bool,
+    oriented: bool,
+    manifold: bool,
+    valid: bool,
+    problem_counts: BTreeMap<ProblemKind, usize>,
+    problems: Vec<Problem>,
+    component_list: Vec<ComponentTopology>,
+}
+
+fn mesh_report(t: SoupTopology, problems: Vec<Problem>) -> MeshReport {
+    MeshReport {
+        vertices: t.vertices,
+        referenced_vertices: t.referenced_vertices,
+        unreferenced_vertices: t.unreferenced_vertices,
+        faces: t.faces,
+        triangles: t.faces,
+        polygons: t.polygons,
+        edges: t.edges,
+        boundary_edges: t.boundary_edges,
+        nonmanifold_edges: t.nonmanifold_edges,
+        nonmanifold_vertices: t.nonmanifold_vertices,
+        misoriented_edges: t.misoriented_edges,
+        components: t.components,
+        boundary_loops: t.boundary_loops,
+        boundary_components: t.boundary_components,
+        boundary_loops_traced: t.boundary_loops_traced,
+        euler_characteristic: t.euler_characteristic,
+        genus: t.genus,
+        orientable: t.orientable,
+        oriented: t.oriented,
+        manifold: t.manifold,
+        valid: problems.is_empty(),
+        problem_counts: summarize(&problems),
+        problems,
+        component_list: t.component_list,
+    }
+}
+
+fn json_of<T: Serialize>(py: Python<'_>, x: &T) -> PyResult<Value> {
+    serde_json::to_value(x).map_err(|e| py_error(py, "Error", format!("cannot encode the report: {e}"), None, None))
+}
+
+/// `info(V, F) -> dict`: counts, topology and problems, the fields of `conformal info --json`
+/// (less `file` and `format`): `vertices`, `faces`, `edges`, `components`, `boundary_loops`,
+/// `euler_characteristic`, `genus` (None unless a connected orientable manifold), `valid`,
+/// `problem_counts`, `problems`, ...
+#[pyfunction]
+fn info<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>) -> PyResult<Bound<'py, PyAny>> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let r = py.detach(|| {
+        let (a, problems) = inspect(&mesh);
+        mesh_report(a.topology, problems)
+    });
+    to_py(py, &json_of(py, &r)?)
+}
+
+/// `validate(V, F) -> list[dict]`: every problem (`kind`, `element`, `detail`); empty = valid.
+#[pyfunction]
+fn validate<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>) -> PyResult<Bound<'py, PyAny>> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let problems = py.detach(|| conformal::mesh::validate::validate(&mesh));
+    to_py(py, &json_of(py, &problems)?)
+}
+
+/// `repair(V, F, weld=False, split_pinches=False, keep_largest=False) -> (V2, F2, report)`:
+/// the explicit default repairs of `conformal info --repair` (split zero-area slivers, drop
+/// degenerate and duplicate faces, orient, drop unreferenced vertices) plus the optional ones.
+/// `report`: `repairs` (`[{name, count, detail}]`), `original_vertex` (for each new vertex
+/// its input vertex), `repaired` (the `info` fields of the result).
+#[pyfunction]
+#[pyo3(signature = (v, f, weld=false, split_pinches=false, keep_largest=false))]
+fn repair<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, weld: bool, split_pinches: bool, keep_largest: bool) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let opts = RepairOptions { merge_duplicate_vertices: weld, split_pinch_vertices: split_pinches, keep_largest_component: keep_largest, ..RepairOptions::default() };
+    let (fixed, actions, map, rep) = py.detach(|| {
+        let (fixed, actions, map) = lib_repair(&mesh, &opts);
+        let (a, problems) = inspect(&fixed);
+        let rep = mesh_report(a.topology, problems);
+        (fixed, actions, map, rep)
+    });
+    let report = json!({ "repairs": json_of(py, &actions)?, "original_vertex": map.original, "repaired": json_of(py, &rep)? });
+    Ok((array_f64(py, fixed.positions()), array_i64(py, fixed.triangles()), to_py(py, &report)?))
+}
+
+fn flatten_error(py: Python<'_>, e: flat::FlattenError) -> PyErr {
+    match e {
+        flat::FlattenError::Input(m) => input_error(py, m),
+        flat::FlattenError::Lib(e) => lib_error(py, e),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn flatten_options(method: String, weights: String, allow_flips: bool, max_abs_mu: f64, corners: Option<[u32; 4]>, outer: Option<usize>, repair: bool, lenient: bool) -> flat::FlattenOptions {
+    flat::FlattenOptions { method, weights, allow_flips, max_abs_mu, lenient, corners, outer, repair }
+}
+
+/// `flatten(V, F, method="disk", weights="cotangent", allow_flips=False, max_abs_mu=0.9,
+/// corners=None, outer=None, repair=False, lenient=False) -> (uv, report)`: the map of
+/// `conformal flatten --method M` (disk: harmonic map onto the unit disk, Eq. 4.8; rect;
+/// annulus; slit; torus; sphere, §3.3). `uv`: `(n, 2)` for planar methods, `(n, 3)` points on
+/// the unit sphere for `sphere`. For the sliced layouts (torus, rect on a cylinder) `uv` is
+/// per vertex of the sliced surface, given in `report["sliced"]` (`V`, `F`, `to_original`).
+/// The report has the fields of `conformal flatten --report`, `all_checks_passed` and
+/// `lenient`; a failed check raises `CheckFailed` (`.result` = `(uv, report)`).
+#[pyfunction(name = "flatten")]
+#[pyo3(signature = (v, f, method="disk".to_string(), weights="cotangent".to_string(), allow_flips=false, max_abs_mu=0.9, corners=None, outer=None, repair=false, lenient=false))]
+#[allow(clippy::too_many_arguments)]
+fn py_flatten<'py>(
+    py: Python<'py>,
+    v: F64s<'py>,
+    f: I64s<'py>,
+    method: String,
+    weights: String,
+    allow_flips: bool,
+    max_abs_mu: f64,
+    corners: Option<[u32; 4]>,
+    outer: Option<usize>,
+    repair: bool,
+    lenient: bool,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let o = flatten_options(method, weights, allow_flips, max_abs_mu, corners, outer, repair, lenient);
+    let out = py.detach(|| flat::flatten(mesh, &o)).map_err(|e| flatten_error(py, e))?;
+    let mut report = json_of(py, &out.report)?;
+    let result = match &out.uv {
+        Some(uv) => array_f64(py, uv),
+        None => array_f64(py, out.mesh.positions()),
+    };
+    let sliced = match &out.to_original {
+        Some(t) => {
+            let d = PyDict::new(py);
+            d.set_item("V", array_f64(py, out.mesh.positions()))?;
+            d.set_item("F", array_i64(py, out.mesh.triangles()))?;
+            d.set_item("to_original", t.clone())?;
+            Some(d)
+        }
+        None => None,
+    };
+    let failed = verdict(&mut report, lenient);
+    let dict = to_py(py, &report)?;
+    if let Some(s) = sliced {
+        dict.set_item("sliced", s)?;
+    }
+    if !failed.is_empty() && !lenient {
+        let msg = format!("flatten --method {}: {} check(s) failed: {}", o.method, failed.len(), failed.join("; "));
+        let res = (result, dict.clone()).into_pyobject(py)?.into_any();
+        return Err(py_error(py, "CheckFailed", msg, Some(dict), Some(res)));
+    }
+    Ok((result, dict))
+}
+
+/// `_flatten_rust_seconds(V, F, method="disk", repeats=1) -> list[float]`: the Rust side of
+/// `flatten` alone (validation, metric, map, report; no NumPy conversion, no dict), timed in
+/// Rust, once per repeat. For the Python-overhead measurement of `python/bench/bench.py`.
+#[pyfunction]
+#[pyo3(signature = (v, f, method="disk".to_string(), repeats=1))]
+fn _flatten_rust_seconds(py: Python<'_>, v: F64s<'_>, f: I64s<'_>, method: String, repeats: usize) -> PyResult<Vec<f64>> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let o = flat::FlattenOptions { method, ..Default::default() };
+    py.detach(|| {
+        let mut out = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            let m = mesh.clone();
+            let t = std::time::Instant::now();
+            let r = flat::flatten(m, &o).map(|x| serde_json::to_value(&x.report).map(|_| x));
+            out.push(t.elapsed().as_secs_f64());
+            if let Err(e) = r {
+                return Err(e);
+            }
+        }
+        Ok(out)
+    })
+    .map_err(|e| flatten_error(py, e))
+}
+
+fn geometry_name(g: Geometry) -> &'static str {
+    match g {
+        Geometry::Euclidean => "euclidean",
+        Geometry::Hyperbolic => "hyperbolic",
+        Geometry::Spherical => "spherical",
+    }
+}
+
+/// `uniformize(V, F, model="inversive", tolerance=1e-11, lenient=False) -> (result, report)`:
+/// the discrete Ricci flow of `conformal uniformize` (§3.5, Alg. 2): genus 0 → unit sphere,
+/// genus 1 → flat, genus ≥ 2 → hyperbolic (curvature −1), with the layout and deck group.
+/// `result`: `u` (conformal factor per vertex), `lengths` (final metric per edge, library
+/// edge order), and either `sphere` `(n, 3)` + `plane` `(n, 2)` (genus 0) or the fundamental
+/// domain `V`, `F`, `uv` (its isometric layout, E² or Poincaré disk) and `to_original`.
+/// `report`: the run's report (stages flow, layout, deck_group), `genus`, `geometry`,
+/// `tau` / `generators` where they apply, `all_checks_passed`, `lenient`.
+#[pyfunction]
+#[pyo3(signature = (v, f, model="inversive".to_string(), tolerance=1e-11, lenient=false))]
+fn uniformize<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, model: String, tolerance: f64, lenient: bool) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let scheme = match model.as_str() {
+        "tangential" => PackingScheme::Tangential,
+        "thurston" => PackingScheme::Thurston,
+        "inversive" => PackingScheme::InversiveDistance,
+        m => return Err(input_error(py, format!("unknown model {m:?} (tangential, thurston, inversive)"))),
+    };
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(input_error(py, format!("tolerance {tolerance}: must be finite and > 0")));
+    }
+    // lenient inside, as the CLI: the verdict below covers every check of the report
+    let params = UniformizeParams { model: scheme, tol: tolerance, policy: CheckPolicy::Lenient, ..Default::default() };
+    let run = py.detach(|| -> Result<_, conformal::Error> {
+        let he = HalfEdgeMesh::new(&mesh)?;
+        let lengths = EdgeLengths::from_positions(&he, mesh.positions())?;
+        let uni = lib_uniformize(&he, &lengths, &params)?;
+        let domain = match &uni.layout {
+            Some(lay) => Some(lay.sliced.to_mesh(mesh.positions())?),
+            None => None,
+        };
+        Ok((he, uni, domain))
+    });
+    let (he, uni, domain) = run.map_err(|e| lib_error(py, e))?;
+    let mut report = json_of(py, &uni.report)?;
+    if let Value::Object(m) = &mut report {
+        m.insert("vertices".into(), json!(he.n_vertices()));
+        m.insert("faces".into(), json!(he.n_faces()));
+        m.insert("genus".into(), json!(uni.genus));
+        m.insert("boundary_loops".into(), json!(uni.boundary_loops));
+        m.insert("geometry".into(), json!(geometry_name(uni.geometry)));
+        m.insert("model".into(), json!(model));
+        m.insert("total_area".into(), json!(uni.ricci.total_area));
+        if let Some(g) = &uni.group {
+            m.insert("layout_consistency".into(), json!(g.layout_consistency));
+            if let Some(t) = g.tau {
+                m.insert("tau".into(), json!(t));
+            }
+            if !g.generators.is_empty() {
+                let gens: Vec<Value> = g.generators.iter().map(|x| json!({"loop": x.loop_index, "trace": x.trace, "translation_length": x.translation_length})).collect();
+                m.insert("generators".into(), json!(gens));
+                m.insert("relation_residual".into(), json!(g.relation_residual));
+            }
+        }
+    }
+    let res = PyDict::new(py);
+    res.set_item("u", uni.ricci.u.clone())?;
+    res.set_item("lengths", vec_f64(py, uni.ricci.lengths.as_slice().to_vec()))?;
+    if let Some(s) = &uni.sphere {
+        res.set_item("sphere", array_f64(py, &s.positions))?;
+        res.set_item("plane", array_f64(py, &s.plane))?;
+    }
+    if let (Some(lay), Some(d)) = (&uni.layout, &domain) {
+        res.set_item("V", array_f64(py, d.positions()))?;
+        res.set_item("F", array_i64(py, d.triangles()))?;
+        res.set_item("uv", array_f64(py, &lay.coords))?;
+        res.set_item("to_original", lay.sliced.to_original.iter().map(|v| v.0).collect::<Vec<u32>>())?;
+    }
+    finish(py, "uniformize", report, lenient, res.into_any())
+}
+
+static TMP: AtomicUsize = AtomicUsize::new(0);
+
+/// `verify(V, F, uv, lenient=False) -> report`: the independent checks of `conformal verify
+/// MESH MAP` (the CLI's own code, src/cli/verify.rs) on any program's map: `uv (n, 2)` a
+/// planar map, `(n, 3)` a map to the unit sphere (or planar with z = 0). The inputs go through
+/// temporary OBJ files (written with round-trip precision) so that the checks are exactly the
+/// CLI's. A failed check raises `CheckFailed` unless lenient.
+#[pyfunction(name = "verify")]
+#[pyo3(signature = (v, f, uv, lenient=false))]
+fn py_verify<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, uv: F64s<'py>, lenient: bool) -> PyResult<Bound<'py, PyAny>> {
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let n = mesh.n_vertices();
+    let ua = uv.as_array();
+    if ua.nrows() != n || !(ua.ncols() == 2 || ua.ncols() == 3) {
+        return Err(input_error(py, format!("uv must have shape ({n}, 2) or ({n}, 3) (one point per vertex of V), got {:?}", ua.shape())));
+    }
+    let (map_mesh, map_uv) = if ua.ncols() == 2 {
+        (mesh.clone(), Some(points2(py, &uv, "uv")?))
+    } else {
+        let m = mesh_from_arrays(py, &uv, &f)?;
+        (m, None)
+    };
+    let dir = std::env::temp_dir().join(format!("conformal-py-{}-{}", std::process::id(), TMP.fetch_add(1, Ordering::Relaxed)));
+    let report = py.detach(|| -> Result<Value, String> {
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let (mp, pp) = (dir.join("mesh.obj"), dir.join("map.obj"));
+        let r = (|| {
+            io::write(&mp, &mesh, None).map_err(|e| e.to_string())?;
+            io::write(&pp, &map_mesh, map_uv.as_deref()).map_err(|e| e.to_string())?;
+            let args = cli::verify_cmd::VerifyArgs {
+                mesh: mp.clone(),
+                map: Some(pp.clone()),
+                json: true,
+                metric: None,
+                geometry: cli::verify_cmd::MetricGeometry::Auto,
+                lenient,
+                positions: map_uv.is_none(),
+            };
+            cli::verify_cmd::run_checks(&args).map_err(|e| one_line(e.to_string()))
+        })();
+        let _ = std::fs::remove_dir_all(&dir);
+        r
+    });
+    let report = report.map_err(|e| py_error(py, "VerifyError", e, None, None))?;
+    let (_, dict) = finish(py, "verify", report, lenient, py.None().into_bound(py))?;
+    Ok(dict)
+}
+
+/// `locate(V, F, hits, method="mle", sources=1, weights="uniform", lenient=False)
+/// -> (sources, report)`: the source(s) of random-walk messages from their first boundary hits
+/// (§5.4, `conformal locate`). `hits`: `{vertex: count}` over boundary vertices. `sources`:
+/// `(k, 3)`. `report`: `method`, `weights`, `n_messages`, `log_likelihood`, `crb_rms`,
+/// `report` (the harmonic-measure checks), `all_checks_passed`, `lenient`.
+#[pyfunction]
+#[pyo3(signature = (v, f, hits, method="mle".to_string(), sources=1, weights="uniform".to_string(), lenient=false))]
+#[allow(clippy::too_many_arguments)]
+fn locate<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, hits: BTreeMap<u64, u64>, method: String, sources: usize, weights: String, lenient: bool) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    use conformal::report::Report;
+    use conformal::walks::harmonic_measure::HarmonicMeasureParams;
+    use conformal::walks::localize::{crb_rms, fisher, integrate, mle, ColumnCache};
+    use conformal::walks::{HarmonicMeasure, Network, WeightKind};
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let kind = match weights.as_str() {
+        "uniform" => WeightKind::Uniform,
+        "cotangent" => WeightKind::Cotangent,
+        w => return Err(input_error(py, format!("unknown weights {w:?} (uniform, cotangent)"))),
+    };
+    if method != "mle" && method != "integrate" {
+        return Err(input_error(py, format!("unknown method {method:?} (mle, integrate)")));
+    }
+    if sources == 0 {
+        return Err(input_error(py, "sources must be at least 1"));
+    }
+    if method == "integrate" && sources != 1 {
+        return Err(input_error(py, "method='integrate' locates one source; use method='mle' for sources > 1"));
+    }
+    // the hits in the CLI's text format, parsed by the CLI's parser (same errors)
+    let text: String = hits.iter().map(|(v, c)| format!("{v}\t{c}\n")).collect();
+    let out = py.detach(|| -> Result<Value, PyErrLater> {
+        let net = Network::from_mesh(&mesh, kind).map_err(PyErrLater::lib)?;
+        let counts = cli::locate::parse_hits(&text, &net).map_err(PyErrLater::Input)?;
+        let n_msg: u64 = counts.iter().sum();
+        let hm = HarmonicMeasure::new(&net).map_err(PyErrLater::lib)?;
+        let mut report = Report::new("locate");
+        report.time("factor", hm.factor_seconds);
+        let (srcs, loglik) = if method == "integrate" {
+            (vec![integrate(&net, &counts).map_err(PyErrLater::lib)?], None)
+        } else {
+            let t0 = std::time::Instant::now();
+            let fit = mle(&hm, &counts, sources, &mut ColumnCache::new()).map_err(PyErrLater::lib)?;
+            report.time("mle", t0.elapsed().as_secs_f64());
+            report.measure("column_solves", fit.solves as f64, "solves of L_II for the boundary nodes that were hit");
+            (fit.sources, Some(fit.log_likelihood))
+        };
+        let p = srcs[0];
+        let mut best = (net.interior.first().copied().ok_or_else(|| PyErrLater::Input("the network has no interior vertex".into()))?, f64::INFINITY);
+        for &u in &net.interior {
+            let q = net.positions[u];
+            let d = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
+            if d < best.1 {
+                best = (u, d);
+            }
+        }
+        let params = HarmonicMeasureParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        let (_, r) = hm.source(best.0, &params).map_err(PyErrLater::lib)?;
+        report.push_stage(r);
+        let crb = if srcs.len() == 1 {
+            match fisher(&hm, best.0) {
+                Ok((_, tr)) => Some(crb_rms(tr, n_msg as usize)).filter(|c| c.is_finite()),
+                Err(e) => {
+                    report.note(format!("no Cramér–Rao bound: {e}"));
+                    None
+                }
+            }
+        } else {
+            report.note("crb_rms is given for one source only");
+            None
+        };
+        report.lenient = lenient;
+        Ok(json!({
+            "method": method,
+            "weights": weights,
+            "n_messages": n_msg,
+            "sources": srcs,
+            "log_likelihood": loglik,
+            "crb_rms": crb,
+            "report": report,
+        }))
+    });
+    let report = out.map_err(|e| e.into_py(py))?;
+    let srcs: Vec<[f64; 3]> = serde_json::from_value(report["sources"].clone()).unwrap_or_default();
+    finish(py, "locate", report, lenient, array_f64(py, &srcs))
+}
+
+/// `harmonic_measure(V, F, vertex, weights="uniform", lenient=False) -> (omega, report)`: the
+/// exit distribution on the boundary of a walk started at `vertex` (Def. 5.6–5.7), one value
+/// per boundary vertex in `report["boundary"]` order; checked to be a probability vector.
+#[pyfunction]
+#[pyo3(signature = (v, f, vertex, weights="uniform".to_string(), lenient=false))]
+fn harmonic_measure<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, vertex: usize, weights: String, lenient: bool) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    use conformal::walks::harmonic_measure::HarmonicMeasureParams;
+    use conformal::walks::{HarmonicMeasure, Network, WeightKind};
+    let mesh = mesh_from_arrays(py, &v, &f)?;
+    let kind = match weights.as_str() {
+        "uniform" => WeightKind::Uniform,
+        "cotangent" => WeightKind::Cotangent,
+        w => return Err(input_error(py, format!("unknown weights {w:?} (uniform, cotangent)"))),
+    };
+    if vertex >= mesh.n_vertices() {
+        return Err(input_error(py, format!("vertex {vertex} does not exist (V has {} vertices)", mesh.n_vertices())));
+    }
+    let out = py.detach(|| -> Result<_, PyErrLater> {
+        let net = Network::from_mesh(&mesh, kind).map_err(PyErrLater::lib)?;
+        if net.is_boundary[vertex] {
+            return Err(PyErrLater::Input(format!("vertex {vertex} is a boundary vertex (the walk must start inside)")));
+        }
+        let hm = HarmonicMeasure::new(&net).map_err(PyErrLater::lib)?;
+        let params = HarmonicMeasureParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        let (omega, r) = hm.source(vertex, &params).map_err(PyErrLater::lib)?;
+        Ok((omega, r, net.boundary.clone()))
+    });
+    let (omega, r, boundary) = out.map_err(|e| e.into_py(py))?;
+    let mut report = json_of(py, &r)?;
+    report["boundary"] = json!(boundary);
+    finish(py, "harmonic_measure", report, lenient, vec_f64(py, omega))
+}
+
+/// An error made without the GIL, raised once it is held again.
+enum PyErrLater {
+    Input(String),
+    Lib(conformal::Error),
+}
+
+impl PyErrLater {
+    fn lib(e: impl Into<conformal::Error>) -> Self {
+        PyErrLater::Lib(e.into())
+    }
+    fn into_py(self, py: Python<'_>) -> PyErr {
+        match self {
+            PyErrLater::Input(m) => input_error(py, m),
+            PyErrLater::Lib(e) => lib_error(py, e),
+        }
+    }
+}
+
+/// Capabilities being built in parallel (pants, register, spectrum, hdd, handles): each gets a
+/// function here when it lands in the library; until then `conformal.<name>` raises
+/// `NotImplementedError` from the Python side (see `conformal/__init__.py`).
+const PENDING: &[&str] = &["pants", "register", "spectrum", "hdd", "handles"];
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(read, m)?)?;
+    m.add_function(wrap_pyfunction!(write, m)?)?;
+    m.add_function(wrap_pyfunction!(info, m)?)?;
+    m.add_function(wrap_pyfunction!(validate, m)?)?;
+    m.add_function(wrap_pyfunction!(repair, m)?)?;
+    m.add_function(wrap_pyfunction!(py_flatten, m)?)?;
+    m.add_function(wrap_pyfunction!(_flatten_rust_seconds, m)?)?;
+    m.add_function(wrap_pyfunction!(uniformize, m)?)?;
+    m.add_function(wrap_pyfunction!(py_verify, m)?)?;
+    m.add_function(wrap_pyfunction!(locate, m)?)?;
+    m.add_function(wrap_pyfunction!(harmonic_measure, m)?)?;
+    m.add("PENDING", PENDING.to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
