@@ -41,7 +41,7 @@ __version__ = _native.__version__
 
 __all__ = [
     "read", "write", "info", "validate", "repair", "flatten", "uniformize", "verify",
-    "locate", "harmonic_measure", "Error", "CheckFailed", "InputError", "IoError",
+    "locate", "harmonic_measure", "render", "Error", "CheckFailed", "InputError", "IoError",
     "MeshError", "TopologyError", "MetricError", "LinalgError", "MapError", "RicciError",
     "UniformizeError", "HyperbolicError", "WalksError", "VerifyError",
 ]
@@ -138,6 +138,13 @@ def harmonic_measure(V, F, vertex, weights="uniform", lenient=False):
     """Exit distribution on the boundary of a walk from interior ``vertex`` ->
     ``(omega, report)`` (``report["boundary"]`` lists the boundary vertices)."""
     return _native.harmonic_measure(_vertices(V), _faces(F), int(vertex), str(weights), bool(lenient))
+
+
+def render(path, F, uv, values=None, size=800, edges=None):
+    """Write a PNG of the planar layout ``uv`` (n, 2) of faces ``F`` with the library's
+    renderer; faces coloured by ``values`` (one per face) or uniformly."""
+    v = None if values is None else [float(x) for x in _np.asarray(values, dtype=float).ravel()]
+    return _native.render(str(path), _faces(F), _vertices(uv, "uv", (2,)), v, int(size), edges)
 
 
 def _pending(name):

@@ -496,6 +496,37 @@ fn harmonic_measure<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, vertex: us
     finish(py, "harmonic_measure", report, lenient, vec_f64(py, omega))
 }
 
+/// `render(path, F, uv, values=None, size=800, edges=None)`: a PNG of a planar layout with the
+/// library's renderer (what `conformal flatten --png` draws): faces coloured by `values` (one
+/// per face, e.g. `report`-style distortion) through the library's colour map, or a uniform
+/// colour; edges drawn for meshes up to 5000 faces unless `edges` says otherwise.
+#[pyfunction]
+#[pyo3(signature = (path, f, uv, values=None, size=800, edges=None))]
+fn render(py: Python<'_>, path: std::path::PathBuf, f: I64s<'_>, uv: F64s<'_>, values: Option<Vec<f64>>, size: usize, edges: Option<bool>) -> PyResult<()> {
+    let pts = points2(py, &uv, "uv")?;
+    let n = pts.len();
+    let fa = f.as_array();
+    if fa.ncols() != 3 {
+        return Err(input_error(py, format!("F must have shape (m, 3), got {:?}", fa.shape())));
+    }
+    let mut tris = Vec::with_capacity(fa.nrows());
+    for (j, r) in fa.outer_iter().enumerate() {
+        if r.iter().any(|&x| x < 0 || x as u64 >= n as u64) {
+            return Err(input_error(py, format!("F[{j}] = [{}, {}, {}]: face {j} refers to a vertex outside uv ({n} points)", r[0], r[1], r[2])));
+        }
+        tris.push([r[0] as u32, r[1] as u32, r[2] as u32]);
+    }
+    let colors = match values {
+        Some(v) if v.len() == tris.len() => conformal::render::face_colors(&v, None),
+        Some(v) => return Err(input_error(py, format!("values has {} entries, F has {} faces", v.len(), tris.len()))),
+        None => vec![[200, 215, 235]; tris.len()],
+    };
+    let edge = if edges.unwrap_or(tris.len() <= 5000) { Some([40, 40, 40]) } else { None };
+    let size = size.clamp(16, 8192);
+    py.detach(|| conformal::render::png::draw_layout(&tris, &pts, &colors, edge, size).0.write_png(&path))
+        .map_err(|e| py_error(py, "IoError", format!("{}: {e}", path.display()), None, None))
+}
+
 /// An error made without the GIL, raised once it is held again.
 enum PyErrLater {
     Input(String),
@@ -532,6 +563,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_verify, m)?)?;
     m.add_function(wrap_pyfunction!(locate, m)?)?;
     m.add_function(wrap_pyfunction!(harmonic_measure, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add("PENDING", PENDING.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
