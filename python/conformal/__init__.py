@@ -41,7 +41,7 @@ __version__ = _native.__version__
 
 __all__ = [
     "read", "write", "info", "validate", "repair", "flatten", "uniformize", "verify",
-    "locate", "harmonic_measure", "render", "Error", "CheckFailed", "InputError", "IoError",
+    "locate", "harmonic_measure", "render", "area_distortion", "Error", "CheckFailed", "InputError", "IoError",
     "MeshError", "TopologyError", "MetricError", "LinalgError", "MapError", "RicciError",
     "UniformizeError", "HyperbolicError", "WalksError", "VerifyError",
 ]
@@ -145,6 +145,22 @@ def render(path, F, uv, values=None, size=800, edges=None):
     renderer; faces coloured by ``values`` (one per face) or uniformly."""
     v = None if values is None else [float(x) for x in _np.asarray(values, dtype=float).ravel()]
     return _native.render(str(path), _faces(F), _vertices(uv, "uv", (2,)), v, int(size), edges)
+
+
+def area_distortion(V, F, uv):
+    """Per-face ``ln(normalised image area / normalised source area)`` of a map ``uv`` (n, 2)
+    or (n, 3): 0 where the map preserves relative area (a measurement for pictures, not a
+    check; the checks are in the reports)."""
+    V, F, P = _vertices(V), _faces(F), _vertices(uv, "uv", (2, 3))
+    if P.shape[1] == 2:
+        P = _np.c_[P, _np.zeros(len(P))]
+
+    def areas(X):
+        return 0.5 * _np.linalg.norm(_np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]]), axis=1)
+
+    a, b = areas(V), areas(P)
+    with _np.errstate(divide="ignore", invalid="ignore"):
+        return _np.log((b / b.sum()) / (a / a.sum()))
 
 
 def _pending(name):
