@@ -218,3 +218,32 @@ def test_pending_hooks_raise_not_implemented(face):
         if getattr(getattr(conformal, name), "_pending", False):
             with pytest.raises(NotImplementedError):
                 getattr(conformal, name)(V, F)
+
+
+def test_verify_detects_a_planted_fold(face):
+    V, F = face
+    uv, _ = conformal.flatten(V, F)
+    assert conformal.verify(V, F, uv)["all_checks_passed"]
+    bad = uv.copy()
+    k = int(np.argmin(np.hypot(uv[:, 0] - 0.3, uv[:, 1])))  # an interior vertex near (0.3, 0)
+    bad[k] = [-0.3, 0.0]  # moved across the disk: its fan folds over
+    with pytest.raises(conformal.CheckFailed) as e:
+        conformal.verify(V, F, bad)
+    rep = e.value.report
+    assert rep["flipped_faces"] > 0 and rep["all_checks_passed"] is False
+    assert any(c["name"] == "flipped_faces" and not c["pass"] for c in rep["checks"])
+
+
+def test_render_png(face, tmp_path):
+    V, F = face
+    uv, _ = conformal.flatten(V, F)
+    d = conformal.area_distortion(V, F, uv)
+    assert d.shape == (len(F),) and np.isfinite(d).all()
+    # a conformal map of a nearly flat patch is close to area preserving on average
+    assert abs(np.median(d)) < 1.0
+    p = tmp_path / "x.png"
+    conformal.render(p, F, uv, values=d, size=64)
+    b = p.read_bytes()
+    assert b[:8] == b"\x89PNG\r\n\x1a\n" and int.from_bytes(b[16:20], "big") == 64
+    with pytest.raises(conformal.InputError, match="faces"):
+        conformal.render(p, F, uv, values=d[:-1])
