@@ -8,7 +8,8 @@
    (RAYON_NUM_THREADS=1, set before the library starts its pool; faer factorizations are
    sequential). Outputs compared byte for byte.
 
-Prints one JSON object with the figures.
+Prints one JSON object with the figures. `--quick`: small sizes (a smoke run);
+`--batch-n=N`: the batch meshes are (N+1)^2-vertex disks (default 250: 63k vertices each).
 """
 import os
 
@@ -98,12 +99,13 @@ def cohort_bench(n, count):
 
 def main():
     quick = "--quick" in sys.argv
+    batch_n = int(next((a.split("=")[1] for a in sys.argv if a.startswith("--batch-n=")), "250"))
     out = {
         "cpu_count": os.cpu_count(),
         "loadavg_before": os.getloadavg(),
         "RAYON_NUM_THREADS": os.environ.get("RAYON_NUM_THREADS"),
         "overhead": overhead(100 if quick else 316, 3 if quick else 7),
-        "batch": cohort_bench(60 if quick else 150, 8),
+        "batch": cohort_bench(60 if quick else batch_n, 8),
         "loadavg_after": os.getloadavg(),
     }
     print(json.dumps(out, indent=1))
