@@ -68,6 +68,20 @@ def _faces(F):
     return _np.ascontiguousarray(a, dtype=_np.int64)
 
 
+def _index(x, name):
+    """A non-negative integer id (vertex, boundary loop), else InputError."""
+    try:
+        i = _np.asarray(x)
+        if i.ndim != 0 or i.dtype.kind not in "iu" and not (i.dtype.kind == "f" and float(i) == int(i)):
+            raise TypeError
+        i = int(i)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{name}: {x!r} is not an integer id") from None
+    if i < 0 or i >= 2**32:
+        raise InputError(f"{name}: {i} is not a valid id (ids are 0-based and fit in 32 bits)")
+    return i
+
+
 def read(path):
     """Read a mesh file (.obj, .off, .ply) -> ``(V (n, 3) float64, F (m, 3) int64)``."""
     return _native.read(str(path))
@@ -104,9 +118,11 @@ def flatten(V, F, method="disk", weights="cotangent", allow_flips=False, max_abs
     ``report["sliced"]["V"]``. Raises :class:`CheckFailed` when a check fails (unless
     ``lenient``)."""
     if corners is not None:
-        corners = [int(c) for c in corners]
+        corners = [_index(c, "corners") for c in corners]
         if len(corners) != 4:
             raise InputError(f"corners needs 4 boundary vertex ids, got {len(corners)}")
+    if outer is not None:
+        outer = _index(outer, "outer")
     return _native.flatten(_vertices(V), _faces(F), str(method), str(weights), bool(allow_flips),
                            float(max_abs_mu), corners, outer, bool(repair), bool(lenient))
 
@@ -126,18 +142,21 @@ def verify(V, F, uv, lenient=False):
 def locate(V, F, hits, method="mle", sources=1, weights="uniform", lenient=False):
     """Locate random-walk source(s) from first boundary hits ``{vertex: count}``
     (``conformal locate``) -> ``(sources (k, 3), report)``."""
-    if not isinstance(hits, dict):
-        hits = {int(v): int(c) for v, c in hits}
-    hits = {int(v): int(c) for v, c in hits.items()}
-    if any(v < 0 or c < 0 for v, c in hits.items()):
-        raise InputError("hits: vertex ids and counts must be >= 0")
+    pairs = hits.items() if isinstance(hits, dict) else hits
+    merged = {}
+    for v, c in pairs:
+        v, c = _index(v, "hits vertex"), int(c)
+        if c < 0:
+            raise InputError(f"hits: count {c} of vertex {v} is negative")
+        merged[v] = merged.get(v, 0) + c
+    hits = merged
     return _native.locate(_vertices(V), _faces(F), hits, str(method), int(sources), str(weights), bool(lenient))
 
 
 def harmonic_measure(V, F, vertex, weights="uniform", lenient=False):
     """Exit distribution on the boundary of a walk from interior ``vertex`` ->
     ``(omega, report)`` (``report["boundary"]`` lists the boundary vertices)."""
-    return _native.harmonic_measure(_vertices(V), _faces(F), int(vertex), str(weights), bool(lenient))
+    return _native.harmonic_measure(_vertices(V), _faces(F), _index(vertex, "vertex"), str(weights), bool(lenient))
 
 
 def render(path, F, uv, values=None, size=800, edges=None):

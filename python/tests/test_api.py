@@ -247,3 +247,17 @@ def test_render_png(face, tmp_path):
     assert b[:8] == b"\x89PNG\r\n\x1a\n" and int.from_bytes(b[16:20], "big") == 64
     with pytest.raises(conformal.InputError, match="faces"):
         conformal.render(p, F, uv, values=d[:-1])
+
+
+def test_bad_ids_raise_input_error(face):
+    V, F = face
+    with pytest.raises(conformal.InputError, match="corners"):
+        conformal.flatten(V, F, method="rect", corners=[0, 1, -2, 3])
+    with pytest.raises(conformal.InputError, match="corners"):
+        conformal.flatten(V, F, method="rect", corners=[0, 1, 2])
+    with pytest.raises(conformal.InputError, match="does not exist"):
+        conformal.flatten(V, F, method="rect", corners=[0, 1, 2, 10**6])
+    with pytest.raises(conformal.InputError, match="vertex"):
+        conformal.harmonic_measure(V, F, -1)
+    with pytest.raises(conformal.InputError, match="negative"):
+        conformal.locate(V, F, {0: -3})
