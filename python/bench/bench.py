@@ -32,6 +32,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from conftest import grid_disk  # noqa: E402
 
 
+def cpu_share(seconds=1.0):
+    """Fraction of a core a busy loop gets here now (1.0 on an idle machine)."""
+    t, c = time.perf_counter(), time.thread_time()
+    while time.perf_counter() - t < seconds:
+        pass
+    return (time.thread_time() - c) / (time.perf_counter() - t)
+
+
 def overhead(n, repeats):
     V, F = grid_disk(n, bump=0.3, seed=1)
     conformal.flatten(V, F)  # warm up (page faults, allocator)
@@ -71,6 +79,7 @@ def cohort_bench(n, count):
         t = time.perf_counter()
         rows_d = batch.run(src, tmp / "dask", n_workers=2, threads_per_worker=1)
         dask_total = time.perf_counter() - t
+        cpu_serial = sum(r["cpu_seconds"] for r in rows_s)
         # the same with the cluster already running (start-up excluded)
         from dask.distributed import Client, LocalCluster
 
@@ -92,6 +101,11 @@ def cohort_bench(n, count):
             "identical_outputs": same,
             "all_ok": all(r["status"] == "ok" for r in rows_s + rows_d),
             "per_mesh_seconds_serial": [r["seconds"] for r in rows_s],
+            "per_mesh_cpu_seconds_serial": [r["cpu_seconds"] for r in rows_s],
+            "per_mesh_seconds_dask": [r["seconds"] for r in rows_d],
+            "per_mesh_cpu_seconds_dask": [r["cpu_seconds"] for r in rows_d],
+            # CPU this process actually got during the serial loop (1.0 = a whole core)
+            "serial_cpu_share": cpu_serial / serial,
         }
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -104,6 +118,7 @@ def main():
         "cpu_count": os.cpu_count(),
         "loadavg_before": os.getloadavg(),
         "RAYON_NUM_THREADS": os.environ.get("RAYON_NUM_THREADS"),
+        "cpu_share_busy_loop": cpu_share(),
         "overhead": overhead(100 if quick else 316, 3 if quick else 7),
         "batch": cohort_bench(60 if quick else batch_n, 8),
         "loadavg_after": os.getloadavg(),

@@ -24,7 +24,8 @@
   ``retry_errors=True`` recomputes meshes whose recorded status is ``error``.
 * The summary table (``summary.csv`` and ``summary.json`` in ``out``): ``mesh``, ``status``
   (``ok``, ``checks_failed``, ``error``), ``all_checks_passed``, ``failed_checks``,
-  ``seconds`` (the per-mesh compute time, read + map + write), ``error``, ``output``,
+  ``seconds`` (the per-mesh wall time, read + map + write), ``cpu_seconds`` (CPU time of the
+  thread that ran it: the library computes on the calling thread), ``error``, ``output``,
   ``report``, ``resumed``.
 
 Compute threads: the library uses rayon; set ``RAYON_NUM_THREADS`` (``compute_threads``
@@ -38,7 +39,7 @@ import time
 from pathlib import Path
 
 MESH_SUFFIXES = (".obj", ".off", ".ply")
-SUMMARY_FIELDS = ["mesh", "status", "all_checks_passed", "failed_checks", "seconds", "error", "output", "report", "resumed"]
+SUMMARY_FIELDS = ["mesh", "status", "all_checks_passed", "failed_checks", "seconds", "cpu_seconds", "error", "output", "report", "resumed"]
 
 
 def list_meshes(meshes):
@@ -136,7 +137,7 @@ def process_one(path, out_dir, task="flatten", options=None, template=None):
     out_path = str(Path(out_dir) / f"{stem}.obj")
     rep_path = str(Path(out_dir) / f"{stem}.json")
     row = {"mesh": str(path), "output": out_path, "report": rep_path, "resumed": False, "error": "", "failed_checks": ""}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     try:
         V, F = conformal.read(path)
         Vo, Fo, uv, report = fn(V, F, **options)
@@ -150,6 +151,7 @@ def process_one(path, out_dir, task="flatten", options=None, template=None):
         report = {}
         row.update(status="error", all_checks_passed=False, error=f"{type(e).__name__}: {e}", output="")
     row["seconds"] = time.perf_counter() - t0
+    row["cpu_seconds"] = time.thread_time() - c0
     report["batch"] = {k: row[k] for k in SUMMARY_FIELDS if k not in ("resumed",)}
     report["batch"]["task"] = task if isinstance(task, str) else getattr(task, "__name__", "callable")
     report["batch"]["complete"] = True
