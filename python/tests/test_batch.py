@@ -45,7 +45,7 @@ def test_dask_batch_matches_serial_and_resumes(cohort, tmp_path):
     assert by["torus.off"]["status"] == "error" and "Error" in by["torus.off"]["error"]
     assert all(by[f"disk{k}.obj"]["status"] == "ok" for k in range(8))
     assert by["face.off"]["all_checks_passed"] is True
-    assert all(r["seconds"] > 0 for r in rows_d)
+    assert all(r["seconds"] > 0 and r["cpu_seconds"] > 0 for r in rows_d)
     csv = (dask_out / "summary.csv").read_text().splitlines()
     assert csv[0].startswith("mesh,status,all_checks_passed") and len(csv) == 11
     assert json.loads((dask_out / "summary.json").read_text()) == json.loads(json.dumps(rows_d))
