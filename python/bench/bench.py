@@ -1,6 +1,6 @@
 """Measurements of the Python layer (run: `python python/bench/bench.py [--quick]`).
 
-1. Python call overhead of `conformal.flatten` on a ~100k-vertex disk against the Rust side
+1. Python call overhead (wall and thread CPU time) of `conformal.flatten` on a ~100k-vertex disk against the Rust side
    of the same call (`conformal._native._flatten_rust_seconds`: validation, metric, map and
    report timed inside Rust, no NumPy conversion, no dict), interleaved in the same process.
 2. `conformal.batch` over 8 disks: LocalCluster of 2 worker processes x 1 thread against the
@@ -43,12 +43,15 @@ def cpu_share(seconds=1.0):
 def overhead(n, repeats):
     V, F = grid_disk(n, bump=0.3, seed=1)
     conformal.flatten(V, F)  # warm up (page faults, allocator)
-    py, rs = [], []
+    py, rs, pyc, rsc = [], [], [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         uv, rep = conformal.flatten(V, F)
         py.append(time.perf_counter() - t)
-        rs.append(conformal._native._flatten_rust_seconds(V, F, "disk", 1)[0])
+        pyc.append(time.thread_time() - c)
+        w, cpu = conformal._native._flatten_rust_seconds(V, F, "disk", 1)[0]
+        rs.append(w)
+        rsc.append(cpu)
     assert rep["all_checks_passed"]
     return {
         "vertices": len(V),
@@ -60,6 +63,14 @@ def overhead(n, repeats):
         "rust_seconds_min": min(rs),
         "overhead_median": statistics.median(py) / statistics.median(rs) - 1,
         "overhead_min": min(py) / min(rs) - 1,
+        # CPU time of the calling thread (where the library computes): insensitive to the
+        # other processes sharing the cores
+        "python_cpu_seconds_median": statistics.median(pyc),
+        "rust_cpu_seconds_median": statistics.median(rsc),
+        "overhead_cpu_median": statistics.median(pyc) / statistics.median(rsc) - 1,
+        "overhead_cpu_min": min(pyc) / min(rsc) - 1,
+        "python_cpu_seconds": pyc,
+        "rust_cpu_seconds": rsc,
         "python_seconds": py,
         "rust_seconds": rs,
     }

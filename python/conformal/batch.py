@@ -219,8 +219,18 @@ def _run_dask(todo, out_dir, task, options, template, scheduler, n_workers, thre
 
     own_cluster = own_client = None
     if scheduler is None:
-        own_cluster = LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, processes=True,
-                                   dashboard_address=None)
+        import dask
+
+        # the workers' environment: one compute thread each (inherited RAYON_NUM_THREADS), and
+        # no MALLOC_TRIM_THRESHOLD_=65536 (distributed's default), which costs the library's
+        # large per-mesh allocations ~10 % CPU
+        env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+        env.pop("MALLOC_TRIM_THRESHOLD_", None)
+        if os.environ.get("RAYON_NUM_THREADS"):
+            env["RAYON_NUM_THREADS"] = os.environ["RAYON_NUM_THREADS"]
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
+            own_cluster = LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, processes=True,
+                                       dashboard_address=None)
         client = own_client = Client(own_cluster)
     elif isinstance(scheduler, str):
         client = own_client = Client(scheduler)

@@ -226,24 +226,35 @@ fn py_flatten<'py>(
     Ok((result, dict))
 }
 
-/// `_flatten_rust_seconds(V, F, method="disk", repeats=1) -> list[float]`: the Rust side of
-/// `flatten` alone (validation, metric, map, report; no NumPy conversion, no dict), timed in
-/// Rust, once per repeat. For the Python-overhead measurement of `python/bench/bench.py`.
+/// CPU seconds of the calling thread (the library computes on it; `RAYON_NUM_THREADS=1`).
+fn thread_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes into the timespec we own; it has no other effect.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc == 0 {
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    } else {
+        f64::NAN
+    }
+}
+
+/// `_flatten_rust_seconds(V, F, method="disk", repeats=1) -> list[(wall, cpu)]`: the Rust side
+/// of `flatten` alone (validation, metric, map, report; no NumPy conversion, no dict), timed in
+/// Rust once per repeat: wall seconds and CPU seconds of the thread. For the Python-overhead
+/// measurement of `python/bench/bench.py`.
 #[pyfunction]
 #[pyo3(signature = (v, f, method="disk".to_string(), repeats=1))]
-fn _flatten_rust_seconds(py: Python<'_>, v: F64s<'_>, f: I64s<'_>, method: String, repeats: usize) -> PyResult<Vec<f64>> {
+fn _flatten_rust_seconds(py: Python<'_>, v: F64s<'_>, f: I64s<'_>, method: String, repeats: usize) -> PyResult<Vec<(f64, f64)>> {
     let mesh = mesh_from_arrays(py, &v, &f)?;
     let o = flat::FlattenOptions { method, ..Default::default() };
     py.detach(|| {
         let mut out = Vec::with_capacity(repeats);
         for _ in 0..repeats {
             let m = mesh.clone();
-            let t = std::time::Instant::now();
+            let (t, c) = (std::time::Instant::now(), thread_cpu_seconds());
             let r = flat::flatten(m, &o).map(|x| serde_json::to_value(&x.report).map(|_| x));
-            out.push(t.elapsed().as_secs_f64());
-            if let Err(e) = r {
-                return Err(e);
-            }
+            out.push((t.elapsed().as_secs_f64(), thread_cpu_seconds() - c));
+            r?;
         }
         Ok(out)
     })
