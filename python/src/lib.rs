@@ -254,7 +254,7 @@ fn _flatten_rust_seconds(py: Python<'_>, v: F64s<'_>, f: I64s<'_>, method: Strin
             let (t, c) = (std::time::Instant::now(), thread_cpu_seconds());
             let r = flat::flatten(m, &o).map(|x| serde_json::to_value(&x.report).map(|_| x));
             out.push((t.elapsed().as_secs_f64(), thread_cpu_seconds() - c));
-            r?;
+            let _ = r?;
         }
         Ok(out)
     })
