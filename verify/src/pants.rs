@@ -1,0 +1,515 @@
+//! Checks of hyperbolic pants decompositions and right-angled hexagons (dissertation §4.4.3,
+//! §4.4.4, Alg. 4), on plain data: triangle lists, per-face hyperbolic side lengths,
+//! polylines given as points on face sides, hexagon vertices in the Poincaré disk.
+//!
+//! Everything is re-derived here (its own hyperbolic trigonometry, its own Poincaré-disk
+//! distances and angles, its own exact orientation test for the Klein-model convexity), so a
+//! bug in the library's construction cannot hide behind the same bug in its checker.
+//!
+//! Conventions: curvature −1; per-face lengths `l[k]` opposite corner `k`; a right-angled
+//! hexagon is given by its six vertices counter-clockwise in the Poincaré disk, side `k`
+//! running from vertex `k` to vertex `k + 1`, and its *alternate sides* are sides 0, 2, 4.
+use crate::check::Check;
+use crate::exact::{orient2d_exact, Sign};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+// ---------------------------------------------------------------------------------------
+// small complex arithmetic on [re, im]
+
+type Z = [f64; 2];
+
+fn add(a: Z, b: Z) -> Z {
+    [a[0] + b[0], a[1] + b[1]]
+}
+fn sub(a: Z, b: Z) -> Z {
+    [a[0] - b[0], a[1] - b[1]]
+}
+fn mul(a: Z, b: Z) -> Z {
+    [a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0]]
+}
+fn conj(a: Z) -> Z {
+    [a[0], -a[1]]
+}
+fn norm2(a: Z) -> f64 {
+    a[0] * a[0] + a[1] * a[1]
+}
+fn div(a: Z, b: Z) -> Z {
+    let d = norm2(b);
+    let n = mul(a, conj(b));
+    [n[0] / d, n[1] / d]
+}
+fn scale(a: Z, s: f64) -> Z {
+    [a[0] * s, a[1] * s]
+}
+
+/// `(w − z)/(1 − z̄ w)`: the disk automorphism moving `z` to the origin, applied to `w`.
+fn to_origin(z: Z, w: Z) -> Z {
+    div(sub(w, z), sub([1.0, 0.0], mul(conj(z), w)))
+}
+/// Inverse of [`to_origin`]: `(u + z)/(1 + z̄ u)`.
+fn from_origin(z: Z, u: Z) -> Z {
+    div(add(u, z), add([1.0, 0.0], mul(conj(z), u)))
+}
+
+/// Poincaré-disk distance `2·atanh|(w − z)/(1 − z̄ w)|` (curvature −1).
+pub fn disk_distance(z: Z, w: Z) -> f64 {
+    let r = norm2(to_origin(z, w)).sqrt();
+    if r >= 1.0 {
+        return f64::INFINITY;
+    }
+    2.0 * r.atanh()
+}
+
+/// Direction (argument) at `z` of the geodesic from `z` to `w`.
+fn direction(z: Z, w: Z) -> f64 {
+    let u = to_origin(z, w);
+    u[1].atan2(u[0])
+}
+
+/// The point at hyperbolic fraction `s` of the geodesic segment from `z` to `w`.
+fn point_at(z: Z, w: Z, s: f64) -> Z {
+    let u = to_origin(z, w);
+    let r = norm2(u).sqrt();
+    if r == 0.0 {
+        return z;
+    }
+    let d = 2.0 * r.atanh();
+    let t = (0.5 * s * d).tanh();
+    from_origin(z, scale(u, t / r))
+}
+
+/// Angle in `[0, π]` between two directions.
+fn angle_between(a: f64, b: f64) -> f64 {
+    let mut d = (a - b).rem_euclid(2.0 * PI);
+    if d > PI {
+        d = 2.0 * PI - d;
+    }
+    d
+}
+
+/// The angle at the corner of side `a` from lengths (opposite side `a`, adjacent `b`, `c`),
+/// by the hyperbolic half-angle formula `tan²(α/2) = sinh(s−b) sinh(s−c) / (sinh s sinh(s−a))`
+/// (stable for small angles, unlike the cosine law).
+fn corner_angle(a: f64, b: f64, c: f64) -> f64 {
+    let s = 0.5 * (a + b + c);
+    let num = (s - b).sinh() * (s - c).sinh();
+    let den = s.sinh() * (s - a).sinh();
+    if !(num >= 0.0 && den > 0.0) {
+        return f64::NAN;
+    }
+    2.0 * (num / den).sqrt().atan()
+}
+
+/// The three corners of a hyperbolic triangle with per-face lengths `l` (opposite corner k),
+/// laid out in the Poincaré disk: corner 0 at the origin, corner 1 on the positive real axis,
+/// counter-clockwise. `None` when the lengths violate the triangle inequality.
+pub fn layout_face(l: [f64; 3]) -> Option<[Z; 3]> {
+    let alpha = corner_angle(l[0], l[1], l[2]);
+    if !alpha.is_finite() {
+        return None;
+    }
+    let r1 = (0.5 * l[2]).tanh();
+    let r2 = (0.5 * l[1]).tanh();
+    Some([[0.0, 0.0], [r1, 0.0], [r2 * alpha.cos(), r2 * alpha.sin()]])
+}
+
+/// Hyperbolic area `π − Σ angles` of a triangle from its side lengths (0 when degenerate to
+/// within rounding, NaN when the triangle inequality fails).
+pub fn triangle_area(l: [f64; 3]) -> f64 {
+    let a0 = corner_angle(l[0], l[1], l[2]);
+    let a1 = corner_angle(l[1], l[2], l[0]);
+    let a2 = corner_angle(l[2], l[0], l[1]);
+    PI - a0 - a1 - a2
+}
+
+/// Total hyperbolic area of faces with per-face lengths.
+pub fn total_area(face_lengths: &[[f64; 3]]) -> f64 {
+    face_lengths.iter().map(|&l| triangle_area(l)).sum()
+}
+
+// ---------------------------------------------------------------------------------------
+// topology of a pants
+
+/// Counts of a triangle list seen as a surface: `(χ, boundary loops, components)` over the
+/// referenced vertices (plain re-derivation: edges by unordered vertex pair, boundary edges
+/// in one face, loops by following boundary edges head to tail, components by union–find).
+pub fn surface_counts(triangles: &[[u32; 3]]) -> (i64, usize, usize) {
+    let mut edges: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut directed: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut verts: Vec<u32> = triangles.iter().flatten().copied().collect();
+    verts.sort_unstable();
+    verts.dedup();
+    let index: HashMap<u32, usize> = verts.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let mut parent: Vec<usize> = (0..verts.len()).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            let (ra, rb) = (find(&mut parent, index[&a]), find(&mut parent, index[&b]));
+            parent[ra] = rb;
+        }
+    }
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if edges[&(a.min(b), a.max(b))] == 1 {
+                // boundary half-edge of the face; the boundary runs the other way round
+                directed.entry(b).or_default().push(a);
+            }
+        }
+    }
+    let chi = verts.len() as i64 - edges.len() as i64 + triangles.len() as i64;
+    let mut comps: Vec<usize> = (0..verts.len()).map(|i| find(&mut parent, i)).collect();
+    comps.sort_unstable();
+    comps.dedup();
+    // loops: follow successor pointers (a manifold boundary has one successor per vertex)
+    let mut used: HashMap<(u32, u32), bool> = HashMap::new();
+    let mut loops = 0;
+    let mut starts: Vec<(u32, u32)> = directed.iter().flat_map(|(&a, bs)| bs.iter().map(move |&b| (a, b))).collect();
+    starts.sort_unstable();
+    for &(a0, b0) in &starts {
+        if used.contains_key(&(a0, b0)) {
+            continue;
+        }
+        loops += 1;
+        let (mut a, mut b) = (a0, b0);
+        loop {
+            used.insert((a, b), true);
+            let next = directed.get(&b).and_then(|v| v.iter().find(|&&c| !used.contains_key(&(b, c))).copied());
+            match next {
+                Some(c) => {
+                    a = b;
+                    b = c;
+                }
+                None => break,
+            }
+            let _ = a;
+        }
+    }
+    (chi, loops, comps.len())
+}
+
+/// A pair of pants is a connected genus-0 surface with three boundary loops: χ = −1,
+/// 3 loops, 1 component. Value: `|χ + 1| + |loops − 3| + |components − 1|`, tolerance 0.
+pub fn pants_topology(name: &str, triangles: &[[u32; 3]]) -> Check {
+    let (chi, loops, comps) = surface_counts(triangles);
+    let value = (chi + 1).unsigned_abs() as f64 + (loops as f64 - 3.0).abs() + (comps as f64 - 1.0).abs();
+    Check::at_most(name, value, 0.0, format!("chi {chi}, {loops} boundary loops, {comps} components (pants: -1, 3, 1)"))
+        .because("a pair of pants is a connected sphere with three holes: an integer count, no tolerance")
+}
+
+// ---------------------------------------------------------------------------------------
+// geodesic polylines on a mesh
+
+/// A point on a side of a face: the point at hyperbolic fraction `s` from corner `from` to
+/// corner `to` (local corner indices 0..3 of the face).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SidePoint {
+    /// Corner the fraction is measured from.
+    pub from: usize,
+    /// The other end of the side.
+    pub to: usize,
+    /// Hyperbolic arc-length fraction in `[0, 1]`.
+    pub s: f64,
+}
+
+/// One straight piece of a polyline inside a face.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PolylineSegment {
+    /// Global vertex ids of the face's corners (identify the shared side of consecutive
+    /// segments).
+    pub corners: [u32; 3],
+    /// Per-face hyperbolic lengths, `l[k]` opposite corner `k`.
+    pub lengths: [f64; 3],
+    /// Where the polyline enters the face.
+    pub entry: SidePoint,
+    /// Where it leaves (the entry of the next segment, on the same side seen from the next face).
+    pub exit: SidePoint,
+}
+
+/// What [`closed_polyline`] measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolylineReport {
+    /// Hyperbolic length: sum of the segment lengths.
+    pub length: f64,
+    /// Largest turning angle `|θ_in + θ_out − π|` at a crossing (radians): the discrete
+    /// geodesic curvature.
+    pub max_turning: f64,
+    /// Sum of the turning angles.
+    pub total_turning: f64,
+    /// Largest mismatch of a crossing point seen from its two faces (fraction units).
+    pub max_point_mismatch: f64,
+    /// Number of segments.
+    pub segments: usize,
+    /// First malformed element, if any.
+    pub problem: Option<String>,
+}
+
+/// Measure a closed polyline: its hyperbolic length and the turning angle at every crossing
+/// (segment `i` exits where segment `i + 1` enters, cyclically). Each face is laid out
+/// independently from its own lengths; at a crossing the angle between the incoming segment
+/// and the shared side (towards its smaller vertex id) in the first face and between the
+/// outgoing segment and that side in the second face sum to π exactly when the polyline is
+/// straight there.
+pub fn closed_polyline(segments: &[PolylineSegment]) -> PolylineReport {
+    polyline(segments, true)
+}
+
+/// [`closed_polyline`] for an open (`closed = false`: no crossing between the last and the
+/// first segment) or closed polyline.
+pub fn polyline(segments: &[PolylineSegment], closed: bool) -> PolylineReport {
+    let mut rep = PolylineReport {
+        length: 0.0,
+        max_turning: 0.0,
+        total_turning: 0.0,
+        max_point_mismatch: 0.0,
+        segments: segments.len(),
+        problem: None,
+    };
+    if segments.is_empty() {
+        rep.problem = Some("empty polyline".into());
+        return rep;
+    }
+    let mut laid: Vec<([Z; 3], Z, Z)> = Vec::with_capacity(segments.len());
+    for (i, sg) in segments.iter().enumerate() {
+        let bad = |p: &SidePoint| p.from > 2 || p.to > 2 || p.from == p.to || !(p.s >= 0.0 && p.s <= 1.0);
+        if bad(&sg.entry) || bad(&sg.exit) {
+            rep.problem = Some(format!("segment {i}: malformed side point"));
+            return rep;
+        }
+        let Some(z) = layout_face(sg.lengths) else {
+            rep.problem = Some(format!("segment {i}: face lengths {:?} violate the triangle inequality", sg.lengths));
+            return rep;
+        };
+        let p = point_at(z[sg.entry.from], z[sg.entry.to], sg.entry.s);
+        let q = point_at(z[sg.exit.from], z[sg.exit.to], sg.exit.s);
+        rep.length += disk_distance(p, q);
+        laid.push((z, p, q));
+    }
+    let n = segments.len();
+    let crossings = if closed { n } else { n - 1 };
+    for i in 0..crossings {
+        let j = (i + 1) % n;
+        let (a, b) = (&segments[i], &segments[j]);
+        let (za, _pa, qa) = laid[i];
+        let (zb, _pb, qb) = laid[j];
+        // the shared side, by global vertex ids
+        let ea = [a.corners[a.exit.from], a.corners[a.exit.to]];
+        let eb = [b.corners[b.entry.from], b.corners[b.entry.to]];
+        if !(ea[0] == eb[1] && ea[1] == eb[0] || ea == eb) {
+            rep.problem = Some(format!("segments {i} and {j} do not meet on a common side ({ea:?} vs {eb:?})"));
+            return rep;
+        }
+        let r = ea[0].min(ea[1]);
+        // fraction from r in both faces
+        let sa = if ea[0] == r { a.exit.s } else { 1.0 - a.exit.s };
+        let sb = if eb[0] == r { b.entry.s } else { 1.0 - b.entry.s };
+        rep.max_point_mismatch = rep.max_point_mismatch.max((sa - sb).abs());
+        let ra = if ea[0] == r { a.exit.from } else { a.exit.to };
+        let rb = if eb[0] == r { b.entry.from } else { b.entry.to };
+        let x_a = qa;
+        let x_b = laid[j].1;
+        let th_a = angle_between(direction(x_a, laid[i].1), direction(x_a, za[ra]));
+        let th_b = angle_between(direction(x_b, qb), direction(x_b, zb[rb]));
+        let turn = (th_a + th_b - PI).abs();
+        if crate::worse(turn, rep.max_turning) {
+            rep.max_turning = turn;
+        }
+        rep.total_turning += turn;
+    }
+    rep
+}
+
+// ---------------------------------------------------------------------------------------
+// right-angled hexagons
+
+/// What [`hexagon`] measured on one right-angled hexagon.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HexagonReport {
+    /// Interior angles at the six vertices (radians).
+    pub angles: [f64; 6],
+    /// Side lengths, side `k` from vertex `k` to `k + 1`.
+    pub sides: [f64; 6],
+    /// `max |angle − π/2|`.
+    pub max_angle_error: f64,
+    /// `max_k |side_{2k} − boundary_k / 2|`.
+    pub max_half_length_error: f64,
+    /// Largest residual of the right-angled hexagon law over the three seams:
+    /// `|cosh c − (cosh α cosh β + cosh γ)/(sinh α sinh β)| / cosh c`.
+    pub max_law_residual: f64,
+    /// Klein-model turns that are not strictly left (exact orientation): 0 for a strictly
+    /// convex counter-clockwise hexagon.
+    pub non_convex_turns: usize,
+    /// Area by Gauss–Bonnet from the measured angles, `4π − Σ angles` (π for a right-angled
+    /// hexagon).
+    pub area: f64,
+    /// First malformed element, if any.
+    pub problem: Option<String>,
+}
+
+/// Poincaré → Klein, `k = 2z / (1 + |z|²)` (Eq. 4.6).
+pub fn poincare_to_klein(z: Z) -> Z {
+    scale(z, 2.0 / (1.0 + norm2(z)))
+}
+
+/// Measure a hexagon given by six Poincaré-disk vertices (counter-clockwise) against the
+/// boundary lengths of its pants (`boundary[k]` is the full length of the boundary geodesic
+/// carrying side `2k`).
+pub fn hexagon(vertices: &[[f64; 2]; 6], boundary: [f64; 3]) -> HexagonReport {
+    let mut rep = HexagonReport {
+        angles: [f64::NAN; 6],
+        sides: [f64::NAN; 6],
+        max_angle_error: f64::MAX,
+        max_half_length_error: f64::MAX,
+        max_law_residual: f64::MAX,
+        non_convex_turns: 6,
+        area: f64::NAN,
+        problem: None,
+    };
+    if vertices.iter().any(|z| !(z[0].is_finite() && z[1].is_finite() && norm2(*z) < 1.0)) {
+        rep.problem = Some("a vertex is not a finite point of the open unit disk".into());
+        return rep;
+    }
+    for k in 0..6 {
+        let (p, x, n) = (vertices[(k + 5) % 6], vertices[k], vertices[(k + 1) % 6]);
+        rep.angles[k] = angle_between(direction(x, n), direction(x, p));
+        rep.sides[k] = disk_distance(x, n);
+    }
+    rep.max_angle_error = rep.angles.iter().map(|a| (a - FRAC_PI_2).abs()).fold(0.0, |m: f64, x| if crate::worse(x, m) { x } else { m });
+    rep.max_half_length_error = (0..3)
+        .map(|k| (rep.sides[2 * k] - 0.5 * boundary[k]).abs())
+        .fold(0.0, |m: f64, x| if crate::worse(x, m) { x } else { m });
+    // seam between alternate sides α = side 2k and β = side 2k+2 is side 2k+1; γ = side 2k+4
+    let mut law = 0.0f64;
+    for k in 0..3 {
+        let (al, c, be, ga) = (rep.sides[2 * k], rep.sides[2 * k + 1], rep.sides[(2 * k + 2) % 6], rep.sides[(2 * k + 4) % 6]);
+        let rhs = (al.cosh() * be.cosh() + ga.cosh()) / (al.sinh() * be.sinh());
+        let r = (c.cosh() - rhs).abs() / c.cosh();
+        if crate::worse(r, law) {
+            law = r;
+        }
+    }
+    rep.max_law_residual = law;
+    let k: Vec<Z> = vertices.iter().map(|&z| poincare_to_klein(z)).collect();
+    rep.non_convex_turns = (0..6).filter(|&i| orient2d_exact(k[i], k[(i + 1) % 6], k[(i + 2) % 6]) != Sign::Positive).count();
+    rep.area = 4.0 * PI - rep.angles.iter().sum::<f64>();
+    rep
+}
+
+impl HexagonReport {
+    /// The gating checks of one hexagon, names prefixed by `prefix` (e.g. `pants0_hexagon1_`).
+    pub fn checks(&self, prefix: &str, angle_tol: f64, length_tol: f64, law_tol: f64) -> Vec<Check> {
+        let p = self.problem.clone().unwrap_or_default();
+        vec![
+            Check::at_most(&format!("{prefix}angles"), crate::finite_or_unbounded(self.max_angle_error), angle_tol, format!("max |angle - pi/2| over the six vertices; angles {:?} {p}", self.angles))
+                .because("the vertices are feet of common perpendiculars: right angles up to the rounding of the perpendicular construction"),
+            Check::at_most(&format!("{prefix}half_lengths"), crate::finite_or_unbounded(self.max_half_length_error), length_tol, format!("max |side_2k - L_k/2|; sides {:?} {p}", self.sides))
+                .because("the alternate sides of the two hexagons of a pants each cover half of a boundary geodesic; rounding of the feet and of the holonomy traces"),
+            Check::at_most(&format!("{prefix}law"), crate::finite_or_unbounded(self.max_law_residual), law_tol, "relative residual of cosh c = (cosh a cosh b + cosh g)/(sinh a sinh b) over the three seams")
+                .because("hyperbolic trigonometry of the right-angled hexagon (exact identity); rounding of the six side lengths"),
+            Check::at_most(&format!("{prefix}klein_convex"), self.non_convex_turns as f64, 0.0, "Klein-model turns that are not strictly counter-clockwise (exact orientation)")
+                .because("a right-angled hexagon is a strictly convex polygon in the Klein model: a count, no tolerance"),
+        ]
+    }
+}
+
+/// Largest difference of corresponding sides of two hexagons, both given in the labelling
+/// (α, seam, β, seam, γ, seam).
+pub fn congruence(name: &str, a: &[f64; 6], b: &[f64; 6], tol: f64) -> Check {
+    let d = (0..6).map(|k| (a[k] - b[k]).abs()).fold(0.0, |m: f64, x| if crate::worse(x, m) { x } else { m });
+    Check::at_most(name, crate::finite_or_unbounded(d), tol, format!("sides {a:?} vs {b:?}"))
+        .because("the two hexagons of a pants are mirror images (reflection in the seams): equal sides up to rounding")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A right-angled hexagon with alternate sides a, b, c built from the law.
+    fn synthetic(a: f64, b: f64, c: f64) -> [[f64; 2]; 6] {
+        // seams from the law: s_ab opposite c, etc.
+        let seam = |x: f64, y: f64, z: f64| ((x.cosh() * y.cosh() + z.cosh()) / (x.sinh() * y.sinh())).acosh();
+        let sides = [a, seam(a, b, c), b, seam(b, c, a), c, seam(c, a, b)];
+        // walk: start at 0 heading along +x, turn left by pi/2 at each vertex
+        let mut z = [0.0, 0.0];
+        let mut dir = 0.0f64;
+        let mut out = [[0.0; 2]; 6];
+        for k in 0..6 {
+            out[k] = z;
+            // move distance sides[k] from z in direction dir
+            let u = [(0.5 * sides[k]).tanh() * dir.cos(), (0.5 * sides[k]).tanh() * dir.sin()];
+            let w = from_origin(z, u);
+            // direction at w back to z, then turn left by pi/2 from the forward direction
+            let back = direction(w, z);
+            dir = back + PI + FRAC_PI_2;
+            z = w;
+        }
+        out
+    }
+
+    #[test]
+    fn synthetic_hexagon_passes_and_planted_defects_fail() {
+        let h = synthetic(0.8, 1.1, 1.5);
+        let r = hexagon(&h, [1.6, 2.2, 3.0]);
+        assert!(r.max_angle_error < 1e-10, "{r:?}");
+        assert!(r.max_law_residual < 1e-10, "{r:?}");
+        assert!(r.max_half_length_error < 1e-10, "{r:?}");
+        assert_eq!(r.non_convex_turns, 0);
+        assert!((r.area - PI).abs() < 1e-9);
+        assert!(r.checks("h_", 1e-8, 1e-8, 1e-8).iter().all(|c| c.pass));
+        // planted: move one vertex
+        let mut bad = h;
+        bad[2][0] += 1e-4;
+        let r2 = hexagon(&bad, [1.6, 2.2, 3.0]);
+        assert!(r2.checks("h_", 1e-8, 1e-8, 1e-8).iter().any(|c| !c.pass && c.name == "h_angles"));
+        // planted: wrong boundary length
+        let r3 = hexagon(&h, [1.6, 2.3, 3.0]);
+        assert!(r3.checks("h_", 1e-8, 1e-8, 1e-8).iter().any(|c| !c.pass && c.name == "h_half_lengths"));
+        // planted: clockwise order is not convex counter-clockwise
+        let mut rev = h;
+        rev.reverse();
+        assert_eq!(hexagon(&rev, [1.6, 3.0, 2.2]).non_convex_turns, 6);
+    }
+
+    #[test]
+    fn polyline_straight_and_bent() {
+        // faces A = (0, 1, 2) and B = (1, 0, 3), congruent equilateral: the half-turn about
+        // the midpoint M of side 0-1 maps A onto B, so the straight continuation of a
+        // segment from side 1-2 (fraction s from 1) through M leaves B on side 0-3 at
+        // fraction s from 0
+        let la = [0.7; 3];
+        let s = 0.3;
+        let a = PolylineSegment { corners: [0, 1, 2], lengths: la, entry: SidePoint { from: 1, to: 2, s }, exit: SidePoint { from: 0, to: 1, s: 0.5 } };
+        let b = PolylineSegment { corners: [1, 0, 3], lengths: la, entry: SidePoint { from: 0, to: 1, s: 0.5 }, exit: SidePoint { from: 1, to: 2, s } };
+        let r = polyline(&[a, b], false);
+        assert!(r.problem.is_none(), "{r:?}");
+        assert!(r.max_turning < 1e-12, "{r:?}");
+        let z = layout_face(la).unwrap();
+        let half = disk_distance(point_at(z[1], z[2], s), point_at(z[0], z[1], 0.5));
+        assert!((r.length - 2.0 * half).abs() < 1e-12);
+        // planted defect: leave B elsewhere, the polyline bends at M
+        let bent = PolylineSegment { exit: SidePoint { from: 1, to: 2, s: s + 0.05 }, ..b };
+        assert!(polyline(&[a, bent], false).max_turning > 1e-3);
+        // planted defect: segments that do not share a side
+        let off = PolylineSegment { corners: [1, 5, 3], ..b };
+        assert!(polyline(&[a, off], false).problem.is_some());
+    }
+
+    #[test]
+    fn pants_counts() {
+        // a sphere with three holes: an annulus strip would be 0; build a tiny pants from
+        // a hexagonal annulus with one extra hole is long; use the known counts of a disk
+        let disk = [[0u32, 1, 2], [0, 2, 3]];
+        assert_eq!(surface_counts(&disk), (1, 1, 1));
+        assert!(!pants_topology("p", &disk).pass);
+    }
+}
