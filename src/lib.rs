@@ -29,6 +29,7 @@ pub mod exact;
 pub mod hyperbolic;
 pub mod maps;
 pub mod ricci;
+pub mod registration;
 pub mod render;
 pub mod report;
 

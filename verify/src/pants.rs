@@ -236,6 +236,11 @@ pub struct PolylineSegment {
     pub exit: SidePoint,
 }
 
+/// Segment length (hyperbolic) from which a turning angle counts as well resolved in
+/// [`PolylineReport::max_turning_conditioned`]: positions are known to ~1e-12, so directions
+/// of segments this long to ~1e-8.
+pub const WELL_CONDITIONED_SEGMENT: f64 = 1e-4;
+
 /// What [`closed_polyline`] measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolylineReport {
@@ -246,6 +251,13 @@ pub struct PolylineReport {
     pub max_turning: f64,
     /// Sum of the turning angles.
     pub total_turning: f64,
+    /// Largest turning angle at a crossing whose two adjacent segments are both at least
+    /// [`WELL_CONDITIONED_SEGMENT`] long (there the angle is resolved to ~1e-12/length).
+    pub max_turning_conditioned: f64,
+    /// Largest `turning × min(adjacent segment lengths)` (length units): the lateral offset a
+    /// bend produces, well-conditioned even next to a vertex the curve passes very close to
+    /// (where segments shrink to ~1e-9 and their directions are resolved only to ~1e-12/length).
+    pub max_offset: f64,
     /// Largest mismatch of a crossing point seen from its two faces (fraction units).
     pub max_point_mismatch: f64,
     /// Number of segments.
@@ -271,6 +283,8 @@ pub fn polyline(segments: &[PolylineSegment], closed: bool) -> PolylineReport {
         length: 0.0,
         max_turning: 0.0,
         total_turning: 0.0,
+        max_turning_conditioned: 0.0,
+        max_offset: 0.0,
         max_point_mismatch: 0.0,
         segments: segments.len(),
         problem: None,
@@ -280,6 +294,7 @@ pub fn polyline(segments: &[PolylineSegment], closed: bool) -> PolylineReport {
         return rep;
     }
     let mut laid: Vec<([Z; 3], Z, Z)> = Vec::with_capacity(segments.len());
+    let mut seg_len: Vec<f64> = Vec::with_capacity(segments.len());
     for (i, sg) in segments.iter().enumerate() {
         let bad = |p: &SidePoint| p.from > 2 || p.to > 2 || p.from == p.to || !(p.s >= 0.0 && p.s <= 1.0);
         if bad(&sg.entry) || bad(&sg.exit) {
@@ -293,6 +308,7 @@ pub fn polyline(segments: &[PolylineSegment], closed: bool) -> PolylineReport {
         let p = point_at(z[sg.entry.from], z[sg.entry.to], sg.entry.s);
         let q = point_at(z[sg.exit.from], z[sg.exit.to], sg.exit.s);
         rep.length += disk_distance(p, q);
+        seg_len.push(disk_distance(p, q));
         laid.push((z, p, q));
     }
     let n = segments.len();
@@ -325,6 +341,14 @@ pub fn polyline(segments: &[PolylineSegment], closed: bool) -> PolylineReport {
             rep.max_turning = turn;
         }
         rep.total_turning += turn;
+        let short = seg_len[i].min(seg_len[j]);
+        if short >= WELL_CONDITIONED_SEGMENT && crate::worse(turn, rep.max_turning_conditioned) {
+            rep.max_turning_conditioned = turn;
+        }
+        let off = turn * short;
+        if crate::worse(off, rep.max_offset) {
+            rep.max_offset = off;
+        }
     }
     rep
 }

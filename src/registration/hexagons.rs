@@ -1,0 +1,222 @@
+//! The two right-angled hexagons of a pants (dissertation §4.4.4), from lifted boundary axes.
+//!
+//! **Lifts.** In one lift of the pants `P` (faces reached from a base face by a breadth-first
+//! walk inside `P`, charts composed with the side pairings crossed), each boundary `γ_i` has
+//! the lift adjacent to the first face of `P` along it; its deck element is
+//! `A_i = T_f · A_F · T_f⁻¹` (`A_F` the holonomy in the domain coordinates of that face, see
+//! [`super::geodesics::TracedGeodesic::local_holonomy`]), oriented with `P` on its left. Tree
+//! paths from the base face do not cross, so the three lollipops satisfy `A_a A_b A_c = ±I`
+//! for one of the two cyclic orders — the order is the one with the smaller residual, and the
+//! residual is a gating check (`pants{p}_relation`).
+//!
+//! **Hexagons.** With `A_a A_b A_c = I`, `A_a = ρ_ca ρ_ab`, `A_b = ρ_ab ρ_bc`, `A_c = ρ_bc ρ_ca`
+//! for the reflections `ρ` in the three seams, so the axes `L_a, L_b, L_c` carry the alternate
+//! sides of one hexagon `H₁` whose other sides are the common perpendiculars (the seams,
+//! [`crate::hyperbolic::poincare::common_perpendicular`]); the other hexagon is its mirror
+//! `ρ_ab(H₁)`, whose third line `ρ_ab(L_c)` is the axis of `A_b A_a`, built the same way from
+//! `L_a, L_b` and that axis. Both are moved by one disk automorphism so that `H₁`'s Klein
+//! centroid is at the origin, listed counter-clockwise, and converted to the Klein model
+//! (Eq. 4.6, `k = 2z/(1+|z|²)`), where they are convex polygons.
+//!
+//! **Not done.** The seams are not traced on the mesh and the pants meshes are not cut into
+//! hexagon meshes: the hexagons are computed from the geodesics (lifted axes and
+//! perpendiculars) and checked there.
+use super::geodesics::{Charts, TracedGeodesic};
+use super::pants::{identity_residual, Cut, PantsBoundary, PantsParams, Side};
+use crate::hyperbolic::poincare::{common_perpendicular, to_klein, Geodesic};
+use crate::hyperbolic::{Mobius, C64};
+use crate::report::Check;
+use crate::ricci::fuchsian::axis;
+use crate::HalfedgeId;
+use std::collections::VecDeque;
+
+/// One right-angled hexagon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hexagon {
+    /// Vertices in the Poincaré disk, counter-clockwise; side `k` runs from vertex `k` to `k+1`.
+    pub poincare: [[f64; 2]; 6],
+    /// The same vertices in the Klein model.
+    pub klein: [[f64; 2]; 6],
+    /// The pants boundary (index into [`super::pants::Pants::boundaries`]) carrying sides
+    /// 0, 2, 4; sides 1, 3, 5 are seams.
+    pub boundary: [usize; 3],
+    /// Interior angles (verify).
+    pub angles: [f64; 6],
+    /// Side lengths (verify).
+    pub sides: [f64; 6],
+}
+
+/// The hexagons of one pants and what was measured on them.
+#[derive(Debug, Clone)]
+pub struct PantsHexagons {
+    /// `H₁` and its mirror `H₂`.
+    pub hexagons: [Hexagon; 2],
+    /// `min ‖A_a A_b A_c ∓ I‖_F` of the lifted boundaries.
+    pub relation_residual: f64,
+    /// The cyclic order `(a, b, c)` of the boundaries found.
+    pub order: [usize; 3],
+    /// verify's measurements.
+    pub reports: [verify::pants::HexagonReport; 2],
+    /// Boundary lengths (pants order).
+    pub boundary_lengths: [f64; 3],
+}
+
+impl PantsHexagons {
+    /// The sides in the labelling `(b0/2, seam01, b1/2, seam12, b2/2, seam20)` by pants
+    /// boundary index.
+    pub fn canonical_sides(h: &Hexagon) -> [f64; 6] {
+        let mut half = [0.0; 3];
+        let mut seam = [[0.0; 3]; 3];
+        for j in 0..3 {
+            half[h.boundary[j]] = h.sides[2 * j];
+            let (x, y) = (h.boundary[j], h.boundary[(j + 1) % 3]);
+            seam[x][y] = h.sides[2 * j + 1];
+            seam[y][x] = h.sides[2 * j + 1];
+        }
+        [half[0], seam[0][1], half[1], seam[1][2], half[2], seam[2][0]]
+    }
+
+    /// The gating checks of pants `p`.
+    pub fn checks(&self, p: usize, params: &PantsParams) -> Vec<Check> {
+        let mut out = vec![Check::at_most(
+            &format!("pants{p}_relation"),
+            self.relation_residual,
+            1e-8,
+            format!("min |A_a A_b A_c -+ I|_F of the lifted boundaries, order {:?}", self.order),
+        )
+        .because("the three boundary lollipops of a pants multiply to the identity; rounding of products of side pairings (~1e-12 on the corpus)")];
+        for (h, r) in self.reports.iter().enumerate() {
+            out.extend(r.checks(&format!("pants{p}_hexagon{h}_"), params.angle_tolerance, params.length_tolerance, params.length_tolerance));
+        }
+        out.push(verify::pants::congruence(
+            &format!("pants{p}_hexagon_congruence"),
+            &Self::canonical_sides(&self.hexagons[0]),
+            &Self::canonical_sides(&self.hexagons[1]),
+            params.length_tolerance,
+        ));
+        out
+    }
+}
+
+fn geodesic_of(m: &Mobius) -> Result<Geodesic, String> {
+    let ax = axis(m).ok_or("a lifted boundary is not hyperbolic")?;
+    Geodesic::from_endpoints(C64::new(ax.repelling[0], ax.repelling[1]), C64::new(ax.attracting[0], ax.attracting[1]))
+        .map_err(|e| format!("axis: {e}"))
+}
+
+/// The six vertices of the right-angled hexagon with alternate sides on `l[0], l[1], l[2]`.
+fn hexagon_from_lines(l: [&Geodesic; 3]) -> Result<[C64; 6], String> {
+    let p01 = common_perpendicular(l[0], l[1]).map_err(|e| format!("perpendicular 0-1: {e}"))?;
+    let p12 = common_perpendicular(l[1], l[2]).map_err(|e| format!("perpendicular 1-2: {e}"))?;
+    let p20 = common_perpendicular(l[2], l[0]).map_err(|e| format!("perpendicular 2-0: {e}"))?;
+    Ok([p20.feet[1], p01.feet[0], p01.feet[1], p12.feet[0], p12.feet[1], p20.feet[0]])
+}
+
+fn signed_area_klein(v: &[C64; 6]) -> f64 {
+    let k: Vec<C64> = v.iter().map(|&z| to_klein(z)).collect();
+    (0..6).map(|i| k[i].cross(k[(i + 1) % 6])).sum::<f64>() * 0.5
+}
+
+/// A counter-clockwise hexagon from three lines labelled by pants boundary indices.
+fn ccw_hexagon(lines: [&Geodesic; 3], labels: [usize; 3]) -> Result<([C64; 6], [usize; 3]), String> {
+    let v = hexagon_from_lines(lines)?;
+    if signed_area_klein(&v) > 0.0 {
+        return Ok((v, labels));
+    }
+    let v = hexagon_from_lines([lines[0], lines[2], lines[1]])?;
+    Ok((v, [labels[0], labels[2], labels[1]]))
+}
+
+/// The hexagons of pants `p` of the cut (see the module doc).
+pub(crate) fn pants_hexagons(
+    charts: &Charts,
+    geos: &[&TracedGeodesic],
+    cut: &Cut,
+    p: usize,
+    boundaries: &[PantsBoundary],
+) -> Result<PantsHexagons, String> {
+    if boundaries.len() != 3 {
+        return Err(format!("{} boundaries (a pants has 3)", boundaries.len()));
+    }
+    let faces = &cut.pants_faces[p];
+    let sm = &cut.sliced_mesh;
+    // breadth-first charts inside the pants
+    let mut chart: std::collections::HashMap<usize, Mobius> = std::collections::HashMap::new();
+    let f0 = faces[0];
+    chart.insert(f0, Mobius::IDENTITY);
+    let mut order = vec![f0];
+    let mut q = VecDeque::from([f0]);
+    while let Some(f) = q.pop_front() {
+        let t = chart[&f];
+        for k in 0..3 {
+            let x = HalfedgeId::from_idx(3 * f + k);
+            let Some(g) = sm.face(sm.twin(x)) else { continue };
+            if chart.contains_key(&g.idx()) {
+                continue;
+            }
+            let tg = match cut.face_sides[f][k] {
+                Some(h) => charts.cross(&t, h),
+                None => t,
+            };
+            chart.insert(g.idx(), tg);
+            order.push(g.idx());
+            q.push_back(g.idx());
+        }
+    }
+    // lifted boundaries
+    let mut lifts: Vec<Mobius> = Vec::with_capacity(3);
+    for b in boundaries {
+        let mut found = None;
+        for &f in &order {
+            if let Some((gi, si)) = cut.face_chords[f][1] {
+                if gi != b.curve {
+                    continue;
+                }
+                let left = cut.entry_vertex(gi, si) == Some(cut.refined_triangles[f][1]);
+                let side = if left { Side::Left } else { Side::Right };
+                if side == b.side {
+                    found = Some((f, si));
+                    break;
+                }
+            }
+        }
+        let (f, si) = found.ok_or_else(|| format!("no face along boundary curve {} ({:?} side)", b.curve, b.side))?;
+        let t = chart[&f];
+        let a = t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse());
+        lifts.push(if b.side == Side::Left { a } else { a.inverse() });
+    }
+    // the cyclic order with A_a A_b A_c = ±I
+    let r012 = identity_residual(&lifts[0].compose(&lifts[1]).compose(&lifts[2]));
+    let r021 = identity_residual(&lifts[0].compose(&lifts[2]).compose(&lifts[1]));
+    let ord = if r012 <= r021 { [0, 1, 2] } else { [0, 2, 1] };
+    let relation_residual = r012.min(r021);
+    let (aa, ab, ac) = (lifts[ord[0]], lifts[ord[1]], lifts[ord[2]]);
+    let la = geodesic_of(&aa)?;
+    let lb = geodesic_of(&ab)?;
+    let lc = geodesic_of(&ac)?;
+    let lc2 = geodesic_of(&ab.compose(&aa))?;
+    let (v1, lab1) = ccw_hexagon([&la, &lb, &lc], ord)?;
+    let (v2, lab2) = ccw_hexagon([&la, &lb, &lc2], ord)?;
+    // normalise: H1's Klein centroid to the origin
+    let mut m = C64::ZERO;
+    for z in &v1 {
+        m += to_klein(*z);
+    }
+    let m = m.scale(1.0 / 6.0);
+    let mz = m.scale(1.0 / (1.0 + (1.0 - m.norm_sqr()).max(0.0).sqrt()));
+    let phi = |z: C64| (z - mz) / (C64::ONE - mz.conj() * z);
+    let lengths = [boundaries[0].length, boundaries[1].length, boundaries[2].length];
+    let make = |v: [C64; 6], lab: [usize; 3]| -> (Hexagon, verify::pants::HexagonReport) {
+        let pz: [[f64; 2]; 6] = v.map(|z| {
+            let w = phi(z);
+            [w.re, w.im]
+        });
+        let kz = pz.map(|z| verify::pants::poincare_to_klein(z));
+        let rep = verify::pants::hexagon(&pz, [lengths[lab[0]], lengths[lab[1]], lengths[lab[2]]]);
+        (Hexagon { poincare: pz, klein: kz, boundary: lab, angles: rep.angles, sides: rep.sides }, rep)
+    };
+    let (h1, r1) = make(v1, lab1);
+    let (h2, r2) = make(v2, lab2);
+    Ok(PantsHexagons { hexagons: [h1, h2], relation_residual, order: ord, reports: [r1, r2], boundary_lengths: lengths })
+}
+

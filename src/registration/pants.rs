@@ -1,0 +1,814 @@
+//! Hyperbolic pants decomposition of a closed surface of genus g ≥ 2 (dissertation §4.4.3,
+//! Alg. 4), with geodesic cutting curves.
+//!
+//! **Rule for the cutting curves.** Candidates are the cyclically reduced words in the deck
+//! generators `a_k` ([`crate::ricci::fuchsian::DeckGroup::generators`], letters `±(k+1)`) up
+//! to [`PantsParams::max_word_length`] letters (default 4, which contains the generators,
+//! the products `a_i a_j^{±1}` and the commutators `[a_i, a_j]` that give separating curves),
+//! one per free homotopy class of unoriented curves (rotations and inversion identified,
+//! proper powers dropped), sorted by the length of their geodesic (the translation length of
+//! the holonomy). Going through them shortest first, a candidate is traced on the mesh
+//! ([`super::geodesics::trace`]) and kept when its geodesic is **simple** (no two of its
+//! segments cross inside a face) and **disjoint** from those kept (no segment crosses one of
+//! theirs) and **distinct** from them (not the same geodesic again), until `3g − 3` are kept:
+//! disjoint, pairwise distinct, essential simple closed geodesics are a maximal system exactly
+//! when there are `3g − 3` of them, and the surface cut along them falls into `2g − 2`
+//! pants. Two chords of a triangle cross iff their end points interleave along its boundary
+//! (a comparison of side positions, [`chord_relation`]); end points within 1e-9 (fraction
+//! units) of each other are "touching" and count as a conflict.
+//!
+//! **Cutting.** Every face crossed by cutting geodesics is split along its chords (straight in
+//! the face's Klein chart) into convex pieces, each triangulated from its centroid; crossing
+//! points are shared by the two faces of their side (one vertex per crossing, with its
+//! hyperbolic fraction), so the split is consistent on both sides. The refined mesh is sliced
+//! along the chord edges ([`crate::topology::cut::slice`]); its components are the pants, each
+//! a mesh with three geodesic boundaries. Its metric: sub-sides of original sides get the
+//! fraction of the side length, chords and centroid spokes the hyperbolic distance in the
+//! face's chart.
+//!
+//! **Checks** (all gating, `verify::pants`): every pants is a connected genus-0 surface with 3
+//! boundaries; the number of pants and curves; each traced geodesic closes, its polyline
+//! (re-laid out face by face in `verify`) has turning angle ≈ 0 at every crossing and length
+//! = translation length; the three lifted boundaries of each pants satisfy `A B C = ±I`; the
+//! hexagon checks of [`super::hexagons`]; the area of every pants is 2π and the total −2πχ.
+//!
+//! **Limits.** Closed surfaces only (surfaces with boundary need boundary classes in the deck
+//! group, which [`crate::ricci::fuchsian`] does not provide); the seams are not traced on the
+//! mesh (the hexagons come from the lifted boundary axes, [`super::hexagons`]).
+use super::geodesics::{matrix_distance, trace, Charts, TracedGeodesic};
+use super::hexagons::{pants_hexagons, PantsHexagons};
+use super::PantsError;
+use crate::hyperbolic::cosine_law::{triangle_area, Geometry};
+use crate::hyperbolic::poincare::{distance, to_klein};
+use crate::hyperbolic::{Mobius, C64};
+use crate::report::{Check, CheckPolicy, Report};
+use crate::ricci::uniformize::Uniformization;
+use crate::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId};
+use std::collections::{HashMap, VecDeque};
+use std::f64::consts::PI;
+
+/// Parameters of [`decompose`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PantsParams {
+    /// Longest candidate word (letters) for the cutting curves (default 4).
+    pub max_word_length: usize,
+    /// Most candidates traced before giving up (default 2000).
+    pub max_traced: usize,
+    /// Given cutting curves (words); when non-empty they replace the rule (e.g. to decompose
+    /// two surfaces, or one surface and its refinement, along the same classes). They must
+    /// still be simple, disjoint and `3g − 3` (checked).
+    pub words: Vec<Vec<i32>>,
+    /// Tolerance (radians) of the hexagon angle check (default 1e-8).
+    pub angle_tolerance: f64,
+    /// Tolerance (length units) of the hexagon side checks and of the law (relative, default 1e-8).
+    pub length_tolerance: f64,
+    /// What a failed check does.
+    pub policy: CheckPolicy,
+}
+
+impl Default for PantsParams {
+    fn default() -> Self {
+        PantsParams {
+            max_word_length: 4,
+            max_traced: 2000,
+            words: Vec::new(),
+            angle_tolerance: 1e-8,
+            length_tolerance: 1e-8,
+            policy: CheckPolicy::Gate,
+        }
+    }
+}
+
+/// Which side of a cutting curve (relative to its direction of travel).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum Side {
+    /// To the left of the traced direction.
+    Left,
+    /// To the right.
+    Right,
+}
+
+/// A cutting curve: a simple closed geodesic.
+#[derive(Debug, Clone)]
+pub struct CuttingCurve {
+    /// Its class as a word in the generators (letters `±(k+1)`).
+    pub word: Vec<i32>,
+    /// Hyperbolic length (translation length of the holonomy).
+    pub length: f64,
+    /// The geodesic traced on the mesh.
+    pub geodesic: TracedGeodesic,
+    /// `(pants, boundary index)` on its left and on its right: the gluing graph.
+    pub glued: [(usize, usize); 2],
+}
+
+/// One boundary of a pants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PantsBoundary {
+    /// The cutting curve.
+    pub curve: usize,
+    /// Which side of it the pants lies on.
+    pub side: Side,
+    /// Its length.
+    pub length: f64,
+}
+
+/// One pair of pants.
+#[derive(Debug, Clone)]
+pub struct Pants {
+    /// The three boundaries, each oriented with the pants on its left.
+    pub boundaries: Vec<PantsBoundary>,
+    /// Faces of the refined mesh ([`PantsDecomposition::refined`]) in this pants.
+    pub faces: Vec<usize>,
+    /// Hyperbolic area (sum of its refined faces).
+    pub area: f64,
+    /// Its own mesh: triangles over compact vertex ids, 3D positions, per-face lengths.
+    pub triangles: Vec<[u32; 3]>,
+    /// 3D positions of its vertices (empty when no positions were given).
+    pub positions: Vec<[f64; 3]>,
+    /// Per-face hyperbolic side lengths (opposite corner k).
+    pub face_lengths: Vec<[f64; 3]>,
+    /// The two right-angled hexagons.
+    pub hexagons: PantsHexagons,
+}
+
+/// The mesh refined along the cutting geodesics.
+#[derive(Debug, Clone)]
+pub struct RefinedMesh {
+    /// Triangles (counter-clockwise).
+    pub triangles: Vec<[u32; 3]>,
+    /// 3D positions (empty when none were given).
+    pub positions: Vec<[f64; 3]>,
+    /// Per-face hyperbolic side lengths (opposite corner k).
+    pub face_lengths: Vec<[f64; 3]>,
+    /// For each refined face, the original face it is a piece of.
+    pub face_origin: Vec<FaceId>,
+    /// For each refined face, its pants.
+    pub face_pants: Vec<usize>,
+    /// Number of vertices.
+    pub n_vertices: usize,
+}
+
+/// A pants decomposition with geodesic boundaries and hexagons.
+#[derive(Debug, Clone)]
+pub struct PantsDecomposition {
+    /// Genus.
+    pub genus: usize,
+    /// The `3g − 3` cutting curves.
+    pub curves: Vec<CuttingCurve>,
+    /// The `2g − 2` pants.
+    pub pants: Vec<Pants>,
+    /// The refined mesh (pants labels per face).
+    pub refined: RefinedMesh,
+    /// Checks, measurements, notes and timings.
+    pub report: Report,
+}
+
+/// Relation of two chords of one face, given by their end points' positions along the face
+/// boundary (`k + s` on side `k` at fraction `s`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChordRelation {
+    /// No common point.
+    Disjoint,
+    /// They cross.
+    Cross,
+    /// An end point of one is (within 1e-9) an end point of the other.
+    Touch,
+}
+
+/// See [`ChordRelation`].
+pub fn chord_relation(p: (f64, f64), q: (f64, f64)) -> ChordRelation {
+    const EPS: f64 = 1e-9;
+    for a in [p.0, p.1] {
+        for b in [q.0, q.1] {
+            let d = (a - b).abs();
+            if d < EPS || (3.0 - d) < EPS {
+                return ChordRelation::Touch;
+            }
+        }
+    }
+    let (lo, hi) = (p.0.min(p.1), p.0.max(p.1));
+    let inside = |x: f64| x > lo && x < hi;
+    if inside(q.0) != inside(q.1) {
+        ChordRelation::Cross
+    } else {
+        ChordRelation::Disjoint
+    }
+}
+
+/// Position along the boundary of `face(h)` of the point at fraction `s` from `tail(h)`.
+fn side_pos(h: HalfedgeId, s: f64) -> f64 {
+    (h.idx() % 3) as f64 + s
+}
+
+/// Chords of a traced geodesic per face: face → list of (entry pos, exit pos, segment).
+fn chords(g: &TracedGeodesic) -> HashMap<usize, Vec<((f64, f64), usize)>> {
+    let mut m: HashMap<usize, Vec<((f64, f64), usize)>> = HashMap::new();
+    for (i, s) in g.segments.iter().enumerate() {
+        m.entry(s.face.idx()).or_default().push(((side_pos(s.entry, s.entry_s), side_pos(s.exit, s.exit_s)), i));
+    }
+    m
+}
+
+/// Is the traced geodesic simple (no two segments cross or touch in a face)?
+fn is_simple(c: &HashMap<usize, Vec<((f64, f64), usize)>>) -> bool {
+    c.values().all(|v| {
+        (0..v.len()).all(|i| (i + 1..v.len()).all(|j| chord_relation(v[i].0, v[j].0) == ChordRelation::Disjoint))
+    })
+}
+
+/// Relation of two traced geodesics: `Some(true)` disjoint, `Some(false)` crossing or
+/// touching, `None` the same geodesic (equal length, a common crossing point).
+fn relation(
+    a: &TracedGeodesic,
+    ca: &HashMap<usize, Vec<((f64, f64), usize)>>,
+    b: &TracedGeodesic,
+    cb: &HashMap<usize, Vec<((f64, f64), usize)>>,
+) -> Option<bool> {
+    let mut touch = false;
+    let mut cross = false;
+    for (f, va) in ca {
+        if let Some(vb) = cb.get(f) {
+            for x in va {
+                for y in vb {
+                    match chord_relation(x.0, y.0) {
+                        ChordRelation::Cross => cross = true,
+                        ChordRelation::Touch => touch = true,
+                        ChordRelation::Disjoint => {}
+                    }
+                }
+            }
+        }
+    }
+    let same_length = (a.length - b.length).abs() <= 1e-7 * a.length.max(b.length);
+    if touch && same_length {
+        return None;
+    }
+    Some(!(touch || cross))
+}
+
+/// Cyclically reduced words up to `max_len` letters over `n` generators, one per unoriented
+/// free homotopy class (minimal under rotation and inversion), no proper powers.
+pub fn candidate_words(n: usize, max_len: usize) -> Vec<Vec<i32>> {
+    let letters: Vec<i32> = (1..=n as i32).flat_map(|k| [k, -k]).collect();
+    let key = |l: i32| -> (i32, i32) { (l.abs(), -l.signum()) };
+    let less = |a: &[i32], b: &[i32]| a.iter().map(|&l| key(l)).lt(b.iter().map(|&l| key(l)));
+    let canonical = |w: &[i32]| -> Vec<i32> {
+        let inv: Vec<i32> = w.iter().rev().map(|&l| -l).collect();
+        let mut best = w.to_vec();
+        for src in [w.to_vec(), inv] {
+            for r in 0..src.len() {
+                let rot: Vec<i32> = src[r..].iter().chain(src[..r].iter()).copied().collect();
+                if less(&rot, &best) {
+                    best = rot;
+                }
+            }
+        }
+        best
+    };
+    let is_power = |w: &[i32]| -> bool {
+        let m = w.len();
+        (1..m).any(|p| m % p == 0 && (0..m).all(|i| w[i] == w[i % p]))
+    };
+    let mut out = Vec::new();
+    let mut frontier: Vec<Vec<i32>> = letters.iter().map(|&l| vec![l]).collect();
+    for len in 1..=max_len {
+        if len > 1 {
+            let mut next = Vec::new();
+            for w in &frontier {
+                for &l in &letters {
+                    if *w.last().unwrap_or(&0) != -l {
+                        let mut x = w.clone();
+                        x.push(l);
+                        next.push(x);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        for w in &frontier {
+            if w.len() > 1 && w[0] == -w[w.len() - 1] {
+                continue;
+            }
+            if is_power(w) || canonical(w) != *w {
+                continue;
+            }
+            out.push(w.clone());
+        }
+    }
+    out
+}
+
+/// Format a word as text: generator `k` is `g{k}`, its inverse `g{k}^-1`.
+pub fn word_text(w: &[i32]) -> String {
+    w.iter().map(|&l| if l > 0 { format!("g{}", l) } else { format!("g{}^-1", -l) }).collect::<Vec<_>>().join(" ")
+}
+
+/// Decompose a closed hyperbolic surface into pants along simple closed geodesics (see the
+/// module doc), from its uniformization (which must carry its layout and deck group). With
+/// `positions` (the mesh's 3D positions) the refined and pants meshes get positions too.
+pub fn decompose(
+    u: &Uniformization,
+    positions: Option<&[[f64; 3]]>,
+    params: &PantsParams,
+) -> Result<PantsDecomposition, PantsError> {
+    let (Some(layout), Some(group)) = (&u.layout, &u.group) else {
+        return Err(PantsError::NoLayout);
+    };
+    if u.geometry != Geometry::Hyperbolic || u.boundary_loops != 0 || u.genus < 2 {
+        return Err(PantsError::Unsupported(format!(
+            "closed surfaces of genus >= 2 only (this one: genus {}, {} boundary loops, {:?})",
+            u.genus, u.boundary_loops, u.geometry
+        )));
+    }
+    let mesh = &layout.mesh;
+    if let Some(p) = positions {
+        if p.len() != mesh.n_vertices() {
+            return Err(PantsError::Unsupported(format!("{} positions for {} vertices", p.len(), mesh.n_vertices())));
+        }
+    }
+    let g = u.genus;
+    let needed = 3 * g - 3;
+    let charts = Charts::new(layout, group)?;
+    let mut report = Report::new("pants");
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let t0 = std::time::Instant::now();
+    // ---- choose the curves
+    let words: Vec<Vec<i32>> = if params.words.is_empty() {
+        let mut c: Vec<(f64, Vec<i32>)> = Vec::new();
+        for w in candidate_words(group.generators.len(), params.max_word_length) {
+            let m = super::geodesics::word_holonomy(group, &w)?;
+            if m.classify().kind == crate::hyperbolic::MobiusKind::Hyperbolic {
+                c.push((m.translation_length().unwrap_or(f64::INFINITY), w));
+            }
+        }
+        c.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
+        report.measure("candidate_words", c.len() as f64, format!("hyperbolic classes up to {} letters", params.max_word_length));
+        c.into_iter().map(|x| x.1).collect()
+    } else {
+        params.words.clone()
+    };
+    let mut kept: Vec<(TracedGeodesic, HashMap<usize, Vec<((f64, f64), usize)>>)> = Vec::new();
+    let mut tried = 0;
+    let (mut rejected_simple, mut rejected_cross, mut rejected_same) = (0, 0, 0);
+    for w in &words {
+        if kept.len() == needed || tried >= params.max_traced {
+            break;
+        }
+        tried += 1;
+        let tg = trace(&charts, group, w)?;
+        let ch = chords(&tg);
+        if !is_simple(&ch) {
+            rejected_simple += 1;
+            if !params.words.is_empty() {
+                report.note(format!("given word {} is not simple", word_text(w)));
+            }
+            continue;
+        }
+        let mut ok = true;
+        for (k, kc) in &kept {
+            match relation(&tg, &ch, k, kc) {
+                Some(true) => {}
+                Some(false) => {
+                    rejected_cross += 1;
+                    ok = false;
+                    break;
+                }
+                None => {
+                    rejected_same += 1;
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if ok {
+            kept.push((tg, ch));
+        }
+    }
+    report.time("curves", t0.elapsed().as_secs_f64());
+    report.note(format!(
+        "cutting curves: {tried} candidates traced shortest first; {rejected_simple} not simple, {rejected_cross} crossing a kept one, {rejected_same} repeating a kept geodesic"
+    ));
+    if kept.len() < needed {
+        return Err(PantsError::NotEnoughCurves { found: kept.len(), needed, tried, max_len: params.max_word_length });
+    }
+    // ---- refine and cut
+    let t1 = std::time::Instant::now();
+    let geos: Vec<&TracedGeodesic> = kept.iter().map(|k| &k.0).collect();
+    let cut = refine_and_cut(&charts, &geos, positions)?;
+    report.time("cut", t1.elapsed().as_secs_f64());
+    let n_pants = cut.pants_faces.len();
+    report.push_check(
+        Check::at_most("pants_count", (n_pants as f64 - (2 * g - 2) as f64).abs(), 0.0, format!("{n_pants} pants, genus {g}: 2g - 2 = {}", 2 * g - 2))
+            .because("a pants decomposition of a closed genus-g surface has 2g - 2 pants: an integer count"),
+    );
+    report.push_check(
+        Check::at_most("curve_count", (geos.len() as f64 - needed as f64).abs(), 0.0, format!("{} curves: 3g - 3 = {needed}", geos.len()))
+            .because("a maximal system of disjoint simple closed curves has 3g - 3 curves: an integer count"),
+    );
+    // ---- per curve checks
+    let nv = mesh.n_vertices();
+    let lengths = &layout.lengths;
+    for (i, gd) in geos.iter().enumerate() {
+        let segs: Vec<verify::pants::PolylineSegment> = gd
+            .segments
+            .iter()
+            .map(|s| {
+                let f = s.face.idx();
+                let es = mesh.face_edges(s.face);
+                let corners = mesh.face_vertices(s.face).map(|v| v.0);
+                let ke = s.entry.idx() - 3 * f;
+                let kx = s.exit.idx() - 3 * f;
+                verify::pants::PolylineSegment {
+                    corners,
+                    lengths: [lengths[es[1].idx()], lengths[es[2].idx()], lengths[es[0].idx()]],
+                    entry: verify::pants::SidePoint { from: ke, to: (ke + 1) % 3, s: s.entry_s },
+                    exit: verify::pants::SidePoint { from: kx, to: (kx + 1) % 3, s: s.exit_s },
+                }
+            })
+            .collect();
+        let pr = verify::pants::closed_polyline(&segs);
+        let rel = (pr.length - gd.length).abs() / gd.length;
+        report.push_check(
+            Check::at_most(&format!("curve{i}_length"), verify_value(rel, &pr.problem), params.length_tolerance, format!(
+                "word {}: polyline length {:.12} (verify, {} segments) vs translation length 2 acosh(|tr|/2) = {:.12}; {}",
+                word_text(&gd.word), pr.length, pr.segments, gd.length, pr.problem.clone().unwrap_or_default()
+            ))
+            .because("the traced polyline is the projection of the holonomy axis, so its hyperbolic length is the translation length up to the layout's edge-length rounding (1e-12 relative per face)"),
+        );
+        report.push_check(
+            Check::at_most(&format!("curve{i}_geodesic_curvature"), verify_value(pr.max_turning_conditioned, &pr.problem), params.angle_tolerance, format!(
+                "max turning angle {:.3e} rad at crossings between segments >= {:.0e} long (all crossings: max {:.3e}, total {:.3e}); faces re-laid out from their lengths by verify",
+                pr.max_turning_conditioned, verify::pants::WELL_CONDITIONED_SEGMENT, pr.max_turning, pr.total_turning
+            ))
+            .because("each segment is straight in its face and continues the same line across the side: turning 0 up to the rounding of the face layouts (1e-12 in position, so 1e-8 in direction for segments >= 1e-4)"),
+        );
+        report.push_check(
+            Check::at_most(&format!("curve{i}_lateral_offset"), verify_value(pr.max_offset, &pr.problem), 1e-10, format!(
+                "max turning x shorter adjacent segment {:.3e} (length units) over all {} crossings",
+                pr.max_offset, pr.segments
+            ))
+            .because("the lateral offset of a bend, resolved at every crossing including those next to a vertex the geodesic passes within 1e-9 of; positions carry ~1e-12 of layout rounding"),
+        );
+        report.measure(&format!("curve{i}_max_turning"), pr.max_turning, "largest turning angle over all crossings (ill-conditioned next to vertices)");
+        report.push_check(
+            Check::at_most(&format!("curve{i}_closure"), gd.fraction_closure.max(pr.max_point_mismatch), 1e-9, format!(
+                "closing crossing mismatch {:.3e} (fraction units), chart closure {:.3e}",
+                gd.fraction_closure, gd.chart_closure
+            ))
+            .because("after one translation length the walk returns to its first crossing point; rounding of the charts (products of side pairings)"),
+        );
+    }
+    // ---- per pants: topology, area, hexagons
+    let mut pants_out: Vec<Pants> = Vec::new();
+    let mut total_area = 0.0;
+    let area_tol = 1e-9 + 1e-11 * nv as f64;
+    for (p, faces) in cut.pants_faces.iter().enumerate() {
+        let mut map: HashMap<u32, u32> = HashMap::new();
+        let mut tris = Vec::with_capacity(faces.len());
+        let mut pos = Vec::new();
+        let mut fl = Vec::with_capacity(faces.len());
+        for &f in faces {
+            let t = cut.sliced_triangles[f];
+            let mut nt = [0u32; 3];
+            for k in 0..3 {
+                let next = map.len() as u32;
+                nt[k] = *map.entry(t[k]).or_insert_with(|| {
+                    if !cut.positions.is_empty() {
+                        pos.push(cut.positions[cut.sliced_to_refined[t[k] as usize] as usize]);
+                    }
+                    next
+                });
+            }
+            tris.push(nt);
+            fl.push(cut.face_lengths[f]);
+        }
+        report.push_check(verify::pants::pants_topology(&format!("pants{p}_topology"), &tris));
+        let area = verify::pants::total_area(&fl);
+        let own: f64 = fl.iter().map(|&l| triangle_area(Geometry::Hyperbolic, l).unwrap_or(f64::NAN)).sum();
+        total_area += area;
+        report.push_check(
+            Check::at_most(&format!("pants{p}_area"), (area - 2.0 * PI).abs(), area_tol, format!("area {area:.15} (verify; library {own:.15}) vs 2 pi"))
+                .because("Gauss-Bonnet: a pants with geodesic boundary has area -2 pi chi = 2 pi; tolerance 1e-9 plus 1e-11 per vertex of the flow's curvature residual"),
+        );
+        let boundaries: Vec<PantsBoundary> =
+            cut.pants_boundaries[p].iter().map(|&(c, side)| PantsBoundary { curve: c, side, length: geos[c].length }).collect();
+        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        for c in hex.checks(p, params) {
+            report.push_check(c);
+        }
+        pants_out.push(Pants { boundaries, faces: faces.clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex });
+    }
+    let chi = mesh.euler_characteristic() as f64;
+    report.push_check(
+        Check::at_most("total_area", (total_area - (-2.0 * PI * chi)).abs(), area_tol, format!("sum of pants areas {total_area:.15} vs -2 pi chi = {:.15}", -2.0 * PI * chi))
+            .because("the pants tile the surface: total area -2 pi chi (Gauss-Bonnet); flow curvature residual per vertex"),
+    );
+    // gluing graph
+    let mut curves: Vec<CuttingCurve> = geos
+        .iter()
+        .map(|gd| CuttingCurve { word: gd.word.clone(), length: gd.length, geodesic: (*gd).clone(), glued: [(usize::MAX, 0); 2] })
+        .collect();
+    for (p, pa) in pants_out.iter().enumerate() {
+        for (j, b) in pa.boundaries.iter().enumerate() {
+            let slot = if b.side == Side::Left { 0 } else { 1 };
+            curves[b.curve].glued[slot] = (p, j);
+        }
+    }
+    let unglued = curves.iter().filter(|c| c.glued.iter().any(|x| x.0 == usize::MAX)).count();
+    report.push_check(
+        Check::at_most("gluing", unglued as f64, 0.0, format!("{unglued} curves without a pants on both sides"))
+            .because("every cutting curve bounds a pants on each side: an integer count"),
+    );
+    report.time("total", t0.elapsed().as_secs_f64());
+    let refined = RefinedMesh {
+        triangles: cut.refined_triangles.clone(),
+        positions: cut.positions.clone(),
+        face_lengths: cut.face_lengths.clone(),
+        face_origin: cut.face_origin.clone(),
+        face_pants: cut.face_pants.clone(),
+        n_vertices: cut.n_refined_vertices,
+    };
+    let result = PantsDecomposition { genus: g, curves, pants: pants_out, refined, report };
+    result.report.clone().gate(result, params.policy).map_err(PantsError::CheckFailed)
+}
+
+fn verify_value(v: f64, problem: &Option<String>) -> f64 {
+    if problem.is_some() || !v.is_finite() {
+        f64::MAX
+    } else {
+        v
+    }
+}
+
+/// The mesh refined along the geodesics and sliced along them.
+#[derive(Debug, Clone)]
+pub(crate) struct Cut {
+    pub refined_triangles: Vec<[u32; 3]>,
+    pub n_refined_vertices: usize,
+    pub positions: Vec<[f64; 3]>,
+    pub face_lengths: Vec<[f64; 3]>,
+    pub face_origin: Vec<FaceId>,
+    /// Per refined face and side k: the original half-edge this side lies on.
+    pub face_sides: Vec<[Option<HalfedgeId>; 3]>,
+    /// Per refined face and side k: the chord (geodesic, segment) it is, if any.
+    pub face_chords: Vec<[Option<(usize, usize)>; 3]>,
+    pub sliced_triangles: Vec<[u32; 3]>,
+    pub sliced_to_refined: Vec<u32>,
+    pub sliced_mesh: HalfEdgeMesh,
+    pub face_pants: Vec<usize>,
+    pub pants_faces: Vec<Vec<usize>>,
+    /// Per pants: (curve, side) of its boundaries, in the order found.
+    pub pants_boundaries: Vec<Vec<(usize, Side)>>,
+    /// Refined vertex of each crossing (geodesic, exit of segment i).
+    pub crossing_id: HashMap<(usize, usize), u32>,
+    /// Segments per geodesic.
+    pub n_segments: Vec<usize>,
+}
+
+impl Cut {
+    /// The refined vertex where segment `si` of geodesic `gi` enters its face.
+    pub fn entry_vertex(&self, gi: usize, si: usize) -> Option<u32> {
+        let n = *self.n_segments.get(gi)?;
+        self.crossing_id.get(&(gi, (si + n - 1) % n)).copied()
+    }
+}
+
+#[derive(Clone, Copy)]
+struct PolyVertex {
+    id: u32,
+    /// Position along the face boundary (k + s); NaN for none.
+    pos: f64,
+}
+
+fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&[[f64; 3]]>) -> Result<Cut, PantsError> {
+    let mesh = charts.mesh();
+    let layout = charts.layout;
+    let nv = mesh.n_vertices();
+    let mut n_vertices = nv as u32;
+    // crossing vertex ids: (geodesic, crossing index = exit of segment i)
+    let mut crossing_id: HashMap<(usize, usize), u32> = HashMap::new();
+    let mut vpos: Vec<[f64; 3]> = positions.map(|p| p.to_vec()).unwrap_or_default();
+    // per face chords: (entry vertex, entry pos, exit vertex, exit pos, geodesic, segment)
+    let mut face_chords: HashMap<usize, Vec<(PolyVertex, PolyVertex, usize, usize)>> = HashMap::new();
+    for (gi, gd) in geos.iter().enumerate() {
+        let n = gd.segments.len();
+        for (i, s) in gd.segments.iter().enumerate() {
+            let key = (gi, i);
+            if let std::collections::hash_map::Entry::Vacant(e) = crossing_id.entry(key) {
+                e.insert(n_vertices);
+                if let Some(p) = positions {
+                    let (a, b) = (p[mesh.tail(s.exit).idx()], p[mesh.head(s.exit).idx()]);
+                    vpos.push([0, 1, 2].map(|k| a[k] + s.exit_s * (b[k] - a[k])));
+                }
+                n_vertices += 1;
+            }
+            let prev = (i + n - 1) % n;
+            let entry_id = *crossing_id.entry((gi, prev)).or_insert_with(|| {
+                let id = n_vertices;
+                n_vertices += 1;
+                if let Some(p) = positions {
+                    let ps = &gd.segments[prev];
+                    let (a, b) = (p[mesh.tail(ps.exit).idx()], p[mesh.head(ps.exit).idx()]);
+                    vpos.push([0, 1, 2].map(|k| a[k] + ps.exit_s * (b[k] - a[k])));
+                }
+                id
+            });
+            let exit_id = crossing_id[&key];
+            face_chords.entry(s.face.idx()).or_default().push((
+                PolyVertex { id: entry_id, pos: side_pos(s.entry, s.entry_s) },
+                PolyVertex { id: exit_id, pos: side_pos(s.exit, s.exit_s) },
+                gi,
+                i,
+            ));
+        }
+    }
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    let mut flen: Vec<[f64; 3]> = Vec::new();
+    let mut forigin: Vec<FaceId> = Vec::new();
+    let mut fsides: Vec<[Option<HalfedgeId>; 3]> = Vec::new();
+    let mut fchords: Vec<[Option<(usize, usize)>; 3]> = Vec::new();
+    let lengths = &layout.lengths;
+    let mut chord_edges: Vec<(u32, u32)> = Vec::new();
+    for f in 0..mesh.n_faces() {
+        let fv = mesh.face_vertices(FaceId::from_idx(f));
+        let corner = |k: usize| PolyVertex { id: fv[k].0, pos: k as f64 };
+        let Some(chs) = face_chords.get(&f) else {
+            tris.push([fv[0].0, fv[1].0, fv[2].0]);
+            let es = mesh.face_edges(FaceId::from_idx(f));
+            flen.push([lengths[es[1].idx()], lengths[es[2].idx()], lengths[es[0].idx()]]);
+            forigin.push(FaceId::from_idx(f));
+            fsides.push([0, 1, 2].map(|k| Some(HalfedgeId::from_idx(3 * f + k))));
+            fchords.push([None; 3]);
+            continue;
+        };
+        // boundary points sorted
+        let mut ring: Vec<PolyVertex> = (0..3).map(corner).collect();
+        for c in chs {
+            ring.push(c.0);
+            ring.push(c.1);
+        }
+        ring.sort_by(|a, b| a.pos.total_cmp(&b.pos));
+        ring.dedup_by(|a, b| a.id == b.id);
+        let mut polys: Vec<Vec<PolyVertex>> = vec![ring];
+        let mut chord_of: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
+        for c in chs {
+            chord_of.insert((c.0.id, c.1.id), (c.2, c.3));
+            chord_of.insert((c.1.id, c.0.id), (c.2, c.3));
+            let pi = polys
+                .iter()
+                .position(|p| p.iter().any(|v| v.id == c.0.id) && p.iter().any(|v| v.id == c.1.id))
+                .ok_or_else(|| PantsError::Trace { word: geos[c.2].word.clone(), detail: format!("face {f}: chord end points not on one piece (crossing chords)") })?;
+            let p = polys.swap_remove(pi);
+            let ia = p.iter().position(|v| v.id == c.0.id).unwrap_or(0);
+            let ib = p.iter().position(|v| v.id == c.1.id).unwrap_or(0);
+            let n = p.len();
+            let arc = |from: usize, to: usize| -> Vec<PolyVertex> {
+                let mut out = vec![p[from]];
+                let mut i = from;
+                while i != to {
+                    i = (i + 1) % n;
+                    out.push(p[i]);
+                }
+                out
+            };
+            polys.push(arc(ia, ib));
+            polys.push(arc(ib, ia));
+            chord_edges.push((c.0.id, c.1.id));
+        }
+        // chart coordinates of the points in this face
+        let zc = |v: &PolyVertex| -> C64 {
+            let k = v.pos.floor() as usize;
+            let s = v.pos - k as f64;
+            if s == 0.0 && k < 3 && v.id == fv[k].0 {
+                charts.poincare(f, k)
+            } else {
+                charts.side_point(HalfedgeId::from_idx(3 * f + k.min(2)), s)
+            }
+        };
+        let side_of = |a: &PolyVertex, b: &PolyVertex| -> Option<usize> {
+            // both on side k (b may be the corner k+1 at pos k+1)
+            let ka = a.pos.floor() as usize;
+            let kb_end = if b.pos == 0.0 { 3.0 } else { b.pos };
+            if ka < 3 && kb_end <= ka as f64 + 1.0 && kb_end > a.pos {
+                Some(ka)
+            } else {
+                None
+            }
+        };
+        let es = mesh.face_edges(FaceId::from_idx(f));
+        for p in &polys {
+            let zs: Vec<C64> = p.iter().map(zc).collect();
+            let kl: Vec<C64> = zs.iter().map(|&z| to_klein(z)).collect();
+            let mut m = C64::ZERO;
+            for k in &kl {
+                m += *k;
+            }
+            let m = m.scale(1.0 / kl.len() as f64);
+            let zcen = m.scale(1.0 / (1.0 + (1.0 - m.norm_sqr()).max(0.0).sqrt()));
+            let cid = n_vertices;
+            n_vertices += 1;
+            if let Some(ps) = positions {
+                let mut c = [0.0; 3];
+                for v in p {
+                    let q = if (v.id as usize) < nv { ps[v.id as usize] } else { vpos[v.id as usize] };
+                    for k in 0..3 {
+                        c[k] += q[k] / p.len() as f64;
+                    }
+                }
+                vpos.push(c);
+            }
+            for i in 0..p.len() {
+                let (a, b) = (&p[i], &p[(i + 1) % p.len()]);
+                let side = side_of(a, b);
+                let lab = match side {
+                    Some(k) => {
+                        let sb = if b.pos == 0.0 { 3.0 } else { b.pos };
+                        (sb - a.pos) * lengths[es[k].idx()]
+                    }
+                    None => distance(zs[i], zs[(i + 1) % p.len()]),
+                };
+                let lca = distance(zcen, zs[i]);
+                let lbc = distance(zs[(i + 1) % p.len()], zcen);
+                tris.push([cid, a.id, b.id]);
+                flen.push([lab, lbc, lca]);
+                forigin.push(FaceId::from_idx(f));
+                fsides.push([None, side.map(|k| HalfedgeId::from_idx(3 * f + k)), None]);
+                fchords.push([None, if side.is_none() { chord_of.get(&(a.id, b.id)).copied() } else { None }, None]);
+            }
+        }
+    }
+    let refined = HalfEdgeMesh::from_triangles(n_vertices as usize, &tris)?;
+    // cut along chord edges
+    let mut cut_edges: Vec<EdgeId> = Vec::new();
+    for (f, ch) in fchords.iter().enumerate() {
+        if ch[1].is_some() {
+            cut_edges.push(refined.edge(HalfedgeId::from_idx(3 * f + 1)));
+        }
+    }
+    let _ = chord_edges;
+    let sliced = crate::topology::cut::slice(&refined, &cut_edges)?;
+    let sm = &sliced.mesh;
+    // components of faces
+    let nf = tris.len();
+    let mut comp = vec![usize::MAX; nf];
+    let mut pants_faces: Vec<Vec<usize>> = Vec::new();
+    for f0 in 0..nf {
+        if comp[f0] != usize::MAX {
+            continue;
+        }
+        let c = pants_faces.len();
+        let mut list = vec![f0];
+        comp[f0] = c;
+        let mut q = VecDeque::from([f0]);
+        while let Some(f) = q.pop_front() {
+            for k in 0..3 {
+                let t = sm.twin(HalfedgeId::from_idx(3 * f + k));
+                if let Some(g) = sm.face(t) {
+                    if comp[g.idx()] == usize::MAX {
+                        comp[g.idx()] = c;
+                        list.push(g.idx());
+                        q.push_back(g.idx());
+                    }
+                }
+            }
+        }
+        pants_faces.push(list);
+    }
+    // boundaries: chord sides per pants, with orientation
+    let mut pants_boundaries: Vec<Vec<(usize, Side)>> = vec![Vec::new(); pants_faces.len()];
+    for (f, ch) in fchords.iter().enumerate() {
+        if let Some((gi, si)) = ch[1] {
+            // side 1 of face f runs a -> b (corners 1 -> 2); the trace runs entry -> exit
+            let a = tris[f][1];
+            let entry_id = crossing_id[&(gi, (si + geos[gi].segments.len() - 1) % geos[gi].segments.len())];
+            let side = if a == entry_id { Side::Left } else { Side::Right };
+            let p = comp[f];
+            if !pants_boundaries[p].contains(&(gi, side)) {
+                pants_boundaries[p].push((gi, side));
+            }
+        }
+    }
+    let sliced_to_refined: Vec<u32> = sliced.to_original.iter().map(|v| v.0).collect();
+    Ok(Cut {
+        refined_triangles: tris,
+        n_refined_vertices: n_vertices as usize,
+        positions: vpos,
+        face_lengths: flen,
+        face_origin: forigin,
+        face_sides: fsides,
+        face_chords: fchords,
+        sliced_triangles: sliced.triangles.clone(),
+        sliced_to_refined,
+        sliced_mesh: sliced.mesh.clone(),
+        face_pants: comp,
+        pants_faces,
+        pants_boundaries,
+        n_segments: geos.iter().map(|g| g.segments.len()).collect(),
+        crossing_id,
+    })
+}
+
+/// Residual `min ‖M ∓ I‖_F`.
+pub(crate) fn identity_residual(m: &Mobius) -> f64 {
+    matrix_distance(m, &Mobius::IDENTITY)
+}
