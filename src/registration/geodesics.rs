@@ -32,34 +32,128 @@ use crate::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId};
 
 /// The charts of a laid-out hyperbolic surface: per original half-edge the side pairing
 /// crossed (if on the cut graph), per domain vertex its Poincaré and Klein coordinates.
+///
+/// The charts work in the layout's *placement frame* ([`Layout::placed_coords`], the central
+/// face at the origin) when it has one: far from the root the root-frame coordinates are
+/// resolved only to `ε/(1 − |z|)`, which on a genus-3 domain breaks the walk. Each branch's
+/// pairing is then the disk automorphism mapping two far-apart vertex copies on its side A
+/// onto their copies on side B ([`crate::ricci::fuchsian::disk_two_point_precise`], evaluated
+/// in high precision), and
+/// root-frame holonomies are conjugated into this frame ([`Charts::from_root`]).
 #[derive(Debug, Clone)]
 pub struct Charts<'a> {
     /// The layout.
     pub layout: &'a Layout,
     pairing: Vec<Option<Mobius>>,
+    coords: Vec<C64>,
     klein: Vec<[f64; 2]>,
+    /// Maps chart-frame points to the root frame (identity without a placement frame).
+    frame: Mobius,
+    /// The deck group with its side pairings in the chart frame.
+    pub group: DeckGroup,
+    /// The deck generators in the chart frame, consistent with the pairings (the
+    /// transformations of the tree–cotree loops, [`crate::ricci::fuchsian::loop_deck_transformation`]).
+    pub generators: Vec<Mobius>,
 }
 
 impl<'a> Charts<'a> {
-    /// Charts of `layout` with the side pairings of `group`.
+    /// Charts of `layout` with the side pairings of `group` (used only without a placement
+    /// frame).
     pub fn new(layout: &'a Layout, group: &DeckGroup) -> Result<Charts<'a>, PantsError> {
+        Charts::with_frame(layout, group, false)
+    }
+
+    /// [`Charts::new`] in the root frame (`placement_frame = false`, the default: the deck
+    /// group's own high-precision pairings) or in the placement frame (pairings refitted from
+    /// placed coordinates; measured *less* accurate on eight.off — pants relation 1.8e-8 against
+    /// 4e-11 — and kept for experiments).
+    pub fn with_frame(layout: &'a Layout, group: &DeckGroup, placement_frame: bool) -> Result<Charts<'a>, PantsError> {
         if layout.geometry != Geometry::Hyperbolic {
             return Err(PantsError::Unsupported(format!("the layout is {:?}; pants need a hyperbolic metric", layout.geometry)));
         }
         let mesh = &layout.mesh;
         let mut pairing = vec![None; mesh.n_halfedges()];
-        for p in &group.pairings {
-            let inv = p.map.inverse();
+        let placed = match layout.placed_frame {
+            Some((p, rot)) if placement_frame && layout.placed_coords.len() == layout.coords.len() => Some((C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))),
+            _ => None,
+        };
+        let (coords, frame): (Vec<C64>, Mobius) = match placed {
+            Some((p, rot)) => {
+                // root = rot (z - p) / (1 - conj(p) z)
+                let f = Mobius::new(rot, -(rot * p), -p.conj(), C64::ONE)
+                    .map_err(|e| PantsError::Unsupported(format!("placement frame: {e}")))?;
+                (layout.placed_coords.iter().map(|z| C64::new(z[0], z[1])).collect(), f)
+            }
+            None => (layout.coords.iter().map(|z| C64::new(z[0], z[1])).collect(), Mobius::IDENTITY),
+        };
+        let mut chart_group = group.clone();
+        for (b, p) in group.pairings.iter().enumerate() {
+            let map = if placed.is_some() {
+                // the branch's map in the placement frame, from its two farthest copies
+                let n = p.side_a.len();
+                if n < 2 || p.side_b.len() != n {
+                    return Err(PantsError::Unsupported(format!("side pairing {b}: {n} vertex copies")));
+                }
+                let z = |v: crate::VertexId| coords[v.idx()];
+                let mut j = n - 1;
+                if distance(z(p.side_a[0]), z(p.side_a[j])) < 1e-9 {
+                    j = n / 2;
+                }
+                crate::ricci::fuchsian::disk_two_point_precise(z(p.side_a[0]), z(p.side_a[j]), z(p.side_b[0]), z(p.side_b[j]))
+                    .ok_or_else(|| PantsError::Unsupported(format!("side pairing {b}: degenerate copies")))?
+            } else {
+                p.map
+            };
+            let inv = map.inverse();
             for &h in &p.path {
                 pairing[h.idx()] = Some(inv);
-                pairing[mesh.twin(h).idx()] = Some(p.map);
+                pairing[mesh.twin(h).idx()] = Some(map);
             }
+            chart_group.pairings[b].map = map;
         }
-        let klein = layout.coords.iter().map(|z| {
-            let k = to_klein(C64::new(z[0], z[1]));
-            [k.re, k.im]
-        }).collect();
-        Ok(Charts { layout, pairing, klein })
+        let generators: Vec<Mobius> = if placed.is_some() {
+            layout
+                .generators
+                .genus_loops
+                .iter()
+                .enumerate()
+                .map(|(k, lp)| {
+                    crate::ricci::fuchsian::loop_deck_transformation(layout, &chart_group, lp)
+                        .ok_or_else(|| PantsError::Unsupported(format!("generator loop {k} is not closed at the root")))
+                })
+                .collect::<Result<_, _>>()?
+        } else {
+            group.generators.iter().map(|g| g.map).collect()
+        };
+        let klein = coords.iter().map(|&z| klein_of(z)).collect();
+        Ok(Charts { layout, pairing, coords, klein, frame, group: chart_group, generators })
+    }
+
+    /// A root-frame map in the chart frame: `F⁻¹ A F` (rounding: prefer holonomies computed
+    /// in the chart frame, [`Charts::generators`], [`Charts::loop_holonomy`]).
+    pub fn from_root(&self, a: &Mobius) -> Mobius {
+        let m = self.frame.inverse().compose(a).compose(&self.frame);
+        crate::ricci::fuchsian::su11_projection(&m).unwrap_or(m)
+    }
+
+    /// The deck transformation (chart frame) of a closed edge loop based at the generators'
+    /// root, as the product of the chart-frame pairings it crosses.
+    pub fn loop_holonomy(&self, lp: &[HalfedgeId]) -> Option<Mobius> {
+        crate::ricci::fuchsian::loop_deck_transformation(self.layout, &self.group, lp)
+    }
+
+    /// A chart-frame point in the root frame ([`Layout::coords`]).
+    pub fn to_root(&self, z: C64) -> C64 {
+        self.frame.apply_c64(z)
+    }
+
+    /// The face the walks start from (the central face of the placement, else the first face).
+    pub fn start_face(&self) -> usize {
+        if self.frame == Mobius::IDENTITY {
+            self.layout.first_face.idx()
+        } else {
+            self.layout.face_order.first().map(|f| f.idx()).unwrap_or(self.layout.first_face.idx())
+        }
     }
 
     /// The original mesh.
@@ -82,8 +176,7 @@ impl<'a> Charts<'a> {
 
     /// Poincaré coordinates (domain copy) of corner `k` of face `f`.
     pub fn poincare(&self, f: usize, k: usize) -> C64 {
-        let z = self.layout.coords[self.layout.sliced.triangles[f][k] as usize];
-        C64::new(z[0], z[1])
+        self.coords[self.layout.sliced.triangles[f][k] as usize]
     }
 
     /// Klein coordinates (domain copy) of corner `k` of face `f`.
@@ -153,7 +246,7 @@ pub struct TracedSegment {
 pub struct TracedGeodesic {
     /// The word in the deck generators (letters `±(k+1)`) whose holonomy it is.
     pub word: Vec<i32>,
-    /// The holonomy (root frame, det 1).
+    /// The holonomy (in the chart frame of [`Charts`], det 1).
     pub holonomy: Mobius,
     /// Translation length `2·acosh(|tr|/2)` of the holonomy: the length of the geodesic.
     pub length: f64,
@@ -216,13 +309,19 @@ pub fn matrix_distance(m: &Mobius, n: &Mobius) -> f64 {
 /// The holonomy of a word (letters `±(k+1)`): `D_{w_1} D_{w_2} ⋯` (the map `γ ↦ D_γ` is a
 /// homomorphism, see [`crate::ricci::fuchsian`]).
 pub fn word_holonomy(group: &DeckGroup, word: &[i32]) -> Result<Mobius, PantsError> {
+    let gens: Vec<Mobius> = group.generators.iter().map(|g| g.map).collect();
+    word_holonomy_of(&gens, word)
+}
+
+/// [`word_holonomy`] over given generator maps.
+pub fn word_holonomy_of(gens: &[Mobius], word: &[i32]) -> Result<Mobius, PantsError> {
     let mut m = Mobius::IDENTITY;
     for &l in word {
         let k = l.unsigned_abs() as usize;
-        if l == 0 || k > group.generators.len() {
-            return Err(PantsError::BadWord { word: word.to_vec(), letter: l, generators: group.generators.len() });
+        if l == 0 || k > gens.len() {
+            return Err(PantsError::BadWord { word: word.to_vec(), letter: l, generators: gens.len() });
         }
-        let g = group.generators[k - 1].map;
+        let g = gens[k - 1];
         m = m.compose(&if l > 0 { g } else { g.inverse() });
     }
     Ok(m)
@@ -254,6 +353,19 @@ impl<'c, 'a> LineWalk<'c, 'a> {
             w.left[k] = sign_left(orient2d(a, b, charts.klein(face, k)));
         }
         w
+    }
+
+    /// Smallest Klein distance of a corner of the current face to the chord, relative to the
+    /// face's size: how far the face is from a degenerate (through-a-vertex) crossing.
+    fn conditioning(&self) -> f64 {
+        let (a, b) = self.local_ends();
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let k: Vec<[f64; 2]> = (0..3).map(|i| self.charts.klein(self.face, i)).collect();
+        let size = (0..3).map(|i| ((k[i][0] - k[(i + 1) % 3][0]).powi(2) + (k[i][1] - k[(i + 1) % 3][1]).powi(2)).sqrt()).fold(0.0, f64::max);
+        if !(len > 0.0 && size > 0.0) {
+            return 0.0;
+        }
+        (0..3).map(|i| orient_value(a, b, k[i]).abs() / len).fold(f64::INFINITY, f64::min) / size
     }
 
     /// The corner `k` whose side `k → k+1` the line leaves through (right → left corner).
@@ -318,7 +430,7 @@ fn chord_ends(p: [f64; 2], q: [f64; 2]) -> Option<(C64, C64)> {
 /// Locate the cover point `p` (root frame, Poincaré): a face and a chart with
 /// `p ∈ chart(D_face)`, by walking the straight Klein chord from the first face's centroid.
 pub fn locate(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobius), String> {
-    let f0 = charts.layout.first_face.idx();
+    let f0 = charts.start_face();
     let c = {
         let k: Vec<[f64; 2]> = (0..3).map(|k| charts.klein(f0, k)).collect();
         [(k[0][0] + k[1][0] + k[2][0]) / 3.0, (k[0][1] + k[1][1] + k[2][1]) / 3.0]
@@ -345,12 +457,13 @@ pub fn locate(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobiu
 
 /// Trace the closed geodesic of the word `word` (holonomy [`word_holonomy`]) across the mesh
 /// (see the module doc). Errors name the face where the walk broke.
-pub fn trace(charts: &Charts, group: &DeckGroup, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
-    let holonomy = word_holonomy(group, word)?;
+pub fn trace(charts: &Charts, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
+    let holonomy = word_holonomy_of(&charts.generators, word)?;
     trace_holonomy(charts, holonomy, word)
 }
 
-/// [`trace`] for a given hyperbolic holonomy (root frame).
+/// [`trace`] for a given hyperbolic holonomy (in the chart frame, e.g. a word in
+/// [`Charts::generators`]).
 pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
     let err = |detail: String| PantsError::Trace { word: word.to_vec(), detail };
     if holonomy.classify().kind != MobiusKind::Hyperbolic {
@@ -365,6 +478,33 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
     let mesh = charts.mesh();
     let max_steps = 4 * mesh.n_faces() + 1000;
     let (f, t) = locate(charts, p, max_steps).map_err(err)?;
+    // pre-walk one period and restart from the best-conditioned face on it (corners farthest
+    // from the chord), so that the closing crossing repeats the decisions of the start even
+    // when the geodesic passes very close to a vertex elsewhere (symmetric meshes)
+    let (f, t) = {
+        let mut w = LineWalk::start(charts, u, v, f, t);
+        let mut best = (w.conditioning(), w.face, w.chart);
+        let mut k = w.exit_corner().ok_or_else(|| err(format!("the axis misses its start face {f}")))?;
+        let mut cum = 0.0;
+        let mut prev_s = w.crossing_fraction(k);
+        for _ in 0..max_steps {
+            let entry = w.cross(k).ok_or_else(|| err(format!("reached the mesh boundary at face {}", w.face)))?;
+            let kx = w.exit_corner().ok_or_else(|| err(format!("no exit side in face {}", w.face)))?;
+            let s = w.crossing_fraction(kx);
+            let exit = HalfedgeId::from_idx(3 * w.face + kx);
+            cum += distance(charts.side_point(entry, 1.0 - prev_s), charts.side_point(exit, s));
+            let c = w.conditioning();
+            if c > best.0 {
+                best = (c, w.face, w.chart);
+            }
+            prev_s = s;
+            k = kx;
+            if cum > length {
+                break;
+            }
+        }
+        (best.1, best.2)
+    };
     let mut w = LineWalk::start(charts, u, v, f, t);
     let k0 = w.exit_corner().ok_or_else(|| err(format!("the axis misses its start face {f}")))?;
     let h0 = HalfedgeId::from_idx(3 * f + k0);
@@ -373,7 +513,8 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
     let mut prev_s = s0;
     let mut segments: Vec<TracedSegment> = Vec::new();
     let mut cum = 0.0;
-    let tol = 1e-6 * length + 1e-12;
+    // closing decision only (not a check): the curve checks measure the traced length
+    let tol = 1e-4 * length + 1e-12;
     let mut k = k0;
     // max crossings: generous bound from the length and the shortest side
     let cap = max_steps.max(64);

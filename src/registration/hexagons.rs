@@ -51,7 +51,8 @@ pub struct Hexagon {
 pub struct PantsHexagons {
     /// `H₁` and its mirror `H₂`.
     pub hexagons: [Hexagon; 2],
-    /// `min ‖A_a A_b A_c ∓ I‖_F` of the lifted boundaries.
+    /// `min ‖A_a A_b A_c ∓ I‖_F / (‖A_a‖_F ‖A_b‖_F ‖A_c‖_F)` of the lifted boundaries (the
+    /// relative backward error of the product).
     pub relation_residual: f64,
     /// The cyclic order `(a, b, c)` of the boundaries found.
     pub order: [usize; 3],
@@ -82,11 +83,11 @@ impl PantsHexagons {
             &format!("pants{p}_relation"),
             self.relation_residual,
             1e-8,
-            format!("min |A_a A_b A_c -+ I|_F of the lifted boundaries, order {:?}", self.order),
+            format!("min |A_a A_b A_c -+ I|_F / (|A_a| |A_b| |A_c|) of the lifted boundaries, order {:?}", self.order),
         )
-        .because("the three boundary lollipops of a pants multiply to the identity; rounding of products of side pairings (~1e-12 on the corpus)")];
+        .because("the three boundary lollipops of a pants multiply to the identity; relative rounding of the products of side pairings along the walks (1e-10 on the corpus)")];
         for (h, r) in self.reports.iter().enumerate() {
-            out.extend(r.checks(&format!("pants{p}_hexagon{h}_"), params.angle_tolerance, params.length_tolerance, params.length_tolerance));
+            out.extend(r.checks(&format!("pants{p}_hexagon{h}_"), params.angle_tolerance, params.length_tolerance, params.law_tolerance));
         }
         out.push(verify::pants::congruence(
             &format!("pants{p}_hexagon_congruence"),
@@ -186,8 +187,10 @@ pub(crate) fn pants_hexagons(
         lifts.push(if b.side == Side::Left { a } else { a.inverse() });
     }
     // the cyclic order with A_a A_b A_c = ±I
-    let r012 = identity_residual(&lifts[0].compose(&lifts[1]).compose(&lifts[2]));
-    let r021 = identity_residual(&lifts[0].compose(&lifts[2]).compose(&lifts[1]));
+    let fro = |m: &Mobius| m.entries().iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    let scale = fro(&lifts[0]) * fro(&lifts[1]) * fro(&lifts[2]);
+    let r012 = identity_residual(&lifts[0].compose(&lifts[1]).compose(&lifts[2])) / scale;
+    let r021 = identity_residual(&lifts[0].compose(&lifts[2]).compose(&lifts[1])) / scale;
     let ord = if r012 <= r021 { [0, 1, 2] } else { [0, 2, 1] };
     let relation_residual = r012.min(r021);
     let (aa, ab, ac) = (lifts[ord[0]], lifts[ord[1]], lifts[ord[2]]);

@@ -35,7 +35,7 @@
 //! **Limits.** Closed surfaces only (surfaces with boundary need boundary classes in the deck
 //! group, which [`crate::ricci::fuchsian`] does not provide); the seams are not traced on the
 //! mesh (the hexagons come from the lifted boundary axes, [`super::hexagons`]).
-use super::geodesics::{matrix_distance, trace, Charts, TracedGeodesic};
+use super::geodesics::{matrix_distance, trace_holonomy, word_holonomy_of, Charts, TracedGeodesic};
 use super::hexagons::{pants_hexagons, PantsHexagons};
 use super::PantsError;
 use crate::hyperbolic::cosine_law::{triangle_area, Geometry};
@@ -58,10 +58,22 @@ pub struct PantsParams {
     /// two surfaces, or one surface and its refinement, along the same classes). They must
     /// still be simple, disjoint and `3g − 3` (checked).
     pub words: Vec<Vec<i32>>,
+    /// Generator maps the words refer to (in the frame of [`Charts`], as
+    /// [`vertex_loop_holonomies`] returns them); `None`: the deck group's generators. Use [`vertex_loop_holonomies`] to carry the generators of
+    /// another mesh of the same surface (e.g. before a subdivision) over.
+    pub generators: Option<Vec<Mobius>>,
     /// Tolerance (radians) of the hexagon angle check (default 1e-8).
     pub angle_tolerance: f64,
-    /// Tolerance (length units) of the hexagon side checks and of the law (relative, default 1e-8).
+    /// Tolerance (length units) of the hexagon side checks (half lengths, congruence; default
+    /// 1e-6: the lifted axes come from products of side pairings along walks of hundreds of
+    /// faces, and the feet of perpendiculars amplify their rounding — congruence 1.0e-7
+    /// measured on the 6k-face subdivision of eight.off, 1e-10 on eight.off).
     pub length_tolerance: f64,
+    /// Tolerance (relative) of the right-angled hexagon law (default 1e-8).
+    pub law_tolerance: f64,
+    /// Work in the layout's placement frame instead of the root frame (see
+    /// [`Charts::with_frame`]; default `false`).
+    pub placement_frame: bool,
     /// What a failed check does.
     pub policy: CheckPolicy,
 }
@@ -72,8 +84,11 @@ impl Default for PantsParams {
             max_word_length: 4,
             max_traced: 2000,
             words: Vec::new(),
+            generators: None,
             angle_tolerance: 1e-8,
-            length_tolerance: 1e-8,
+            length_tolerance: 1e-6,
+            law_tolerance: 1e-8,
+            placement_frame: false,
             policy: CheckPolicy::Gate,
         }
     }
@@ -328,15 +343,19 @@ pub fn decompose(
     }
     let g = u.genus;
     let needed = 3 * g - 3;
-    let charts = Charts::new(layout, group)?;
+    let charts = Charts::with_frame(layout, group, params.placement_frame)?;
     let mut report = Report::new("pants");
     report.lenient = params.policy == CheckPolicy::Lenient;
     let t0 = std::time::Instant::now();
     // ---- choose the curves
+    let gens: Vec<Mobius> = match &params.generators {
+        Some(g) => g.clone(),
+        None => charts.generators.clone(),
+    };
     let words: Vec<Vec<i32>> = if params.words.is_empty() {
         let mut c: Vec<(f64, Vec<i32>)> = Vec::new();
-        for w in candidate_words(group.generators.len(), params.max_word_length) {
-            let m = super::geodesics::word_holonomy(group, &w)?;
+        for w in candidate_words(gens.len(), params.max_word_length) {
+            let m = word_holonomy_of(&gens, &w)?;
             if m.classify().kind == crate::hyperbolic::MobiusKind::Hyperbolic {
                 c.push((m.translation_length().unwrap_or(f64::INFINITY), w));
             }
@@ -355,7 +374,7 @@ pub fn decompose(
             break;
         }
         tried += 1;
-        let tg = trace(&charts, group, w)?;
+        let tg = trace_holonomy(&charts, word_holonomy_of(&gens, w)?, w)?;
         let ch = chords(&tg);
         if !is_simple(&ch) {
             rejected_simple += 1;
@@ -409,27 +428,11 @@ pub fn decompose(
     let nv = mesh.n_vertices();
     let lengths = &layout.lengths;
     for (i, gd) in geos.iter().enumerate() {
-        let segs: Vec<verify::pants::PolylineSegment> = gd
-            .segments
-            .iter()
-            .map(|s| {
-                let f = s.face.idx();
-                let es = mesh.face_edges(s.face);
-                let corners = mesh.face_vertices(s.face).map(|v| v.0);
-                let ke = s.entry.idx() - 3 * f;
-                let kx = s.exit.idx() - 3 * f;
-                verify::pants::PolylineSegment {
-                    corners,
-                    lengths: [lengths[es[1].idx()], lengths[es[2].idx()], lengths[es[0].idx()]],
-                    entry: verify::pants::SidePoint { from: ke, to: (ke + 1) % 3, s: s.entry_s },
-                    exit: verify::pants::SidePoint { from: kx, to: (kx + 1) % 3, s: s.exit_s },
-                }
-            })
-            .collect();
+        let segs = polyline_segments(mesh, lengths, gd);
         let pr = verify::pants::closed_polyline(&segs);
         let rel = (pr.length - gd.length).abs() / gd.length;
         report.push_check(
-            Check::at_most(&format!("curve{i}_length"), verify_value(rel, &pr.problem), params.length_tolerance, format!(
+            Check::at_most(&format!("curve{i}_length"), verify_value(rel, &pr.problem), 1e-8, format!(
                 "word {}: polyline length {:.12} (verify, {} segments) vs translation length 2 acosh(|tr|/2) = {:.12}; {}",
                 word_text(&gd.word), pr.length, pr.segments, gd.length, pr.problem.clone().unwrap_or_default()
             ))
@@ -450,12 +453,14 @@ pub fn decompose(
             .because("the lateral offset of a bend, resolved at every crossing including those next to a vertex the geodesic passes within 1e-9 of; positions carry ~1e-12 of layout rounding"),
         );
         report.measure(&format!("curve{i}_max_turning"), pr.max_turning, "largest turning angle over all crossings (ill-conditioned next to vertices)");
+        let side_len = gd.segments.last().map(|s| lengths[mesh.edge(s.exit).idx()]).unwrap_or(0.0);
+        let closure = gd.fraction_closure * side_len;
         report.push_check(
-            Check::at_most(&format!("curve{i}_closure"), gd.fraction_closure.max(pr.max_point_mismatch), 1e-9, format!(
-                "closing crossing mismatch {:.3e} (fraction units), chart closure {:.3e}",
-                gd.fraction_closure, gd.chart_closure
+            Check::at_most(&format!("curve{i}_closure"), verify_value(closure.max(pr.max_point_mismatch * side_len), &pr.problem), 1e-8, format!(
+                "closing crossing mismatch {:.3e} along its side (length units; {:.3e} in fraction units), chart closure |T_end - A T_start| {:.3e}",
+                closure, gd.fraction_closure, gd.chart_closure
             ))
-            .because("after one translation length the walk returns to its first crossing point; rounding of the charts (products of side pairings)"),
+            .because("after one translation length the walk returns to its first crossing point; rounding of the charts (1e-12) divided by the sine of the crossing angle, which can be small"),
         );
     }
     // ---- per pants: topology, area, hexagons
@@ -530,6 +535,94 @@ pub fn decompose(
     };
     let result = PantsDecomposition { genus: g, curves, pants: pants_out, refined, report };
     result.report.clone().gate(result, params.policy).map_err(PantsError::CheckFailed)
+}
+
+/// The traced geodesic as plain data for `verify::pants::closed_polyline` (per segment: the
+/// face's corner ids and hyperbolic lengths `lengths` per original edge, entry and exit
+/// points as side fractions).
+pub fn polyline_segments(mesh: &HalfEdgeMesh, lengths: &[f64], gd: &TracedGeodesic) -> Vec<verify::pants::PolylineSegment> {
+    gd.segments
+        .iter()
+        .map(|s| {
+            let f = s.face.idx();
+            let es = mesh.face_edges(s.face);
+            let corners = mesh.face_vertices(s.face).map(|v| v.0);
+            let ke = s.entry.idx() - 3 * f;
+            let kx = s.exit.idx() - 3 * f;
+            verify::pants::PolylineSegment {
+                corners,
+                lengths: [lengths[es[1].idx()], lengths[es[2].idx()], lengths[es[0].idx()]],
+                entry: verify::pants::SidePoint { from: ke, to: (ke + 1) % 3, s: s.entry_s },
+                exit: verify::pants::SidePoint { from: kx, to: (kx + 1) % 3, s: s.exit_s },
+            }
+        })
+        .collect()
+}
+
+/// Deck transformations (in the chart frame of [`Charts`]) of closed vertex loops of its mesh (cyclic vertex
+/// sequences, consecutive vertices joined by edges), each conjugated by one shortest edge path
+/// (breadth first, deterministic) from the generators' root to the loop's first vertex: loops
+/// with a common first vertex keep their group relations, so words in them name the same free
+/// homotopy classes as on the mesh they came from.
+pub fn vertex_loop_holonomies(u: &Uniformization, loops: &[Vec<u32>]) -> Result<Vec<Mobius>, PantsError> {
+    let (Some(layout), Some(group)) = (&u.layout, &u.group) else {
+        return Err(PantsError::NoLayout);
+    };
+    let charts = Charts::new(layout, group)?;
+    let mesh = &layout.mesh;
+    let n = mesh.n_vertices();
+    let step = |a: u32, b: u32| -> Option<HalfedgeId> {
+        mesh.outgoing(crate::VertexId(a)).find(|&h| mesh.head(h).0 == b)
+    };
+    let root = layout.generators.root;
+    let mut out = Vec::with_capacity(loops.len());
+    for (i, lp) in loops.iter().enumerate() {
+        let bad = |d: String| PantsError::Unsupported(format!("loop {i}: {d}"));
+        let Some(&base) = lp.first() else { return Err(bad("empty".into())) };
+        if lp.iter().any(|&v| v as usize >= n) {
+            return Err(bad(format!("a vertex is out of range (the mesh has {n})")));
+        }
+        // BFS path root -> base
+        let mut prev = vec![u32::MAX; n];
+        prev[root.idx()] = root.0;
+        let mut q = VecDeque::from([root.0]);
+        while let Some(v) = q.pop_front() {
+            if v == base {
+                break;
+            }
+            for h in mesh.outgoing(crate::VertexId(v)) {
+                let w = mesh.head(h).0;
+                if prev[w as usize] == u32::MAX {
+                    prev[w as usize] = v;
+                    q.push_back(w);
+                }
+            }
+        }
+        if prev[base as usize] == u32::MAX {
+            return Err(bad(format!("vertex {base} is not reachable from the root")));
+        }
+        let mut path = vec![base];
+        while *path.last().unwrap_or(&root.0) != root.0 {
+            let v = *path.last().unwrap_or(&root.0);
+            path.push(prev[v as usize]);
+        }
+        path.reverse();
+        let mut verts: Vec<u32> = path.clone();
+        verts.extend(lp.iter().skip(1).copied());
+        verts.push(base);
+        verts.extend(path.iter().rev().skip(1).copied());
+        let mut hs = Vec::with_capacity(verts.len());
+        for w in verts.windows(2) {
+            hs.push(step(w[0], w[1]).ok_or_else(|| bad(format!("vertices {} and {} are not joined by an edge", w[0], w[1])))?);
+        }
+        let m = if hs.is_empty() {
+            Mobius::IDENTITY
+        } else {
+            charts.loop_holonomy(&hs).ok_or_else(|| bad("not a closed loop at the root".into()))?
+        };
+        out.push(m);
+    }
+    Ok(out)
 }
 
 fn verify_value(v: f64, problem: &Option<String>) -> f64 {

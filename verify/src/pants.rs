@@ -115,13 +115,19 @@ pub fn layout_face(l: [f64; 3]) -> Option<[Z; 3]> {
     Some([[0.0, 0.0], [r1, 0.0], [r2 * alpha.cos(), r2 * alpha.sin()]])
 }
 
-/// Hyperbolic area `π − Σ angles` of a triangle from its side lengths (0 when degenerate to
-/// within rounding, NaN when the triangle inequality fails).
+/// Hyperbolic area of a triangle from its side lengths by the hyperbolic l'Huilier formula
+/// `tan(A/4) = √(tanh(s/2) tanh((s−a)/2) tanh((s−b)/2) tanh((s−c)/2))` (well conditioned for
+/// tiny and sliver triangles, unlike `π − Σ angles`); a triangle inequality violated by at
+/// most 1e-12 of the perimeter counts as a degenerate triangle (area 0), a larger violation
+/// gives NaN.
 pub fn triangle_area(l: [f64; 3]) -> f64 {
-    let a0 = corner_angle(l[0], l[1], l[2]);
-    let a1 = corner_angle(l[1], l[2], l[0]);
-    let a2 = corner_angle(l[2], l[0], l[1]);
-    PI - a0 - a1 - a2
+    let s = 0.5 * (l[0] + l[1] + l[2]);
+    let d = [s - l[0], s - l[1], s - l[2]];
+    if d.iter().any(|&x| !(x >= -1e-12 * s)) || !(s > 0.0) {
+        return f64::NAN;
+    }
+    let p = (0.5 * s).tanh() * d.iter().map(|&x| (0.5 * x.max(0.0)).tanh()).product::<f64>();
+    4.0 * p.max(0.0).sqrt().atan()
 }
 
 /// Total hyperbolic area of faces with per-face lengths.
