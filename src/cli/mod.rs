@@ -5,6 +5,7 @@ pub mod demo;
 pub mod flatten;
 pub mod info;
 pub mod locate;
+pub mod pants;
 pub mod uniformize;
 pub mod verdict;
 pub mod verify;
@@ -38,6 +39,9 @@ pub enum Command {
     Locate(locate::LocateArgs),
     /// Random-walk experiments (source localization on the chapter's domains).
     Walks(walks::WalksArgs),
+    /// Decompose a closed hyperbolic surface into pants along simple closed geodesics, and
+    /// each pants into two right-angled hexagons; exit 3 when a check fails.
+    Pants(pants::PantsArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -58,6 +62,7 @@ pub fn run() -> i32 {
         Command::Verify(a) => verify::run(a),
         Command::Locate(a) => locate::run(a),
         Command::Walks(a) => walks::run(a),
+        Command::Pants(a) => pants::run(a),
     };
     match result {
         Ok(code) => code,

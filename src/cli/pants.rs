@@ -1,0 +1,217 @@
+//! `conformal pants MESH [--landmarks L.txt] [--report R.json] [--png P.png] [-o OUT.obj]
+//! [--lenient]`.
+//!
+//! Decomposes a closed surface of genus ≥ 2 into pairs of pants along simple closed geodesics
+//! and each pants into two right-angled hexagons
+//! ([`conformal::registration::pants::decompose`], after the hyperbolic uniformization).
+//!
+//! Outputs:
+//! * `--report R.json`: `pants` (each with `boundaries`: `{curve, side, length}`, `area`,
+//!   `faces`), `cutting_curves` (each with `length`, `word` — text, generators `g1 … g2g`
+//!   of the uniformization's deck group —, `letters`, `segments`, `crossings`: `[edge,
+//!   fraction]` per crossing, `glued`: `[[pants, boundary], [pants, boundary]]` on its left
+//!   and right: the gluing graph), `hexagons` (each with `pants`, `angles`: 6 radians,
+//!   `sides`: 6 lengths, `boundary`: the pants boundaries carrying sides 0, 2, 4, `poincare`
+//!   and `klein`: the vertices), `checks`, `measurements`, `notes`, `timings` (`read`,
+//!   `uniformize`, `pants`, `write`, `total`), the uniformization's report under
+//!   `uniformize`, and `all_checks_passed` / `lenient` ([`super::verdict::finish`]).
+//! * `-o OUT.obj`: the mesh refined along the cutting geodesics (crossing points and piece
+//!   centroids added), one OBJ group `pants<p>` per pants; hexagon labels are not written (the
+//!   seams are not traced on the mesh).
+//! * `--png P.png`: the surface coloured by pants with the cutting geodesics, and the
+//!   hexagons in the Poincaré disk and the Klein model.
+//! * `--landmarks L.txt`: read and validated (a bad file is a typed error naming the line,
+//!   exit 1, nothing written); the surface is then cut along them — which gives boundary
+//!   loops, and surfaces with boundary are not supported by the decomposition yet (exit 1
+//!   with that error).
+//!
+//! Exit status 0 when every check passed (or `--lenient`); 3 when a check failed (one line
+//! per failed check on stderr, every output still written); 1 on an error; 2 on a bad
+//! command line.
+use super::verdict;
+use clap::Args;
+use conformal::mesh::io;
+use conformal::metric::EdgeLengths;
+use conformal::registration::pants::{decompose, word_text, PantsDecomposition, PantsParams, Side};
+use conformal::registration::PantsError;
+use conformal::render::hexagons::{pants_picture, HexagonPicture};
+use conformal::report::CheckPolicy;
+use conformal::ricci::uniformize::{uniformize, UniformizeParams};
+use conformal::HalfEdgeMesh;
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `conformal pants`.
+#[derive(Args, Debug)]
+pub struct PantsArgs {
+    /// Input mesh (.obj, .off, .ply): a closed surface of genus >= 2.
+    pub input: PathBuf,
+    /// Landmark file (one curve per line: `slit v0 v1 ...` or `loop v0 v1 ...`, optional
+    /// `name=...` first, `#` comments).
+    #[arg(long)]
+    pub landmarks: Option<PathBuf>,
+    /// Write the JSON report here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write the picture here.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Write the refined mesh with per-face pants groups here (.obj).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Exit 0 even when a check fails (the report says `"lenient": true`).
+    #[arg(long)]
+    pub lenient: bool,
+}
+
+fn err(path: &Path, e: impl std::fmt::Display) -> String {
+    format!("{}: {e}", path.display())
+}
+
+/// Run `pants`; returns the exit code (0, or 3 when a check failed) or a one-line error.
+pub fn run(args: PantsArgs) -> Result<i32, String> {
+    let t_total = std::time::Instant::now();
+    let t = std::time::Instant::now();
+    let mesh = io::read(&args.input).map_err(|e| e.to_string())?;
+    let he = HalfEdgeMesh::new(&mesh).map_err(|e| err(&args.input, e))?;
+    if let Some(lp) = &args.landmarks {
+        let marks = conformal::topology::landmarks::read_landmarks(lp, &he).map_err(|e| err(lp, e))?;
+        let cut = conformal::topology::landmark_cut::cut_along_landmarks(&he, &marks).map_err(|e| err(lp, e))?;
+        let _ = cut;
+        return Err(err(
+            lp,
+            format!(
+                "{} landmarks read and cut; the cut surface has boundary, and pants decompositions of surfaces with boundary are not supported yet (the deck group carries no boundary classes)",
+                marks.len()
+            ),
+        ));
+    }
+    let lengths = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| err(&args.input, e))?;
+    let t_read = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let up = UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    let uni = uniformize(&he, &lengths, &up).map_err(|e| err(&args.input, e))?;
+    let t_uni = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let pp = PantsParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    let d = match decompose(&uni, Some(mesh.positions()), &pp) {
+        Ok(d) => d,
+        Err(PantsError::CheckFailed(f)) => f.into_result::<PantsDecomposition>().ok_or("check failure without a result")?,
+        Err(e) => return Err(err(&args.input, e)),
+    };
+    let t_pants = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let mut report = report_json(&args.input, &he, &d);
+    report["uniformize"] = serde_json::to_value(&uni.report).map_err(|e| e.to_string())?;
+    if let Some(o) = &args.output {
+        write_obj(o, &d)?;
+    }
+    if let Some(p) = &args.png {
+        let curves: Vec<Vec<[f64; 3]>> = d.curves.iter().map(|c| c.geodesic.polyline_3d(&he, mesh.positions())).collect();
+        let hexes: Vec<HexagonPicture> = d
+            .pants
+            .iter()
+            .enumerate()
+            .flat_map(|(i, p)| p.hexagons.hexagons.iter().map(move |h| HexagonPicture { poincare: h.poincare, klein: h.klein, pants: i }))
+            .collect();
+        let cv = pants_picture(&d.refined.triangles, &d.refined.positions, &d.refined.face_pants, d.pants.len(), &curves, &hexes, 600);
+        cv.write_png(p).map_err(|e| err(p, e))?;
+    }
+    report["timings"] = json!({
+        "read": t_read,
+        "uniformize": t_uni,
+        "pants": t_pants,
+        "write": t.elapsed().as_secs_f64(),
+        "total": t_total.elapsed().as_secs_f64(),
+    });
+    let code = verdict::finish(&mut report, args.lenient);
+    if let Some(p) = &args.report {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| err(p, e))?;
+        std::fs::write(p, text + "\n").map_err(|e| err(p, e))?;
+    }
+    println!(
+        "{}: genus {}, {} pants, {} cutting geodesics (lengths {}), {} hexagons{}",
+        args.input.display(),
+        d.genus,
+        d.pants.len(),
+        d.curves.len(),
+        d.curves.iter().map(|c| format!("{:.6}", c.length)).collect::<Vec<_>>().join(", "),
+        2 * d.pants.len(),
+        if code == 0 { "" } else { " (checks failed)" }
+    );
+    Ok(code)
+}
+
+fn report_json(input: &Path, he: &HalfEdgeMesh, d: &PantsDecomposition) -> Value {
+    let side = |s: Side| if s == Side::Left { "left" } else { "right" };
+    let pants: Vec<Value> = d
+        .pants
+        .iter()
+        .map(|p| {
+            json!({
+                "boundaries": p.boundaries.iter().map(|b| json!({"curve": b.curve, "side": side(b.side), "length": b.length})).collect::<Vec<_>>(),
+                "area": p.area,
+                "faces": p.faces.len(),
+            })
+        })
+        .collect();
+    let curves: Vec<Value> = d
+        .curves
+        .iter()
+        .map(|c| {
+            json!({
+                "length": c.length,
+                "traced_length": c.geodesic.traced_length,
+                "word": word_text(&c.word),
+                "letters": c.word,
+                "segments": c.geodesic.segments.len(),
+                "crossings": c.geodesic.edge_crossings(he).iter().map(|(e, t)| json!([e.idx(), t])).collect::<Vec<_>>(),
+                "glued": [[c.glued[0].0, c.glued[0].1], [c.glued[1].0, c.glued[1].1]],
+            })
+        })
+        .collect();
+    let hexagons: Vec<Value> = d
+        .pants
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| {
+            p.hexagons.hexagons.iter().map(move |h| {
+                json!({"pants": i, "angles": h.angles, "sides": h.sides, "boundary": h.boundary, "poincare": h.poincare, "klein": h.klein})
+            })
+        })
+        .collect();
+    json!({
+        "input": input.display().to_string(),
+        "vertices": he.n_vertices(),
+        "faces": he.n_faces(),
+        "genus": d.genus,
+        "pants": pants,
+        "cutting_curves": curves,
+        "hexagons": hexagons,
+        "refined_vertices": d.refined.n_vertices,
+        "refined_faces": d.refined.triangles.len(),
+        "checks": d.report.checks,
+        "measurements": d.report.measurements,
+        "notes": d.report.notes,
+    })
+}
+
+fn write_obj(path: &Path, d: &PantsDecomposition) -> Result<(), String> {
+    let r = &d.refined;
+    let mut s = String::new();
+    let _ = writeln!(s, "# conformal pants: the mesh refined along {} cutting geodesics, one group per pants", d.curves.len());
+    let _ = writeln!(s, "# hexagon labels: not written (the seams are not traced on the mesh)");
+    for p in &r.positions {
+        let _ = writeln!(s, "v {:.17e} {:.17e} {:.17e}", p[0], p[1], p[2]);
+    }
+    for p in 0..d.pants.len() {
+        let _ = writeln!(s, "g pants{p}");
+        for (f, t) in r.triangles.iter().enumerate() {
+            if r.face_pants[f] == p {
+                let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+            }
+        }
+    }
+    std::fs::write(path, s).map_err(|e| err(path, e))
+}
