@@ -222,3 +222,49 @@ fn planted_defects_fail_the_checks() {
         other => panic!("expected NotEnoughCurves, got {:?}", other.map(|d| d.curves.len())),
     }
 }
+
+fn cli(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_conformal")).arg("pants").args(args).output().expect("run conformal")
+}
+
+#[test]
+fn cli_report_follows_the_contract() {
+    let dir = std::env::temp_dir().join(format!("conformal_pants_cli_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (r, png, obj) = (dir.join("r.json"), dir.join("p.png"), dir.join("o.obj"));
+    let out = cli(&[EIGHT, "--report", r.to_str().unwrap(), "--png", png.to_str().unwrap(), "-o", obj.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    assert_eq!(v["all_checks_passed"], serde_json::Value::Bool(true));
+    let pants = v["pants"].as_array().unwrap();
+    assert_eq!(pants.len(), 2);
+    for p in pants {
+        assert_eq!(p["boundaries"].as_array().unwrap().len(), 3);
+        assert!(p["boundaries"][0]["length"].as_f64().unwrap() > 0.0);
+        assert!((p["area"].as_f64().unwrap() - 2.0 * PI).abs() < 1e-8);
+    }
+    let curves = v["cutting_curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 3);
+    assert!(curves.iter().all(|c| c["length"].as_f64().unwrap() > 0.0 && c["word"].is_string()));
+    let hex = v["hexagons"].as_array().unwrap();
+    assert_eq!(hex.len(), 4);
+    for h in hex {
+        let a = h["angles"].as_array().unwrap();
+        assert_eq!(a.len(), 6);
+        assert!(a.iter().all(|x| (x.as_f64().unwrap() - PI / 2.0).abs() < 1e-8));
+        assert_eq!(h["sides"].as_array().unwrap().len(), 6);
+    }
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert!(text.contains("g pants0") && text.contains("g pants1"));
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    // a bad landmark file: a typed error naming the line, nothing written
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "# comment\nslit 0 999999\n").unwrap();
+    let r2 = dir.join("r2.json");
+    let out = cli(&[EIGHT, "--landmarks", bad.to_str().unwrap(), "--report", r2.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let msg = String::from_utf8_lossy(&out.stderr);
+    assert!(msg.contains("line 2"), "{msg}");
+    assert!(!r2.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

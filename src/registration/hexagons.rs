@@ -186,6 +186,25 @@ pub(crate) fn pants_hexagons(
         let a = t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse());
         lifts.push(if b.side == Side::Left { a } else { a.inverse() });
     }
+    // conjugate the lifts so that the Klein centroid of their six fixed points is at the
+    // origin: the perpendiculars are then constructed near the centre, where f64 resolves
+    // the disk best (a pants lift far from the base frame loses ε/(1 − |z|))
+    let mut cen = C64::ZERO;
+    for a in &lifts {
+        let ax = axis(a).ok_or("a lifted boundary is not hyperbolic")?;
+        cen += C64::new(ax.repelling[0], ax.repelling[1]) + C64::new(ax.attracting[0], ax.attracting[1]);
+    }
+    let cen = cen.scale(1.0 / 6.0);
+    if cen.norm_sqr() < 1.0 {
+        let mz = cen.scale(1.0 / (1.0 + (1.0 - cen.norm_sqr()).sqrt()));
+        if let Ok(n) = Mobius::new(C64::ONE, -mz, -mz.conj(), C64::ONE) {
+            let ni = n.inverse();
+            for a in lifts.iter_mut() {
+                let c = n.compose(a).compose(&ni);
+                *a = crate::ricci::fuchsian::su11_projection(&c).unwrap_or(c);
+            }
+        }
+    }
     // the cyclic order with A_a A_b A_c = ±I
     let fro = |m: &Mobius| m.entries().iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
     let scale = fro(&lifts[0]) * fro(&lifts[1]) * fro(&lifts[2]);

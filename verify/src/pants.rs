@@ -118,12 +118,13 @@ pub fn layout_face(l: [f64; 3]) -> Option<[Z; 3]> {
 /// Hyperbolic area of a triangle from its side lengths by the hyperbolic l'Huilier formula
 /// `tan(A/4) = √(tanh(s/2) tanh((s−a)/2) tanh((s−b)/2) tanh((s−c)/2))` (well conditioned for
 /// tiny and sliver triangles, unlike `π − Σ angles`); a triangle inequality violated by at
-/// most 1e-12 of the perimeter counts as a degenerate triangle (area 0), a larger violation
-/// gives NaN.
+/// most 1e-12 (absolute: the rounding of side lengths of order 1 where a cut passes within
+/// 1e-12 of a vertex and leaves a sliver) counts as a degenerate triangle (area 0), a larger
+/// violation gives NaN.
 pub fn triangle_area(l: [f64; 3]) -> f64 {
     let s = 0.5 * (l[0] + l[1] + l[2]);
     let d = [s - l[0], s - l[1], s - l[2]];
-    if d.iter().any(|&x| !(x >= -1e-12 * s)) || !(s > 0.0) {
+    if d.iter().any(|&x| !(x >= -1e-12)) || !(s > 0.0) {
         return f64::NAN;
     }
     let p = (0.5 * s).tanh() * d.iter().map(|&x| (0.5 * x.max(0.0)).tanh()).product::<f64>();

@@ -1,0 +1,55 @@
+//! Pants decomposition + hexagons (`registration::pants::decompose`: candidate words, traced
+//! geodesics, refinement and cut, pants checks, hexagons) of the genus-2
+//! `mesh::generate::genus_surface(2, r)` after its hyperbolic uniformization, timed against
+//! that uniformization's Ricci flow (the `flow` stage of `ricci::uniformize`) in the same
+//! process. Prints per size: vertices, flow seconds, layout + deck-group seconds, pants
+//! seconds (and its stages) and the ratio pants / flow (issue 11 target: ≤ 0.5× at 100k
+//! vertices).
+//!
+//! Run: `cargo bench --bench pants` (or, reusing the optimized dev-profile dependencies,
+//! `cargo bench --profile dev --bench pants`). Optional arguments: resolutions `r`
+//! (default `70 140`: ≈ 25k and ≈ 100k vertices, the ¼× and 1× sizes; the 4× size is not
+//! run by default).
+use conformal::metric::EdgeLengths;
+use conformal::registration::pants::{decompose, PantsParams};
+use conformal::report::CheckPolicy;
+use conformal::ricci::uniformize::{uniformize, UniformizeParams};
+use conformal::HalfEdgeMesh;
+use std::time::Instant;
+
+fn main() {
+    let res: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let res = if res.is_empty() { vec![70, 140] } else { res };
+    println!("size\tvertices\tflow_s\tlayout_group_s\tpants_s\tcurves_s\tcut_s\tratio_pants_over_flow\tall_checks_passed");
+    for r in res {
+        let m = conformal::mesh::generate::genus_surface(2, r).expect("genus-2 surface");
+        let he = HalfEdgeMesh::new(&m).expect("connectivity");
+        let l = EdgeLengths::from_positions(&he, m.positions()).expect("lengths");
+        let up = UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        let u = uniformize(&he, &l, &up).expect("uniformize");
+        let stage = |n: &str| u.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
+        let flow = stage("flow");
+        let t = Instant::now();
+        let p = PantsParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        let d = decompose(&u, Some(m.positions()), &p);
+        let secs = t.elapsed().as_secs_f64();
+        match d {
+            Ok(d) => {
+                let st = |n: &str| d.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
+                println!(
+                    "genus_surface(2,{r})\t{}\t{flow:.3}\t{:.3}\t{secs:.3}\t{:.3}\t{:.3}\t{:.3}\t{}",
+                    he.n_vertices(),
+                    stage("layout") + stage("deck_group"),
+                    st("curves"),
+                    st("cut"),
+                    secs / flow,
+                    d.report.all_passed()
+                );
+                for c in d.report.failed_checks() {
+                    println!("  failed: {}", conformal::report::failed_check_line(c));
+                }
+            }
+            Err(e) => println!("genus_surface(2,{r})\t{}\t{flow:.3}\t-\t{secs:.3}\t-\t-\t-\terror: {e}", he.n_vertices()),
+        }
+    }
+}
