@@ -154,12 +154,7 @@ fn eight_and_its_midpoint_subdivision_agree_along_the_same_classes() {
 /// the precision checks of the traced geodesics and hexagons do not all reach their
 /// tolerances on this domain (rounding of the charts far from the root; a known limit, see
 /// the README), so the run is lenient and those are printed, not asserted.
-///
-/// Ignored: on this surface the hexagon construction still fails (a common perpendicular of
-/// two lifted boundary axes is not found: the lifts are not resolved well enough), see the
-/// README's known limits.
 #[test]
-#[ignore]
 fn genus3_four_pants_six_curves_eight_hexagons() {
     let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");
     let u = uniformized(&m);
@@ -267,4 +262,21 @@ fn cli_report_follows_the_contract() {
     assert!(msg.contains("line 2"), "{msg}");
     assert!(!r2.exists());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn eight_nf7k_two_pants_three_geodesics_four_hexagons() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/eight.nf7k.off");
+    let mesh = conformal::mesh::io::read(std::path::Path::new(path)).expect("eight.nf7k.off");
+    let u = uniformized(&mesh);
+    let d = expect_ok(decompose(&u, Some(mesh.positions()), &PantsParams::default()));
+    assert_eq!((d.pants.len(), d.curves.len()), (2, 3));
+    for p in &d.pants {
+        for (h, r) in p.hexagons.hexagons.iter().zip(&p.hexagons.reports) {
+            assert!(h.angles.iter().all(|a| (a - PI / 2.0).abs() < 1e-8), "{:?}", h.angles);
+            assert!(r.max_law_residual <= 1e-8);
+        }
+    }
+    let total: f64 = d.pants.iter().map(|p| p.area).sum();
+    assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
 }
