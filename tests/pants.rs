@@ -69,6 +69,14 @@ fn eight_two_pants_three_geodesics_four_hexagons() {
     }
     let total: f64 = d.pants.iter().map(|p| p.area).sum();
     assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
+    // the README's figures for eight.off, asserted at most 2x above them
+    let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
+    assert!(worst("_angles") < 2.8e-13, "angles {}", worst("_angles"));
+    assert!(worst("_law") < 2.4e-13, "law {}", worst("_law"));
+    assert!(worst("_relation") < 2.6e-11, "relation {}", worst("_relation"));
+    assert!(worst("_congruence") < 2.2e-9, "congruence {}", worst("_congruence"));
+    assert!(worst("total_area") < 1.2e-13, "total area {}", worst("total_area"));
+    assert!(worst("_length") < 5.4e-11, "traced lengths {}", worst("_length"));
     for cv in &d.curves {
         eprintln!("curve {:?} length {:.12} segments {}", cv.word, cv.length, cv.geodesic.segments.len());
     }
@@ -145,6 +153,7 @@ fn eight_and_its_midpoint_subdivision_agree_along_the_same_classes() {
         let rel = (a.length - b.length).abs() / a.length;
         eprintln!("word {:?}: {:.9} vs subdivided {:.9} (relative {:.2e})", a.word, a.length, b.length, rel);
         assert!(rel < 0.01, "lengths differ by {rel}");
+        assert!(rel < 4.6e-4, "the README says 2.3e-4 at most: {rel}");
     }
     let total: f64 = ds.pants.iter().map(|p| p.area).sum();
     assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
@@ -275,6 +284,8 @@ fn eight_nf7k_two_pants_three_geodesics_four_hexagons() {
         for (h, r) in p.hexagons.hexagons.iter().zip(&p.hexagons.reports) {
             assert!(h.angles.iter().all(|a| (a - PI / 2.0).abs() < 1e-8), "{:?}", h.angles);
             assert!(r.max_law_residual <= 1e-8);
+            // the README's figures (6.2e-13, 1.5e-12), at most 2x above
+            assert!(r.max_angle_error < 1.3e-12 && r.max_law_residual < 3e-12, "{} {}", r.max_angle_error, r.max_law_residual);
         }
     }
     let total: f64 = d.pants.iter().map(|p| p.area).sum();
