@@ -291,3 +291,24 @@ fn eight_nf7k_two_pants_three_geodesics_four_hexagons() {
     let total: f64 = d.pants.iter().map(|p| p.area).sum();
     assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
 }
+
+#[test]
+fn a_failed_check_gates_and_carries_the_result() {
+    let c = eight();
+    // an angle tolerance of 0 cannot be met by f64 perpendiculars: the hexagon angle checks
+    // fail, decompose returns CheckFailed with the report and the decomposition
+    let p = PantsParams { angle_tolerance: 0.0, ..Default::default() };
+    match decompose(&c.u, None, &p) {
+        Err(PantsError::CheckFailed(f)) => {
+            assert!(f.failed().iter().any(|ch| ch.name.ends_with("_angles")));
+            let d = f.result::<PantsDecomposition>().expect("the result travels with the failure");
+            assert_eq!(d.pants.len(), 2);
+        }
+        Err(e) => panic!("expected CheckFailed, got {e}"),
+        Ok(_) => panic!("an impossible tolerance passed"),
+    }
+    // leniently the same run returns Ok with the failed checks in its report
+    let p = PantsParams { angle_tolerance: 0.0, policy: conformal::report::CheckPolicy::Lenient, ..Default::default() };
+    let d = decompose(&c.u, None, &p).expect("lenient");
+    assert!(!d.report.all_passed());
+}
