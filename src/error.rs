@@ -71,6 +71,9 @@ pub enum Error {
     /// A random-walk network, harmonic measure or localization failed.
     #[error(transparent)]
     Walks(#[from] crate::walks::WalksError),
+    /// A pants decomposition (geodesic cutting curves, hexagons) failed.
+    #[error(transparent)]
+    Pants(#[from] crate::registration::PantsError),
 }
 
 impl Error {
@@ -88,6 +91,7 @@ impl Error {
             | Error::GeodesicLoop(ricci::geodesic_loop::GeodesicLoopError::CheckFailed(f))
             | Error::MassCenter(crate::hyperbolic::MassCenterError::CheckFailed(f))
             | Error::Walks(crate::walks::WalksError::CheckFailed(f))
+            | Error::Pants(crate::registration::PantsError::CheckFailed(f))
             | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::CheckFailed(f))
             | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::Uniformize(
                 ricci::uniformize::UniformizeError::CheckFailed(f),

@@ -78,12 +78,12 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
     if let Some(lp) = &args.landmarks {
         let marks = conformal::topology::landmarks::read_landmarks(lp, &he).map_err(|e| err(lp, e))?;
         let cut = conformal::topology::landmark_cut::cut_along_landmarks(&he, &marks).map_err(|e| err(lp, e))?;
-        let _ = cut;
         return Err(err(
             lp,
             format!(
-                "{} landmarks read and cut; the cut surface has boundary, and pants decompositions of surfaces with boundary are not supported yet (the deck group carries no boundary classes)",
-                marks.len()
+                "{} landmarks read and cut ({} boundary loops); the cut surface has boundary, and pants decompositions of surfaces with boundary are not supported yet (the deck group carries no boundary classes)",
+                marks.len(),
+                cut.mesh.boundary_loops().len()
             ),
         ));
     }

@@ -721,7 +721,6 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
     let mut fsides: Vec<[Option<HalfedgeId>; 3]> = Vec::new();
     let mut fchords: Vec<[Option<(usize, usize)>; 3]> = Vec::new();
     let lengths = &layout.lengths;
-    let mut chord_edges: Vec<(u32, u32)> = Vec::new();
     for f in 0..mesh.n_faces() {
         let fv = mesh.face_vertices(FaceId::from_idx(f));
         let corner = |k: usize| PolyVertex { id: fv[k].0, pos: k as f64 };
@@ -766,7 +765,6 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
             };
             polys.push(arc(ia, ib));
             polys.push(arc(ib, ia));
-            chord_edges.push((c.0.id, c.1.id));
         }
         // chart coordinates of the points in this face
         let zc = |v: &PolyVertex| -> C64 {
@@ -838,7 +836,6 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
             cut_edges.push(refined.edge(HalfedgeId::from_idx(3 * f + 1)));
         }
     }
-    let _ = chord_edges;
     let sliced = crate::topology::cut::slice(&refined, &cut_edges)?;
     let sm = &sliced.mesh;
     // components of faces
