@@ -65,8 +65,10 @@ impl<'a> Charts<'a> {
 
     /// [`Charts::new`] in the root frame (`placement_frame = false`, the default: the deck
     /// group's own high-precision pairings) or in the placement frame (pairings refitted from
-    /// placed coordinates; measured *less* accurate on eight.off — pants relation 1.8e-8 against
-    /// 4e-11 — and kept for experiments).
+    /// placed coordinates; kept for experiments: on eight.off it is *less* accurate — a curve's
+    /// lateral offset 2.4e-10, failing its 1e-10 check, which the root frame passes — while on
+    /// `genus_surface(3, 16)` the commutator's chart closure improves from 0.18 to 6e-3, still
+    /// failing the curve checks there).
     pub fn with_frame(layout: &'a Layout, group: &DeckGroup, placement_frame: bool) -> Result<Charts<'a>, PantsError> {
         if layout.geometry != Geometry::Hyperbolic {
             return Err(PantsError::Unsupported(format!("the layout is {:?}; pants need a hyperbolic metric", layout.geometry)));
