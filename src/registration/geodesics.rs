@@ -1,0 +1,551 @@
+//! Closed geodesics traced on the mesh (dissertation §4.4.3, Alg. 5 "geodesic loop": the
+//! unique geodesic in a free homotopy class is the projection of the axis of its holonomy).
+//!
+//! **Charts.** The fundamental domain is laid out in the Poincaré disk
+//! ([`crate::ricci::layout::Layout::coords`], root frame) and every face of the mesh has one
+//! copy there. A *chart* `T` (a disk automorphism) places a lift of face `f` at `T(D_f)`,
+//! `D_f` its domain copy. Walking from face `f` to `g = face(twin h)` keeps `T` unless `h`
+//! lies on the cut graph, where it becomes `T·P(h)` with `P(h)` the side pairing crossed
+//! (the same convention as [`crate::ricci::fuchsian::loop_deck_transformation`]).
+//!
+//! **Tracing.** The axis of a hyperbolic deck element `A` (repelling → attracting fixed
+//! point, in the root frame) is a fixed line of the cover. In face `f` with chart `T` it is
+//! the line `T⁻¹(axis)`; in the Klein model (Eq. 4.6) hyperbolic triangles are straight and
+//! the line is the chord between its ideal end points (which the Klein map fixes), so where
+//! it leaves the face is decided by the **exact orientation** of the face corners relative
+//! to the chord (`crate::exact::orient2d`; a corner exactly on the chord counts as left, a
+//! consistent symbolic perturbation). The next face is entered through the twin half-edge,
+//! whose two corner signs are carried over (not recomputed), so the walk is combinatorially
+//! consistent on both sides of every edge; only the new corner is classified in the new
+//! chart. Crossing points are stored as hyperbolic arc-length fractions along the crossed
+//! side (chart independent). The walk starts at the face containing the point of the axis
+//! closest to the origin (located by walking the straight Klein chord from the first face)
+//! and stops when it crosses its first side again after one translation length.
+use super::PantsError;
+use crate::exact::{orient2d, Sign};
+use crate::hyperbolic::cosine_law::Geometry;
+use crate::hyperbolic::poincare::{distance, to_klein};
+use crate::hyperbolic::{Mobius, MobiusKind, C64};
+use crate::ricci::fuchsian::{axis, DeckGroup};
+use crate::ricci::layout::Layout;
+use crate::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId};
+
+/// The charts of a laid-out hyperbolic surface: per original half-edge the side pairing
+/// crossed (if on the cut graph), per domain vertex its Poincaré and Klein coordinates.
+///
+/// The charts work in the layout's *placement frame* ([`Layout::placed_coords`], the central
+/// face at the origin) when it has one: far from the root the root-frame coordinates are
+/// resolved only to `ε/(1 − |z|)`, which on a genus-3 domain breaks the walk. Each branch's
+/// pairing is then the disk automorphism mapping two far-apart vertex copies on its side A
+/// onto their copies on side B ([`crate::ricci::fuchsian::disk_two_point_precise`], evaluated
+/// in high precision), and
+/// root-frame holonomies are conjugated into this frame ([`Charts::from_root`]).
+#[derive(Debug, Clone)]
+pub struct Charts<'a> {
+    /// The layout.
+    pub layout: &'a Layout,
+    pairing: Vec<Option<Mobius>>,
+    coords: Vec<C64>,
+    klein: Vec<[f64; 2]>,
+    /// Maps chart-frame points to the root frame (identity without a placement frame).
+    frame: Mobius,
+    /// The deck group with its side pairings in the chart frame.
+    pub group: DeckGroup,
+    /// The deck generators in the chart frame, consistent with the pairings (the
+    /// transformations of the tree–cotree loops, [`crate::ricci::fuchsian::loop_deck_transformation`]).
+    pub generators: Vec<Mobius>,
+}
+
+impl<'a> Charts<'a> {
+    /// Charts of `layout` with the side pairings of `group` (used only without a placement
+    /// frame).
+    pub fn new(layout: &'a Layout, group: &DeckGroup) -> Result<Charts<'a>, PantsError> {
+        Charts::with_frame(layout, group, false)
+    }
+
+    /// [`Charts::new`] in the root frame (`placement_frame = false`, the default: the deck
+    /// group's own high-precision pairings) or in the placement frame (pairings refitted from
+    /// placed coordinates; kept for experiments: on eight.off it is *less* accurate — a curve's
+    /// lateral offset 2.4e-10, failing its 1e-10 check, which the root frame passes — while on
+    /// `genus_surface(3, 16)` the commutator's chart closure improves from 0.18 to 6e-3, still
+    /// failing the curve checks there).
+    pub fn with_frame(layout: &'a Layout, group: &DeckGroup, placement_frame: bool) -> Result<Charts<'a>, PantsError> {
+        if layout.geometry != Geometry::Hyperbolic {
+            return Err(PantsError::Unsupported(format!("the layout is {:?}; pants need a hyperbolic metric", layout.geometry)));
+        }
+        let mesh = &layout.mesh;
+        let mut pairing = vec![None; mesh.n_halfedges()];
+        let placed = match layout.placed_frame {
+            Some((p, rot)) if placement_frame && layout.placed_coords.len() == layout.coords.len() => Some((C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))),
+            _ => None,
+        };
+        let (coords, frame): (Vec<C64>, Mobius) = match placed {
+            Some((p, rot)) => {
+                // root = rot (z - p) / (1 - conj(p) z)
+                let f = Mobius::new(rot, -(rot * p), -p.conj(), C64::ONE)
+                    .map_err(|e| PantsError::Unsupported(format!("placement frame: {e}")))?;
+                (layout.placed_coords.iter().map(|z| C64::new(z[0], z[1])).collect(), f)
+            }
+            None => (layout.coords.iter().map(|z| C64::new(z[0], z[1])).collect(), Mobius::IDENTITY),
+        };
+        let mut chart_group = group.clone();
+        for (b, p) in group.pairings.iter().enumerate() {
+            let map = if placed.is_some() {
+                // the branch's map in the placement frame, from its two farthest copies
+                let n = p.side_a.len();
+                if n < 2 || p.side_b.len() != n {
+                    return Err(PantsError::Unsupported(format!("side pairing {b}: {n} vertex copies")));
+                }
+                let z = |v: crate::VertexId| coords[v.idx()];
+                let mut j = n - 1;
+                if distance(z(p.side_a[0]), z(p.side_a[j])) < 1e-9 {
+                    j = n / 2;
+                }
+                crate::ricci::fuchsian::disk_two_point_precise(z(p.side_a[0]), z(p.side_a[j]), z(p.side_b[0]), z(p.side_b[j]))
+                    .ok_or_else(|| PantsError::Unsupported(format!("side pairing {b}: degenerate copies")))?
+            } else {
+                p.map
+            };
+            let inv = map.inverse();
+            for &h in &p.path {
+                pairing[h.idx()] = Some(inv);
+                pairing[mesh.twin(h).idx()] = Some(map);
+            }
+            chart_group.pairings[b].map = map;
+        }
+        let generators: Vec<Mobius> = if placed.is_some() {
+            layout
+                .generators
+                .genus_loops
+                .iter()
+                .enumerate()
+                .map(|(k, lp)| {
+                    crate::ricci::fuchsian::loop_deck_transformation(layout, &chart_group, lp)
+                        .ok_or_else(|| PantsError::Unsupported(format!("generator loop {k} is not closed at the root")))
+                })
+                .collect::<Result<_, _>>()?
+        } else {
+            group.generators.iter().map(|g| g.map).collect()
+        };
+        let klein = coords.iter().map(|&z| klein_of(z)).collect();
+        Ok(Charts { layout, pairing, coords, klein, frame, group: chart_group, generators })
+    }
+
+    /// A root-frame map in the chart frame: `F⁻¹ A F` (rounding: prefer holonomies computed
+    /// in the chart frame, [`Charts::generators`], [`Charts::loop_holonomy`]).
+    pub fn from_root(&self, a: &Mobius) -> Mobius {
+        let m = self.frame.inverse().compose(a).compose(&self.frame);
+        crate::ricci::fuchsian::su11_projection(&m).unwrap_or(m)
+    }
+
+    /// The deck transformation (chart frame) of a closed edge loop based at the generators'
+    /// root, as the product of the chart-frame pairings it crosses.
+    pub fn loop_holonomy(&self, lp: &[HalfedgeId]) -> Option<Mobius> {
+        crate::ricci::fuchsian::loop_deck_transformation(self.layout, &self.group, lp)
+    }
+
+    /// A chart-frame point in the root frame ([`Layout::coords`]).
+    pub fn to_root(&self, z: C64) -> C64 {
+        self.frame.apply_c64(z)
+    }
+
+    /// The face the walks start from (the central face of the placement, else the first face).
+    pub fn start_face(&self) -> usize {
+        if self.frame == Mobius::IDENTITY {
+            self.layout.first_face.idx()
+        } else {
+            self.layout.face_order.first().map(|f| f.idx()).unwrap_or(self.layout.first_face.idx())
+        }
+    }
+
+    /// The original mesh.
+    pub fn mesh(&self) -> &HalfEdgeMesh {
+        &self.layout.mesh
+    }
+
+    /// The side pairing crossed from `face(h)` to `face(twin h)` (`None` off the cut graph).
+    pub fn pairing(&self, h: HalfedgeId) -> Option<Mobius> {
+        self.pairing.get(h.idx()).copied().flatten()
+    }
+
+    /// Chart after crossing `h` from chart `t`.
+    pub fn cross(&self, t: &Mobius, h: HalfedgeId) -> Mobius {
+        match self.pairing(h) {
+            Some(p) => t.compose(&p),
+            None => *t,
+        }
+    }
+
+    /// Poincaré coordinates (domain copy) of corner `k` of face `f`.
+    pub fn poincare(&self, f: usize, k: usize) -> C64 {
+        self.coords[self.layout.sliced.triangles[f][k] as usize]
+    }
+
+    /// Klein coordinates (domain copy) of corner `k` of face `f`.
+    pub fn klein(&self, f: usize, k: usize) -> [f64; 2] {
+        self.klein[self.layout.sliced.triangles[f][k] as usize]
+    }
+
+    /// The point at hyperbolic fraction `s` from the tail of interior half-edge `h` to its
+    /// head, in the domain coordinates of `face(h)`.
+    pub fn side_point(&self, h: HalfedgeId, s: f64) -> C64 {
+        let (f, k) = (h.idx() / 3, h.idx() % 3);
+        point_at(self.poincare(f, k), self.poincare(f, (k + 1) % 3), s)
+    }
+}
+
+/// The point at hyperbolic fraction `s` of the geodesic segment from `z` to `w` (Poincaré).
+pub fn point_at(z: C64, w: C64, s: f64) -> C64 {
+    let u = (w - z) / (C64::ONE - z.conj() * w);
+    let r = u.abs();
+    if r == 0.0 || !(r < 1.0) {
+        return z;
+    }
+    let d = 2.0 * r.atanh();
+    let v = u.scale((0.5 * s * d).tanh() / r);
+    (v + z) / (C64::ONE + z.conj() * v)
+}
+
+fn sign_left(s: Sign) -> bool {
+    s != Sign::Negative
+}
+
+fn klein_of(z: C64) -> [f64; 2] {
+    let k = to_klein(z);
+    [k.re, k.im]
+}
+
+fn kpoint_to_poincare(k: [f64; 2]) -> C64 {
+    let n = (k[0] * k[0] + k[1] * k[1]).min(1.0);
+    C64::new(k[0], k[1]).scale(1.0 / (1.0 + (1.0 - n).sqrt()))
+}
+
+fn orient_value(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+/// One piece of a traced geodesic: the straight (hyperbolic) segment inside one face.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TracedSegment {
+    /// The face.
+    pub face: FaceId,
+    /// Half-edge of `face` through which the geodesic enters.
+    pub entry: HalfedgeId,
+    /// Hyperbolic fraction of the entry point from `tail(entry)`.
+    pub entry_s: f64,
+    /// Half-edge of `face` through which it leaves.
+    pub exit: HalfedgeId,
+    /// Hyperbolic fraction of the exit point from `tail(exit)`.
+    pub exit_s: f64,
+    /// Chart of this lift of the face (see the module doc).
+    pub chart: Mobius,
+    /// Hyperbolic length of the segment (in the face's domain coordinates).
+    pub length: f64,
+}
+
+/// A closed geodesic traced across the faces of the mesh.
+#[derive(Debug, Clone)]
+pub struct TracedGeodesic {
+    /// The word in the deck generators (letters `±(k+1)`) whose holonomy it is.
+    pub word: Vec<i32>,
+    /// The holonomy (in the chart frame of [`Charts`], det 1).
+    pub holonomy: Mobius,
+    /// Translation length `2·acosh(|tr|/2)` of the holonomy: the length of the geodesic.
+    pub length: f64,
+    /// Sum of the segment lengths.
+    pub traced_length: f64,
+    /// The segments in order (segment `i` enters where segment `i − 1` leaves, cyclically).
+    pub segments: Vec<TracedSegment>,
+    /// `|s_end − s_start|` of the closing crossing (fraction units).
+    pub fraction_closure: f64,
+    /// `‖T_end − A·T_start‖` (± sign) of the charts at the closing crossing.
+    pub chart_closure: f64,
+}
+
+impl TracedGeodesic {
+    /// The crossings as (edge, hyperbolic fraction from `edge_vertices(edge)[0]`), in order.
+    pub fn edge_crossings(&self, mesh: &HalfEdgeMesh) -> Vec<(EdgeId, f64)> {
+        self.segments
+            .iter()
+            .map(|s| {
+                let e = mesh.edge(s.exit);
+                let t = if mesh.tail(s.exit) == mesh.edge_vertices(e)[0] { s.exit_s } else { 1.0 - s.exit_s };
+                (e, t)
+            })
+            .collect()
+    }
+
+    /// The holonomy conjugated into the domain coordinates of segment `i`'s face: its axis is
+    /// the line through that segment.
+    pub fn local_holonomy(&self, i: usize) -> Mobius {
+        let t = self.segments[i].chart;
+        t.inverse().compose(&self.holonomy).compose(&t)
+    }
+
+    /// 3D polyline of the crossing points (linear interpolation of the side end points by the
+    /// hyperbolic fraction), closed (first point repeated).
+    pub fn polyline_3d(&self, mesh: &HalfEdgeMesh, positions: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        let mut out: Vec<[f64; 3]> = self
+            .segments
+            .iter()
+            .map(|s| {
+                let (a, b) = (positions[mesh.tail(s.exit).idx()], positions[mesh.head(s.exit).idx()]);
+                [0, 1, 2].map(|k| a[k] + s.exit_s * (b[k] - a[k]))
+            })
+            .collect();
+        if let Some(&p) = out.first() {
+            out.push(p);
+        }
+        out
+    }
+}
+
+/// Frobenius distance of `m` to `±n`.
+pub fn matrix_distance(m: &Mobius, n: &Mobius) -> f64 {
+    let (a, b) = (m.entries(), n.entries());
+    let plus: f64 = (0..4).map(|i| (a[i] - b[i]).norm_sqr()).sum::<f64>().sqrt();
+    let minus: f64 = (0..4).map(|i| (a[i] + b[i]).norm_sqr()).sum::<f64>().sqrt();
+    plus.min(minus)
+}
+
+/// The holonomy of a word (letters `±(k+1)`): `D_{w_1} D_{w_2} ⋯` (the map `γ ↦ D_γ` is a
+/// homomorphism, see [`crate::ricci::fuchsian`]).
+pub fn word_holonomy(group: &DeckGroup, word: &[i32]) -> Result<Mobius, PantsError> {
+    let gens: Vec<Mobius> = group.generators.iter().map(|g| g.map).collect();
+    word_holonomy_of(&gens, word)
+}
+
+/// [`word_holonomy`] over given generator maps.
+pub fn word_holonomy_of(gens: &[Mobius], word: &[i32]) -> Result<Mobius, PantsError> {
+    let mut m = Mobius::IDENTITY;
+    for &l in word {
+        let k = l.unsigned_abs() as usize;
+        if l == 0 || k > gens.len() {
+            return Err(PantsError::BadWord { word: word.to_vec(), letter: l, generators: gens.len() });
+        }
+        let g = gens[k - 1];
+        m = m.compose(&if l > 0 { g } else { g.inverse() });
+    }
+    Ok(m)
+}
+
+/// State of a walk along a fixed line of the cover.
+struct LineWalk<'c, 'a> {
+    charts: &'c Charts<'a>,
+    /// Ideal end points (cover frame), walking from `u` to `v`.
+    u: C64,
+    v: C64,
+    face: usize,
+    chart: Mobius,
+    /// Side of the chord (left = true) of the three corners of `face`.
+    left: [bool; 3],
+}
+
+impl<'c, 'a> LineWalk<'c, 'a> {
+    fn local_ends(&self) -> ([f64; 2], [f64; 2]) {
+        let inv = self.chart.inverse();
+        let (a, b) = (inv.apply_c64(self.u).unit(), inv.apply_c64(self.v).unit());
+        ([a.re, a.im], [b.re, b.im])
+    }
+
+    fn start(charts: &'c Charts<'a>, u: C64, v: C64, face: usize, chart: Mobius) -> LineWalk<'c, 'a> {
+        let mut w = LineWalk { charts, u, v, face, chart, left: [true; 3] };
+        let (a, b) = w.local_ends();
+        for k in 0..3 {
+            w.left[k] = sign_left(orient2d(a, b, charts.klein(face, k)));
+        }
+        w
+    }
+
+    /// Smallest Klein distance of a corner of the current face to the chord, relative to the
+    /// face's size: how far the face is from a degenerate (through-a-vertex) crossing.
+    fn conditioning(&self) -> f64 {
+        let (a, b) = self.local_ends();
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let k: Vec<[f64; 2]> = (0..3).map(|i| self.charts.klein(self.face, i)).collect();
+        let size = (0..3).map(|i| ((k[i][0] - k[(i + 1) % 3][0]).powi(2) + (k[i][1] - k[(i + 1) % 3][1]).powi(2)).sqrt()).fold(0.0, f64::max);
+        if !(len > 0.0 && size > 0.0) {
+            return 0.0;
+        }
+        (0..3).map(|i| orient_value(a, b, k[i]).abs() / len).fold(f64::INFINITY, f64::min) / size
+    }
+
+    /// The corner `k` whose side `k → k+1` the line leaves through (right → left corner).
+    fn exit_corner(&self) -> Option<usize> {
+        (0..3).find(|&k| !self.left[k] && self.left[(k + 1) % 3])
+    }
+
+    /// Hyperbolic fraction (from the tail) where the line crosses side `k` of the face.
+    fn crossing_fraction(&self, k: usize) -> f64 {
+        let (a, b) = self.local_ends();
+        let f = self.face;
+        let (ka, kb) = (self.charts.klein(f, k), self.charts.klein(f, (k + 1) % 3));
+        let (oa, ob) = (orient_value(a, b, ka), orient_value(a, b, kb));
+        let t = if oa != ob { (oa / (oa - ob)).clamp(0.0, 1.0) } else { 0.5 };
+        let x = [ka[0] + t * (kb[0] - ka[0]), ka[1] + t * (kb[1] - ka[1])];
+        let z = kpoint_to_poincare(x);
+        let (pa, pb) = (self.charts.poincare(f, k), self.charts.poincare(f, (k + 1) % 3));
+        let d = distance(pa, pb);
+        if !(d > 0.0) {
+            return t;
+        }
+        (distance(pa, z) / d).clamp(0.0, 1.0)
+    }
+
+    /// Cross the side `k` of the current face into the neighbour; returns the half-edge of
+    /// the new face entered through, or `None` at a mesh boundary.
+    fn cross(&mut self, k: usize) -> Option<HalfedgeId> {
+        let mesh = self.charts.mesh();
+        let h = HalfedgeId::from_idx(3 * self.face + k);
+        let t = mesh.twin(h);
+        let g = mesh.face(t)?.idx();
+        let kt = t.idx() - 3 * g;
+        self.chart = self.charts.cross(&self.chart, h);
+        self.face = g;
+        // tail(t) = head(h) was left, head(t) = tail(h) right
+        self.left[kt] = true;
+        self.left[(kt + 1) % 3] = false;
+        let (a, b) = self.local_ends();
+        self.left[(kt + 2) % 3] = sign_left(orient2d(a, b, self.charts.klein(g, (kt + 2) % 3)));
+        Some(t)
+    }
+}
+
+/// Klein-model ideal end points of the chord through interior points `p → q`.
+fn chord_ends(p: [f64; 2], q: [f64; 2]) -> Option<(C64, C64)> {
+    let d = [q[0] - p[0], q[1] - p[1]];
+    let dd = d[0] * d[0] + d[1] * d[1];
+    if !(dd > 0.0) {
+        return None;
+    }
+    let pd = p[0] * d[0] + p[1] * d[1];
+    let pp = p[0] * p[0] + p[1] * p[1];
+    let disc = pd * pd - dd * (pp - 1.0);
+    if !(disc > 0.0) {
+        return None;
+    }
+    let (t0, t1) = ((-pd - disc.sqrt()) / dd, (-pd + disc.sqrt()) / dd);
+    let e = |t: f64| C64::new(p[0] + t * d[0], p[1] + t * d[1]).unit();
+    Some((e(t0), e(t1)))
+}
+
+/// Locate the cover point `p` (root frame, Poincaré): a face and a chart with
+/// `p ∈ chart(D_face)`, by walking the straight Klein chord from the first face's centroid.
+pub fn locate(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobius), String> {
+    let f0 = charts.start_face();
+    let c = {
+        let k: Vec<[f64; 2]> = (0..3).map(|k| charts.klein(f0, k)).collect();
+        [(k[0][0] + k[1][0] + k[2][0]) / 3.0, (k[0][1] + k[1][1] + k[2][1]) / 3.0]
+    };
+    let kp = klein_of(p);
+    let inside = |face: usize, chart: &Mobius| -> bool {
+        let q = klein_of(chart.inverse().apply_c64(p));
+        (0..3).all(|k| sign_left(orient2d(charts.klein(face, k), charts.klein(face, (k + 1) % 3), q)))
+    };
+    if inside(f0, &Mobius::IDENTITY) {
+        return Ok((f0, Mobius::IDENTITY));
+    }
+    let (u, v) = chord_ends(c, kp).ok_or_else(|| format!("degenerate chord from face {f0} to the point {p}"))?;
+    let mut w = LineWalk::start(charts, u, v, f0, Mobius::IDENTITY);
+    for _ in 0..max_steps {
+        let k = w.exit_corner().ok_or_else(|| format!("the chord to {p} misses face {}", w.face))?;
+        w.cross(k).ok_or_else(|| format!("the chord to {p} reached the mesh boundary at face {}", w.face))?;
+        if inside(w.face, &w.chart) {
+            return Ok((w.face, w.chart));
+        }
+    }
+    Err(format!("point {p} not reached in {max_steps} face steps"))
+}
+
+/// Trace the closed geodesic of the word `word` (holonomy [`word_holonomy`]) across the mesh
+/// (see the module doc). Errors name the face where the walk broke.
+pub fn trace(charts: &Charts, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
+    let holonomy = word_holonomy_of(&charts.generators, word)?;
+    trace_holonomy(charts, holonomy, word)
+}
+
+/// [`trace`] for a given hyperbolic holonomy (in the chart frame, e.g. a word in
+/// [`Charts::generators`]).
+pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
+    let err = |detail: String| PantsError::Trace { word: word.to_vec(), detail };
+    if holonomy.classify().kind != MobiusKind::Hyperbolic {
+        return Err(PantsError::NotHyperbolic { word: word.to_vec(), trace: holonomy.trace().re });
+    }
+    let ax = axis(&holonomy).ok_or_else(|| err("the holonomy has no axis".into()))?;
+    let length = holonomy.translation_length().unwrap_or(0.0);
+    let (u, v) = (C64::new(ax.repelling[0], ax.repelling[1]).unit(), C64::new(ax.attracting[0], ax.attracting[1]).unit());
+    // the axis point closest to the origin: Klein midpoint of the chord
+    let mid = [(u.re + v.re) / 2.0, (u.im + v.im) / 2.0];
+    let p = kpoint_to_poincare(mid);
+    let mesh = charts.mesh();
+    let max_steps = 4 * mesh.n_faces() + 1000;
+    let (f, t) = locate(charts, p, max_steps).map_err(err)?;
+    // pre-walk one period and restart from the best-conditioned face on it (corners farthest
+    // from the chord), so that the closing crossing repeats the decisions of the start even
+    // when the geodesic passes very close to a vertex elsewhere (symmetric meshes)
+    let (f, t) = {
+        let mut w = LineWalk::start(charts, u, v, f, t);
+        let mut best = (w.conditioning(), w.face, w.chart);
+        let mut k = w.exit_corner().ok_or_else(|| err(format!("the axis misses its start face {f}")))?;
+        let mut cum = 0.0;
+        let mut prev_s = w.crossing_fraction(k);
+        for _ in 0..max_steps {
+            let entry = w.cross(k).ok_or_else(|| err(format!("reached the mesh boundary at face {}", w.face)))?;
+            let kx = w.exit_corner().ok_or_else(|| err(format!("no exit side in face {}", w.face)))?;
+            let s = w.crossing_fraction(kx);
+            let exit = HalfedgeId::from_idx(3 * w.face + kx);
+            cum += distance(charts.side_point(entry, 1.0 - prev_s), charts.side_point(exit, s));
+            let c = w.conditioning();
+            if c > best.0 {
+                best = (c, w.face, w.chart);
+            }
+            prev_s = s;
+            k = kx;
+            if cum > length {
+                break;
+            }
+        }
+        (best.1, best.2)
+    };
+    let mut w = LineWalk::start(charts, u, v, f, t);
+    let k0 = w.exit_corner().ok_or_else(|| err(format!("the axis misses its start face {f}")))?;
+    let h0 = HalfedgeId::from_idx(3 * f + k0);
+    let s0 = w.crossing_fraction(k0);
+    let chart0 = w.chart;
+    let mut prev_s = s0;
+    let mut segments: Vec<TracedSegment> = Vec::new();
+    let mut cum = 0.0;
+    // closing decision only (not a check): the curve checks measure the traced length
+    let tol = 1e-4 * length + 1e-12;
+    let mut k = k0;
+    // max crossings: generous bound from the length and the shortest side
+    let cap = max_steps.max(64);
+    for _ in 0..cap {
+        let entry = w.cross(k).ok_or_else(|| err(format!("reached the mesh boundary at face {}", w.face)))?;
+        let entry_s = 1.0 - prev_s;
+        let kx = w.exit_corner().ok_or_else(|| err(format!("no exit side in face {}", w.face)))?;
+        let s = w.crossing_fraction(kx);
+        let exit = HalfedgeId::from_idx(3 * w.face + kx);
+        let zi = charts.side_point(entry, entry_s);
+        let zo = charts.side_point(exit, s);
+        let len = distance(zi, zo);
+        cum += len;
+        segments.push(TracedSegment { face: FaceId::from_idx(w.face), entry, entry_s, exit, exit_s: s, chart: w.chart, length: len });
+        prev_s = s;
+        k = kx;
+        if exit == h0 && cum > length - tol {
+            if cum > length + tol {
+                return Err(err(format!("the walk passed its start side after {cum} > translation length {length}")));
+            }
+            let fraction_closure = (s - s0).abs();
+            let expect = holonomy.compose(&chart0);
+            let chart_closure = matrix_distance(&w.chart, &expect);
+            // the last segment is the start face's: rotate so that segment 0 is entered at h0's crossing
+            return Ok(TracedGeodesic { word: word.to_vec(), holonomy, length, traced_length: cum, segments, fraction_closure, chart_closure });
+        }
+        if cum > length + tol {
+            return Err(err(format!("did not close: traced {cum} > translation length {length} without returning to the start side")));
+        }
+    }
+    Err(err(format!("did not close within {cap} face crossings")))
+}
