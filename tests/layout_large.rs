@@ -3,8 +3,9 @@
 //! `uniformize` (flow + layout + deck group, one verdict) on `eight.off` refined by midpoint
 //! subdivision and on the built-in genus-3 surface. Each run asserts the issue's figures:
 //! layout edge-length mismatch ≤ 1e-9 *relative to the edge*, layout consistency ≤ 1e-9,
-//! relation residual ≤ 1e-9 (genus 3: its relative backward error ≤ 1e-12, see [`run`]),
-//! every check passing.
+//! relation residual ≤ 1e-9, every check passing (genus 3 through `uniformize`'s base-point
+//! search and the best-conditioned rotation of the relation word, see
+//! [`conformal::ricci::uniformize::ROOT_SEARCH_CONDITION`]).
 //!
 //! * `eight_49k_layout_and_group_are_exact` (3 rounds, 49k vertices) runs in CI;
 //! * the 196k / 786k / genus-3 runs are `#[ignore]`d (minutes on a 2-core machine): run them
@@ -27,11 +28,8 @@ fn eight(rounds: usize) -> Mesh {
 /// The issue's bound, for all three figures.
 const BOUND: f64 = 1e-9;
 
-/// `relation_bound`: the bound on the relation residual — the issue's 1e-9 for eight.off;
-/// for the built-in genus-3 surface, whose tree–cotree cut gives a relation condition ~5e7
-/// (the domain's corners lie ~16 hyperbolic units apart), the relative backward error
-/// `residual / condition` is asserted instead (≤ 1e-12, the rounding level).
-fn run(name: &str, m: &Mesh, relation_bound: Option<f64>) -> Uniformization {
+/// Every figure is asserted against the issue's 1e-9.
+fn run(name: &str, m: &Mesh) -> Uniformization {
     let he = HalfEdgeMesh::new(m).expect("connectivity");
     let l = EdgeLengths::from_positions(&he, m.positions()).expect("lengths");
     // lenient: the test's own assertions below decide (and print every figure first)
@@ -58,20 +56,14 @@ fn run(name: &str, m: &Mesh, relation_bound: Option<f64>) -> Uniformization {
     }
     assert!(lay.max_relative_length_mismatch <= BOUND, "{name}: edge mismatch {:e}", lay.max_relative_length_mismatch);
     assert!(grp.layout_consistency <= BOUND, "{name}: consistency {:e}", grp.layout_consistency);
-    match relation_bound {
-        Some(b) => assert!(grp.relation_residual <= b, "{name}: relation residual {:e}", grp.relation_residual),
-        None => {
-            let backward = grp.relation_residual / grp.relation_condition;
-            assert!(backward <= 1e-12, "{name}: relative backward error of the relation {backward:e}");
-        }
-    }
+    assert!(grp.relation_residual <= BOUND, "{name}: relation residual {:e}", grp.relation_residual);
     assert!(u.report.all_passed(), "{name}: {:?}", u.report.failed_checks());
     u
 }
 
 #[test]
 fn eight_49k_layout_and_group_are_exact() {
-    let u = run("eight.off x3 (49k)", &eight(3), Some(BOUND));
+    let u = run("eight.off x3 (49k)", &eight(3));
     // the layout and the deck group cost less than the flow (issue 10: end-to-end ≤ 2× flow)
     let secs = |s: &str| u.report.timings.iter().find(|t| t.stage == s).map(|t| t.seconds).unwrap_or(f64::NAN);
     eprintln!("layout + deck group = {:.2} x flow", (secs("layout") + secs("deck_group")) / secs("flow"));
@@ -80,21 +72,23 @@ fn eight_49k_layout_and_group_are_exact() {
 #[test]
 #[ignore = "196k vertices: ~10 s in release"]
 fn eight_196k_layout_and_group_are_exact() {
-    run("eight.off x4 (196k)", &eight(4), Some(BOUND));
+    run("eight.off x4 (196k)", &eight(4));
 }
 
 #[test]
 #[ignore = "786k vertices: ~1 min in release"]
 fn eight_786k_layout_and_group_are_exact() {
-    run("eight.off x5 (786k)", &eight(5), Some(BOUND));
+    run("eight.off x5 (786k)", &eight(5));
 }
 
 #[test]
-#[ignore = "genus 3 at >= 100k vertices"]
+#[ignore = "genus 3 at >= 100k vertices: ~25 s in release (flow, then 9 layouts in the base-point search)"]
 fn genus3_100k_layout_and_group_are_exact() {
     let m = conformal::mesh::generate::genus_surface(3, 120).expect("genus 3");
     assert!(m.n_vertices() >= 100_000, "{} vertices", m.n_vertices());
-    run("genus_surface(3, 120)", &m, None);
+    let u = run("genus_surface(3, 120)", &m);
+    // the central root's relation is ill-conditioned here: the base-point search ran
+    assert!(u.report.notes.iter().any(|n| n.contains("base points tried")), "{:?}", u.report.notes);
 }
 
 fn cli(args: &[&str]) -> std::process::Output {

@@ -957,26 +957,50 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             };
             mats.push(hp_from(&if l > 0 { gk } else { gk.inverse() }));
         }
+        // The boundary word is a cyclic relator: each cyclic rotation `w_k ⋯ w_n w_1 ⋯ w_{k−1}`
+        // is the conjugate of the product by the deck transformation of corner k (the relation
+        // read from another copy of the root). The residual depends on the frame (a defect δ at
+        // distance ρ from the origin reads ~δ·e^ρ), so it is measured where the relation is
+        // best conditioned: over every rotation, in the root frame and (H² placed from a
+        // central face) the placement frame, the one with the smallest condition (chosen on
+        // the condition, a property of the word and the generators, not on the residual).
+        let conj: Option<Vec<HpMatrix>> = frame.as_ref().map(|(t, ti)| mats.iter().map(|m| hp_mul(&hp_mul(ti, m), t)).collect());
+        let n_letters = mats.len();
+        let rotate = |v: &[HpMatrix], k: usize| -> Vec<HpMatrix> { v[k..].iter().chain(v[..k].iter()).cloned().collect() };
         let (res_root, cond_root) = relation_product(&mats);
-        relation_residual = res_root;
-        relation_condition = cond_root;
-        // H² placed from a central face: the same product conjugated into the placement frame
-        // (domain centred). The residual ‖P ∓ I‖ depends on the frame (a defect δ at distance
-        // ρ from the origin reads ~δ·e^ρ); the frame with the smaller condition — the one in
-        // which the relation is best conditioned — is the meaningful one and is checked.
-        let mut frame_name = "root frame (tree root at the origin)";
-        if let Some((t, ti)) = &frame {
-            let conj: Vec<HpMatrix> = mats.iter().map(|m| hp_mul(&hp_mul(ti, m), t)).collect();
-            let (res_p, cond_p) = relation_product(&conj);
-            report.note(format!(
-                "relation residual: root frame {res_root:.3e} (condition {cond_root:.3e}), placement frame {res_p:.3e} (condition {cond_p:.3e})"
-            ));
-            if cond_p < cond_root {
-                relation_residual = res_p;
-                relation_condition = cond_p;
-                frame_name = "placement frame (central face at the origin)";
-                relation_mats = Some(conj);
+        let mut best = (res_root, cond_root, 0usize, false);
+        let mut placed_unrotated = None;
+        for k in 0..n_letters {
+            if k > 0 {
+                let (r, c) = relation_product(&rotate(&mats, k));
+                if c < best.1 {
+                    best = (r, c, k, false);
+                }
             }
+            if let Some(cm) = &conj {
+                let (r, c) = relation_product(&rotate(cm, k));
+                if k == 0 {
+                    placed_unrotated = Some((r, c));
+                }
+                if c < best.1 {
+                    best = (r, c, k, true);
+                }
+            }
+        }
+        let (res_best, cond_best, rot, placed) = best;
+        relation_residual = res_best;
+        relation_condition = cond_best;
+        let frame_name = format!(
+            "{}, word rotated by {rot} letters",
+            if placed { "placement frame (central face at the origin)" } else { "root frame (tree root at the origin)" }
+        );
+        report.note(format!(
+            "relation residual: root frame {res_root:.3e} (condition {cond_root:.3e}){}; checked: {frame_name}, {res_best:.3e} (condition {cond_best:.3e})",
+            placed_unrotated.map(|(r, c)| format!(", placement frame {r:.3e} (condition {c:.3e})")).unwrap_or_default()
+        ));
+        relation_word.rotate_left(rot);
+        if placed {
+            relation_mats = conj;
         }
         // verify's independent f64 product, on the generators of the chosen frame
         let gm: Vec<[[f64; 2]; 4]> = match &relation_mats {

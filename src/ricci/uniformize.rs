@@ -227,16 +227,38 @@ pub fn uniformize(
     let (mut lay_out, mut group) = (None, None);
     if params.with_layout {
         // run leniently: their checks are gated below, with the flow's, by the caller's policy
-        let lp = LayoutParams {
-            root: Some(crate::topology::tree_cotree::central_root(mesh)),
-            policy: crate::report::CheckPolicy::Lenient,
-            ..Default::default()
-        };
-        let (lay, lrep) = report.timed("layout", || layout(mesh, ricci.lengths.as_slice(), geometry, &lp))?;
+        let lp = |root| LayoutParams { root: Some(root), policy: crate::report::CheckPolicy::Lenient, ..Default::default() };
         let fp = FuchsianParams { policy: crate::report::CheckPolicy::Lenient, ..Default::default() };
+        let root0 = crate::topology::tree_cotree::central_root(mesh);
+        let (lay, lrep) = report.timed("layout", || layout(mesh, ricci.lengths.as_slice(), geometry, &lp(root0)))?;
         let (grp, grep) = report.timed("deck_group", || deck_group(&lay, &fp))?;
-        let mut lrep = lrep;
-        let mut grep = grep;
+        let mut best = (lay, lrep, grp, grep);
+        // an ill-conditioned relation (see `ROOT_SEARCH_CONDITION`): other base points
+        if geometry == Geometry::Hyperbolic && best.2.relation_condition > ROOT_SEARCH_CONDITION {
+            let t = std::time::Instant::now();
+            let cond0 = best.2.relation_condition;
+            let cands = root_candidates(mesh, ricci.lengths.as_slice(), root0, ROOT_CANDIDATES);
+            let mut tried = Vec::new();
+            for &r in &cands {
+                let Ok((lay, lrep)) = layout(mesh, ricci.lengths.as_slice(), geometry, &lp(r)) else { continue };
+                let Ok((grp, grep)) = deck_group(&lay, &fp) else { continue };
+                let b = relation_error_bound(&lay, &grp);
+                tried.push(format!("{r}: condition {:.2e}, edge mismatch {:.2e}", grp.relation_condition, lay.max_relative_length_mismatch));
+                // on the a-priori error bound, not on the residual (the checked figure)
+                if b < relation_error_bound(&best.0, &best.2) {
+                    best = (lay, lrep, grp, grep);
+                }
+            }
+            report.time("root_search", t.elapsed().as_secs_f64());
+            report.note(format!(
+                "relation condition {cond0:.2e} at the central root {root0} > {ROOT_SEARCH_CONDITION:.0e}: base points tried [{}]; kept root {} (condition {:.2e}, edge mismatch {:.2e}: the smallest condition x mismatch)",
+                tried.join("; "),
+                best.0.generators.root,
+                best.2.relation_condition,
+                best.0.max_relative_length_mismatch
+            ));
+        }
+        let (lay, mut lrep, grp, mut grep) = best;
         lrep.lenient = false;
         grep.lenient = false;
         report.push_stage(lrep);
@@ -247,6 +269,89 @@ pub fn uniformize(
     report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
     let result = Uniformization { geometry, genus, boundary_loops: b, ricci, sphere: None, layout: lay_out, group, report };
     result.report.clone().gate(result, params.policy).map_err(UniformizeError::CheckFailed)
+}
+
+/// Relation condition above which [`uniformize`] tries other base points for the
+/// generators: the relation residual is about `1e-15 × condition` (the relative backward error
+/// of the generators, measured on eight.off and genus_surface(3, ·) at 8k–110k vertices), so
+/// the 1e-9 needs a condition below about 1e6; 1e5 leaves a margin. eight.off
+/// (condition ~4e3) never searches.
+pub const ROOT_SEARCH_CONDITION: f64 = 1e5;
+
+/// First-order bound on the relation residual of a layout and its deck group, used to choose
+/// among base points: `relation_condition × max(edge mismatch, ε)` — the condition times the
+/// layout's relative edge mismatch in the output (root) frame, the backward error of the
+/// metric the layout realises there. (The residual itself is the checked figure and is not
+/// used to choose.) On genus_surface(3, 120) the candidates' condition varies 7e5–1e6 and
+/// their mismatch 2e-10–5e-8, and the residual follows the mismatch.
+fn relation_error_bound(lay: &Layout, grp: &DeckGroup) -> f64 {
+    let m = lay.max_relative_length_mismatch;
+    grp.relation_condition * if m.is_finite() { m.max(f64::EPSILON) } else { f64::INFINITY }
+}
+
+/// Number of extra base points [`uniformize`] tries when the relation is ill-conditioned.
+pub const ROOT_CANDIDATES: usize = 8;
+
+/// Candidate base points for the generators, in the metric `l` after the flow: the
+/// condition of the relation grows like `e^{2R}`, `R` the spread of the domain's corners (the
+/// copies of the base point), which is smallest for a base point in the metric middle of the
+/// surface (on a chain of handles joined by necks, the middle handle). A double sweep of
+/// Dijkstra from `root0` gives a diametral pair `a, b`; the candidates are the vertices of
+/// smallest eccentricity proxy `max(d(a, v), d(b, v))` — the best tenth of them — spread out by
+/// farthest-point sampling in hops (the base point's position on the middle handle also
+/// changes the word, and the condition varies by 10–100× there). Deterministic.
+fn root_candidates(mesh: &HalfEdgeMesh, l: &[f64], root0: VertexId, k: usize) -> Vec<VertexId> {
+    use crate::topology::tree::{shortest_path_tree_with, TreeOptions};
+    let n = mesh.n_vertices();
+    let dist = |r: VertexId| shortest_path_tree_with(mesh, l, r, &TreeOptions::default()).map(|t| t.dist).ok();
+    let far = |d: &[f64]| -> VertexId {
+        let mut best = (0usize, f64::NEG_INFINITY);
+        for (v, &x) in d.iter().enumerate() {
+            if x.is_finite() && x > best.1 {
+                best = (v, x);
+            }
+        }
+        VertexId::from_idx(best.0)
+    };
+    let Some(d0) = dist(root0) else { return vec![] };
+    let a = far(&d0);
+    let Some(da) = dist(a) else { return vec![] };
+    let b = far(&da);
+    let Some(db) = dist(b) else { return vec![] };
+    let ecc: Vec<f64> = (0..n).map(|v| da[v].max(db[v])).collect();
+    let mut order: Vec<usize> = (0..n).filter(|&v| ecc[v].is_finite()).collect();
+    order.sort_by(|&x, &y| ecc[x].total_cmp(&ecc[y]).then(x.cmp(&y)));
+    let region: Vec<usize> = order[..order.len().div_ceil(10)].to_vec();
+    let mut in_region = vec![false; n];
+    for &v in &region {
+        in_region[v] = true;
+    }
+    // farthest-point sampling in hops, restricted to the region
+    let mut hop = vec![u32::MAX; n];
+    let mut out: Vec<VertexId> = Vec::new();
+    let mut next = region.first().copied();
+    while let Some(s) = next {
+        if out.len() >= k {
+            break;
+        }
+        let sv = VertexId::from_idx(s);
+        if sv != root0 {
+            out.push(sv);
+        }
+        let mut q = VecDeque::from([sv]);
+        hop[s] = 0;
+        while let Some(v) = q.pop_front() {
+            let hv = hop[v.idx()];
+            for w in mesh.neighbors(v) {
+                if hop[w.idx()] > hv + 1 {
+                    hop[w.idx()] = hv + 1;
+                    q.push_back(w);
+                }
+            }
+        }
+        next = region.iter().copied().filter(|&v| in_region[v] && hop[v] > 0 && hop[v] != u32::MAX).max_by(|&x, &y| hop[x].cmp(&hop[y]).then(y.cmp(&x)));
+    }
+    out
 }
 
 /// [`ricci_flow`], retried once with `fallback` when the inversive-distance flow fails.
