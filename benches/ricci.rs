@@ -4,25 +4,25 @@
 //! (symbolic analysis + numeric factorization, faer through `linalg::SparseCholesky`) of the
 //! same mesh's cotangent Laplacian with a small diagonal shift, timed in the same process.
 //!
-//! Prints, per size: vertices, Newton iterations, residual history, flow seconds, the
-//! baseline factorization seconds and their ratio ("factorization equivalents"); then the
-//! per-stage timings of the rest of `conformal uniformize` on the same metric — layout
-//! (with its sub-stages), deck group, cover (universal-cover tiles), write (the domain OBJ
-//! with its Poincaré-disk `vt`) — and their sum as a ratio to the flow (issue 10: at most 1×,
-//! growing near-linearly with the mesh; the default sizes are ¼×, 1× and 4× of 196k).
+//! Prints, per size: vertices, Newton iterations, flow seconds, the baseline factorization
+//! seconds and their ratio ("factorization equivalents"); then the per-stage timings of the
+//! whole `conformal uniformize` pipeline from the mesh file (`uniformize` with its default,
+//! gating parameters, as the CLI runs it): read (file, half-edge mesh, lengths), flow (with
+//! the polish), layout, deck group, root_search (only when the relation is ill-conditioned,
+//! see `ricci::uniformize::ROOT_SEARCH_CONDITION`), cover (universal-cover tiles), write
+//! (the domain OBJ with its Poincaré-disk `vt`), total, and total / flow (issue 10: at most
+//! 2×, and ≤ 8 s at 196k; the default sizes are ¼×, 1× and 4× of 196k).
 //!
 //! Run: `cargo bench --bench ricci` (or, reusing the optimized dependencies of the dev
 //! profile, `CARGO_PROFILE_DEV_OPT_LEVEL=3 CARGO_PROFILE_DEV_DEBUG=0 cargo bench --profile dev
-//! --bench ricci`). Optional argument: the subdivision rounds to run, e.g. `-- 3 4`.
+//! --bench ricci`). Optional arguments: the subdivision rounds to run, e.g. `-- 3 4`, and
+//! `g3` for a row of `genus_surface(3, 120)` (110k vertices, base-point search).
 use conformal::dec::laplace::cotan_laplacian;
 use conformal::hyperbolic::cosine_law::Geometry;
 use conformal::linalg::SparseCholesky;
 use conformal::metric::EdgeLengths;
 use conformal::ricci::cover::{universal_cover, CoverParams};
-use conformal::ricci::flow::{ricci_flow, BoundaryTarget, InitialScale, RicciParams, Targets};
-use conformal::ricci::fuchsian::{deck_group, FuchsianParams};
-use conformal::ricci::layout::{layout, LayoutParams};
-use conformal::topology::tree_cotree::central_root;
+use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 use conformal::{HalfEdgeMesh, Mesh};
 use std::time::Instant;
 
@@ -75,64 +75,114 @@ fn main() {
         let factor_s = t.elapsed().as_secs_f64();
         let nnz_l = chol.nnz_factor();
         drop(chol);
-        // the flow
-        if std::env::var("RICCI_PROFILE").is_ok() { profile_parts(&he, &lengths); }
-        let targets = Targets::uniform(&he, 0.0, BoundaryTarget::GeodesicCurvature(0.0));
-        let params = RicciParams {
-            geometry: Geometry::Hyperbolic,
-            initial_scale: InitialScale::MatchTargetArea,
-            ..Default::default()
-        };
-        let t = Instant::now();
-        let res = ricci_flow(&he, &lengths, &targets, &params).expect("ricci flow");
-        let flow_s = t.elapsed().as_secs_f64();
-        let kmax = res.curvature.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        // the rest of the pipeline on the same metric
-        let t = Instant::now();
-        let lp = LayoutParams { root: Some(central_root(&he)), ..Default::default() };
-        let (lay, lrep) = layout(&he, res.lengths.as_slice(), Geometry::Hyperbolic, &lp).expect("layout");
-        let layout_s = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let (grp, _) = deck_group(&lay, &FuchsianParams::default()).expect("deck group");
-        let deck_s = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let tiles = universal_cover(&lay, &grp, &CoverParams::default());
-        let cover_s = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let out = std::env::temp_dir().join(format!("conformal_bench_ricci_{k}.obj"));
-        let domain = lay.sliced.to_mesh(mesh.positions()).expect("domain");
-        conformal::mesh::io::write(&out, &domain, Some(&lay.coords)).expect("write");
-        let write_s = t.elapsed().as_secs_f64();
-        let _ = std::fs::remove_file(&out);
-        let sub: Vec<String> = lrep.timings.iter().map(|x| format!("{} {:.3}", x.stage, x.seconds)).collect();
-        let rest = layout_s + deck_s + cover_s + write_s;
+        if std::env::var("RICCI_PROFILE").is_ok() {
+            profile_parts(&he, &lengths);
+        }
+        drop((he, lengths));
+        // the whole `conformal uniformize` pipeline, stage by stage, from the mesh file
+        let file = std::env::temp_dir().join(format!("conformal_bench_ricci_{k}_{}.off", std::process::id()));
+        conformal::mesh::io::write(&file, &mesh, None).expect("write input");
+        let row = pipeline(&file);
+        let _ = std::fs::remove_file(&file);
         println!(
             "{:>7} {:>9} {:>9} {:>6} {:>10.3} {:>12.3} {:>10.2} {:>14.3e}",
-            k,
-            n,
-            he.n_faces(),
-            res.report.iterations,
-            flow_s,
-            factor_s,
-            flow_s / factor_s,
-            kmax
+            k, n, row.faces, row.iterations, row.flow, factor_s, row.flow / factor_s, row.kmax
+        );
+        println!("        nnz(L) = {nnz_l}");
+        row.print();
+    }
+    if std::env::args().any(|a| a == "g3") {
+        // the genus-3 surface whose central root is ill-conditioned: the base-point search
+        let m = conformal::mesh::generate::genus_surface(3, 120).expect("genus 3");
+        let file = std::env::temp_dir().join(format!("conformal_bench_ricci_g3_{}.off", std::process::id()));
+        conformal::mesh::io::write(&file, &m, None).expect("write input");
+        let row = pipeline(&file);
+        let _ = std::fs::remove_file(&file);
+        println!("genus_surface(3, 120): V = {}, F = {}, {} Newton iterations", m.n_vertices(), row.faces, row.iterations);
+        row.print();
+    }
+}
+
+/// Stage timings of one `uniformize` run (what `conformal uniformize --png` does).
+struct Row {
+    faces: usize,
+    iterations: usize,
+    kmax: f64,
+    read: f64,
+    flow: f64,
+    layout: f64,
+    deck_group: f64,
+    root_search: f64,
+    cover: f64,
+    write: f64,
+    tiles: usize,
+    mismatch: f64,
+    consistency: f64,
+    relation: f64,
+    condition: f64,
+    all_passed: bool,
+}
+
+impl Row {
+    fn total(&self) -> f64 {
+        self.read + self.flow + self.layout + self.deck_group + self.root_search + self.cover + self.write
+    }
+    fn print(&self) {
+        println!(
+            "        stages (s): read {:.3}, flow {:.3}, layout {:.3}, deck_group {:.3}, root_search {:.3}, cover {:.3} ({} tiles), write {:.3}, total {:.3}; total / flow = {:.2}",
+            self.read,
+            self.flow,
+            self.layout,
+            self.deck_group,
+            self.root_search,
+            self.cover,
+            self.tiles,
+            self.write,
+            self.total(),
+            self.total() / self.flow
         );
         println!(
-            "        nnz(L) = {nnz_l}; total area {:.12} (4π = {:.12}); residuals {:?}",
-            res.total_area,
-            4.0 * std::f64::consts::PI,
-            res.report.residuals.iter().map(|r| format!("{r:.2e}")).collect::<Vec<_>>()
+            "        edge mismatch {:.2e} relative, consistency {:.2e}, relation residual {:.2e} (condition {:.2e}), all checks passed: {}",
+            self.mismatch, self.consistency, self.relation, self.condition, self.all_passed
         );
-        println!(
-            "        stages (s): flow {flow_s:.3}, layout {layout_s:.3} [{}], deck group {deck_s:.3}, cover {cover_s:.3} ({} tiles), write {write_s:.3}; rest / flow = {:.2}",
-            sub.join(", "),
-            tiles.len(),
-            rest / flow_s
-        );
-        println!(
-            "        layout: edge mismatch {:.2e} relative; deck group: consistency {:.2e}, relation residual {:.2e}",
-            lay.max_relative_length_mismatch, grp.layout_consistency, grp.relation_residual
-        );
+    }
+}
+
+fn pipeline(file: &std::path::Path) -> Row {
+    let t = Instant::now();
+    let mesh = conformal::mesh::io::read(file).expect("read");
+    let he = HalfEdgeMesh::new(&mesh).expect("half-edge");
+    let lengths = EdgeLengths::from_positions(&he, mesh.positions()).expect("lengths");
+    let read = t.elapsed().as_secs_f64();
+    let u = uniformize(&he, &lengths, &UniformizeParams::default()).expect("uniformize (every check gated)");
+    let secs = |s: &str| u.report.timings.iter().filter(|x| x.stage == s).map(|x| x.seconds).sum::<f64>();
+    let (lay, grp) = (u.layout.as_ref().expect("layout"), u.group.as_ref().expect("deck group"));
+    let t = Instant::now();
+    let tiles = universal_cover(lay, grp, &CoverParams::default());
+    let cover = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let out = file.with_extension("obj");
+    let domain = lay.sliced.to_mesh(mesh.positions()).expect("domain");
+    conformal::mesh::io::write(&out, &domain, Some(&lay.coords)).expect("write");
+    let write = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_file(&out);
+    Row {
+        faces: he.n_faces(),
+        iterations: u.ricci.report.iterations,
+        kmax: u.ricci.curvature.iter().fold(0.0f64, |a, x| a.max(x.abs())),
+        read,
+        flow: secs("flow"),
+        layout: secs("layout"),
+        deck_group: secs("deck_group"),
+        root_search: secs("root_search"),
+        cover,
+        write,
+        tiles: tiles.len(),
+        mismatch: lay.max_relative_length_mismatch,
+        consistency: grp.layout_consistency,
+        relation: grp.relation_residual,
+        condition: grp.relation_condition,
+        all_passed: u.report.all_passed(),
     }
 }
 

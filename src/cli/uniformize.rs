@@ -25,8 +25,10 @@
 //!   `layout_max_length_mismatch` (absolute), `layout_max_relative_length_mismatch`,
 //!   `deck_group_checks`, `layout_consistency`; for genus 1 `tau`; for genus ≥ 2 `generators`
 //!   (`trace`, `translation_length`), `relation_word` and `relation_residual`; and `timings`:
-//!   seconds per stage `read`, `flow`, `layout`, `deck_group`, `cover` (the tiles and the
-//!   picture, 0 without `--png`), `write` (every output but the report) and `total`.
+//!   seconds per stage `read`, `flow`, `layout`, `deck_group`, `root_search` (the extra
+//!   layouts and deck groups of the base-point search, 0 unless the relation was
+//!   ill-conditioned, see `ricci::uniformize::ROOT_SEARCH_CONDITION`), `cover` (the tiles and
+//!   the picture, 0 without `--png`), `write` (every output but the report) and `total`.
 //! * `--tolerance T`: the flow's curvature tolerance (radians, default 1e-11). A loose
 //!   tolerance leaves a metric that is not flat enough to lay out isometrically: the layout and
 //!   deck-group checks then fail (exit 3), which the tests use as a planted defect.
@@ -165,6 +167,7 @@ pub fn run(args: UniformizeArgs) -> Result<i32, String> {
         "flow": stage("flow"),
         "layout": stage("layout"),
         "deck_group": stage("deck_group"),
+        "root_search": stage("root_search"),
         "cover": t_cover,
         "write": t_write,
         "total": t_total.elapsed().as_secs_f64(),

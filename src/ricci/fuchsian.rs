@@ -1132,9 +1132,10 @@ pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-14;
 const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance = 1e-9, condition * 1e-14 * sqrt(V)): \
      the relation product of exact generators is the identity, but an f64 metric is flat only to the \
      rounding of each vertex's angle sum and of the layout's frames (~1e-16, random signs), whose total \
-     grows like sqrt(V) and which the product amplifies by the relation condition; measured backward error \
-     per sqrt(V): 5e-17 (eight.off, 196k V) to 1.1e-15 (genus 3, 110k V, condition 5.7e7); eight.off refined \
-     to 49k/196k/786k vertices: residual 5.1e-11/3.6e-11/2.6e-11 (condition 3.8e3)";
+     grows like sqrt(V) and which the product amplifies by the relation condition; measured (uniformize, best-conditioned \
+     rotation of the word, base-point search above condition 1e5): eight.off refined to 196k/786k vertices residual \
+     1.4e-11/1.2e-12 (condition 1.9e3), genus_surface(3, 120) (110k V) 5.9e-10 (condition 6.9e5); the issue's 1e-9 is \
+     asserted on these runs directly (tests/layout_large.rs)";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {

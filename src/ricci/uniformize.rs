@@ -70,7 +70,10 @@ pub struct UniformizeParams {
     /// Surfaces other than genus 0: lay out the fundamental domain
     /// ([`crate::ricci::layout::layout`], tree root [`crate::topology::tree_cotree::central_root`])
     /// and build its deck group ([`crate::ricci::fuchsian::deck_group`]) after the flow
-    /// (default `true`). Their checks gate the result like the flow's.
+    /// (default `true`). Their checks gate the result like the flow's. H²: when the relation's
+    /// condition exceeds [`ROOT_SEARCH_CONDITION`], [`ROOT_CANDIDATES`] more base points are
+    /// tried (stage `root_search` in the timings, noted in the report) and the layout with the
+    /// smallest first-order error bound `condition × edge mismatch` is kept.
     pub with_layout: bool,
 }
 
@@ -159,7 +162,8 @@ pub struct Uniformization {
     /// With the layout: the deck group (side pairings, generators, relation).
     pub group: Option<DeckGroup>,
     /// The whole run: stages `flow` (= `ricci.report`), `layout`, `deck_group` (when run),
-    /// `timings` in seconds per stage (`flow`, `layout`, `deck_group`). Its verdict
+    /// `timings` in seconds per stage (`flow`, `layout`, `deck_group`, and `root_search` when
+    /// the base-point search ran). Its verdict
     /// (`all_passed`) covers every check of the run.
     pub report: Report,
 }
