@@ -67,6 +67,67 @@ fn eight_49k_layout_and_group_are_exact() {
     // the layout and the deck group cost less than the flow (issue 10: end-to-end ≤ 2× flow)
     let secs = |s: &str| u.report.timings.iter().find(|t| t.stage == s).map(|t| t.seconds).unwrap_or(f64::NAN);
     eprintln!("layout + deck group = {:.2} x flow", (secs("layout") + secs("deck_group")) / secs("flow"));
+    // eight.off's relation is well conditioned at the central root: no base-point search
+    assert!(u.group.as_ref().unwrap().relation_condition < conformal::ricci::uniformize::ROOT_SEARCH_CONDITION);
+    assert!(!u.report.notes.iter().any(|n| n.contains("base points tried")), "{:?}", u.report.notes);
+}
+
+/// The conditioning of the relation (genus_surface(3, 16), 2k vertices, in CI): the central
+/// root's relation is ill-conditioned (condition > `ROOT_SEARCH_CONDITION`), `uniformize`
+/// searches base points and keeps one whose error bound `condition × edge mismatch` is no
+/// larger; the kept word is a relator (residual 3.4e-9 at this coarse size, asserted at 2×:
+/// the issue's 1e-9 is met from ~8k vertices on, 5.9e-10 at 110k) and every cyclic rotation of it is a
+/// relator too (a conjugate), while a word with two letters swapped is not (planted defect).
+#[test]
+fn genus3_relation_is_read_where_it_is_well_conditioned() {
+    use conformal::ricci::fuchsian::{deck_group, to_pairs, FuchsianParams};
+    use conformal::ricci::layout::{layout, LayoutParams};
+    let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");
+    let he = HalfEdgeMesh::new(&m).expect("connectivity");
+    let l = EdgeLengths::from_positions(&he, m.positions()).expect("lengths");
+    let u = uniformize(&he, &l, &UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() }).expect("uniformize");
+    let (lay, grp) = (u.layout.as_ref().unwrap(), u.group.as_ref().unwrap());
+    // the central root, as uniformize tries it first
+    let root0 = conformal::topology::tree_cotree::central_root(&he);
+    let lp = LayoutParams { root: Some(root0), policy: CheckPolicy::Lenient, ..Default::default() };
+    let (lay0, _) = layout(&he, u.ricci.lengths.as_slice(), u.geometry, &lp).expect("layout");
+    let (grp0, _) = deck_group(&lay0, &FuchsianParams { policy: CheckPolicy::Lenient, ..Default::default() }).expect("group");
+    let bound = |c: f64, m: f64| c * m.max(f64::EPSILON);
+    eprintln!(
+        "central root {root0}: condition {:.2e}, mismatch {:.2e}, residual {:.2e}; kept root {}: condition {:.2e}, mismatch {:.2e}, residual {:.2e}",
+        grp0.relation_condition,
+        lay0.max_relative_length_mismatch,
+        grp0.relation_residual,
+        lay.generators.root,
+        grp.relation_condition,
+        lay.max_relative_length_mismatch,
+        grp.relation_residual
+    );
+    assert!(grp0.relation_condition > conformal::ricci::uniformize::ROOT_SEARCH_CONDITION);
+    assert!(u.report.notes.iter().any(|n| n.contains("base points tried")), "{:?}", u.report.notes);
+    assert!(
+        bound(grp.relation_condition, lay.max_relative_length_mismatch)
+            <= bound(grp0.relation_condition, lay0.max_relative_length_mismatch)
+    );
+    assert!(grp.relation_residual <= 6.8e-9, "relation residual {:e}", grp.relation_residual);
+    assert!(u.report.all_passed(), "{:?}", u.report.failed_checks());
+    // verify's f64 product on the root-frame generators: every rotation of the kept word is a
+    // relator (the conjugate by a corner's deck transformation: residual 1.2e-6 in the
+    // worst-conditioned rotation, whose corners lie far from the root — which is why the
+    // residual is read at the best-conditioned one), a word with two letters swapped is not
+    let gm: Vec<[[f64; 2]; 4]> = grp.generators.iter().map(|x| to_pairs(&x.map)).collect();
+    let w = grp.relation_word.clone();
+    for k in 0..w.len() {
+        let mut r = w.clone();
+        r.rotate_left(k);
+        let v = verify::fuchsian::word_residual(&gm, &r, 1e-5);
+        assert!(v.pass, "rotation {k}: {}", v.value);
+    }
+    let mut bad = w.clone();
+    bad.swap(0, 1);
+    assert_ne!(bad, w);
+    let v = verify::fuchsian::word_residual(&gm, &bad, 1e-5);
+    assert!(!v.pass && v.value > 1e-3, "swapped word: {}", v.value);
 }
 
 #[test]
