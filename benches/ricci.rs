@@ -155,7 +155,7 @@ fn pipeline(file: &std::path::Path) -> Row {
     let lengths = EdgeLengths::from_positions(&he, mesh.positions()).expect("lengths");
     let read = t.elapsed().as_secs_f64();
     let u = uniformize(&he, &lengths, &UniformizeParams::default()).expect("uniformize (every check gated)");
-    let secs = |s: &str| u.report.timings.iter().filter(|x| x.stage == s).map(|x| x.seconds).sum::<f64>();
+    let secs = |s: &str| u.report.timings.iter().filter(|x| x.stage == s).map(|x| x.seconds).sum::<f64>() + 0.0; // an empty f64 sum is -0.0
     let (lay, grp) = (u.layout.as_ref().expect("layout"), u.group.as_ref().expect("deck group"));
     let t = Instant::now();
     let tiles = universal_cover(lay, grp, &CoverParams::default());

@@ -161,7 +161,8 @@ pub fn run(args: UniformizeArgs) -> Result<i32, String> {
         std::fs::write(p, s).map_err(|e| err(p, e))?;
     }
     let t_write = t.elapsed().as_secs_f64() - t_cover;
-    let stage = |name: &str| uni.report.timings.iter().filter(|x| x.stage == name).map(|x| x.seconds).sum::<f64>();
+    // (+ 0.0: an empty f64 sum is -0.0)
+    let stage = |name: &str| uni.report.timings.iter().filter(|x| x.stage == name).map(|x| x.seconds).sum::<f64>() + 0.0;
     report["timings"] = json!({
         "read": t_read,
         "flow": stage("flow"),

@@ -27,7 +27,11 @@
 //! group check is `‖Π_i D_{w_i} ∓ I‖_F` over the generators normalised to `det = 1`
 //! (reported as `relation_residual`, the product evaluated in 256-bit, and recomputed in f64
 //! by `verify::fuchsian::word_residual`), with its first-order sensitivity
-//! `relation_condition` (see [`DeckGroup::relation_condition`]).
+//! `relation_condition` (see [`DeckGroup::relation_condition`]). The word is cyclic: every
+//! rotation is a relator (its conjugate by the deck transformation of a corner, i.e. the
+//! relation read from another copy of the root), and the residual is checked at the rotation
+//! and frame with the smallest condition (the condition grows like `e^{2R}`, `R` the distance
+//! from the frame origin to the corners).
 //!
 //! **Precision (H²).** The pairings of sides far from the root have entries up to
 //! `~1/(1 − |z|)` (10⁶ for a genus-3 domain) while the generators, their products, are
@@ -443,7 +447,8 @@ pub struct DeckGroup {
     /// One generator per tree–cotree loop (`2g` of them).
     pub generators: Vec<DeckGenerator>,
     /// The boundary word of the domain (letters `±(k+1)` for generator `k`; empty unless
-    /// the surface is closed with genus ≥ 1).
+    /// the surface is closed with genus ≥ 1), cyclically rotated to start at the corner (root
+    /// copy) where the relation is best conditioned (see [`DeckGroup::relation_residual`]).
     pub relation_word: Vec<i32>,
     /// `‖Π D_{w_i} ∓ I‖_F` over the relation word (0 for genus 0), the product of the f64
     /// generator matrices evaluated in [`HP_BITS`]-bit arithmetic, in the frame (root frame, or
