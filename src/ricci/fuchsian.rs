@@ -27,7 +27,11 @@
 //! group check is `‖Π_i D_{w_i} ∓ I‖_F` over the generators normalised to `det = 1`
 //! (reported as `relation_residual`, the product evaluated in 256-bit, and recomputed in f64
 //! by `verify::fuchsian::word_residual`), with its first-order sensitivity
-//! `relation_condition` (see [`DeckGroup::relation_condition`]).
+//! `relation_condition` (see [`DeckGroup::relation_condition`]). The word is cyclic: every
+//! rotation is a relator (its conjugate by the deck transformation of a corner, i.e. the
+//! relation read from another copy of the root), and the residual is checked at the rotation
+//! and frame with the smallest condition (the condition grows like `e^{2R}`, `R` the distance
+//! from the frame origin to the corners).
 //!
 //! **Precision (H²).** The pairings of sides far from the root have entries up to
 //! `~1/(1 − |z|)` (10⁶ for a genus-3 domain) while the generators, their products, are
@@ -443,7 +447,8 @@ pub struct DeckGroup {
     /// One generator per tree–cotree loop (`2g` of them).
     pub generators: Vec<DeckGenerator>,
     /// The boundary word of the domain (letters `±(k+1)` for generator `k`; empty unless
-    /// the surface is closed with genus ≥ 1).
+    /// the surface is closed with genus ≥ 1), cyclically rotated to start at the corner (root
+    /// copy) where the relation is best conditioned (see [`DeckGroup::relation_residual`]).
     pub relation_word: Vec<i32>,
     /// `‖Π D_{w_i} ∓ I‖_F` over the relation word (0 for genus 0), the product of the f64
     /// generator matrices evaluated in [`HP_BITS`]-bit arithmetic, in the frame (root frame, or
@@ -957,26 +962,50 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             };
             mats.push(hp_from(&if l > 0 { gk } else { gk.inverse() }));
         }
+        // The boundary word is a cyclic relator: each cyclic rotation `w_k ⋯ w_n w_1 ⋯ w_{k−1}`
+        // is the conjugate of the product by the deck transformation of corner k (the relation
+        // read from another copy of the root). The residual depends on the frame (a defect δ at
+        // distance ρ from the origin reads ~δ·e^ρ), so it is measured where the relation is
+        // best conditioned: over every rotation, in the root frame and (H² placed from a
+        // central face) the placement frame, the one with the smallest condition (chosen on
+        // the condition, a property of the word and the generators, not on the residual).
+        let conj: Option<Vec<HpMatrix>> = frame.as_ref().map(|(t, ti)| mats.iter().map(|m| hp_mul(&hp_mul(ti, m), t)).collect());
+        let n_letters = mats.len();
+        let rotate = |v: &[HpMatrix], k: usize| -> Vec<HpMatrix> { v[k..].iter().chain(v[..k].iter()).cloned().collect() };
         let (res_root, cond_root) = relation_product(&mats);
-        relation_residual = res_root;
-        relation_condition = cond_root;
-        // H² placed from a central face: the same product conjugated into the placement frame
-        // (domain centred). The residual ‖P ∓ I‖ depends on the frame (a defect δ at distance
-        // ρ from the origin reads ~δ·e^ρ); the frame with the smaller condition — the one in
-        // which the relation is best conditioned — is the meaningful one and is checked.
-        let mut frame_name = "root frame (tree root at the origin)";
-        if let Some((t, ti)) = &frame {
-            let conj: Vec<HpMatrix> = mats.iter().map(|m| hp_mul(&hp_mul(ti, m), t)).collect();
-            let (res_p, cond_p) = relation_product(&conj);
-            report.note(format!(
-                "relation residual: root frame {res_root:.3e} (condition {cond_root:.3e}), placement frame {res_p:.3e} (condition {cond_p:.3e})"
-            ));
-            if cond_p < cond_root {
-                relation_residual = res_p;
-                relation_condition = cond_p;
-                frame_name = "placement frame (central face at the origin)";
-                relation_mats = Some(conj);
+        let mut best = (res_root, cond_root, 0usize, false);
+        let mut placed_unrotated = None;
+        for k in 0..n_letters {
+            if k > 0 {
+                let (r, c) = relation_product(&rotate(&mats, k));
+                if c < best.1 {
+                    best = (r, c, k, false);
+                }
             }
+            if let Some(cm) = &conj {
+                let (r, c) = relation_product(&rotate(cm, k));
+                if k == 0 {
+                    placed_unrotated = Some((r, c));
+                }
+                if c < best.1 {
+                    best = (r, c, k, true);
+                }
+            }
+        }
+        let (res_best, cond_best, rot, placed) = best;
+        relation_residual = res_best;
+        relation_condition = cond_best;
+        let frame_name = format!(
+            "{}, word rotated by {rot} letters",
+            if placed { "placement frame (central face at the origin)" } else { "root frame (tree root at the origin)" }
+        );
+        report.note(format!(
+            "relation residual: root frame {res_root:.3e} (condition {cond_root:.3e}){}; checked: {frame_name}, {res_best:.3e} (condition {cond_best:.3e})",
+            placed_unrotated.map(|(r, c)| format!(", placement frame {r:.3e} (condition {c:.3e})")).unwrap_or_default()
+        ));
+        relation_word.rotate_left(rot);
+        if placed {
+            relation_mats = conj;
         }
         // verify's independent f64 product, on the generators of the chosen frame
         let gm: Vec<[[f64; 2]; 4]> = match &relation_mats {
@@ -1108,9 +1137,10 @@ pub const RELATION_BACKWARD_PER_SQRT_VERTEX: f64 = 1e-14;
 const RELATION_REASON: &str = "max(FuchsianParams::relation_tolerance = 1e-9, condition * 1e-14 * sqrt(V)): \
      the relation product of exact generators is the identity, but an f64 metric is flat only to the \
      rounding of each vertex's angle sum and of the layout's frames (~1e-16, random signs), whose total \
-     grows like sqrt(V) and which the product amplifies by the relation condition; measured backward error \
-     per sqrt(V): 5e-17 (eight.off, 196k V) to 1.1e-15 (genus 3, 110k V, condition 5.7e7); eight.off refined \
-     to 49k/196k/786k vertices: residual 5.1e-11/3.6e-11/2.6e-11 (condition 3.8e3)";
+     grows like sqrt(V) and which the product amplifies by the relation condition; measured (uniformize, best-conditioned \
+     rotation of the word, base-point search above condition 1e5): eight.off refined to 196k/786k vertices residual \
+     1.4e-11/1.2e-12 (condition 1.9e3), genus_surface(3, 120) (110k V) 5.9e-10 (condition 6.9e5); the issue's 1e-9 is \
+     asserted on these runs directly (tests/layout_large.rs)";
 
 fn analyse(k: usize, d: Mobius, g: Geometry, rotation_tolerance: f64) -> Option<DeckGenerator> {
     match g {
