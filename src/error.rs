@@ -65,6 +65,9 @@ pub enum Error {
     /// A random-walk network, harmonic measure or localization failed.
     #[error(transparent)]
     Walks(#[from] crate::walks::WalksError),
+    /// The Laplace–Beltrami spectrum failed.
+    #[error(transparent)]
+    Spectrum(#[from] crate::diffusion::SpectrumError),
 }
 
 impl Error {
@@ -81,7 +84,8 @@ impl Error {
             | Error::Fuchsian(ricci::fuchsian::FuchsianError::CheckFailed(f))
             | Error::GeodesicLoop(ricci::geodesic_loop::GeodesicLoopError::CheckFailed(f))
             | Error::MassCenter(crate::hyperbolic::MassCenterError::CheckFailed(f))
-            | Error::Walks(crate::walks::WalksError::CheckFailed(f)) => Some(f),
+            | Error::Walks(crate::walks::WalksError::CheckFailed(f))
+            | Error::Spectrum(crate::diffusion::SpectrumError::CheckFailed(f)) => Some(f),
             _ => None,
         }
     }

@@ -13,6 +13,7 @@
 //! * [`hyperbolic`]: Möbius maps, cross ratios, Poincaré/Klein models, cosine laws, mass centers.
 //! * [`maps`]: harmonic maps, spherical maps, holomorphic 1-forms, slit maps.
 //! * [`ricci`]: discrete Ricci flow, isometric layout, deck and Fuchsian groups.
+//! * [`diffusion`]: the Laplace–Beltrami spectrum (ch. 6).
 //! * [`render`]: PNG/SVG pictures from plain data.
 //!
 //! Conventions (stated once): the hyperbolic plane has curvature −1 (distance
@@ -37,3 +38,4 @@ pub use mesh::{Mesh, VertexId, FaceId, EdgeId, HalfedgeId};
 pub use mesh::halfedge::HalfEdgeMesh;
 pub use report::Report;
 pub mod walks;
+pub mod diffusion;

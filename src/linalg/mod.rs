@@ -8,6 +8,9 @@
 //! * [`neumann`]: singular Laplacian-like systems with the constant kernel gauge-fixed
 //!   ([`neumann_solve`], [`NeumannSolver`] with refactorization).
 //!
+//! * [`eigen`]: smallest eigenpairs of a sparse symmetric pencil `L φ = λ M φ`
+//!   ([`eigen::smallest_eigenpairs`], shift-invert Lanczos on the sparse Cholesky factor).
+//!
 //! Every solve returns its relative residual, checks finiteness of inputs and outputs, and
 //! never returns NaN.
 use thiserror::Error;
@@ -16,6 +19,7 @@ pub mod sparse;
 pub mod cholesky;
 pub mod dirichlet;
 pub mod neumann;
+pub mod eigen;
 
 pub use cholesky::{SolveOptions, SparseCholesky, SparseLu};
 pub use dirichlet::{dirichlet_solve, dirichlet_solve_many, dirichlet_solve_masked, DirichletSolver, SolverKind};

@@ -37,6 +37,7 @@ pub mod distortion;
 pub mod maps;
 pub mod layout;
 pub mod relation;
+pub mod spectrum;
 
 pub use check::Check;
 pub use error::InputError;

@@ -1,0 +1,808 @@
+//! The smallest eigenpairs of a sparse symmetric pencil `L φ = λ M φ` (`L` symmetric positive
+//! semi-definite, `M` symmetric positive definite: the identity, a positive diagonal, or a
+//! sparse matrix), for the Laplace–Beltrami spectrum (dissertation Def. 6.2, Eq. 6.6–6.9).
+//!
+//! # Method: shift-invert on faer's sparse Cholesky, faer's thick-restart Lanczos
+//!
+//! `L` is only semi-definite (its kernel holds the constants on a closed mesh), so the
+//! factored matrix is `A = L + σM` with a small **positive** `σ` (the shift `−σ` lies below the
+//! spectrum; `A` is SPD). With the fill-reducing permutation `P` and the Cholesky factor
+//! `P A Pᵀ = R Rᵀ` (faer, AMD ordering, simplicial or supernodal), write `C = Pᵀ R`, so
+//! `A = C Cᵀ`. The operator
+//!
+//! `K = C⁻¹ M C⁻ᵀ` (i.e. `R⁻¹ P M Pᵀ R⁻ᵀ`)
+//!
+//! is symmetric positive definite, and `K y = θ y` iff `L x = λ M x` with `x = C⁻ᵀ y` and
+//! `θ = 1/(λ + σ)`: the smallest `λ` are the largest `θ`, well separated, which is what
+//! `faer::matrix_free::eigen::partial_self_adjoint_eigen` (faer 0.24: thick-restart Lanczos
+//! with full reorthogonalisation and locking, largest magnitude first) computes. One
+//! application of `K` costs one forward and one backward triangular solve and one product
+//! with `M`; the Cholesky factor is computed once. No Krylov loop of our own is needed.
+//!
+//! The returned eigenvalues are the Rayleigh quotients `λ = xᵀLx / xᵀMx` of the computed
+//! vectors (more accurate than `1/θ − σ` for the smallest ones), sorted ascending, and each
+//! vector is scaled to `xᵀ M x = 1`.
+//!
+//! # Clusters
+//! Multiple eigenvalues (a sphere's `2l + 1` copies of `l(l+1)`) are found one copy per
+//! restart cycle out of the rounding noise, so the solver computes `k + guard` pairs and
+//! returns the first `k`; [`smallest_eigenpairs`] also counts, by Sylvester's law of inertia
+//! (the signs of the pivots of an `L D Lᵀ` factorization of `L − τ M`), how many eigenvalues
+//! of the pencil lie below a threshold `τ` placed in the gap after the `k`-th eigenvalue,
+//! and reports it in [`EigenPairs::inertia_count`], so a missing member of a cluster is
+//! detected rather than assumed away.
+//!
+//! Small problems (`n ≤` [`EigenOptions::dense_below`]) are solved densely (faer's
+//! self-adjoint eigendecomposition of `R_M⁻¹ L R_M⁻ᵀ`, `M = R_M R_Mᵀ`).
+use super::LinalgError;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::matrix_free::eigen::{partial_self_adjoint_eigen, partial_self_adjoint_eigen_scratch, PartialEigenParams};
+use faer::matrix_free::LinOp;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, simplicial, supernodal, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::linalg::triangular_solve;
+use faer::sparse::{SparseColMat, SparseColMatRef};
+use faer::reborrow::ReborrowMut;
+use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
+use rand::{Rng, SeedableRng};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The mass matrix `M` of the pencil `L φ = λ M φ`.
+#[derive(Debug, Clone, Copy)]
+pub enum Mass<'a> {
+    /// `M = I` (the plain eigenproblem `L φ = λ φ`).
+    Identity,
+    /// `M = diag(m)`, every entry positive and finite.
+    Diagonal(&'a [f64]),
+    /// A sparse symmetric positive definite `M` (both triangles stored), e.g. the consistent
+    /// finite-element mass matrix.
+    Sparse(&'a SparseColMat<usize, f64>),
+}
+
+/// Options of [`smallest_eigenpairs`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EigenOptions {
+    /// Lanczos convergence: a Ritz pair `(θ, y)` of `K` is locked when its residual bound
+    /// `|β_m q_m|` is at most `tol · θ₁` (θ₁ the largest Ritz value, `1/(λ₀ + σ)`);
+    /// dimensionless. Since Ritz values of a symmetric operator err by the square of the
+    /// residual over the gap, `1e-9` gives eigenvalues to about machine precision.
+    pub tol: f64,
+    /// Maximum number of thick restarts of the Lanczos iteration.
+    pub max_restarts: usize,
+    /// Seed of the random start vector (the result is deterministic for a given seed).
+    pub seed: u64,
+    /// The shift `σ > 0` of the factored `L + σM`, in units of eigenvalues; `None` picks
+    /// `σ = 0.03 · tr(L) / (n · tr(M) / n)`-scaled (see [`default_shift`]).
+    pub shift: Option<f64>,
+    /// Extra pairs computed beyond the `k` requested (not returned; they complete clusters and
+    /// give the gap after the `k`-th eigenvalue). `None`: `max(8, k/5)`.
+    pub guard: Option<usize>,
+    /// Solve densely when `n` is at most this (and always when the Lanczos subspace would not
+    /// be smaller than `n`).
+    pub dense_below: usize,
+    /// Run the inertia count of [`EigenPairs::inertia_count`] (one extra `L D Lᵀ`
+    /// factorization).
+    pub inertia_check: bool,
+}
+
+impl Default for EigenOptions {
+    fn default() -> Self {
+        EigenOptions {
+            tol: 1e-10,
+            max_restarts: 1000,
+            seed: 0x5eed_1b0,
+            shift: None,
+            guard: None,
+            dense_below: 300,
+            inertia_check: true,
+        }
+    }
+}
+
+/// How the pairs were computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EigenMethod {
+    /// Dense self-adjoint eigendecomposition (small problems).
+    Dense,
+    /// Shift-invert thick-restart Lanczos on the sparse Cholesky factor of `L + σM`.
+    ShiftInvertLanczos,
+}
+
+/// The count of eigenvalues below a threshold by Sylvester's law of inertia.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InertiaCount {
+    /// The threshold `τ` (between the `k`-th and the `(k+1)`-th computed eigenvalue).
+    pub threshold: f64,
+    /// Number of negative pivots of `L − τM = P ᵀ Lₓ D Lₓᵀ P`, i.e. the number of eigenvalues of
+    /// the pencil below `τ` (exact when no pivot is within rounding of 0).
+    pub below: usize,
+    /// Smallest `|pivot| / |diagonal entry|` met (how close the count came to ambiguity).
+    pub min_relative_pivot: f64,
+}
+
+/// The computed smallest eigenpairs.
+#[derive(Debug, Clone)]
+pub struct EigenPairs {
+    /// Eigenvalues, ascending (Rayleigh quotients of [`EigenPairs::vectors`]).
+    pub values: Vec<f64>,
+    /// Eigenvectors, one per eigenvalue, each of length `n`, scaled to `φᵀ M φ = 1`.
+    pub vectors: Vec<Vec<f64>>,
+    /// The next eigenvalue after the returned ones (from the guard pairs), when computed.
+    pub next_value: Option<f64>,
+    /// The shift `σ` of the factored `L + σM` (0 for the dense path).
+    pub shift: f64,
+    /// Which method ran.
+    pub method: EigenMethod,
+    /// Applications of the shift-invert operator (each: two triangular solves and one `M`
+    /// product); 0 for the dense path.
+    pub operator_applications: usize,
+    /// Pairs the Lanczos iteration reported converged (`≥ k` on success).
+    pub converged: usize,
+    /// Number of nonzeros of the Cholesky factor (0 for the dense path).
+    pub factor_nnz: usize,
+    /// Seconds in the (symbolic + numeric) factorization.
+    pub factor_seconds: f64,
+    /// Seconds in the Lanczos iteration (or the dense eigendecomposition) and the Rayleigh
+    /// quotients.
+    pub solve_seconds: f64,
+    /// Seconds in the inertia count.
+    pub inertia_seconds: f64,
+    /// The inertia count, when [`EigenOptions::inertia_check`] was on and a gap existed.
+    pub inertia_count: Option<InertiaCount>,
+}
+
+fn dim_err(msg: String) -> LinalgError {
+    LinalgError::Dimension(msg)
+}
+
+fn csc_parts(a: &SparseColMat<usize, f64>) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+    let a = a.as_ref();
+    let n = a.ncols();
+    let mut cp = Vec::with_capacity(n + 1);
+    let mut ri = Vec::new();
+    let mut va = Vec::new();
+    cp.push(0);
+    for j in 0..n {
+        ri.extend_from_slice(a.row_idx_of_col_raw(j));
+        va.extend_from_slice(a.val_of_col(j));
+        cp.push(ri.len());
+    }
+    (cp, ri, va)
+}
+
+/// A symmetric matrix in CSC form for products (both triangles stored).
+#[derive(Debug, Clone)]
+struct Csc {
+    n: usize,
+    cp: Vec<usize>,
+    ri: Vec<usize>,
+    va: Vec<f64>,
+}
+
+impl Csc {
+    fn from(a: &SparseColMat<usize, f64>) -> Csc {
+        let (cp, ri, va) = csc_parts(a);
+        Csc { n: a.ncols(), cp, ri, va }
+    }
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..self.n {
+            let xj = x[j];
+            if xj == 0.0 {
+                continue;
+            }
+            for p in self.cp[j]..self.cp[j + 1] {
+                y[self.ri[p]] += self.va[p] * xj;
+            }
+        }
+    }
+    fn diag(&self) -> Vec<f64> {
+        let mut d = vec![0.0; self.n];
+        for j in 0..self.n {
+            for p in self.cp[j]..self.cp[j + 1] {
+                if self.ri[p] == j {
+                    d[j] += self.va[p];
+                }
+            }
+        }
+        d
+    }
+    fn max_asymmetry(&self) -> (f64, f64) {
+        // (max |a_ij - a_ji|, max |a_ij|) via a transposed copy
+        let mut t: Vec<Vec<(usize, f64)>> = vec![Vec::new(); self.n];
+        let mut amax: f64 = 0.0;
+        for j in 0..self.n {
+            for p in self.cp[j]..self.cp[j + 1] {
+                t[self.ri[p]].push((j, self.va[p]));
+                amax = amax.max(self.va[p].abs());
+            }
+        }
+        let mut worst: f64 = 0.0;
+        for j in 0..self.n {
+            let mut col: Vec<(usize, f64)> = (self.cp[j]..self.cp[j + 1]).map(|p| (self.ri[p], self.va[p])).collect();
+            col.sort_by_key(|e| e.0);
+            let mut tr = t[j].clone();
+            tr.sort_by_key(|e| e.0);
+            let (mut a, mut b) = (0, 0);
+            while a < col.len() || b < tr.len() {
+                let ra = col.get(a).map(|e| e.0).unwrap_or(usize::MAX);
+                let rb = tr.get(b).map(|e| e.0).unwrap_or(usize::MAX);
+                if ra == rb {
+                    worst = worst.max((col[a].1 - tr[b].1).abs());
+                    a += 1;
+                    b += 1;
+                } else if ra < rb {
+                    worst = worst.max(col[a].1.abs());
+                    a += 1;
+                } else {
+                    worst = worst.max(tr[b].1.abs());
+                    b += 1;
+                }
+            }
+        }
+        (worst, amax)
+    }
+}
+
+/// The mass operator as used internally.
+#[derive(Debug, Clone)]
+enum MassRep {
+    Identity,
+    Diagonal(Vec<f64>),
+    Sparse(Csc),
+}
+
+impl MassRep {
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        match self {
+            MassRep::Identity => y.copy_from_slice(x),
+            MassRep::Diagonal(d) => {
+                for i in 0..x.len() {
+                    y[i] = d[i] * x[i];
+                }
+            }
+            MassRep::Sparse(m) => m.mul(x, y),
+        }
+    }
+    fn trace(&self, n: usize) -> f64 {
+        match self {
+            MassRep::Identity => n as f64,
+            MassRep::Diagonal(d) => d.iter().sum(),
+            MassRep::Sparse(m) => m.diag().iter().sum(),
+        }
+    }
+    /// Triplets of `M` (both triangles).
+    fn triplets(&self, n: usize) -> Vec<(usize, usize, f64)> {
+        match self {
+            MassRep::Identity => (0..n).map(|i| (i, i, 1.0)).collect(),
+            MassRep::Diagonal(d) => d.iter().enumerate().map(|(i, &v)| (i, i, v)).collect(),
+            MassRep::Sparse(m) => {
+                let mut t = Vec::with_capacity(m.va.len());
+                for j in 0..m.n {
+                    for p in m.cp[j]..m.cp[j + 1] {
+                        t.push((m.ri[p], j, m.va[p]));
+                    }
+                }
+                t
+            }
+        }
+    }
+}
+
+fn validate(l: &SparseColMat<usize, f64>, mass: &Mass<'_>) -> Result<(Csc, MassRep), LinalgError> {
+    let n = l.nrows();
+    if l.ncols() != n {
+        return Err(dim_err(format!("L is {}x{}, not square", n, l.ncols())));
+    }
+    let lc = Csc::from(l);
+    if let Some(p) = lc.va.iter().position(|v| !v.is_finite()) {
+        let j = lc.cp.partition_point(|&c| c <= p).saturating_sub(1);
+        return Err(LinalgError::NonFinite(format!("L entry ({}, {j}) is {}", lc.ri[p], lc.va[p])));
+    }
+    let (asym, amax) = lc.max_asymmetry();
+    if asym > 1e-12 * amax.max(f64::MIN_POSITIVE) {
+        return Err(LinalgError::NotSymmetric(format!("L: max |L_ij - L_ji| = {asym:e} (max entry {amax:e})")));
+    }
+    let rep = match *mass {
+        Mass::Identity => MassRep::Identity,
+        Mass::Diagonal(d) => {
+            if d.len() != n {
+                return Err(dim_err(format!("diagonal mass has {} entries, L has {n} rows", d.len())));
+            }
+            if let Some(i) = d.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(LinalgError::NotPositiveDefinite(format!("mass entry {i} is {} (must be positive and finite)", d[i])));
+            }
+            MassRep::Diagonal(d.to_vec())
+        }
+        Mass::Sparse(m) => {
+            if m.nrows() != n || m.ncols() != n {
+                return Err(dim_err(format!("mass is {}x{}, L is {n}x{n}", m.nrows(), m.ncols())));
+            }
+            let mc = Csc::from(m);
+            if let Some(p) = mc.va.iter().position(|v| !v.is_finite()) {
+                let j = mc.cp.partition_point(|&c| c <= p).saturating_sub(1);
+                return Err(LinalgError::NonFinite(format!("M entry ({}, {j}) is {}", mc.ri[p], mc.va[p])));
+            }
+            let (asym, amax) = mc.max_asymmetry();
+            if asym > 1e-12 * amax.max(f64::MIN_POSITIVE) {
+                return Err(LinalgError::NotSymmetric(format!("M: max |M_ij - M_ji| = {asym:e}")));
+            }
+            if let Some(i) = mc.diag().iter().position(|v| !(*v > 0.0)) {
+                return Err(LinalgError::NotPositiveDefinite(format!("mass diagonal entry {i} is not positive")));
+            }
+            MassRep::Sparse(mc)
+        }
+    };
+    Ok((lc, rep))
+}
+
+/// The default shift: `σ = 0.03 · (tr L / tr M) / n`. For a mesh Laplacian `tr L / tr M` is
+/// about `n` times the scale `1/area` of the first nonzero eigenvalue (≈ 7 λ₁ n on a round
+/// sphere), so `σ` sits one to two orders of magnitude below `λ₁`: the shift-inverted
+/// spectrum stays well separated and `cond(L + σM) ≈ λ_max / σ` stays near `100 n`.
+pub fn default_shift(trace_l: f64, trace_m: f64, n: usize) -> f64 {
+    let s = 0.03 * trace_l / trace_m / (n.max(1) as f64);
+    if s.is_finite() && s > 0.0 {
+        s
+    } else {
+        1e-8
+    }
+}
+
+/// `A = L + s·M` as CSC (both triangles), by triplets.
+fn shifted(l: &Csc, m: &MassRep, s: f64) -> Result<SparseColMat<usize, f64>, LinalgError> {
+    let n = l.n;
+    let mut t = super::Triplets::with_capacity(n, n, l.va.len() + n);
+    for j in 0..n {
+        for p in l.cp[j]..l.cp[j + 1] {
+            t.push(l.ri[p], j, l.va[p]);
+        }
+    }
+    for (i, j, v) in m.triplets(n) {
+        t.push(i, j, s * v);
+    }
+    t.to_csc()
+}
+
+/// A Cholesky factor `P A Pᵀ = R Rᵀ` with the half solves `R⁻¹`, `R⁻ᵀ` the operator needs.
+struct Factor {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    n: usize,
+}
+
+impl Factor {
+    fn new(a: &SparseColMat<usize, f64>) -> Result<Factor, LinalgError> {
+        let n = a.nrows();
+        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, Default::default())
+            .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
+        let mut values = vec![0.0; symbolic.len_val()];
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut buf = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for the Cholesky workspace".into()))?;
+        let res = symbolic.factorize_numeric_llt::<f64>(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            LltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+        match res {
+            Ok(_) => {}
+            Err(LltError::NonPositivePivot { index }) => {
+                return Err(LinalgError::NotPositiveDefinite(format!(
+                    "L + σM has a non-positive pivot at elimination step {index} of {n}: L is not positive semi-definite or M is not positive definite"
+                )))
+            }
+        }
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(LinalgError::NonFinite("the Cholesky factor of L + σM is not finite".into()));
+        }
+        Ok(Factor { symbolic, values, n })
+    }
+
+    fn scratch(&self) -> faer::dyn_stack::StackReq {
+        self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)
+    }
+
+    /// `x ← R⁻¹ x` (in permuted coordinates).
+    fn l_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
+                triangular_solve::solve_lower_triangular_in_place(l, Conj::No, x, Par::Seq);
+            }
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, &self.values).l_solve_with_conj(Conj::No, x, Par::Seq, stack);
+            }
+        }
+    }
+
+    /// `x ← R⁻ᵀ x` (in permuted coordinates).
+    fn lt_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
+                triangular_solve::solve_lower_triangular_transpose_in_place(l, Conj::No, x, Par::Seq);
+            }
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, &self.values)
+                    .l_transpose_solve_with_conj(Conj::No, x, Par::Seq, stack);
+            }
+        }
+    }
+
+    /// `out ← Pᵀ v` (`out[i] = v[inv[i]]`).
+    fn unpermute(&self, v: &[f64], out: &mut [f64]) {
+        match self.symbolic.perm() {
+            Some(p) => {
+                let inv = p.arrays().1;
+                for i in 0..self.n {
+                    out[i] = v[inv[i]];
+                }
+            }
+            None => out.copy_from_slice(v),
+        }
+    }
+
+    /// `out ← P v` (`out[i] = v[fwd[i]]`).
+    fn permute(&self, v: &[f64], out: &mut [f64]) {
+        match self.symbolic.perm() {
+            Some(p) => {
+                let fwd = p.arrays().0;
+                for i in 0..self.n {
+                    out[i] = v[fwd[i]];
+                }
+            }
+            None => out.copy_from_slice(v),
+        }
+    }
+
+    /// `x = C⁻ᵀ y = Pᵀ R⁻ᵀ y`.
+    fn back(&self, y: &[f64], stack: &mut MemStack) -> Vec<f64> {
+        let mut z = Mat::<f64>::from_fn(self.n, 1, |i, _| y[i]);
+        self.lt_solve(z.as_mut(), stack);
+        let zc: Vec<f64> = (0..self.n).map(|i| z[(i, 0)]).collect();
+        let mut x = vec![0.0; self.n];
+        self.unpermute(&zc, &mut x);
+        x
+    }
+}
+
+/// `K = C⁻¹ M C⁻ᵀ` as a faer linear operator.
+struct ShiftInvert<'a> {
+    factor: &'a Factor,
+    mass: &'a MassRep,
+    applications: AtomicUsize,
+}
+
+impl std::fmt::Debug for ShiftInvert<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ShiftInvert").field("n", &self.factor.n).finish_non_exhaustive()
+    }
+}
+
+impl LinOp<f64> for ShiftInvert<'_> {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> faer::dyn_stack::StackReq {
+        self.factor.scratch()
+    }
+    fn nrows(&self) -> usize {
+        self.factor.n
+    }
+    fn ncols(&self) -> usize {
+        self.factor.n
+    }
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, stack: &mut MemStack) {
+        let n = self.factor.n;
+        let mut out = out;
+        let mut u = vec![0.0; n];
+        let mut w = vec![0.0; n];
+        for c in 0..rhs.ncols() {
+            self.applications.fetch_add(1, Ordering::Relaxed);
+            let mut z = out.rb_mut().col_mut(c).as_mat_mut();
+            for i in 0..n {
+                z[(i, 0)] = rhs[(i, c)];
+            }
+            self.factor.lt_solve(z.rb_mut(), stack);
+            let zc: Vec<f64> = (0..n).map(|i| z[(i, 0)]).collect();
+            self.factor.unpermute(&zc, &mut u);
+            self.mass.mul(&u, &mut w);
+            self.factor.permute(&w, &mut u);
+            for i in 0..n {
+                z[(i, 0)] = u[i];
+            }
+            self.factor.l_solve(z, stack);
+        }
+    }
+    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
+        self.apply(out, rhs, par, stack)
+    }
+}
+
+/// Rayleigh quotient and M-normalisation of `x` in place; returns `xᵀLx / xᵀMx`.
+fn rayleigh_normalise(l: &Csc, m: &MassRep, x: &mut [f64]) -> Result<f64, LinalgError> {
+    let n = x.len();
+    let mut t = vec![0.0; n];
+    m.mul(x, &mut t);
+    let xm: f64 = x.iter().zip(&t).map(|(a, b)| a * b).sum();
+    l.mul(x, &mut t);
+    let xl: f64 = x.iter().zip(&t).map(|(a, b)| a * b).sum();
+    if !(xm > 0.0 && xm.is_finite() && xl.is_finite()) {
+        return Err(LinalgError::NonFinite(format!("an eigenvector has M-norm² {xm} and energy {xl}")));
+    }
+    let s = 1.0 / xm.sqrt();
+    x.iter_mut().for_each(|v| *v *= s);
+    Ok(xl / xm)
+}
+
+/// The `k` smallest eigenpairs of `L φ = λ M φ` (see the module documentation for the
+/// method). `L` must be symmetric (both triangles stored) and positive semi-definite, `M`
+/// positive definite. Errors: non-square or mismatched dimensions, non-finite or asymmetric
+/// entries, a mass that is not positive, `L + σM` not positive definite (`L` indefinite), or
+/// fewer than `k` pairs converged within [`EigenOptions::max_restarts`]
+/// ([`LinalgError::Solver`]). `k` is capped at `n`.
+pub fn smallest_eigenpairs(
+    l: &SparseColMat<usize, f64>,
+    mass: Mass<'_>,
+    k: usize,
+    opts: &EigenOptions,
+) -> Result<EigenPairs, LinalgError> {
+    let (lc, mrep) = validate(l, &mass)?;
+    let n = lc.n;
+    let k = k.min(n);
+    if k == 0 {
+        return Ok(EigenPairs {
+            values: vec![],
+            vectors: vec![],
+            next_value: None,
+            shift: 0.0,
+            method: EigenMethod::Dense,
+            operator_applications: 0,
+            converged: 0,
+            factor_nnz: 0,
+            factor_seconds: 0.0,
+            solve_seconds: 0.0,
+            inertia_seconds: 0.0,
+            inertia_count: None,
+        });
+    }
+    if !(opts.tol.is_finite() && opts.tol > 0.0) {
+        return Err(LinalgError::Solver(format!("tolerance must be positive and finite, got {}", opts.tol)));
+    }
+    let guard = opts.guard.unwrap_or((k / 5).max(8));
+    let want = (k + guard).min(n);
+    let max_dim = (2 * want).max(64);
+    let mut out = if n <= opts.dense_below || max_dim + 2 >= n {
+        dense_pairs(&lc, &mrep, want)?
+    } else {
+        lanczos_pairs(&lc, &mrep, want, opts)?
+    };
+    out.next_value = out.values.get(k).copied();
+    out.values.truncate(k);
+    out.vectors.truncate(k);
+    if out.converged < k {
+        return Err(LinalgError::Solver(format!(
+            "only {} of {k} eigenpairs converged within {} restarts (tol {:e}); raise max_restarts or tol",
+            out.converged, opts.max_restarts, opts.tol
+        )));
+    }
+    if opts.inertia_check {
+        if let Some(next) = out.next_value {
+            let last = out.values[k - 1];
+            if next > last {
+                let t0 = std::time::Instant::now();
+                let tau = 0.5 * (last + next);
+                out.inertia_count = Some(inertia_below(&lc, &mrep, tau)?);
+                out.inertia_seconds = t0.elapsed().as_secs_f64();
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn lanczos_pairs(lc: &Csc, mrep: &MassRep, want: usize, opts: &EigenOptions) -> Result<EigenPairs, LinalgError> {
+    let n = lc.n;
+    let t0 = std::time::Instant::now();
+    let trace_l: f64 = lc.diag().iter().sum();
+    let sigma = match opts.shift {
+        Some(s) if s.is_finite() && s > 0.0 => s,
+        Some(s) => return Err(LinalgError::Solver(format!("shift must be positive and finite, got {s}"))),
+        None => default_shift(trace_l, mrep.trace(n), n),
+    };
+    let a = shifted(lc, mrep, sigma)?;
+    let factor = Factor::new(&a)?;
+    let factor_seconds = t0.elapsed().as_secs_f64();
+    let t1 = std::time::Instant::now();
+    let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0) };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
+    let v0 = faer::Col::<f64>::from_fn(n, |_| rng.random::<f64>() - 0.5);
+    let params = PartialEigenParams { max_restarts: opts.max_restarts, ..Default::default() };
+    let mut vecs = Mat::<f64>::zeros(n, want);
+    let mut vals = vec![0.0f64; want];
+    // absolute tolerance of faer's lock test |β q| ≤ tol: relative to θ₁ ≤ 1/σ
+    let theta_scale = 1.0 / sigma;
+    let req = partial_self_adjoint_eigen_scratch::<f64>(&op, want, Par::Seq, params)
+        .and(factor.scratch());
+    let mut buf = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for the Lanczos workspace".into()))?;
+    let stack = MemStack::new(&mut buf);
+    let info = partial_self_adjoint_eigen(
+        vecs.as_mut(),
+        &mut vals,
+        &op,
+        v0.as_ref(),
+        opts.tol * theta_scale,
+        Par::Seq,
+        stack,
+        params,
+    );
+    let converged = info.n_converged_eigen;
+    let mut sbuf = MemBuffer::try_new(factor.scratch()).map_err(|_| LinalgError::Solver("out of memory".into()))?;
+    let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(converged);
+    for j in 0..converged {
+        let y: Vec<f64> = (0..n).map(|i| vecs[(i, j)]).collect();
+        let mut x = factor.back(&y, MemStack::new(&mut sbuf));
+        let lam = rayleigh_normalise(lc, mrep, &mut x)?;
+        pairs.push((lam, x));
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let solve_seconds = t1.elapsed().as_secs_f64();
+    let (values, vectors): (Vec<f64>, Vec<Vec<f64>>) = pairs.into_iter().unzip();
+    Ok(EigenPairs {
+        values,
+        vectors,
+        next_value: None,
+        shift: sigma,
+        method: EigenMethod::ShiftInvertLanczos,
+        operator_applications: op.applications.load(Ordering::Relaxed),
+        converged,
+        factor_nnz: factor.values.len(),
+        factor_seconds,
+        solve_seconds,
+        inertia_seconds: 0.0,
+        inertia_count: None,
+    })
+}
+
+/// Dense generalized eigensolver: `M = R Rᵀ` (Cholesky), `B = R⁻¹ L R⁻ᵀ`, `B y = λ y`,
+/// `x = R⁻ᵀ y`. Returns the `want` smallest pairs.
+fn dense_pairs(lc: &Csc, mrep: &MassRep, want: usize) -> Result<EigenPairs, LinalgError> {
+    let n = lc.n;
+    let t0 = std::time::Instant::now();
+    let mut ld = Mat::<f64>::zeros(n, n);
+    for j in 0..n {
+        for p in lc.cp[j]..lc.cp[j + 1] {
+            ld[(lc.ri[p], j)] += lc.va[p];
+        }
+    }
+    let mut md = Mat::<f64>::zeros(n, n);
+    for (i, j, v) in mrep.triplets(n) {
+        md[(i, j)] += v;
+    }
+    let llt = md
+        .llt(Side::Lower)
+        .map_err(|e| LinalgError::NotPositiveDefinite(format!("mass matrix: {e:?}")))?;
+    let r = llt.L().to_owned();
+    // B = R⁻¹ L R⁻ᵀ: solve R X = L, then R Bᵀ = Xᵀ
+    let mut x = ld.clone();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(r.as_ref(), x.as_mut(), Par::Seq);
+    let mut b = x.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(r.as_ref(), b.as_mut(), Par::Seq);
+    // symmetrise rounding
+    let bs = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (b[(i, j)] + b[(j, i)]));
+    let evd = bs
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| LinalgError::Solver(format!("dense eigendecomposition failed: {e:?}")))?;
+    let s = evd.S();
+    let u = evd.U();
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&a, &b| s[a].total_cmp(&s[b]));
+    let mut y = Mat::<f64>::from_fn(n, want, |i, c| u[(i, idx[c])]);
+    faer::linalg::triangular_solve::solve_upper_triangular_in_place(r.transpose(), y.as_mut(), Par::Seq);
+    let mut pairs = Vec::with_capacity(want);
+    for c in 0..want {
+        let mut xv: Vec<f64> = (0..n).map(|i| y[(i, c)]).collect();
+        let lam = rayleigh_normalise(lc, mrep, &mut xv)?;
+        pairs.push((lam, xv));
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (values, vectors): (Vec<f64>, Vec<Vec<f64>>) = pairs.into_iter().unzip();
+    Ok(EigenPairs {
+        values,
+        vectors,
+        next_value: None,
+        shift: 0.0,
+        method: EigenMethod::Dense,
+        operator_applications: 0,
+        converged: want,
+        factor_nnz: 0,
+        factor_seconds: 0.0,
+        solve_seconds: t0.elapsed().as_secs_f64(),
+        inertia_seconds: 0.0,
+        inertia_count: None,
+    })
+}
+
+/// Sylvester's law of inertia: the number of eigenvalues of `L φ = λ M φ` below `tau` equals
+/// the number of negative pivots of any congruence `L − τM = P ᵀ X D Xᵀ P`; computed with
+/// faer's sparse `L D Lᵀ` (no pivoting, no dynamic regularisation) on the AMD ordering.
+pub fn inertia_below_pencil(l: &SparseColMat<usize, f64>, mass: Mass<'_>, tau: f64) -> Result<InertiaCount, LinalgError> {
+    let (lc, mrep) = validate(l, &mass)?;
+    inertia_below(&lc, &mrep, tau)
+}
+
+fn inertia_below(lc: &Csc, mrep: &MassRep, tau: f64) -> Result<InertiaCount, LinalgError> {
+    let n = lc.n;
+    let a = shifted(lc, mrep, -tau)?;
+    let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, Default::default())
+        .map_err(|e| LinalgError::Solver(format!("symbolic LDLT failed: {e:?}")))?;
+    let mut values = vec![0.0; symbolic.len_val()];
+    let req = symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
+    let mut buf = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for the LDLT workspace".into()))?;
+    symbolic
+        .factorize_numeric_ldlt::<f64>(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            LdltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .map_err(|e| LinalgError::Solver(format!("LDLT of L - tau M failed: {e:?}")))?;
+    // the pivots D, in elimination order
+    let mut d = Vec::with_capacity(n);
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let f = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &values);
+            for j in 0..n {
+                let rows = f.row_idx_of_col_raw(j);
+                let vals = f.val_of_col(j);
+                let pos = rows.iter().position(|&r| r == j).ok_or_else(|| LinalgError::Solver(format!("no pivot in column {j}")))?;
+                d.push(vals[pos]);
+            }
+            let _ = simplicial::SimplicialLdltRef::<'_, usize, f64>::new(s, &values);
+        }
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let f = supernodal::SupernodalLdltRef::<'_, usize, f64>::new(s, &values);
+            for sn in 0..s.n_supernodes() {
+                let node = f.supernode(sn);
+                let m = node.val();
+                for c in 0..m.ncols() {
+                    d.push(m[(c, c)]);
+                }
+            }
+        }
+    }
+    if d.len() != n || d.iter().any(|v| !v.is_finite()) {
+        return Err(LinalgError::Solver(format!("LDLT of L - tau M gave {} pivots (n = {n}) or a non-finite pivot", d.len())));
+    }
+    // diagonal of A in elimination order, for the relative pivot size
+    let adiag = {
+        let mut ad = vec![0.0; n];
+        let diag_l = lc.diag();
+        let diag_m = match mrep {
+            MassRep::Identity => vec![1.0; n],
+            MassRep::Diagonal(m) => m.clone(),
+            MassRep::Sparse(m) => m.diag(),
+        };
+        let orig: Vec<f64> = (0..n).map(|i| (diag_l[i] - tau * diag_m[i]).abs().max(tau.abs() * diag_m[i])).collect();
+        match symbolic.perm() {
+            Some(p) => {
+                let fwd = p.arrays().0;
+                for i in 0..n {
+                    ad[i] = orig[fwd[i]];
+                }
+            }
+            None => ad.copy_from_slice(&orig),
+        }
+        ad
+    };
+    let below = d.iter().filter(|v| **v < 0.0).count();
+    let min_rel = d.iter().zip(&adiag).map(|(p, a)| if *a > 0.0 { p.abs() / a } else { p.abs() }).fold(f64::INFINITY, f64::min);
+    Ok(InertiaCount { threshold: tau, below, min_relative_pivot: min_rel })
+}
