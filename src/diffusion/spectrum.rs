@@ -225,8 +225,8 @@ pub struct Spectrum {
 /// backward error), `eigen_m_orthonormality` (`max |ΦᵀMΦ − I|`), `eigen_ascending`,
 /// `eigen_nonnegative`, on a closed connected mesh `eigen_null_value` and
 /// `eigen_null_constant` (all from `verify::spectrum`), and `eigen_count_below_gap`
-/// (Sylvester inertia: the number of eigenvalues below the midpoint of the gap after
-/// `λ_{k−1}` equals `k`); measurements `spectral_gap` (`λ_1 − λ_0`), `gap_after_k`
+/// (Sylvester inertia: the number of eigenvalues below a threshold in the widest relative
+/// gap from `λ_{k−1}` on equals the number computed below it); measurements `spectral_gap` (`λ_1 − λ_0`), `gap_after_k`
 /// (`λ_k − λ_{k−1}`), `shift`, `factor_nnz`; timings `factor`, `lanczos`, `inertia`,
 /// `checks`.
 pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &SpectrumParams) -> Result<Spectrum, SpectrumError> {
@@ -273,11 +273,11 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
             report.push_check(
                 Check::at_most(
                     "eigen_count_below_gap",
-                    (ic.below as f64 - k as f64).abs(),
+                    (ic.below as f64 - ic.expected as f64).abs(),
                     0.0,
                     format!(
-                        "{} eigenvalues of the pencil below tau = {:e} by Sylvester inertia of L - tau M (min |pivot|/|diag| = {:e}), {k} computed",
-                        ic.below, ic.threshold, ic.min_relative_pivot
+                        "{} eigenvalues of the pencil below tau = {:e} by Sylvester inertia of L - tau M (min |pivot|/|diag| = {:e}), {} computed below tau ({k} returned)",
+                        ic.below, ic.threshold, ic.min_relative_pivot, ic.expected
                     ),
                 )
                 .because("Sylvester's law of inertia counts the eigenvalues below tau exactly; a difference means a member of a cluster was missed"),
@@ -293,6 +293,8 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     }
     report.measure("m_orthonormality", sc.orthonormality, "max |Phi^T M Phi - I|");
     report.measure("shift", pairs.shift, "sigma of the factored L + sigma M (0: dense path)");
+    report.measure("deflations", pairs.deflations as f64, "deflated Lanczos runs that recovered eigenvalues the inertia count showed missing");
+    report.measure("restarts", pairs.restarts as f64, "thick restarts of the Lanczos iteration");
     report.measure("factor_nnz", pairs.factor_nnz as f64, "nonzeros of the Cholesky factor");
     let spectrum = Spectrum {
         eigenvalues: pairs.values,

@@ -38,7 +38,6 @@ use super::LinalgError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
-use faer::matrix_free::eigen::{partial_self_adjoint_eigen, partial_self_adjoint_eigen_scratch, PartialEigenParams};
 use faer::matrix_free::LinOp;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, simplicial, supernodal, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
@@ -122,6 +121,8 @@ pub struct InertiaCount {
     pub below: usize,
     /// Smallest `|pivot| / |diagonal entry|` met (how close the count came to ambiguity).
     pub min_relative_pivot: f64,
+    /// The number of computed eigenvalues below the threshold (what `below` must equal).
+    pub expected: usize,
 }
 
 /// The computed smallest eigenpairs.
@@ -142,6 +143,10 @@ pub struct EigenPairs {
     pub operator_applications: usize,
     /// Pairs the Lanczos iteration reported converged (`≥ k` on success).
     pub converged: usize,
+    /// Thick restarts of the Lanczos iteration.
+    pub restarts: usize,
+    /// Deflated Lanczos runs that recovered eigenvalues the inertia count showed missing.
+    pub deflations: usize,
     /// Number of nonzeros of the Cholesky factor (0 for the dense path).
     pub factor_nnz: usize,
     /// Seconds in the (symbolic + numeric) factorization.
@@ -563,12 +568,14 @@ pub fn smallest_eigenpairs(
             shift: 0.0,
             method: EigenMethod::Dense,
             operator_applications: 0,
+            restarts: 0,
             converged: 0,
             factor_nnz: 0,
             factor_seconds: 0.0,
             solve_seconds: 0.0,
             inertia_seconds: 0.0,
             inertia_count: None,
+            deflations: 0,
         });
     }
     if !(opts.tol.is_finite() && opts.tol > 0.0) {
@@ -580,8 +587,13 @@ pub fn smallest_eigenpairs(
     let mut out = if n <= opts.dense_below || max_dim + 2 >= n {
         dense_pairs(&lc, &mrep, want)?
     } else {
-        lanczos_pairs(&lc, &mrep, want, opts)?
+        lanczos_pairs(&lc, &mrep, k, want, opts)?
     };
+    if opts.inertia_check && out.method == EigenMethod::Dense {
+        let t0 = std::time::Instant::now();
+        out.inertia_count = inertia_for(&out.values, k, &lc, &mrep)?;
+        out.inertia_seconds = t0.elapsed().as_secs_f64();
+    }
     out.next_value = out.values.get(k).copied();
     out.values.truncate(k);
     out.vectors.truncate(k);
@@ -591,21 +603,34 @@ pub fn smallest_eigenpairs(
             out.converged, opts.max_restarts, opts.tol
         )));
     }
-    if opts.inertia_check {
-        if let Some(next) = out.next_value {
-            let last = out.values[k - 1];
-            if next > last {
-                let t0 = std::time::Instant::now();
-                let tau = 0.5 * (last + next);
-                out.inertia_count = Some(inertia_below(&lc, &mrep, tau)?);
-                out.inertia_seconds = t0.elapsed().as_secs_f64();
-            }
-        }
-    }
     Ok(out)
 }
 
-fn lanczos_pairs(lc: &Csc, mrep: &MassRep, want: usize, opts: &EigenOptions) -> Result<EigenPairs, LinalgError> {
+/// The inertia count at `tau` in the widest relative gap at or after the `k`-th of the
+/// (ascending, converged) `values`: the count below `tau` must equal the number of values
+/// below it. `None` when there is no gap.
+fn inertia_for(values: &[f64], k: usize, lc: &Csc, mrep: &MassRep) -> Result<Option<InertiaCount>, LinalgError> {
+    if k == 0 || values.len() <= k {
+        return Ok(None);
+    }
+    let mut best: Option<(usize, f64)> = None;
+    for j in (k - 1)..(values.len() - 1) {
+        let g = (values[j + 1] - values[j]) / values[j + 1].abs().max(f64::MIN_POSITIVE);
+        if g > 0.0 && best.is_none_or(|(_, bg)| g > bg) {
+            best = Some((j, g));
+        }
+    }
+    match best {
+        Some((j, _)) => {
+            let mut ic = inertia_below(lc, mrep, 0.5 * (values[j] + values[j + 1]))?;
+            ic.expected = j + 1;
+            Ok(Some(ic))
+        }
+        None => Ok(None),
+    }
+}
+
+fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOptions) -> Result<EigenPairs, LinalgError> {
     let n = lc.n;
     let t0 = std::time::Instant::now();
     let trace_l: f64 = lc.diag().iter().sum();
@@ -619,38 +644,72 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, want: usize, opts: &EigenOptions) -> 
     let factor_seconds = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
     let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0) };
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
-    let v0 = faer::Col::<f64>::from_fn(n, |_| rng.random::<f64>() - 0.5);
-    let params = PartialEigenParams { max_restarts: opts.max_restarts, ..Default::default() };
-    let mut vecs = Mat::<f64>::zeros(n, want);
-    let mut vals = vec![0.0f64; want];
-    // absolute tolerance of faer's lock test |β q| ≤ tol: relative to θ₁ ≤ 1/σ
-    let theta_scale = 1.0 / sigma;
-    let req = partial_self_adjoint_eigen_scratch::<f64>(&op, want, Par::Seq, params)
-        .and(factor.scratch());
-    let mut buf = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for the Lanczos workspace".into()))?;
-    let stack = MemStack::new(&mut buf);
-    let info = partial_self_adjoint_eigen(
-        vecs.as_mut(),
-        &mut vals,
-        &op,
-        v0.as_ref(),
-        opts.tol * theta_scale,
-        Par::Seq,
-        stack,
-        params,
-    );
-    let converged = info.n_converged_eigen;
     let mut sbuf = MemBuffer::try_new(factor.scratch()).map_err(|_| LinalgError::Solver("out of memory".into()))?;
-    let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(converged);
-    for j in 0..converged {
-        let y: Vec<f64> = (0..n).map(|i| vecs[(i, j)]).collect();
-        let mut x = factor.back(&y, MemStack::new(&mut sbuf));
-        let lam = rayleigh_normalise(lc, mrep, &mut x)?;
-        pairs.push((lam, x));
-    }
+    let max_dim = (2 * want).max(want + 32).min(n - 1);
+    let (theta, y, mut converged, mut restarts) =
+        thick_restart_lanczos(&op, n, want, max_dim, opts.tol, opts.max_restarts, opts.seed, None, &mut sbuf)?;
+    let mut ys = y;
+    let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(want);
+    let to_x = |ycols: &Mat<f64>, c0: usize, pairs: &mut Vec<(f64, Vec<f64>)>, sbuf: &mut MemBuffer| -> Result<(), LinalgError> {
+        for j in c0..ycols.ncols() {
+            let yj: Vec<f64> = (0..n).map(|i| ycols[(i, j)]).collect();
+            let mut x = factor.back(&yj, MemStack::new(sbuf));
+            let lam = rayleigh_normalise(lc, mrep, &mut x)?;
+            pairs.push((lam, x));
+        }
+        Ok(())
+    };
+    to_x(&ys, 0, &mut pairs, &mut sbuf)?;
+    let _ = theta;
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let solve_seconds = t1.elapsed().as_secs_f64();
+    let solve_seconds_first = t1.elapsed().as_secs_f64();
+    // completeness by Sylvester inertia; a missed member of a cluster is recovered by a
+    // Lanczos run deflated against every vector found so far (at most 3 rounds)
+    let mut inertia_count = None;
+    let mut inertia_seconds = 0.0;
+    let mut deflations = 0usize;
+    if opts.inertia_check {
+        loop {
+            let ti = std::time::Instant::now();
+            let vals: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+            let ic = inertia_for(&vals, k, lc, mrep)?;
+            inertia_seconds += ti.elapsed().as_secs_f64();
+            inertia_count = ic;
+            let Some(c) = ic else { break };
+            if c.below <= c.expected || deflations >= 3 {
+                break;
+            }
+            deflations += 1;
+            let missing = c.below - c.expected;
+            let want2 = (missing + 2).min(n - ys.ncols() - 1);
+            if want2 == 0 {
+                break;
+            }
+            let m2 = (2 * want2).max(want2 + 32).min(n - ys.ncols() - 1);
+            let (_, y2, conv2, r2) = thick_restart_lanczos(
+                &op,
+                n,
+                want2,
+                m2,
+                opts.tol,
+                opts.max_restarts,
+                opts.seed.wrapping_add(deflations as u64),
+                Some(ys.as_ref()),
+                &mut sbuf,
+            )?;
+            restarts += r2;
+            converged += conv2.min(want2);
+            let c0 = ys.ncols();
+            let mut merged = Mat::<f64>::zeros(n, c0 + y2.ncols());
+            merged.as_mut().get_mut(.., 0..c0).copy_from(ys.as_ref());
+            merged.as_mut().get_mut(.., c0..).copy_from(y2.as_ref());
+            ys = merged;
+            to_x(&ys, c0, &mut pairs, &mut sbuf)?;
+            pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+    }
+    let solve_seconds = t1.elapsed().as_secs_f64() - inertia_seconds;
+    let _ = solve_seconds_first;
     let (values, vectors): (Vec<f64>, Vec<Vec<f64>>) = pairs.into_iter().unzip();
     Ok(EigenPairs {
         values,
@@ -659,13 +718,162 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, want: usize, opts: &EigenOptions) -> 
         shift: sigma,
         method: EigenMethod::ShiftInvertLanczos,
         operator_applications: op.applications.load(Ordering::Relaxed),
+        restarts,
         converged,
         factor_nnz: factor.values.len(),
         factor_seconds,
         solve_seconds,
-        inertia_seconds: 0.0,
-        inertia_count: None,
+        inertia_seconds,
+        inertia_count,
+        deflations,
     })
+}
+
+/// Thick-restart Lanczos (Wu & Simon 2000) with full reorthogonalisation (two passes of
+/// classical Gram–Schmidt, as ARPACK's DGKS step) for the `want` largest eigenvalues of the
+/// symmetric positive definite operator `op` (dimension `n`), subspace dimension `m`.
+///
+/// After `m` steps, `K V = V T + β v_{m+1} e_mᵀ` with `T` symmetric; the Ritz pairs `(θ_i, V
+/// y_i)` of `T` have residual `|β y_{m,i}|`. A pair counts as converged when that residual is
+/// at most `tol · θ_i`. If the `want` largest have not all converged, the `p` best Ritz
+/// vectors are kept (`p = want + (m − want)/2`), `T` becomes `diag(θ)` bordered by `β y_{m,·}`,
+/// `v_{m+1}` becomes `v_{p+1}` and the iteration continues from step `p + 1`. A breakdown
+/// (`β` at rounding level: an invariant subspace) continues with a random vector orthogonal
+/// to the basis, so the other members of a multiple eigenvalue can still enter.
+///
+/// Returns `(θ descending, Ritz vectors n × want, converged count, restarts)`; faer's own
+/// `partial_self_adjoint_eigen` (0.24.4) is not used because its locking step overwrites a
+/// retained Ritz vector with a locked one when a converged pair follows an unconverged one
+/// (it duplicated eigenvectors of clustered eigenvalues in our tests).
+#[allow(clippy::too_many_arguments)]
+fn thick_restart_lanczos(
+    op: &ShiftInvert<'_>,
+    n: usize,
+    want: usize,
+    m: usize,
+    tol: f64,
+    max_restarts: usize,
+    seed: u64,
+    locked: Option<MatRef<'_, f64>>,
+    sbuf: &mut MemBuffer,
+) -> Result<(Vec<f64>, Mat<f64>, usize, usize), LinalgError> {
+    use faer::linalg::matmul::matmul;
+    use faer::Accum;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut v = Mat::<f64>::zeros(n, m + 1);
+    let mut t = Mat::<f64>::zeros(m, m); // upper triangle + diagonal of the projected matrix
+    let mut beta = vec![0.0f64; m];
+    let mut w = Mat::<f64>::zeros(n, 1);
+    let mut h = Mat::<f64>::zeros(m, 1);
+    let mut h2 = Mat::<f64>::zeros(m, 1);
+    let random_unit = |rng: &mut rand_chacha::ChaCha8Rng, v: &mut Mat<f64>, col: usize| {
+        for i in 0..n {
+            v[(i, col)] = rng.random::<f64>() - 0.5;
+        }
+    };
+    // project out the locked vectors (two passes)
+    let deflate = |w: &mut Mat<f64>| {
+        if let Some(lk) = locked {
+            let mut hl = Mat::<f64>::zeros(lk.ncols(), 1);
+            for _ in 0..2 {
+                matmul(hl.as_mut(), Accum::Replace, lk.transpose(), w.as_ref(), 1.0, Par::Seq);
+                matmul(w.as_mut(), Accum::Add, lk, hl.as_ref(), -1.0, Par::Seq);
+            }
+        }
+    };
+    random_unit(&mut rng, &mut w, 0);
+    deflate(&mut w);
+    for i in 0..n {
+        v[(i, 0)] = w[(i, 0)];
+    }
+    let nv0 = v.col(0).norm_l2();
+    for i in 0..n {
+        v[(i, 0)] /= nv0;
+    }
+    let mut j0 = 0usize;
+    let mut restarts = 0usize;
+    let mut theta_scale = 0.0f64;
+    loop {
+        for j in j0..m {
+            {
+                let src = v.col(j).as_mat();
+                op.apply(w.as_mut(), src, Par::Seq, MemStack::new(sbuf));
+            }
+            let mut coupled = true;
+            deflate(&mut w);
+            // two passes of classical Gram-Schmidt against v_0..v_j
+            for pass in 0..2 {
+                let basis = v.as_ref().get(.., 0..j + 1);
+                let hh = if pass == 0 { &mut h } else { &mut h2 };
+                matmul(hh.as_mut().get_mut(0..j + 1, ..), Accum::Replace, basis.transpose(), w.as_ref(), 1.0, Par::Seq);
+                matmul(w.as_mut(), Accum::Add, basis, hh.as_ref().get(0..j + 1, ..), -1.0, Par::Seq);
+            }
+            for i in 0..=j {
+                t[(i, j)] = h[(i, 0)] + h2[(i, 0)];
+            }
+            theta_scale = theta_scale.max(t[(j, j)].abs());
+            let mut b = w.col(0).norm_l2();
+            if !b.is_finite() {
+                return Err(LinalgError::NonFinite("the Lanczos vector overflowed".into()));
+            }
+            if b <= 1e-13 * theta_scale.max(f64::MIN_POSITIVE) {
+                // invariant subspace: continue with a random vector orthogonal to the basis
+                coupled = false;
+                random_unit(&mut rng, &mut w, 0);
+                deflate(&mut w);
+                for _ in 0..2 {
+                    let basis = v.as_ref().get(.., 0..j + 1);
+                    matmul(h.as_mut().get_mut(0..j + 1, ..), Accum::Replace, basis.transpose(), w.as_ref(), 1.0, Par::Seq);
+                    matmul(w.as_mut(), Accum::Add, basis, h.as_ref().get(0..j + 1, ..), -1.0, Par::Seq);
+                }
+                b = w.col(0).norm_l2();
+                if !(b > 0.0) {
+                    return Err(LinalgError::Solver("Lanczos could not extend the basis".into()));
+                }
+            }
+            for i in 0..n {
+                v[(i, j + 1)] = w[(i, 0)] / b;
+            }
+            beta[j] = if coupled { b } else { 0.0 };
+        }
+        // projected matrix (symmetric from the upper triangle), its eigenpairs, descending
+        let ts = Mat::<f64>::from_fn(m, m, |i, k| if i <= k { t[(i, k)] } else { t[(k, i)] });
+        let evd = ts
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| LinalgError::Solver(format!("projected eigenproblem failed: {e:?}")))?;
+        let s = evd.S();
+        let u = evd.U();
+        let mut idx: Vec<usize> = (0..m).collect();
+        idx.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
+        let bl = beta[m - 1];
+        let res: Vec<f64> = idx.iter().map(|&c| (bl * u[(m - 1, c)]).abs()).collect();
+        let conv = (0..want).take_while(|&i| res[i] <= tol * s[idx[i]].abs()).count();
+        if conv >= want || restarts >= max_restarts {
+            let yk = Mat::<f64>::from_fn(m, want, |r, c| u[(r, idx[c])]);
+            let mut x = Mat::<f64>::zeros(n, want);
+            matmul(x.as_mut(), Accum::Replace, v.as_ref().get(.., 0..m), yk.as_ref(), 1.0, Par::Seq);
+            let theta: Vec<f64> = (0..want).map(|c| s[idx[c]]).collect();
+            return Ok((theta, x, conv, restarts));
+        }
+        restarts += 1;
+        let p = (want + (m - want) / 2).min(m - 1).max(want.min(m - 1));
+        let yp = Mat::<f64>::from_fn(m, p, |r, c| u[(r, idx[c])]);
+        let mut vp = Mat::<f64>::zeros(n, p);
+        matmul(vp.as_mut(), Accum::Replace, v.as_ref().get(.., 0..m), yp.as_ref(), 1.0, Par::Seq);
+        for c in 0..p {
+            for i in 0..n {
+                v[(i, c)] = vp[(i, c)];
+            }
+        }
+        for i in 0..n {
+            v[(i, p)] = v[(i, m)];
+        }
+        t.fill(0.0);
+        for c in 0..p {
+            t[(c, c)] = s[idx[c]];
+        }
+        j0 = p;
+    }
 }
 
 /// Dense generalized eigensolver: `M = R Rᵀ` (Cholesky), `B = R⁻¹ L R⁻ᵀ`, `B y = λ y`,
@@ -718,12 +926,14 @@ fn dense_pairs(lc: &Csc, mrep: &MassRep, want: usize) -> Result<EigenPairs, Lina
         shift: 0.0,
         method: EigenMethod::Dense,
         operator_applications: 0,
+        restarts: 0,
         converged: want,
         factor_nnz: 0,
         factor_seconds: 0.0,
         solve_seconds: t0.elapsed().as_secs_f64(),
         inertia_seconds: 0.0,
         inertia_count: None,
+        deflations: 0,
     })
 }
 
@@ -804,5 +1014,5 @@ fn inertia_below(lc: &Csc, mrep: &MassRep, tau: f64) -> Result<InertiaCount, Lin
     };
     let below = d.iter().filter(|v| **v < 0.0).count();
     let min_rel = d.iter().zip(&adiag).map(|(p, a)| if *a > 0.0 { p.abs() / a } else { p.abs() }).fold(f64::INFINITY, f64::min);
-    Ok(InertiaCount { threshold: tau, below, min_relative_pivot: min_rel })
+    Ok(InertiaCount { threshold: tau, below, min_relative_pivot: min_rel, expected: 0 })
 }
