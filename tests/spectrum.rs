@@ -238,3 +238,29 @@ fn bad_input_gives_typed_errors() {
     let e = smallest_eigenpairs(&pencil(&he0, &len0, MassMatrix::Lumped).unwrap().l, Mass::Identity, 3, &EigenOptions::default()).unwrap();
     assert_eq!(e.method, EigenMethod::Dense);
 }
+
+/// scipy's `eigsh` (ARPACK, shift-invert) on the kitten, through `scripts/spectrum_scipy.py`,
+/// which builds the cotangent Laplacian and lumped mass itself from the OFF file. Skipped with
+/// a notice when python3 with numpy and scipy is missing.
+#[test]
+fn agrees_with_scipy_eigsh_on_the_kitten() {
+    let mesh = "../shared/meshes/kitten.nf20k.off";
+    let probe = std::process::Command::new("python3").args(["-c", "import numpy, scipy"]).output();
+    if !matches!(&probe, Ok(o) if o.status.success()) {
+        eprintln!("NOTICE: python3 with numpy + scipy not found; skipping the scipy comparison");
+        return;
+    }
+    let out = std::process::Command::new("python3")
+        .args(["scripts/spectrum_scipy.py", "eig", mesh, "--k", "50", "--mass", "lumped", "--tol", "1e-12"])
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .output()
+        .expect("run the scipy script");
+    assert!(out.status.success(), "scipy script failed: {}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let reference: Vec<f64> = v["eigenvalues"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let (he, len) = mesh_file("kitten.nf20k.off");
+    let s = lbo_spectrum(&he, &len, &SpectrumParams { k: 50, ..Default::default() }).unwrap();
+    let err = max_rel(&s.eigenvalues, &reference, reference[1]);
+    eprintln!("kitten: max relative eigenvalue difference vs scipy eigsh = {err:e}");
+    assert!(err < 1e-10, "relative difference {err:e}");
+}

@@ -5,6 +5,7 @@ pub mod demo;
 pub mod flatten;
 pub mod info;
 pub mod locate;
+pub mod spectrum;
 pub mod uniformize;
 pub mod verdict;
 pub mod verify;
@@ -38,6 +39,9 @@ pub enum Command {
     Locate(locate::LocateArgs),
     /// Random-walk experiments (source localization on the chapter's domains).
     Walks(walks::WalksArgs),
+    /// The k smallest Laplace–Beltrami eigenpairs (cotangent Laplacian, lumped / consistent /
+    /// no mass), gated by the `verify` spectrum checks.
+    Spectrum(spectrum::SpectrumArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -58,6 +62,7 @@ pub fn run() -> i32 {
         Command::Verify(a) => verify::run(a),
         Command::Locate(a) => locate::run(a),
         Command::Walks(a) => walks::run(a),
+        Command::Spectrum(a) => spectrum::run(a),
     };
     match result {
         Ok(code) => code,
