@@ -82,6 +82,11 @@ pub struct EigenOptions {
     /// Solve densely when `n` is at most this (and always when the Lanczos subspace would not
     /// be smaller than `n`).
     pub dense_below: usize,
+    /// Block size of the Lanczos iteration (1 to 16): each step applies the operator to this
+    /// many vectors at once, so the triangular solves read the Cholesky factor once per block
+    /// and the reorthogonalisation runs as matrix–matrix products; a block also starts every
+    /// cluster of up to this multiplicity directly. Default 8.
+    pub block: usize,
     /// Run the inertia count of [`EigenPairs::inertia_count`] (one extra `L D Lᵀ`
     /// factorization).
     pub inertia_check: bool,
@@ -96,6 +101,7 @@ impl Default for EigenOptions {
             shift: None,
             guard: None,
             dense_below: 300,
+            block: 8,
             inertia_check: true,
         }
     }
@@ -411,8 +417,8 @@ impl Factor {
         Ok(Factor { symbolic, values, n })
     }
 
-    fn scratch(&self) -> faer::dyn_stack::StackReq {
-        self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)
+    fn scratch_cols(&self, cols: usize) -> faer::dyn_stack::StackReq {
+        self.symbolic.solve_in_place_scratch::<f64>(cols.max(1), Par::Seq)
     }
 
     /// `x ← R⁻¹ x` (in permuted coordinates).
@@ -493,8 +499,8 @@ impl std::fmt::Debug for ShiftInvert<'_> {
 }
 
 impl LinOp<f64> for ShiftInvert<'_> {
-    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> faer::dyn_stack::StackReq {
-        self.factor.scratch()
+    fn apply_scratch(&self, rhs_ncols: usize, _par: Par) -> faer::dyn_stack::StackReq {
+        self.factor.scratch_cols(rhs_ncols)
     }
     fn nrows(&self) -> usize {
         self.factor.n
@@ -503,26 +509,28 @@ impl LinOp<f64> for ShiftInvert<'_> {
         self.factor.n
     }
     fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, stack: &mut MemStack) {
+        // the whole block at once: the triangular solves read the factor once for all columns
         let n = self.factor.n;
         let mut out = out;
+        let b = rhs.ncols();
+        self.applications.fetch_add(b, Ordering::Relaxed);
+        out.copy_from(rhs);
+        self.factor.lt_solve(out.rb_mut(), stack);
         let mut u = vec![0.0; n];
         let mut w = vec![0.0; n];
-        for c in 0..rhs.ncols() {
-            self.applications.fetch_add(1, Ordering::Relaxed);
-            let mut z = out.rb_mut().col_mut(c).as_mat_mut();
+        let mut zc = vec![0.0; n];
+        for c in 0..b {
             for i in 0..n {
-                z[(i, 0)] = rhs[(i, c)];
+                zc[i] = out[(i, c)];
             }
-            self.factor.lt_solve(z.rb_mut(), stack);
-            let zc: Vec<f64> = (0..n).map(|i| z[(i, 0)]).collect();
             self.factor.unpermute(&zc, &mut u);
             self.mass.mul(&u, &mut w);
             self.factor.permute(&w, &mut u);
             for i in 0..n {
-                z[(i, 0)] = u[i];
+                out[(i, c)] = u[i];
             }
-            self.factor.l_solve(z, stack);
         }
+        self.factor.l_solve(out, stack);
     }
     fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
         self.apply(out, rhs, par, stack)
@@ -644,10 +652,11 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     let factor_seconds = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
     let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0) };
-    let mut sbuf = MemBuffer::try_new(factor.scratch()).map_err(|_| LinalgError::Solver("out of memory".into()))?;
-    let max_dim = (2 * want).max(want + 32).min(n - 1);
+    let bs = opts.block.clamp(1, 16);
+    let mut sbuf = MemBuffer::try_new(factor.scratch_cols(bs)).map_err(|_| LinalgError::Solver("out of memory".into()))?;
+    let max_dim = (2 * want).max(want + 32);
     let (theta, y, mut converged, mut restarts) =
-        thick_restart_lanczos(&op, n, want, max_dim, opts.tol, opts.max_restarts, opts.seed, None, &mut sbuf)?;
+        thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, opts.max_restarts, opts.seed, None, &mut sbuf)?;
     let mut ys = y;
     let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(want);
     let to_x = |ycols: &Mat<f64>, c0: usize, pairs: &mut Vec<(f64, Vec<f64>)>, sbuf: &mut MemBuffer| -> Result<(), LinalgError> {
@@ -685,12 +694,13 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
             if want2 == 0 {
                 break;
             }
-            let m2 = (2 * want2).max(want2 + 32).min(n - ys.ncols() - 1);
+            let m2 = (2 * want2).max(want2 + 32);
             let (_, y2, conv2, r2) = thick_restart_lanczos(
                 &op,
                 n,
                 want2,
                 m2,
+                bs,
                 opts.tol,
                 opts.max_restarts,
                 opts.seed.wrapping_add(deflations as u64),
@@ -729,28 +739,34 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     })
 }
 
-/// Thick-restart Lanczos (Wu & Simon 2000) with full reorthogonalisation (two passes of
-/// classical Gram–Schmidt, as ARPACK's DGKS step) for the `want` largest eigenvalues of the
-/// symmetric positive definite operator `op` (dimension `n`), subspace dimension `m`.
+
+/// Block thick-restart Lanczos (Wu & Simon 2000, with blocks of `bs` vectors) with full
+/// reorthogonalisation (two passes of block classical Gram–Schmidt, as ARPACK's DGKS step) for
+/// the `want` largest eigenvalues of the symmetric positive definite operator `op`
+/// (dimension `n`), subspace dimension about `m`.
 ///
-/// After `m` steps, `K V = V T + β v_{m+1} e_mᵀ` with `T` symmetric; the Ritz pairs `(θ_i, V
-/// y_i)` of `T` have residual `|β y_{m,i}|`. A pair counts as converged when that residual is
-/// at most `tol · θ_i`. If the `want` largest have not all converged, the `p` best Ritz
-/// vectors are kept (`p = want + (m − want)/2`), `T` becomes `diag(θ)` bordered by `β y_{m,·}`,
-/// `v_{m+1}` becomes `v_{p+1}` and the iteration continues from step `p + 1`. A breakdown
-/// (`β` at rounding level: an invariant subspace) continues with a random vector orthogonal
-/// to the basis, so the other members of a multiple eigenvalue can still enter.
+/// After the basis `V` (`m` columns) is built, `K V = V T + V₊ R Eᵀ` with `T = Vᵀ K V`
+/// symmetric (computed from the Gram–Schmidt coefficients), `V₊` the next block and `R` its
+/// `bs × bs` triangular coupling; the Ritz pairs `(θ_i, V y_i)` of `T` have residual
+/// `‖R y_i[last bs rows]‖`. A pair counts as converged when that residual is at most
+/// `tol · θ_i`. If the `want` largest have not all converged, the best `p ≥ want` Ritz vectors
+/// are kept, `T` becomes `diag(θ)` (its border is recomputed by the next step's projection),
+/// `V₊` moves to columns `p..p+bs` and the iteration continues. A rank-deficient block (an
+/// invariant subspace) is completed with random vectors orthogonal to the basis, so the
+/// other members of a multiple eigenvalue can still enter. Vectors in `locked` are projected
+/// out of every block (deflation).
 ///
-/// Returns `(θ descending, Ritz vectors n × want, converged count, restarts)`; faer's own
-/// `partial_self_adjoint_eigen` (0.24.4) is not used because its locking step overwrites a
-/// retained Ritz vector with a locked one when a converged pair follows an unconverged one
-/// (it duplicated eigenvectors of clustered eigenvalues in our tests).
+/// Returns `(θ descending, Ritz vectors n × want, converged count, restarts)`. faer's own
+/// `partial_self_adjoint_eigen` (0.24.4) is not used: its locking step overwrites a retained
+/// Ritz vector with a locked one when a converged pair follows an unconverged one (it
+/// duplicated eigenvectors of clustered eigenvalues in our tests), and it is single-vector.
 #[allow(clippy::too_many_arguments)]
 fn thick_restart_lanczos(
     op: &ShiftInvert<'_>,
     n: usize,
     want: usize,
     m: usize,
+    bs: usize,
     tol: f64,
     max_restarts: usize,
     seed: u64,
@@ -759,84 +775,148 @@ fn thick_restart_lanczos(
 ) -> Result<(Vec<f64>, Mat<f64>, usize, usize), LinalgError> {
     use faer::linalg::matmul::matmul;
     use faer::Accum;
+    let nlocked = locked.map(|l| l.ncols()).unwrap_or(0);
+    let avail = n.saturating_sub(nlocked);
+    // the subspace: a multiple of bs above want, leaving room for the next block
+    let bs = bs.max(1).min(avail.saturating_sub(want) / 3).max(1);
+    let mut m = m.max(want + 2 * bs);
+    m = m.div_ceil(bs) * bs;
+    while m + bs > avail && m > want + bs {
+        m -= bs;
+    }
+    if m + bs > avail || m <= want {
+        return Err(LinalgError::Solver(format!("the Lanczos subspace ({m} + {bs}) does not fit dimension {avail}: use the dense path")));
+    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut v = Mat::<f64>::zeros(n, m + 1);
-    let mut t = Mat::<f64>::zeros(m, m); // upper triangle + diagonal of the projected matrix
-    let mut beta = vec![0.0f64; m];
-    let mut w = Mat::<f64>::zeros(n, 1);
-    let mut h = Mat::<f64>::zeros(m, 1);
-    let mut h2 = Mat::<f64>::zeros(m, 1);
-    let random_unit = |rng: &mut rand_chacha::ChaCha8Rng, v: &mut Mat<f64>, col: usize| {
-        for i in 0..n {
-            v[(i, col)] = rng.random::<f64>() - 0.5;
-        }
-    };
-    // project out the locked vectors (two passes)
+    let mut v = Mat::<f64>::zeros(n, m + bs);
+    let mut t = Mat::<f64>::zeros(m, m);
+    let mut w = Mat::<f64>::zeros(n, bs);
+    let mut h = Mat::<f64>::zeros(m + bs, bs);
+    let mut r_last = Mat::<f64>::zeros(bs, bs);
     let deflate = |w: &mut Mat<f64>| {
         if let Some(lk) = locked {
-            let mut hl = Mat::<f64>::zeros(lk.ncols(), 1);
+            let mut hl = Mat::<f64>::zeros(lk.ncols(), w.ncols());
             for _ in 0..2 {
                 matmul(hl.as_mut(), Accum::Replace, lk.transpose(), w.as_ref(), 1.0, Par::Seq);
                 matmul(w.as_mut(), Accum::Add, lk, hl.as_ref(), -1.0, Par::Seq);
             }
         }
     };
-    random_unit(&mut rng, &mut w, 0);
-    deflate(&mut w);
-    for i in 0..n {
-        v[(i, 0)] = w[(i, 0)];
-    }
-    let nv0 = v.col(0).norm_l2();
-    for i in 0..n {
-        v[(i, 0)] /= nv0;
-    }
-    let mut j0 = 0usize;
-    let mut restarts = 0usize;
+    // orthonormalise the columns of w against v[:, 0..cols] (two passes) and among themselves
+    // (modified Gram-Schmidt); returns R (w = V h + Q R); rank-deficient columns are replaced by
+    // random vectors with zero coupling
     let mut theta_scale = 0.0f64;
-    loop {
-        for j in j0..m {
-            {
-                let src = v.col(j).as_mat();
-                op.apply(w.as_mut(), src, Par::Seq, MemStack::new(sbuf));
-            }
-            let mut coupled = true;
-            deflate(&mut w);
-            // two passes of classical Gram-Schmidt against v_0..v_j
+    let orthonormalise = |w: &mut Mat<f64>, v: &Mat<f64>, cols: usize, rng: &mut rand_chacha::ChaCha8Rng, hsum: Option<&mut Mat<f64>>, theta_scale: f64| -> Result<Mat<f64>, LinalgError> {
+        let b = w.ncols();
+        let mut hs = Mat::<f64>::zeros(cols, b);
+        if cols > 0 {
+            let norms0: Vec<f64> = (0..b).map(|c| w.col(c).norm_l2()).collect();
             for pass in 0..2 {
-                let basis = v.as_ref().get(.., 0..j + 1);
-                let hh = if pass == 0 { &mut h } else { &mut h2 };
-                matmul(hh.as_mut().get_mut(0..j + 1, ..), Accum::Replace, basis.transpose(), w.as_ref(), 1.0, Par::Seq);
-                matmul(w.as_mut(), Accum::Add, basis, hh.as_ref().get(0..j + 1, ..), -1.0, Par::Seq);
-            }
-            for i in 0..=j {
-                t[(i, j)] = h[(i, 0)] + h2[(i, 0)];
-            }
-            theta_scale = theta_scale.max(t[(j, j)].abs());
-            let mut b = w.col(0).norm_l2();
-            if !b.is_finite() {
-                return Err(LinalgError::NonFinite("the Lanczos vector overflowed".into()));
-            }
-            if b <= 1e-13 * theta_scale.max(f64::MIN_POSITIVE) {
-                // invariant subspace: continue with a random vector orthogonal to the basis
-                coupled = false;
-                random_unit(&mut rng, &mut w, 0);
-                deflate(&mut w);
-                for _ in 0..2 {
-                    let basis = v.as_ref().get(.., 0..j + 1);
-                    matmul(h.as_mut().get_mut(0..j + 1, ..), Accum::Replace, basis.transpose(), w.as_ref(), 1.0, Par::Seq);
-                    matmul(w.as_mut(), Accum::Add, basis, h.as_ref().get(0..j + 1, ..), -1.0, Par::Seq);
+                if pass == 1 {
+                    // DGKS: a second pass only where the first one cancelled (norm dropped
+                    // below 1/sqrt(2) of what it was), as ARPACK's dsaitr does
+                    let cancelled = (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * norms0[c]);
+                    if !cancelled {
+                        break;
+                    }
                 }
-                b = w.col(0).norm_l2();
-                if !(b > 0.0) {
+                let basis = v.as_ref().get(.., 0..cols);
+                let mut hh = Mat::<f64>::zeros(cols, b);
+                matmul(hh.as_mut(), Accum::Replace, basis.transpose(), w.as_ref(), 1.0, Par::Seq);
+                matmul(w.as_mut(), Accum::Add, basis, hh.as_ref(), -1.0, Par::Seq);
+                for c in 0..b {
+                    for i in 0..cols {
+                        hs[(i, c)] += hh[(i, c)];
+                    }
+                }
+            }
+        }
+        if let Some(hsum) = hsum {
+            hsum.as_mut().get_mut(0..cols, 0..b).copy_from(hs.as_ref());
+        }
+        let mut r = Mat::<f64>::zeros(b, b);
+        for c in 0..b {
+            let before = w.col(c).norm_l2();
+            for _ in 0..2 {
+                for c2 in 0..c {
+                    let d: f64 = (0..n).map(|i| w[(i, c2)] * w[(i, c)]).sum();
+                    r[(c2, c)] += d;
+                    for i in 0..n {
+                        let x = w[(i, c2)];
+                        w[(i, c)] -= d * x;
+                    }
+                }
+            }
+            let mut nc = w.col(c).norm_l2();
+            if !nc.is_finite() {
+                return Err(LinalgError::NonFinite("the Lanczos block overflowed".into()));
+            }
+            if nc <= 1e-13 * theta_scale.max(before).max(f64::MIN_POSITIVE) {
+                // rank deficiency: a random direction orthogonal to everything so far
+                for i in 0..n {
+                    w[(i, c)] = rng.random::<f64>() - 0.5;
+                }
+                let mut one = Mat::<f64>::from_fn(n, 1, |i, _| w[(i, c)]);
+                deflate(&mut one);
+                for _ in 0..2 {
+                    if cols > 0 {
+                        let basis = v.as_ref().get(.., 0..cols);
+                        let mut hh = Mat::<f64>::zeros(cols, 1);
+                        matmul(hh.as_mut(), Accum::Replace, basis.transpose(), one.as_ref(), 1.0, Par::Seq);
+                        matmul(one.as_mut(), Accum::Add, basis, hh.as_ref(), -1.0, Par::Seq);
+                    }
+                    for c2 in 0..c {
+                        let d: f64 = (0..n).map(|i| w[(i, c2)] * one[(i, 0)]).sum();
+                        for i in 0..n {
+                            one[(i, 0)] -= d * w[(i, c2)];
+                        }
+                    }
+                }
+                nc = one.col(0).norm_l2();
+                if !(nc > 0.0) {
                     return Err(LinalgError::Solver("Lanczos could not extend the basis".into()));
                 }
+                for i in 0..n {
+                    w[(i, c)] = one[(i, 0)] / nc;
+                }
+                for c2 in 0..b {
+                    r[(c2, c)] = 0.0;
+                }
+                continue;
             }
+            r[(c, c)] = nc;
             for i in 0..n {
-                v[(i, j + 1)] = w[(i, 0)] / b;
+                w[(i, c)] /= nc;
             }
-            beta[j] = if coupled { b } else { 0.0 };
         }
-        // projected matrix (symmetric from the upper triangle), its eigenpairs, descending
+        Ok(r)
+    };
+    for c in 0..bs {
+        for i in 0..n {
+            w[(i, c)] = rng.random::<f64>() - 0.5;
+        }
+    }
+    deflate(&mut w);
+    orthonormalise(&mut w, &v, 0, &mut rng, None, 0.0)?;
+    v.as_mut().get_mut(.., 0..bs).copy_from(w.as_ref());
+    let mut j0 = 0usize;
+    let mut restarts = 0usize;
+    loop {
+        let mut j = j0;
+        while j < m {
+            op.apply(w.as_mut(), v.as_ref().get(.., j..j + bs), Par::Seq, MemStack::new(sbuf));
+            deflate(&mut w);
+            let r = orthonormalise(&mut w, &v, j + bs, &mut rng, Some(&mut h), theta_scale)?;
+            for c in 0..bs {
+                for i in 0..j + bs {
+                    t[(i, j + c)] = h[(i, c)];
+                }
+                theta_scale = theta_scale.max(h[(j + c, c)].abs());
+            }
+            v.as_mut().get_mut(.., j + bs..j + 2 * bs).copy_from(w.as_ref());
+            r_last = r;
+            j += bs;
+        }
         let ts = Mat::<f64>::from_fn(m, m, |i, k| if i <= k { t[(i, k)] } else { t[(k, i)] });
         let evd = ts
             .self_adjoint_eigen(Side::Lower)
@@ -845,8 +925,20 @@ fn thick_restart_lanczos(
         let u = evd.U();
         let mut idx: Vec<usize> = (0..m).collect();
         idx.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
-        let bl = beta[m - 1];
-        let res: Vec<f64> = idx.iter().map(|&c| (bl * u[(m - 1, c)]).abs()).collect();
+        let res: Vec<f64> = idx
+            .iter()
+            .map(|&c| {
+                let mut acc = 0.0;
+                for a in 0..bs {
+                    let mut x = 0.0;
+                    for b2 in 0..bs {
+                        x += r_last[(a, b2)] * u[(m - bs + b2, c)];
+                    }
+                    acc += x * x;
+                }
+                acc.sqrt()
+            })
+            .collect();
         let conv = (0..want).take_while(|&i| res[i] <= tol * s[idx[i]].abs()).count();
         if conv >= want || restarts >= max_restarts {
             let yk = Mat::<f64>::from_fn(m, want, |r, c| u[(r, idx[c])]);
@@ -856,18 +948,23 @@ fn thick_restart_lanczos(
             return Ok((theta, x, conv, restarts));
         }
         restarts += 1;
-        let p = (want + (m - want) / 2).min(m - 1).max(want.min(m - 1));
+        // keep p Ritz vectors, m - p a multiple of bs, p >= want
+        let mut p = m - bs * (m - want).div_ceil(2 * bs);
+        if p < want {
+            p = want;
+        }
+        while (m - p) % bs != 0 {
+            p -= 1;
+        }
+        if p < want.min(m - bs) {
+            p = m - bs;
+        }
         let yp = Mat::<f64>::from_fn(m, p, |r, c| u[(r, idx[c])]);
         let mut vp = Mat::<f64>::zeros(n, p);
         matmul(vp.as_mut(), Accum::Replace, v.as_ref().get(.., 0..m), yp.as_ref(), 1.0, Par::Seq);
-        for c in 0..p {
-            for i in 0..n {
-                v[(i, c)] = vp[(i, c)];
-            }
-        }
-        for i in 0..n {
-            v[(i, p)] = v[(i, m)];
-        }
+        v.as_mut().get_mut(.., 0..p).copy_from(vp.as_ref());
+        let next = v.as_ref().get(.., m..m + bs).to_owned();
+        v.as_mut().get_mut(.., p..p + bs).copy_from(next.as_ref());
         t.fill(0.0);
         for c in 0..p {
             t[(c, c)] = s[idx[c]];
