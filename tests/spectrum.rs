@@ -264,3 +264,52 @@ fn agrees_with_scipy_eigsh_on_the_kitten() {
     eprintln!("kitten: max relative eigenvalue difference vs scipy eigsh = {err:e}");
     assert!(err < 1e-10, "relative difference {err:e}");
 }
+
+/// `conformal spectrum --json -o EIG.npy|EIG.tsv`: the contract fields and the file layout.
+#[test]
+fn cli_spectrum_json_and_outputs() {
+    let exe = env!("CARGO_BIN_EXE_conformal");
+    let dir = std::env::temp_dir().join(format!("conformal-spectrum-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let npy = dir.join("eig.npy");
+    let out = std::process::Command::new(exe)
+        .args(["spectrum", "../shared/meshes/sphere.off", "-k", "9", "--json", "-o"])
+        .arg(&npy)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ev: Vec<f64> = v["eigenvalues"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!(ev.len(), 9);
+    assert!(ev.windows(2).all(|w| w[0] <= w[1]));
+    assert_eq!(v["residuals"].as_array().unwrap().len(), 9);
+    assert!(v["timings"]["lanczos"].is_number() && v["timings"]["factor"].is_number());
+    assert_eq!(v["all_checks_passed"], serde_json::Value::Bool(true));
+    // .npy: header then (n + 1) x k little-endian f64, row 0 = the eigenvalues
+    let bytes = std::fs::read(&npy).unwrap();
+    assert_eq!(&bytes[..6], b"\x93NUMPY");
+    let hl = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + hl]).unwrap();
+    assert!(header.contains("'shape': (483, 9)"), "{header}");
+    assert_eq!((10 + hl) % 64, 0);
+    let data = &bytes[10 + hl..];
+    assert_eq!(data.len(), 483 * 9 * 8);
+    let first = f64::from_le_bytes(data[8..16].try_into().unwrap());
+    assert_eq!(first, ev[1]);
+    // .tsv, consistent mass
+    let tsv = dir.join("eig.tsv");
+    let out = std::process::Command::new(exe)
+        .args(["spectrum", "../shared/meshes/sphere.off", "-k", "4", "--mass", "consistent", "-o"])
+        .arg(&tsv)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let text = std::fs::read_to_string(&tsv).unwrap();
+    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(rows.len(), 483);
+    assert!(rows.iter().all(|r| r.split('\t').count() == 4));
+    // bad input: exit 1 with one error line, nothing printed on stdout
+    let out = std::process::Command::new(exe).args(["spectrum", "no/such/mesh.off"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -14,10 +14,11 @@
 //!
 //! is symmetric positive definite, and `K y = θ y` iff `L x = λ M x` with `x = C⁻ᵀ y` and
 //! `θ = 1/(λ + σ)`: the smallest `λ` are the largest `θ`, well separated, which is what
-//! `faer::matrix_free::eigen::partial_self_adjoint_eigen` (faer 0.24: thick-restart Lanczos
-//! with full reorthogonalisation and locking, largest magnitude first) computes. One
-//! application of `K` costs one forward and one backward triangular solve and one product
-//! with `M`; the Cholesky factor is computed once. No Krylov loop of our own is needed.
+//! a block thick-restart Lanczos iteration with full reorthogonalisation computes (our own:
+//! faer 0.24.4's `partial_self_adjoint_eigen` duplicates eigenvectors of clustered eigenvalues
+//! in its locking step and is single-vector; see [`EigenOptions::block`]). One application of
+//! `K` to a block costs one forward and one backward triangular solve with the block and one
+//! product with `M`; the Cholesky factor is computed once.
 //!
 //! The returned eigenvalues are the Rayleigh quotients `λ = xᵀLx / xᵀMx` of the computed
 //! vectors (more accurate than `1/θ − σ` for the smallest ones), sorted ascending, and each
@@ -74,7 +75,7 @@ pub struct EigenOptions {
     /// Seed of the random start vector (the result is deterministic for a given seed).
     pub seed: u64,
     /// The shift `σ > 0` of the factored `L + σM`, in units of eigenvalues; `None` picks
-    /// `σ = 0.03 · tr(L) / (n · tr(M) / n)`-scaled (see [`default_shift`]).
+    /// [`default_shift`] (`σ = 0.03 · tr(L) / tr(M) / n`).
     pub shift: Option<f64>,
     /// Extra pairs computed beyond the `k` requested (not returned; they complete clusters and
     /// give the gap after the `k`-th eigenvalue). `None`: `max(8, k/5)`.
@@ -592,7 +593,7 @@ pub fn smallest_eigenpairs(
     let guard = opts.guard.unwrap_or((k / 5).max(8));
     let want = (k + guard).min(n);
     let max_dim = (2 * want).max(64);
-    let mut out = if n <= opts.dense_below || max_dim + 2 >= n {
+    let mut out = if n <= opts.dense_below || max_dim + 40 >= n {
         dense_pairs(&lc, &mrep, want)?
     } else {
         lanczos_pairs(&lc, &mrep, k, want, opts)?
