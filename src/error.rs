@@ -74,6 +74,9 @@ pub enum Error {
     /// A pants decomposition (geodesic cutting curves, hexagons) failed.
     #[error(transparent)]
     Pants(#[from] crate::registration::PantsError),
+    /// The Laplace–Beltrami spectrum failed.
+    #[error(transparent)]
+    Spectrum(#[from] crate::diffusion::SpectrumError),
 }
 
 impl Error {
@@ -95,7 +98,8 @@ impl Error {
             | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::CheckFailed(f))
             | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::Uniformize(
                 ricci::uniformize::UniformizeError::CheckFailed(f),
-            )) => Some(f),
+            ))
+            | Error::Spectrum(crate::diffusion::SpectrumError::CheckFailed(f)) => Some(f),
             _ => None,
         }
     }

@@ -6,6 +6,7 @@ pub mod flatten;
 pub mod info;
 pub mod locate;
 pub mod pants;
+pub mod spectrum;
 pub mod uniformize;
 pub mod verdict;
 pub mod verify;
@@ -42,6 +43,9 @@ pub enum Command {
     /// Decompose a closed hyperbolic surface into pants along simple closed geodesics, and
     /// each pants into two right-angled hexagons; exit 3 when a check fails.
     Pants(pants::PantsArgs),
+    /// The k smallest Laplace–Beltrami eigenpairs (cotangent Laplacian, lumped / consistent /
+    /// no mass), gated by the `verify` spectrum checks.
+    Spectrum(spectrum::SpectrumArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -63,6 +67,7 @@ pub fn run() -> i32 {
         Command::Locate(a) => locate::run(a),
         Command::Walks(a) => walks::run(a),
         Command::Pants(a) => pants::run(a),
+        Command::Spectrum(a) => spectrum::run(a),
     };
     match result {
         Ok(code) => code,

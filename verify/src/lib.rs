@@ -38,6 +38,7 @@ pub mod maps;
 pub mod layout;
 pub mod relation;
 pub mod pants;
+pub mod spectrum;
 
 pub use check::Check;
 pub use error::InputError;
