@@ -101,6 +101,8 @@ pub fn run(args: DemoArgs) -> Result<i32, String> {
     harmonic_section(&args.out, &mut md, &mut v)?;
     holomorphic_section(&args.out, &mut md, &mut v)?;
     ricci_section(&args.out, &mut md, &mut v)?;
+    pants_section(&args.out, &mut md, &mut v)?;
+    spectrum_section(&mut md, &mut v)?;
     let failed = v.failed_lines();
     let _ = writeln!(md, "## Verdict
 ");
@@ -406,6 +408,76 @@ fn harmonic_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool
 /// Discrete Ricci flow and uniformization (§3.5, Alg. 2): a genus-2 and a genus-3 surface to
 /// H² with their Fuchsian groups and Poincaré-disk tilings, a torus to E² (τ cross-checked
 /// against the holomorphic 1-form), an ellipsoid to S².
+/// Pants decomposition and right-angled hexagons of a genus-2 surface (dissertation §4.4.3–4.4.4,
+/// Alg. 4): 2 pants, 3 cutting geodesics, 4 hexagons.
+fn pants_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
+    use conformal::registration::pants::{decompose, word_text, PantsDecomposition, PantsParams};
+    use conformal::registration::PantsError;
+    use conformal::render::hexagons::{pants_picture, HexagonPicture};
+    use conformal::ricci::uniformize::{uniformize, UniformizeParams};
+    let _ = writeln!(md, "## Pants decomposition and right-angled hexagons (§4.4.3–4.4.4, Alg. 4)\n");
+    let name = "genus_surface(2, 8)";
+    let mesh = generate::genus_surface(2, 8).map_err(|e| e.to_string())?;
+    let he = HalfEdgeMesh::new(&mesh).map_err(|e| format!("{name}: {e}"))?;
+    let l = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| format!("{name}: {e}"))?;
+    let uni = uniformize(&he, &l, &UniformizeParams { policy: lenient(), ..Default::default() })
+        .map_err(|e| format!("{name}: {e}"))?;
+    let pp = PantsParams { policy: lenient(), ..Default::default() };
+    let d = match decompose(&uni, Some(mesh.positions()), &pp) {
+        Ok(d) => d,
+        Err(PantsError::CheckFailed(f)) => {
+            f.into_result::<PantsDecomposition>().ok_or_else(|| format!("{name}: check failure without a result"))?
+        }
+        Err(e) => return Err(format!("{name}: {e}")),
+    };
+    v.record(&format!("{name}: pants decomposition"), &d.report);
+    let curves: Vec<String> = d.curves.iter().map(|c| format!("{} ({:.4})", word_text(&c.word), c.length)).collect();
+    let n_hex: usize = d.pants.iter().map(|p| p.hexagons.hexagons.len()).sum();
+    let polylines: Vec<Vec<[f64; 3]>> = d.curves.iter().map(|c| c.geodesic.polyline_3d(&he, mesh.positions())).collect();
+    let hexes: Vec<HexagonPicture> = d
+        .pants
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| p.hexagons.hexagons.iter().map(move |h| HexagonPicture { poincare: h.poincare, klein: h.klein, pants: i }))
+        .collect();
+    let cv = pants_picture(&d.refined.triangles, &d.refined.positions, &d.refined.face_pants, d.pants.len(), &polylines, &hexes, 400);
+    let png = out.join("pants_genus2.png");
+    cv.write_png(&png).map_err(|e| format!("{}: {e}", png.display()))?;
+    let ok = d.report.all_passed();
+    let _ = writeln!(
+        md,
+        "{name}: {} pants, {} cutting geodesics (word (hyperbolic length): {}), {} hexagons; checks {}.\n\n\
+         ![pants](pants_genus2.png)\n",
+        d.pants.len(),
+        d.curves.len(),
+        curves.join(", "),
+        n_hex,
+        if ok { "pass" } else { "FAIL" }
+    );
+    Ok(ok)
+}
+
+/// Laplace–Beltrami spectrum of the round sphere (Def. 6.2): λ ≈ l(l+1) with multiplicity 2l+1.
+fn spectrum_section(md: &mut String, v: &mut Verdict) -> Result<bool, String> {
+    use conformal::diffusion::spectrum::{lbo_spectrum, SpectrumParams};
+    let _ = writeln!(md, "## Laplace–Beltrami spectrum (Def. 6.2)\n");
+    let mesh = generate::icosphere(3).map_err(|e| e.to_string())?;
+    let he = HalfEdgeMesh::new(&mesh).map_err(|e| e.to_string())?;
+    let l = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| e.to_string())?;
+    let sp = lbo_spectrum(&he, &l, &SpectrumParams { k: 16, policy: lenient(), ..Default::default() })
+        .map_err(|e| format!("icosphere(3) spectrum: {e}"))?;
+    v.record("icosphere(3): 16 smallest eigenpairs (lumped mass)", &sp.report);
+    let vals: Vec<String> = sp.eigenvalues.iter().map(|x| format!("{x:.3}")).collect();
+    let _ = writeln!(
+        md,
+        "icosphere(3), {} vertices, cotangent Laplacian with lumped mass: the 16 smallest eigenvalues \
+         {} (the round sphere: 0, 2 ×3, 6 ×5, 12 ×7).\n",
+        mesh.positions().len(),
+        vals.join(", ")
+    );
+    Ok(sp.report.all_passed())
+}
+
 fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     use conformal::maps::period_matrix::{period_matrix, PeriodMatrixParams};
     use conformal::render::cover::cover_pictures;
