@@ -37,3 +37,4 @@ pub use mesh::{Mesh, VertexId, FaceId, EdgeId, HalfedgeId};
 pub use mesh::halfedge::HalfEdgeMesh;
 pub use report::Report;
 pub mod walks;
+pub mod diffusion;

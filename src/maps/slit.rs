@@ -102,7 +102,7 @@ pub fn longest_boundary(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Option<us
 /// (along the loop `from`), `−1` on each crossed interior edge (along the half-edge of the
 /// face before the crossing) and on the exit edge of `to`. Closed on every face;
 /// `∮_{from} = 1`, `∮_{to} = −1`, 0 around every other boundary.
-fn dual_path_cochain(mesh: &HalfEdgeMesh, from: usize, to: usize) -> Result<Vec<f64>, MapError> {
+pub(crate) fn dual_path_cochain(mesh: &HalfEdgeMesh, from: usize, to: usize) -> Result<Vec<f64>, MapError> {
     let loops = mesh.boundary_loops();
     let nf = mesh.n_faces();
     // exit half-edge of each face on `to`
