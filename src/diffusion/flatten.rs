@@ -292,3 +292,36 @@ pub fn conformal_module(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<f6
     }
     Ok(1.0 / q)
 }
+
+/// Conformal module `1/(fᵀ L f)` between boundary loops `b0` (`f = 0`) and `b1` (`f = 1`)
+/// of a connected surface of any genus and any number of boundaries, the others free
+/// (natural boundary condition): the inverse capacity of the condenser. With two boundary
+/// loops this is [`conformal_module`]; on a surface whose handle was cut open it measures
+/// how much the handle conducted (Fig. 50–51).
+pub fn conformal_module_between(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, b0: usize, b1: usize) -> Result<f64, HddError> {
+    lengths.check_mesh(mesh)?;
+    let nb = mesh.boundary_loops().len();
+    if b0 >= nb || b1 >= nb || b0 == b1 || mesh.n_components() != 1 {
+        return Err(HddError::InvalidParameter(format!(
+            "boundaries {b0}, {b1} of a connected surface with {nb} boundary loops"
+        )));
+    }
+    let nv = mesh.n_vertices();
+    let mut val = vec![f64::NAN; nv];
+    for (i, x) in [(b0, 0.0), (b1, 1.0)] {
+        for v in mesh.boundary_loop_vertices(i) {
+            val[v.idx()] = x;
+        }
+    }
+    let fixed: Vec<usize> = (0..nv).filter(|&v| !val[v].is_nan()).collect();
+    let weights = cotan_weights(mesh, lengths)?;
+    let lap = laplacian_from_weights(mesh, &weights)?;
+    let solver = DirichletSolver::new(&lap, &fixed)?;
+    let vals: Vec<f64> = fixed.iter().map(|&v| val[v]).collect();
+    let sol = solver.solve(&vals, None)?;
+    let q = 2.0 * crate::dec::laplace::dirichlet_energy(mesh, &weights, &sol.x)?;
+    if !(q.is_finite() && q > 0.0) {
+        return Err(HddError::InvalidParameter(format!("capacity f^T L f = {q} is not positive")));
+    }
+    Ok(1.0 / q)
+}

@@ -584,3 +584,70 @@ pub fn remove_handles(mesh: &Mesh, regions: &[HandleRegion]) -> Result<Removal, 
         boundaries_after: ho.boundary_loops().len(),
     })
 }
+
+/// Cut `mesh` along the closed vertex loop `ring` (consecutive vertices joined by edges,
+/// e.g. a meridian of a handle): the loop's vertices are duplicated for the faces on one
+/// side, giving two new boundary loops; every edge keeps its place, so a per-edge metric
+/// carries over through [`CutMesh::edge_source`]. Errors: fewer than 3 vertices, a missing
+/// edge, a loop through a boundary vertex.
+pub fn cut_along_loop(mesh: &Mesh, ring: &[u32]) -> Result<CutMesh, HddError> {
+    let he = HalfEdgeMesh::new(mesh)?;
+    let n = ring.len();
+    if n < 3 {
+        return Err(HddError::InvalidParameter(format!("a cut loop needs at least 3 vertices, got {n}")));
+    }
+    let find = |a: u32, b: u32| he.outgoing(VertexId(a)).find(|&h| he.head(h).0 == b);
+    let mut tris = mesh.triangles().to_vec();
+    let mut pos = mesh.positions().to_vec();
+    for k in 0..n {
+        let (prev, v, next) = (ring[(k + n - 1) % n], ring[k], ring[(k + 1) % n]);
+        if he.is_boundary_vertex(VertexId(v)) {
+            return Err(HddError::InvalidParameter(format!("cut loop vertex {v} is on the boundary")));
+        }
+        let mut h = find(v, next).ok_or_else(|| HddError::InvalidParameter(format!("{v}-{next} is not an edge")))?;
+        find(v, prev).ok_or_else(|| HddError::InvalidParameter(format!("{v}-{prev} is not an edge")))?;
+        let copy = pos.len() as u32;
+        pos.push(pos[v as usize]);
+        let mut steps = 0;
+        while he.head(h).0 != prev {
+            let f = he.face(h).ok_or_else(|| HddError::InvalidParameter(format!("vertex {v}: boundary inside the cut")))?;
+            for x in tris[f.idx()].iter_mut() {
+                if *x == v {
+                    *x = copy;
+                }
+            }
+            h = he.twin(he.prev(h));
+            steps += 1;
+            if steps > he.valence(VertexId(v)) {
+                return Err(HddError::InvalidParameter(format!("vertex {v}: the loop does not separate its fan")));
+            }
+        }
+    }
+    let out = Mesh::new(pos, tris)?;
+    let ho = HalfEdgeMesh::new(&out)?;
+    // edge correspondence by (sorted) original vertex pairs
+    let orig = |v: u32| if (v as usize) < mesh.n_vertices() { v } else { ring[(v as usize) - mesh.n_vertices()] };
+    let mut index = std::collections::HashMap::new();
+    for e in 0..he.n_edges() {
+        let [a, b] = he.edge_vertices(crate::EdgeId::from_idx(e));
+        index.insert((a.0.min(b.0), a.0.max(b.0)), e as u32);
+    }
+    let mut edge_source = Vec::with_capacity(ho.n_edges());
+    for e in 0..ho.n_edges() {
+        let [a, b] = ho.edge_vertices(crate::EdgeId::from_idx(e));
+        let (a, b) = (orig(a.0), orig(b.0));
+        edge_source.push(
+            *index.get(&(a.min(b), a.max(b))).ok_or_else(|| HddError::InvalidParameter(format!("cut edge {a}-{b} has no source")))?,
+        );
+    }
+    Ok(CutMesh { mesh: out, edge_source })
+}
+
+/// A mesh cut along a loop ([`cut_along_loop`]).
+#[derive(Debug, Clone)]
+pub struct CutMesh {
+    /// The cut mesh (the loop's vertices duplicated).
+    pub mesh: Mesh,
+    /// For each edge of the cut mesh, the edge of the original it came from.
+    pub edge_source: Vec<u32>,
+}
