@@ -319,3 +319,35 @@ pub fn read_metric_tsv(path: &std::path::Path, mesh: &HalfEdgeMesh) -> Result<Ed
     }
     Ok(EdgeLengths::new(mesh, out)?)
 }
+
+/// The heat-diffusion metric of `mesh` with the source metric `lengths` (Eq. 6.10): the
+/// `params.k` smallest eigenpairs of the cotangent Laplacian ([`super::spectrum::lbo_spectrum`],
+/// mass `None` for [`HddConvention::Plain`], lumped for [`HddConvention::MassNormalized`]),
+/// then [`hdd_metric_from_eigen`]. The spectrum's report is a stage of the returned report
+/// (its checks gate too).
+pub fn hdd_metric(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &HddParams) -> Result<(HddMetric, Report), HddError> {
+    if params.k < 2 {
+        return Err(HddError::InvalidParameter(format!("k = {} eigenpairs: at least 2 needed (index 0 is skipped)", params.k)));
+    }
+    let sp = super::spectrum::SpectrumParams {
+        k: params.k.min(mesh.n_vertices()),
+        mass: match params.convention {
+            HddConvention::Plain => super::spectrum::MassMatrix::None,
+            HddConvention::MassNormalized => super::spectrum::MassMatrix::Lumped,
+        },
+        policy: params.policy,
+        ..Default::default()
+    };
+    let t0 = std::time::Instant::now();
+    let spec = super::spectrum::lbo_spectrum(mesh, lengths, &sp).map_err(|e| match e {
+        super::spectrum::SpectrumError::CheckFailed(f) => HddError::CheckFailed(f),
+        e => HddError::Spectrum(e.to_string()),
+    })?;
+    let t_spec = t0.elapsed().as_secs_f64();
+    let (m, mut report) = hdd_metric_from_eigen(mesh, &spec.eigenvalues, &spec.eigenvectors, &HddParams { policy: CheckPolicy::Lenient, ..*params })?;
+    report.time("spectrum", t_spec);
+    report.push_stage(spec.report);
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let m = report.gate(m, params.policy).map_err(HddError::CheckFailed)?;
+    Ok((m, report))
+}

@@ -1,6 +1,15 @@
-//! Heat diffusion on surfaces (dissertation ch. 6): the heat-diffusion metric (Eq. 6.10),
-//! conformal flattening with a given metric (Alg. 9), handle detection and removal
-//! (§6.5.3) and synthetic colons.
+//! Chapter 6 of the dissertation: the Laplace–Beltrami spectrum and what is built on it (the
+//! heat-diffusion metric, colon flattening, handle detection).
+//!
+//! * [`spectrum`]: the `k` smallest eigenpairs of the cotangent Laplacian with a lumped,
+//!   consistent or no mass matrix (Def. 6.2, Eq. 6.6–6.9), metric-in, gated by the
+//!   `verify::spectrum` checks ([`lbo_spectrum`]).
+//! * [`hdd_metric`]: the heat-diffusion metric (Eq. 6.10) with the triangle-inequality repair;
+//!   [`flatten`]: flattening with a given metric (Alg. 9, boundary basis on surfaces with
+//!   handles); [`handles`]: handle detection and removal (§6.5.3); [`colon`]: synthetic colons.
+pub mod spectrum;
+
+pub use spectrum::{consistent_mass, lbo_spectrum, pencil, MassMatrix, Pencil, PencilMass, Spectrum, SpectrumError, SpectrumParams};
 pub mod colon;
 pub mod flatten;
 pub mod handles;
