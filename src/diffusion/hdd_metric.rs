@@ -140,18 +140,28 @@ pub fn triangle_quality(l: [f64; 3]) -> f64 {
     }
 }
 
-/// Repair `lengths` in place (module docs): returns the repaired faces and the sweeps;
-/// `Err` names the first face still failing after `max_sweeps`.
-pub fn repair_triangle_inequality(mesh: &HalfEdgeMesh, lengths: &mut [f64], max_sweeps: usize) -> (Vec<u32>, usize, bool) {
+/// Raise every length that is not finite or below `10⁻⁹ ×` the median positive length to
+/// that floor (zero-length edges of the truncated sum: two vertices no low mode tells
+/// apart); returns how many were raised.
+pub fn floor_lengths(lengths: &mut [f64]) -> usize {
     let mut sorted: Vec<f64> = lengths.iter().copied().filter(|x| x.is_finite() && *x > 0.0).collect();
     sorted.sort_by(f64::total_cmp);
     let median = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
     let floor = 1e-9 * median;
+    let mut n = 0;
     for l in lengths.iter_mut() {
         if !(l.is_finite() && *l >= floor) {
             *l = floor;
+            n += 1;
         }
     }
+    n
+}
+
+/// Repair `lengths` in place (module docs): returns the repaired faces and the sweeps;
+/// `Err` names the first face still failing after `max_sweeps`.
+pub fn repair_triangle_inequality(mesh: &HalfEdgeMesh, lengths: &mut [f64], max_sweeps: usize) -> (Vec<u32>, usize, bool) {
+    floor_lengths(lengths);
     let nf = mesh.n_faces();
     let mut repaired = vec![false; nf];
     let mut sweeps = 0;
@@ -202,6 +212,7 @@ pub fn hdd_metric_from_eigen(
     let (repaired_faces, sweeps, _ok) = if params.repair {
         report.timed("repair", || repair_triangle_inequality(mesh, &mut l, 100))
     } else {
+        floor_lengths(&mut l);
         (Vec::new(), 0, true)
     };
     let fl: Vec<[f64; 3]> = (0..mesh.n_faces())

@@ -1,0 +1,113 @@
+//! Handle detection and removal on synthetic colons (§6.5.3): every inserted handle found,
+//! no false positive, each region holding exactly one handle; after removal genus 0, two
+//! boundaries and a rectangle flattening with zero flips.
+use conformal::diffusion::colon::{synthetic_colon, Colon, ColonParams};
+use conformal::diffusion::handles::{detect_handles, remove_handles, winding_number, HandleParams};
+use conformal::diffusion::hdd_metric::{hdd_metric, HddParams};
+use conformal::maps::slit::{rectangle_map_with, SlitParams};
+use conformal::metric::EdgeLengths;
+use conformal::report::CheckPolicy;
+use conformal::HalfEdgeMesh;
+use std::collections::BTreeSet;
+
+fn run(c: &Colon, hdd: bool) {
+    let he = HalfEdgeMesh::new(&c.mesh).unwrap();
+    let eu = EdgeLengths::from_positions(&he, c.mesh.positions()).unwrap();
+    let lengths = if hdd { hdd_metric(&he, &eu, &HddParams::default()).expect("hdd metric").0.lengths } else { eu };
+    let (det, report) = detect_handles(&he, c.mesh.positions(), &lengths, &HandleParams::default()).expect("detection passes its checks");
+    assert!(report.all_passed());
+    assert!(det.unresolved.is_empty(), "false positives: {:?}", det.unresolved);
+    assert_eq!(det.regions.len(), c.handles.len(), "one region per handle");
+    let mut matched = vec![0usize; c.handles.len()];
+    for (ri, r) in det.regions.iter().enumerate() {
+        let vs: BTreeSet<u32> = r.vertices.iter().copied().collect();
+        let inside: Vec<usize> = (0..c.handles.len())
+            .filter(|&h| c.handles[h].tube_vertices.iter().any(|v| vs.contains(v)))
+            .collect();
+        assert_eq!(inside.len(), 1, "region {ri} touches handles {inside:?}");
+        let h = inside[0];
+        assert!(c.handles[h].tube_vertices.iter().all(|v| vs.contains(v)), "region {ri} holds all of handle {h}");
+        assert_eq!(r.genus, 1);
+        matched[h] += 1;
+    }
+    assert!(matched.iter().all(|&m| m == 1), "every handle detected exactly once: {matched:?}");
+    let rm = remove_handles(&c.mesh, &det.regions).unwrap();
+    assert_eq!(rm.genus_before, c.handles.len());
+    assert_eq!(rm.genus_after, 0);
+    assert_eq!(rm.boundaries_after, 2);
+    let he2 = HalfEdgeMesh::new(&rm.mesh).unwrap();
+    assert_eq!(he2.euler_characteristic(), 0, "a cylinder");
+    let l2 = EdgeLengths::from_positions(&he2, rm.mesh.positions()).unwrap();
+    let (_, rr) = rectangle_map_with(&he2, &l2, &SlitParams { policy: CheckPolicy::Lenient, ..Default::default() }).unwrap();
+    let flips = rr.check("layout_flips").expect("flip check");
+    assert_eq!(flips.value, 0.0, "{}", flips.detail);
+}
+
+fn colon(k: usize, na: usize, nl: usize, seed: u64) -> Colon {
+    synthetic_colon(&ColonParams { handles: k, n_around: na, n_along: nl, seed, ..Default::default() }).unwrap()
+}
+
+#[test]
+fn ten_handles_hdd_metric() {
+    run(&colon(10, 32, 150, 1), true);
+}
+
+#[test]
+fn ten_handles_euclidean_metric() {
+    run(&colon(10, 32, 150, 2), false);
+}
+
+#[test]
+#[ignore = "large: 25 handles on a 48x300 colon (run with --ignored)"]
+fn twenty_five_handles() {
+    run(&colon(25, 48, 300, 3), true);
+}
+
+#[test]
+#[ignore = "large: 50 handles on a 64x400 colon (run with --ignored)"]
+fn fifty_handles() {
+    run(&colon(50, 64, 400, 4), true);
+}
+
+#[test]
+fn no_handles_no_false_positive() {
+    let c = colon(0, 32, 120, 5);
+    let he = HalfEdgeMesh::new(&c.mesh).unwrap();
+    let eu = EdgeLengths::from_positions(&he, c.mesh.positions()).unwrap();
+    let h = hdd_metric(&he, &eu, &HddParams::default()).unwrap().0.lengths;
+    for l in [eu, h] {
+        let (det, _) = detect_handles(&he, c.mesh.positions(), &l, &HandleParams::default()).unwrap();
+        assert!(det.curvature.singular.is_empty(), "{:?}", det.curvature.singular);
+        assert!(det.regions.is_empty());
+    }
+}
+
+/// Planted defect: regions not allowed to grow cannot contain their handle: the
+/// `unresolved_clusters` and `regions_genus_total` checks fail and the error carries them.
+#[test]
+fn planted_defect_regions_that_cannot_grow_fail_the_checks() {
+    let c = colon(3, 24, 100, 6);
+    let he = HalfEdgeMesh::new(&c.mesh).unwrap();
+    let eu = EdgeLengths::from_positions(&he, c.mesh.positions()).unwrap();
+    let e = detect_handles(&he, c.mesh.positions(), &eu, &HandleParams { max_rings: 0, link_rings: 0, ..Default::default() }).unwrap_err();
+    let f = e.check_failure().expect("check failure");
+    let names: Vec<&str> = f.failed().iter().map(|c| c.name.as_str()).collect();
+    assert!(names.contains(&"regions_genus_total"), "{names:?}");
+    // the same input with the default growth passes
+    assert!(detect_handles(&he, c.mesh.positions(), &eu, &HandleParams::default()).is_ok());
+}
+
+#[test]
+fn exact_winding_numbers() {
+    let sq = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
+    assert_eq!(winding_number(&sq), Some(1));
+    let rev: Vec<[f64; 2]> = sq.iter().rev().copied().collect();
+    assert_eq!(winding_number(&rev), Some(-1));
+    let twice: Vec<[f64; 2]> = sq.iter().chain(sq.iter()).copied().collect();
+    assert_eq!(winding_number(&twice), Some(2));
+    assert_eq!(winding_number(&[[1.0, 1.0], [2.0, 1.0], [2.0, 2.0]]), Some(0));
+    // the origin on a side: undecidable, never guessed
+    assert_eq!(winding_number(&[[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), None);
+    // a tiny offset decided exactly
+    assert_eq!(winding_number(&[[-1.0, -1e-300], [1.0, -1e-300], [0.0, 1.0]]), Some(1));
+}
