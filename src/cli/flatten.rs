@@ -1,6 +1,10 @@
 //! `conformal flatten IN --method disk|rect|annulus|slit|torus|sphere -o OUT.obj
 //! [--report R.json] [--png P.png] [--weights W] [--no-fallback] [--corners a,b,c,d]
-//! [--outer N] [--color distortion|checker] [--size PX] [--repair] [--allow-flips] [--lenient]`.
+//! [--outer N] [--color distortion|checker] [--size PX] [--repair] [--allow-flips]
+//! [--metric M.tsv] [--lenient]`.
+//!
+//! `--metric M.tsv`: flatten with these per-edge lengths (one `edge v0 v1 length` line per
+//! edge, the format `conformal hdd --metric-out` writes) instead of the positions' lengths.
 //!
 //! Reads a mesh, validates it strictly (the first problem, naming its element, is an error;
 //! `--repair` applies the explicit default repairs first and lists them in the report), maps
@@ -146,6 +150,11 @@ pub struct FlattenArgs {
     /// Picture size in pixels.
     #[arg(long, default_value_t = 800)]
     pub size: usize,
+    /// Per-edge lengths to flatten with instead of the Euclidean lengths of the positions
+    /// (`edge v0 v1 length` lines, as `conformal hdd --metric-out` and `conformal uniformize`
+    /// write; e.g. the heat-diffusion metric, Alg. 9). Every method takes it.
+    #[arg(long)]
+    pub metric: Option<PathBuf>,
     /// Apply the explicit default repairs (split zero-area slivers, drop degenerate and
     /// duplicate faces, orient, drop unreferenced vertices) and list them in the report.
     #[arg(long)]
@@ -514,7 +523,13 @@ pub fn run(args: FlattenArgs) -> Result<i32, String> {
     if dups > 0 {
         report.notes.push(format!("{dups} vertices share their position with an earlier vertex (kept apart)"));
     }
-    let lengths = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| one_line(format!("{shown}: {e}")))?;
+    let lengths = match &args.metric {
+        Some(m) => {
+            report.notes.push(format!("metric: the edge lengths of {}", m.display()));
+            conformal::diffusion::hdd_metric::read_metric_tsv(m, &he).map_err(|e| one_line(e.to_string()))?
+        }
+        None => EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| one_line(format!("{shown}: {e}")))?,
+    };
     report.vertices = mesh.n_vertices();
     report.faces = mesh.n_faces();
     let out = run_method(&args, &mesh, &he, &lengths, &mut report).map_err(|e| one_line(format!("{shown}: {e}")))?;

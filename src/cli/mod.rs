@@ -1,8 +1,11 @@
 //! Subcommands of the `conformal` binary, one file each.
 use clap::{Parser, Subcommand};
 
+pub mod colon;
 pub mod demo;
 pub mod flatten;
+pub mod handles;
+pub mod hdd;
 pub mod info;
 pub mod locate;
 pub mod uniformize;
@@ -38,6 +41,12 @@ pub enum Command {
     Locate(locate::LocateArgs),
     /// Random-walk experiments (source localization on the chapter's domains).
     Walks(walks::WalksArgs),
+    /// Heat-diffusion metric (Eq. 6.10) of a mesh, written as per-edge lengths.
+    Hdd(hdd::HddArgs),
+    /// Detect (and remove) the handles of a surface with two boundaries (§6.5.3).
+    Handles(handles::HandlesArgs),
+    /// Generate a synthetic colon with folds, polyps and tiny handles.
+    Colon(colon::ColonArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -58,6 +67,9 @@ pub fn run() -> i32 {
         Command::Verify(a) => verify::run(a),
         Command::Locate(a) => locate::run(a),
         Command::Walks(a) => walks::run(a),
+        Command::Hdd(a) => hdd::run(a),
+        Command::Handles(a) => handles::run(a),
+        Command::Colon(a) => colon::run(a),
     };
     match result {
         Ok(code) => code,

@@ -651,3 +651,73 @@ pub struct CutMesh {
     /// For each edge of the cut mesh, the edge of the original it came from.
     pub edge_source: Vec<u32>,
 }
+
+/// The whole chapter-6 pipeline on one surface with two boundaries (what the demo and
+/// `conformal handles --remove` run): the metric (`hdd`: Eq. 6.10 with `hdd_params`, else
+/// the Euclidean lengths of `mesh`), detection ([`detect_handles`]), removal
+/// ([`remove_handles`]) and the rectangle map of the cleaned cylinder with its Euclidean
+/// metric ([`crate::maps::slit::rectangle_map_with`], which checks 0 flips). Every stage's
+/// report is a stage of the returned one; `policy` applies to all.
+#[derive(Debug, Clone)]
+pub struct ColonPipeline {
+    /// The detection (regions, curvature, the boundary-basis flattening).
+    pub detection: HandleDetection,
+    /// The removal.
+    pub removal: Removal,
+    /// The rectangle map of the cleaned mesh (uv on its sliced surface).
+    pub rectangle: crate::maps::slit::PlanarMap,
+    /// Per face of the cleaned mesh: `true` for the faces filling a removed handle.
+    pub filled_faces: Vec<bool>,
+}
+
+/// Run [`ColonPipeline`] (see its docs). `hdd = None` uses the Euclidean metric.
+pub fn colon_pipeline(
+    mesh: &Mesh,
+    hdd: Option<&super::hdd_metric::HddParams>,
+    params: &HandleParams,
+) -> Result<(ColonPipeline, Report), HddError> {
+    let mut report = Report::new("colon_pipeline");
+    let he = HalfEdgeMesh::new(mesh)?;
+    let eu = EdgeLengths::from_positions(&he, mesh.positions())?;
+    let lengths = match hdd {
+        Some(p) => {
+            let (m, r) = report.timed("metric", || super::hdd_metric::hdd_metric(&he, &eu, p))?;
+            report.push_stage(r);
+            m.lengths
+        }
+        None => eu,
+    };
+    let (det, r) = report.timed("detect", || detect_handles(&he, mesh.positions(), &lengths, params))?;
+    report.push_stage(r);
+    let removal = report.timed("remove", || remove_handles(mesh, &det.regions))?;
+    report.measure("genus_before", removal.genus_before as f64, "input genus");
+    report.measure("genus_after", removal.genus_after as f64, "genus after removing the regions");
+    report.push_check(
+        Check::at_most(
+            "genus_after_removal",
+            removal.genus_after as f64,
+            0.0,
+            format!("genus {} → {}, {} boundary loops", removal.genus_before, removal.genus_after, removal.boundaries_after),
+        )
+        .because("every handle was inside a region and each region's hole is filled by a disk: exact counts"),
+    );
+    let he2 = HalfEdgeMesh::new(&removal.mesh)?;
+    let l2 = EdgeLengths::from_positions(&he2, removal.mesh.positions())?;
+    let sp = crate::maps::slit::SlitParams { policy: params.policy, ..Default::default() };
+    let (rect, r) = match report.timed("flatten_cleaned", || crate::maps::slit::rectangle_map_with(&he2, &l2, &sp)) {
+        Ok(x) => x,
+        Err(crate::maps::MapError::CheckFailed(f)) => return Err(HddError::CheckFailed(f)),
+        Err(e) => return Err(e.into()),
+    };
+    report.push_stage(r);
+    let mut filled_faces = vec![false; removal.mesh.n_faces()];
+    for &f in &removal.fill_faces {
+        if let Some(x) = filled_faces.get_mut(f as usize) {
+            *x = true;
+        }
+    }
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let out = ColonPipeline { detection: det, removal, rectangle: rect, filled_faces };
+    let out = report.gate(out, params.policy).map_err(HddError::CheckFailed)?;
+    Ok((out, report))
+}

@@ -86,6 +86,8 @@ pub struct HddMetric {
     pub t: f64,
     /// Eigenpairs used.
     pub k: usize,
+    /// The eigenvalues used (ascending).
+    pub eigenvalues: Vec<f64>,
 }
 
 /// Eq. 6.10 on every edge from eigen data (`eigenvectors[i][v]`, ascending `eigenvalues`):
@@ -258,6 +260,7 @@ pub fn hdd_metric_from_eigen(
         good_fraction: good,
         t: params.t,
         k: eigenvalues.len(),
+        eigenvalues: eigenvalues.to_vec(),
     };
     let m = report.gate(m, params.policy).map_err(HddError::CheckFailed)?;
     Ok((m, report))

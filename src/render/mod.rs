@@ -6,6 +6,7 @@ pub mod png;
 pub mod svg;
 pub mod tiling;
 pub mod cover;
+pub mod colon;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];
