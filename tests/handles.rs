@@ -111,3 +111,61 @@ fn exact_winding_numbers() {
     // a tiny offset decided exactly
     assert_eq!(winding_number(&[[-1.0, -1e-300], [1.0, -1e-300], [0.0, 1.0]]), Some(1));
 }
+
+/// The CLI contract: `colon` writes the mesh and `C.handles.json`; `hdd` writes the metric;
+/// `flatten --metric` reads it; `handles --remove` reports genus before/after and the regions.
+#[test]
+fn cli_colon_hdd_flatten_handles() {
+    use std::process::Command;
+    let exe = env!("CARGO_BIN_EXE_conformal");
+    let dir = std::env::temp_dir().join(format!("hdd_cli_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = dir.join("c.obj");
+    let st = Command::new(exe).args(["colon", "--handles", "3", "--seed", "5", "--faces", "6000", "-o"]).arg(&obj).status().unwrap();
+    assert_eq!(st.code(), Some(0));
+    let side: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("c.handles.json")).unwrap()).unwrap();
+    assert_eq!(side["handles"].as_array().unwrap().len(), 3);
+    assert!(side["handles"][0]["centroid"].is_array());
+    assert!(side["polyps"].is_array());
+    let tsv = dir.join("m.tsv");
+    let out = Command::new(exe).args(["hdd"]).arg(&obj).arg("--metric-out").arg(&tsv).arg("--json").output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let h: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(h["all_checks_passed"], serde_json::Value::Bool(true));
+    assert_eq!(h["eigenvalues"].as_array().unwrap().len(), 50);
+    let clean = dir.join("clean.obj");
+    let out = Command::new(exe).args(["handles"]).arg(&obj).args(["--remove", "-o"]).arg(&clean).arg("--json").output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["genus_before"], 3);
+    assert_eq!(r["genus_after"], 0);
+    let hs = r["handles"].as_array().unwrap();
+    assert_eq!(hs.len(), 3);
+    for x in hs {
+        assert!(x["vertices"].is_array() && x["faces"].is_array() && x["centroid"].is_array());
+    }
+    // each reported centroid is near one recorded handle centroid
+    for x in hs {
+        let c: Vec<f64> = x["centroid"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let near = side["handles"].as_array().unwrap().iter().filter(|s| {
+            let d: f64 = (0..3).map(|k| (s["centroid"][k].as_f64().unwrap() - c[k]).powi(2)).sum::<f64>().sqrt();
+            d < 0.5
+        }).count();
+        assert_eq!(near, 1);
+    }
+    // flatten with the metric: the cleaned colon is genus 0, so run it on a cylinder metric
+    let cyl = dir.join("cyl.obj");
+    assert_eq!(Command::new(exe).args(["colon", "--handles", "0", "--faces", "3000", "-o"]).arg(&cyl).status().unwrap().code(), Some(0));
+    let tsv2 = dir.join("m2.tsv");
+    assert_eq!(Command::new(exe).args(["hdd"]).arg(&cyl).arg("--metric-out").arg(&tsv2).status().unwrap().code(), Some(0));
+    let rep = dir.join("f.json");
+    let st = Command::new(exe).args(["flatten"]).arg(&cyl).args(["--method", "rect", "--metric"]).arg(&tsv2).arg("-o").arg(dir.join("f.obj")).arg("--report").arg(&rep).status().unwrap();
+    assert_eq!(st.code(), Some(0));
+    let f: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    assert!(f["module"].as_f64().unwrap() > 0.0);
+    assert_eq!(f["flipped_faces"], 0);
+    // a bad metric file is a one-line error, exit 1
+    std::fs::write(&tsv2, "edge v0 v1 length\n0 0 1 nan\n").unwrap();
+    let st = Command::new(exe).args(["flatten"]).arg(&cyl).args(["--method", "rect", "--metric"]).arg(&tsv2).arg("-o").arg(dir.join("g.obj")).status().unwrap();
+    assert_eq!(st.code(), Some(1));
+}

@@ -178,3 +178,27 @@ fn module_change_when_the_handle_is_cut_hdd_below_two_percent_euclidean_more() {
     assert!(ch_eu > ch_hd, "Euclidean {ch_eu} vs HDD {ch_hd}");
     let _ = CheckPolicy::Gate;
 }
+
+/// Fig. 52 vs ours: the Ricci flow of a colon with handles goes hyperbolic (χ < 0: no flat
+/// rectangle exists), while after our detection and removal the same colon is a cylinder
+/// that uniformizes flat (χ = 0).
+#[test]
+fn ricci_flow_of_a_noisy_colon_goes_hyperbolic_ours_is_flat_after_removal() {
+    use conformal::diffusion::handles::{colon_pipeline, HandleParams};
+    use conformal::hyperbolic::cosine_law::Geometry;
+    use conformal::ricci::uniformize::{uniformize, UniformizeParams};
+    let c = synthetic_colon(&ColonParams { n_around: 16, n_along: 60, handles: 2, n_polyps: 1, min_separation: 6, ..Default::default() }).unwrap();
+    let he = HalfEdgeMesh::new(&c.mesh).unwrap();
+    let eu = EdgeLengths::from_positions(&he, c.mesh.positions()).unwrap();
+    let up = UniformizeParams { policy: CheckPolicy::Lenient, with_layout: false, ..Default::default() };
+    let u = uniformize(&he, &eu, &up).expect("ricci flow runs");
+    assert_eq!(u.geometry, Geometry::Hyperbolic, "χ = {}", he.euler_characteristic());
+    let (pl, rep) = colon_pipeline(&c.mesh, Some(&HddParams::default()), &HandleParams::default()).expect("pipeline passes");
+    assert!(rep.all_passed());
+    assert_eq!(pl.removal.genus_after, 0);
+    let he2 = HalfEdgeMesh::new(&pl.removal.mesh).unwrap();
+    let l2 = EdgeLengths::from_positions(&he2, pl.removal.mesh.positions()).unwrap();
+    let u2 = uniformize(&he2, &l2, &up).expect("ricci flow runs");
+    assert_eq!(u2.geometry, Geometry::Euclidean);
+    assert!(pl.rectangle.module.is_some_and(|m| m > 0.0));
+}
