@@ -8,6 +8,7 @@ pub mod handles;
 pub mod hdd;
 pub mod info;
 pub mod locate;
+pub mod spectrum;
 pub mod uniformize;
 pub mod verdict;
 pub mod verify;
@@ -47,6 +48,9 @@ pub enum Command {
     Handles(handles::HandlesArgs),
     /// Generate a synthetic colon with folds, polyps and tiny handles.
     Colon(colon::ColonArgs),
+    /// The k smallest Laplace–Beltrami eigenpairs (cotangent Laplacian, lumped / consistent /
+    /// no mass), gated by the `verify` spectrum checks.
+    Spectrum(spectrum::SpectrumArgs),
 }
 
 /// Parse the command line, run, and return the process exit code.
@@ -70,6 +74,7 @@ pub fn run() -> i32 {
         Command::Hdd(a) => hdd::run(a),
         Command::Handles(a) => handles::run(a),
         Command::Colon(a) => colon::run(a),
+        Command::Spectrum(a) => spectrum::run(a),
     };
     match result {
         Ok(code) => code,
