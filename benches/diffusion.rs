@@ -29,8 +29,9 @@ fn main() {
         let t_spec = rep.timings.iter().find(|t| t.stage == "spectrum").map_or(f64::NAN, |t| t.seconds);
         let fp = FlattenParams { policy: CheckPolicy::Lenient, ..Default::default() };
         let t1 = Instant::now();
-        let _ = flatten_with_metric(&he, &m.lengths, &fp).expect("flatten");
+        let (_, frep) = flatten_with_metric(&he, &m.lengths, &fp).expect("flatten");
         let t_flat = t1.elapsed().as_secs_f64();
+        let stages: Vec<String> = frep.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect();
         let t2 = Instant::now();
         let _ = flatten_with_metric(&he, &eu, &fp).expect("flatten");
         let t_eu = t2.elapsed().as_secs_f64();
@@ -38,14 +39,15 @@ fn main() {
         let (det, _) = detect_handles(&he, c.mesh.positions(), &m.lengths, &HandleParams { policy: CheckPolicy::Lenient, ..Default::default() }).expect("detect");
         let t_det = t3.elapsed().as_secs_f64();
         println!(
-            "{}\t{}\t{t_metric:.3}\t({t_spec:.3})\t{t_flat:.3}\t{t_eu:.3}\t{:.2}\t{t_det:.3}\t{:.3}\t{:.3}\t[{} of 10 handles, all checks {}]",
+            "{}\t{}\t{t_metric:.3}\t({t_spec:.3})\t{t_flat:.3}\t{t_eu:.3}\t{:.2}\t{t_det:.3}\t{:.3}\t{:.3}\t[{} of 10 handles, all checks {}; flatten stages: {}]",
             he.n_faces(),
             he.n_vertices(),
             t_flat / t_eu,
             t_metric / 12.38,
             t_flat / 11.55,
             det.regions.len(),
-            if rep.all_passed() { "passed" } else { "NOT passed" }
+            if rep.all_passed() { "passed" } else { "NOT passed" },
+            stages.join(", ")
         );
     }
 }

@@ -192,16 +192,20 @@ fn boundary_basis_flattening(
         }
     }
     let fixed: Vec<usize> = (0..nv).filter(|&v| loop_of[v] != usize::MAX).collect();
+    let t0 = std::time::Instant::now();
     let weights = cotan_weights(mesh, lengths)?;
     let lap = laplacian_from_weights(mesh, &weights)?;
     let solver = DirichletSolver::new(&lap, &fixed)?;
     let vals: Vec<f64> = fixed.iter().map(|&v| if loop_of[v] == inner { 1.0 } else { 0.0 }).collect();
     let sol = solver.solve(&vals, None)?;
+    report.time("dirichlet", t0.elapsed().as_secs_f64());
     report.residuals.push(sol.residual);
     let f = sol.x;
     let omega = apply_d0(mesh, &f)?;
+    let t0 = std::time::Instant::now();
     let tau = slit::dual_path_cochain(mesh, inner, outer)?;
     let (mut hs, res) = crate::maps::holomorphic::harmonic_projection(mesh, &weights, &[tau])?;
+    report.time("neumann", t0.elapsed().as_secs_f64());
     report.residuals.extend(res);
     let h = hs.pop().ok_or_else(|| HddError::InvalidParameter("no harmonic field".into()))?;
     let w = wedge_integral(mesh, &omega, &h)?;
@@ -220,6 +224,7 @@ fn boundary_basis_flattening(
     report.note(format!(
         "genus {genus}: boundary basis only (the handles are not cut; chapter 6 §6.5.3): C = {c:.12}, module {module:.12}"
     ));
+    let t_checks = std::time::Instant::now();
     let edges = edge_list(mesh);
     let tris = mesh.triangles().to_vec();
     let fl = face_lengths(mesh, lengths);
@@ -246,6 +251,7 @@ fn boundary_basis_flattening(
         cr.detail = format!("Re ∮ η = ∮ d(λf): {}", cr.detail);
         report.push_check(cr);
     }
+    report.time("checks", t_checks.elapsed().as_secs_f64());
     report.measure("module", module, "1/C = 1/(f^T L f): height/width of the rectangle (inverse capacity)");
     report.measure("genus", genus as f64, "handles are not cut: the flattened faces carry curvature at the handles");
     report.lenient = params.policy == CheckPolicy::Lenient;
