@@ -230,26 +230,35 @@ fn boundary_basis_flattening(
     let fl = face_lengths(mesh, lengths);
     let reason = "dω = 0 holds exactly for d of a function and to rounding for the projected field; δω = 0 holds to the \
                   solve residual (~1e-12 relative): 1e-8 relative flags a lost solve";
-    for (name, form, all) in [("omega", &omega, false), ("h", &h, true)] {
-        for c in form_checks(&tris, &edges, &fl, &weights, form, name, all, params.tolerances.form) {
-            report.push_check(if c.reason.is_empty() { c.because(reason) } else { c });
-        }
-    }
-    report.push_check(
-        Check::at_most("wedge_stokes_error", (w - 1.0).abs(), 1e-8, format!("∫ ω∧h = ∮_γ1 h = {w:.15} (1 expected)"))
-            .because(PERIOD_REASON),
-    );
-    for i in 0..2 {
+    // the independent checks run in parallel (each builds its own edge index in `verify`)
+    let form = |name: &str, w: &[f64], all: bool| -> Vec<Check> {
+        form_checks(&tris, &edges, &fl, &weights, w, name, all, params.tolerances.form)
+            .into_iter()
+            .map(|c| if c.reason.is_empty() { c.because(reason) } else { c })
+            .collect()
+    };
+    let periods = |i: usize| -> Vec<Check> {
         let lp: Vec<u32> = mesh.boundary_loop_vertices(i).iter().map(|v| v.0).collect();
         let expect = if i == outer { 2.0 * PI } else { -2.0 * PI };
         let mut ci = verify::forms::period_check(&lp, &edges, &im, expect, 1e-8).because(PERIOD_REASON);
         ci.name = format!("boundary_{i}_imaginary_period");
         ci.detail = format!("Im ∮ η (Eq. 6.16): {}", ci.detail);
-        report.push_check(ci);
         let mut cr = verify::forms::period_check(&lp, &edges, &re, 0.0, 1e-8).because(PERIOD_REASON);
         cr.name = format!("boundary_{i}_real_period");
         cr.detail = format!("Re ∮ η = ∮ d(λf): {}", cr.detail);
-        report.push_check(cr);
+        vec![ci, cr]
+    };
+    let ((c_omega, c_h), (p0, p1)) =
+        rayon::join(|| rayon::join(|| form("omega", &omega, false), || form("h", &h, true)), || rayon::join(|| periods(0), || periods(1)));
+    for c in c_omega.into_iter().chain(c_h) {
+        report.push_check(c);
+    }
+    report.push_check(
+        Check::at_most("wedge_stokes_error", (w - 1.0).abs(), 1e-8, format!("∫ ω∧h = ∮_γ1 h = {w:.15} (1 expected)"))
+            .because(PERIOD_REASON),
+    );
+    for c in p0.into_iter().chain(p1) {
+        report.push_check(c);
     }
     report.time("checks", t_checks.elapsed().as_secs_f64());
     report.measure("module", module, "1/C = 1/(f^T L f): height/width of the rectangle (inverse capacity)");
