@@ -302,7 +302,8 @@ pub fn detect_handles(
         )));
     }
     let mut report = Report::new("detect_handles");
-    let fp = FlattenParams { method: FlattenMethod::Rectangle, policy: params.policy, ..Default::default() };
+    // lenient inside: the flattening's checks gate as a stage of this report
+    let fp = FlattenParams { method: FlattenMethod::Rectangle, policy: CheckPolicy::Lenient, ..Default::default() };
     let (flat, fr) = report.timed("flatten", || flatten_with_metric(mesh, lengths, &fp))?;
     report.push_stage(fr);
     let curv = report.timed("curvature", || form_curvature(mesh, &flat.form_re, &flat.form_im));
@@ -677,17 +678,20 @@ pub fn colon_pipeline(
     params: &HandleParams,
 ) -> Result<(ColonPipeline, Report), HddError> {
     let mut report = Report::new("colon_pipeline");
+    // every stage runs lenient and gates once here, so a failure carries the whole pipeline
+    let inner = HandleParams { policy: CheckPolicy::Lenient, ..params.clone() };
     let he = HalfEdgeMesh::new(mesh)?;
     let eu = EdgeLengths::from_positions(&he, mesh.positions())?;
     let lengths = match hdd {
         Some(p) => {
-            let (m, r) = report.timed("metric", || super::hdd_metric::hdd_metric(&he, &eu, p))?;
+            let p = super::hdd_metric::HddParams { policy: CheckPolicy::Lenient, ..*p };
+            let (m, r) = report.timed("metric", || super::hdd_metric::hdd_metric(&he, &eu, &p))?;
             report.push_stage(r);
             m.lengths
         }
         None => eu,
     };
-    let (det, r) = report.timed("detect", || detect_handles(&he, mesh.positions(), &lengths, params))?;
+    let (det, r) = report.timed("detect", || detect_handles(&he, mesh.positions(), &lengths, &inner))?;
     report.push_stage(r);
     let removal = report.timed("remove", || remove_handles(mesh, &det.regions))?;
     report.measure("genus_before", removal.genus_before as f64, "input genus");
@@ -703,7 +707,7 @@ pub fn colon_pipeline(
     );
     let he2 = HalfEdgeMesh::new(&removal.mesh)?;
     let l2 = EdgeLengths::from_positions(&he2, removal.mesh.positions())?;
-    let sp = crate::maps::slit::SlitParams { policy: params.policy, ..Default::default() };
+    let sp = crate::maps::slit::SlitParams { policy: CheckPolicy::Lenient, ..Default::default() };
     let (rect, r) = match report.timed("flatten_cleaned", || crate::maps::slit::rectangle_map_with(&he2, &l2, &sp)) {
         Ok(x) => x,
         Err(crate::maps::MapError::CheckFailed(f)) => return Err(HddError::CheckFailed(f)),

@@ -338,7 +338,8 @@ pub fn read_metric_tsv(path: &std::path::Path, mesh: &HalfEdgeMesh) -> Result<Ed
 /// `params.k` smallest eigenpairs of the cotangent Laplacian ([`super::spectrum::lbo_spectrum`],
 /// mass `None` for [`HddConvention::Plain`], lumped for [`HddConvention::MassNormalized`]),
 /// then [`hdd_metric_from_eigen`]. The spectrum's report is a stage of the returned report
-/// (its checks gate too).
+/// (its checks gate too: a failure anywhere is [`HddError::CheckFailed`] carrying the
+/// [`HddMetric`]).
 pub fn hdd_metric(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &HddParams) -> Result<(HddMetric, Report), HddError> {
     if params.k < 2 {
         return Err(HddError::InvalidParameter(format!("k = {} eigenpairs: at least 2 needed (index 0 is skipped)", params.k)));
@@ -349,7 +350,9 @@ pub fn hdd_metric(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &HddParams
             HddConvention::Plain => super::spectrum::MassMatrix::None,
             HddConvention::MassNormalized => super::spectrum::MassMatrix::Lumped,
         },
-        policy: params.policy,
+        // lenient inside: the spectrum's checks are a stage of this report and gate with it,
+        // so a failure carries the metric (written for inspection by the CLI)
+        policy: CheckPolicy::Lenient,
         ..Default::default()
     };
     let t0 = std::time::Instant::now();
