@@ -1,8 +1,11 @@
 //! Subcommands of the `conformal` binary, one file each.
 use clap::{Parser, Subcommand};
 
+pub mod colon;
 pub mod demo;
 pub mod flatten;
+pub mod handles;
+pub mod hdd;
 pub mod info;
 pub mod locate;
 pub mod pants;
@@ -43,6 +46,12 @@ pub enum Command {
     /// Decompose a closed hyperbolic surface into pants along simple closed geodesics, and
     /// each pants into two right-angled hexagons; exit 3 when a check fails.
     Pants(pants::PantsArgs),
+    /// Heat-diffusion metric (Eq. 6.10) of a mesh, written as per-edge lengths.
+    Hdd(hdd::HddArgs),
+    /// Detect (and remove) the handles of a surface with two boundaries (§6.5.3).
+    Handles(handles::HandlesArgs),
+    /// Generate a synthetic colon with folds, polyps and tiny handles.
+    Colon(colon::ColonArgs),
     /// The k smallest Laplace–Beltrami eigenpairs (cotangent Laplacian, lumped / consistent /
     /// no mass), gated by the `verify` spectrum checks.
     Spectrum(spectrum::SpectrumArgs),
@@ -67,6 +76,9 @@ pub fn run() -> i32 {
         Command::Locate(a) => locate::run(a),
         Command::Walks(a) => walks::run(a),
         Command::Pants(a) => pants::run(a),
+        Command::Hdd(a) => hdd::run(a),
+        Command::Handles(a) => handles::run(a),
+        Command::Colon(a) => colon::run(a),
         Command::Spectrum(a) => spectrum::run(a),
     };
     match result {

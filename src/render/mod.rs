@@ -7,6 +7,7 @@ pub mod svg;
 pub mod tiling;
 pub mod cover;
 pub mod hexagons;
+pub mod colon;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];
