@@ -103,6 +103,7 @@ pub fn run(args: DemoArgs) -> Result<i32, String> {
     ricci_section(&args.out, &mut md, &mut v)?;
     pants_section(&args.out, &mut md, &mut v)?;
     spectrum_section(&mut md, &mut v)?;
+    colon_section(&args.out, &mut md, &mut v)?;
     let failed = v.failed_lines();
     let _ = writeln!(md, "## Verdict
 ");
@@ -467,7 +468,7 @@ fn spectrum_section(md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     let sp = lbo_spectrum(&he, &l, &SpectrumParams { k: 16, policy: lenient(), ..Default::default() })
         .map_err(|e| format!("icosphere(3) spectrum: {e}"))?;
     v.record("icosphere(3): 16 smallest eigenpairs (lumped mass)", &sp.report);
-    let vals: Vec<String> = sp.eigenvalues.iter().map(|x| format!("{x:.3}")).collect();
+    let vals: Vec<String> = sp.eigenvalues.iter().map(|x| if x.abs() < 5e-4 { "0".to_string() } else { format!("{x:.3}") }).collect();
     let _ = writeln!(
         md,
         "icosphere(3), {} vertices, cotangent Laplacian with lumped mass: the 16 smallest eigenvalues \
@@ -476,6 +477,39 @@ fn spectrum_section(md: &mut String, v: &mut Verdict) -> Result<bool, String> {
         vals.join(", ")
     );
     Ok(sp.report.all_passed())
+}
+
+/// Colon flattening with the heat-diffusion metric (dissertation ch. 6, Alg. 9, §6.5.3): a
+/// synthetic colon with tiny handles; HDD metric, handle detection from the curvature of the
+/// boundary-basis flattening, removal, and the rectangle map of the cleaned cylinder.
+fn colon_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
+    use conformal::diffusion::colon::{synthetic_colon, ColonParams};
+    use conformal::diffusion::handles::{colon_pipeline, HandleParams};
+    use conformal::diffusion::hdd_metric::HddParams;
+    let _ = writeln!(md, "## Colon flattening with the heat-diffusion metric (ch. 6, Alg. 9, §6.5.3)\n");
+    let colon = synthetic_colon(&ColonParams { handles: 5, seed: 7, ..Default::default() }).map_err(|e| e.to_string())?;
+    let hp = HandleParams { policy: lenient(), ..Default::default() };
+    let hdd = HddParams { policy: lenient(), ..Default::default() };
+    let (pl, rep) = colon_pipeline(&colon.mesh, Some(&hdd), &hp).map_err(|e| format!("colon: {e}"))?;
+    v.record("synthetic colon (5 handles): HDD metric, handle detection and removal, rectangle map", &rep);
+    let colors = render::colon::relief_colors(pl.removal.mesh.positions(), pl.removal.mesh.triangles(), &pl.filled_faces, 3);
+    let (cv, _) = render::png::draw_layout(&pl.rectangle.triangles, &pl.rectangle.uv, &colors, None, 900);
+    let png = out.join("colon_flattened.png");
+    cv.write_png(&png).map_err(|e| format!("{}: {e}", png.display()))?;
+    let ok = rep.all_passed();
+    let _ = writeln!(
+        md,
+        "Synthetic colon, {} vertices, {} inserted handles (genus {}): {} handle regions detected; after removal \
+         genus {}; the cleaned cylinder flattened to a rectangle, shaded from the 3D normals, filled handle \
+         regions in red; checks {}.\n\n![colon](colon_flattened.png)\n",
+        colon.mesh.positions().len(),
+        colon.handles.len(),
+        pl.removal.genus_before,
+        pl.detection.regions.len(),
+        pl.removal.genus_after,
+        if ok { "pass" } else { "FAIL" }
+    );
+    Ok(ok)
 }
 
 fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
