@@ -414,7 +414,6 @@ fn harmonic_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool
 fn pants_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     use conformal::registration::pants::{decompose, word_text, PantsDecomposition, PantsParams};
     use conformal::registration::PantsError;
-    use conformal::render::hexagons::{pants_picture, HexagonPicture};
     use conformal::ricci::uniformize::{uniformize, UniformizeParams};
     let _ = writeln!(md, "## Pants decomposition and right-angled hexagons (§4.4.3–4.4.4, Alg. 4)\n");
     let name = "genus_surface(2, 8)";
@@ -434,14 +433,7 @@ fn pants_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
     v.record(&format!("{name}: pants decomposition"), &d.report);
     let curves: Vec<String> = d.curves.iter().map(|c| format!("{} ({:.4})", word_text(&c.word), c.length)).collect();
     let n_hex: usize = d.pants.iter().map(|p| p.hexagons.hexagons.len()).sum();
-    let polylines: Vec<Vec<[f64; 3]>> = d.curves.iter().map(|c| c.geodesic.polyline_3d(&he, mesh.positions())).collect();
-    let hexes: Vec<HexagonPicture> = d
-        .pants
-        .iter()
-        .enumerate()
-        .flat_map(|(i, p)| p.hexagons.hexagons.iter().map(move |h| HexagonPicture { poincare: h.poincare, klein: h.klein, pants: i }))
-        .collect();
-    let cv = pants_picture(&d.refined.triangles, &d.refined.positions, &d.refined.face_pants, d.pants.len(), &polylines, &hexes, 400);
+    let cv = super::pants::picture(&he, mesh.positions(), &d, 400);
     let png = out.join("pants_genus2.png");
     cv.write_png(&png).map_err(|e| format!("{}: {e}", png.display()))?;
     let ok = d.report.all_passed();

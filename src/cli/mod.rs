@@ -15,6 +15,18 @@ pub mod verdict;
 pub mod verify;
 pub mod walks;
 
+/// Read a mesh file and build what most subcommands start from: the mesh, its half-edge
+/// connectivity and its induced Euclidean metric; errors name the file.
+pub(crate) fn read_mesh_metric(
+    path: &std::path::Path,
+) -> Result<(conformal::mesh::Mesh, conformal::HalfEdgeMesh, conformal::metric::EdgeLengths), String> {
+    let at = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let mesh = conformal::mesh::io::read(path).map_err(|e| e.to_string())?;
+    let he = conformal::HalfEdgeMesh::new(&mesh).map_err(|e| at(&e))?;
+    let lengths = conformal::metric::EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| at(&e))?;
+    Ok((mesh, he, lengths))
+}
+
 /// conformal: computational conformal geometry with certified predicates and invariant checks.
 #[derive(Parser, Debug)]
 #[command(name = "conformal", version, about)]

@@ -30,8 +30,6 @@
 //! command line.
 use super::verdict;
 use clap::Args;
-use conformal::mesh::io;
-use conformal::metric::EdgeLengths;
 use conformal::registration::pants::{decompose, word_text, PantsDecomposition, PantsParams, Side};
 use conformal::registration::PantsError;
 use conformal::render::hexagons::{pants_picture, HexagonPicture};
@@ -69,12 +67,24 @@ fn err(path: &Path, e: impl std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
 }
 
+/// The picture of a decomposition (`render::hexagons::pants_picture`): the surface coloured by
+/// pants with the cutting geodesics, and the hexagons in the Poincaré and Klein disks.
+pub fn picture(he: &HalfEdgeMesh, positions: &[[f64; 3]], d: &PantsDecomposition, size: usize) -> conformal::render::png::Canvas {
+    let curves: Vec<Vec<[f64; 3]>> = d.curves.iter().map(|c| c.geodesic.polyline_3d(he, positions)).collect();
+    let hexes: Vec<HexagonPicture> = d
+        .pants
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| p.hexagons.hexagons.iter().map(move |h| HexagonPicture { poincare: h.poincare, klein: h.klein, pants: i }))
+        .collect();
+    pants_picture(&d.refined.triangles, &d.refined.positions, &d.refined.face_pants, d.pants.len(), &curves, &hexes, size)
+}
+
 /// Run `pants`; returns the exit code (0, or 3 when a check failed) or a one-line error.
 pub fn run(args: PantsArgs) -> Result<i32, String> {
     let t_total = std::time::Instant::now();
     let t = std::time::Instant::now();
-    let mesh = io::read(&args.input).map_err(|e| e.to_string())?;
-    let he = HalfEdgeMesh::new(&mesh).map_err(|e| err(&args.input, e))?;
+    let (mesh, he, lengths) = super::read_mesh_metric(&args.input)?;
     if let Some(lp) = &args.landmarks {
         let marks = conformal::topology::landmarks::read_landmarks(lp, &he).map_err(|e| err(lp, e))?;
         let cut = conformal::topology::landmark_cut::cut_along_landmarks(&he, &marks).map_err(|e| err(lp, e))?;
@@ -87,7 +97,6 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
             ),
         ));
     }
-    let lengths = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| err(&args.input, e))?;
     let t_read = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     let up = UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() };
@@ -108,14 +117,7 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
         write_obj(o, &d)?;
     }
     if let Some(p) = &args.png {
-        let curves: Vec<Vec<[f64; 3]>> = d.curves.iter().map(|c| c.geodesic.polyline_3d(&he, mesh.positions())).collect();
-        let hexes: Vec<HexagonPicture> = d
-            .pants
-            .iter()
-            .enumerate()
-            .flat_map(|(i, p)| p.hexagons.hexagons.iter().map(move |h| HexagonPicture { poincare: h.poincare, klein: h.klein, pants: i }))
-            .collect();
-        let cv = pants_picture(&d.refined.triangles, &d.refined.positions, &d.refined.face_pants, d.pants.len(), &curves, &hexes, 600);
+        let cv = picture(&he, mesh.positions(), &d, 600);
         cv.write_png(p).map_err(|e| err(p, e))?;
     }
     report["timings"] = json!({

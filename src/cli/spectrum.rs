@@ -19,10 +19,7 @@
 use super::verdict;
 use clap::{Args, ValueEnum};
 use conformal::diffusion::{lbo_spectrum, MassMatrix, Spectrum, SpectrumError, SpectrumParams};
-use conformal::mesh::io;
-use conformal::metric::EdgeLengths;
 use conformal::report::CheckPolicy;
-use conformal::HalfEdgeMesh;
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -77,9 +74,7 @@ fn err(p: &Path, e: impl std::fmt::Display) -> String {
 pub fn run(args: SpectrumArgs) -> Result<i32, String> {
     let t_total = std::time::Instant::now();
     let t = std::time::Instant::now();
-    let mesh = io::read(&args.input).map_err(|e| e.to_string())?;
-    let he = HalfEdgeMesh::new(&mesh).map_err(|e| err(&args.input, e))?;
-    let lengths = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| err(&args.input, e))?;
+    let (_, he, lengths) = super::read_mesh_metric(&args.input)?;
     let t_read = t.elapsed().as_secs_f64();
     let mass = match args.mass {
         MassArg::Lumped => MassMatrix::Lumped,

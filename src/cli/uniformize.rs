@@ -41,7 +41,6 @@
 use clap::{Args, ValueEnum};
 use conformal::hyperbolic::cosine_law::Geometry;
 use conformal::mesh::{io, Mesh};
-use conformal::metric::EdgeLengths;
 use conformal::report::Check;
 use conformal::ricci::circle_packing::PackingScheme;
 use conformal::render::cover::cover_pictures;
@@ -104,9 +103,7 @@ fn err(path: &Path, e: impl std::fmt::Display) -> String {
 pub fn run(args: UniformizeArgs) -> Result<i32, String> {
     let t_total = std::time::Instant::now();
     let t = std::time::Instant::now();
-    let mesh = io::read(&args.input).map_err(|e| e.to_string())?;
-    let he = HalfEdgeMesh::new(&mesh).map_err(|e| err(&args.input, e))?;
-    let lengths = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| err(&args.input, e))?;
+    let (mesh, he, lengths) = super::read_mesh_metric(&args.input)?;
     let t_read = t.elapsed().as_secs_f64();
     let model = match args.model {
         Model::Tangential => PackingScheme::Tangential,
