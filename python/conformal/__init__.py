@@ -35,6 +35,8 @@ from ._errors import (
     UniformizeError,
     VerifyError,
     WalksError,
+    RegistrationError,
+    DiffusionError,
 )
 
 __version__ = _native.__version__
@@ -43,7 +45,7 @@ __all__ = [
     "read", "write", "info", "validate", "repair", "flatten", "uniformize", "verify",
     "locate", "harmonic_measure", "render", "area_distortion", "Error", "CheckFailed", "InputError", "IoError",
     "MeshError", "TopologyError", "MetricError", "LinalgError", "MapError", "RicciError",
-    "UniformizeError", "HyperbolicError", "WalksError", "VerifyError",
+    "UniformizeError", "HyperbolicError", "WalksError", "VerifyError", "RegistrationError", "DiffusionError",
 ]
 
 

@@ -58,6 +58,14 @@ class WalksError(Error):
     """A random-walk network, harmonic measure or localization failed."""
 
 
+class RegistrationError(Error):
+    """A pants decomposition (geodesic cutting curves, hexagons) failed (conformal::registration)."""
+
+
+class DiffusionError(Error):
+    """A Laplace-Beltrami spectrum or heat-diffusion computation failed (conformal::diffusion)."""
+
+
 class VerifyError(Error):
     """The inputs of ``verify`` are inconsistent (``conformal verify`` exit 1)."""
 

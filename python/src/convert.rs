@@ -47,6 +47,9 @@ pub fn class_of(e: &conformal::Error) -> &'static str {
         E::Uniformize(_) | E::Layout(_) | E::Fuchsian(_) | E::GeodesicLoop(_) => "UniformizeError",
         E::Mobius(_) | E::Poincare(_) | E::CrossRatio(_) | E::MassCenter(_) => "HyperbolicError",
         E::Walks(_) => "WalksError",
+        E::Landmark(_) | E::LandmarkCut(_) => "TopologyError",
+        E::Pants(_) => "RegistrationError",
+        E::Spectrum(_) => "DiffusionError",
     }
 }
 
