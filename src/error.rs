@@ -77,6 +77,9 @@ pub enum Error {
     /// The Laplace–Beltrami spectrum failed.
     #[error(transparent)]
     Spectrum(#[from] crate::diffusion::SpectrumError),
+    /// The heat-diffusion metric, the colon flattening or handle detection failed.
+    #[error(transparent)]
+    Hdd(#[from] crate::diffusion::HddError),
 }
 
 impl Error {
@@ -99,7 +102,8 @@ impl Error {
             | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::Uniformize(
                 ricci::uniformize::UniformizeError::CheckFailed(f),
             ))
-            | Error::Spectrum(crate::diffusion::SpectrumError::CheckFailed(f)) => Some(f),
+            | Error::Spectrum(crate::diffusion::SpectrumError::CheckFailed(f))
+            | Error::Hdd(crate::diffusion::HddError::CheckFailed(f)) => Some(f),
             _ => None,
         }
     }

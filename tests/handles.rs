@@ -93,6 +93,9 @@ fn planted_defect_regions_that_cannot_grow_fail_the_checks() {
     let f = e.check_failure().expect("check failure");
     let names: Vec<&str> = f.failed().iter().map(|c| c.name.as_str()).collect();
     assert!(names.contains(&"regions_genus_total"), "{names:?}");
+    // the crate-wide error finds the same failure
+    let crate_err: conformal::Error = e.into();
+    assert!(crate_err.check_failure().is_some_and(|g| g.failed().iter().any(|c| c.name == "regions_genus_total")));
     // the same input with the default growth passes
     assert!(detect_handles(&he, c.mesh.positions(), &eu, &HandleParams::default()).is_ok());
 }
