@@ -234,19 +234,26 @@ pub fn diameter(p: &[[f64; 3]]) -> f64 {
     ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
 }
 
+/// Barycentric coordinates of `(x, y)` in the triangle `p` projected to the xy plane (`None`
+/// when the projection is degenerate); negative entries mean outside.
+pub(crate) fn barycentric_xy(p: [[f64; 3]; 3], x: f64, y: f64) -> Option<[f64; 3]> {
+    let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+    if det == 0.0 {
+        return None;
+    }
+    let l1 = ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
+    let l2 = ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
+    Some([1.0 - l1 - l2, l1, l2])
+}
+
 /// The face of a planar TM network containing `(x, y)` and its barycentric coordinates
 /// (projection to the xy plane; linear search). `None` outside every face.
 pub fn locate(net: &Network, x: f64, y: f64) -> Option<(usize, [f64; 3])> {
     let mut best: Option<(usize, [f64; 3], f64)> = None;
     for (f, t) in net.faces.iter().enumerate() {
-        let p: Vec<[f64; 3]> = t.iter().map(|&v| net.positions[v as usize]).collect();
-        let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-        if det == 0.0 {
+        let Some(l) = barycentric_xy(t.map(|v| net.positions[v as usize]), x, y) else {
             continue;
-        }
-        let l1 = ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
-        let l2 = ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
-        let l = [1.0 - l1 - l2, l1, l2];
+        };
         let m = l.iter().cloned().fold(f64::INFINITY, f64::min);
         if best.as_ref().is_none_or(|b| m > b.2) {
             best = Some((f, l, m));

@@ -193,15 +193,7 @@ impl JumpTable {
                 Ok((counts, jumps))
             })
             .collect();
-        let mut counts = vec![0u64; nb];
-        let mut total = 0u64;
-        for p in parts {
-            let (c, s) = p?;
-            for (x, y) in counts.iter_mut().zip(c) {
-                *x += y;
-            }
-            total += s;
-        }
+        let (counts, total) = super::random_walk::merge_chunks(parts, nb)?;
         Ok(Hits { source, n_walks: params.n_walks, seed: params.seed, counts, total_steps: total })
     }
 }

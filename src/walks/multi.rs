@@ -94,14 +94,9 @@ impl FaceLocator {
         let mut best: Option<(usize, [f64; 3], f64)> = None;
         for &f in &self.buckets[j as usize * self.dims[0] + i as usize] {
             let t = faces[f as usize];
-            let p: Vec<[f64; 3]> = t.iter().map(|&v| positions[v as usize]).collect();
-            let det = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-            if det == 0.0 {
+            let Some(l) = super::harmonic_measure::barycentric_xy(t.map(|v| positions[v as usize]), x, y) else {
                 continue;
-            }
-            let l1 = ((x - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (y - p[0][1])) / det;
-            let l2 = ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / det;
-            let l = [1.0 - l1 - l2, l1, l2];
+            };
             let m = l.iter().cloned().fold(f64::INFINITY, f64::min);
             if best.as_ref().is_none_or(|b| m > b.2) {
                 best = Some((f as usize, l, m));

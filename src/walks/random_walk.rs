@@ -79,6 +79,21 @@ fn walk(net: &Network, cum: &[f64], source: usize, seed: u64, index: usize, cap:
     Ok((u, steps))
 }
 
+/// Sum the per-chunk `(hit counts over the nb boundary nodes, steps)` of a parallel walk run, in
+/// chunk order (so the result does not depend on the thread count); the first error wins.
+pub(crate) fn merge_chunks(parts: Vec<Result<(Vec<u64>, u64), WalksError>>, nb: usize) -> Result<(Vec<u64>, u64), WalksError> {
+    let mut counts = vec![0u64; nb];
+    let mut total = 0u64;
+    for p in parts {
+        let (c, s) = p?;
+        for (x, y) in counts.iter_mut().zip(c) {
+            *x += y;
+        }
+        total += s;
+    }
+    Ok((counts, total))
+}
+
 /// `params.n_walks` walks from the interior node `source`, in parallel (rayon), counting the
 /// first boundary hits. Errors: a boundary or unknown source, zero walks, or a walk past the
 /// step cap (the first such walk index is named).
@@ -106,15 +121,7 @@ pub fn simulate(net: &Network, source: usize, params: &WalkParams) -> Result<Hit
             Ok((counts, steps))
         })
         .collect();
-    let mut counts = vec![0u64; nb];
-    let mut total_steps = 0u64;
-    for p in parts {
-        let (c, s) = p?;
-        for (x, y) in counts.iter_mut().zip(c) {
-            *x += y;
-        }
-        total_steps += s;
-    }
+    let (counts, total_steps) = merge_chunks(parts, nb)?;
     Ok(Hits { source, n_walks: params.n_walks, seed: params.seed, counts, total_steps })
 }
 
