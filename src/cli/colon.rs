@@ -81,15 +81,9 @@ pub fn run(a: ColonArgs) -> Result<i32, String> {
         "polyps": c.polyps,
         "checks": checks,
     });
-    let code = super::verdict::finish(&mut v, a.lenient);
     let stem = a.output.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "colon".into());
     let side = a.output.with_file_name(format!("{stem}.handles.json"));
-    let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
-    std::fs::write(&side, text.clone() + "\n").map_err(|e| format!("{}: {e}", side.display()))?;
-    if a.json {
-        println!("{text}");
-    }
-    Ok(code)
+    super::finish_and_write(&mut v, a.lenient, Some(&side), a.json)
 }
 
 /// Connected components of the boundary edges (independent of the half-edge structure).

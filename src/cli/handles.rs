@@ -121,15 +121,7 @@ pub fn run(a: HandlesArgs) -> Result<i32, String> {
     }
     v["input"] = json!(shown);
     v["metric"] = json!(a.metric);
-    let code = super::verdict::finish(&mut v, a.lenient);
-    let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
-    if let Some(p) = &a.report {
-        std::fs::write(p, text.clone() + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
-    }
-    if a.json {
-        println!("{text}");
-    }
-    Ok(code)
+    super::finish_and_write(&mut v, a.lenient, a.report.as_deref(), a.json)
 }
 
 fn fill(v: &mut serde_json::Value, det: &HandleDetection) {

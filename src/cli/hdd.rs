@@ -98,13 +98,5 @@ pub fn run(a: HddArgs) -> Result<i32, String> {
     v["quality_histogram"] = json!(m.quality_histogram);
     v["good_fraction"] = json!(m.good_fraction);
     v["eigenvalues"] = json!(m.eigenvalues);
-    let code = super::verdict::finish(&mut v, a.lenient);
-    let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
-    if let Some(p) = &a.report {
-        std::fs::write(p, text.clone() + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
-    }
-    if a.json {
-        println!("{text}");
-    }
-    Ok(code)
+    super::finish_and_write(&mut v, a.lenient, a.report.as_deref(), a.json)
 }

@@ -15,6 +15,25 @@ pub mod verdict;
 pub mod verify;
 pub mod walks;
 
+/// Set the verdict of a report JSON ([`verdict::finish`]), write it pretty-printed to `path`
+/// (when given) and to stdout (when `print`), and return the exit code.
+pub(crate) fn finish_and_write(
+    report: &mut serde_json::Value,
+    lenient: bool,
+    path: Option<&std::path::Path>,
+    print: bool,
+) -> Result<i32, String> {
+    let code = verdict::finish(report, lenient);
+    let text = serde_json::to_string_pretty(report).map_err(|e| e.to_string())?;
+    if let Some(p) = path {
+        std::fs::write(p, text.clone() + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    if print {
+        println!("{text}");
+    }
+    Ok(code)
+}
+
 /// Read a mesh file and build what most subcommands start from: the mesh, its half-edge
 /// connectivity and its induced Euclidean metric; errors name the file.
 pub(crate) fn read_mesh_metric(

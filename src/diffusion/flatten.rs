@@ -286,26 +286,8 @@ pub fn conformal_module(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<f6
     if mesh.boundary_loops().len() != 2 || mesh.n_components() != 1 {
         return Err(HddError::WrongTopology { expected: "a connected surface with 2 boundary loops".into(), found: topology(mesh) });
     }
-    let nv = mesh.n_vertices();
     let outer = slit::longest_boundary(mesh, lengths).unwrap_or(0);
-    let mut val = vec![f64::NAN; nv];
-    for i in 0..2 {
-        for v in mesh.boundary_loop_vertices(i) {
-            val[v.idx()] = if i == outer { 0.0 } else { 1.0 };
-        }
-    }
-    let fixed: Vec<usize> = (0..nv).filter(|&v| !val[v].is_nan()).collect();
-    let weights = cotan_weights(mesh, lengths)?;
-    let lap = laplacian_from_weights(mesh, &weights)?;
-    let solver = DirichletSolver::new(&lap, &fixed)?;
-    let vals: Vec<f64> = fixed.iter().map(|&v| val[v]).collect();
-    let sol = solver.solve(&vals, None)?;
-    // fᵀ L f = 2 E(f) (Dirichlet energy ½ Σ w_e (Δf)²)
-    let q = 2.0 * crate::dec::laplace::dirichlet_energy(mesh, &weights, &sol.x)?;
-    if !(q.is_finite() && q > 0.0) {
-        return Err(HddError::InvalidParameter(format!("capacity f^T L f = {q} is not positive")));
-    }
-    Ok(1.0 / q)
+    conformal_module_between(mesh, lengths, outer, 1 - outer)
 }
 
 /// Conformal module `1/(fᵀ L f)` between boundary loops `b0` (`f = 0`) and `b1` (`f = 1`)
