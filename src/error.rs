@@ -74,6 +74,9 @@ pub enum Error {
     /// A pants decomposition (geodesic cutting curves, hexagons) failed.
     #[error(transparent)]
     Pants(#[from] crate::registration::PantsError),
+    /// A surface registration (hyperbolic harmonic map or Euclidean baseline) failed.
+    #[error(transparent)]
+    Register(#[from] crate::registration::RegisterError),
     /// The Laplace–Beltrami spectrum failed.
     #[error(transparent)]
     Spectrum(#[from] crate::diffusion::SpectrumError),
@@ -98,12 +101,14 @@ impl Error {
             | Error::MassCenter(crate::hyperbolic::MassCenterError::CheckFailed(f))
             | Error::Walks(crate::walks::WalksError::CheckFailed(f))
             | Error::Pants(crate::registration::PantsError::CheckFailed(f))
+            | Error::Register(crate::registration::RegisterError::CheckFailed(f))
             | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::CheckFailed(f))
             | Error::LandmarkCut(crate::topology::landmark_cut::LandmarkCutError::Uniformize(
                 ricci::uniformize::UniformizeError::CheckFailed(f),
             ))
             | Error::Spectrum(crate::diffusion::SpectrumError::CheckFailed(f))
             | Error::Hdd(crate::diffusion::HddError::CheckFailed(f)) => Some(f),
+            Error::Register(crate::registration::RegisterError::Stage { source, .. }) => source.check_failure(),
             _ => None,
         }
     }

@@ -49,6 +49,7 @@ pub fn class_of(e: &conformal::Error) -> &'static str {
         E::Walks(_) => "WalksError",
         E::Landmark(_) | E::LandmarkCut(_) => "TopologyError",
         E::Pants(_) => "RegistrationError",
+        E::Register(_) => "RegistrationError",
         E::Spectrum(_) | E::Hdd(_) => "DiffusionError",
     }
 }

@@ -17,11 +17,17 @@
 //! This layer stands above `ricci` / `hyperbolic` / `topology`; nothing below imports it.
 use thiserror::Error;
 
+pub mod euclidean;
 pub mod geodesics;
+pub mod harmonic;
 pub mod hexagons;
+pub mod map;
 pub mod pants;
+pub mod register;
 
+pub use map::{MapFileError, SurfaceMap};
 pub use pants::{decompose, PantsDecomposition, PantsParams};
+pub use register::{register, Method, RegisterError, RegisterParams, Registration};
 
 /// Why a pants decomposition failed (each variant names the element).
 #[derive(Debug, Error)]
