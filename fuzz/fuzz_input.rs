@@ -294,15 +294,16 @@ thread_local! {
     static ENFORCE_KNOWN: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// An open finding of the `verify` campaign: `verify::gauss_bonnet::gauss_bonnet` fails valid
+/// A finding of the `verify` campaign: `verify::gauss_bonnet::gauss_bonnet` failed valid
 /// Euclidean metrics whose side lengths span more than ~2^1000 within one face (a needle with
-/// sides 1e308 and 1e-12: after rescaling the longest side to 1 the short one is subnormal or
-/// zero and the corner angles collapse), residual a multiple of π. Subnormal-only and huge-only
-/// lengths are fixed (exact power-of-two rescaling). Reproducer:
-/// `fuzz/regressions/verify/known-gauss-bonnet-extreme-ratio`; enforced by the `#[ignore]`d
-/// test `known_failure_gauss_bonnet_extreme_ratio`.
+/// sides 1e308 and 1e-12: after rescaling the longest side to 1 the short one was subnormal or
+/// zero and the corner angles collapsed to 0/0). Fixed for E² (the half-angle tangents are
+/// evaluated as mantissa × 2^exponent, and `Pow2Scale` no longer uses a negative `powi`, which
+/// is 0 below 2^-1023); the property is enforced there. Still tolerated for λ ≠ 0 (H², S²), not
+/// seen failing. Reproducer: `fuzz/regressions/verify/known-gauss-bonnet-extreme-ratio`,
+/// replayed by `gauss_bonnet_extreme_ratio_stays_fixed`.
 pub const KNOWN_GAUSS_BONNET_EXTREME_RATIO: &str =
-    "known failure (verify/src/gauss_bonnet.rs): a valid metric with side ratios beyond ~2^1000 in one face fails Gauss-Bonnet";
+    "known failure (verify/src/gauss_bonnet.rs): a valid H2/S2 metric with side ratios beyond ~2^1000 in one face fails Gauss-Bonnet";
 
 /// A property that a known, reported finding (`issue`) breaks: a panic only inside
 /// [`enforce_known`] or under [`strict`], so that campaigns keep exploring past it.

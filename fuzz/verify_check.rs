@@ -280,7 +280,10 @@ fn check_gauss_bonnet(tris: &[[u32; 3]], fl: &[[f64; 3]], lambda: f64, manifold:
             let (lo, hi) = (l[0].min(l[1]).min(l[2]), l[0].max(l[1]).max(l[2]));
             lo < hi * 2f64.powi(-1000)
         });
-        if ratio {
+        // fixed for E² (mantissa/exponent half-angle tangents); still tolerated in H²/S²,
+        // where the lengths are rescaled by sqrt|lambda| and the cosine laws' sinh / sin
+        // overflow for such lengths (not yet seen failing)
+        if ratio && lambda != 0.0 {
             known(KNOWN_GAUSS_BONNET_EXTREME_RATIO, r.residual <= tol, msg);
             return;
         }

@@ -253,12 +253,11 @@ fn verify_harness_catches_planted_defects() {
     assert!(panics(|| verify_check::flips_agree(&wrong, &signs, verify::exact::Sign::Positive)));
 }
 
-/// The open finding of the `verify` campaign (see `fuzz_input::KNOWN_GAUSS_BONNET_EXTREME_RATIO`):
-/// side ratios beyond ~2^1000 within one face collapse the corner angles. Tolerated by the
-/// corpus replay so campaigns explore past it; this test enforces the property.
+/// The finding `fuzz_input::KNOWN_GAUSS_BONNET_EXTREME_RATIO` (side ratios beyond ~2^1000
+/// within one face collapsed the Euclidean corner angles), fixed in `verify/src/gauss_bonnet.rs`:
+/// the reproducer passes with the known-finding exemption enforced.
 #[test]
-#[ignore = "open finding in verify/src/gauss_bonnet.rs (side ratios beyond 2^1000 in one face); run with --ignored"]
-fn known_failure_gauss_bonnet_extreme_ratio() {
+fn gauss_bonnet_extreme_ratio_stays_fixed() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions/verify/known-gauss-bonnet-extreme-ratio");
     let bytes = std::fs::read(path).expect("reproducer");
     verify_check::fuzz_input::enforce_known(|| verify_check::check_verify(&bytes));

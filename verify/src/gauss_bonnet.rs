@@ -48,18 +48,67 @@ pub fn euclidean_angles(l: [f64; 3]) -> Option<[f64; 3]> {
     if !triangle_valid(l, Geometry::Euclidean) {
         return None;
     }
-    // angles do not depend on scale: bring the lengths near 1 by an exact power of two, so
-    // subnormal or huge lengths keep full accuracy in the products below
-    let sc = Pow2Scale::for_max(l[0].max(l[1]).max(l[2]));
-    let l = [sc.apply(l[0]), sc.apply(l[1]), sc.apply(l[2])];
+    // Angles do not depend on scale. Kahan's factors are formed at the input scale (halved
+    // by an exact power of two only when the sum could overflow), and each
+    // `tan²(θ_k/2) = (x_i x_j)/(s x_k)` is evaluated as mantissa × 2^exponent, so that factors
+    // whose ratio exceeds the f64 range (a needle with sides 1e308 and 1e-12) neither
+    // underflow to 0/0 nor overflow.
     let f = heron_factors(l);
-    let r = [f[0].sqrt(), f[1].sqrt(), f[2].sqrt(), f[3].sqrt()];
+    let f16 = heron_factors([l[0] / 16.0, l[1] / 16.0, l[2] / 16.0]);
+    // a factor that overflowed is taken from the lengths / 16 (it is then a sum of large
+    // lengths, where the tiny ones' lost bits do not matter)
+    let part = |k: usize| {
+        if f[k].is_finite() {
+            split_pow2(f[k])
+        } else {
+            let (m, e) = split_pow2(f16[k]);
+            (m, e + 4)
+        }
+    };
+    let parts = [part(0), part(1), part(2), part(3)];
     let mut th = [0.0; 3];
     for k in 0..3 {
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        th[k] = 2.0 * (r[i] * r[j]).atan2(r[3] * r[k]);
+        let (num, den) = (parts[i].0 * parts[j].0, parts[3].0 * parts[k].0);
+        th[k] = if num == 0.0 {
+            0.0
+        } else if den == 0.0 {
+            PI
+        } else {
+            // num/den in [1/4, 4) times 2^e; sqrt halves the exponent (odd e: fold one 2 in)
+            let e = parts[i].1 + parts[j].1 - parts[3].1 - parts[k].1;
+            let (q, e) = if e % 2 == 0 { (num / den, e) } else { (2.0 * num / den, e - 1) };
+            let t = q.sqrt() * pow2(e / 2);
+            2.0 * t.atan()
+        };
     }
     finite(th)
+}
+
+/// `x = m · 2^e` with `m ∈ [1, 2)` for finite `x > 0` (subnormals included); `(0, 0)` for 0.
+fn split_pow2(x: f64) -> (f64, i32) {
+    if !(x.is_finite() && x > 0.0) {
+        return (if x.is_finite() { 0.0 } else { x }, 0);
+    }
+    let mut e = x.log2().floor() as i32;
+    if pow2(e) > x {
+        e -= 1;
+    } else if pow2(e + 1) <= x {
+        e += 1;
+    }
+    let h = -e / 2;
+    (x * pow2(h) * pow2(-e - h), e)
+}
+
+/// `2^e` saturating to 0 / infinity outside the f64 range (exact inside it, subnormals too).
+fn pow2(e: i32) -> f64 {
+    if e >= 0 {
+        2f64.powi(e.min(1024))
+    } else if e >= -1022 {
+        2f64.powi(e)
+    } else {
+        2f64.powi(-1022) * 2f64.powi((e + 1022).max(-60))
+    }
 }
 
 /// Exact power-of-two rescaling that brings the largest magnitude `m` (finite, `> 0`) into
@@ -78,15 +127,11 @@ impl Pow2Scale {
         if !(m.is_finite() && m > 0.0) {
             return Pow2Scale { factors: [1.0, 1.0] };
         }
-        // exponent of m: m in [2^e, 2^(e+1)), also for subnormals
-        let mut e = m.log2().floor() as i32;
-        if 2f64.powi(e) > m {
-            e -= 1;
-        } else if 2f64.powi(e + 1) <= m {
-            e += 1;
-        }
+        // exponent of m: m in [2^e, 2^(e+1)), also for subnormals (`pow2`, not `powi`: a
+        // negative `powi` is `1 / 2^|e|`, which is 0 below 2^-1023)
+        let e = split_pow2(m).1;
         let h = -e / 2;
-        Pow2Scale { factors: [2f64.powi(h), 2f64.powi(-e - h)] }
+        Pow2Scale { factors: [pow2(h), pow2(-e - h)] }
     }
     /// `x` times `2^-e` (exact unless the result underflows).
     pub fn apply(self, x: f64) -> f64 {
@@ -476,6 +521,24 @@ mod tests {
         // A needle: angles stay accurate.
         let th = euclidean_angles([1e-8, 1.0, 1.0]).unwrap();
         assert!((th[0] - 1e-8).abs() < 1e-20);
+    }
+
+    /// Side ratios beyond the f64 range within one face (the fuzz finding
+    /// `known-gauss-bonnet-extreme-ratio`): the needle's two large angles stay π/2 − θ_0/2 and
+    /// the small one `≈ c/a`, also subnormal or underflowing to 0.
+    #[test]
+    fn euclidean_angles_extreme_ratios() {
+        for (a, c) in [(1e308, 1e-12), (1e300, 1e-300), (1.0, 1e-320), (f64::MAX, 5e-324), (1e-10, 1e-320)] {
+            let th = euclidean_angles([c, a, a]).unwrap();
+            assert!((th[1] - PI / 2.0).abs() <= 4e-16 && (th[2] - PI / 2.0).abs() <= 4e-16, "{a} {c}: {th:?}");
+            assert!((th.iter().sum::<f64>() - PI).abs() <= 8e-16, "{a} {c}: {th:?}");
+            let expect = c / a;
+            assert!((th[0] - expect).abs() <= 1e-15 * expect + 5e-324, "{a} {c}: {} vs {expect}", th[0]);
+        }
+        // a right triangle with legs 1e300 and 1e-300: angles atan(1e-600) ≈ 0 and π/2 − that
+        let (a, b) = (1e300f64, 1e-300f64);
+        let th = euclidean_angles([b, a, a]).unwrap();
+        assert!((th.iter().sum::<f64>() - PI).abs() <= 8e-16);
     }
 
     #[test]
