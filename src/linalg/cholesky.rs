@@ -327,6 +327,23 @@ impl SparseCholesky {
         solve_refined(&self.stored, &self.opts, b, &|x: &mut [f64]| self.solve_cols_in_place(x, 1))
     }
 
+    /// Solve `A X = B` in place for `k` right-hand sides stored column by column in `x`
+    /// (`x[c·n + i]`), all at once through faer's (supernodal or simplicial) triangular solves,
+    /// **without** iterative refinement or a residual: for callers that check their result
+    /// another way (e.g. the exit distributions of `walks::jump`, whose sums are checked
+    /// against 1) and need many right-hand sides fast.
+    pub fn solve_block_in_place(&self, x: &mut [f64], k: usize) -> Result<(), LinalgError> {
+        self.ensure_factored()?;
+        let n = self.stored.n;
+        if x.len() != n * k {
+            return Err(LinalgError::Solver(format!("block of {} values for {k} right-hand sides of size {n}", x.len())));
+        }
+        if k > 0 {
+            self.solve_cols_in_place(x, k);
+        }
+        Ok(())
+    }
+
     /// Solve `A x_k = b_k` for several right-hand sides with one factorization (the first
     /// solve runs on all columns at once).
     pub fn solve_many(&self, bs: &[Vec<f64>]) -> Result<Vec<Solved>, LinalgError> {
