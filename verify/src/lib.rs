@@ -39,6 +39,7 @@ pub mod layout;
 pub mod relation;
 pub mod pants;
 pub mod spectrum;
+pub mod registration;
 
 pub use check::Check;
 pub use error::InputError;
