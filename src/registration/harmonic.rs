@@ -1,8 +1,581 @@
-//! PLACEHOLDER (being written this round): the hyperbolic registration method.
-use super::register::{RegisterError, RegisterParams, Registration};
-use crate::Mesh;
+//! The hyperbolic registration (dissertation ch. 4, Alg. 3 and 8, Eq. 4.10–4.11, §4.4.5):
+//! the equivariant harmonic map between the hyperbolic metrics of two closed surfaces of the
+//! same genus ≥ 2, in the homotopy class fixed by an initial correspondence, certified free of
+//! flips and bijective.
+//!
+//! # Pipeline ([`register_hyperbolic`])
+//! 1. **Uniformize** both surfaces (Ricci flow to curvature −1, layout of a fundamental domain
+//!    in the Poincaré disk, deck group; [`crate::ricci::uniformize`]).
+//! 2. **Correspondence of homotopy classes** ([`super::correspondence`]): the documented
+//!    nearest-point correspondence `φ` after normalisation (centroid, RMS radius, principal
+//!    axes, the proper axis-sign choice of least ICP residual); every source edge `(v, w)`
+//!    becomes a shortest target path `φ(v) → φ(w)` with holonomy `K_vw` (deck elements of the
+//!    target's domain copies). This is the isomorphism `ρ: Γ_src → Γ_tgt` edge by edge (in the
+//!    gauge where the lift of `v` starts at the representative copy of `φ(v)`). It is
+//!    **checked**: every source face's product `K_01 K_12 K_20` must be the identity (else
+//!    [`RegisterError::Correspondence`] naming the face), and `ρ` of the source's tree–cotree
+//!    generators (products of `K` along the generator loops) must satisfy the source's surface
+//!    relation (`registration_relation` check).
+//! 3. **The equivariant harmonic map** on the universal cover: per source vertex a point
+//!    `f(v)` of the target's Poincaré disk minimising (Eq. 4.10)
+//!    `E(f) = ½ Σ_edges k_vw ρ²(f(v), K_vw f(w))`
+//!    with the dissertation's cotangent weights `k_vw = cot θ + cot θ'` of the **source's
+//!    hyperbolic** corner angles (Def. 3.6 / §4.4.4 convention, no ½). Negative weights (an
+//!    obtuse corner pair; 268 of 2298 edges on eight.off) are **kept**: clamping them (tried)
+//!    breaks the weights' linear precision and moved the isometry's images by 1.2 % of the
+//!    bounding-box diagonal instead of 0.26 %. They are counted in the report
+//!    (`negative_weights`).
+//!    Alg. 8 (each image to the weighted geodesic mass centre of its neighbours, Eq. 4.11)
+//!    is a Jacobi-type iteration whose sweep count grows with the mesh. Here every sweep is a
+//!    **Riemannian Newton step** of the same fixed point: in the chart `T_v` sending `f(v)` to
+//!    0, the residual `r_v = Σ_w k_vw log_{f(v)}(K_vw f(w))` (the mean-value defect) and the
+//!    Hessian of each edge term `½ k ρ²(x, y)` (`x = δ_v`, `y = P_vw δ_w`):
+//!    `|x − y|² + (ρ coth ρ − 1)((n·x)² + (n·y)²) − 2 (ρ/sinh ρ − 1)(n·x)(n·y)`, `n` the unit
+//!    normal of the geodesic (Jacobi fields in curvature −1), with `P_vw` the unit complex
+//!    number of the parallel transport from `K_vw f(w)` to `f(v)` along their geodesic (the
+//!    argument of the derivative of the chart transition `T_v ∘ K_vw ∘ T_w⁻¹` at 0). The
+//!    Gauss–Newton part alone (the connection Laplacian `|x − y|²`, tried first) converged
+//!    in 13 sweeps with clamped weights and not in 200 with the true ones: its lowest modes are
+//!    set by the curvature terms it leaves out. The `2n × 2n` real symmetric system is solved
+//!    with faer's sparse Cholesky ([`crate::linalg::SparseCholesky`]: symbolic analysis once,
+//!    numeric factorization per sweep; a matrix that does not factor gets a Levenberg shift,
+//!    counted in the report). The update `f(v) ← exp_{f(v)}(t δ_v)` takes the largest
+//!    `t ∈ {1, ½, ¼, …}` with `E` not increasing (so the energy is monotone by construction,
+//!    and checked). The sweeps stop when the largest geodesic displacement is below
+//!    `params.tolerance`.
+//! 4. **Map representation** (§4.4.5): each `f(v)` is located in the target's fundamental
+//!    domain ([`super::geodesics::locate`]): target face, barycentric weights in the Klein
+//!    model of the face's chart (geodesic triangles are straight there) and the cross ratio of
+//!    the image with the face's three corners (chart independent).
+//! 5. **Evaluation** (§4.5) by the independent [`verify::registration`]: exact flip count and
+//!    flipped-area ratio, the bijectivity certificate (no flip, every vertex's image one-ring
+//!    winding exactly once, signed image area = target area), the mean-value residual at every
+//!    vertex, area and angle distortion (measurements).
+//!
+//! # Not supported yet (typed [`RegisterError::Unsupported`])
+//! Surfaces with boundary, landmarks and user-given paired loops (the transfer through the
+//! initial correspondence is the only route to the classes so far).
+use super::correspondence::{face_relations, halfedge_transfer, initial_correspondence, transfer_edges, TargetCover, TransferredEdges};
+use super::geodesics::{locate, matrix_distance, word_holonomy_of, Charts};
+use super::map::SurfaceMap;
+use super::register::{Method, RegisterError, RegisterParams, Registration};
+use crate::exact::{orient2d, Sign};
+use crate::hyperbolic::cosine_law::{angles_from_lengths, Geometry};
+use crate::hyperbolic::poincare::{exp0, log0, to_klein};
+use crate::hyperbolic::{cross_ratio::cross_ratio_c64, Mobius, C64};
+use crate::linalg::{SparseCholesky, Triplets};
+use crate::metric::EdgeLengths;
+use crate::report::{Check, Report};
+use crate::ricci::uniformize::{uniformize, Uniformization, UniformizeParams};
+use crate::{FaceId, HalfEdgeMesh, Mesh};
+use std::f64::consts::PI;
+use std::time::Instant;
 
-/// The hyperbolic registration (not implemented yet: returns `RegisterError::Unsupported`).
-pub fn register_hyperbolic(_source: &Mesh, _target: &Mesh, _params: &RegisterParams) -> Result<Registration, RegisterError> {
-    Err(RegisterError::Unsupported { method: "hyperbolic", detail: "not implemented yet".into() })
+/// Tolerance of the per-face correspondence relation `K_01 K_12 K_20 = I` (Frobenius
+/// distance to ±I).
+pub const FACE_RELATION_TOLERANCE: f64 = 1e-6;
+
+/// `(z − a)/(1 − ā z)`.
+#[inline]
+fn to_origin(a: C64, z: C64) -> C64 {
+    (z - a) / (C64::ONE - a.conj() * z)
+}
+
+/// `(z + a)/(1 + ā z)`.
+#[inline]
+fn from_origin(a: C64, z: C64) -> C64 {
+    (z + a) / (C64::ONE + a.conj() * z)
+}
+
+#[inline]
+fn dist(a: C64, b: C64) -> f64 {
+    crate::hyperbolic::poincare::distance(a, b)
+}
+
+/// One source edge of the energy: endpoints, weight, target holonomy.
+#[derive(Clone, Copy)]
+struct Edge {
+    v: usize,
+    w: usize,
+    k: f64,
+    m: Mobius,
+    minv: Mobius,
+}
+
+fn energy(edges: &[Edge], f: &[C64]) -> f64 {
+    edges.iter().map(|e| { let d = dist(f[e.v], e.m.apply_c64(f[e.w])); 0.5 * e.k * d * d }).sum()
+}
+
+/// Orientation sign of the image of face `t` (corners' lifts `p0, p1, p2`), decided exactly
+/// in the Klein model of the chart centred at `p0`.
+fn image_orientation(p: [C64; 3]) -> Sign {
+    let a = to_klein(to_origin(p[0], p[1]));
+    let b = to_klein(to_origin(p[0], p[2]));
+    orient2d([0.0, 0.0], [a.re, a.im], [b.re, b.im])
+}
+
+/// The lift of face `f`'s image with corner `k` at its own image (module doc).
+fn face_lift(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64], face: usize, k: usize) -> [C64; 3] {
+    let fid = FaceId(face as u32);
+    let vs = src.face_vertices(fid);
+    let k1 = halfedge_transfer(src, tr, src.face_halfedge(fid, k));
+    let k2 = halfedge_transfer(src, tr, src.face_halfedge(fid, (k + 2) % 3)).inverse();
+    [f[vs[k].idx()], k1.apply_c64(f[vs[(k + 1) % 3].idx()]), k2.apply_c64(f[vs[(k + 2) % 3].idx()])]
+}
+
+fn count_flips(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64]) -> usize {
+    (0..src.n_faces()).filter(|&t| image_orientation(face_lift(src, tr, f, t, 0)) != Sign::Positive).count()
+}
+
+fn topology(m: &HalfEdgeMesh) -> (usize, usize, Option<usize>) {
+    (m.n_components(), m.boundary_loops().len(), m.genus())
+}
+
+/// Per face the hyperbolic corner angles and area of a metric (`l[k]` opposite corner `k`).
+fn hyperbolic_faces(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
+    let mut angles = Vec::with_capacity(mesh.n_faces());
+    let mut areas = Vec::with_capacity(mesh.n_faces());
+    for f in 0..mesh.n_faces() {
+        let e = mesh.face_edges(FaceId(f as u32));
+        let l = [lengths.get(e[1]), lengths.get(e[2]), lengths.get(e[0])];
+        let a = angles_from_lengths(Geometry::Hyperbolic, l).map_err(|err| format!("face {f}: {err}"))?;
+        areas.push(PI - a[0] - a[1] - a[2]);
+        angles.push(a);
+    }
+    Ok((angles, areas))
+}
+
+/// Outcome of the Gauss–Newton diffusion.
+struct Diffusion {
+    f: Vec<C64>,
+    energy: Vec<f64>,
+    displacement: Vec<f64>,
+    flips: Vec<usize>,
+    step: Vec<f64>,
+    sweeps: usize,
+    converged: bool,
+    /// Sweeps whose Newton matrix needed a Levenberg shift.
+    shifts: usize,
+}
+
+fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C64>, tol: f64, max_sweeps: usize) -> Result<Diffusion, RegisterError> {
+    let n = f0.len();
+    let mut f = f0;
+    // the sparsity pattern (fixed): per vertex its 2×2 diagonal block, per edge two 2×2 blocks
+    let build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<faer::sparse::SparseColMat<usize, f64>, RegisterError> {
+        let mut t = Triplets::with_capacity(2 * n, 2 * n, 4 * n + 8 * edges.len());
+        for (v, d) in diag.iter().enumerate() {
+            t.push(2 * v, 2 * v, d[0]);
+            t.push(2 * v, 2 * v + 1, d[1]);
+            t.push(2 * v + 1, 2 * v, d[1]);
+            t.push(2 * v + 1, 2 * v + 1, d[2]);
+        }
+        for (e, b) in edges.iter().zip(blocks) {
+            // the real 2×2 block B of (v, w) (row-major b), and Bᵀ at (w, v)
+            let (v, w) = (e.v, e.w);
+            t.push(2 * v, 2 * w, b[0]);
+            t.push(2 * v, 2 * w + 1, b[1]);
+            t.push(2 * v + 1, 2 * w, b[2]);
+            t.push(2 * v + 1, 2 * w + 1, b[3]);
+            t.push(2 * w, 2 * v, b[0]);
+            t.push(2 * w, 2 * v + 1, b[2]);
+            t.push(2 * w + 1, 2 * v, b[1]);
+            t.push(2 * w + 1, 2 * v + 1, b[3]);
+        }
+        t.to_csc().map_err(|e| RegisterError::stage("diffusion matrix", e))
+    };
+    let mut chol: Option<SparseCholesky> = None;
+    let mut e_cur = energy(edges, &f);
+    let mut out = Diffusion { f: vec![], energy: vec![e_cur], displacement: vec![], flips: vec![count_flips(src, tr, &f)], step: vec![], sweeps: 0, converged: false, shifts: 0 };
+    let mut diag = vec![[0.0; 3]; n];
+    let mut vals = vec![[0.0; 4]; edges.len()];
+    let mut rhs = vec![0.0; 2 * n];
+    for _sweep in 0..max_sweeps {
+        diag.iter_mut().for_each(|d| *d = [0.0; 3]);
+        rhs.iter_mut().for_each(|r| *r = 0.0);
+        for (i, e) in edges.iter().enumerate() {
+            let (fv, fw) = (f[e.v], f[e.w]);
+            let q = e.m.apply_c64(fw);
+            let qw = e.minv.apply_c64(fv);
+            let lv = log0(to_origin(fv, q)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+            let lw = log0(to_origin(fw, qw)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+            // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
+            let [_, _, c, d] = e.m.entries();
+            let den1 = c * fw + d;
+            let den2 = C64::ONE - fv.conj() * q;
+            let p = (e.m.det() / (den1 * den1 * den2 * den2)).unit();
+            // Hessian of ½ k ρ²(x, y), x = δ_v, y = P δ_w (frame at f(v)): with u the unit
+            // direction of the geodesic and n = i u, in curvature −1
+            //   |x − y|² + (c1 − 1)((n·x)² + (n·y)²) − 2 (c2 − 1)(n·x)(n·y),
+            //   c1 = ρ coth ρ, c2 = ρ / sinh ρ   (Jacobi fields; the flat limit is |x − y|²).
+            let dd = lv.abs();
+            let (c1m, c2m, nv) = if dd > 1e-300 {
+                let u = lv.scale(1.0 / dd);
+                let c1m = if dd < 1e-4 { dd * dd / 3.0 } else { dd / dd.tanh() - 1.0 };
+                let c2m = if dd < 1e-4 { -dd * dd / 6.0 } else { dd / dd.sinh() - 1.0 };
+                (c1m, c2m, C64::new(-u.im, u.re))
+            } else {
+                (0.0, 0.0, C64::ZERO)
+            };
+            let nw = p.conj() * nv;
+            let k = e.k;
+            // off-diagonal block: −k P (as a real 2×2) − k (c2 − 1) n n_wᵀ
+            vals[i] = [
+                -k * p.re - k * c2m * nv.re * nw.re,
+                k * p.im - k * c2m * nv.re * nw.im,
+                -k * p.im - k * c2m * nv.im * nw.re,
+                -k * p.re - k * c2m * nv.im * nw.im,
+            ];
+            let add = |d: &mut [f64; 3], m: C64, c: f64| {
+                d[0] += c * m.re * m.re;
+                d[1] += c * m.re * m.im;
+                d[2] += c * m.im * m.im;
+            };
+            diag[e.v][0] += k;
+            diag[e.v][2] += k;
+            diag[e.w][0] += k;
+            diag[e.w][2] += k;
+            add(&mut diag[e.v], nv, k * c1m);
+            add(&mut diag[e.w], nw, k * c1m);
+            rhs[2 * e.v] += e.k * lv.re;
+            rhs[2 * e.v + 1] += e.k * lv.im;
+            rhs[2 * e.w] += e.k * lw.re;
+            rhs[2 * e.w + 1] += e.k * lw.im;
+        }
+        let a = build(&vals, &diag)?;
+        let c = match chol.as_mut() {
+            Some(c) => c,
+            None => chol.insert(SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?),
+        };
+        if c.factor(&a).is_err() {
+            // not positive definite (negative weights far from the minimum): Levenberg shift
+            // μ·I, μ from 1e-6 to 1e2 × the mean diagonal, until it factors
+            let mean_d = diag.iter().map(|d| d[0] + d[2]).sum::<f64>() / (2 * n).max(1) as f64;
+            let mut mu = 1e-6 * mean_d;
+            let mut ok = false;
+            while mu <= 1e2 * mean_d {
+                let shifted: Vec<[f64; 3]> = diag.iter().map(|d| [d[0] + mu, d[1], d[2] + mu]).collect();
+                let b = build(&vals, &shifted)?;
+                if c.factor(&b).is_ok() {
+                    ok = true;
+                    out.shifts += 1;
+                    break;
+                }
+                mu *= 10.0;
+            }
+            if !ok {
+                return Err(RegisterError::stage("diffusion: Cholesky", crate::linalg::LinalgError::Solver("the Newton matrix does not factor even with a shift of 100 × its mean diagonal".into())));
+            }
+        }
+        let sol = c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
+        let delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
+        let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
+        // backtracking on E
+        let mut t = 1.0;
+        let mut accepted = None;
+        for _ in 0..40 {
+            let g: Vec<C64> = (0..n).map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect();
+            if g.iter().all(|z| z.norm_sqr() < 1.0) {
+                let e_new = energy(edges, &g);
+                if e_new <= e_cur {
+                    accepted = Some((g, e_new));
+                    break;
+                }
+            }
+            t *= 0.5;
+        }
+        out.sweeps += 1;
+        match accepted {
+            Some((g, e_new)) => {
+                f = g;
+                e_cur = e_new;
+                out.energy.push(e_cur);
+                out.displacement.push(t * dmax);
+                out.step.push(t);
+                out.flips.push(count_flips(src, tr, &f));
+                if t * dmax < tol {
+                    out.converged = true;
+                    break;
+                }
+            }
+            None => {
+                // no step decreases E: at the rounding floor of the energy
+                out.energy.push(e_cur);
+                out.displacement.push(0.0);
+                out.step.push(0.0);
+                out.flips.push(*out.flips.last().unwrap_or(&0));
+                out.converged = dmax < tol.max(1e-7);
+                break;
+            }
+        }
+    }
+    out.f = f;
+    Ok(out)
+}
+
+/// Klein-model barycentric weights of `q` in the triangle `k0 k1 k2`, clamped to `[0, 1]` and
+/// renormalised (the point was located inside by exact orientation, so only rounding is lost).
+fn barycentric(k: [C64; 3], q: C64) -> [f64; 3] {
+    let area = |a: C64, b: C64, c: C64| (b - a).cross(c - a);
+    let tot = area(k[0], k[1], k[2]);
+    let mut w = [area(q, k[1], k[2]) / tot, area(k[0], q, k[2]) / tot, area(k[0], k[1], q) / tot];
+    for x in w.iter_mut() {
+        *x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 1.0 / 3.0 };
+    }
+    let s = w[0] + w[1] + w[2];
+    if s > 0.0 {
+        w.iter_mut().for_each(|x| *x /= s);
+    }
+    w
+}
+
+/// The hyperbolic registration of `source` onto `target` (see the module doc): closed
+/// surfaces of the same genus ≥ 2, no landmarks. Errors: different topology
+/// ([`RegisterError::TopologyMismatch`]), classes that do not correspond
+/// ([`RegisterError::Correspondence`], naming the face), unsupported inputs, a failed stage,
+/// and a failed gating check ([`RegisterError::CheckFailed`] with the report and the
+/// [`Registration`]).
+pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
+    let mut report = Report::new("register_hyperbolic");
+    let t_all = Instant::now();
+    let hs = HalfEdgeMesh::new(source).map_err(|e| RegisterError::stage("source connectivity", e))?;
+    let ht = HalfEdgeMesh::new(target).map_err(|e| RegisterError::stage("target connectivity", e))?;
+    let (ts, tt) = (topology(&hs), topology(&ht));
+    if ts != tt {
+        return Err(RegisterError::TopologyMismatch(format!(
+            "source: {} component(s), {} boundary loop(s), genus {:?}; target: {} component(s), {} boundary loop(s), genus {:?}",
+            ts.0, ts.1, ts.2, tt.0, tt.1, tt.2
+        )));
+    }
+    let unsupported = |d: String| RegisterError::Unsupported { method: "hyperbolic", detail: d };
+    if ts.0 != 1 || ts.1 != 0 || ts.2.unwrap_or(0) < 2 {
+        return Err(unsupported(format!("needs closed connected surfaces of genus ≥ 2 (got {} component(s), {} boundary loop(s), genus {:?}); surfaces with boundary are not supported yet", ts.0, ts.1, ts.2)));
+    }
+    if !params.landmarks_src.is_empty() || !params.landmarks_tgt.is_empty() {
+        return Err(unsupported("landmarks are not supported yet by the hyperbolic method (closed surfaces without landmarks only)".into()));
+    }
+    if !params.loops_src.is_empty() || !params.loops_tgt.is_empty() {
+        return Err(unsupported("user-given paired loops are not supported yet: the classes come from the initial correspondence".into()));
+    }
+    if !(params.tolerance > 0.0 && params.tolerance.is_finite()) {
+        return Err(unsupported(format!("tolerance {} must be finite and positive", params.tolerance)));
+    }
+    // 1. uniformize
+    let up = UniformizeParams { policy: params.policy, ..UniformizeParams::default() };
+    let uni = |m: &HalfEdgeMesh, pos: &[[f64; 3]], stage: &'static str| -> Result<Uniformization, RegisterError> {
+        let l0 = EdgeLengths::from_positions(m, pos).map_err(|e| RegisterError::stage(stage, e))?;
+        uniformize(m, &l0, &up).map_err(|e| RegisterError::stage(stage, e))
+    };
+    let t0 = Instant::now();
+    let us = uni(&hs, source.positions(), "uniformize source")?;
+    report.time("uniformize_source", t0.elapsed().as_secs_f64());
+    let t0 = Instant::now();
+    let ut = uni(&ht, target.positions(), "uniformize target")?;
+    report.time("uniformize_target", t0.elapsed().as_secs_f64());
+    let (Some(lt), Some(gt)) = (&ut.layout, &ut.group) else {
+        return Err(unsupported("the target uniformization has no layout / deck group".into()));
+    };
+    let (Some(ls), Some(gs)) = (&us.layout, &us.group) else {
+        return Err(unsupported("the source uniformization has no layout / deck group".into()));
+    };
+    // 2. correspondence
+    let t0 = Instant::now();
+    let init = initial_correspondence(source.positions(), target.positions()).ok_or_else(|| unsupported("degenerate meshes (fewer than 4 vertices or zero extent)".into()))?;
+    let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
+    let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
+    let tr = transfer_edges(&hs, &init.target_vertex, &cover, 20_000).map_err(RegisterError::Correspondence)?;
+    let rel = face_relations(&hs, &tr);
+    let (mut worst, mut worst_f) = (0.0f64, 0usize);
+    for (f, &r) in rel.iter().enumerate() {
+        if !(r <= worst) {
+            worst = r;
+            worst_f = f;
+        }
+    }
+    report.measure("correspondence_face_relation", worst, format!("max over source faces of |K_01 K_12 K_20 − I| (face {worst_f})"));
+    if !(worst <= FACE_RELATION_TOLERANCE) {
+        return Err(RegisterError::Correspondence(format!(
+            "source face {worst_f}: the transferred edge classes do not close up (|K_01 K_12 K_20 − I| = {worst:.3e} > {FACE_RELATION_TOLERANCE:.0e}); the initial correspondence does not induce a homomorphism of the surface groups"
+        )));
+    }
+    report.measure("initial_residual", init.residual, format!("RMS nearest-point residual after normalisation (RMS radius 1), sign choice {} of {:?}", init.choice, init.residuals));
+    report.measure("target_pairing_mismatch", cover.pairing_mismatch, "max |pos(a_f) − P(h) pos(a_g)| over the target's cut corners");
+    // ρ on the source's tree–cotree generators, and the source relation
+    let src_charts = Charts::new(ls, gs).map_err(|e| RegisterError::stage("source charts", e))?;
+    let src_cover = TargetCover::new(&src_charts)
+        .map_err(|d| RegisterError::Correspondence(format!("source cover: {d}")))?;
+    let mut rho = Vec::new();
+    let mut conv = 0.0f64;
+    for (k, lp) in ls.generators.genus_loops.iter().enumerate() {
+        let mut m = Mobius::IDENTITY;
+        let mut ms = Mobius::IDENTITY;
+        for &h in lp {
+            m = m.compose(&halfedge_transfer(&hs, &tr, h));
+            ms = ms.compose(&src_cover.halfedge_holonomy(h));
+        }
+        if let Some(g) = gs.generators.get(k) {
+            conv = conv.max(matrix_distance(&ms, &g.map));
+        }
+        rho.push(m);
+    }
+    report.measure("source_generator_convention", conv, "max |Π H(h) along generator loop k − D_k| on the source (the product convention of the transfer reproduces the deck generators)");
+    // the product's rounding scales with the entries of its factors: the condition
+    // Π_letters ‖ρ(g)‖_F (‖I‖_F = √2 per letter for the identity)
+    let fro = |m: &Mobius| m.entries().iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    let letters: Vec<Mobius> = gs
+        .relation_word
+        .iter()
+        .map(|&l| {
+            let k = l.unsigned_abs() as usize;
+            let g = rho.get(k.wrapping_sub(1)).copied().unwrap_or(Mobius::IDENTITY);
+            if l > 0 { g } else { g.inverse() }
+        })
+        .collect();
+    // the rounding of the product is bounded by ε Σ_i ‖prefix_i‖‖suffix_i‖: its scale is
+    // max_i ‖prefix_i‖·‖suffix_i‖ (normalised so that the identity word has condition 1)
+    let mut condition = 1.0f64;
+    for i in 0..=letters.len() {
+        let pre = letters[..i].iter().fold(Mobius::IDENTITY, |a, b| a.compose(b));
+        let suf = letters[i..].iter().fold(Mobius::IDENTITY, |a, b| a.compose(b));
+        condition = condition.max(fro(&pre) * fro(&suf) / 2.0);
+    }
+    let relation_abs = word_holonomy_of(&rho, &gs.relation_word).map(|m| matrix_distance(&m, &Mobius::IDENTITY)).unwrap_or(f64::MAX);
+    let relation = relation_abs / condition;
+    report.measure("registration_relation_condition", condition, "max over the split points of the relation word of ‖prefix‖_F‖suffix‖_F/2 (the scale of the product's rounding)");
+    report.push_check(
+        Check::at_most("registration_relation", relation, 1e-9, format!("|ρ(relation word {:?}) − I| = {relation_abs:.3e} relative to the condition {condition:.3e}, with ρ(generator k) = Π K along its loop", gs.relation_word))
+            .because("ρ must be a homomorphism of the surface groups; the group is discrete, so the product is the identity up to rounding (relative to the factors' size) or a non-trivial element O(1) away; the layout promises 1e-9"),
+    );
+    for (k, (m, g)) in rho.iter().zip(&gs.generators).enumerate() {
+        let lt_k = crate::ricci::fuchsian::translation_length(m);
+        report.measure(&format!("rho_translation_length_{k}"), lt_k, format!("translation length of ρ(generator {k}); the source generator's: {:.6}", g.translation_length));
+    }
+    report.time("correspondence", t0.elapsed().as_secs_f64());
+    // 3. weights and the initial map
+    let t0 = Instant::now();
+    let (angles, areas) = hyperbolic_faces(&hs, &us.ricci.lengths).map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
+    let (_, tareas) = hyperbolic_faces(&ht, &ut.ricci.lengths).map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
+    let mut kw = vec![0.0; hs.n_edges()];
+    for f in 0..hs.n_faces() {
+        let e = hs.face_edges(FaceId(f as u32));
+        for k in 0..3 {
+            // edge e[k] runs from corner k to k+1: opposite corner k+2
+            kw[e[k].idx()] += 1.0 / angles[f][(k + 2) % 3].tan();
+        }
+    }
+    let mean_w = kw.iter().map(|x| x.abs()).sum::<f64>() / kw.len().max(1) as f64;
+    let floor = 1e-3 * mean_w;
+    let negative = kw.iter().filter(|&&x| x < floor).count();
+    let min_w = kw.iter().copied().fold(f64::INFINITY, f64::min);
+    report.measure("negative_weights", negative as f64, format!("source edges with cot weight below 1e-3 × mean ({floor:.3e}), kept as they are (Eq. 4.10; the Newton matrix is shifted if it does not factor); smallest weight {min_w:.3e}"));
+    let edges: Vec<Edge> = (0..hs.n_edges())
+        .map(|e| {
+            let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
+            let m = tr.holonomy[e];
+            Edge { v: v.idx(), w: w.idx(), k: kw[e], m, minv: m.inverse() }
+        })
+        .collect();
+    let f0: Vec<C64> = init.target_vertex.iter().map(|&u| cover.rep_position(u)).collect();
+    report.time("initial", t0.elapsed().as_secs_f64());
+    // 4. diffusion
+    let t0 = Instant::now();
+    let d = diffuse(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps)?;
+    report.time("diffusion", t0.elapsed().as_secs_f64());
+    report.iterations = d.sweeps;
+    report.residuals = d.displacement.clone();
+    let increase = d.energy.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
+    report.push_check(
+        Check::at_most("registration_energy_monotone", increase, 0.0, format!("largest increase of E over {} sweeps (E: {:.6e} → {:.6e})", d.sweeps, d.energy[0], d.energy.last().copied().unwrap_or(0.0)))
+            .because("every sweep is accepted only if E does not increase (backtracking on E), so any increase is a bug"),
+    );
+    let last_disp = d.displacement.last().copied().unwrap_or(f64::INFINITY);
+    report.push_check(
+        Check::at_most("registration_converged", if d.converged { 0.0 } else { 1.0 }, 0.0, format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {:.1e})", d.sweeps, params.tolerance))
+            .because("the diffusion must reach the displacement tolerance within max_sweeps"),
+    );
+    report.measure("sweeps", d.sweeps as f64, format!("per sweep: displacement {:?}, step {:?}, flips {:?}; {} sweep(s) with a shifted Newton matrix", d.displacement, d.step, d.flips, d.shifts));
+    // 5. locate
+    let t0 = Instant::now();
+    let mut target_face = Vec::with_capacity(d.f.len());
+    let mut bary = Vec::with_capacity(d.f.len());
+    let mut crs = Vec::with_capacity(d.f.len());
+    let max_steps = 4 * ht.n_faces() + 100;
+    for (v, &p) in d.f.iter().enumerate() {
+        let (face, chart) = locate(&charts, p, max_steps).map_err(|e| RegisterError::Stage {
+            stage: "locate",
+            source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+        })?;
+        let z = chart.inverse().apply_c64(p);
+        let corners = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+        let kq = to_klein(z);
+        let kc = corners.map(to_klein);
+        target_face.push(face as u32);
+        bary.push(barycentric(kc, kq));
+        crs.push(cross_ratio_c64(z, corners[0], corners[1], corners[2]));
+    }
+    report.time("locate", t0.elapsed().as_secs_f64());
+    // 6. evaluation (verify)
+    let t0 = Instant::now();
+    let lifts: Vec<[[[f64; 2]; 3]; 3]> = (0..hs.n_faces())
+        .map(|t| [0, 1, 2].map(|k| face_lift(&hs, &tr, &d.f, t, k).map(|z| [z.re, z.im])))
+        .collect();
+    let weights: Vec<[f64; 3]> = (0..hs.n_faces())
+        .map(|f| {
+            let e = hs.face_edges(FaceId(f as u32));
+            // side opposite corner k is edge e[k+1]; each face carries half of the edge weight
+            [0, 1, 2].map(|k| 0.5 * kw[e[(k + 1) % 3].idx()])
+        })
+        .collect();
+    let src_tris: Vec<[u32; 3]> = hs.triangles().to_vec();
+    let target_area: f64 = tareas.iter().sum();
+    let ev = verify::registration::evaluate(&verify::registration::RegistrationInput {
+        triangles: &src_tris,
+        n_vertices: hs.n_vertices(),
+        lifts: &lifts,
+        weights: &weights,
+        source_areas: &areas,
+        source_angles: &angles,
+        target_area,
+        boundary: &[],
+    })
+    .map_err(|e| unsupported(format!("evaluation input: {e}")))?;
+    report.push_check(ev.flip_check());
+    report.push_check(ev.winding_check());
+    report.push_check(ev.degree_check());
+    let mv_tol = 4.0 * params.tolerance.max(1e-11);
+    report.push_check(ev.mean_value_check(
+        mv_tol,
+        "at a Gauss–Newton fixed point |r_v|/Σk ≤ |δ_v| + max_w|δ_w| ≤ 2 × the last displacement (< tolerance); ×2 margin, floor 1e-11 for the f64 resolution of the disk coordinates",
+    ));
+    let q = ev.log_area_quantiles();
+    report.measure("log_area_ratio_p05", q[0], "5 % quantile of log(image area / source area), areas normalised to equal totals");
+    report.measure("log_area_ratio_median", q[1], "median of log(image area / source area)");
+    report.measure("log_area_ratio_p95", q[2], "95 % quantile of log(image area / source area)");
+    report.note(format!("log area ratio histogram over [-1, 1] in 10 bins: {:?}", ev.log_area_histogram(10, 1.0)));
+    report.measure("angle_distortion_mean", ev.angle_distortion_mean, "mean |image angle − source angle| (hyperbolic, radians)");
+    report.measure("angle_distortion_max", ev.angle_distortion_max, "max |image angle − source angle| (hyperbolic, radians)");
+    report.measure("flipped_area_ratio", ev.flipped_area_ratio, "source area of flipped faces / total source area");
+    report.measure("degree_ratio", ev.degree_ratio, "signed image area / target area");
+    report.push_check(verify::registration::landmark_check(&[], 0.0));
+    report.time("verify", t0.elapsed().as_secs_f64());
+    report.time("total", t_all.elapsed().as_secs_f64());
+    let mut ru = us.report.clone();
+    ru.algorithm = format!("{} (source)", ru.algorithm);
+    report.push_stage(ru);
+    let mut rt = ut.report.clone();
+    rt.algorithm = format!("{} (target)", rt.algorithm);
+    report.push_stage(rt);
+    let bijective = ev.bijective();
+    let reg = Registration {
+        map: SurfaceMap { target_face, barycentric: bary, cross_ratio: Some(crs) },
+        method: Method::Hyperbolic,
+        energy: d.energy,
+        sweeps: d.sweeps,
+        flipped_faces: ev.flipped_faces,
+        flipped_area_ratio: ev.flipped_area_ratio,
+        landmark_mismatch: 0.0,
+        bijective,
+        report: report.clone(),
+    };
+    report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)
 }

@@ -17,6 +17,7 @@
 //! This layer stands above `ricci` / `hyperbolic` / `topology`; nothing below imports it.
 use thiserror::Error;
 
+pub mod correspondence;
 pub mod euclidean;
 pub mod geodesics;
 pub mod harmonic;
