@@ -114,3 +114,93 @@ fn energy_is_monotone_and_the_map_has_the_mean_value_property() {
     assert!(mv.pass && mv.value <= 4.0 * RegisterParams::default().tolerance.max(1e-11), "{mv:?}");
     assert!(r.report.check("registration_energy_monotone").is_some_and(|c| c.pass));
 }
+
+#[test]
+fn eight_to_eight_nf7k_is_certified_and_its_distortion_reported() {
+    let src = read(EIGHT);
+    let tgt = read(NF7K);
+    let r = match register(&src, &tgt, &RegisterParams::default()) {
+        Ok(r) => r,
+        Err(RegisterError::CheckFailed(f)) => {
+            for c in f.failed() {
+                eprintln!("{}", conformal::report::failed_check_line(c));
+            }
+            panic!("checks failed");
+        }
+        Err(e) => panic!("{e}"),
+    };
+    dump(&r);
+    assert_eq!(r.flipped_faces, 0);
+    assert_eq!(r.flipped_area_ratio, 0.0);
+    assert!(r.bijective);
+    for name in ["log_area_ratio_p05", "log_area_ratio_median", "log_area_ratio_p95", "angle_distortion_mean", "angle_distortion_max"] {
+        assert!(r.report.measurements.iter().any(|m| m.name == name && m.value.is_finite()), "{name}");
+    }
+    assert!(r.energy.windows(2).all(|w| w[1] <= w[0]));
+    // every source vertex is mapped into a target face with weights summing to 1
+    assert_eq!(r.map.len(), src.n_vertices());
+    for (f, b) in r.map.target_face.iter().zip(&r.map.barycentric) {
+        assert!((*f as usize) < tgt.n_faces());
+        assert!((b[0] + b[1] + b[2] - 1.0).abs() < 1e-12 && b.iter().all(|x| (0.0..=1.0).contains(x)));
+    }
+}
+
+#[test]
+fn different_topology_is_a_typed_error() {
+    let e = register(&read(EIGHT), &read(TORUS), &RegisterParams::default()).expect_err("genus 2 vs genus 1");
+    assert!(matches!(e, RegisterError::TopologyMismatch(ref d) if d.contains("genus Some(2)") && d.contains("genus Some(1)")), "{e}");
+    // the same topology but genus 1 (no hyperbolic metric): unsupported, named
+    let t = read(TORUS);
+    let e = register(&t, &t, &RegisterParams::default()).expect_err("torus");
+    assert!(matches!(e, RegisterError::Unsupported { method: "hyperbolic", .. }), "{e}");
+}
+
+#[test]
+fn landmarks_and_loops_are_refused_until_supported() {
+    let m = read(EIGHT);
+    let lm = conformal::topology::landmarks::Landmark { name: Some("a".into()), kind: conformal::topology::landmarks::LandmarkKind::Slit, vertices: vec![conformal::VertexId(0), conformal::VertexId(1)], line: 0 };
+    let p = RegisterParams { landmarks_src: vec![lm.clone()], landmarks_tgt: vec![lm], ..RegisterParams::default() };
+    assert!(matches!(register(&m, &m, &p), Err(RegisterError::Unsupported { .. })));
+}
+
+#[test]
+fn an_unconverged_diffusion_fails_the_gate_and_lenient_returns_it() {
+    let src = read(EIGHT);
+    let tgt = moved(&midpoint_subdivide(&src).expect("subdivide"));
+    // planted: one sweep cannot reach 1e-9
+    let p = RegisterParams { max_sweeps: 1, ..RegisterParams::default() };
+    let Err(RegisterError::CheckFailed(f)) = register(&src, &tgt, &p) else { panic!("expected a failed check") };
+    let names: Vec<&str> = f.failed().iter().map(|c| c.name.as_str()).collect();
+    assert!(names.contains(&"registration_converged"), "{names:?}");
+    assert!(f.result::<Registration>().is_some_and(|r| r.sweeps == 1));
+    let lenient = RegisterParams { policy: conformal::report::CheckPolicy::Lenient, ..p };
+    let r = register(&src, &tgt, &lenient).expect("lenient returns the result");
+    assert!(!r.report.all_passed() && r.sweeps == 1);
+}
+
+#[test]
+fn a_wrong_edge_class_breaks_the_face_relation() {
+    use conformal::registration::correspondence::{face_relations, initial_correspondence, transfer_edges, TargetCover};
+    use conformal::registration::geodesics::Charts;
+    let src = read(EIGHT);
+    let tgt = moved(&midpoint_subdivide(&src).expect("subdivide"));
+    let hs = conformal::HalfEdgeMesh::new(&src).expect("src");
+    let ht = conformal::HalfEdgeMesh::new(&tgt).expect("tgt");
+    let l0 = conformal::metric::EdgeLengths::from_positions(&ht, tgt.positions()).expect("lengths");
+    let ut = conformal::ricci::uniformize::uniformize(&ht, &l0, &Default::default()).expect("uniformize");
+    let (lt, gt) = (ut.layout.as_ref().expect("layout"), ut.group.as_ref().expect("group"));
+    let charts = Charts::new(lt, gt).expect("charts");
+    let cover = TargetCover::new(&charts).expect("cover");
+    let init = initial_correspondence(src.positions(), tgt.positions()).expect("correspondence");
+    // the subdivision keeps the original vertices first: the nearest point is the identity
+    assert!(init.target_vertex.iter().enumerate().all(|(i, &u)| u as usize == i));
+    let mut tr = transfer_edges(&hs, &init.target_vertex, &cover, 10_000).expect("transfer");
+    let ok = face_relations(&hs, &tr);
+    assert!(ok.iter().all(|&r| r < conformal::registration::harmonic::FACE_RELATION_TOLERANCE), "{:?}", ok.iter().cloned().fold(0.0, f64::max));
+    // planted: edge 5's class composed with a deck generator
+    tr.holonomy[5] = tr.holonomy[5].compose(&gt.generators[0].map);
+    let bad = face_relations(&hs, &tr);
+    let failing: Vec<usize> = (0..bad.len()).filter(|&f| bad[f] > 0.1).collect();
+    let [a, b] = hs.edge_vertices(conformal::EdgeId(5));
+    assert_eq!(failing.len(), 2, "the two faces of edge 5 ({} – {})", a.idx(), b.idx());
+}
