@@ -72,8 +72,11 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 /// Tolerance of the per-face correspondence relation `K_01 K_12 K_20 = I` (Frobenius
-/// distance to ±I).
-pub const FACE_RELATION_TOLERANCE: f64 = 1e-6;
+/// distance to ±I). The deck group is discrete: a non-trivial element of a closed hyperbolic
+/// surface's group is O(1) away from ±I (at least `2 sinh(systole/4)` in trace terms), while
+/// the rounding of the path products measured 3e-11 (eight → its subdivision) and 9e-8
+/// (eight → eight.nf7k): 1e-4 separates the two by orders of magnitude either way.
+pub const FACE_RELATION_TOLERANCE: f64 = 1e-4;
 
 /// `(z − a)/(1 − ā z)`.
 #[inline]

@@ -1,0 +1,76 @@
+//! The hyperbolic registration pipeline (`registration::register`, method hyperbolic: two
+//! uniformizations, correspondence, Newton diffusion, locate, verify) timed against one Ricci
+//! flow of the source mesh (`ricci::uniformize` without layout) in the same process (issue 12:
+//! whole pipeline ≤ 2 s at 36k vertices; the dissertation: 8 s Ricci + 10 s diffusion per pair).
+//!
+//! Pairs: source `eight.off` midpoint-subdivided `k` times, target `eight.nf7k.off`
+//! subdivided `k − 1` times, rotated, translated and scaled (a similar genus-2 shape in another
+//! pose, about 1.14× the source's vertices). Prints per `k`: both vertex counts, Ricci-flow
+//! seconds, pipeline seconds and its stages, sweeps, ratio pipeline / flow, checks, load.
+//!
+//! Run: `cargo bench --bench register` (default `k = 2 3`: 12k and 49k source vertices;
+//! `cargo bench --bench register -- 1 2 3 4` adds 3k and 196k).
+use conformal::mesh::generate::midpoint_subdivide;
+use conformal::metric::EdgeLengths;
+use conformal::registration::{register, RegisterParams};
+use conformal::report::CheckPolicy;
+use conformal::ricci::uniformize::{uniformize, UniformizeParams};
+use conformal::{HalfEdgeMesh, Mesh};
+use std::time::Instant;
+
+fn read(name: &str) -> Mesh {
+    let p = format!("{}/../shared/meshes/{name}", env!("CARGO_MANIFEST_DIR"));
+    conformal::mesh::io::read(std::path::Path::new(&p)).expect("mesh")
+}
+
+fn moved(m: &Mesh) -> Mesh {
+    let (c, s) = (0.7f64.cos(), 0.7f64.sin());
+    let pos = m.positions().iter().map(|p| [1.7 * (c * p[0] - s * p[1]) + 3.0, 1.7 * (s * p[0] + c * p[1]) - 1.0, 1.7 * p[2] + 7.0]).collect();
+    Mesh::new(pos, m.triangles().to_vec()).expect("mesh")
+}
+
+fn sub(m: &Mesh, k: usize) -> Mesh {
+    (0..k).fold(m.clone(), |a, _| midpoint_subdivide(&a).expect("subdivide"))
+}
+
+fn main() {
+    let ks: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let ks = if ks.is_empty() { vec![2, 3] } else { ks };
+    let (eight, nf7k) = (read("eight.off"), read("eight.nf7k.off"));
+    println!("k\tsrc_vertices\ttgt_vertices\tflow_s\tpipeline_s\tuniformize_s\tcorrespondence_s\tdiffusion_s\tlocate_s\tverify_s\tsweeps\tratio_pipeline_over_flow\tall_checks_passed\tloadavg");
+    for k in ks {
+        let src = sub(&eight, k);
+        let tgt = moved(&sub(&nf7k, k.saturating_sub(1)));
+        let he = HalfEdgeMesh::new(&src).expect("connectivity");
+        let l = EdgeLengths::from_positions(&he, src.positions()).expect("lengths");
+        let t = Instant::now();
+        let _u = uniformize(&he, &l, &UniformizeParams { with_layout: false, policy: CheckPolicy::Lenient, ..Default::default() }).expect("flow");
+        let flow = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let r = register(&src, &tgt, &RegisterParams { policy: CheckPolicy::Lenient, ..Default::default() });
+        let secs = t.elapsed().as_secs_f64();
+        let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default().split_whitespace().take(3).collect::<Vec<_>>().join(" ");
+        match r {
+            Ok(r) => {
+                let st = |n: &str| r.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
+                println!(
+                    "{k}\t{}\t{}\t{flow:.3}\t{secs:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{}\t{:.2}\t{}\t{load}",
+                    src.n_vertices(),
+                    tgt.n_vertices(),
+                    st("uniformize_source") + st("uniformize_target"),
+                    st("correspondence"),
+                    st("diffusion"),
+                    st("locate"),
+                    st("verify"),
+                    r.sweeps,
+                    secs / flow,
+                    r.report.all_passed(),
+                );
+                for c in r.report.failed_checks() {
+                    println!("#   {}", conformal::report::failed_check_line(c));
+                }
+            }
+            Err(e) => println!("{k}\t{}\t{}\t{flow:.3}\t{secs:.3}\terror: {e}\t{load}", src.n_vertices(), tgt.n_vertices()),
+        }
+    }
+}
