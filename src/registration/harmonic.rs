@@ -106,7 +106,9 @@ struct Edge {
 }
 
 fn energy(edges: &[Edge], f: &[C64]) -> f64 {
-    edges.iter().map(|e| { let d = dist(f[e.v], e.m.apply_c64(f[e.w])); 0.5 * e.k * d * d }).sum()
+    use rayon::prelude::*;
+    // fixed chunks summed in order: deterministic
+    edges.par_chunks(4096).map(|c| c.iter().map(|e| { let d = dist(f[e.v], e.m.apply_c64(f[e.w])); 0.5 * e.k * d * d }).sum::<f64>()).collect::<Vec<f64>>().iter().sum::<f64>()
 }
 
 /// Orientation sign of the image of face `t` (corners' lifts `p0, p1, p2`), decided exactly
@@ -127,7 +129,8 @@ fn face_lift(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64], face: usize, 
 }
 
 fn count_flips(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64]) -> usize {
-    (0..src.n_faces()).filter(|&t| image_orientation(face_lift(src, tr, f, t, 0)) != Sign::Positive).count()
+    use rayon::prelude::*;
+    (0..src.n_faces()).into_par_iter().filter(|&t| image_orientation(face_lift(src, tr, f, t, 0)) != Sign::Positive).count()
 }
 
 fn topology(m: &HalfEdgeMesh) -> (usize, usize, Option<usize>) {
@@ -277,7 +280,10 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
         let mut t = 1.0;
         let mut accepted = None;
         for _ in 0..40 {
-            let g: Vec<C64> = (0..n).map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect();
+            let g: Vec<C64> = {
+                use rayon::prelude::*;
+                (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect()
+            };
             if g.iter().all(|z| z.norm_sqr() < 1.0) {
                 let e_new = energy(edges, &g);
                 if e_new <= e_cur {
@@ -314,6 +320,28 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
     }
     out.f = f;
     Ok(out)
+}
+
+/// Visibility walk from `face` (chart identity) to the face containing the cover point `p`:
+/// cross the first side whose line has `p` strictly on its outer side (exact orientation in
+/// the Klein model of the current chart). `None` after `max_steps` (a walk may cycle on a
+/// non-Delaunay triangulation; the caller falls back to [`locate`]).
+fn walk_locate(charts: &Charts, face: usize, p: C64, max_steps: usize) -> Option<(usize, Mobius)> {
+    let mesh = charts.mesh();
+    let (mut f, mut t) = (face, Mobius::IDENTITY);
+    for _ in 0..max_steps {
+        let q = to_klein(t.inverse().apply_c64(p));
+        let kq = [q.re, q.im];
+        match (0..3).find(|&k| orient2d(charts.klein(f, k), charts.klein(f, (k + 1) % 3), kq) == Sign::Negative) {
+            None => return Some((f, t)),
+            Some(k) => {
+                let h = mesh.face_halfedge(FaceId(f as u32), k);
+                t = charts.cross(&t, h);
+                f = mesh.face(mesh.twin(h))?.idx();
+            }
+        }
+    }
+    None
 }
 
 /// Klein-model barycentric weights of `q` in the triangle `k0 k1 k2`, clamped to `[0, 1]` and
@@ -369,12 +397,14 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         let l0 = EdgeLengths::from_positions(m, pos).map_err(|e| RegisterError::stage(stage, e))?;
         uniformize(m, &l0, &up).map_err(|e| RegisterError::stage(stage, e))
     };
-    let t0 = Instant::now();
-    let us = uni(&hs, source.positions(), "uniformize source")?;
-    report.time("uniformize_source", t0.elapsed().as_secs_f64());
-    let t0 = Instant::now();
-    let ut = uni(&ht, target.positions(), "uniformize target")?;
-    report.time("uniformize_target", t0.elapsed().as_secs_f64());
+    // the two uniformizations are independent: run them side by side
+    let ((us, ts_s), (ut, tt_s)) = rayon::join(
+        || { let t0 = Instant::now(); (uni(&hs, source.positions(), "uniformize source"), t0.elapsed().as_secs_f64()) },
+        || { let t0 = Instant::now(); (uni(&ht, target.positions(), "uniformize target"), t0.elapsed().as_secs_f64()) },
+    );
+    let (us, ut) = (us?, ut?);
+    report.time("uniformize_source", ts_s);
+    report.time("uniformize_target", tt_s);
     let (Some(lt), Some(gt)) = (&ut.layout, &ut.group) else {
         return Err(unsupported("the target uniformization has no layout / deck group".into()));
     };
@@ -503,11 +533,30 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     let mut bary = Vec::with_capacity(d.f.len());
     let mut crs = Vec::with_capacity(d.f.len());
     let max_steps = 4 * ht.n_faces() + 100;
+    // per target vertex a face with its representative copy as a corner (chart identity)
+    let mut rep_face = vec![usize::MAX; ht.n_vertices()];
+    for (f, tri) in lt.sliced.triangles.iter().enumerate() {
+        for &s in tri {
+            let u = lt.sliced.to_original[s as usize].idx();
+            if cover.rep[u] == s && rep_face[u] == usize::MAX {
+                rep_face[u] = f;
+            }
+        }
+    }
+    let mut fallbacks = 0usize;
     for (v, &p) in d.f.iter().enumerate() {
-        let (face, chart) = locate(&charts, p, max_steps).map_err(|e| RegisterError::Stage {
-            stage: "locate",
-            source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
-        })?;
+        let start = rep_face.get(init.target_vertex[v] as usize).copied().unwrap_or(usize::MAX);
+        let walked = if start == usize::MAX { None } else { walk_locate(&charts, start, p, 200) };
+        let (face, chart) = match walked {
+            Some(x) => x,
+            None => {
+                fallbacks += 1;
+                locate(&charts, p, max_steps).map_err(|e| RegisterError::Stage {
+                    stage: "locate",
+                    source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+                })?
+            }
+        };
         let z = chart.inverse().apply_c64(p);
         let corners = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
         let kq = to_klein(z);
@@ -516,6 +565,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         bary.push(barycentric(kc, kq));
         crs.push(cross_ratio_c64(z, corners[0], corners[1], corners[2]));
     }
+    report.measure("locate_fallbacks", fallbacks as f64, "images located by the chord walk from the start face because the visibility walk from their initial face did not end within 200 steps");
     report.time("locate", t0.elapsed().as_secs_f64());
     // 6. evaluation (verify)
     let t0 = Instant::now();
