@@ -204,3 +204,18 @@ fn a_wrong_edge_class_breaks_the_face_relation() {
     let [a, b] = hs.edge_vertices(conformal::EdgeId(5));
     assert_eq!(failing.len(), 2, "the two faces of edge 5 ({} – {})", a.idx(), b.idx());
 }
+
+/// The sweep count does not grow with the mesh (issue 12 item 4): the Newton diffusion takes
+/// the same number of sweeps for eight → moved subdivision at 766 and at 3070 source
+/// vertices (the bench adds 12k and 49k: 4 sweeps each).
+#[test]
+fn sweeps_do_not_grow_under_subdivision() {
+    let e0 = read(EIGHT);
+    let e1 = midpoint_subdivide(&e0).expect("subdivide");
+    let e2 = midpoint_subdivide(&e1).expect("subdivide");
+    let a = register(&e0, &moved(&e1), &RegisterParams::default()).expect("766");
+    let b = register(&e1, &moved(&e2), &RegisterParams::default()).expect("3070");
+    eprintln!("sweeps: {} at {} vertices, {} at {} vertices", a.sweeps, e0.n_vertices(), b.sweeps, e1.n_vertices());
+    assert!(b.sweeps <= a.sweeps + 1, "{} -> {}", a.sweeps, b.sweeps);
+    assert!(b.bijective && b.flipped_faces == 0);
+}
