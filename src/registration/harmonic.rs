@@ -344,6 +344,31 @@ fn walk_locate(charts: &Charts, face: usize, p: C64, max_steps: usize) -> Option
     None
 }
 
+/// Per vertex the 3D angle-defect curvature over a third of the incident area, scaled by
+/// `total area / 4π` (dimensionless, invariant under similarity).
+fn normalised_curvature(mesh: &Mesh) -> Vec<f64> {
+    let p = mesh.positions();
+    let mut defect = vec![2.0 * PI; p.len()];
+    let mut area = vec![0.0f64; p.len()];
+    let mut total = 0.0;
+    for t in mesh.triangles() {
+        let q = t.map(|v| p[v as usize]);
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let cr = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+        let n = cr(sub(q[1], q[0]), sub(q[2], q[0]));
+        let a = 0.5 * dot(n, n).sqrt();
+        total += a;
+        for k in 0..3 {
+            let (u, w) = (sub(q[(k + 1) % 3], q[k]), sub(q[(k + 2) % 3], q[k]));
+            let c = cr(u, w);
+            defect[t[k] as usize] -= dot(c, c).sqrt().atan2(dot(u, w));
+            area[t[k] as usize] += a / 3.0;
+        }
+    }
+    defect.iter().zip(&area).map(|(&k, &a)| if a > 0.0 { k / a * total / (4.0 * PI) } else { 0.0 }).collect()
+}
+
 /// Klein-model barycentric weights of `q` in the triangle `k0 k1 k2`, clamped to `[0, 1]` and
 /// renormalised (the point was located inside by exact orientation, so only rounding is lost).
 fn barycentric(k: [C64; 3], q: C64) -> [f64; 3] {
@@ -610,6 +635,20 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.measure("flipped_area_ratio", ev.flipped_area_ratio, "source area of flipped faces / total source area");
     report.measure("degree_ratio", ev.degree_ratio, "signed image area / target area");
     report.push_check(verify::registration::landmark_check(&[], 0.0));
+    // curvature-map difference between corresponding points (3D embeddings)
+    let (ks, kt) = (normalised_curvature(source), normalised_curvature(target));
+    let ttri = target.triangles();
+    let mut dk: Vec<f64> = (0..hs.n_vertices())
+        .map(|v| {
+            let (t, b) = (ttri[target_face[v] as usize], bary[v]);
+            let k_img = b[0] * kt[t[0] as usize] + b[1] * kt[t[1] as usize] + b[2] * kt[t[2] as usize];
+            (ks[v] - k_img).abs()
+        })
+        .collect();
+    dk.sort_by(f64::total_cmp);
+    let mean_dk = dk.iter().sum::<f64>() / dk.len().max(1) as f64;
+    report.measure("curvature_difference_mean", mean_dk, "mean |K̂_src(v) − K̂_tgt(f(v))|, K̂ = angle defect / (incident area / 3) × total area / 4π (3D embeddings, barycentric interpolation on the target)");
+    report.measure("curvature_difference_p95", dk.get((dk.len().saturating_sub(1) * 95) / 100).copied().unwrap_or(0.0), "95 % quantile of the same");
     report.time("verify", t0.elapsed().as_secs_f64());
     report.time("total", t_all.elapsed().as_secs_f64());
     let mut ru = us.report.clone();
