@@ -1,0 +1,221 @@
+//! The hyperbolic registration (issue 12, first must-show row and the bad-input rows):
+//! eight.off → its midpoint subdivision rotated, translated and uniformly scaled (the
+//! harmonic map between isometric hyperbolic surfaces in the identity class is the isometry:
+//! vertex i ↦ vertex i); eight.off → eight.nf7k.off; typed errors for a topology mismatch and
+//! unsupported inputs; the gate on a planted failing check.
+use conformal::mesh::generate::midpoint_subdivide;
+use conformal::registration::{register, Method, RegisterError, RegisterParams, Registration};
+use conformal::Mesh;
+use std::sync::OnceLock;
+
+const EIGHT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/eight.off");
+const NF7K: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/eight.nf7k.off");
+const TORUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/torus.off");
+
+fn read(p: &str) -> Mesh {
+    conformal::mesh::io::read(std::path::Path::new(p)).expect("mesh")
+}
+
+/// Rotation about (1, 2, 3) by 0.7 rad, scale 2.5, translation (3, −1, 7).
+fn moved(m: &Mesh) -> Mesh {
+    let a = [1.0f64, 2.0, 3.0];
+    let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let u = [a[0] / n, a[1] / n, a[2] / n];
+    let (c, s) = (0.7f64.cos(), 0.7f64.sin());
+    let rot = |p: [f64; 3]| -> [f64; 3] {
+        let d = u[0] * p[0] + u[1] * p[1] + u[2] * p[2];
+        let x = [u[1] * p[2] - u[2] * p[1], u[2] * p[0] - u[0] * p[2], u[0] * p[1] - u[1] * p[0]];
+        [0, 1, 2].map(|k| p[k] * c + x[k] * s + u[k] * d * (1.0 - c))
+    };
+    let t = [3.0, -1.0, 7.0];
+    let pos = m.positions().iter().map(|&p| {
+        let r = rot(p);
+        [0, 1, 2].map(|k| 2.5 * r[k] + t[k])
+    }).collect();
+    Mesh::new(pos, m.triangles().to_vec()).expect("mesh")
+}
+
+fn dump(r: &Registration) {
+    for c in r.report.all_checks() {
+        eprintln!("check {} {:.3e} <= {:.1e} {}", c.name, c.value, c.tolerance, c.pass);
+    }
+    for m in &r.report.measurements {
+        eprintln!("measure {} {:.6e} {}", m.name, m.value, m.detail);
+    }
+    for t in &r.report.timings {
+        eprintln!("time {} {:.3}", t.stage, t.seconds);
+    }
+    eprintln!("energy {:?}", r.energy);
+}
+
+struct Case {
+    target: Mesh,
+    reg: Registration,
+}
+
+fn subdivided_case() -> &'static Case {
+    static C: OnceLock<Case> = OnceLock::new();
+    C.get_or_init(|| {
+        let src = read(EIGHT);
+        let target = moved(&midpoint_subdivide(&src).expect("subdivide"));
+        let reg = match register(&src, &target, &RegisterParams::default()) {
+            Ok(r) => r,
+            Err(e) => {
+                if let RegisterError::CheckFailed(f) = &e {
+                    for c in f.report.all_checks() {
+                        eprintln!("check {} {:.3e} <= {:.1e} {}", c.name, c.value, c.tolerance, c.pass);
+                    }
+                    for m in &f.report.measurements {
+                        eprintln!("measure {} {:.6e} {}", m.name, m.value, m.detail);
+                    }
+                }
+                panic!("registration failed: {e}");
+            }
+        };
+        Case { target, reg }
+    })
+}
+
+#[test]
+fn eight_to_its_moved_subdivision_is_the_isometry() {
+    let c = subdivided_case();
+    let r = &c.reg;
+    dump(r);
+    assert_eq!(r.method, Method::Hyperbolic);
+    assert_eq!(r.flipped_faces, 0);
+    assert!(r.bijective);
+    assert!(r.report.all_passed());
+    // vertex i ↦ vertex i (the subdivision keeps the original vertices first)
+    let img = r.map.image_positions(c.target.positions(), c.target.triangles());
+    let tp = c.target.positions();
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in tp {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
+    let worst = img
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ((p[0] - tp[i][0]).powi(2) + (p[1] - tp[i][1]).powi(2) + (p[2] - tp[i][2]).powi(2)).sqrt() / diag)
+        .fold(0.0f64, f64::max);
+    eprintln!("worst distance to the true corresponding point / bbox diagonal: {worst:.3e}");
+    assert!(worst < 0.01, "{worst}");
+}
+
+#[test]
+fn energy_is_monotone_and_the_map_has_the_mean_value_property() {
+    let r = &subdivided_case().reg;
+    assert!(r.energy.windows(2).all(|w| w[1] <= w[0]), "{:?}", r.energy);
+    assert_eq!(r.energy.len(), r.sweeps + 1);
+    let mv = r.report.check("registration_mean_value").expect("mean value check");
+    assert!(mv.pass && mv.value <= 4.0 * RegisterParams::default().tolerance.max(1e-11), "{mv:?}");
+    assert!(r.report.check("registration_energy_monotone").is_some_and(|c| c.pass));
+}
+
+#[test]
+fn eight_to_eight_nf7k_is_certified_and_its_distortion_reported() {
+    let src = read(EIGHT);
+    let tgt = read(NF7K);
+    let r = match register(&src, &tgt, &RegisterParams::default()) {
+        Ok(r) => r,
+        Err(RegisterError::CheckFailed(f)) => {
+            for c in f.failed() {
+                eprintln!("{}", conformal::report::failed_check_line(c));
+            }
+            panic!("checks failed");
+        }
+        Err(e) => panic!("{e}"),
+    };
+    dump(&r);
+    assert_eq!(r.flipped_faces, 0);
+    assert_eq!(r.flipped_area_ratio, 0.0);
+    assert!(r.bijective);
+    for name in ["log_area_ratio_p05", "log_area_ratio_median", "log_area_ratio_p95", "angle_distortion_mean", "angle_distortion_max"] {
+        assert!(r.report.measurements.iter().any(|m| m.name == name && m.value.is_finite()), "{name}");
+    }
+    assert!(r.energy.windows(2).all(|w| w[1] <= w[0]));
+    // every source vertex is mapped into a target face with weights summing to 1
+    assert_eq!(r.map.len(), src.n_vertices());
+    for (f, b) in r.map.target_face.iter().zip(&r.map.barycentric) {
+        assert!((*f as usize) < tgt.n_faces());
+        assert!((b[0] + b[1] + b[2] - 1.0).abs() < 1e-12 && b.iter().all(|x| (0.0..=1.0).contains(x)));
+    }
+}
+
+#[test]
+fn different_topology_is_a_typed_error() {
+    let e = register(&read(EIGHT), &read(TORUS), &RegisterParams::default()).expect_err("genus 2 vs genus 1");
+    assert!(matches!(e, RegisterError::TopologyMismatch(ref d) if d.contains("genus Some(2)") && d.contains("genus Some(1)")), "{e}");
+    // the same topology but genus 1 (no hyperbolic metric): unsupported, named
+    let t = read(TORUS);
+    let e = register(&t, &t, &RegisterParams::default()).expect_err("torus");
+    assert!(matches!(e, RegisterError::Unsupported { method: "hyperbolic", .. }), "{e}");
+}
+
+#[test]
+fn landmarks_and_loops_are_refused_until_supported() {
+    let m = read(EIGHT);
+    let lm = conformal::topology::landmarks::Landmark { name: Some("a".into()), kind: conformal::topology::landmarks::LandmarkKind::Slit, vertices: vec![conformal::VertexId(0), conformal::VertexId(1)], line: 0 };
+    let p = RegisterParams { landmarks_src: vec![lm.clone()], landmarks_tgt: vec![lm], ..RegisterParams::default() };
+    assert!(matches!(register(&m, &m, &p), Err(RegisterError::Unsupported { .. })));
+}
+
+#[test]
+fn an_unconverged_diffusion_fails_the_gate_and_lenient_returns_it() {
+    let src = read(EIGHT);
+    let tgt = moved(&midpoint_subdivide(&src).expect("subdivide"));
+    // planted: one sweep cannot reach 1e-9
+    let p = RegisterParams { max_sweeps: 1, ..RegisterParams::default() };
+    let Err(RegisterError::CheckFailed(f)) = register(&src, &tgt, &p) else { panic!("expected a failed check") };
+    let names: Vec<&str> = f.failed().iter().map(|c| c.name.as_str()).collect();
+    assert!(names.contains(&"registration_converged"), "{names:?}");
+    assert!(f.result::<Registration>().is_some_and(|r| r.sweeps == 1));
+    let lenient = RegisterParams { policy: conformal::report::CheckPolicy::Lenient, ..p };
+    let r = register(&src, &tgt, &lenient).expect("lenient returns the result");
+    assert!(!r.report.all_passed() && r.sweeps == 1);
+}
+
+#[test]
+fn a_wrong_edge_class_breaks_the_face_relation() {
+    use conformal::registration::correspondence::{face_relations, initial_correspondence, transfer_edges, TargetCover};
+    use conformal::registration::geodesics::Charts;
+    let src = read(EIGHT);
+    let tgt = moved(&midpoint_subdivide(&src).expect("subdivide"));
+    let hs = conformal::HalfEdgeMesh::new(&src).expect("src");
+    let ht = conformal::HalfEdgeMesh::new(&tgt).expect("tgt");
+    let l0 = conformal::metric::EdgeLengths::from_positions(&ht, tgt.positions()).expect("lengths");
+    let ut = conformal::ricci::uniformize::uniformize(&ht, &l0, &Default::default()).expect("uniformize");
+    let (lt, gt) = (ut.layout.as_ref().expect("layout"), ut.group.as_ref().expect("group"));
+    let charts = Charts::new(lt, gt).expect("charts");
+    let cover = TargetCover::new(&charts).expect("cover");
+    let init = initial_correspondence(src.positions(), tgt.positions()).expect("correspondence");
+    // the subdivision keeps the original vertices first: the nearest point is the identity
+    assert!(init.target_vertex.iter().enumerate().all(|(i, &u)| u as usize == i));
+    let mut tr = transfer_edges(&hs, &init.target_vertex, &cover, 10_000).expect("transfer");
+    let ok = face_relations(&hs, &tr);
+    assert!(ok.iter().all(|&r| r < conformal::registration::harmonic::FACE_RELATION_TOLERANCE), "{:?}", ok.iter().cloned().fold(0.0, f64::max));
+    // planted: edge 5's class composed with a deck generator
+    tr.holonomy[5] = tr.holonomy[5].compose(&gt.generators[0].map);
+    let bad = face_relations(&hs, &tr);
+    let failing: Vec<usize> = (0..bad.len()).filter(|&f| bad[f] > 0.1).collect();
+    let [a, b] = hs.edge_vertices(conformal::EdgeId(5));
+    assert_eq!(failing.len(), 2, "the two faces of edge 5 ({} – {})", a.idx(), b.idx());
+}
+
+/// The sweep count does not grow with the mesh (issue 12 item 4): the Newton diffusion takes
+/// the same number of sweeps for eight → moved subdivision at 766 and at 3070 source
+/// vertices (the bench adds 12k and 49k: 4 sweeps each).
+#[test]
+fn sweeps_do_not_grow_under_subdivision() {
+    let e0 = read(EIGHT);
+    let e1 = midpoint_subdivide(&e0).expect("subdivide");
+    let e2 = midpoint_subdivide(&e1).expect("subdivide");
+    let a = register(&e0, &moved(&e1), &RegisterParams::default()).expect("766");
+    let b = register(&e1, &moved(&e2), &RegisterParams::default()).expect("3070");
+    eprintln!("sweeps: {} at {} vertices, {} at {} vertices", a.sweeps, e0.n_vertices(), b.sweeps, e1.n_vertices());
+    assert!(b.sweeps <= a.sweeps + 1, "{} -> {}", a.sweeps, b.sweeps);
+    assert!(b.bijective && b.flipped_faces == 0);
+}
