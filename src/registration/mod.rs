@@ -24,6 +24,7 @@ pub mod hexagons;
 pub mod map;
 pub mod pants;
 pub mod register;
+pub mod synthetic;
 
 pub use map::{MapFileError, SurfaceMap};
 pub use pants::{decompose, PantsDecomposition, PantsParams};
