@@ -161,6 +161,28 @@ fn bbox_diagonal(p: &[[f64; 3]]) -> f64 {
 /// Returns a [`Registration`] with `method: Euclidean`, `sweeps: 0`, `energy` = the Dirichlet
 /// energies `[target disk map, constrained source map]`, and no cross ratios.
 pub fn register_euclidean(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
+    register_euclidean_with_disks(source, target, params).map(|(r, _)| r)
+}
+
+/// The two disk maps behind a Euclidean registration: the target's disk map and the
+/// landmark-constrained source map into the same disk (the images of the source vertices in
+/// the target's disk chart, before they are located in the target's faces).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiskImages {
+    /// Per source vertex, its point in the target's disk chart.
+    pub source_uv: Vec<[f64; 2]>,
+    /// Per target vertex, its disk point.
+    pub target_uv: Vec<[f64; 2]>,
+}
+
+/// [`register_euclidean`] that also returns the [`DiskImages`] (for pictures and independent
+/// checks); a failed gate is the same [`RegisterError::CheckFailed`] (with the
+/// [`Registration`] inside).
+pub fn register_euclidean_with_disks(
+    source: &Mesh,
+    target: &Mesh,
+    params: &RegisterParams,
+) -> Result<(Registration, DiskImages), RegisterError> {
     let t_total = std::time::Instant::now();
     let mut report = Report::new("register_euclidean");
     let he_s = HalfEdgeMesh::new(source).map_err(mesh_stage("source mesh"))?;
@@ -427,7 +449,8 @@ pub fn register_euclidean(source: &Mesh, target: &Mesh, params: &RegisterParams)
         bijective,
         report: report.clone(),
     };
-    report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)
+    let reg = report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)?;
+    Ok((reg, DiskImages { source_uv: uv_s, target_uv: uv_t }))
 }
 
 /// Point location in a planar triangulation (the target disk): a bucket grid over the
