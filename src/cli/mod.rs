@@ -9,6 +9,7 @@ pub mod hdd;
 pub mod info;
 pub mod locate;
 pub mod pants;
+pub mod register;
 pub mod spectrum;
 pub mod uniformize;
 pub mod verdict;
@@ -77,6 +78,9 @@ pub enum Command {
     /// Decompose a closed hyperbolic surface into pants along simple closed geodesics, and
     /// each pants into two right-angled hexagons; exit 3 when a check fails.
     Pants(pants::PantsArgs),
+    /// Register a source surface onto a target with paired landmark curves (hyperbolic
+    /// harmonic map, or the Euclidean baseline); write MAP.tsv; exit 3 when a check fails.
+    Register(register::RegisterArgs),
     /// Heat-diffusion metric (Eq. 6.10) of a mesh, written as per-edge lengths.
     Hdd(hdd::HddArgs),
     /// Detect (and remove) the handles of a surface with two boundaries (§6.5.3).
@@ -107,6 +111,7 @@ pub fn run() -> i32 {
         Command::Locate(a) => locate::run(a),
         Command::Walks(a) => walks::run(a),
         Command::Pants(a) => pants::run(a),
+        Command::Register(a) => register::run(a),
         Command::Hdd(a) => hdd::run(a),
         Command::Handles(a) => handles::run(a),
         Command::Colon(a) => colon::run(a),

@@ -8,6 +8,7 @@ pub mod tiling;
 pub mod cover;
 pub mod hexagons;
 pub mod colon;
+pub mod registration;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];

@@ -1,0 +1,195 @@
+//! `conformal register SRC TGT [--landmarks-src A.txt --landmarks-tgt B.txt] [--loops-src L
+//! --loops-tgt M] -o MAP.tsv [--report R.json] [--png P.png] [--hist H.png]
+//! [--method hyperbolic|euclidean] [--lenient]`.
+//!
+//! Registers the source surface onto the target ([`conformal::registration::register`]:
+//! the hyperbolic harmonic map, or the Euclidean baseline of §4.4.6 with `--method
+//! euclidean`), with paired landmark curves (by name, else by order) and optional paired
+//! cutting loops.
+//!
+//! Outputs (the contract for scripts):
+//! * `-o MAP.tsv`: a header line, then per source vertex `source_vertex target_face b0 b1 b2`
+//!   (barycentric weights of the target face's vertices in the target file's order; `cr_re
+//!   cr_im` follow when the method gives cross ratios).
+//! * `--report R.json`: `method`, `flipped_faces`, `flipped_area_ratio`, `landmark_mismatch`,
+//!   `bijective`, `energy` (per sweep; the Euclidean method: the Dirichlet energies of its two
+//!   solves), `sweeps`, `timings` (`read`, `register`, `write`, `total`, and the method's own
+//!   stages under `register_stages`), `histograms` (`area_log_ratio`: `bin_edges`, `counts`,
+//!   quantiles; `angle_distortion`), the method's `report` (checks, measurements, notes,
+//!   stages) and `all_checks_passed` / `lenient` ([`super::verdict::finish`]).
+//! * `--png P.png`: the source with a checkerboard of its own disk coordinates (of its 3D
+//!   x/y when it is not a disk) beside the target textured through the map, flipped faces red.
+//! * `--hist H.png`: the area-distortion histogram of the method run.
+//!
+//! Every output is written even when a check fails. Exit status 0 when every check passed
+//! (or `--lenient`), 3 when a check failed (one stderr line per failed check), 1 on an error
+//! (a bad mesh or landmark file: a typed error naming the file and line, nothing written),
+//! 2 on a bad command line.
+use clap::{Args, ValueEnum};
+use conformal::maps::harmonic::{disk_harmonic_map, DiskMapOptions};
+use conformal::registration::euclidean::{map_distortion, register_euclidean_with_disks};
+use conformal::registration::{register, Method, RegisterError, RegisterParams, Registration};
+use conformal::render::registration::{checker_colors, distortion_histograms, registration_picture};
+use conformal::report::CheckPolicy;
+use conformal::topology::landmarks::read_landmarks;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// `--method`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// The hyperbolic harmonic map (Alg. 3, 6-8): certified free of flips.
+    Hyperbolic,
+    /// The Euclidean baseline (§4.4.6): disk harmonic maps with the landmarks as hard
+    /// constraints; flips counted, not prevented.
+    Euclidean,
+}
+
+/// Arguments of `conformal register`.
+#[derive(Args, Debug)]
+pub struct RegisterArgs {
+    /// Source mesh (.obj, .off, .ply).
+    pub source: PathBuf,
+    /// Target mesh (same topology).
+    pub target: PathBuf,
+    /// Landmark curves on the source (`[name=N] slit|loop v0 v1 ...` per line).
+    #[arg(long, requires = "landmarks_tgt")]
+    pub landmarks_src: Option<PathBuf>,
+    /// Landmark curves on the target, paired with the source's by name, else by order.
+    #[arg(long, requires = "landmarks_src")]
+    pub landmarks_tgt: Option<PathBuf>,
+    /// Paired cutting loops on the source (landmark format, `loop` entries).
+    #[arg(long, requires = "loops_tgt")]
+    pub loops_src: Option<PathBuf>,
+    /// Paired cutting loops on the target.
+    #[arg(long, requires = "loops_src")]
+    pub loops_tgt: Option<PathBuf>,
+    /// Write the map here (MAP.tsv).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Write the JSON report here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write the checkerboard picture here.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Write the area-distortion histogram here.
+    #[arg(long)]
+    pub hist: Option<PathBuf>,
+    /// The method.
+    #[arg(long, value_enum, default_value = "hyperbolic")]
+    pub method: MethodArg,
+    /// Exit 0 even when a check fails (the report says `"lenient": true`).
+    #[arg(long)]
+    pub lenient: bool,
+}
+
+fn err(path: &Path, e: impl std::fmt::Display) -> String {
+    format!("{}: {e}", path.display())
+}
+
+/// Run `register`; returns the exit code (0, or 3 when a check failed) or a one-line error.
+pub fn run(args: RegisterArgs) -> Result<i32, String> {
+    let t_total = std::time::Instant::now();
+    let t = std::time::Instant::now();
+    let (src, he_s, ls) = super::read_mesh_metric(&args.source)?;
+    let (tgt, he_t, _) = super::read_mesh_metric(&args.target)?;
+    let read_pair = |a: &Option<PathBuf>, b: &Option<PathBuf>| -> Result<(Vec<_>, Vec<_>), String> {
+        match (a, b) {
+            (Some(a), Some(b)) => Ok((read_landmarks(a, &he_s).map_err(|e| err(a, e))?, read_landmarks(b, &he_t).map_err(|e| err(b, e))?)),
+            _ => Ok((Vec::new(), Vec::new())),
+        }
+    };
+    let (landmarks_src, landmarks_tgt) = read_pair(&args.landmarks_src, &args.landmarks_tgt)?;
+    let (loops_src, loops_tgt) = read_pair(&args.loops_src, &args.loops_tgt)?;
+    let t_read = t.elapsed().as_secs_f64();
+    let method = match args.method {
+        MethodArg::Hyperbolic => Method::Hyperbolic,
+        MethodArg::Euclidean => Method::Euclidean,
+    };
+    let params = RegisterParams {
+        method,
+        landmarks_src,
+        landmarks_tgt,
+        loops_src,
+        loops_tgt,
+        policy: CheckPolicy::Lenient,
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    // the Euclidean method also hands back its disk images (the flipped faces to mark)
+    let result = match method {
+        Method::Euclidean => register_euclidean_with_disks(&src, &tgt, &params).map(|(r, d)| (r, Some(d))),
+        Method::Hyperbolic => register(&src, &tgt, &params).map(|r| (r, None)),
+    };
+    let (reg, disks) = match result {
+        Ok(r) => r,
+        Err(RegisterError::CheckFailed(f)) => (f.into_result::<Registration>().ok_or("check failure without a registration")?, None),
+        Err(e) => return Err(format!("{} -> {}: {e}", args.source.display(), args.target.display())),
+    };
+    let t_reg = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let (area, angle) = map_distortion(&src, &tgt, &reg.map, 20).map_err(|e| e.to_string())?;
+    std::fs::write(&args.output, reg.map.to_tsv()).map_err(|e| err(&args.output, e))?;
+    if let Some(p) = &args.png {
+        // the source's own checkerboard: its disk coordinates when it is a disk
+        let uv: Vec<[f64; 2]> = match disk_harmonic_map(&he_s, &ls, &DiskMapOptions { policy: CheckPolicy::Lenient, ..Default::default() }) {
+            Ok((d, _)) => d.uv,
+            Err(_) => src.positions().iter().map(|q| [q[0], q[1]]).collect(),
+        };
+        let colors = checker_colors(src.triangles(), &uv, 12);
+        // flipped faces: exact orientation of the images in the target's disk chart (the
+        // Euclidean method's disk images); the hyperbolic method reports its count only
+        let mut mark = vec![false; src.n_faces()];
+        if let Some(d) = &disks {
+            let (flipped, zero) = conformal::maps::harmonic::exact_orientation(src.triangles(), &d.source_uv);
+            for f in flipped.iter().chain(&zero) {
+                mark[f.idx()] = true;
+            }
+        }
+        let image = reg.map.image_positions(tgt.positions(), tgt.triangles());
+        registration_picture(src.triangles(), src.positions(), &image, &colors, &mark, 500).write_png(p).map_err(|e| err(p, e))?;
+    }
+    if let Some(p) = &args.hist {
+        distortion_histograms(&[(method.name(), &area)], 600, 300).write_png(p).map_err(|e| err(p, e))?;
+    }
+    let mut report = json!({
+        "source": args.source.display().to_string(),
+        "target": args.target.display().to_string(),
+        "source_vertices": src.n_vertices(),
+        "target_faces": tgt.n_faces(),
+        "method": reg.method.name(),
+        "flipped_faces": reg.flipped_faces,
+        "flipped_area_ratio": reg.flipped_area_ratio,
+        "landmark_mismatch": reg.landmark_mismatch,
+        "bijective": reg.bijective,
+        "energy": reg.energy,
+        "sweeps": reg.sweeps,
+        "landmarks": params.landmarks_src.len(),
+        "histograms": {
+            "area_log_ratio": area,
+            "angle_distortion": angle,
+        },
+        "report": reg.report,
+    });
+    report["timings"] = json!({
+        "read": t_read,
+        "register": t_reg,
+        "register_stages": reg.report.timings,
+        "write": t.elapsed().as_secs_f64(),
+        "total": t_total.elapsed().as_secs_f64(),
+    });
+    let code = super::finish_and_write(&mut report, args.lenient, args.report.as_deref(), false)?;
+    println!(
+        "{} -> {}: {} map, {} flipped faces (area ratio {:.3e}), landmark mismatch {:.3e}, bijective {}{}",
+        args.source.display(),
+        args.target.display(),
+        reg.method.name(),
+        reg.flipped_faces,
+        reg.flipped_area_ratio,
+        reg.landmark_mismatch,
+        reg.bijective,
+        if code == 0 { "" } else { " (checks failed)" }
+    );
+    Ok(code)
+}
