@@ -283,3 +283,20 @@ fn verify_findings_stay_fixed() {
         assert!(!panics(|| verify_check::check_verify(&bytes)), "{name} reproduces again");
     }
 }
+
+#[path = "../fuzz/register_check.rs"]
+mod register_check;
+
+/// Replays `fuzz/corpus/register/` through the `register` target's checks; the corpus reaches
+/// both a computed registration and typed errors.
+#[test]
+fn corpus_register() {
+    let mut seen = std::collections::BTreeMap::new();
+    for (path, bytes) in corpus("register") {
+        let r = std::panic::catch_unwind(|| register_check::check_register(&bytes));
+        let outcome = r.unwrap_or_else(|_| panic!("register: {} panicked", path.display()));
+        *seen.entry(outcome).or_insert(0usize) += 1;
+    }
+    eprintln!("register corpus outcomes: {seen:?}");
+    assert!(seen.contains_key("ok") && seen.contains_key("Landmark") && seen.contains_key("TopologyMismatch"), "{seen:?}");
+}

@@ -97,8 +97,10 @@ pub const SERIES: [Rgb; 3] = [[230, 120, 20], [40, 90, 200], [40, 160, 60]];
 /// labels name each series and its colour.
 pub fn distortion_histograms(series: &[(&str, &verify::distortion::AreaDistortion)], width: usize, height: usize) -> Canvas {
     let mut cv = Canvas::new(width, height, [255, 255, 255]);
-    let lo = series.iter().map(|s| s.1.min).fold(f64::INFINITY, f64::min);
-    let hi = series.iter().map(|s| s.1.max).fold(f64::NEG_INFINITY, f64::max);
+    // the axis spans the 5-95 % range widened by twice its width on each side (clipped to the
+    // data), so a few degenerate image triangles do not squash the histogram
+    let lo = series.iter().map(|s| s.1.min.max(s.1.p05 - 2.0 * (s.1.p95 - s.1.p05))).fold(f64::INFINITY, f64::min);
+    let hi = series.iter().map(|s| s.1.max.min(s.1.p95 + 2.0 * (s.1.p95 - s.1.p05))).fold(f64::NEG_INFINITY, f64::max);
     if !(lo.is_finite() && hi.is_finite()) {
         return cv;
     }
@@ -120,7 +122,10 @@ pub fn distortion_histograms(series: &[(&str, &verify::distortion::AreaDistortio
         let c = SERIES[k % SERIES.len()];
         let n = d.n_faces.max(1) as f64;
         for (b, &count) in d.counts.iter().enumerate() {
-            let (x0, x1) = (x(d.bin_edges[b]), x(d.bin_edges[b + 1]));
+            if d.bin_edges[b + 1] < lo || d.bin_edges[b] > hi {
+                continue;
+            }
+            let (x0, x1) = (x(d.bin_edges[b].max(lo)), x(d.bin_edges[b + 1].min(hi)));
             let yt = y(count as f64 / n);
             let yb = height as f64 - my;
             cv.line([x0, yb], [x0, yt], c);
