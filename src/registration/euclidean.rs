@@ -361,56 +361,9 @@ pub fn register_euclidean_with_disks(
         )
         .because(FAR_FOLD_REASON),
     );
-    // finite, well-formed barycentric weights
-    let bad_bary: Vec<usize> = map
-        .barycentric
-        .iter()
-        .enumerate()
-        .filter(|(_, b)| {
-            !(b.iter().all(|x| x.is_finite() && *x >= -1e-12 && *x <= 1.0 + 1e-12) && (b[0] + b[1] + b[2] - 1.0).abs() <= 1e-12)
-        })
-        .map(|(v, _)| v)
-        .collect();
-    report.push_check(
-        Check::at_most(
-            "map_finite",
-            bad_bary.len() as f64,
-            0.0,
-            match bad_bary.first() {
-                Some(v) => format!("{} source vertices with invalid barycentric weights; first: vertex {v} {:?}", bad_bary.len(), map.barycentric[*v]),
-                None => format!("{} source vertices, every weight finite in [0, 1] summing to 1", map.len()),
-            },
-        )
-        .because("the located weights are clamped to the face and renormalised: only rounding (1e-12) may remain"),
-    );
-    // landmark mismatch in 3D
-    let img = map.image_positions(target.positions(), target.triangles());
-    let mut mismatch: f64 = 0.0;
-    let mut worst = None;
-    for (v, q) in lm_vertices.iter().zip(&lm_3d) {
-        let p = img[v.idx()];
-        let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
-        if !(d <= mismatch) {
-            mismatch = d;
-            worst = Some(*v);
-        }
-    }
-    let diag = bbox_diagonal(target.positions());
-    report.push_check(
-        Check::at_most(
-            "landmark_mismatch",
-            mismatch,
-            1e-9 * diag,
-            format!(
-                "largest 3D distance of a source landmark vertex's image from its arc-length partner on the target curve \
-                 ({} landmark vertices{}); target bounding-box diagonal {diag:.6e}",
-                lm_vertices.len(),
-                worst.map(|v| format!(", worst vertex {v}")).unwrap_or_default()
-            ),
-        )
-        .because("landmark vertices are Dirichlet data at their partner's own target disk position, and composing back \
-                  through the target disk triangulation returns it up to rounding (~1e-15 relative); 1e-9 of the diagonal"),
-    );
+    report.push_check(finite_check(&map));
+    let (mismatch, lm_check) = landmark_check(&map, target, &lm_vertices, &lm_3d);
+    report.push_check(lm_check);
     report.measure("landmark_vertices", lm_vertices.len() as f64, "constrained source landmark vertices");
     // boundary winding (the boundary data is the circle by arc length, rotated)
     let mut turn = 0.0;
@@ -612,4 +565,147 @@ fn ring_distance(he: &HalfEdgeMesh, from: &[VertexId]) -> Vec<usize> {
         }
     }
     d
+}
+
+/// `map_finite`: every barycentric triple finite, in `[−1e-12, 1 + 1e-12]`, summing to 1.
+fn finite_check(map: &SurfaceMap) -> Check {
+    let bad_bary: Vec<usize> = map
+        .barycentric
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| {
+            !(b.iter().all(|x| x.is_finite() && *x >= -1e-12 && *x <= 1.0 + 1e-12) && (b[0] + b[1] + b[2] - 1.0).abs() <= 1e-12)
+        })
+        .map(|(v, _)| v)
+        .collect();
+    Check::at_most(
+        "map_finite",
+        bad_bary.len() as f64,
+        0.0,
+        match bad_bary.first() {
+            Some(v) => format!("{} source vertices with invalid barycentric weights; first: vertex {v} {:?}", bad_bary.len(), map.barycentric[*v]),
+            None => format!("{} source vertices, every weight finite in [0, 1] summing to 1", map.len()),
+        },
+    )
+    .because("the located weights are clamped to the face and renormalised: only rounding (1e-12) may remain")
+}
+
+/// `landmark_mismatch`: the largest 3D distance of a landmark vertex's image from its
+/// arc-length partner `lm_3d` on the target curve, against 1e-9 × the target's diagonal.
+fn landmark_check(map: &SurfaceMap, target: &Mesh, lm_vertices: &[VertexId], lm_3d: &[[f64; 3]]) -> (f64, Check) {
+    let img = map.image_positions(target.positions(), target.triangles());
+    let mut mismatch: f64 = 0.0;
+    let mut worst = None;
+    for (v, q) in lm_vertices.iter().zip(lm_3d) {
+        let p = img[v.idx()];
+        let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+        if !(d <= mismatch) {
+            mismatch = d;
+            worst = Some(*v);
+        }
+    }
+    let diag = bbox_diagonal(target.positions());
+    let check = Check::at_most(
+        "landmark_mismatch",
+        mismatch,
+        1e-9 * diag,
+        format!(
+            "largest 3D distance of a source landmark vertex's image from its arc-length partner on the target curve \
+             ({} landmark vertices{}); target bounding-box diagonal {diag:.6e}",
+            lm_vertices.len(),
+            worst.map(|v| format!(", worst vertex {v}")).unwrap_or_default()
+        ),
+    )
+    .because(
+        "landmark vertices are Dirichlet data at their partner's own target disk position, and composing back through \
+         the target disk triangulation returns it up to rounding (~1e-15 relative); 1e-9 of the diagonal",
+    );
+    (mismatch, check)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::generate;
+    use crate::topology::landmarks::{Landmark, LandmarkKind};
+
+    /// A disk and a bumped copy, one landmark slit through three interior vertices.
+    fn setup() -> (Mesh, Mesh, RegisterParams) {
+        let src = generate::disk(4).unwrap();
+        let pos: Vec<[f64; 3]> = src.positions().iter().map(|p| [1.2 * p[0], p[1], 0.2 * (2.0 * p[0]).sin()]).collect();
+        let tgt = Mesh::new(pos, src.triangles().to_vec()).unwrap();
+        let he = HalfEdgeMesh::new(&src).unwrap();
+        // a path of interior vertices: walk from the centre
+        let mut path = vec![VertexId::from_idx(0)];
+        while path.len() < 3 {
+            let last = *path.last().unwrap();
+            let next = he.neighbors(last).into_iter().find(|w| !he.is_boundary_vertex(*w) && !path.contains(w)).unwrap();
+            path.push(next);
+        }
+        let lm = vec![Landmark { name: None, kind: LandmarkKind::Slit, vertices: path, line: 1 }];
+        let p = RegisterParams { method: Method::Euclidean, landmarks_src: lm.clone(), landmarks_tgt: lm, ..Default::default() };
+        (src, tgt, p)
+    }
+
+    #[test]
+    fn checks_pass_on_the_map_and_fail_on_planted_defects() {
+        let (src, tgt, p) = setup();
+        let r = register_euclidean(&src, &tgt, &p).unwrap();
+        assert!(r.report.all_passed());
+        assert!(finite_check(&r.map).pass);
+        // planted: a NaN weight
+        let mut bad = r.map.clone();
+        bad.barycentric[3] = [f64::NAN, 0.5, 0.5];
+        assert!(!finite_check(&bad).pass);
+        // planted: a landmark vertex sent to another face
+        let v = p.landmarks_src[0].vertices[1];
+        let he = HalfEdgeMesh::new(&tgt).unwrap();
+        let lt = EdgeLengths::from_positions(&he, tgt.positions()).unwrap();
+        let hs = HalfEdgeMesh::new(&src).unwrap();
+        let ls = EdgeLengths::from_positions(&hs, src.positions()).unwrap();
+        let cps = arc_length_correspondence(&p.landmarks_src[0], &hs, &ls, &p.landmarks_tgt[0], &he, &lt).unwrap();
+        let lm_3d: Vec<[f64; 3]> = cps
+            .iter()
+            .map(|cp| {
+                let (x, y) = (he.tail(cp.halfedge).idx(), he.head(cp.halfedge).idx());
+                [0, 1, 2].map(|k| (1.0 - cp.t) * tgt.positions()[x][k] + cp.t * tgt.positions()[y][k])
+            })
+            .collect();
+        let (m, c) = landmark_check(&r.map, &tgt, &p.landmarks_src[0].vertices, &lm_3d);
+        assert!(c.pass && m <= 1e-12 && m == r.landmark_mismatch, "{m} vs {}", r.landmark_mismatch);
+        let mut moved = r.map.clone();
+        let f = (0..tgt.n_faces()).find(|&f| !tgt.triangles()[f].contains(&(v.0))).unwrap();
+        moved.target_face[v.idx()] = f as u32;
+        let (m2, c2) = landmark_check(&moved, &tgt, &p.landmarks_src[0].vertices, &lm_3d);
+        assert!(!c2.pass && m2 > 1e-3, "{m2}");
+    }
+
+    #[test]
+    fn the_locator_finds_faces_and_measures_points_outside() {
+        let (src, _, _) = setup();
+        let he = HalfEdgeMesh::new(&src).unwrap();
+        let l = EdgeLengths::from_positions(&he, src.positions()).unwrap();
+        let (dm, _) = disk_harmonic_map(&he, &l, &DiskMapOptions::default()).unwrap();
+        let loc = DiskLocator::new(&dm.uv, he.triangles(), &he);
+        // every vertex is found at itself
+        for (v, p) in dm.uv.iter().enumerate() {
+            let (f, b, d) = loc.locate(*p);
+            assert_eq!(d, 0.0);
+            let t = he.triangles()[f];
+            let q = [0, 1].map(|k| (0..3).map(|i| b[i] * dm.uv[t[i] as usize][k]).sum::<f64>());
+            assert!((q[0] - p[0]).abs() < 1e-14 && (q[1] - p[1]).abs() < 1e-14, "vertex {v}");
+        }
+        // a point on the circle between two boundary vertices is outside, by at most the sagitta
+        let (a, b) = (dm.uv[dm.boundary[0].idx()], dm.uv[dm.boundary[1].idx()]);
+        let m = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+        let r = (m[0] * m[0] + m[1] * m[1]).sqrt();
+        let (_, _, d) = loc.locate([m[0] / r, m[1] / r]);
+        assert!(d > 0.0 && d <= 1.0 - r + 1e-12, "{d} vs sagitta {}", 1.0 - r);
+        // planted: a point far outside the disk is far (the map_located check would fail)
+        let (_, _, d) = loc.locate([2.0, 0.0]);
+        assert!(d > 0.5);
+        // a NaN point: infinite distance, weights still valid
+        let (_, b, d) = loc.locate([f64::NAN, 0.0]);
+        assert!(d.is_infinite() && b == [1.0, 0.0, 0.0]);
+    }
 }
