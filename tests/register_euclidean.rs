@@ -97,7 +97,8 @@ fn generated_pair_matches_landmarks_exactly_without_folds() {
     };
     let mut e: Vec<f64> = img.iter().zip(pair.target.positions()).map(|(a, b)| dist(*a, *b)).collect();
     e.sort_by(f64::total_cmp);
-    assert!(e[e.len() / 2] < 0.02 * diag, "median error {} of diagonal {diag}", e[e.len() / 2]);
+    // README: median 1.96 of the diagonal 277.4 (0.71 %); asserted within 2x
+    assert!(e[e.len() / 2] < 0.014 * diag, "median error {} of diagonal {diag}", e[e.len() / 2]);
 }
 
 #[test]
@@ -141,9 +142,10 @@ fn displaced_landmarks_fold_and_the_folds_are_reported_not_refused() {
     assert_ne!(pair.landmarks_src, pair.landmarks_tgt);
     let r = register(&pair.source, &pair.target, &params(&pair)).expect("folds are measurements, not a gate");
     assert!(r.report.all_passed(), "{:?}", r.report.failed_checks());
-    assert!(r.flipped_faces > 0, "the displaced constraints fold the Euclidean map");
+    // README: 16 flipped faces, flipped area ratio 0.004; asserted within 2x
+    assert!(r.flipped_faces > 0 && r.flipped_faces <= 32, "the displaced constraints fold the Euclidean map: {}", r.flipped_faces);
     assert!(!r.bijective);
-    assert!(r.flipped_area_ratio > 0.0 && r.flipped_area_ratio < 0.05, "{}", r.flipped_area_ratio);
+    assert!(r.flipped_area_ratio > 0.0 && r.flipped_area_ratio < 0.008, "{}", r.flipped_area_ratio);
     assert_eq!(measurement(&r, "flipped_faces") as usize + measurement(&r, "zero_area_faces") as usize, r.flipped_faces);
     assert_eq!(independent_flips(&pair, &params(&pair)), r.flipped_faces);
     assert!(r.landmark_mismatch <= 1e-12, "landmark mismatch {}", r.landmark_mismatch);
