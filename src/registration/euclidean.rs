@@ -520,16 +520,14 @@ impl<'a> DiskLocator<'a> {
                 }
             }
         }
-        if let Some((f, l, m)) = best.filter(|b| b.2 >= -1e-12) {
-            let _ = m;
+        if let Some((f, l, _)) = best.filter(|b| b.2 >= -1e-12) {
             let l = l.map(|x| x.max(0.0));
             let s = l[0] + l[1] + l[2];
             return (f as usize, l.map(|x| x / s), 0.0);
         }
         // outside the polygon (or a non-finite point): nearest boundary face
         let mut near = (0u32, [1.0, 0.0, 0.0], f64::INFINITY);
-        let candidates: &[u32] = if self.boundary_faces.is_empty() { &[] } else { &self.boundary_faces };
-        for &f in candidates {
+        for &f in &self.boundary_faces {
             let (l, d) = closest_on_triangle(self.corners(f), p);
             if d < near.2 {
                 near = (f, l, d);
