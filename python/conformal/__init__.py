@@ -43,7 +43,8 @@ __version__ = _native.__version__
 
 __all__ = [
     "read", "write", "info", "validate", "repair", "flatten", "uniformize", "verify",
-    "locate", "harmonic_measure", "render", "area_distortion", "Error", "CheckFailed", "InputError", "IoError",
+    "locate", "harmonic_measure", "render", "area_distortion", "spectrum", "hdd", "handles",
+    "colon", "pants", "register", "Error", "CheckFailed", "InputError", "IoError",
     "MeshError", "TopologyError", "MetricError", "LinalgError", "MapError", "RicciError",
     "UniformizeError", "HyperbolicError", "WalksError", "VerifyError", "RegistrationError", "DiffusionError",
 ]
@@ -182,6 +183,110 @@ def area_distortion(V, F, uv):
     a, b = areas(V), areas(P)
     with _np.errstate(divide="ignore", invalid="ignore"):
         return _np.log((b / b.sum()) / (a / a.sum()))
+
+
+def spectrum(V, F, k=50, mass="lumped", tol=1e-10, seed=None, lenient=False):
+    """The ``k`` smallest Laplace-Beltrami eigenpairs ``L phi = lambda M phi`` (Def. 6.2), as
+    ``conformal spectrum`` (bit-identical) -> ``((eigenvalues (k,), eigenvectors (n, k)), report)``.
+
+    ``mass``: ``"lumped"`` (barycentric), ``"consistent"`` (P1) or ``"none"`` (M = I). Column
+    ``j`` of ``eigenvectors`` belongs to ``eigenvalues[j]`` (ascending, M-orthonormal, signs
+    arbitrary). The report has the CLI's ``--json`` fields (``residuals``, ``iterations``,
+    ``timings``, ``report`` with the checks)."""
+    seed = None if seed is None else _count(seed, "seed", 0)
+    return _native.spectrum(_vertices(V), _faces(F), _count(k, "k"), str(mass), float(tol), seed, bool(lenient))
+
+
+def hdd(V, F, t=8.0, k=50, mass="none", repair=True, lenient=False):
+    """The heat-diffusion metric (Eq. 6.10) of ``conformal hdd`` (bit-identical to its
+    ``--metric-out``) -> ``((lengths (E,), edges (E, 2)), report)``: one length per edge
+    ``edges[e] = (v0, v1)``. ``mass="none"``: the chapter's convention (``t`` in edge units);
+    ``"lumped"``: mass-normalised. ``repair=False``: faces failing the triangle inequality
+    fail the check instead of being repaired."""
+    return _native.hdd(_vertices(V), _faces(F), float(t), _count(k, "k"), str(mass), bool(repair), bool(lenient))
+
+
+def handles(V, F, metric="hdd", t=8.0, k=50, remove=False, lenient=False):
+    """Handle detection (sec. 6.5.3, ``conformal handles``) on a surface with two boundary
+    loops -> ``(result, report)``. ``result["regions"]``: one dict per handle with
+    ``vertices`` and ``faces`` (int64 index arrays), ``centroid``, ``size``, ``genus``,
+    ``curvature``, ``singular_vertices``; ``result["unresolved"]``: vertex arrays. With
+    ``remove=True`` also the cleaned cylinder: ``V``, ``F`` (its sliced surface), ``uv``
+    (its rectangle map, as ``handles --remove -o`` writes it) and ``filled_faces``."""
+    return _native.handles(_vertices(V), _faces(F), str(metric), float(t), _count(k, "k"), bool(remove), bool(lenient))
+
+
+def colon(handles=0, seed=1, faces=None, polyps=3, span=2, lenient=False):
+    """A synthetic colon (``conformal colon``): a bent tube with folds, ``polyps`` polyps and
+    ``handles`` tiny handles, deterministic by ``seed`` -> ``((V, F), report)``; the report
+    lists the handle and polyp sites and the exact genus / boundary checks."""
+    return _native.colon(_count(handles, "handles", 0), int(seed), None if faces is None else _count(faces, "faces"),
+                         _count(polyps, "polyps", 0), _count(span, "span"), bool(lenient))
+
+
+def pants(V, F, lenient=False):
+    """Pants decomposition of a closed surface of genus >= 2 along simple closed geodesics of
+    its hyperbolic metric, each pants cut into two right-angled hexagons (``conformal pants``)
+    -> ``(result, report)``. ``result``: the refined mesh ``V``, ``F``, ``face_pants`` (pants
+    per refined face) and ``curves`` (one (p, 3) polyline per cutting geodesic)."""
+    return _native.pants(_vertices(V), _faces(F), bool(lenient))
+
+
+def _landmark_text(marks, name):
+    """Landmarks as landmark-file text: a path (``os.PathLike``) to a landmark file, the text
+    itself (``str``), or a list whose items are a sequence of vertex ids (an open curve,
+    ``slit``) or a dict ``{"vertices": [...], "kind": "slit" | "loop", "name": ...}``."""
+    import os
+
+    if marks is None:
+        return ""
+    if isinstance(marks, os.PathLike):
+        with open(marks, encoding="utf-8") as fh:
+            return fh.read()
+    if isinstance(marks, str):
+        return marks
+    lines = []
+    for i, m in enumerate(marks):
+        kind, label = "slit", None
+        if isinstance(m, dict):
+            kind, label, m = m.get("kind", "slit"), m.get("name"), m.get("vertices", ())
+        if kind not in ("slit", "loop"):
+            raise InputError(f"{name}[{i}]: kind {kind!r} is neither 'slit' nor 'loop'")
+        ids = [str(_index(x, f"{name}[{i}]")) for x in _np.asarray(m).ravel()]
+        head = [f"name={label}"] if label is not None else []
+        lines.append(" ".join(head + [kind] + ids))
+    return "\n".join(lines) + ("\n" if lines else "")
+
+
+def register(V_src, F_src, V_tgt, F_tgt, landmarks_src=None, landmarks_tgt=None, method="hyperbolic",
+             loops_src=None, loops_tgt=None, tolerance=1e-9, max_sweeps=200, lenient=False):
+    """Landmark-constrained registration of the source onto the target surface (ch. 4,
+    Alg. 3; ``conformal.registration.register``) -> ``(map, report)``.
+
+    ``method``: ``"hyperbolic"`` (harmonic map of the hyperbolic metrics) or ``"euclidean"``
+    (the baseline). Landmarks (paired by name, else by order): see :func:`_landmark_text`.
+    ``map``: ``target_face`` (int64 per source vertex), ``barycentric`` (n, 3) weights of that
+    face's corners, ``cross_ratio`` (n, 2) for the hyperbolic method. The report: checks,
+    measurements, ``energy``, ``sweeps``, ``flipped_faces``, ``bijective``, ... Different
+    topologies, bad or unpaired landmarks raise :class:`RegistrationError`."""
+    return _native.register(_vertices(V_src, "V_src"), _faces(F_src), _vertices(V_tgt, "V_tgt"), _faces(F_tgt),
+                            _landmark_text(landmarks_src, "landmarks_src"), _landmark_text(landmarks_tgt, "landmarks_tgt"),
+                            _landmark_text(loops_src, "loops_src"), _landmark_text(loops_tgt, "loops_tgt"),
+                            str(method), float(tolerance), _count(max_sweeps, "max_sweeps", 0), bool(lenient))
+
+
+def _count(x, name, least=1):
+    """A non-negative integer parameter (at least ``least``), else InputError."""
+    try:
+        i = _np.asarray(x)
+        if i.ndim != 0 or i.dtype.kind not in "iu":
+            raise TypeError
+        i = int(i)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{name}: {x!r} is not an integer") from None
+    if i < least or i >= 2**63:
+        raise InputError(f"{name}: {i} must be at least {least}")
+    return i
 
 
 def _pending(name):

@@ -28,7 +28,9 @@ use conformal::HalfEdgeMesh;
 
 mod cli;
 mod convert;
+mod diffusion;
 mod flat;
+mod pants;
 
 use convert::*;
 
@@ -556,10 +558,10 @@ impl PyErrLater {
     }
 }
 
-/// Capabilities being built in parallel (pants, register, spectrum, hdd, handles): each gets a
-/// function here when it lands in the library; until then `conformal.<name>` raises
-/// `NotImplementedError` from the Python side (see `conformal/__init__.py`).
-const PENDING: &[&str] = &["pants", "register", "spectrum", "hdd", "handles"];
+/// Capabilities not in the library yet: each gets a function here when it lands; until then
+/// `conformal.<name>` raises `NotImplementedError` from the Python side (see
+/// `conformal/__init__.py`). Empty: every capability of the library has its binding.
+const PENDING: &[&str] = &[];
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -575,6 +577,12 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(locate, m)?)?;
     m.add_function(wrap_pyfunction!(harmonic_measure, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
+    m.add_function(wrap_pyfunction!(diffusion::spectrum, m)?)?;
+    m.add_function(wrap_pyfunction!(diffusion::hdd, m)?)?;
+    m.add_function(wrap_pyfunction!(diffusion::handles, m)?)?;
+    m.add_function(wrap_pyfunction!(diffusion::colon, m)?)?;
+    m.add_function(wrap_pyfunction!(pants::pants, m)?)?;
+    m.add_function(wrap_pyfunction!(pants::register, m)?)?;
     m.add("PENDING", PENDING.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
