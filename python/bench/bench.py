@@ -9,7 +9,7 @@
    sequential). Outputs compared byte for byte.
 
 Prints one JSON object with the figures. `--quick`: small sizes (a smoke run);
-`--batch-n=N`: the batch meshes are (N+1)^2-vertex disks (default 250: 63k vertices each).
+`--overhead-only`: part 1 alone; `--batch-n=N`: the batch meshes are (N+1)^2-vertex disks (default 250: 63k vertices each).
 """
 import os
 
@@ -43,16 +43,44 @@ def cpu_share(seconds=1.0):
 def overhead(n, repeats):
     V, F = grid_disk(n, bump=0.3, seed=1)
     conformal.flatten(V, F)  # warm up (page faults, allocator)
-    py, rs, pyc, rsc = [], [], [], []
-    for _ in range(repeats):
+    py, rs, pyc, rsc, pairs, pairs_cpu = [], [], [], [], [], []
+
+    def python_call():
         t, c = time.perf_counter(), time.thread_time()
-        uv, rep = conformal.flatten(V, F)
-        py.append(time.perf_counter() - t)
-        pyc.append(time.thread_time() - c)
-        w, cpu = conformal._native._flatten_rust_seconds(V, F, "disk", 1)[0]
-        rs.append(w)
-        rsc.append(cpu)
+        out = conformal.flatten(V, F)
+        w, cpu = time.perf_counter() - t, time.thread_time() - c
+        del out
+        return w, cpu
+
+    def rust_call():
+        return conformal._native._flatten_rust_seconds(V, F, "disk", 1)[0]
+
+    for r in range(repeats):
+        # alternate the order of the pair so that a drift of the machine's load favours neither
+        if r % 2 == 0:
+            (w, c), (rw, rc) = python_call(), rust_call()
+        else:
+            (rw, rc), (w, c) = rust_call(), python_call()
+        py.append(w)
+        pyc.append(c)
+        rs.append(rw)
+        rsc.append(rc)
+        pairs.append(w / rw - 1)
+        pairs_cpu.append(c / rc - 1)
+    uv, rep = conformal.flatten(V, F)
     assert rep["all_checks_passed"]
+    # where the Python-side time goes: the binding path timed phase by phase inside Rust,
+    # plus the Python wrapper's own array checks (np.asarray / ascontiguousarray / dtype)
+    phases = {}
+    for _ in range(repeats):
+        (_, _), ph = conformal._native._flatten_phases(V, F, "disk")
+        for k, v in ph.items():
+            phases.setdefault(k, []).append(v)
+        t = time.perf_counter()
+        conformal._vertices(V), conformal._faces(F)
+        phases.setdefault("python_wrapper_checks", []).append(time.perf_counter() - t)
+    phase_median = {k: statistics.median(v) for k, v in phases.items()}
+    compute = phase_median["compute"]
     return {
         "vertices": len(V),
         "faces": len(F),
@@ -63,12 +91,19 @@ def overhead(n, repeats):
         "rust_seconds_min": min(rs),
         "overhead_median": statistics.median(py) / statistics.median(rs) - 1,
         "overhead_min": min(py) / min(rs) - 1,
+        # the median over the alternating pairs of (python / rust - 1)
+        "overhead_pair_median": statistics.median(pairs),
+        "overhead_pairs": pairs,
         # CPU time of the calling thread (where the library computes): insensitive to the
         # other processes sharing the cores
         "python_cpu_seconds_median": statistics.median(pyc),
         "rust_cpu_seconds_median": statistics.median(rsc),
         "overhead_cpu_median": statistics.median(pyc) / statistics.median(rsc) - 1,
         "overhead_cpu_min": min(pyc) / min(rsc) - 1,
+        "overhead_cpu_pair_median": statistics.median(pairs_cpu),
+        "phase_seconds_median": phase_median,
+        # the binding's own work (everything but the library call) relative to the library call
+        "binding_work_over_compute": sum(v for k, v in phase_median.items() if k != "compute") / compute,
         "python_cpu_seconds": pyc,
         "rust_cpu_seconds": rsc,
         "python_seconds": py,
@@ -130,10 +165,11 @@ def main():
         "loadavg_before": os.getloadavg(),
         "RAYON_NUM_THREADS": os.environ.get("RAYON_NUM_THREADS"),
         "cpu_share_busy_loop": cpu_share(),
-        "overhead": overhead(100 if quick else 316, 3 if quick else 7),
-        "batch": cohort_bench(60 if quick else batch_n, 8),
-        "loadavg_after": os.getloadavg(),
+        "overhead": overhead(100 if quick else 316, 3 if quick else 9),
     }
+    if "--overhead-only" not in sys.argv:
+        out["batch"] = cohort_bench(60 if quick else batch_n, 8)
+    out["loadavg_after"] = os.getloadavg()
     print(json.dumps(out, indent=1))
 
 

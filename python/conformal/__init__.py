@@ -304,4 +304,4 @@ def _pending(name):
 for _name in _native.PENDING:
     if not hasattr(_native, _name):
         globals()[_name] = _pending(_name)
-del _name
+globals().pop("_name", None)

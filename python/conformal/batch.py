@@ -12,8 +12,8 @@
   ``"serial"`` runs the same per-mesh function in this process, one mesh after the other
   (the baseline the outputs are compared with).
 * ``task``: ``"flatten"`` (``conformal.flatten(V, F, **options)``), ``"uniformize"``,
-  ``"register"`` (``conformal.register(V, F, TV, TF, **options)`` against ``template``: a
-  hook that works once the capability lands), or any picklable callable
+  ``"register"`` (``conformal.register(V, F, TV, TF, **options)`` against ``template``; the
+  output is the source mesh with its vertices moved to their images on the template), or any picklable callable
   ``task(V, F, **options) -> (V_out, F_out, uv_or_None, report_dict)``.
 * Each mesh runs leniently: a failed check does not stop the cohort. Its outputs are written
   for inspection and the summary says ``checks_failed`` and which checks; an error (unreadable
@@ -105,13 +105,15 @@ def _uniformize_task(V, F, **options):
 def _register_task(V, F, template=None, **options):
     import conformal
 
-    if getattr(getattr(conformal, "register", None), "_pending", True):
-        raise NotImplementedError("conformal.register is not in the library yet (batch task 'register' is a hook)")
     if template is None:
         raise ValueError("task 'register' needs template=PATH")
     TV, TF = conformal.read(template)
     out, report = conformal.register(V, F, TV, TF, lenient=True, **options)
-    return out.get("V", V), out.get("F", F), out.get("uv"), report
+    # the output: the source mesh with each vertex at its image on the template (barycentric
+    # interpolation of the template face's corners)
+    corners = TV[TF[out["target_face"]]]  # (n, 3 corners, 3 coordinates)
+    image = (out["barycentric"][:, :, None] * corners).sum(axis=1)
+    return image, F, None, report
 
 
 TASKS = {"flatten": _flatten_task, "uniformize": _uniformize_task, "register": _register_task}

@@ -80,26 +80,50 @@ pub fn mesh_from_arrays(py: Python<'_>, v: &PyReadonlyArray2<'_, f64>, f: &PyRea
     if n >= u32::MAX as usize {
         return Err(input_error(py, format!("V has {n} vertices, more than a u32 id addresses")));
     }
-    let mut pos = Vec::with_capacity(n);
-    for (i, row) in va.outer_iter().enumerate() {
-        let p = [row[0], row[1], row[2]];
-        if let Some(k) = p.iter().position(|x| !x.is_finite()) {
-            return Err(input_error(py, format!("V[{i}] = {p:?}: coordinate {k} of vertex {i} is not finite")));
-        }
-        pos.push(p);
-    }
-    let mut tris = Vec::with_capacity(fa.nrows());
-    for (j, row) in fa.outer_iter().enumerate() {
-        let mut t = [0u32; 3];
-        for k in 0..3 {
-            let x = row[k];
-            if x < 0 || x as u64 >= n as u64 {
-                return Err(input_error(py, format!("F[{j}] = [{}, {}, {}]: face {j} refers to vertex {x}, but V has {n} vertices (0-based ids)", row[0], row[1], row[2])));
+    // C-contiguous arrays (what the Python wrappers pass): one pass over each buffer, no
+    // per-row views; any other layout row by row.
+    let pos: Vec<[f64; 3]> = match va.as_slice() {
+        Some(s) => {
+            if let Some(k) = s.iter().position(|x| !x.is_finite()) {
+                let i = k / 3;
+                let p = [s[3 * i], s[3 * i + 1], s[3 * i + 2]];
+                return Err(input_error(py, format!("V[{i}] = {p:?}: coordinate {} of vertex {i} is not finite", k % 3)));
             }
-            t[k] = x as u32;
+            s.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
         }
-        tris.push(t);
-    }
+        None => {
+            let mut pos = Vec::with_capacity(n);
+            for (i, row) in va.outer_iter().enumerate() {
+                let p = [row[0], row[1], row[2]];
+                if let Some(k) = p.iter().position(|x| !x.is_finite()) {
+                    return Err(input_error(py, format!("V[{i}] = {p:?}: coordinate {k} of vertex {i} is not finite")));
+                }
+                pos.push(p);
+            }
+            pos
+        }
+    };
+    let bad_face = |j: usize, r: [i64; 3], x: i64| input_error(py, format!("F[{j}] = [{}, {}, {}]: face {j} refers to vertex {x}, but V has {n} vertices (0-based ids)", r[0], r[1], r[2]));
+    let tris: Vec<[u32; 3]> = match fa.as_slice() {
+        Some(s) => {
+            if let Some(k) = s.iter().position(|&x| x < 0 || x as u64 >= n as u64) {
+                let j = k / 3;
+                return Err(bad_face(j, [s[3 * j], s[3 * j + 1], s[3 * j + 2]], s[k]));
+            }
+            s.chunks_exact(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect()
+        }
+        None => {
+            let mut tris = Vec::with_capacity(fa.nrows());
+            for (j, row) in fa.outer_iter().enumerate() {
+                let r = [row[0], row[1], row[2]];
+                if let Some(&x) = r.iter().find(|&&x| x < 0 || x as u64 >= n as u64) {
+                    return Err(bad_face(j, r, x));
+                }
+                tris.push([r[0] as u32, r[1] as u32, r[2] as u32]);
+            }
+            tris
+        }
+    };
     Mesh::new(pos, tris).map_err(|e| lib_error(py, e))
 }
 
@@ -123,6 +147,19 @@ pub fn points2(py: Python<'_>, a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyR
 pub fn array_f64<'py, const N: usize>(py: Python<'py>, rows: &[[f64; N]]) -> Bound<'py, PyAny> {
     let flat: Vec<f64> = rows.iter().flat_map(|r| r.iter().copied()).collect();
     Array2::from_shape_vec((rows.len(), N), flat).expect("shape matches length").into_pyarray(py).into_any()
+}
+
+/// An owned `Vec<[f64; N]>` as an `(len, N)` float64 array without copying: the buffer moves
+/// into NumPy.
+pub fn array_f64_owned<const N: usize>(py: Python<'_>, rows: Vec<[f64; N]>) -> Bound<'_, PyAny> {
+    let len = rows.len();
+    let mut rows = std::mem::ManuallyDrop::new(rows);
+    // SAFETY: `[f64; N]` is N consecutive f64 with the alignment of f64, so the allocation of
+    // `cap` rows is exactly the allocation of `cap * N` f64 (same size, same alignment, hence
+    // the same layout for the deallocation); `len * N` of them are initialised. The original
+    // Vec is not dropped (ManuallyDrop), so the buffer has one owner.
+    let flat = unsafe { Vec::from_raw_parts(rows.as_mut_ptr() as *mut f64, len * N, rows.capacity() * N) };
+    Array2::from_shape_vec((len, N), flat).expect("shape matches length").into_pyarray(py).into_any()
 }
 
 pub fn array_i64<'py>(py: Python<'py>, rows: &[[u32; 3]]) -> Bound<'py, PyAny> {

@@ -7,7 +7,6 @@
 //! failed check raises `conformal.CheckFailed` (with `.report` and `.result`) unless
 //! `lenient=True`. Library errors raise the `conformal.Error` subclass of their module.
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
@@ -197,35 +196,66 @@ fn py_flatten<'py>(
     repair: bool,
     lenient: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    let mesh = mesh_from_arrays(py, &v, &f)?;
     let o = flatten_options(method, weights, allow_flips, max_abs_mu, corners, outer, repair, lenient);
-    let out = py.detach(|| flat::flatten(mesh, &o)).map_err(|e| flatten_error(py, e))?;
+    flatten_impl(py, &v, &f, &o, &mut |_, _| {})
+}
+
+/// The body of `flatten`, calling `lap(phase, seconds)` after each phase (for
+/// `_flatten_phases`; a no-op closure otherwise).
+fn flatten_impl<'py>(py: Python<'py>, v: &F64s<'py>, f: &I64s<'py>, o: &flat::FlattenOptions, lap: &mut dyn FnMut(&'static str, f64)) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let mut t = std::time::Instant::now();
+    let mut tick = |name: &'static str, lap: &mut dyn FnMut(&'static str, f64)| {
+        lap(name, t.elapsed().as_secs_f64());
+        t = std::time::Instant::now();
+    };
+    let mesh = mesh_from_arrays(py, v, f)?;
+    tick("convert_inputs", lap);
+    let lenient = o.lenient;
+    let mut out = py.detach(|| flat::flatten(mesh, o)).map_err(|e| flatten_error(py, e))?;
+    tick("compute", lap);
     let mut report = json_of(py, &out.report)?;
-    let result = match &out.uv {
-        Some(uv) => array_f64(py, uv),
-        None => array_f64(py, out.mesh.positions()),
-    };
-    let sliced = match &out.to_original {
-        Some(t) => {
-            let d = PyDict::new(py);
-            d.set_item("V", array_f64(py, out.mesh.positions()))?;
-            d.set_item("F", array_i64(py, out.mesh.triangles()))?;
-            d.set_item("to_original", t.clone())?;
-            Some(d)
-        }
-        None => None,
-    };
     let failed = verdict(&mut report, lenient);
     let dict = to_py(py, &report)?;
-    if let Some(s) = sliced {
-        dict.set_item("sliced", s)?;
+    tick("report_dict", lap);
+    let result = match out.uv.take() {
+        Some(uv) => array_f64_owned(py, uv),
+        None => array_f64(py, out.mesh.positions()),
+    };
+    if let Some(t) = out.to_original.take() {
+        let d = PyDict::new(py);
+        d.set_item("V", array_f64(py, out.mesh.positions()))?;
+        d.set_item("F", array_i64(py, out.mesh.triangles()))?;
+        d.set_item("to_original", t)?;
+        dict.set_item("sliced", d)?;
     }
-    if !failed.is_empty() && !lenient {
+    tick("result_arrays", lap);
+    drop(out);
+    drop(report);
+    tick("free", lap);
+    if !failed.is_empty() && !o.lenient {
         let msg = format!("flatten --method {}: {} check(s) failed: {}", o.method, failed.len(), failed.join("; "));
         let res = (result, dict.clone()).into_pyobject(py)?.into_any();
         return Err(py_error(py, "CheckFailed", msg, Some(dict), Some(res)));
     }
     Ok((result, dict))
+}
+
+/// `_flatten_phases(V, F, method="disk") -> ((uv, report), {phase: seconds})`: `flatten`'s
+/// binding path timed phase by phase in Rust (`convert_inputs`: the NumPy arrays checked and
+/// copied into a mesh; `compute`: the library call, GIL released; `report_dict`: the report
+/// as JSON, its verdict and the Python dict; `result_arrays`: the NumPy result; `free`: the
+/// library's result dropped). For the overhead breakdown of `python/bench/bench.py`.
+#[pyfunction]
+#[pyo3(signature = (v, f, method="disk".to_string()))]
+fn _flatten_phases<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, method: String) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let o = flat::FlattenOptions { method, ..Default::default() };
+    let mut laps: Vec<(&'static str, f64)> = Vec::new();
+    let r = flatten_impl(py, &v, &f, &o, &mut |n, s| laps.push((n, s)))?;
+    let d = PyDict::new(py);
+    for (n, s) in laps {
+        d.set_item(n, s)?;
+    }
+    Ok((r.into_pyobject(py)?.into_any(), d.into_any()))
 }
 
 /// CPU seconds of the calling thread (the library computes on it; `RAYON_NUM_THREADS=1`).
@@ -342,50 +372,27 @@ fn uniformize<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, model: String, t
     finish(py, "uniformize", report, lenient, res.into_any())
 }
 
-static TMP: AtomicUsize = AtomicUsize::new(0);
-
 /// `verify(V, F, uv, lenient=False) -> report`: the independent checks of `conformal verify
-/// MESH MAP` (the CLI's own code, src/cli/verify.rs) on any program's map: `uv (n, 2)` a
-/// planar map, `(n, 3)` a map to the unit sphere (or planar with z = 0). The inputs go through
-/// temporary OBJ files (written with round-trip precision) so that the checks are exactly the
-/// CLI's. A failed check raises `CheckFailed` unless lenient.
+/// MESH MAP` (the CLI's own code, src/cli/verify.rs, `run_checks_in_memory`) on any program's
+/// map, without files: `uv (n, 2)` a planar map (as an OBJ with per-vertex `vt`), `(n, 3)` a
+/// map to the unit sphere or planar with z = 0 (as `--positions`). A failed check raises
+/// `CheckFailed` unless lenient.
 #[pyfunction(name = "verify")]
 #[pyo3(signature = (v, f, uv, lenient=false))]
 fn py_verify<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, uv: F64s<'py>, lenient: bool) -> PyResult<Bound<'py, PyAny>> {
+    use cli::verify_cmd::{run_checks_in_memory, InMemoryMap};
     let mesh = mesh_from_arrays(py, &v, &f)?;
     let n = mesh.n_vertices();
     let ua = uv.as_array();
     if ua.nrows() != n || !(ua.ncols() == 2 || ua.ncols() == 3) {
         return Err(input_error(py, format!("uv must have shape ({n}, 2) or ({n}, 3) (one point per vertex of V), got {:?}", ua.shape())));
     }
-    let (map_mesh, map_uv) = if ua.ncols() == 2 {
-        (mesh.clone(), Some(points2(py, &uv, "uv")?))
+    let map = if ua.ncols() == 2 {
+        InMemoryMap::Uv(points2(py, &uv, "uv")?)
     } else {
-        let m = mesh_from_arrays(py, &uv, &f)?;
-        (m, None)
+        InMemoryMap::Positions(mesh_from_arrays(py, &uv, &f)?.positions().to_vec())
     };
-    let dir = std::env::temp_dir().join(format!("conformal-py-{}-{}", std::process::id(), TMP.fetch_add(1, Ordering::Relaxed)));
-    let report = py.detach(|| -> Result<Value, String> {
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let (mp, pp) = (dir.join("mesh.obj"), dir.join("map.obj"));
-        let r = (|| {
-            io::write(&mp, &mesh, None).map_err(|e| e.to_string())?;
-            io::write(&pp, &map_mesh, map_uv.as_deref()).map_err(|e| e.to_string())?;
-            let args = cli::verify_cmd::VerifyArgs {
-                mesh: mp.clone(),
-                map: Some(pp.clone()),
-                json: true,
-                metric: None,
-                geometry: cli::verify_cmd::MetricGeometry::Auto,
-                lenient,
-                positions: map_uv.is_none(),
-            };
-            cli::verify_cmd::run_checks(&args).map_err(|e| one_line(e.to_string()))
-        })();
-        let _ = std::fs::remove_dir_all(&dir);
-        r
-    });
-    let report = report.map_err(|e| py_error(py, "VerifyError", e, None, None))?;
+    let report = py.detach(|| run_checks_in_memory(&mesh, map, "V", "uv")).map_err(|e| py_error(py, "VerifyError", one_line(e.to_string()), None, None))?;
     let (_, dict) = finish(py, "verify", report, lenient, py.None().into_bound(py))?;
     Ok(dict)
 }
@@ -572,6 +579,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(repair, m)?)?;
     m.add_function(wrap_pyfunction!(py_flatten, m)?)?;
     m.add_function(wrap_pyfunction!(_flatten_rust_seconds, m)?)?;
+    m.add_function(wrap_pyfunction!(_flatten_phases, m)?)?;
     m.add_function(wrap_pyfunction!(uniformize, m)?)?;
     m.add_function(wrap_pyfunction!(py_verify, m)?)?;
     m.add_function(wrap_pyfunction!(locate, m)?)?;

@@ -212,14 +212,6 @@ def test_locate_and_harmonic_measure():
         conformal.locate(V, F, {src: 5})
 
 
-def test_pending_hooks_raise_not_implemented(face):
-    V, F = face
-    for name in conformal._native.PENDING:
-        if getattr(getattr(conformal, name), "_pending", False):
-            with pytest.raises(NotImplementedError):
-                getattr(conformal, name)(V, F)
-
-
 def test_verify_detects_a_planted_fold(face):
     V, F = face
     uv, _ = conformal.flatten(V, F)

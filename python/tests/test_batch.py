@@ -84,5 +84,5 @@ def test_checks_failed_rows_and_uniformize(tmp_path):
     rows = batch.run([d / "torus.off"], tmp_path / "uni", task="uniformize", scheduler="serial")
     assert rows[0]["status"] == "ok"
     rows = batch.run([d / "torus.off"], tmp_path / "reg", task="register", template=str(d / "torus.off"), scheduler="serial")
-    if getattr(conformal.register, "_pending", False):
-        assert rows[0]["status"] == "error" and "NotImplementedError" in rows[0]["error"]
+    # the registration methods are placeholders this round: a typed error row, not a crash
+    assert rows[0]["status"] in ("ok", "checks_failed") or "RegistrationError" in rows[0]["error"]

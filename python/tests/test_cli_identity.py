@@ -1,4 +1,5 @@
 """The same bits from Python as from the `conformal` CLI, and round trips with trimesh/libigl."""
+import json
 import subprocess
 
 import numpy as np
@@ -76,3 +77,43 @@ def test_libigl_round_trip(face):
     assert np.abs(uvi - uv).max() < 1e-8
     # and our verify accepts libigl's map
     assert conformal.verify(Vi, Fi, uvi)["all_checks_passed"]
+
+
+def _checks(rep):
+    out = []
+
+    def walk(x):
+        if isinstance(x, dict):
+            if {"name", "value", "tolerance", "pass"} <= x.keys():
+                out.append((x["name"], x["value"], x["tolerance"], x["pass"]))
+            for v in x.values():
+                walk(v)
+        elif isinstance(x, list):
+            for v in x:
+                walk(v)
+
+    walk(rep)
+    return out
+
+
+@pytest.mark.parametrize("kind", ["uv", "sphere"])
+def test_verify_in_memory_equals_cli_verify(tmp_path, kind):
+    # conformal.verify runs the CLI's checks on the arrays (no files): the same checks,
+    # values and measurements as `conformal verify MESH MAP --json` on the same map
+    name = "face.off" if kind == "uv" else "sphere.off"
+    V, F = conformal.read(mesh_path(name))
+    uv, _ = conformal.flatten(V, F, method="disk" if kind == "uv" else "sphere")
+    m = tmp_path / "map.obj"
+    if kind == "uv":
+        conformal.write(m, V, F, uv)
+        args = []
+    else:
+        conformal.write(m, uv, F)
+        args = ["--positions"]
+    out = subprocess.run([cli_binary(), "verify", str(mesh_path(name)), str(m), "--json", *args], capture_output=True, text=True, check=True)
+    cli = json.loads(out.stdout)
+    py = conformal.verify(V, F, uv)
+    assert _checks(py) == _checks(cli) and len(_checks(py)) >= 3
+    for key in ("kind", "measurements", "histograms", "flipped_faces", "zero_area_faces", "all_checks_passed"):
+        assert py[key] == cli[key], key
+    assert py["map"] == "uv" and py["mesh"] == "V"

@@ -295,11 +295,17 @@ fn read_map(path: &Path, mesh: &Mesh, positions_only: bool, notes: &mut Vec<Stri
         check_finite(path, "texture coordinate", &uv, &used)?;
         return Ok(MapData::Planar { kind, triangles: tris, uv, source });
     }
+    positions_map(path, mesh, triangles, map_mesh.positions())
+}
+
+/// A map given by vertex positions on `triangles` (MESH's): planar when every referenced `z`
+/// is exactly 0, else on the unit sphere (within [`SPHERE_CLASSIFY`]), else an error.
+fn positions_map(path: &Path, mesh: &Mesh, triangles: Vec<[u32; 3]>, pos: &[[f64; 3]]) -> Result<MapData, VerifyError> {
+    let n = pos.len();
     if n != mesh.n_vertices() {
         return Err(VerifyError::VertexCount { map: n, mesh: mesh.n_vertices() });
     }
     let used = referenced(&triangles, n);
-    let pos = map_mesh.positions();
     check_finite(path, "vertex", pos, &used)?;
     if (0..n).all(|i| !used[i] || pos[i][2] == 0.0) {
         let uv = pos.iter().map(|p| [p[0], p[1]]).collect();
@@ -365,14 +371,51 @@ fn distortion_measurements(
 fn verify_map(args: &VerifyArgs, mesh: &Mesh, map_path: &Path) -> Result<Value, VerifyError> {
     let mut notes = Vec::new();
     let data = read_map(map_path, mesh, args.positions, &mut notes)?;
+    verify_map_data(mesh, data, notes, &args.mesh.display().to_string(), &map_path.display().to_string())
+}
+
+/// The checks of `conformal verify MESH MAP` on a map held in memory (the Python binding's
+/// `conformal.verify`, without files): `Uv` one point per vertex of `mesh` (what an OBJ with
+/// per-vertex `vt` gives, kind `uv`), `Positions` one point per vertex (what `--positions`
+/// reads: planar with every `z` exactly 0, or on the unit sphere). `mesh_name` and `map_name`
+/// fill the report's `mesh` and `map` fields. The report before the verdict.
+pub fn run_checks_in_memory(mesh: &Mesh, map: InMemoryMap, mesh_name: &str, map_name: &str) -> Result<Value, VerifyError> {
+    if mesh.n_faces() == 0 {
+        return Err(VerifyError::Empty { file: mesh_name.to_string() });
+    }
+    let label = Path::new(map_name);
+    check_finite(Path::new(mesh_name), "vertex", mesh.positions(), &referenced(mesh.triangles(), mesh.n_vertices()))?;
+    let data = match map {
+        InMemoryMap::Uv(uv) => {
+            if uv.len() != mesh.n_vertices() {
+                return Err(VerifyError::VertexCount { map: uv.len(), mesh: mesh.n_vertices() });
+            }
+            check_finite(label, "texture coordinate", &uv, &referenced(mesh.triangles(), uv.len()))?;
+            MapData::Planar { kind: "uv", triangles: mesh.triangles().to_vec(), uv, source: "vt" }
+        }
+        InMemoryMap::Positions(p) => positions_map(label, mesh, mesh.triangles().to_vec(), &p)?,
+    };
+    verify_map_data(mesh, data, Vec::new(), mesh_name, map_name)
+}
+
+/// A map for [`run_checks_in_memory`].
+pub enum InMemoryMap {
+    /// One planar point per vertex.
+    Uv(Vec<[f64; 2]>),
+    /// One point per vertex: planar (`z` = 0) or on the unit sphere.
+    Positions(Vec<[f64; 3]>),
+}
+
+/// The checks on a map already read ([`MapData`]), with the reader's notes.
+fn verify_map_data(mesh: &Mesh, data: MapData, mut notes: Vec<String>, mesh_name: &str, map_name: &str) -> Result<Value, VerifyError> {
     // The source metric, face by face: face f of any MAP connectivity is MESH's face f.
     let src = lengths_of(mesh.triangles(), mesh.positions())?;
     let mut checks: Vec<Check> = Vec::new();
     let mut m: Vec<Measurement> = Vec::new();
     let mut hist = serde_json::Map::new();
     let mut r = json!({
-        "mesh": args.mesh.display().to_string(),
-        "map": map_path.display().to_string(),
+        "mesh": mesh_name,
+        "map": map_name,
         "vertices": mesh.n_vertices(),
         "faces": mesh.n_faces(),
     });
