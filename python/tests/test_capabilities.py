@@ -81,6 +81,23 @@ def test_spectrum_bit_identical_to_cli(tmp_path):
     assert np.all(np.diff(lam) >= 0)
 
 
+def test_spectrum_loose_solver_fails_its_check_like_the_cli(tmp_path):
+    # planted defect: a Lanczos tolerance far too loose leaves residuals the gate refuses
+    p = mesh_path("sphere.off")
+    V, F = conformal.read(p)
+    with pytest.raises(conformal.CheckFailed, match="eigen_residual_max") as e:
+        conformal.spectrum(V, F, k=10, tol=1e-3)
+    rep = e.value.report
+    assert rep["all_checks_passed"] is False and rep["lenient"] is False
+    lam, phi = e.value.result
+    assert lam.shape == (10,) and phi.shape == (len(V), 10)
+    (lam2, _), rep2 = conformal.spectrum(V, F, k=10, tol=1e-3, lenient=True)
+    assert rep2["all_checks_passed"] is False and rep2["lenient"] is True and same_bits(lam, lam2)
+    out = cli("spectrum", p, "-k", 10, "--tol", "1e-3", "--json", ok=(3,))
+    c = json.loads(out.stdout)
+    assert checks_in(c) == checks_in(rep) and [x for x in checks_in(c) if not x[2]]
+
+
 def test_spectrum_mass_options_and_errors(face):
     V, F = face
     (l1, _), r1 = conformal.spectrum(V, F, k=4, mass="none")
