@@ -79,6 +79,12 @@ def overhead(n, repeats):
         t = time.perf_counter()
         conformal._vertices(V), conformal._faces(F)
         phases.setdefault("python_wrapper_checks", []).append(time.perf_counter() - t)
+    # the same with Fortran-ordered arrays passed to the native function directly: the row-by-row
+    # conversion (the code path every call took before the contiguous fast path)
+    Vf, Ff = np.asfortranarray(V), np.asfortranarray(F)
+    for _ in range(max(3, repeats // 2)):
+        (_, _), ph = conformal._native._flatten_phases(Vf, Ff, "disk")
+        phases.setdefault("convert_inputs_row_by_row", []).append(ph["convert_inputs"])
     phase_median = {k: statistics.median(v) for k, v in phases.items()}
     compute = phase_median["compute"]
     return {
@@ -103,7 +109,8 @@ def overhead(n, repeats):
         "overhead_cpu_pair_median": statistics.median(pairs_cpu),
         "phase_seconds_median": phase_median,
         # the binding's own work (everything but the library call) relative to the library call
-        "binding_work_over_compute": sum(v for k, v in phase_median.items() if k != "compute") / compute,
+        "binding_work_over_compute": sum(v for k, v in phase_median.items() if k not in ("compute", "convert_inputs_row_by_row")) / compute,
+        "binding_work_over_compute_row_by_row": (sum(v for k, v in phase_median.items() if k not in ("compute", "convert_inputs")) ) / compute,
         "python_cpu_seconds": pyc,
         "rust_cpu_seconds": rsc,
         "python_seconds": py,

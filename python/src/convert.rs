@@ -106,11 +106,23 @@ pub fn mesh_from_arrays(py: Python<'_>, v: &PyReadonlyArray2<'_, f64>, f: &PyRea
     let bad_face = |j: usize, r: [i64; 3], x: i64| input_error(py, format!("F[{j}] = [{}, {}, {}]: face {j} refers to vertex {x}, but V has {n} vertices (0-based ids)", r[0], r[1], r[2]));
     let tris: Vec<[u32; 3]> = match fa.as_slice() {
         Some(s) => {
-            if let Some(k) = s.iter().position(|&x| x < 0 || x as u64 >= n as u64) {
-                let j = k / 3;
-                return Err(bad_face(j, [s[3 * j], s[3 * j + 1], s[3 * j + 2]], s[k]));
+            // one pass: convert and note whether any index is out of range (a negative one
+            // wraps above n as u64); the first bad face is looked up only on failure
+            let mut all_in = true;
+            let tris: Vec<[u32; 3]> = s
+                .chunks_exact(3)
+                .map(|c| {
+                    all_in &= ((c[0] as u64) < n as u64) & ((c[1] as u64) < n as u64) & ((c[2] as u64) < n as u64);
+                    [c[0] as u32, c[1] as u32, c[2] as u32]
+                })
+                .collect();
+            if !all_in {
+                if let Some(k) = s.iter().position(|&x| x as u64 >= n as u64) {
+                    let j = k / 3;
+                    return Err(bad_face(j, [s[3 * j], s[3 * j + 1], s[3 * j + 2]], s[k]));
+                }
             }
-            s.chunks_exact(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect()
+            tris
         }
         None => {
             let mut tris = Vec::with_capacity(fa.nrows());
