@@ -308,3 +308,34 @@ def test_no_capability_is_pending():
     assert list(conformal._native.PENDING) == []
     for name in ("spectrum", "hdd", "handles", "colon", "pants", "register", "locate", "harmonic_measure"):
         assert not getattr(getattr(conformal, name), "_pending", False), name
+
+
+@pytest.mark.parametrize("name", ["spectrum", "hdd", "pants"])
+def test_gil_released(name):
+    import threading
+    import time
+
+    if name == "pants":
+        V, F = conformal.read(mesh_path("eight.off"))
+        call = lambda: conformal.pants(V, F)
+    else:
+        V, F = conformal.read(mesh_path("face.off"))
+        call = (lambda: conformal.spectrum(V, F, k=40)) if name == "spectrum" else (lambda: conformal.hdd(V, F, k=40))
+    ticks, stop = [], threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    t0 = time.perf_counter()
+    call()
+    t1 = time.perf_counter()
+    stop.set()
+    t.join()
+    inside = [x for x in ticks if t0 < x < t1]
+    # a held GIL would freeze the ticker for the whole call
+    assert t1 - t0 > 0.02, t1 - t0
+    assert len(inside) >= max(3, 0.1 * (t1 - t0) / 0.0011), (len(inside), t1 - t0)
