@@ -28,9 +28,9 @@ fn take_hdd<T: Clone + 'static>(r: Result<(T, Report), HddError>) -> Result<(T, 
         Err(e) => match e.check_failure() {
             Some(f) => match f.result::<T>() {
                 Some(t) => Ok((t.clone(), f.report.clone())),
-                None => Err(PyErrLater::Lib(e.into())),
+                None => Err(PyErrLater::lib(e)),
             },
-            None => Err(PyErrLater::Lib(e.into())),
+            None => Err(PyErrLater::lib(e)),
         },
     }
 }
@@ -97,7 +97,7 @@ pub fn spectrum<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, k: usize, mass
             Ok(s) => s,
             Err(SpectrumError::CheckFailed(f)) => match f.result::<Spectrum>().cloned() {
                 Some(s) => s,
-                None => return Err(PyErrLater::Lib(SpectrumError::CheckFailed(f).into())),
+                None => return Err(PyErrLater::lib(SpectrumError::CheckFailed(f))),
             },
             Err(e) => return Err(PyErrLater::lib(e)),
         };

@@ -550,17 +550,18 @@ fn render(py: Python<'_>, path: std::path::PathBuf, f: I64s<'_>, uv: F64s<'_>, v
 /// An error made without the GIL, raised once it is held again.
 enum PyErrLater {
     Input(String),
-    Lib(conformal::Error),
+    /// Boxed: `conformal::Error` is large and this travels in every `Result`.
+    Lib(Box<conformal::Error>),
 }
 
 impl PyErrLater {
     fn lib(e: impl Into<conformal::Error>) -> Self {
-        PyErrLater::Lib(e.into())
+        PyErrLater::Lib(Box::new(e.into()))
     }
     fn into_py(self, py: Python<'_>) -> PyErr {
         match self {
             PyErrLater::Input(m) => input_error(py, m),
-            PyErrLater::Lib(e) => lib_error(py, e),
+            PyErrLater::Lib(e) => lib_error(py, *e),
         }
     }
 }

@@ -161,7 +161,7 @@ pub fn register<'py>(
         return Err(input_error(py, format!("tolerance {tolerance}: must be finite and > 0")));
     }
     let out = py.detach(|| -> Result<Registration, PyErrLater> {
-        let lib = |e: RegisterError| PyErrLater::Lib(e.into());
+        let lib = |e: RegisterError| PyErrLater::lib(e);
         let he_s = HalfEdgeMesh::new(&src).map_err(|e| lib(RegisterError::stage("source mesh", e)))?;
         let he_t = HalfEdgeMesh::new(&tgt).map_err(|e| lib(RegisterError::stage("target mesh", e)))?;
         let (ts, tt) = (topology_of(&he_s), topology_of(&he_t));
