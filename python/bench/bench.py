@@ -172,7 +172,7 @@ def main():
         "loadavg_before": os.getloadavg(),
         "RAYON_NUM_THREADS": os.environ.get("RAYON_NUM_THREADS"),
         "cpu_share_busy_loop": cpu_share(),
-        "overhead": overhead(100 if quick else 316, 3 if quick else 9),
+        "overhead": overhead(100 if quick else 316, 3 if quick else 11),
     }
     if "--overhead-only" not in sys.argv:
         out["batch"] = cohort_bench(60 if quick else batch_n, 8)
