@@ -339,3 +339,24 @@ def test_gil_released(name):
     # a held GIL would freeze the ticker for the whole call
     assert t1 - t0 > 0.02, t1 - t0
     assert len(inside) >= max(3, 0.1 * (t1 - t0) / 0.0011), (len(inside), t1 - t0)
+
+
+@pytest.mark.parametrize("call, cls, match", [
+    (lambda V, F: conformal.hdd(V, F, t=float("nan")), conformal.DiffusionError, "diffusion time"),
+    (lambda V, F: conformal.hdd(V, F, t=-1.0), conformal.DiffusionError, "diffusion time"),
+    (lambda V, F: conformal.hdd(V, F, mass="x"), conformal.InputError, "unknown mass"),
+    (lambda V, F: conformal.spectrum(V, F, k=3, tol=float("nan")), conformal.DiffusionError, "tol"),
+    (lambda V, F: conformal.spectrum(V, F, k=3, seed=-1), conformal.InputError, "seed"),
+    (lambda V, F: conformal.colon(faces=10), conformal.DiffusionError, "too short"),
+    (lambda V, F: conformal.colon(handles=-1), conformal.InputError, "handles"),
+    (lambda V, F: conformal.pants(V, F), conformal.RegistrationError, "genus >= 2"),
+    (lambda V, F: conformal.handles(V, F, k=0), conformal.InputError, "k"),
+    (lambda V, F: conformal.register(V, F, V, F, tolerance=0), conformal.InputError, "tolerance"),
+    (lambda V, F: conformal.spectrum(V, F[:, :2], k=3), conformal.InputError, "shape"),
+    (lambda V, F: conformal.hdd(np.where(np.arange(len(V))[:, None] == 5, np.nan, V), F), conformal.InputError, "V\\[5\\]"),
+    (lambda V, F: conformal.pants(V, np.where(F == 7, len(V) + 3, F)), conformal.InputError, "refers to vertex"),
+])
+def test_bad_parameters_raise_typed_errors(face, call, cls, match):
+    V, F = face
+    with pytest.raises(cls, match=match):
+        call(V, F)
