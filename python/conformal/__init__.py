@@ -264,7 +264,10 @@ def register(V_src, F_src, V_tgt, F_tgt, landmarks_src=None, landmarks_tgt=None,
     Alg. 3; ``conformal.registration.register``) -> ``(map, report)``.
 
     ``method``: ``"hyperbolic"`` (harmonic map of the hyperbolic metrics) or ``"euclidean"``
-    (the baseline). Landmarks (paired by name, else by order): see :func:`_landmark_text`.
+    (the baseline). Landmarks (paired by name, else by order): a list whose items are a sequence
+    of vertex ids (an open curve) or a dict ``{"vertices": [...], "kind": "slit" | "loop",
+    "name": ...}``, landmark-file text (``str``), or a ``pathlib.Path`` to a landmark file; the
+    library's parser reads them (errors name the line).
     ``map``: ``target_face`` (int64 per source vertex), ``barycentric`` (n, 3) weights of that
     face's corners, ``cross_ratio`` (n, 2) for the hyperbolic method. The report: checks,
     measurements, ``energy``, ``sweeps``, ``flipped_faces``, ``bijective``, ... Different
