@@ -379,6 +379,7 @@ fn verify_map(args: &VerifyArgs, mesh: &Mesh, map_path: &Path) -> Result<Value, 
 /// per-vertex `vt` gives, kind `uv`), `Positions` one point per vertex (what `--positions`
 /// reads: planar with every `z` exactly 0, or on the unit sphere). `mesh_name` and `map_name`
 /// fill the report's `mesh` and `map` fields. The report before the verdict.
+#[allow(dead_code)] // the Python crate's `conformal.verify` (python/src/cli.rs includes this file)
 pub fn run_checks_in_memory(mesh: &Mesh, map: InMemoryMap, mesh_name: &str, map_name: &str) -> Result<Value, VerifyError> {
     if mesh.n_faces() == 0 {
         return Err(VerifyError::Empty { file: mesh_name.to_string() });
@@ -399,6 +400,7 @@ pub fn run_checks_in_memory(mesh: &Mesh, map: InMemoryMap, mesh_name: &str, map_
 }
 
 /// A map for [`run_checks_in_memory`].
+#[allow(dead_code)] // see run_checks_in_memory
 pub enum InMemoryMap {
     /// One planar point per vertex.
     Uv(Vec<[f64; 2]>),
