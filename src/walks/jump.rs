@@ -32,6 +32,9 @@ use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+/// Walks advanced together in one chunk (see [`JumpTable::walk_chunk`]).
+const LANES: usize = 16;
+
 /// Parameters of [`JumpTable::new`].
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct JumpParams {
@@ -65,6 +68,9 @@ pub struct JumpTable {
     pub min_entry: f64,
     /// Seconds spent building the tables.
     pub build_seconds: f64,
+    /// Seconds per build stage: `cover` (greedy centres), `solves` (local factorizations,
+    /// solves and alias tables, parallel over regions), `assemble` (concatenating the tables).
+    pub build_stages: Vec<(&'static str, f64)>,
 }
 
 impl JumpTable {
@@ -95,6 +101,7 @@ impl JumpTable {
             }
             centers.push((v, core));
         }
+        let t_cover = t0.elapsed().as_secs_f64();
         let parts: Vec<Result<Vec<Local>, WalksError>> = centers.par_iter().map(|(c, core)| region_exits(net, *c, core, 2 * sr)).collect();
         let mut locals: Vec<Option<Local>> = (0..net.interior.len()).map(|_| None).collect();
         for p in parts {
@@ -103,6 +110,7 @@ impl JumpTable {
                 locals[i] = Some(l);
             }
         }
+        let t_solves = t0.elapsed().as_secs_f64();
         let mut span = vec![(0u32, 0u32); n];
         let mut slots: Vec<[u32; 3]> = Vec::new();
         let (mut max_sum_error, mut min_entry) = (0.0f64, f64::INFINITY);
@@ -110,20 +118,26 @@ impl JumpTable {
             let l = l.ok_or(WalksError::Unreachable { node: net.interior[i] })?;
             max_sum_error = max_sum_error.max(l.sum_error);
             min_entry = min_entry.min(l.min_entry);
-            let (t, a, th) = alias_table(&l.exits, &l.probs).ok_or(WalksError::Unreachable { node: l.node })?;
-            if slots.len() + t.len() > u32::MAX as usize {
+            if slots.len() + l.slots.len() > u32::MAX as usize {
                 return Err(WalksError::BadParameter { name: "core_radius".into(), value: sr as f64, why: "the tables exceed 2^32 slots: use a smaller core radius".into() });
             }
-            span[l.node] = (slots.len() as u32, t.len() as u32);
-            slots.extend(th.into_iter().zip(t).zip(a).map(|((th, t), a)| [th, t, a]));
+            span[l.node] = (slots.len() as u32, l.slots.len() as u32);
+            slots.extend_from_slice(&l.slots);
         }
         let _ = n_interior;
-        Ok(JumpTable { span, slots, n_regions: centers.len(), max_sum_error, min_entry, build_seconds: t0.elapsed().as_secs_f64() })
+        let total = t0.elapsed().as_secs_f64();
+        let build_stages = vec![("cover", t_cover), ("solves", t_solves - t_cover), ("assemble", total - t_solves)];
+        Ok(JumpTable { span, slots, n_regions: centers.len(), max_sum_error, min_entry, build_seconds: total, build_stages })
     }
 
-    /// Total number of alias slots (memory: 12 bytes each).
+    /// Total number of alias slots.
     pub fn n_slots(&self) -> usize {
         self.slots.len()
+    }
+
+    /// Bytes held by the tables (slots and per-node spans).
+    pub fn memory_bytes(&self) -> usize {
+        self.slots.len() * std::mem::size_of_val(&self.slots[..1.min(self.slots.len())]).max(12) + self.span.len() * 8
     }
 
     /// The local exit distribution `q_v` of interior node `v` as `(node, probability)` pairs
@@ -143,24 +157,54 @@ impl JumpTable {
         Some(acc.into_iter().filter(|e| e.1 > 0.0).collect())
     }
 
-    /// One walk from `source` (node id) on stream `index`: the boundary node it hits and the
-    /// number of jumps.
-    fn walk(&self, rng: &mut ChaCha8Rng, source: usize, index: usize, cap: usize) -> Result<(usize, u64), WalksError> {
-        let mut u = source;
-        let mut jumps = 0u64;
-        loop {
-            let (a, len) = self.span[u];
-            if len == 0 {
-                return Ok((u, jumps));
+    /// The walks `range` of one chunk from `source`, [`LANES`] at a time: each pass of the
+    /// inner loop advances every unfinished lane by one jump (drawing one 64-bit number per
+    /// lane, lanes in order), so the independent table look-ups of the lanes overlap in
+    /// memory instead of waiting one after another; a finished lane records its hit and takes
+    /// the chunk's next walk. Deterministic for a given chunk stream. Returns the jumps.
+    fn walk_chunk(&self, rng: &mut ChaCha8Rng, net: &Network, source: usize, range: std::ops::Range<usize>, cap: usize, counts: &mut [u64]) -> Result<u64, WalksError> {
+        let mut next = range.start;
+        let mut u = [usize::MAX; LANES];
+        let mut steps = [0usize; LANES];
+        let mut index = [0usize; LANES];
+        let mut active = 0;
+        for l in 0..LANES {
+            if next < range.end {
+                (u[l], index[l]) = (source, next);
+                next += 1;
+                active += 1;
             }
-            if jumps as usize >= cap {
-                return Err(WalksError::StepCap { walk: index, source_node: source, cap });
-            }
-            let r = rng.next_u64();
-            let s = &self.slots[a as usize + (((r >> 32) * len as u64) >> 32) as usize];
-            u = if (r as u32) < s[0] { s[1] } else { s[2] } as usize;
-            jumps += 1;
         }
+        let mut jumps = 0u64;
+        while active > 0 {
+            for l in 0..LANES {
+                let x = u[l];
+                if x == usize::MAX {
+                    continue;
+                }
+                let (a, len) = self.span[x];
+                if len == 0 {
+                    counts[net.local[x]] += 1;
+                    jumps += steps[l] as u64;
+                    if next < range.end {
+                        (u[l], steps[l], index[l]) = (source, 0, next);
+                        next += 1;
+                    } else {
+                        u[l] = usize::MAX;
+                        active -= 1;
+                    }
+                    continue;
+                }
+                if steps[l] >= cap {
+                    return Err(WalksError::StepCap { walk: index[l], source_node: source, cap });
+                }
+                let r = rng.next_u64();
+                let s = &self.slots[a as usize + (((r >> 32) * len as u64) >> 32) as usize];
+                u[l] = if (r as u32) < s[0] { s[1] } else { s[2] } as usize;
+                steps[l] += 1;
+            }
+        }
+        Ok(jumps)
     }
 
     /// `params.n_walks` walks from the interior node `source`, in parallel (rayon, chunks of
@@ -182,14 +226,9 @@ impl JumpTable {
             .into_par_iter()
             .map(|c| {
                 let mut counts = vec![0u64; nb];
-                let mut jumps = 0u64;
                 let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
                 rng.set_stream(c as u64);
-                for i in c * CHUNK..((c + 1) * CHUNK).min(params.n_walks) {
-                    let (b, s) = self.walk(&mut rng, source, i, params.max_steps)?;
-                    counts[net.local[b]] += 1;
-                    jumps += s;
-                }
+                let jumps = self.walk_chunk(&mut rng, net, source, c * CHUNK..((c + 1) * CHUNK).min(params.n_walks), params.max_steps, &mut counts)?;
                 Ok((counts, jumps))
             })
             .collect();
@@ -200,8 +239,8 @@ impl JumpTable {
 
 struct Local {
     node: usize,
-    exits: Vec<u32>,
-    probs: Vec<f64>,
+    /// Alias slots `[threshold, target, alias]` of `q_node`.
+    slots: Vec<[u32; 3]>,
     sum_error: f64,
     min_entry: f64,
 }
@@ -232,59 +271,60 @@ fn interior_ball(net: &Network, v: usize, k: usize) -> Vec<usize> {
     out
 }
 
-/// The region `R(c)` (radius `k`), one factorization of `L_RR`, one solve per exit node, and
-/// the exit distribution `q_v` of every core node `v`.
+/// The region `R(c)` (radius `k`), one factorization of `L_RR` ([`super::local_chol`]: AMD,
+/// simplicial Cholesky, block triangular solves), one block solve for all exit nodes at once
+/// (right-hand sides `W_Re`), and the alias table of the exit distribution `q_v` of every core
+/// node `v`.
 fn region_exits(net: &Network, c: usize, core: &[usize], k: usize) -> Result<Vec<Local>, WalksError> {
-    use crate::linalg::{SparseCholesky, Triplets};
     let region = interior_ball(net, c, k);
     let pos: std::collections::HashMap<usize, usize> = region.iter().enumerate().map(|(i, &u)| (u, i)).collect();
     let m = region.len();
-    let mut t = Triplets::with_capacity(m, m, 8 * m);
+    let mut diag = vec![0.0; m];
+    let mut off: Vec<Vec<(u32, f64)>> = vec![Vec::new(); m];
     let mut exits: std::collections::BTreeMap<usize, Vec<(usize, f64)>> = std::collections::BTreeMap::new();
     for (i, &u) in region.iter().enumerate() {
         let mut d = 0.0;
         for (x, w) in net.row(u) {
             d += w;
             match pos.get(&x) {
-                Some(&j) => t.push(i, j, -w),
+                Some(&j) if w != 0.0 => off[i].push((j as u32, -w)),
+                Some(_) => {}
                 None if w > 0.0 => exits.entry(x).or_default().push((i, w)),
                 None => {}
             }
         }
-        t.push(i, i, d);
+        diag[i] = d;
     }
-    let chol = SparseCholesky::new(&t.to_csc()?)?;
+    let chol = super::local_chol::LocalCholesky::new(&diag, &off)?;
     let exit_ids: Vec<usize> = exits.keys().copied().collect();
-    let rhs: Vec<Vec<f64>> = exits
-        .values()
-        .map(|col| {
-            let mut r = vec![0.0; m];
-            for &(i, w) in col {
-                r[i] += w;
-            }
-            r
-        })
-        .collect();
-    let mut cols = Vec::with_capacity(rhs.len());
-    for chunk in rhs.chunks(64) {
-        for s in chol.solve_many(chunk)? {
-            cols.push(s.x);
+    let ne = exit_ids.len();
+    // right-hand sides node-major: b[i * ne + e] = w(region node i, exit e)
+    let mut rhs = vec![0.0; m * ne];
+    for (e, col) in exits.values().enumerate() {
+        for &(i, w) in col {
+            rhs[i * ne + e] += w;
         }
+    }
+    let h = chol.solve_block(&rhs, ne);
+    if let Some(bad) = h.iter().position(|x| !x.is_finite()) {
+        return Err(WalksError::Degenerate(format!("local solve of the jump region around node {c}: entry {bad} is not finite")));
     }
     let mut out = Vec::with_capacity(core.len());
     for &v in core {
         let i = pos[&v];
-        let q: Vec<f64> = cols.iter().map(|h| h[i]).collect();
+        let q = &h[i * ne..(i + 1) * ne];
         let sum: f64 = q.iter().sum();
         let min_entry = q.iter().cloned().fold(f64::INFINITY, f64::min);
         let (mut ex, mut pr) = (Vec::new(), Vec::new());
-        for (e, &p) in exit_ids.iter().zip(&q) {
+        for (e, &p) in exit_ids.iter().zip(q) {
             if p > 0.0 {
                 ex.push(*e as u32);
                 pr.push(p);
             }
         }
-        out.push(Local { node: v, exits: ex, probs: pr, sum_error: (sum - 1.0).abs(), min_entry });
+        let (t, a, th) = alias_table(&ex, &pr).ok_or(WalksError::Unreachable { node: v })?;
+        let slots = th.into_iter().zip(t).zip(a).map(|((th, t), a)| [th, t, a]).collect();
+        out.push(Local { node: v, slots, sum_error: (sum - 1.0).abs(), min_entry });
     }
     Ok(out)
 }

@@ -87,6 +87,13 @@ pub fn linear_reproduction(boundary: &[[f64; 3]], rows: &[Vec<f64>], sources: &[
 /// Monte Carlo exit counts against the exact distribution: the largest standardized deviation
 /// `max_b |c_b − n p_b| / sqrt(n p_b (1 − p_b))` over boundary nodes (`n = Σ c_b`). A count on
 /// a node with `p_b = 0` is an unbounded deviation. Dimensionless (standard errors).
+///
+/// Where the expected count `n p_b` is below [`EXACT_TAIL_BELOW`] the normal approximation
+/// of the count's law is wrong in the tail (one hit where 0.03 are expected is a 5.4σ
+/// "deviation" but happens 3 % of the time), so there the deviation is the *exact* binomial
+/// two-sided tail probability `P = min(1, 2 min(P(X ≤ c), P(X ≥ c)))` expressed as the
+/// standard-normal score with the same two-sided tail, `erfc(z/√2) = P`: a Bonferroni bound
+/// on these scores ([`bonferroni_z`]) then has the stated family-wise level at every node.
 pub fn monte_carlo_agreement(counts: &[u64], exact: &[f64], tolerance: f64) -> Check {
     let name = "monte_carlo_vs_exact";
     if counts.len() != exact.len() {
@@ -103,6 +110,10 @@ pub fn monte_carlo_agreement(counts: &[u64], exact: &[f64], tolerance: f64) -> C
         let var = nf * p * (1.0 - p);
         let dev = (c as f64 - nf * p).abs();
         let z = if var > 0.0 { dev / var.sqrt() } else if dev > 0.0 { f64::INFINITY } else { 0.0 };
+        let z = match if nf * p < EXACT_TAIL_BELOW { binomial_two_sided_tail(n, p, c) } else { None } {
+            Some(tail) => z_of_two_sided_tail(tail),
+            None => z,
+        };
         if z > 3.0 {
             beyond3 += 1;
         }
@@ -117,6 +128,66 @@ pub fn monte_carlo_agreement(counts: &[u64], exact: &[f64], tolerance: f64) -> C
         tolerance,
         format!("{n} walks; worst boundary node {at}: count {} vs expected {:.2}; {beyond3} of {} nodes beyond 3 standard errors", counts[at], nf * exact[at], counts.len()),
     )
+}
+
+/// Expected counts below which [`monte_carlo_agreement`] scores a node by its exact binomial
+/// tail instead of the normal approximation.
+pub const EXACT_TAIL_BELOW: f64 = 100.0;
+
+/// Exact two-sided binomial tail `min(1, 2 min(P(X ≤ c), P(X ≥ c)))`, `X ~ Bin(n, p)`, by the
+/// pmf recursion in log space; `None` when `p ∉ (0, 1)` or `c` lies so far out (more than
+/// 50 + 20·(np + 1) terms) that the normal score is astronomically large anyway.
+fn binomial_two_sided_tail(n: u64, p: f64, c: u64) -> Option<f64> {
+    if !(p > 0.0 && p < 1.0) {
+        return None;
+    }
+    let lambda = n as f64 * p;
+    if c as f64 > 50.0 + 20.0 * (lambda + 1.0) {
+        return None;
+    }
+    let step = (p / (1.0 - p)).ln();
+    let mut lp = n as f64 * (-p).ln_1p(); // ln P(X = 0)
+    let mut lower = 0.0; // P(X ≤ c)
+    let mut at_c = 0.0;
+    for k in 0..=c {
+        let t = lp.exp();
+        lower += t;
+        if k == c {
+            at_c = t;
+        }
+        lp += ((n - k) as f64 / (k + 1) as f64).ln() + step;
+    }
+    // P(X ≥ c) = P(X = c) + Σ_{k > c}: summed directly (no cancellation) until the terms vanish
+    let mut upper = at_c;
+    let mut k = c + 1;
+    while k <= n {
+        let t = lp.exp();
+        upper += t;
+        if t < 1e-18 * upper && k as f64 > lambda {
+            break;
+        }
+        lp += ((n - k) as f64 / (k + 1) as f64).ln() + step;
+        k += 1;
+    }
+    Some((2.0 * lower.min(upper)).min(1.0))
+}
+
+/// The standard-normal score `z ≥ 0` with two-sided tail `erfc(z/√2) = tail` (bisection on
+/// the same `erfc` as [`bonferroni_z`]); 40 for a tail that underflowed to 0.
+fn z_of_two_sided_tail(tail: f64) -> f64 {
+    if !(tail > 0.0) {
+        return 40.0;
+    }
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if erfc(mid / std::f64::consts::SQRT_2) > tail {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// Two samples of exit counts from the same law? The two-sample chi-square statistic
@@ -198,4 +269,40 @@ fn erfc(x: f64) -> f64 {
                     + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
         .exp();
     if x >= 0.0 { r } else { 2.0 - r }
+}
+
+#[cfg(test)]
+mod tail_tests {
+    use super::*;
+
+    /// One hit where 0.03 are expected is no evidence (exact two-sided tail 0.059, score 1.9,
+    /// where the normal approximation said 5.4); ten hits there are (score > 8); at moderate
+    /// expectations the exact score is close to the normal one; and a wrong law still fails.
+    #[test]
+    fn exact_tail_scores_small_expectations() {
+        let n = 1_000_000u64;
+        let p = 0.03 / n as f64;
+        let z1 = z_of_two_sided_tail(binomial_two_sided_tail(n, p, 1).unwrap());
+        assert!((z1 - 1.89).abs() < 0.02, "{z1}");
+        let z10 = z_of_two_sided_tail(binomial_two_sided_tail(n, p, 10).unwrap());
+        assert!(z10 > 8.0, "{z10}");
+        // expectation 90, count 90 + 3·√90: exact score within 0.35 of the normal 3
+        let p = 90.0 / n as f64;
+        let c = (90.0 + 3.0 * 90f64.sqrt()).round() as u64;
+        let z = z_of_two_sided_tail(binomial_two_sided_tail(n, p, c).unwrap());
+        assert!((z - 3.0).abs() < 0.35, "{z}");
+        // the check: 4 nodes, the rare one hit once passes; a count moved to it fails
+        let exact = [0.5, 0.3, 0.2 - 3e-8, 3e-8];
+        let counts = [500_100u64, 299_900, 200_000, 0];
+        let mut once = counts;
+        once[0] -= 1;
+        once[3] = 1;
+        let zmax = bonferroni_z(4, 1e-3);
+        assert!(monte_carlo_agreement(&once, &exact, zmax).pass);
+        let mut many = counts;
+        many[0] -= 12;
+        many[3] = 12;
+        let c = monte_carlo_agreement(&many, &exact, zmax);
+        assert!(!c.pass, "{c:?}");
+    }
 }
