@@ -147,3 +147,71 @@ fn experiment_sweeps_grid_and_line() {
     let bad = std::process::Command::new(bin).args(["walks", "experiment", "disk", "--grid", "10", "--out", dir.join("bad").to_str().unwrap()]).output().unwrap();
     assert_eq!(bad.status.code(), Some(1));
 }
+
+/// `locate --method integrate` on a non-planar surface (the terrain TM) runs ALG1 through the
+/// harmonic disk coordinates of the walk and maps the estimate back to the mesh's
+/// coordinates (`alg1.route = disk`); the disk mesh keeps the planar route; a non-planar
+/// surface with holes is exit 1 naming why. Planted defect: the raw 3D average of the hit
+/// sensors (what `integrate` gave on the terrain before) is several times farther off.
+#[test]
+fn locate_integrate_on_a_surface_goes_through_the_disk() {
+    use conformal::walks::random_walk::{simulate, WalkParams};
+    use conformal::walks::{Domain, Network, WeightKind};
+    let dir = tmp("locate_terrain");
+    let mesh = Domain::Terrain.tm_mesh(900).unwrap();
+    let path = dir.join("terrain.obj");
+    conformal::mesh::io::write(&path, &mesh, None).unwrap();
+    let net = Network::from_mesh(&mesh, WeightKind::Uniform).unwrap();
+    let hits = dir.join("hits.tsv");
+    let mut worst_disk: f64 = 0.0;
+    let mut best_raw = f64::INFINITY;
+    for (i, target) in [[0.2, 0.1], [-0.5, 0.4], [0.45, -0.5]].into_iter().enumerate() {
+        let src = *net.interior.iter().min_by(|&&a, &&b| {
+            let (p, q) = (net.positions[a], net.positions[b]);
+            (p[0] - target[0]).hypot(p[1] - target[1]).total_cmp(&(q[0] - target[0]).hypot(q[1] - target[1]))
+        }).unwrap();
+        let h = simulate(&net, src, &WalkParams { n_walks: 20_000, seed: 11 + i as u64, max_steps: 10_000_000 }).unwrap();
+        let tsv: String = h.counts.iter().enumerate().filter(|e| *e.1 > 0).map(|(k, c)| format!("{}\t{c}\n", net.boundary[k])).collect();
+        std::fs::write(&hits, tsv).unwrap();
+        let out = bin().args(["locate", path.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--method", "integrate", "--json"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(j["alg1"]["route"], "disk", "{j}");
+        assert_eq!(j["method"], "integrate");
+        let s: Vec<f64> = j["sources"][0].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(s.len(), 3);
+        let p = net.positions[src];
+        let d = ((s[0] - p[0]).powi(2) + (s[1] - p[1]).powi(2) + (s[2] - p[2]).powi(2)).sqrt();
+        let raw = conformal::walks::localize::integrate(&net, &h.counts).unwrap();
+        let dr = ((raw[0] - p[0]).powi(2) + (raw[1] - p[1]).powi(2) + (raw[2] - p[2]).powi(2)).sqrt();
+        eprintln!("terrain source {src}: disk route error {d:.4}, raw 3D average {dr:.4}, crb {}", j["crb_rms"]);
+        assert!(j["crb_rms"].as_f64().unwrap() > 0.0);
+        worst_disk = worst_disk.max(d);
+        best_raw = best_raw.min(dr);
+    }
+    // 20 000 messages: the disk route's statistical error is ~0.01; the raw average is biased
+    assert!(worst_disk < 0.05, "{worst_disk}");
+    assert!(best_raw > 2.0 * worst_disk, "raw {best_raw} vs disk {worst_disk}");
+    // the planar disk keeps the planar positions
+    let (mesh, net, src) = setup(&dir);
+    let h = simulate(&net, src, &WalkParams { n_walks: 2_000, seed: 3, max_steps: 10_000_000 }).unwrap();
+    let tsv: String = h.counts.iter().enumerate().filter(|e| *e.1 > 0).map(|(k, c)| format!("{}\t{c}\n", net.boundary[k])).collect();
+    std::fs::write(&hits, tsv).unwrap();
+    let out = bin().args(["locate", mesh.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--method", "integrate", "--json"]).output().unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["alg1"]["route"], "planar", "{j}");
+    // a lifted (non-planar) domain with holes: typed error, exit 1, naming why
+    let flat = Domain::Holes.tm_mesh(400).unwrap();
+    let lifted: Vec<[f64; 3]> = flat.positions().iter().map(|p| [p[0], p[1], 0.2 * p[0] * p[0]]).collect();
+    let holes = conformal::mesh::Mesh::new(lifted, flat.triangles().to_vec()).unwrap();
+    let hp = dir.join("holes.obj");
+    conformal::mesh::io::write(&hp, &holes, None).unwrap();
+    let hnet = Network::from_mesh(&holes, WeightKind::Uniform).unwrap();
+    let h = simulate(&hnet, hnet.interior[50], &WalkParams { n_walks: 500, seed: 3, max_steps: 10_000_000 }).unwrap();
+    let tsv: String = h.counts.iter().enumerate().filter(|e| *e.1 > 0).map(|(k, c)| format!("{}\t{c}\n", hnet.boundary[k])).collect();
+    std::fs::write(&hits, tsv).unwrap();
+    let out = bin().args(["locate", hp.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--method", "integrate", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not available") && err.contains("boundary loop"), "{err}");
+}

@@ -63,3 +63,33 @@ fn terrain_alg1_through_the_disk() {
     eprintln!("terrain TM ALG1 Error_ave: through the disk {ave:.4}, raw positions {ave_raw:.4}");
     assert!(ave <= 0.12 && ave < ave_raw, "{ave} vs raw {ave_raw}");
 }
+
+/// The ALG1 dispatcher: planar networks (TM and UDG) integrate with the positions, the
+/// terrain TM goes through the disk, the terrain UDG is a typed error saying why (never the
+/// silent raw 3D average); planarity is decided exactly (one node lifted by 1e-12 is not
+/// planar).
+#[test]
+fn alg1_routes_are_explicit() {
+    use conformal::walks::coords::{alg1, is_planar, Alg1Route};
+    use conformal::walks::random_walk::{simulate, WalkParams};
+    use conformal::walks::{Domain, HarmonicMeasure, WalksError, WeightKind};
+    let run = |net: &conformal::walks::Network| {
+        let hm = HarmonicMeasure::new(net).unwrap();
+        let h = simulate(net, net.interior[net.interior.len() / 3], &WalkParams { n_walks: 300, seed: 5, max_steps: 10_000_000 }).unwrap();
+        alg1(&hm, &h.counts).map(|a| a.route)
+    };
+    let disk = Domain::Disk.tm(400, WeightKind::Uniform).unwrap();
+    assert_eq!(run(&disk).unwrap(), Alg1Route::Planar);
+    let udg = Domain::Irregular.udg(600, 10.0, 2).unwrap();
+    assert_eq!(run(&udg).unwrap(), Alg1Route::Planar);
+    let terrain = Domain::Terrain.tm(500, WeightKind::Uniform).unwrap();
+    assert!(matches!(run(&terrain).unwrap(), Alg1Route::Disk { .. }));
+    let tudg = Domain::Terrain.udg(600, 10.0, 2).unwrap();
+    let e = run(&tudg).unwrap_err();
+    assert!(matches!(e, WalksError::Alg1Unavailable(_)), "{e}");
+    assert!(e.to_string().contains("mle"), "{e}");
+    let mut p = disk.positions.clone();
+    assert!(is_planar(&p));
+    p[7][2] += 1e-12;
+    assert!(!is_planar(&p));
+}

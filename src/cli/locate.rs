@@ -5,7 +5,11 @@
 //! `HITS.tsv`: lines `vertex<TAB>count` (vertex ids in the mesh file's order, boundary
 //! vertices only; `#` comments and blank lines skipped; repeated vertices summed). Output
 //! (`--json`: one object on stdout): `sources` (list of `[x, y, z]`), `method`, `weights`,
-//! `n_messages`, `log_likelihood` (mle, else null), `crb_rms` (Cramér–Rao bound on the RMS
+//! `n_messages`, `log_likelihood` (mle, else null), `alg1` (integrate: `{"route": "planar"}`
+//! when every vertex lies in one plane — decided exactly — or `{"route": "disk", "w": [u, v]}`
+//! on a non-planar disk-topology surface, where ALG1 ran in the harmonic disk coordinates of
+//! the walk and the estimate `w` was mapped back to the mesh; a non-planar surface with holes
+//! is exit 1 naming why; else null), `crb_rms` (Cramér–Rao bound on the RMS
 //! error for this many messages at the estimate's nearest interior node, one source only,
 //! else null), `report` (checks: the exit distribution of that node is a probability vector),
 //! `all_checks_passed`, `lenient`.
@@ -17,7 +21,8 @@ use clap::{Args, ValueEnum};
 use conformal::mesh::io;
 use conformal::report::{CheckPolicy, Report};
 use conformal::walks::harmonic_measure::HarmonicMeasureParams;
-use conformal::walks::localize::{crb_rms, fisher, integrate, mle, ColumnCache};
+use conformal::walks::coords::alg1;
+use conformal::walks::localize::{crb_rms, fisher, mle, ColumnCache};
 use conformal::walks::{HarmonicMeasure, Network, WeightKind};
 use std::path::PathBuf;
 
@@ -127,8 +132,13 @@ pub fn run(args: LocateArgs) -> Result<i32, String> {
     let hm = HarmonicMeasure::new(&net).map_err(|e| e.to_string())?;
     let mut report = Report::new("locate");
     report.time("factor", hm.factor_seconds);
+    let mut route = None;
     let (sources, loglik) = match args.method {
-        Method::Integrate => (vec![integrate(&net, &counts).map_err(|e| e.to_string())?], None),
+        Method::Integrate => {
+            let a = alg1(&hm, &counts).map_err(|e| e.to_string())?;
+            route = Some(a.route);
+            (vec![a.source], None)
+        }
         Method::Mle => {
             let t0 = std::time::Instant::now();
             let fit = mle(&hm, &counts, args.sources, &mut ColumnCache::new()).map_err(|e| e.to_string())?;
@@ -162,6 +172,7 @@ pub fn run(args: LocateArgs) -> Result<i32, String> {
         "n_messages": n_msg,
         "sources": sources,
         "log_likelihood": loglik,
+        "alg1": route,
         "crb_rms": crb,
         "report": report,
     });

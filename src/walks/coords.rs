@@ -137,3 +137,74 @@ fn boundary_loop(net: &Network) -> Result<Vec<usize>, WalksError> {
     }
     Ok(lp)
 }
+
+/// The coordinates ALG1 integrated in.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "route")]
+pub enum Alg1Route {
+    /// The node positions themselves (every node in one plane).
+    Planar,
+    /// The harmonic disk coordinates of the walk ([`DiskCoordinates`]); `w` is the estimate
+    /// in the disk before it was mapped back.
+    Disk {
+        /// Disk estimate `Σ_b f(b) c_b / Σ c_b`.
+        w: [f64; 2],
+    },
+}
+
+/// An ALG1 estimate in the network's coordinates and the route that produced it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Alg1 {
+    /// The source estimate, in the coordinates of [`Network::positions`].
+    pub source: [f64; 3],
+    /// Planar positions or the disk.
+    pub route: Alg1Route,
+}
+
+/// True when every node lies in one plane, decided exactly: `orient3d(a, b, c, p) = 0` for
+/// every node `p` against three nodes `a, b, c` spanning the largest triangle found from the
+/// first node (`a`), the node farthest from it (`b`) and the node farthest from the line
+/// `ab` (`c`); collinear or coincident point sets count as planar.
+pub fn is_planar(positions: &[[f64; 3]]) -> bool {
+    use crate::exact::{orient3d, Sign};
+    let Some(&a) = positions.first() else { return true };
+    let d2 = |p: [f64; 3], q: [f64; 3]| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+    let b = *positions.iter().max_by(|p, q| d2(**p, a).total_cmp(&d2(**q, a))).unwrap_or(&a);
+    let cross = |p: [f64; 3]| {
+        let (u, v) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [p[0] - a[0], p[1] - a[1], p[2] - a[2]]);
+        (u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)
+    };
+    let c = *positions.iter().max_by(|p, q| cross(**p).total_cmp(&cross(**q))).unwrap_or(&a);
+    if !(cross(c) > 0.0) {
+        return true;
+    }
+    positions.iter().all(|&p| orient3d(a, b, c, p) == Sign::Zero)
+}
+
+/// ALG1 (§5.4.2) in the network's coordinates, by the documented route:
+///
+/// * every node in one plane ([`is_planar`], exact): `Σ_b z_b ω'(b)` with the positions
+///   ([`super::localize::integrate`]; holes included, every boundary node monitored);
+/// * a non-planar TM network with one boundary loop: through its harmonic disk coordinates
+///   ([`DiskCoordinates`]: located in the disk, mapped back to the surface; §5.5);
+/// * otherwise [`WalksError::Alg1Unavailable`] saying why: a non-planar TM with holes (a
+///   circle-domain map of the walk is not built) and a non-planar UDG (the disk coordinates
+///   of the UDG's walk exist, but there are no faces to map a disk estimate back through, and
+///   its boundary sensors form a band, not a loop to parametrize by arc length) — use the MLE,
+///   which needs neither.
+pub fn alg1(hm: &HarmonicMeasure, counts: &[u64]) -> Result<Alg1, WalksError> {
+    let net = hm.network();
+    if is_planar(&net.positions) {
+        return Ok(Alg1 { source: super::localize::integrate(net, counts)?, route: Alg1Route::Planar });
+    }
+    if net.faces.is_empty() {
+        return Err(WalksError::Alg1Unavailable(
+            "the unit disk graph is not planar and has no faces: a disk estimate cannot be mapped back to the nodes' coordinates, and its boundary sensors form a band, not a loop to map to the circle; the raw 3D average of the hit sensors is not an estimator of the source (biased toward the boundary's convex hull). Use the maximum-likelihood method (mle)".into(),
+        ));
+    }
+    let disk = DiskCoordinates::new(hm).map_err(|e| {
+        WalksError::Alg1Unavailable(format!("the surface is not planar, and ALG1 through the conformal disk needs one boundary loop ({e}); a circle-domain map for surfaces with holes is not built. Use the maximum-likelihood method (mle)"))
+    })?;
+    let (source, w) = disk.integrate(net, counts)?;
+    Ok(Alg1 { source, route: Alg1Route::Disk { w } })
+}

@@ -311,7 +311,7 @@ fn region_exits(net: &Network, c: usize, core: &[usize], k: usize) -> Result<Vec
     }
     let mut out = Vec::with_capacity(core.len());
     for &v in core {
-        let i = pos[&v];
+        let i = chol.position(pos[&v]);
         let q = &h[i * ne..(i + 1) * ne];
         let sum: f64 = q.iter().sum();
         let min_entry = q.iter().cloned().fold(f64::INFINITY, f64::min);

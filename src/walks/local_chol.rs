@@ -156,7 +156,8 @@ impl LocalCholesky {
     }
 
     /// Solve `A X = B` for `k` right-hand sides stored node-major in the *original* order
-    /// (`b[i * k + c]`); returns `X` in the same layout.
+    /// (`b[i * k + c]`); returns `X` node-major in the *factor's* order: the solution row of
+    /// original unknown `i` is `x[p * k..(p + 1) * k]` with `p = self.position(i)`.
     pub(crate) fn solve_block(&self, b: &[f64], k: usize) -> Vec<f64> {
         let n = self.n;
         let mut x = vec![0f64; n * k];
@@ -198,12 +199,12 @@ impl LocalCholesky {
                 *v = t * inv_d;
             }
         }
-        let mut out = vec![0f64; n * k];
-        for old in 0..n {
-            let new = self.inv[old];
-            out[old * k..(old + 1) * k].copy_from_slice(&x[new * k..(new + 1) * k]);
-        }
-        out
+        x
+    }
+
+    /// Row of original unknown `i` in [`Self::solve_block`]'s output.
+    pub(crate) fn position(&self, i: usize) -> usize {
+        self.inv[i]
     }
 }
 
@@ -232,12 +233,13 @@ mod tests {
         let c = LocalCholesky::new(&diag, &off).unwrap();
         let k = 3;
         let b: Vec<f64> = (0..n * k).map(|t| ((t * 37 % 11) as f64) - 5.0).collect();
-        let x = c.solve_block(&b, k);
+        let xp = c.solve_block(&b, k);
+        let x = |i: usize, col: usize| xp[c.position(i) * k + col];
         for col in 0..k {
             for i in 0..n {
-                let mut r = diag[i] * x[i * k + col];
+                let mut r = diag[i] * x(i, col);
                 for &(j, a) in &off[i] {
-                    r += a * x[j as usize * k + col];
+                    r += a * x(j as usize, col);
                 }
                 assert!((r - b[i * k + col]).abs() < 1e-12, "row {i} col {col}: {r} vs {}", b[i * k + col]);
             }

@@ -67,6 +67,10 @@ pub enum WalksError {
     /// A sparse solve failed.
     #[error(transparent)]
     Linalg(#[from] crate::linalg::LinalgError),
+    /// ALG1 cannot run on this network (e.g. a non-planar unit disk graph: no faces to map
+    /// a disk estimate back through); the message says why and what to use instead.
+    #[error("ALG1 (boundary integration) is not available here: {0}")]
+    Alg1Unavailable(String),
     /// A check failed (the report and the result are inside).
     #[error(transparent)]
     CheckFailed(Box<crate::report::CheckFailure>),
