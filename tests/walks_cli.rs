@@ -215,3 +215,40 @@ fn locate_integrate_on_a_surface_goes_through_the_disk() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("not available") && err.contains("boundary loop"), "{err}");
 }
+
+/// Fig. 44's conformal-disk half and ALG1's routes in the experiment runner: the terrain TM
+/// draws `exit_distribution_disk.png` (two square panels side by side) and runs ALG1 through
+/// the disk (`alg1 = disk`, `integrate` = `integrate_disk`); the terrain UDG runs no ALG1 and
+/// says why (`alg1_unavailable`, a report note) instead of silently averaging 3D positions;
+/// the domain with holes has no disk picture and says so.
+#[test]
+fn experiment_draws_the_disk_half_and_names_alg1_routes() {
+    let bin = env!("CARGO_BIN_EXE_conformal");
+    let dir = std::env::temp_dir().join(format!("walks_cli_fig44_{}", std::process::id()));
+    let run = |args: &[&str], sub: &str| -> serde_json::Value {
+        let out = std::process::Command::new(bin).args(args).args(["--out", dir.join(sub).to_str().unwrap()]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_str(&std::fs::read_to_string(dir.join(sub).join("summary.json")).unwrap()).unwrap()
+    };
+    let png_size = |p: std::path::PathBuf| -> (u32, u32) {
+        let b = std::fs::read(&p).unwrap();
+        assert_eq!(&b[1..4], b"PNG");
+        (u32::from_be_bytes(b[16..20].try_into().unwrap()), u32::from_be_bytes(b[20..24].try_into().unwrap()))
+    };
+    let t = run(&["walks", "experiment", "terrain", "--model", "tm", "--nodes", "300", "--messages", "100", "--sources", "5", "--seed", "2"], "terrain_tm");
+    assert_eq!(t["exit_distribution_disk"], "exit_distribution_disk.png");
+    let (w, h) = png_size(dir.join("terrain_tm").join("exit_distribution_disk.png"));
+    assert_eq!((w, h), (1280, 640));
+    assert_eq!(t["alg1"], "disk");
+    assert_eq!(t["integrate"]["error_ave"], t["integrate_disk"]["error_ave"]);
+    assert!(t["integrate"]["error_ave"].as_f64().unwrap() < 0.3);
+    let u = run(&["walks", "experiment", "terrain", "--model", "udg", "--nodes", "400", "--messages", "100", "--sources", "4", "--seed", "2"], "terrain_udg");
+    assert!(u["integrate"].is_null() && u["alg1"].is_null());
+    assert!(u["alg1_unavailable"].as_str().unwrap().contains("mle"), "{}", u["alg1_unavailable"]);
+    assert!(u["report"]["notes"].to_string().contains("integrate (ALG1) not run"), "{}", u["report"]["notes"]);
+    assert!(u["exit_distribution_disk"].is_null());
+    let ho = run(&["walks", "experiment", "holes", "--model", "tm", "--nodes", "400", "--messages", "100", "--sources", "4", "--seed", "2"], "holes_tm");
+    assert_eq!(ho["alg1"], "planar");
+    assert!(ho["exit_distribution_disk"].is_null());
+    assert!(!dir.join("holes_tm").join("exit_distribution_disk.png").exists());
+}

@@ -21,7 +21,15 @@
 //!   green, CRB black), `error_vs_distance.png` (first `M`: MLE error blue and CRB black against
 //!   the source's distance from the centre), `exit_distribution.png` (the exact exit
 //!   distribution of the first source on the domain, xy projection: boundary nodes coloured by
-//!   ω, source ringed in black; the picture on the conformal disk is not drawn).
+//!   ω, source ringed in black) and, on disk-topology TM domains, `exit_distribution_disk.png`
+//!   (Fig. 44 both halves: the same distribution on the domain and on its conformal disk — the
+//!   harmonic disk coordinates of the walk — side by side; `summary.exit_distribution_disk`
+//!   names it, or is null with the reason in the report's notes for holes and UDGs).
+//!
+//! ALG1 (`integrate`) runs by [`conformal::walks::coords::alg1`]: planar positions on planar
+//! domains (TM and UDG), the harmonic disk coordinates on the terrain TM (`summary.alg1` names
+//! the route); on the terrain UDG it is not available and `summary.alg1_unavailable` (and a
+//! report note) says why.
 //!
 //! `--k 2 --grid N`: the two-source grid experiment (Fig. 46, [`conformal::walks::multi`]);
 //! `--line SPACING`: the moving-source experiment; `--domain-sizes`: the N_domain sweep
@@ -33,11 +41,11 @@
 use clap::{Args, Subcommand, ValueEnum};
 use conformal::render::plot::{line_plot_labeled, Series};
 use conformal::report::{CheckPolicy, Report};
-use conformal::walks::localize::{crb_rms, distance, fisher, integrate, mle, ColumnCache};
-use conformal::walks::coords::DiskCoordinates;
+use conformal::walks::localize::{crb_rms, distance, fisher, mle, ColumnCache};
+use conformal::walks::coords::{alg1, Alg1Route, DiskCoordinates};
 use conformal::walks::multi::{best_pair, crb_line, crb_mixture, grid_candidates, mle_line, FaceLocator};
 use conformal::walks::random_walk::{sample_exits, simulate_mixture};
-use conformal::walks::{Domain, HarmonicMeasure, Network, WeightKind};
+use conformal::walks::{Domain, HarmonicMeasure, Network, WalksError, WeightKind};
 use rand::{Rng, SeedableRng};
 use std::io::Write;
 use std::path::PathBuf;
@@ -201,6 +209,7 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
     let mut csv = String::from("messages,method,error_ave,error_max,rms,crb_rms\n");
     let mut per = String::from("messages,experiment,source,x,y,z,distance_from_centre,error_mle,error_alg1,crb_rms\n");
     let mut first_scatter: Option<(Vec<[f64; 2]>, Vec<[f64; 2]>)> = None;
+    let (mut alg1_route, mut alg1_why): (Option<&str>, Option<String>) = (None, None);
     let t0 = std::time::Instant::now();
     for (mi, &m) in a.messages.iter().enumerate() {
         if special.is_some() {
@@ -225,11 +234,23 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
                 e_disk.push(distance(p, truth[0]));
             }
             progress.inc(1);
-            let e1 = if a.k == 1 && domain.is_planar() {
-                let z = integrate(&net, &counts).map_err(|e| e.to_string())?;
-                let e = distance(z, truth[0]);
-                e_int.push(e);
-                Some(e)
+            let e1 = if a.k == 1 {
+                match alg1(&hm, &counts) {
+                    Ok(z) => {
+                        let e = distance(z.source, truth[0]);
+                        e_int.push(e);
+                        alg1_route.get_or_insert(match z.route {
+                            Alg1Route::Planar => "planar",
+                            Alg1Route::Disk { .. } => "disk",
+                        });
+                        Some(e)
+                    }
+                    Err(WalksError::Alg1Unavailable(why)) => {
+                        alg1_why.get_or_insert(why);
+                        None
+                    }
+                    Err(e) => return Err(e.to_string()),
+                }
             } else {
                 None
             };
@@ -284,6 +305,21 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         nodes_rows.push(r.0);
     }
     report.time("experiments", t0.elapsed().as_secs_f64());
+    if let Some(why) = &alg1_why {
+        report.note(format!("integrate (ALG1) not run: {why}"));
+    }
+    let fig44_disk: serde_json::Value = match &disk {
+        Some(_) => serde_json::json!("exit_distribution_disk.png"),
+        None => {
+            let why = if net.faces.is_empty() {
+                "no conformal disk picture: a unit disk graph has no faces to map to the disk"
+            } else {
+                "no conformal disk picture: the domain has holes (a circle-domain map of the walk is not built)"
+            };
+            report.note(why);
+            serde_json::Value::Null
+        }
+    };
     report.measure("column_solves", cache.solves as f64, "solves of L_II for boundary nodes that were hit (cached across experiments)");
     report.lenient = a.lenient;
     let _ = CheckPolicy::lenient_if(a.lenient);
@@ -307,6 +343,9 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         "mle": results.first().map(|r| r["mle"].clone()),
         "integrate": results.first().map(|r| r["integrate"].clone()),
         "integrate_disk": results.first().map(|r| r["integrate_disk"].clone()),
+        "alg1": alg1_route,
+        "alg1_unavailable": alg1_why,
+        "exit_distribution_disk": fig44_disk,
         "results": results,
         "domain_sizes": nodes_rows,
         "plots": {
@@ -365,6 +404,12 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
     };
     conformal::render::plot::exit_distribution(&net.positions, &net.faces, &edges, &net.boundary, &omega, net.positions[v0], 640, &a.out.join("exit_distribution.png"))
         .map_err(|e| e.to_string())?;
+    // Fig. 44 with its conformal-disk half: the same distribution on the harmonic disk
+    // coordinates of the walk (disk-topology TM domains)
+    if let Some(dc) = &disk {
+        conformal::render::plot::exit_distribution_pair(&net.positions, &dc.uv, &net.faces, &net.boundary, &omega, net.positions[v0], dc.uv[v0], 640, &a.out.join("exit_distribution_disk.png"))
+            .map_err(|e| e.to_string())?;
+    }
     Ok(code)
 }
 
@@ -501,10 +546,15 @@ fn sweep_point(a: &ExperimentArgs, domain: Domain, n: usize) -> Result<(serde_js
         let counts = simulate_mixture(&net, &[v], m, seed, 100_000_000).map_err(|e| e.to_string())?;
         let fit = mle(&hm, &counts, 1, &mut cache).map_err(|e| e.to_string())?;
         e_mle.push(distance(fit.sources[0], net.positions[v]));
+        // the disk coordinates where the domain has them (unbiased for the uniform walk),
+        // else ALG1's own route (planar positions; none on a non-planar UDG)
         let z = match &disk {
             Some(dc) => Some(dc.integrate(&net, &counts).map_err(|e| e.to_string())?.0),
-            None if domain.is_planar() => Some(integrate(&net, &counts).map_err(|e| e.to_string())?),
-            None => None,
+            None => match alg1(&hm, &counts) {
+                Ok(z) => Some(z.source),
+                Err(WalksError::Alg1Unavailable(_)) => None,
+                Err(e) => return Err(e.to_string()),
+            },
         };
         if let Some(z) = z {
             e_int.push(distance(z, net.positions[v]));

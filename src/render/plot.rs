@@ -123,27 +123,78 @@ pub fn exit_distribution(
     size: usize,
     path: &Path,
 ) -> std::io::Result<()> {
+    let mut canvas = Canvas::new(size, size, [255, 255, 255]);
+    exit_panel(&mut canvas, 0.0, size, positions, faces, edges, boundary, omega, source);
+    canvas.write_png(path)
+}
+
+/// Fig. 44 both halves: the exit distribution on the domain (left, xy projection) and the same
+/// distribution on the domain's conformal disk (right: `disk` = the image of every node, the
+/// same faces; `disk_source` the source's image), one `2·size × size` PNG, each half titled;
+/// the colour of a boundary node is the same on both sides (scaled to the largest ω).
+#[allow(clippy::too_many_arguments)]
+pub fn exit_distribution_pair(
+    positions: &[[f64; 3]],
+    disk: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    boundary: &[usize],
+    omega: &[f64],
+    source: [f64; 3],
+    disk_source: [f64; 3],
+    size: usize,
+    path: &Path,
+) -> std::io::Result<()> {
+    let mut canvas = Canvas::new(2 * size, size, [255, 255, 255]);
+    // the mesh edges, so that the map's distortion shows
+    let mut edges: Vec<[u32; 2]> = faces.iter().flat_map(|t| (0..3).map(move |k| [t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])])).collect();
+    edges.sort_unstable();
+    edges.dedup();
+    exit_panel(&mut canvas, 0.0, size, positions, faces, &edges, boundary, omega, source);
+    exit_panel(&mut canvas, size as f64, size, disk, faces, &edges, boundary, omega, disk_source);
+    let black = [0, 0, 0];
+    text(&mut canvas, 8, 6, "exit distribution on the domain", black);
+    text(&mut canvas, size + 8, 6, "on its conformal disk", black);
+    canvas.line([size as f64, 0.0], [size as f64, size as f64 - 1.0], [120, 120, 120]);
+    canvas.write_png(path)
+}
+
+/// One exit-distribution panel drawn `dx` pixels from the left of `canvas`.
+#[allow(clippy::too_many_arguments)]
+fn exit_panel(
+    canvas: &mut Canvas,
+    dx: f64,
+    size: usize,
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    edges: &[[u32; 2]],
+    boundary: &[usize],
+    omega: &[f64],
+    source: [f64; 3],
+) {
     let pts: Vec<[f64; 2]> = positions.iter().map(|p| [p[0], p[1]]).collect();
     let view = View::fit_points(&pts, size, size, 20.0);
-    let mut canvas = Canvas::new(size, size, [255, 255, 255]);
+    let px = |p: [f64; 2]| {
+        let q = view.px(p);
+        [q[0] + dx, q[1]]
+    };
     for t in faces {
-        let p = t.map(|v| view.px(pts[v as usize]));
+        let p = t.map(|v| px(pts[v as usize]));
         canvas.fill_triangle(p, [0.0; 3], [225, 225, 225]);
     }
+    let edge_colour = if faces.is_empty() { [215, 215, 215] } else { [190, 190, 190] };
     for e in edges {
-        canvas.line(view.px(pts[e[0] as usize]), view.px(pts[e[1] as usize]), [215, 215, 215]);
+        canvas.line(px(pts[e[0] as usize]), px(pts[e[1] as usize]), edge_colour);
     }
     let max = omega.iter().cloned().fold(0.0f64, f64::max).max(1e-300);
     for (k, &b) in boundary.iter().enumerate() {
         let c = super::colormap(omega.get(k).copied().unwrap_or(0.0) / max);
-        let q = view.px(pts[b]);
+        let q = px(pts[b]);
         for r in 1..=4 {
             canvas.circle(q, r as f64, c);
         }
     }
-    let s = view.px([source[0], source[1]]);
+    let s = px([source[0], source[1]]);
     for r in 4..=6 {
         canvas.circle(s, r as f64, [0, 0, 0]);
     }
-    canvas.write_png(path)
 }
