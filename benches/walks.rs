@@ -7,8 +7,11 @@
 //!    (default 1/20, scaled to `WALKS` walks in the ratio) and the exact exit distribution of
 //!    the same source by one factorization + one transposed solve, in the same run; the jump
 //!    hits are checked against the exact measure (Bonferroni). Also: 10⁶ exits sampled
-//!    directly from the exact measure (`sample_exits`, alias method). `WALKS_SKIP_UDG=1` stops
-//!    here.
+//!    directly from the exact measure (`sample_exits`, alias method). Every figure is printed
+//!    as wall time and process CPU time (user + system over all threads, `/proc/self/stat`),
+//!    with `/proc/loadavg` beside it, so that a run on the loaded shared machine can be read
+//!    (wall ≈ CPU / cores only when the cores are free). `WALKS_SIZES=x1/4,x1,x4` picks the
+//!    sizes. `WALKS_SKIP_UDG=1` stops here.
 //! 2. The UDG with two holes (mean degree 10) at 25k / 100k / 400k nodes: factorization, the
 //!    columns of the sensors hit by 100 messages from one source, and the MLE; total against
 //!    the full interior-by-boundary matrix (all boundary columns), which is timed at 25k only
