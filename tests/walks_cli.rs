@@ -189,8 +189,9 @@ fn locate_integrate_on_a_surface_goes_through_the_disk() {
         worst_disk = worst_disk.max(d);
         best_raw = best_raw.min(dr);
     }
-    // 20 000 messages: the disk route's statistical error is ~0.01; the raw average is biased
-    assert!(worst_disk < 0.05, "{worst_disk}");
+    // 20 000 messages: the disk route's error is statistical (CRB 0.004–0.007, measured
+    // 0.0014–0.0048); the raw average is biased (0.043–0.60)
+    assert!(worst_disk < 0.01, "{worst_disk}");
     assert!(best_raw > 2.0 * worst_disk, "raw {best_raw} vs disk {worst_disk}");
     // the planar disk keeps the planar positions
     let (mesh, net, src) = setup(&dir);

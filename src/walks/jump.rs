@@ -12,7 +12,8 @@
 //! `q_v(e) = h_e(v)`, `L_RR h_e = W_Re`, `L = D − W`
 //!
 //! (the local Dirichlet problem of §5.3.5 on `R(c)`, the harmonic measure of `R(c)`: one
-//! sparse Cholesky factorization of `L_RR` per region, one solve per exit node). By the
+//! sparse Cholesky factorization of `L_RR` per region and one block solve for all its exit
+//! nodes, [`super::local_chol`]). By the
 //! strong Markov property the walk that jumps `v → e ~ q_v` (with the region of `c(v)`) and
 //! repeats from `e` until `e` is a boundary node has exactly the first boundary hit law of the
 //! plain walk `P = D⁻¹W`; it only skips the steps inside each region. Each `q_v` is stored as
@@ -24,8 +25,9 @@
 //! resolution.
 //!
 //! Seeded and thread-count independent: the walks are cut into fixed chunks of 4096; chunk
-//! `c` draws from ChaCha8 (`seed`, stream `c`) walk after walk, and the chunks' integer counts
-//! are summed.
+//! `c` draws from ChaCha8 (`seed`, stream `c`), its walks advanced 16 at a time (`LANES`) in a
+//! fixed order (so the lanes' table look-ups overlap in memory), and the chunks' integer
+//! counts are summed.
 use super::random_walk::{Hits, WalkParams};
 use super::{Network, WalksError};
 use rand::{RngCore, SeedableRng};
@@ -137,7 +139,7 @@ impl JumpTable {
 
     /// Bytes held by the tables (slots and per-node spans).
     pub fn memory_bytes(&self) -> usize {
-        self.slots.len() * std::mem::size_of_val(&self.slots[..1.min(self.slots.len())]).max(12) + self.span.len() * 8
+        self.slots.len() * std::mem::size_of::<[u32; 3]>() + self.span.len() * std::mem::size_of::<(u32, u32)>()
     }
 
     /// The local exit distribution `q_v` of interior node `v` as `(node, probability)` pairs
