@@ -147,3 +147,109 @@ fn experiment_sweeps_grid_and_line() {
     let bad = std::process::Command::new(bin).args(["walks", "experiment", "disk", "--grid", "10", "--out", dir.join("bad").to_str().unwrap()]).output().unwrap();
     assert_eq!(bad.status.code(), Some(1));
 }
+
+/// `locate --method integrate` on a non-planar surface (the terrain TM) runs ALG1 through the
+/// harmonic disk coordinates of the walk and maps the estimate back to the mesh's
+/// coordinates (`alg1.route = disk`); the disk mesh keeps the planar route; a non-planar
+/// surface with holes is exit 1 naming why. Planted defect: the raw 3D average of the hit
+/// sensors (what `integrate` gave on the terrain before) is several times farther off.
+#[test]
+fn locate_integrate_on_a_surface_goes_through_the_disk() {
+    use conformal::walks::random_walk::{simulate, WalkParams};
+    use conformal::walks::{Domain, Network, WeightKind};
+    let dir = tmp("locate_terrain");
+    let mesh = Domain::Terrain.tm_mesh(900).unwrap();
+    let path = dir.join("terrain.obj");
+    conformal::mesh::io::write(&path, &mesh, None).unwrap();
+    let net = Network::from_mesh(&mesh, WeightKind::Uniform).unwrap();
+    let hits = dir.join("hits.tsv");
+    let mut worst_disk: f64 = 0.0;
+    let mut best_raw = f64::INFINITY;
+    for (i, target) in [[0.2, 0.1], [-0.5, 0.4], [0.45, -0.5]].into_iter().enumerate() {
+        let src = *net.interior.iter().min_by(|&&a, &&b| {
+            let (p, q) = (net.positions[a], net.positions[b]);
+            (p[0] - target[0]).hypot(p[1] - target[1]).total_cmp(&(q[0] - target[0]).hypot(q[1] - target[1]))
+        }).unwrap();
+        let h = simulate(&net, src, &WalkParams { n_walks: 20_000, seed: 11 + i as u64, max_steps: 10_000_000 }).unwrap();
+        let tsv: String = h.counts.iter().enumerate().filter(|e| *e.1 > 0).map(|(k, c)| format!("{}\t{c}\n", net.boundary[k])).collect();
+        std::fs::write(&hits, tsv).unwrap();
+        let out = bin().args(["locate", path.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--method", "integrate", "--json"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(j["alg1"]["route"], "disk", "{j}");
+        assert_eq!(j["method"], "integrate");
+        let s: Vec<f64> = j["sources"][0].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(s.len(), 3);
+        let p = net.positions[src];
+        let d = ((s[0] - p[0]).powi(2) + (s[1] - p[1]).powi(2) + (s[2] - p[2]).powi(2)).sqrt();
+        let raw = conformal::walks::localize::integrate(&net, &h.counts).unwrap();
+        let dr = ((raw[0] - p[0]).powi(2) + (raw[1] - p[1]).powi(2) + (raw[2] - p[2]).powi(2)).sqrt();
+        eprintln!("terrain source {src}: disk route error {d:.4}, raw 3D average {dr:.4}, crb {}", j["crb_rms"]);
+        assert!(j["crb_rms"].as_f64().unwrap() > 0.0);
+        worst_disk = worst_disk.max(d);
+        best_raw = best_raw.min(dr);
+    }
+    // 20 000 messages: the disk route's error is statistical (CRB 0.004–0.007, measured
+    // 0.0014–0.0048); the raw average is biased (0.043–0.60)
+    assert!(worst_disk < 0.01, "{worst_disk}");
+    assert!(best_raw > 2.0 * worst_disk, "raw {best_raw} vs disk {worst_disk}");
+    // the planar disk keeps the planar positions
+    let (mesh, net, src) = setup(&dir);
+    let h = simulate(&net, src, &WalkParams { n_walks: 2_000, seed: 3, max_steps: 10_000_000 }).unwrap();
+    let tsv: String = h.counts.iter().enumerate().filter(|e| *e.1 > 0).map(|(k, c)| format!("{}\t{c}\n", net.boundary[k])).collect();
+    std::fs::write(&hits, tsv).unwrap();
+    let out = bin().args(["locate", mesh.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--method", "integrate", "--json"]).output().unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["alg1"]["route"], "planar", "{j}");
+    // a lifted (non-planar) domain with holes: typed error, exit 1, naming why
+    let flat = Domain::Holes.tm_mesh(400).unwrap();
+    let lifted: Vec<[f64; 3]> = flat.positions().iter().map(|p| [p[0], p[1], 0.2 * p[0] * p[0]]).collect();
+    let holes = conformal::mesh::Mesh::new(lifted, flat.triangles().to_vec()).unwrap();
+    let hp = dir.join("holes.obj");
+    conformal::mesh::io::write(&hp, &holes, None).unwrap();
+    let hnet = Network::from_mesh(&holes, WeightKind::Uniform).unwrap();
+    let h = simulate(&hnet, hnet.interior[50], &WalkParams { n_walks: 500, seed: 3, max_steps: 10_000_000 }).unwrap();
+    let tsv: String = h.counts.iter().enumerate().filter(|e| *e.1 > 0).map(|(k, c)| format!("{}\t{c}\n", hnet.boundary[k])).collect();
+    std::fs::write(&hits, tsv).unwrap();
+    let out = bin().args(["locate", hp.to_str().unwrap(), "--hits", hits.to_str().unwrap(), "--method", "integrate", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not available") && err.contains("boundary loop"), "{err}");
+}
+
+/// Fig. 44's conformal-disk half and ALG1's routes in the experiment runner: the terrain TM
+/// draws `exit_distribution_disk.png` (two square panels side by side) and runs ALG1 through
+/// the disk (`alg1 = disk`, `integrate` = `integrate_disk`); the terrain UDG runs no ALG1 and
+/// says why (`alg1_unavailable`, a report note) instead of silently averaging 3D positions;
+/// the domain with holes has no disk picture and says so.
+#[test]
+fn experiment_draws_the_disk_half_and_names_alg1_routes() {
+    let bin = env!("CARGO_BIN_EXE_conformal");
+    let dir = std::env::temp_dir().join(format!("walks_cli_fig44_{}", std::process::id()));
+    let run = |args: &[&str], sub: &str| -> serde_json::Value {
+        let out = std::process::Command::new(bin).args(args).args(["--out", dir.join(sub).to_str().unwrap()]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_str(&std::fs::read_to_string(dir.join(sub).join("summary.json")).unwrap()).unwrap()
+    };
+    let png_size = |p: std::path::PathBuf| -> (u32, u32) {
+        let b = std::fs::read(&p).unwrap();
+        assert_eq!(&b[1..4], b"PNG");
+        (u32::from_be_bytes(b[16..20].try_into().unwrap()), u32::from_be_bytes(b[20..24].try_into().unwrap()))
+    };
+    let t = run(&["walks", "experiment", "terrain", "--model", "tm", "--nodes", "300", "--messages", "100", "--sources", "5", "--seed", "2"], "terrain_tm");
+    assert_eq!(t["exit_distribution_disk"], "exit_distribution_disk.png");
+    let (w, h) = png_size(dir.join("terrain_tm").join("exit_distribution_disk.png"));
+    assert_eq!((w, h), (1280, 640));
+    assert_eq!(t["alg1"], "disk");
+    assert_eq!(t["integrate"]["error_ave"], t["integrate_disk"]["error_ave"]);
+    assert!(t["integrate"]["error_ave"].as_f64().unwrap() < 0.3);
+    let u = run(&["walks", "experiment", "terrain", "--model", "udg", "--nodes", "400", "--messages", "100", "--sources", "4", "--seed", "2"], "terrain_udg");
+    assert!(u["integrate"].is_null() && u["alg1"].is_null());
+    assert!(u["alg1_unavailable"].as_str().unwrap().contains("mle"), "{}", u["alg1_unavailable"]);
+    assert!(u["report"]["notes"].to_string().contains("integrate (ALG1) not run"), "{}", u["report"]["notes"]);
+    assert!(u["exit_distribution_disk"].is_null());
+    let ho = run(&["walks", "experiment", "holes", "--model", "tm", "--nodes", "400", "--messages", "100", "--sources", "4", "--seed", "2"], "holes_tm");
+    assert_eq!(ho["alg1"], "planar");
+    assert!(ho["exit_distribution_disk"].is_null());
+    assert!(!dir.join("holes_tm").join("exit_distribution_disk.png").exists());
+}

@@ -24,6 +24,7 @@ pub mod network;
 pub mod harmonic_measure;
 pub mod random_walk;
 pub mod jump;
+mod local_chol;
 pub mod localize;
 pub mod multi;
 pub mod coords;
@@ -66,6 +67,10 @@ pub enum WalksError {
     /// A sparse solve failed.
     #[error(transparent)]
     Linalg(#[from] crate::linalg::LinalgError),
+    /// ALG1 cannot run on this network (e.g. a non-planar unit disk graph: no faces to map
+    /// a disk estimate back through); the message says why and what to use instead.
+    #[error("ALG1 (boundary integration) is not available here: {0}")]
+    Alg1Unavailable(String),
     /// A check failed (the report and the result are inside).
     #[error(transparent)]
     CheckFailed(Box<crate::report::CheckFailure>),
