@@ -13,7 +13,7 @@
 //!
 //! (the local Dirichlet problem of §5.3.5 on `R(c)`, the harmonic measure of `R(c)`: one
 //! sparse Cholesky factorization of `L_RR` per region and one block solve for all its exit
-//! nodes, [`super::local_chol`]). By the
+//! nodes, [`crate::linalg::SparseCholesky::solve_block_in_place`]). By the
 //! strong Markov property the walk that jumps `v → e ~ q_v` (with the region of `c(v)`) and
 //! repeats from `e` until `e` is a boundary node has exactly the first boundary hit law of the
 //! plain walk `P = D⁻¹W`; it only skips the steps inside each region. Each `q_v` is stored as
@@ -273,8 +273,8 @@ fn interior_ball(net: &Network, v: usize, k: usize) -> Vec<usize> {
     out
 }
 
-/// The region `R(c)` (radius `k`), one factorization of `L_RR` ([`super::local_chol`]: AMD,
-/// simplicial Cholesky, block triangular solves), one block solve for all exit nodes at once
+/// The region `R(c)` (radius `k`), one factorization of `L_RR` ([`crate::linalg::SparseCholesky`]: faer's AMD-ordered
+/// Cholesky, one block triangular solve), one block solve for all exit nodes at once
 /// (right-hand sides `W_Re`), and the alias table of the exit distribution `q_v` of every core
 /// node `v`.
 fn region_exits(net: &Network, c: usize, core: &[usize], k: usize) -> Result<Vec<Local>, WalksError> {
@@ -297,24 +297,39 @@ fn region_exits(net: &Network, c: usize, core: &[usize], k: usize) -> Result<Vec
         }
         diag[i] = d;
     }
-    let chol = super::local_chol::LocalCholesky::new(&diag, &off)?;
-    let exit_ids: Vec<usize> = exits.keys().copied().collect();
-    let ne = exit_ids.len();
-    // right-hand sides node-major: b[i * ne + e] = w(region node i, exit e)
-    let mut rhs = vec![0.0; m * ne];
-    for (e, col) in exits.values().enumerate() {
-        for &(i, w) in col {
-            rhs[i * ne + e] += w;
+    let mut trip: Vec<faer::sparse::Triplet<usize, usize, f64>> = Vec::with_capacity(m + off.iter().map(Vec::len).sum::<usize>());
+    for (i, row) in off.iter().enumerate() {
+        trip.push(faer::sparse::Triplet::new(i, i, diag[i]));
+        for &(j, a) in row {
+            trip.push(faer::sparse::Triplet::new(i, j as usize, a));
         }
     }
-    let h = chol.solve_block(&rhs, ne);
+    let a = faer::sparse::SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &trip)
+        .map_err(|e| WalksError::Degenerate(format!("jump region around node {c}: matrix assembly failed: {e:?}")))?;
+    let chol = crate::linalg::SparseCholesky::new(&a)?;
+    let exit_ids: Vec<usize> = exits.keys().copied().collect();
+    let ne = exit_ids.len();
+    // right-hand sides column by column: b[e * m + i] = w(region node i, exit e); all of them
+    // in one block solve (faer's supernodal / simplicial triangular solves, no refinement: every
+    // exit distribution's sum is checked against 1 below, `sum_error`)
+    let mut h = vec![0.0; m * ne];
+    for (e, col) in exits.values().enumerate() {
+        for &(i, w) in col {
+            h[e * m + i] += w;
+        }
+    }
+    chol.solve_block_in_place(&mut h, ne)?;
     if let Some(bad) = h.iter().position(|x| !x.is_finite()) {
         return Err(WalksError::Degenerate(format!("local solve of the jump region around node {c}: entry {bad} is not finite")));
     }
     let mut out = Vec::with_capacity(core.len());
+    let mut q = vec![0.0; ne];
     for &v in core {
-        let i = chol.position(pos[&v]);
-        let q = &h[i * ne..(i + 1) * ne];
+        let i = pos[&v];
+        for (e, qe) in q.iter_mut().enumerate() {
+            *qe = h[e * m + i];
+        }
+        let q = &q[..];
         let sum: f64 = q.iter().sum();
         let min_entry = q.iter().cloned().fold(f64::INFINITY, f64::min);
         let (mut ex, mut pr) = (Vec::new(), Vec::new());

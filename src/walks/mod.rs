@@ -24,7 +24,6 @@ pub mod network;
 pub mod harmonic_measure;
 pub mod random_walk;
 pub mod jump;
-mod local_chol;
 pub mod localize;
 pub mod multi;
 pub mod coords;
