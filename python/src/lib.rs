@@ -406,77 +406,33 @@ fn py_verify<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, uv: F64s<'py>, le
 #[pyo3(signature = (v, f, hits, method="mle".to_string(), sources=1, weights="uniform".to_string(), lenient=false))]
 #[allow(clippy::too_many_arguments)]
 fn locate<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, hits: BTreeMap<u64, u64>, method: String, sources: usize, weights: String, lenient: bool) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    use conformal::report::Report;
-    use conformal::walks::harmonic_measure::HarmonicMeasureParams;
-    use conformal::walks::localize::{crb_rms, fisher, integrate, mle, ColumnCache};
-    use conformal::walks::{HarmonicMeasure, Network, WeightKind};
+    use cli::locate::{locate_report, LocateError, Method};
+    use conformal::walks::WeightKind;
     let mesh = mesh_from_arrays(py, &v, &f)?;
     let kind = match weights.as_str() {
         "uniform" => WeightKind::Uniform,
         "cotangent" => WeightKind::Cotangent,
         w => return Err(input_error(py, format!("unknown weights {w:?} (uniform, cotangent)"))),
     };
-    if method != "mle" && method != "integrate" {
-        return Err(input_error(py, format!("unknown method {method:?} (mle, integrate)")));
-    }
+    let m = match method.as_str() {
+        "mle" => Method::Mle,
+        "integrate" => Method::Integrate,
+        _ => return Err(input_error(py, format!("unknown method {method:?} (mle, integrate)"))),
+    };
     if sources == 0 {
         return Err(input_error(py, "sources must be at least 1"));
     }
-    if method == "integrate" && sources != 1 {
+    if m == Method::Integrate && sources != 1 {
         return Err(input_error(py, "method='integrate' locates one source; use method='mle' for sources > 1"));
     }
-    // the hits in the CLI's text format, parsed by the CLI's parser (same errors)
+    // the hits in the CLI's text format, through the CLI's own computation (same bits, same
+    // errors): src/cli/locate.rs, locate_report
     let text: String = hits.iter().map(|(v, c)| format!("{v}\t{c}\n")).collect();
-    let out = py.detach(|| -> Result<Value, PyErrLater> {
-        let net = Network::from_mesh(&mesh, kind).map_err(PyErrLater::lib)?;
-        let counts = cli::locate::parse_hits(&text, &net).map_err(PyErrLater::Input)?;
-        let n_msg: u64 = counts.iter().sum();
-        let hm = HarmonicMeasure::new(&net).map_err(PyErrLater::lib)?;
-        let mut report = Report::new("locate");
-        report.time("factor", hm.factor_seconds);
-        let (srcs, loglik) = if method == "integrate" {
-            (vec![integrate(&net, &counts).map_err(PyErrLater::lib)?], None)
-        } else {
-            let t0 = std::time::Instant::now();
-            let fit = mle(&hm, &counts, sources, &mut ColumnCache::new()).map_err(PyErrLater::lib)?;
-            report.time("mle", t0.elapsed().as_secs_f64());
-            report.measure("column_solves", fit.solves as f64, "solves of L_II for the boundary nodes that were hit");
-            (fit.sources, Some(fit.log_likelihood))
-        };
-        let p = srcs[0];
-        let mut best = (net.interior.first().copied().ok_or_else(|| PyErrLater::Input("the network has no interior vertex".into()))?, f64::INFINITY);
-        for &u in &net.interior {
-            let q = net.positions[u];
-            let d = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
-            if d < best.1 {
-                best = (u, d);
-            }
-        }
-        let params = HarmonicMeasureParams { policy: CheckPolicy::Lenient, ..Default::default() };
-        let (_, r) = hm.source(best.0, &params).map_err(PyErrLater::lib)?;
-        report.push_stage(r);
-        let crb = if srcs.len() == 1 {
-            match fisher(&hm, best.0) {
-                Ok((_, tr)) => Some(crb_rms(tr, n_msg as usize)).filter(|c| c.is_finite()),
-                Err(e) => {
-                    report.note(format!("no Cramér–Rao bound: {e}"));
-                    None
-                }
-            }
-        } else {
-            report.note("crb_rms is given for one source only");
-            None
-        };
-        report.lenient = lenient;
-        Ok(json!({
-            "method": method,
-            "weights": weights,
-            "n_messages": n_msg,
-            "sources": srcs,
-            "log_likelihood": loglik,
-            "crb_rms": crb,
-            "report": report,
-        }))
+    let out = py.detach(|| {
+        locate_report(&mesh, &text, m, sources, kind, lenient).map_err(|e| match e {
+            LocateError::Input(s) => PyErrLater::Input(s),
+            LocateError::Lib(e) => PyErrLater::Lib(e),
+        })
     });
     let report = out.map_err(|e| e.into_py(py))?;
     let srcs: Vec<[f64; 3]> = serde_json::from_value(report["sources"].clone()).unwrap_or_default();

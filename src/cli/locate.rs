@@ -112,45 +112,71 @@ fn nearest_interior(net: &Network, p: [f64; 3]) -> usize {
     best.0
 }
 
-/// Run `conformal locate`.
-pub fn run(args: LocateArgs) -> Result<i32, String> {
-    let mesh = io::read(&args.mesh).map_err(|e| e.to_string())?;
-    let kind = match args.weights {
-        Weights::Uniform => WeightKind::Uniform,
-        Weights::Cotangent => WeightKind::Cotangent,
-    };
-    let net = Network::from_mesh(&mesh, kind).map_err(|e| e.to_string())?;
-    let text = std::fs::read_to_string(&args.hits).map_err(|e| format!("cannot read {}: {e}", args.hits.display()))?;
-    let counts = parse_hits(&text, &net)?;
+/// Why [`locate_report`] failed: bad input (a hits line, no message: the message names it) or
+/// a library error (typed, for the Python bindings' exception classes).
+#[derive(Debug)]
+pub enum LocateError {
+    /// Bad input, with the message.
+    Input(String),
+    /// A library error.
+    Lib(Box<conformal::Error>),
+}
+
+impl std::fmt::Display for LocateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LocateError::Input(m) => f.write_str(m),
+            LocateError::Lib(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+fn lib(e: impl Into<conformal::Error>) -> LocateError {
+    LocateError::Lib(Box::new(e.into()))
+}
+
+/// The `conformal locate` computation on a mesh and the text of a hits file: the JSON object
+/// of the module doc without `mesh`, before the verdict (`all_checks_passed`, `lenient` are
+/// set by [`super::verdict::finish`]). Shared by the CLI and the Python bindings
+/// (`conformal.locate`), so both give the same bits.
+pub fn locate_report(
+    mesh: &conformal::Mesh,
+    hits_text: &str,
+    method: Method,
+    n_sources: usize,
+    kind: WeightKind,
+    lenient: bool,
+) -> Result<serde_json::Value, LocateError> {
+    if n_sources == 0 {
+        return Err(LocateError::Input("--sources must be at least 1".into()));
+    }
+    if method == Method::Integrate && n_sources != 1 {
+        return Err(LocateError::Input("--method integrate locates one source; use --method mle for --sources > 1".into()));
+    }
+    let net = Network::from_mesh(mesh, kind).map_err(lib)?;
+    let counts = parse_hits(hits_text, &net).map_err(LocateError::Input)?;
     let n_msg: u64 = counts.iter().sum();
-    if args.sources == 0 {
-        return Err("--sources must be at least 1".into());
-    }
-    if args.method == Method::Integrate && args.sources != 1 {
-        return Err("--method integrate locates one source; use --method mle for --sources > 1".into());
-    }
-    let hm = HarmonicMeasure::new(&net).map_err(|e| e.to_string())?;
+    let hm = HarmonicMeasure::new(&net).map_err(lib)?;
     let mut report = Report::new("locate");
     report.time("factor", hm.factor_seconds);
     let mut route = None;
-    let (sources, loglik) = match args.method {
+    let (sources, loglik) = match method {
         Method::Integrate => {
-            let a = alg1(&hm, &counts).map_err(|e| e.to_string())?;
+            let a = alg1(&hm, &counts).map_err(lib)?;
             route = Some(a.route);
             (vec![a.source], None)
         }
         Method::Mle => {
             let t0 = std::time::Instant::now();
-            let fit = mle(&hm, &counts, args.sources, &mut ColumnCache::new()).map_err(|e| e.to_string())?;
+            let fit = mle(&hm, &counts, n_sources, &mut ColumnCache::new()).map_err(lib)?;
             report.time("mle", t0.elapsed().as_secs_f64());
             report.measure("column_solves", fit.solves as f64, "solves of L_II for the boundary nodes that were hit");
             (fit.sources, Some(fit.log_likelihood))
         }
     };
-    let policy = CheckPolicy::lenient_if(args.lenient);
     let v = nearest_interior(&net, sources[0]);
     let params = HarmonicMeasureParams { policy: CheckPolicy::Lenient, ..Default::default() };
-    let (_, r) = hm.source(v, &params).map_err(|e| e.to_string())?;
+    let (_, r) = hm.source(v, &params).map_err(lib)?;
     report.push_stage(r);
     let crb = if sources.len() == 1 {
         match fisher(&hm, v) {
@@ -164,10 +190,9 @@ pub fn run(args: LocateArgs) -> Result<i32, String> {
         report.note("crb_rms is given for one source only");
         None
     };
-    report.lenient = policy == CheckPolicy::Lenient;
-    let mut out = serde_json::json!({
-        "mesh": args.mesh.display().to_string(),
-        "method": match args.method { Method::Integrate => "integrate", Method::Mle => "mle" },
+    report.lenient = lenient;
+    Ok(serde_json::json!({
+        "method": match method { Method::Integrate => "integrate", Method::Mle => "mle" },
         "weights": match kind { WeightKind::Uniform => "uniform", WeightKind::Cotangent => "cotangent" },
         "n_messages": n_msg,
         "sources": sources,
@@ -175,7 +200,28 @@ pub fn run(args: LocateArgs) -> Result<i32, String> {
         "alg1": route,
         "crb_rms": crb,
         "report": report,
-    });
+    }))
+}
+
+/// Run `conformal locate`.
+pub fn run(args: LocateArgs) -> Result<i32, String> {
+    let mesh = io::read(&args.mesh).map_err(|e| e.to_string())?;
+    let kind = match args.weights {
+        Weights::Uniform => WeightKind::Uniform,
+        Weights::Cotangent => WeightKind::Cotangent,
+    };
+    let text = std::fs::read_to_string(&args.hits).map_err(|e| format!("cannot read {}: {e}", args.hits.display()))?;
+    let mut out = locate_report(&mesh, &text, args.method, args.sources, kind, args.lenient).map_err(|e| e.to_string())?;
+    if let Some(o) = out.as_object_mut() {
+        // `mesh` first, as before
+        let mut m = serde_json::Map::new();
+        m.insert("mesh".into(), serde_json::Value::String(args.mesh.display().to_string()));
+        m.extend(std::mem::take(o));
+        *o = m;
+    }
+    let sources: Vec<[f64; 3]> = serde_json::from_value(out["sources"].clone()).map_err(|e| e.to_string())?;
+    let crb = out["crb_rms"].as_f64();
+    let n_msg = out["n_messages"].as_u64().unwrap_or(0);
     let code = super::verdict::finish(&mut out, args.lenient);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?);
