@@ -102,6 +102,7 @@ pub fn run(args: DemoArgs) -> Result<i32, String> {
     holomorphic_section(&args.out, &mut md, &mut v)?;
     ricci_section(&args.out, &mut md, &mut v)?;
     pants_section(&args.out, &mut md, &mut v)?;
+    registration_section(&args.out, &mut md, &mut v)?;
     spectrum_section(&mut md, &mut v)?;
     colon_section(&args.out, &mut md, &mut v)?;
     let failed = v.failed_lines();
@@ -447,6 +448,119 @@ fn pants_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
         n_hex,
         if ok { "pass" } else { "FAIL" }
     );
+    Ok(ok)
+}
+
+/// Surface registration (ch. 4): the hyperbolic harmonic map of a genus-2 surface onto its
+/// moved midpoint subdivision (the isometry: each image is compared with its true point), and
+/// the Euclidean baseline on a bent, stretched disk with 3 landmark curves (exact, then
+/// displaced so that it folds).
+fn registration_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
+    use conformal::registration::synthetic::{landmarked_pair, PairParams};
+    use conformal::registration::{register, Method, RegisterError, RegisterParams, Registration};
+    use conformal::render::registration::{checker_colors, registration_picture};
+    let _ = writeln!(md, "## Surface registration (ch. 4: Alg. 3, 8, §4.4.5–4.4.6)\n");
+    let run = |src: &Mesh, tgt: &Mesh, p: &RegisterParams, name: &str| -> Result<Registration, String> {
+        match register(src, tgt, p) {
+            Ok(r) => Ok(r),
+            Err(RegisterError::CheckFailed(f)) => f.into_result::<Registration>().ok_or_else(|| format!("{name}: check failure without a result")),
+            Err(e) => Err(format!("{name}: {e}")),
+        }
+    };
+    let picture = |src: &Mesh, tgt: &Mesh, r: &Registration, file: &str| -> Result<(), String> {
+        let uv: Vec<[f64; 2]> = src.positions().iter().map(|q| [q[0], q[1]]).collect();
+        let colors = checker_colors(src.triangles(), &uv, 12);
+        let image = r.map.image_positions(tgt.positions(), tgt.triangles());
+        let png = out.join(file);
+        registration_picture(src.triangles(), src.positions(), &image, &colors, &[], 400)
+            .write_png(&png)
+            .map_err(|e| format!("{}: {e}", png.display()))
+    };
+    // hyperbolic: genus_surface(2, 8) onto its midpoint subdivision, rotated, scaled, moved
+    let name = "genus_surface(2, 8)";
+    let sym = generate::genus_surface(2, 8).map_err(|e| e.to_string())?;
+    // the built-in surface is exactly symmetric, and an isometry onto a moved copy is then
+    // unique only up to its symmetries: a smooth asymmetric bend picks one out
+    let ext = sym.positions().iter().fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs()));
+    let bent: Vec<[f64; 3]> = sym
+        .positions()
+        .iter()
+        .map(|p| {
+            let (x, y) = (p[0] / ext, p[1] / ext);
+            [p[0] + 0.12 * ext * y * y, p[1] + 0.10 * ext * (1.7 * x).sin(), p[2] + 0.15 * ext * x * (y + 0.3)]
+        })
+        .collect();
+    let src = Mesh::new(bent, sym.triangles().to_vec()).map_err(|e| e.to_string())?;
+    let fine = generate::midpoint_subdivide(&src).map_err(|e| e.to_string())?;
+    let (c, s) = (0.7f64.cos(), 0.7f64.sin());
+    let moved: Vec<[f64; 3]> = fine.positions().iter().map(|p| [2.5 * (c * p[0] - s * p[1]) + 1.0, 2.5 * (s * p[0] + c * p[1]) - 2.0, 2.5 * p[2] + 3.0]).collect();
+    let tgt = Mesh::new(moved, fine.triangles().to_vec()).map_err(|e| e.to_string())?;
+    let lenient = RegisterParams { policy: lenient(), ..Default::default() };
+    let r = run(&src, &tgt, &RegisterParams { method: Method::Hyperbolic, ..lenient.clone() }, name)?;
+    v.record(&format!("{name} onto its moved midpoint subdivision: hyperbolic harmonic map"), &r.report);
+    // the true image of source vertex i is target vertex i (the subdivision keeps them first)
+    let image = r.map.image_positions(tgt.positions(), tgt.triangles());
+    let (lo, hi) = tgt.positions().iter().fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(mut lo, mut hi), p| {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+        (lo, hi)
+    });
+    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
+    let worst = image
+        .iter()
+        .zip(tgt.positions())
+        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt())
+        .fold(0.0, f64::max)
+        / diag;
+    let iso_ok = v.compare(worst < 0.01, format!("{name}: worst image {:.3} % of the diagonal from its true point (bound 1 %)", 100.0 * worst));
+    picture(&src, &tgt, &r, "registration_hyperbolic.png")?;
+    let hyp_ok = r.report.all_passed() && iso_ok;
+    let _ = writeln!(
+        md,
+        "{name}, bent asymmetrically ({} vertices), onto its midpoint subdivision ({} vertices), rotated, scaled 2.5× and moved: \
+         the hyperbolic harmonic map in {} Newton sweeps (energy {}), {} flipped faces, bijective: {}, every \
+         image within {:.3} % of the bounding-box diagonal of its true point; checks {}.\n\n\
+         ![hyperbolic registration](registration_hyperbolic.png)\n",
+        src.n_vertices(),
+        tgt.n_vertices(),
+        r.sweeps,
+        r.energy.iter().map(|e| format!("{e:.6}")).collect::<Vec<_>>().join(" → "),
+        r.flipped_faces,
+        r.bijective,
+        100.0 * worst,
+        if hyp_ok { "pass" } else { "FAIL" }
+    );
+    // Euclidean baseline on a landmarked disk pair, exact and displaced landmarks
+    let base = generate::disk(14).map_err(|e| e.to_string())?;
+    let mut ok = hyp_ok;
+    for (disp, file) in [(0.0, "registration_euclidean.png"), (0.6, "registration_euclidean_displaced.png")] {
+        let pair = landmarked_pair(&base, &PairParams { displacement: disp, ..Default::default() }).map_err(|e| format!("landmarked pair: {e}"))?;
+        let p = RegisterParams {
+            method: Method::Euclidean,
+            landmarks_src: pair.landmarks_src.clone(),
+            landmarks_tgt: pair.landmarks_tgt.clone(),
+            ..lenient.clone()
+        };
+        let case = format!("disk(14) bent and stretched, 3 landmark curves displaced by {disp} rad: Euclidean baseline");
+        let r = run(&pair.source, &pair.target, &p, &case)?;
+        v.record(&case, &r.report);
+        picture(&pair.source, &pair.target, &r, file)?;
+        let pass = r.report.all_passed();
+        ok &= pass;
+        let _ = writeln!(
+            md,
+            "Euclidean baseline (§4.4.6), disk(14) ({} vertices) onto its bend + stretch, 3 landmark curves{}: \
+             {} flipped faces (flipped area {:.4} %), landmark mismatch {:.1e}; checks {}.\n\n![euclidean]({file})\n",
+            pair.source.n_vertices(),
+            if disp > 0.0 { format!(" displaced by {disp} rad on the target") } else { String::new() },
+            r.flipped_faces,
+            100.0 * r.flipped_area_ratio,
+            r.landmark_mismatch,
+            if pass { "pass" } else { "FAIL" }
+        );
+    }
     Ok(ok)
 }
 
