@@ -360,3 +360,39 @@ def test_bad_parameters_raise_typed_errors(face, call, cls, match):
     V, F = face
     with pytest.raises(cls, match=match):
         call(V, F)
+
+
+def _read_map_tsv(path):
+    rows = [l.rstrip("\n").split("\t") for l in open(path)][1:]
+    face = np.array([int(r[1]) for r in rows], dtype=np.int64)
+    bary = np.array([[float(x) for x in r[2:5]] for r in rows], dtype=np.float64)
+    return face, bary
+
+
+@pytest.mark.parametrize("method", ["hyperbolic", "euclidean"])
+def test_register_bit_identical_to_cli(tmp_path, method):
+    # hyperbolic: eight.off onto a rotated, scaled, moved copy of itself (genus 2, the isometry);
+    # euclidean: face.off onto a sheared copy (a disk, no landmarks)
+    name = "eight.off" if method == "hyperbolic" else "face.off"
+    V, F = conformal.read(mesh_path(name))
+    c, s = np.cos(0.6), np.sin(0.6)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    Vt = 1.7 * V @ R.T + np.array([0.5, -1.0, 2.0])
+    if method == "euclidean":
+        Vt[:, 0] += 0.2 * Vt[:, 1]
+    tgt = tmp_path / "target.obj"
+    conformal.write(tgt, Vt, F)
+    Vt, Ft = conformal.read(tgt)
+    m, rep = conformal.register(V, F, Vt, Ft, method=method)
+    assert rep["all_checks_passed"] and rep["flipped_faces"] == 0 and rep["bijective"]
+    out = tmp_path / "map.tsv"
+    subprocess.run([cli_binary(), "register", str(mesh_path(name)), str(tgt), "--method", method, "-o", str(out)],
+                   check=True, capture_output=True)
+    face, bary = _read_map_tsv(out)
+    assert np.array_equal(face, m["target_face"])
+    assert bary.tobytes() == np.ascontiguousarray(m["barycentric"]).tobytes()
+    if method == "hyperbolic":
+        # the same surface: every vertex's image is (nearly) itself
+        img = (m["barycentric"][:, :, None] * Vt[Ft[m["target_face"]]]).sum(axis=1)
+        diag = np.linalg.norm(Vt.max(axis=0) - Vt.min(axis=0))
+        assert np.abs(img - Vt).max() < 0.01 * diag
