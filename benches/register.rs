@@ -66,6 +66,7 @@ fn main() {
                     secs / flow,
                     r.report.all_passed(),
                 );
+                println!("#   stages: {}", r.report.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
                 for c in r.report.failed_checks() {
                     println!("#   {}", conformal::report::failed_check_line(c));
                 }

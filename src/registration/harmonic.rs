@@ -162,6 +162,8 @@ struct Diffusion {
     converged: bool,
     /// Sweeps whose Newton matrix needed a Levenberg shift.
     shifts: usize,
+    /// Seconds in assembly, numeric factorization + solve, and line search.
+    secs: [f64; 3],
 }
 
 fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C64>, tol: f64, max_sweeps: usize) -> Result<Diffusion, RegisterError> {
@@ -192,11 +194,12 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
     };
     let mut chol: Option<SparseCholesky> = None;
     let mut e_cur = energy(edges, &f);
-    let mut out = Diffusion { f: vec![], energy: vec![e_cur], displacement: vec![], flips: vec![count_flips(src, tr, &f)], step: vec![], sweeps: 0, converged: false, shifts: 0 };
+    let mut out = Diffusion { f: vec![], energy: vec![e_cur], displacement: vec![], flips: vec![count_flips(src, tr, &f)], step: vec![], sweeps: 0, converged: false, shifts: 0, secs: [0.0; 3] };
     let mut diag = vec![[0.0; 3]; n];
     let mut vals = vec![[0.0; 4]; edges.len()];
     let mut rhs = vec![0.0; 2 * n];
     for _sweep in 0..max_sweeps {
+        let ta = Instant::now();
         diag.iter_mut().for_each(|d| *d = [0.0; 3]);
         rhs.iter_mut().for_each(|r| *r = 0.0);
         for (i, e) in edges.iter().enumerate() {
@@ -249,6 +252,8 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
             rhs[2 * e.w + 1] += e.k * lw.im;
         }
         let a = build(&vals, &diag)?;
+        out.secs[0] += ta.elapsed().as_secs_f64();
+        let tf = Instant::now();
         let c = match chol.as_mut() {
             Some(c) => c,
             None => chol.insert(SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?),
@@ -276,6 +281,8 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
         let sol = c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
         let delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
         let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
+        out.secs[1] += tf.elapsed().as_secs_f64();
+        let tl = Instant::now();
         // backtracking on E
         let mut t = 1.0;
         let mut accepted = None;
@@ -294,6 +301,7 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
             t *= 0.5;
         }
         out.sweeps += 1;
+        out.secs[2] += tl.elapsed().as_secs_f64();
         match accepted {
             Some((g, e_new)) => {
                 f = g;
@@ -523,9 +531,10 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     let mean_w = kw.iter().map(|x| x.abs()).sum::<f64>() / kw.len().max(1) as f64;
     let floor = 1e-3 * mean_w;
-    let negative = kw.iter().filter(|&&x| x < floor).count();
+    let negative = kw.iter().filter(|&&x| x < 0.0).count();
+    let small = kw.iter().filter(|&&x| x < floor).count();
     let min_w = kw.iter().copied().fold(f64::INFINITY, f64::min);
-    report.measure("negative_weights", negative as f64, format!("source edges with cot weight below 1e-3 × mean ({floor:.3e}), kept as they are (Eq. 4.10; the Newton matrix is shifted if it does not factor); smallest weight {min_w:.3e}"));
+    report.measure("negative_weights", negative as f64, format!("source edges with a negative cot weight, kept as they are (Eq. 4.10; the Newton matrix is shifted if it does not factor); {small} below 1e-3 × the mean |weight| ({floor:.3e}); smallest weight {min_w:.3e}"));
     let edges: Vec<Edge> = (0..hs.n_edges())
         .map(|e| {
             let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
@@ -539,6 +548,9 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     let t0 = Instant::now();
     let d = diffuse(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
+    report.time("diffusion_assembly", d.secs[0]);
+    report.time("diffusion_factor_solve", d.secs[1]);
+    report.time("diffusion_line_search", d.secs[2]);
     report.iterations = d.sweeps;
     report.residuals = d.displacement.clone();
     let increase = d.energy.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
