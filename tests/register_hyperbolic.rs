@@ -28,10 +28,14 @@ fn moved(m: &Mesh) -> Mesh {
         [0, 1, 2].map(|k| p[k] * c + x[k] * s + u[k] * d * (1.0 - c))
     };
     let t = [3.0, -1.0, 7.0];
-    let pos = m.positions().iter().map(|&p| {
-        let r = rot(p);
-        [0, 1, 2].map(|k| 2.5 * r[k] + t[k])
-    }).collect();
+    let pos = m
+        .positions()
+        .iter()
+        .map(|&p| {
+            let r = rot(p);
+            [0, 1, 2].map(|k| 2.5 * r[k] + t[k])
+        })
+        .collect();
     Mesh::new(pos, m.triangles().to_vec()).expect("mesh")
 }
 
@@ -158,7 +162,12 @@ fn different_topology_is_a_typed_error() {
 #[test]
 fn landmarks_and_loops_are_refused_until_supported() {
     let m = read(EIGHT);
-    let lm = conformal::topology::landmarks::Landmark { name: Some("a".into()), kind: conformal::topology::landmarks::LandmarkKind::Slit, vertices: vec![conformal::VertexId(0), conformal::VertexId(1)], line: 0 };
+    let lm = conformal::topology::landmarks::Landmark {
+        name: Some("a".into()),
+        kind: conformal::topology::landmarks::LandmarkKind::Slit,
+        vertices: vec![conformal::VertexId(0), conformal::VertexId(1)],
+        line: 0,
+    };
     let p = RegisterParams { landmarks_src: vec![lm.clone()], landmarks_tgt: vec![lm], ..RegisterParams::default() };
     assert!(matches!(register(&m, &m, &p), Err(RegisterError::Unsupported { .. })));
 }

@@ -80,29 +80,39 @@ fn normalise(p: &[[f64; 3]]) -> Option<Vec<[f64; 3]>> {
     let eig = nalgebra::SymmetricEigen::new(cov);
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let mut axes: Vec<[f64; 3]> = order.iter().map(|&k| {
-        let v = eig.eigenvectors.column(k);
-        [v[0], v[1], v[2]]
-    }).collect();
+    let mut axes: Vec<[f64; 3]> = order
+        .iter()
+        .map(|&k| {
+            let v = eig.eigenvectors.column(k);
+            [v[0], v[1], v[2]]
+        })
+        .collect();
     // a right-handed frame: third axis = first × second
     let (a, b) = (axes[0], axes[1]);
     axes[2] = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     // deterministic sign of the first two axes: the third moment along them positive
     for k in 0..2 {
-        let m3: f64 = p.iter().map(|q| {
-            let d = [q[0] - c[0], q[1] - c[1], q[2] - c[2]];
-            (d[0] * axes[k][0] + d[1] * axes[k][1] + d[2] * axes[k][2]).powi(3)
-        }).sum();
+        let m3: f64 = p
+            .iter()
+            .map(|q| {
+                let d = [q[0] - c[0], q[1] - c[1], q[2] - c[2]];
+                (d[0] * axes[k][0] + d[1] * axes[k][1] + d[2] * axes[k][2]).powi(3)
+            })
+            .sum();
         if m3 < 0.0 {
             axes[k] = [-axes[k][0], -axes[k][1], -axes[k][2]];
         }
     }
     let (a, b) = (axes[0], axes[1]);
     axes[2] = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-    Some(p.iter().map(|q| {
-        let d = [(q[0] - c[0]) / r, (q[1] - c[1]) / r, (q[2] - c[2]) / r];
-        [0, 1, 2].map(|k| d[0] * axes[k][0] + d[1] * axes[k][1] + d[2] * axes[k][2])
-    }).collect())
+    Some(
+        p.iter()
+            .map(|q| {
+                let d = [(q[0] - c[0]) / r, (q[1] - c[1]) / r, (q[2] - c[2]) / r];
+                [0, 1, 2].map(|k| d[0] * axes[k][0] + d[1] * axes[k][1] + d[2] * axes[k][2])
+            })
+            .collect(),
+    )
 }
 
 /// A uniform grid over points for nearest-neighbour queries.

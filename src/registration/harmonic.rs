@@ -108,7 +108,19 @@ struct Edge {
 fn energy(edges: &[Edge], f: &[C64]) -> f64 {
     use rayon::prelude::*;
     // fixed chunks summed in order: deterministic
-    edges.par_chunks(4096).map(|c| c.iter().map(|e| { let d = dist(f[e.v], e.m.apply_c64(f[e.w])); 0.5 * e.k * d * d }).sum::<f64>()).collect::<Vec<f64>>().iter().sum::<f64>()
+    edges
+        .par_chunks(4096)
+        .map(|c| {
+            c.iter()
+                .map(|e| {
+                    let d = dist(f[e.v], e.m.apply_c64(f[e.w]));
+                    0.5 * e.k * d * d
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum::<f64>()
 }
 
 /// Orientation sign of the image of face `t` (corners' lifts `p0, p1, p2`), decided exactly
@@ -164,6 +176,8 @@ struct Diffusion {
     shifts: usize,
     /// Seconds in assembly, numeric factorization + solve, and line search.
     secs: [f64; 3],
+    /// Numeric factorizations (sweeps near the fixed point reuse the last one).
+    factorizations: usize,
 }
 
 fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C64>, tol: f64, max_sweeps: usize) -> Result<Diffusion, RegisterError> {
@@ -194,7 +208,18 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
     };
     let mut chol: Option<SparseCholesky> = None;
     let mut e_cur = energy(edges, &f);
-    let mut out = Diffusion { f: vec![], energy: vec![e_cur], displacement: vec![], flips: vec![count_flips(src, tr, &f)], step: vec![], sweeps: 0, converged: false, shifts: 0, secs: [0.0; 3] };
+    let mut out = Diffusion {
+        f: vec![],
+        energy: vec![e_cur],
+        displacement: vec![],
+        flips: vec![count_flips(src, tr, &f)],
+        step: vec![],
+        sweeps: 0,
+        converged: false,
+        shifts: 0,
+        secs: [0.0; 3],
+        factorizations: 0,
+    };
     let mut diag = vec![[0.0; 3]; n];
     let mut vals = vec![[0.0; 4]; edges.len()];
     let mut rhs = vec![0.0; 2 * n];
@@ -206,8 +231,10 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
             let (fv, fw) = (f[e.v], f[e.w]);
             let q = e.m.apply_c64(fw);
             let qw = e.minv.apply_c64(fv);
-            let lv = log0(to_origin(fv, q)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
-            let lw = log0(to_origin(fw, qw)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+            let lv = log0(to_origin(fv, q))
+                .map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+            let lw = log0(to_origin(fw, qw))
+                .map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
             // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
             let [_, _, c, d] = e.m.entries();
             let den1 = c * fw + d;
@@ -251,33 +278,49 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
             rhs[2 * e.w] += e.k * lw.re;
             rhs[2 * e.w + 1] += e.k * lw.im;
         }
-        let a = build(&vals, &diag)?;
+        // near the fixed point (last step full, displacement < 1e-4) the Hessian barely
+        // changes: reuse the last factorization (a modified Newton step, still a descent
+        // direction for the line search); otherwise assemble and factor
+        let reuse =
+            chol.as_ref().is_some_and(|c| c.is_factored()) && out.step.last().is_some_and(|&t| t == 1.0) && out.displacement.last().is_some_and(|&d| d < 1e-4);
         out.secs[0] += ta.elapsed().as_secs_f64();
         let tf = Instant::now();
-        let c = match chol.as_mut() {
-            Some(c) => c,
-            None => chol.insert(SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?),
-        };
-        if c.factor(&a).is_err() {
-            // not positive definite (negative weights far from the minimum): Levenberg shift
-            // μ·I, μ from 1e-6 to 1e2 × the mean diagonal, until it factors
-            let mean_d = diag.iter().map(|d| d[0] + d[2]).sum::<f64>() / (2 * n).max(1) as f64;
-            let mut mu = 1e-6 * mean_d;
-            let mut ok = false;
-            while mu <= 1e2 * mean_d {
-                let shifted: Vec<[f64; 3]> = diag.iter().map(|d| [d[0] + mu, d[1], d[2] + mu]).collect();
-                let b = build(&vals, &shifted)?;
-                if c.factor(&b).is_ok() {
-                    ok = true;
-                    out.shifts += 1;
-                    break;
+        if !reuse {
+            let ta = Instant::now();
+            let a = build(&vals, &diag)?;
+            out.secs[0] += ta.elapsed().as_secs_f64();
+            out.factorizations += 1;
+            let c = match chol.as_mut() {
+                Some(c) => c,
+                None => chol.insert(SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?),
+            };
+            if c.factor(&a).is_err() {
+                // not positive definite (negative weights far from the minimum): Levenberg shift
+                // μ·I, μ from 1e-6 to 1e2 × the mean diagonal, until it factors
+                let mean_d = diag.iter().map(|d| d[0] + d[2]).sum::<f64>() / (2 * n).max(1) as f64;
+                let mut mu = 1e-6 * mean_d;
+                let mut ok = false;
+                while mu <= 1e2 * mean_d {
+                    let shifted: Vec<[f64; 3]> = diag.iter().map(|d| [d[0] + mu, d[1], d[2] + mu]).collect();
+                    let b = build(&vals, &shifted)?;
+                    if c.factor(&b).is_ok() {
+                        ok = true;
+                        out.shifts += 1;
+                        break;
+                    }
+                    mu *= 10.0;
                 }
-                mu *= 10.0;
-            }
-            if !ok {
-                return Err(RegisterError::stage("diffusion: Cholesky", crate::linalg::LinalgError::Solver("the Newton matrix does not factor even with a shift of 100 × its mean diagonal".into())));
+                if !ok {
+                    return Err(RegisterError::stage(
+                        "diffusion: Cholesky",
+                        crate::linalg::LinalgError::Solver("the Newton matrix does not factor even with a shift of 100 × its mean diagonal".into()),
+                    ));
+                }
             }
         }
+        let Some(c) = chol.as_ref() else {
+            return Err(RegisterError::stage("diffusion: solve", crate::linalg::LinalgError::Solver("no factorization".into())));
+        };
         let sol = c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
         let delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
         let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
@@ -413,7 +456,10 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     let unsupported = |d: String| RegisterError::Unsupported { method: "hyperbolic", detail: d };
     if ts.0 != 1 || ts.1 != 0 || ts.2.unwrap_or(0) < 2 {
-        return Err(unsupported(format!("needs closed connected surfaces of genus ≥ 2 (got {} component(s), {} boundary loop(s), genus {:?}); surfaces with boundary are not supported yet", ts.0, ts.1, ts.2)));
+        return Err(unsupported(format!(
+            "needs closed connected surfaces of genus ≥ 2 (got {} component(s), {} boundary loop(s), genus {:?}); surfaces with boundary are not supported yet",
+            ts.0, ts.1, ts.2
+        )));
     }
     if !params.landmarks_src.is_empty() || !params.landmarks_tgt.is_empty() {
         return Err(unsupported("landmarks are not supported yet by the hyperbolic method (closed surfaces without landmarks only)".into()));
@@ -432,8 +478,14 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     };
     // the two uniformizations are independent: run them side by side
     let ((us, ts_s), (ut, tt_s)) = rayon::join(
-        || { let t0 = Instant::now(); (uni(&hs, source.positions(), "uniformize source"), t0.elapsed().as_secs_f64()) },
-        || { let t0 = Instant::now(); (uni(&ht, target.positions(), "uniformize target"), t0.elapsed().as_secs_f64()) },
+        || {
+            let t0 = Instant::now();
+            (uni(&hs, source.positions(), "uniformize source"), t0.elapsed().as_secs_f64())
+        },
+        || {
+            let t0 = Instant::now();
+            (uni(&ht, target.positions(), "uniformize target"), t0.elapsed().as_secs_f64())
+        },
     );
     let (us, ut) = (us?, ut?);
     report.time("uniformize_source", ts_s);
@@ -446,7 +498,8 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     };
     // 2. correspondence
     let t0 = Instant::now();
-    let init = initial_correspondence(source.positions(), target.positions()).ok_or_else(|| unsupported("degenerate meshes (fewer than 4 vertices or zero extent)".into()))?;
+    let init = initial_correspondence(source.positions(), target.positions())
+        .ok_or_else(|| unsupported("degenerate meshes (fewer than 4 vertices or zero extent)".into()))?;
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
     let tr = transfer_edges(&hs, &init.target_vertex, &cover, 20_000).map_err(RegisterError::Correspondence)?;
@@ -464,12 +517,15 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
             "source face {worst_f}: the transferred edge classes do not close up (|K_01 K_12 K_20 − I| = {worst:.3e} > {FACE_RELATION_TOLERANCE:.0e}); the initial correspondence does not induce a homomorphism of the surface groups"
         )));
     }
-    report.measure("initial_residual", init.residual, format!("RMS nearest-point residual after normalisation (RMS radius 1), sign choice {} of {:?}", init.choice, init.residuals));
+    report.measure(
+        "initial_residual",
+        init.residual,
+        format!("RMS nearest-point residual after normalisation (RMS radius 1), sign choice {} of {:?}", init.choice, init.residuals),
+    );
     report.measure("target_pairing_mismatch", cover.pairing_mismatch, "max |pos(a_f) − P(h) pos(a_g)| over the target's cut corners");
     // ρ on the source's tree–cotree generators, and the source relation
     let src_charts = Charts::new(ls, gs).map_err(|e| RegisterError::stage("source charts", e))?;
-    let src_cover = TargetCover::new(&src_charts)
-        .map_err(|d| RegisterError::Correspondence(format!("source cover: {d}")))?;
+    let src_cover = TargetCover::new(&src_charts).map_err(|d| RegisterError::Correspondence(format!("source cover: {d}")))?;
     let mut rho = Vec::new();
     let mut conv = 0.0f64;
     for (k, lp) in ls.generators.genus_loops.iter().enumerate() {
@@ -484,7 +540,11 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         }
         rho.push(m);
     }
-    report.measure("source_generator_convention", conv, "max |Π H(h) along generator loop k − D_k| on the source (the product convention of the transfer reproduces the deck generators)");
+    report.measure(
+        "source_generator_convention",
+        conv,
+        "max |Π H(h) along generator loop k − D_k| on the source (the product convention of the transfer reproduces the deck generators)",
+    );
     // the product's rounding scales with the entries of its factors: the condition
     // Π_letters ‖ρ(g)‖_F (‖I‖_F = √2 per letter for the identity)
     let fro = |m: &Mobius| m.entries().iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
@@ -494,7 +554,11 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         .map(|&l| {
             let k = l.unsigned_abs() as usize;
             let g = rho.get(k.wrapping_sub(1)).copied().unwrap_or(Mobius::IDENTITY);
-            if l > 0 { g } else { g.inverse() }
+            if l > 0 {
+                g
+            } else {
+                g.inverse()
+            }
         })
         .collect();
     // the rounding of the product is bounded by ε Σ_i ‖prefix_i‖‖suffix_i‖: its scale is
@@ -507,14 +571,22 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     let relation_abs = word_holonomy_of(&rho, &gs.relation_word).map(|m| matrix_distance(&m, &Mobius::IDENTITY)).unwrap_or(f64::MAX);
     let relation = relation_abs / condition;
-    report.measure("registration_relation_condition", condition, "max over the split points of the relation word of ‖prefix‖_F‖suffix‖_F/2 (the scale of the product's rounding)");
+    report.measure(
+        "registration_relation_condition",
+        condition,
+        "max over the split points of the relation word of ‖prefix‖_F‖suffix‖_F/2 (the scale of the product's rounding)",
+    );
     report.push_check(
         Check::at_most("registration_relation", relation, 1e-9, format!("|ρ(relation word {:?}) − I| = {relation_abs:.3e} relative to the condition {condition:.3e}, with ρ(generator k) = Π K along its loop", gs.relation_word))
             .because("ρ must be a homomorphism of the surface groups; the group is discrete, so the product is the identity up to rounding (relative to the factors' size) or a non-trivial element O(1) away; the layout promises 1e-9"),
     );
     for (k, (m, g)) in rho.iter().zip(&gs.generators).enumerate() {
         let lt_k = crate::ricci::fuchsian::translation_length(m);
-        report.measure(&format!("rho_translation_length_{k}"), lt_k, format!("translation length of ρ(generator {k}); the source generator's: {:.6}", g.translation_length));
+        report.measure(
+            &format!("rho_translation_length_{k}"),
+            lt_k,
+            format!("translation length of ρ(generator {k}); the source generator's: {:.6}", g.translation_length),
+        );
     }
     report.time("correspondence", t0.elapsed().as_secs_f64());
     // 3. weights and the initial map
@@ -555,15 +627,32 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.residuals = d.displacement.clone();
     let increase = d.energy.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
     report.push_check(
-        Check::at_most("registration_energy_monotone", increase, 0.0, format!("largest increase of E over {} sweeps (E: {:.6e} → {:.6e})", d.sweeps, d.energy[0], d.energy.last().copied().unwrap_or(0.0)))
-            .because("every sweep is accepted only if E does not increase (backtracking on E), so any increase is a bug"),
+        Check::at_most(
+            "registration_energy_monotone",
+            increase,
+            0.0,
+            format!("largest increase of E over {} sweeps (E: {:.6e} → {:.6e})", d.sweeps, d.energy[0], d.energy.last().copied().unwrap_or(0.0)),
+        )
+        .because("every sweep is accepted only if E does not increase (backtracking on E), so any increase is a bug"),
     );
     let last_disp = d.displacement.last().copied().unwrap_or(f64::INFINITY);
     report.push_check(
-        Check::at_most("registration_converged", if d.converged { 0.0 } else { 1.0 }, 0.0, format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {:.1e})", d.sweeps, params.tolerance))
-            .because("the diffusion must reach the displacement tolerance within max_sweeps"),
+        Check::at_most(
+            "registration_converged",
+            if d.converged { 0.0 } else { 1.0 },
+            0.0,
+            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {:.1e})", d.sweeps, params.tolerance),
+        )
+        .because("the diffusion must reach the displacement tolerance within max_sweeps"),
     );
-    report.measure("sweeps", d.sweeps as f64, format!("per sweep: displacement {:?}, step {:?}, flips {:?}; {} sweep(s) with a shifted Newton matrix", d.displacement, d.step, d.flips, d.shifts));
+    report.measure(
+        "sweeps",
+        d.sweeps as f64,
+        format!(
+            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift",
+            d.displacement, d.step, d.flips, d.factorizations, d.shifts
+        ),
+    );
     // 5. locate
     let t0 = Instant::now();
     let mut target_face = Vec::with_capacity(d.f.len());
@@ -602,13 +691,15 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         bary.push(barycentric(kc, kq));
         crs.push(cross_ratio_c64(z, corners[0], corners[1], corners[2]));
     }
-    report.measure("locate_fallbacks", fallbacks as f64, "images located by the chord walk from the start face because the visibility walk from their initial face did not end within 200 steps");
+    report.measure(
+        "locate_fallbacks",
+        fallbacks as f64,
+        "images located by the chord walk from the start face because the visibility walk from their initial face did not end within 200 steps",
+    );
     report.time("locate", t0.elapsed().as_secs_f64());
     // 6. evaluation (verify)
     let t0 = Instant::now();
-    let lifts: Vec<[[[f64; 2]; 3]; 3]> = (0..hs.n_faces())
-        .map(|t| [0, 1, 2].map(|k| face_lift(&hs, &tr, &d.f, t, k).map(|z| [z.re, z.im])))
-        .collect();
+    let lifts: Vec<[[[f64; 2]; 3]; 3]> = (0..hs.n_faces()).map(|t| [0, 1, 2].map(|k| face_lift(&hs, &tr, &d.f, t, k).map(|z| [z.re, z.im]))).collect();
     let weights: Vec<[f64; 3]> = (0..hs.n_faces())
         .map(|f| {
             let e = hs.face_edges(FaceId(f as u32));
@@ -659,7 +750,11 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         .collect();
     dk.sort_by(f64::total_cmp);
     let mean_dk = dk.iter().sum::<f64>() / dk.len().max(1) as f64;
-    report.measure("curvature_difference_mean", mean_dk, "mean |K̂_src(v) − K̂_tgt(f(v))|, K̂ = angle defect / (incident area / 3) × total area / 4π (3D embeddings, barycentric interpolation on the target)");
+    report.measure(
+        "curvature_difference_mean",
+        mean_dk,
+        "mean |K̂_src(v) − K̂_tgt(f(v))|, K̂ = angle defect / (incident area / 3) × total area / 4π (3D embeddings, barycentric interpolation on the target)",
+    );
     report.measure("curvature_difference_p95", dk.get((dk.len().saturating_sub(1) * 95) / 100).copied().unwrap_or(0.0), "95 % quantile of the same");
     report.time("verify", t0.elapsed().as_secs_f64());
     report.time("total", t_all.elapsed().as_secs_f64());

@@ -121,13 +121,21 @@ fn log_at(p0: [f64; 2], p: [f64; 2]) -> [f64; 2] {
 pub fn evaluate(input: &RegistrationInput) -> Result<RegistrationEvaluation, InputError> {
     let nf = input.triangles.len();
     let n = input.n_vertices;
-    for (name, len) in [("lifts", input.lifts.len()), ("weights", input.weights.len()), ("source_areas", input.source_areas.len()), ("source_angles", input.source_angles.len())] {
+    for (name, len) in [
+        ("lifts", input.lifts.len()),
+        ("weights", input.weights.len()),
+        ("source_areas", input.source_areas.len()),
+        ("source_angles", input.source_angles.len()),
+    ] {
         if len != nf {
             return Err(InputError::Malformed { what: "registration input", detail: format!("{name} has {len} entries, the source has {nf} faces") });
         }
     }
     if !input.boundary.is_empty() && input.boundary.len() != n {
-        return Err(InputError::Malformed { what: "registration input", detail: format!("boundary has {} entries, the source has {n} vertices", input.boundary.len()) });
+        return Err(InputError::Malformed {
+            what: "registration input",
+            detail: format!("boundary has {} entries, the source has {n} vertices", input.boundary.len()),
+        });
     }
     if !(input.target_area > 0.0 && input.target_area.is_finite()) {
         return Err(InputError::Malformed { what: "registration input", detail: format!("target area {} is not finite and positive", input.target_area) });
@@ -139,7 +147,10 @@ pub fn evaluate(input: &RegistrationInput) -> Result<RegistrationEvaluation, Inp
         for k in 0..3 {
             for j in 0..3 {
                 if !inside(input.lifts[f][k][j]) {
-                    return Err(InputError::Malformed { what: "registration input", detail: format!("face {f}, lift {k}, point {j}: {:?} is not inside the unit disk", input.lifts[f][k][j]) });
+                    return Err(InputError::Malformed {
+                        what: "registration input",
+                        detail: format!("face {f}, lift {k}, point {j}: {:?} is not inside the unit disk", input.lifts[f][k][j]),
+                    });
                 }
             }
             if !input.weights[f][k].is_finite() {
@@ -147,7 +158,10 @@ pub fn evaluate(input: &RegistrationInput) -> Result<RegistrationEvaluation, Inp
             }
         }
         if !(input.source_areas[f] > 0.0 && input.source_areas[f].is_finite()) {
-            return Err(InputError::Malformed { what: "registration input", detail: format!("face {f}: source area {} is not positive", input.source_areas[f]) });
+            return Err(InputError::Malformed {
+                what: "registration input",
+                detail: format!("face {f}: source area {} is not positive", input.source_areas[f]),
+            });
         }
     }
     let total_src: f64 = input.source_areas.iter().sum();
@@ -207,9 +221,8 @@ pub fn evaluate(input: &RegistrationInput) -> Result<RegistrationEvaluation, Inp
         .collect();
     let on_boundary = |v: usize| input.boundary.get(v).copied().unwrap_or(false);
     let bad: Vec<usize> = (0..n).filter(|&v| !on_boundary(v) && winding[v] != Some(1)).collect();
-    let mean_value_residual: Vec<f64> = (0..n)
-        .map(|v| if wsum[v] > 0.0 && !on_boundary(v) { (res[v][0] * res[v][0] + res[v][1] * res[v][1]).sqrt() / wsum[v] } else { 0.0 })
-        .collect();
+    let mean_value_residual: Vec<f64> =
+        (0..n).map(|v| if wsum[v] > 0.0 && !on_boundary(v) { (res[v][0] * res[v][0] + res[v][1] * res[v][1]).sqrt() / wsum[v] } else { 0.0 }).collect();
     let total_img: f64 = image_area.iter().sum();
     let log_area_ratio = (0..nf)
         .map(|f| {
@@ -340,7 +353,17 @@ mod tests {
         let areas = vec![1.0; tris.len()];
         let ang = vec![[PI / 3.0; 3]; tris.len()];
         let b: Vec<bool> = (0..pts.len()).map(|v| v != 0).collect();
-        evaluate(&RegistrationInput { triangles: tris, n_vertices: pts.len(), lifts: &lifts, weights: &w, source_areas: &areas, source_angles: &ang, target_area, boundary: &b }).expect("valid input")
+        evaluate(&RegistrationInput {
+            triangles: tris,
+            n_vertices: pts.len(),
+            lifts: &lifts,
+            weights: &w,
+            source_areas: &areas,
+            source_angles: &ang,
+            target_area,
+            boundary: &b,
+        })
+        .expect("valid input")
     }
 
     #[test]
@@ -394,7 +417,16 @@ mod tests {
         let w = vec![[0.5; 3]; tris.len()];
         let areas = vec![1.0; tris.len()];
         let ang = vec![[PI / 3.0; 3]; tris.len()];
-        let e = evaluate(&RegistrationInput { triangles: &tris, n_vertices: pts.len(), lifts: &lifts, weights: &w, source_areas: &areas, source_angles: &ang, target_area: 1.0, boundary: &[] });
+        let e = evaluate(&RegistrationInput {
+            triangles: &tris,
+            n_vertices: pts.len(),
+            lifts: &lifts,
+            weights: &w,
+            source_areas: &areas,
+            source_angles: &ang,
+            target_area: 1.0,
+            boundary: &[],
+        });
         assert!(e.unwrap_err().to_string().contains("face"));
     }
 
