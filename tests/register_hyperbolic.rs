@@ -160,7 +160,7 @@ fn different_topology_is_a_typed_error() {
 }
 
 #[test]
-fn landmarks_and_loops_are_refused_until_supported() {
+fn landmarks_are_refused_until_supported() {
     let m = read(EIGHT);
     let lm = conformal::topology::landmarks::Landmark {
         name: Some("a".into()),
@@ -227,4 +227,41 @@ fn sweeps_do_not_grow_under_subdivision() {
     eprintln!("sweeps: {} at {} vertices, {} at {} vertices", a.sweeps, e0.n_vertices(), b.sweeps, e1.n_vertices());
     assert!(b.sweeps <= a.sweeps + 1, "{} -> {}", a.sweeps, b.sweeps);
     assert!(b.bijective && b.flipped_faces == 0);
+}
+
+/// Paired loops check the transferred classes: the source's tree–cotree generator loops on
+/// eight.off paired with the same loops on its subdivision (every edge a–b becomes a–m–b)
+/// pass; the same loops paired crosswise (generator 0 with generator 2, translation lengths
+/// 1.13 vs 3.26) are refused naming the loop.
+#[test]
+fn paired_loops_check_the_transferred_classes() {
+    use conformal::topology::landmarks::{Landmark, LandmarkKind};
+    use conformal::VertexId;
+    let src = read(EIGHT);
+    let sub = midpoint_subdivide(&src).expect("subdivide");
+    let tgt = moved(&sub);
+    let hs = conformal::HalfEdgeMesh::new(&src).expect("src");
+    let l0 = conformal::metric::EdgeLengths::from_positions(&hs, src.positions()).expect("lengths");
+    let us = conformal::ricci::uniformize::uniformize(&hs, &l0, &Default::default()).expect("uniformize");
+    let lay = us.layout.as_ref().expect("layout");
+    let loops: Vec<Vec<u32>> = lay.generators.genus_loops.iter().map(|lp| lp.iter().map(|&h| lay.mesh.tail(h).0).collect()).collect();
+    let ht = conformal::HalfEdgeMesh::new(&sub).expect("sub");
+    let n0 = src.n_vertices() as u32;
+    let mid = |a: u32, b: u32| -> u32 {
+        let na: Vec<u32> = ht.outgoing(VertexId(a)).map(|h| ht.head(h).0).filter(|&v| v >= n0).collect();
+        ht.outgoing(VertexId(b)).map(|h| ht.head(h).0).find(|v| na.contains(v)).expect("midpoint")
+    };
+    let lm = |vs: Vec<u32>| Landmark { name: None, kind: LandmarkKind::Loop, vertices: vs.into_iter().map(VertexId).collect(), line: 0 };
+    let on_sub = |lp: &[u32]| -> Vec<u32> { (0..lp.len()).flat_map(|j| [lp[j], mid(lp[j], lp[(j + 1) % lp.len()])]).collect() };
+    let ls: Vec<Landmark> = loops.iter().map(|l| lm(l.clone())).collect();
+    let lt: Vec<Landmark> = loops.iter().map(|l| lm(on_sub(l))).collect();
+    let p = RegisterParams { loops_src: ls.clone(), loops_tgt: lt.clone(), ..RegisterParams::default() };
+    let r = register(&src, &tgt, &p).expect("matching loops");
+    let gap = r.report.measurements.iter().find(|m| m.name == "paired_loop_trace_gap").expect("measured").value;
+    assert!(gap < 1e-9, "{gap}");
+    // planted: crosswise pairing
+    let mut lt2 = lt.clone();
+    lt2.swap(0, 2);
+    let e = register(&src, &tgt, &RegisterParams { loops_src: ls, loops_tgt: lt2, ..RegisterParams::default() }).expect_err("crossed loops");
+    assert!(matches!(e, RegisterError::Correspondence(ref d) if d.contains("paired loop 0")), "{e}");
 }

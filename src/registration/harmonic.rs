@@ -52,9 +52,12 @@
 //!    winding exactly once, signed image area = target area), the mean-value residual at every
 //!    vertex, area and angle distortion (measurements).
 //!
-//! # Not supported yet (typed [`RegisterError::Unsupported`])
-//! Surfaces with boundary, landmarks and user-given paired loops (the transfer through the
-//! initial correspondence is the only route to the classes so far).
+//! # Paired loops, and what is not supported yet
+//! User-given paired loops (`params.loops_src/loops_tgt`, closed vertex paths) do **not**
+//! replace the transfer yet: they *check* it — each source loop's transferred class must be
+//! conjugate in `Γ_tgt` to its target loop's class (equal `|trace|`, relative 1e-6, a necessary
+//! condition), else [`RegisterError::Correspondence`] naming the loop. Surfaces with boundary
+//! and landmarks are [`RegisterError::Unsupported`].
 use super::correspondence::{face_relations, halfedge_transfer, initial_correspondence, transfer_edges, TargetCover, TransferredEdges};
 use super::geodesics::{locate, matrix_distance, word_holonomy_of, Charts};
 use super::map::SurfaceMap;
@@ -464,8 +467,12 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     if !params.landmarks_src.is_empty() || !params.landmarks_tgt.is_empty() {
         return Err(unsupported("landmarks are not supported yet by the hyperbolic method (closed surfaces without landmarks only)".into()));
     }
-    if !params.loops_src.is_empty() || !params.loops_tgt.is_empty() {
-        return Err(unsupported("user-given paired loops are not supported yet: the classes come from the initial correspondence".into()));
+    if params.loops_src.len() != params.loops_tgt.len() {
+        return Err(RegisterError::Correspondence(format!(
+            "{} source loops and {} target loops: paired loops must come in pairs",
+            params.loops_src.len(),
+            params.loops_tgt.len()
+        )));
     }
     if !(params.tolerance > 0.0 && params.tolerance.is_finite()) {
         return Err(unsupported(format!("tolerance {} must be finite and positive", params.tolerance)));
@@ -516,6 +523,46 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         return Err(RegisterError::Correspondence(format!(
             "source face {worst_f}: the transferred edge classes do not close up (|K_01 K_12 K_20 − I| = {worst:.3e} > {FACE_RELATION_TOLERANCE:.0e}); the initial correspondence does not induce a homomorphism of the surface groups"
         )));
+    }
+    // user-given paired loops: each source loop's transferred class must be conjugate to its
+    // target loop's class in Γ_tgt (equal |trace|: a necessary condition)
+    let mut loop_gap = 0.0f64;
+    for (i, (ls_i, lt_i)) in params.loops_src.iter().zip(&params.loops_tgt).enumerate() {
+        let steps = |mesh: &HalfEdgeMesh, lp: &[crate::VertexId], side: &str| -> Result<Vec<crate::HalfedgeId>, RegisterError> {
+            if lp.len() < 3 {
+                return Err(RegisterError::Correspondence(format!("{side} loop {i}: {} vertices is not a loop", lp.len())));
+            }
+            (0..lp.len())
+                .map(|j| {
+                    let (a, b) = (lp[j], lp[(j + 1) % lp.len()]);
+                    if a.idx() >= mesh.n_vertices() || b.idx() >= mesh.n_vertices() {
+                        return Err(RegisterError::Correspondence(format!("{side} loop {i}: vertex out of range")));
+                    }
+                    mesh.outgoing(a).find(|&h| mesh.head(h) == b).ok_or_else(|| {
+                        RegisterError::Correspondence(format!("{side} loop {i}: vertices {} and {} are not joined by an edge", a.idx(), b.idx()))
+                    })
+                })
+                .collect()
+        };
+        let hs_i = steps(&hs, &ls_i.vertices, "source")?;
+        let ht_i = steps(&ht, &lt_i.vertices, "target")?;
+        let rho_i = hs_i.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&halfedge_transfer(&hs, &tr, h)));
+        let tgt_i = ht_i.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&cover.halfedge_holonomy(h)));
+        let (a, b) = (rho_i.trace().abs(), tgt_i.trace().abs());
+        let gap = (a - b).abs() / a.max(b).max(2.0);
+        loop_gap = loop_gap.max(gap);
+        if !(gap <= 1e-6) {
+            return Err(RegisterError::Correspondence(format!(
+                "paired loop {i}: the source loop's transferred class (|trace| {a:.9}) is not conjugate to the target loop's (|trace| {b:.9}); the initial correspondence does not carry it there"
+            )));
+        }
+    }
+    if !params.loops_src.is_empty() {
+        report.measure(
+            "paired_loop_trace_gap",
+            loop_gap,
+            "max relative |trace| difference between each source loop's transferred class and its paired target loop's class (refused above 1e-6)",
+        );
     }
     report.measure(
         "initial_residual",
