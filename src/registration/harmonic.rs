@@ -21,7 +21,7 @@
 //!    `E(f) = ½ Σ_edges k_vw ρ²(f(v), K_vw f(w))`
 //!    with the dissertation's cotangent weights `k_vw = cot θ + cot θ'` of the **source's
 //!    hyperbolic** corner angles (Def. 3.6 / §4.4.4 convention, no ½). Negative weights (an
-//!    obtuse corner pair; 268 of 2298 edges on eight.off) are **kept**: clamping them (tried)
+//!    obtuse corner pair; 268 of 2304 edges on eight.off) are **kept**: clamping them (tried)
 //!    breaks the weights' linear precision and moved the isometry's images by 1.2 % of the
 //!    bounding-box diagonal instead of 0.26 %. They are counted in the report
 //!    (`negative_weights`).
