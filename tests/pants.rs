@@ -312,3 +312,214 @@ fn a_failed_check_gates_and_carries_the_result() {
     let d = decompose(&c.u, None, &p).expect("lenient");
     assert!(!d.report.all_passed());
 }
+
+// ---------------------------------------------------------------------------------------------
+// surfaces with boundary (landmark cuts)
+
+mod with_boundary {
+    use super::*;
+    use conformal::mesh::generate;
+    use conformal::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, trim_boundary_ears, HyperbolicMetricParams};
+    use conformal::topology::landmarks::{parse_landmarks, read_landmarks};
+    use conformal::{Mesh, VertexId};
+    use std::collections::HashSet;
+
+    pub(super) struct BCase {
+        pub positions: Vec<[f64; 3]>,
+        pub u: Uniformization,
+        pub d: PantsDecomposition,
+    }
+
+    fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    }
+
+    fn deep(he: &HalfEdgeMesh, v: usize, blocked: &HashSet<usize>) -> bool {
+        let vid = VertexId::from_idx(v);
+        !he.is_boundary_vertex(vid)
+            && !blocked.contains(&v)
+            && he.neighbors(vid).iter().all(|n| !he.is_boundary_vertex(*n) && !blocked.contains(&n.idx()))
+    }
+
+    /// The slits of tests/landmarks.rs (farthest-point starts, straight walks).
+    pub(super) fn spread_slits(m: &Mesh, he: &HalfEdgeMesh, count: usize, steps: usize) -> String {
+        let pos = m.positions();
+        let mut blocked = HashSet::new();
+        let mut starts: Vec<usize> = Vec::new();
+        let mut text = String::from("# generated slits\n");
+        for c in 0..count {
+            let cand = (0..he.n_vertices()).filter(|&v| deep(he, v, &blocked));
+            let s = if starts.is_empty() {
+                cand.min_by(|&a, &b| pos[a][0].total_cmp(&pos[b][0])).unwrap()
+            } else {
+                cand.max_by(|&a, &b| {
+                    let da = starts.iter().map(|&s| dist(pos[a], pos[s])).fold(f64::MAX, f64::min);
+                    let db = starts.iter().map(|&s| dist(pos[b], pos[s])).fold(f64::MAX, f64::min);
+                    da.total_cmp(&db)
+                })
+                .unwrap()
+            };
+            let mut path = vec![s];
+            while path.len() <= steps {
+                let cur = *path.last().unwrap();
+                let next = he
+                    .neighbors(VertexId::from_idx(cur))
+                    .into_iter()
+                    .map(|v| v.idx())
+                    .filter(|&v| deep(he, v, &blocked) && !path.contains(&v))
+                    .filter(|&v| path.len() < 2 || !he.neighbors(VertexId::from_idx(v)).iter().any(|n| path[..path.len() - 1].contains(&n.idx())))
+                    .max_by(|&a, &b| dist(pos[a], pos[s]).total_cmp(&dist(pos[b], pos[s])));
+                path.push(next.expect("a straight path"));
+            }
+            for &v in &path {
+                blocked.insert(v);
+                for n in he.neighbors(VertexId::from_idx(v)) {
+                    blocked.insert(n.idx());
+                }
+            }
+            starts.push(s);
+            text.push_str(&format!("name=s{c} slit {}\n", path.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(" ")));
+        }
+        text
+    }
+
+    /// Cut `m` along `text`, hyperbolic metric with layout and deck group, decompose.
+    pub(super) fn cut_and_decompose(m: &Mesh, lms: &[conformal::topology::landmarks::Landmark], params: &PantsParams) -> (BCase, Result<PantsDecomposition, PantsError>) {
+        let he = HalfEdgeMesh::new(m).unwrap();
+        let cut = cut_along_landmarks(&he, lms).unwrap();
+        let l = EdgeLengths::from_positions(&he, m.positions()).unwrap();
+        let mut hp = HyperbolicMetricParams::default();
+        hp.uniformize.with_layout = true;
+        let (u, rep) = hyperbolic_metric(&cut, &l, &hp).unwrap();
+        assert!(rep.all_passed(), "{:?}", rep.failed_checks());
+        if std::env::var("PANTS_DEBUG").is_ok() {
+            for ch in rep.all_checks() {
+                eprintln!("metric: {} {:.3e} <= {:.1e}", ch.name, ch.value, ch.tolerance);
+            }
+            for m in &rep.measurements {
+                eprintln!("metric measure: {} {:.3e}", m.name, m.value);
+            }
+        }
+        let positions = cut.pull_back(m.positions()).unwrap();
+        let r = decompose(&u, Some(&positions), params);
+        let d = match &r {
+            Ok(d) => d.clone(),
+            Err(PantsError::CheckFailed(f)) => {
+                for c in f.failed() {
+                    eprintln!("FAILED {}", conformal::report::failed_check_line(c));
+                }
+                f.result::<PantsDecomposition>().cloned().expect("result")
+            }
+            Err(e) => panic!("{e}"),
+        };
+        (BCase { positions, u, d }, r)
+    }
+
+    pub(super) fn sphere3() -> &'static BCase {
+        static C: OnceLock<BCase> = OnceLock::new();
+        C.get_or_init(|| {
+            let m = generate::icosphere(3).unwrap();
+            let he = HalfEdgeMesh::new(&m).unwrap();
+            let lms = parse_landmarks(&spread_slits(&m, &he, 3, 3), &he).unwrap();
+            let (c, r) = cut_and_decompose(&m, &lms, &PantsParams::default());
+            assert!(r.is_ok());
+            c
+        })
+    }
+
+    pub(super) fn face4() -> &'static BCase {
+        static C: OnceLock<BCase> = OnceLock::new();
+        C.get_or_init(|| {
+            let m0 = conformal::mesh::io::read(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/face.off"))).unwrap();
+            let he0 = HalfEdgeMesh::new(&m0).unwrap();
+            let lms0 = read_landmarks(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/face.4slits.landmarks")), &he0).unwrap();
+            let trim = trim_boundary_ears(&m0).unwrap();
+            let lms = trim.landmarks_to_trimmed(&lms0).unwrap();
+            let (c, r) = cut_and_decompose(&trim.mesh, &lms, &PantsParams::default());
+            // known limitation (README): the precision checks of the long curves fail, gated
+            assert!(matches!(r, Err(PantsError::CheckFailed(_))));
+            c
+        })
+    }
+
+    pub(super) fn assert_all_pants_checks(c: &BCase, pants: usize, curves: usize, chi: i64) {
+        let d = &c.d;
+        for ch in d.report.all_checks() {
+            eprintln!("{} {:.3e} <= {:.1e} {}", ch.name, ch.value, ch.tolerance, ch.pass);
+        }
+        for n in &d.report.notes {
+            eprintln!("note: {n}");
+        }
+        assert!(d.report.all_passed());
+        assert_eq!(d.pants.len(), pants);
+        assert_eq!(d.curves.len(), curves);
+        for p in &d.pants {
+            assert_eq!(p.boundaries.len(), 3);
+            assert!((p.area - 2.0 * PI).abs() < 1e-8, "pants area {}", p.area);
+            for (h, r) in p.hexagons.hexagons.iter().zip(&p.hexagons.reports) {
+                assert!(h.angles.iter().all(|a| (a - PI / 2.0).abs() < 1e-8), "{:?}", h.angles);
+                assert!(r.max_law_residual <= 1e-8, "law {}", r.max_law_residual);
+                // alternate sides on a surface boundary are half its length
+                for j in 0..3 {
+                    let b = &p.boundaries[h.boundary[j]];
+                    assert!((h.sides[2 * j] - 0.5 * b.length).abs() < 1e-6, "side {} vs {}", h.sides[2 * j], b.length);
+                }
+            }
+        }
+        let total: f64 = d.pants.iter().map(|p| p.area).sum();
+        assert!((total + 2.0 * PI * chi as f64).abs() < 1e-8, "total area {total}");
+        // the deck group's boundary classes: translation length = boundary length
+        let g = c.u.group.as_ref().unwrap();
+        assert_eq!(g.boundary_generators.len(), c.u.boundary_loops);
+        for (x, l) in g.boundary_generators.iter().zip(&g.boundary_lengths) {
+            assert!((x.translation_length - l).abs() < 1e-8 * l, "{} vs {l}", x.translation_length);
+        }
+        assert!(c.u.report.check("boundary_holonomy_length").is_some_and(|c| c.pass));
+    }
+
+    #[test]
+    fn sphere_with_three_slits_is_one_pants_two_hexagons() {
+        let c = sphere3();
+        assert_all_pants_checks(c, 1, 0, -1);
+        assert_eq!(c.d.pants[0].hexagons.hexagons.len(), 2);
+        assert!(c.d.pants[0].boundaries.iter().all(|b| b.surface_boundary));
+        // planted defect: a boundary class stretched (its translation length no longer the
+        // boundary's length) fails verify's boundary_holonomy_length
+        let g = c.u.group.as_ref().unwrap();
+        let maps: Vec<[[f64; 2]; 4]> = g.boundary_generators.iter().map(|x| conformal::ricci::fuchsian::to_pairs(&x.map)).collect();
+        assert!(verify::pants::boundary_holonomy_lengths(&maps, &g.boundary_lengths, 1e-8).pass);
+        let mut stretched = g.boundary_lengths.clone();
+        stretched[1] *= 1.0 + 1e-6;
+        let bad = verify::pants::boundary_holonomy_lengths(&maps, &stretched, 1e-8);
+        assert!(!bad.pass && bad.detail.contains("boundary 1"), "{bad:?}");
+    }
+
+    /// face.off with the 4 slits of tests/data/face.4slits.landmarks: 3 pants along 2
+    /// curves, the topology, gluing and count checks pass; the long curves (lengths 8.8 and
+    /// 12.7, boundaries up to 15.5) miss their precision checks in the root-frame charts (a
+    /// known limitation, README), and the decomposition is gated (CheckFailed with the result).
+    #[test]
+    fn face_with_four_slits_is_three_pants() {
+        let c = face4();
+        let d = &c.d;
+        assert_eq!((d.pants.len(), d.curves.len()), (3, 2));
+        for name in ["pants_count", "curve_count", "gluing", "pants0_topology", "pants1_topology", "pants2_topology"] {
+            assert!(d.report.check(name).is_some_and(|c| c.pass), "{name}");
+        }
+        assert!(c.u.report.check("boundary_holonomy_length").is_some_and(|c| c.pass && c.value < 1e-9));
+        let failed: Vec<String> = d.report.failed_checks().iter().map(|c| c.name.clone()).collect();
+        assert!(!failed.is_empty());
+        eprintln!("failed (precision): {failed:?}");
+        let total: f64 = d.pants.iter().map(|p| p.area).sum();
+        assert!((total - 6.0 * PI).abs() < 1e-5, "total area {total}");
+        // every surface boundary appears on exactly one pants, every curve on two
+        let mut seen = vec![0; 5];
+        for p in &c.d.pants {
+            for b in p.boundaries.iter().filter(|b| b.surface_boundary) {
+                seen[b.curve] += 1;
+            }
+        }
+        assert_eq!(seen, vec![1; 5]);
+    }
+}
+

@@ -1,7 +1,7 @@
 //! `conformal pants MESH [--landmarks L.txt] [--report R.json] [--png P.png] [-o OUT.obj]
 //! [--lenient]`.
 //!
-//! Decomposes a closed surface of genus ≥ 2 into pairs of pants along simple closed geodesics
+//! Decomposes a hyperbolic surface (closed of genus ≥ 2, or cut along landmarks, χ < 0) into pairs of pants along simple closed geodesics
 //! and each pants into two right-angled hexagons
 //! ([`conformal::registration::pants::decompose`], after the hyperbolic uniformization).
 //!
@@ -12,8 +12,9 @@
 //!   fraction]` per crossing, `glued`: `[[pants, boundary], [pants, boundary]]` on its left
 //!   and right: the gluing graph), `hexagons` (each with `pants`, `angles`: 6 radians,
 //!   `sides`: 6 lengths, `boundary`: the pants boundaries carrying sides 0, 2, 4, `poincare`
-//!   and `klein`: the vertices), `checks`, `measurements`, `notes`, `timings` (`read`,
-//!   `uniformize`, `pants`, `write`, `total`), the uniformization's report under
+//!   and `klein`: the vertices), `surface_boundaries` (`{length}` per boundary loop of the
+//!   surface), `checks`, `measurements`, `notes`, `timings` (`read`,
+//!   `uniformize` — with landmarks: trimming, cut and hyperbolic metric —, `pants`, `write`, `total`), the uniformization's report under
 //!   `uniformize`, and `all_checks_passed` / `lenient` ([`super::verdict::finish`]).
 //! * `-o OUT.obj`: the mesh refined along the cutting geodesics (crossing points and piece
 //!   centroids added), one OBJ group `pants<p>` per pants; hexagon labels are not written (the
@@ -21,9 +22,14 @@
 //! * `--png P.png`: the surface coloured by pants with the cutting geodesics, and the
 //!   hexagons in the Poincaré disk and the Klein model.
 //! * `--landmarks L.txt`: read and validated (a bad file is a typed error naming the line,
-//!   exit 1, nothing written); the surface is then cut along them — which gives boundary
-//!   loops, and surfaces with boundary are not supported by the decomposition yet (exit 1
-//!   with that error).
+//!   exit 1, nothing written); boundary ears of the mesh are trimmed (noted), the surface is
+//!   cut along the landmarks (each becomes boundary), given its hyperbolic metric with
+//!   geodesic boundary (χ < 0; the report's `hyperbolic_metric` holds those checks) and
+//!   decomposed: the surface's boundary loops are pants boundaries (`surface_boundary: true`
+//!   in `pants[].boundaries`, `curve` then indexes `surface_boundaries`), `3g − 3 + b`
+//!   cutting curves, `2g − 2 + b` pants. A closed landmark loop that separates the surface is
+//!   a typed error naming the landmark's line (exit 1, nothing written): decompose each side
+//!   on its own (`LandmarkCut::pieces`, `hyperbolic_metric_of_piece`).
 //!
 //! Exit status 0 when every check passed (or `--lenient`); 3 when a check failed (one line
 //! per failed check on stderr, every output still written); 1 on an error; 2 on a bad
@@ -43,7 +49,8 @@ use std::path::{Path, PathBuf};
 /// Arguments of `conformal pants`.
 #[derive(Args, Debug)]
 pub struct PantsArgs {
-    /// Input mesh (.obj, .off, .ply): a closed surface of genus >= 2.
+    /// Input mesh (.obj, .off, .ply): a closed surface of genus >= 2, or with --landmarks any
+    /// surface whose cut has chi < 0.
     pub input: PathBuf,
     /// Landmark file (one curve per line: `slit v0 v1 ...` or `loop v0 v1 ...`, optional
     /// `name=...` first, `#` comments).
@@ -84,27 +91,52 @@ pub fn picture(he: &HalfEdgeMesh, positions: &[[f64; 3]], d: &PantsDecomposition
 pub fn run(args: PantsArgs) -> Result<i32, String> {
     let t_total = std::time::Instant::now();
     let t = std::time::Instant::now();
-    let (mesh, he, lengths) = super::read_mesh_metric(&args.input)?;
-    if let Some(lp) = &args.landmarks {
-        let marks = conformal::topology::landmarks::read_landmarks(lp, &he).map_err(|e| err(lp, e))?;
-        let cut = conformal::topology::landmark_cut::cut_along_landmarks(&he, &marks).map_err(|e| err(lp, e))?;
-        return Err(err(
-            lp,
-            format!(
-                "{} landmarks read and cut ({} boundary loops); the cut surface has boundary, and pants decompositions of surfaces with boundary are not supported yet (the deck group carries no boundary classes)",
-                marks.len(),
-                cut.mesh.boundary_loops().len()
-            ),
-        ));
-    }
+    let (mesh, he0, lengths0) = super::read_mesh_metric(&args.input)?;
     let t_read = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
-    let up = UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() };
-    let uni = uniformize(&he, &lengths, &up).map_err(|e| err(&args.input, e))?;
+    let mut notes: Vec<String> = Vec::new();
+    // with landmarks: the surface cut open along them (a surface with boundary), its
+    // hyperbolic metric with geodesic boundary, then the decomposition of the cut surface
+    let (he, positions, uni, metric_report) = if let Some(lp) = &args.landmarks {
+        let marks = conformal::topology::landmarks::read_landmarks(lp, &he0).map_err(|e| err(lp, e))?;
+        // boundary ears (a boundary vertex in one face) admit no geodesic boundary: trimmed
+        let (base, marks) = if he0.boundary_loops().is_empty() {
+            (None, marks)
+        } else {
+            let trim = conformal::topology::landmark_cut::trim_boundary_ears(&mesh).map_err(|e| err(&args.input, e))?;
+            if trim.removed_faces.is_empty() {
+                (None, marks)
+            } else {
+                notes.push(format!("{} boundary-ear faces trimmed before cutting (a vertex in one boundary face admits no geodesic boundary)", trim.removed_faces.len()));
+                let m2 = trim.landmarks_to_trimmed(&marks).map_err(|e| err(lp, e))?;
+                (Some(trim), m2)
+            }
+        };
+        let (bmesh, bhe, blen) = match &base {
+            Some(tr) => {
+                let h = conformal::HalfEdgeMesh::new(&tr.mesh).map_err(|e| err(&args.input, e))?;
+                let l = conformal::metric::EdgeLengths::from_positions(&h, tr.mesh.positions()).map_err(|e| err(&args.input, e))?;
+                (tr.mesh.clone(), h, l)
+            }
+            None => (mesh.clone(), he0.clone(), lengths0.clone()),
+        };
+        let cut = conformal::topology::landmark_cut::cut_along_landmarks(&bhe, &marks).map_err(|e| err(lp, e))?;
+        let mut hp = conformal::topology::landmark_cut::HyperbolicMetricParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        hp.uniformize.with_layout = true;
+        // a separating loop (cut in several components) is a typed error naming its line
+        let (u, rep) = conformal::topology::landmark_cut::hyperbolic_metric(&cut, &blen, &hp).map_err(|e| err(lp, e))?;
+        let pos = cut.pull_back(bmesh.positions()).map_err(|e| err(lp, e))?;
+        notes.push(format!("{} landmarks: the cut surface has {} boundary loops, chi {}", marks.len(), cut.mesh.boundary_loops().len(), cut.euler_characteristic));
+        (cut.mesh.clone(), pos, u, Some(rep))
+    } else {
+        let up = UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        let u = uniformize(&he0, &lengths0, &up).map_err(|e| err(&args.input, e))?;
+        (he0.clone(), mesh.positions().to_vec(), u, None)
+    };
     let t_uni = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     let pp = PantsParams { policy: CheckPolicy::Lenient, ..Default::default() };
-    let d = match decompose(&uni, Some(mesh.positions()), &pp) {
+    let d = match decompose(&uni, Some(&positions), &pp) {
         Ok(d) => d,
         Err(PantsError::CheckFailed(f)) => f.into_result::<PantsDecomposition>().ok_or("check failure without a result")?,
         Err(e) => return Err(err(&args.input, e)),
@@ -112,12 +144,18 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
     let t_pants = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     let mut report = report_json(&args.input, &he, &d);
+    if let Some(n) = report["notes"].as_array_mut() {
+        n.extend(notes.iter().map(|x| Value::String(x.clone())));
+    }
     report["uniformize"] = serde_json::to_value(&uni.report).map_err(|e| e.to_string())?;
+    if let Some(r) = &metric_report {
+        report["hyperbolic_metric"] = serde_json::to_value(r).map_err(|e| e.to_string())?;
+    }
     if let Some(o) = &args.output {
         write_obj(o, &d)?;
     }
     if let Some(p) = &args.png {
-        let cv = picture(&he, mesh.positions(), &d, 600);
+        let cv = picture(&he, &positions, &d, 600);
         cv.write_png(p).map_err(|e| err(p, e))?;
     }
     report["timings"] = json!({
@@ -133,9 +171,10 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
         std::fs::write(p, text + "\n").map_err(|e| err(p, e))?;
     }
     println!(
-        "{}: genus {}, {} pants, {} cutting geodesics (lengths {}), {} hexagons{}",
+        "{}: genus {}, {} boundaries, {} pants, {} cutting geodesics (lengths {}), {} hexagons{}",
         args.input.display(),
         d.genus,
+        d.boundary_lengths.len(),
         d.pants.len(),
         d.curves.len(),
         d.curves.iter().map(|c| format!("{:.6}", c.length)).collect::<Vec<_>>().join(", "),
@@ -152,7 +191,7 @@ fn report_json(input: &Path, he: &HalfEdgeMesh, d: &PantsDecomposition) -> Value
         .iter()
         .map(|p| {
             json!({
-                "boundaries": p.boundaries.iter().map(|b| json!({"curve": b.curve, "side": side(b.side), "length": b.length})).collect::<Vec<_>>(),
+                "boundaries": p.boundaries.iter().map(|b| json!({"curve": b.curve, "side": side(b.side), "length": b.length, "surface_boundary": b.surface_boundary})).collect::<Vec<_>>(),
                 "area": p.area,
                 "faces": p.faces.len(),
             })
@@ -188,6 +227,7 @@ fn report_json(input: &Path, he: &HalfEdgeMesh, d: &PantsDecomposition) -> Value
         "vertices": he.n_vertices(),
         "faces": he.n_faces(),
         "genus": d.genus,
+        "surface_boundaries": d.boundary_lengths.iter().map(|l| json!({"length": l})).collect::<Vec<_>>(),
         "pants": pants,
         "cutting_curves": curves,
         "hexagons": hexagons,

@@ -52,7 +52,9 @@ pub struct Charts<'a> {
     /// The deck group with its side pairings in the chart frame.
     pub group: DeckGroup,
     /// The deck generators in the chart frame, consistent with the pairings (the
-    /// transformations of the tree–cotree loops, [`crate::ricci::fuchsian::loop_deck_transformation`]).
+    /// transformations of the tree–cotree loops, [`crate::ricci::fuchsian::loop_deck_transformation`]),
+    /// followed on a surface with boundary by the boundary classes
+    /// ([`DeckGroup::boundary_generators`]).
     pub generators: Vec<Mobius>,
 }
 
@@ -118,6 +120,7 @@ impl<'a> Charts<'a> {
                 .generators
                 .genus_loops
                 .iter()
+                .chain(&group.boundary_lassos)
                 .enumerate()
                 .map(|(k, lp)| {
                     crate::ricci::fuchsian::loop_deck_transformation(layout, &chart_group, lp)
@@ -125,7 +128,7 @@ impl<'a> Charts<'a> {
                 })
                 .collect::<Result<_, _>>()?
         } else {
-            group.generators.iter().map(|g| g.map).collect()
+            group.all_generators()
         };
         let klein = coords.iter().map(|&z| klein_of(z)).collect();
         Ok(Charts { layout, pairing, coords, klein, frame, group: chart_group, generators })

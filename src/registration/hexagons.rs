@@ -23,7 +23,7 @@
 //! perpendiculars) and checked there.
 use super::geodesics::{Charts, TracedGeodesic};
 use super::pants::{identity_residual, Cut, PantsBoundary, PantsParams, Side};
-use crate::hyperbolic::poincare::{common_perpendicular, to_klein, Geodesic};
+use crate::hyperbolic::poincare::to_klein;
 use crate::hyperbolic::{Mobius, C64};
 use crate::report::Check;
 use crate::ricci::fuchsian::axis;
@@ -99,18 +99,57 @@ impl PantsHexagons {
     }
 }
 
-fn geodesic_of(m: &Mobius) -> Result<Geodesic, String> {
+/// The ideal end points (repelling, attracting) of the axis of a hyperbolic map.
+type Line = (C64, C64);
+
+fn geodesic_of(m: &Mobius) -> Result<Line, String> {
     let ax = axis(m).ok_or("a lifted boundary is not hyperbolic")?;
-    Geodesic::from_endpoints(C64::new(ax.repelling[0], ax.repelling[1]), C64::new(ax.attracting[0], ax.attracting[1]))
-        .map_err(|e| format!("axis: {e}"))
+    Ok((C64::new(ax.repelling[0], ax.repelling[1]), C64::new(ax.attracting[0], ax.attracting[1])))
+}
+
+/// Feet `(on l1, on l2)` of the common perpendicular of two ultraparallel lines given by their
+/// ideal end points. In the upper half-plane `S(z) = λ (z − a₁)/(z − a₂)` sending `l1` to the
+/// imaginary axis, `l2` becomes the half-circle over `[x₁, x₂]` (`x₁ x₂ > 0`, ultraparallel),
+/// the perpendicular is the half-circle `|w| = √(x₁ x₂)` (its power w.r.t. the circle over
+/// `[x₁, x₂]` is `x₁ x₂`), with feet `i√(x₁x₂)` and `2x₁x₂/(x₁+x₂) + i y` on the circle.
+/// (A closed form in the half-plane: the disk construction of
+/// `hyperbolic::poincare::common_perpendicular` rejects some far-apart pairs of long
+/// boundaries as degenerate.)
+fn perpendicular_feet(l1: Line, l2: Line) -> Result<(C64, C64), String> {
+    let (a1, a2) = l1;
+    let s0 = |z: C64| (z - a1) / (z - a2);
+    let mid = a1 + a2;
+    let e = if mid.abs() > 1e-3 { mid.scale(1.0 / mid.abs()) } else { C64::new(-a1.im, a1.re) };
+    let d = s0(e);
+    if !(d.abs() > 0.0 && d.abs().is_finite()) {
+        return Err("degenerate line".into());
+    }
+    let mut lam = d.conj().scale(1.0 / d.abs());
+    if (lam * s0(C64::ZERO)).im < 0.0 {
+        lam = -lam;
+    }
+    let s = |z: C64| lam * s0(z);
+    let (x1, x2) = (s(l2.0).re, s(l2.1).re);
+    if !(x1 * x2 > 0.0) || !x1.is_finite() || !x2.is_finite() {
+        return Err(format!("the lines are not ultraparallel (half-plane end points {x1:e}, {x2:e})"));
+    }
+    let r2 = x1 * x2;
+    let r = r2.sqrt();
+    let x = 2.0 * r2 / (x1 + x2);
+    let y = (r2 - x * x).max(0.0).sqrt();
+    let back = |w: C64| {
+        let w = w / lam;
+        (w * a2 - a1) / (w - C64::ONE)
+    };
+    Ok((back(C64::new(0.0, r)), back(C64::new(x, y))))
 }
 
 /// The six vertices of the right-angled hexagon with alternate sides on `l[0], l[1], l[2]`.
-fn hexagon_from_lines(l: [&Geodesic; 3]) -> Result<[C64; 6], String> {
-    let p01 = common_perpendicular(l[0], l[1]).map_err(|e| format!("perpendicular 0-1: {e}"))?;
-    let p12 = common_perpendicular(l[1], l[2]).map_err(|e| format!("perpendicular 1-2: {e}"))?;
-    let p20 = common_perpendicular(l[2], l[0]).map_err(|e| format!("perpendicular 2-0: {e}"))?;
-    Ok([p20.feet[1], p01.feet[0], p01.feet[1], p12.feet[0], p12.feet[1], p20.feet[0]])
+fn hexagon_from_lines(l: [&Line; 3]) -> Result<[C64; 6], String> {
+    let p01 = perpendicular_feet(*l[0], *l[1]).map_err(|e| format!("perpendicular 0-1: {e}"))?;
+    let p12 = perpendicular_feet(*l[1], *l[2]).map_err(|e| format!("perpendicular 1-2: {e}"))?;
+    let p20 = perpendicular_feet(*l[2], *l[0]).map_err(|e| format!("perpendicular 2-0: {e}"))?;
+    Ok([p20.1, p01.0, p01.1, p12.0, p12.1, p20.0])
 }
 
 fn signed_area_klein(v: &[C64; 6]) -> f64 {
@@ -119,7 +158,7 @@ fn signed_area_klein(v: &[C64; 6]) -> f64 {
 }
 
 /// A counter-clockwise hexagon from three lines labelled by pants boundary indices.
-fn ccw_hexagon(lines: [&Geodesic; 3], labels: [usize; 3]) -> Result<([C64; 6], [usize; 3]), String> {
+fn ccw_hexagon(lines: [&Line; 3], labels: [usize; 3]) -> Result<([C64; 6], [usize; 3]), String> {
     let v = hexagon_from_lines(lines)?;
     if signed_area_klein(&v) > 0.0 {
         return Ok((v, labels));
@@ -167,6 +206,28 @@ pub(crate) fn pants_hexagons(
     // lifted boundaries
     let mut lifts: Vec<Mobius> = Vec::with_capacity(3);
     for b in boundaries {
+        if b.surface_boundary {
+            // a face of the pants along the surface's boundary loop b.curve
+            let mut found = None;
+            'faces: for &f in &order {
+                for h in cut.face_sides[f].iter().flatten() {
+                    if cut.boundary_loop_of.get(h) == Some(&b.curve) {
+                        found = Some((f, *h));
+                        break 'faces;
+                    }
+                }
+            }
+            let (f, h) = found.ok_or_else(|| format!("no face along surface boundary {}", b.curve))?;
+            let bl = charts.mesh().boundary_loops().get(b.curve).cloned().ok_or("boundary loop out of range")?;
+            let i = bl.iter().position(|&x| x == h).ok_or("boundary half-edge not on its loop")?;
+            let lp: Vec<HalfedgeId> = bl[i..].iter().chain(&bl[..i]).copied().collect();
+            let local = crate::ricci::fuchsian::loop_deck_transformation_from(charts.layout, &charts.group, h, &lp)
+                .ok_or_else(|| format!("surface boundary {}: no holonomy from face {f}", b.curve))?;
+            let t = chart[&f];
+            // the loop runs with the surface (the pants) on its left
+            lifts.push(t.compose(&local).compose(&t.inverse()));
+            continue;
+        }
         let mut found = None;
         for &f in &order {
             if let Some((gi, si)) = cut.face_chords[f][1] {

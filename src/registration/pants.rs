@@ -119,12 +119,17 @@ pub struct CuttingCurve {
 /// One boundary of a pants.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PantsBoundary {
-    /// The cutting curve.
+    /// The cutting curve (index into [`PantsDecomposition::curves`]), or when
+    /// `surface_boundary` the boundary loop of the surface (index into
+    /// [`PantsDecomposition::boundary_lengths`], the order of `HalfEdgeMesh::boundary_loops`).
     pub curve: usize,
-    /// Which side of it the pants lies on.
+    /// Which side of it the pants lies on (a surface boundary: `Left`, the boundary loop runs
+    /// with the surface on its left).
     pub side: Side,
     /// Its length.
     pub length: f64,
+    /// A boundary loop of the surface (a geodesic of its metric), not a cutting curve.
+    pub surface_boundary: bool,
 }
 
 /// One pair of pants.
@@ -168,9 +173,12 @@ pub struct RefinedMesh {
 pub struct PantsDecomposition {
     /// Genus.
     pub genus: usize,
-    /// The `3g − 3` cutting curves.
+    /// Lengths of the `b` boundary loops of the surface (translation lengths of their
+    /// holonomies, [`crate::ricci::fuchsian::DeckGroup::boundary_generators`]); empty when closed.
+    pub boundary_lengths: Vec<f64>,
+    /// The `3g − 3 + b` cutting curves.
     pub curves: Vec<CuttingCurve>,
-    /// The `2g − 2` pants.
+    /// The `2g − 2 + b` pants.
     pub pants: Vec<Pants>,
     /// The refined mesh (pants labels per face).
     pub refined: RefinedMesh,
@@ -329,10 +337,17 @@ pub fn decompose(
     let (Some(layout), Some(group)) = (&u.layout, &u.group) else {
         return Err(PantsError::NoLayout);
     };
-    if u.geometry != Geometry::Hyperbolic || u.boundary_loops != 0 || u.genus < 2 {
+    let nb = u.boundary_loops;
+    if u.geometry != Geometry::Hyperbolic || 2 * u.genus + nb <= 2 {
         return Err(PantsError::Unsupported(format!(
-            "closed surfaces of genus >= 2 only (this one: genus {}, {} boundary loops, {:?})",
+            "hyperbolic surfaces (chi = 2 - 2g - b < 0) only (this one: genus {}, {} boundary loops, {:?})",
             u.genus, u.boundary_loops, u.geometry
+        )));
+    }
+    if group.boundary_generators.len() != nb {
+        return Err(PantsError::Unsupported(format!(
+            "the deck group has {} boundary classes for {nb} boundary loops",
+            group.boundary_generators.len()
         )));
     }
     let mesh = &layout.mesh;
@@ -342,7 +357,9 @@ pub fn decompose(
         }
     }
     let g = u.genus;
-    let needed = 3 * g - 3;
+    let needed = 3 * g + nb - 3;
+    let n_pants_expected = 2 * g + nb - 2;
+    let boundary_lengths: Vec<f64> = group.boundary_generators.iter().map(|x| x.translation_length).collect();
     let charts = Charts::with_frame(layout, group, params.placement_frame)?;
     let mut report = Report::new("pants");
     report.lenient = params.policy == CheckPolicy::Lenient;
@@ -354,11 +371,22 @@ pub fn decompose(
     };
     let words: Vec<Vec<i32>> = if params.words.is_empty() {
         let mut c: Vec<(f64, Vec<i32>)> = Vec::new();
+        let mut peripheral = 0usize;
         for w in candidate_words(gens.len(), params.max_word_length) {
             let m = word_holonomy_of(&gens, &w)?;
             if m.classify().kind == crate::hyperbolic::MobiusKind::Hyperbolic {
-                c.push((m.translation_length().unwrap_or(f64::INFINITY), w));
+                let l = m.translation_length().unwrap_or(f64::INFINITY);
+                // a class of the length of a boundary loop is (for a generic metric) that
+                // boundary: peripheral, not a cutting curve
+                if boundary_lengths.iter().any(|&b| (l - b).abs() <= PERIPHERAL_TOLERANCE * b) {
+                    peripheral += 1;
+                    continue;
+                }
+                c.push((l, w));
             }
+        }
+        if nb > 0 {
+            report.measure("peripheral_candidates", peripheral as f64, format!("candidate classes of a boundary's length (within {PERIPHERAL_TOLERANCE:e} relative), dropped as peripheral"));
         }
         c.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
         report.measure("candidate_words", c.len() as f64, format!("hyperbolic classes up to {} letters", params.max_word_length));
@@ -368,13 +396,27 @@ pub fn decompose(
     };
     let mut kept: Vec<(TracedGeodesic, HashMap<usize, Vec<((f64, f64), usize)>>)> = Vec::new();
     let mut tried = 0;
-    let (mut rejected_simple, mut rejected_cross, mut rejected_same) = (0, 0, 0);
+    let (mut rejected_simple, mut rejected_cross, mut rejected_same, mut rejected_trace) = (0, 0, 0, 0);
     for w in &words {
         if kept.len() == needed || tried >= params.max_traced {
             break;
         }
         tried += 1;
-        let tg = trace_holonomy(&charts, word_holonomy_of(&gens, w)?, w)?;
+        let tg = match trace_holonomy(&charts, word_holonomy_of(&gens, w)?, w) {
+            Ok(t) => t,
+            // with boundary, a walk that reaches the surface's boundary is not a closed
+            // geodesic of the interior (a peripheral class the length test let through), and a
+            // long class whose walk does not close in the root-frame charts is passed over
+            // (noted; the kept curves are checked)
+            Err(PantsError::Trace { word, detail }) if nb > 0 && params.words.is_empty() => {
+                rejected_trace += 1;
+                if rejected_trace <= 3 {
+                    report.note(format!("candidate {} not traced: {detail}", word_text(&word)));
+                }
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let ch = chords(&tg);
         if !is_simple(&ch) {
             rejected_simple += 1;
@@ -405,7 +447,7 @@ pub fn decompose(
     }
     report.time("curves", t0.elapsed().as_secs_f64());
     report.note(format!(
-        "cutting curves: {tried} candidates traced shortest first; {rejected_simple} not simple, {rejected_cross} crossing a kept one, {rejected_same} repeating a kept geodesic"
+        "cutting curves: {tried} candidates traced shortest first; {rejected_simple} not simple, {rejected_cross} crossing a kept one, {rejected_same} repeating a kept geodesic, {rejected_trace} not traced (surface boundary reached, or no closure)"
     ));
     if kept.len() < needed {
         return Err(PantsError::NotEnoughCurves { found: kept.len(), needed, tried, max_len: params.max_word_length });
@@ -417,12 +459,12 @@ pub fn decompose(
     report.time("cut", t1.elapsed().as_secs_f64());
     let n_pants = cut.pants_faces.len();
     report.push_check(
-        Check::at_most("pants_count", (n_pants as f64 - (2 * g - 2) as f64).abs(), 0.0, format!("{n_pants} pants, genus {g}: 2g - 2 = {}", 2 * g - 2))
-            .because("a pants decomposition of a closed genus-g surface has 2g - 2 pants: an integer count"),
+        Check::at_most("pants_count", (n_pants as f64 - n_pants_expected as f64).abs(), 0.0, format!("{n_pants} pants, genus {g}, {nb} boundaries: 2g - 2 + b = {n_pants_expected}"))
+            .because("a pants decomposition of a genus-g surface with b boundaries has 2g - 2 + b pants: an integer count"),
     );
     report.push_check(
-        Check::at_most("curve_count", (geos.len() as f64 - needed as f64).abs(), 0.0, format!("{} curves: 3g - 3 = {needed}", geos.len()))
-            .because("a maximal system of disjoint simple closed curves has 3g - 3 curves: an integer count"),
+        Check::at_most("curve_count", (geos.len() as f64 - needed as f64).abs(), 0.0, format!("{} curves: 3g - 3 + b = {needed}", geos.len()))
+            .because("a maximal system of disjoint simple closed interior curves has 3g - 3 + b curves: an integer count"),
     );
     // ---- per curve checks
     let nv = mesh.n_vertices();
@@ -495,8 +537,16 @@ pub fn decompose(
             Check::at_most(&format!("pants{p}_area"), (area - 2.0 * PI).abs(), area_tol, format!("area {area:.15} (verify; library {own:.15}) vs 2 pi"))
                 .because("Gauss-Bonnet: a pants with geodesic boundary has area -2 pi chi = 2 pi; tolerance 1e-9 plus 1e-11 per vertex of the flow's curvature residual"),
         );
-        let boundaries: Vec<PantsBoundary> =
-            cut.pants_boundaries[p].iter().map(|&(c, side)| PantsBoundary { curve: c, side, length: geos[c].length }).collect();
+        let boundaries: Vec<PantsBoundary> = cut.pants_boundaries[p]
+            .iter()
+            .map(|&(c, side)| PantsBoundary { curve: c, side, length: geos[c].length, surface_boundary: false })
+            .chain(cut.pants_surface_boundaries[p].iter().map(|&j| PantsBoundary {
+                curve: j,
+                side: Side::Left,
+                length: boundary_lengths[j],
+                surface_boundary: true,
+            }))
+            .collect();
         let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
         for c in hex.checks(p, params) {
             report.push_check(c);
@@ -514,7 +564,7 @@ pub fn decompose(
         .map(|gd| CuttingCurve { word: gd.word.clone(), length: gd.length, geodesic: (*gd).clone(), glued: [(usize::MAX, 0); 2] })
         .collect();
     for (p, pa) in pants_out.iter().enumerate() {
-        for (j, b) in pa.boundaries.iter().enumerate() {
+        for (j, b) in pa.boundaries.iter().enumerate().filter(|(_, b)| !b.surface_boundary) {
             let slot = if b.side == Side::Left { 0 } else { 1 };
             curves[b.curve].glued[slot] = (p, j);
         }
@@ -533,7 +583,7 @@ pub fn decompose(
         face_pants: cut.face_pants.clone(),
         n_vertices: cut.n_refined_vertices,
     };
-    let result = PantsDecomposition { genus: g, curves, pants: pants_out, refined, report };
+    let result = PantsDecomposition { genus: g, boundary_lengths, curves, pants: pants_out, refined, report };
     result.report.clone().gate(result, params.policy).map_err(PantsError::CheckFailed)
 }
 
@@ -652,6 +702,11 @@ pub(crate) struct Cut {
     pub pants_faces: Vec<Vec<usize>>,
     /// Per pants: (curve, side) of its boundaries, in the order found.
     pub pants_boundaries: Vec<Vec<(usize, Side)>>,
+    /// Per pants: the surface boundary loops (index into `HalfEdgeMesh::boundary_loops`) it
+    /// carries.
+    pub pants_surface_boundaries: Vec<Vec<usize>>,
+    /// Per original interior half-edge along a surface boundary: its boundary loop.
+    pub boundary_loop_of: HashMap<HalfedgeId, usize>,
     /// Refined vertex of each crossing (geodesic, exit of segment i).
     pub crossing_id: HashMap<(usize, usize), u32>,
     /// Segments per geodesic.
@@ -878,6 +933,26 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
             }
         }
     }
+    // surface boundaries per pants
+    let mut boundary_loop_of: HashMap<HalfedgeId, usize> = HashMap::new();
+    for (j, bl) in mesh.boundary_loops().iter().enumerate() {
+        for &h in bl {
+            boundary_loop_of.insert(h, j);
+        }
+    }
+    let mut pants_surface_boundaries: Vec<Vec<usize>> = vec![Vec::new(); pants_faces.len()];
+    for (f, sides) in fsides.iter().enumerate() {
+        for h in sides.iter().flatten() {
+            if let Some(&j) = boundary_loop_of.get(h) {
+                if !pants_surface_boundaries[comp[f]].contains(&j) {
+                    pants_surface_boundaries[comp[f]].push(j);
+                }
+            }
+        }
+    }
+    for v in pants_surface_boundaries.iter_mut() {
+        v.sort_unstable();
+    }
     let sliced_to_refined: Vec<u32> = sliced.to_original.iter().map(|v| v.0).collect();
     Ok(Cut {
         refined_triangles: tris,
@@ -893,10 +968,18 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
         face_pants: comp,
         pants_faces,
         pants_boundaries,
+        pants_surface_boundaries,
+        boundary_loop_of,
         n_segments: geos.iter().map(|g| g.segments.len()).collect(),
         crossing_id,
     })
 }
+
+/// Relative tolerance under which a candidate class of the length of a boundary loop is taken
+/// for that boundary (peripheral) and dropped: the boundary classes' own translation lengths
+/// agree with the boundary lengths to 1e-8 (`boundary_holonomy_length`), and a non-peripheral
+/// class of exactly a boundary's length would need a symmetric metric.
+pub const PERIPHERAL_TOLERANCE: f64 = 1e-6;
 
 /// Residual `min ‖M ∓ I‖_F`.
 pub(crate) fn identity_residual(m: &Mobius) -> f64 {

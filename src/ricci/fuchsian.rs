@@ -473,6 +473,27 @@ pub struct DeckGroup {
     /// Genus 1: the unreduced ratio `t₂/t₁` of the two generators' translations (`t₁/t₂`
     /// when that one has positive imaginary part).
     pub tau_unreduced: Option<[f64; 2]>,
+    /// H² with boundary: one generator per boundary loop of the surface
+    /// (`loop_index` into `layout.generators.boundary_loops`), the transformation of the
+    /// based loop [`DeckGroup::boundary_lassos`]`[j]`. With the `2g` genus generators they
+    /// generate the deck group, a free group of rank `2g + b − 1` (one relation among the
+    /// `2g + b` loops: the boundary of the fundamental domain). The boundary is a geodesic, so
+    /// each is hyperbolic with translation length = the boundary's length (checked:
+    /// `boundary_holonomy_length`). Empty for closed surfaces and for E²/S².
+    pub boundary_generators: Vec<DeckGenerator>,
+    /// The based boundary loops: the tree path from the root to the boundary vertex nearest
+    /// to it, the boundary loop (surface on its left) from there, and the path back.
+    pub boundary_lassos: Vec<Vec<HalfedgeId>>,
+    /// Length of each boundary loop in the layout's metric (sum of its edge lengths).
+    pub boundary_lengths: Vec<f64>,
+}
+
+impl DeckGroup {
+    /// The genus generators followed by the boundary generators (the letters `±(k+1)` of the
+    /// words of [`crate::registration`] index this list).
+    pub fn all_generators(&self) -> Vec<Mobius> {
+        self.generators.iter().chain(&self.boundary_generators).map(|g| g.map).collect()
+    }
 }
 
 /// Reduce `τ` (Im τ > 0) to the modular fundamental domain by `τ ↦ τ + n` and `τ ↦ −1/τ`
@@ -722,6 +743,9 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 layout_consistency: 0.0,
                 tau: None,
                 tau_unreduced: None,
+                boundary_generators: vec![],
+                boundary_lassos: vec![],
+                boundary_lengths: vec![],
             },
             report,
         ));
@@ -932,6 +956,61 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         };
         generators.push(x);
     }
+    // boundary classes (H² with boundary): the based boundary loops
+    let mut boundary_generators = Vec::new();
+    let mut boundary_lassos = Vec::new();
+    let mut boundary_lengths = Vec::new();
+    if g == Geometry::Hyperbolic && !layout.generators.boundary_loops.is_empty() {
+        let tree = &layout.generators.tree;
+        for (j, bl) in layout.generators.boundary_loops.iter().enumerate() {
+            if bl.is_empty() || bl.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
+                return Err(FuchsianError::Inconsistent(format!("boundary loop {j} is empty or out of range")));
+            }
+            // start at the boundary vertex nearest the root (shortest stem)
+            let start = (0..bl.len())
+                .min_by(|&a, &b| {
+                    let da = tree.dist.get(mesh.tail(bl[a]).idx()).copied().unwrap_or(f64::INFINITY);
+                    let db = tree.dist.get(mesh.tail(bl[b]).idx()).copied().unwrap_or(f64::INFINITY);
+                    da.total_cmp(&db).then(a.cmp(&b))
+                })
+                .unwrap_or(0);
+            let v = mesh.tail(bl[start]);
+            let mut lp = tree.path_from_root(mesh, v);
+            lp.extend(bl[start..].iter().chain(&bl[..start]).copied());
+            lp.extend(tree.path_to_root(mesh, v));
+            let d = loop_crossings(mesh, base, &lp, &is_cut).and_then(|xs| {
+                let mut d = hp_identity();
+                for x in xs {
+                    d = hp_mul(&d, &hp_pairing(x)?);
+                }
+                hp_round(&d)
+            });
+            let Some(d) = d else {
+                return Err(FuchsianError::Inconsistent(format!("boundary loop {j} does not give a closed loop at the root")));
+            };
+            let Some(x) = analyse(j, d, g, params.rotation_tolerance) else {
+                return Err(FuchsianError::Inconsistent(format!("boundary generator {j} is not an isometry")));
+            };
+            boundary_lengths.push(bl.iter().map(|&h| layout.lengths.get(mesh.edge(h).idx()).copied().unwrap_or(f64::NAN)).sum::<f64>());
+            boundary_generators.push(x);
+            boundary_lassos.push(lp);
+        }
+        let bm: Vec<[[f64; 2]; 4]> = boundary_generators.iter().map(|x| to_pairs(&x.map)).collect();
+        report.push_check(
+            verify::pants::boundary_holonomy_lengths(&bm, &boundary_lengths, BOUNDARY_HOLONOMY_TOLERANCE).because(BOUNDARY_HOLONOMY_REASON),
+        );
+        let mut hc = verify::fuchsian::generators_hyperbolic(&bm).because(
+            "the class of a geodesic boundary loop of a hyperbolic surface is hyperbolic (exact decision, count must be 0)",
+        );
+        hc.name = "boundary_generators_hyperbolic".into();
+        report.push_check(hc);
+        report.note(format!(
+            "{} boundary generators (based boundary loops); with the {} genus generators: a free group of rank {}",
+            boundary_generators.len(),
+            2 * genus,
+            2 * genus + boundary_generators.len() - 1
+        ));
+    }
     // relation word from the domain boundary, starting at a root copy
     let closed = mesh.boundary_loops().is_empty();
     let mut relation_word = Vec::new();
@@ -1095,6 +1174,9 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         layout_consistency,
         tau,
         tau_unreduced,
+        boundary_generators,
+        boundary_lassos,
+        boundary_lengths,
     };
     report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
     match report.gate(group, params.policy) {
@@ -1126,6 +1208,15 @@ fn relation_product(mats: &[HpMatrix]) -> (f64, f64) {
     let condition = (0..mats.len()).map(|i| fro(&pre[i]) * fro(&mats[i]) * fro(&suf[i + 1])).sum();
     (residual, condition)
 }
+
+/// Tolerance (relative) of `boundary_holonomy_length`: `|2 acosh(|tr|/2) − L| / L` for every
+/// boundary generator, `L` the boundary's length.
+pub const BOUNDARY_HOLONOMY_TOLERANCE: f64 = 1e-8;
+
+const BOUNDARY_HOLONOMY_REASON: &str = "the boundary is a geodesic of the metric (geodesic curvature 0 at every boundary \
+     vertex to the flow's tolerance, 1e-10 to 1e-12), so the closed geodesic in its class is the boundary itself and the \
+     translation length of its holonomy is its length; the holonomy is a 256-bit product of side pairings rounded once \
+     (1e-13 relative); 1e-8 leaves room for the flow's residual curvature summed along the loop";
 
 /// Relative backward error of the relation allowed per √(vertex count): the rounding of the
 /// vertices' angle sums and of the frames along the layout's chains (~1e-16 each, random
@@ -1202,6 +1293,38 @@ pub fn loop_deck_transformation(layout: &Layout, group: &DeckGroup, lp: &[Halfed
         return None;
     }
     let d = loop_transformation(mesh, mesh.vertex_halfedge(root), lp, &pairing)?;
+    match layout.geometry {
+        Geometry::Hyperbolic => su11_projection(&d),
+        _ => {
+            let (rot, t) = rigid_parts(&d);
+            rigid(rot, t)
+        }
+    }
+}
+
+/// The deck transformation of a closed edge loop `lp` based at `tail(base)` (any vertex),
+/// read in the domain coordinates of `face(base)`: the product of the side pairings of
+/// `group` crossed by the loop pushed to its left from `face(base)` back to it. It maps that
+/// face's domain copy onto the copy reached after one turn (a translation along the loop's
+/// direction for a geodesic loop). `None` when the loop is not closed at `tail(base)`, the
+/// rotation is blocked, or `face(base)` is a boundary half-edge's.
+pub fn loop_deck_transformation_from(layout: &Layout, group: &DeckGroup, base: HalfedgeId, lp: &[HalfedgeId]) -> Option<Mobius> {
+    let mesh = &layout.mesh;
+    if base.idx() >= mesh.n_halfedges() || mesh.face(base).is_none() || lp.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
+        return None;
+    }
+    let mut of_edge: Vec<Option<(usize, HalfedgeId)>> = vec![None; mesh.n_edges()];
+    for (b, p) in group.pairings.iter().enumerate() {
+        for &h in &p.path {
+            of_edge[mesh.edge(h).idx()] = Some((b, h));
+        }
+    }
+    let pairing = |x: HalfedgeId| -> Option<Mobius> {
+        let (b, p) = (*of_edge.get(mesh.edge(x).idx())?)?;
+        let m = group.pairings.get(b)?.map;
+        Some(if x == p { m.inverse() } else { m })
+    };
+    let d = loop_transformation(mesh, base, lp, &pairing)?;
     match layout.geometry {
         Geometry::Hyperbolic => su11_projection(&d),
         _ => {

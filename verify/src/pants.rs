@@ -461,9 +461,61 @@ pub fn congruence(name: &str, a: &[f64; 6], b: &[f64; 6], tol: f64) -> Check {
         .because("the two hexagons of a pants are mirror images (reflection in the seams): equal sides up to rounding")
 }
 
+/// `boundary_holonomy_length`: for each boundary class of a hyperbolic surface with geodesic
+/// boundary, given as a disk automorphism `[[a, b], [c, d]]` (pairs `[re, im]`, any
+/// determinant), the relative difference `|2 acosh(|tr|/√det / 2) − L| / L` between its
+/// translation length and the boundary's length `L` (largest over the classes). A class that is
+/// not hyperbolic (`|tr| ≤ 2`), a non-finite entry or length, or a count mismatch gives
+/// [`crate::UNBOUNDED`].
+pub fn boundary_holonomy_lengths(maps: &[[[f64; 2]; 4]], lengths: &[f64], tol: f64) -> Check {
+    let mut worst = 0.0f64;
+    let mut which = String::new();
+    if maps.len() != lengths.len() {
+        worst = crate::UNBOUNDED;
+        which = format!("{} classes for {} boundary lengths", maps.len(), lengths.len());
+    }
+    for (j, (m, &l)) in maps.iter().zip(lengths).enumerate() {
+        let [a, b, c, d] = *m;
+        let det = sub(mul(a, d), mul(b, c));
+        let tr = add(a, d);
+        // |tr| / sqrt|det|, the trace of the det-1 representative up to sign
+        let t = norm2(tr).sqrt() / norm2(det).sqrt().sqrt();
+        let r = if !(t.is_finite() && l.is_finite() && l > 0.0) || t <= 2.0 {
+            crate::UNBOUNDED
+        } else {
+            let tl = 2.0 * (0.5 * t).acosh();
+            (tl - l).abs() / l
+        };
+        if crate::worse(r, worst) {
+            worst = r;
+            which = format!("boundary {j}: |tr| {t:.15}, length {l:.15}");
+        }
+    }
+    Check::at_most(
+        "boundary_holonomy_length",
+        worst,
+        tol,
+        format!("max |2 acosh(|tr|/2) - L| / L over {} boundary classes; worst {which}", maps.len()),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn boundary_holonomy_translation_length() {
+        // translation by L along the real diameter: [[cosh L/2, sinh L/2], [sinh L/2, cosh L/2]]
+        let l: f64 = 1.7;
+        let m = [[(0.5 * l).cosh(), 0.0], [(0.5 * l).sinh(), 0.0], [(0.5 * l).sinh(), 0.0], [(0.5 * l).cosh(), 0.0]];
+        let c = boundary_holonomy_lengths(&[m], &[l], 1e-10);
+        assert!(c.pass && c.value < 1e-14, "{c:?}");
+        // planted: the wrong length, an elliptic class, a missing class
+        assert!(!boundary_holonomy_lengths(&[m], &[l * (1.0 + 1e-6)], 1e-8).pass);
+        let rot = [[0.6, 0.8], [0.0, 0.0], [0.0, 0.0], [0.6, -0.8]];
+        assert!(!boundary_holonomy_lengths(&[rot], &[l], 1e-8).pass);
+        assert!(!boundary_holonomy_lengths(&[m], &[l, l], 1e-8).pass);
+    }
 
     /// A right-angled hexagon with alternate sides a, b, c built from the law.
     fn synthetic(a: f64, b: f64, c: f64) -> [[f64; 2]; 6] {
