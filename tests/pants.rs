@@ -495,9 +495,11 @@ mod with_boundary {
     }
 
     /// face.off with the 4 slits of tests/data/face.4slits.landmarks: 3 pants along 2
-    /// curves, the topology, gluing and count checks pass; the long curves (lengths 8.8 and
-    /// 12.7, boundaries up to 15.5) miss their precision checks in the root-frame charts (a
-    /// known limitation, README), and the decomposition is gated (CheckFailed with the result).
+    /// curves, the topology, gluing, count and curve-length checks pass; the long curves
+    /// (lengths 8.8 and 10.4, boundaries up to 15.5) miss their turning-angle, closure, area
+    /// and hexagon checks (2e-7..8e-7 rad, hexagon sides to 7e-6, areas to 2e-7: the
+    /// root-frame domain coordinates within 1e-7 of the circle; a known limitation, README),
+    /// and the decomposition is gated (CheckFailed with the result).
     #[test]
     fn face_with_four_slits_is_three_pants() {
         let c = face4();
@@ -507,6 +509,7 @@ mod with_boundary {
             assert!(d.report.check(name).is_some_and(|c| c.pass), "{name}");
         }
         assert!(c.u.report.check("boundary_holonomy_length").is_some_and(|c| c.pass && c.value < 1e-9));
+        assert!(d.report.check("curve0_length").is_some_and(|c| c.pass) && d.report.check("curve1_length").is_some_and(|c| c.pass));
         let failed: Vec<String> = d.report.failed_checks().iter().map(|c| c.name.clone()).collect();
         assert!(!failed.is_empty());
         eprintln!("failed (precision): {failed:?}");

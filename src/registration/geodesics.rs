@@ -26,7 +26,7 @@ use crate::exact::{orient2d, Sign};
 use crate::hyperbolic::cosine_law::Geometry;
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::{Mobius, MobiusKind, C64};
-use crate::ricci::fuchsian::{axis, DeckGroup};
+use crate::ricci::fuchsian::{axis, hp_from, hp_mul, hp_round, DeckGroup, HpMatrix};
 use crate::ricci::layout::Layout;
 use crate::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId};
 
@@ -45,6 +45,8 @@ pub struct Charts<'a> {
     /// The layout.
     pub layout: &'a Layout,
     pairing: Vec<Option<Mobius>>,
+    /// The pairings in high precision (root frame only; empty in the placement frame).
+    pairing_hp: Vec<Option<HpMatrix>>,
     coords: Vec<C64>,
     klein: Vec<[f64; 2]>,
     /// Maps chart-frame points to the root frame (identity without a placement frame).
@@ -77,6 +79,7 @@ impl<'a> Charts<'a> {
         }
         let mesh = &layout.mesh;
         let mut pairing = vec![None; mesh.n_halfedges()];
+        let mut pairing_hp: Vec<Option<HpMatrix>> = Vec::new();
         let placed = match layout.placed_frame {
             Some((p, rot)) if placement_frame && layout.placed_coords.len() == layout.coords.len() => Some((C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))),
             _ => None,
@@ -91,8 +94,31 @@ impl<'a> Charts<'a> {
             None => (layout.coords.iter().map(|z| C64::new(z[0], z[1])).collect(), Mobius::IDENTITY),
         };
         let mut chart_group = group.clone();
+        // high-precision charts on surfaces with boundary (long domains: face.off with 4 slits
+        // reaches a chart closure of 2.7e-4 with f64 pairings, 5e-10 with these); closed
+        // surfaces keep the f64 charts (on eight.off the high-precision walk raises one pants
+        // relation residual from 1.3e-11 to 2.6e-10, not understood yet)
+        let have_hp = group.pairings_hp.len() == group.pairings.len() && !group.pairings.is_empty() && !group.boundary_generators.is_empty();
+        // placement frame with the deck group's high-precision pairings: conjugated exactly
+        // (T⁻¹ P T, T the placement-to-root frame), not refitted from f64 copies
+        let hp_frame = match placed {
+            Some((p, rot)) if have_hp => crate::ricci::fuchsian::hp_frame(p, rot),
+            _ => None,
+        };
+        if have_hp {
+            pairing_hp = vec![None; mesh.n_halfedges()];
+        }
         for (b, p) in group.pairings.iter().enumerate() {
-            let map = if placed.is_some() {
+            let hp_map: Option<HpMatrix> = match (&hp_frame, placed) {
+                (Some((t, ti)), _) => Some(hp_mul(&hp_mul(ti, &group.pairings_hp[b]), t)),
+                (None, None) if have_hp => Some(group.pairings_hp[b].clone()),
+                _ => None,
+            };
+            let map = if let (Some(m), true) = (&hp_map, placed.is_some()) {
+                hp_round(m)
+                    .and_then(|x| crate::ricci::fuchsian::su11_projection(&x))
+                    .ok_or_else(|| PantsError::Unsupported(format!("side pairing {b}: singular in the placement frame")))?
+            } else if placed.is_some() {
                 // the branch's map in the placement frame, from its two farthest copies
                 let n = p.side_a.len();
                 if n < 2 || p.side_b.len() != n {
@@ -113,9 +139,33 @@ impl<'a> Charts<'a> {
                 pairing[h.idx()] = Some(inv);
                 pairing[mesh.twin(h).idx()] = Some(map);
             }
+            if let Some(m) = &hp_map {
+                let mi = crate::ricci::fuchsian::hp_inverse(m);
+                for &h in &p.path {
+                    pairing_hp[h.idx()] = Some(mi.clone());
+                    pairing_hp[mesh.twin(h).idx()] = Some(m.clone());
+                }
+                chart_group.pairings_hp[b] = m.clone();
+            }
             chart_group.pairings[b].map = map;
         }
-        let generators: Vec<Mobius> = if placed.is_some() {
+        if placed.is_some() && hp_frame.is_none() {
+            // refitted f64 pairings: no high-precision ones to go with them
+            chart_group.pairings_hp.clear();
+            pairing_hp.clear();
+        }
+        let generators: Vec<Mobius> = if let Some((t, ti)) = &hp_frame {
+            group
+                .all_generators()
+                .iter()
+                .enumerate()
+                .map(|(k, g)| {
+                    hp_round(&hp_mul(&hp_mul(ti, &hp_from(g)), t))
+                        .and_then(|x| crate::ricci::fuchsian::su11_projection(&x))
+                        .ok_or_else(|| PantsError::Unsupported(format!("generator {k} is singular in the placement frame")))
+                })
+                .collect::<Result<_, _>>()?
+        } else if placed.is_some() {
             layout
                 .generators
                 .genus_loops
@@ -131,7 +181,7 @@ impl<'a> Charts<'a> {
             group.all_generators()
         };
         let klein = coords.iter().map(|&z| klein_of(z)).collect();
-        Ok(Charts { layout, pairing, coords, klein, frame, group: chart_group, generators })
+        Ok(Charts { layout, pairing, pairing_hp, coords, klein, frame, group: chart_group, generators })
     }
 
     /// A root-frame map in the chart frame: `F⁻¹ A F` (rounding: prefer holonomies computed
@@ -171,6 +221,23 @@ impl<'a> Charts<'a> {
         self.pairing.get(h.idx()).copied().flatten()
     }
 
+    /// Whether the charts carry high-precision pairings (surfaces with boundary).
+    pub fn has_hp(&self) -> bool {
+        !self.pairing_hp.is_empty()
+    }
+
+    /// High-precision chart after crossing `h` from chart `t` (the f64 pairing lifted when
+    /// there is no high-precision one).
+    pub fn cross_hp(&self, t: &HpMatrix, h: HalfedgeId) -> HpMatrix {
+        match self.pairing_hp.get(h.idx()).and_then(|p| p.as_ref()) {
+            Some(p) => hp_mul(t, p),
+            None => match self.pairing(h) {
+                Some(p) => hp_mul(t, &hp_from(&p)),
+                None => t.clone(),
+            },
+        }
+    }
+
     /// Chart after crossing `h` from chart `t`.
     pub fn cross(&self, t: &Mobius, h: HalfedgeId) -> Mobius {
         match self.pairing(h) {
@@ -187,6 +254,20 @@ impl<'a> Charts<'a> {
     /// Klein coordinates (domain copy) of corner `k` of face `f`.
     pub fn klein(&self, f: usize, k: usize) -> [f64; 2] {
         self.klein[self.layout.sliced.triangles[f][k] as usize]
+    }
+
+    /// Face `f` moved near the origin by the disk automorphism `z ↦ (z − c)/(1 − c̄ z)`, `c`
+    /// its corner 0 (domain copy): the walks decide exits and crossing fractions there. Far
+    /// from the root the domain points lie within `δ = 1 − |z|` of the circle, where the
+    /// Klein model (`1 − |k| ≈ δ²/2`) resolves only `ε/δ²`, but the recentred corners keep
+    /// the `ε/δ` of the Poincaré coordinates (on face.off with 4 slits, turning angles of
+    /// 1e-4 rad on a curve 12.7 long came from the domain Klein coordinates).
+    pub fn recentred(&self, f: usize) -> Recentred {
+        let z = [self.poincare(f, 0), self.poincare(f, 1), self.poincare(f, 2)];
+        let c = z[0];
+        let map = Mobius::new(C64::ONE, -c, -c.conj(), C64::ONE).unwrap_or(Mobius::IDENTITY);
+        let p = z.map(|w| if map == Mobius::IDENTITY { w } else { (w - c) / (C64::ONE - c.conj() * w) });
+        Recentred { map, poincare: p, klein: p.map(klein_of) }
     }
 
     /// The point at hyperbolic fraction `s` from the tail of interior half-edge `h` to its
@@ -340,22 +421,40 @@ struct LineWalk<'c, 'a> {
     v: C64,
     face: usize,
     chart: Mobius,
+    /// `chart` in high precision (the walk's product of pairings; `chart` is its rounding).
+    chart_hp: HpMatrix,
     /// Side of the chord (left = true) of the three corners of `face`.
     left: [bool; 3],
+    /// The current face recentred ([`Charts::recentred`]): the map, corners (Poincaré, Klein).
+    rec: Recentred,
+}
+
+/// A face moved near the origin: `map` (domain → recentred), its corners there in the
+/// Poincaré disk and the Klein model.
+#[derive(Debug, Clone, Copy)]
+pub struct Recentred {
+    /// Domain coordinates → recentred coordinates.
+    pub map: Mobius,
+    /// Corners, Poincaré.
+    pub poincare: [C64; 3],
+    /// Corners, Klein.
+    pub klein: [[f64; 2]; 3],
 }
 
 impl<'c, 'a> LineWalk<'c, 'a> {
+    /// The line's ideal end points in the current face's recentred frame.
     fn local_ends(&self) -> ([f64; 2], [f64; 2]) {
         let inv = self.chart.inverse();
-        let (a, b) = (inv.apply_c64(self.u).unit(), inv.apply_c64(self.v).unit());
+        let n = &self.rec.map;
+        let (a, b) = (n.apply_c64(inv.apply_c64(self.u).unit()).unit(), n.apply_c64(inv.apply_c64(self.v).unit()).unit());
         ([a.re, a.im], [b.re, b.im])
     }
 
     fn start(charts: &'c Charts<'a>, u: C64, v: C64, face: usize, chart: Mobius) -> LineWalk<'c, 'a> {
-        let mut w = LineWalk { charts, u, v, face, chart, left: [true; 3] };
+        let mut w = LineWalk { charts, u, v, face, chart, chart_hp: hp_from(&chart), left: [true; 3], rec: charts.recentred(face) };
         let (a, b) = w.local_ends();
         for k in 0..3 {
-            w.left[k] = sign_left(orient2d(a, b, charts.klein(face, k)));
+            w.left[k] = sign_left(orient2d(a, b, w.rec.klein[k]));
         }
         w
     }
@@ -365,7 +464,7 @@ impl<'c, 'a> LineWalk<'c, 'a> {
     fn conditioning(&self) -> f64 {
         let (a, b) = self.local_ends();
         let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-        let k: Vec<[f64; 2]> = (0..3).map(|i| self.charts.klein(self.face, i)).collect();
+        let k: Vec<[f64; 2]> = self.rec.klein.to_vec();
         let size = (0..3).map(|i| ((k[i][0] - k[(i + 1) % 3][0]).powi(2) + (k[i][1] - k[(i + 1) % 3][1]).powi(2)).sqrt()).fold(0.0, f64::max);
         if !(len > 0.0 && size > 0.0) {
             return 0.0;
@@ -381,13 +480,12 @@ impl<'c, 'a> LineWalk<'c, 'a> {
     /// Hyperbolic fraction (from the tail) where the line crosses side `k` of the face.
     fn crossing_fraction(&self, k: usize) -> f64 {
         let (a, b) = self.local_ends();
-        let f = self.face;
-        let (ka, kb) = (self.charts.klein(f, k), self.charts.klein(f, (k + 1) % 3));
+        let (ka, kb) = (self.rec.klein[k], self.rec.klein[(k + 1) % 3]);
         let (oa, ob) = (orient_value(a, b, ka), orient_value(a, b, kb));
         let t = if oa != ob { (oa / (oa - ob)).clamp(0.0, 1.0) } else { 0.5 };
         let x = [ka[0] + t * (kb[0] - ka[0]), ka[1] + t * (kb[1] - ka[1])];
         let z = kpoint_to_poincare(x);
-        let (pa, pb) = (self.charts.poincare(f, k), self.charts.poincare(f, (k + 1) % 3));
+        let (pa, pb) = (self.rec.poincare[k], self.rec.poincare[(k + 1) % 3]);
         let d = distance(pa, pb);
         if !(d > 0.0) {
             return t;
@@ -403,13 +501,19 @@ impl<'c, 'a> LineWalk<'c, 'a> {
         let t = mesh.twin(h);
         let g = mesh.face(t)?.idx();
         let kt = t.idx() - 3 * g;
-        self.chart = self.charts.cross(&self.chart, h);
+        if !self.charts.has_hp() {
+            self.chart = self.charts.cross(&self.chart, h);
+        } else if self.charts.pairing(h).is_some() {
+            self.chart_hp = self.charts.cross_hp(&self.chart_hp, h);
+            self.chart = hp_round(&self.chart_hp).and_then(|m| crate::ricci::fuchsian::su11_projection(&m)).unwrap_or_else(|| self.charts.cross(&self.chart, h));
+        }
         self.face = g;
+        self.rec = self.charts.recentred(g);
         // tail(t) = head(h) was left, head(t) = tail(h) right
         self.left[kt] = true;
         self.left[(kt + 1) % 3] = false;
         let (a, b) = self.local_ends();
-        self.left[(kt + 2) % 3] = sign_left(orient2d(a, b, self.charts.klein(g, (kt + 2) % 3)));
+        self.left[(kt + 2) % 3] = sign_left(orient2d(a, b, self.rec.klein[(kt + 2) % 3]));
         Some(t)
     }
 }
@@ -442,8 +546,9 @@ pub fn locate(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobiu
     };
     let kp = klein_of(p);
     let inside = |face: usize, chart: &Mobius| -> bool {
-        let q = klein_of(chart.inverse().apply_c64(p));
-        (0..3).all(|k| sign_left(orient2d(charts.klein(face, k), charts.klein(face, (k + 1) % 3), q)))
+        let r = charts.recentred(face);
+        let q = klein_of(r.map.apply_c64(chart.inverse().apply_c64(p)));
+        (0..3).all(|k| sign_left(orient2d(r.klein[k], r.klein[(k + 1) % 3], q)))
     };
     if inside(f0, &Mobius::IDENTITY) {
         return Ok((f0, Mobius::IDENTITY));

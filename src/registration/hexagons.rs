@@ -26,7 +26,7 @@ use super::pants::{identity_residual, Cut, PantsBoundary, PantsParams, Side};
 use crate::hyperbolic::poincare::to_klein;
 use crate::hyperbolic::{Mobius, C64};
 use crate::report::Check;
-use crate::ricci::fuchsian::axis;
+use crate::ricci::fuchsian::{axis, hp_from, hp_inverse, hp_mul, hp_round, HpMatrix};
 use crate::HalfedgeId;
 use std::collections::VecDeque;
 
@@ -167,6 +167,12 @@ fn ccw_hexagon(lines: [&Line; 3], labels: [usize; 3]) -> Result<([C64; 6], [usiz
     Ok((v, [labels[0], labels[2], labels[1]]))
 }
 
+/// `t · m · t⁻¹` in high precision, rounded once (SU(1,1) form).
+fn conjugate_hp(t: &HpMatrix, m: &HpMatrix) -> Result<Mobius, String> {
+    let c = hp_mul(&hp_mul(t, m), &hp_inverse(t));
+    hp_round(&c).and_then(|x| crate::ricci::fuchsian::su11_projection(&x)).ok_or_else(|| "a lifted boundary is singular".to_string())
+}
+
 /// The hexagons of pants `p` of the cut (see the module doc).
 pub(crate) fn pants_hexagons(
     charts: &Charts,
@@ -181,24 +187,37 @@ pub(crate) fn pants_hexagons(
     let faces = &cut.pants_faces[p];
     let sm = &cut.sliced_mesh;
     // breadth-first charts inside the pants
+    // (charts multiplied in high precision, rounded per face)
+    let mut chart_hp: std::collections::HashMap<usize, crate::ricci::fuchsian::HpMatrix> = std::collections::HashMap::new();
     let mut chart: std::collections::HashMap<usize, Mobius> = std::collections::HashMap::new();
     let f0 = faces[0];
     chart.insert(f0, Mobius::IDENTITY);
+    chart_hp.insert(f0, crate::ricci::fuchsian::hp_identity());
     let mut order = vec![f0];
     let mut q = VecDeque::from([f0]);
     while let Some(f) = q.pop_front() {
-        let t = chart[&f];
+        let t = chart_hp[&f].clone();
         for k in 0..3 {
             let x = HalfedgeId::from_idx(3 * f + k);
             let Some(g) = sm.face(sm.twin(x)) else { continue };
             if chart.contains_key(&g.idx()) {
                 continue;
             }
-            let tg = match cut.face_sides[f][k] {
-                Some(h) => charts.cross(&t, h),
-                None => t,
+            let (tg, tr) = match cut.face_sides[f][k] {
+                Some(h) if charts.pairing(h).is_some() && charts.has_hp() => {
+                    let tg = charts.cross_hp(&t, h);
+                    let tr = hp_round(&tg).and_then(|m| crate::ricci::fuchsian::su11_projection(&m)).ok_or("a pants chart is singular")?;
+                    (tg, tr)
+                }
+                // f64 charts (closed surfaces; see Charts::has_hp)
+                Some(h) => {
+                    let tr = charts.cross(&chart[&f], h);
+                    (hp_from(&tr), tr)
+                }
+                None => (t.clone(), chart[&f]),
             };
-            chart.insert(g.idx(), tg);
+            chart.insert(g.idx(), tr);
+            chart_hp.insert(g.idx(), tg);
             order.push(g.idx());
             q.push_back(g.idx());
         }
@@ -221,11 +240,10 @@ pub(crate) fn pants_hexagons(
             let bl = charts.mesh().boundary_loops().get(b.curve).cloned().ok_or("boundary loop out of range")?;
             let i = bl.iter().position(|&x| x == h).ok_or("boundary half-edge not on its loop")?;
             let lp: Vec<HalfedgeId> = bl[i..].iter().chain(&bl[..i]).copied().collect();
-            let local = crate::ricci::fuchsian::loop_deck_transformation_from(charts.layout, &charts.group, h, &lp)
+            let local = crate::ricci::fuchsian::loop_deck_transformation_from_hp(charts.layout, &charts.group, h, &lp)
                 .ok_or_else(|| format!("surface boundary {}: no holonomy from face {f}", b.curve))?;
-            let t = chart[&f];
             // the loop runs with the surface (the pants) on its left
-            lifts.push(t.compose(&local).compose(&t.inverse()));
+            lifts.push(conjugate_hp(&chart_hp[&f], &hp_from(&local))?);
             continue;
         }
         let mut found = None;
@@ -243,8 +261,14 @@ pub(crate) fn pants_hexagons(
             }
         }
         let (f, si) = found.ok_or_else(|| format!("no face along boundary curve {} ({:?} side)", b.curve, b.side))?;
-        let t = chart[&f];
-        let a = t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse());
+        let a = if charts.has_hp() {
+            let seg = hp_from(&geos[b.curve].segments[si].chart);
+            let local = hp_mul(&hp_mul(&hp_inverse(&seg), &hp_from(&geos[b.curve].holonomy)), &seg);
+            conjugate_hp(&chart_hp[&f], &local)?
+        } else {
+            let t = chart[&f];
+            t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse())
+        };
         lifts.push(if b.side == Side::Left { a } else { a.inverse() });
     }
     // conjugate the lifts so that the Klein centroid of their six fixed points is at the

@@ -486,6 +486,11 @@ pub struct DeckGroup {
     pub boundary_lassos: Vec<Vec<HalfedgeId>>,
     /// Length of each boundary loop in the layout's metric (sum of its edge lengths).
     pub boundary_lengths: Vec<f64>,
+    /// H²: the side pairings (same order as `pairings`, root frame) in [`HP_BITS`]-bit
+    /// precision, det 1, before rounding: products along long walks (charts of traced
+    /// geodesics) cancel their large entries without the rounding of the f64 `map`s
+    /// (a chart closure of 2.7e-4 on face.off with 4 slits from f64 pairings). Empty for E²/S².
+    pub pairings_hp: Vec<HpMatrix>,
 }
 
 impl DeckGroup {
@@ -746,6 +751,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 boundary_generators: vec![],
                 boundary_lassos: vec![],
                 boundary_lengths: vec![],
+                pairings_hp: vec![],
             },
             report,
         ));
@@ -1177,6 +1183,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
         boundary_generators,
         boundary_lassos,
         boundary_lengths,
+        pairings_hp: hp_pairings.clone(),
     };
     report.lenient = params.policy == crate::report::CheckPolicy::Lenient;
     match report.gate(group, params.policy) {
@@ -1300,6 +1307,33 @@ pub fn loop_deck_transformation(layout: &Layout, group: &DeckGroup, lp: &[Halfed
             rigid(rot, t)
         }
     }
+}
+
+/// [`loop_deck_transformation_from`] with the product of the pairings in [`HP_BITS`]-bit
+/// arithmetic ([`DeckGroup::pairings_hp`]; falls back to the f64 one without them), rounded
+/// once.
+pub fn loop_deck_transformation_from_hp(layout: &Layout, group: &DeckGroup, base: HalfedgeId, lp: &[HalfedgeId]) -> Option<Mobius> {
+    if group.pairings_hp.len() != group.pairings.len() || group.pairings.is_empty() {
+        return loop_deck_transformation_from(layout, group, base, lp);
+    }
+    let mesh = &layout.mesh;
+    if base.idx() >= mesh.n_halfedges() || mesh.face(base).is_none() || lp.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
+        return None;
+    }
+    let mut of_edge: Vec<Option<(usize, HalfedgeId)>> = vec![None; mesh.n_edges()];
+    for (b, p) in group.pairings.iter().enumerate() {
+        for &h in &p.path {
+            of_edge[mesh.edge(h).idx()] = Some((b, h));
+        }
+    }
+    let is_cut = |x: HalfedgeId| of_edge.get(mesh.edge(x).idx()).is_some_and(|o| o.is_some());
+    let mut d = hp_identity();
+    for x in loop_crossings(mesh, base, lp, &is_cut)? {
+        let (b, p) = (*of_edge.get(mesh.edge(x).idx())?)?;
+        let m = group.pairings_hp.get(b)?;
+        d = hp_mul(&d, &if x == p { hp_inverse(m) } else { m.clone() });
+    }
+    hp_round(&d).and_then(|m| su11_projection(&m))
 }
 
 /// The deck transformation of a closed edge loop `lp` based at `tail(base)` (any vertex),
