@@ -526,3 +526,58 @@ mod with_boundary {
     }
 }
 
+
+/// `conformal pants --landmarks`: an icosphere with 3 slits is one pants whose boundaries are
+/// the surface's (the contract's fields, all checks passed); a closed loop that separates the
+/// surface is a typed error naming its line (exit 1, nothing written).
+#[test]
+fn cli_landmarks_sphere_with_three_slits_and_a_separating_loop() {
+    use conformal::topology::landmarks::parse_landmarks;
+    let dir = std::env::temp_dir().join(format!("conformal_pants_cli_lm_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = conformal::mesh::generate::icosphere(3).unwrap();
+    let he = HalfEdgeMesh::new(&m).unwrap();
+    let off = dir.join("ico3.obj");
+    conformal::mesh::io::write(&off, &m, None).unwrap();
+    let text = with_boundary::spread_slits(&m, &he, 3, 3);
+    let lms = parse_landmarks(&text, &he).unwrap();
+    let lf = dir.join("slits.txt");
+    std::fs::write(&lf, &text).unwrap();
+    let (r, obj) = (dir.join("r.json"), dir.join("o.obj"));
+    let out = cli(&[off.to_str().unwrap(), "--landmarks", lf.to_str().unwrap(), "--report", r.to_str().unwrap(), "-o", obj.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    assert_eq!(v["all_checks_passed"], serde_json::Value::Bool(true));
+    let pants = v["pants"].as_array().unwrap();
+    assert_eq!(pants.len(), 1);
+    assert_eq!(v["cutting_curves"].as_array().unwrap().len(), 0);
+    assert_eq!(v["surface_boundaries"].as_array().unwrap().len(), 3);
+    let b = pants[0]["boundaries"].as_array().unwrap();
+    assert_eq!(b.len(), 3);
+    assert!(b.iter().all(|x| x["surface_boundary"] == serde_json::Value::Bool(true) && x["length"].as_f64().unwrap() > 0.0));
+    assert!((pants[0]["area"].as_f64().unwrap() - 2.0 * PI).abs() < 1e-8);
+    let hex = v["hexagons"].as_array().unwrap();
+    assert_eq!(hex.len(), 2);
+    assert!(hex.iter().all(|h| h["angles"].as_array().unwrap().iter().all(|a| (a.as_f64().unwrap() - PI / 2.0).abs() < 1e-8)));
+    assert!(v["hyperbolic_metric"].is_object());
+    assert!(std::fs::read_to_string(&obj).unwrap().contains("g pants0"));
+    // a separating loop: the fan of a vertex away from the slits
+    let used: std::collections::HashSet<usize> = lms.iter().flat_map(|l| l.vertices.iter().map(|v| v.idx())).collect();
+    let centre = (0..he.n_vertices())
+        .find(|&v| {
+            let ring: Vec<usize> = he.neighbors(conformal::VertexId::from_idx(v)).iter().map(|n| n.idx()).collect();
+            !used.contains(&v) && ring.iter().all(|r| !used.contains(r) && he.neighbors(conformal::VertexId::from_idx(*r)).iter().all(|x| !used.contains(&x.idx())))
+        })
+        .unwrap();
+    let ring: Vec<String> = he.neighbors(conformal::VertexId::from_idx(centre)).iter().map(|n| n.idx().to_string()).collect();
+    let sep = dir.join("sep.txt");
+    std::fs::write(&sep, format!("{text}name=ring loop {}\n", ring.join(" "))).unwrap();
+    let r2 = dir.join("r2.json");
+    let out = cli(&[off.to_str().unwrap(), "--landmarks", sep.to_str().unwrap(), "--report", r2.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let msg = String::from_utf8_lossy(&out.stderr);
+    // the ring is the 5th line of the file (after the comment and 3 slits)
+    assert!(msg.contains("2 components") && msg.contains("lines [5]"), "{msg}");
+    assert!(!r2.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
