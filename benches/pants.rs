@@ -6,6 +6,11 @@
 //! seconds (and its stages) and the ratio pants / flow (issue 11 target: ≤ 0.5× at 100k
 //! vertices).
 //!
+//! Then the landmark case: an icosphere (`icosphere(k)`, default k = 5: 10k vertices) cut
+//! along 3 slits (a pair of pants topologically), its hyperbolic metric with geodesic
+//! boundary and layout (`topology::landmark_cut::hyperbolic_metric`), decomposed: pants
+//! seconds vs that flow (argument `ico=K` to change k).
+//!
 //! Run: `cargo bench --bench pants` (or, reusing the optimized dev-profile dependencies,
 //! `cargo bench --profile dev --bench pants`). Optional arguments: resolutions `r`
 //! (default `70 140`: ≈ 25k and ≈ 100k vertices, the ¼× and 1× sizes; the 4× size is not
@@ -17,7 +22,84 @@ use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 use conformal::HalfEdgeMesh;
 use std::time::Instant;
 
+/// 3 vertex-disjoint slits of `steps` edges from far-apart vertices (farthest-point starts,
+/// each walked greedily away from its start).
+fn slits(m: &conformal::Mesh, he: &HalfEdgeMesh, steps: usize) -> String {
+    use conformal::VertexId;
+    let pos = m.positions();
+    let d = |a: usize, b: usize| ((pos[a][0] - pos[b][0]).powi(2) + (pos[a][1] - pos[b][1]).powi(2) + (pos[a][2] - pos[b][2]).powi(2)).sqrt();
+    let mut blocked = std::collections::HashSet::new();
+    let mut starts: Vec<usize> = Vec::new();
+    let mut text = String::new();
+    for c in 0..3 {
+        let free = |v: usize, bl: &std::collections::HashSet<usize>| !bl.contains(&v);
+        let s = if starts.is_empty() {
+            0
+        } else {
+            (0..he.n_vertices())
+                .filter(|&v| free(v, &blocked))
+                .max_by(|&a, &b| {
+                    let da = starts.iter().map(|&s| d(a, s)).fold(f64::MAX, f64::min);
+                    let db = starts.iter().map(|&s| d(b, s)).fold(f64::MAX, f64::min);
+                    da.total_cmp(&db)
+                })
+                .expect("a free vertex")
+        };
+        let mut path = vec![s];
+        while path.len() <= steps {
+            let cur = *path.last().expect("path");
+            let next = he
+                .neighbors(VertexId::from_idx(cur))
+                .into_iter()
+                .map(|v| v.idx())
+                .filter(|&v| free(v, &blocked) && !path.contains(&v))
+                .filter(|&v| path.len() < 2 || !he.neighbors(VertexId::from_idx(v)).iter().any(|n| path[..path.len() - 1].contains(&n.idx())))
+                .max_by(|&a, &b| d(a, s).total_cmp(&d(b, s)))
+                .expect("a straight path");
+            path.push(next);
+        }
+        for &v in &path {
+            blocked.insert(v);
+            for n in he.neighbors(VertexId::from_idx(v)) {
+                blocked.insert(n.idx());
+            }
+        }
+        starts.push(s);
+        text.push_str(&format!("name=s{c} slit {}\n", path.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(" ")));
+    }
+    text
+}
+
+fn landmark_case(k: u32) {
+    use conformal::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, HyperbolicMetricParams};
+    let m = conformal::mesh::generate::icosphere(k).expect("icosphere");
+    let he = HalfEdgeMesh::new(&m).expect("connectivity");
+    let lms = conformal::topology::landmarks::parse_landmarks(&slits(&m, &he, 4), &he).expect("slits");
+    let cut = cut_along_landmarks(&he, &lms).expect("cut");
+    let l = EdgeLengths::from_positions(&he, m.positions()).expect("lengths");
+    let mut hp = HyperbolicMetricParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    hp.uniformize.with_layout = true;
+    let (u, _) = hyperbolic_metric(&cut, &l, &hp).expect("hyperbolic metric");
+    let flow = u.report.timings.iter().filter(|x| x.stage == "flow").map(|x| x.seconds).sum::<f64>();
+    let pos = cut.pull_back(m.positions()).expect("positions");
+    let t = Instant::now();
+    let d = decompose(&u, Some(&pos), &PantsParams { policy: CheckPolicy::Lenient, ..Default::default() });
+    let secs = t.elapsed().as_secs_f64();
+    match d {
+        Ok(d) => println!(
+            "icosphere({k})+3 slits\t{}\t{flow:.3}\t-\t{secs:.3}\t-\t-\t{:.3}\t{} ({} pants, {} hexagons)",
+            cut.mesh.n_vertices(),
+            secs / flow,
+            d.report.all_passed(),
+            d.pants.len(),
+            2 * d.pants.len()
+        ),
+        Err(e) => println!("icosphere({k})+3 slits\t{}\t{flow:.3}\t-\t{secs:.3}\t-\t-\t-\terror: {e}", cut.mesh.n_vertices()),
+    }
+}
+
 fn main() {
+    let ico: u32 = std::env::args().skip(1).find_map(|a| a.strip_prefix("ico=").and_then(|x| x.parse().ok())).unwrap_or(5);
     let res: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let res = if res.is_empty() { vec![70, 140] } else { res };
     println!("size\tvertices\tflow_s\tlayout_group_s\tpants_s\tcurves_s\tcut_s\tratio_pants_over_flow\tall_checks_passed");
@@ -52,4 +134,5 @@ fn main() {
             Err(e) => println!("genus_surface(2,{r})\t{}\t{flow:.3}\t-\t{secs:.3}\t-\t-\t-\terror: {e}", he.n_vertices()),
         }
     }
+    landmark_case(ico);
 }

@@ -9,6 +9,10 @@
 //! for one of the two cyclic orders — the order is the one with the smaller residual, and the
 //! residual is a gating check (`pants{p}_relation`).
 //!
+//! A boundary of the surface itself (surfaces with boundary) is lifted from a pants face `f`
+//! along it: `A = T_f · B_f · T_f⁻¹`, `B_f` the holonomy of that boundary loop read from `f`
+//! ([`crate::ricci::fuchsian::loop_deck_transformation_from_hp`]), the pants on its left.
+//!
 //! **Hexagons.** With `A_a A_b A_c = I`, `A_a = ρ_ca ρ_ab`, `A_b = ρ_ab ρ_bc`, `A_c = ρ_bc ρ_ca`
 //! for the reflections `ρ` in the three seams, so the axes `L_a, L_b, L_c` carry the alternate
 //! sides of one hexagon `H₁` whose other sides are the common perpendiculars (the seams,

@@ -1,5 +1,5 @@
-//! Hyperbolic pants decomposition of a closed surface of genus g ≥ 2 (dissertation §4.4.3,
-//! Alg. 4), with geodesic cutting curves.
+//! Hyperbolic pants decomposition of a closed surface of genus g ≥ 2, or of a surface with
+//! geodesic boundary (χ < 0), (dissertation §4.4.3, Alg. 4), with geodesic cutting curves.
 //!
 //! **Rule for the cutting curves.** Candidates are the cyclically reduced words in the deck
 //! generators `a_k` ([`crate::ricci::fuchsian::DeckGroup::generators`], letters `±(k+1)`) up
@@ -32,9 +32,17 @@
 //! = translation length; the three lifted boundaries of each pants satisfy `A B C = ±I`; the
 //! hexagon checks of [`super::hexagons`]; the area of every pants is 2π and the total −2πχ.
 //!
-//! **Limits.** Closed surfaces only (surfaces with boundary need boundary classes in the deck
-//! group, which [`crate::ricci::fuchsian`] does not provide); the seams are not traced on the
-//! mesh (the hexagons come from the lifted boundary axes, [`super::hexagons`]).
+//! **Surfaces with boundary** (genus g, b boundary loops, χ < 0, e.g. cut along landmarks):
+//! the boundary loops are geodesics of the metric and pants boundaries themselves
+//! ([`PantsBoundary::surface_boundary`]); the words run over the `2g` genus generators and the
+//! `b` boundary classes ([`crate::ricci::fuchsian::DeckGroup::boundary_generators`], letters
+//! `2g + 1 … 2g + b`); a candidate class of a boundary's length (within
+//! [`PERIPHERAL_TOLERANCE`]) is peripheral and dropped, a walk that reaches the surface boundary
+//! or does not close is passed over (noted); `3g − 3 + b` curves, `2g − 2 + b` pants.
+//!
+//! **Limits.** The seams are not traced on the mesh (the hexagons come from the lifted
+//! boundary axes, [`super::hexagons`]); long curves on badly conditioned domains (face.off with
+//! 4 slits, `genus_surface(3, 16)`) miss the precision checks (gated).
 use super::geodesics::{matrix_distance, trace_holonomy, word_holonomy_of, Charts, TracedGeodesic};
 use super::hexagons::{pants_hexagons, PantsHexagons};
 use super::PantsError;
@@ -326,8 +334,8 @@ pub fn word_text(w: &[i32]) -> String {
     w.iter().map(|&l| if l > 0 { format!("g{}", l) } else { format!("g{}^-1", -l) }).collect::<Vec<_>>().join(" ")
 }
 
-/// Decompose a closed hyperbolic surface into pants along simple closed geodesics (see the
-/// module doc), from its uniformization (which must carry its layout and deck group). With
+/// Decompose a hyperbolic surface (closed, or with geodesic boundary) into pants along simple
+/// closed geodesics (see the module doc), from its uniformization (which must carry its layout and deck group). With
 /// `positions` (the mesh's 3D positions) the refined and pants meshes get positions too.
 pub fn decompose(
     u: &Uniformization,
