@@ -257,13 +257,19 @@ impl<'a> Charts<'a> {
     }
 
     /// Face `f` moved near the origin by the disk automorphism `z ↦ (z − c)/(1 − c̄ z)`, `c`
-    /// its corner 0 (domain copy): the walks decide exits and crossing fractions there. Far
+    /// its corner 0 (domain copy): the walks decide exits and crossing fractions there
+    /// (surfaces with boundary, [`Charts::has_hp`]; closed surfaces keep the domain
+    /// coordinates, the identity map here). Far
     /// from the root the domain points lie within `δ = 1 − |z|` of the circle, where the
     /// Klein model (`1 − |k| ≈ δ²/2`) resolves only `ε/δ²`, but the recentred corners keep
     /// the `ε/δ` of the Poincaré coordinates (on face.off with 4 slits, turning angles of
     /// 1e-4 rad on a curve 12.7 long came from the domain Klein coordinates).
     pub fn recentred(&self, f: usize) -> Recentred {
         let z = [self.poincare(f, 0), self.poincare(f, 1), self.poincare(f, 2)];
+        if !self.has_hp() {
+            // closed surfaces: the domain coordinates as they are (the f64 walk of before)
+            return Recentred { map: Mobius::IDENTITY, poincare: z, klein: [self.klein(f, 0), self.klein(f, 1), self.klein(f, 2)] };
+        }
         let c = z[0];
         let map = Mobius::new(C64::ONE, -c, -c.conj(), C64::ONE).unwrap_or(Mobius::IDENTITY);
         let p = z.map(|w| if map == Mobius::IDENTITY { w } else { (w - c) / (C64::ONE - c.conj() * w) });
@@ -446,7 +452,11 @@ impl<'c, 'a> LineWalk<'c, 'a> {
     fn local_ends(&self) -> ([f64; 2], [f64; 2]) {
         let inv = self.chart.inverse();
         let n = &self.rec.map;
-        let (a, b) = (n.apply_c64(inv.apply_c64(self.u).unit()).unit(), n.apply_c64(inv.apply_c64(self.v).unit()).unit());
+        let (a, b) = if *n == Mobius::IDENTITY {
+            (inv.apply_c64(self.u).unit(), inv.apply_c64(self.v).unit())
+        } else {
+            (n.apply_c64(inv.apply_c64(self.u).unit()).unit(), n.apply_c64(inv.apply_c64(self.v).unit()).unit())
+        };
         ([a.re, a.im], [b.re, b.im])
     }
 
