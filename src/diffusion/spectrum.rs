@@ -253,6 +253,17 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     report.time("factor", pairs.factor_seconds);
     report.time("lanczos", pairs.solve_seconds);
     report.time("inertia", pairs.inertia_seconds);
+    let ph = pairs.phases;
+    for (name, secs) in [
+        ("lanczos.solves", ph.solves),
+        ("lanczos.mass", ph.mass),
+        ("lanczos.orthogonalisation", ph.orthogonalisation),
+        ("lanczos.restarts", ph.restarts),
+        ("lanczos.rayleigh_ritz", ph.rayleigh_ritz),
+        ("lanczos.back_transform", ph.back_transform),
+    ] {
+        report.time(name, secs);
+    }
     report.note(match pairs.method {
         EigenMethod::Dense => format!("dense generalized eigendecomposition (n = {n} small)"),
         EigenMethod::ShiftInvertLanczos => format!(

@@ -39,7 +39,6 @@ use super::LinalgError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
-use faer::matrix_free::LinOp;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, simplicial, supernodal, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
@@ -48,7 +47,7 @@ use faer::sparse::{SparseColMat, SparseColMatRef};
 use faer::reborrow::ReborrowMut;
 use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 use rand::{Rng, SeedableRng};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// The mass matrix `M` of the pencil `L φ = λ M φ`.
 #[derive(Debug, Clone, Copy)]
@@ -86,11 +85,19 @@ pub struct EigenOptions {
     /// Block size of the Lanczos iteration (1 to 16): each step applies the operator to this
     /// many vectors at once, so the triangular solves read the Cholesky factor once per block
     /// and the reorthogonalisation runs as matrix–matrix products; a block also starts every
-    /// cluster of up to this multiplicity directly. Default 8.
+    /// cluster of up to this multiplicity directly (larger clusters are completed by the
+    /// inertia-driven deflation). Default 4: on the 28k torus (k = 50) blocks of 4 need 216
+    /// operator applications, blocks of 8 312 and of 12 408, which outweighs the cheaper
+    /// per-column solves of larger blocks.
     pub block: usize,
     /// Run the inertia count of [`EigenPairs::inertia_count`] (one extra `L D Lᵀ`
     /// factorization).
     pub inertia_check: bool,
+    /// Threads of the Lanczos iteration (the row-chunked block Gram–Schmidt and restart
+    /// products, the column groups of the triangular solves): 0 = rayon's global pool
+    /// (`RAYON_NUM_THREADS`, else one per core). The result is bit-identical for every thread
+    /// count (fixed row chunks summed in order; columns are independent).
+    pub threads: usize,
 }
 
 impl Default for EigenOptions {
@@ -102,8 +109,9 @@ impl Default for EigenOptions {
             shift: None,
             guard: None,
             dense_below: 300,
-            block: 8,
+            block: 4,
             inertia_check: true,
+            threads: 0,
         }
     }
 }
@@ -130,6 +138,23 @@ pub struct InertiaCount {
     pub min_relative_pivot: f64,
     /// The number of computed eigenvalues below the threshold (what `below` must equal).
     pub expected: usize,
+}
+
+/// Seconds per phase of the shift-invert Lanczos iteration (all zero on the dense path).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EigenPhases {
+    /// The triangular solves `R⁻ᵀ`, `R⁻¹` of the operator applications (blocks of columns).
+    pub solves: f64,
+    /// The products with `M` (and the permutations around them) in the operator.
+    pub mass: f64,
+    /// Block Gram–Schmidt of each new block against the basis and within itself.
+    pub orthogonalisation: f64,
+    /// The thick restarts' products `V·Y` (keeping the best Ritz vectors).
+    pub restarts: f64,
+    /// The projected eigenproblems (Rayleigh–Ritz on `T`) and the Ritz residuals.
+    pub rayleigh_ritz: f64,
+    /// The final Ritz vectors, the back-transformation `x = C⁻ᵀ y` and the Rayleigh quotients.
+    pub back_transform: f64,
 }
 
 /// The computed smallest eigenpairs.
@@ -165,6 +190,10 @@ pub struct EigenPairs {
     pub inertia_seconds: f64,
     /// The inertia count, when [`EigenOptions::inertia_check`] was on and a gap existed.
     pub inertia_count: Option<InertiaCount>,
+    /// Seconds per phase of the Lanczos iteration (their sum is about `solve_seconds`).
+    pub phases: EigenPhases,
+    /// Threads the Lanczos iteration ran on (1 on the dense path).
+    pub threads: usize,
 }
 
 fn dim_err(msg: String) -> LinalgError {
@@ -476,13 +505,23 @@ impl Factor {
     }
 
     /// `x = C⁻ᵀ y = Pᵀ R⁻ᵀ y`.
-    fn back(&self, y: &[f64], stack: &mut MemStack) -> Vec<f64> {
-        let mut z = Mat::<f64>::from_fn(self.n, 1, |i, _| y[i]);
-        self.lt_solve(z.as_mut(), stack);
-        let zc: Vec<f64> = (0..self.n).map(|i| z[(i, 0)]).collect();
-        let mut x = vec![0.0; self.n];
-        self.unpermute(&zc, &mut x);
-        x
+    /// Column by column (groups of columns in parallel; columns are independent).
+    fn back_block(&self, y: MatRef<'_, f64>) -> Vec<Vec<f64>> {
+        use rayon::prelude::*;
+        const GROUP: usize = 8;
+        let mut z = y.to_owned();
+        z.as_mut().par_col_chunks_mut(GROUP).for_each(|part| {
+            let mut buf = MemBuffer::new(self.scratch_cols(part.ncols()));
+            self.lt_solve(part, MemStack::new(&mut buf));
+        });
+        (0..z.ncols())
+            .into_par_iter()
+            .map(|c| {
+                let mut x = vec![0.0; self.n];
+                self.unpermute(z.col_as_slice(c), &mut x);
+                x
+            })
+            .collect()
     }
 }
 
@@ -491,6 +530,13 @@ struct ShiftInvert<'a> {
     factor: &'a Factor,
     mass: &'a MassRep,
     applications: AtomicUsize,
+    /// nanoseconds in the triangular solves and in the mass products
+    solve_ns: AtomicU64,
+    mass_ns: AtomicU64,
+}
+
+fn add_ns(a: &AtomicU64, t: std::time::Instant) {
+    a.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
 }
 
 impl std::fmt::Debug for ShiftInvert<'_> {
@@ -499,42 +545,42 @@ impl std::fmt::Debug for ShiftInvert<'_> {
     }
 }
 
-impl LinOp<f64> for ShiftInvert<'_> {
-    fn apply_scratch(&self, rhs_ncols: usize, _par: Par) -> faer::dyn_stack::StackReq {
-        self.factor.scratch_cols(rhs_ncols)
-    }
-    fn nrows(&self) -> usize {
-        self.factor.n
-    }
-    fn ncols(&self) -> usize {
-        self.factor.n
-    }
-    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, stack: &mut MemStack) {
-        // the whole block at once: the triangular solves read the factor once for all columns
-        let n = self.factor.n;
-        let mut out = out;
+impl ShiftInvert<'_> {
+    /// `out ← K rhs` for a block of columns; the columns are split into one contiguous group
+    /// per thread (each group's triangular solves read the factor once for all its columns;
+    /// columns are independent, so the result does not depend on the grouping).
+    fn apply_block(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>) {
+        use rayon::prelude::*;
         let b = rhs.ncols();
         self.applications.fetch_add(b, Ordering::Relaxed);
+        // fixed groups of 4 columns (not one per thread): the solve kernels' rounding depends
+        // on the number of columns per call, the result must not depend on the thread count
+        let mut out = out;
         out.copy_from(rhs);
-        self.factor.lt_solve(out.rb_mut(), stack);
-        let mut u = vec![0.0; n];
-        let mut w = vec![0.0; n];
-        let mut zc = vec![0.0; n];
-        for c in 0..b {
-            for i in 0..n {
-                zc[i] = out[(i, c)];
+        let per = 4;
+        out.par_col_chunks_mut(per).for_each(|mut part| {
+            let cols = part.ncols();
+            let mut buf = MemBuffer::new(self.factor.scratch_cols(cols));
+            let stack = MemStack::new(&mut buf);
+            let t = std::time::Instant::now();
+            self.factor.lt_solve(part.rb_mut(), stack);
+            add_ns(&self.solve_ns, t);
+            let t = std::time::Instant::now();
+            let n = self.factor.n;
+            let mut u = vec![0.0; n];
+            let mut w = vec![0.0; n];
+            for c in 0..cols {
+                let col = part.rb_mut().col_mut(c).try_as_col_major_mut().map(|x| x.as_slice_mut());
+                let Some(col) = col else { continue };
+                self.factor.unpermute(col, &mut u);
+                self.mass.mul(&u, &mut w);
+                self.factor.permute(&w, col);
             }
-            self.factor.unpermute(&zc, &mut u);
-            self.mass.mul(&u, &mut w);
-            self.factor.permute(&w, &mut u);
-            for i in 0..n {
-                out[(i, c)] = u[i];
-            }
-        }
-        self.factor.l_solve(out, stack);
-    }
-    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
-        self.apply(out, rhs, par, stack)
+            add_ns(&self.mass_ns, t);
+            let t = std::time::Instant::now();
+            self.factor.l_solve(part, stack);
+            add_ns(&self.solve_ns, t);
+        });
     }
 }
 
@@ -585,6 +631,8 @@ pub fn smallest_eigenpairs(
             inertia_seconds: 0.0,
             inertia_count: None,
             deflations: 0,
+            phases: EigenPhases::default(),
+            threads: 1,
         });
     }
     if !(opts.tol.is_finite() && opts.tol > 0.0) {
@@ -596,7 +644,15 @@ pub fn smallest_eigenpairs(
     let mut out = if n <= opts.dense_below || max_dim + 40 >= n {
         dense_pairs(&lc, &mrep, want)?
     } else {
-        lanczos_pairs(&lc, &mrep, k, want, opts)?
+        if opts.threads == 0 {
+            lanczos_pairs(&lc, &mrep, k, want, opts)?
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(opts.threads)
+                .build()
+                .map_err(|e| LinalgError::Solver(format!("could not start {} threads: {e}", opts.threads)))?;
+            pool.install(|| lanczos_pairs(&lc, &mrep, k, want, opts))?
+        }
     };
     if opts.inertia_check && out.method == EigenMethod::Dense {
         let t0 = std::time::Instant::now();
@@ -652,24 +708,29 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     let factor = Factor::new(&a)?;
     let factor_seconds = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
-    let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0) };
+    let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0), solve_ns: AtomicU64::new(0), mass_ns: AtomicU64::new(0) };
+    let mut phases = EigenPhases::default();
     let bs = opts.block.clamp(1, 16);
-    let mut sbuf = MemBuffer::try_new(factor.scratch_cols(bs)).map_err(|_| LinalgError::Solver("out of memory".into()))?;
     let max_dim = (2 * want).max(want + 32);
     let (theta, y, mut converged, mut restarts) =
-        thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, opts.max_restarts, opts.seed, None, &mut sbuf)?;
+        thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, opts.max_restarts, opts.seed, None, &mut phases)?;
     let mut ys = y;
     let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(want);
-    let to_x = |ycols: &Mat<f64>, c0: usize, pairs: &mut Vec<(f64, Vec<f64>)>, sbuf: &mut MemBuffer| -> Result<(), LinalgError> {
-        for j in c0..ycols.ncols() {
-            let yj: Vec<f64> = (0..n).map(|i| ycols[(i, j)]).collect();
-            let mut x = factor.back(&yj, MemStack::new(sbuf));
-            let lam = rayleigh_normalise(lc, mrep, &mut x)?;
-            pairs.push((lam, x));
+    let to_x = |ycols: &Mat<f64>, c0: usize, pairs: &mut Vec<(f64, Vec<f64>)>| -> Result<(), LinalgError> {
+        use rayon::prelude::*;
+        let xs = factor.back_block(ycols.as_ref().get(.., c0..));
+        let got: Vec<Result<(f64, Vec<f64>), LinalgError>> = xs
+            .into_par_iter()
+            .map(|mut x| rayleigh_normalise(lc, mrep, &mut x).map(|lam| (lam, x)))
+            .collect();
+        for g in got {
+            pairs.push(g?);
         }
         Ok(())
     };
-    to_x(&ys, 0, &mut pairs, &mut sbuf)?;
+    let tb = std::time::Instant::now();
+    to_x(&ys, 0, &mut pairs)?;
+    phases.back_transform += tb.elapsed().as_secs_f64();
     let _ = theta;
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let solve_seconds_first = t1.elapsed().as_secs_f64();
@@ -706,7 +767,7 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
                 opts.max_restarts,
                 opts.seed.wrapping_add(deflations as u64),
                 Some(ys.as_ref()),
-                &mut sbuf,
+                &mut phases,
             )?;
             restarts += r2;
             converged += conv2.min(want2);
@@ -715,7 +776,9 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
             merged.as_mut().get_mut(.., 0..c0).copy_from(ys.as_ref());
             merged.as_mut().get_mut(.., c0..).copy_from(y2.as_ref());
             ys = merged;
-            to_x(&ys, c0, &mut pairs, &mut sbuf)?;
+            let tb = std::time::Instant::now();
+            to_x(&ys, c0, &mut pairs)?;
+            phases.back_transform += tb.elapsed().as_secs_f64();
             pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
     }
@@ -737,9 +800,60 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
         inertia_seconds,
         inertia_count,
         deflations,
+        phases: EigenPhases {
+            solves: op.solve_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+            mass: op.mass_ns.load(Ordering::Relaxed) as f64 * 1e-9,
+            ..phases
+        },
+        threads: rayon::current_num_threads(),
     })
 }
 
+
+/// Rows per chunk of the row-parallel dense kernels: the chunking (and so every rounding) does
+/// not depend on the number of threads, so the result is bit-identical for any thread count.
+const ROW_CHUNK: usize = 2048;
+
+/// `aᵀ b` (`a`: `n × p`, `b`: `n × q`), summed over fixed row chunks in chunk order.
+fn gram_tn(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    use faer::linalg::matmul::matmul;
+    use faer::Accum;
+    use rayon::prelude::*;
+    let (p, q) = (a.ncols(), b.ncols());
+    let parts: Vec<Mat<f64>> = a
+        .par_row_chunks(ROW_CHUNK)
+        .zip(b.par_row_chunks(ROW_CHUNK))
+        .map(|(ac, bc)| {
+            let mut g = Mat::<f64>::zeros(p, q);
+            matmul(g.as_mut(), Accum::Replace, ac.transpose(), bc, 1.0, Par::Seq);
+            g
+        })
+        .collect();
+    let mut g = Mat::<f64>::zeros(p, q);
+    for part in &parts {
+        g += part;
+    }
+    g
+}
+
+/// `w ← w + alpha · a h` (`accumulate`) or `w ← alpha · a h`, row chunks in parallel.
+fn mul_rows(w: MatMut<'_, f64>, a: MatRef<'_, f64>, h: MatRef<'_, f64>, alpha: f64, accumulate: bool) {
+    use faer::linalg::matmul::matmul;
+    use faer::Accum;
+    use rayon::prelude::*;
+    let acc = if accumulate { Accum::Add } else { Accum::Replace };
+    w.par_row_chunks_mut(ROW_CHUNK).zip(a.par_row_chunks(ROW_CHUNK)).for_each(|(wc, ac)| {
+        matmul(wc, acc, ac, h, alpha, Par::Seq);
+    });
+}
+
+/// One classical Gram–Schmidt pass against the orthonormal columns of `basis`:
+/// `w ← w − B (Bᵀ w)`, returning `Bᵀ w`.
+fn project_out(w: MatMut<'_, f64>, basis: MatRef<'_, f64>) -> Mat<f64> {
+    let h = gram_tn(basis, w.as_ref());
+    mul_rows(w, basis, h.as_ref(), -1.0, true);
+    h
+}
 
 /// Block thick-restart Lanczos (Wu & Simon 2000, with blocks of `bs` vectors) with full
 /// reorthogonalisation (two passes of block classical Gram–Schmidt, as ARPACK's DGKS step) for
@@ -772,10 +886,8 @@ fn thick_restart_lanczos(
     max_restarts: usize,
     seed: u64,
     locked: Option<MatRef<'_, f64>>,
-    sbuf: &mut MemBuffer,
+    phases: &mut EigenPhases,
 ) -> Result<(Vec<f64>, Mat<f64>, usize, usize), LinalgError> {
-    use faer::linalg::matmul::matmul;
-    use faer::Accum;
     let nlocked = locked.map(|l| l.ncols()).unwrap_or(0);
     let avail = n.saturating_sub(nlocked);
     // the subspace: a multiple of bs above want, leaving room for the next block
@@ -794,42 +906,47 @@ fn thick_restart_lanczos(
     let mut w = Mat::<f64>::zeros(n, bs);
     let mut h = Mat::<f64>::zeros(m + bs, bs);
     let mut r_last = Mat::<f64>::zeros(bs, bs);
-    let deflate = |w: &mut Mat<f64>| {
+    let deflate = |w: MatMut<'_, f64>| {
         if let Some(lk) = locked {
-            let mut hl = Mat::<f64>::zeros(lk.ncols(), w.ncols());
+            let mut w = w;
             for _ in 0..2 {
-                matmul(hl.as_mut(), Accum::Replace, lk.transpose(), w.as_ref(), 1.0, Par::Seq);
-                matmul(w.as_mut(), Accum::Add, lk, hl.as_ref(), -1.0, Par::Seq);
+                project_out(w.rb_mut(), lk);
             }
         }
     };
-    // orthonormalise the columns of w against v[:, 0..cols] (two passes) and among themselves
-    // (modified Gram-Schmidt); returns R (w = V h + Q R); rank-deficient columns are replaced by
-    // random vectors with zero coupling
+    // orthonormalise the columns of w against v[:, 0..cols] (block classical Gram-Schmidt,
+    // a second pass where the first cancelled: DGKS) and among themselves (classical
+    // Gram-Schmidt with reorthogonalisation, column by column); returns R (w = V h + Q R);
+    // rank-deficient columns are replaced by random vectors with zero coupling
     let mut theta_scale = 0.0f64;
-    let orthonormalise = |w: &mut Mat<f64>, v: &Mat<f64>, cols: usize, rng: &mut rand_chacha::ChaCha8Rng, hsum: Option<&mut Mat<f64>>, theta_scale: f64| -> Result<Mat<f64>, LinalgError> {
+    let orthonormalise = |w: &mut Mat<f64>, v: &Mat<f64>, cols: usize, local_from: usize, rng: &mut rand_chacha::ChaCha8Rng, hsum: Option<&mut Mat<f64>>, theta_scale: f64| -> Result<Mat<f64>, LinalgError> {
         let b = w.ncols();
         let mut hs = Mat::<f64>::zeros(cols, b);
         if cols > 0 {
-            let norms0: Vec<f64> = (0..b).map(|c| w.col(c).norm_l2()).collect();
+            let basis = v.as_ref().get(.., 0..cols);
+            let norms = |w: &Mat<f64>| -> Vec<f64> { (0..b).map(|c| w.col(c).norm_l2()).collect() };
+            let mut before = norms(w);
+            if local_from > 0 {
+                // the three-term part: in exact arithmetic K v_j only couples to the blocks
+                // v_{j-1}, v_j (local_from..cols); the full pass below then removes what
+                // rounding left along the rest of the basis
+                let hh = project_out(w.as_mut(), v.as_ref().get(.., local_from..cols));
+                let mut sub = hs.as_mut().get_mut(local_from..cols, ..);
+                sub += &hh;
+                before = norms(w);
+            }
             for pass in 0..2 {
                 if pass == 1 {
-                    // DGKS: a second pass only where the first one cancelled (norm dropped
-                    // below 1/sqrt(2) of what it was), as ARPACK's dsaitr does
-                    let cancelled = (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * norms0[c]);
+                    // DGKS: a second full pass only where the first one cancelled (norm
+                    // dropped below 1/sqrt(2) of what it was), as ARPACK's dsaitr does
+                    let cancelled = (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * before[c]);
                     if !cancelled {
                         break;
                     }
+                    before = norms(w);
                 }
-                let basis = v.as_ref().get(.., 0..cols);
-                let mut hh = Mat::<f64>::zeros(cols, b);
-                matmul(hh.as_mut(), Accum::Replace, basis.transpose(), w.as_ref(), 1.0, Par::Seq);
-                matmul(w.as_mut(), Accum::Add, basis, hh.as_ref(), -1.0, Par::Seq);
-                for c in 0..b {
-                    for i in 0..cols {
-                        hs[(i, c)] += hh[(i, c)];
-                    }
-                }
+                let hh = project_out(w.as_mut(), basis);
+                hs += &hh;
             }
         }
         if let Some(hsum) = hsum {
@@ -838,13 +955,13 @@ fn thick_restart_lanczos(
         let mut r = Mat::<f64>::zeros(b, b);
         for c in 0..b {
             let before = w.col(c).norm_l2();
-            for _ in 0..2 {
-                for c2 in 0..c {
-                    let d: f64 = (0..n).map(|i| w[(i, c2)] * w[(i, c)]).sum();
-                    r[(c2, c)] += d;
-                    for i in 0..n {
-                        let x = w[(i, c2)];
-                        w[(i, c)] -= d * x;
+            if c > 0 {
+                let (prev, mut cur) = w.as_mut().split_at_col_mut(c);
+                let prev = prev.as_ref();
+                for _ in 0..2 {
+                    let d = project_out(cur.rb_mut().get_mut(.., 0..1), prev);
+                    for c2 in 0..c {
+                        r[(c2, c)] += d[(c2, 0)];
                     }
                 }
             }
@@ -854,41 +971,31 @@ fn thick_restart_lanczos(
             }
             if nc <= 1e-13 * theta_scale.max(before).max(f64::MIN_POSITIVE) {
                 // rank deficiency: a random direction orthogonal to everything so far
-                for i in 0..n {
-                    w[(i, c)] = rng.random::<f64>() - 0.5;
-                }
-                let mut one = Mat::<f64>::from_fn(n, 1, |i, _| w[(i, c)]);
-                deflate(&mut one);
+                let mut one = Mat::<f64>::from_fn(n, 1, |_, _| rng.random::<f64>() - 0.5);
+                deflate(one.as_mut());
                 for _ in 0..2 {
                     if cols > 0 {
-                        let basis = v.as_ref().get(.., 0..cols);
-                        let mut hh = Mat::<f64>::zeros(cols, 1);
-                        matmul(hh.as_mut(), Accum::Replace, basis.transpose(), one.as_ref(), 1.0, Par::Seq);
-                        matmul(one.as_mut(), Accum::Add, basis, hh.as_ref(), -1.0, Par::Seq);
+                        project_out(one.as_mut(), v.as_ref().get(.., 0..cols));
                     }
-                    for c2 in 0..c {
-                        let d: f64 = (0..n).map(|i| w[(i, c2)] * one[(i, 0)]).sum();
-                        for i in 0..n {
-                            one[(i, 0)] -= d * w[(i, c2)];
-                        }
+                    if c > 0 {
+                        project_out(one.as_mut(), w.as_ref().get(.., 0..c));
                     }
                 }
                 nc = one.col(0).norm_l2();
                 if !(nc > 0.0) {
                     return Err(LinalgError::Solver("Lanczos could not extend the basis".into()));
                 }
-                for i in 0..n {
-                    w[(i, c)] = one[(i, 0)] / nc;
-                }
+                let inv = 1.0 / nc;
+                w.col_mut(c).copy_from(one.col(0));
+                w.col_mut(c).iter_mut().for_each(|x| *x *= inv);
                 for c2 in 0..b {
                     r[(c2, c)] = 0.0;
                 }
                 continue;
             }
             r[(c, c)] = nc;
-            for i in 0..n {
-                w[(i, c)] /= nc;
-            }
+            let inv = 1.0 / nc;
+            w.col_mut(c).iter_mut().for_each(|x| *x *= inv);
         }
         Ok(r)
     };
@@ -897,17 +1004,21 @@ fn thick_restart_lanczos(
             w[(i, c)] = rng.random::<f64>() - 0.5;
         }
     }
-    deflate(&mut w);
-    orthonormalise(&mut w, &v, 0, &mut rng, None, 0.0)?;
+    deflate(w.as_mut());
+    orthonormalise(&mut w, &v, 0, 0, &mut rng, None, 0.0)?;
     v.as_mut().get_mut(.., 0..bs).copy_from(w.as_ref());
     let mut j0 = 0usize;
     let mut restarts = 0usize;
     loop {
         let mut j = j0;
         while j < m {
-            op.apply(w.as_mut(), v.as_ref().get(.., j..j + bs), Par::Seq, MemStack::new(sbuf));
-            deflate(&mut w);
-            let r = orthonormalise(&mut w, &v, j + bs, &mut rng, Some(&mut h), theta_scale)?;
+            op.apply_block(w.as_mut(), v.as_ref().get(.., j..j + bs));
+            let to = std::time::Instant::now();
+            deflate(w.as_mut());
+            // the first block of a cycle couples to the whole basis (the thick restart's arrowhead)
+            let local_from = if j == j0 { 0 } else { j - bs };
+            let r = orthonormalise(&mut w, &v, j + bs, local_from, &mut rng, Some(&mut h), theta_scale)?;
+            phases.orthogonalisation += to.elapsed().as_secs_f64();
             for c in 0..bs {
                 for i in 0..j + bs {
                     t[(i, j + c)] = h[(i, c)];
@@ -918,6 +1029,7 @@ fn thick_restart_lanczos(
             r_last = r;
             j += bs;
         }
+        let trr = std::time::Instant::now();
         let ts = Mat::<f64>::from_fn(m, m, |i, k| if i <= k { t[(i, k)] } else { t[(k, i)] });
         let evd = ts
             .self_adjoint_eigen(Side::Lower)
@@ -941,13 +1053,17 @@ fn thick_restart_lanczos(
             })
             .collect();
         let conv = (0..want).take_while(|&i| res[i] <= tol * s[idx[i]].abs()).count();
+        phases.rayleigh_ritz += trr.elapsed().as_secs_f64();
         if conv >= want || restarts >= max_restarts {
+            let tb = std::time::Instant::now();
             let yk = Mat::<f64>::from_fn(m, want, |r, c| u[(r, idx[c])]);
             let mut x = Mat::<f64>::zeros(n, want);
-            matmul(x.as_mut(), Accum::Replace, v.as_ref().get(.., 0..m), yk.as_ref(), 1.0, Par::Seq);
+            mul_rows(x.as_mut(), v.as_ref().get(.., 0..m), yk.as_ref(), 1.0, false);
             let theta: Vec<f64> = (0..want).map(|c| s[idx[c]]).collect();
+            phases.back_transform += tb.elapsed().as_secs_f64();
             return Ok((theta, x, conv, restarts));
         }
+        let tr = std::time::Instant::now();
         restarts += 1;
         // keep p Ritz vectors, m - p a multiple of bs, p >= want
         let mut p = m - bs * (m - want).div_ceil(2 * bs);
@@ -962,7 +1078,7 @@ fn thick_restart_lanczos(
         }
         let yp = Mat::<f64>::from_fn(m, p, |r, c| u[(r, idx[c])]);
         let mut vp = Mat::<f64>::zeros(n, p);
-        matmul(vp.as_mut(), Accum::Replace, v.as_ref().get(.., 0..m), yp.as_ref(), 1.0, Par::Seq);
+        mul_rows(vp.as_mut(), v.as_ref().get(.., 0..m), yp.as_ref(), 1.0, false);
         v.as_mut().get_mut(.., 0..p).copy_from(vp.as_ref());
         let next = v.as_ref().get(.., m..m + bs).to_owned();
         v.as_mut().get_mut(.., p..p + bs).copy_from(next.as_ref());
@@ -970,6 +1086,7 @@ fn thick_restart_lanczos(
         for c in 0..p {
             t[(c, c)] = s[idx[c]];
         }
+        phases.restarts += tr.elapsed().as_secs_f64();
         j0 = p;
     }
 }
@@ -1032,6 +1149,8 @@ fn dense_pairs(lc: &Csc, mrep: &MassRep, want: usize) -> Result<EigenPairs, Lina
         inertia_seconds: 0.0,
         inertia_count: None,
         deflations: 0,
+        phases: EigenPhases::default(),
+        threads: 1,
     })
 }
 
