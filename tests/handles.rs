@@ -136,6 +136,14 @@ fn cli_colon_hdd_flatten_handles() {
     let h: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(h["all_checks_passed"], serde_json::Value::Bool(true));
     assert_eq!(h["eigenvalues"].as_array().unwrap().len(), 50);
+    // flatten --metric on the colon with its 3 handles: a one-line error naming the genus and
+    // pointing to `conformal handles --remove`, exit 1, no output written
+    let refused = dir.join("refused.obj");
+    let out = Command::new(exe).args(["flatten"]).arg(&obj).args(["--method", "rect", "--metric"]).arg(&tsv).arg("-o").arg(&refused).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("genus 3") && err.contains("conformal handles") && err.contains("--remove"), "{err}");
+    assert!(!refused.exists());
     let clean = dir.join("clean.obj");
     let out = Command::new(exe).args(["handles"]).arg(&obj).args(["--remove", "-o"]).arg(&clean).arg("--json").output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));

@@ -202,3 +202,21 @@ fn ricci_flow_of_a_noisy_colon_goes_hyperbolic_ours_is_flat_after_removal() {
     assert_eq!(u2.geometry, Geometry::Euclidean);
     assert!(pl.rectangle.module.is_some_and(|m| m > 0.0));
 }
+
+/// `read_metric_tsv` (flatten --metric, handles) and `conformal verify --metric` share one
+/// lexical rule (`parse_metric_rows`): comments, an optional header, 3 or 4 columns, finite
+/// lengths, the per-vertex-factor hint; only positivity and mesh membership are the readers'.
+#[test]
+fn metric_files_follow_one_lexical_rule() {
+    use conformal::diffusion::hdd_metric::parse_metric_rows;
+    let rows = parse_metric_rows("# c\nedge v0 v1 length\n0 0 1 1.5\n2 3 0.5 # x\n").unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[1].line, rows[1].v0, rows[1].v1, rows[1].length), (4, 2, 3, 0.5));
+    assert!(parse_metric_rows("u\n0.1\n").unwrap_err().1.contains("per-vertex conformal factor"));
+    assert_eq!(parse_metric_rows("edge v0 v1 length\n0 0 1 nan\n").unwrap_err().0, 2);
+    assert_eq!(parse_metric_rows("0 1 2 3 4\n").unwrap_err().0, 1);
+    assert!(parse_metric_rows("0 -1 2\n").unwrap_err().1.contains("non-negative integer"));
+    assert!(parse_metric_rows("# only a comment\n").is_err());
+    // a negative length is lexically valid: verify reports it through its exact triangle check
+    assert_eq!(parse_metric_rows("0 1 -1\n").unwrap()[0].length, -1.0);
+}

@@ -313,3 +313,23 @@ fn cli_spectrum_json_and_outputs() {
     assert_eq!(out.status.code(), Some(1));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The Lanczos result does not depend on the thread count (fixed row chunks summed in order,
+/// fixed column groups in the solves): 1 and 3 threads give bit-identical pairs on a mesh of
+/// more than one row chunk (2048 rows for the wide products); the per-phase timings are filled.
+#[test]
+fn lanczos_is_bit_identical_for_any_thread_count() {
+    let (he, len) = load(&icosphere(5).unwrap());
+    assert!(he.n_vertices() > 4 * 2048);
+    let p = pencil(&he, &len, MassMatrix::Lumped).unwrap();
+    assert!(matches!(p.mass, PencilMass::Diagonal(_)));
+    let run = |threads: usize| smallest_eigenpairs(&p.l, p.mass_view(), 20, &EigenOptions { threads, ..Default::default() }).unwrap();
+    let (a, b) = (run(1), run(3));
+    assert_eq!(a.method, EigenMethod::ShiftInvertLanczos);
+    assert_eq!((a.threads, b.threads), (1, 3));
+    assert_eq!(a.operator_applications, b.operator_applications);
+    assert_eq!(a.values, b.values);
+    assert_eq!(a.vectors, b.vectors);
+    let ph = a.phases;
+    assert!(ph.solves > 0.0 && ph.orthogonalisation > 0.0 && ph.rayleigh_ritz > 0.0 && ph.back_transform > 0.0, "{ph:?}");
+}

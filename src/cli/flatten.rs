@@ -503,6 +503,24 @@ fn write_png(args: &FlattenArgs, out: &Output, path: &Path) -> Result<(), String
     canvas.write_png(path).map_err(|e| one_line(format!("{}: {e}", path.display())))
 }
 
+/// `--metric` with `rect`/`annulus`/`slit` on a surface with handles: refused with the genus
+/// named. The chapter's boundary-basis form (`diffusion::flatten`) exists there, but it is not
+/// the differential of a single-valued planar map (its periods around the handles are not
+/// zero), so there is no layout to write; the handles are removed first (`conformal handles
+/// --remove`, §6.5.3), and `conformal handles` reports them as the curvature of that form.
+fn refuse_handles(shown: &str, he: &HalfEdgeMesh) -> Result<(), String> {
+    match he.genus() {
+        Some(g) if g > 0 => Err(one_line(format!(
+            "{shown}: genus {g} (with {} boundary loops): flatten --metric lays out genus-0 surfaces only; the boundary-basis \
+             form of a surface with handles has no single-valued planar layout. Remove the handles first: \
+             `conformal handles {shown} --remove -o CLEAN.obj` (then `conformal hdd CLEAN.obj --metric-out M.tsv`); \
+             `conformal handles {shown} --json` reports them (the curvature of the flattened form)",
+            he.boundary_loops().len()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Run `flatten`; returns the exit code or a one-line error.
 pub fn run(args: FlattenArgs) -> Result<i32, String> {
     let shown = args.input.display().to_string();
@@ -530,6 +548,9 @@ pub fn run(args: FlattenArgs) -> Result<i32, String> {
         }
         None => EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| one_line(format!("{shown}: {e}")))?,
     };
+    if args.metric.is_some() && matches!(args.method, Method::Rect | Method::Annulus | Method::Slit) {
+        refuse_handles(&shown, &he)?;
+    }
     report.vertices = mesh.n_vertices();
     report.faces = mesh.n_faces();
     let out = run_method(&args, &mesh, &he, &lengths, &mut report).map_err(|e| one_line(format!("{shown}: {e}")))?;

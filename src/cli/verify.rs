@@ -476,47 +476,16 @@ fn verify_map(args: &VerifyArgs, mesh: &Mesh, map_path: &Path) -> Result<Value, 
     Ok(r)
 }
 
-/// Parse a per-edge length file: `(line, v0, v1, length)` per edge line.
+/// Parse a per-edge length file: `(line, v0, v1, length)` per edge line, by the library's
+/// one lexical rule ([`conformal::diffusion::hdd_metric::parse_metric_rows`], which
+/// `flatten --metric` also reads through). Unlike the library reader, a zero or negative
+/// length is let through: the exact triangle-inequality check below reports it.
 fn parse_metric(path: &Path) -> Result<Vec<(usize, u32, u32, f64)>, VerifyError> {
     let file = path.display().to_string();
-    let bad = |msg: String| VerifyError::Metric { file: file.clone(), msg };
     let text = std::fs::read(path).map_err(|e| VerifyError::Read(one_line(format!("{file}: {e}"))))?;
     let text = String::from_utf8_lossy(&text);
-    let mut out = Vec::new();
-    let mut seen_header = false;
-    for (i, line) in text.lines().enumerate() {
-        let ln = i + 1;
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split_whitespace().collect();
-        if !seen_header && out.is_empty() && f.iter().any(|x| x.parse::<f64>().is_err()) {
-            seen_header = true;
-            if f.len() == 1 {
-                return Err(bad(format!(
-                    "line {ln}: header {line:?} has one column; this looks like the per-vertex conformal factor that `conformal uniformize --metric` writes; verify needs per-edge lengths (`edge v0 v1 length`, the OUT.lengths.tsv written beside the layout)"
-                )));
-            }
-            continue;
-        }
-        let (a, b, l) = match f.len() {
-            4 => (f[1], f[2], f[3]),
-            3 => (f[0], f[1], f[2]),
-            n => return Err(bad(format!("line {ln}: {n} columns, expected `edge v0 v1 length` (or `v0 v1 length`)"))),
-        };
-        let v = |s: &str| s.parse::<u32>().map_err(|_| bad(format!("line {ln}: vertex id {s:?} is not a non-negative integer")));
-        let (a, b) = (v(a)?, v(b)?);
-        let len: f64 = l.parse().map_err(|_| bad(format!("line {ln}: length {l:?} is not a number")))?;
-        if !len.is_finite() {
-            return Err(bad(format!("line {ln}: edge {a}-{b} has a non-finite length {len}")));
-        }
-        out.push((ln, a, b, len));
-    }
-    if out.is_empty() {
-        return Err(bad("no edge lines".into()));
-    }
-    Ok(out)
+    let rows = conformal::diffusion::hdd_metric::parse_metric_rows(&text).map_err(|(_, msg)| VerifyError::Metric { file, msg })?;
+    Ok(rows.into_iter().map(|r| (r.line, r.v0, r.v1, r.length)).collect())
 }
 
 fn verify_metric(args: &VerifyArgs, mesh: &Mesh, path: &Path) -> Result<Value, VerifyError> {

@@ -23,7 +23,7 @@ use crate::dec::laplace::{cotan_weights, laplacian_from_weights};
 use crate::dec::operators::apply_d0;
 use crate::dec::wedge::{star_wedge_integral, wedge_integral};
 use crate::linalg::DirichletSolver;
-use crate::maps::periods::{edge_list, face_lengths, form_checks, CheckTolerances};
+use crate::maps::periods::{edge_list, face_lengths, CheckTolerances};
 use crate::maps::slit::{self, PlanarMap, SlitParams};
 use crate::metric::EdgeLengths;
 use crate::report::{Check, CheckPolicy, Report};
@@ -230,20 +230,28 @@ fn boundary_basis_flattening(
     let fl = face_lengths(mesh, lengths);
     let reason = "dω = 0 holds exactly for d of a function and to rounding for the projected field; δω = 0 holds to the \
                   solve residual (~1e-12 relative): 1e-8 relative flags a lost solve";
-    // the independent checks run in parallel (each builds its own edge index in `verify`)
+    // one `verify::forms::FormChecker` (edge index, face sides, cotangent weights built once
+    // for the mesh); the independent checks then run in parallel over it
+    let checker = verify::forms::FormChecker::new(&tris, &edges, Some(&fl));
     let form = |name: &str, w: &[f64], all: bool| -> Vec<Check> {
-        form_checks(&tris, &edges, &fl, &weights, w, name, all, params.tolerances.form)
-            .into_iter()
-            .map(|c| if c.reason.is_empty() { c.because(reason) } else { c })
-            .collect()
+        let checks = match &checker {
+            Ok(fc) => form_checks_with(fc, &tris, &edges, &weights, w, name, all, params.tolerances.form),
+            Err(e) => vec![Check::at_most(&format!("{name}_forms_index"), f64::INFINITY, 0.0, format!("verify could not index the mesh: {e}"))
+                .because("the form checks need verify's own edge index of the mesh")],
+        };
+        checks.into_iter().map(|c| if c.reason.is_empty() { c.because(reason) } else { c }).collect()
     };
     let periods = |i: usize| -> Vec<Check> {
         let lp: Vec<u32> = mesh.boundary_loop_vertices(i).iter().map(|v| v.0).collect();
         let expect = if i == outer { 2.0 * PI } else { -2.0 * PI };
-        let mut ci = verify::forms::period_check(&lp, &edges, &im, expect, 1e-8).because(PERIOD_REASON);
+        let period = |w: &[f64], expected: f64| match &checker {
+            Ok(fc) => fc.period_check(&lp, w, expected, 1e-8),
+            Err(_) => verify::forms::period_check(&lp, &edges, w, expected, 1e-8),
+        };
+        let mut ci = period(&im, expect).because(PERIOD_REASON);
         ci.name = format!("boundary_{i}_imaginary_period");
         ci.detail = format!("Im ∮ η (Eq. 6.16): {}", ci.detail);
-        let mut cr = verify::forms::period_check(&lp, &edges, &re, 0.0, 1e-8).because(PERIOD_REASON);
+        let mut cr = period(&re, 0.0).because(PERIOD_REASON);
         cr.name = format!("boundary_{i}_real_period");
         cr.detail = format!("Re ∮ η = ∮ d(λf): {}", cr.detail);
         vec![ci, cr]
@@ -321,4 +329,42 @@ pub fn conformal_module_between(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, b0: 
         return Err(HddError::InvalidParameter(format!("capacity f^T L f = {q} is not positive")));
     }
     Ok(1.0 / q)
+}
+
+/// `crate::maps::periods::form_checks` over a prebuilt [`verify::forms::FormChecker`] (the
+/// same checks, scales, names and reasons; the edge index, face sides and cotangent weights
+/// are built once per mesh instead of once per check).
+#[allow(clippy::too_many_arguments)]
+fn form_checks_with(
+    checker: &verify::forms::FormChecker,
+    triangles: &[[u32; 3]],
+    edges: &[[u32; 2]],
+    weights: &[f64],
+    omega: &[f64],
+    name: &str,
+    all_vertices: bool,
+    rel_tol: f64,
+) -> Vec<Check> {
+    let scale_e = omega.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let n = triangles.iter().flatten().map(|&v| v as usize + 1).max().unwrap_or(0);
+    let mut vertex_scale = vec![0.0f64; n];
+    for ((e, w), o) in edges.iter().zip(weights).zip(omega) {
+        let s = (w * o).abs();
+        for &v in e {
+            if let Some(x) = vertex_scale.get_mut(v as usize) {
+                *x += s;
+            }
+        }
+    }
+    let scale_v = vertex_scale.iter().fold(0.0f64, |m, x| m.max(*x));
+    let mut c = checker.closedness(omega, rel_tol * scale_e.max(f64::MIN_POSITIVE)).because(format!(
+        "relative {rel_tol:e} of max |omega_e|: the form is built closed (integer cochain plus an exact part), so dω is rounding of three O(max |omega|) terms"
+    ));
+    c.name = format!("{name}_closedness");
+    let mask: Option<Vec<bool>> = if all_vertices { Some(vec![true; n]) } else { None };
+    let mut h = checker.harmonicity(omega, mask.as_deref(), rel_tol * scale_v.max(f64::MIN_POSITIVE)).because(format!(
+        "relative {rel_tol:e} of max_i sum_j |w_ij omega_ij|: the co-closedness is a sparse direct solve (relative residual ~1e-13), so δω is rounding of the vertex sums"
+    ));
+    h.name = format!("{name}_harmonicity");
+    vec![c, h]
 }

@@ -283,21 +283,29 @@ pub fn write_metric_tsv(path: &std::path::Path, mesh: &HalfEdgeMesh, lengths: &[
     w.flush()
 }
 
-/// Read a per-edge length file (the format of [`write_metric_tsv`]; three columns `v0 v1
-/// length` are accepted too) onto `mesh`'s edges. Errors name the line: an unknown edge, a
-/// duplicate, a missing edge, a non-finite or non-positive length.
-pub fn read_metric_tsv(path: &std::path::Path, mesh: &HalfEdgeMesh) -> Result<EdgeLengths, HddError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| HddError::InvalidParameter(format!("{file}: {e}")))?;
-    let bad = |m: String| HddError::InvalidParameter(format!("{file}: {m}"));
-    let mut index = std::collections::HashMap::with_capacity(mesh.n_edges());
-    for e in 0..mesh.n_edges() {
-        let [a, b] = mesh.edge_vertices(EdgeId::from_idx(e));
-        index.insert((a.0.min(b.0), a.0.max(b.0)), e);
-    }
-    let mut out = vec![f64::NAN; mesh.n_edges()];
+/// One edge line of a per-edge length file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MetricRow {
+    /// 1-based line number in the file.
+    pub line: usize,
+    /// The edge's vertices as written.
+    pub v0: u32,
+    /// Second vertex.
+    pub v1: u32,
+    /// The length as written (finite; its sign is for the reader to judge).
+    pub length: f64,
+}
+
+/// The one lexical rule of per-edge length files (the format of [`write_metric_tsv`]), shared
+/// by [`read_metric_tsv`] and `conformal verify --metric`: `#` starts a comment, blank lines
+/// are skipped, the first non-comment line is a header when a token of it is not a number
+/// (a one-column header is refused as the per-vertex conformal factor `conformal uniformize
+/// --metric` writes), every other line is `edge v0 v1 length` or `v0 v1 length` with
+/// non-negative integer vertex ids and a finite length; at least one edge line. Errors:
+/// `(line, message)`. Mesh membership, duplicates and positivity are the callers' rules.
+pub fn parse_metric_rows(text: &str) -> Result<Vec<MetricRow>, (usize, String)> {
+    let mut out = Vec::new();
     let mut header = false;
-    let mut rows = 0usize;
     for (i, line) in text.lines().enumerate() {
         let ln = i + 1;
         let line = line.split('#').next().unwrap_or("").trim();
@@ -305,19 +313,52 @@ pub fn read_metric_tsv(path: &std::path::Path, mesh: &HalfEdgeMesh) -> Result<Ed
             continue;
         }
         let f: Vec<&str> = line.split_whitespace().collect();
-        if !header && rows == 0 && f.iter().any(|x| x.parse::<f64>().is_err()) {
+        if !header && out.is_empty() && f.iter().any(|x| x.parse::<f64>().is_err()) {
             header = true;
+            if f.len() == 1 {
+                return Err((ln, format!(
+                    "line {ln}: header {line:?} has one column; this looks like the per-vertex conformal factor that `conformal uniformize --metric` writes; per-edge lengths are needed (`edge v0 v1 length`, e.g. the OUT.lengths.tsv written beside a layout or `conformal hdd --metric-out`)"
+                )));
+            }
             continue;
         }
         let (a, b, l) = match f.len() {
             4 => (f[1], f[2], f[3]),
             3 => (f[0], f[1], f[2]),
-            n => return Err(bad(format!("line {ln}: {n} columns, expected `edge v0 v1 length` (or `v0 v1 length`)"))),
+            n => return Err((ln, format!("line {ln}: {n} columns, expected `edge v0 v1 length` (or `v0 v1 length`)"))),
         };
-        let v = |s: &str| s.parse::<u32>().map_err(|_| bad(format!("line {ln}: vertex id {s:?} is not a non-negative integer")));
-        let (a, b) = (v(a)?, v(b)?);
-        let len: f64 = l.parse().map_err(|_| bad(format!("line {ln}: length {l:?} is not a number")))?;
-        if !(len.is_finite() && len > 0.0) {
+        let v = |s: &str| s.parse::<u32>().map_err(|_| (ln, format!("line {ln}: vertex id {s:?} is not a non-negative integer")));
+        let (v0, v1) = (v(a)?, v(b)?);
+        let length: f64 = l.parse().map_err(|_| (ln, format!("line {ln}: length {l:?} is not a number")))?;
+        if !length.is_finite() {
+            return Err((ln, format!("line {ln}: edge {v0}-{v1} has a non-finite length {length}")));
+        }
+        out.push(MetricRow { line: ln, v0, v1, length });
+    }
+    if out.is_empty() {
+        return Err((0, "no edge lines".into()));
+    }
+    Ok(out)
+}
+
+/// Read a per-edge length file ([`parse_metric_rows`]: the format of [`write_metric_tsv`];
+/// three columns `v0 v1 length` are accepted too) onto `mesh`'s edges. Errors name the line:
+/// an unknown edge, a duplicate, a missing edge, a non-finite or non-positive length.
+pub fn read_metric_tsv(path: &std::path::Path, mesh: &HalfEdgeMesh) -> Result<EdgeLengths, HddError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| HddError::InvalidParameter(format!("{file}: {e}")))?;
+    let text = String::from_utf8_lossy(&bytes);
+    let bad = |m: String| HddError::InvalidParameter(format!("{file}: {m}"));
+    let rows = parse_metric_rows(&text).map_err(|(_, m)| bad(m))?;
+    let mut index = std::collections::HashMap::with_capacity(mesh.n_edges());
+    for e in 0..mesh.n_edges() {
+        let [a, b] = mesh.edge_vertices(EdgeId::from_idx(e));
+        index.insert((a.0.min(b.0), a.0.max(b.0)), e);
+    }
+    let mut out = vec![f64::NAN; mesh.n_edges()];
+    for r in rows {
+        let (ln, a, b, len) = (r.line, r.v0, r.v1, r.length);
+        if len <= 0.0 {
             return Err(bad(format!("line {ln}: edge {a}-{b} has length {len} (finite and positive required)")));
         }
         let e = *index.get(&(a.min(b), a.max(b))).ok_or_else(|| bad(format!("line {ln}: {a}-{b} is not an edge of the mesh")))?;
@@ -325,7 +366,6 @@ pub fn read_metric_tsv(path: &std::path::Path, mesh: &HalfEdgeMesh) -> Result<Ed
             return Err(bad(format!("line {ln}: edge {a}-{b} is listed twice")));
         }
         out[e] = len;
-        rows += 1;
     }
     if let Some(e) = out.iter().position(|x| x.is_nan()) {
         let [a, b] = mesh.edge_vertices(EdgeId::from_idx(e));

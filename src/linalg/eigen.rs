@@ -810,9 +810,13 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
 }
 
 
-/// Rows per chunk of the row-parallel dense kernels: the chunking (and so every rounding) does
-/// not depend on the number of threads, so the result is bit-identical for any thread count.
-const ROW_CHUNK: usize = 2048;
+/// Rows per chunk of the row-parallel dense kernels for an `n × p` by `p × q` (or `pᵀ q`)
+/// product: about `2²¹ / (p·q)` rows (at least 2048), so narrow products run as one chunk and
+/// wide ones split for the threads. The chunking depends on the shapes only, never on the
+/// number of threads, so every rounding (and the result) is bit-identical for any thread count.
+fn row_chunk(p: usize, q: usize) -> usize {
+    ((1usize << 21) / (p * q).max(1)).max(2048)
+}
 
 /// `aᵀ b` (`a`: `n × p`, `b`: `n × q`), summed over fixed row chunks in chunk order.
 fn gram_tn(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
@@ -821,8 +825,8 @@ fn gram_tn(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     use rayon::prelude::*;
     let (p, q) = (a.ncols(), b.ncols());
     let parts: Vec<Mat<f64>> = a
-        .par_row_chunks(ROW_CHUNK)
-        .zip(b.par_row_chunks(ROW_CHUNK))
+        .par_row_chunks(row_chunk(p, q))
+        .zip(b.par_row_chunks(row_chunk(p, q)))
         .map(|(ac, bc)| {
             let mut g = Mat::<f64>::zeros(p, q);
             matmul(g.as_mut(), Accum::Replace, ac.transpose(), bc, 1.0, Par::Seq);
@@ -842,7 +846,8 @@ fn mul_rows(w: MatMut<'_, f64>, a: MatRef<'_, f64>, h: MatRef<'_, f64>, alpha: f
     use faer::Accum;
     use rayon::prelude::*;
     let acc = if accumulate { Accum::Add } else { Accum::Replace };
-    w.par_row_chunks_mut(ROW_CHUNK).zip(a.par_row_chunks(ROW_CHUNK)).for_each(|(wc, ac)| {
+    let rows = row_chunk(a.ncols(), w.ncols());
+    w.par_row_chunks_mut(rows).zip(a.par_row_chunks(rows)).for_each(|(wc, ac)| {
         matmul(wc, acc, ac, h, alpha, Par::Seq);
     });
 }
@@ -875,6 +880,39 @@ fn project_out(w: MatMut<'_, f64>, basis: MatRef<'_, f64>) -> Mat<f64> {
 /// `partial_self_adjoint_eigen` (0.24.4) is not used: its locking step overwrites a retained
 /// Ritz vector with a locked one when a converged pair follows an unconverged one (it
 /// duplicated eigenvectors of clustered eigenvalues in our tests), and it is single-vector.
+/// Orthonormalise the columns of `w` by Cholesky QR twice (`G = wᵀw = L Lᵀ`, `w ← w L⁻ᵀ`,
+/// twice: two Gram matrices and two triangular updates instead of column-by-column
+/// Gram–Schmidt; the second pass restores orthogonality to rounding while
+/// `cond(w) ≲ 1/√ε`). Returns the upper triangular `R` with `w_in = w_out R`, or `None`
+/// (and `w` unchanged) when a pivot ratio `min L_ii / max L_ii` falls below `1e-6` or the
+/// block is below `1e-13 · scale` (numerically rank deficient: the caller's column-wise path
+/// handles it).
+fn chol_qr2(w: &mut Mat<f64>, scale: f64) -> Option<Mat<f64>> {
+    let b = w.ncols();
+    let n = w.nrows();
+    let mut rtot = Mat::<f64>::identity(b, b);
+    let mut cur = w.clone();
+    for _ in 0..2 {
+        let g = gram_tn(cur.as_ref(), cur.as_ref());
+        let llt = g.llt(Side::Lower).ok()?;
+        let l = llt.L().to_owned();
+        let diag: Vec<f64> = (0..b).map(|i| l[(i, i)]).collect();
+        let dmax = diag.iter().cloned().fold(0.0f64, f64::max);
+        let dmin = diag.iter().cloned().fold(f64::INFINITY, f64::min);
+        if !(dmax.is_finite() && dmin > 1e-6 * dmax && dmin > 1e-13 * scale) {
+            return None;
+        }
+        let mut rinv = Mat::<f64>::identity(b, b);
+        faer::linalg::triangular_solve::solve_upper_triangular_in_place(l.transpose(), rinv.as_mut(), Par::Seq);
+        let mut next = Mat::<f64>::zeros(n, b);
+        mul_rows(next.as_mut(), cur.as_ref(), rinv.as_ref(), 1.0, false);
+        cur = next;
+        rtot = l.transpose() * &rtot;
+    }
+    *w = cur;
+    Some(rtot)
+}
+
 #[allow(clippy::too_many_arguments)]
 fn thick_restart_lanczos(
     op: &ShiftInvert<'_>,
@@ -951,6 +989,12 @@ fn thick_restart_lanczos(
         }
         if let Some(hsum) = hsum {
             hsum.as_mut().get_mut(0..cols, 0..b).copy_from(hs.as_ref());
+        }
+        // the block among itself: Cholesky QR twice (CholQR2), while the block is well
+        // conditioned; otherwise (near rank deficiency) column-wise Gram-Schmidt below, which
+        // completes a deficient block with random directions
+        if let Some(r) = chol_qr2(w, theta_scale) {
+            return Ok(r);
         }
         let mut r = Mat::<f64>::zeros(b, b);
         for c in 0..b {
