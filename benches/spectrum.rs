@@ -2,8 +2,10 @@
 //! `eigsh(L, k, M, sigma=-σ)` (ARPACK shift-invert on a SuperLU factor) on the same meshes in the
 //! same command: the bench writes each mesh as OFF, `scripts/spectrum_scipy.py eig` rebuilds the
 //! same pencil in numpy and times only the `eigsh` call inside python (best of the repeats,
-//! assembly excluded, `OPENBLAS_NUM_THREADS=1` since the library runs sequentially), with the
-//! same shift and the same relative Ritz tolerance (`1e-10`).
+//! assembly excluded, `OPENBLAS_NUM_THREADS=1`: ARPACK's reorthogonalisation is BLAS-2 and
+//! SuperLU sequential), with the same shift and the same relative Ritz tolerance (`1e-10`).
+//! Ours uses rayon's pool (`RAYON_NUM_THREADS`; the figures in the README ran with 2, the
+//! machine's and CI's core count); the thread count is printed per mesh.
 //!
 //! Meshes: tori of 7k, 28k and 112k vertices (×¼, ×1, ×4 of the 28k), the kitten
 //! (`../shared/meshes/kitten.nf20k.off`), and the conte69 32k left cortical surface when
@@ -72,13 +74,15 @@ fn run(name: &str, mesh: &Mesh, off: &Path, repeat: usize) -> Option<Row> {
         best_solve = best_solve.min(stage("factor") + stage("lanczos") + stage("inertia"));
         let meas = |m: &str| s.report.measurements.iter().find(|x| x.name == m).map(|x| x.value).unwrap_or(f64::NAN);
         eprintln!(
-            "  {name}: factor {:.3}s (nnz {}), lanczos {:.3}s ({} operator applications, {} restarts, {} deflations), inertia {:.3}s, checks {:.3}s",
+            "  {name}: factor {:.3}s (nnz {}), lanczos {:.3}s ({} operator applications, {} restarts, {} deflations, {} threads; {}), inertia {:.3}s, checks {:.3}s",
             stage("factor"),
             meas("factor_nnz"),
             stage("lanczos"),
             s.report.iterations,
             meas("restarts"),
             meas("deflations"),
+            meas("threads"),
+            s.report.timings.iter().filter(|x| x.stage.starts_with("lanczos.")).map(|x| format!("{} {:.3}s", &x.stage[8..], x.seconds)).collect::<Vec<_>>().join(", "),
             stage("inertia"),
             stage("checks")
         );

@@ -5,6 +5,9 @@
 //!
 //! `--metric M.tsv`: flatten with these per-edge lengths (one `edge v0 v1 length` line per
 //! edge, the format `conformal hdd --metric-out` writes) instead of the positions' lengths.
+//! With `rect`/`annulus`/`slit` on a surface of genus > 0 (a colon with handles) it is a
+//! one-line error (exit 1) naming the genus and pointing to `conformal handles --remove`: the
+//! boundary-basis form exists there (`diffusion::flatten`), but not a single-valued layout.
 //!
 //! Reads a mesh, validates it strictly (the first problem, naming its element, is an error;
 //! `--repair` applies the explicit default repairs first and lists them in the report), maps

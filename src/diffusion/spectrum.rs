@@ -307,6 +307,7 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     report.measure("deflations", pairs.deflations as f64, "deflated Lanczos runs that recovered eigenvalues the inertia count showed missing");
     report.measure("restarts", pairs.restarts as f64, "thick restarts of the Lanczos iteration");
     report.measure("factor_nnz", pairs.factor_nnz as f64, "nonzeros of the Cholesky factor");
+    report.measure("threads", pairs.threads as f64, "threads of the Lanczos iteration (the result does not depend on it)");
     let spectrum = Spectrum {
         eigenvalues: pairs.values,
         eigenvectors: pairs.vectors,

@@ -33,6 +33,15 @@
 //! and reports it in [`EigenPairs::inertia_count`], so a missing member of a cluster is
 //! detected rather than assumed away.
 //!
+//! # Cost and threads
+//! Per block step: one application of `K` (two triangular solves on the block, in fixed groups
+//! of 4 columns run in parallel), a local Gram–Schmidt pass against the two blocks the
+//! three-term recurrence couples (the whole basis for the first block after a restart), one full
+//! block classical Gram–Schmidt pass against the basis (a second one only where DGKS asks), and
+//! Cholesky QR twice within the block. The dense products run over row chunks whose size depends
+//! on the shapes only, summed in chunk order, so the result is bit-identical for any number of
+//! threads ([`EigenOptions::threads`]); [`EigenPairs::phases`] times each part.
+//!
 //! Small problems (`n ≤` [`EigenOptions::dense_below`]) are solved densely (faer's
 //! self-adjoint eigendecomposition of `R_M⁻¹ L R_M⁻ᵀ`, `M = R_M R_Mᵀ`).
 use super::LinalgError;
