@@ -260,6 +260,9 @@ pub fn period(loop_vertices: &[u32], edges: &[[u32; 2]], omega: &[f64]) -> Resul
     if edges.len() != omega.len() {
         return Err(InputError::LengthMismatch { what: "omega vs edges", expected: edges.len(), found: omega.len() });
     }
+    if loop_vertices.len() < 2 {
+        return Err(InputError::Malformed { what: "loop", detail: format!("{} vertices is not a loop", loop_vertices.len()) });
+    }
     let index = EdgeIndex::new(edges)?;
     period_with(&index, loop_vertices, omega)
 }
