@@ -22,59 +22,12 @@ use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 use conformal::HalfEdgeMesh;
 use std::time::Instant;
 
-/// 3 vertex-disjoint slits of `steps` edges from far-apart vertices (farthest-point starts,
-/// each walked greedily away from its start).
-fn slits(m: &conformal::Mesh, he: &HalfEdgeMesh, steps: usize) -> String {
-    use conformal::VertexId;
-    let pos = m.positions();
-    let d = |a: usize, b: usize| ((pos[a][0] - pos[b][0]).powi(2) + (pos[a][1] - pos[b][1]).powi(2) + (pos[a][2] - pos[b][2]).powi(2)).sqrt();
-    let mut blocked = std::collections::HashSet::new();
-    let mut starts: Vec<usize> = Vec::new();
-    let mut text = String::new();
-    for c in 0..3 {
-        let free = |v: usize, bl: &std::collections::HashSet<usize>| !bl.contains(&v);
-        let s = if starts.is_empty() {
-            0
-        } else {
-            (0..he.n_vertices())
-                .filter(|&v| free(v, &blocked))
-                .max_by(|&a, &b| {
-                    let da = starts.iter().map(|&s| d(a, s)).fold(f64::MAX, f64::min);
-                    let db = starts.iter().map(|&s| d(b, s)).fold(f64::MAX, f64::min);
-                    da.total_cmp(&db)
-                })
-                .expect("a free vertex")
-        };
-        let mut path = vec![s];
-        while path.len() <= steps {
-            let cur = *path.last().expect("path");
-            let next = he
-                .neighbors(VertexId::from_idx(cur))
-                .into_iter()
-                .map(|v| v.idx())
-                .filter(|&v| free(v, &blocked) && !path.contains(&v))
-                .filter(|&v| path.len() < 2 || !he.neighbors(VertexId::from_idx(v)).iter().any(|n| path[..path.len() - 1].contains(&n.idx())))
-                .max_by(|&a, &b| d(a, s).total_cmp(&d(b, s)))
-                .expect("a straight path");
-            path.push(next);
-        }
-        for &v in &path {
-            blocked.insert(v);
-            for n in he.neighbors(VertexId::from_idx(v)) {
-                blocked.insert(n.idx());
-            }
-        }
-        starts.push(s);
-        text.push_str(&format!("name=s{c} slit {}\n", path.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(" ")));
-    }
-    text
-}
 
 fn landmark_case(k: u32) {
     use conformal::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, HyperbolicMetricParams};
     let m = conformal::mesh::generate::icosphere(k).expect("icosphere");
     let he = HalfEdgeMesh::new(&m).expect("connectivity");
-    let lms = conformal::topology::landmarks::parse_landmarks(&slits(&m, &he, 4), &he).expect("slits");
+    let lms = conformal::topology::landmarks::spread_slits(&he, m.positions(), 3, 4).expect("slits");
     let cut = cut_along_landmarks(&he, &lms).expect("cut");
     let l = EdgeLengths::from_positions(&he, m.positions()).expect("lengths");
     let mut hp = HyperbolicMetricParams { policy: CheckPolicy::Lenient, ..Default::default() };

@@ -40,7 +40,7 @@ pub fn base_mesh(k: u8) -> Option<Mesh> {
 fn error_line(e: &LandmarkError) -> Option<usize> {
     use LandmarkError::*;
     match e {
-        Io { .. } => None,
+        Io { .. } | NoRoom { .. } => None,
         Syntax { line, .. }
         | VertexOutOfRange { line, .. }
         | NotAnEdge { line, .. }

@@ -341,46 +341,10 @@ mod with_boundary {
             && he.neighbors(vid).iter().all(|n| !he.is_boundary_vertex(*n) && !blocked.contains(&n.idx()))
     }
 
-    /// The slits of tests/landmarks.rs (farthest-point starts, straight walks).
+    /// The slits of tests/landmarks.rs (`topology::landmarks::spread_slits`) as file text.
     pub(super) fn spread_slits(m: &Mesh, he: &HalfEdgeMesh, count: usize, steps: usize) -> String {
-        let pos = m.positions();
-        let mut blocked = HashSet::new();
-        let mut starts: Vec<usize> = Vec::new();
-        let mut text = String::from("# generated slits\n");
-        for c in 0..count {
-            let cand = (0..he.n_vertices()).filter(|&v| deep(he, v, &blocked));
-            let s = if starts.is_empty() {
-                cand.min_by(|&a, &b| pos[a][0].total_cmp(&pos[b][0])).unwrap()
-            } else {
-                cand.max_by(|&a, &b| {
-                    let da = starts.iter().map(|&s| dist(pos[a], pos[s])).fold(f64::MAX, f64::min);
-                    let db = starts.iter().map(|&s| dist(pos[b], pos[s])).fold(f64::MAX, f64::min);
-                    da.total_cmp(&db)
-                })
-                .unwrap()
-            };
-            let mut path = vec![s];
-            while path.len() <= steps {
-                let cur = *path.last().unwrap();
-                let next = he
-                    .neighbors(VertexId::from_idx(cur))
-                    .into_iter()
-                    .map(|v| v.idx())
-                    .filter(|&v| deep(he, v, &blocked) && !path.contains(&v))
-                    .filter(|&v| path.len() < 2 || !he.neighbors(VertexId::from_idx(v)).iter().any(|n| path[..path.len() - 1].contains(&n.idx())))
-                    .max_by(|&a, &b| dist(pos[a], pos[s]).total_cmp(&dist(pos[b], pos[s])));
-                path.push(next.expect("a straight path"));
-            }
-            for &v in &path {
-                blocked.insert(v);
-                for n in he.neighbors(VertexId::from_idx(v)) {
-                    blocked.insert(n.idx());
-                }
-            }
-            starts.push(s);
-            text.push_str(&format!("name=s{c} slit {}\n", path.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(" ")));
-        }
-        text
+        let lms = conformal::topology::landmarks::spread_slits(he, m.positions(), count, steps).expect("room for the slits");
+        format!("# generated slits\n{}", conformal::topology::landmarks::format_landmarks(&lms).expect("writable names"))
     }
 
     /// Cut `m` along `text`, hyperbolic metric with layout and deck group, decompose.

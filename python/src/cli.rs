@@ -10,3 +10,6 @@ pub mod verify_cmd;
 
 #[path = "../../src/cli/locate.rs"]
 pub mod locate;
+
+#[path = "../../src/cli/pants_report.rs"]
+pub mod pants_report;

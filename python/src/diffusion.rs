@@ -277,30 +277,6 @@ pub fn handles<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, metric: String,
     finish(py, "handles", rv, lenient, res.into_any())
 }
 
-/// Connected components of the boundary edges (independent of the half-edge structure), as
-/// `conformal colon` counts them (src/cli/colon.rs).
-fn boundary_components(tris: &[[u32; 3]], n: usize) -> usize {
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], x: usize) -> usize {
-        let mut r = x;
-        while p[r] != r {
-            r = p[r];
-        }
-        p[x] = r;
-        r
-    }
-    let mut on = vec![false; n];
-    for (a, b, fs) in verify::lengths::undirected_edges(tris) {
-        if fs.len() == 1 {
-            let (a, b) = (a as usize, b as usize);
-            on[a] = true;
-            on[b] = true;
-            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-            parent[ra] = rb;
-        }
-    }
-    (0..n).filter(|&v| on[v] && find(&mut parent, v) == v).count()
-}
 
 /// `colon(handles=0, seed=1, faces=None, polyps=3, span=2, lenient=False) -> ((V, F), report)`:
 /// the synthetic colon of `conformal colon` (a bent tube with haustral folds, polyps and
@@ -325,7 +301,7 @@ pub fn colon<'py>(py: Python<'py>, handles: usize, seed: u64, faces: Option<usiz
     let out = py.detach(|| -> Result<_, PyErrLater> {
         let c = synthetic_colon(&p).map_err(PyErrLater::lib)?;
         let s = verify::mesh::mesh_summary(c.mesh.positions(), c.mesh.triangles());
-        let loops = boundary_components(c.mesh.triangles(), c.mesh.n_vertices());
+        let loops = verify::lengths::boundary_components(c.mesh.triangles(), c.mesh.n_vertices());
         Ok((c, s, loops))
     });
     let (c, s, loops) = out.map_err(|e| e.into_py(py))?;

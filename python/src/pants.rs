@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde_json::{json, Value};
 
-use conformal::registration::pants::{decompose, word_text, PantsDecomposition, PantsParams, Side};
+use conformal::registration::pants::{decompose, PantsDecomposition, PantsParams};
 use conformal::registration::register::{register as lib_register, Method, RegisterError, RegisterParams, Registration};
 use conformal::registration::PantsError;
 use conformal::report::CheckPolicy;
@@ -15,61 +15,6 @@ use conformal::HalfEdgeMesh;
 
 use crate::convert::*;
 use crate::{json_of, F64s, I64s, PyErrLater};
-
-/// The report of `conformal pants --report` less `input` and the CLI's `timings` (the
-/// library's own stage timings are in `uniformize`).
-fn report_json(he: &HalfEdgeMesh, d: &PantsDecomposition) -> Value {
-    let side = |s: Side| if s == Side::Left { "left" } else { "right" };
-    let pants: Vec<Value> = d
-        .pants
-        .iter()
-        .map(|p| {
-            json!({
-                "boundaries": p.boundaries.iter().map(|b| json!({"curve": b.curve, "side": side(b.side), "length": b.length})).collect::<Vec<_>>(),
-                "area": p.area,
-                "faces": p.faces.len(),
-            })
-        })
-        .collect();
-    let curves: Vec<Value> = d
-        .curves
-        .iter()
-        .map(|c| {
-            json!({
-                "length": c.length,
-                "traced_length": c.geodesic.traced_length,
-                "word": word_text(&c.word),
-                "letters": c.word,
-                "segments": c.geodesic.segments.len(),
-                "crossings": c.geodesic.edge_crossings(he).iter().map(|(e, t)| json!([e.idx(), t])).collect::<Vec<_>>(),
-                "glued": [[c.glued[0].0, c.glued[0].1], [c.glued[1].0, c.glued[1].1]],
-            })
-        })
-        .collect();
-    let hexagons: Vec<Value> = d
-        .pants
-        .iter()
-        .enumerate()
-        .flat_map(|(i, p)| {
-            p.hexagons.hexagons.iter().map(move |h| {
-                json!({"pants": i, "angles": h.angles, "sides": h.sides, "boundary": h.boundary, "poincare": h.poincare, "klein": h.klein})
-            })
-        })
-        .collect();
-    json!({
-        "vertices": he.n_vertices(),
-        "faces": he.n_faces(),
-        "genus": d.genus,
-        "pants": pants,
-        "cutting_curves": curves,
-        "hexagons": hexagons,
-        "refined_vertices": d.refined.n_vertices,
-        "refined_faces": d.refined.triangles.len(),
-        "checks": d.report.checks,
-        "measurements": d.report.measurements,
-        "notes": d.report.notes,
-    })
-}
 
 /// `pants(V, F, lenient=False) -> (result, report)`: the pants decomposition of a closed
 /// surface of genus ≥ 2 along `3g − 3` simple closed geodesics of its hyperbolic metric, each
@@ -101,7 +46,7 @@ pub fn pants<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, lenient: bool) ->
         };
         let t_pants = t.elapsed().as_secs_f64();
         let curves: Vec<Vec<[f64; 3]>> = d.curves.iter().map(|c| c.geodesic.polyline_3d(&he, mesh.positions())).collect();
-        let mut report = report_json(&he, &d);
+        let mut report = crate::cli::pants_report::report_json(std::path::Path::new("V"), &he, &d);
         report["uniformize"] = serde_json::to_value(&uni.report).map_err(|e| PyErrLater::Input(e.to_string()))?;
         report["timings"] = json!({"uniformize": t_uni, "pants": t_pants});
         Ok((d, curves, report))

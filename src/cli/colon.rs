@@ -63,7 +63,7 @@ pub fn run(a: ColonArgs) -> Result<i32, String> {
     let s = verify::mesh::mesh_summary(c.mesh.positions(), c.mesh.triangles());
     let b = s.n_boundary_edges;
     let genus2 = 2 - s.euler_characteristic - 2; // χ = 2 − 2g − b with b = 2
-    let loops = boundary_components(c.mesh.triangles(), c.mesh.n_vertices());
+    let loops = verify::lengths::boundary_components(c.mesh.triangles(), c.mesh.n_vertices());
     let checks = vec![
         Check::at_most("colon_genus", (genus2 as f64 / 2.0 - a.handles as f64).abs(), 0.0, format!("chi = {}, genus {} with 2 boundaries, {} handles asked", s.euler_characteristic, genus2 as f64 / 2.0, a.handles))
             .because("each handle lowers the Euler characteristic by 2 (independent verify::mesh counts): exact"),
@@ -86,26 +86,3 @@ pub fn run(a: ColonArgs) -> Result<i32, String> {
     super::finish_and_write(&mut v, a.lenient, Some(&side), a.json)
 }
 
-/// Connected components of the boundary edges (independent of the half-edge structure).
-fn boundary_components(tris: &[[u32; 3]], n: usize) -> usize {
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], x: usize) -> usize {
-        let mut r = x;
-        while p[r] != r {
-            r = p[r];
-        }
-        p[x] = r;
-        r
-    }
-    let mut on = vec![false; n];
-    for (a, b, fs) in verify::lengths::undirected_edges(tris) {
-        if fs.len() == 1 {
-            let (a, b) = (a as usize, b as usize);
-            on[a] = true;
-            on[b] = true;
-            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-            parent[ra] = rb;
-        }
-    }
-    (0..n).filter(|&v| on[v] && find(&mut parent, v) == v).count()
-}

@@ -9,6 +9,7 @@ pub mod hdd;
 pub mod info;
 pub mod locate;
 pub mod pants;
+pub mod pants_report;
 pub mod register;
 pub mod spectrum;
 pub mod uniformize;

@@ -235,7 +235,7 @@ fn boundary_basis_flattening(
     let checker = verify::forms::FormChecker::new(&tris, &edges, Some(&fl));
     let form = |name: &str, w: &[f64], all: bool| -> Vec<Check> {
         let checks = match &checker {
-            Ok(fc) => form_checks_with(fc, &tris, &edges, &weights, w, name, all, params.tolerances.form),
+            Ok(fc) => crate::maps::periods::form_checks_with(fc, &tris, &edges, &weights, w, name, all, params.tolerances.form),
             Err(e) => vec![Check::at_most(&format!("{name}_forms_index"), f64::INFINITY, 0.0, format!("verify could not index the mesh: {e}"))
                 .because("the form checks need verify's own edge index of the mesh")],
         };
@@ -331,40 +331,3 @@ pub fn conformal_module_between(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, b0: 
     Ok(1.0 / q)
 }
 
-/// `crate::maps::periods::form_checks` over a prebuilt [`verify::forms::FormChecker`] (the
-/// same checks, scales, names and reasons; the edge index, face sides and cotangent weights
-/// are built once per mesh instead of once per check).
-#[allow(clippy::too_many_arguments)]
-fn form_checks_with(
-    checker: &verify::forms::FormChecker,
-    triangles: &[[u32; 3]],
-    edges: &[[u32; 2]],
-    weights: &[f64],
-    omega: &[f64],
-    name: &str,
-    all_vertices: bool,
-    rel_tol: f64,
-) -> Vec<Check> {
-    let scale_e = omega.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let n = triangles.iter().flatten().map(|&v| v as usize + 1).max().unwrap_or(0);
-    let mut vertex_scale = vec![0.0f64; n];
-    for ((e, w), o) in edges.iter().zip(weights).zip(omega) {
-        let s = (w * o).abs();
-        for &v in e {
-            if let Some(x) = vertex_scale.get_mut(v as usize) {
-                *x += s;
-            }
-        }
-    }
-    let scale_v = vertex_scale.iter().fold(0.0f64, |m, x| m.max(*x));
-    let mut c = checker.closedness(omega, rel_tol * scale_e.max(f64::MIN_POSITIVE)).because(format!(
-        "relative {rel_tol:e} of max |omega_e|: the form is built closed (integer cochain plus an exact part), so dω is rounding of three O(max |omega|) terms"
-    ));
-    c.name = format!("{name}_closedness");
-    let mask: Option<Vec<bool>> = if all_vertices { Some(vec![true; n]) } else { None };
-    let mut h = checker.harmonicity(omega, mask.as_deref(), rel_tol * scale_v.max(f64::MIN_POSITIVE)).because(format!(
-        "relative {rel_tol:e} of max_i sum_j |w_ij omega_ij|: the co-closedness is a sparse direct solve (relative residual ~1e-13), so δω is rounding of the vertex sums"
-    ));
-    h.name = format!("{name}_harmonicity");
-    vec![c, h]
-}

@@ -184,6 +184,36 @@ pub fn form_checks(
     all_vertices: bool,
     rel_tol: f64,
 ) -> Vec<Check> {
+    match verify::forms::FormChecker::new(triangles, edges, Some(face_lengths)) {
+        Ok(checker) => form_checks_with(&checker, triangles, edges, weights, omega, name, all_vertices, rel_tol),
+        Err(e) => ["closedness", "harmonicity"]
+            .iter()
+            .map(|what| Check {
+                name: format!("{name}_{what}"),
+                value: verify::UNBOUNDED,
+                tolerance: rel_tol,
+                pass: false,
+                detail: format!("the form could not be checked: {e}"),
+                reason: "the checker needs a consistent edge list and face lengths".into(),
+            })
+            .collect(),
+    }
+}
+
+/// [`form_checks`] over a prebuilt [`verify::forms::FormChecker`] of the same mesh (the same
+/// checks, scales, names and reasons; the edge index, face sides and cotangent weights are
+/// built once per mesh instead of once per check).
+#[allow(clippy::too_many_arguments)]
+pub fn form_checks_with(
+    checker: &verify::forms::FormChecker,
+    triangles: &[[u32; 3]],
+    edges: &[[u32; 2]],
+    weights: &[f64],
+    omega: &[f64],
+    name: &str,
+    all_vertices: bool,
+    rel_tol: f64,
+) -> Vec<Check> {
     let scale_e = omega.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let n = triangles.iter().flatten().map(|&v| v as usize + 1).max().unwrap_or(0);
     let mut vertex_scale = vec![0.0f64; n];
@@ -196,20 +226,12 @@ pub fn form_checks(
         }
     }
     let scale_v = vertex_scale.iter().fold(0.0f64, |m, x| m.max(*x));
-    let mut c = verify::forms::closedness(triangles, edges, omega, rel_tol * scale_e.max(f64::MIN_POSITIVE)).because(
-        format!("relative {rel_tol:e} of max |omega_e|: the form is built closed (integer cochain plus an exact part), so dω is rounding of three O(max |omega|) terms"),
-    );
+    let mut c = checker.closedness(omega, rel_tol * scale_e.max(f64::MIN_POSITIVE)).because(format!(
+        "relative {rel_tol:e} of max |omega_e|: the form is built closed (integer cochain plus an exact part), so dω is rounding of three O(max |omega|) terms"
+    ));
     c.name = format!("{name}_closedness");
     let mask: Option<Vec<bool>> = if all_vertices { Some(vec![true; n]) } else { None };
-    let mut h = verify::forms::harmonicity(
-        triangles,
-        edges,
-        omega,
-        face_lengths,
-        mask.as_deref(),
-        rel_tol * scale_v.max(f64::MIN_POSITIVE),
-    )
-    .because(format!(
+    let mut h = checker.harmonicity(omega, mask.as_deref(), rel_tol * scale_v.max(f64::MIN_POSITIVE)).because(format!(
         "relative {rel_tol:e} of max_i sum_j |w_ij omega_ij|: the co-closedness is a sparse direct solve (relative residual ~1e-13), so δω is rounding of the vertex sums"
     ));
     h.name = format!("{name}_harmonicity");

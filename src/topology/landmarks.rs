@@ -248,6 +248,79 @@ pub enum LandmarkError {
         /// Its length.
         length: f64,
     },
+    /// [`spread_slits`] found no room for the next slit (names which and why).
+    #[error("generating slit {slit}: {detail}")]
+    NoRoom {
+        /// 0-based index of the slit being generated.
+        slit: usize,
+        /// Why.
+        detail: String,
+    },
+}
+
+/// `count` open landmark curves (`name=s<c> slit ...`) of `steps` edges each, for tests,
+/// benchmarks and demos: started at spread-out interior vertices (the one of least `x` first,
+/// then farthest-point sampling in 3D distance) and walked straight away from their start, each
+/// vertex at graph distance ≥ 2 from the mesh boundary and from the other curves (so the curves
+/// are vertex-disjoint and do not touch), a walk never stepping next to its own earlier
+/// vertices. Deterministic. [`LandmarkError::NoRoom`] when a start or a next step is missing.
+pub fn spread_slits(mesh: &HalfEdgeMesh, positions: &[[f64; 3]], count: usize, steps: usize) -> Result<Vec<Landmark>, LandmarkError> {
+    use std::collections::HashSet;
+    let dist = |a: usize, b: usize| {
+        let (p, q) = (positions[a], positions[b]);
+        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+    };
+    let deep = |v: usize, blocked: &HashSet<usize>| {
+        let vid = VertexId::from_idx(v);
+        !mesh.is_boundary_vertex(vid)
+            && !blocked.contains(&v)
+            && mesh.neighbors(vid).iter().all(|n| !mesh.is_boundary_vertex(*n) && !blocked.contains(&n.idx()))
+    };
+    let no_room = |slit: usize, detail: String| LandmarkError::NoRoom { slit, detail };
+    let mut blocked = HashSet::new();
+    let mut starts: Vec<usize> = Vec::new();
+    let mut out = Vec::with_capacity(count);
+    for c in 0..count {
+        let n = mesh.n_vertices().min(positions.len());
+        let cand = (0..n).filter(|&v| deep(v, &blocked));
+        let s = if starts.is_empty() {
+            cand.min_by(|&a, &b| positions[a][0].total_cmp(&positions[b][0]))
+        } else {
+            cand.max_by(|&a, &b| {
+                let da = starts.iter().map(|&s| dist(a, s)).fold(f64::MAX, f64::min);
+                let db = starts.iter().map(|&s| dist(b, s)).fold(f64::MAX, f64::min);
+                da.total_cmp(&db)
+            })
+        }
+        .ok_or_else(|| no_room(c, "no interior vertex two edges away from the boundary and the other slits".into()))?;
+        let mut path = vec![s];
+        while path.len() <= steps {
+            let cur = path[path.len() - 1];
+            let next = mesh
+                .neighbors(VertexId::from_idx(cur))
+                .into_iter()
+                .map(|v| v.idx())
+                .filter(|&v| deep(v, &blocked) && !path.contains(&v))
+                .filter(|&v| path.len() < 2 || !mesh.neighbors(VertexId::from_idx(v)).iter().any(|n| path[..path.len() - 1].contains(&n.idx())))
+                .max_by(|&a, &b| dist(a, s).total_cmp(&dist(b, s)))
+                .ok_or_else(|| no_room(c, format!("no straight step from vertex {cur} after {} edges", path.len() - 1)))?;
+            path.push(next);
+        }
+        for &v in &path {
+            blocked.insert(v);
+            for n in mesh.neighbors(VertexId::from_idx(v)) {
+                blocked.insert(n.idx());
+            }
+        }
+        starts.push(s);
+        out.push(Landmark {
+            name: Some(format!("s{c}")),
+            kind: LandmarkKind::Slit,
+            vertices: path.into_iter().map(VertexId::from_idx).collect(),
+            line: c + 2,
+        });
+    }
+    Ok(out)
 }
 
 /// The half-edge `a → b` of `mesh`, if `a` and `b` are joined by an edge (interior or

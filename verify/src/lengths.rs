@@ -132,6 +132,32 @@ pub fn face_lengths_from_edges(
     Ok(out)
 }
 
+/// Number of connected components of the boundary edges (edges with exactly one incident face)
+/// of a triangle list over `n` vertices, by union–find over the edges, independent of any
+/// half-edge structure (at a non-manifold boundary vertex two loops touching there count once).
+pub fn boundary_components(triangles: &[[u32; 3]], n: usize) -> usize {
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], x: usize) -> usize {
+        let mut r = x;
+        while p[r] != r {
+            r = p[r];
+        }
+        p[x] = r;
+        r
+    }
+    let mut on = vec![false; n];
+    for (a, b, fs) in undirected_edges(triangles) {
+        let (a, b) = (a as usize, b as usize);
+        if fs.len() == 1 && a < n && b < n {
+            on[a] = true;
+            on[b] = true;
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            parent[ra] = rb;
+        }
+    }
+    (0..n).filter(|&v| on[v] && find(&mut parent, v) == v).count()
+}
+
 /// The undirected edges of a triangle list with their incident faces, in sorted order of
 /// `(min vertex, max vertex)`: `(a, b, faces)` with `a < b`. Faces with a repeated vertex
 /// contribute only their proper sides.
@@ -207,4 +233,16 @@ pub fn boundary_vertices(triangles: &[[u32; 3]], n: usize) -> Vec<bool> {
 /// `1 + max index` over all faces (0 for no faces): the length of per-vertex arrays.
 pub fn vertex_extent(triangles: &[[u32; 3]]) -> usize {
     triangles.iter().flat_map(|t| t.iter()).map(|&v| v as usize + 1).max().unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn boundary_components_count_loops() {
+        // two triangles sharing an edge: one loop; two disjoint triangles: two; a closed
+        // tetrahedron: none
+        assert_eq!(super::boundary_components(&[[0, 1, 2], [0, 2, 3]], 4), 1);
+        assert_eq!(super::boundary_components(&[[0, 1, 2], [3, 4, 5]], 6), 2);
+        assert_eq!(super::boundary_components(&[[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]], 4), 0);
+    }
 }
