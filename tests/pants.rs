@@ -321,24 +321,13 @@ mod with_boundary {
     use conformal::mesh::generate;
     use conformal::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, trim_boundary_ears, HyperbolicMetricParams};
     use conformal::topology::landmarks::{parse_landmarks, read_landmarks};
-    use conformal::{Mesh, VertexId};
-    use std::collections::HashSet;
+    use conformal::Mesh;
 
     pub(super) struct BCase {
+        #[allow(dead_code)] // kept for inspection in failing runs
         pub positions: Vec<[f64; 3]>,
         pub u: Uniformization,
         pub d: PantsDecomposition,
-    }
-
-    fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-    }
-
-    fn deep(he: &HalfEdgeMesh, v: usize, blocked: &HashSet<usize>) -> bool {
-        let vid = VertexId::from_idx(v);
-        !he.is_boundary_vertex(vid)
-            && !blocked.contains(&v)
-            && he.neighbors(vid).iter().all(|n| !he.is_boundary_vertex(*n) && !blocked.contains(&n.idx()))
     }
 
     /// The slits of tests/landmarks.rs (`topology::landmarks::spread_slits`) as file text.

@@ -1309,6 +1309,18 @@ pub fn loop_deck_transformation(layout: &Layout, group: &DeckGroup, lp: &[Halfed
     }
 }
 
+/// Per mesh edge: the side pairing of `group` whose cut path contains it, with that path's
+/// half-edge (`None` off the cut).
+fn pairing_of_edges(mesh: &HalfEdgeMesh, group: &DeckGroup) -> Vec<Option<(usize, HalfedgeId)>> {
+    let mut of_edge: Vec<Option<(usize, HalfedgeId)>> = vec![None; mesh.n_edges()];
+    for (b, p) in group.pairings.iter().enumerate() {
+        for &h in &p.path {
+            of_edge[mesh.edge(h).idx()] = Some((b, h));
+        }
+    }
+    of_edge
+}
+
 /// [`loop_deck_transformation_from`] with the product of the pairings in [`HP_BITS`]-bit
 /// arithmetic ([`DeckGroup::pairings_hp`]; falls back to the f64 one without them), rounded
 /// once.
@@ -1320,12 +1332,7 @@ pub fn loop_deck_transformation_from_hp(layout: &Layout, group: &DeckGroup, base
     if base.idx() >= mesh.n_halfedges() || mesh.face(base).is_none() || lp.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
         return None;
     }
-    let mut of_edge: Vec<Option<(usize, HalfedgeId)>> = vec![None; mesh.n_edges()];
-    for (b, p) in group.pairings.iter().enumerate() {
-        for &h in &p.path {
-            of_edge[mesh.edge(h).idx()] = Some((b, h));
-        }
-    }
+    let of_edge = pairing_of_edges(mesh, group);
     let is_cut = |x: HalfedgeId| of_edge.get(mesh.edge(x).idx()).is_some_and(|o| o.is_some());
     let mut d = hp_identity();
     for x in loop_crossings(mesh, base, lp, &is_cut)? {
@@ -1347,12 +1354,7 @@ pub fn loop_deck_transformation_from(layout: &Layout, group: &DeckGroup, base: H
     if base.idx() >= mesh.n_halfedges() || mesh.face(base).is_none() || lp.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
         return None;
     }
-    let mut of_edge: Vec<Option<(usize, HalfedgeId)>> = vec![None; mesh.n_edges()];
-    for (b, p) in group.pairings.iter().enumerate() {
-        for &h in &p.path {
-            of_edge[mesh.edge(h).idx()] = Some((b, h));
-        }
-    }
+    let of_edge = pairing_of_edges(mesh, group);
     let pairing = |x: HalfedgeId| -> Option<Mobius> {
         let (b, p) = (*of_edge.get(mesh.edge(x).idx())?)?;
         let m = group.pairings.get(b)?.map;
