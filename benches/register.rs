@@ -9,7 +9,10 @@
 //! seconds, pipeline seconds and its stages, sweeps, ratio pipeline / flow, checks, load.
 //!
 //! Run: `cargo bench --bench register` (default `k = 2 3`: 12k and 49k source vertices;
-//! `cargo bench --bench register -- 1 2 3 4` adds 3k and 196k).
+//! `cargo bench --bench register -- 1 2 3 4` adds 3k and 196k). An argument `gR` instead pairs
+//! `genus_surface(2, R)` with a moved `genus_surface(2, R + 6)` (the same shape, another
+//! triangulation): `-- g42 g84 g168` gives 9k / 36k / 144k source vertices, the 36k at
+//! ×¼, ×1 and ×4.
 use conformal::mesh::generate::midpoint_subdivide;
 use conformal::metric::EdgeLengths;
 use conformal::registration::{register, RegisterParams};
@@ -34,13 +37,21 @@ fn sub(m: &Mesh, k: usize) -> Mesh {
 }
 
 fn main() {
-    let ks: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let ks = if ks.is_empty() { vec![2, 3] } else { ks };
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let ks: Vec<String> = if args.is_empty() { vec!["2".into(), "3".into()] } else { args };
     let (eight, nf7k) = (read("eight.off"), read("eight.nf7k.off"));
     println!("k\tsrc_vertices\ttgt_vertices\tflow_s\tpipeline_s\tuniformize_s\tcorrespondence_s\tdiffusion_s\tlocate_s\tverify_s\tsweeps\tratio_pipeline_over_flow\tall_checks_passed\tloadavg");
     for k in ks {
-        let src = sub(&eight, k);
-        let tgt = moved(&sub(&nf7k, k.saturating_sub(1)));
+        let (src, tgt) = if let Some(r) = k.strip_prefix('g').and_then(|r| r.parse::<usize>().ok()) {
+            let g = |r: usize| conformal::mesh::generate::genus_surface(2, r).expect("genus_surface");
+            (g(r), moved(&g(r + 6)))
+        } else {
+            let Ok(k) = k.parse::<usize>() else {
+                eprintln!("skipping argument {k:?} (a subdivision count or gR)");
+                continue;
+            };
+            (sub(&eight, k), moved(&sub(&nf7k, k.saturating_sub(1))))
+        };
         let he = HalfEdgeMesh::new(&src).expect("connectivity");
         let l = EdgeLengths::from_positions(&he, src.positions()).expect("lengths");
         let t = Instant::now();

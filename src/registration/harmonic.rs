@@ -398,6 +398,55 @@ fn walk_locate(charts: &Charts, face: usize, p: C64, max_steps: usize) -> Option
     None
 }
 
+/// How [`locate_image`] found its face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LocateRoute {
+    /// Visibility walk from the initial face (≤ 200 steps).
+    Walk,
+    /// Reduced by side pairings towards the domain, then a visibility walk.
+    Reduced,
+    /// The straight-chord walk of [`locate`] from the start face.
+    Chord,
+}
+
+/// A face and chart of the target's cover containing the cover point `p`: a visibility walk
+/// from `start` (chart identity) if given; else (or when it does not end within 200 steps) the
+/// point is reduced towards the domain by side pairings and walked from the start face;
+/// last, the chord walk of [`locate`].
+fn locate_image(charts: &Charts, start: Option<usize>, p: C64, max_steps: usize) -> Result<((usize, Mobius), LocateRoute), String> {
+    if let Some(x) = start.and_then(|f| walk_locate(charts, f, p, 200)) {
+        return Ok((x, LocateRoute::Walk));
+    }
+    let (q, t) = reduce_by_pairings(charts, p);
+    if let Some((f, c)) = walk_locate(charts, charts.start_face(), q, max_steps.min(100_000)) {
+        return Ok(((f, t.inverse().compose(&c)), LocateRoute::Reduced));
+    }
+    locate(charts, p, max_steps).map(|x| (x, LocateRoute::Chord))
+}
+
+/// `(T p, T)` for the product `T` of side pairings (and inverses) of the charts' group that
+/// greedily decreases `|p|` (Poincaré), at most 10 000 factors: a cover point in a far copy of
+/// the domain brought near its first face, where [`walk_locate`] starts.
+fn reduce_by_pairings(charts: &Charts, p: C64) -> (C64, Mobius) {
+    let maps: Vec<Mobius> = charts.group.pairings.iter().flat_map(|sp| [sp.map, sp.map.inverse()]).collect();
+    let (mut q, mut t) = (p, Mobius::IDENTITY);
+    for _ in 0..10_000 {
+        let best = maps
+            .iter()
+            .map(|m| (m, m.apply_c64(q)))
+            .filter(|(_, z)| z.re.is_finite() && z.im.is_finite())
+            .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+        match best {
+            Some((m, z)) if z.abs() < q.abs() * (1.0 - 1e-12) => {
+                q = z;
+                t = m.compose(&t);
+            }
+            _ => break,
+        }
+    }
+    (q, t)
+}
+
 /// Per vertex the 3D angle-defect curvature over a third of the incident area, scaled by
 /// `total area / 4π` (dimensionless, invariant under similarity).
 fn normalised_curvature(mesh: &Mesh) -> Vec<f64> {
@@ -716,20 +765,18 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
             }
         }
     }
-    let mut fallbacks = 0usize;
+    let (mut reduced, mut fallbacks) = (0usize, 0usize);
     for (v, &p) in d.f.iter().enumerate() {
-        let start = rep_face.get(init.target_vertex[v] as usize).copied().unwrap_or(usize::MAX);
-        let walked = if start == usize::MAX { None } else { walk_locate(&charts, start, p, 200) };
-        let (face, chart) = match walked {
-            Some(x) => x,
-            None => {
-                fallbacks += 1;
-                locate(&charts, p, max_steps).map_err(|e| RegisterError::Stage {
-                    stage: "locate",
-                    source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
-                })?
-            }
-        };
+        let start = rep_face.get(init.target_vertex[v] as usize).copied().filter(|&f| f != usize::MAX);
+        let ((face, chart), route) = locate_image(&charts, start, p, max_steps).map_err(|e| RegisterError::Stage {
+            stage: "locate",
+            source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+        })?;
+        match route {
+            LocateRoute::Walk => {}
+            LocateRoute::Reduced => reduced += 1,
+            LocateRoute::Chord => fallbacks += 1,
+        }
         let z = chart.inverse().apply_c64(p);
         let corners = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
         let kq = to_klein(z);
@@ -739,9 +786,14 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         crs.push(cross_ratio_c64(z, corners[0], corners[1], corners[2]));
     }
     report.measure(
+        "locate_reduced",
+        reduced as f64,
+        "images in a far copy of the domain, brought near it by side pairings before the visibility walk (the walk from their initial face did not end within 200 steps)",
+    );
+    report.measure(
         "locate_fallbacks",
         fallbacks as f64,
-        "images located by the chord walk from the start face because the visibility walk from their initial face did not end within 200 steps",
+        "images located by the chord walk from the start face because neither visibility walk ended",
     );
     report.time("locate", t0.elapsed().as_secs_f64());
     // 6. evaluation (verify)
@@ -824,4 +876,40 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         report: report.clone(),
     };
     report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A point of a face moved into a far copy of the domain by a product of side pairings is
+    /// located back in that face with the same position in its chart, by the reduced route
+    /// (no start face given). The 144k-vertex `genus_surface(2, 168)` pair of the bench failed
+    /// at one image before this route existed.
+    #[test]
+    fn far_copies_are_reduced_then_located() {
+        let mesh = crate::mesh::generate::genus_surface(2, 8).unwrap();
+        let he = HalfEdgeMesh::new(&mesh).unwrap();
+        let l = EdgeLengths::from_positions(&he, mesh.positions()).unwrap();
+        let u = uniformize(&he, &l, &UniformizeParams::default()).unwrap();
+        let (lay, group) = (u.layout.as_ref().unwrap(), u.group.as_ref().unwrap());
+        let charts = Charts::new(lay, group).unwrap();
+        let f = charts.start_face() + 7;
+        let c = [charts.poincare(f, 0), charts.poincare(f, 1), charts.poincare(f, 2)];
+        let centroid = C64::new((c[0].re + c[1].re + c[2].re) / 3.0, (c[0].im + c[1].im + c[2].im) / 3.0);
+        let far_map = [0usize, 1, 0, 2, 3, 2, 1, 0]
+            .iter()
+            .fold(Mobius::IDENTITY, |t, &i| group.pairings[i % group.pairings.len()].map.compose(&t));
+        let far = far_map.apply_c64(centroid);
+        assert!(far.abs() > 0.99, "the test point should be far out: |p| = {}", far.abs());
+        let ((face, chart), route) = locate_image(&charts, None, far, 4 * he.n_faces() + 100).unwrap();
+        assert_eq!(route, LocateRoute::Reduced);
+        let z = chart.inverse().apply_c64(far);
+        assert_eq!(face, f, "located in face {face}, expected {f}");
+        // the far point is stored in f64 within δ = 1 − |p| of the unit circle: its position
+        // carries a relative error ~ε/δ once carried back, so compare at 1e4·ε/δ
+        let delta = 1.0 - far.abs();
+        let tol = 1e4 * f64::EPSILON / delta;
+        assert!((z - centroid).abs() < tol, "chart position {z} vs {centroid} (δ {delta:e}, tolerance {tol:e})");
+    }
 }
