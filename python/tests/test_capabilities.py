@@ -349,7 +349,7 @@ def test_gil_released(name):
     (lambda V, F: conformal.spectrum(V, F, k=3, seed=-1), conformal.InputError, "seed"),
     (lambda V, F: conformal.colon(faces=10), conformal.DiffusionError, "too short"),
     (lambda V, F: conformal.colon(handles=-1), conformal.InputError, "handles"),
-    (lambda V, F: conformal.pants(V, F), conformal.RegistrationError, "genus >= 2"),
+    (lambda V, F: conformal.pants(V, F), conformal.RegistrationError, r"hyperbolic surfaces \(chi = 2 - 2g - b < 0\) only"),
     (lambda V, F: conformal.handles(V, F, k=0), conformal.InputError, "k"),
     (lambda V, F: conformal.register(V, F, V, F, tolerance=0), conformal.InputError, "tolerance"),
     (lambda V, F: conformal.spectrum(V, F[:, :2], k=3), conformal.InputError, "shape"),
