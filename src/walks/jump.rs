@@ -353,21 +353,7 @@ fn alias_table(items: &[u32], w: &[f64]) -> Option<(Vec<u32>, Vec<u32>, Vec<u32>
     if m == 0 || !(total > 0.0) || !total.is_finite() {
         return None;
     }
-    let mut prob: Vec<f64> = w.iter().map(|x| x * m as f64 / total).collect();
-    let mut alias: Vec<usize> = (0..m).collect();
-    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..m).partition(|&i| prob[i] < 1.0);
-    while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
-        alias[s] = l;
-        prob[l] -= 1.0 - prob[s];
-        if prob[l] < 1.0 {
-            large.pop();
-            small.push(l);
-        }
-    }
-    for i in large.into_iter().chain(small) {
-        prob[i] = 1.0;
-        alias[i] = i;
-    }
+    let (prob, alias) = super::random_walk::vose_alias(w, total);
     let th: Vec<u32> = prob.iter().map(|&p| if p >= 1.0 { u32::MAX } else { (p * 4294967296.0).round().clamp(0.0, u32::MAX as f64) as u32 }).collect();
     Some((items.to_vec(), alias.iter().map(|&a| items[a]).collect(), th))
 }

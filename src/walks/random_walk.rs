@@ -147,6 +147,29 @@ pub fn simulate_mixture(net: &Network, sources: &[usize], n_messages: usize, see
     Ok(total)
 }
 
+/// Vose's alias table of the non-negative weights `w` (sum `total > 0`): per slot `i` the
+/// probability `prob[i]` of keeping `i`, else `alias[i]` (slots left at the end keep
+/// themselves with probability 1). Shared by [`sample_exits`] and the jump sampler's tables.
+pub(crate) fn vose_alias(w: &[f64], total: f64) -> (Vec<f64>, Vec<usize>) {
+    let m = w.len();
+    let mut prob: Vec<f64> = w.iter().map(|x| x * m as f64 / total).collect();
+    let mut alias: Vec<usize> = (0..m).collect();
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..m).partition(|&i| prob[i] < 1.0);
+    while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
+        alias[s] = l;
+        prob[l] -= 1.0 - prob[s];
+        if prob[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    for i in large.into_iter().chain(small) {
+        prob[i] = 1.0;
+        alias[i] = i;
+    }
+    (prob, alias)
+}
+
 /// Exit nodes of `n` messages drawn directly from a known exit distribution `omega`
 /// (boundary order; e.g. [`super::HarmonicMeasure::row`]) instead of walking: Walker's alias
 /// method, one ChaCha8 stream (`seed`), O(|∂|) setup + O(1) per message. The counts have the
@@ -160,21 +183,7 @@ pub fn sample_exits(omega: &[f64], n: usize, seed: u64) -> Result<Vec<u64>, Walk
     if !(total > 0.0) {
         return Err(WalksError::BadHits("the exit distribution has no positive entry".into()));
     }
-    // alias table (Vose)
-    let mut prob: Vec<f64> = w.iter().map(|x| x * m as f64 / total).collect();
-    let mut alias = vec![0usize; m];
-    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..m).partition(|&i| prob[i] < 1.0);
-    while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
-        alias[s] = l;
-        prob[l] -= 1.0 - prob[s];
-        if prob[l] < 1.0 {
-            large.pop();
-            small.push(l);
-        }
-    }
-    for i in large.into_iter().chain(small) {
-        prob[i] = 1.0;
-    }
+    let (prob, alias) = vose_alias(&w, total);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut counts = vec![0u64; m];
     for _ in 0..n {
