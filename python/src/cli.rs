@@ -13,3 +13,6 @@ pub mod locate;
 
 #[path = "../../src/cli/pants_report.rs"]
 pub mod pants_report;
+
+#[path = "../../src/cli/info.rs"]
+pub mod info;

@@ -16,13 +16,12 @@ use serde_json::{json, Value};
 
 use conformal::hyperbolic::cosine_law::Geometry;
 use conformal::mesh::repair::{repair as lib_repair, RepairOptions};
-use conformal::mesh::validate::{inspect, summarize, Problem, ProblemKind};
+use conformal::mesh::validate::inspect;
 use conformal::mesh::io;
 use conformal::metric::EdgeLengths;
 use conformal::report::CheckPolicy;
 use conformal::ricci::circle_packing::PackingScheme;
 use conformal::ricci::uniformize::{uniformize as lib_uniformize, UniformizeParams};
-use conformal::topology::soup::{ComponentTopology, SoupTopology};
 use conformal::HalfEdgeMesh;
 
 mod cli;
@@ -56,64 +55,6 @@ fn write(py: Python<'_>, path: std::path::PathBuf, v: F64s<'_>, f: I64s<'_>, uv:
     py.detach(|| io::write(&path, &mesh, uv.as_deref())).map_err(|e| lib_error(py, e))
 }
 
-/// The fields of `conformal info --json` for one mesh (src/cli/info.rs, `MeshReport`).
-#[derive(Serialize)]
-struct MeshReport {
-    vertices: usize,
-    referenced_vertices: usize,
-    unreferenced_vertices: usize,
-    faces: usize,
-    triangles: usize,
-    polygons: usize,
-    edges: usize,
-    boundary_edges: usize,
-    nonmanifold_edges: usize,
-    nonmanifold_vertices: usize,
-    misoriented_edges: usize,
-    components: usize,
-    boundary_loops: usize,
-    boundary_components: usize,
-    boundary_loops_traced: bool,
-    euler_characteristic: i64,
-    genus: Option<usize>,
-    orientable: bool,
-    oriented: bool,
-    manifold: bool,
-    valid: bool,
-    problem_counts: BTreeMap<ProblemKind, usize>,
-    problems: Vec<Problem>,
-    component_list: Vec<ComponentTopology>,
-}
-
-fn mesh_report(t: SoupTopology, problems: Vec<Problem>) -> MeshReport {
-    MeshReport {
-        vertices: t.vertices,
-        referenced_vertices: t.referenced_vertices,
-        unreferenced_vertices: t.unreferenced_vertices,
-        faces: t.faces,
-        triangles: t.faces,
-        polygons: t.polygons,
-        edges: t.edges,
-        boundary_edges: t.boundary_edges,
-        nonmanifold_edges: t.nonmanifold_edges,
-        nonmanifold_vertices: t.nonmanifold_vertices,
-        misoriented_edges: t.misoriented_edges,
-        components: t.components,
-        boundary_loops: t.boundary_loops,
-        boundary_components: t.boundary_components,
-        boundary_loops_traced: t.boundary_loops_traced,
-        euler_characteristic: t.euler_characteristic,
-        genus: t.genus,
-        orientable: t.orientable,
-        oriented: t.oriented,
-        manifold: t.manifold,
-        valid: problems.is_empty(),
-        problem_counts: summarize(&problems),
-        problems,
-        component_list: t.component_list,
-    }
-}
-
 fn json_of<T: Serialize>(py: Python<'_>, x: &T) -> PyResult<Value> {
     serde_json::to_value(x).map_err(|e| py_error(py, "Error", format!("cannot encode the report: {e}"), None, None))
 }
@@ -127,7 +68,7 @@ fn info<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>) -> PyResult<Bound<'py,
     let mesh = mesh_from_arrays(py, &v, &f)?;
     let r = py.detach(|| {
         let (a, problems) = inspect(&mesh);
-        mesh_report(a.topology, problems)
+        cli::info::MeshReport::new(a.topology, problems)
     });
     to_py(py, &json_of(py, &r)?)
 }
@@ -153,7 +94,7 @@ fn repair<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, weld: bool, split_pi
     let (fixed, actions, map, rep) = py.detach(|| {
         let (fixed, actions, map) = lib_repair(&mesh, &opts);
         let (a, problems) = inspect(&fixed);
-        let rep = mesh_report(a.topology, problems);
+        let rep = cli::info::MeshReport::new(a.topology, problems);
         (fixed, actions, map, rep)
     });
     let report = json!({ "repairs": json_of(py, &actions)?, "original_vertex": map.original, "repaired": json_of(py, &rep)? });

@@ -56,9 +56,10 @@ pub struct InfoArgs {
     pub strict: bool,
 }
 
-/// Counts, topology and problems of one mesh, as printed.
+/// Counts, topology and problems of one mesh, as printed (also the Python `conformal.info`,
+/// which includes this file: python/src/cli.rs).
 #[derive(Serialize)]
-struct MeshReport {
+pub struct MeshReport {
     vertices: usize,
     referenced_vertices: usize,
     unreferenced_vertices: usize,
@@ -86,7 +87,8 @@ struct MeshReport {
 }
 
 impl MeshReport {
-    fn new(t: SoupTopology, problems: Vec<Problem>) -> MeshReport {
+    /// The report of an inspected mesh.
+    pub fn new(t: SoupTopology, problems: Vec<Problem>) -> MeshReport {
         MeshReport {
             vertices: t.vertices,
             referenced_vertices: t.referenced_vertices,
