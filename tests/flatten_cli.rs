@@ -281,3 +281,171 @@ fn invalid_input_is_refused_and_repair_is_reported() {
     let r = flatten(&mesh("face.off"), "cone", &[], "badmethod");
     assert_eq!(r.code, 2);
 }
+
+/// A colon with handles through `colon` → (`hdd` →) `flatten --method rect`: what the written
+/// layout must satisfy (the checks the test asserts, as a function so a planted defect can
+/// be shown failing). `input` is the input mesh (its boundary vertices by position), `side`
+/// the generator's `C.handles.json`.
+fn handle_rect_consistent(input: &conformal::mesh::Mesh, side: &serde_json::Value, vt: &[[f64; 2]], f: &[[u32; 3]], rep: &serde_json::Value) -> Result<(), String> {
+    use std::collections::{BTreeSet, HashMap};
+    let he = conformal::HalfEdgeMesh::new(input).unwrap();
+    let hs = rep["handles"].as_array().ok_or("no handles")?;
+    // every inserted handle inside exactly one region, one region per handle
+    let regions: Vec<BTreeSet<u64>> = hs.iter().map(|h| h["vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect()).collect();
+    let sites = side["handles"].as_array().unwrap();
+    if regions.len() != sites.len() {
+        return Err(format!("{} regions for {} handles", regions.len(), sites.len()));
+    }
+    for (i, s) in sites.iter().enumerate() {
+        let tube: Vec<u64> = s["tube_vertices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+        let holding = regions.iter().filter(|r| tube.iter().all(|v| r.contains(v))).count();
+        if holding != 1 {
+            return Err(format!("handle {i} is inside {holding} regions"));
+        }
+    }
+    // faces outside the regions: 0 flips by verify's exact count
+    let in_region: BTreeSet<u64> = hs.iter().flat_map(|h| h["faces"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap())).collect();
+    let outside: Vec<[u32; 3]> = f.iter().enumerate().filter(|(i, _)| !in_region.contains(&(*i as u64))).map(|(_, t)| *t).collect();
+    let fr = verify::flips::flip_report(&outside, vt, verify::flips::ExpectedOrientation::CounterClockwise);
+    if fr.flipped + fr.zero_area + fr.invalid != 0 || rep["flipped_faces"] != 0 {
+        return Err(format!("flips outside the handle regions: {} (report {})", fr.flipped + fr.zero_area, rep["flipped_faces"]));
+    }
+    // a rectangle: the outer boundary on v = 0 from u = 0 to u = w = 2π, the inner on v = h,
+    // every vertex outside the regions inside [.., ..] x [0, h], h / w = module
+    let m = rep["module"].as_f64().ok_or("no module")?;
+    let outer = rep["outer"].as_u64().unwrap() as usize;
+    let key = |p: [f64; 3]| p.map(f64::to_bits);
+    let mut loop_of: HashMap<[u64; 3], usize> = HashMap::new();
+    for i in 0..2 {
+        for v in he.boundary_loop_vertices(i) {
+            loop_of.insert(key(input.positions()[v.idx()]), i);
+        }
+    }
+    let pos: Vec<[f64; 3]> = obj_positions(rep)?;
+    let used: BTreeSet<u32> = outside.iter().flatten().copied().collect();
+    let (mut hmax, mut hmin) = (f64::NEG_INFINITY, f64::INFINITY);
+    for &v in &used {
+        hmax = hmax.max(vt[v as usize][1]);
+        hmin = hmin.min(vt[v as usize][1]);
+    }
+    let h = hmax - hmin;
+    let (mut ulo, mut uhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in &used {
+        let p = vt[v as usize];
+        match loop_of.get(&key(pos[v as usize])) {
+            Some(&i) if i == outer => {
+                if p[1].abs() > 1e-9 * h {
+                    return Err(format!("outer boundary vertex {v} at v = {}", p[1]));
+                }
+                ulo = ulo.min(p[0]);
+                uhi = uhi.max(p[0]);
+            }
+            Some(_) => {
+                if (p[1] - h).abs() > 1e-9 * h {
+                    return Err(format!("inner boundary vertex {v} at v = {} (h = {h})", p[1]));
+                }
+            }
+            None => {}
+        }
+    }
+    let w = uhi - ulo;
+    if hmin.abs() > 1e-9 * h || ulo.abs() > 1e-9 || (w - 2.0 * std::f64::consts::PI).abs() > 1e-8 {
+        return Err(format!("not a rectangle from (0, 0): u in [{ulo}, {uhi}], v in [{hmin}, {hmax}]"));
+    }
+    if ((h / w) - m).abs() > 1e-9 * m {
+        return Err(format!("height/width = {} but module {m}", h / w));
+    }
+    Ok(())
+}
+
+/// The `v` lines of the OBJ the report names (positions: copies of the input's).
+fn obj_positions(rep: &serde_json::Value) -> Result<Vec<[f64; 3]>, String> {
+    let s = std::fs::read_to_string(rep["output"].as_str().ok_or("no output")?).map_err(|e| e.to_string())?;
+    Ok(s.lines()
+        .filter(|l| l.starts_with("v "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().skip(1).map(|x| x.parse().unwrap()).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect())
+}
+
+fn colon_with_handles(tag: &str, handles: usize) -> (PathBuf, serde_json::Value, conformal::mesh::Mesh) {
+    let d = out_dir(tag);
+    let obj = d.join("c.obj");
+    let st = Command::new(BIN).args(["colon", "--handles", &handles.to_string(), "--seed", "1", "--faces", "9600", "-o"]).arg(&obj).status().unwrap();
+    assert_eq!(st.code(), Some(0));
+    let side: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("c.handles.json")).unwrap()).unwrap();
+    let mesh = conformal::mesh::io::read(&obj).unwrap();
+    (obj, side, mesh)
+}
+
+/// Deliver 3: a 10-handle colon, hdd metric, `flatten --metric --method rect`: exit 0, the
+/// handles not cut but found (each inside one region), 0 flips outside the regions, a
+/// rectangle of width 2π and height 2π·module; planted defects (a wrong module, a handle
+/// missing from the regions, a flipped face) fail the same check.
+#[test]
+fn colon_with_ten_handles_hdd_metric_rect() {
+    let (obj, side, input) = colon_with_handles("hdd10", 10);
+    let tsv = obj.with_file_name("m.tsv");
+    let st = Command::new(BIN).arg("hdd").arg(&obj).arg("--metric-out").arg(&tsv).status().unwrap();
+    assert_eq!(st.code(), Some(0));
+    let r = flatten(obj.to_str().unwrap(), "rect", &["--metric", tsv.to_str().unwrap()], "hdd10_rect");
+    let rep = assert_common(&r, "rect");
+    assert_eq!(rep["genus"], 10);
+    assert_eq!(rep["all_checks_passed"], true);
+    let names: Vec<&str> = rep["checks"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    for n in ["flips_outside_handles", "layout_closure_outside_handles", "cut_translation_error", "boundaries_on_lines", "regions_genus_total"] {
+        assert!(names.contains(&n), "{n} missing: {names:?}");
+    }
+    for h in rep["handles"].as_array().unwrap() {
+        assert!(h["faces"].is_array() && h["centroid"].as_array().unwrap().len() == 3);
+    }
+    let (vt, f) = read_vt_obj(&r.obj.unwrap());
+    assert_eq!(f.len(), input.n_faces(), "every face written (the region faces per face)");
+    handle_rect_consistent(&input, &side, &vt, &f, &rep).unwrap();
+    // the module is the inverse capacity 1/(f^T L f) of the metric (independent solve; the
+    // boundary-basis C = ∫ω∧⋆ω / ∫ω∧h with ∫ω∧h = 1 to the wedge_stokes check)
+    let he = conformal::HalfEdgeMesh::new(&input).unwrap();
+    let lengths = conformal::diffusion::hdd_metric::read_metric_tsv(&tsv, &he).unwrap();
+    let cap = conformal::diffusion::flatten::conformal_module(&he, &lengths).unwrap();
+    let m = rep["module"].as_f64().unwrap();
+    assert!((m - cap).abs() < 1e-6 * cap, "module {m} vs 1/capacity {cap}");
+    // planted defects
+    let mut bad = rep.clone();
+    bad["module"] = serde_json::json!(m * 1.02);
+    assert!(handle_rect_consistent(&input, &side, &vt, &f, &bad).is_err(), "a 2% wrong module passes");
+    let mut bad = rep.clone();
+    bad["handles"].as_array_mut().unwrap().remove(0);
+    assert!(handle_rect_consistent(&input, &side, &vt, &f, &bad).is_err(), "a missing region passes");
+    let mut ft = f.clone();
+    let in_region: std::collections::BTreeSet<u64> =
+        rep["handles"].as_array().unwrap().iter().flat_map(|h| h["faces"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap())).collect();
+    let g = (0..ft.len()).find(|i| !in_region.contains(&(*i as u64))).unwrap();
+    ft[g].swap(0, 1);
+    assert!(handle_rect_consistent(&input, &side, &vt, &ft, &rep).is_err(), "a flipped face outside the regions passes");
+}
+
+/// The same colon with the Euclidean metric (no `--metric`): the same properties; and
+/// `--method annulus` puts the boundaries on the unit circle and `r = exp(−2π·module)`.
+#[test]
+fn colon_with_ten_handles_euclidean_rect_and_annulus() {
+    let (obj, side, input) = colon_with_handles("eu10", 10);
+    let r = flatten(obj.to_str().unwrap(), "rect", &[], "eu10_rect");
+    let rep = assert_common(&r, "rect");
+    assert_eq!(rep["genus"], 10);
+    let (vt, f) = read_vt_obj(&r.obj.unwrap());
+    handle_rect_consistent(&input, &side, &vt, &f, &rep).unwrap();
+    let r = flatten(obj.to_str().unwrap(), "annulus", &[], "eu10_annulus");
+    let ra = assert_common(&r, "annulus");
+    let names: Vec<&str> = ra["checks"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert!(names.contains(&"boundaries_on_circles"), "{names:?}");
+    let (vt, f) = read_vt_obj(&r.obj.unwrap());
+    let in_region: std::collections::BTreeSet<u64> =
+        ra["handles"].as_array().unwrap().iter().flat_map(|h| h["faces"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap())).collect();
+    let used: std::collections::BTreeSet<u32> = f.iter().enumerate().filter(|(i, _)| !in_region.contains(&(*i as u64))).flat_map(|(_, t)| *t).collect();
+    let rad: Vec<f64> = used.iter().map(|&v| (vt[v as usize][0].powi(2) + vt[v as usize][1].powi(2)).sqrt()).collect();
+    let (rmin, rmax) = rad.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let want = (-2.0 * std::f64::consts::PI * ra["module"].as_f64().unwrap()).exp();
+    assert!((rmax - 1.0).abs() < 1e-9 && (rmin - want).abs() < 1e-9, "annulus radii {rmin} .. {rmax}, r = {want}");
+}

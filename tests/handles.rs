@@ -180,3 +180,44 @@ fn cli_colon_hdd_flatten_handles() {
     let st = Command::new(exe).args(["flatten"]).arg(&cyl).args(["--method", "rect", "--metric"]).arg(&tsv2).arg("-o").arg(dir.join("g.obj")).status().unwrap();
     assert_eq!(st.code(), Some(1));
 }
+
+/// The single-valued layout of a colon with handles (`diffusion::handle_layout`): with the
+/// detected regions left out, the integral of the boundary-basis form closes (1e-8), the
+/// path copies differ by the period 2π, 0 flips outside the regions, height/width = module.
+/// Planted defects: no regions (the layout integrated across the handles) and one region
+/// dropped fail `layout_closure_outside_handles`; the mirrored form fails
+/// `flips_outside_handles`; under `Gate` the failure is an error carrying the check.
+#[test]
+fn handle_layout_closes_outside_the_regions_and_planted_defects_fail() {
+    use conformal::diffusion::flatten::FlattenParams;
+    use conformal::diffusion::handle_layout::{flatten_with_handles, layout_outside_regions};
+    let c = colon(3, 24, 100, 6);
+    let he = HalfEdgeMesh::new(&c.mesh).unwrap();
+    let eu = EdgeLengths::from_positions(&he, c.mesh.positions()).unwrap();
+    let (lay, rep) = flatten_with_handles(&he, c.mesh.positions(), &eu, &FlattenParams::default(), &HandleParams::default()).expect("passes its checks");
+    assert!(rep.all_passed());
+    assert_eq!(lay.genus, 3);
+    assert_eq!(lay.regions.len(), 3);
+    assert!(lay.closure_residual < 1e-8, "{}", lay.closure_residual);
+    assert!(lay.flips_outside.is_empty());
+    assert!((lay.height / lay.width - lay.module).abs() < 1e-12 * lay.module);
+    assert_eq!(lay.triangles.len(), he.n_faces());
+    let lenient = FlattenParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    let closure = |regions: &[conformal::diffusion::handles::HandleRegion]| {
+        let (_, r) = layout_outside_regions(&he, &eu, &lay.flattening, regions, &lenient).unwrap();
+        r.check("layout_closure_outside_handles").unwrap().clone()
+    };
+    assert!(closure(&lay.regions).pass);
+    let none = closure(&[]);
+    assert!(!none.pass && none.value > 1e-3, "integrated across the handles: {}", none.detail);
+    let two = closure(&lay.regions[1..]);
+    assert!(!two.pass && two.value > 1e-3, "one handle left in: {}", two.detail);
+    let mut mirrored = lay.flattening.clone();
+    for x in mirrored.form_im.iter_mut() {
+        *x = -*x;
+    }
+    let (_, r) = layout_outside_regions(&he, &eu, &mirrored, &lay.regions, &lenient).unwrap();
+    assert!(!r.check("flips_outside_handles").unwrap().pass);
+    let e = layout_outside_regions(&he, &eu, &lay.flattening, &[], &FlattenParams::default()).unwrap_err();
+    assert!(e.check_failure().is_some_and(|f| f.failed().iter().any(|c| c.name == "layout_closure_outside_handles")));
+}

@@ -5,9 +5,20 @@
 //!
 //! `--metric M.tsv`: flatten with these per-edge lengths (one `edge v0 v1 length` line per
 //! edge, the format `conformal hdd --metric-out` writes) instead of the positions' lengths.
-//! With `rect`/`annulus`/`slit` on a surface of genus > 0 (a colon with handles) it is a
-//! one-line error (exit 1) naming the genus and pointing to `conformal handles --remove`: the
-//! boundary-basis form exists there (`diffusion::flatten`), but not a single-valued layout.
+//!
+//! `rect`/`annulus`/`slit` on a surface of genus > 0 with two boundary loops (a colon with
+//! handles; with `--metric` or the Euclidean lengths): Alg. 9 with the boundary basis only,
+//! the handles not cut ([`conformal::diffusion::handle_layout`]): the handle regions are
+//! detected from the curvature of the flattened form, their complement is sliced along one
+//! path between the boundaries and laid out single-valued (`slit` with two boundaries is the
+//! annulus). `OUT.obj` holds that sliced complement (face `f` is input face `f`), and every handle-region face
+//! has three vertices of its own (its own image, anchored at a corner already laid out; those
+//! images do not close up around the handle). The report adds `genus`, `handles` (each with
+//! `faces`, `centroid`, `vertices`, `size`, `curvature`, `genus`), `flipped_faces_in_handles`,
+//! `width`/`height` (rect); `flipped_faces` and the quality numbers are those of the faces
+//! outside the regions (the gating `flips_outside_handles` check). `--png` shades the layout
+//! from the 3D normals (`render::colon::relief_colors`) with the handle regions in red
+//! (`--color checker` keeps the checkerboard).
 //!
 //! Reads a mesh, validates it strictly (the first problem, naming its element, is an error;
 //! `--repair` applies the explicit default repairs first and lists them in the report), maps
@@ -210,6 +221,22 @@ struct FlattenReport {
     attempts: Option<serde_json::Value>,
     #[serde(skip_serializing_if = "Option::is_none")]
     repairs: Option<Vec<RepairAction>>,
+    /// Genus > 0 layouts (a colon with handles): the input genus.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    genus: Option<usize>,
+    /// Genus > 0 layouts: the handle regions (`faces`, `centroid`, `vertices`, `size`,
+    /// `curvature`, `genus`, ...), placed per face in the output.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    handles: Option<Vec<conformal::diffusion::handles::HandleRegion>>,
+    /// Genus > 0 layouts: flipped or degenerate faces among the per-face images of the
+    /// handle regions (a measurement; `flipped_faces` counts the faces outside them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    flipped_faces_in_handles: Option<usize>,
+    /// Genus > 0 rectangle: width (the period 2π) and height (2π·module).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    width: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    height: Option<f64>,
     all_checks_passed: bool,
     lenient: bool,
     checks: Vec<Check>,
@@ -240,6 +267,9 @@ struct Output {
     uv: Option<Vec<[f64; 2]>>,
     /// per-face |μ| for the distortion colouring
     mu: Vec<f64>,
+    /// per-face colours that replace the `--color` ones (genus > 0: relief with the handle
+    /// regions marked)
+    colors: Option<Vec<Rgb>>,
 }
 
 fn parse_corners(s: &str, n: usize) -> Result<[VertexId; 4], String> {
@@ -300,7 +330,7 @@ fn sliced_output(
     let fl = conformal::maps::harmonic::face_lengths(&sliced.mesh, &sl);
     let mu = face_mu(&sliced.triangles, &fl, &uv);
     let out_mesh = Mesh::new(pos, sliced.triangles.clone()).map_err(|e| e.to_string())?;
-    Ok(Output { mesh: out_mesh, uv: Some(uv), mu })
+    Ok(Output { mesh: out_mesh, uv: Some(uv), mu, colors: None })
 }
 
 fn merge_report(r: &mut FlattenReport, rep: Report, checks: Vec<Check>) {
@@ -346,7 +376,7 @@ fn run_method(
             r.attempts = serde_json::to_value(&d.attempts).ok();
             merge_report(r, rep, vec![]);
             let mu = face_mu(he.triangles(), &fl, &d.uv);
-            Output { mesh: mesh.clone(), uv: Some(d.uv), mu }
+            Output { mesh: mesh.clone(), uv: Some(d.uv), mu, colors: None }
         }
         Method::Rect if he.boundary_loops().len() == 1 => {
             let corners = match &args.corners {
@@ -369,7 +399,7 @@ fn run_method(
             r.attempts = serde_json::to_value(&qm.attempts).ok();
             merge_report(r, rep, vec![]);
             let mu = face_mu(he.triangles(), &fl, &qm.uv);
-            Output { mesh: mesh.clone(), uv: Some(qm.uv), mu }
+            Output { mesh: mesh.clone(), uv: Some(qm.uv), mu, colors: None }
         }
         Method::Rect => {
             let p = slit_params(args, policy);
@@ -397,7 +427,7 @@ fn run_method(
             fill_quality(r, &q);
             merge_report(r, rep, vec![]);
             let mu = face_mu(he.triangles(), &fl, &pm.uv);
-            Output { mesh: mesh.clone(), uv: Some(pm.uv), mu }
+            Output { mesh: mesh.clone(), uv: Some(pm.uv), mu, colors: None }
         }
         Method::Torus => {
             let (tm, rep) = take(holomorphic::torus_map(he, lengths, &holomorphic::HolomorphicParams { policy, ..Default::default() }))?;
@@ -441,7 +471,7 @@ fn run_method(
                 })
                 .collect();
             let out_mesh = Mesh::new(sm.points.clone(), mesh.triangles().to_vec()).map_err(|e| e.to_string())?;
-            Output { mesh: out_mesh, uv: None, mu }
+            Output { mesh: out_mesh, uv: None, mu, colors: None }
         }
     };
     Ok(out)
@@ -476,7 +506,9 @@ fn checker_colors(triangles: &[[u32; 3]], pts2: &[[f64; 2]], cells: f64) -> Vec<
 fn write_png(args: &FlattenArgs, out: &Output, path: &Path) -> Result<(), String> {
     let tris = out.mesh.triangles();
     let size = args.size.clamp(16, 8192);
-    let colors: Vec<Rgb> = match args.color {
+    let colors: Vec<Rgb> = match (&out.colors, args.color) {
+        (Some(c), Coloring::Distortion) => c.clone(),
+        _ => match args.color {
         Coloring::Distortion => {
             // scale to the 99th percentile so one sliver does not darken the whole picture
             let mut v: Vec<f64> = out.mu.iter().copied().filter(|x| x.is_finite()).collect();
@@ -497,6 +529,7 @@ fn write_png(args: &FlattenArgs, out: &Output, path: &Path) -> Result<(), String
                 checker_colors(tris, &ll, 12.0)
             }
         },
+        },
     };
     let edge = if tris.len() <= 5000 { Some([40, 40, 40]) } else { None };
     let canvas = match &out.uv {
@@ -506,22 +539,56 @@ fn write_png(args: &FlattenArgs, out: &Output, path: &Path) -> Result<(), String
     canvas.write_png(path).map_err(|e| one_line(format!("{}: {e}", path.display())))
 }
 
-/// `--metric` with `rect`/`annulus`/`slit` on a surface with handles: refused with the genus
-/// named. The chapter's boundary-basis form (`diffusion::flatten`) exists there, but it is not
-/// the differential of a single-valued planar map (its periods around the handles are not
-/// zero), so there is no layout to write; the handles are removed first (`conformal handles
-/// --remove`, §6.5.3), and `conformal handles` reports them as the curvature of that form.
-fn refuse_handles(shown: &str, he: &HalfEdgeMesh) -> Result<(), String> {
-    match he.genus() {
-        Some(g) if g > 0 => Err(one_line(format!(
-            "{shown}: genus {g} (with {} boundary loops): flatten --metric lays out genus-0 surfaces only; the boundary-basis \
-             form of a surface with handles has no single-valued planar layout. Remove the handles first: \
-             `conformal handles {shown} --remove -o CLEAN.obj` (then `conformal hdd CLEAN.obj --metric-out M.tsv`); \
-             `conformal handles {shown} --json` reports them (the curvature of the flattened form)",
-            he.boundary_loops().len()
-        ))),
-        _ => Ok(()),
+/// `rect`/`annulus`/`slit` on a surface of genus > 0 with two boundary loops (a colon with
+/// handles): the boundary-basis form laid out outside the handle regions
+/// ([`conformal::diffusion::handle_layout`]). The written mesh is the complement sliced along
+/// one path between the boundaries plus every handle-region face with its own three
+/// vertices (its own image, anchored at a corner already laid out); the quality numbers and
+/// `written_layout_*` checks are those of the faces outside the regions.
+fn run_handles(args: &FlattenArgs, mesh: &Mesh, he: &HalfEdgeMesh, lengths: &EdgeLengths, r: &mut FlattenReport) -> Result<Output, String> {
+    use conformal::diffusion::flatten::{FlattenMethod, FlattenParams};
+    use conformal::diffusion::handle_layout::{complement_mesh, flatten_with_handles, HandleLayout};
+    if !(args.max_abs_mu.is_finite() && args.max_abs_mu >= 0.0) {
+        return Err(format!("--max-abs-mu must be a finite number >= 0, got {}", args.max_abs_mu));
     }
+    let policy = CheckPolicy::lenient_if(args.lenient);
+    let method = match args.method {
+        Method::Rect => FlattenMethod::Rectangle,
+        Method::Annulus => FlattenMethod::Annulus,
+        _ => FlattenMethod::Slit,
+    };
+    let tolerances = conformal::maps::periods::CheckTolerances { mu: args.max_abs_mu, ..Default::default() };
+    let fp = FlattenParams { method, outer: args.outer, tolerances, policy };
+    let hp = conformal::diffusion::handles::HandleParams { policy, ..Default::default() };
+    let (lay, rep): (HandleLayout, Report) = super::hdd::take_hdd(flatten_with_handles(he, mesh.positions(), lengths, &fp, &hp))?;
+    let (sub, sl, suv, _faces) = complement_mesh(he, lengths, &lay).map_err(|e| one_line(e.to_string()))?;
+    let (q, c) = planar_quality(&sub, &sl, &suv).map_err(|e| one_line(e.to_string()))?;
+    fill_quality(r, &q);
+    let extra: Vec<Check> = c
+        .into_iter()
+        .map(|mut c| {
+            c.name = format!("written_layout_{}", c.name);
+            c.detail = format!("faces outside the handle regions: {}", c.detail);
+            c
+        })
+        .collect();
+    r.module = Some(lay.module);
+    r.outer = Some(lay.flattening.outer);
+    r.genus = Some(lay.genus);
+    r.flipped_faces_in_handles = Some(lay.flips_inside.len());
+    if method == FlattenMethod::Rectangle {
+        r.width = Some(lay.width);
+        r.height = Some(lay.height);
+    }
+    r.handles = Some(lay.regions.clone());
+    merge_report(r, rep, extra);
+    let marked: Vec<bool> = lay.region_of_face.iter().map(|x| x.is_some()).collect();
+    let colors = conformal::render::colon::relief_colors(mesh.positions(), mesh.triangles(), &marked, 3);
+    let fl = conformal::maps::harmonic::face_lengths(he, lengths);
+    let mu = face_mu(&lay.triangles, &fl, &lay.uv);
+    let pos: Vec<[f64; 3]> = lay.to_original.iter().map(|&v| mesh.positions()[v as usize]).collect();
+    let out_mesh = Mesh::new(pos, lay.triangles.clone()).map_err(|e| one_line(e.to_string()))?;
+    Ok(Output { mesh: out_mesh, uv: Some(lay.uv), mu, colors: Some(colors) })
 }
 
 /// Run `flatten`; returns the exit code or a one-line error.
@@ -551,12 +618,14 @@ pub fn run(args: FlattenArgs) -> Result<i32, String> {
         }
         None => EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| one_line(format!("{shown}: {e}")))?,
     };
-    if args.metric.is_some() && matches!(args.method, Method::Rect | Method::Annulus | Method::Slit) {
-        refuse_handles(&shown, &he)?;
-    }
     report.vertices = mesh.n_vertices();
     report.faces = mesh.n_faces();
-    let out = run_method(&args, &mesh, &he, &lengths, &mut report).map_err(|e| one_line(format!("{shown}: {e}")))?;
+    let with_handles = matches!(args.method, Method::Rect | Method::Annulus | Method::Slit)
+        && he.boundary_loops().len() == 2
+        && he.n_components() == 1
+        && he.genus().is_some_and(|g| g > 0);
+    let out = if with_handles { run_handles(&args, &mesh, &he, &lengths, &mut report) } else { run_method(&args, &mesh, &he, &lengths, &mut report) }
+        .map_err(|e| one_line(format!("{shown}: {e}")))?;
     report.output = args.output.display().to_string();
     report.output_vertices = out.mesh.n_vertices();
     report.output_faces = out.mesh.n_faces();
