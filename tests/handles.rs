@@ -185,8 +185,10 @@ fn cli_colon_hdd_flatten_handles() {
 /// detected regions left out, the integral of the boundary-basis form closes (1e-8), the
 /// path copies differ by the period 2π, 0 flips outside the regions, height/width = module.
 /// Planted defects: no regions (the layout integrated across the handles) and one region
-/// dropped fail `layout_closure_outside_handles`; the mirrored form fails
-/// `flips_outside_handles`; under `Gate` the failure is an error carrying the check.
+/// dropped fail `flips_outside_handles` (the form folds at its zeros); one edge value off by
+/// 1e-3 fails `layout_closure_outside_handles`; the boundary period off by 0.1 % fails
+/// `cut_translation_error`; the mirrored form fails `flips_outside_handles`; under `Gate` the
+/// failure is an error carrying the check.
 #[test]
 fn handle_layout_closes_outside_the_regions_and_planted_defects_fail() {
     use conformal::diffusion::flatten::FlattenParams;
@@ -203,21 +205,38 @@ fn handle_layout_closes_outside_the_regions_and_planted_defects_fail() {
     assert!((lay.height / lay.width - lay.module).abs() < 1e-12 * lay.module);
     assert_eq!(lay.triangles.len(), he.n_faces());
     let lenient = FlattenParams { policy: CheckPolicy::Lenient, ..Default::default() };
-    let closure = |regions: &[conformal::diffusion::handles::HandleRegion]| {
-        let (_, r) = layout_outside_regions(&he, &eu, &lay.flattening, regions, &lenient).unwrap();
-        r.check("layout_closure_outside_handles").unwrap().clone()
+    let run = |f: &conformal::diffusion::flatten::Flattening, regions: &[conformal::diffusion::handles::HandleRegion]| {
+        layout_outside_regions(&he, &eu, f, regions, &lenient).unwrap().1
     };
-    assert!(closure(&lay.regions).pass);
-    let none = closure(&[]);
-    assert!(!none.pass && none.value > 1e-3, "integrated across the handles: {}", none.detail);
-    let two = closure(&lay.regions[1..]);
-    assert!(!two.pass && two.value > 1e-3, "one handle left in: {}", two.detail);
+    let passed = |r: &conformal::report::Report, name: &str| r.check(name).unwrap().pass;
+    let r = run(&lay.flattening, &lay.regions);
+    assert!(r.all_passed());
+    // no regions: the layout integrated across the handles folds at them
+    let r = run(&lay.flattening, &[]);
+    assert!(!passed(&r, "flips_outside_handles"), "{}", r.check("flips_outside_handles").unwrap().detail);
+    let r = run(&lay.flattening, &lay.regions[1..]);
+    assert!(!passed(&r, "flips_outside_handles"), "one handle left in: {}", r.check("flips_outside_handles").unwrap().detail);
+    // a wrong cochain (one edge value off by 1e-3, dη ≠ 0 on its faces): the closure fails
+    let mut wrong = lay.flattening.clone();
+    let f0 = (0..he.n_faces()).find(|&f| lay.region_of_face[f].is_none()).unwrap();
+    let e0 = he.edge(he.face_halfedge(conformal::FaceId::from_idx(f0), 0)).idx();
+    wrong.form_im[e0] += 1e-3;
+    let r = run(&wrong, &lay.regions);
+    let c = r.check("layout_closure_outside_handles").unwrap();
+    assert!(!c.pass && c.value > 1e-4, "{}", c.detail);
+    // the period around the boundaries off by 0.1 % (the form scaled): the cut translation fails
+    let mut shifted = lay.flattening.clone();
+    for x in shifted.form_im.iter_mut() {
+        *x *= 1.001;
+    }
+    let r = run(&shifted, &lay.regions);
+    assert!(!passed(&r, "cut_translation_error"), "{}", r.check("cut_translation_error").unwrap().detail);
     let mut mirrored = lay.flattening.clone();
     for x in mirrored.form_im.iter_mut() {
         *x = -*x;
     }
     let (_, r) = layout_outside_regions(&he, &eu, &mirrored, &lay.regions, &lenient).unwrap();
     assert!(!r.check("flips_outside_handles").unwrap().pass);
-    let e = layout_outside_regions(&he, &eu, &lay.flattening, &[], &FlattenParams::default()).unwrap_err();
+    let e = layout_outside_regions(&he, &eu, &wrong, &lay.regions, &FlattenParams::default()).unwrap_err();
     assert!(e.check_failure().is_some_and(|f| f.failed().iter().any(|c| c.name == "layout_closure_outside_handles")));
 }

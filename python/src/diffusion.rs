@@ -10,7 +10,7 @@ use pyo3::types::{PyDict, PyList};
 use serde_json::{json, Value};
 
 use conformal::diffusion::colon::{synthetic_colon, ColonParams};
-use conformal::diffusion::handles::{colon_pipeline, detect_handles, ColonPipeline, HandleDetection, HandleParams, HandleRegion};
+use conformal::diffusion::handles::{colon_pipeline, detect_handles_with_metric, ColonPipeline, HandleDetection, HandleParams, HandleRegion};
 use conformal::diffusion::hdd_metric::{hdd_metric, HddConvention, HddMetric, HddParams};
 use conformal::diffusion::{lbo_spectrum, HddError, MassMatrix, Spectrum, SpectrumError, SpectrumParams};
 use conformal::metric::EdgeLengths;
@@ -220,18 +220,7 @@ pub fn handles<'py>(py: Python<'py>, v: F64s<'py>, f: I64s<'py>, metric: String,
             Ok(Out::Removed(Box::new(pl), report, m2))
         } else {
             let he = HalfEdgeMesh::new(&mesh).map_err(PyErrLater::lib)?;
-            let eu = EdgeLengths::from_positions(&he, mesh.positions()).map_err(PyErrLater::lib)?;
-            let mut report = Report::new("handles");
-            let lengths = match &hp {
-                Some(p) => {
-                    let (m, r): (HddMetric, Report) = take_hdd(hdd_metric(&he, &eu, p))?;
-                    report.push_stage(r);
-                    m.lengths
-                }
-                None => eu,
-            };
-            let (det, r): (HandleDetection, Report) = take_hdd(detect_handles(&he, mesh.positions(), &lengths, &params))?;
-            report.push_stage(r);
+            let (det, report): (HandleDetection, Report) = take_hdd(detect_handles_with_metric(&he, mesh.positions(), hp.as_ref(), &params))?;
             Ok(Out::Detected(Box::new(det), report))
         }
     });

@@ -62,19 +62,14 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 
-use conformal::maps::harmonic::{disk_harmonic_map, planar_quality, DiskMapOptions, PlanarQuality};
-use conformal::maps::quadrilateral::{quadrilateral_map, quarter_corners, QuadOptions};
-use conformal::maps::spherical::{spherical_conformal_map, SphereOptions};
+use conformal::diffusion::flatten_dispatch::{flatten_by_method, FlattenError, FlattenOptions, FlattenReport, Flattened};
 use conformal::maps::weights::WeightKind;
-use conformal::maps::{holomorphic, slit};
-use conformal::mesh::repair::{repair, RepairAction, RepairOptions};
+use conformal::mesh::io;
+use conformal::mesh::repair::{repair, RepairOptions};
 use conformal::mesh::validate::{validate, validated_allowing, ProblemKind};
-use conformal::mesh::{io, Mesh};
 use conformal::metric::EdgeLengths;
 use conformal::render::{self, png, Rgb};
-use conformal::maps::MapError;
-use conformal::report::{Check, CheckPolicy, Measurement, Report};
-use conformal::{HalfEdgeMesh, VertexId};
+use conformal::HalfEdgeMesh;
 
 /// The target domain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -175,306 +170,61 @@ pub struct FlattenArgs {
     pub repair: bool,
 }
 
-/// The JSON report of `flatten`.
+/// The JSON report of `flatten`: the file names, the library dispatch's report
+/// ([`conformal::diffusion::flatten_dispatch::FlattenReport`], the same struct Python's
+/// `conformal.flatten` returns) and the verdict.
 #[derive(Serialize, Default)]
-struct FlattenReport {
+struct CliReport {
     input: String,
-    method: String,
     output: String,
-    vertices: usize,
-    faces: usize,
-    /// Vertices and faces of the written mesh (differs for sliced layouts).
-    output_vertices: usize,
-    output_faces: usize,
-    algorithm: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    weights: Option<WeightKind>,
-    fell_back: bool,
-    flipped_faces: usize,
-    zero_area_faces: usize,
-    max_beltrami: f64,
-    mean_beltrami: f64,
-    area_weighted_beltrami: f64,
-    max_angle_distortion: f64,
-    mean_angle_distortion: f64,
-    harmonic_energy: f64,
-    image_area: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    module: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    module_swapped: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    reciprocal_product: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    tau: Option<[f64; 2]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    tau_unreduced: Option<[f64; 2]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    corners: Option<[u32; 4]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    side_ears: Option<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    outer: Option<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    mass_center: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    attempts: Option<serde_json::Value>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    repairs: Option<Vec<RepairAction>>,
-    /// Genus > 0 layouts (a colon with handles): the input genus.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    genus: Option<usize>,
-    /// Genus > 0 layouts: the handle regions (`faces`, `centroid`, `vertices`, `size`,
-    /// `curvature`, `genus`, ...), placed per face in the output.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    handles: Option<Vec<conformal::diffusion::handles::HandleRegion>>,
-    /// Genus > 0 layouts: flipped or degenerate faces among the per-face images of the
-    /// handle regions (a measurement; `flipped_faces` counts the faces outside them).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    flipped_faces_in_handles: Option<usize>,
-    /// Genus > 0 rectangle: width (the period 2π) and height (2π·module).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    width: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    height: Option<f64>,
+    #[serde(flatten)]
+    r: FlattenReport,
     all_checks_passed: bool,
     lenient: bool,
-    checks: Vec<Check>,
-    measurements: Vec<Measurement>,
-    notes: Vec<String>,
-}
-
-/// The result of an algorithm, also when its checks failed (then taken out of the
-/// [`conformal::report::CheckFailure`], so that it is written for inspection).
-fn take<T: Clone + 'static>(r: Result<(T, Report), MapError>) -> Result<(T, Report), String> {
-    match r {
-        Ok(x) => Ok(x),
-        Err(MapError::CheckFailed(f)) => match f.result::<T>() {
-            Some(t) => Ok((t.clone(), f.report.clone())),
-            None => Err(one_line(f.to_string())),
-        },
-        Err(e) => Err(one_line(e.to_string())),
-    }
 }
 
 fn one_line(s: String) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-/// What a method produced: the mesh to write, its UVs (planar) and the picture data.
-struct Output {
-    mesh: Mesh,
-    uv: Option<Vec<[f64; 2]>>,
-    /// per-face |μ| for the distortion colouring
-    mu: Vec<f64>,
-    /// per-face colours that replace the `--color` ones (genus > 0: relief with the handle
-    /// regions marked)
-    colors: Option<Vec<Rgb>>,
-}
-
-fn parse_corners(s: &str, n: usize) -> Result<[VertexId; 4], String> {
+fn parse_corners(s: &str, n: usize) -> Result<[u32; 4], String> {
     let parts: Vec<&str> = s.split(',').map(|p| p.trim()).collect();
     if parts.len() != 4 {
         return Err(format!("--corners needs 4 comma-separated vertex ids, got {:?}", s));
     }
-    let mut out = [VertexId(0); 4];
+    let mut out = [0u32; 4];
     for (k, p) in parts.iter().enumerate() {
         let v: u32 = p.parse().map_err(|_| format!("--corners: {p:?} is not a vertex id"))?;
         if v as usize >= n {
             return Err(format!("--corners: vertex {v} does not exist (the mesh has {n} vertices)"));
         }
-        out[k] = VertexId(v);
+        out[k] = v;
     }
     Ok(out)
 }
 
-fn fill_quality(r: &mut FlattenReport, q: &PlanarQuality) {
-    r.flipped_faces = q.flipped_faces;
-    r.zero_area_faces = q.zero_area_faces;
-    r.max_beltrami = q.max_beltrami;
-    r.mean_beltrami = q.mean_beltrami;
-    r.area_weighted_beltrami = q.area_weighted_beltrami;
-    r.max_angle_distortion = q.max_angle_distortion;
-    r.mean_angle_distortion = q.mean_angle_distortion;
-    r.harmonic_energy = q.harmonic_energy;
-    r.image_area = q.image_area;
-}
-
-fn face_mu(triangles: &[[u32; 3]], fl: &[[f64; 3]], uv: &[[f64; 2]]) -> Vec<f64> {
-    verify::cauchy_riemann::beltrami_lengths(triangles, fl, uv)
-        .faces
-        .iter()
-        .map(|b| b.map_or(1.0, |b| b.abs_mu.min(1.0)))
-        .collect()
-}
-
-/// A sliced layout (torus, cylinder rectangle): the mesh of the sliced surface, its metric,
-/// and its quality.
-fn sliced_output(
-    mesh: &Mesh,
-    lengths: &EdgeLengths,
-    sliced: &conformal::topology::cut::Sliced,
-    uv: Vec<[f64; 2]>,
-    r: &mut FlattenReport,
-    checks: &mut Vec<Check>,
-) -> Result<Output, String> {
-    let pos: Vec<[f64; 3]> = sliced.to_original.iter().map(|v| mesh.positions()[v.idx()]).collect();
-    let sl: Vec<f64> = sliced.edge_to_original.iter().map(|e| lengths.get(*e)).collect();
-    let sl = EdgeLengths::new_unchecked(&sliced.mesh, sl).map_err(|e| e.to_string())?;
-    let (q, c) = planar_quality(&sliced.mesh, &sl, &uv).map_err(|e| e.to_string())?;
-    fill_quality(r, &q);
-    checks.extend(c.into_iter().map(|mut c| {
-        c.name = format!("written_layout_{}", c.name);
-        c
-    }));
-    let fl = conformal::maps::harmonic::face_lengths(&sliced.mesh, &sl);
-    let mu = face_mu(&sliced.triangles, &fl, &uv);
-    let out_mesh = Mesh::new(pos, sliced.triangles.clone()).map_err(|e| e.to_string())?;
-    Ok(Output { mesh: out_mesh, uv: Some(uv), mu, colors: None })
-}
-
-fn merge_report(r: &mut FlattenReport, rep: Report, checks: Vec<Check>) {
-    r.checks.extend(rep.all_checks().into_iter().cloned());
-    r.checks.extend(checks);
-    r.algorithm = rep.algorithm;
-    r.notes.extend(rep.notes);
-    r.measurements.extend(rep.measurements);
-}
-
-fn slit_params(args: &FlattenArgs, policy: CheckPolicy) -> slit::SlitParams {
-    let tolerances = conformal::maps::periods::CheckTolerances { mu: args.max_abs_mu, ..Default::default() };
-    slit::SlitParams { outer: args.outer, policy, tolerances, ..Default::default() }
-}
-
-fn run_method(
-    args: &FlattenArgs,
-    mesh: &Mesh,
-    he: &HalfEdgeMesh,
-    lengths: &EdgeLengths,
-    r: &mut FlattenReport,
-) -> Result<Output, String> {
-    let weights = WeightKind::parse(&args.weights)
+/// The options of the library dispatch from the command line (the CLI's own messages for
+/// bad `--weights`, `--max-abs-mu`, `--corners` first).
+fn options(args: &FlattenArgs, he: &HalfEdgeMesh) -> Result<FlattenOptions, String> {
+    WeightKind::parse(&args.weights)
         .ok_or_else(|| format!("unknown --weights {:?} (cotangent, tutte, mean-value, intrinsic-delaunay)", args.weights))?;
-    let map_err = |e: conformal::maps::MapError| one_line(e.to_string());
     if !(args.max_abs_mu.is_finite() && args.max_abs_mu >= 0.0) {
         return Err(format!("--max-abs-mu must be a finite number >= 0, got {}", args.max_abs_mu));
     }
-    let policy = CheckPolicy::lenient_if(args.lenient);
-    let no_fallback = args.no_fallback || args.allow_flips;
-    let fl = conformal::maps::harmonic::face_lengths(he, lengths);
-    let mut extra = Vec::new();
-    let out = match args.method {
-        Method::Disk => {
-            let mut o = DiskMapOptions { weights, policy, ..Default::default() };
-            if no_fallback {
-                o.fallback.clear();
-            }
-            let (d, rep) = take(disk_harmonic_map(he, lengths, &o))?;
-            fill_quality(r, &d.quality);
-            r.weights = Some(d.weights);
-            r.fell_back = d.fell_back;
-            r.attempts = serde_json::to_value(&d.attempts).ok();
-            merge_report(r, rep, vec![]);
-            let mu = face_mu(he.triangles(), &fl, &d.uv);
-            Output { mesh: mesh.clone(), uv: Some(d.uv), mu, colors: None }
-        }
-        Method::Rect if he.boundary_loops().len() == 1 => {
-            let corners = match &args.corners {
-                Some(s) => parse_corners(s, he.n_vertices())?,
-                None => quarter_corners(he, lengths).map_err(map_err)?,
-            };
-            let mut o = QuadOptions { weights, policy, ..Default::default() };
-            if no_fallback {
-                o.fallback.clear();
-            }
-            let (qm, rep) = take(quadrilateral_map(he, lengths, corners, &o))?;
-            fill_quality(r, &qm.quality);
-            r.weights = Some(qm.weights);
-            r.fell_back = qm.fell_back;
-            r.module = Some(qm.module);
-            r.module_swapped = Some(qm.module_swapped);
-            r.reciprocal_product = Some(qm.reciprocal_product);
-            r.corners = Some(corners.map(|v| v.0));
-            r.side_ears = Some(qm.side_ears.len());
-            r.attempts = serde_json::to_value(&qm.attempts).ok();
-            merge_report(r, rep, vec![]);
-            let mu = face_mu(he.triangles(), &fl, &qm.uv);
-            Output { mesh: mesh.clone(), uv: Some(qm.uv), mu, colors: None }
-        }
-        Method::Rect => {
-            let p = slit_params(args, policy);
-            let (pm, rep) = take(slit::rectangle_map_with(he, lengths, &p))?;
-            r.module = pm.module;
-            r.outer = Some(pm.outer);
-            let out = match &pm.sliced {
-                Some(s) => sliced_output(mesh, lengths, s, pm.uv.clone(), r, &mut extra)?,
-                None => return Err("rectangle map returned no sliced surface".into()),
-            };
-            merge_report(r, rep, extra);
-            out
-        }
-        Method::Annulus | Method::Slit => {
-            let p = slit_params(args, policy);
-            let (pm, rep) = take(if args.method == Method::Annulus {
-                slit::annulus_map_with(he, lengths, &p)
-            } else {
-                slit::slit_map_with(he, lengths, &p)
-            })?;
-            r.module = pm.module;
-            r.outer = Some(pm.outer);
-            // the numbers only: the map's own report checks flips (slit tips apart) and |mu|
-            let (q, _) = planar_quality(he, lengths, &pm.uv).map_err(map_err)?;
-            fill_quality(r, &q);
-            merge_report(r, rep, vec![]);
-            let mu = face_mu(he.triangles(), &fl, &pm.uv);
-            Output { mesh: mesh.clone(), uv: Some(pm.uv), mu, colors: None }
-        }
-        Method::Torus => {
-            let (tm, rep) = take(holomorphic::torus_map(he, lengths, &holomorphic::HolomorphicParams { policy, ..Default::default() }))?;
-            r.tau = Some(tm.tau);
-            r.tau_unreduced = Some(tm.tau_unreduced);
-            let out = sliced_output(mesh, lengths, &tm.sliced, tm.uv.clone(), r, &mut extra)?;
-            merge_report(r, rep, extra);
-            out
-        }
-        Method::Sphere => {
-            let o = SphereOptions { weights, fallback: !no_fallback, policy, ..Default::default() };
-            let (sm, rep) = take(spherical_conformal_map(he, lengths, &o))?;
-            let q = &sm.quality;
-            r.flipped_faces = q.flipped_faces;
-            r.zero_area_faces = q.zero_area_faces;
-            r.max_beltrami = q.max_beltrami;
-            r.mean_beltrami = q.mean_beltrami;
-            r.max_angle_distortion = q.max_angle_distortion;
-            r.mean_angle_distortion = q.mean_angle_distortion;
-            r.harmonic_energy = q.harmonic_energy;
-            r.image_area = q.image_area;
-            r.mass_center = Some(q.mass_center);
-            r.area_weighted_beltrami = q.area_weighted_beltrami;
-            r.weights = Some(sm.weights);
-            r.fell_back = sm.fell_back;
-            r.attempts = serde_json::to_value(&sm.attempts).ok();
-            merge_report(r, rep, vec![]);
-            // per-face angle distortion for the colouring
-            let mu: Vec<f64> = he
-                .triangles()
-                .iter()
-                .zip(&fl)
-                .map(|(t, l)| {
-                    let p = t.map(|i| sm.points[i as usize]);
-                    let d = |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-                    let m = [d(p[1], p[2]), d(p[2], p[0]), d(p[0], p[1])];
-                    match (verify::gauss_bonnet::euclidean_angles(*l), verify::gauss_bonnet::euclidean_angles(m)) {
-                        (Some(a), Some(b)) => (0..3).map(|k| (b[k] / a[k]).ln().abs()).fold(0.0, f64::max).min(1.0),
-                        _ => 1.0,
-                    }
-                })
-                .collect();
-            let out_mesh = Mesh::new(sm.points.clone(), mesh.triangles().to_vec()).map_err(|e| e.to_string())?;
-            Output { mesh: out_mesh, uv: None, mu, colors: None }
-        }
+    let corners = match (&args.corners, args.method) {
+        (Some(s), Method::Rect) if he.boundary_loops().len() == 1 => Some(parse_corners(s, he.n_vertices())?),
+        _ => None,
     };
-    Ok(out)
+    Ok(FlattenOptions {
+        method: args.method.name().into(),
+        weights: args.weights.clone(),
+        allow_flips: args.no_fallback || args.allow_flips,
+        max_abs_mu: args.max_abs_mu,
+        lenient: args.lenient,
+        corners,
+        outer: args.outer,
+        repair: false,
+    })
 }
 
 fn checker_colors(triangles: &[[u32; 3]], pts2: &[[f64; 2]], cells: f64) -> Vec<Rgb> {
@@ -503,11 +253,12 @@ fn checker_colors(triangles: &[[u32; 3]], pts2: &[[f64; 2]], cells: f64) -> Vec<
         .collect()
 }
 
-fn write_png(args: &FlattenArgs, out: &Output, path: &Path) -> Result<(), String> {
+fn write_png(args: &FlattenArgs, out: &Flattened, path: &Path) -> Result<(), String> {
     let tris = out.mesh.triangles();
     let size = args.size.clamp(16, 8192);
-    let colors: Vec<Rgb> = match (&out.colors, args.color) {
-        (Some(c), Coloring::Distortion) => c.clone(),
+    let colors: Vec<Rgb> = match (&out.handle_faces, args.color) {
+        // a colon with handles: the relief from the 3D normals, the handle regions marked
+        (Some(marked), Coloring::Distortion) => conformal::render::colon::relief_colors(out.mesh.positions(), tris, marked, 3),
         _ => match args.color {
         Coloring::Distortion => {
             // scale to the 99th percentile so one sliver does not darken the whole picture
@@ -539,66 +290,15 @@ fn write_png(args: &FlattenArgs, out: &Output, path: &Path) -> Result<(), String
     canvas.write_png(path).map_err(|e| one_line(format!("{}: {e}", path.display())))
 }
 
-/// `rect`/`annulus`/`slit` on a surface of genus > 0 with two boundary loops (a colon with
-/// handles): the boundary-basis form laid out outside the handle regions
-/// ([`conformal::diffusion::handle_layout`]). The written mesh is the complement sliced along
-/// one path between the boundaries plus every handle-region face with its own three
-/// vertices (its own image, anchored at a corner already laid out); the quality numbers and
-/// `written_layout_*` checks are those of the faces outside the regions.
-fn run_handles(args: &FlattenArgs, mesh: &Mesh, he: &HalfEdgeMesh, lengths: &EdgeLengths, r: &mut FlattenReport) -> Result<Output, String> {
-    use conformal::diffusion::flatten::{FlattenMethod, FlattenParams};
-    use conformal::diffusion::handle_layout::{complement_mesh, flatten_with_handles, HandleLayout};
-    if !(args.max_abs_mu.is_finite() && args.max_abs_mu >= 0.0) {
-        return Err(format!("--max-abs-mu must be a finite number >= 0, got {}", args.max_abs_mu));
-    }
-    let policy = CheckPolicy::lenient_if(args.lenient);
-    let method = match args.method {
-        Method::Rect => FlattenMethod::Rectangle,
-        Method::Annulus => FlattenMethod::Annulus,
-        _ => FlattenMethod::Slit,
-    };
-    let tolerances = conformal::maps::periods::CheckTolerances { mu: args.max_abs_mu, ..Default::default() };
-    let fp = FlattenParams { method, outer: args.outer, tolerances, policy };
-    let hp = conformal::diffusion::handles::HandleParams { policy, ..Default::default() };
-    let (lay, rep): (HandleLayout, Report) = super::hdd::take_hdd(flatten_with_handles(he, mesh.positions(), lengths, &fp, &hp))?;
-    let (sub, sl, suv, _faces) = complement_mesh(he, lengths, &lay).map_err(|e| one_line(e.to_string()))?;
-    let (q, c) = planar_quality(&sub, &sl, &suv).map_err(|e| one_line(e.to_string()))?;
-    fill_quality(r, &q);
-    let extra: Vec<Check> = c
-        .into_iter()
-        .map(|mut c| {
-            c.name = format!("written_layout_{}", c.name);
-            c.detail = format!("faces outside the handle regions: {}", c.detail);
-            c
-        })
-        .collect();
-    r.module = Some(lay.module);
-    r.outer = Some(lay.flattening.outer);
-    r.genus = Some(lay.genus);
-    r.flipped_faces_in_handles = Some(lay.flips_inside.len());
-    if method == FlattenMethod::Rectangle {
-        r.width = Some(lay.width);
-        r.height = Some(lay.height);
-    }
-    r.handles = Some(lay.regions.clone());
-    merge_report(r, rep, extra);
-    let marked: Vec<bool> = lay.region_of_face.iter().map(|x| x.is_some()).collect();
-    let colors = conformal::render::colon::relief_colors(mesh.positions(), mesh.triangles(), &marked, 3);
-    let fl = conformal::maps::harmonic::face_lengths(he, lengths);
-    let mu = face_mu(&lay.triangles, &fl, &lay.uv);
-    let pos: Vec<[f64; 3]> = lay.to_original.iter().map(|&v| mesh.positions()[v as usize]).collect();
-    let out_mesh = Mesh::new(pos, lay.triangles.clone()).map_err(|e| one_line(e.to_string()))?;
-    Ok(Output { mesh: out_mesh, uv: Some(lay.uv), mu, colors: Some(colors) })
-}
-
 /// Run `flatten`; returns the exit code or a one-line error.
 pub fn run(args: FlattenArgs) -> Result<i32, String> {
     let shown = args.input.display().to_string();
     let mesh = io::read(&args.input).map_err(|e| one_line(e.to_string()))?;
-    let mut report = FlattenReport { input: shown.clone(), method: args.method.name().into(), ..Default::default() };
+    let mut report = CliReport { input: shown.clone(), ..Default::default() };
+    report.r.method = args.method.name().into();
     let mesh = if args.repair {
         let (fixed, actions, _map) = repair(&mesh, &RepairOptions::default());
-        report.repairs = Some(actions);
+        report.r.repairs = Some(actions);
         fixed
     } else {
         mesh
@@ -609,26 +309,23 @@ pub fn run(args: FlattenArgs) -> Result<i32, String> {
     let (mesh, he) = validated_allowing(mesh, &[ProblemKind::DuplicateVertex])
         .map_err(|e| one_line(format!("{shown}: invalid mesh: {e}")))?;
     if dups > 0 {
-        report.notes.push(format!("{dups} vertices share their position with an earlier vertex (kept apart)"));
+        report.r.notes.push(format!("{dups} vertices share their position with an earlier vertex (kept apart)"));
     }
     let lengths = match &args.metric {
         Some(m) => {
-            report.notes.push(format!("metric: the edge lengths of {}", m.display()));
+            report.r.notes.push(format!("metric: the edge lengths of {}", m.display()));
             conformal::diffusion::hdd_metric::read_metric_tsv(m, &he).map_err(|e| one_line(e.to_string()))?
         }
         None => EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| one_line(format!("{shown}: {e}")))?,
     };
-    report.vertices = mesh.n_vertices();
-    report.faces = mesh.n_faces();
-    let with_handles = matches!(args.method, Method::Rect | Method::Annulus | Method::Slit)
-        && he.boundary_loops().len() == 2
-        && he.n_components() == 1
-        && he.genus().is_some_and(|g| g > 0);
-    let out = if with_handles { run_handles(&args, &mesh, &he, &lengths, &mut report) } else { run_method(&args, &mesh, &he, &lengths, &mut report) }
-        .map_err(|e| one_line(format!("{shown}: {e}")))?;
+    let o = options(&args, &he).map_err(|e| one_line(format!("{shown}: {e}")))?;
+    let r = std::mem::take(&mut report.r);
+    let mut out = flatten_by_method(&mesh, &he, &lengths, &o, r).map_err(|e| match e {
+        FlattenError::Input(m) => one_line(format!("{shown}: {m}")),
+        FlattenError::Lib(e) => one_line(format!("{shown}: {e}")),
+    })?;
+    report.r = std::mem::take(&mut out.report);
     report.output = args.output.display().to_string();
-    report.output_vertices = out.mesh.n_vertices();
-    report.output_faces = out.mesh.n_faces();
     io::write(&args.output, &out.mesh, out.uv.as_deref()).map_err(|e| one_line(e.to_string()))?;
     if let Some(p) = &args.png {
         write_png(&args, &out, p)?;
@@ -642,7 +339,7 @@ pub fn run(args: FlattenArgs) -> Result<i32, String> {
     if code != 0 {
         eprintln!(
             "the {} map failed a check ({} flipped, {} zero-area faces); its outputs were written for inspection",
-            report.method, report.flipped_faces, report.zero_area_faces
+            report.r.method, report.r.flipped_faces, report.r.zero_area_faces
         );
     }
     Ok(code)

@@ -20,10 +20,9 @@ use std::path::PathBuf;
 use clap::Args;
 use serde_json::json;
 
-use conformal::diffusion::handles::{colon_pipeline, detect_handles, ColonPipeline, HandleDetection, HandleParams};
-use conformal::diffusion::hdd_metric::{hdd_metric, HddMetric, HddParams};
+use conformal::diffusion::handles::{colon_pipeline, detect_handles_with_metric, ColonPipeline, HandleDetection, HandleParams};
+use conformal::diffusion::hdd_metric::HddParams;
 use conformal::mesh::{io, Mesh};
-use conformal::metric::EdgeLengths;
 use conformal::report::{CheckPolicy, Report};
 use conformal::HalfEdgeMesh;
 
@@ -102,18 +101,7 @@ pub fn run(a: HandlesArgs) -> Result<i32, String> {
             cv.write_png(p).map_err(|e| format!("{}: {e}", p.display()))?;
         }
     } else {
-        let eu = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| e.to_string())?;
-        let mut report = Report::new("handles");
-        let lengths = match &hp {
-            Some(p) => {
-                let (m, r): (HddMetric, Report) = take_hdd(hdd_metric(&he, &eu, p))?;
-                report.push_stage(r);
-                m.lengths
-            }
-            None => eu,
-        };
-        let (det, r): (HandleDetection, Report) = take_hdd(detect_handles(&he, mesh.positions(), &lengths, &params))?;
-        report.push_stage(r);
+        let (det, report): (HandleDetection, Report) = take_hdd(detect_handles_with_metric(&he, mesh.positions(), hp.as_ref(), &params))?;
         v = serde_json::to_value(&report).map_err(|e| e.to_string())?;
         fill(&mut v, &det);
         v["genus_before"] = json!(det.genus);

@@ -725,3 +725,44 @@ pub fn colon_pipeline(
     let out = report.gate(out, params.policy).map_err(HddError::CheckFailed)?;
     Ok((out, report))
 }
+
+/// The result of a step whose checks failed, taken out of the failure (the report says which
+/// check failed); any other error stays an error.
+fn taken<T: Clone + 'static>(r: Result<(T, Report), HddError>) -> Result<(T, Report), HddError> {
+    match r {
+        Ok(x) => Ok(x),
+        Err(e) => match e.check_failure().and_then(|f| f.result::<T>().map(|t| (t.clone(), f.report.clone()))) {
+            Some(x) => Ok(x),
+            None => Err(e),
+        },
+    }
+}
+
+/// Handle detection with its metric, what `conformal handles MESH [--metric hdd|euclidean]`
+/// (without `--remove`) and Python's `conformal.handles(..., remove=False)` run: the
+/// heat-diffusion metric of the Euclidean lengths (`hdd = Some`, Eq. 6.10) or the Euclidean
+/// lengths themselves (`None`), then [`detect_handles`]. The report `handles` holds the
+/// metric's report (if any) and the detection's as stages, each run under its own policy;
+/// the whole gates once under `params.policy` ([`HddError::CheckFailed`] carries the
+/// detection).
+pub fn detect_handles_with_metric(
+    mesh: &HalfEdgeMesh,
+    positions: &[[f64; 3]],
+    hdd: Option<&super::hdd_metric::HddParams>,
+    params: &HandleParams,
+) -> Result<(HandleDetection, Report), HddError> {
+    let eu = EdgeLengths::from_positions(mesh, positions)?;
+    let mut report = Report::new("handles");
+    let lengths = match hdd {
+        Some(p) => {
+            let (m, r) = taken(super::hdd_metric::hdd_metric(mesh, &eu, p))?;
+            report.push_stage(r);
+            m.lengths
+        }
+        None => eu,
+    };
+    let (det, r) = taken(detect_handles(mesh, positions, &lengths, params))?;
+    report.push_stage(r);
+    let det = report.gate(det, params.policy).map_err(HddError::CheckFailed)?;
+    Ok((det, report))
+}

@@ -12,6 +12,7 @@ pub mod spectrum;
 pub use spectrum::{consistent_mass, lbo_spectrum, pencil, MassMatrix, Pencil, PencilMass, Spectrum, SpectrumError, SpectrumParams};
 pub mod colon;
 pub mod flatten;
+pub mod flatten_dispatch;
 pub mod handle_layout;
 pub mod handles;
 pub mod hdd_metric;
