@@ -116,7 +116,8 @@ fn exact_winding_numbers() {
 }
 
 /// The CLI contract: `colon` writes the mesh and `C.handles.json`; `hdd` writes the metric;
-/// `flatten --metric` reads it; `handles --remove` reports genus before/after and the regions.
+/// `flatten --metric` reads it (and lays out the colon with its handles); `handles --remove`
+/// reports genus before/after and the regions.
 #[test]
 fn cli_colon_hdd_flatten_handles() {
     use std::process::Command;
@@ -136,14 +137,17 @@ fn cli_colon_hdd_flatten_handles() {
     let h: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(h["all_checks_passed"], serde_json::Value::Bool(true));
     assert_eq!(h["eigenvalues"].as_array().unwrap().len(), 50);
-    // flatten --metric on the colon with its 3 handles: a one-line error naming the genus and
-    // pointing to `conformal handles --remove`, exit 1, no output written
-    let refused = dir.join("refused.obj");
-    let out = Command::new(exe).args(["flatten"]).arg(&obj).args(["--method", "rect", "--metric"]).arg(&tsv).arg("-o").arg(&refused).output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("genus 3") && err.contains("conformal handles") && err.contains("--remove"), "{err}");
-    assert!(!refused.exists());
+    // flatten --metric on the colon with its 3 handles: the layout outside the handle regions
+    // (exit 0), the report names the genus and the 3 regions, 0 flips outside them
+    let flat = dir.join("flat.obj");
+    let frep = dir.join("flat.json");
+    let out = Command::new(exe).args(["flatten"]).arg(&obj).args(["--method", "rect", "--metric"]).arg(&tsv).arg("-o").arg(&flat).arg("--report").arg(&frep).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let fr: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&frep).unwrap()).unwrap();
+    assert_eq!(fr["genus"], 3);
+    assert_eq!(fr["handles"].as_array().unwrap().len(), 3);
+    assert_eq!(fr["flipped_faces"], 0);
+    assert!(flat.exists());
     let clean = dir.join("clean.obj");
     let out = Command::new(exe).args(["handles"]).arg(&obj).args(["--remove", "-o"]).arg(&clean).arg("--json").output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
