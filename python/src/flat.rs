@@ -2,4 +2,4 @@
 //! files or pictures. The dispatch itself is the library's
 //! (`conformal::diffusion::flatten_dispatch`), the one function `src/cli/flatten.rs` calls
 //! too, so the same input gives the same bits (tested from Python on `face.off`).
-pub use conformal::diffusion::flatten_dispatch::{flatten, FlattenError, FlattenOptions, FlattenReport, Flattened};
+pub use conformal::diffusion::flatten_dispatch::{flatten, FlattenError, FlattenOptions};
