@@ -75,8 +75,8 @@ pub struct HandleLayout {
 
 const CLOSURE_REASON: &str = "on the complement of the handle regions, sliced from boundary to boundary, every loop \
      has period 0 (each region has one boundary loop and dη = 0 on its faces), so the integral is path independent: \
-     only rounding and dη ≈ 1e-15 per face accumulate; 1e-8 (units: width 2π) flags a period left in (a slice \
-     through a handle)";
+     only rounding and dη ≈ 1e-15 per face accumulate; 1e-8 (units: width 2π) flags a wrong cochain or a period \
+     left in (a handle whose cycle has a non-zero period outside the regions)";
 
 /// Flatten a genus > 0 surface with exactly two boundary loops with the metric `lengths`:
 /// detect the handle regions ([`detect_handles`], positions for their centroids), then lay
@@ -156,8 +156,11 @@ fn edge_between(mesh: &HalfEdgeMesh, a: u32, b: u32) -> Option<EdgeId> {
 /// Lay out the closed form of `flat` (a boundary-basis flattening of a surface with two
 /// boundary loops) on the complement of `regions` (module docs): slice along a path between
 /// the boundaries avoiding the regions, integrate, place the region faces per face. With an
-/// empty `regions` on a surface with handles the integral is *not* path independent and the
-/// `layout_closure_outside_handles` check fails (what it is for). Gates under `params.policy`.
+/// empty `regions` on a surface with handles the layout runs across the handles: where the
+/// handle periods of `η` vanish (those of `h` are the intersection numbers of its dual path
+/// with the handle cycles) it is single-valued but folds at the zeros of `η`
+/// (`flips_outside_handles` fails); a period left in fails `layout_closure_outside_handles`.
+/// Gates under `params.policy`.
 pub fn layout_outside_regions(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
