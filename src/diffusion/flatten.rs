@@ -13,8 +13,10 @@
 //! with `λ = −2π/C` (Eq. 6.16). `η` is closed, so each face has a planar image (its edge
 //! vectors `(Re η, Im η)`), but it is not holomorphic near the handles: the flattened faces do
 //! not close up there, and the angle sums of the planar images show curvature exactly at the
-//! handles ([`super::handles`]). No global layout exists then (no fundamental domain of a
-//! surface with handles cut only between its boundaries): [`Flattening::planar`] is `None`.
+//! handles ([`super::handles`]). This function returns that form ([`Flattening::planar`] is
+//! `None`); the single-valued layout is [`super::handle_layout::flatten_with_handles`], which
+//! detects the handle regions and integrates the form on their complement, sliced between the
+//! boundaries (what `conformal flatten --method rect|annulus|slit` writes for such a surface).
 //!
 //! The conformal module of a doubly connected surface is `1/C = 1/(fᵀ L f)` (the inverse
 //! capacity, `= height/width` of the rectangle) in both cases.
@@ -93,7 +95,8 @@ pub struct Flattening {
     pub height: Vec<f64>,
     /// Boundary loop index of `γ_0`.
     pub outer: usize,
-    /// The planar map (genus 0); `None` on a surface with handles (no single-valued layout).
+    /// The planar map (genus 0); `None` on a surface with handles (the layout is
+    /// [`super::handle_layout::flatten_with_handles`]'s).
     pub planar: Option<PlanarMap>,
 }
 
