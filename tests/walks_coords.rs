@@ -70,7 +70,7 @@ fn terrain_alg1_through_the_disk() {
 /// planar).
 #[test]
 fn alg1_routes_are_explicit() {
-    use conformal::walks::coords::{alg1, is_planar, Alg1Route};
+    use conformal::walks::coords::{alg1, is_planar, Alg1Route, MapBack};
     use conformal::walks::random_walk::{simulate, WalkParams};
     use conformal::walks::{Domain, HarmonicMeasure, WalksError, WeightKind};
     let run = |net: &conformal::walks::Network| {
@@ -85,11 +85,90 @@ fn alg1_routes_are_explicit() {
     let terrain = Domain::Terrain.tm(500, WeightKind::Uniform).unwrap();
     assert!(matches!(run(&terrain).unwrap(), Alg1Route::Disk { .. }));
     let tudg = Domain::Terrain.udg(600, 10.0, 2).unwrap();
-    let e = run(&tudg).unwrap_err();
+    assert!(matches!(run(&tudg).unwrap(), Alg1Route::Disk { map_back: MapBack::LocalAffine, .. }));
+    // a non-planar UDG with holes: the holes UDG lifted onto z = 0.2 x² — still a typed
+    // error saying why (its sensors are three bands, not one), never the raw 3D average
+    let e = run(&lifted_holes_udg()).unwrap_err();
     assert!(matches!(e, WalksError::Alg1Unavailable(_)), "{e}");
-    assert!(e.to_string().contains("mle"), "{e}");
+    assert!(e.to_string().contains("mle") && e.to_string().contains("band"), "{e}");
     let mut p = disk.positions.clone();
     assert!(is_planar(&p));
     p[7][2] += 1e-12;
     assert!(!is_planar(&p));
 }
+
+/// The holes UDG (600 nodes, seed 2) lifted onto `z = 0.2 x²`, the same sensors and radius.
+fn lifted_holes_udg() -> conformal::walks::Network {
+    let flat = Domain::Holes.udg(600, 10.0, 2).unwrap();
+    let r = (10.0 * Domain::Holes.area_perimeter().0 / (std::f64::consts::PI * 600.0)).sqrt();
+    let pts = flat.positions.iter().map(|p| [p[0], p[1], 0.2 * p[0] * p[0]]).collect();
+    conformal::walks::Network::unit_disk_graph(pts, r, flat.is_boundary.clone()).unwrap()
+}
+
+/// Terrain UDG ALG1 experiment: `n` seeded sources, `m` walks each; Error_ave of ALG1 through
+/// `dc` (an optional planted defect applied to the disk estimate before mapping back).
+fn udg_alg1_error(net: &conformal::walks::Network, dc: &DiskCoordinates, defect: fn([f64; 2]) -> [f64; 2]) -> f64 {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut tot = 0.0;
+    for s in 0..100u64 {
+        let v = net.interior[rng.random_range(0..net.interior.len())];
+        let h = simulate(net, v, &WalkParams { n_walks: 100, seed: 77 + s, max_steps: 10_000_000 }).unwrap();
+        let (_, w) = dc.integrate(net, &h.counts).unwrap();
+        let p = dc.to_surface(net, defect(w)).unwrap();
+        tot += distance(p, net.positions[v]);
+    }
+    tot / 100.0
+}
+
+/// ALG1 on the non-planar UDG (terrain, 1000 nodes, mean degree 10, 100 messages, 100 seeded
+/// sources): the sensor band on the circle by angle, the harmonic extension of the walk, the
+/// local affine map back. The exit mean of the disk coordinates is the source's disk point
+/// (1e-10: the coordinates are harmonic for the walk that ran), and mapping that point back
+/// lands near the source (the map-back bias, mean over nodes, asserted ≤ 2× the README's
+/// figure); Error_ave asserted ≤ 2× the README's figure. Planted defects: the sensors put on
+/// the circle in id order instead of by angle (a wrong boundary ordering), and the disk
+/// estimate mapped back with u and v swapped (a wrong map back) — each at least doubles the
+/// error. Determinism: two constructions give the same bits.
+#[test]
+fn terrain_udg_alg1_through_the_disk() {
+    use conformal::walks::coords::{band_angles, MapBack};
+    let net = Domain::Terrain.udg(1000, 10.0, 1).unwrap();
+    let hm = HarmonicMeasure::new(&net).unwrap();
+    let dc = DiskCoordinates::new(&hm).unwrap();
+    assert_eq!(dc.map_back(), MapBack::LocalAffine);
+    let (mut worst_mean, mut bias) = (0.0f64, 0.0);
+    let sample: Vec<usize> = net.interior.iter().copied().step_by(5).collect();
+    for &v in &sample {
+        let w = hm.row(v).unwrap();
+        let mut m = [0.0; 2];
+        for (k, &b) in net.boundary.iter().enumerate() {
+            for d in 0..2 {
+                m[d] += w[k] * dc.uv[b][d];
+            }
+        }
+        worst_mean = worst_mean.max((m[0] - dc.uv[v][0]).hypot(m[1] - dc.uv[v][1]));
+        bias += distance(dc.to_surface(&net, m).unwrap(), net.positions[v]) / sample.len() as f64;
+    }
+    let ave = udg_alg1_error(&net, &dc, |w| w);
+    // planted defect 1: the sensors on the circle in id order (uniform spacing), not by angle
+    let nb = net.boundary.len();
+    let ids: Vec<f64> = (0..nb).map(|k| 2.0 * std::f64::consts::PI * k as f64 / nb as f64).collect();
+    let wrong_order = DiskCoordinates::from_boundary_angles(&hm, &ids).unwrap();
+    let ave_order = udg_alg1_error(&net, &wrong_order, |w| w);
+    // planted defect 2: the disk estimate mapped back with u and v swapped
+    let ave_swap = udg_alg1_error(&net, &dc, |w| [w[1], w[0]]);
+    eprintln!("terrain UDG ({} nodes, {nb} sensors) ALG1: exit-mean error {worst_mean:.1e}, map-back bias {bias:.4}, Error_ave {ave:.4}; planted: id-order boundary {ave_order:.4}, swapped map back {ave_swap:.4}", net.n_nodes());
+    assert!(worst_mean < 1e-10, "{worst_mean}");
+    assert!(bias <= 2.0 * BIAS_README, "map-back bias {bias}");
+    assert!(ave <= 2.0 * ALG1_TERRAIN_UDG_README && ave >= 0.5 * ALG1_TERRAIN_UDG_README, "{ave}");
+    assert!(ave_order >= 2.0 * ave && ave_swap >= 2.0 * ave, "{ave} {ave_order} {ave_swap}");
+    // determinism: the same construction, the same bits
+    let again = DiskCoordinates::new(&hm).unwrap();
+    assert!(dc.uv.iter().zip(&again.uv).all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())));
+    assert_eq!(band_angles(&net).unwrap(), band_angles(&net).unwrap());
+    assert_eq!(udg_alg1_error(&net, &again, |w| w).to_bits(), ave.to_bits());
+}
+
+/// README figures for the terrain UDG (1000 nodes, seed 1, 100 messages, 100 sources).
+const ALG1_TERRAIN_UDG_README: f64 = 0.08;
+const BIAS_README: f64 = 0.01;

@@ -27,14 +27,15 @@
 //!   names it, or is null with the reason in the report's notes for holes and UDGs).
 //!
 //! ALG1 (`integrate`) runs by [`conformal::walks::coords::alg1`]: planar positions on planar
-//! domains (TM and UDG), the harmonic disk coordinates on the terrain TM (`summary.alg1` names
-//! the route); on the terrain UDG it is not available and `summary.alg1_unavailable` (and a
-//! report note) says why.
+//! domains (TM and UDG), the harmonic disk coordinates on the terrain (`summary.alg1` names
+//! the route: `disk`, with `alg1_map_back` = `faces` on the TM, `local_affine` on the UDG); a
+//! network where no route exists (a non-planar one with holes) gives `integrate` = null and
+//! `summary.alg1_unavailable` (and a report note) says why.
 //!
 //! `--k 2 --grid N`: the two-source grid experiment (Fig. 46, [`conformal::walks::multi`]);
 //! `--line SPACING`: the moving-source experiment; `--domain-sizes`: the N_domain sweep
 //! (`error_vs_nodes.csv`, `error_vs_nodes.png`). ALG1 through the harmonic disk coordinates of
-//! the walk is `integrate_disk` ([`conformal::walks::coords`]). Plots carry a title, axis labels
+//! the walk is `integrate_disk` ([`conformal::walks::coords`]; TM and UDG of one boundary loop / band). Plots carry a title, axis labels
 //! and ranges; a progress bar runs on stderr.
 //!
 //! Exit status: 0; 1 bad input; 2 bad command line; 3 a failed check (outputs still written).
@@ -42,7 +43,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use conformal::render::plot::{line_plot_labeled, Series};
 use conformal::report::{CheckPolicy, Report};
 use conformal::walks::localize::{crb_rms, distance, fisher, mle, ColumnCache};
-use conformal::walks::coords::{alg1, Alg1Route, DiskCoordinates};
+use conformal::walks::coords::{alg1, alg1_in, Alg1Route, DiskCoordinates};
 use conformal::walks::multi::{best_pair, crb_line, crb_mixture, grid_candidates, mle_line, FaceLocator};
 use conformal::walks::random_walk::{sample_exits, simulate_mixture};
 use conformal::walks::{Domain, HarmonicMeasure, Network, WalksError, WeightKind};
@@ -193,8 +194,9 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         verify::harmonic_measure::exit_distributions(&rows, 1e-9).because(conformal::walks::harmonic_measure::SUM_TOLERANCE_REASON),
     );
     // ALG1 through the harmonic disk coordinates of the walk (one boundary loop: disk,
-    // irregular, terrain TM); None for holes and UDG networks
-    let disk = if net.faces.is_empty() { None } else { DiskCoordinates::new(&hm).ok() };
+    // irregular, terrain TM; one band of sensors: disk, irregular, terrain UDG); None with holes
+    let disk = DiskCoordinates::new(&hm).ok();
+    let planar = conformal::walks::coords::is_planar(&net.positions);
     let mut cache = ColumnCache::new();
     let mut results = Vec::new();
     let progress = indicatif::ProgressBar::new((a.messages.len() * a.sources) as u64);
@@ -210,6 +212,7 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
     let mut per = String::from("messages,experiment,source,x,y,z,distance_from_centre,error_mle,error_alg1,crb_rms\n");
     let mut first_scatter: Option<(Vec<[f64; 2]>, Vec<[f64; 2]>)> = None;
     let (mut alg1_route, mut alg1_why): (Option<&str>, Option<String>) = (None, None);
+    let mut alg1_map_back: Option<conformal::walks::coords::MapBack> = None;
     let t0 = std::time::Instant::now();
     for (mi, &m) in a.messages.iter().enumerate() {
         if special.is_some() {
@@ -235,7 +238,11 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
             }
             progress.inc(1);
             let e1 = if a.k == 1 {
-                match alg1(&hm, &counts) {
+                let z = match (&disk, planar) {
+                    (Some(dc), false) => alg1_in(dc, &net, &counts),
+                    _ => alg1(&hm, &counts),
+                };
+                match z {
                     Ok(z) => {
                         let e = distance(z.source, truth[0]);
                         e_int.push(e);
@@ -243,6 +250,9 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
                             Alg1Route::Planar => "planar",
                             Alg1Route::Disk { .. } => "disk",
                         });
+                        if let Alg1Route::Disk { map_back, .. } = z.route {
+                            alg1_map_back.get_or_insert(map_back);
+                        }
                         Some(e)
                     }
                     Err(WalksError::Alg1Unavailable(why)) => {
@@ -309,8 +319,8 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         report.note(format!("integrate (ALG1) not run: {why}"));
     }
     let fig44_disk: serde_json::Value = match &disk {
-        Some(_) => serde_json::json!("exit_distribution_disk.png"),
-        None => {
+        Some(_) if !net.faces.is_empty() => serde_json::json!("exit_distribution_disk.png"),
+        _ => {
             let why = if net.faces.is_empty() {
                 "no conformal disk picture: a unit disk graph has no faces to map to the disk"
             } else {
@@ -344,6 +354,7 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         "integrate": results.first().map(|r| r["integrate"].clone()),
         "integrate_disk": results.first().map(|r| r["integrate_disk"].clone()),
         "alg1": alg1_route,
+        "alg1_map_back": alg1_map_back,
         "alg1_unavailable": alg1_why,
         "exit_distribution_disk": fig44_disk,
         "results": results,
@@ -406,7 +417,7 @@ fn experiment(a: ExperimentArgs) -> Result<i32, String> {
         .map_err(|e| e.to_string())?;
     // Fig. 44 with its conformal-disk half: the same distribution on the harmonic disk
     // coordinates of the walk (disk-topology TM domains)
-    if let Some(dc) = &disk {
+    if let (Some(dc), false) = (&disk, net.faces.is_empty()) {
         conformal::render::plot::exit_distribution_pair(&net.positions, &dc.uv, &net.faces, &net.boundary, &omega, net.positions[v0], dc.uv[v0], 640, &a.out.join("exit_distribution_disk.png"))
             .map_err(|e| e.to_string())?;
     }
@@ -535,7 +546,7 @@ fn sweep_point(a: &ExperimentArgs, domain: Domain, n: usize) -> Result<(serde_js
     }
     .map_err(|e| e.to_string())?;
     let hm = HarmonicMeasure::new(&net).map_err(|e| e.to_string())?;
-    let disk = if net.faces.is_empty() { None } else { DiskCoordinates::new(&hm).ok() };
+    let disk = DiskCoordinates::new(&hm).ok();
     let m = a.messages[0];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed ^ 0x5eed_5eed);
     let mut cache = ColumnCache::new();
