@@ -219,9 +219,10 @@ fn locate_integrate_on_a_surface_goes_through_the_disk() {
 
 /// Fig. 44's conformal-disk half and ALG1's routes in the experiment runner: the terrain TM
 /// draws `exit_distribution_disk.png` (two square panels side by side) and runs ALG1 through
-/// the disk (`alg1 = disk`, `integrate` = `integrate_disk`); the terrain UDG runs no ALG1 and
-/// says why (`alg1_unavailable`, a report note) instead of silently averaging 3D positions;
-/// the domain with holes has no disk picture and says so.
+/// the disk (`alg1 = disk`, `integrate` = `integrate_disk`, map back by faces); the terrain
+/// UDG runs ALG1 through its disk coordinates too (map back by the local affine fit,
+/// `integrate` = `integrate_disk`, no `alg1_unavailable`) but has no disk picture (no faces)
+/// and says so; the domain with holes has no disk picture and says so.
 #[test]
 fn experiment_draws_the_disk_half_and_names_alg1_routes() {
     let bin = env!("CARGO_BIN_EXE_conformal");
@@ -244,10 +245,14 @@ fn experiment_draws_the_disk_half_and_names_alg1_routes() {
     assert_eq!(t["integrate"]["error_ave"], t["integrate_disk"]["error_ave"]);
     assert!(t["integrate"]["error_ave"].as_f64().unwrap() < 0.3);
     let u = run(&["walks", "experiment", "terrain", "--model", "udg", "--nodes", "400", "--messages", "100", "--sources", "4", "--seed", "2"], "terrain_udg");
-    assert!(u["integrate"].is_null() && u["alg1"].is_null());
-    assert!(u["alg1_unavailable"].as_str().unwrap().contains("mle"), "{}", u["alg1_unavailable"]);
-    assert!(u["report"]["notes"].to_string().contains("integrate (ALG1) not run"), "{}", u["report"]["notes"]);
+    assert_eq!(u["alg1"], "disk");
+    assert_eq!(u["alg1_map_back"], "local_affine");
+    assert_eq!(t["alg1_map_back"], "faces");
+    assert!(u["alg1_unavailable"].is_null());
+    assert_eq!(u["integrate"]["error_ave"], u["integrate_disk"]["error_ave"]);
+    assert!(u["integrate"]["error_ave"].as_f64().unwrap() < 0.3, "{}", u["integrate"]);
     assert!(u["exit_distribution_disk"].is_null());
+    assert!(u["report"]["notes"].to_string().contains("no faces"), "{}", u["report"]["notes"]);
     let ho = run(&["walks", "experiment", "holes", "--model", "tm", "--nodes", "400", "--messages", "100", "--sources", "4", "--seed", "2"], "holes_tm");
     assert_eq!(ho["alg1"], "planar");
     assert!(ho["exit_distribution_disk"].is_null());

@@ -28,10 +28,13 @@ use super::{Network, WalksError};
 use crate::exact::{orient2d, Sign};
 
 /// Nodes in the local affine fit that maps a disk point back to a UDG's coordinates
-/// ([`MapBack::LocalAffine`]). About the UDG's mean degree (10): fewer follows the node-level
-/// noise of the harmonic coordinates, more bends less with the surface (measured on the
-/// terrain UDG, 1000 nodes, 100 messages, 100 sources: see the README).
-pub const LOCAL_FIT_NODES: usize = 12;
+/// ([`MapBack::LocalAffine`]). Terrain UDG (1000 nodes, 100 messages, 100 sources;
+/// `tests/walks_coords.rs`): k = 6 / 8 / 12 / 20 / 40 give ALG1 Error_ave 0.118 / 0.110 /
+/// 0.106 / 0.095 / 0.093 and map-back bias (the exact exit mean mapped back, mean distance to
+/// the source) 0.012 / 0.016 / 0.019 / 0.024 / 0.034: a larger fit averages the node-level
+/// noise of the harmonic coordinates, a smaller one bends with the surface; 20 (twice the
+/// mean degree) is taken.
+pub const LOCAL_FIT_NODES: usize = 20;
 
 /// How a disk point is mapped back to the network's coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -121,6 +124,15 @@ impl DiskCoordinates {
             Back::Faces(FaceLocator::from_parts(&uv, &net.faces)?)
         };
         Ok(DiskCoordinates { uv, back })
+    }
+
+    /// The same coordinates with `k` nodes (at least 3) in the local affine map back (UDG;
+    /// no effect on a TM).
+    pub fn with_fit_nodes(mut self, k: usize) -> DiskCoordinates {
+        if let Back::LocalAffine { k: kk } = &mut self.back {
+            *kk = k.clamp(3, self.uv.len());
+        }
+        self
     }
 
     /// How [`Self::to_surface`] maps a disk point back.
