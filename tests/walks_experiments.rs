@@ -30,13 +30,21 @@ fn tm_figures() {
 /// UDG (mean degree 10): irregular ≤ 0.08, holes ≤ 0.07, non-planar ≤ 0.09 (the chapter's
 /// bounds). The terrain UDG met it only once its sensors were drawn uniformly per unit
 /// surface area with the radius from the surface area (planar-uniform points lifted onto the
-/// bump: mean degree 8.7, Error_ave 0.103; now 9.7 and 0.080, see README).
+/// bump: mean degree 8.7, Error_ave 0.103; now 9.7 and 0.080, see README). The terrain UDG's
+/// ALG1 (through its harmonic disk coordinates, local affine map back) within 2× of the
+/// README's 0.106.
 #[test]
 fn udg_figures() {
     for (domain, bound) in [("irregular", 0.08), ("holes", 0.07), ("terrain", 0.09)] {
         let j = run(domain, "udg");
         let ave = j["mle"]["error_ave"].as_f64().unwrap();
-        eprintln!("{domain} UDG: Error_ave {ave:.4} (chapter {bound})");
+        eprintln!("{domain} UDG: Error_ave {ave:.4} (chapter {bound}), ALG1 {:?} ({})", j["integrate"]["error_ave"], j["alg1"]);
         assert!(ave <= bound, "{domain}: {ave} > {bound}");
+        if domain == "terrain" {
+            // ALG1 on the non-planar UDG, through its disk coordinates (README: 0.106)
+            let a1 = j["integrate"]["error_ave"].as_f64().unwrap();
+            assert_eq!(j["alg1"], "disk");
+            assert!(a1 <= 2.0 * 0.106 && a1 >= 0.106 / 2.0, "terrain UDG ALG1 {a1}");
+        }
     }
 }
