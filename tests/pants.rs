@@ -71,12 +71,14 @@ fn eight_two_pants_three_geodesics_four_hexagons() {
     assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
     // the README's figures for eight.off, asserted at most 2x above them
     let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
-    assert!(worst("_angles") < 2.8e-13, "angles {}", worst("_angles"));
-    assert!(worst("_law") < 2.4e-13, "law {}", worst("_law"));
-    assert!(worst("_relation") < 2.6e-11, "relation {}", worst("_relation"));
-    assert!(worst("_congruence") < 2.2e-9, "congruence {}", worst("_congruence"));
-    assert!(worst("total_area") < 1.2e-13, "total area {}", worst("total_area"));
-    assert!(worst("_length") < 5.4e-11, "traced lengths {}", worst("_length"));
+    // (walks in face frames: relation 7.4e-11 and congruence 6.7e-9, up from 1.3e-11 and
+    // 1.1e-9 with the root-frame walk; angles, law, area and lengths down)
+    assert!(worst("_angles") < 8.8e-14, "angles {}", worst("_angles"));
+    assert!(worst("_law") < 4.1e-14, "law {}", worst("_law"));
+    assert!(worst("_relation") < 1.5e-10, "relation {}", worst("_relation"));
+    assert!(worst("_congruence") < 1.35e-8, "congruence {}", worst("_congruence"));
+    assert!(worst("total_area") < 7.2e-15, "total area {}", worst("total_area"));
+    assert!(worst("_length") < 4e-13, "traced lengths {}", worst("_length"));
     for cv in &d.curves {
         eprintln!("curve {:?} length {:.12} segments {}", cv.word, cv.length, cv.geodesic.segments.len());
     }
@@ -159,32 +161,61 @@ fn eight_and_its_midpoint_subdivision_agree_along_the_same_classes() {
     assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
 }
 
-/// genus_surface(3, 16) (1980 vertices): the counts and the topology and area checks hold;
-/// the precision checks of the traced geodesics and hexagons do not all reach their
-/// tolerances on this domain (rounding of the charts far from the root; a known limit, see
-/// the README), so the run is lenient and those are printed, not asserted.
+/// genus_surface(3, 16) (1980 vertices): 4 pants, 6 curves, 8 hexagons, every check
+/// passing (gated run): the walks and the hexagons work in each face's own frame with side
+/// pairings built from face frames (`Charts::face_frame_hp`), so the charts far from the root
+/// no longer lose `ε/(1 − |z|)`.
 #[test]
 fn genus3_four_pants_six_curves_eight_hexagons() {
     let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");
     let u = uniformized(&m);
-    let p = PantsParams { policy: conformal::report::CheckPolicy::Lenient, ..Default::default() };
-    let d = decompose(&u, Some(m.positions()), &p).expect("lenient run");
+    let d = expect_ok(decompose(&u, Some(m.positions()), &PantsParams::default()));
+    for c in d.report.all_checks() {
+        eprintln!("{} {:.3e} <= {:.1e} {}", c.name, c.value, c.tolerance, c.pass);
+    }
+    assert!(d.report.all_passed());
     assert_eq!(d.pants.len(), 4);
     assert_eq!(d.curves.len(), 6);
     assert_eq!(d.pants.iter().map(|p| p.hexagons.hexagons.len()).sum::<usize>(), 8);
-    for c in d.report.all_checks() {
-        if c.name.ends_with("_topology") || c.name.ends_with("_count") || c.name == "gluing" {
-            assert!(c.pass, "{}", conformal::report::failed_check_line(c));
-        }
-        if !c.pass {
-            eprintln!("genus 3 (not asserted): {}", conformal::report::failed_check_line(c));
+    for p in &d.pants {
+        for (h, r) in p.hexagons.hexagons.iter().zip(&p.hexagons.reports) {
+            assert!(h.angles.iter().all(|a| (a - PI / 2.0).abs() < 1e-8), "{:?}", h.angles);
+            assert!(r.max_law_residual <= 1e-8, "law {}", r.max_law_residual);
         }
     }
     let total: f64 = d.pants.iter().map(|p| p.area).sum();
-    eprintln!("genus 3 total area {total} vs 8 pi = {}", 8.0 * PI);
+    assert!((total - 8.0 * PI).abs() < 1e-8, "total area {total} vs 8 pi");
     for n in &d.report.notes {
         eprintln!("note: {n}");
     }
+}
+
+/// The crossing fractions of `gd` recomputed the way the walk decided them before the face
+/// frames: the axis of the f64 holonomy read in each face's *domain* coordinates (root
+/// frame) against the face's domain corners in the Klein model.
+fn root_frame_fractions(charts: &conformal::registration::geodesics::Charts, gd: &conformal::registration::geodesics::TracedGeodesic) -> conformal::registration::geodesics::TracedGeodesic {
+    use conformal::hyperbolic::poincare::distance;
+    use conformal::hyperbolic::C64;
+    let mut g = gd.clone();
+    let n = g.segments.len();
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    for i in 0..n {
+        let s = gd.segments[i];
+        let ax = conformal::ricci::fuchsian::axis(&gd.local_holonomy(i)).expect("axis");
+        let (u, v) = (ax.repelling, ax.attracting);
+        let f = s.face.idx();
+        let kx = s.exit.idx() - 3 * f;
+        let (ka, kb) = (charts.klein(f, kx), charts.klein(f, (kx + 1) % 3));
+        let (oa, ob) = (orient(u, v, ka), orient(u, v, kb));
+        let t = (oa / (oa - ob)).clamp(0.0, 1.0);
+        let x = C64::new(ka[0] + t * (kb[0] - ka[0]), ka[1] + t * (kb[1] - ka[1]));
+        let z = x.scale(1.0 / (1.0 + (1.0 - x.norm_sqr()).max(0.0).sqrt()));
+        let (pa, pb) = (charts.poincare(f, kx), charts.poincare(f, (kx + 1) % 3));
+        let frac = (distance(pa, z) / distance(pa, pb)).clamp(0.0, 1.0);
+        g.segments[i].exit_s = frac;
+        g.segments[(i + 1) % n].entry_s = 1.0 - frac;
+    }
+    g
 }
 
 #[test]
@@ -389,8 +420,7 @@ mod with_boundary {
             let trim = trim_boundary_ears(&m0).unwrap();
             let lms = trim.landmarks_to_trimmed(&lms0).unwrap();
             let (c, r) = cut_and_decompose(&trim.mesh, &lms, &PantsParams::default());
-            // known limitation (README): the precision checks of the long curves fail, gated
-            assert!(matches!(r, Err(PantsError::CheckFailed(_))));
+            assert!(r.is_ok(), "face.off with 4 slits: a check failed (printed above)");
             c
         })
     }
@@ -448,26 +478,18 @@ mod with_boundary {
     }
 
     /// face.off with the 4 slits of tests/data/face.4slits.landmarks: 3 pants along 2
-    /// curves, the topology, gluing, count and curve-length checks pass; the long curves
-    /// (lengths 8.8 and 10.4, boundaries up to 15.5) miss their turning-angle, closure, area
-    /// and hexagon checks (2e-7..8e-7 rad, hexagon sides to 7e-6, areas to 2e-7: the
-    /// root-frame domain coordinates within 1e-7 of the circle; a known limitation, README),
-    /// and the decomposition is gated (CheckFailed with the result).
+    /// curves (lengths 8.8 and 10.4, boundaries up to 15.5, a domain reaching within 1e-7 of
+    /// the circle), every check passing (gated): angles π/2 within 1e-8, hexagon law within
+    /// 1e-8, total area 6π within 1e-8.
     #[test]
     fn face_with_four_slits_is_three_pants() {
         let c = face4();
         let d = &c.d;
         assert_eq!((d.pants.len(), d.curves.len()), (3, 2));
-        for name in ["pants_count", "curve_count", "gluing", "pants0_topology", "pants1_topology", "pants2_topology"] {
-            assert!(d.report.check(name).is_some_and(|c| c.pass), "{name}");
-        }
+        assert_all_pants_checks(c, 3, 2, -3);
         assert!(c.u.report.check("boundary_holonomy_length").is_some_and(|c| c.pass && c.value < 1e-9));
-        assert!(d.report.check("curve0_length").is_some_and(|c| c.pass) && d.report.check("curve1_length").is_some_and(|c| c.pass));
-        let failed: Vec<String> = d.report.failed_checks().iter().map(|c| c.name.clone()).collect();
-        assert!(!failed.is_empty());
-        eprintln!("failed (precision): {failed:?}");
         let total: f64 = d.pants.iter().map(|p| p.area).sum();
-        assert!((total - 6.0 * PI).abs() < 1e-5, "total area {total}");
+        assert!((total - 6.0 * PI).abs() < 1e-8, "total area {total}");
         // every surface boundary appears on exactly one pants, every curve on two
         let mut seen = vec![0; 5];
         for p in &c.d.pants {
@@ -476,6 +498,22 @@ mod with_boundary {
             }
         }
         assert_eq!(seen, vec![1; 5]);
+    }
+
+    /// Planted precision loss: the crossings of face.off's longest cutting curve decided in
+    /// root-frame domain coordinates (the walk before the face frames) bend the geodesic
+    /// beyond the 1e-8 rad gate, where the own-frame crossings of the library pass it.
+    #[test]
+    fn root_frame_crossings_fail_the_geodesic_gate_where_own_frames_pass() {
+        let c = face4();
+        let lay = c.u.layout.as_ref().unwrap();
+        let charts = conformal::registration::geodesics::Charts::new(lay, c.u.group.as_ref().unwrap()).unwrap();
+        let gd = &c.d.curves.iter().max_by(|a, b| a.length.total_cmp(&b.length)).unwrap().geodesic;
+        let own = verify::pants::closed_polyline(&polyline_segments(&lay.mesh, &lay.lengths, gd));
+        let old = verify::pants::closed_polyline(&polyline_segments(&lay.mesh, &lay.lengths, &super::root_frame_fractions(&charts, gd)));
+        eprintln!("length {:.3}: own frames turning {:.3e} offset {:.3e}; root frame turning {:.3e} offset {:.3e}", gd.length, own.max_turning_conditioned, own.max_offset, old.max_turning_conditioned, old.max_offset);
+        assert!(own.max_turning_conditioned <= 1e-8 && own.max_offset <= 1e-10, "{own:?}");
+        assert!(old.max_turning_conditioned > 1e-8 || old.max_offset > 1e-10, "{old:?}");
     }
 }
 

@@ -9,24 +9,40 @@
 //! (the same convention as [`crate::ricci::fuchsian::loop_deck_transformation`]).
 //!
 //! **Tracing.** The axis of a hyperbolic deck element `A` (repelling → attracting fixed
-//! point, in the root frame) is a fixed line of the cover. In face `f` with chart `T` it is
-//! the line `T⁻¹(axis)`; in the Klein model (Eq. 4.6) hyperbolic triangles are straight and
-//! the line is the chord between its ideal end points (which the Klein map fixes), so where
-//! it leaves the face is decided by the **exact orientation** of the face corners relative
-//! to the chord (`crate::exact::orient2d`; a corner exactly on the chord counts as left, a
-//! consistent symbolic perturbation). The next face is entered through the twin half-edge,
-//! whose two corner signs are carried over (not recomputed), so the walk is combinatorially
-//! consistent on both sides of every edge; only the new corner is classified in the new
-//! chart. Crossing points are stored as hyperbolic arc-length fractions along the crossed
-//! side (chart independent). The walk starts at the face containing the point of the axis
-//! closest to the origin (located by walking the straight Klein chord from the first face)
-//! and stops when it crosses its first side again after one translation length.
+//! point, in the root frame) is a fixed line of the cover. The walk works in each face's
+//! **own frame** ([`Charts::local_corners`]: the face laid out from its three lengths near the
+//! origin), carrying the high-precision *cover chart* (own frame → cover) as the product of
+//! the start face's frame ([`Charts::face_frame_hp`]) and the local transitions crossed; the
+//! axis' end points (high precision) are pulled back by it once per face. In the Klein model
+//! (Eq. 4.6) hyperbolic triangles are straight and the line is the chord between its ideal
+//! end points (which the Klein map fixes), so where it leaves the face is decided by the
+//! **exact orientation** of the face corners relative to the chord (`crate::exact::orient2d`;
+//! a corner exactly on the chord counts as left, a consistent symbolic perturbation). The
+//! next face is entered through the twin half-edge, whose two corner signs are carried over
+//! (not recomputed), so the walk is combinatorially consistent on both sides of every edge;
+//! only the new corner is classified in the new frame. Crossing points are stored as
+//! hyperbolic arc-length fractions along the crossed side (chart independent). The walk
+//! starts at the face containing the point of the axis closest to the origin (located by
+//! walking the straight Klein chord from the first face), restarts from the best-conditioned
+//! face of one period, and stops when it crosses its first side again after one translation
+//! length; it is then walked once more along the axis of the holonomy of the loop of faces
+//! just walked, read from the local transitions (see [`trace_holonomy_hp`]).
+//!
+//! **Precision** (issue 11): a domain vertex at hyperbolic distance `r` from the root lies
+//! within `δ ≈ 2e^{−r}` of the unit circle, where its f64 coordinates fix it only to `ε/δ`
+//! (and the Klein model to `ε/δ²`); deciding crossings there bent face.off's long curves by
+//! up to 1.4e-4 rad (tests/pants.rs, the planted root-frame route). In own frames every face
+//! is resolved to `ε`. Deck elements far from the root (entries `~e^d`) are kept unrounded
+//! ([`TracedGeodesic::deck_hp`], [`TracedGeodesic::holonomy_hp`]) where the pants lifts are
+//! built from them, and the word's holonomy (a product of side pairings, each exact at the
+//! faces it was fitted to but felt at the walk amplified by `e^d`) is replaced for the second
+//! walk by the loop's own holonomy from the local transitions.
 use super::PantsError;
 use crate::exact::{orient2d, Sign};
 use crate::hyperbolic::cosine_law::Geometry;
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::{Mobius, MobiusKind, C64};
-use crate::ricci::fuchsian::{axis, hp_from, hp_mul, hp_round, DeckGroup, HpMatrix};
+use crate::ricci::fuchsian::{hp_from, hp_mul, hp_round, DeckGroup, HpMatrix};
 use crate::ricci::layout::Layout;
 use crate::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId};
 
@@ -58,6 +74,30 @@ pub struct Charts<'a> {
     /// followed on a surface with boundary by the boundary classes
     /// ([`DeckGroup::boundary_generators`]).
     pub generators: Vec<Mobius>,
+    /// [`Charts::generators`] in high precision (root frame; empty in the placement frame).
+    generators_hp: Vec<HpMatrix>,
+    /// Per face: its corners in the face's own frame ([`Charts::local_corners`]).
+    local: Vec<[C64; 3]>,
+    /// What the face-frame pairings measured (root frame; default in the placement frame).
+    pub diagnostics: FrameDiagnostics,
+    /// Whether the deck charts (segment charts, pants lifts) are multiplied in high precision.
+    hp_deck: bool,
+}
+
+/// Measurements of [`Charts`]' face-frame pairings (root frame): how far the inputs they
+/// replace were off.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FrameDiagnostics {
+    /// Largest hyperbolic distance between a corner of a cut face evaluated from its face
+    /// frame and its f64 domain coordinates ([`Layout::coords`]): the rounding of the layout
+    /// coordinates far from the root.
+    pub coordinate_error: f64,
+    /// Largest `‖Φ_f⁻¹ P_new⁻¹ P_old Φ_f ∓ I‖` over the side pairings: the deck group's
+    /// pairing (fitted to the cut vertices' copies) against the face-frame pairing, felt at
+    /// the face `f` it starts from.
+    pub pairing_shift: f64,
+    /// Smallest `1 − |z|` over the domain coordinates.
+    pub min_circle_gap: f64,
 }
 
 impl<'a> Charts<'a> {
@@ -181,7 +221,181 @@ impl<'a> Charts<'a> {
             group.all_generators()
         };
         let klein = coords.iter().map(|&z| klein_of(z)).collect();
-        Ok(Charts { layout, pairing, pairing_hp, coords, klein, frame, group: chart_group, generators })
+        let local = (0..mesh.n_faces()).map(|f| local_corners(layout, f)).collect::<Result<Vec<_>, _>>()?;
+        let mut charts = Charts { layout, pairing, pairing_hp, coords, klein, frame, group: chart_group, generators, generators_hp: Vec::new(), local, diagnostics: FrameDiagnostics::default(), hp_deck: true };
+        if placed.is_none() {
+            charts.frame_pairings()?;
+        }
+        Ok(charts)
+    }
+
+    /// Root frame: the generators as high-precision products of the deck group's
+    /// high-precision side pairings along the generator loops ([`Charts::word_holonomy_hp`]),
+    /// and the side pairings also built from *face frames* ([`Charts::face_frame_hp`]:
+    /// `P = Φ_g M_h⁻¹ Φ_f⁻¹` crossing `h` from `f` to `g`, `M_h` the local transition) to
+    /// measure the deck group's ([`FrameDiagnostics`]); those are used only when the deck
+    /// group has no high-precision pairings. (Measured: the two agree to `pairing_shift`
+    /// 1e-12 on face.off with 4 slits, so the pairings were not where its precision was lost;
+    /// the fitted ones keep the cycle relations along a whole branch better — eight.off
+    /// pants relation 7.4e-11 against 4.6e-10 with the face-frame ones, exact at one edge.)
+    fn frame_pairings(&mut self) -> Result<(), PantsError> {
+        let layout = self.layout;
+        let mesh = &layout.mesh;
+        let nb = self.group.pairings.len();
+        if nb == 0 {
+            return Ok(());
+        }
+        let mut pairing_hp: Vec<Option<HpMatrix>> = vec![None; mesh.n_halfedges()];
+        let mut pairing: Vec<Option<Mobius>> = vec![None; mesh.n_halfedges()];
+        let mut maps_hp = Vec::with_capacity(nb);
+        for b in 0..nb {
+            let p = &self.group.pairings[b];
+            let h = *p.path.first().ok_or_else(|| PantsError::Unsupported(format!("side pairing {b}: empty cut path")))?;
+            let bad = |d: &str| PantsError::Unsupported(format!("side pairing {b}: {d}"));
+            let f = mesh.face(h).ok_or_else(|| bad("cut half-edge without a face"))?.idx();
+            let t = mesh.twin(h);
+            let g = mesh.face(t).ok_or_else(|| bad("cut half-edge without a twin face"))?.idx();
+            let m = self.transition_local(f, h.idx() - 3 * f, g, t.idx() - 3 * g).ok_or_else(|| bad("degenerate transition"))?;
+            let (pf, pg) = (self.face_frame_hp(f).ok_or_else(|| bad("no face frame"))?, self.face_frame_hp(g).ok_or_else(|| bad("no face frame"))?);
+            let map_hp = hp_mul(&hp_mul(&pg, &hp_from(&m.inverse())), &crate::ricci::fuchsian::hp_inverse(&pf));
+            // diagnostics: the old pairing felt at face f, the layout coordinates of f and g
+            {
+                let old = match self.group.pairings_hp.get(b) {
+                    Some(x) if self.group.pairings_hp.len() == nb => x.clone(),
+                    _ => hp_from(&p.map),
+                };
+                let d = hp_mul(&hp_mul(&crate::ricci::fuchsian::hp_inverse(&pf), &hp_mul(&crate::ricci::fuchsian::hp_inverse(&map_hp), &old)), &pf);
+                self.diagnostics.pairing_shift = self.diagnostics.pairing_shift.max(crate::ricci::fuchsian::hp_distance_to_identity(&d));
+                for (face, frame) in [(f, &pf), (g, &pg)] {
+                    for k in 0..3 {
+                        let e = crate::ricci::fuchsian::hp_disk_mismatch(frame, self.local[face][k], self.poincare(face, k));
+                        self.diagnostics.coordinate_error = self.diagnostics.coordinate_error.max(e);
+                    }
+                }
+            }
+            // the deck group's own high-precision pairings (fitted to the two farthest copies
+            // along the branch) when it has them: they agree with the face-frame ones to the
+            // measured `pairing_shift` (1e-12 on face.off with 4 slits) and keep the cycle
+            // relations along the whole branch better (eight.off: pants relation 7.7e-11
+            // against 4.6e-10 with the face-frame pairings, which are exact at one edge only)
+            let map_hp = if self.group.pairings_hp.len() == nb { self.group.pairings_hp[b].clone() } else { map_hp };
+            let map = hp_round(&map_hp).and_then(|x| crate::ricci::fuchsian::su11_projection(&x)).ok_or_else(|| bad("singular"))?;
+            let mi = crate::ricci::fuchsian::hp_inverse(&map_hp);
+            let inv = map.inverse();
+            for &x in &p.path {
+                pairing[x.idx()] = Some(inv);
+                pairing[mesh.twin(x).idx()] = Some(map);
+                pairing_hp[x.idx()] = Some(mi.clone());
+                pairing_hp[mesh.twin(x).idx()] = Some(map_hp.clone());
+            }
+            self.group.pairings[b].map = map;
+            maps_hp.push(map_hp);
+        }
+        self.group.pairings_hp = maps_hp;
+        self.diagnostics.min_circle_gap = self.coords.iter().map(|z| 1.0 - z.abs()).fold(1.0, f64::min);
+        self.pairing = pairing;
+        self.pairing_hp = pairing_hp;
+        // closed surfaces keep f64 deck charts for the segment charts and the pants lifts
+        // (eight.off: pants relation 7.4e-11 with them, 2.7e-10 with the high-precision ones;
+        // not understood); the walks are in face frames either way
+        self.hp_deck = !self.group.boundary_generators.is_empty();
+        let base = mesh.vertex_halfedge(layout.generators.root);
+        let loops: Vec<&Vec<HalfedgeId>> = layout.generators.genus_loops.iter().chain(&self.group.boundary_lassos).collect();
+        let mut gens_hp = Vec::with_capacity(loops.len());
+        let mut gens = Vec::with_capacity(loops.len());
+        for (k, lp) in loops.iter().enumerate() {
+            let bad = || PantsError::Unsupported(format!("generator loop {k} is not closed at the root"));
+            let d = crate::ricci::fuchsian::loop_deck_transformation_hp(layout, &self.group, base, lp).ok_or_else(bad)?;
+            gens.push(hp_round(&d).and_then(|x| crate::ricci::fuchsian::su11_projection(&x)).ok_or_else(bad)?);
+            gens_hp.push(d);
+        }
+        for (k, m) in gens.iter().enumerate() {
+            if k < self.group.generators.len() {
+                self.group.generators[k].map = *m;
+            } else if let Some(x) = self.group.boundary_generators.get_mut(k - self.group.generators.len()) {
+                x.map = *m;
+            }
+        }
+        self.generators = gens;
+        self.generators_hp = gens_hp;
+        Ok(())
+    }
+
+    /// The corners of face `f` in its own frame (from its three edge lengths alone): corner
+    /// 0 at the origin, corner 1 on the positive real axis, corner 2 above it.
+    pub fn local_corners(&self, f: usize) -> [C64; 3] {
+        self.local[f]
+    }
+
+    /// [`Charts::side_point`] in the own frame of `face(h)` ([`Charts::local_corners`]).
+    pub fn local_side_point(&self, h: HalfedgeId, s: f64) -> C64 {
+        let (f, k) = (h.idx() / 3, h.idx() % 3);
+        point_at(self.local[f][k], self.local[f][(k + 1) % 3], s)
+    }
+
+    /// The isometry from the own frame of face `g` to that of its neighbour `f`, where side
+    /// `j` of `g` (corner `j → j+1`) is glued to side `k` of `f` (reversed): exact to `ε`,
+    /// both frames being near the origin.
+    fn transition_local(&self, f: usize, k: usize, g: usize, j: usize) -> Option<Mobius> {
+        let (lf, lg) = (&self.local[f], &self.local[g]);
+        crate::ricci::fuchsian::disk_two_point(lg[j], lg[(j + 1) % 3], lf[(k + 1) % 3], lf[k])
+    }
+
+    /// The isometry from the own frame of face `f` to its domain copy (root frame,
+    /// [`Layout::coords`]) in high precision: the product of the local transitions along the
+    /// layout's placement tree ([`Layout::entered_by`]) from the tree's first face, whose
+    /// frame is fitted to its (accurate, central) placement coordinates.
+    pub fn face_frame_hp(&self, f: usize) -> Option<HpMatrix> {
+        let layout = self.layout;
+        let sm = &layout.sliced.mesh;
+        let mut chain: Vec<Mobius> = Vec::new();
+        let mut g = f;
+        while let Some(t) = *layout.entered_by.get(g)? {
+            let s = sm.twin(t);
+            let p = sm.face(s)?.idx();
+            chain.push(self.transition_local(p, s.idx() - 3 * p, g, t.idx() - 3 * g)?);
+            g = p;
+            if chain.len() > layout.entered_by.len() {
+                return None;
+            }
+        }
+        let tri = layout.sliced.triangles.get(g)?;
+        let lc = self.local[g];
+        let placed = layout.placed_frame.filter(|_| layout.placed_coords.len() == layout.coords.len());
+        let mut m = match placed {
+            Some((p, rot)) => {
+                let q = |k: usize| C64::new(layout.placed_coords[tri[k] as usize][0], layout.placed_coords[tri[k] as usize][1]);
+                let fit = crate::ricci::fuchsian::disk_two_point_hp(lc[0], lc[1], q(0), q(1))?;
+                let (t, _) = crate::ricci::fuchsian::hp_frame(C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))?;
+                hp_mul(&t, &fit)
+            }
+            None => {
+                let q = |k: usize| C64::new(layout.coords[tri[k] as usize][0], layout.coords[tri[k] as usize][1]);
+                crate::ricci::fuchsian::disk_two_point_hp(lc[0], lc[1], q(0), q(1))?
+            }
+        };
+        for t in chain.iter().rev() {
+            m = hp_mul(&m, &hp_from(t));
+        }
+        Some(m)
+    }
+
+    /// The holonomy of `word` in high precision (product of [`Charts::generators`]' high
+    /// precision forms); `None` without them (placement frame).
+    pub fn word_holonomy_hp(&self, word: &[i32]) -> Option<Result<HpMatrix, PantsError>> {
+        if self.generators_hp.is_empty() {
+            return None;
+        }
+        let mut m = crate::ricci::fuchsian::hp_identity();
+        for &l in word {
+            let k = l.unsigned_abs() as usize;
+            if l == 0 || k > self.generators_hp.len() {
+                return Some(Err(PantsError::BadWord { word: word.to_vec(), letter: l, generators: self.generators_hp.len() }));
+            }
+            let g = &self.generators_hp[k - 1];
+            m = hp_mul(&m, &if l > 0 { g.clone() } else { crate::ricci::fuchsian::hp_inverse(g) });
+        }
+        Some(Ok(m))
     }
 
     /// A root-frame map in the chart frame: `F⁻¹ A F` (rounding: prefer holonomies computed
@@ -221,9 +435,11 @@ impl<'a> Charts<'a> {
         self.pairing.get(h.idx()).copied().flatten()
     }
 
-    /// Whether the charts carry high-precision pairings (surfaces with boundary).
+    /// Whether the deck charts (segment charts, pants lifts) are multiplied in high precision
+    /// (root frame, surfaces with boundary; closed surfaces keep f64 deck charts, see
+    /// `frame_pairings`).
     pub fn has_hp(&self) -> bool {
-        !self.pairing_hp.is_empty()
+        !self.pairing_hp.is_empty() && self.hp_deck
     }
 
     /// High-precision chart after crossing `h` from chart `t` (the f64 pairing lifted when
@@ -296,6 +512,17 @@ pub fn point_at(z: C64, w: C64, s: f64) -> C64 {
     (v + z) / (C64::ONE + z.conj() * v)
 }
 
+/// Face `f`'s corners in its own frame (see [`Charts::local_corners`]).
+fn local_corners(layout: &Layout, f: usize) -> Result<[C64; 3], PantsError> {
+    let mesh = &layout.mesh;
+    let len = |k: usize| layout.lengths[mesh.edge(HalfedgeId::from_idx(3 * f + k)).idx()];
+    let (l01, l12, l20) = (len(0), len(1), len(2));
+    let t = crate::hyperbolic::cosine_law::angles_from_lengths(Geometry::Hyperbolic, [l12, l20, l01])
+        .map_err(|e| PantsError::Unsupported(format!("face {f}: {e}")))?;
+    let c2 = C64::new(t[0].cos(), t[0].sin()).scale((0.5 * l20).tanh());
+    Ok([C64::ZERO, C64::new((0.5 * l01).tanh(), 0.0), c2])
+}
+
 fn sign_left(s: Sign) -> bool {
     s != Sign::Negative
 }
@@ -350,6 +577,15 @@ pub struct TracedGeodesic {
     pub fraction_closure: f64,
     /// `‖T_end − A·T_start‖` (± sign) of the charts at the closing crossing.
     pub chart_closure: f64,
+    /// The holonomy in high precision (the one traced; [`TracedGeodesic::holonomy`] is its
+    /// rounding).
+    pub holonomy_hp: HpMatrix,
+    /// The distinct deck charts of the segments in high precision, in order.
+    pub deck_hp: Vec<HpMatrix>,
+    /// Per segment: its deck chart's index into [`TracedGeodesic::deck_hp`].
+    pub segment_deck: Vec<u32>,
+    /// The deck chart of the start face (before the first segment).
+    pub chart_closure_start: Mobius,
 }
 
 impl TracedGeodesic {
@@ -370,6 +606,16 @@ impl TracedGeodesic {
     pub fn local_holonomy(&self, i: usize) -> Mobius {
         let t = self.segments[i].chart;
         t.inverse().compose(&self.holonomy).compose(&t)
+    }
+
+    /// [`TracedGeodesic::local_holonomy`] in high precision, not rounded: `T⁻¹ A T` with the
+    /// segment's deck chart `T` and the holonomy `A` both unrounded (a lift far from the root
+    /// has entries `~e^d`; rounding them first would cost `ε·e^{2d}`).
+    pub fn local_holonomy_hp(&self, i: usize) -> HpMatrix {
+        match self.segment_deck.get(i).and_then(|&j| self.deck_hp.get(j as usize)) {
+            Some(t) => hp_mul(&hp_mul(&crate::ricci::fuchsian::hp_inverse(t), &self.holonomy_hp), t),
+            None => hp_from(&self.local_holonomy(i)),
+        }
     }
 
     /// 3D polyline of the crossing points (linear interpolation of the side end points by the
@@ -420,19 +666,32 @@ pub fn word_holonomy_of(gens: &[Mobius], word: &[i32]) -> Result<Mobius, PantsEr
 }
 
 /// State of a walk along a fixed line of the cover.
+///
+/// The walk works in each face's **own frame** ([`Charts::local_corners`], near the origin):
+/// `cover` maps the current face's own frame onto its lift in the cover (root frame), the
+/// product in high precision of the start face's frame ([`Charts::face_frame_hp`]) and the
+/// local transitions crossed; the line's ideal end points (root frame, high precision) are
+/// pulled back by it once per face. Exits, crossing fractions and lengths are decided there,
+/// where f64 resolves the face to `ε` wherever its domain copy lies (the domain coordinates
+/// of a face at distance `r` from the root resolve only `ε·e^r`).
 struct LineWalk<'c, 'a> {
     charts: &'c Charts<'a>,
-    /// Ideal end points (cover frame), walking from `u` to `v`.
-    u: C64,
-    v: C64,
+    /// Ideal end points (cover frame, high precision), walking from `u` to `v`.
+    u: rug::Complex,
+    v: rug::Complex,
     face: usize,
+    /// The deck chart of the current lift (see the module doc), f64 and high precision.
     chart: Mobius,
-    /// `chart` in high precision (the walk's product of pairings; `chart` is its rounding).
     chart_hp: HpMatrix,
+    /// Own frame of `face` → its lift in the cover.
+    cover: HpMatrix,
     /// Side of the chord (left = true) of the three corners of `face`.
     left: [bool; 3],
-    /// The current face recentred ([`Charts::recentred`]): the map, corners (Poincaré, Klein).
-    rec: Recentred,
+    /// The line's ideal end points in the own frame of `face`.
+    ends: ([f64; 2], [f64; 2]),
+    /// Corners of `face` in its own frame: Poincaré, Klein.
+    loc: [C64; 3],
+    kl: [[f64; 2]; 3],
 }
 
 /// A face moved near the origin: `map` (domain → recentred), its corners there in the
@@ -447,24 +706,34 @@ pub struct Recentred {
     pub klein: [[f64; 2]; 3],
 }
 
+
 impl<'c, 'a> LineWalk<'c, 'a> {
-    /// The line's ideal end points in the current face's recentred frame.
+    /// The line's ideal end points in the current face's own frame.
     fn local_ends(&self) -> ([f64; 2], [f64; 2]) {
-        let inv = self.chart.inverse();
-        let n = &self.rec.map;
-        let (a, b) = if *n == Mobius::IDENTITY {
-            (inv.apply_c64(self.u).unit(), inv.apply_c64(self.v).unit())
-        } else {
-            (n.apply_c64(inv.apply_c64(self.u).unit()).unit(), n.apply_c64(inv.apply_c64(self.v).unit()).unit())
-        };
+        let ci = crate::ricci::fuchsian::hp_inverse(&self.cover);
+        let a = crate::ricci::fuchsian::hp_to_c64(&crate::ricci::fuchsian::hp_apply(&ci, &self.u)).unit();
+        let b = crate::ricci::fuchsian::hp_to_c64(&crate::ricci::fuchsian::hp_apply(&ci, &self.v)).unit();
         ([a.re, a.im], [b.re, b.im])
     }
 
-    fn start(charts: &'c Charts<'a>, u: C64, v: C64, face: usize, chart: Mobius) -> LineWalk<'c, 'a> {
-        let mut w = LineWalk { charts, u, v, face, chart, chart_hp: hp_from(&chart), left: [true; 3], rec: charts.recentred(face) };
-        let (a, b) = w.local_ends();
+    fn set_face(&mut self, face: usize) {
+        self.face = face;
+        self.loc = self.charts.local[face];
+        self.kl = self.loc.map(klein_of);
+        self.ends = self.local_ends();
+    }
+
+    /// Start in `face` from an unrounded deck chart and its cover chart (a deck element
+    /// far from the root has entries `~e^d`: rounding it would move the line by `ε·e^{2d}`
+    /// in the face's own frame, and make the lifts built from it leave the group).
+    fn start_hp(charts: &'c Charts<'a>, u: rug::Complex, v: rug::Complex, face: usize, chart_hp: HpMatrix, cover: HpMatrix) -> LineWalk<'c, 'a> {
+        let chart = hp_round(&chart_hp).and_then(|m| crate::ricci::fuchsian::su11_projection(&m)).unwrap_or(Mobius::IDENTITY);
+        let z = [C64::ZERO; 3];
+        let mut w = LineWalk { charts, u, v, face, chart, chart_hp, cover, left: [true; 3], ends: ([0.0; 2], [0.0; 2]), loc: z, kl: [[0.0; 2]; 3] };
+        w.set_face(face);
+        let (a, b) = w.ends;
         for k in 0..3 {
-            w.left[k] = sign_left(orient2d(a, b, w.rec.klein[k]));
+            w.left[k] = sign_left(orient2d(a, b, w.kl[k]));
         }
         w
     }
@@ -472,9 +741,9 @@ impl<'c, 'a> LineWalk<'c, 'a> {
     /// Smallest Klein distance of a corner of the current face to the chord, relative to the
     /// face's size: how far the face is from a degenerate (through-a-vertex) crossing.
     fn conditioning(&self) -> f64 {
-        let (a, b) = self.local_ends();
+        let (a, b) = self.ends;
         let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-        let k: Vec<[f64; 2]> = self.rec.klein.to_vec();
+        let k = &self.kl;
         let size = (0..3).map(|i| ((k[i][0] - k[(i + 1) % 3][0]).powi(2) + (k[i][1] - k[(i + 1) % 3][1]).powi(2)).sqrt()).fold(0.0, f64::max);
         if !(len > 0.0 && size > 0.0) {
             return 0.0;
@@ -489,18 +758,23 @@ impl<'c, 'a> LineWalk<'c, 'a> {
 
     /// Hyperbolic fraction (from the tail) where the line crosses side `k` of the face.
     fn crossing_fraction(&self, k: usize) -> f64 {
-        let (a, b) = self.local_ends();
-        let (ka, kb) = (self.rec.klein[k], self.rec.klein[(k + 1) % 3]);
+        let (a, b) = self.ends;
+        let (ka, kb) = (self.kl[k], self.kl[(k + 1) % 3]);
         let (oa, ob) = (orient_value(a, b, ka), orient_value(a, b, kb));
         let t = if oa != ob { (oa / (oa - ob)).clamp(0.0, 1.0) } else { 0.5 };
         let x = [ka[0] + t * (kb[0] - ka[0]), ka[1] + t * (kb[1] - ka[1])];
         let z = kpoint_to_poincare(x);
-        let (pa, pb) = (self.rec.poincare[k], self.rec.poincare[(k + 1) % 3]);
+        let (pa, pb) = (self.loc[k], self.loc[(k + 1) % 3]);
         let d = distance(pa, pb);
         if !(d > 0.0) {
             return t;
         }
         (distance(pa, z) / d).clamp(0.0, 1.0)
+    }
+
+    /// The point at fraction `s` of side `k` of the current face, in its own frame.
+    fn side_point(&self, k: usize, s: f64) -> C64 {
+        point_at(self.loc[k], self.loc[(k + 1) % 3], s)
     }
 
     /// Cross the side `k` of the current face into the neighbour; returns the half-edge of
@@ -511,19 +785,21 @@ impl<'c, 'a> LineWalk<'c, 'a> {
         let t = mesh.twin(h);
         let g = mesh.face(t)?.idx();
         let kt = t.idx() - 3 * g;
+        let m = self.charts.transition_local(self.face, k, g, kt)?;
+        self.cover = hp_mul(&self.cover, &hp_from(&m));
         if !self.charts.has_hp() {
             self.chart = self.charts.cross(&self.chart, h);
+            self.chart_hp = hp_from(&self.chart);
         } else if self.charts.pairing(h).is_some() {
             self.chart_hp = self.charts.cross_hp(&self.chart_hp, h);
             self.chart = hp_round(&self.chart_hp).and_then(|m| crate::ricci::fuchsian::su11_projection(&m)).unwrap_or_else(|| self.charts.cross(&self.chart, h));
         }
-        self.face = g;
-        self.rec = self.charts.recentred(g);
+        self.set_face(g);
         // tail(t) = head(h) was left, head(t) = tail(h) right
         self.left[kt] = true;
         self.left[(kt + 1) % 3] = false;
-        let (a, b) = self.local_ends();
-        self.left[(kt + 2) % 3] = sign_left(orient2d(a, b, self.rec.klein[(kt + 2) % 3]));
+        let (a, b) = self.ends;
+        self.left[(kt + 2) % 3] = sign_left(orient2d(a, b, self.kl[(kt + 2) % 3]));
         Some(t)
     }
 }
@@ -548,7 +824,19 @@ fn chord_ends(p: [f64; 2], q: [f64; 2]) -> Option<(C64, C64)> {
 
 /// Locate the cover point `p` (root frame, Poincaré): a face and a chart with
 /// `p ∈ chart(D_face)`, by walking the straight Klein chord from the first face's centroid.
+fn hp_c(z: C64) -> rug::Complex {
+    rug::Complex::with_val(crate::ricci::fuchsian::HP_BITS, (z.re, z.im))
+}
+
+/// Locate the cover point `p` (root frame, Poincaré): a face and a chart with
+/// `p ∈ chart(D_face)`, by walking the straight Klein chord from the first face's centroid.
 pub fn locate(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobius), String> {
+    locate_hp(charts, p, max_steps).map(|(f, t, _, _)| (f, t))
+}
+
+/// [`locate`] with the deck chart also unrounded and the face's cover chart (its own frame
+/// → the cover).
+fn locate_hp(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobius, HpMatrix, HpMatrix), String> {
     let f0 = charts.start_face();
     let c = {
         let k: Vec<[f64; 2]> = (0..3).map(|k| charts.klein(f0, k)).collect();
@@ -560,16 +848,17 @@ pub fn locate(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobiu
         let q = klein_of(r.map.apply_c64(chart.inverse().apply_c64(p)));
         (0..3).all(|k| sign_left(orient2d(r.klein[k], r.klein[(k + 1) % 3], q)))
     };
+    let frame0 = charts.face_frame_hp(f0).ok_or_else(|| format!("no frame for face {f0}"))?;
     if inside(f0, &Mobius::IDENTITY) {
-        return Ok((f0, Mobius::IDENTITY));
+        return Ok((f0, Mobius::IDENTITY, crate::ricci::fuchsian::hp_identity(), frame0));
     }
     let (u, v) = chord_ends(c, kp).ok_or_else(|| format!("degenerate chord from face {f0} to the point {p}"))?;
-    let mut w = LineWalk::start(charts, u, v, f0, Mobius::IDENTITY);
+    let mut w = LineWalk::start_hp(charts, hp_c(u), hp_c(v), f0, crate::ricci::fuchsian::hp_identity(), frame0);
     for _ in 0..max_steps {
         let k = w.exit_corner().ok_or_else(|| format!("the chord to {p} misses face {}", w.face))?;
         w.cross(k).ok_or_else(|| format!("the chord to {p} reached the mesh boundary at face {}", w.face))?;
         if inside(w.face, &w.chart) {
-            return Ok((w.face, w.chart));
+            return Ok((w.face, w.chart, w.chart_hp, w.cover));
         }
     }
     Err(format!("point {p} not reached in {max_steps} face steps"))
@@ -578,6 +867,9 @@ pub fn locate(charts: &Charts, p: C64, max_steps: usize) -> Result<(usize, Mobiu
 /// Trace the closed geodesic of the word `word` (holonomy [`word_holonomy`]) across the mesh
 /// (see the module doc). Errors name the face where the walk broke.
 pub fn trace(charts: &Charts, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
+    if let Some(h) = charts.word_holonomy_hp(word) {
+        return trace_holonomy_hp(charts, &h?, word);
+    }
     let holonomy = word_holonomy_of(&charts.generators, word)?;
     trace_holonomy(charts, holonomy, word)
 }
@@ -585,25 +877,43 @@ pub fn trace(charts: &Charts, word: &[i32]) -> Result<TracedGeodesic, PantsError
 /// [`trace`] for a given hyperbolic holonomy (in the chart frame, e.g. a word in
 /// [`Charts::generators`]).
 pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
+    trace_holonomy_hp(charts, &hp_from(&holonomy), word)
+}
+
+/// [`trace_holonomy`] for a holonomy given in high precision (e.g.
+/// [`Charts::word_holonomy_hp`]): its axis is computed and pulled back into each face's own
+/// frame in high precision (see [`LineWalk`]).
+pub fn trace_holonomy_hp(charts: &Charts, holonomy_hp: &HpMatrix, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
     let err = |detail: String| PantsError::Trace { word: word.to_vec(), detail };
+    let holonomy = hp_round(holonomy_hp)
+        .and_then(|m| crate::ricci::fuchsian::su11_projection(&m))
+        .ok_or_else(|| err("the holonomy is singular".into()))?;
     if holonomy.classify().kind != MobiusKind::Hyperbolic {
         return Err(PantsError::NotHyperbolic { word: word.to_vec(), trace: holonomy.trace().re });
     }
-    let ax = axis(&holonomy).ok_or_else(|| err("the holonomy has no axis".into()))?;
-    let length = holonomy.translation_length().unwrap_or(0.0);
-    let (u, v) = (C64::new(ax.repelling[0], ax.repelling[1]).unit(), C64::new(ax.attracting[0], ax.attracting[1]).unit());
+    let (uh, vh) = crate::ricci::fuchsian::hp_axis(holonomy_hp).ok_or_else(|| err("the holonomy has no axis".into()))?;
+    let length = {
+        let tr = crate::ricci::fuchsian::hp_to_c64(&rug::Complex::with_val(crate::ricci::fuchsian::HP_BITS, &holonomy_hp[0] + &holonomy_hp[3]));
+        let x = 0.5 * tr.abs();
+        if x > 1.0 {
+            2.0 * x.acosh()
+        } else {
+            holonomy.translation_length().unwrap_or(0.0)
+        }
+    };
+    let (u, v) = (crate::ricci::fuchsian::hp_to_c64(&uh).unit(), crate::ricci::fuchsian::hp_to_c64(&vh).unit());
     // the axis point closest to the origin: Klein midpoint of the chord
     let mid = [(u.re + v.re) / 2.0, (u.im + v.im) / 2.0];
     let p = kpoint_to_poincare(mid);
     let mesh = charts.mesh();
     let max_steps = 4 * mesh.n_faces() + 1000;
-    let (f, t) = locate(charts, p, max_steps).map_err(err)?;
+    let (f, _, t_hp, cover) = locate_hp(charts, p, max_steps).map_err(err)?;
     // pre-walk one period and restart from the best-conditioned face on it (corners farthest
     // from the chord), so that the closing crossing repeats the decisions of the start even
     // when the geodesic passes very close to a vertex elsewhere (symmetric meshes)
-    let (f, t) = {
-        let mut w = LineWalk::start(charts, u, v, f, t);
-        let mut best = (w.conditioning(), w.face, w.chart);
+    let (f, t_hp, cover) = {
+        let mut w = LineWalk::start_hp(charts, uh.clone(), vh.clone(), f, t_hp, cover);
+        let mut best = (w.conditioning(), w.face, w.chart_hp.clone(), w.cover.clone());
         let mut k = w.exit_corner().ok_or_else(|| err(format!("the axis misses its start face {f}")))?;
         let mut cum = 0.0;
         let mut prev_s = w.crossing_fraction(k);
@@ -611,11 +921,10 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
             let entry = w.cross(k).ok_or_else(|| err(format!("reached the mesh boundary at face {}", w.face)))?;
             let kx = w.exit_corner().ok_or_else(|| err(format!("no exit side in face {}", w.face)))?;
             let s = w.crossing_fraction(kx);
-            let exit = HalfedgeId::from_idx(3 * w.face + kx);
-            cum += distance(charts.side_point(entry, 1.0 - prev_s), charts.side_point(exit, s));
+            cum += distance(w.side_point(entry.idx() - 3 * w.face, 1.0 - prev_s), w.side_point(kx, s));
             let c = w.conditioning();
             if c > best.0 {
-                best = (c, w.face, w.chart);
+                best = (c, w.face, w.chart_hp.clone(), w.cover.clone());
             }
             prev_s = s;
             k = kx;
@@ -623,15 +932,57 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
                 break;
             }
         }
-        (best.1, best.2)
+        (best.1, best.2, best.3)
     };
-    let mut w = LineWalk::start(charts, u, v, f, t);
+    // one period along the word's axis; then once more along the axis of the holonomy of the
+    // loop of faces just walked, read from the local transitions (`Λ = C_start⁻¹ C_end`,
+    // the start face's own frame): the word's holonomy is a product of side pairings, each
+    // exact to ε at the faces it was built from but felt at the walk (up to ~10 away in the
+    // cover) amplified by e^d, while `Λ` is the metric's own holonomy of that loop, its
+    // errors (ε per face step) located along the walk itself. The face sequences agree unless
+    // the line moved across a vertex; the first walk is kept if the second fails.
+    let first = walk_period(charts, uh, vh, f, t_hp.clone(), cover.clone(), length, max_steps, word)?;
+    let mut out = first.0;
+    let lambda = hp_mul(&crate::ricci::fuchsian::hp_inverse(&cover), &first.1);
+    let refined = hp_mul(&hp_mul(&cover, &lambda), &crate::ricci::fuchsian::hp_inverse(&cover));
+    if let Some((ur, vr)) = crate::ricci::fuchsian::hp_axis(&refined) {
+        if let Ok((second, _)) = walk_period(charts, ur, vr, f, t_hp, cover, length, max_steps, word) {
+            if second.fraction_closure <= out.fraction_closure {
+                out = second;
+            }
+        }
+    }
+    out.holonomy = holonomy;
+    out.holonomy_hp = holonomy_hp.clone();
+    out.chart_closure = matrix_distance(&out.segments.last().map(|s| s.chart).unwrap_or(Mobius::IDENTITY), &holonomy.compose(&out.chart_closure_start));
+    Ok(out)
+}
+
+/// One period of the walk along the line `u → v` from face `f` (deck chart `t_hp`, cover
+/// chart `cover`): the traced geodesic (holonomy fields left for the caller) and the cover
+/// chart of the start face's lift reached at the end.
+#[allow(clippy::too_many_arguments)]
+fn walk_period(
+    charts: &Charts,
+    uh: rug::Complex,
+    vh: rug::Complex,
+    f: usize,
+    t_hp: HpMatrix,
+    cover: HpMatrix,
+    length: f64,
+    max_steps: usize,
+    word: &[i32],
+) -> Result<(TracedGeodesic, HpMatrix), PantsError> {
+    let err = |detail: String| PantsError::Trace { word: word.to_vec(), detail };
+    let mut w = LineWalk::start_hp(charts, uh, vh, f, t_hp, cover);
     let k0 = w.exit_corner().ok_or_else(|| err(format!("the axis misses its start face {f}")))?;
     let h0 = HalfedgeId::from_idx(3 * f + k0);
     let s0 = w.crossing_fraction(k0);
     let chart0 = w.chart;
     let mut prev_s = s0;
     let mut segments: Vec<TracedSegment> = Vec::new();
+    let mut deck_hp: Vec<HpMatrix> = Vec::new();
+    let mut segment_deck: Vec<u32> = Vec::new();
     let mut cum = 0.0;
     // closing decision only (not a check): the curve checks measure the traced length
     let tol = 1e-4 * length + 1e-12;
@@ -639,15 +990,18 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
     // max crossings: generous bound from the length and the shortest side
     let cap = max_steps.max(64);
     for _ in 0..cap {
+        let before = w.chart;
         let entry = w.cross(k).ok_or_else(|| err(format!("reached the mesh boundary at face {}", w.face)))?;
         let entry_s = 1.0 - prev_s;
         let kx = w.exit_corner().ok_or_else(|| err(format!("no exit side in face {}", w.face)))?;
         let s = w.crossing_fraction(kx);
         let exit = HalfedgeId::from_idx(3 * w.face + kx);
-        let zi = charts.side_point(entry, entry_s);
-        let zo = charts.side_point(exit, s);
-        let len = distance(zi, zo);
+        let len = distance(w.side_point(entry.idx() - 3 * w.face, entry_s), w.side_point(kx, s));
         cum += len;
+        if deck_hp.is_empty() || w.chart != before {
+            deck_hp.push(w.chart_hp.clone());
+        }
+        segment_deck.push((deck_hp.len() - 1) as u32);
         segments.push(TracedSegment { face: FaceId::from_idx(w.face), entry, entry_s, exit, exit_s: s, chart: w.chart, length: len });
         prev_s = s;
         k = kx;
@@ -656,10 +1010,22 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
                 return Err(err(format!("the walk passed its start side after {cum} > translation length {length}")));
             }
             let fraction_closure = (s - s0).abs();
-            let expect = holonomy.compose(&chart0);
-            let chart_closure = matrix_distance(&w.chart, &expect);
-            // the last segment is the start face's: rotate so that segment 0 is entered at h0's crossing
-            return Ok(TracedGeodesic { word: word.to_vec(), holonomy, length, traced_length: cum, segments, fraction_closure, chart_closure });
+            return Ok((
+                TracedGeodesic {
+                    word: word.to_vec(),
+                    holonomy: Mobius::IDENTITY,
+                    length,
+                    traced_length: cum,
+                    segments,
+                    fraction_closure,
+                    chart_closure: 0.0,
+                    holonomy_hp: crate::ricci::fuchsian::hp_identity(),
+                    deck_hp,
+                    segment_deck,
+                    chart_closure_start: chart0,
+                },
+                w.cover,
+            ));
         }
         if cum > length + tol {
             return Err(err(format!("did not close: traced {cum} > translation length {length} without returning to the start side")));

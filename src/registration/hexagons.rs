@@ -171,6 +171,11 @@ fn ccw_hexagon(lines: [&Line; 3], labels: [usize; 3]) -> Result<([C64; 6], [usiz
     Ok((v, [labels[0], labels[2], labels[1]]))
 }
 
+/// `t · m · t⁻¹` in high precision, not rounded.
+fn conjugate_hp_exact(t: &HpMatrix, m: &HpMatrix) -> HpMatrix {
+    hp_mul(&hp_mul(t, m), &hp_inverse(t))
+}
+
 /// `t · m · t⁻¹` in high precision, rounded once (SU(1,1) form).
 fn conjugate_hp(t: &HpMatrix, m: &HpMatrix) -> Result<Mobius, String> {
     let c = hp_mul(&hp_mul(t, m), &hp_inverse(t));
@@ -227,7 +232,9 @@ pub(crate) fn pants_hexagons(
         }
     }
     // lifted boundaries
-    let mut lifts: Vec<Mobius> = Vec::with_capacity(3);
+    // kept unrounded until they are moved near the origin (below): a lift far from the base
+    // frame has entries ~e^d, and rounding it there would cost ε·e^{2d} once centred
+    let mut lifts_hp: Vec<HpMatrix> = Vec::with_capacity(3);
     for b in boundaries {
         if b.surface_boundary {
             // a face of the pants along the surface's boundary loop b.curve
@@ -244,10 +251,13 @@ pub(crate) fn pants_hexagons(
             let bl = charts.mesh().boundary_loops().get(b.curve).cloned().ok_or("boundary loop out of range")?;
             let i = bl.iter().position(|&x| x == h).ok_or("boundary half-edge not on its loop")?;
             let lp: Vec<HalfedgeId> = bl[i..].iter().chain(&bl[..i]).copied().collect();
-            let local = crate::ricci::fuchsian::loop_deck_transformation_from_hp(charts.layout, &charts.group, h, &lp)
-                .ok_or_else(|| format!("surface boundary {}: no holonomy from face {f}", b.curve))?;
+            let local = match crate::ricci::fuchsian::loop_deck_transformation_hp(charts.layout, &charts.group, h, &lp) {
+                Some(m) => Some(m),
+                None => crate::ricci::fuchsian::loop_deck_transformation_from_hp(charts.layout, &charts.group, h, &lp).map(|m| hp_from(&m)),
+            }
+            .ok_or_else(|| format!("surface boundary {}: no holonomy from face {f}", b.curve))?;
             // the loop runs with the surface (the pants) on its left
-            lifts.push(conjugate_hp(&chart_hp[&f], &hp_from(&local))?);
+            lifts_hp.push(conjugate_hp_exact(&chart_hp[&f], &local));
             continue;
         }
         let mut found = None;
@@ -266,15 +276,14 @@ pub(crate) fn pants_hexagons(
         }
         let (f, si) = found.ok_or_else(|| format!("no face along boundary curve {} ({:?} side)", b.curve, b.side))?;
         let a = if charts.has_hp() {
-            let seg = hp_from(&geos[b.curve].segments[si].chart);
-            let local = hp_mul(&hp_mul(&hp_inverse(&seg), &hp_from(&geos[b.curve].holonomy)), &seg);
-            conjugate_hp(&chart_hp[&f], &local)?
+            conjugate_hp_exact(&chart_hp[&f], &geos[b.curve].local_holonomy_hp(si))
         } else {
             let t = chart[&f];
-            t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse())
+            hp_from(&t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse()))
         };
-        lifts.push(if b.side == Side::Left { a } else { a.inverse() });
+        lifts_hp.push(if b.side == Side::Left { a } else { hp_inverse(&a) });
     }
+    let mut lifts: Vec<Mobius> = lifts_hp.iter().map(|m| conjugate_hp(&crate::ricci::fuchsian::hp_identity(), m)).collect::<Result<_, _>>()?;
     // conjugate the lifts so that the Klein centroid of their six fixed points is at the
     // origin: the perpendiculars are then constructed near the centre, where f64 resolves
     // the disk best (a pants lift far from the base frame loses ε/(1 − |z|))
@@ -287,10 +296,10 @@ pub(crate) fn pants_hexagons(
     if cen.norm_sqr() < 1.0 {
         let mz = cen.scale(1.0 / (1.0 + (1.0 - cen.norm_sqr()).sqrt()));
         if let Ok(n) = Mobius::new(C64::ONE, -mz, -mz.conj(), C64::ONE) {
-            let ni = n.inverse();
-            for a in lifts.iter_mut() {
-                let c = n.compose(a).compose(&ni);
-                *a = crate::ricci::fuchsian::su11_projection(&c).unwrap_or(c);
+            // conjugated in high precision, rounded once near the origin
+            let nh = hp_from(&n);
+            for (a, m) in lifts.iter_mut().zip(&lifts_hp) {
+                *a = conjugate_hp(&nh, m)?;
             }
         }
     }

@@ -43,7 +43,7 @@
 //! **Limits.** The seams are not traced on the mesh (the hexagons come from the lifted
 //! boundary axes, [`super::hexagons`]); long curves on badly conditioned domains (face.off with
 //! 4 slits, `genus_surface(3, 16)`) miss the precision checks (gated).
-use super::geodesics::{matrix_distance, trace_holonomy, word_holonomy_of, Charts, TracedGeodesic};
+use super::geodesics::{matrix_distance, trace_holonomy, trace_holonomy_hp, word_holonomy_of, Charts, TracedGeodesic};
 use super::hexagons::{pants_hexagons, PantsHexagons};
 use super::PantsError;
 use crate::hyperbolic::cosine_law::{triangle_area, Geometry};
@@ -371,6 +371,12 @@ pub fn decompose(
     let charts = Charts::with_frame(layout, group, params.placement_frame)?;
     let mut report = Report::new("pants");
     report.lenient = params.policy == CheckPolicy::Lenient;
+    if !params.placement_frame {
+        let dg = &charts.diagnostics;
+        report.measure("charts_layout_coordinate_error", dg.coordinate_error, "largest hyperbolic distance between a cut face's corner from its face frame and its f64 domain coordinates (what the walks no longer use)");
+        report.measure("charts_pairing_shift", dg.pairing_shift, "largest |P_frame^-1 P_deck_group -+ I| read at the cut face: the deck group's fitted pairing against the face-frame pairing the charts use");
+        report.measure("charts_min_circle_gap", dg.min_circle_gap, "smallest 1 - |z| over the domain coordinates");
+    }
     let t0 = std::time::Instant::now();
     // ---- choose the curves
     let gens: Vec<Mobius> = match &params.generators {
@@ -410,7 +416,11 @@ pub fn decompose(
             break;
         }
         tried += 1;
-        let tg = match trace_holonomy(&charts, word_holonomy_of(&gens, w)?, w) {
+        let traced = match (&params.generators, charts.word_holonomy_hp(w)) {
+            (None, Some(h)) if charts.has_hp() => trace_holonomy_hp(&charts, &h?, w),
+            _ => trace_holonomy(&charts, word_holonomy_of(&gens, w)?, w),
+        };
+        let tg = match traced {
             Ok(t) => t,
             // with boundary, a walk that reaches the surface's boundary is not a closed
             // geodesic of the interior (a peripheral class the length test let through), and a
@@ -833,10 +843,12 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
         let zc = |v: &PolyVertex| -> C64 {
             let k = v.pos.floor() as usize;
             let s = v.pos - k as f64;
+            // the face's own frame (near the origin; its domain copy may lie within 1e-7 of
+            // the circle, where chord and spoke lengths would lose ε/(1 − |z|))
             if s == 0.0 && k < 3 && v.id == fv[k].0 {
-                charts.poincare(f, k)
+                charts.local_corners(f)[k]
             } else {
-                charts.side_point(HalfedgeId::from_idx(3 * f + k.min(2)), s)
+                charts.local_side_point(HalfedgeId::from_idx(3 * f + k.min(2)), s)
             }
         };
         let side_of = |a: &PolyVertex, b: &PolyVertex| -> Option<usize> {

@@ -1328,8 +1328,22 @@ pub fn loop_deck_transformation_from_hp(layout: &Layout, group: &DeckGroup, base
     if group.pairings_hp.len() != group.pairings.len() || group.pairings.is_empty() {
         return loop_deck_transformation_from(layout, group, base, lp);
     }
+    if base.idx() >= layout.mesh.n_halfedges() || layout.mesh.face(base).is_none() {
+        return None;
+    }
+    hp_round(&loop_deck_transformation_hp(layout, group, base, lp)?).and_then(|m| su11_projection(&m))
+}
+
+/// [`loop_deck_transformation_from_hp`] not rounded: the product of the high-precision
+/// pairings ([`DeckGroup::pairings_hp`], required) crossed by the loop. A deck element read in
+/// the domain coordinates of a face far from the root has large entries (`~e^{d}` at distance
+/// `d`), so rounding it to f64 loses `ε·e^{2d}` once it is conjugated back near that face.
+pub fn loop_deck_transformation_hp(layout: &Layout, group: &DeckGroup, base: HalfedgeId, lp: &[HalfedgeId]) -> Option<HpMatrix> {
+    if group.pairings_hp.len() != group.pairings.len() || group.pairings.is_empty() {
+        return None;
+    }
     let mesh = &layout.mesh;
-    if base.idx() >= mesh.n_halfedges() || mesh.face(base).is_none() || lp.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
+    if base.idx() >= mesh.n_halfedges() || lp.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
         return None;
     }
     let of_edge = pairing_of_edges(mesh, group);
@@ -1340,7 +1354,57 @@ pub fn loop_deck_transformation_from_hp(layout: &Layout, group: &DeckGroup, base
         let m = group.pairings_hp.get(b)?;
         d = hp_mul(&d, &if x == p { hp_inverse(m) } else { m.clone() });
     }
-    hp_round(&d).and_then(|m| su11_projection(&m))
+    Some(d)
+}
+
+/// The fixed points `(repelling, attracting)` of a hyperbolic [`HpMatrix`] acting on the
+/// disk, normalised onto the unit circle, in [`HP_BITS`]-bit arithmetic: the roots of
+/// `c z² + (d − a) z − b = 0`, the attracting one with `|c z + d| > 1` (`m'(z) = (c z + d)⁻²`). `None` unless
+/// `c ≠ 0` and the discriminant is nonzero.
+pub fn hp_axis(m: &HpMatrix) -> Option<(rug::Complex, rug::Complex)> {
+    use rug::{Complex, Float};
+    let prec = HP_BITS;
+    let [a, b, c, d] = m;
+    if c.real().is_zero() && c.imag().is_zero() {
+        return None;
+    }
+    let amd = Complex::with_val(prec, a - d);
+    let disc = Complex::with_val(prec, &amd * &amd) + Complex::with_val(prec, Complex::with_val(prec, b * c) * 4);
+    let s = disc.sqrt();
+    if s.real().is_zero() && s.imag().is_zero() {
+        return None;
+    }
+    let two_c = Complex::with_val(prec, c * 2);
+    let r1 = Complex::with_val(prec, Complex::with_val(prec, &amd + &s) / &two_c);
+    let r2 = Complex::with_val(prec, Complex::with_val(prec, &amd - &s) / &two_c);
+    let unit = |z: Complex| -> Option<Complex> {
+        let n = Float::with_val(prec, z.abs_ref());
+        if n.is_zero() || !n.is_finite() {
+            return None;
+        }
+        Some(z / n)
+    };
+    let (r1, r2) = (unit(r1)?, unit(r2)?);
+    let gain = |z: &Complex| Float::with_val(prec, Complex::with_val(prec, Complex::with_val(prec, c * z) + d).abs_ref());
+    // m'(z) = 1/(c z + d)² (det 1): attracting where |c z + d| > 1
+    if gain(&r1) > gain(&r2) {
+        Some((r2, r1))
+    } else {
+        Some((r1, r2))
+    }
+}
+
+/// `m(z)` in [`HP_BITS`]-bit arithmetic.
+pub fn hp_apply(m: &HpMatrix, z: &rug::Complex) -> rug::Complex {
+    let prec = HP_BITS;
+    let num = rug::Complex::with_val(prec, &m[0] * z) + &m[1];
+    let den = rug::Complex::with_val(prec, &m[2] * z) + &m[3];
+    num / den
+}
+
+/// Round a high-precision complex number to f64.
+pub fn hp_to_c64(z: &rug::Complex) -> C64 {
+    C64::new(z.real().to_f64(), z.imag().to_f64())
 }
 
 /// The deck transformation of a closed edge loop `lp` based at `tail(base)` (any vertex),
