@@ -80,6 +80,7 @@ fn main() {
                     secs / flow,
                     d.report.all_passed()
                 );
+                println!("  stages: charts {:.3} s, curves {:.3} s, cut {:.3} s, pants checks {:.3} s, hexagons {:.3} s", st("charts"), st("curves"), st("cut"), st("pants_checks"), st("hexagons"));
                 for c in d.report.failed_checks() {
                     println!("  failed: {}", conformal::report::failed_check_line(c));
                 }

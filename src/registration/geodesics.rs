@@ -62,7 +62,10 @@ pub struct Charts<'a> {
     pub layout: &'a Layout,
     pairing: Vec<Option<Mobius>>,
     /// The pairings in high precision (root frame only; empty in the placement frame).
-    pairing_hp: Vec<Option<HpMatrix>>,
+    /// Per half-edge: index into `hp_maps` of its high-precision pairing (an index, not the
+    /// matrix: 256-bit matrices per half-edge cost 160 MB on a 100k-vertex mesh).
+    pairing_hp: Vec<Option<u32>>,
+    hp_maps: Vec<HpMatrix>,
     coords: Vec<C64>,
     klein: Vec<[f64; 2]>,
     /// Maps chart-frame points to the root frame (identity without a placement frame).
@@ -119,7 +122,8 @@ impl<'a> Charts<'a> {
         }
         let mesh = &layout.mesh;
         let mut pairing = vec![None; mesh.n_halfedges()];
-        let mut pairing_hp: Vec<Option<HpMatrix>> = Vec::new();
+        let mut pairing_hp: Vec<Option<u32>> = Vec::new();
+        let mut hp_maps: Vec<HpMatrix> = Vec::new();
         let placed = match layout.placed_frame {
             Some((p, rot)) if placement_frame && layout.placed_coords.len() == layout.coords.len() => Some((C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))),
             _ => None,
@@ -182,9 +186,11 @@ impl<'a> Charts<'a> {
             if let Some(m) = &hp_map {
                 let mi = crate::ricci::fuchsian::hp_inverse(m);
                 for &h in &p.path {
-                    pairing_hp[h.idx()] = Some(mi.clone());
-                    pairing_hp[mesh.twin(h).idx()] = Some(m.clone());
+                    pairing_hp[h.idx()] = Some(hp_maps.len() as u32);
+                    pairing_hp[mesh.twin(h).idx()] = Some(hp_maps.len() as u32 + 1);
                 }
+                hp_maps.push(mi);
+                hp_maps.push(m.clone());
                 chart_group.pairings_hp[b] = m.clone();
             }
             chart_group.pairings[b].map = map;
@@ -193,6 +199,7 @@ impl<'a> Charts<'a> {
             // refitted f64 pairings: no high-precision ones to go with them
             chart_group.pairings_hp.clear();
             pairing_hp.clear();
+            hp_maps.clear();
         }
         let generators: Vec<Mobius> = if let Some((t, ti)) = &hp_frame {
             group
@@ -222,7 +229,7 @@ impl<'a> Charts<'a> {
         };
         let klein = coords.iter().map(|&z| klein_of(z)).collect();
         let local = (0..mesh.n_faces()).map(|f| local_corners(layout, f)).collect::<Result<Vec<_>, _>>()?;
-        let mut charts = Charts { layout, pairing, pairing_hp, coords, klein, frame, group: chart_group, generators, generators_hp: Vec::new(), local, diagnostics: FrameDiagnostics::default(), hp_deck: true };
+        let mut charts = Charts { layout, pairing, pairing_hp, hp_maps, coords, klein, frame, group: chart_group, generators, generators_hp: Vec::new(), local, diagnostics: FrameDiagnostics::default(), hp_deck: true };
         if placed.is_none() {
             charts.frame_pairings()?;
         }
@@ -245,7 +252,8 @@ impl<'a> Charts<'a> {
         if nb == 0 {
             return Ok(());
         }
-        let mut pairing_hp: Vec<Option<HpMatrix>> = vec![None; mesh.n_halfedges()];
+        let mut pairing_hp: Vec<Option<u32>> = vec![None; mesh.n_halfedges()];
+        let mut hp_maps: Vec<HpMatrix> = Vec::with_capacity(2 * nb);
         let mut pairing: Vec<Option<Mobius>> = vec![None; mesh.n_halfedges()];
         let mut maps_hp = Vec::with_capacity(nb);
         for b in 0..nb {
@@ -276,7 +284,7 @@ impl<'a> Charts<'a> {
             // the deck group's own high-precision pairings (fitted to the two farthest copies
             // along the branch) when it has them: they agree with the face-frame ones to the
             // measured `pairing_shift` (1e-12 on face.off with 4 slits) and keep the cycle
-            // relations along the whole branch better (eight.off: pants relation 7.7e-11
+            // relations along the whole branch better (eight.off: pants relation 7.4e-11
             // against 4.6e-10 with the face-frame pairings, which are exact at one edge only)
             let map_hp = if self.group.pairings_hp.len() == nb { self.group.pairings_hp[b].clone() } else { map_hp };
             let map = hp_round(&map_hp).and_then(|x| crate::ricci::fuchsian::su11_projection(&x)).ok_or_else(|| bad("singular"))?;
@@ -285,9 +293,11 @@ impl<'a> Charts<'a> {
             for &x in &p.path {
                 pairing[x.idx()] = Some(inv);
                 pairing[mesh.twin(x).idx()] = Some(map);
-                pairing_hp[x.idx()] = Some(mi.clone());
-                pairing_hp[mesh.twin(x).idx()] = Some(map_hp.clone());
+                pairing_hp[x.idx()] = Some(hp_maps.len() as u32);
+                pairing_hp[mesh.twin(x).idx()] = Some(hp_maps.len() as u32 + 1);
             }
+            hp_maps.push(mi);
+            hp_maps.push(map_hp.clone());
             self.group.pairings[b].map = map;
             maps_hp.push(map_hp);
         }
@@ -295,6 +305,7 @@ impl<'a> Charts<'a> {
         self.diagnostics.min_circle_gap = self.coords.iter().map(|z| 1.0 - z.abs()).fold(1.0, f64::min);
         self.pairing = pairing;
         self.pairing_hp = pairing_hp;
+        self.hp_maps = hp_maps;
         // closed surfaces keep f64 deck charts for the segment charts and the pants lifts
         // (eight.off: pants relation 7.4e-11 with them, 2.7e-10 with the high-precision ones;
         // not understood); the walks are in face frames either way
@@ -366,8 +377,13 @@ impl<'a> Charts<'a> {
             Some((p, rot)) => {
                 let q = |k: usize| C64::new(layout.placed_coords[tri[k] as usize][0], layout.placed_coords[tri[k] as usize][1]);
                 let fit = crate::ricci::fuchsian::disk_two_point_hp(lc[0], lc[1], q(0), q(1))?;
-                let (t, _) = crate::ricci::fuchsian::hp_frame(C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))?;
-                hp_mul(&t, &fit)
+                if self.frame != Mobius::IDENTITY {
+                    // charts in the placement frame: its coordinates are the chart frame
+                    fit
+                } else {
+                    let (t, _) = crate::ricci::fuchsian::hp_frame(C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))?;
+                    hp_mul(&t, &fit)
+                }
             }
             None => {
                 let q = |k: usize| C64::new(layout.coords[tri[k] as usize][0], layout.coords[tri[k] as usize][1]);
@@ -445,7 +461,7 @@ impl<'a> Charts<'a> {
     /// High-precision chart after crossing `h` from chart `t` (the f64 pairing lifted when
     /// there is no high-precision one).
     pub fn cross_hp(&self, t: &HpMatrix, h: HalfedgeId) -> HpMatrix {
-        match self.pairing_hp.get(h.idx()).and_then(|p| p.as_ref()) {
+        match self.pairing_hp.get(h.idx()).copied().flatten().and_then(|i| self.hp_maps.get(i as usize)) {
             Some(p) => hp_mul(t, p),
             None => match self.pairing(h) {
                 Some(p) => hp_mul(t, &hp_from(&p)),
@@ -882,7 +898,10 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
 
 /// [`trace_holonomy`] for a holonomy given in high precision (e.g.
 /// [`Charts::word_holonomy_hp`]): its axis is computed and pulled back into each face's own
-/// frame in high precision (see [`LineWalk`]).
+/// frame in high precision (see [`LineWalk`]); after one period the walk is repeated along
+/// the axis of `C_start Λ C_start⁻¹`, `Λ` the product of the local transitions of the loop of
+/// faces just walked (the metric's holonomy of that loop), and the repeat is kept when it
+/// closes at least as well. [`TracedGeodesic::holonomy`] and `length` stay the word's.
 pub fn trace_holonomy_hp(charts: &Charts, holonomy_hp: &HpMatrix, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
     let err = |detail: String| PantsError::Trace { word: word.to_vec(), detail };
     let holonomy = hp_round(holonomy_hp)

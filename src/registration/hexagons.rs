@@ -204,29 +204,31 @@ pub(crate) fn pants_hexagons(
     chart_hp.insert(f0, crate::ricci::fuchsian::hp_identity());
     let mut order = vec![f0];
     let mut q = VecDeque::from([f0]);
+    // high-precision charts only where they are used (Charts::has_hp): a 256-bit matrix per
+    // face is most of this function's time on a 100k-vertex closed surface
+    let hp = charts.has_hp();
     while let Some(f) = q.pop_front() {
-        let t = chart_hp[&f].clone();
+        let t = if hp { chart_hp.get(&f).cloned() } else { None };
         for k in 0..3 {
             let x = HalfedgeId::from_idx(3 * f + k);
             let Some(g) = sm.face(sm.twin(x)) else { continue };
             if chart.contains_key(&g.idx()) {
                 continue;
             }
-            let (tg, tr) = match cut.face_sides[f][k] {
-                Some(h) if charts.pairing(h).is_some() && charts.has_hp() => {
-                    let tg = charts.cross_hp(&t, h);
+            let (tg, tr) = match (cut.face_sides[f][k], &t) {
+                (Some(h), Some(t)) if charts.pairing(h).is_some() => {
+                    let tg = charts.cross_hp(t, h);
                     let tr = hp_round(&tg).and_then(|m| crate::ricci::fuchsian::su11_projection(&m)).ok_or("a pants chart is singular")?;
-                    (tg, tr)
+                    (Some(tg), tr)
                 }
                 // f64 charts (closed surfaces; see Charts::has_hp)
-                Some(h) => {
-                    let tr = charts.cross(&chart[&f], h);
-                    (hp_from(&tr), tr)
-                }
-                None => (t.clone(), chart[&f]),
+                (Some(h), _) => (t.clone(), charts.cross(&chart[&f], h)),
+                (None, _) => (t.clone(), chart[&f]),
             };
             chart.insert(g.idx(), tr);
-            chart_hp.insert(g.idx(), tg);
+            if let Some(tg) = tg {
+                chart_hp.insert(g.idx(), tg);
+            }
             order.push(g.idx());
             q.push_back(g.idx());
         }
@@ -257,7 +259,7 @@ pub(crate) fn pants_hexagons(
             }
             .ok_or_else(|| format!("surface boundary {}: no holonomy from face {f}", b.curve))?;
             // the loop runs with the surface (the pants) on its left
-            lifts_hp.push(conjugate_hp_exact(&chart_hp[&f], &local));
+            lifts_hp.push(conjugate_hp_exact(chart_hp.get(&f).ok_or("no high-precision pants chart")?, &local));
             continue;
         }
         let mut found = None;
@@ -276,7 +278,7 @@ pub(crate) fn pants_hexagons(
         }
         let (f, si) = found.ok_or_else(|| format!("no face along boundary curve {} ({:?} side)", b.curve, b.side))?;
         let a = if charts.has_hp() {
-            conjugate_hp_exact(&chart_hp[&f], &geos[b.curve].local_holonomy_hp(si))
+            conjugate_hp_exact(chart_hp.get(&f).ok_or("no high-precision pants chart")?, &geos[b.curve].local_holonomy_hp(si))
         } else {
             let t = chart[&f];
             hp_from(&t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse()))

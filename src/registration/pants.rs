@@ -368,9 +368,11 @@ pub fn decompose(
     let needed = 3 * g + nb - 3;
     let n_pants_expected = 2 * g + nb - 2;
     let boundary_lengths: Vec<f64> = group.boundary_generators.iter().map(|x| x.translation_length).collect();
+    let tc = std::time::Instant::now();
     let charts = Charts::with_frame(layout, group, params.placement_frame)?;
     let mut report = Report::new("pants");
     report.lenient = params.policy == CheckPolicy::Lenient;
+    report.time("charts", tc.elapsed().as_secs_f64());
     if !params.placement_frame {
         let dg = &charts.diagnostics;
         report.measure("charts_layout_coordinate_error", dg.coordinate_error, "largest hyperbolic distance between a cut face's corner from its face frame and its f64 domain coordinates (what the walks no longer use)");
@@ -524,6 +526,8 @@ pub fn decompose(
         );
     }
     // ---- per pants: topology, area, hexagons
+    let t2 = std::time::Instant::now();
+    let mut hex_secs = 0.0;
     let mut pants_out: Vec<Pants> = Vec::new();
     let mut total_area = 0.0;
     let area_tol = 1e-9 + 1e-11 * nv as f64;
@@ -565,12 +569,16 @@ pub fn decompose(
                 surface_boundary: true,
             }))
             .collect();
+        let th = std::time::Instant::now();
         let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        hex_secs += th.elapsed().as_secs_f64();
         for c in hex.checks(p, params) {
             report.push_check(c);
         }
         pants_out.push(Pants { boundaries, faces: faces.clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex });
     }
+    report.time("hexagons", hex_secs);
+    report.time("pants_checks", t2.elapsed().as_secs_f64() - hex_secs);
     let chi = mesh.euler_characteristic() as f64;
     report.push_check(
         Check::at_most("total_area", (total_area - (-2.0 * PI * chi)).abs(), area_tol, format!("sum of pants areas {total_area:.15} vs -2 pi chi = {:.15}", -2.0 * PI * chi))
