@@ -40,9 +40,14 @@
 //! [`PERIPHERAL_TOLERANCE`]) is peripheral and dropped, a walk that reaches the surface boundary
 //! or does not close is passed over (noted); `3g − 3 + b` curves, `2g − 2 + b` pants.
 //!
+//! **Precision.** The curves are traced, and the refined mesh's chords and spokes measured,
+//! in each face's own frame ([`super::geodesics`]), so long curves on domains that reach close
+//! to the unit circle (face.off with 4 slits, `genus_surface(3, 16)`) pass every check; the
+//! report measures what the old inputs were off by (`charts_layout_coordinate_error`,
+//! `charts_pairing_shift`, `charts_min_circle_gap`).
+//!
 //! **Limits.** The seams are not traced on the mesh (the hexagons come from the lifted
-//! boundary axes, [`super::hexagons`]); long curves on badly conditioned domains (face.off with
-//! 4 slits, `genus_surface(3, 16)`) miss the precision checks (gated).
+//! boundary axes, [`super::hexagons`]).
 use super::geodesics::{matrix_distance, trace_holonomy, trace_holonomy_hp, word_holonomy_of, Charts, TracedGeodesic};
 use super::hexagons::{pants_hexagons, PantsHexagons};
 use super::PantsError;
