@@ -40,10 +40,15 @@
 //! [`PERIPHERAL_TOLERANCE`]) is peripheral and dropped, a walk that reaches the surface boundary
 //! or does not close is passed over (noted); `3g − 3 + b` curves, `2g − 2 + b` pants.
 //!
+//! **Precision.** The curves are traced, and the refined mesh's chords and spokes measured,
+//! in each face's own frame ([`super::geodesics`]), so long curves on domains that reach close
+//! to the unit circle (face.off with 4 slits, `genus_surface(3, 16)`) pass every check; the
+//! report measures what the old inputs were off by (`charts_layout_coordinate_error`,
+//! `charts_pairing_shift`, `charts_min_circle_gap`).
+//!
 //! **Limits.** The seams are not traced on the mesh (the hexagons come from the lifted
-//! boundary axes, [`super::hexagons`]); long curves on badly conditioned domains (face.off with
-//! 4 slits, `genus_surface(3, 16)`) miss the precision checks (gated).
-use super::geodesics::{matrix_distance, trace_holonomy, word_holonomy_of, Charts, TracedGeodesic};
+//! boundary axes, [`super::hexagons`]).
+use super::geodesics::{matrix_distance, trace_holonomy, trace_holonomy_hp, word_holonomy_of, Charts, TracedGeodesic};
 use super::hexagons::{pants_hexagons, PantsHexagons};
 use super::PantsError;
 use crate::hyperbolic::cosine_law::{triangle_area, Geometry};
@@ -368,9 +373,17 @@ pub fn decompose(
     let needed = 3 * g + nb - 3;
     let n_pants_expected = 2 * g + nb - 2;
     let boundary_lengths: Vec<f64> = group.boundary_generators.iter().map(|x| x.translation_length).collect();
+    let tc = std::time::Instant::now();
     let charts = Charts::with_frame(layout, group, params.placement_frame)?;
     let mut report = Report::new("pants");
     report.lenient = params.policy == CheckPolicy::Lenient;
+    report.time("charts", tc.elapsed().as_secs_f64());
+    if !params.placement_frame {
+        let dg = &charts.diagnostics;
+        report.measure("charts_layout_coordinate_error", dg.coordinate_error, "largest hyperbolic distance between a cut face's corner from its face frame and its f64 domain coordinates (what the walks no longer use)");
+        report.measure("charts_pairing_shift", dg.pairing_shift, "largest |P_frame^-1 P_deck_group -+ I| read at the cut face: the deck group's fitted pairing against the face-frame pairing the charts use");
+        report.measure("charts_min_circle_gap", dg.min_circle_gap, "smallest 1 - |z| over the domain coordinates");
+    }
     let t0 = std::time::Instant::now();
     // ---- choose the curves
     let gens: Vec<Mobius> = match &params.generators {
@@ -410,7 +423,11 @@ pub fn decompose(
             break;
         }
         tried += 1;
-        let tg = match trace_holonomy(&charts, word_holonomy_of(&gens, w)?, w) {
+        let traced = match (&params.generators, charts.word_holonomy_hp(w)) {
+            (None, Some(h)) if charts.has_hp() => trace_holonomy_hp(&charts, &h?, w),
+            _ => trace_holonomy(&charts, word_holonomy_of(&gens, w)?, w),
+        };
+        let tg = match traced {
             Ok(t) => t,
             // with boundary, a walk that reaches the surface's boundary is not a closed
             // geodesic of the interior (a peripheral class the length test let through), and a
@@ -514,6 +531,8 @@ pub fn decompose(
         );
     }
     // ---- per pants: topology, area, hexagons
+    let t2 = std::time::Instant::now();
+    let mut hex_secs = 0.0;
     let mut pants_out: Vec<Pants> = Vec::new();
     let mut total_area = 0.0;
     let area_tol = 1e-9 + 1e-11 * nv as f64;
@@ -555,12 +574,16 @@ pub fn decompose(
                 surface_boundary: true,
             }))
             .collect();
+        let th = std::time::Instant::now();
         let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        hex_secs += th.elapsed().as_secs_f64();
         for c in hex.checks(p, params) {
             report.push_check(c);
         }
         pants_out.push(Pants { boundaries, faces: faces.clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex });
     }
+    report.time("hexagons", hex_secs);
+    report.time("pants_checks", t2.elapsed().as_secs_f64() - hex_secs);
     let chi = mesh.euler_characteristic() as f64;
     report.push_check(
         Check::at_most("total_area", (total_area - (-2.0 * PI * chi)).abs(), area_tol, format!("sum of pants areas {total_area:.15} vs -2 pi chi = {:.15}", -2.0 * PI * chi))
@@ -833,10 +856,12 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
         let zc = |v: &PolyVertex| -> C64 {
             let k = v.pos.floor() as usize;
             let s = v.pos - k as f64;
+            // the face's own frame (near the origin; its domain copy may lie within 1e-7 of
+            // the circle, where chord and spoke lengths would lose ε/(1 − |z|))
             if s == 0.0 && k < 3 && v.id == fv[k].0 {
-                charts.poincare(f, k)
+                charts.local_corners(f)[k]
             } else {
-                charts.side_point(HalfedgeId::from_idx(3 * f + k.min(2)), s)
+                charts.local_side_point(HalfedgeId::from_idx(3 * f + k.min(2)), s)
             }
         };
         let side_of = |a: &PolyVertex, b: &PolyVertex| -> Option<usize> {
