@@ -18,6 +18,11 @@ pub fn report_json(input: &Path, he: &HalfEdgeMesh, d: &PantsDecomposition) -> V
                 "boundaries": p.boundaries.iter().map(|b| json!({"curve": b.curve, "side": side(b.side), "length": b.length, "surface_boundary": b.surface_boundary})).collect::<Vec<_>>(),
                 "area": p.area,
                 "faces": p.faces.len(),
+                "seams": match &p.hexagons.seams {
+                    Ok(s) => s.seams.iter().map(|x| json!({"length": x.length, "hexagon_side": x.hexagon_side, "boundaries": x.boundaries})).collect::<Vec<_>>(),
+                    Err(_) => Vec::new(),
+                },
+                "seam_error": p.hexagons.seams.as_ref().err(),
             })
         })
         .collect();
@@ -41,8 +46,38 @@ pub fn report_json(input: &Path, he: &HalfEdgeMesh, d: &PantsDecomposition) -> V
         .iter()
         .enumerate()
         .flat_map(|(i, p)| {
-            p.hexagons.hexagons.iter().map(move |h| {
-                json!({"pants": i, "angles": h.angles, "sides": h.sides, "boundary": h.boundary, "poincare": h.poincare, "klein": h.klein})
+            p.hexagons.hexagons.iter().enumerate().map(move |(k, h)| {
+                let mut v = json!({"pants": i, "hexagon": k, "angles": h.angles, "sides": h.sides, "boundary": h.boundary, "poincare": h.poincare, "klein": h.klein});
+                if let Some(m) = p.hexagons.seams.as_ref().ok().and_then(|s| s.meshes.get(k)) {
+                    v["faces"] = json!(m.triangles.len());
+                    v["vertices"] = json!(m.poincare.len());
+                    v["mesh"] = json!({
+                        "corner_angles": m.report.corner_angles,
+                        "area": m.report.area,
+                        "sides": m.report.arcs,
+                        "max_line_distance": m.report.max_line_distance,
+                        "max_corner_distance": m.report.max_corner_distance,
+                    });
+                }
+                v
+            })
+        })
+        .collect();
+    let seams: Vec<Value> = d
+        .pants
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| {
+            p.hexagons.seams.iter().flat_map(move |s| {
+                s.seams.iter().map(move |x| {
+                    json!({
+                        "pants": i,
+                        "boundaries": x.boundaries,
+                        "length": x.length,
+                        "hexagon_side": x.hexagon_side,
+                        "crossings": x.crossings.iter().map(|c| json!([c.edge, c.t])).collect::<Vec<_>>(),
+                    })
+                })
             })
         })
         .collect();
@@ -55,6 +90,7 @@ pub fn report_json(input: &Path, he: &HalfEdgeMesh, d: &PantsDecomposition) -> V
         "pants": pants,
         "cutting_curves": curves,
         "hexagons": hexagons,
+        "seams": seams,
         "refined_vertices": d.refined.n_vertices,
         "refined_faces": d.refined.triangles.len(),
         "checks": d.report.checks,

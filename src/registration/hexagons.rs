@@ -26,6 +26,7 @@
 //! hexagon meshes: the hexagons are computed from the geodesics (lifted axes and
 //! perpendiculars) and checked there.
 use super::geodesics::{Charts, TracedGeodesic};
+use super::seams::{trace_and_cut, PantsMeshRef, PantsSeams};
 use super::pants::{identity_residual, Cut, PantsBoundary, PantsParams, Side};
 use crate::hyperbolic::poincare::to_klein;
 use crate::hyperbolic::{Mobius, C64};
@@ -64,6 +65,9 @@ pub struct PantsHexagons {
     pub reports: [verify::pants::HexagonReport; 2],
     /// Boundary lengths (pants order).
     pub boundary_lengths: [f64; 3],
+    /// The seams traced on the pants mesh and the two hexagon meshes
+    /// ([`super::seams`]), or why they could not be built (a failing check).
+    pub seams: Result<PantsSeams, String>,
 }
 
 impl PantsHexagons {
@@ -99,9 +103,68 @@ impl PantsHexagons {
             &Self::canonical_sides(&self.hexagons[1]),
             params.length_tolerance,
         ));
+        out.extend(self.seam_checks(p, params));
+        out
+    }
+
+    /// The gating checks of the seams and hexagon meshes of pants `p` ([`super::seams`]).
+    pub fn seam_checks(&self, p: usize, params: &PantsParams) -> Vec<Check> {
+        let s = match &self.seams {
+            Ok(s) => s,
+            Err(e) => {
+                return vec![Check::at_most(&format!("pants{p}_seams"), verify::UNBOUNDED, 0.0, format!("the seams could not be traced and cut: {e}"))
+                    .because("each pants is cut along its three seams into two hexagon meshes; a failure to do so fails the decomposition")]
+            }
+        };
+        let mut out = Vec::new();
+        let n_faces: usize = s.meshes.iter().map(|m| m.triangles.len()).sum();
+        let area_tol = SEAM_AREA_TOLERANCE + 1e-11 * n_faces as f64;
+        for (h, m) in s.meshes.iter().enumerate() {
+            out.extend(m.report.checks(&format!("pants{p}_hexmesh{h}_"), SEAM_ANGLE_TOLERANCE, area_tol, SEAM_LAYOUT_TOLERANCE));
+        }
+        let h1 = &self.hexagons[0];
+        if let Some(m0) = s.meshes.first() {
+            for (j, seam) in s.seams.iter().enumerate() {
+                let measured = m0.report.arcs[2 * j + 1];
+                out.push(
+                    Check::at_most(
+                        &format!("pants{p}_seam{j}_length"),
+                        verify::pants::finite_or_max((measured - h1.sides[2 * j + 1]).abs()),
+                        params.length_tolerance,
+                        format!(
+                            "seam between boundaries {:?}: {} crossings, length on the hexagon mesh {measured:.12} (verify; traced {:.12}) vs the hexagon's seam side {:.12}",
+                            seam.boundaries,
+                            seam.crossings.len(),
+                            seam.length,
+                            h1.sides[2 * j + 1]
+                        ),
+                    )
+                    .because("the traced seam is the common perpendicular of the two lifted boundary axes, the hexagon's seam side; rounding of the layouts and the feet"),
+                );
+            }
+            if let Some(m1) = s.meshes.get(1) {
+                out.push(verify::pants::congruence(&format!("pants{p}_hexmesh_congruence"), &m0.report.arcs, &m1.report.arcs, params.length_tolerance));
+                let alt: f64 = (0..3)
+                    .map(|j| (m0.report.arcs[2 * j] + m1.report.arcs[2 * j] - self.boundary_lengths[h1.boundary[j]]).abs())
+                    .fold(0.0, f64::max);
+                out.push(
+                    Check::at_most(&format!("pants{p}_hexmesh_boundaries"), verify::pants::finite_or_max(alt), params.length_tolerance, "max over the three boundaries of |(its arc in hexagon 0) + (its arc in hexagon 1) - its length|")
+                        .because("the two feet of the seams on a boundary cut it into the alternate sides of the two hexagons; rounding of the feet"),
+                );
+            }
+        }
         out
     }
 }
+
+/// Tolerance (radians) of the corner angles of a hexagon mesh (sum of its face angles at a
+/// seam foot).
+pub const SEAM_ANGLE_TOLERANCE: f64 = 1e-7;
+/// Tolerance (length units) of the isometric layout of a hexagon mesh against the analytic
+/// hexagon.
+pub const SEAM_LAYOUT_TOLERANCE: f64 = 1e-7;
+/// Base tolerance of the area of a hexagon mesh (plus 1e-11 per face).
+pub const SEAM_AREA_TOLERANCE: f64 = 1e-9;
 
 /// The ideal end points (repelling, attracting) of the axis of a hyperbolic map.
 type Line = (C64, C64);
@@ -284,9 +347,11 @@ pub(crate) fn pants_hexagons(
         cen += C64::new(ax.repelling[0], ax.repelling[1]) + C64::new(ax.attracting[0], ax.attracting[1]);
     }
     let cen = cen.scale(1.0 / 6.0);
+    let mut nconj = Mobius::IDENTITY;
     if cen.norm_sqr() < 1.0 {
         let mz = cen.scale(1.0 / (1.0 + (1.0 - cen.norm_sqr()).sqrt()));
         if let Ok(n) = Mobius::new(C64::ONE, -mz, -mz.conj(), C64::ONE) {
+            nconj = n;
             let ni = n.inverse();
             for a in lifts.iter_mut() {
                 let c = n.compose(a).compose(&ni);
@@ -328,6 +393,78 @@ pub(crate) fn pants_hexagons(
     };
     let (h1, r1) = make(v1, lab1);
     let (h2, r2) = make(v2, lab2);
-    Ok(PantsHexagons { hexagons: [h1, h2], relation_residual, order: ord, reports: [r1, r2], boundary_lengths: lengths })
+    // the seams on the pants mesh, in the hexagon frame z -> phi(n(chart(z)))
+    let frame = |z: C64| phi(nconj.apply_c64(z));
+    // H2 is H1 reflected in the seam joining the lines of A_a and A_b
+    let mirror = (0..3).find(|&j| {
+        let (x, y) = (h1.boundary[j], h1.boundary[(j + 1) % 3]);
+        (x == ord[0] && y == ord[1]) || (x == ord[1] && y == ord[0])
+    });
+    let seams = match mirror {
+        Some(m) => pants_seams(charts, cut, p, boundaries, &chart, &order, &frame, &h1, &h2, m),
+        None => Err("no seam of H1 joins the first two lifted boundaries".to_string()),
+    };
+    Ok(PantsHexagons { hexagons: [h1, h2], relation_residual, order: ord, reports: [r1, r2], boundary_lengths: lengths, seams })
+}
+
+/// The pants mesh of pants `p` (the compaction of [`super::pants::decompose`]: vertices
+/// numbered in order of first appearance over its faces) and its seams.
+#[allow(clippy::too_many_arguments)]
+fn pants_seams(
+    charts: &Charts,
+    cut: &Cut,
+    p: usize,
+    boundaries: &[PantsBoundary],
+    chart: &std::collections::HashMap<usize, Mobius>,
+    order: &[usize],
+    frame: &dyn Fn(C64) -> C64,
+    h1: &Hexagon,
+    h2: &Hexagon,
+    mirror_seam: usize,
+) -> Result<PantsSeams, String> {
+    let faces = &cut.pants_faces[p];
+    let mut map: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
+    let mut tris = Vec::with_capacity(faces.len());
+    let mut pos = Vec::new();
+    let mut fl = Vec::with_capacity(faces.len());
+    let mut local_of: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+    for (i, &f) in faces.iter().enumerate() {
+        let t = cut.sliced_triangles[f];
+        let mut nt = [0u32; 3];
+        for k in 0..3 {
+            let next = map.len() as u32;
+            nt[k] = *map.entry(t[k]).or_insert_with(|| {
+                if !cut.positions.is_empty() {
+                    pos.push(cut.positions[cut.sliced_to_refined[t[k] as usize] as usize]);
+                }
+                next
+            });
+        }
+        tris.push(nt);
+        fl.push(cut.face_lengths[f]);
+        local_of.insert(f, i);
+    }
+    // a face not split by the cutting curves: its corners are domain vertices
+    let f0 = order
+        .iter()
+        .copied()
+        .find(|&f| cut.face_chords[f].iter().all(|c| c.is_none()) && cut.face_sides[f].iter().all(|h| h.is_some()))
+        .ok_or("every face of the pants is split by a cutting curve (no face to start the seams from)")?;
+    let o = cut.face_origin[f0].idx();
+    let t = chart.get(&f0).ok_or("the start face has no chart")?;
+    let z0 = [0, 1, 2].map(|k| frame(t.apply_c64(charts.poincare(o, k))));
+    let boundary_of = |i: usize, k: usize| -> Option<usize> {
+        let f = faces[i];
+        if let Some((gi, si)) = cut.face_chords[f][k] {
+            let left = cut.entry_vertex(gi, si) == Some(cut.refined_triangles[f][1]);
+            let side = if left { Side::Left } else { Side::Right };
+            return boundaries.iter().position(|b| !b.surface_boundary && b.curve == gi && b.side == side);
+        }
+        let h = cut.face_sides[f][k]?;
+        let j = *cut.boundary_loop_of.get(&h)?;
+        boundaries.iter().position(|b| b.surface_boundary && b.curve == j)
+    };
+    let pm = PantsMeshRef { triangles: &tris, face_lengths: &fl, positions: &pos, n_vertices: map.len() };
+    trace_and_cut(&pm, (local_of[&f0], z0), h1, h2, mirror_seam, &boundary_of)
 }
 

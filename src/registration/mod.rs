@@ -25,6 +25,7 @@ pub mod hexagons;
 pub mod map;
 pub mod pants;
 pub mod register;
+pub mod seams;
 pub mod synthetic;
 
 pub use map::{MapFileError, SurfaceMap};

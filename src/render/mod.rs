@@ -7,6 +7,7 @@ pub mod svg;
 pub mod tiling;
 pub mod cover;
 pub mod hexagons;
+pub mod pants;
 pub mod colon;
 pub mod registration;
 

@@ -596,3 +596,245 @@ mod tests {
         assert!(!pants_topology("p", &disk).pass);
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// hexagon meshes (a pants cut along its seams)
+
+/// What [`hexagon_mesh`] measured on one hexagon mesh: a triangle list with per-face
+/// hyperbolic lengths, its six corner vertices, its layout in the Poincaré disk, against the
+/// analytic hexagon (six Poincaré vertices, counter-clockwise).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HexagonMeshReport {
+    /// Euler characteristic, boundary loops, components (a disk: 1, 1, 1).
+    pub chi: i64,
+    /// Boundary loops.
+    pub loops: usize,
+    /// Connected components.
+    pub components: usize,
+    /// Sum of the hyperbolic face angles (from the lengths) at each of the six corners, in the
+    /// order given.
+    pub corner_angles: [f64; 6],
+    /// `max |corner angle − π/2|`.
+    pub max_corner_angle_error: f64,
+    /// Hyperbolic area (sum over faces, l'Huilier).
+    pub area: f64,
+    /// Boundary length between corner `i` and corner `i + 1` (the order given), along the
+    /// boundary arc joining them that holds no other corner.
+    pub arcs: [f64; 6],
+    /// Largest hyperbolic distance of a laid-out boundary vertex to the line of the analytic
+    /// side its boundary arc corresponds to (corners matched to the nearest analytic vertex).
+    pub max_line_distance: f64,
+    /// Largest hyperbolic distance of a laid-out corner to its analytic vertex.
+    pub max_corner_distance: f64,
+    /// Corners where the Klein image of the boundary polygon does not turn strictly left
+    /// (exact orientation of previous boundary vertex, corner, next boundary vertex).
+    pub non_convex_corners: usize,
+    /// Faces whose Klein image is not strictly counter-clockwise (exact orientation).
+    pub non_positive_faces: usize,
+    /// First malformed element, if any.
+    pub problem: Option<String>,
+}
+
+/// Hyperbolic distance from `z` to the geodesic line through `p` and `q` (Poincaré disk):
+/// with `p` moved to the origin and `q` rotated onto the positive real axis,
+/// `sinh d = 2 |Im w| / (1 − |w|²)`.
+pub fn distance_to_line(z: Z, p: Z, q: Z) -> f64 {
+    let qq = to_origin(p, q);
+    let r = norm2(qq).sqrt();
+    if !(r > 0.0) {
+        return f64::NAN;
+    }
+    let w = mul(to_origin(p, z), scale(conj(qq), 1.0 / r));
+    let den = 1.0 - norm2(w);
+    if !(den > 0.0) {
+        return f64::INFINITY;
+    }
+    (2.0 * w[1].abs() / den).asinh()
+}
+
+/// Measure a hexagon mesh (see [`HexagonMeshReport`]).
+pub fn hexagon_mesh(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], corners: &[u32; 6], poincare: &[[f64; 2]], hexagon: &[[f64; 2]; 6]) -> HexagonMeshReport {
+    let (chi, loops, components) = surface_counts(triangles);
+    let mut rep = HexagonMeshReport {
+        chi,
+        loops,
+        components,
+        corner_angles: [f64::NAN; 6],
+        max_corner_angle_error: f64::MAX,
+        area: total_area(face_lengths),
+        arcs: [f64::NAN; 6],
+        max_line_distance: f64::MAX,
+        max_corner_distance: f64::MAX,
+        non_convex_corners: 6,
+        non_positive_faces: triangles.len(),
+        problem: None,
+    };
+    if face_lengths.len() != triangles.len() {
+        rep.problem = Some(format!("{} face lengths for {} faces", face_lengths.len(), triangles.len()));
+        return rep;
+    }
+    let nv = poincare.len();
+    if let Some(f) = triangles.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
+        rep.problem = Some(format!("face {f} names a vertex without a layout position"));
+        return rep;
+    }
+    if let Some(v) = corners.iter().find(|&&v| v as usize >= nv) {
+        rep.problem = Some(format!("corner {v} has no layout position"));
+        return rep;
+    }
+    if let Some(v) = poincare.iter().position(|z| !(z[0].is_finite() && z[1].is_finite() && norm2(*z) < 1.0)) {
+        rep.problem = Some(format!("vertex {v} is not laid out in the open unit disk"));
+        return rep;
+    }
+    // corner angles
+    let mut angle_sum: HashMap<u32, f64> = HashMap::new();
+    for (t, l) in triangles.iter().zip(face_lengths) {
+        for k in 0..3 {
+            *angle_sum.entry(t[k]).or_insert(0.0) += corner_angle(l[k], l[(k + 1) % 3], l[(k + 2) % 3]);
+        }
+    }
+    for i in 0..6 {
+        rep.corner_angles[i] = angle_sum.get(&corners[i]).copied().unwrap_or(f64::NAN);
+    }
+    rep.max_corner_angle_error = rep.corner_angles.iter().map(|a| (a - FRAC_PI_2).abs()).fold(0.0, |m: f64, x| if crate::worse(x, m) { x } else { m });
+    // faces in the Klein model
+    let k: Vec<Z> = poincare.iter().map(|&z| poincare_to_klein(z)).collect();
+    rep.non_positive_faces = triangles.iter().filter(|t| orient2d_exact(k[t[0] as usize], k[t[1] as usize], k[t[2] as usize]) != Sign::Positive).count();
+    // the boundary loop, counter-clockwise (face sides in one face, in their face's direction)
+    let mut count: HashMap<(u32, u32), usize> = HashMap::new();
+    for t in triangles {
+        for j in 0..3 {
+            let (a, b) = (t[j], t[(j + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let mut succ: HashMap<u32, (u32, f64)> = HashMap::new();
+    for (t, l) in triangles.iter().zip(face_lengths) {
+        for j in 0..3 {
+            let (a, b) = (t[j], t[(j + 1) % 3]);
+            if count[&(a.min(b), a.max(b))] == 1 && succ.insert(a, (b, l[(j + 2) % 3])).is_some() {
+                rep.problem = Some(format!("vertex {a} starts two boundary sides (not a disk)"));
+                return rep;
+            }
+        }
+    }
+    let mut lp: Vec<u32> = vec![corners[0]];
+    let mut cum: Vec<f64> = vec![0.0];
+    loop {
+        let v = lp[lp.len() - 1];
+        let Some(&(w, l)) = succ.get(&v) else {
+            rep.problem = Some(format!("corner {} is not on a closed boundary loop (vertex {v})", corners[0]));
+            return rep;
+        };
+        let c = cum[cum.len() - 1] + l;
+        if w == corners[0] {
+            cum.push(c);
+            break;
+        }
+        if lp.len() > succ.len() {
+            rep.problem = Some("the boundary loop does not close".into());
+            return rep;
+        }
+        lp.push(w);
+        cum.push(c);
+    }
+    let total = cum[cum.len() - 1];
+    let n = lp.len();
+    let at: HashMap<u32, usize> = lp.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let mut idx = [0usize; 6];
+    for i in 0..6 {
+        match at.get(&corners[i]) {
+            Some(&x) => idx[i] = x,
+            None => {
+                rep.problem = Some(format!("corner {i} (vertex {}) is not on the boundary loop of corner 0", corners[i]));
+                return rep;
+            }
+        }
+    }
+    let mut sorted = idx;
+    sorted.sort_unstable();
+    let next_corner = |x: usize| -> usize { sorted.iter().copied().find(|&y| y > x).unwrap_or(sorted[0]) };
+    let arc = |x: usize, y: usize| -> f64 { if y > x { cum[y] - cum[x] } else { total - cum[x] + cum[y] } };
+    for i in 0..6 {
+        let (x, y) = (idx[i], idx[(i + 1) % 6]);
+        rep.arcs[i] = if next_corner(x) == y {
+            arc(x, y)
+        } else if next_corner(y) == x {
+            arc(y, x)
+        } else {
+            rep.problem = Some(format!("corners {i} and {} are not adjacent along the boundary", (i + 1) % 6));
+            f64::NAN
+        };
+    }
+    // corners in loop order, matched to the nearest analytic vertices
+    let nearest = |z: Z| -> (usize, f64) {
+        (0..6).map(|m| (m, disk_distance(z, hexagon[m]))).fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+    };
+    let mut worst_corner = 0.0f64;
+    let mut worst_line = 0.0f64;
+    let mut convex_bad = 0;
+    for (ci, &x) in sorted.iter().enumerate() {
+        let (m, d) = nearest(poincare[lp[x] as usize]);
+        if crate::worse(d, worst_corner) {
+            worst_corner = d;
+        }
+        let y = sorted[(ci + 1) % 6];
+        let (m2, _) = nearest(poincare[lp[y] as usize]);
+        if m2 != (m + 1) % 6 {
+            rep.problem = Some(format!("the corners along the boundary do not follow the analytic vertices counter-clockwise (vertex {m} then {m2})"));
+        }
+        let (p, q) = (hexagon[m], hexagon[(m + 1) % 6]);
+        let mut i = x;
+        loop {
+            let d = distance_to_line(poincare[lp[i] as usize], p, q);
+            if crate::worse(d, worst_line) {
+                worst_line = d;
+            }
+            if i == y {
+                break;
+            }
+            i = (i + 1) % n;
+        }
+        let (a, c) = (k[lp[(x + n - 1) % n] as usize], k[lp[(x + 1) % n] as usize]);
+        if orient2d_exact(a, k[lp[x] as usize], c) != Sign::Positive {
+            convex_bad += 1;
+        }
+    }
+    rep.max_corner_distance = worst_corner;
+    rep.max_line_distance = worst_line;
+    rep.non_convex_corners = convex_bad;
+    rep
+}
+
+impl HexagonMeshReport {
+    /// The gating checks of one hexagon mesh, names prefixed by `prefix` (e.g.
+    /// `pants0_hexmesh1_`).
+    pub fn checks(&self, prefix: &str, angle_tol: f64, area_tol: f64, layout_tol: f64) -> Vec<Check> {
+        let p = self.problem.clone().unwrap_or_default();
+        let bad = self.problem.is_some();
+        let v = |x: f64| if bad { crate::UNBOUNDED } else { crate::finite_or_unbounded(x) };
+        let topo = (self.chi - 1).unsigned_abs() as f64 + (self.loops as f64 - 1.0).abs() + (self.components as f64 - 1.0).abs();
+        vec![
+            Check::at_most(&format!("{prefix}disk"), topo, 0.0, format!("chi {}, {} boundary loops, {} components (a disk: 1, 1, 1)", self.chi, self.loops, self.components))
+                .because("a pants cut along its three seams falls into two topological disks: an integer count"),
+            Check::at_most(&format!("{prefix}corner_angles"), v(self.max_corner_angle_error), angle_tol, format!("max |sum of face angles at a corner - pi/2|; {:?} {p}", self.corner_angles))
+                .because("a seam meets the boundary geodesics at right angles; the face angles at its foot come from lengths rounded to 1e-15 relative, and the foot from the seam's f64 line"),
+            Check::at_most(&format!("{prefix}area"), v((self.area - PI).abs()), area_tol, format!("area {:.15} vs pi {p}", self.area))
+                .because("Gauss-Bonnet: a right-angled hexagon has area 4 pi - 6 pi/2 = pi; the flow's curvature residual per vertex"),
+            Check::at_most(&format!("{prefix}layout"), v(self.max_line_distance.max(self.max_corner_distance)), layout_tol, format!(
+                "isometric layout from the face lengths: boundary vertices within {:.3e} of the analytic side lines, corners within {:.3e} of the analytic vertices {p}",
+                self.max_line_distance, self.max_corner_distance
+            ))
+            .because("the hexagon mesh and the hexagon from the lifted axes are the same hexagon; rounding of the charts, the perpendicular feet and the breadth-first layout"),
+            Check::at_most(&format!("{prefix}klein_corners"), if bad { crate::UNBOUNDED } else { self.non_convex_corners as f64 }, 0.0, format!("corners where the Klein boundary polygon does not turn strictly left (exact) {p}"))
+                .because("the Klein image of a right-angled hexagon is strictly convex at its corners: a count"),
+            Check::at_most(&format!("{prefix}klein_faces"), if bad { crate::UNBOUNDED } else { self.non_positive_faces as f64 }, 0.0, format!("faces not strictly counter-clockwise in the Klein layout (exact) {p}"))
+                .because("an isometric layout of a disk of positively oriented hyperbolic triangles is an embedding: every face keeps its orientation, a count"),
+        ]
+    }
+}
+
+/// `x` when finite, else [`crate::UNBOUNDED`] (a check value).
+pub fn finite_or_max(x: f64) -> f64 {
+    crate::finite_or_unbounded(x)
+}
