@@ -43,12 +43,217 @@ fn print_seam_checks(d: &PantsDecomposition) {
     }
 }
 
+/// The properties every cut pants must have, beyond the gating checks: two meshes, three
+/// seams with feet on the boundaries they join, the hexagon meshes tiling the pants (areas
+/// summing to its area, every pants face in one mesh or split between both), the six
+/// corners at the seam feet.
+fn assert_cut(d: &PantsDecomposition, hexagons: usize) {
+    print_seam_checks(d);
+    let mut n = 0;
+    for (p, pa) in d.pants.iter().enumerate() {
+        let s = pa.hexagons.seams.as_ref().unwrap_or_else(|e| panic!("pants {p}: {e}"));
+        assert_eq!(s.meshes.len(), 2);
+        assert_eq!(s.seams.len(), 3);
+        n += s.meshes.len();
+        let h1 = &pa.hexagons.hexagons[0];
+        for (j, seam) in s.seams.iter().enumerate() {
+            assert_eq!(seam.boundaries, [h1.boundary[j], h1.boundary[(j + 1) % 3]]);
+            assert!(seam.crossings.len() >= 2);
+            assert!((seam.length - seam.hexagon_side).abs() < 1e-6, "seam {j}: traced {} vs side {}", seam.length, seam.hexagon_side);
+            for c in &seam.crossings {
+                assert!(c.s > 0.0 && c.s < 1.0 && c.t > 0.0 && c.t < 1.0);
+            }
+        }
+        let area: f64 = s.meshes.iter().map(|m| m.report.area).sum();
+        assert!((area - pa.area).abs() < 1e-8, "hexagon areas {area} vs pants {}", pa.area);
+        let mut seen = vec![0u8; pa.triangles.len()];
+        for (h, m) in s.meshes.iter().enumerate() {
+            for &o in &m.face_origin {
+                seen[o] |= 1 << h;
+            }
+            assert_eq!((m.report.chi, m.report.loops, m.report.components), (1, 1, 1));
+            for a in m.report.corner_angles {
+                assert!((a - PI / 2.0).abs() < 1e-7, "corner angle {a}");
+            }
+            assert!((m.report.area - PI).abs() < 1e-8);
+            assert_eq!(m.report.non_convex_corners + m.report.non_positive_faces, 0);
+        }
+        let split = seen.iter().filter(|&&x| x == 3).count();
+        assert!(seen.iter().all(|&x| x != 0), "a pants face is in no hexagon mesh");
+        assert_eq!(split, s.split_faces, "faces split between the two hexagons");
+    }
+    assert_eq!(n, hexagons);
+}
+
 #[test]
 fn eight_four_hexagon_meshes_all_checks_pass() {
     let d = eight();
-    print_seam_checks(d);
     assert!(d.report.all_passed());
-    let n: usize = d.pants.iter().map(|p| p.hexagons.seams.as_ref().expect("seams").meshes.len()).sum();
-    assert_eq!(n, 4);
-    let _ = PI;
+    assert_eq!(d.pants.len(), 2);
+    assert_cut(d, 4);
+    // the README's figures for eight.off, asserted at most 2x above them
+    let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.contains("hexmesh") && c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
+    assert!(worst("_corner_angles") < 1.5e-10, "corner angles {}", worst("_corner_angles"));
+    assert!(worst("_layout") < 3.7e-9, "layout {}", worst("_layout"));
+    assert!(worst("_congruence") < 5e-10, "congruence {}", worst("_congruence"));
+}
+
+#[test]
+fn eight_nf7k_four_hexagon_meshes_all_checks_pass() {
+    let d = decompose_closed(&conformal::mesh::io::read(&mesh_path("eight.nf7k.off")).expect("eight.nf7k.off"));
+    assert!(d.report.all_passed());
+    assert_eq!(d.pants.len(), 2);
+    assert_cut(&d, 4);
+}
+
+fn cut_and_decompose(m: &conformal::Mesh, lms: &[conformal::topology::landmarks::Landmark]) -> PantsDecomposition {
+    use conformal::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, HyperbolicMetricParams};
+    let he = HalfEdgeMesh::new(m).unwrap();
+    let cut = cut_along_landmarks(&he, lms).unwrap();
+    let l = EdgeLengths::from_positions(&he, m.positions()).unwrap();
+    let mut hp = HyperbolicMetricParams { policy: CheckPolicy::Lenient, ..Default::default() };
+    hp.uniformize.with_layout = true;
+    let (u, _) = hyperbolic_metric(&cut, &l, &hp).unwrap();
+    let positions = cut.pull_back(m.positions()).unwrap();
+    lenient(decompose(&u, Some(&positions), &PantsParams { policy: CheckPolicy::Lenient, ..Default::default() }))
+}
+
+#[test]
+fn sphere_with_three_slits_two_hexagon_meshes() {
+    let m = conformal::mesh::generate::icosphere(3).unwrap();
+    let he = HalfEdgeMesh::new(&m).unwrap();
+    let lms = conformal::topology::landmarks::spread_slits(&he, m.positions(), 3, 3).expect("room for the slits");
+    let d = cut_and_decompose(&m, &lms);
+    assert!(d.report.all_passed());
+    assert_eq!(d.pants.len(), 1);
+    assert_cut(&d, 2);
+}
+
+/// face.off with 4 slits and genus_surface(3, 16) miss precision checks of their cutting
+/// curves (README, another change works on them): run leniently, the seam checks reported;
+/// a pants that could not be cut says so in a failing `pants<p>_seams` check, never silently.
+#[test]
+fn face_four_slits_and_genus3_leniently() {
+    let m0 = conformal::mesh::io::read(&mesh_path("face.off")).unwrap();
+    let he0 = HalfEdgeMesh::new(&m0).unwrap();
+    let lms0 = conformal::topology::landmarks::read_landmarks(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/face.4slits.landmarks")), &he0).unwrap();
+    let trim = conformal::topology::landmark_cut::trim_boundary_ears(&m0).unwrap();
+    let lms = trim.landmarks_to_trimmed(&lms0).unwrap();
+    let face = cut_and_decompose(&trim.mesh, &lms);
+    let g3 = decompose_closed(&conformal::mesh::generate::genus_surface(3, 16).unwrap());
+    for (name, d, pants) in [("face.off 4 slits", &face, 3), ("genus_surface(3, 16)", &g3, 4)] {
+        eprintln!("== {name}");
+        assert_eq!(d.pants.len(), pants);
+        print_seam_checks(d);
+        for (p, pa) in d.pants.iter().enumerate() {
+            match &pa.hexagons.seams {
+                Ok(s) => {
+                    assert_eq!(s.meshes.len(), 2);
+                    eprintln!("{name}: pants {p} cut, {} + {} faces", s.meshes[0].triangles.len(), s.meshes[1].triangles.len());
+                }
+                Err(e) => {
+                    eprintln!("{name}: pants {p} not cut: {e}");
+                    let all = d.report.all_checks();
+                    let c = all.iter().find(|c| c.name == format!("pants{p}_seams")).expect("a seams check");
+                    assert!(!c.pass);
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// planted defects: each new check fails on a perturbed hexagon mesh
+
+fn mesh_checks(t: &[[u32; 3]], l: &[[f64; 3]], c: &[u32; 6], z: &[[f64; 2]], hex: &[[f64; 2]; 6]) -> Vec<conformal::report::Check> {
+    use conformal::registration::hexagons::{SEAM_ANGLE_TOLERANCE, SEAM_AREA_TOLERANCE, SEAM_LAYOUT_TOLERANCE};
+    verify::pants::hexagon_mesh(t, l, c, z, hex).checks("h_", SEAM_ANGLE_TOLERANCE, SEAM_AREA_TOLERANCE + 1e-11 * t.len() as f64, SEAM_LAYOUT_TOLERANCE)
+}
+
+fn failed(checks: &[conformal::report::Check]) -> Vec<String> {
+    checks.iter().filter(|c| !c.pass).map(|c| c.name.clone()).collect()
+}
+
+fn to_poincare(k: [f64; 2]) -> [f64; 2] {
+    let s = 1.0 / (1.0 + (1.0 - k[0] * k[0] - k[1] * k[1]).sqrt());
+    [k[0] * s, k[1] * s]
+}
+
+#[test]
+fn planted_defects_fail_the_hexagon_mesh_checks() {
+    let d = eight();
+    let pa = &d.pants[0];
+    let s = pa.hexagons.seams.as_ref().expect("seams");
+    for (h, m) in s.meshes.iter().enumerate() {
+        let hex = &pa.hexagons.hexagons[h].poincare;
+        let (t, l, c, z) = (&m.triangles, &m.face_lengths, &m.corners, &m.poincare);
+        assert!(failed(&mesh_checks(t, l, c, z, hex)).is_empty());
+        // a hole: one interior face removed (two boundary loops, chi 0)
+        let interior = (0..t.len()).find(|&f| t[f].iter().all(|&v| !m.report.problem.is_some() && !is_boundary(t, v))).expect("an interior face");
+        let (mut t2, mut l2) = (t.clone(), l.clone());
+        t2.remove(interior);
+        l2.remove(interior);
+        assert!(failed(&mesh_checks(&t2, &l2, c, z, hex)).contains(&"h_disk".to_string()));
+        // a corner angle off: the side opposite corner 0 in one of its faces lengthened by 1e-5
+        let mut l3 = l.clone();
+        let (f, k) = t.iter().enumerate().find_map(|(f, tr)| tr.iter().position(|&v| v == c[0]).map(|k| (f, k))).unwrap();
+        l3[f][k] *= 1.0 + 1e-5;
+        let fl = failed(&mesh_checks(t, &l3, c, z, hex));
+        assert!(fl.contains(&"h_corner_angles".to_string()), "{fl:?}");
+        // the area off: every length scaled by 1 + 1e-6
+        let l4: Vec<[f64; 3]> = l.iter().map(|x| x.map(|y| y * (1.0 + 1e-6))).collect();
+        assert!(failed(&mesh_checks(t, &l4, c, z, hex)).contains(&"h_area".to_string()));
+        // the layout moved by a hyperbolic translation of 1e-5: it no longer lies on the
+        // analytic hexagon's lines, while everything intrinsic still passes
+        let e = 0.5e-5;
+        let z5: Vec<[f64; 2]> = z
+            .iter()
+            .map(|w| {
+                // (w + e)/(1 + e w)
+                let (nr, ni) = (w[0] + e, w[1]);
+                let (dr, di) = (1.0 + e * w[0], e * w[1]);
+                let dd = dr * dr + di * di;
+                [(nr * dr + ni * di) / dd, (ni * dr - nr * di) / dd]
+            })
+            .collect();
+        assert_eq!(failed(&mesh_checks(t, l, c, &z5, hex)), vec!["h_layout".to_string()]);
+        // a reflex corner: corner 0 pushed inside past the chord of its boundary neighbours
+        let nb: Vec<u32> = boundary_neighbours(t, c[0]);
+        let k = |v: u32| verify::pants::poincare_to_klein(z[v as usize]);
+        let (ka, kb, kc) = (k(nb[0]), k(nb[1]), k(c[0]));
+        let mid = [(ka[0] + kb[0]) / 2.0, (ka[1] + kb[1]) / 2.0];
+        let mut z6 = z.clone();
+        z6[c[0] as usize] = to_poincare([mid[0] + 0.5 * (mid[0] - kc[0]), mid[1] + 0.5 * (mid[1] - kc[1])]);
+        assert!(failed(&mesh_checks(t, l, c, &z6, hex)).contains(&"h_klein_corners".to_string()));
+        // a folded face: an interior vertex moved onto a far vertex's position
+        let v = t[interior][0];
+        let far = t[(interior + t.len() / 2) % t.len()][0];
+        let mut z7 = z.clone();
+        z7[v as usize] = z[far as usize];
+        assert!(failed(&mesh_checks(t, l, c, &z7, hex)).contains(&"h_klein_faces".to_string()));
+    }
+    // congruence of the two meshes' sides
+    let a = s.meshes[0].report.arcs;
+    let mut b = s.meshes[1].report.arcs;
+    assert!(verify::pants::congruence("c", &a, &b, 1e-6).pass);
+    b[3] += 1e-5;
+    assert!(!verify::pants::congruence("c", &a, &b, 1e-6).pass);
+}
+
+fn is_boundary(t: &[[u32; 3]], v: u32) -> bool {
+    !boundary_neighbours(t, v).is_empty()
+}
+
+/// The boundary neighbours of `v` (ends of its sides that lie in one face).
+fn boundary_neighbours(t: &[[u32; 3]], v: u32) -> Vec<u32> {
+    let mut count: std::collections::HashMap<(u32, u32), usize> = std::collections::HashMap::new();
+    for tr in t {
+        for k in 0..3 {
+            let (a, b) = (tr[k], tr[(k + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let mut out: Vec<u32> = count.iter().filter(|(e, &n)| n == 1 && (e.0 == v || e.1 == v)).map(|(e, _)| if e.0 == v { e.1 } else { e.0 }).collect();
+    out.sort_unstable();
+    out
 }

@@ -26,8 +26,10 @@
 //!   `crossings`: `[edge, fraction]` on the pants mesh), `pants[].seams` (`{length, ...}`)
 //!   and per hexagon `faces`, `vertices` and `mesh` (corner angles, area, sides measured on
 //!   its hexagon mesh).
-//! * `--png P.png`: the surface coloured by pants with the cutting geodesics, and the
-//!   hexagons in the Poincaré disk and the Klein model.
+//! * `--png P.png`: the surface coloured by hexagon with the cutting geodesics (red) and the
+//!   seams (blue), and the hexagon meshes laid out in the Poincaré disk and the Klein model
+//!   ([`conformal::render::pants`]); when a pants could not be cut along its seams, the
+//!   surface coloured by pants and the analytic hexagons instead.
 //! * `--landmarks L.txt`: read and validated (a bad file is a typed error naming the line,
 //!   exit 1, nothing written); boundary ears of the mesh are trimmed (noted), the surface is
 //!   cut along the landmarks (each becomes boundary), given its hyperbolic metric with
@@ -46,6 +48,7 @@ use clap::Args;
 use conformal::registration::pants::{decompose, PantsDecomposition, PantsParams};
 use conformal::registration::PantsError;
 use conformal::render::hexagons::{pants_picture, HexagonPicture};
+use conformal::render::pants::{hexagon_meshes_picture, HexagonMeshPicture};
 use conformal::report::CheckPolicy;
 use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 use conformal::HalfEdgeMesh;
@@ -91,6 +94,17 @@ pub fn picture(he: &HalfEdgeMesh, positions: &[[f64; 3]], d: &PantsDecomposition
         .enumerate()
         .flat_map(|(i, p)| p.hexagons.hexagons.iter().map(move |h| HexagonPicture { poincare: h.poincare, klein: h.klein, pants: i }))
         .collect();
+    let cut: Vec<&conformal::registration::seams::PantsSeams> = d.pants.iter().filter_map(|p| p.hexagons.seams.as_ref().ok()).collect();
+    if cut.len() == d.pants.len() && !cut.is_empty() {
+        // the hexagon meshes: the surface coloured by hexagon with the cutting geodesics and
+        // the seams, and the meshes laid out in the Poincaré and Klein disks
+        let meshes: Vec<HexagonMeshPicture> = cut
+            .iter()
+            .flat_map(|s| s.meshes.iter().map(|m| HexagonMeshPicture { triangles: &m.triangles, positions: &m.positions, poincare: &m.poincare, klein: &m.klein }))
+            .collect();
+        let seams: Vec<Vec<[f64; 3]>> = cut.iter().flat_map(|s| s.seams.iter().map(|x| x.polyline_3d.clone())).collect();
+        return hexagon_meshes_picture(&meshes, &curves, &seams, size);
+    }
     pants_picture(&d.refined.triangles, &d.refined.positions, &d.refined.face_pants, d.pants.len(), &curves, &hexes, size)
 }
 

@@ -139,13 +139,31 @@ fn rotated(l: [f64; 3], k: usize) -> [f64; 3] {
 /// The third corner of a triangle with lengths `l` (opposite corner k, corners 0, 1, 2
 /// counter-clockwise) given its corners 0 and 1.
 fn place_third(z0: C64, z1: C64, l: [f64; 3]) -> Result<C64, String> {
-    let ang = angles_from_lengths(Geometry::Hyperbolic, l).map_err(|e| format!("face lengths {l:?}: {e}"))?;
+    let a0 = match angles_from_lengths(Geometry::Hyperbolic, l) {
+        Ok(ang) => ang[0],
+        // a sliver whose triangle inequality fails by rounding (a cut within 1e-12 of a
+        // vertex): the half-angle formula clamped, a flat angle 0 or π
+        Err(_) => flat_angle(l).ok_or_else(|| format!("face lengths {l:?} violate the triangle inequality beyond rounding"))?,
+    };
     let d = to_origin(z0, z1);
     if !(d.abs() > 0.0) {
         return Err("coincident corners".into());
     }
-    let u = C64::from_polar((0.5 * l[1]).tanh(), d.arg() + ang[0]);
+    let u = C64::from_polar((0.5 * l[1]).tanh(), d.arg() + a0);
     Ok(from_origin(z0, u))
+}
+
+/// The angle at corner 0 of a sliver whose triangle inequality fails by at most 1e-12
+/// (absolute, as `verify::pants::triangle_area` allows): 0 (opposite side the shortest) or π
+/// (opposite side the longest).
+fn flat_angle(l: [f64; 3]) -> Option<f64> {
+    let s = l[0] + l[1] + l[2];
+    let excess = [l[0] - l[1] - l[2], l[1] - l[0] - l[2], l[2] - l[0] - l[1]];
+    let k = (0..3).max_by(|&a, &b| excess[a].total_cmp(&excess[b]))?;
+    if !(s.is_finite() && s > 0.0) || excess[k] > 1e-12 {
+        return None;
+    }
+    Some(if k == 0 { std::f64::consts::PI } else { 0.0 })
 }
 
 /// A face laid out from its lengths: corner 0 at the origin, corner 1 on the positive real axis.
