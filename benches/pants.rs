@@ -1,5 +1,6 @@
 //! Pants decomposition + hexagons (`registration::pants::decompose`: candidate words, traced
-//! geodesics, refinement and cut, pants checks, hexagons) of the genus-2
+//! geodesics, refinement and cut, pants checks, hexagons, the seams traced and each pants cut
+//! into its two hexagon meshes — `registration::seams`, column `seams_s`) of the genus-2
 //! `mesh::generate::genus_surface(2, r)` after its hyperbolic uniformization, timed against
 //! that uniformization's Ricci flow (the `flow` stage of `ricci::uniformize`) in the same
 //! process. Prints per size: vertices, flow seconds, layout + deck-group seconds, pants
@@ -55,7 +56,7 @@ fn main() {
     let ico: u32 = std::env::args().skip(1).find_map(|a| a.strip_prefix("ico=").and_then(|x| x.parse().ok())).unwrap_or(5);
     let res: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let res = if res.is_empty() { vec![70, 140] } else { res };
-    println!("size\tvertices\tflow_s\tlayout_group_s\tpants_s\tcurves_s\tcut_s\tratio_pants_over_flow\tall_checks_passed");
+    println!("size\tvertices\tflow_s\tlayout_group_s\tpants_s\tcurves_s\tcut_s\tseams_s\tratio_pants_over_flow\tall_checks_passed\thexagon_meshes");
     for r in res {
         let m = conformal::mesh::generate::genus_surface(2, r).expect("genus-2 surface");
         let he = HalfEdgeMesh::new(&m).expect("connectivity");
@@ -71,8 +72,10 @@ fn main() {
         match d {
             Ok(d) => {
                 let st = |n: &str| d.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
+                let seams: f64 = d.pants.iter().map(|p| p.hexagons.seams_seconds).sum();
+                let meshes: usize = d.pants.iter().filter_map(|p| p.hexagons.seams.as_ref().ok()).map(|s| s.meshes.len()).sum();
                 println!(
-                    "genus_surface(2,{r})\t{}\t{flow:.3}\t{:.3}\t{secs:.3}\t{:.3}\t{:.3}\t{:.3}\t{}",
+                    "genus_surface(2,{r})\t{}\t{flow:.3}\t{:.3}\t{secs:.3}\t{:.3}\t{:.3}\t{seams:.3}\t{:.3}\t{}\t{meshes}",
                     he.n_vertices(),
                     stage("layout") + stage("deck_group"),
                     st("curves"),

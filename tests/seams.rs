@@ -104,6 +104,10 @@ fn eight_nf7k_four_hexagon_meshes_all_checks_pass() {
     assert!(d.report.all_passed());
     assert_eq!(d.pants.len(), 2);
     assert_cut(&d, 4);
+    // the README's figures, at most 2x above
+    let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.contains("hexmesh") && c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
+    assert!(worst("_corner_angles") < 1.7e-10, "corner angles {}", worst("_corner_angles"));
+    assert!(worst("_layout") < 1.3e-8, "layout {}", worst("_layout"));
 }
 
 fn cut_and_decompose(m: &conformal::Mesh, lms: &[conformal::topology::landmarks::Landmark]) -> PantsDecomposition {
@@ -127,6 +131,60 @@ fn sphere_with_three_slits_two_hexagon_meshes() {
     assert!(d.report.all_passed());
     assert_eq!(d.pants.len(), 1);
     assert_cut(&d, 2);
+    let worst = d.report.all_checks().iter().filter(|c| c.name.contains("hexmesh") || c.name.contains("seam")).map(|c| c.value).fold(0.0, f64::max);
+    assert!(worst < 1.5e-13, "sphere with 3 slits: worst seam check {worst}");
+}
+
+#[test]
+fn cli_writes_hexagon_groups_and_seams() {
+    let dir = std::env::temp_dir().join(format!("conformal_seams_cli_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (obj, rep, png) = (dir.join("out.obj"), dir.join("r.json"), dir.join("p.png"));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_conformal"))
+        .args(["pants", mesh_path("eight.off").to_str().unwrap(), "-o", obj.to_str().unwrap(), "--report", rep.to_str().unwrap(), "--png", png.to_str().unwrap()])
+        .output()
+        .expect("run conformal");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&obj).unwrap();
+    for g in ["g pants0_hex0", "g pants0_hex1", "g pants1_hex0", "g pants1_hex1"] {
+        assert!(text.lines().any(|l| l == g), "missing {g}");
+    }
+    // every group a disk
+    let mut groups: Vec<Vec<[u32; 3]>> = Vec::new();
+    for l in text.lines() {
+        if l.starts_with("g ") {
+            groups.push(Vec::new());
+        } else if let Some(f) = l.strip_prefix("f ") {
+            let v: Vec<u32> = f.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            groups.last_mut().expect("a group before faces").push([v[0], v[1], v[2]]);
+        }
+    }
+    assert_eq!(groups.len(), 4);
+    for g in &groups {
+        assert_eq!(verify::pants::surface_counts(g), (1, 1, 1));
+    }
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    assert_eq!(r["all_checks_passed"], true);
+    let seams = r["seams"].as_array().unwrap();
+    assert_eq!(seams.len(), 6);
+    for x in seams {
+        let (l, side) = (x["length"].as_f64().unwrap(), x["hexagon_side"].as_f64().unwrap());
+        assert!((l - side).abs() < 1e-6 && l > 0.0);
+        assert!(x["crossings"].as_array().unwrap().len() >= 2);
+    }
+    let hex = r["hexagons"].as_array().unwrap();
+    assert_eq!(hex.len(), 4);
+    let faces: u64 = hex.iter().map(|h| h["faces"].as_u64().unwrap()).sum();
+    let f_lines = text.lines().filter(|l| l.starts_with("f ")).count() as u64;
+    assert_eq!(faces, f_lines);
+    for p in r["pants"].as_array().unwrap() {
+        assert_eq!(p["seams"].as_array().unwrap().len(), 3);
+        assert!(p["boundaries"].as_array().unwrap().iter().all(|b| b["length"].as_f64().unwrap() > 0.0));
+    }
+    assert!(r["cutting_curves"].as_array().unwrap().iter().all(|c| c["length"].as_f64().unwrap() > 0.0));
+    assert!(hex.iter().all(|h| h["angles"].as_array().unwrap().len() == 6 && h["sides"].as_array().unwrap().len() == 6));
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// face.off with 4 slits and genus_surface(3, 16) miss precision checks of their cutting
@@ -256,4 +314,74 @@ fn boundary_neighbours(t: &[[u32; 3]], v: u32) -> Vec<u32> {
     let mut out: Vec<u32> = count.iter().filter(|(e, &n)| n == 1 && (e.0 == v || e.1 == v)).map(|(e, _)| if e.0 == v { e.1 } else { e.0 }).collect();
     out.sort_unstable();
     out
+}
+
+// ---------------------------------------------------------------------------------------------
+// Alg. 6's hexagon-to-hexagon map (issue 12 Deliver 2)
+
+/// eight.off's hexagon meshes onto the Klein hexagons of its midpoint subdivision decomposed
+/// along the same words (the loops carried over as in tests/pants.rs): no flipped image
+/// triangle (exact), the target's corners in the same labelling, matched sides agreeing.
+#[test]
+fn eight_hexagons_map_onto_its_subdivision_without_flips() {
+    use conformal::registration::hexagon_map::{hexagon_map, HexagonMapError, HexagonMapParams};
+    use conformal::registration::pants::vertex_loop_holonomies;
+    let mesh = conformal::mesh::io::read(&mesh_path("eight.off")).expect("eight.off");
+    let he0 = HalfEdgeMesh::new(&mesh).unwrap();
+    let l0 = EdgeLengths::from_positions(&he0, mesh.positions()).unwrap();
+    let u = uniformize(&he0, &l0, &UniformizeParams::default()).unwrap();
+    let d = eight();
+    let sub = conformal::mesh::generate::midpoint_subdivide(&mesh).expect("subdivide");
+    let he = HalfEdgeMesh::new(&sub).unwrap();
+    let ls = EdgeLengths::from_positions(&he, sub.positions()).unwrap();
+    let us = uniformize(&he, &ls, &UniformizeParams::default()).unwrap();
+    let n0 = mesh.n_vertices() as u32;
+    let mid = |a: u32, b: u32| -> u32 {
+        let na: Vec<u32> = he.outgoing(conformal::VertexId(a)).map(|h| he.head(h).0).filter(|&v| v >= n0).collect();
+        let m: Vec<u32> = he.outgoing(conformal::VertexId(b)).map(|h| he.head(h).0).filter(|v| na.contains(v)).collect();
+        assert_eq!(m.len(), 1);
+        m[0]
+    };
+    let lay = u.layout.as_ref().unwrap();
+    let loops: Vec<Vec<u32>> = lay
+        .generators
+        .genus_loops
+        .iter()
+        .map(|lp| {
+            let vs: Vec<u32> = lp.iter().map(|&h| lay.mesh.tail(h).0).collect();
+            (0..vs.len()).flat_map(|i| [vs[i], mid(vs[i], vs[(i + 1) % vs.len()])]).collect()
+        })
+        .collect();
+    let gens = vertex_loop_holonomies(&us, &loops).unwrap();
+    let words: Vec<Vec<i32>> = d.curves.iter().map(|c| c.word.clone()).collect();
+    let ds = lenient(decompose(&us, Some(sub.positions()), &PantsParams { words, generators: Some(gens), policy: CheckPolicy::Lenient, ..Default::default() }));
+    assert_eq!(ds.pants.len(), 2);
+    let mut maps = 0;
+    for (p, (pa, pb)) in d.pants.iter().zip(&ds.pants).enumerate() {
+        let (sa, sb) = (pa.hexagons.seams.as_ref().unwrap(), pb.hexagons.seams.as_ref().unwrap());
+        for h in 0..2 {
+            let (src, tgt) = (&sa.meshes[h], &sb.meshes[h]);
+            // the same hexagon (up to the discretisation): sides within 1 %
+            for k in 0..6 {
+                let (x, y) = (src.report.arcs[k], tgt.report.arcs[k]);
+                assert!((x - y).abs() <= 0.01 * x.max(y), "pants {p} hexagon {h} side {k}: {x} vs {y}");
+            }
+            let target = tgt.corners.map(|c| tgt.klein[c as usize]);
+            let m = hexagon_map(src, &target, &HexagonMapParams::default()).unwrap_or_else(|e| panic!("pants {p} hexagon {h}: {e}"));
+            assert_eq!(m.image.len(), src.poincare.len());
+            assert_eq!(verify::pants::non_positive_triangles(&src.triangles, &m.image), 0);
+            let res = m.report.measurements.iter().find(|x| x.name == "mean_value_residual").unwrap().value;
+            assert!(res < 1e-9, "mean-value residual {res}");
+            eprintln!("pants {p} hexagon {h}: {} faces mapped, mean-value residual {res:.2e}", src.triangles.len());
+            maps += 1;
+            // planted defect: the target's corners in clockwise order fold the map
+            let mut rev = target;
+            rev.reverse();
+            match hexagon_map(src, &rev, &HexagonMapParams::default()) {
+                Err(HexagonMapError::CheckFailed(f)) => assert!(f.failed().iter().any(|c| c.name == "hexagon_map_flips")),
+                other => panic!("a clockwise target passed: {:?}", other.map(|m| m.report.all_passed())),
+            }
+        }
+    }
+    assert_eq!(maps, 4);
 }

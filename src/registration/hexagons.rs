@@ -22,9 +22,13 @@
 //! centroid is at the origin, listed counter-clockwise, and converted to the Klein model
 //! (Eq. 4.6, `k = 2z/(1+|z|²)`), where they are convex polygons.
 //!
-//! **Not done.** The seams are not traced on the mesh and the pants meshes are not cut into
-//! hexagon meshes: the hexagons are computed from the geodesics (lifted axes and
-//! perpendiculars) and checked there.
+//! **Seams on the mesh.** [`super::seams`] then traces the three seams (`H₁`'s sides 1, 3, 5)
+//! across the pants mesh, cuts it along them into the two hexagon meshes
+//! ([`PantsHexagons::seams`]) and lays each out isometrically; the hexagon frame it works in is
+//! the one of [`Hexagon::poincare`] (charts of the lift, then the two normalising
+//! automorphisms), `H₂`'s mesh is laid out from a piece across the seam joining the lines of
+//! `A_a` and `A_b` (the mirror). Their checks ([`PantsHexagons::seam_checks`]) gate with the
+//! others.
 use super::geodesics::{Charts, TracedGeodesic};
 use super::seams::{trace_and_cut, PantsMeshRef, PantsSeams};
 use super::pants::{identity_residual, Cut, PantsBoundary, PantsParams, Side};
@@ -68,6 +72,9 @@ pub struct PantsHexagons {
     /// The seams traced on the pants mesh and the two hexagon meshes
     /// ([`super::seams`]), or why they could not be built (a failing check).
     pub seams: Result<PantsSeams, String>,
+    /// Seconds spent tracing the seams and cutting the hexagon meshes (their layout and
+    /// verify's measurements included).
+    pub seams_seconds: f64,
 }
 
 impl PantsHexagons {
@@ -400,11 +407,12 @@ pub(crate) fn pants_hexagons(
         let (x, y) = (h1.boundary[j], h1.boundary[(j + 1) % 3]);
         (x == ord[0] && y == ord[1]) || (x == ord[1] && y == ord[0])
     });
+    let t_seams = std::time::Instant::now();
     let seams = match mirror {
         Some(m) => pants_seams(charts, cut, p, boundaries, &chart, &order, &frame, &h1, &h2, m),
         None => Err("no seam of H1 joins the first two lifted boundaries".to_string()),
     };
-    Ok(PantsHexagons { hexagons: [h1, h2], relation_residual, order: ord, reports: [r1, r2], boundary_lengths: lengths, seams })
+    Ok(PantsHexagons { hexagons: [h1, h2], relation_residual, order: ord, reports: [r1, r2], boundary_lengths: lengths, seams, seams_seconds: t_seams.elapsed().as_secs_f64() })
 }
 
 /// The pants mesh of pants `p` (the compaction of [`super::pants::decompose`]: vertices

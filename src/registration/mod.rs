@@ -13,6 +13,9 @@
 //! * [`hexagons`]: per pants the two right-angled hexagons from lifted boundary axes and their
 //!   common perpendiculars (the seams), embedded in the Poincaré disk and the Klein model
 //!   (Eq. 4.6).
+//! * [`seams`]: the seams traced across each pants mesh (exact orientation in the Klein model of
+//!   faces developed from their hyperbolic lengths), the pants cut along them into two hexagon
+//!   meshes, each laid out isometrically and measured against its analytic hexagon.
 //!
 //! This layer stands above `ricci` / `hyperbolic` / `topology`; nothing below imports it.
 use thiserror::Error;
@@ -21,6 +24,7 @@ pub mod correspondence;
 pub mod euclidean;
 pub mod geodesics;
 pub mod harmonic;
+pub mod hexagon_map;
 pub mod hexagons;
 pub mod map;
 pub mod pants;

@@ -477,7 +477,8 @@ fn cut_hexagons(
             tris.push(tv);
             flen.push(l);
             origin.push(f);
-            local.push(local_layout(l).map_err(|e| format!("pants face {f}: {e}"))?);
+            // (only pieces along a seam seed a layout: no local coordinates needed here)
+            local.push([C64::ZERO; 3]);
             votes.push(None);
             vote_seam.push(None);
             continue;

@@ -838,3 +838,18 @@ impl HexagonMeshReport {
 pub fn finite_or_max(x: f64) -> f64 {
     crate::finite_or_unbounded(x)
 }
+
+/// Triangles whose image points are not strictly counter-clockwise (exact orientation); a
+/// triangle naming a point out of range or not finite counts too.
+pub fn non_positive_triangles(triangles: &[[u32; 3]], points: &[[f64; 2]]) -> usize {
+    triangles
+        .iter()
+        .filter(|t| {
+            let p: Vec<Option<&[f64; 2]>> = t.iter().map(|&v| points.get(v as usize)).collect();
+            match (p[0], p[1], p[2]) {
+                (Some(a), Some(b), Some(c)) if [a, b, c].iter().all(|z| z[0].is_finite() && z[1].is_finite()) => orient2d_exact(*a, *b, *c) != Sign::Positive,
+                _ => true,
+            }
+        })
+        .count()
+}

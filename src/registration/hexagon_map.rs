@@ -1,0 +1,185 @@
+//! The initial map of Alg. 6 (dissertation §4.4.4, issue 12 Deliver 2) for one hexagon: a
+//! source hexagon mesh ([`super::seams::HexagonMesh`]) onto a target convex polygon (the Klein
+//! image of the corresponding target hexagon).
+//!
+//! **Dirichlet data.** The boundary loop of the source mesh (counter-clockwise) is cut at its
+//! six corners; the arc from corner `i` to the next corner along the loop goes onto the
+//! target segment between their images, proportionally to hyperbolic arc length (the sum of
+//! the source's boundary side lengths). A seam shared by the two hexagon meshes of a pants has
+//! the same vertices and side lengths in both, so both sides get the same parameterisation.
+//!
+//! **Interior.** The discrete harmonic map with **uniform (Tutte) weights** `w_ij = 1`: every
+//! interior vertex is the average of its neighbours, `L_II x_I = −L_IB x_B` (`L` the graph
+//! Laplacian), solved for both coordinates with `crate::linalg::SparseCholesky` (`L_II` is
+//! symmetric positive definite on a connected disk). Positive weights and a convex boundary
+//! polygon make the map an embedding (Tutte; Floater 2003, "One-to-one piecewise linear
+//! mappings over triangulations") provided no interior edge joins two boundary vertices on one
+//! side; uniform weights are chosen over cotangent weights because those can be negative on
+//! obtuse triangles (the centroid fans of split faces have many), which voids the theorem, and
+//! over mean-value weights because they need no angles and are exactly positive.
+//!
+//! **Check.** Every image triangle is strictly counter-clockwise, decided by exact
+//! orientation in `verify` (`hexagon_map_flips`, a count, tolerance 0); the mean-value residual
+//! is a measurement.
+use super::seams::HexagonMesh;
+use crate::report::{Check, CheckFailure, CheckPolicy, Report};
+use std::collections::HashMap;
+use thiserror::Error;
+
+/// Why a hexagon map failed.
+#[derive(Debug, Error)]
+pub enum HexagonMapError {
+    /// A gating check failed (the report and the map travel with it).
+    #[error(transparent)]
+    CheckFailed(Box<CheckFailure>),
+    /// The source mesh or the target polygon is unusable (names the element).
+    #[error("hexagon map: {0}")]
+    BadInput(String),
+    /// The linear solve failed.
+    #[error("hexagon map: {0}")]
+    Solve(String),
+}
+
+/// Parameters of [`hexagon_map`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct HexagonMapParams {
+    /// What a failed check does.
+    pub policy: CheckPolicy,
+}
+
+/// The image of every source vertex in the target polygon.
+#[derive(Debug, Clone)]
+pub struct HexagonMap {
+    /// Image per source vertex (target Klein coordinates).
+    pub image: Vec<[f64; 2]>,
+    /// Checks, measurements, timings.
+    pub report: Report,
+}
+
+/// Map `source` onto the convex polygon `target` (`target[i]` the image of
+/// `source.corners[i]`; see the module doc).
+pub fn hexagon_map(source: &HexagonMesh, target: &[[f64; 2]; 6], params: &HexagonMapParams) -> Result<HexagonMap, HexagonMapError> {
+    let t0 = std::time::Instant::now();
+    let bad = HexagonMapError::BadInput;
+    let tris = &source.triangles;
+    let nv = source.poincare.len();
+    if tris.is_empty() || source.face_lengths.len() != tris.len() {
+        return Err(bad(format!("{} faces, {} face lengths", tris.len(), source.face_lengths.len())));
+    }
+    if let Some(f) = tris.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
+        return Err(bad(format!("face {f} names a vertex out of range ({nv} vertices)")));
+    }
+    if let Some(i) = target.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
+        return Err(bad(format!("target vertex {i} is not finite")));
+    }
+    // boundary sides (in one face), counter-clockwise successor and length
+    let mut count: HashMap<(u32, u32), usize> = HashMap::new();
+    for t in tris {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let mut succ: HashMap<u32, (u32, f64)> = HashMap::new();
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); nv];
+    for (t, l) in tris.iter().zip(&source.face_lengths) {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if count[&(a.min(b), a.max(b))] == 1 && succ.insert(a, (b, l[(k + 2) % 3])).is_some() {
+                return Err(bad(format!("vertex {a} starts two boundary sides (not a disk)")));
+            }
+            if !nbrs[a as usize].contains(&b) {
+                nbrs[a as usize].push(b);
+            }
+            if !nbrs[b as usize].contains(&a) {
+                nbrs[b as usize].push(a);
+            }
+        }
+    }
+    let c0 = source.corners[0];
+    let mut lp = vec![c0];
+    let mut seg = Vec::new();
+    loop {
+        let v = lp[lp.len() - 1];
+        let &(w, l) = succ.get(&v).ok_or_else(|| bad(format!("corner vertex {v} is not on a closed boundary loop")))?;
+        seg.push(l);
+        if w == c0 {
+            break;
+        }
+        if lp.len() > succ.len() {
+            return Err(bad("the boundary loop does not close".into()));
+        }
+        lp.push(w);
+    }
+    let label: HashMap<u32, usize> = source.corners.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let mut fixed: Vec<Option<[f64; 2]>> = vec![None; nv];
+    let n = lp.len();
+    let starts: Vec<usize> = (0..n).filter(|&i| label.contains_key(&lp[i])).collect();
+    if starts.len() != 6 {
+        return Err(bad(format!("{} of the six corners lie on the boundary loop", starts.len())));
+    }
+    for (s, &i0) in starts.iter().enumerate() {
+        let i1 = starts[(s + 1) % 6];
+        let (pa, pb) = (target[label[&lp[i0]]], target[label[&lp[i1]]]);
+        let m = (i1 + n - i0) % n;
+        let m = if m == 0 { n } else { m };
+        let total: f64 = (0..m).map(|k| seg[(i0 + k) % n]).sum();
+        if !(total > 0.0) {
+            return Err(bad(format!("boundary arc from corner {} has length {total}", label[&lp[i0]])));
+        }
+        let mut acc = 0.0;
+        for k in 0..m {
+            let t = acc / total;
+            fixed[lp[(i0 + k) % n] as usize] = Some([pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])]);
+            acc += seg[(i0 + k) % n];
+        }
+    }
+    // interior: uniform weights
+    let interior: Vec<usize> = (0..nv).filter(|&v| fixed[v].is_none()).collect();
+    let index: HashMap<usize, usize> = interior.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let ni = interior.len();
+    let mut image: Vec<[f64; 2]> = fixed.iter().map(|x| x.unwrap_or([0.0, 0.0])).collect();
+    if ni > 0 {
+        let mut trip = Vec::new();
+        let mut rhs = vec![0.0; 2 * ni];
+        for (i, &v) in interior.iter().enumerate() {
+            trip.push(faer::sparse::Triplet::new(i, i, nbrs[v].len() as f64));
+            for &w in &nbrs[v] {
+                match index.get(&(w as usize)) {
+                    Some(&j) => trip.push(faer::sparse::Triplet::new(i, j, -1.0)),
+                    None => {
+                        let p = fixed[w as usize].unwrap_or([0.0, 0.0]);
+                        rhs[i] += p[0];
+                        rhs[ni + i] += p[1];
+                    }
+                }
+            }
+        }
+        let a = faer::sparse::SparseColMat::<usize, f64>::try_new_from_triplets(ni, ni, &trip).map_err(|e| HexagonMapError::Solve(format!("assembly: {e:?}")))?;
+        let chol = crate::linalg::SparseCholesky::new(&a).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
+        chol.solve_block_in_place(&mut rhs, 2).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
+        for (i, &v) in interior.iter().enumerate() {
+            image[v] = [rhs[i], rhs[ni + i]];
+        }
+    }
+    let mut report = Report::new("hexagon_map");
+    report.lenient = params.policy == CheckPolicy::Lenient;
+    let residual = interior
+        .iter()
+        .map(|&v| {
+            let k = nbrs[v].len() as f64;
+            let (sx, sy) = nbrs[v].iter().fold((0.0, 0.0), |s, &w| (s.0 + image[w as usize][0], s.1 + image[w as usize][1]));
+            ((image[v][0] - sx / k).powi(2) + (image[v][1] - sy / k).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max);
+    report.measure("mean_value_residual", residual, "max |x_v - mean of its neighbours| over interior vertices (target units)");
+    report.measure("interior_vertices", ni as f64, "vertices solved for");
+    let flips = verify::pants::non_positive_triangles(tris, &image);
+    report.push_check(
+        Check::at_most("hexagon_map_flips", flips as f64, 0.0, format!("{flips} of {} image triangles not strictly counter-clockwise (exact orientation)", tris.len()))
+            .because("positive (Tutte) weights and a convex target polygon give an embedding (Tutte, Floater): no flipped triangle, a count"),
+    );
+    report.time("total", t0.elapsed().as_secs_f64());
+    let out = HexagonMap { image, report };
+    out.report.clone().gate(out, params.policy).map_err(HexagonMapError::CheckFailed)
+}
