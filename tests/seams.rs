@@ -93,9 +93,9 @@ fn eight_four_hexagon_meshes_all_checks_pass() {
     assert_cut(d, 4);
     // the README's figures for eight.off, asserted at most 2x above them
     let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.contains("hexmesh") && c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
-    assert!(worst("_corner_angles") < 1.5e-10, "corner angles {}", worst("_corner_angles"));
+    assert!(worst("_right_corners") < 1.5e-10, "corner angles {}", worst("_right_corners"));
     assert!(worst("_layout") < 3.7e-9, "layout {}", worst("_layout"));
-    assert!(worst("_congruence") < 5e-10, "congruence {}", worst("_congruence"));
+    assert!(worst("_sides") < 5e-10, "congruence {}", worst("_sides"));
 }
 
 #[test]
@@ -106,7 +106,7 @@ fn eight_nf7k_four_hexagon_meshes_all_checks_pass() {
     assert_cut(&d, 4);
     // the README's figures, at most 2x above
     let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.contains("hexmesh") && c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
-    assert!(worst("_corner_angles") < 1.7e-10, "corner angles {}", worst("_corner_angles"));
+    assert!(worst("_right_corners") < 1.7e-10, "corner angles {}", worst("_right_corners"));
     assert!(worst("_layout") < 1.3e-8, "layout {}", worst("_layout"));
 }
 
@@ -225,7 +225,8 @@ fn face_four_slits_and_genus3_leniently() {
 
 fn mesh_checks(t: &[[u32; 3]], l: &[[f64; 3]], c: &[u32; 6], z: &[[f64; 2]], hex: &[[f64; 2]; 6]) -> Vec<conformal::report::Check> {
     use conformal::registration::hexagons::{SEAM_ANGLE_TOLERANCE, SEAM_AREA_TOLERANCE, SEAM_LAYOUT_TOLERANCE};
-    verify::pants::hexagon_mesh(t, l, c, z, hex).checks("h_", SEAM_ANGLE_TOLERANCE, SEAM_AREA_TOLERANCE + 1e-11 * t.len() as f64, SEAM_LAYOUT_TOLERANCE)
+    let layout_tol = PantsParams::default().length_tolerance.max(SEAM_LAYOUT_TOLERANCE);
+    verify::pants::hexagon_mesh(t, l, c, z, hex).checks("h_", SEAM_ANGLE_TOLERANCE, SEAM_AREA_TOLERANCE + 1e-11 * t.len() as f64, layout_tol)
 }
 
 fn failed(checks: &[conformal::report::Check]) -> Vec<String> {
@@ -257,7 +258,7 @@ fn planted_defects_fail_the_hexagon_mesh_checks() {
         let (f, k) = t.iter().enumerate().find_map(|(f, tr)| tr.iter().position(|&v| v == c[0]).map(|k| (f, k))).unwrap();
         l3[f][k] *= 1.0 + 1e-5;
         let fl = failed(&mesh_checks(t, &l3, c, z, hex));
-        assert!(fl.contains(&"h_corner_angles".to_string()), "{fl:?}");
+        assert!(fl.contains(&"h_right_corners".to_string()), "{fl:?}");
         // the area off: every length scaled by 1 + 1e-6
         let l4: Vec<[f64; 3]> = l.iter().map(|x| x.map(|y| y * (1.0 + 1e-6))).collect();
         assert!(failed(&mesh_checks(t, &l4, c, z, hex)).contains(&"h_area".to_string()));

@@ -127,7 +127,7 @@ impl PantsHexagons {
         let n_faces: usize = s.meshes.iter().map(|m| m.triangles.len()).sum();
         let area_tol = SEAM_AREA_TOLERANCE + 1e-11 * n_faces as f64;
         for (h, m) in s.meshes.iter().enumerate() {
-            out.extend(m.report.checks(&format!("pants{p}_hexmesh{h}_"), SEAM_ANGLE_TOLERANCE, area_tol, SEAM_LAYOUT_TOLERANCE));
+            out.extend(m.report.checks(&format!("pants{p}_hexmesh{h}_"), SEAM_ANGLE_TOLERANCE, area_tol, params.length_tolerance.max(SEAM_LAYOUT_TOLERANCE)));
         }
         let h1 = &self.hexagons[0];
         if let Some(m0) = s.meshes.first() {
@@ -135,7 +135,7 @@ impl PantsHexagons {
                 let measured = m0.report.arcs[2 * j + 1];
                 out.push(
                     Check::at_most(
-                        &format!("pants{p}_seam{j}_length"),
+                        &format!("pants{p}_seam{j}_side"),
                         verify::pants::finite_or_max((measured - h1.sides[2 * j + 1]).abs()),
                         params.length_tolerance,
                         format!(
@@ -150,7 +150,7 @@ impl PantsHexagons {
                 );
             }
             if let Some(m1) = s.meshes.get(1) {
-                out.push(verify::pants::congruence(&format!("pants{p}_hexmesh_congruence"), &m0.report.arcs, &m1.report.arcs, params.length_tolerance));
+                out.push(verify::pants::congruence(&format!("pants{p}_hexmesh_sides"), &m0.report.arcs, &m1.report.arcs, params.length_tolerance));
                 let alt: f64 = (0..3)
                     .map(|j| (m0.report.arcs[2 * j] + m1.report.arcs[2 * j] - self.boundary_lengths[h1.boundary[j]]).abs())
                     .fold(0.0, f64::max);
@@ -167,8 +167,10 @@ impl PantsHexagons {
 /// Tolerance (radians) of the corner angles of a hexagon mesh (sum of its face angles at a
 /// seam foot).
 pub const SEAM_ANGLE_TOLERANCE: f64 = 1e-7;
-/// Tolerance (length units) of the isometric layout of a hexagon mesh against the analytic
-/// hexagon.
+/// Smallest tolerance (length units) of the isometric layout of a hexagon mesh against the
+/// analytic hexagon (the check uses `max(PantsParams::length_tolerance, this)`: the analytic
+/// hexagon itself is only as accurate as its sides, 1.0e-7 on the 6k-face subdivision of
+/// eight.off).
 pub const SEAM_LAYOUT_TOLERANCE: f64 = 1e-7;
 /// Base tolerance of the area of a hexagon mesh (plus 1e-11 per face).
 pub const SEAM_AREA_TOLERANCE: f64 = 1e-9;

@@ -817,7 +817,7 @@ impl HexagonMeshReport {
         vec![
             Check::at_most(&format!("{prefix}disk"), topo, 0.0, format!("chi {}, {} boundary loops, {} components (a disk: 1, 1, 1)", self.chi, self.loops, self.components))
                 .because("a pants cut along its three seams falls into two topological disks: an integer count"),
-            Check::at_most(&format!("{prefix}corner_angles"), v(self.max_corner_angle_error), angle_tol, format!("max |sum of face angles at a corner - pi/2|; {:?} {p}", self.corner_angles))
+            Check::at_most(&format!("{prefix}right_corners"), v(self.max_corner_angle_error), angle_tol, format!("max |sum of face angles at a corner - pi/2|; {:?} {p}", self.corner_angles))
                 .because("a seam meets the boundary geodesics at right angles; the face angles at its foot come from lengths rounded to 1e-15 relative, and the foot from the seam's f64 line"),
             Check::at_most(&format!("{prefix}area"), v((self.area - PI).abs()), area_tol, format!("area {:.15} vs pi {p}", self.area))
                 .because("Gauss-Bonnet: a right-angled hexagon has area 4 pi - 6 pi/2 = pi; the flow's curvature residual per vertex"),
