@@ -145,7 +145,8 @@ fn cli_writes_hexagon_groups_and_seams() {
         .output()
         .expect("run conformal");
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = std::fs::read_to_string(&obj).unwrap();
+    assert!(std::fs::read_to_string(&obj).unwrap().lines().any(|l| l == "g pants1"), "the refined OBJ keeps its pants groups");
+    let text = std::fs::read_to_string(dir.join("out.hexagons.obj")).unwrap();
     for g in ["g pants0_hex0", "g pants0_hex1", "g pants1_hex0", "g pants1_hex1"] {
         assert!(text.lines().any(|l| l == g), "missing {g}");
     }

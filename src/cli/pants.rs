@@ -16,12 +16,14 @@
 //!   surface), `checks`, `measurements`, `notes`, `timings` (`read`,
 //!   `uniformize` — with landmarks: trimming, cut and hyperbolic metric —, `pants`, `write`, `total`), the uniformization's report under
 //!   `uniformize`, and `all_checks_passed` / `lenient` ([`super::verdict::finish`]).
-//! * `-o OUT.obj`: the hexagon meshes ([`conformal::registration::seams`]): the mesh refined
-//!   along the cutting geodesics and the seams (crossing points and piece centroids added),
-//!   one OBJ group `g pants<p>_hex<h>` per hexagon mesh, its vertices repeated along the cuts
-//!   (each group a disk). When a pants could not be cut along its seams (the report's
-//!   `pants[].seam_error`, a failed `pants<p>_seams` check) the refined mesh is written with
-//!   one group `pants<p>` per pants instead, and a comment says so.
+//! * `-o OUT.obj`: the mesh refined along the cutting geodesics (crossing points and piece
+//!   centroids added), one OBJ group `pants<p>` per pants (as before), and beside it
+//!   `OUT.hexagons.obj`, the per-face hexagon labels: the hexagon meshes
+//!   ([`conformal::registration::seams`]; the refined mesh cut further along the seams), one
+//!   group `g pants<p>_hex<h>` per hexagon mesh, vertices repeated along the cuts (each group a
+//!   disk). When a pants could not be cut along its seams (the report's `pants[].seam_error`,
+//!   a failed `pants<p>_seams` check) the hexagon file is not written and a comment in
+//!   `OUT.obj` says so.
 //! * the report adds `seams` (per seam: `pants`, `boundaries`, `length`, `hexagon_side`,
 //!   `crossings`: `[edge, fraction]` on the pants mesh), `pants[].seams` (`{length, ...}`)
 //!   and per hexagon `faces`, `vertices` and `mesh` (corner angles, area, sides measured on
@@ -205,34 +207,23 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
     Ok(code)
 }
 
+/// The hexagon-mesh OBJ written beside `-o OUT.obj`: `OUT.hexagons.obj`.
+pub fn hexagons_obj_path(path: &Path) -> PathBuf {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    path.with_file_name(format!("{stem}.hexagons.obj"))
+}
+
 fn write_obj(path: &Path, d: &PantsDecomposition) -> Result<(), String> {
     let r = &d.refined;
     let mut s = String::new();
     let all_cut = d.pants.iter().all(|p| p.hexagons.seams.as_ref().is_ok_and(|x| x.meshes.iter().all(|m| !m.positions.is_empty())));
-    if all_cut {
-        // the hexagon meshes: the refined mesh cut along the cutting geodesics and the seams,
-        // vertices repeated on both sides of every cut
-        let _ = writeln!(s, "# conformal pants: {} pants cut along {} cutting geodesics and their seams into {} hexagon meshes", d.pants.len(), d.curves.len(), 2 * d.pants.len());
-        let _ = writeln!(s, "# hexagon labels: one group g pants<p>_hex<h> per hexagon mesh (vertices repeated along the cuts)");
-        let mut base = 1usize;
-        for (p, pa) in d.pants.iter().enumerate() {
-            if let Ok(sm) = &pa.hexagons.seams {
-                for (h, m) in sm.meshes.iter().enumerate() {
-                    let _ = writeln!(s, "g pants{p}_hex{h}");
-                    for q in &m.positions {
-                        let _ = writeln!(s, "v {:.17e} {:.17e} {:.17e}", q[0], q[1], q[2]);
-                    }
-                    for t in &m.triangles {
-                        let _ = writeln!(s, "f {} {} {}", t[0] as usize + base, t[1] as usize + base, t[2] as usize + base);
-                    }
-                    base += m.positions.len();
-                }
-            }
-        }
-        return std::fs::write(path, s).map_err(|e| err(path, e));
-    }
+    let hex_path = hexagons_obj_path(path);
     let _ = writeln!(s, "# conformal pants: the mesh refined along {} cutting geodesics, one group per pants", d.curves.len());
-    let _ = writeln!(s, "# hexagon labels: not written (a pants could not be cut along its seams; see the report's seam_error)");
+    if all_cut {
+        let _ = writeln!(s, "# hexagon labels: {} (the pants cut along their seams, one group g pants<p>_hex<h> per hexagon mesh)", hex_path.display());
+    } else {
+        let _ = writeln!(s, "# hexagon labels: not written (a pants could not be cut along its seams; see the report's pants[].seam_error)");
+    }
     for p in &r.positions {
         let _ = writeln!(s, "v {:.17e} {:.17e} {:.17e}", p[0], p[1], p[2]);
     }
@@ -243,6 +234,29 @@ fn write_obj(path: &Path, d: &PantsDecomposition) -> Result<(), String> {
                 let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
             }
         }
+    }
+    if all_cut {
+        // the hexagon meshes: the refined mesh cut along the cutting geodesics and the seams,
+        // vertices repeated on both sides of every cut
+        let mut h = String::new();
+        let _ = writeln!(h, "# conformal pants: {} pants cut along {} cutting geodesics and their seams into {} hexagon meshes", d.pants.len(), d.curves.len(), 2 * d.pants.len());
+        let _ = writeln!(h, "# hexagon labels: one group g pants<p>_hex<h> per hexagon mesh (vertices repeated along the cuts)");
+        let mut base = 1usize;
+        for (p, pa) in d.pants.iter().enumerate() {
+            if let Ok(sm) = &pa.hexagons.seams {
+                for (k, m) in sm.meshes.iter().enumerate() {
+                    let _ = writeln!(h, "g pants{p}_hex{k}");
+                    for q in &m.positions {
+                        let _ = writeln!(h, "v {:.17e} {:.17e} {:.17e}", q[0], q[1], q[2]);
+                    }
+                    for t in &m.triangles {
+                        let _ = writeln!(h, "f {} {} {}", t[0] as usize + base, t[1] as usize + base, t[2] as usize + base);
+                    }
+                    base += m.positions.len();
+                }
+            }
+        }
+        std::fs::write(&hex_path, h).map_err(|e| err(&hex_path, e))?;
     }
     std::fs::write(path, s).map_err(|e| err(path, e))
 }
