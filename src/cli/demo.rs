@@ -410,15 +410,32 @@ fn harmonic_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool
 /// Discrete Ricci flow and uniformization (§3.5, Alg. 2): a genus-2 and a genus-3 surface to
 /// H² with their Fuchsian groups and Poincaré-disk tilings, a torus to E² (τ cross-checked
 /// against the holomorphic 1-form), an ellipsoid to S².
+/// `genus_surface(2, 8)` bent by a smooth asymmetric map (the pants and registration sections).
+fn bent_genus2() -> Result<Mesh, String> {
+    let sym = generate::genus_surface(2, 8).map_err(|e| e.to_string())?;
+    let ext = sym.positions().iter().fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs()));
+    let bent: Vec<[f64; 3]> = sym
+        .positions()
+        .iter()
+        .map(|p| {
+            let (x, y) = (p[0] / ext, p[1] / ext);
+            [p[0] + 0.12 * ext * y * y, p[1] + 0.10 * ext * (1.7 * x).sin(), p[2] + 0.15 * ext * x * (y + 0.3)]
+        })
+        .collect();
+    Mesh::new(bent, sym.triangles().to_vec()).map_err(|e| e.to_string())
+}
+
 /// Pants decomposition and right-angled hexagons of a genus-2 surface (dissertation §4.4.3–4.4.4,
-/// Alg. 4): 2 pants, 3 cutting geodesics, 4 hexagons.
+/// Alg. 4): 2 pants, 3 cutting geodesics, 4 hexagons, 4 hexagon meshes.
 fn pants_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
     use conformal::registration::pants::{decompose, word_text, PantsDecomposition, PantsParams};
     use conformal::registration::PantsError;
     use conformal::ricci::uniformize::{uniformize, UniformizeParams};
     let _ = writeln!(md, "## Pants decomposition and right-angled hexagons (§4.4.3–4.4.4, Alg. 4)\n");
-    let name = "genus_surface(2, 8)";
-    let mesh = generate::genus_surface(2, 8).map_err(|e| e.to_string())?;
+    // bent asymmetrically (as in the registration section): on the exactly symmetric built-in
+    // surface the seams pass within rounding of mesh vertices (README, Known limitations)
+    let name = "genus_surface(2, 8), bent";
+    let mesh = bent_genus2().map_err(|e| format!("{name}: {e}"))?;
     let he = HalfEdgeMesh::new(&mesh).map_err(|e| format!("{name}: {e}"))?;
     let l = EdgeLengths::from_positions(&he, mesh.positions()).map_err(|e| format!("{name}: {e}"))?;
     let uni = uniformize(&he, &l, &UniformizeParams { policy: lenient(), ..Default::default() })
@@ -478,19 +495,9 @@ fn registration_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<
     };
     // hyperbolic: genus_surface(2, 8) onto its midpoint subdivision, rotated, scaled, moved
     let name = "genus_surface(2, 8)";
-    let sym = generate::genus_surface(2, 8).map_err(|e| e.to_string())?;
     // the built-in surface is exactly symmetric, and an isometry onto a moved copy is then
     // unique only up to its symmetries: a smooth asymmetric bend picks one out
-    let ext = sym.positions().iter().fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs()));
-    let bent: Vec<[f64; 3]> = sym
-        .positions()
-        .iter()
-        .map(|p| {
-            let (x, y) = (p[0] / ext, p[1] / ext);
-            [p[0] + 0.12 * ext * y * y, p[1] + 0.10 * ext * (1.7 * x).sin(), p[2] + 0.15 * ext * x * (y + 0.3)]
-        })
-        .collect();
-    let src = Mesh::new(bent, sym.triangles().to_vec()).map_err(|e| e.to_string())?;
+    let src = bent_genus2()?;
     let fine = generate::midpoint_subdivide(&src).map_err(|e| e.to_string())?;
     let (c, s) = (0.7f64.cos(), 0.7f64.sin());
     let moved: Vec<[f64; 3]> = fine.positions().iter().map(|p| [2.5 * (c * p[0] - s * p[1]) + 1.0, 2.5 * (s * p[0] + c * p[1]) - 2.0, 2.5 * p[2] + 3.0]).collect();

@@ -17,10 +17,21 @@
 //!   `uniformize` — with landmarks: trimming, cut and hyperbolic metric —, `pants`, `write`, `total`), the uniformization's report under
 //!   `uniformize`, and `all_checks_passed` / `lenient` ([`super::verdict::finish`]).
 //! * `-o OUT.obj`: the mesh refined along the cutting geodesics (crossing points and piece
-//!   centroids added), one OBJ group `pants<p>` per pants; hexagon labels are not written (the
-//!   seams are not traced on the mesh).
-//! * `--png P.png`: the surface coloured by pants with the cutting geodesics, and the
-//!   hexagons in the Poincaré disk and the Klein model.
+//!   centroids added), one OBJ group `pants<p>` per pants (as before), and beside it
+//!   `OUT.hexagons.obj`, the per-face hexagon labels: the hexagon meshes
+//!   ([`conformal::registration::seams`]; the refined mesh cut further along the seams), one
+//!   group `g pants<p>_hex<h>` per hexagon mesh, vertices repeated along the cuts (each group a
+//!   disk). When a pants could not be cut along its seams (the report's `pants[].seam_error`,
+//!   a failed `pants<p>_seams` check) the hexagon file is not written and a comment in
+//!   `OUT.obj` says so.
+//! * the report adds `seams` (per seam: `pants`, `boundaries`, `length`, `hexagon_side`,
+//!   `crossings`: `[edge, fraction]` on the pants mesh), `pants[].seams` (`{length, ...}`)
+//!   and per hexagon `faces`, `vertices` and `mesh` (corner angles, area, sides measured on
+//!   its hexagon mesh).
+//! * `--png P.png`: the surface coloured by hexagon with the cutting geodesics (red) and the
+//!   seams (blue), and the hexagon meshes laid out in the Poincaré disk and the Klein model
+//!   ([`conformal::render::pants`]); when a pants could not be cut along its seams, the
+//!   surface coloured by pants and the analytic hexagons instead.
 //! * `--landmarks L.txt`: read and validated (a bad file is a typed error naming the line,
 //!   exit 1, nothing written); boundary ears of the mesh are trimmed (noted), the surface is
 //!   cut along the landmarks (each becomes boundary), given its hyperbolic metric with
@@ -39,6 +50,7 @@ use clap::Args;
 use conformal::registration::pants::{decompose, PantsDecomposition, PantsParams};
 use conformal::registration::PantsError;
 use conformal::render::hexagons::{pants_picture, HexagonPicture};
+use conformal::render::pants::{hexagon_meshes_picture, HexagonMeshPicture};
 use conformal::report::CheckPolicy;
 use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 use conformal::HalfEdgeMesh;
@@ -84,6 +96,17 @@ pub fn picture(he: &HalfEdgeMesh, positions: &[[f64; 3]], d: &PantsDecomposition
         .enumerate()
         .flat_map(|(i, p)| p.hexagons.hexagons.iter().map(move |h| HexagonPicture { poincare: h.poincare, klein: h.klein, pants: i }))
         .collect();
+    let cut: Vec<&conformal::registration::seams::PantsSeams> = d.pants.iter().filter_map(|p| p.hexagons.seams.as_ref().ok()).collect();
+    if cut.len() == d.pants.len() && !cut.is_empty() {
+        // the hexagon meshes: the surface coloured by hexagon with the cutting geodesics and
+        // the seams, and the meshes laid out in the Poincaré and Klein disks
+        let meshes: Vec<HexagonMeshPicture> = cut
+            .iter()
+            .flat_map(|s| s.meshes.iter().map(|m| HexagonMeshPicture { triangles: &m.triangles, positions: &m.positions, poincare: &m.poincare, klein: &m.klein }))
+            .collect();
+        let seams: Vec<Vec<[f64; 3]>> = cut.iter().flat_map(|s| s.seams.iter().map(|x| x.polyline_3d.clone())).collect();
+        return hexagon_meshes_picture(&meshes, &curves, &seams, size);
+    }
     pants_picture(&d.refined.triangles, &d.refined.positions, &d.refined.face_pants, d.pants.len(), &curves, &hexes, size)
 }
 
@@ -184,11 +207,23 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
     Ok(code)
 }
 
+/// The hexagon-mesh OBJ written beside `-o OUT.obj`: `OUT.hexagons.obj`.
+pub fn hexagons_obj_path(path: &Path) -> PathBuf {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    path.with_file_name(format!("{stem}.hexagons.obj"))
+}
+
 fn write_obj(path: &Path, d: &PantsDecomposition) -> Result<(), String> {
     let r = &d.refined;
     let mut s = String::new();
+    let all_cut = d.pants.iter().all(|p| p.hexagons.seams.as_ref().is_ok_and(|x| x.meshes.iter().all(|m| !m.positions.is_empty())));
+    let hex_path = hexagons_obj_path(path);
     let _ = writeln!(s, "# conformal pants: the mesh refined along {} cutting geodesics, one group per pants", d.curves.len());
-    let _ = writeln!(s, "# hexagon labels: not written (the seams are not traced on the mesh)");
+    if all_cut {
+        let _ = writeln!(s, "# hexagon labels: {} (the pants cut along their seams, one group g pants<p>_hex<h> per hexagon mesh)", hex_path.display());
+    } else {
+        let _ = writeln!(s, "# hexagon labels: not written (a pants could not be cut along its seams; see the report's pants[].seam_error)");
+    }
     for p in &r.positions {
         let _ = writeln!(s, "v {:.17e} {:.17e} {:.17e}", p[0], p[1], p[2]);
     }
@@ -199,6 +234,29 @@ fn write_obj(path: &Path, d: &PantsDecomposition) -> Result<(), String> {
                 let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
             }
         }
+    }
+    if all_cut {
+        // the hexagon meshes: the refined mesh cut along the cutting geodesics and the seams,
+        // vertices repeated on both sides of every cut
+        let mut h = String::new();
+        let _ = writeln!(h, "# conformal pants: {} pants cut along {} cutting geodesics and their seams into {} hexagon meshes", d.pants.len(), d.curves.len(), 2 * d.pants.len());
+        let _ = writeln!(h, "# hexagon labels: one group g pants<p>_hex<h> per hexagon mesh (vertices repeated along the cuts)");
+        let mut base = 1usize;
+        for (p, pa) in d.pants.iter().enumerate() {
+            if let Ok(sm) = &pa.hexagons.seams {
+                for (k, m) in sm.meshes.iter().enumerate() {
+                    let _ = writeln!(h, "g pants{p}_hex{k}");
+                    for q in &m.positions {
+                        let _ = writeln!(h, "v {:.17e} {:.17e} {:.17e}", q[0], q[1], q[2]);
+                    }
+                    for t in &m.triangles {
+                        let _ = writeln!(h, "f {} {} {}", t[0] as usize + base, t[1] as usize + base, t[2] as usize + base);
+                    }
+                    base += m.positions.len();
+                }
+            }
+        }
+        std::fs::write(&hex_path, h).map_err(|e| err(&hex_path, e))?;
     }
     std::fs::write(path, s).map_err(|e| err(path, e))
 }

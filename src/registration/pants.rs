@@ -87,6 +87,12 @@ pub struct PantsParams {
     /// Work in the layout's placement frame instead of the root frame (see
     /// [`Charts::with_frame`]; default `false`).
     pub placement_frame: bool,
+    /// Trace the three seams of every pants on the mesh and cut it into its two hexagon meshes
+    /// ([`super::seams`], default `true`; their checks gate). `false` keeps the hexagons
+    /// computed from the lifted axes only (and their checks) — e.g. on the exactly symmetric
+    /// built-in `genus_surface` meshes, where seams pass within rounding of mesh vertices and the
+    /// hexagon-mesh checks fail (README, Known limitations).
+    pub hexagon_meshes: bool,
     /// What a failed check does.
     pub policy: CheckPolicy,
 }
@@ -102,6 +108,7 @@ impl Default for PantsParams {
             length_tolerance: 1e-6,
             law_tolerance: 1e-8,
             placement_frame: false,
+            hexagon_meshes: true,
             policy: CheckPolicy::Gate,
         }
     }
@@ -575,7 +582,7 @@ pub fn decompose(
             }))
             .collect();
         let th = std::time::Instant::now();
-        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
         hex_secs += th.elapsed().as_secs_f64();
         for c in hex.checks(p, params) {
             report.push_check(c);
