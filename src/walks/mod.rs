@@ -17,7 +17,7 @@
 //! * [`multi`]: a source moving on a line, the bound of `k` indistinguishable sources, the
 //!   chapter's two-source grid experiment.
 //! * [`coords`]: ALG1 through harmonic disk coordinates of the network's own walk (surfaces,
-//!   and an unbiased ALG1 for the uniform walk).
+//!   TM and UDG, and an unbiased ALG1 for the uniform walk).
 use thiserror::Error;
 
 pub mod network;
@@ -66,8 +66,8 @@ pub enum WalksError {
     /// A sparse solve failed.
     #[error(transparent)]
     Linalg(#[from] crate::linalg::LinalgError),
-    /// ALG1 cannot run on this network (e.g. a non-planar unit disk graph: no faces to map
-    /// a disk estimate back through); the message says why and what to use instead.
+    /// ALG1 cannot run on this network (a non-planar network with holes: no circle-domain
+    /// map of the walk is built); the message says why and what to use instead.
     #[error("ALG1 (boundary integration) is not available here: {0}")]
     Alg1Unavailable(String),
     /// A check failed (the report and the result are inside).
