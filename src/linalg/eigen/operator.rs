@@ -1,0 +1,186 @@
+//! The shift-inverted operator `K = C⁻¹ M C⁻ᵀ` on faer's sparse Cholesky factor of `L + σM`.
+
+use super::super::LinalgError;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, supernodal, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering};
+use faer::sparse::linalg::triangular_solve;
+use faer::sparse::{SparseColMat, SparseColMatRef};
+use faer::reborrow::ReborrowMut;
+use faer::{Conj, MatMut, MatRef, Par, Side};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use super::pencil::MassRep;
+
+pub(super) struct Factor {
+    pub(super) symbolic: SymbolicCholesky<usize>,
+    pub(super) values: Vec<f64>,
+    pub(super) n: usize,
+}
+
+impl Factor {
+    pub(super) fn new(a: &SparseColMat<usize, f64>) -> Result<Factor, LinalgError> {
+        let n = a.nrows();
+        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, Default::default())
+            .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
+        let mut values = vec![0.0; symbolic.len_val()];
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut buf = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for the Cholesky workspace".into()))?;
+        let res = symbolic.factorize_numeric_llt::<f64>(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            LltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+        match res {
+            Ok(_) => {}
+            Err(LltError::NonPositivePivot { index }) => {
+                return Err(LinalgError::NotPositiveDefinite(format!(
+                    "L + σM has a non-positive pivot at elimination step {index} of {n}: L is not positive semi-definite or M is not positive definite"
+                )))
+            }
+        }
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(LinalgError::NonFinite("the Cholesky factor of L + σM is not finite".into()));
+        }
+        Ok(Factor { symbolic, values, n })
+    }
+
+    pub(super) fn scratch_cols(&self, cols: usize) -> faer::dyn_stack::StackReq {
+        self.symbolic.solve_in_place_scratch::<f64>(cols.max(1), Par::Seq)
+    }
+
+    /// `x ← R⁻¹ x` (in permuted coordinates).
+    pub(super) fn l_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
+                triangular_solve::solve_lower_triangular_in_place(l, Conj::No, x, Par::Seq);
+            }
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, &self.values).l_solve_with_conj(Conj::No, x, Par::Seq, stack);
+            }
+        }
+    }
+
+    /// `x ← R⁻ᵀ x` (in permuted coordinates).
+    pub(super) fn lt_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
+                triangular_solve::solve_lower_triangular_transpose_in_place(l, Conj::No, x, Par::Seq);
+            }
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, &self.values)
+                    .l_transpose_solve_with_conj(Conj::No, x, Par::Seq, stack);
+            }
+        }
+    }
+
+    /// `out ← Pᵀ v` (`out[i] = v[inv[i]]`).
+    pub(super) fn unpermute(&self, v: &[f64], out: &mut [f64]) {
+        match self.symbolic.perm() {
+            Some(p) => {
+                let inv = p.arrays().1;
+                for i in 0..self.n {
+                    out[i] = v[inv[i]];
+                }
+            }
+            None => out.copy_from_slice(v),
+        }
+    }
+
+    /// `out ← P v` (`out[i] = v[fwd[i]]`).
+    pub(super) fn permute(&self, v: &[f64], out: &mut [f64]) {
+        match self.symbolic.perm() {
+            Some(p) => {
+                let fwd = p.arrays().0;
+                for i in 0..self.n {
+                    out[i] = v[fwd[i]];
+                }
+            }
+            None => out.copy_from_slice(v),
+        }
+    }
+
+    /// `x = C⁻ᵀ y = Pᵀ R⁻ᵀ y`.
+    /// Column by column (groups of columns in parallel; columns are independent).
+    pub(super) fn back_block(&self, y: MatRef<'_, f64>) -> Vec<Vec<f64>> {
+        use rayon::prelude::*;
+        const GROUP: usize = 8;
+        let mut z = y.to_owned();
+        z.as_mut().par_col_chunks_mut(GROUP).for_each(|part| {
+            let mut buf = MemBuffer::new(self.scratch_cols(part.ncols()));
+            self.lt_solve(part, MemStack::new(&mut buf));
+        });
+        (0..z.ncols())
+            .into_par_iter()
+            .map(|c| {
+                let mut x = vec![0.0; self.n];
+                self.unpermute(z.col_as_slice(c), &mut x);
+                x
+            })
+            .collect()
+    }
+}
+
+/// `K = C⁻¹ M C⁻ᵀ` as a faer linear operator.
+pub(super) struct ShiftInvert<'a> {
+    pub(super) factor: &'a Factor,
+    pub(super) mass: &'a MassRep,
+    pub(super) applications: AtomicUsize,
+    /// nanoseconds in the triangular solves and in the mass products
+    pub(super) solve_ns: AtomicU64,
+    pub(super) mass_ns: AtomicU64,
+}
+
+pub(super) fn add_ns(a: &AtomicU64, t: std::time::Instant) {
+    a.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+}
+
+impl std::fmt::Debug for ShiftInvert<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ShiftInvert").field("n", &self.factor.n).finish_non_exhaustive()
+    }
+}
+
+impl ShiftInvert<'_> {
+    /// `out ← K rhs` for a block of columns; the columns are split into one contiguous group
+    /// per thread (each group's triangular solves read the factor once for all its columns;
+    /// columns are independent, so the result does not depend on the grouping).
+    pub(super) fn apply_block(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>) {
+        use rayon::prelude::*;
+        let b = rhs.ncols();
+        self.applications.fetch_add(b, Ordering::Relaxed);
+        // fixed groups of 4 columns (not one per thread): the solve kernels' rounding depends
+        // on the number of columns per call, the result must not depend on the thread count
+        let mut out = out;
+        out.copy_from(rhs);
+        let per = std::env::var("XEIG_GROUP").ok().and_then(|v| v.parse::<usize>().ok()).unwrap_or(2);
+        out.par_col_chunks_mut(per).for_each(|mut part| {
+            let cols = part.ncols();
+            let mut buf = MemBuffer::new(self.factor.scratch_cols(cols));
+            let stack = MemStack::new(&mut buf);
+            let t = std::time::Instant::now();
+            self.factor.lt_solve(part.rb_mut(), stack);
+            add_ns(&self.solve_ns, t);
+            let t = std::time::Instant::now();
+            let n = self.factor.n;
+            let mut u = vec![0.0; n];
+            let mut w = vec![0.0; n];
+            for c in 0..cols {
+                let col = part.rb_mut().col_mut(c).try_as_col_major_mut().map(|x| x.as_slice_mut());
+                let Some(col) = col else { continue };
+                self.factor.unpermute(col, &mut u);
+                self.mass.mul(&u, &mut w);
+                self.factor.permute(&w, col);
+            }
+            add_ns(&self.mass_ns, t);
+            let t = std::time::Instant::now();
+            self.factor.l_solve(part, stack);
+            add_ns(&self.solve_ns, t);
+        });
+    }
+}
