@@ -16,7 +16,10 @@
 //! `lbo_spectrum` (with assembly and the `verify` checks), scipy's `eigsh` time, the ratio
 //! solve / scipy (target ≤ 0.3) and the largest relative eigenvalue difference.
 //!
-//! Run: `cargo bench --bench spectrum` (set `SPECTRUM_BENCH_SKIP_LARGE=1` to skip the 112k torus).
+//! Run: `cargo bench --bench spectrum` (set `SPECTRUM_BENCH_SKIP_LARGE=1` to skip the 112k torus,
+//! `SPECTRUM_BENCH_ONLY=NAME` to run the meshes whose name contains NAME, `SPECTRUM_BENCH_REPEAT`
+//! for the number of runs, best of which is printed; default 3). The load average is printed at
+//! the start and the end.
 use conformal::diffusion::{lbo_spectrum, SpectrumParams};
 use conformal::mesh::generate::torus;
 use conformal::metric::EdgeLengths;
@@ -138,11 +141,16 @@ fn main() {
     }
     println!("{:<16} {:>8} {:>12} {:>12} {:>12} {:>8} {:>12}", "mesh", "V", "ours solve", "ours total", "scipy eigsh", "ratio", "max rel diff");
     let only = std::env::var("SPECTRUM_BENCH_ONLY").ok();
+    // best of `repeat` runs each, ours and scipy's (SPECTRUM_BENCH_REPEAT, default 3)
+    let repeat = std::env::var("SPECTRUM_BENCH_REPEAT").ok().and_then(|v| v.parse::<usize>().ok()).unwrap_or(3).max(1);
+    if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
+        println!("load average at start: {}", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
+    }
     for (name, m, off) in &cases {
         if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
             continue;
         }
-        match run(name, m, off, 2) {
+        match run(name, m, off, repeat) {
             Some(r) => println!(
                 "{:<16} {:>8} {:>11.3}s {:>11.3}s {:>11.3}s {:>8.3} {:>12.1e}",
                 r.name,
@@ -155,6 +163,9 @@ fn main() {
             ),
             None => println!("{name:<16} failed"),
         }
+    }
+    if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
+        println!("load average at end: {}", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -333,3 +333,51 @@ fn lanczos_is_bit_identical_for_any_thread_count() {
     let ph = a.phases;
     assert!(ph.solves > 0.0 && ph.orthogonalisation > 0.0 && ph.rayleigh_ritz > 0.0 && ph.back_transform > 0.0, "{ph:?}");
 }
+
+/// The guard pairs beyond the `k` returned are converged only to `√tol` (they place the inertia
+/// threshold), except those within 1e-3 of the `k`-th: a double eigenvalue of the symmetric
+/// torus split by `k` must come out whole, both members (the returned one and the guard, seen as
+/// `next_eigenvalue`) matching nalgebra's dense eigenvalues to 1e-10.
+#[test]
+fn a_double_eigenvalue_split_by_k_is_converged_whole() {
+    let m = conformal::mesh::generate::torus(1.0, 0.35, 40, 20).unwrap();
+    let (he, len) = load(&m);
+    let p = pencil(&he, &len, MassMatrix::Lumped).unwrap();
+    let dense = dense_reference(&p);
+    // the first double eigenvalue from index 5 on (rotational symmetry: cos/sin modes)
+    let j = (5..40).find(|&j| (dense[j + 1] - dense[j]) / dense[j + 1] < 1e-9).expect("a double eigenvalue");
+    let k = j + 1; // returns member j, the guard pair k is its twin
+    let s = lbo_spectrum(&he, &len, &SpectrumParams { k, ..Default::default() }).unwrap();
+    assert!(s.report.notes.iter().any(|n| n.contains("Lanczos")));
+    let floor = dense[1].abs();
+    let err = max_rel(&s.eigenvalues, &dense[..k], floor);
+    let next = s.next_eigenvalue.expect("guard pairs computed");
+    let err_next = (next - dense[k]).abs() / dense[k];
+    eprintln!("torus 800 V, k = {k} splits a double eigenvalue: max rel error {err:e}, twin (guard) {err_next:e}");
+    assert!(err < 1e-10, "returned pairs: {err:e}");
+    assert!(err_next < 1e-10, "the guard twin of the k-th eigenvalue: {err_next:e}");
+    assert!(s.report.all_passed());
+    // planted defect: pairs converged only to a guard-level tolerance miss the 1e-10 agreement
+    let loose = smallest_eigenpairs(&p.l, p.mass_view(), k, &EigenOptions { tol: 1e-3, ..Default::default() }).unwrap();
+    let err_loose = max_rel(&loose.values, &dense[..k], floor);
+    assert!(err_loose > 1e-10, "a 1e-3 tolerance must show in the dense comparison: {err_loose:e}");
+}
+
+/// The inertia count inside the solver reuses the Cholesky factor's symbolic analysis; it must
+/// equal a fresh count (own AMD analysis) at the same threshold for every mass matrix, and a
+/// threshold moved past the next eigenvalue must change it (planted defect).
+#[test]
+fn inertia_count_reusing_the_factor_analysis_matches_a_fresh_one() {
+    let (he, len) = load(&icosphere(3).unwrap());
+    for mass in [MassMatrix::Lumped, MassMatrix::Consistent, MassMatrix::None] {
+        let p = pencil(&he, &len, mass).unwrap();
+        let out = smallest_eigenpairs(&p.l, p.mass_view(), 9, &EigenOptions::default()).unwrap();
+        assert_eq!(out.method, EigenMethod::ShiftInvertLanczos);
+        let ic = out.inertia_count.expect("a gap after the l = 2 cluster");
+        let fresh = inertia_below_pencil(&p.l, p.mass_view(), ic.threshold).unwrap();
+        assert_eq!((ic.below, ic.expected), (fresh.below, 9), "{mass:?}");
+        let past = 1.0001 * out.next_value.unwrap();
+        let moved = inertia_below_pencil(&p.l, p.mass_view(), past).unwrap();
+        assert!(moved.below > ic.expected, "{mass:?}: threshold past lambda_9 must count more than 9, got {}", moved.below);
+    }
+}

@@ -31,7 +31,15 @@
 //! (the signs of the pivots of an `L D Lᵀ` factorization of `L − τ M`), how many eigenvalues
 //! of the pencil lie below a threshold `τ` placed in the gap after the `k`-th eigenvalue,
 //! and reports it in [`EigenPairs::inertia_count`], so a missing member of a cluster is
-//! detected rather than assumed away.
+//! detected rather than assumed away. The `L D Lᵀ` reuses the symbolic analysis (ordering,
+//! supernodes) of the Cholesky factor of `L + σM` when `L − τM` has the same pattern (always,
+//! unless an entry cancels to zero; then it runs its own).
+//!
+//! # Layout
+//! `pencil.rs` (validation, the matrices as held, `L + sM`, Rayleigh quotients), `operator.rs`
+//! (the Cholesky factor and `K`), `lanczos.rs` (the block thick-restart iteration and its dense
+//! kernels), `inertia.rs` (the Sylvester count), `dense.rs` (small problems); this file holds
+//! the public types and the driver [`smallest_eigenpairs`].
 //!
 //! # Cost and threads
 //! Per block step: one application of `K` (two triangular solves on the block, in fixed groups
@@ -91,7 +99,13 @@ pub struct EigenOptions {
     /// [`default_shift`] (`σ = 0.03 · tr(L) / tr(M) / n`).
     pub shift: Option<f64>,
     /// Extra pairs computed beyond the `k` requested (not returned; they complete clusters and
-    /// give the gap after the `k`-th eigenvalue). `None`: `max(8, k/5)`.
+    /// give the gap after the `k`-th eigenvalue). `None`: `max(8, k/5)`. The guard pairs are
+    /// converged to `√tol` (at most `1e-4`) instead of `tol`, except any within `1e-3`
+    /// (relative, in `θ`) of the `k`-th, so a cluster split by `k` is converged whole; on the 28k
+    /// torus this takes 184 operator applications (2 restarts) instead of 216 (3).
+    /// Their Rayleigh quotients (upper bounds of the eigenvalues) place the inertia threshold: a
+    /// poor guard can only make the count exceed the computed pairs (a recovery run), never
+    /// certify a missing one.
     pub guard: Option<usize>,
     /// Solve densely when `n` is at most this (and always when the Lanczos subspace would not
     /// be smaller than `n`).
@@ -100,9 +114,10 @@ pub struct EigenOptions {
     /// many vectors at once, so the triangular solves read the Cholesky factor once per block
     /// and the reorthogonalisation runs as matrix–matrix products; a block also starts every
     /// cluster of up to this multiplicity directly (larger clusters are completed by the
-    /// inertia-driven deflation). Default 4: on the 28k torus (k = 50) blocks of 4 need 216
-    /// operator applications, blocks of 8 312 and of 12 408, which outweighs the cheaper
-    /// per-column solves of larger blocks.
+    /// inertia-driven deflation). Default 4: on the 28k torus (k = 50) blocks of 4 need 184
+    /// operator applications, blocks of 8 248 (before the looser guards: 216, 312, and blocks of
+    /// 12 408), which outweighs the cheaper per-column solves of larger blocks (measured: blocks
+    /// of 8 in one solve call per block, Lanczos 3.2-4.0 s vs 3.2-3.4 s, load average 7).
     pub block: usize,
     /// Run the inertia count of [`EigenPairs::inertia_count`] (one extra `L D Lᵀ`
     /// factorization).
@@ -365,11 +380,10 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     let t1 = std::time::Instant::now();
     let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0), solve_ns: AtomicU64::new(0), mass_ns: AtomicU64::new(0) };
     let mut phases = EigenPhases::default();
-    let envn = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
-    let bs = envn("XEIG_BLOCK").unwrap_or(opts.block).clamp(1, 16);
-    let max_dim = envn("XEIG_M").unwrap_or((2 * want).max(want + 32));
+    let bs = opts.block.clamp(1, 16);
+    let max_dim = (2 * want).max(want + 32);
     let (theta, y, mut converged, mut restarts) =
-        thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, if std::env::var("XEIG_OLDCONV").is_ok() { want } else { k }, opts.max_restarts, opts.seed, None, &mut phases)?;
+        thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, k, opts.max_restarts, opts.seed, None, &mut phases)?;
     let mut ys = y;
     let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(want);
     let to_x = |ycols: &Mat<f64>, c0: usize, pairs: &mut Vec<(f64, Vec<f64>)>| -> Result<(), LinalgError> {

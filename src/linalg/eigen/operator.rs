@@ -155,10 +155,13 @@ impl ShiftInvert<'_> {
         let b = rhs.ncols();
         self.applications.fetch_add(b, Ordering::Relaxed);
         // fixed groups of 4 columns (not one per thread): the solve kernels' rounding depends
-        // on the number of columns per call, the result must not depend on the thread count
+        // on the number of columns per call, the result must not depend on the thread count.
+        // Groups of 2 (a block of 4 on both cores) were slower on the 28k torus (Lanczos 3.9-4.4 s
+        // vs 3.2-3.4 s, 2 threads, load average 7 on 2 cores): faer's supernodal solve pays
+        // its per-supernode overhead per call whatever the column count
         let mut out = out;
         out.copy_from(rhs);
-        let per = std::env::var("XEIG_GROUP").ok().and_then(|v| v.parse::<usize>().ok()).unwrap_or(2);
+        let per = 4;
         out.par_col_chunks_mut(per).for_each(|mut part| {
             let cols = part.ncols();
             let mut buf = MemBuffer::new(self.factor.scratch_cols(cols));
