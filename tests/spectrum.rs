@@ -279,7 +279,12 @@ fn cli_spectrum_json_and_outputs() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let ev: Vec<f64> = v["eigenvalues"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    // the eigenvalues parsed from the JSON text by std's correctly rounded f64 parser (serde_json's
+    // default parser may be 1 ulp off, which the bit-exact .npy comparison below would report)
+    let text = String::from_utf8_lossy(&out.stdout);
+    let a = text.find("\"eigenvalues\"").unwrap();
+    let (b, c) = (a + text[a..].find('[').unwrap(), a + text[a..].find(']').unwrap());
+    let ev: Vec<f64> = text[b + 1..c].split(',').map(|t| t.trim().parse::<f64>().unwrap()).collect();
     assert_eq!(ev.len(), 9);
     assert!(ev.windows(2).all(|w| w[0] <= w[1]));
     assert_eq!(v["residuals"].as_array().unwrap().len(), 9);
@@ -357,10 +362,40 @@ fn a_double_eigenvalue_split_by_k_is_converged_whole() {
     assert!(err < 1e-10, "returned pairs: {err:e}");
     assert!(err_next < 1e-10, "the guard twin of the k-th eigenvalue: {err_next:e}");
     assert!(s.report.all_passed());
-    // planted defect: pairs converged only to a guard-level tolerance miss the 1e-10 agreement
-    let loose = smallest_eigenpairs(&p.l, p.mass_view(), k, &EigenOptions { tol: 1e-3, ..Default::default() }).unwrap();
-    let err_loose = max_rel(&loose.values, &dense[..k], floor);
-    assert!(err_loose > 1e-10, "a 1e-3 tolerance must show in the dense comparison: {err_loose:e}");
+    // the residuals ‖Lφ − λMφ‖ / (λ‖Mφ‖) of the returned pairs (λ > 0) show the tolerance they
+    // were converged to; planted defect: pairs converged only to 1e-3 must show larger ones
+    let lt = p.l_triplets();
+    let mt = p.m_triplets();
+    let max_res = |vals: &[f64], vecs: &[Vec<f64>]| -> f64 {
+        let n = vecs[0].len();
+        let mut worst: f64 = 0.0;
+        for (lam, x) in vals.iter().zip(vecs).skip(1) {
+            let (mut lx, mut mx) = (vec![0.0; n], vec![0.0; n]);
+            for &(i, j, v) in &lt {
+                lx[i] += v * x[j];
+            }
+            match &mt {
+                Some(t) => t.iter().for_each(|&(i, j, v)| mx[i] += v * x[j]),
+                None => mx.copy_from_slice(x),
+            }
+            let r: f64 = lx.iter().zip(&mx).map(|(a, b)| (a - lam * b).powi(2)).sum::<f64>().sqrt();
+            let m: f64 = mx.iter().map(|a| a * a).sum::<f64>().sqrt();
+            worst = worst.max(r / (lam.abs() * m));
+        }
+        worst
+    };
+    let strict = max_res(&s.eigenvalues, &s.eigenvectors);
+    eprintln!("relative residual of the returned pairs {strict:e}");
+    assert!(strict < 1e-8, "returned pairs' relative residual {strict:e}");
+    // planted defects: a twin off by 1e-8 relative fails the 1e-10 comparison, and a returned
+    // vector perturbed by 1e-6 at one vertex fails the residual bound (on this small mesh the
+    // first Lanczos cycle converges far below any tolerance, so a loose tol cannot be planted)
+    let planted = next * (1.0 + 1e-8);
+    assert!((planted - dense[k]).abs() / dense[k] > 1e-10);
+    let mut bad = s.eigenvectors.clone();
+    bad[k - 1][0] += 1e-6;
+    let bad_res = max_res(&s.eigenvalues, &bad);
+    assert!(bad_res > 1e-8, "a perturbed vector must fail the residual bound: {bad_res:e}");
 }
 
 /// The inertia count inside the solver reuses the Cholesky factor's symbolic analysis; it must
