@@ -83,13 +83,13 @@ pub const FACE_RELATION_TOLERANCE: f64 = 1e-4;
 
 /// `(z − a)/(1 − ā z)`.
 #[inline]
-fn to_origin(a: C64, z: C64) -> C64 {
+pub(super) fn to_origin(a: C64, z: C64) -> C64 {
     (z - a) / (C64::ONE - a.conj() * z)
 }
 
 /// `(z + a)/(1 + ā z)`.
 #[inline]
-fn from_origin(a: C64, z: C64) -> C64 {
+pub(super) fn from_origin(a: C64, z: C64) -> C64 {
     (z + a) / (C64::ONE + a.conj() * z)
 }
 
@@ -100,15 +100,15 @@ fn dist(a: C64, b: C64) -> f64 {
 
 /// One source edge of the energy: endpoints, weight, target holonomy.
 #[derive(Clone, Copy)]
-struct Edge {
-    v: usize,
-    w: usize,
-    k: f64,
-    m: Mobius,
-    minv: Mobius,
+pub(super) struct Edge {
+    pub(super) v: usize,
+    pub(super) w: usize,
+    pub(super) k: f64,
+    pub(super) m: Mobius,
+    pub(super) minv: Mobius,
 }
 
-fn energy(edges: &[Edge], f: &[C64]) -> f64 {
+pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
     use rayon::prelude::*;
     // fixed chunks summed in order: deterministic
     edges
@@ -135,7 +135,7 @@ fn image_orientation(p: [C64; 3]) -> Sign {
 }
 
 /// The lift of face `f`'s image with corner `k` at its own image (module doc).
-fn face_lift(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64], face: usize, k: usize) -> [C64; 3] {
+pub(super) fn face_lift(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64], face: usize, k: usize) -> [C64; 3] {
     let fid = FaceId(face as u32);
     let vs = src.face_vertices(fid);
     let k1 = halfedge_transfer(src, tr, src.face_halfedge(fid, k));
@@ -153,7 +153,7 @@ fn topology(m: &HalfEdgeMesh) -> (usize, usize, Option<usize>) {
 }
 
 /// Per face the hyperbolic corner angles and area of a metric (`l[k]` opposite corner `k`).
-fn hyperbolic_faces(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
+pub(super) fn hyperbolic_faces(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
     let mut angles = Vec::with_capacity(mesh.n_faces());
     let mut areas = Vec::with_capacity(mesh.n_faces());
     for f in 0..mesh.n_faces() {
@@ -166,24 +166,180 @@ fn hyperbolic_faces(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<(Vec<[
     Ok((angles, areas))
 }
 
-/// Outcome of the Gauss–Newton diffusion.
-struct Diffusion {
-    f: Vec<C64>,
-    energy: Vec<f64>,
-    displacement: Vec<f64>,
-    flips: Vec<usize>,
-    step: Vec<f64>,
-    sweeps: usize,
-    converged: bool,
-    /// Sweeps whose Newton matrix needed a Levenberg shift.
-    shifts: usize,
-    /// Seconds in assembly, numeric factorization + solve, and line search.
-    secs: [f64; 3],
-    /// Numeric factorizations (sweeps near the fixed point reuse the last one).
-    factorizations: usize,
+/// The cotangent weights `k_e = cot θ + cot θ'` of the corner angles `angles` (per face,
+/// corner `k` opposite its side `k+1 → k+2`), one per edge (a boundary edge has one term).
+pub(super) fn cot_weights(hs: &HalfEdgeMesh, angles: &[[f64; 3]]) -> Vec<f64> {
+    let mut kw = vec![0.0; hs.n_edges()];
+    for (f, a) in angles.iter().enumerate() {
+        let e = hs.face_edges(FaceId(f as u32));
+        for k in 0..3 {
+            // edge e[k] runs from corner k to k+1: opposite corner k+2
+            kw[e[k].idx()] += 1.0 / a[(k + 2) % 3].tan();
+        }
+    }
+    kw
 }
 
-fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C64>, tol: f64, max_sweeps: usize) -> Result<Diffusion, RegisterError> {
+/// The energy's edge terms: per source edge its endpoints, weight and transferred holonomy.
+pub(super) fn energy_edges(hs: &HalfEdgeMesh, tr: &TransferredEdges, kw: &[f64]) -> Vec<Edge> {
+    (0..hs.n_edges())
+        .map(|e| {
+            let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
+            let m = tr.holonomy[e];
+            Edge { v: v.idx(), w: w.idx(), k: kw[e], m, minv: m.inverse() }
+        })
+        .collect()
+}
+
+/// The diffusion's gating checks (energy monotone, converged) and its `sweeps` measurement.
+pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f64) {
+    let increase = d.energy.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
+    report.push_check(
+        Check::at_most(
+            "registration_energy_monotone",
+            increase,
+            0.0,
+            format!("largest increase of E over {} sweeps (E: {:.6e} → {:.6e})", d.sweeps, d.energy[0], d.energy.last().copied().unwrap_or(0.0)),
+        )
+        .because("every sweep is accepted only if E does not increase (backtracking on E), so any increase is a bug"),
+    );
+    let last_disp = d.displacement.last().copied().unwrap_or(f64::INFINITY);
+    report.push_check(
+        Check::at_most(
+            "registration_converged",
+            if d.converged { 0.0 } else { 1.0 },
+            0.0,
+            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {tolerance:.1e})", d.sweeps),
+        )
+        .because("the diffusion must reach the displacement tolerance within max_sweeps"),
+    );
+    report.measure(
+        "sweeps",
+        d.sweeps as f64,
+        format!(
+            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift",
+            d.displacement, d.step, d.flips, d.factorizations, d.shifts
+        ),
+    );
+}
+
+/// Outcome of the Gauss–Newton diffusion.
+pub(super) struct Diffusion {
+    pub(super) f: Vec<C64>,
+    pub(super) energy: Vec<f64>,
+    pub(super) displacement: Vec<f64>,
+    pub(super) flips: Vec<usize>,
+    pub(super) step: Vec<f64>,
+    pub(super) sweeps: usize,
+    pub(super) converged: bool,
+    /// Sweeps whose Newton matrix needed a Levenberg shift.
+    pub(super) shifts: usize,
+    /// Seconds in assembly, numeric factorization + solve, and line search.
+    pub(super) secs: [f64; 3],
+    /// Numeric factorizations (sweeps near the fixed point reuse the last one).
+    pub(super) factorizations: usize,
+}
+
+/// How a vertex's image may move in the diffusion (surfaces with boundary,
+/// [`super::landmarked`]): freely (2 degrees of freedom), not at all (Dirichlet data: a landmark
+/// point), or along a geodesic of the disk given by its two ideal end points (a boundary vertex
+/// sliding on the lifted axis of its target boundary class, 1 degree of freedom).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Slide {
+    /// Two degrees of freedom.
+    Free,
+    /// Fixed image.
+    Fixed,
+    /// On the geodesic with these ideal end points (the image must lie on it).
+    Axis([C64; 2]),
+}
+
+/// Unit tangent at `z` of the geodesic with ideal end points `e` (`z` on it), in the chart
+/// `T_z` centring `z`: the recentred end points are antipodal, the direction of the first.
+pub(super) fn axis_tangent(z: C64, e: [C64; 2]) -> C64 {
+    let a = to_origin(z, e[0]);
+    let b = to_origin(z, e[1]);
+    // antipodal up to rounding: average the two estimates of the direction
+    let d = a - b;
+    let r = d.abs();
+    if r > 0.0 && r.is_finite() {
+        d.scale(1.0 / r)
+    } else {
+        C64::ONE
+    }
+}
+
+/// The closest point to `p` of the geodesic with ideal end points `e`: in the chart centring
+/// `p` the geodesic is the circle orthogonal to the unit circle through the recentred end
+/// points `a, b` (angle `θ` between them); its point nearest the origin lies in the direction
+/// of `a + b` at Euclidean radius `(1 − sin(θ/2))/cos(θ/2)`.
+pub(super) fn project_to_axis(p: C64, e: [C64; 2]) -> C64 {
+    let a = to_origin(p, e[0]);
+    let b = to_origin(p, e[1]);
+    let (a, b) = (a.scale(1.0 / a.abs()), b.scale(1.0 / b.abs()));
+    let m = a + b;
+    let mr = m.abs();
+    if !(mr > 1e-300) {
+        return p;
+    }
+    let cos_t = (a.re * b.re + a.im * b.im).clamp(-1.0, 1.0);
+    let half = 0.5 * cos_t.acos();
+    let r = (1.0 - half.sin()) / half.cos();
+    from_origin(p, m.scale(r / mr))
+}
+
+/// Apply the constraints to the assembled Newton system (frame of each vertex at its image):
+/// with `P_v` the orthogonal projector onto the allowed directions (identity, zero, or
+/// `u uᵀ` for the axis tangent `u`), blocks become `P_v B P_w`, the diagonal
+/// `P_v D P_v + (I − P_v)` and the residual `P_v r_v`: the solution has no component out of
+/// the allowed directions, and the pattern (hence the symbolic factorization) is unchanged.
+fn constrain_system(constraints: &[Slide], f: &[C64], edges: &[Edge], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) {
+    if constraints.is_empty() {
+        return;
+    }
+    let proj: Vec<Option<[f64; 4]>> = constraints
+        .iter()
+        .zip(f)
+        .map(|(c, &z)| match *c {
+            Slide::Free => None,
+            Slide::Fixed => Some([0.0; 4]),
+            Slide::Axis(e) => {
+                let u = axis_tangent(z, e);
+                Some([u.re * u.re, u.re * u.im, u.im * u.re, u.im * u.im])
+            }
+        })
+        .collect();
+    let mul = |a: [f64; 4], b: [f64; 4]| [a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]];
+    const I: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
+    for (e, b) in edges.iter().zip(vals.iter_mut()) {
+        let (pv, pw) = (proj[e.v], proj[e.w]);
+        if pv.is_none() && pw.is_none() {
+            continue;
+        }
+        *b = mul(mul(pv.unwrap_or(I), *b), pw.unwrap_or(I));
+    }
+    for (v, p) in proj.iter().enumerate() {
+        let Some(p) = *p else { continue };
+        let d = [diag[v][0], diag[v][1], diag[v][1], diag[v][2]];
+        let m = mul(mul(p, d), p);
+        diag[v] = [m[0] + 1.0 - p[0], m[1] - p[1], m[3] + 1.0 - p[3]];
+        let r = [rhs[2 * v], rhs[2 * v + 1]];
+        rhs[2 * v] = p[0] * r[0] + p[1] * r[1];
+        rhs[2 * v + 1] = p[2] * r[0] + p[3] * r[1];
+    }
+}
+
+/// The Riemannian Newton diffusion (module doc) with per-vertex constraints
+/// (`constraints` empty: every vertex free; else one [`Slide`] per vertex).
+pub(super) fn diffuse(
+    src: &HalfEdgeMesh,
+    tr: &TransferredEdges,
+    edges: &[Edge],
+    f0: Vec<C64>,
+    tol: f64,
+    max_sweeps: usize,
+    constraints: &[Slide],
+) -> Result<Diffusion, RegisterError> {
     let n = f0.len();
     let mut f = f0;
     // the sparsity pattern (fixed): per vertex its 2×2 diagonal block, per edge two 2×2 blocks
@@ -281,6 +437,7 @@ fn diffuse(src: &HalfEdgeMesh, tr: &TransferredEdges, edges: &[Edge], f0: Vec<C6
             rhs[2 * e.w] += e.k * lw.re;
             rhs[2 * e.w + 1] += e.k * lw.im;
         }
+        constrain_system(constraints, &f, edges, &mut vals, &mut diag, &mut rhs);
         // near the fixed point (last step full, displacement < 1e-4) the Hessian barely
         // changes: reuse the last factorization (a modified Newton step, still a descent
         // direction for the line search); otherwise assemble and factor
@@ -386,12 +543,20 @@ fn walk_locate(charts: &Charts, face: usize, p: C64, max_steps: usize) -> Option
     for _ in 0..max_steps {
         let q = to_klein(t.inverse().apply_c64(p));
         let kq = [q.re, q.im];
-        match (0..3).find(|&k| orient2d(charts.klein(f, k), charts.klein(f, (k + 1) % 3), kq) == Sign::Negative) {
+        // the sides with the point strictly outside; an interior side first (surfaces with
+        // boundary: the cover is convex, bounded by lifts of the boundary geodesics, so a point
+        // strictly beyond a boundary side only is there by rounding)
+        let outside = |k: usize| orient2d(charts.klein(f, k), charts.klein(f, (k + 1) % 3), kq) == Sign::Negative;
+        let interior = |k: usize| mesh.face(mesh.twin(mesh.face_halfedge(FaceId(f as u32), k))).is_some();
+        match (0..3).find(|&k| outside(k) && interior(k)) {
             None => return Some((f, t)),
             Some(k) => {
                 let h = mesh.face_halfedge(FaceId(f as u32), k);
+                let Some(g) = mesh.face(mesh.twin(h)) else {
+                    return Some((f, t));
+                };
                 t = charts.cross(&t, h);
-                f = mesh.face(mesh.twin(h))?.idx();
+                f = g.idx();
             }
         }
     }
@@ -400,7 +565,7 @@ fn walk_locate(charts: &Charts, face: usize, p: C64, max_steps: usize) -> Option
 
 /// How [`locate_image`] found its face.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum LocateRoute {
+pub(super) enum LocateRoute {
     /// Visibility walk from the initial face (≤ 200 steps).
     Walk,
     /// Reduced by side pairings towards the domain, then a visibility walk.
@@ -413,7 +578,7 @@ enum LocateRoute {
 /// from `start` (chart identity) if given; else (or when it does not end within 200 steps) the
 /// point is reduced towards the domain by side pairings and walked from the start face;
 /// last, the chord walk of [`locate`].
-fn locate_image(charts: &Charts, start: Option<usize>, p: C64, max_steps: usize) -> Result<((usize, Mobius), LocateRoute), String> {
+pub(super) fn locate_image(charts: &Charts, start: Option<usize>, p: C64, max_steps: usize) -> Result<((usize, Mobius), LocateRoute), String> {
     if let Some(x) = start.and_then(|f| walk_locate(charts, f, p, 200)) {
         return Ok((x, LocateRoute::Walk));
     }
@@ -449,7 +614,7 @@ fn reduce_by_pairings(charts: &Charts, p: C64) -> (C64, Mobius) {
 
 /// Per vertex the 3D angle-defect curvature over a third of the incident area, scaled by
 /// `total area / 4π` (dimensionless, invariant under similarity).
-fn normalised_curvature(mesh: &Mesh) -> Vec<f64> {
+pub(super) fn normalised_curvature(mesh: &Mesh) -> Vec<f64> {
     let p = mesh.positions();
     let mut defect = vec![2.0 * PI; p.len()];
     let mut area = vec![0.0f64; p.len()];
@@ -474,7 +639,7 @@ fn normalised_curvature(mesh: &Mesh) -> Vec<f64> {
 
 /// Klein-model barycentric weights of `q` in the triangle `k0 k1 k2`, clamped to `[0, 1]` and
 /// renormalised (the point was located inside by exact orientation, so only rounding is lost).
-fn barycentric(k: [C64; 3], q: C64) -> [f64; 3] {
+pub(super) fn barycentric(k: [C64; 3], q: C64) -> [f64; 3] {
     let area = |a: C64, b: C64, c: C64| (b - a).cross(c - a);
     let tot = area(k[0], k[1], k[2]);
     let mut w = [area(q, k[1], k[2]) / tot, area(k[0], q, k[2]) / tot, area(k[0], k[1], q) / tot];
@@ -505,6 +670,10 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
             "source: {} component(s), {} boundary loop(s), genus {:?}; target: {} component(s), {} boundary loop(s), genus {:?}",
             ts.0, ts.1, ts.2, tt.0, tt.1, tt.2
         )));
+    }
+    if ts.1 != 0 || !params.landmarks_src.is_empty() || !params.landmarks_tgt.is_empty() {
+        // surfaces with boundary or landmarks: cut along the landmarks, sliding boundary
+        return super::landmarked::register_landmarked(source, target, params);
     }
     let unsupported = |d: String| RegisterError::Unsupported { method: "hyperbolic", detail: d };
     if ts.0 != 1 || ts.1 != 0 || ts.2.unwrap_or(0) < 2 {
@@ -689,66 +858,26 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     let t0 = Instant::now();
     let (angles, areas) = hyperbolic_faces(&hs, &us.ricci.lengths).map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
     let (_, tareas) = hyperbolic_faces(&ht, &ut.ricci.lengths).map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
-    let mut kw = vec![0.0; hs.n_edges()];
-    for f in 0..hs.n_faces() {
-        let e = hs.face_edges(FaceId(f as u32));
-        for k in 0..3 {
-            // edge e[k] runs from corner k to k+1: opposite corner k+2
-            kw[e[k].idx()] += 1.0 / angles[f][(k + 2) % 3].tan();
-        }
-    }
+    let kw = cot_weights(&hs, &angles);
     let mean_w = kw.iter().map(|x| x.abs()).sum::<f64>() / kw.len().max(1) as f64;
     let floor = 1e-3 * mean_w;
     let negative = kw.iter().filter(|&&x| x < 0.0).count();
     let small = kw.iter().filter(|&&x| x < floor).count();
     let min_w = kw.iter().copied().fold(f64::INFINITY, f64::min);
     report.measure("negative_weights", negative as f64, format!("source edges with a negative cot weight, kept as they are (Eq. 4.10; the Newton matrix is shifted if it does not factor); {small} below 1e-3 × the mean |weight| ({floor:.3e}); smallest weight {min_w:.3e}"));
-    let edges: Vec<Edge> = (0..hs.n_edges())
-        .map(|e| {
-            let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
-            let m = tr.holonomy[e];
-            Edge { v: v.idx(), w: w.idx(), k: kw[e], m, minv: m.inverse() }
-        })
-        .collect();
+    let edges = energy_edges(&hs, &tr, &kw);
     let f0: Vec<C64> = init.target_vertex.iter().map(|&u| cover.rep_position(u)).collect();
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
     let t0 = Instant::now();
-    let d = diffuse(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps)?;
+    let d = diffuse(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &[])?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
     report.time("diffusion_assembly", d.secs[0]);
     report.time("diffusion_factor_solve", d.secs[1]);
     report.time("diffusion_line_search", d.secs[2]);
     report.iterations = d.sweeps;
     report.residuals = d.displacement.clone();
-    let increase = d.energy.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
-    report.push_check(
-        Check::at_most(
-            "registration_energy_monotone",
-            increase,
-            0.0,
-            format!("largest increase of E over {} sweeps (E: {:.6e} → {:.6e})", d.sweeps, d.energy[0], d.energy.last().copied().unwrap_or(0.0)),
-        )
-        .because("every sweep is accepted only if E does not increase (backtracking on E), so any increase is a bug"),
-    );
-    let last_disp = d.displacement.last().copied().unwrap_or(f64::INFINITY);
-    report.push_check(
-        Check::at_most(
-            "registration_converged",
-            if d.converged { 0.0 } else { 1.0 },
-            0.0,
-            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {:.1e})", d.sweeps, params.tolerance),
-        )
-        .because("the diffusion must reach the displacement tolerance within max_sweeps"),
-    );
-    report.measure(
-        "sweeps",
-        d.sweeps as f64,
-        format!(
-            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift",
-            d.displacement, d.step, d.flips, d.factorizations, d.shifts
-        ),
-    );
+    diffusion_checks(&mut report, &d, params.tolerance);
     // 5. locate
     let t0 = Instant::now();
     let mut target_face = Vec::with_capacity(d.f.len());

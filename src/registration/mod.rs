@@ -22,6 +22,7 @@ pub mod euclidean;
 pub mod geodesics;
 pub mod harmonic;
 pub mod hexagons;
+pub mod landmarked;
 pub mod map;
 pub mod pants;
 pub mod register;

@@ -69,6 +69,13 @@ pub struct RegistrationEvaluation {
     pub bad_winding: usize,
     /// The first such vertex.
     pub first_bad_winding: Option<usize>,
+    /// Boundary vertices whose image angles do not sum to a half-turn (`Σθ/π` not within
+    /// 0.25 of 1): on a map onto a surface with geodesic boundary, a boundary vertex goes to
+    /// the boundary geodesic with its two boundary neighbours on it on either side, so its
+    /// image corners fill exactly the half-plane (a fold at the boundary gives 0 or 2).
+    pub bad_boundary_turn: usize,
+    /// The first such vertex.
+    pub first_bad_boundary_turn: Option<usize>,
     /// Signed image area / target area.
     pub degree_ratio: f64,
     /// Per vertex: `|Σ k log| / Σ k` (hyperbolic units).
@@ -221,6 +228,7 @@ pub fn evaluate(input: &RegistrationInput) -> Result<RegistrationEvaluation, Inp
         .collect();
     let on_boundary = |v: usize| input.boundary.get(v).copied().unwrap_or(false);
     let bad: Vec<usize> = (0..n).filter(|&v| !on_boundary(v) && winding[v] != Some(1)).collect();
+    let bad_turn: Vec<usize> = (0..n).filter(|&v| on_boundary(v) && !((angle_sum[v] / PI - 1.0).abs() < 0.25)).collect();
     let mean_value_residual: Vec<f64> =
         (0..n).map(|v| if wsum[v] > 0.0 && !on_boundary(v) { (res[v][0] * res[v][0] + res[v][1] * res[v][1]).sqrt() / wsum[v] } else { 0.0 }).collect();
     let total_img: f64 = image_area.iter().sum();
@@ -241,6 +249,8 @@ pub fn evaluate(input: &RegistrationInput) -> Result<RegistrationEvaluation, Inp
         flipped_area_ratio: flipped_area / total_src,
         bad_winding: bad.len(),
         first_bad_winding: bad.first().copied(),
+        bad_boundary_turn: bad_turn.len(),
+        first_bad_boundary_turn: bad_turn.first().copied(),
         winding,
         degree_ratio: signed_area / input.target_area,
         mean_value_residual,
@@ -270,6 +280,22 @@ impl RegistrationEvaluation {
         };
         Check::at_most("registration_winding", self.bad_winding as f64, 0.0, detail)
             .because("a local homeomorphism winds exactly once around every interior vertex (an integer, decided with margin 0.25)")
+    }
+
+    /// `registration_boundary_half_turn` ≤ 0: boundary vertices whose image corners do not
+    /// sum to π (margin 0.25 π).
+    pub fn boundary_half_turn_check(&self) -> Check {
+        let detail = match self.first_bad_boundary_turn {
+            Some(v) => format!("{} boundary vertices; first {v}", self.bad_boundary_turn),
+            None => "every boundary vertex's image corners sum to a half-turn".to_string(),
+        };
+        Check::at_most("registration_boundary_half_turn", self.bad_boundary_turn as f64, 0.0, detail)
+            .because("a homeomorphism onto a surface with geodesic boundary sends a boundary vertex's one-ring onto a half-disk at its image (the boundary neighbours on the boundary geodesic on either side); decided with margin 0.25 π")
+    }
+
+    /// [`RegistrationEvaluation::bijective`] and every boundary vertex a half-turn.
+    pub fn bijective_with_boundary(&self) -> bool {
+        self.bijective() && self.bad_boundary_turn == 0
     }
 
     /// `registration_degree`: `|signed image area / target area − 1|` ≤ 1e-6.
@@ -399,6 +425,34 @@ mod tests {
         let e4 = eval(&tris, &p4, area);
         assert!(e4.flipped_faces >= 1 && !e4.flip_check().pass && e4.flipped_area_ratio > 0.0);
         assert!(!e4.bijective());
+    }
+
+    /// A boundary vertex whose one-ring image is a half-disk passes the half-turn test;
+    /// planted: a boundary neighbour moved across (the ring folds back) fails it.
+    #[test]
+    fn boundary_half_turn_and_a_planted_fold() {
+        let tris = vec![[0u32, 1, 2], [0, 2, 3]];
+        let run = |pts: &[[f64; 2]]| {
+            let lifts = lifts_of(&tris, pts);
+            let b = vec![true, false, false, false];
+            evaluate(&RegistrationInput {
+                triangles: &tris,
+                n_vertices: 4,
+                lifts: &lifts,
+                weights: &[[0.5; 3]; 2],
+                source_areas: &[1.0; 2],
+                source_angles: &[[PI / 3.0; 3]; 2],
+                target_area: 1.0,
+                boundary: &b,
+            })
+            .unwrap()
+        };
+        let good = run(&[[0.0, 0.0], [0.3, 0.0], [0.0, 0.3], [-0.3, 0.0]]);
+        assert!(good.boundary_half_turn_check().pass, "{:?}", good.boundary_half_turn_check());
+        let folded = run(&[[0.0, 0.0], [0.3, 0.0], [0.0, 0.3], [0.3, 0.05]]);
+        let c = folded.boundary_half_turn_check();
+        assert!(!c.pass && c.detail.contains("first 0"), "{c:?}");
+        assert!(!folded.bijective_with_boundary());
     }
 
     #[test]

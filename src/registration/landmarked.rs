@@ -1,0 +1,658 @@
+//! The hyperbolic registration of surfaces with boundary and landmark curves (dissertation
+//! Alg. 3 and 8 with "boundary vertices slide along their boundary geodesic", Eq. 4.10–4.11,
+//! §4.4.1, §4.4.5): the harmonic map between the hyperbolic metrics with geodesic boundary of
+//! the two surfaces cut open along their paired landmarks. Entry: [`register_landmarked`]
+//! (reached through [`super::harmonic::register_hyperbolic`] whenever a surface has boundary
+//! or landmarks are given).
+//!
+//! # Pipeline
+//! 1. **Ears** ([`crate::topology::landmark_cut::trim_boundary_ears`]): a boundary vertex in a
+//!    single face cannot lie on a geodesic boundary (its one angle would be π), so both
+//!    surfaces lose their ears first (face.off has some). Each source ear vertex is outside the
+//!    hyperbolic domain: its image in the MAP is the Euclidean baseline's (counted in the report,
+//!    `ear_vertices`); ear faces are not part of the certificate.
+//! 2. **Cut** both along the paired landmarks ([`crate::topology::landmarks::pair_landmarks`],
+//!    by name else order; [`crate::topology::landmark_cut::cut_along_landmarks`]): every landmark
+//!    becomes boundary, the cut surfaces have χ < 0 and get their hyperbolic metrics with
+//!    geodesic boundary, layout and deck group with the boundary classes
+//!    ([`crate::topology::landmark_cut::hyperbolic_metric`], gated by its own checks).
+//! 3. **Correspondence of classes** (issue 12: "transferred from the source through an initial
+//!    correspondence"): the documented choice for landmarked (non-rigid) pairs is the
+//!    landmark-constrained **Euclidean baseline** ([`super::euclidean`]) as `φ`: a source
+//!    vertex goes to the corner of its Euclidean image face with the largest barycentric weight
+//!    (a source vertex of the original boundary to the largest boundary corner), a landmark
+//!    vertex copy to the copy on the *same side* of the nearer end of its arc-length partner
+//!    segment. Edges are transferred as for closed surfaces
+//!    ([`super::correspondence::transfer_edges`]) and checked the same way: every source face's
+//!    `K_01 K_12 K_20 = I`, else [`RegisterError::Correspondence`] naming the face. Then every
+//!    source boundary loop (a landmark side, or an original boundary loop, paired by order)
+//!    must be carried to its paired target boundary's class: the product of the transferred
+//!    holonomies around it must have the `|trace|` of the target loop's holonomy (relative
+//!    1e-6; a necessary condition of conjugacy, and boundary lengths of a generic metric are
+//!    distinct) — else [`RegisterError::Correspondence`] naming the boundary.
+//! 4. **Newton diffusion with boundary conditions** (the core of [`super::harmonic`], shared):
+//!    * a vertex of an **original boundary loop slides** along the lifted axis of its target
+//!      boundary class: with `A_v` the transferred class of the loop based at `v` (`A_{v_j} =
+//!      P_j⁻¹ A_{v_0} P_j`, `P_j` the transferred holonomy from `v_0` to `v_j` along the loop),
+//!      `f(v)` is constrained to the axis of `A_v` (one degree of freedom: the Newton system is
+//!      projected on the axis tangent, and the update `exp` along the tangent keeps the image
+//!      on the geodesic; the distance to it is checked, `registration_boundary_on_axis`);
+//!    * a **landmark vertex is Dirichlet data**: each copy is fixed at the target point at the
+//!      same normalised arc length ([`crate::topology::landmarks::arc_length_correspondence`]),
+//!      on the target side (left/right) of the same name, at the hyperbolic fraction of the
+//!      target boundary edge. *Deviation from the brief, documented:* letting landmark copies
+//!      slide independently on their target boundary geodesic would send the two copies of one
+//!      source landmark vertex (left and right of the slit) to different points of the target
+//!      landmark, since the two sides of a slit have different hyperbolic lengths; fixing both
+//!      copies at the arc-length partner makes the two copies agree and the landmarks match
+//!      exactly (the issue's "landmarks stay matched exactly"), at the price of the tangential
+//!      freedom along the landmark;
+//!    * interior vertices as for closed surfaces. The energy is monotone by construction
+//!      (checked), the sweeps bounded by `params.max_sweeps`.
+//! 5. **Locate** (§4.4.5) each free or sliding image in the target's charts (the visibility walk
+//!    stops at a boundary side); fixed landmark images are given on their target edge directly.
+//!    The distance between each image and the point its (face, barycentric) reconstructs is
+//!    checked (`registration_locate_residual`).
+//! 6. **Evaluation** (`verify::registration`, gating): exact flips, the bijectivity certificate
+//!    with boundary (interior windings 1, every boundary vertex's image angles summing to a
+//!    half-turn, `registration_boundary_half_turn`; degree: signed image area = target area
+//!    −2πχ), mean-value residual at interior vertices, landmark mismatch in 3D (each landmark
+//!    vertex's MAP image against the target landmark polyline, and the two copies of each
+//!    landmark vertex against each other, ≤ 1e-9 × the target's bounding-box diagonal: the
+//!    point is written as weights `(1 − t, t)` of a target edge, so only rounding remains).
+//!    The Euclidean baseline's flips and flipped-area ratio are measurements beside them.
+//!
+//! The MAP is per **original** source vertex (the first cut copy; landmark copies agree by
+//! construction and by check), target faces in the target file's numbering.
+//!
+//! Not supported (typed errors): paired cutting loops together with landmarks, pairs the
+//! Euclidean baseline cannot initialise (it needs topological disks), separating loops.
+use super::correspondence::{face_relations, halfedge_transfer, transfer_edges, TargetCover};
+use super::geodesics::Charts;
+use super::harmonic::{
+    barycentric, cot_weights, diffuse, diffusion_checks, energy_edges, face_lift, hyperbolic_faces, locate_image, normalised_curvature,
+    project_to_axis, Slide, FACE_RELATION_TOLERANCE,
+};
+use super::map::SurfaceMap;
+use super::register::{Method, RegisterError, RegisterParams, Registration};
+use crate::hyperbolic::poincare::{distance, to_klein};
+use crate::hyperbolic::{cross_ratio::cross_ratio_c64, FixedPoints, Mobius, Point, C64};
+use crate::metric::EdgeLengths;
+use crate::report::{Check, CheckPolicy, Report};
+use crate::ricci::uniformize::UniformizeParams;
+use crate::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, trim_boundary_ears, HyperbolicMetricParams, LandmarkCut};
+use crate::topology::landmarks::{arc_length_correspondence, pair_landmarks, Landmark};
+use crate::{FaceId, HalfEdgeMesh, HalfedgeId, Mesh, VertexId};
+use std::time::Instant;
+
+/// Relative `|trace|` gap above which a source boundary's transferred class is refused as not
+/// the paired target boundary's (as for user-given paired loops in [`super::harmonic`]).
+pub const BOUNDARY_CLASS_TOLERANCE: f64 = 1e-6;
+
+/// How far (relative to the target's bounding-box diagonal) a landmark vertex's image may lie
+/// from the target landmark polyline, and the two copies of one landmark vertex from each
+/// other: the image is written as weights `(1 − t, t)` on a target landmark edge, so the 3D
+/// point is on the polyline up to the rounding of one interpolation (≈ 1e-16 relative); 1e-9
+/// leaves seven orders of margin and still catches any wrong edge or side (≥ one edge length,
+/// 1e-3 of the diagonal on these meshes).
+pub const LANDMARK_TOLERANCE: f64 = 1e-9;
+
+/// Ideal end points (on the unit circle) of the axis of a hyperbolic disk automorphism.
+fn axis_ends(m: &Mobius) -> Option<[C64; 2]> {
+    match m.fixed_points() {
+        FixedPoints::Two(Point::Finite(p), Point::Finite(q)) if p.abs() > 0.5 && q.abs() > 0.5 => Some([p.scale(1.0 / p.abs()), q.scale(1.0 / q.abs())]),
+        _ => None,
+    }
+}
+
+/// What `φ` and the constraint of a source cut vertex are.
+#[derive(Clone, Copy)]
+enum Role {
+    Interior,
+    /// On an original boundary loop: sliding.
+    Boundary,
+    /// A landmark copy fixed on the target half-edge `h` (cut target mesh) at hyperbolic
+    /// fraction `s` from its tail.
+    Landmark { h: HalfedgeId, s: f64 },
+}
+
+/// The hyperbolic registration of surfaces with boundary and/or landmarks (module doc).
+pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
+    let mut report = Report::new("register_hyperbolic_landmarked");
+    let t_all = Instant::now();
+    let unsupported = |d: String| RegisterError::Unsupported { method: "hyperbolic", detail: d };
+    if !params.loops_src.is_empty() || !params.loops_tgt.is_empty() {
+        return Err(unsupported("paired cutting loops together with landmarks or boundary are not supported yet".into()));
+    }
+    if !(params.tolerance > 0.0 && params.tolerance.is_finite()) {
+        return Err(unsupported(format!("tolerance {} must be finite and positive", params.tolerance)));
+    }
+    let pairs = pair_landmarks(&params.landmarks_src, &params.landmarks_tgt)?;
+    if pairs.len() != params.landmarks_tgt.len() {
+        return Err(RegisterError::Landmark(crate::topology::landmarks::LandmarkError::Unpaired {
+            line: params.landmarks_tgt.first().map(|l| l.line).unwrap_or(0),
+            label: "target".into(),
+            side: "first",
+            detail: format!("{} target landmarks for {} source landmarks", params.landmarks_tgt.len(), pairs.len()),
+        }));
+    }
+    // 0. the initial correspondence φ: the Euclidean baseline (also reported beside)
+    let t0 = Instant::now();
+    let ep = RegisterParams { method: Method::Euclidean, policy: CheckPolicy::Lenient, ..params.clone() };
+    let eu = super::euclidean::register_euclidean(source, target, &ep).map_err(|e| match e {
+        RegisterError::Unsupported { detail, .. } => unsupported(format!("the initial correspondence (Euclidean baseline) is not available: {detail}")),
+        other => other,
+    })?;
+    report.measure("euclidean_flipped_faces", eu.flipped_faces as f64, "flipped faces of the Euclidean baseline (§4.4.6) on the same pair, counted not prevented");
+    report.measure("euclidean_flipped_area_ratio", eu.flipped_area_ratio, "source area of the Euclidean baseline's flipped faces / total");
+    report.time("initial_euclidean", t0.elapsed().as_secs_f64());
+    // 1. ears, 2. cut, metrics
+    let t0 = Instant::now();
+    let trim_s = trim_boundary_ears(source).map_err(|e| RegisterError::stage("trim source ears", e))?;
+    let trim_t = trim_boundary_ears(target).map_err(|e| RegisterError::stage("trim target ears", e))?;
+    let lm_s = trim_s.landmarks_to_trimmed(&params.landmarks_src)?;
+    let lm_t_all = trim_t.landmarks_to_trimmed(&params.landmarks_tgt)?;
+    let lm_t: Vec<Landmark> = pairs.iter().map(|&(_, j)| lm_t_all[j].clone()).collect();
+    let hs0 = HalfEdgeMesh::new(&trim_s.mesh).map_err(|e| RegisterError::stage("source connectivity", e))?;
+    let ht0 = HalfEdgeMesh::new(&trim_t.mesh).map_err(|e| RegisterError::stage("target connectivity", e))?;
+    let cut_s = cut_along_landmarks(&hs0, &lm_s).map_err(|e| RegisterError::stage("cut source", e))?;
+    let cut_t = cut_along_landmarks(&ht0, &lm_t).map_err(|e| RegisterError::stage("cut target", e))?;
+    let (nb_s, nb_t) = (cut_s.mesh.boundary_loops().len(), cut_t.mesh.boundary_loops().len());
+    if cut_s.euler_characteristic != cut_t.euler_characteristic || nb_s != nb_t || cut_s.original_boundaries.len() != cut_t.original_boundaries.len() {
+        return Err(RegisterError::TopologyMismatch(format!(
+            "cut along the landmarks: source chi {} with {nb_s} boundary loops ({} original), target chi {} with {nb_t} ({} original)",
+            cut_s.euler_characteristic,
+            cut_s.original_boundaries.len(),
+            cut_t.euler_characteristic,
+            cut_t.original_boundaries.len()
+        )));
+    }
+    report.measure("ear_vertices", (source.n_vertices() - trim_s.mesh.n_vertices()) as f64, "source ear vertices (boundary vertices in one face) left out of the hyperbolic domain; their MAP image is the Euclidean baseline's");
+    let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
+    let ls0 = EdgeLengths::from_positions(&hs0, trim_s.mesh.positions()).map_err(|e| RegisterError::stage("source lengths", e))?;
+    let lt0 = EdgeLengths::from_positions(&ht0, trim_t.mesh.positions()).map_err(|e| RegisterError::stage("target lengths", e))?;
+    report.time("trim_cut", t0.elapsed().as_secs_f64());
+    let ((ms, ts_s), (mt, tt_s)) = rayon::join(
+        || {
+            let t = Instant::now();
+            (hyperbolic_metric(&cut_s, &ls0, &hp).map_err(|e| RegisterError::stage("hyperbolic metric of the cut source", e)), t.elapsed().as_secs_f64())
+        },
+        || {
+            let t = Instant::now();
+            (hyperbolic_metric(&cut_t, &lt0, &hp).map_err(|e| RegisterError::stage("hyperbolic metric of the cut target", e)), t.elapsed().as_secs_f64())
+        },
+    );
+    let ((us, rep_s), (ut, rep_t)) = (ms?, mt?);
+    report.time("uniformize_source", ts_s);
+    report.time("uniformize_target", tt_s);
+    let (Some(lt), Some(gt)) = (&ut.layout, &ut.group) else {
+        return Err(unsupported("the cut target's uniformization has no layout / deck group".into()));
+    };
+    let hs = &cut_s.mesh;
+    let ht = &cut_t.mesh;
+    // 3. φ and the roles
+    let t0 = Instant::now();
+    let roles = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
+    let phi = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
+    let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
+    let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
+    let tr = transfer_edges(hs, &phi, &cover, 20_000).map_err(RegisterError::Correspondence)?;
+    let rel = face_relations(hs, &tr);
+    let (mut worst, mut worst_f) = (0.0f64, 0usize);
+    for (f, &r) in rel.iter().enumerate() {
+        if !(r <= worst) {
+            worst = r;
+            worst_f = f;
+        }
+    }
+    report.measure("correspondence_face_relation", worst, format!("max over source faces of |K_01 K_12 K_20 − I| (face {worst_f})"));
+    if !(worst <= FACE_RELATION_TOLERANCE) {
+        return Err(RegisterError::Correspondence(format!(
+            "source face {worst_f}: the transferred edge classes do not close up (|K_01 K_12 K_20 − I| = {worst:.3e} > {FACE_RELATION_TOLERANCE:.0e}); the initial correspondence does not induce a homomorphism of the surface groups"
+        )));
+    }
+    // boundary classes: source loop k ↔ target loop k (landmark sides, then original loops)
+    let bpairs = boundary_pairs(&cut_s, &cut_t);
+    let mut gap_max = 0.0f64;
+    let mut axes: Vec<Option<[C64; 2]>> = vec![None; hs.n_vertices()];
+    for (name, bs, bt, original) in &bpairs {
+        let lp_s = &hs.boundary_loops()[*bs];
+        let lp_t = &ht.boundary_loops()[*bt];
+        let a0 = lp_s.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&halfedge_transfer(hs, &tr, h)));
+        let at = lp_t.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&cover.halfedge_holonomy(h)));
+        let (a, b) = (a0.trace().abs(), at.trace().abs());
+        let gap = (a - b).abs() / a.max(b).max(2.0);
+        gap_max = gap_max.max(gap);
+        if !(gap <= BOUNDARY_CLASS_TOLERANCE) {
+            return Err(RegisterError::Correspondence(format!(
+                "source boundary {name} (boundary loop {bs}): its transferred class (|trace| {a:.9}) is not the paired target boundary's (loop {bt}, |trace| {b:.9}); the initial correspondence does not carry it there"
+            )));
+        }
+        if *original {
+            let ends = axis_ends(&a0).ok_or_else(|| RegisterError::Correspondence(format!("source boundary {name}: its transferred class is not hyperbolic")))?;
+            let mut p = Mobius::IDENTITY;
+            for &h in lp_s {
+                let v = hs.tail(h).idx();
+                let pinv = p.inverse();
+                axes[v] = Some(ends.map(|e| {
+                    let z = pinv.apply_c64(e);
+                    z.scale(1.0 / z.abs())
+                }));
+                p = p.compose(&halfedge_transfer(hs, &tr, h));
+            }
+        }
+    }
+    report.measure("boundary_class_trace_gap", gap_max, format!("max relative |trace| gap between each of the {} source boundary loops' transferred class and its paired target boundary's (refused above {BOUNDARY_CLASS_TOLERANCE:e})", bpairs.len()));
+    report.time("correspondence", t0.elapsed().as_secs_f64());
+    // 4. weights, initial map, constraints
+    let t0 = Instant::now();
+    let (angles, areas) = hyperbolic_faces(hs, &us.ricci.lengths).map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
+    let (_, tareas) = hyperbolic_faces(ht, &ut.ricci.lengths).map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
+    let kw = cot_weights(hs, &angles);
+    report.measure("negative_weights", kw.iter().filter(|&&x| x < 0.0).count() as f64, "source edges with a negative cot weight, kept (Eq. 4.10)");
+    let edges = energy_edges(hs, &tr, &kw);
+    let sliced = &lt.sliced;
+    // the domain copy of target vertex u in face F
+    let copy_in = |face: usize, u: usize| -> Option<u32> { sliced.triangles[face].iter().copied().find(|&s| sliced.to_original[s as usize].idx() == u) };
+    let mut f0 = Vec::with_capacity(hs.n_vertices());
+    let mut slide = Vec::with_capacity(hs.n_vertices());
+    for v in 0..hs.n_vertices() {
+        let rep = cover.rep_position(phi[v]);
+        match roles[v] {
+            Role::Interior => {
+                f0.push(rep);
+                slide.push(Slide::Free);
+            }
+            Role::Boundary => {
+                let e = axes[v].ok_or_else(|| unsupported(format!("source boundary vertex {v} has no axis (not on a paired boundary loop)")))?;
+                f0.push(project_to_axis(rep, e));
+                slide.push(Slide::Axis(e));
+            }
+            Role::Landmark { h, s } => {
+                let face = h.idx() / 3;
+                let q = charts.side_point(h, s);
+                let c = copy_in(face, phi[v] as usize).ok_or_else(|| unsupported(format!("source landmark copy {v}: its φ is not a corner of target face {face}")))?;
+                f0.push(cover.copy_deck[c as usize].inverse().apply_c64(q));
+                slide.push(Slide::Fixed);
+            }
+        }
+    }
+    report.time("initial", t0.elapsed().as_secs_f64());
+    // 4. diffusion
+    let t0 = Instant::now();
+    let d = diffuse(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide)?;
+    report.time("diffusion", t0.elapsed().as_secs_f64());
+    report.iterations = d.sweeps;
+    report.residuals = d.displacement.clone();
+    diffusion_checks(&mut report, &d, params.tolerance);
+    // per sliding vertex its distance from the axis over the f64 resolution there: a point
+    // within δ = 1 − |z| of the unit circle carries a hyperbolic rounding ~ε/δ
+    let (mut axis_ratio, mut axis_gap, mut axis_at) = (0.0f64, 0.0f64, 0usize);
+    for v in 0..hs.n_vertices() {
+        if let Slide::Axis(e) = slide[v] {
+            let g = distance(d.f[v], project_to_axis(d.f[v], e));
+            let res = (1e-9f64).max(1e3 * f64::EPSILON / (1.0 - d.f[v].abs()));
+            let r = if g.is_finite() { g / res } else { f64::INFINITY };
+            if !(r <= axis_ratio) {
+                (axis_ratio, axis_gap, axis_at) = (r, g, v);
+            }
+        }
+    }
+    report.push_check(
+        Check::at_most(
+            "registration_boundary_on_axis",
+            axis_ratio,
+            1.0,
+            format!("max over sliding boundary vertices of (hyperbolic distance from the axis of its target boundary class) / max(1e-9, 1e3 ε/δ), δ = 1 − |f(v)|; worst vertex {axis_at}: distance {axis_gap:.3e}"),
+        )
+        .because("each update is exp along the axis tangent, so the image stays on the geodesic up to rounding; near the circle the disk coordinates resolve ε/δ only, so the bound is 1e3 × that resolution (floor 1e-9), far below an edge (≥ 1e-3 hyperbolic)"),
+    );
+    // 5. locate
+    let t0 = Instant::now();
+    let mut rep_face = vec![usize::MAX; ht.n_vertices()];
+    for (f, tri) in sliced.triangles.iter().enumerate() {
+        for &s in tri {
+            let u = sliced.to_original[s as usize].idx();
+            if cover.rep[u] == s && rep_face[u] == usize::MAX {
+                rep_face[u] = f;
+            }
+        }
+    }
+    let max_steps = 4 * ht.n_faces() + 100;
+    let mut cut_face = Vec::with_capacity(hs.n_vertices());
+    let mut cut_bary = Vec::with_capacity(hs.n_vertices());
+    let mut crs = Vec::with_capacity(hs.n_vertices());
+    let (mut locate_res, mut locate_at) = (0.0f64, 0usize);
+    for (v, &p) in d.f.iter().enumerate() {
+        if let Role::Landmark { h, s } = roles[v] {
+            let (face, k) = (h.idx() / 3, h.idx() % 3);
+            let mut b = [0.0; 3];
+            b[k] = 1.0 - s;
+            b[(k + 1) % 3] = s;
+            let corners = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+            cut_face.push(face);
+            cut_bary.push(b);
+            crs.push(cross_ratio_c64(charts.side_point(h, s), corners[0], corners[1], corners[2]));
+            continue;
+        }
+        let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
+        let ((face, chart), _) = locate_image(&charts, start, p, max_steps).map_err(|e| RegisterError::Stage {
+            stage: "locate",
+            source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+        })?;
+        let z = chart.inverse().apply_c64(p);
+        let corners = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+        let kc = corners.map(to_klein);
+        let b = barycentric(kc, to_klein(z));
+        // the point the (face, weights) reconstructs, against the image
+        let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
+        let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
+        let r = distance(zr, z);
+        let res = (1e-7f64).max(1e3 * f64::EPSILON / (1.0 - z.abs()).max(f64::MIN_POSITIVE));
+        let r = if r.is_finite() { r / res } else { f64::INFINITY };
+        if !(r <= locate_res) {
+            locate_res = r;
+            locate_at = v;
+        }
+        cut_face.push(face);
+        cut_bary.push(b);
+        crs.push(cross_ratio_c64(z, corners[0], corners[1], corners[2]));
+    }
+    report.push_check(
+        Check::at_most(
+            "registration_locate_residual",
+            locate_res,
+            1.0,
+            format!("max over located images of (hyperbolic distance to the point its (face, Klein weights) reconstructs) / max(1e-7, 1e3 ε/δ), δ = 1 − |z| in the face's chart; worst source cut vertex {locate_at}"),
+        )
+        .because("the face is found by exact orientation, so only the clamping of the weights of a point on a side remains (rounding, ε/δ near the circle); the bound is far below an edge and catches a point located outside its face"),
+    );
+    report.time("locate", t0.elapsed().as_secs_f64());
+    // 6. evaluation
+    let t0 = Instant::now();
+    let lifts: Vec<[[[f64; 2]; 3]; 3]> = (0..hs.n_faces()).map(|t| [0, 1, 2].map(|k| face_lift(hs, &tr, &d.f, t, k).map(|z| [z.re, z.im]))).collect();
+    let weights: Vec<[f64; 3]> = (0..hs.n_faces())
+        .map(|f| {
+            let e = hs.face_edges(FaceId(f as u32));
+            [0, 1, 2].map(|k| 0.5 * kw[e[(k + 1) % 3].idx()])
+        })
+        .collect();
+    let boundary: Vec<bool> = (0..hs.n_vertices()).map(|v| hs.is_boundary_vertex(VertexId::from_idx(v))).collect();
+    let target_area: f64 = tareas.iter().sum();
+    let ev = verify::registration::evaluate(&verify::registration::RegistrationInput {
+        triangles: hs.triangles(),
+        n_vertices: hs.n_vertices(),
+        lifts: &lifts,
+        weights: &weights,
+        source_areas: &areas,
+        source_angles: &angles,
+        target_area,
+        boundary: &boundary,
+    })
+    .map_err(|e| unsupported(format!("evaluation input: {e}")))?;
+    report.push_check(ev.flip_check());
+    report.push_check(ev.winding_check());
+    report.push_check(ev.boundary_half_turn_check());
+    report.push_check(ev.degree_check());
+    let mv_tol = 4.0 * params.tolerance.max(1e-11);
+    report.push_check(ev.mean_value_check(
+        mv_tol,
+        "at interior vertices, at a Newton fixed point |r_v|/Σk ≤ |δ_v| + max_w|δ_w| ≤ 2 × the last displacement (< tolerance); ×2 margin, floor 1e-11",
+    ));
+    let q = ev.log_area_quantiles();
+    report.measure("log_area_ratio_p05", q[0], "5 % quantile of log(image area / source area) (hyperbolic)");
+    report.measure("log_area_ratio_median", q[1], "median of log(image area / source area)");
+    report.measure("log_area_ratio_p95", q[2], "95 % quantile of log(image area / source area)");
+    report.note(format!("log area ratio histogram over [-1, 1] in 10 bins: {:?}", ev.log_area_histogram(10, 1.0)));
+    report.measure("angle_distortion_mean", ev.angle_distortion_mean, "mean |image angle − source angle| (hyperbolic, radians)");
+    report.measure("angle_distortion_max", ev.angle_distortion_max, "max |image angle − source angle| (hyperbolic, radians)");
+    report.measure("flipped_area_ratio", ev.flipped_area_ratio, "source area of flipped faces / total source area");
+    report.measure("degree_ratio", ev.degree_ratio, "signed image area / target area");
+    // 7. the map per original source vertex (target faces in the target file's numbering)
+    let n0 = source.n_vertices();
+    let mut first_copy = vec![usize::MAX; n0];
+    for c in 0..hs.n_vertices() {
+        let o = trim_s.to_original[cut_s.to_original[c].idx()].idx();
+        if first_copy[o] == usize::MAX {
+            first_copy[o] = c;
+        }
+    }
+    let mut target_face = Vec::with_capacity(n0);
+    let mut bary = Vec::with_capacity(n0);
+    let mut cross = Vec::with_capacity(n0);
+    for o in 0..n0 {
+        match first_copy[o] {
+            usize::MAX => {
+                target_face.push(eu.map.target_face[o]);
+                bary.push(eu.map.barycentric[o]);
+                cross.push(C64::ZERO);
+            }
+            c => {
+                target_face.push(trim_t.faces[cut_face[c]].0);
+                bary.push(cut_bary[c]);
+                cross.push(crs[c]);
+            }
+        }
+    }
+    // landmark mismatch (3D) and copies agreeing
+    let tp = target.positions();
+    let ttri = target.triangles();
+    let point3 = |face: usize, b: [f64; 3]| -> [f64; 3] {
+        let t = ttri[face];
+        [0, 1, 2].map(|i| b[0] * tp[t[0] as usize][i] + b[1] * tp[t[1] as usize][i] + b[2] * tp[t[2] as usize][i])
+    };
+    let diag = bbox_diagonal(tp);
+    let mut mismatch = Vec::new();
+    let mut copy_gap = 0.0f64;
+    for (i, side) in cut_s.landmarks.iter().enumerate() {
+        let pts: Vec<[f64; 3]> = params.landmarks_tgt[pairs[i].1].vertices.iter().map(|v| tp[v.idx()]).collect();
+        let closed = matches!(params.landmarks_tgt[pairs[i].1].kind, crate::topology::landmarks::LandmarkKind::Loop);
+        for (&cl, &cr) in side.left_vertices.iter().zip(&side.right_vertices) {
+            let pl = point3(trim_t.faces[cut_face[cl.idx()]].idx(), cut_bary[cl.idx()]);
+            let pr = point3(trim_t.faces[cut_face[cr.idx()]].idx(), cut_bary[cr.idx()]);
+            mismatch.push(polyline_distance(pl, &pts, closed) / diag);
+            copy_gap = copy_gap.max(dist3(pl, pr) / diag);
+        }
+    }
+    let lm_mismatch = mismatch.iter().copied().fold(0.0f64, f64::max);
+    report.push_check(verify::registration::landmark_check(&mismatch, LANDMARK_TOLERANCE));
+    report.push_check(
+        Check::at_most("registration_landmark_copies_agree", copy_gap, LANDMARK_TOLERANCE, "max 3D distance between the images of the two cut copies of one source landmark vertex, / target bbox diagonal")
+            .because("the cut duplicates each landmark vertex; both copies must land on the same target point (the map is continuous across the landmark): written on the same target edge at the same arc-length fraction, so only rounding remains"),
+    );
+    report.measure("landmark_mismatch", lm_mismatch, "max distance of a landmark vertex's image from its target landmark polyline / target bbox diagonal");
+    let (ks, kt) = (normalised_curvature(source), normalised_curvature(target));
+    let mut dk: Vec<f64> = (0..n0)
+        .map(|v| {
+            let (t, b) = (ttri[target_face[v] as usize], bary[v]);
+            (ks[v] - (b[0] * kt[t[0] as usize] + b[1] * kt[t[1] as usize] + b[2] * kt[t[2] as usize])).abs()
+        })
+        .collect();
+    dk.sort_by(f64::total_cmp);
+    report.measure("curvature_difference_mean", dk.iter().sum::<f64>() / dk.len().max(1) as f64, "mean |K̂_src(v) − K̂_tgt(f(v))| (3D, normalised)");
+    report.time("verify", t0.elapsed().as_secs_f64());
+    report.time("total", t_all.elapsed().as_secs_f64());
+    let mut r = rep_s;
+    r.algorithm = format!("{} (cut source)", r.algorithm);
+    report.push_stage(r);
+    let mut r = rep_t;
+    r.algorithm = format!("{} (cut target)", r.algorithm);
+    report.push_stage(r);
+    let mut r = eu.report.clone();
+    r.algorithm = format!("{} (initial correspondence and baseline)", r.algorithm);
+    report.push_stage(r);
+    let reg = Registration {
+        map: SurfaceMap { target_face, barycentric: bary, cross_ratio: Some(cross) },
+        method: Method::Hyperbolic,
+        energy: d.energy,
+        sweeps: d.sweeps,
+        flipped_faces: ev.flipped_faces,
+        flipped_area_ratio: ev.flipped_area_ratio,
+        landmark_mismatch: lm_mismatch,
+        bijective: ev.bijective_with_boundary(),
+        report: report.clone(),
+    };
+    report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)
+}
+
+fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn bbox_diagonal(p: &[[f64; 3]]) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for q in p {
+        for k in 0..3 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    dist3(lo, hi).max(f64::MIN_POSITIVE)
+}
+
+/// Distance of `p` from the polyline `pts` (closed: with the closing segment).
+fn polyline_distance(p: [f64; 3], pts: &[[f64; 3]], closed: bool) -> f64 {
+    let seg = |a: [f64; 3], b: [f64; 3]| {
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let w = [p[0] - a[0], p[1] - a[1], p[2] - a[2]];
+        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let t = if dd > 0.0 { ((w[0] * d[0] + w[1] * d[1] + w[2] * d[2]) / dd).clamp(0.0, 1.0) } else { 0.0 };
+        dist3(p, [a[0] + t * d[0], a[1] + t * d[1], a[2] + t * d[2]])
+    };
+    let mut best = pts.first().map(|&a| dist3(p, a)).unwrap_or(f64::INFINITY);
+    for w in pts.windows(2) {
+        best = best.min(seg(w[0], w[1]));
+    }
+    if closed && pts.len() > 2 {
+        best = best.min(seg(pts[pts.len() - 1], pts[0]));
+    }
+    best
+}
+
+/// The paired boundary loops `(name, source loop, target loop, is an original boundary)`:
+/// each landmark's sides in order, then the original boundary loops by order.
+fn boundary_pairs(cut_s: &LandmarkCut, cut_t: &LandmarkCut) -> Vec<(String, usize, usize, bool)> {
+    let mut out = Vec::new();
+    for (a, b) in cut_s.landmarks.iter().zip(&cut_t.landmarks) {
+        for (k, (x, y)) in a.boundaries.iter().zip(&b.boundaries).enumerate() {
+            let name = a.name.clone().unwrap_or_else(|| format!("line {}", a.line));
+            out.push((format!("landmark {name} side {k}"), x.loop_index, y.loop_index, false));
+        }
+    }
+    for (k, (&x, &y)) in cut_s.original_boundaries.iter().zip(&cut_t.original_boundaries).enumerate() {
+        out.push((format!("original boundary {k}"), x, y, true));
+    }
+    out
+}
+
+/// Per source cut vertex its [`Role`] (landmark copies get their fixed target point).
+#[allow(clippy::too_many_arguments)]
+fn source_roles(
+    cut_s: &LandmarkCut,
+    cut_t: &LandmarkCut,
+    lm_s: &[Landmark],
+    lm_t: &[Landmark],
+    hs0: &HalfEdgeMesh,
+    ht0: &HalfEdgeMesh,
+    ls0: &EdgeLengths,
+    lt0: &EdgeLengths,
+) -> Result<Vec<Role>, RegisterError> {
+    let hs = &cut_s.mesh;
+    let mut roles: Vec<Role> = (0..hs.n_vertices()).map(|v| if hs.is_boundary_vertex(VertexId::from_idx(v)) { Role::Boundary } else { Role::Interior }).collect();
+    for (i, (ss, st)) in cut_s.landmarks.iter().zip(&cut_t.landmarks).enumerate() {
+        let corr = arc_length_correspondence(&lm_s[i], hs0, ls0, &lm_t[i], ht0, lt0)?;
+        for (j, cp) in corr.iter().enumerate() {
+            let seg = cp.segment;
+            let (hl, hr) = match (st.left.get(seg), st.right.get(seg)) {
+                (Some(&l), Some(&r)) => (l, r),
+                _ => return Err(RegisterError::Correspondence(format!("landmark {}: segment {seg} has no side on the cut target", lm_s[i].label()))),
+            };
+            roles[ss.left_vertices[j].idx()] = Role::Landmark { h: hl, s: cp.t };
+            if ss.right_vertices[j] != ss.left_vertices[j] {
+                // right[seg] runs v_{seg+1}'' → v_seg''
+                roles[ss.right_vertices[j].idx()] = Role::Landmark { h: hr, s: 1.0 - cp.t };
+            }
+        }
+    }
+    Ok(roles)
+}
+
+/// `φ`: per source cut vertex a target cut vertex (module doc, step 3).
+fn initial_phi(
+    cut_s: &LandmarkCut,
+    cut_t: &LandmarkCut,
+    trim_s: &crate::topology::landmark_cut::TrimmedEars,
+    trim_t: &crate::topology::landmark_cut::TrimmedEars,
+    eu: &SurfaceMap,
+    roles: &[Role],
+    target_tris: &[[u32; 3]],
+    target_pos: &[[f64; 3]],
+) -> Result<Vec<u32>, RegisterError> {
+    let ht = &cut_t.mesh;
+    // original target face → trimmed (= cut) face; trimmed target vertex → its first cut copy
+    let nf0 = trim_t.faces.iter().map(|f| f.idx() + 1).max().unwrap_or(0).max(trim_t.removed_faces.iter().map(|f| f.idx() + 1).max().unwrap_or(0));
+    let mut face_of = vec![usize::MAX; nf0];
+    for (i, f) in trim_t.faces.iter().enumerate() {
+        face_of[f.idx()] = i;
+    }
+    let nv0 = trim_t.to_original.iter().map(|v| v.idx() + 1).max().unwrap_or(0);
+    let mut trimmed_of = vec![usize::MAX; nv0.max(1)];
+    for (i, v) in trim_t.to_original.iter().enumerate() {
+        trimmed_of[v.idx()] = i;
+    }
+    let mut cut_copy = vec![usize::MAX; trim_t.mesh.n_vertices()];
+    for (c, v) in cut_t.to_original.iter().enumerate() {
+        if cut_copy[v.idx()] == usize::MAX {
+            cut_copy[v.idx()] = c;
+        }
+    }
+    let t_original_boundary: Vec<bool> = {
+        let mut b = vec![false; ht.n_vertices()];
+        for &l in &cut_t.original_boundaries {
+            for &h in &ht.boundary_loops()[l] {
+                b[ht.tail(h).idx()] = true;
+            }
+        }
+        b
+    };
+    let mut phi = Vec::with_capacity(cut_s.mesh.n_vertices());
+    for (c, role) in roles.iter().enumerate() {
+        if let Role::Landmark { h, s } = *role {
+            phi.push(if s < 0.5 { ht.tail(h).0 } else { ht.head(h).0 });
+            continue;
+        }
+        let o = trim_s.to_original[cut_s.to_original[c].idx()].idx();
+        let (f0, b) = (eu.target_face[o] as usize, eu.barycentric[o]);
+        let pick = match face_of.get(f0).copied().filter(|&f| f != usize::MAX) {
+            Some(f) => {
+                let tri = cut_t.triangles[f];
+                let want_boundary = matches!(role, Role::Boundary);
+                let mut order = [0usize, 1, 2];
+                order.sort_by(|&a, &b2| b[b2].total_cmp(&b[a]));
+                let best = if want_boundary { order.iter().copied().find(|&k| t_original_boundary[tri[k] as usize]) } else { None };
+                tri[best.unwrap_or(order[0])]
+            }
+            None => {
+                // an ear face of the target: its kept corner of largest weight (never a
+                // landmark vertex: ears are on the original boundary)
+                let tri = target_tris.get(f0).copied().ok_or_else(|| RegisterError::Correspondence(format!("source vertex {o}: Euclidean image face {f0} is not a target face")))?;
+                let mut order = [0usize, 1, 2];
+                order.sort_by(|&a, &b2| b[b2].total_cmp(&b[a]));
+                let kept = order.iter().find_map(|&k| trimmed_of.get(tri[k] as usize).copied().filter(|&t| t != usize::MAX));
+                // (trimming cascades: when no corner is kept, the kept target vertex nearest in
+                // 3D to the Euclidean image point)
+                let kept = kept.or_else(|| {
+                    let q = [0, 1, 2].map(|i| (0..3).map(|k| b[k] * target_pos[tri[k] as usize][i]).sum::<f64>());
+                    trim_t.to_original.iter().enumerate().map(|(t, v)| (t, dist3(q, target_pos[v.idx()]))).min_by(|x, y| x.1.total_cmp(&y.1)).map(|x| x.0)
+                });
+                match kept.and_then(|t| cut_copy.get(t).copied()).filter(|&c| c != usize::MAX) {
+                    Some(c) => c as u32,
+                    None => return Err(RegisterError::Correspondence(format!("source vertex {o}: its Euclidean image face {f0} (a target ear) has no kept corner"))),
+                }
+            }
+        };
+        phi.push(pick);
+    }
+    Ok(phi)
+}
