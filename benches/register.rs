@@ -12,7 +12,12 @@
 //! `cargo bench --bench register -- 1 2 3 4` adds 3k and 196k). An argument `gR` instead pairs
 //! `genus_surface(2, R)` with a moved `genus_surface(2, R + 6)` (the same shape, another
 //! triangulation): `-- g42 g84 g168` gives 9k / 36k / 144k source vertices, the 36k at
-//! ×¼, ×1 and ×4.
+//! ×¼, ×1 and ×4. An argument `fK` runs the landmarked pair instead
+//! (`registration::synthetic::landmarked_pair` of `face.off` midpoint-subdivided `K` times, 3
+//! slits; `registration::landmarked`: ears trimmed, both surfaces cut along the landmarks, their
+//! hyperbolic metrics with geodesic boundary, the Euclidean baseline as initial
+//! correspondence, Newton diffusion with fixed landmarks and a sliding boundary), timed against
+//! one Ricci flow of the source disk: `-- f0 f1 f2` gives 1.2k / 4.7k / 18.6k source vertices.
 use conformal::mesh::generate::midpoint_subdivide;
 use conformal::metric::EdgeLengths;
 use conformal::registration::{register, RegisterParams};
@@ -42,7 +47,13 @@ fn main() {
     let (eight, nf7k) = (read("eight.off"), read("eight.nf7k.off"));
     println!("k\tsrc_vertices\ttgt_vertices\tflow_s\tpipeline_s\tuniformize_s\tcorrespondence_s\tdiffusion_s\tlocate_s\tverify_s\tsweeps\tratio_pipeline_over_flow\tall_checks_passed\tloadavg");
     for k in ks {
-        let (src, tgt) = if let Some(r) = k.strip_prefix('g').and_then(|r| r.parse::<usize>().ok()) {
+        let mut landmarks = (Vec::new(), Vec::new());
+        let (src, tgt) = if let Some(r) = k.strip_prefix('f').and_then(|r| r.parse::<usize>().ok()) {
+            let base = sub(&read("face.off"), r);
+            let pair = conformal::registration::synthetic::landmarked_pair(&base, &Default::default()).expect("landmarked pair");
+            landmarks = (pair.landmarks_src.clone(), pair.landmarks_tgt.clone());
+            (pair.source, pair.target)
+        } else if let Some(r) = k.strip_prefix('g').and_then(|r| r.parse::<usize>().ok()) {
             let g = |r: usize| conformal::mesh::generate::genus_surface(2, r).expect("genus_surface");
             (g(r), moved(&g(r + 6)))
         } else {
@@ -58,7 +69,7 @@ fn main() {
         let _u = uniformize(&he, &l, &UniformizeParams { with_layout: false, policy: CheckPolicy::Lenient, ..Default::default() }).expect("flow");
         let flow = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let r = register(&src, &tgt, &RegisterParams { policy: CheckPolicy::Lenient, ..Default::default() });
+        let r = register(&src, &tgt, &RegisterParams { policy: CheckPolicy::Lenient, landmarks_src: landmarks.0, landmarks_tgt: landmarks.1, ..Default::default() });
         let secs = t.elapsed().as_secs_f64();
         let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default().split_whitespace().take(3).collect::<Vec<_>>().join(" ");
         match r {

@@ -157,3 +157,30 @@ fn a_bad_command_line_exits_2() {
     assert_eq!(run(&["a.off", "b.off", "-o", "m.tsv", "--method", "affine"]).status.code(), Some(2));
     assert_eq!(run(&["a.off", "b.off", "-o", "m.tsv", "--landmarks-src", "a.txt"]).status.code(), Some(2), "landmarks come in pairs");
 }
+
+/// `--method hyperbolic` on the landmarked pair (surfaces with boundary and landmarks,
+/// `registration::landmarked`): exit 0, the contract fields, 0 flips, bijective, landmarks
+/// exact, the Euclidean baseline's flips beside it in the report, a valid MAP.tsv and PNG.
+#[test]
+fn hyperbolic_on_the_landmarked_pair() {
+    let d = dir("hyperbolic");
+    pair(&d, 0.0);
+    let png = d.join("p.png");
+    let (a, b, la, lb, map, rep) = (d.join("source.off"), d.join("target.off"), d.join("landmarks_src.txt"), d.join("landmarks_tgt.txt"), d.join("map.tsv"), d.join("report.json"));
+    let out = run(&[s(&a), s(&b), "--landmarks-src", s(&la), "--landmarks-tgt", s(&lb), "-o", s(&map), "--report", s(&rep), "--method", "hyperbolic", "--png", s(&png)]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = report(&d);
+    assert_eq!(r["method"], "hyperbolic");
+    assert_eq!(r["flipped_faces"], 0);
+    assert_eq!(r["bijective"], true);
+    assert_eq!(r["all_checks_passed"], true);
+    assert!(r["landmark_mismatch"].as_f64().unwrap() <= 1e-9);
+    assert!(r["sweeps"].as_u64().unwrap() >= 1);
+    assert!(r.to_string().contains("euclidean_flipped_faces"), "the baseline's flips are reported beside");
+    let src = conformal::mesh::io::read(&d.join("source.off")).unwrap();
+    let tgt = conformal::mesh::io::read(&d.join("target.off")).unwrap();
+    let m = SurfaceMap::from_tsv(&std::fs::read_to_string(d.join("map.tsv")).unwrap(), src.n_vertices(), tgt.n_faces()).unwrap();
+    assert!(m.barycentric.iter().all(|b| (b[0] + b[1] + b[2] - 1.0).abs() < 1e-12 && b.iter().all(|x| *x >= 0.0)));
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -159,8 +159,10 @@ fn different_topology_is_a_typed_error() {
     assert!(matches!(e, RegisterError::Unsupported { method: "hyperbolic", .. }), "{e}");
 }
 
+/// Landmarks on a closed surface go to `registration::landmarked`, whose initial
+/// correspondence (the Euclidean baseline) needs disks: a named refusal.
 #[test]
-fn landmarks_are_refused_until_supported() {
+fn landmarks_on_closed_surfaces_are_refused_naming_the_initial_correspondence() {
     let m = read(EIGHT);
     let lm = conformal::topology::landmarks::Landmark {
         name: Some("a".into()),
@@ -169,7 +171,8 @@ fn landmarks_are_refused_until_supported() {
         line: 0,
     };
     let p = RegisterParams { landmarks_src: vec![lm.clone()], landmarks_tgt: vec![lm], ..RegisterParams::default() };
-    assert!(matches!(register(&m, &m, &p), Err(RegisterError::Unsupported { .. })));
+    let e = register(&m, &m, &p).expect_err("closed surface with landmarks");
+    assert!(matches!(e, RegisterError::Unsupported { .. } | RegisterError::Landmark(_)), "{e}");
 }
 
 #[test]

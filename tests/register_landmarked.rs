@@ -53,6 +53,10 @@ fn run_both(pp: &PairParams) -> (LandmarkedPair, Registration, Registration) {
     let lenient = RegisterParams { policy: CheckPolicy::Lenient, ..params(&pair, Method::Hyperbolic) };
     let h = register(&pair.source, &pair.target, &lenient).unwrap();
     eprintln!("hyperbolic: {}", summary(&h));
+    for m in ["initial_axis_gap", "ear_vertices", "boundary_class_trace_gap", "correspondence_face_relation", "log_area_ratio_p05", "log_area_ratio_median", "log_area_ratio_p95", "angle_distortion_mean"] {
+        eprintln!("  {m} = {:.4e}", measure(&h, m));
+    }
+    eprintln!("  timings {:?}", h.report.timings);
     let e = register(&pair.source, &pair.target, &RegisterParams { policy: CheckPolicy::Lenient, ..params(&pair, Method::Euclidean) }).unwrap();
     eprintln!("euclidean: flips {} ratio {:.3e}", e.flipped_faces, e.flipped_area_ratio);
     eprintln!("median truth error: hyperbolic {:.4e}, euclidean {:.4e}", median_truth_error(&pair, &h), median_truth_error(&pair, &e));

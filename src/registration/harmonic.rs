@@ -57,7 +57,8 @@
 //! replace the transfer yet: they *check* it — each source loop's transferred class must be
 //! conjugate in `Γ_tgt` to its target loop's class (equal `|trace|`, relative 1e-6, a necessary
 //! condition), else [`RegisterError::Correspondence`] naming the loop. Surfaces with boundary
-//! and landmarks are [`RegisterError::Unsupported`].
+//! and landmarks go to [`super::landmarked`] (cut along the landmarks, sliding boundary,
+//! fixed landmark points), which shares this module's Newton core ([`Slide`] constraints).
 use super::correspondence::{face_relations, halfedge_transfer, initial_correspondence, transfer_edges, TargetCover, TransferredEdges};
 use super::geodesics::{locate, matrix_distance, word_holonomy_of, Charts};
 use super::map::SurfaceMap;
@@ -271,21 +272,20 @@ pub(super) fn axis_tangent(z: C64, e: [C64; 2]) -> C64 {
 
 /// The closest point to `p` of the geodesic with ideal end points `e`: in the chart centring
 /// `p` the geodesic is the circle orthogonal to the unit circle through the recentred end
-/// points `a, b` (angle `θ` between them); its point nearest the origin lies in the direction
-/// of `a + b` at Euclidean radius `(1 − sin(θ/2))/cos(θ/2)`.
+/// points `a, b` (half-angle `θ/2` between them, `sin(θ/2) = |a − b|/2`,
+/// `cos(θ/2) = |a + b|/2`); its point nearest the origin lies in the direction of `a + b` at
+/// Euclidean radius `(1 − sin(θ/2))/cos(θ/2) = |a + b|/(2 + |a − b|)`, i.e. at
+/// `(a + b)/(2 + |a − b|)` — free of cancellation (an `acos` of the cosine resolves only
+/// `√ε` near `θ = π`, which measured 2e-8).
 pub(super) fn project_to_axis(p: C64, e: [C64; 2]) -> C64 {
     let a = to_origin(p, e[0]);
     let b = to_origin(p, e[1]);
     let (a, b) = (a.scale(1.0 / a.abs()), b.scale(1.0 / b.abs()));
-    let m = a + b;
-    let mr = m.abs();
-    if !(mr > 1e-300) {
+    let q = (a + b).scale(1.0 / (2.0 + (a - b).abs()));
+    if !(q.re.is_finite() && q.im.is_finite()) {
         return p;
     }
-    let cos_t = (a.re * b.re + a.im * b.im).clamp(-1.0, 1.0);
-    let half = 0.5 * cos_t.acos();
-    let r = (1.0 - half.sin()) / half.cos();
-    from_origin(p, m.scale(r / mr))
+    from_origin(p, q)
 }
 
 /// Apply the constraints to the assembled Newton system (frame of each vertex at its image):
@@ -326,6 +326,20 @@ fn constrain_system(constraints: &[Slide], f: &[C64], edges: &[Edge], vals: &mut
         let r = [rhs[2 * v], rhs[2 * v + 1]];
         rhs[2 * v] = p[0] * r[0] + p[1] * r[1];
         rhs[2 * v + 1] = p[2] * r[0] + p[3] * r[1];
+    }
+}
+
+/// `δ_v ← P_v δ_v` for every constrained vertex (see [`constrain_system`]).
+fn project_step(constraints: &[Slide], f: &[C64], delta: &mut [C64]) {
+    for ((c, &z), d) in constraints.iter().zip(f).zip(delta.iter_mut()) {
+        match *c {
+            Slide::Free => {}
+            Slide::Fixed => *d = C64::ZERO,
+            Slide::Axis(e) => {
+                let u = axis_tangent(z, e);
+                *d = u.scale(d.re * u.re + d.im * u.im);
+            }
+        }
     }
 }
 
@@ -482,7 +496,11 @@ pub(super) fn diffuse(
             return Err(RegisterError::stage("diffusion: solve", crate::linalg::LinalgError::Solver("no factorization".into())));
         };
         let sol = c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
-        let delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
+        let mut delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
+        // a reused factorization was projected with the tangents of an earlier sweep: project
+        // the step on the current allowed directions (a fixed image stays, a sliding one moves
+        // along its axis exactly)
+        project_step(constraints, &f, &mut delta);
         let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
         out.secs[1] += tf.elapsed().as_secs_f64();
         let tl = Instant::now();

@@ -76,7 +76,7 @@ use super::harmonic::{
 use super::map::SurfaceMap;
 use super::register::{Method, RegisterError, RegisterParams, Registration};
 use crate::hyperbolic::poincare::{distance, to_klein};
-use crate::hyperbolic::{cross_ratio::cross_ratio_c64, FixedPoints, Mobius, Point, C64};
+use crate::hyperbolic::{FixedPoints, Mobius, Point, C64};
 use crate::metric::EdgeLengths;
 use crate::report::{Check, CheckPolicy, Report};
 use crate::ricci::uniformize::UniformizeParams;
@@ -256,6 +256,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let copy_in = |face: usize, u: usize| -> Option<u32> { sliced.triangles[face].iter().copied().find(|&s| sliced.to_original[s as usize].idx() == u) };
     let mut f0 = Vec::with_capacity(hs.n_vertices());
     let mut slide = Vec::with_capacity(hs.n_vertices());
+    let mut init_axis_gap = 0.0f64;
     for v in 0..hs.n_vertices() {
         let rep = cover.rep_position(phi[v]);
         match roles[v] {
@@ -265,7 +266,10 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             }
             Role::Boundary => {
                 let e = axes[v].ok_or_else(|| unsupported(format!("source boundary vertex {v} has no axis (not on a paired boundary loop)")))?;
-                f0.push(project_to_axis(rep, e));
+                // twice: from a point far off the axis one projection resolves only ε e^d
+                let q = project_to_axis(project_to_axis(rep, e), e);
+                init_axis_gap = init_axis_gap.max(distance(rep, q));
+                f0.push(q);
                 slide.push(Slide::Axis(e));
             }
             Role::Landmark { h, s } => {
@@ -277,6 +281,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             }
         }
     }
+    report.measure("initial_axis_gap", init_axis_gap, "max hyperbolic distance of a sliding boundary vertex's initial lift rep(φ(v)) from the axis of its transferred boundary class (it starts at its projection)");
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
     let t0 = Instant::now();
@@ -321,7 +326,6 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let max_steps = 4 * ht.n_faces() + 100;
     let mut cut_face = Vec::with_capacity(hs.n_vertices());
     let mut cut_bary = Vec::with_capacity(hs.n_vertices());
-    let mut crs = Vec::with_capacity(hs.n_vertices());
     let (mut locate_res, mut locate_at) = (0.0f64, 0usize);
     for (v, &p) in d.f.iter().enumerate() {
         if let Role::Landmark { h, s } = roles[v] {
@@ -329,10 +333,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             let mut b = [0.0; 3];
             b[k] = 1.0 - s;
             b[(k + 1) % 3] = s;
-            let corners = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
             cut_face.push(face);
             cut_bary.push(b);
-            crs.push(cross_ratio_c64(charts.side_point(h, s), corners[0], corners[1], corners[2]));
             continue;
         }
         let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
@@ -356,7 +358,6 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         }
         cut_face.push(face);
         cut_bary.push(b);
-        crs.push(cross_ratio_c64(z, corners[0], corners[1], corners[2]));
     }
     report.push_check(
         Check::at_most(
@@ -419,18 +420,15 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     let mut target_face = Vec::with_capacity(n0);
     let mut bary = Vec::with_capacity(n0);
-    let mut cross = Vec::with_capacity(n0);
     for o in 0..n0 {
         match first_copy[o] {
             usize::MAX => {
                 target_face.push(eu.map.target_face[o]);
                 bary.push(eu.map.barycentric[o]);
-                cross.push(C64::ZERO);
             }
             c => {
                 target_face.push(trim_t.faces[cut_face[c]].0);
                 bary.push(cut_bary[c]);
-                cross.push(crs[c]);
             }
         }
     }
@@ -482,7 +480,10 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     r.algorithm = format!("{} (initial correspondence and baseline)", r.algorithm);
     report.push_stage(r);
     let reg = Registration {
-        map: SurfaceMap { target_face, barycentric: bary, cross_ratio: Some(cross) },
+        // cross ratios are degenerate (0, 1 or ∞) for images on target edges and corners —
+        // every landmark image and many boundary ones — so this map carries none: the
+        // (face, barycentric) pair is the representation
+        map: SurfaceMap { target_face, barycentric: bary, cross_ratio: None },
         method: Method::Hyperbolic,
         energy: d.energy,
         sweeps: d.sweeps,
