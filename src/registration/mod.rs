@@ -26,6 +26,7 @@ pub mod geodesics;
 pub mod harmonic;
 pub mod hexagon_map;
 pub mod hexagons;
+pub mod landmarked;
 pub mod map;
 pub mod pants;
 pub mod register;
