@@ -28,6 +28,7 @@ pub mod hexagon_map;
 pub mod hexagons;
 pub mod landmarked;
 pub mod map;
+pub(crate) mod newton;
 pub mod pants;
 pub mod register;
 pub mod seams;

@@ -1,0 +1,488 @@
+//! The Riemannian Newton diffusion of the hyperbolic registration (dissertation Alg. 8,
+//! Eq. 4.10–4.11, accelerated; see [`super::harmonic`] for the method): the energy
+//! `E(f) = ½ Σ k_vw ρ²(f(v), K_vw f(w))`, its exact Hessian in per-vertex charts, the sliding
+//! and fixed boundary constraints ([`Slide`]) of the landmarked case ([`super::landmarked`]),
+//! the monotone line search, and the per-sweep record ([`Diffusion`]) with its checks.
+//! Shared by the closed ([`super::harmonic::register_hyperbolic`]) and the landmarked pipelines.
+use super::correspondence::{halfedge_transfer, TransferredEdges};
+use super::register::RegisterError;
+use crate::exact::{orient2d, Sign};
+use crate::hyperbolic::cosine_law::{angles_from_lengths, Geometry};
+use crate::hyperbolic::poincare::{exp0, log0, to_klein};
+use crate::hyperbolic::{Mobius, C64};
+use crate::linalg::{SparseCholesky, Triplets};
+use crate::metric::EdgeLengths;
+use crate::report::{Check, Report};
+use crate::{FaceId, HalfEdgeMesh};
+use std::f64::consts::PI;
+use std::time::Instant;
+
+/// `(z − a)/(1 − ā z)`.
+#[inline]
+pub(super) fn to_origin(a: C64, z: C64) -> C64 {
+    (z - a) / (C64::ONE - a.conj() * z)
+}
+
+/// `(z + a)/(1 + ā z)`.
+#[inline]
+pub(super) fn from_origin(a: C64, z: C64) -> C64 {
+    (z + a) / (C64::ONE + a.conj() * z)
+}
+
+#[inline]
+pub(super) fn dist(a: C64, b: C64) -> f64 {
+    crate::hyperbolic::poincare::distance(a, b)
+}
+
+/// One source edge of the energy: endpoints, weight, target holonomy.
+#[derive(Clone, Copy)]
+pub(super) struct Edge {
+    pub(super) v: usize,
+    pub(super) w: usize,
+    pub(super) k: f64,
+    pub(super) m: Mobius,
+    pub(super) minv: Mobius,
+}
+
+pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
+    use rayon::prelude::*;
+    // fixed chunks summed in order: deterministic
+    edges
+        .par_chunks(4096)
+        .map(|c| {
+            c.iter()
+                .map(|e| {
+                    let d = dist(f[e.v], e.m.apply_c64(f[e.w]));
+                    0.5 * e.k * d * d
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum::<f64>()
+}
+
+/// Orientation sign of the image of face `t` (corners' lifts `p0, p1, p2`), decided exactly
+/// in the Klein model of the chart centred at `p0`.
+pub(super) fn image_orientation(p: [C64; 3]) -> Sign {
+    let a = to_klein(to_origin(p[0], p[1]));
+    let b = to_klein(to_origin(p[0], p[2]));
+    orient2d([0.0, 0.0], [a.re, a.im], [b.re, b.im])
+}
+
+/// The lift of face `f`'s image with corner `k` at its own image (module doc).
+pub(super) fn face_lift(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64], face: usize, k: usize) -> [C64; 3] {
+    let fid = FaceId(face as u32);
+    let vs = src.face_vertices(fid);
+    let k1 = halfedge_transfer(src, tr, src.face_halfedge(fid, k));
+    let k2 = halfedge_transfer(src, tr, src.face_halfedge(fid, (k + 2) % 3)).inverse();
+    [f[vs[k].idx()], k1.apply_c64(f[vs[(k + 1) % 3].idx()]), k2.apply_c64(f[vs[(k + 2) % 3].idx()])]
+}
+
+pub(super) fn count_flips(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64]) -> usize {
+    use rayon::prelude::*;
+    (0..src.n_faces()).into_par_iter().filter(|&t| image_orientation(face_lift(src, tr, f, t, 0)) != Sign::Positive).count()
+}
+
+pub(super) fn topology(m: &HalfEdgeMesh) -> (usize, usize, Option<usize>) {
+    (m.n_components(), m.boundary_loops().len(), m.genus())
+}
+
+/// Per face the hyperbolic corner angles and area of a metric (`l[k]` opposite corner `k`).
+pub(super) fn hyperbolic_faces(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
+    let mut angles = Vec::with_capacity(mesh.n_faces());
+    let mut areas = Vec::with_capacity(mesh.n_faces());
+    for f in 0..mesh.n_faces() {
+        let e = mesh.face_edges(FaceId(f as u32));
+        let l = [lengths.get(e[1]), lengths.get(e[2]), lengths.get(e[0])];
+        let a = angles_from_lengths(Geometry::Hyperbolic, l).map_err(|err| format!("face {f}: {err}"))?;
+        areas.push(PI - a[0] - a[1] - a[2]);
+        angles.push(a);
+    }
+    Ok((angles, areas))
+}
+
+/// The cotangent weights `k_e = cot θ + cot θ'` of the corner angles `angles` (per face,
+/// corner `k` opposite its side `k+1 → k+2`), one per edge (a boundary edge has one term).
+pub(super) fn cot_weights(hs: &HalfEdgeMesh, angles: &[[f64; 3]]) -> Vec<f64> {
+    let mut kw = vec![0.0; hs.n_edges()];
+    for (f, a) in angles.iter().enumerate() {
+        let e = hs.face_edges(FaceId(f as u32));
+        for k in 0..3 {
+            // edge e[k] runs from corner k to k+1: opposite corner k+2
+            kw[e[k].idx()] += 1.0 / a[(k + 2) % 3].tan();
+        }
+    }
+    kw
+}
+
+/// The energy's edge terms: per source edge its endpoints, weight and transferred holonomy.
+pub(super) fn energy_edges(hs: &HalfEdgeMesh, tr: &TransferredEdges, kw: &[f64]) -> Vec<Edge> {
+    (0..hs.n_edges())
+        .map(|e| {
+            let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
+            let m = tr.holonomy[e];
+            Edge { v: v.idx(), w: w.idx(), k: kw[e], m, minv: m.inverse() }
+        })
+        .collect()
+}
+
+/// The diffusion's gating checks (energy monotone, converged) and its `sweeps` measurement.
+pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f64) {
+    let increase = d.energy.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
+    report.push_check(
+        Check::at_most(
+            "registration_energy_monotone",
+            increase,
+            0.0,
+            format!("largest increase of E over {} sweeps (E: {:.6e} → {:.6e})", d.sweeps, d.energy[0], d.energy.last().copied().unwrap_or(0.0)),
+        )
+        .because("every sweep is accepted only if E does not increase (backtracking on E), so any increase is a bug"),
+    );
+    let last_disp = d.displacement.last().copied().unwrap_or(f64::INFINITY);
+    report.push_check(
+        Check::at_most(
+            "registration_converged",
+            if d.converged { 0.0 } else { 1.0 },
+            0.0,
+            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {tolerance:.1e})", d.sweeps),
+        )
+        .because("the diffusion must reach the displacement tolerance within max_sweeps"),
+    );
+    report.measure(
+        "sweeps",
+        d.sweeps as f64,
+        format!(
+            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift",
+            d.displacement, d.step, d.flips, d.factorizations, d.shifts
+        ),
+    );
+}
+
+/// Outcome of the Gauss–Newton diffusion.
+pub(super) struct Diffusion {
+    pub(super) f: Vec<C64>,
+    pub(super) energy: Vec<f64>,
+    pub(super) displacement: Vec<f64>,
+    pub(super) flips: Vec<usize>,
+    pub(super) step: Vec<f64>,
+    pub(super) sweeps: usize,
+    pub(super) converged: bool,
+    /// Sweeps whose Newton matrix needed a Levenberg shift.
+    pub(super) shifts: usize,
+    /// Seconds in assembly, numeric factorization + solve, and line search.
+    pub(super) secs: [f64; 3],
+    /// Numeric factorizations (sweeps near the fixed point reuse the last one).
+    pub(super) factorizations: usize,
+}
+
+/// How a vertex's image may move in the diffusion (surfaces with boundary,
+/// [`super::landmarked`]): freely (2 degrees of freedom), not at all (Dirichlet data: a landmark
+/// point), or along a geodesic of the disk given by its two ideal end points (a boundary vertex
+/// sliding on the lifted axis of its target boundary class, 1 degree of freedom).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Slide {
+    /// Two degrees of freedom.
+    Free,
+    /// Fixed image.
+    Fixed,
+    /// On the geodesic with these ideal end points (the image must lie on it).
+    Axis([C64; 2]),
+}
+
+/// Unit tangent at `z` of the geodesic with ideal end points `e` (`z` on it), in the chart
+/// `T_z` centring `z`: the recentred end points are antipodal, the direction of the first.
+pub(super) fn axis_tangent(z: C64, e: [C64; 2]) -> C64 {
+    let a = to_origin(z, e[0]);
+    let b = to_origin(z, e[1]);
+    // antipodal up to rounding: average the two estimates of the direction
+    let d = a - b;
+    let r = d.abs();
+    if r > 0.0 && r.is_finite() {
+        d.scale(1.0 / r)
+    } else {
+        C64::ONE
+    }
+}
+
+/// The closest point to `p` of the geodesic with ideal end points `e`: in the chart centring
+/// `p` the geodesic is the circle orthogonal to the unit circle through the recentred end
+/// points `a, b` (half-angle `θ/2` between them, `sin(θ/2) = |a − b|/2`,
+/// `cos(θ/2) = |a + b|/2`); its point nearest the origin lies in the direction of `a + b` at
+/// Euclidean radius `(1 − sin(θ/2))/cos(θ/2) = |a + b|/(2 + |a − b|)`, i.e. at
+/// `(a + b)/(2 + |a − b|)` — free of cancellation (an `acos` of the cosine resolves only
+/// `√ε` near `θ = π`, which measured 2e-8).
+pub(super) fn project_to_axis(p: C64, e: [C64; 2]) -> C64 {
+    let a = to_origin(p, e[0]);
+    let b = to_origin(p, e[1]);
+    let (a, b) = (a.scale(1.0 / a.abs()), b.scale(1.0 / b.abs()));
+    let q = (a + b).scale(1.0 / (2.0 + (a - b).abs()));
+    if !(q.re.is_finite() && q.im.is_finite()) {
+        return p;
+    }
+    from_origin(p, q)
+}
+
+/// Apply the constraints to the assembled Newton system (frame of each vertex at its image):
+/// with `P_v` the orthogonal projector onto the allowed directions (identity, zero, or
+/// `u uᵀ` for the axis tangent `u`), blocks become `P_v B P_w`, the diagonal
+/// `P_v D P_v + (I − P_v)` and the residual `P_v r_v`: the solution has no component out of
+/// the allowed directions, and the pattern (hence the symbolic factorization) is unchanged.
+pub(super) fn constrain_system(constraints: &[Slide], f: &[C64], edges: &[Edge], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) {
+    if constraints.is_empty() {
+        return;
+    }
+    let proj: Vec<Option<[f64; 4]>> = constraints
+        .iter()
+        .zip(f)
+        .map(|(c, &z)| match *c {
+            Slide::Free => None,
+            Slide::Fixed => Some([0.0; 4]),
+            Slide::Axis(e) => {
+                let u = axis_tangent(z, e);
+                Some([u.re * u.re, u.re * u.im, u.im * u.re, u.im * u.im])
+            }
+        })
+        .collect();
+    let mul = |a: [f64; 4], b: [f64; 4]| [a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]];
+    const I: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
+    for (e, b) in edges.iter().zip(vals.iter_mut()) {
+        let (pv, pw) = (proj[e.v], proj[e.w]);
+        if pv.is_none() && pw.is_none() {
+            continue;
+        }
+        *b = mul(mul(pv.unwrap_or(I), *b), pw.unwrap_or(I));
+    }
+    for (v, p) in proj.iter().enumerate() {
+        let Some(p) = *p else { continue };
+        let d = [diag[v][0], diag[v][1], diag[v][1], diag[v][2]];
+        let m = mul(mul(p, d), p);
+        diag[v] = [m[0] + 1.0 - p[0], m[1] - p[1], m[3] + 1.0 - p[3]];
+        let r = [rhs[2 * v], rhs[2 * v + 1]];
+        rhs[2 * v] = p[0] * r[0] + p[1] * r[1];
+        rhs[2 * v + 1] = p[2] * r[0] + p[3] * r[1];
+    }
+}
+
+/// `δ_v ← P_v δ_v` for every constrained vertex (see [`constrain_system`]).
+pub(super) fn project_step(constraints: &[Slide], f: &[C64], delta: &mut [C64]) {
+    for ((c, &z), d) in constraints.iter().zip(f).zip(delta.iter_mut()) {
+        match *c {
+            Slide::Free => {}
+            Slide::Fixed => *d = C64::ZERO,
+            Slide::Axis(e) => {
+                let u = axis_tangent(z, e);
+                *d = u.scale(d.re * u.re + d.im * u.im);
+            }
+        }
+    }
+}
+
+/// The Riemannian Newton diffusion (module doc) with per-vertex constraints
+/// (`constraints` empty: every vertex free; else one [`Slide`] per vertex).
+pub(super) fn diffuse(
+    src: &HalfEdgeMesh,
+    tr: &TransferredEdges,
+    edges: &[Edge],
+    f0: Vec<C64>,
+    tol: f64,
+    max_sweeps: usize,
+    constraints: &[Slide],
+) -> Result<Diffusion, RegisterError> {
+    let n = f0.len();
+    let mut f = f0;
+    // the sparsity pattern (fixed): per vertex its 2×2 diagonal block, per edge two 2×2 blocks
+    let build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<faer::sparse::SparseColMat<usize, f64>, RegisterError> {
+        let mut t = Triplets::with_capacity(2 * n, 2 * n, 4 * n + 8 * edges.len());
+        for (v, d) in diag.iter().enumerate() {
+            t.push(2 * v, 2 * v, d[0]);
+            t.push(2 * v, 2 * v + 1, d[1]);
+            t.push(2 * v + 1, 2 * v, d[1]);
+            t.push(2 * v + 1, 2 * v + 1, d[2]);
+        }
+        for (e, b) in edges.iter().zip(blocks) {
+            // the real 2×2 block B of (v, w) (row-major b), and Bᵀ at (w, v)
+            let (v, w) = (e.v, e.w);
+            t.push(2 * v, 2 * w, b[0]);
+            t.push(2 * v, 2 * w + 1, b[1]);
+            t.push(2 * v + 1, 2 * w, b[2]);
+            t.push(2 * v + 1, 2 * w + 1, b[3]);
+            t.push(2 * w, 2 * v, b[0]);
+            t.push(2 * w, 2 * v + 1, b[2]);
+            t.push(2 * w + 1, 2 * v, b[1]);
+            t.push(2 * w + 1, 2 * v + 1, b[3]);
+        }
+        t.to_csc().map_err(|e| RegisterError::stage("diffusion matrix", e))
+    };
+    let mut chol: Option<SparseCholesky> = None;
+    let mut e_cur = energy(edges, &f);
+    let mut out = Diffusion {
+        f: vec![],
+        energy: vec![e_cur],
+        displacement: vec![],
+        flips: vec![count_flips(src, tr, &f)],
+        step: vec![],
+        sweeps: 0,
+        converged: false,
+        shifts: 0,
+        secs: [0.0; 3],
+        factorizations: 0,
+    };
+    let mut diag = vec![[0.0; 3]; n];
+    let mut vals = vec![[0.0; 4]; edges.len()];
+    let mut rhs = vec![0.0; 2 * n];
+    for _sweep in 0..max_sweeps {
+        let ta = Instant::now();
+        diag.iter_mut().for_each(|d| *d = [0.0; 3]);
+        rhs.iter_mut().for_each(|r| *r = 0.0);
+        for (i, e) in edges.iter().enumerate() {
+            let (fv, fw) = (f[e.v], f[e.w]);
+            let q = e.m.apply_c64(fw);
+            let qw = e.minv.apply_c64(fv);
+            let lv = log0(to_origin(fv, q))
+                .map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+            let lw = log0(to_origin(fw, qw))
+                .map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+            // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
+            let [_, _, c, d] = e.m.entries();
+            let den1 = c * fw + d;
+            let den2 = C64::ONE - fv.conj() * q;
+            let p = (e.m.det() / (den1 * den1 * den2 * den2)).unit();
+            // Hessian of ½ k ρ²(x, y), x = δ_v, y = P δ_w (frame at f(v)): with u the unit
+            // direction of the geodesic and n = i u, in curvature −1
+            //   |x − y|² + (c1 − 1)((n·x)² + (n·y)²) − 2 (c2 − 1)(n·x)(n·y),
+            //   c1 = ρ coth ρ, c2 = ρ / sinh ρ   (Jacobi fields; the flat limit is |x − y|²).
+            let dd = lv.abs();
+            let (c1m, c2m, nv) = if dd > 1e-300 {
+                let u = lv.scale(1.0 / dd);
+                let c1m = if dd < 1e-4 { dd * dd / 3.0 } else { dd / dd.tanh() - 1.0 };
+                let c2m = if dd < 1e-4 { -dd * dd / 6.0 } else { dd / dd.sinh() - 1.0 };
+                (c1m, c2m, C64::new(-u.im, u.re))
+            } else {
+                (0.0, 0.0, C64::ZERO)
+            };
+            let nw = p.conj() * nv;
+            let k = e.k;
+            // off-diagonal block: −k P (as a real 2×2) − k (c2 − 1) n n_wᵀ
+            vals[i] = [
+                -k * p.re - k * c2m * nv.re * nw.re,
+                k * p.im - k * c2m * nv.re * nw.im,
+                -k * p.im - k * c2m * nv.im * nw.re,
+                -k * p.re - k * c2m * nv.im * nw.im,
+            ];
+            let add = |d: &mut [f64; 3], m: C64, c: f64| {
+                d[0] += c * m.re * m.re;
+                d[1] += c * m.re * m.im;
+                d[2] += c * m.im * m.im;
+            };
+            diag[e.v][0] += k;
+            diag[e.v][2] += k;
+            diag[e.w][0] += k;
+            diag[e.w][2] += k;
+            add(&mut diag[e.v], nv, k * c1m);
+            add(&mut diag[e.w], nw, k * c1m);
+            rhs[2 * e.v] += e.k * lv.re;
+            rhs[2 * e.v + 1] += e.k * lv.im;
+            rhs[2 * e.w] += e.k * lw.re;
+            rhs[2 * e.w + 1] += e.k * lw.im;
+        }
+        constrain_system(constraints, &f, edges, &mut vals, &mut diag, &mut rhs);
+        // near the fixed point (last step full, displacement < 1e-4) the Hessian barely
+        // changes: reuse the last factorization (a modified Newton step, still a descent
+        // direction for the line search); otherwise assemble and factor
+        let reuse =
+            chol.as_ref().is_some_and(|c| c.is_factored()) && out.step.last().is_some_and(|&t| t == 1.0) && out.displacement.last().is_some_and(|&d| d < 1e-4);
+        out.secs[0] += ta.elapsed().as_secs_f64();
+        let tf = Instant::now();
+        if !reuse {
+            let ta = Instant::now();
+            let a = build(&vals, &diag)?;
+            out.secs[0] += ta.elapsed().as_secs_f64();
+            out.factorizations += 1;
+            let c = match chol.as_mut() {
+                Some(c) => c,
+                None => chol.insert(SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?),
+            };
+            if c.factor(&a).is_err() {
+                // not positive definite (negative weights far from the minimum): Levenberg shift
+                // μ·I, μ from 1e-6 to 1e2 × the mean diagonal, until it factors
+                let mean_d = diag.iter().map(|d| d[0] + d[2]).sum::<f64>() / (2 * n).max(1) as f64;
+                let mut mu = 1e-6 * mean_d;
+                let mut ok = false;
+                while mu <= 1e2 * mean_d {
+                    let shifted: Vec<[f64; 3]> = diag.iter().map(|d| [d[0] + mu, d[1], d[2] + mu]).collect();
+                    let b = build(&vals, &shifted)?;
+                    if c.factor(&b).is_ok() {
+                        ok = true;
+                        out.shifts += 1;
+                        break;
+                    }
+                    mu *= 10.0;
+                }
+                if !ok {
+                    return Err(RegisterError::stage(
+                        "diffusion: Cholesky",
+                        crate::linalg::LinalgError::Solver("the Newton matrix does not factor even with a shift of 100 × its mean diagonal".into()),
+                    ));
+                }
+            }
+        }
+        let Some(c) = chol.as_ref() else {
+            return Err(RegisterError::stage("diffusion: solve", crate::linalg::LinalgError::Solver("no factorization".into())));
+        };
+        let sol = c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
+        let mut delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
+        // a reused factorization was projected with the tangents of an earlier sweep: project
+        // the step on the current allowed directions (a fixed image stays, a sliding one moves
+        // along its axis exactly)
+        project_step(constraints, &f, &mut delta);
+        let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
+        out.secs[1] += tf.elapsed().as_secs_f64();
+        let tl = Instant::now();
+        // backtracking on E
+        let mut t = 1.0;
+        let mut accepted = None;
+        for _ in 0..40 {
+            let g: Vec<C64> = {
+                use rayon::prelude::*;
+                (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect()
+            };
+            if g.iter().all(|z| z.norm_sqr() < 1.0) {
+                let e_new = energy(edges, &g);
+                if e_new <= e_cur {
+                    accepted = Some((g, e_new));
+                    break;
+                }
+            }
+            t *= 0.5;
+        }
+        out.sweeps += 1;
+        out.secs[2] += tl.elapsed().as_secs_f64();
+        match accepted {
+            Some((g, e_new)) => {
+                f = g;
+                e_cur = e_new;
+                out.energy.push(e_cur);
+                out.displacement.push(t * dmax);
+                out.step.push(t);
+                out.flips.push(count_flips(src, tr, &f));
+                if t * dmax < tol {
+                    out.converged = true;
+                    break;
+                }
+            }
+            None => {
+                // no step decreases E: at the rounding floor of the energy
+                out.energy.push(e_cur);
+                out.displacement.push(0.0);
+                out.step.push(0.0);
+                out.flips.push(*out.flips.last().unwrap_or(&0));
+                out.converged = dmax < tol.max(1e-7);
+                break;
+            }
+        }
+    }
+    out.f = f;
+    Ok(out)
+}
+
