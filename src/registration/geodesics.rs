@@ -543,17 +543,17 @@ fn sign_left(s: Sign) -> bool {
     s != Sign::Negative
 }
 
-fn klein_of(z: C64) -> [f64; 2] {
+pub(crate) fn klein_of(z: C64) -> [f64; 2] {
     let k = to_klein(z);
     [k.re, k.im]
 }
 
-fn kpoint_to_poincare(k: [f64; 2]) -> C64 {
+pub(crate) fn kpoint_to_poincare(k: [f64; 2]) -> C64 {
     let n = (k[0] * k[0] + k[1] * k[1]).min(1.0);
     C64::new(k[0], k[1]).scale(1.0 / (1.0 + (1.0 - n).sqrt()))
 }
 
-fn orient_value(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+pub(crate) fn orient_value(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
 

@@ -62,7 +62,7 @@
 //! condition), else [`RegisterError::Correspondence`] naming the loop. Surfaces with boundary
 //! and landmarks go to [`super::landmarked`] (cut along the landmarks, sliding boundary,
 //! fixed landmark points), which shares this module's Newton core ([`Slide`] constraints).
-use super::correspondence::{face_relations, halfedge_transfer, initial_correspondence, transfer_edges, TargetCover};
+use super::correspondence::{face_relations, halfedge_transfer, initial_correspondence, transfer_edges, TargetCover, TransferredEdges};
 use super::geodesics::{locate, matrix_distance, word_holonomy_of, Charts};
 use super::map::SurfaceMap;
 use super::register::{Method, RegisterError, RegisterParams, Registration};
@@ -279,21 +279,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         .ok_or_else(|| unsupported("degenerate meshes (fewer than 4 vertices or zero extent)".into()))?;
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
-    let tr = transfer_edges(&hs, &init.target_vertex, &cover, 20_000).map_err(RegisterError::Correspondence)?;
-    let rel = face_relations(&hs, &tr);
-    let (mut worst, mut worst_f) = (0.0f64, 0usize);
-    for (f, &r) in rel.iter().enumerate() {
-        if !(r <= worst) {
-            worst = r;
-            worst_f = f;
-        }
-    }
-    report.measure("correspondence_face_relation", worst, format!("max over source faces of |K_01 K_12 K_20 − I| (face {worst_f})"));
-    if !(worst <= FACE_RELATION_TOLERANCE) {
-        return Err(RegisterError::Correspondence(format!(
-            "source face {worst_f}: the transferred edge classes do not close up (|K_01 K_12 K_20 − I| = {worst:.3e} > {FACE_RELATION_TOLERANCE:.0e}); the initial correspondence does not induce a homomorphism of the surface groups"
-        )));
-    }
+    let tr = checked_transfer(&hs, &init.target_vertex, &cover, &mut report)?;
     // user-given paired loops: each source loop's transferred class must be conjugate to its
     // target loop's class in Γ_tgt (equal |trace|: a necessary condition)
     let mut loop_gap = 0.0f64;
@@ -500,23 +486,13 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         boundary: &[],
     })
     .map_err(|e| unsupported(format!("evaluation input: {e}")))?;
-    report.push_check(ev.flip_check());
-    report.push_check(ev.winding_check());
-    report.push_check(ev.degree_check());
-    let mv_tol = 4.0 * params.tolerance.max(1e-11);
-    report.push_check(ev.mean_value_check(
-        mv_tol,
+    push_evaluation(
+        &mut report,
+        &ev,
+        params.tolerance,
+        false,
         "at a Gauss–Newton fixed point |r_v|/Σk ≤ |δ_v| + max_w|δ_w| ≤ 2 × the last displacement (< tolerance); ×2 margin, floor 1e-11 for the f64 resolution of the disk coordinates",
-    ));
-    let q = ev.log_area_quantiles();
-    report.measure("log_area_ratio_p05", q[0], "5 % quantile of log(image area / source area), areas normalised to equal totals");
-    report.measure("log_area_ratio_median", q[1], "median of log(image area / source area)");
-    report.measure("log_area_ratio_p95", q[2], "95 % quantile of log(image area / source area)");
-    report.note(format!("log area ratio histogram over [-1, 1] in 10 bins: {:?}", ev.log_area_histogram(10, 1.0)));
-    report.measure("angle_distortion_mean", ev.angle_distortion_mean, "mean |image angle − source angle| (hyperbolic, radians)");
-    report.measure("angle_distortion_max", ev.angle_distortion_max, "max |image angle − source angle| (hyperbolic, radians)");
-    report.measure("flipped_area_ratio", ev.flipped_area_ratio, "source area of flipped faces / total source area");
-    report.measure("degree_ratio", ev.degree_ratio, "signed image area / target area");
+    );
     report.push_check(verify::registration::landmark_check(&[], 0.0));
     // curvature-map difference between corresponding points (3D embeddings)
     let (ks, kt) = (normalised_curvature(source), normalised_curvature(target));
@@ -557,6 +533,52 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         report: report.clone(),
     };
     report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)
+}
+
+/// The edge-by-edge transfer of the homotopy classes through the vertex correspondence `phi`
+/// ([`transfer_edges`]), checked: every source face's product `K_01 K_12 K_20` must be the
+/// identity within [`FACE_RELATION_TOLERANCE`] (else [`RegisterError::Correspondence`] naming
+/// the face); the worst is measured in `report`.
+pub(super) fn checked_transfer(hs: &HalfEdgeMesh, phi: &[u32], cover: &TargetCover, report: &mut Report) -> Result<TransferredEdges, RegisterError> {
+    let tr = transfer_edges(hs, phi, cover, 20_000).map_err(RegisterError::Correspondence)?;
+    let rel = face_relations(hs, &tr);
+    let (mut worst, mut worst_f) = (0.0f64, 0usize);
+    for (f, &r) in rel.iter().enumerate() {
+        if !(r <= worst) {
+            worst = r;
+            worst_f = f;
+        }
+    }
+    report.measure("correspondence_face_relation", worst, format!("max over source faces of |K_01 K_12 K_20 − I| (face {worst_f})"));
+    if !(worst <= FACE_RELATION_TOLERANCE) {
+        return Err(RegisterError::Correspondence(format!(
+            "source face {worst_f}: the transferred edge classes do not close up (|K_01 K_12 K_20 − I| = {worst:.3e} > {FACE_RELATION_TOLERANCE:.0e}); the initial correspondence does not induce a homomorphism of the surface groups"
+        )));
+    }
+    Ok(tr)
+}
+
+/// The §4.5 evaluation of a located map into `report` (shared by the closed and the
+/// landmarked pipelines): the certificate's gating checks (exact flips, windings, with
+/// `boundary` the boundary half-turns, degree, the mean-value residual at tolerance
+/// `4·max(tolerance, 1e-11)` for the reason `mv_reason`) and the distortion measurements.
+pub(super) fn push_evaluation(report: &mut Report, ev: &verify::registration::RegistrationEvaluation, tolerance: f64, boundary: bool, mv_reason: &str) {
+    report.push_check(ev.flip_check());
+    report.push_check(ev.winding_check());
+    if boundary {
+        report.push_check(ev.boundary_half_turn_check());
+    }
+    report.push_check(ev.degree_check());
+    report.push_check(ev.mean_value_check(4.0 * tolerance.max(1e-11), mv_reason));
+    let q = ev.log_area_quantiles();
+    report.measure("log_area_ratio_p05", q[0], "5 % quantile of log(image area / source area), areas normalised to equal totals");
+    report.measure("log_area_ratio_median", q[1], "median of log(image area / source area)");
+    report.measure("log_area_ratio_p95", q[2], "95 % quantile of log(image area / source area)");
+    report.note(format!("log area ratio histogram over [-1, 1] in 10 bins: {:?}", ev.log_area_histogram(10, 1.0)));
+    report.measure("angle_distortion_mean", ev.angle_distortion_mean, "mean |image angle − source angle| (hyperbolic, radians)");
+    report.measure("angle_distortion_max", ev.angle_distortion_max, "max |image angle − source angle| (hyperbolic, radians)");
+    report.measure("flipped_area_ratio", ev.flipped_area_ratio, "source area of flipped faces / total source area");
+    report.measure("degree_ratio", ev.degree_ratio, "signed image area / target area");
 }
 
 #[cfg(test)]

@@ -452,27 +452,8 @@ fn pants_seams(
     mirror_seam: usize,
 ) -> Result<PantsSeams, String> {
     let faces = &cut.pants_faces[p];
-    let mut map: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
-    let mut tris = Vec::with_capacity(faces.len());
-    let mut pos = Vec::new();
-    let mut fl = Vec::with_capacity(faces.len());
-    let mut local_of: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
-    for (i, &f) in faces.iter().enumerate() {
-        let t = cut.sliced_triangles[f];
-        let mut nt = [0u32; 3];
-        for k in 0..3 {
-            let next = map.len() as u32;
-            nt[k] = *map.entry(t[k]).or_insert_with(|| {
-                if !cut.positions.is_empty() {
-                    pos.push(cut.positions[cut.sliced_to_refined[t[k] as usize] as usize]);
-                }
-                next
-            });
-        }
-        tris.push(nt);
-        fl.push(cut.face_lengths[f]);
-        local_of.insert(f, i);
-    }
+    let (tris, pos, fl, n_pants_vertices) = cut.pants_mesh(p);
+    let local_of: std::collections::HashMap<usize, usize> = faces.iter().enumerate().map(|(i, &f)| (f, i)).collect();
     // a face not split by the cutting curves: its corners are domain vertices
     let f0 = order
         .iter()
@@ -493,7 +474,7 @@ fn pants_seams(
         let j = *cut.boundary_loop_of.get(&h)?;
         boundaries.iter().position(|b| b.surface_boundary && b.curve == j)
     };
-    let pm = PantsMeshRef { triangles: &tris, face_lengths: &fl, positions: &pos, n_vertices: map.len() };
+    let pm = PantsMeshRef { triangles: &tris, face_lengths: &fl, positions: &pos, n_vertices: n_pants_vertices };
     trace_and_cut(&pm, (local_of[&f0], z0), h1, h2, mirror_seam, &boundary_of)
 }
 

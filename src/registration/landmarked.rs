@@ -67,11 +67,11 @@
 //!
 //! Not supported (typed errors): paired cutting loops together with landmarks, pairs the
 //! Euclidean baseline cannot initialise (it needs topological disks), separating loops.
-use super::correspondence::{face_relations, halfedge_transfer, transfer_edges, TargetCover};
+use super::correspondence::{halfedge_transfer, TargetCover};
 use super::geodesics::Charts;
 use super::harmonic::{
     barycentric, cot_weights, diffuse, diffusion_checks, energy_edges, face_lift, hyperbolic_faces, locate_image, normalised_curvature,
-    project_to_axis, Slide, FACE_RELATION_TOLERANCE,
+    checked_transfer, project_to_axis, push_evaluation, Slide,
 };
 use super::map::SurfaceMap;
 use super::register::{Method, RegisterError, RegisterParams, Registration};
@@ -196,21 +196,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let phi = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
-    let tr = transfer_edges(hs, &phi, &cover, 20_000).map_err(RegisterError::Correspondence)?;
-    let rel = face_relations(hs, &tr);
-    let (mut worst, mut worst_f) = (0.0f64, 0usize);
-    for (f, &r) in rel.iter().enumerate() {
-        if !(r <= worst) {
-            worst = r;
-            worst_f = f;
-        }
-    }
-    report.measure("correspondence_face_relation", worst, format!("max over source faces of |K_01 K_12 K_20 − I| (face {worst_f})"));
-    if !(worst <= FACE_RELATION_TOLERANCE) {
-        return Err(RegisterError::Correspondence(format!(
-            "source face {worst_f}: the transferred edge classes do not close up (|K_01 K_12 K_20 − I| = {worst:.3e} > {FACE_RELATION_TOLERANCE:.0e}); the initial correspondence does not induce a homomorphism of the surface groups"
-        )));
-    }
+    let tr = checked_transfer(hs, &phi, &cover, &mut report)?;
     // boundary classes: source loop k ↔ target loop k (landmark sides, then original loops)
     let bpairs = boundary_pairs(&cut_s, &cut_t);
     let mut gap_max = 0.0f64;
@@ -391,24 +377,13 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         boundary: &boundary,
     })
     .map_err(|e| unsupported(format!("evaluation input: {e}")))?;
-    report.push_check(ev.flip_check());
-    report.push_check(ev.winding_check());
-    report.push_check(ev.boundary_half_turn_check());
-    report.push_check(ev.degree_check());
-    let mv_tol = 4.0 * params.tolerance.max(1e-11);
-    report.push_check(ev.mean_value_check(
-        mv_tol,
+    push_evaluation(
+        &mut report,
+        &ev,
+        params.tolerance,
+        true,
         "at interior vertices, at a Newton fixed point |r_v|/Σk ≤ |δ_v| + max_w|δ_w| ≤ 2 × the last displacement (< tolerance); ×2 margin, floor 1e-11",
-    ));
-    let q = ev.log_area_quantiles();
-    report.measure("log_area_ratio_p05", q[0], "5 % quantile of log(image area / source area) (hyperbolic)");
-    report.measure("log_area_ratio_median", q[1], "median of log(image area / source area)");
-    report.measure("log_area_ratio_p95", q[2], "95 % quantile of log(image area / source area)");
-    report.note(format!("log area ratio histogram over [-1, 1] in 10 bins: {:?}", ev.log_area_histogram(10, 1.0)));
-    report.measure("angle_distortion_mean", ev.angle_distortion_mean, "mean |image angle − source angle| (hyperbolic, radians)");
-    report.measure("angle_distortion_max", ev.angle_distortion_max, "max |image angle − source angle| (hyperbolic, radians)");
-    report.measure("flipped_area_ratio", ev.flipped_area_ratio, "source area of flipped faces / total source area");
-    report.measure("degree_ratio", ev.degree_ratio, "signed image area / target area");
+    );
     // 7. the map per original source vertex (target faces in the target file's numbering)
     let n0 = source.n_vertices();
     let mut first_copy = vec![usize::MAX; n0];

@@ -544,25 +544,7 @@ pub fn decompose(
     let mut total_area = 0.0;
     let area_tol = 1e-9 + 1e-11 * nv as f64;
     for (p, faces) in cut.pants_faces.iter().enumerate() {
-        let mut map: HashMap<u32, u32> = HashMap::new();
-        let mut tris = Vec::with_capacity(faces.len());
-        let mut pos = Vec::new();
-        let mut fl = Vec::with_capacity(faces.len());
-        for &f in faces {
-            let t = cut.sliced_triangles[f];
-            let mut nt = [0u32; 3];
-            for k in 0..3 {
-                let next = map.len() as u32;
-                nt[k] = *map.entry(t[k]).or_insert_with(|| {
-                    if !cut.positions.is_empty() {
-                        pos.push(cut.positions[cut.sliced_to_refined[t[k] as usize] as usize]);
-                    }
-                    next
-                });
-            }
-            tris.push(nt);
-            fl.push(cut.face_lengths[f]);
-        }
+        let (tris, pos, fl, _) = cut.pants_mesh(p);
         report.push_check(verify::pants::pants_topology(&format!("pants{p}_topology"), &tris));
         let area = verify::pants::total_area(&fl);
         let own: f64 = fl.iter().map(|&l| triangle_area(Geometry::Hyperbolic, l).unwrap_or(f64::NAN)).sum();
@@ -752,6 +734,33 @@ pub(crate) struct Cut {
 }
 
 impl Cut {
+    /// Pants `p` as a mesh of its own: its faces' triangles with the vertices renumbered in
+    /// order of first appearance, their positions (when the cut has positions), the faces'
+    /// hyperbolic lengths, and the vertex count.
+    pub(crate) fn pants_mesh(&self, p: usize) -> (Vec<[u32; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>, usize) {
+        let faces = &self.pants_faces[p];
+        let mut map: HashMap<u32, u32> = HashMap::new();
+        let mut tris = Vec::with_capacity(faces.len());
+        let mut pos = Vec::new();
+        let mut fl = Vec::with_capacity(faces.len());
+        for &f in faces {
+            let t = self.sliced_triangles[f];
+            let mut nt = [0u32; 3];
+            for k in 0..3 {
+                let next = map.len() as u32;
+                nt[k] = *map.entry(t[k]).or_insert_with(|| {
+                    if !self.positions.is_empty() {
+                        pos.push(self.positions[self.sliced_to_refined[t[k] as usize] as usize]);
+                    }
+                    next
+                });
+            }
+            tris.push(nt);
+            fl.push(self.face_lengths[f]);
+        }
+        (tris, pos, fl, map.len())
+    }
+
     /// The refined vertex where segment `si` of geodesic `gi` enters its face.
     pub fn entry_vertex(&self, gi: usize, si: usize) -> Option<u32> {
         let n = *self.n_segments.get(gi)?;

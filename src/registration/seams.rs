@@ -109,19 +109,7 @@ pub(crate) struct PantsMeshRef<'a> {
     pub n_vertices: usize,
 }
 
-fn klein(z: C64) -> [f64; 2] {
-    let k = to_klein(z);
-    [k.re, k.im]
-}
-
-fn kpoint_to_poincare(k: [f64; 2]) -> C64 {
-    let n = (k[0] * k[0] + k[1] * k[1]).min(1.0);
-    C64::new(k[0], k[1]).scale(1.0 / (1.0 + (1.0 - n).sqrt()))
-}
-
-fn orient_value(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-}
+use super::geodesics::{klein_of as klein, kpoint_to_poincare, orient_value};
 
 fn to_origin(z: C64, w: C64) -> C64 {
     (w - z) / (C64::ONE - z.conj() * w)

@@ -98,11 +98,7 @@ pub fn pants_picture(
             let p = view.px(z);
             [p[0] + off, p[1]]
         };
-        let n = 256;
-        for i in 0..n {
-            let (a0, a1) = (i as f64 * std::f64::consts::TAU / n as f64, (i + 1) as f64 * std::f64::consts::TAU / n as f64);
-            cv.line(px([a0.cos(), a0.sin()]), px([a1.cos(), a1.sin()]), [0, 0, 0]);
-        }
+        unit_circle(&mut cv, &px);
         for h in hexagons {
             let col = pants_color(h.pants, n_pants);
             for k in 0..6 {
@@ -121,4 +117,13 @@ pub fn pants_picture(
         }
     }
     cv
+}
+
+/// The unit circle (the boundary of the Poincaré / Klein disk) in black, through the pixel map `px`.
+pub(crate) fn unit_circle(cv: &mut Canvas, px: &dyn Fn([f64; 2]) -> [f64; 2]) {
+    let n = 256;
+    for i in 0..n {
+        let (a0, a1) = (i as f64 * std::f64::consts::TAU / n as f64, (i + 1) as f64 * std::f64::consts::TAU / n as f64);
+        cv.line(px([a0.cos(), a0.sin()]), px([a1.cos(), a1.sin()]), [0, 0, 0]);
+    }
 }

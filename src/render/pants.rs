@@ -71,11 +71,7 @@ pub fn hexagon_meshes_picture(meshes: &[HexagonMeshPicture], curves: &[Vec<[f64;
             let p = view.px(z);
             [p[0] + off, p[1]]
         };
-        let k = 256;
-        for i in 0..k {
-            let (a0, a1) = (i as f64 * std::f64::consts::TAU / k as f64, (i + 1) as f64 * std::f64::consts::TAU / k as f64);
-            cv.line(px([a0.cos(), a0.sin()]), px([a1.cos(), a1.sin()]), [0, 0, 0]);
-        }
+        super::hexagons::unit_circle(&mut cv, &px);
         for (i, m) in meshes.iter().enumerate() {
             let pts = if klein { m.klein } else { m.poincare };
             let col = hexagon_color(i, n);
