@@ -141,7 +141,8 @@ fn mesh_stage(stage: &'static str) -> impl Fn(crate::mesh::MeshError) -> Registe
     move |e| RegisterError::stage(stage, e)
 }
 
-fn bbox_diagonal(p: &[[f64; 3]]) -> f64 {
+/// Bounding-box diagonal of the points.
+pub(super) fn bbox_diagonal(p: &[[f64; 3]]) -> f64 {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for q in p {
         for k in 0..3 {

@@ -821,7 +821,7 @@ impl<'c, 'a> LineWalk<'c, 'a> {
 }
 
 /// Klein-model ideal end points of the chord through interior points `p → q`.
-fn chord_ends(p: [f64; 2], q: [f64; 2]) -> Option<(C64, C64)> {
+pub(crate) fn chord_ends(p: [f64; 2], q: [f64; 2]) -> Option<(C64, C64)> {
     let d = [q[0] - p[0], q[1] - p[1]];
     let dd = d[0] * d[0] + d[1] * d[1];
     if !(dd > 0.0) {

@@ -473,10 +473,9 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
             [0, 1, 2].map(|k| 0.5 * kw[e[(k + 1) % 3].idx()])
         })
         .collect();
-    let src_tris: Vec<[u32; 3]> = hs.triangles().to_vec();
     let target_area: f64 = tareas.iter().sum();
     let ev = verify::registration::evaluate(&verify::registration::RegistrationInput {
-        triangles: &src_tris,
+        triangles: hs.triangles(),
         n_vertices: hs.n_vertices(),
         lifts: &lifts,
         weights: &weights,

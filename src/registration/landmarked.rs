@@ -475,16 +475,9 @@ fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
+/// The bounding-box diagonal ([`super::euclidean::bbox_diagonal`]), kept positive (a divisor).
 fn bbox_diagonal(p: &[[f64; 3]]) -> f64 {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for q in p {
-        for k in 0..3 {
-            lo[k] = lo[k].min(q[k]);
-            hi[k] = hi[k].max(q[k]);
-        }
-    }
-    dist3(lo, hi).max(f64::MIN_POSITIVE)
+    super::euclidean::bbox_diagonal(p).max(f64::MIN_POSITIVE)
 }
 
 /// Distance of `p` from the polyline `pts` (closed: with the closing segment).

@@ -168,25 +168,10 @@ fn local_to_frame(z: &[C64; 3]) -> impl Fn(C64) -> C64 {
     move |w: C64| from_origin(z0, rot * w)
 }
 
-/// Klein-model ideal end points of the chord through interior points `p → q`.
+/// Klein-model ideal end points of the chord through interior points `p → q`
+/// ([`super::geodesics::chord_ends`]) as coordinate pairs.
 fn chord_ends(p: [f64; 2], q: [f64; 2]) -> Option<([f64; 2], [f64; 2])> {
-    let d = [q[0] - p[0], q[1] - p[1]];
-    let dd = d[0] * d[0] + d[1] * d[1];
-    if !(dd > 0.0) {
-        return None;
-    }
-    let pd = p[0] * d[0] + p[1] * d[1];
-    let pp = p[0] * p[0] + p[1] * p[1];
-    let disc = pd * pd - dd * (pp - 1.0);
-    if !(disc > 0.0) {
-        return None;
-    }
-    let (t0, t1) = ((-pd - disc.sqrt()) / dd, (-pd + disc.sqrt()) / dd);
-    let e = |t: f64| {
-        let z = C64::new(p[0] + t * d[0], p[1] + t * d[1]).unit();
-        [z.re, z.im]
-    };
-    Some((e(t0), e(t1)))
+    super::geodesics::chord_ends(p, q).map(|(a, b)| ([a.re, a.im], [b.re, b.im]))
 }
 
 fn sign_left(s: Sign) -> bool {
