@@ -88,7 +88,30 @@ fn main() {
                     secs / flow,
                     r.report.all_passed(),
                 );
+                // a hash of the map's bits (faces, weights, cross ratios, energies): equal
+                // across thread counts and across refactorings that keep the arithmetic
+                let mut hash = 0xcbf2_9ce4_8422_2325u64;
+                let mut eat = |x: u64| hash = (hash ^ x).wrapping_mul(0x0100_0000_01b3);
+                r.map.target_face.iter().for_each(|&f| eat(f as u64));
+                r.map.barycentric.iter().flatten().for_each(|b| eat(b.to_bits()));
+                r.map.cross_ratio.iter().flatten().for_each(|z| {
+                    eat(z.re.to_bits());
+                    eat(z.im.to_bits())
+                });
+                r.energy.iter().for_each(|e| eat(e.to_bits()));
+                println!("#   map_hash {hash:016x}, energy {:?}, threads {}", r.energy, rayon::current_num_threads());
+                if let Some(m) = r.report.measurements.iter().find(|m| m.name == "sweeps") {
+                    println!("#   sweeps: {}", m.detail);
+                }
                 println!("#   stages: {}", r.report.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
+                // the nested stages (the two uniformizations: flow, layout, deck group, ...)
+                fn nested(r: &conformal::report::Report, depth: usize) {
+                    for s in &r.stages {
+                        println!("#   {}{}: {}", "  ".repeat(depth), s.algorithm, s.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
+                        nested(s, depth + 1);
+                    }
+                }
+                nested(&r.report, 0);
                 for c in r.report.failed_checks() {
                     println!("#   {}", conformal::report::failed_check_line(c));
                 }

@@ -268,3 +268,39 @@ fn paired_loops_check_the_transferred_classes() {
     let e = register(&src, &tgt, &RegisterParams { loops_src: ls, loops_tgt: lt2, ..RegisterParams::default() }).expect_err("crossed loops");
     assert!(matches!(e, RegisterError::Correspondence(ref d) if d.contains("paired loop 0")), "{e}");
 }
+
+/// Bit patterns of a map (face, barycentric weights, cross ratios), for exact comparison.
+fn map_bits(r: &Registration) -> Vec<u64> {
+    let m = &r.map;
+    let mut out: Vec<u64> = m.target_face.iter().map(|&f| f as u64).collect();
+    out.extend(m.barycentric.iter().flat_map(|b| b.map(f64::to_bits)));
+    if let Some(c) = &m.cross_ratio {
+        out.extend(c.iter().flat_map(|z| [z.re.to_bits(), z.im.to_bits()]));
+    }
+    out.extend(r.energy.iter().map(|e| e.to_bits()));
+    out
+}
+
+/// Determinism across thread counts: the two uniformizations (with the source-only work
+/// beside them) run side by side and the diffusion's edge terms in parallel, yet one and two
+/// rayon threads give the same map bits (faces, weights, cross ratios, energies) on
+/// eight.off → eight.nf7k.off. Planted: one weight moved by one ulp is told apart by the
+/// same comparison.
+#[test]
+fn one_and_two_threads_give_identical_map_bits() {
+    let (src, tgt) = (read(EIGHT), moved(&read(NF7K)));
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| register(&src, &tgt, &RegisterParams::default())).expect("registration")
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.sweeps, b.sweeps);
+    let (ba, bb) = (map_bits(&a), map_bits(&b));
+    assert_eq!(ba.len(), bb.len());
+    let differing = ba.iter().zip(&bb).filter(|(x, y)| x != y).count();
+    assert_eq!(differing, 0, "{differing} words differ between 1 and 2 threads");
+    // planted: one barycentric weight one ulp off
+    let mut c = b.clone();
+    c.map.barycentric[17][1] = f64::from_bits(c.map.barycentric[17][1].to_bits() + 1);
+    assert_ne!(map_bits(&c), ba, "the bit comparison must see a one-ulp change");
+}

@@ -401,15 +401,30 @@ pub struct TransferredEdges {
 pub fn transfer_edges(src: &HalfEdgeMesh, phi: &[u32], cover: &TargetCover, max_visits: usize) -> Result<TransferredEdges, String> {
     let tmesh = &cover.charts.layout.mesh;
     let h_of: Vec<Mobius> = (0..tmesh.n_halfedges()).map(|i| cover.halfedge_holonomy(HalfedgeId::from_idx(i))).collect();
-    let mut search = PathSearch::new(tmesh.n_vertices());
-    let mut holonomy = Vec::with_capacity(src.n_edges());
-    for e in 0..src.n_edges() {
-        let [v, w] = src.edge_vertices(crate::EdgeId(e as u32));
-        let (a, b) = (phi[v.idx()], phi[w.idx()]);
-        let m = search
-            .holonomy(tmesh, &h_of, a, b, max_visits)
-            .ok_or_else(|| format!("source edge {e} ({} – {}): target vertices {a} and {b} are not joined within {max_visits} vertices", v.idx(), w.idx()))?;
-        holonomy.push(m);
+    // each edge's breadth-first search depends on its two end points only: fixed chunks of
+    // edges searched in parallel (one search state per chunk) give the same holonomies as the
+    // serial loop, and the first failing edge is reported (chunks in order)
+    use rayon::prelude::*;
+    const CHUNK: usize = 4096;
+    let ne = src.n_edges();
+    let chunks: Vec<Result<Vec<Mobius>, String>> = (0..ne.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut search = PathSearch::new(tmesh.n_vertices());
+            (c * CHUNK..((c + 1) * CHUNK).min(ne))
+                .map(|e| {
+                    let [v, w] = src.edge_vertices(crate::EdgeId(e as u32));
+                    let (a, b) = (phi[v.idx()], phi[w.idx()]);
+                    search.holonomy(tmesh, &h_of, a, b, max_visits).ok_or_else(|| {
+                        format!("source edge {e} ({} – {}): target vertices {a} and {b} are not joined within {max_visits} vertices", v.idx(), w.idx())
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let mut holonomy = Vec::with_capacity(ne);
+    for c in chunks {
+        holonomy.extend(c?);
     }
     Ok(TransferredEdges { holonomy })
 }
@@ -429,7 +444,10 @@ pub fn halfedge_transfer(src: &HalfEdgeMesh, t: &TransferredEdges, h: HalfedgeId
 /// Per source face the distance of `K_01 K_12 K_20` to the identity (`±I`, Frobenius): 0 up
 /// to rounding when the transferred classes extend over the face.
 pub fn face_relations(src: &HalfEdgeMesh, t: &TransferredEdges) -> Vec<f64> {
+    use rayon::prelude::*;
+    // per face independent: the same values with any number of threads
     (0..src.n_faces())
+        .into_par_iter()
         .map(|f| {
             let fid = crate::FaceId(f as u32);
             let mut m = Mobius::IDENTITY;

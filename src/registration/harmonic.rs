@@ -247,26 +247,41 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     if !(params.tolerance > 0.0 && params.tolerance.is_finite()) {
         return Err(unsupported(format!("tolerance {} must be finite and positive", params.tolerance)));
     }
-    // 1. uniformize
+    // 1. uniformize. The two uniformizations are independent: run them side by side. The
+    // source arm also does the work that needs only the source (the positions-only initial
+    // correspondence, the source's charts and generator products, its hyperbolic faces and
+    // weights, the symbolic analysis of the diffusion matrix, whose pattern is the source's
+    // edge graph), the target arm the target's face areas: the target is usually the larger
+    // mesh, so this fills the source arm's wait. Each arm computes exactly what the serial
+    // order did, so the results are bit-identical with any number of threads.
     let up = UniformizeParams { policy: params.policy, ..UniformizeParams::default() };
     let uni = |m: &HalfEdgeMesh, pos: &[[f64; 3]], stage: &'static str| -> Result<Uniformization, RegisterError> {
         let l0 = EdgeLengths::from_positions(m, pos).map_err(|e| RegisterError::stage(stage, e))?;
         uniformize(m, &l0, &up).map_err(|e| RegisterError::stage(stage, e))
     };
-    // the two uniformizations are independent: run them side by side
-    let ((us, ts_s), (ut, tt_s)) = rayon::join(
+    let ((src_side, ts_s, tsp_s), (tgt_side, tt_s)) = rayon::join(
         || {
             let t0 = Instant::now();
-            (uni(&hs, source.positions(), "uniformize source"), t0.elapsed().as_secs_f64())
+            let us = uni(&hs, source.positions(), "uniformize source");
+            let t_u = t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let side = us.and_then(|us| source_side(&hs, source.positions(), target.positions(), us));
+            (side, t_u, t1.elapsed().as_secs_f64())
         },
         || {
             let t0 = Instant::now();
-            (uni(&ht, target.positions(), "uniformize target"), t0.elapsed().as_secs_f64())
+            let side = uni(&ht, target.positions(), "uniformize target").and_then(|ut| {
+                let (_, tareas) = hyperbolic_faces(&ht, &ut.ricci.lengths).map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
+                Ok((ut, tareas))
+            });
+            (side, t0.elapsed().as_secs_f64())
         },
     );
-    let (us, ut) = (us?, ut?);
     report.time("uniformize_source", ts_s);
     report.time("uniformize_target", tt_s);
+    report.time("source_preparation", tsp_s);
+    let (src_side, (ut, tareas)) = (src_side?, tgt_side?);
+    let SourceSide { uni: us, init, generator_products, angles, areas, kw, analysis } = src_side;
     let (Some(lt), Some(gt)) = (&ut.layout, &ut.group) else {
         return Err(unsupported("the target uniformization has no layout / deck group".into()));
     };
@@ -275,8 +290,6 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     };
     // 2. correspondence
     let t0 = Instant::now();
-    let init = initial_correspondence(source.positions(), target.positions())
-        .ok_or_else(|| unsupported("degenerate meshes (fewer than 4 vertices or zero extent)".into()))?;
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
     let tr = checked_transfer(&hs, &init.target_vertex, &cover, &mut report)?;
@@ -327,19 +340,12 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     );
     report.measure("target_pairing_mismatch", cover.pairing_mismatch, "max |pos(a_f) − P(h) pos(a_g)| over the target's cut corners");
     // ρ on the source's tree–cotree generators, and the source relation
-    let src_charts = Charts::new(ls, gs).map_err(|e| RegisterError::stage("source charts", e))?;
-    let src_cover = TargetCover::new(&src_charts).map_err(|d| RegisterError::Correspondence(format!("source cover: {d}")))?;
     let mut rho = Vec::new();
     let mut conv = 0.0f64;
     for (k, lp) in ls.generators.genus_loops.iter().enumerate() {
-        let mut m = Mobius::IDENTITY;
-        let mut ms = Mobius::IDENTITY;
-        for &h in lp {
-            m = m.compose(&halfedge_transfer(&hs, &tr, h));
-            ms = ms.compose(&src_cover.halfedge_holonomy(h));
-        }
-        if let Some(g) = gs.generators.get(k) {
-            conv = conv.max(matrix_distance(&ms, &g.map));
+        let m = lp.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&halfedge_transfer(&hs, &tr, h)));
+        if let (Some(g), Some(ms)) = (gs.generators.get(k), generator_products.get(k)) {
+            conv = conv.max(matrix_distance(ms, &g.map));
         }
         rho.push(m);
     }
@@ -392,11 +398,8 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         );
     }
     report.time("correspondence", t0.elapsed().as_secs_f64());
-    // 3. weights and the initial map
+    // 3. weights (computed in the source arm) and the initial map
     let t0 = Instant::now();
-    let (angles, areas) = hyperbolic_faces(&hs, &us.ricci.lengths).map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
-    let (_, tareas) = hyperbolic_faces(&ht, &ut.ricci.lengths).map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
-    let kw = cot_weights(&hs, &angles);
     let mean_w = kw.iter().map(|x| x.abs()).sum::<f64>() / kw.len().max(1) as f64;
     let floor = 1e-3 * mean_w;
     let negative = kw.iter().filter(|&&x| x < 0.0).count();
@@ -408,7 +411,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
     let t0 = Instant::now();
-    let d = diffuse(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &[])?;
+    let d = diffuse_analyzed(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &[], Some(analysis))?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
     report.time("diffusion_assembly", d.secs[0]);
     report.time("diffusion_factor_solve", d.secs[1]);
@@ -465,7 +468,10 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("locate", t0.elapsed().as_secs_f64());
     // 6. evaluation (verify)
     let t0 = Instant::now();
-    let lifts: Vec<[[[f64; 2]; 3]; 3]> = (0..hs.n_faces()).map(|t| [0, 1, 2].map(|k| face_lift(&hs, &tr, &d.f, t, k).map(|z| [z.re, z.im]))).collect();
+    let lifts: Vec<[[[f64; 2]; 3]; 3]> = {
+        use rayon::prelude::*;
+        (0..hs.n_faces()).into_par_iter().map(|t| [0, 1, 2].map(|k| face_lift(&hs, &tr, &d.f, t, k).map(|z| [z.re, z.im]))).collect()
+    };
     let weights: Vec<[f64; 3]> = (0..hs.n_faces())
         .map(|f| {
             let e = hs.face_edges(FaceId(f as u32));
@@ -494,7 +500,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     );
     report.push_check(verify::registration::landmark_check(&[], 0.0));
     // curvature-map difference between corresponding points (3D embeddings)
-    let (ks, kt) = (normalised_curvature(source), normalised_curvature(target));
+    let (ks, kt) = rayon::join(|| normalised_curvature(source), || normalised_curvature(target));
     let ttri = target.triangles();
     let mut dk: Vec<f64> = (0..hs.n_vertices())
         .map(|v| {
@@ -532,6 +538,44 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         report: report.clone(),
     };
     report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)
+}
+
+/// What the closed pipeline computes from the source alone, in the source arm of the
+/// uniformizations' join ([`register_hyperbolic`]).
+struct SourceSide {
+    uni: Uniformization,
+    init: super::correspondence::InitialCorrespondence,
+    /// Per tree–cotree genus loop of the source, the product of its cover's half-edge
+    /// holonomies (to compare with the source's deck generators).
+    generator_products: Vec<Mobius>,
+    angles: Vec<[f64; 3]>,
+    areas: Vec<f64>,
+    kw: Vec<f64>,
+    /// The symbolic analysis of the diffusion's Newton matrix (pattern: the source's edges).
+    analysis: crate::linalg::SparseCholesky,
+}
+
+fn source_side(hs: &HalfEdgeMesh, src_pos: &[[f64; 3]], tgt_pos: &[[f64; 3]], us: Uniformization) -> Result<SourceSide, RegisterError> {
+    let unsupported = |d: String| RegisterError::Unsupported { method: "hyperbolic", detail: d };
+    // the symbolic analysis is the job a thread done with the target's uniformization steals
+    let (rest, analysis) = rayon::join(
+        || -> Result<_, RegisterError> {
+            let init = initial_correspondence(src_pos, tgt_pos).ok_or_else(|| unsupported("degenerate meshes (fewer than 4 vertices or zero extent)".into()))?;
+            let (Some(ls), Some(gs)) = (&us.layout, &us.group) else {
+                return Err(unsupported("the source uniformization has no layout / deck group".into()));
+            };
+            let src_charts = Charts::new(ls, gs).map_err(|e| RegisterError::stage("source charts", e))?;
+            let src_cover = TargetCover::new(&src_charts).map_err(|d| RegisterError::Correspondence(format!("source cover: {d}")))?;
+            let generator_products: Vec<Mobius> =
+                ls.generators.genus_loops.iter().map(|lp| lp.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&src_cover.halfedge_holonomy(h)))).collect();
+            let (angles, areas) = hyperbolic_faces(hs, &us.ricci.lengths).map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
+            let kw = cot_weights(hs, &angles);
+            Ok((init, generator_products, angles, areas, kw))
+        },
+        || newton_analysis(hs),
+    );
+    let (init, generator_products, angles, areas, kw) = rest?;
+    Ok(SourceSide { uni: us, init, generator_products, angles, areas, kw, analysis: analysis? })
 }
 
 /// The edge-by-edge transfer of the homotopy classes through the vertex correspondence `phi`

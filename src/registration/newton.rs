@@ -278,6 +278,102 @@ pub(super) fn project_step(constraints: &[Slide], f: &[C64], delta: &mut [C64]) 
     }
 }
 
+/// The Newton-system terms of edge `e` at the images `f` (see [`diffuse`]).
+fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
+    let (fv, fw) = (f[e.v], f[e.w]);
+    let q = e.m.apply_c64(fw);
+    let qw = e.minv.apply_c64(fv);
+    let lv = log0(to_origin(fv, q)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+    let lw = log0(to_origin(fw, qw)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+    // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
+    let [_, _, c, d] = e.m.entries();
+    let den1 = c * fw + d;
+    let den2 = C64::ONE - fv.conj() * q;
+    let p = (e.m.det() / (den1 * den1 * den2 * den2)).unit();
+    // Hessian of ½ k ρ²(x, y), x = δ_v, y = P δ_w (frame at f(v)): with u the unit
+    // direction of the geodesic and n = i u, in curvature −1
+    //   |x − y|² + (c1 − 1)((n·x)² + (n·y)²) − 2 (c2 − 1)(n·x)(n·y),
+    //   c1 = ρ coth ρ, c2 = ρ / sinh ρ   (Jacobi fields; the flat limit is |x − y|²).
+    let dd = lv.abs();
+    let (c1m, c2m, nv) = if dd > 1e-300 {
+        let u = lv.scale(1.0 / dd);
+        let c1m = if dd < 1e-4 { dd * dd / 3.0 } else { dd / dd.tanh() - 1.0 };
+        let c2m = if dd < 1e-4 { -dd * dd / 6.0 } else { dd / dd.sinh() - 1.0 };
+        (c1m, c2m, C64::new(-u.im, u.re))
+    } else {
+        (0.0, 0.0, C64::ZERO)
+    };
+    let nw = p.conj() * nv;
+    let k = e.k;
+    // off-diagonal block: −k P (as a real 2×2) − k (c2 − 1) n n_wᵀ
+    let block = [
+        -k * p.re - k * c2m * nv.re * nw.re,
+        k * p.im - k * c2m * nv.re * nw.im,
+        -k * p.im - k * c2m * nv.im * nw.re,
+        -k * p.re - k * c2m * nv.im * nw.im,
+    ];
+    Ok(EdgeTerm { block, nv, nw, c1k: k * c1m, rv: C64::new(e.k * lv.re, e.k * lv.im), rw: C64::new(e.k * lw.re, e.k * lw.im) })
+}
+
+/// The Newton matrix of the diffusion (`2n × 2n`, real): per vertex its symmetric 2×2
+/// diagonal block `diag[v] = [d00, d01, d11]`, per edge `i` with end points `ends(i) = (v, w)`
+/// the row-major 2×2 block `blocks[i]` at `(v, w)` and its transpose at `(w, v)`. The pattern
+/// depends only on `n` and the end points (so one symbolic analysis serves every sweep).
+pub(super) fn newton_matrix(
+    n: usize,
+    ends: impl Fn(usize) -> (usize, usize),
+    blocks: &[[f64; 4]],
+    diag: &[[f64; 3]],
+) -> Result<faer::sparse::SparseColMat<usize, f64>, RegisterError> {
+    let mut t = Triplets::with_capacity(2 * n, 2 * n, 4 * n + 8 * blocks.len());
+    for (v, d) in diag.iter().enumerate() {
+        t.push(2 * v, 2 * v, d[0]);
+        t.push(2 * v, 2 * v + 1, d[1]);
+        t.push(2 * v + 1, 2 * v, d[1]);
+        t.push(2 * v + 1, 2 * v + 1, d[2]);
+    }
+    for (i, b) in blocks.iter().enumerate() {
+        // the real 2×2 block B of (v, w) (row-major b), and Bᵀ at (w, v)
+        let (v, w) = ends(i);
+        t.push(2 * v, 2 * w, b[0]);
+        t.push(2 * v, 2 * w + 1, b[1]);
+        t.push(2 * v + 1, 2 * w, b[2]);
+        t.push(2 * v + 1, 2 * w + 1, b[3]);
+        t.push(2 * w, 2 * v, b[0]);
+        t.push(2 * w, 2 * v + 1, b[2]);
+        t.push(2 * w + 1, 2 * v, b[1]);
+        t.push(2 * w + 1, 2 * v + 1, b[3]);
+    }
+    t.to_csc().map_err(|e| RegisterError::stage("diffusion matrix", e))
+}
+
+/// The symbolic analysis (ordering, elimination tree) of the diffusion's Newton matrix on the
+/// edges of `hs` in [`energy_edges`]' order: it depends on the connectivity only, so the
+/// closed pipeline runs it beside the target's uniformization. The values used are a
+/// placeholder (identity diagonal, zero blocks); [`diffuse_analyzed`] factors the real ones.
+pub(super) fn newton_analysis(hs: &HalfEdgeMesh) -> Result<SparseCholesky, RegisterError> {
+    let n = hs.n_vertices();
+    let ends: Vec<(usize, usize)> = (0..hs.n_edges())
+        .map(|e| {
+            let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
+            (v.idx(), w.idx())
+        })
+        .collect();
+    let a = newton_matrix(n, |i| ends[i], &vec![[0.0; 4]; ends.len()], &vec![[1.0, 0.0, 1.0]; n])?;
+    SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
+}
+
+/// One edge's contribution to the Newton system (see [`diffuse`]): the off-diagonal block,
+/// the curvature parts of the two diagonal blocks (`n n^T` scaled), and the two residuals.
+struct EdgeTerm {
+    block: [f64; 4],
+    nv: C64,
+    nw: C64,
+    c1k: f64,
+    rv: C64,
+    rw: C64,
+}
+
 /// The Riemannian Newton diffusion (module doc) with per-vertex constraints
 /// (`constraints` empty: every vertex free; else one [`Slide`] per vertex).
 pub(super) fn diffuse(
@@ -289,32 +385,26 @@ pub(super) fn diffuse(
     max_sweeps: usize,
     constraints: &[Slide],
 ) -> Result<Diffusion, RegisterError> {
+    diffuse_analyzed(src, tr, edges, f0, tol, max_sweeps, constraints, None)
+}
+
+/// [`diffuse`] with the Newton matrix's symbolic analysis done beforehand
+/// ([`newton_analysis`] of the same mesh; `None`: analysed at the first factorization).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn diffuse_analyzed(
+    src: &HalfEdgeMesh,
+    tr: &TransferredEdges,
+    edges: &[Edge],
+    f0: Vec<C64>,
+    tol: f64,
+    max_sweeps: usize,
+    constraints: &[Slide],
+    analysis: Option<SparseCholesky>,
+) -> Result<Diffusion, RegisterError> {
     let n = f0.len();
     let mut f = f0;
-    // the sparsity pattern (fixed): per vertex its 2×2 diagonal block, per edge two 2×2 blocks
-    let build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<faer::sparse::SparseColMat<usize, f64>, RegisterError> {
-        let mut t = Triplets::with_capacity(2 * n, 2 * n, 4 * n + 8 * edges.len());
-        for (v, d) in diag.iter().enumerate() {
-            t.push(2 * v, 2 * v, d[0]);
-            t.push(2 * v, 2 * v + 1, d[1]);
-            t.push(2 * v + 1, 2 * v, d[1]);
-            t.push(2 * v + 1, 2 * v + 1, d[2]);
-        }
-        for (e, b) in edges.iter().zip(blocks) {
-            // the real 2×2 block B of (v, w) (row-major b), and Bᵀ at (w, v)
-            let (v, w) = (e.v, e.w);
-            t.push(2 * v, 2 * w, b[0]);
-            t.push(2 * v, 2 * w + 1, b[1]);
-            t.push(2 * v + 1, 2 * w, b[2]);
-            t.push(2 * v + 1, 2 * w + 1, b[3]);
-            t.push(2 * w, 2 * v, b[0]);
-            t.push(2 * w, 2 * v + 1, b[2]);
-            t.push(2 * w + 1, 2 * v, b[1]);
-            t.push(2 * w + 1, 2 * v + 1, b[3]);
-        }
-        t.to_csc().map_err(|e| RegisterError::stage("diffusion matrix", e))
-    };
-    let mut chol: Option<SparseCholesky> = None;
+    let build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| newton_matrix(n, |i| (edges[i].v, edges[i].w), blocks, diag);
+    let mut chol: Option<SparseCholesky> = analysis;
     let mut e_cur = energy(edges, &f);
     let mut out = Diffusion {
         f: vec![],
@@ -335,56 +425,31 @@ pub(super) fn diffuse(
         let ta = Instant::now();
         diag.iter_mut().for_each(|d| *d = [0.0; 3]);
         rhs.iter_mut().for_each(|r| *r = 0.0);
-        for (i, e) in edges.iter().enumerate() {
-            let (fv, fw) = (f[e.v], f[e.w]);
-            let q = e.m.apply_c64(fw);
-            let qw = e.minv.apply_c64(fv);
-            let lv = log0(to_origin(fv, q))
-                .map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
-            let lw = log0(to_origin(fw, qw))
-                .map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
-            // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
-            let [_, _, c, d] = e.m.entries();
-            let den1 = c * fw + d;
-            let den2 = C64::ONE - fv.conj() * q;
-            let p = (e.m.det() / (den1 * den1 * den2 * den2)).unit();
-            // Hessian of ½ k ρ²(x, y), x = δ_v, y = P δ_w (frame at f(v)): with u the unit
-            // direction of the geodesic and n = i u, in curvature −1
-            //   |x − y|² + (c1 − 1)((n·x)² + (n·y)²) − 2 (c2 − 1)(n·x)(n·y),
-            //   c1 = ρ coth ρ, c2 = ρ / sinh ρ   (Jacobi fields; the flat limit is |x − y|²).
-            let dd = lv.abs();
-            let (c1m, c2m, nv) = if dd > 1e-300 {
-                let u = lv.scale(1.0 / dd);
-                let c1m = if dd < 1e-4 { dd * dd / 3.0 } else { dd / dd.tanh() - 1.0 };
-                let c2m = if dd < 1e-4 { -dd * dd / 6.0 } else { dd / dd.sinh() - 1.0 };
-                (c1m, c2m, C64::new(-u.im, u.re))
-            } else {
-                (0.0, 0.0, C64::ZERO)
-            };
-            let nw = p.conj() * nv;
-            let k = e.k;
-            // off-diagonal block: −k P (as a real 2×2) − k (c2 − 1) n n_wᵀ
-            vals[i] = [
-                -k * p.re - k * c2m * nv.re * nw.re,
-                k * p.im - k * c2m * nv.re * nw.im,
-                -k * p.im - k * c2m * nv.im * nw.re,
-                -k * p.re - k * c2m * nv.im * nw.im,
-            ];
+        // per-edge terms in parallel (each depends on its edge only: the same bits with any
+        // number of threads), then accumulated in edge order
+        let terms: Vec<Result<EdgeTerm, RegisterError>> = {
+            use rayon::prelude::*;
+            edges.par_iter().with_min_len(1024).map(|e| edge_term(e, &f)).collect()
+        };
+        for (i, (e, term)) in edges.iter().zip(terms).enumerate() {
+            let term = term?;
+            vals[i] = term.block;
             let add = |d: &mut [f64; 3], m: C64, c: f64| {
                 d[0] += c * m.re * m.re;
                 d[1] += c * m.re * m.im;
                 d[2] += c * m.im * m.im;
             };
+            let k = e.k;
             diag[e.v][0] += k;
             diag[e.v][2] += k;
             diag[e.w][0] += k;
             diag[e.w][2] += k;
-            add(&mut diag[e.v], nv, k * c1m);
-            add(&mut diag[e.w], nw, k * c1m);
-            rhs[2 * e.v] += e.k * lv.re;
-            rhs[2 * e.v + 1] += e.k * lv.im;
-            rhs[2 * e.w] += e.k * lw.re;
-            rhs[2 * e.w + 1] += e.k * lw.im;
+            add(&mut diag[e.v], term.nv, term.c1k);
+            add(&mut diag[e.w], term.nw, term.c1k);
+            rhs[2 * e.v] += term.rv.re;
+            rhs[2 * e.v + 1] += term.rv.im;
+            rhs[2 * e.w] += term.rw.re;
+            rhs[2 * e.w + 1] += term.rw.im;
         }
         constrain_system(constraints, &f, edges, &mut vals, &mut diag, &mut rhs);
         // near the fixed point (last step full, displacement < 1e-4) the Hessian barely
@@ -453,6 +518,12 @@ pub(super) fn diffuse(
                     accepted = Some((g, e_new));
                     break;
                 }
+            }
+            if t * dmax < tol {
+                // a step below the tolerance that does not decrease E: E's change is its
+                // rounding (the fixed point is reached); halving further (up to 40 energy
+                // evaluations) would only move the images by less than the tolerance
+                break;
             }
             t *= 0.5;
         }
