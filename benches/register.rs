@@ -6,7 +6,10 @@
 //! Pairs: source `eight.off` midpoint-subdivided `k` times, target `eight.nf7k.off`
 //! subdivided `k − 1` times, rotated, translated and scaled (a similar genus-2 shape in another
 //! pose, about 1.14× the source's vertices). Prints per `k`: both vertex counts, Ricci-flow
-//! seconds, pipeline seconds and its stages, sweeps, ratio pipeline / flow, checks, load.
+//! seconds, pipeline seconds and its stages, sweeps, ratio pipeline / flow, checks, load;
+//! then `#` lines: a hash of the map's bits (equal for any `RAYON_NUM_THREADS`), the sweeps
+//! detail (displacements, steps, factorizations), the stage timings and the nested stages'
+//! (the two uniformizations: flow, layout, deck group).
 //!
 //! Run: `cargo bench --bench register` (default `k = 2 3`: 12k and 49k source vertices;
 //! `cargo bench --bench register -- 1 2 3 4` adds 3k and 196k). An argument `gR` instead pairs
