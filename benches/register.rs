@@ -18,6 +18,13 @@
 //! hyperbolic metrics with geodesic boundary, the Euclidean baseline as initial
 //! correspondence, Newton diffusion with fixed landmarks and a sliding boundary), timed against
 //! one Ricci flow of the source disk: `-- f0 f1 f2` gives 1.2k / 4.7k / 18.6k source vertices.
+//! An argument `c69` runs the real cortical pair of `scripts/conte69_pair.py` (conte69 32k left
+//! hemisphere without the medial wall, 29k vertices, to the x-mirrored right one; the vertex
+//! index is the fs_LR reference correspondence) with 5, 10 and 20 landmark curves, both
+//! methods: flips, bijectivity, landmark mismatch, median / 95th-percentile distance (mesh
+//! units, mm) of each image from its reference point, the pipeline's seconds and its stages.
+//! It reads the directory in `CONFORMAL_CONTE69` (the script's OUTDIR) and is skipped with a
+//! message when that is not set.
 use conformal::mesh::generate::midpoint_subdivide;
 use conformal::metric::EdgeLengths;
 use conformal::registration::{register, RegisterParams};
@@ -47,6 +54,10 @@ fn main() {
     let (eight, nf7k) = (read("eight.off"), read("eight.nf7k.off"));
     println!("k\tsrc_vertices\ttgt_vertices\tflow_s\tpipeline_s\tuniformize_s\tcorrespondence_s\tdiffusion_s\tlocate_s\tverify_s\tsweeps\tratio_pipeline_over_flow\tall_checks_passed\tloadavg");
     for k in ks {
+        if k == "c69" {
+            conte69();
+            continue;
+        }
         let mut landmarks = (Vec::new(), Vec::new());
         let (src, tgt) = if let Some(r) = k.strip_prefix('f').and_then(|r| r.parse::<usize>().ok()) {
             let base = sub(&read("face.off"), r);
@@ -94,6 +105,65 @@ fn main() {
                 }
             }
             Err(e) => println!("{k}\t{}\t{}\t{flow:.3}\t{secs:.3}\terror: {e}\t{load}", src.n_vertices(), tgt.n_vertices()),
+        }
+    }
+}
+
+/// The conte69 rows (module doc): both methods for 5, 10 and 20 curves.
+fn conte69() {
+    use conformal::registration::Method;
+    let Ok(dir) = std::env::var("CONFORMAL_CONTE69") else {
+        println!("# c69 skipped: set CONFORMAL_CONTE69 to the OUTDIR of scripts/conte69_pair.py");
+        return;
+    };
+    let dir = std::path::Path::new(&dir);
+    let (Ok(src), Ok(tgt)) = (conformal::mesh::io::read(&dir.join("lh.off")), conformal::mesh::io::read(&dir.join("rh_mirrored.off"))) else {
+        println!("# c69 skipped: no lh.off / rh_mirrored.off in {}", dir.display());
+        return;
+    };
+    let (hs, ht) = (HalfEdgeMesh::new(&src).expect("lh"), HalfEdgeMesh::new(&tgt).expect("rh"));
+    let (tp, tt) = (tgt.positions(), tgt.triangles());
+    println!("c69\tcurves\tmethod\tsrc_vertices\tpipeline_s\tflipped_faces\tbijective\tlandmark_mismatch\tmedian_mm\tp95_mm\tsweeps\tall_checks_passed\tloadavg");
+    for n in [5, 10, 20] {
+        let path = dir.join(format!("landmarks_{n}.txt"));
+        let (Ok(ls), Ok(lt)) = (conformal::topology::landmarks::read_landmarks(&path, &hs), conformal::topology::landmarks::read_landmarks(&path, &ht)) else {
+            println!("# c69 {n}: cannot read {}", path.display());
+            continue;
+        };
+        for method in [Method::Hyperbolic, Method::Euclidean] {
+            let t = Instant::now();
+            let r = register(&src, &tgt, &RegisterParams { method, policy: CheckPolicy::Lenient, landmarks_src: ls.clone(), landmarks_tgt: lt.clone(), ..Default::default() });
+            let secs = t.elapsed().as_secs_f64();
+            let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default().split_whitespace().take(3).collect::<Vec<_>>().join(" ");
+            match r {
+                Ok(r) => {
+                    let mut d: Vec<f64> = (0..src.n_vertices())
+                        .map(|v| {
+                            let (f, b) = (tt[r.map.target_face[v] as usize], r.map.barycentric[v]);
+                            let q: Vec<f64> = (0..3).map(|i| b[0] * tp[f[0] as usize][i] + b[1] * tp[f[1] as usize][i] + b[2] * tp[f[2] as usize][i]).collect();
+                            ((q[0] - tp[v][0]).powi(2) + (q[1] - tp[v][1]).powi(2) + (q[2] - tp[v][2]).powi(2)).sqrt()
+                        })
+                        .collect();
+                    d.sort_by(f64::total_cmp);
+                    let pct = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
+                    println!(
+                        "c69\t{n}\t{method:?}\t{}\t{secs:.3}\t{}\t{}\t{:.2e}\t{:.3}\t{:.3}\t{}\t{}\t{load}",
+                        src.n_vertices(),
+                        r.flipped_faces,
+                        r.bijective,
+                        r.landmark_mismatch,
+                        pct(0.5),
+                        pct(0.95),
+                        r.sweeps,
+                        r.report.all_passed()
+                    );
+                    println!("#   stages: {}", r.report.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
+                    for c in r.report.failed_checks() {
+                        println!("#   {}", conformal::report::failed_check_line(c));
+                    }
+                }
+                Err(e) => println!("c69\t{n}\t{method:?}\t{}\t{secs:.3}\terror: {e}\t{load}", src.n_vertices()),
+            }
         }
     }
 }

@@ -49,7 +49,11 @@ fn median_truth_error(pair: &LandmarkedPair, r: &Registration) -> f64 {
 }
 
 fn run_both(pp: &PairParams) -> (LandmarkedPair, Registration, Registration) {
-    let pair = landmarked_pair(&read("face.off"), pp).unwrap();
+    run_both_on(&read("face.off"), pp)
+}
+
+fn run_both_on(base: &Mesh, pp: &PairParams) -> (LandmarkedPair, Registration, Registration) {
+    let pair = landmarked_pair(base, pp).unwrap();
     let lenient = RegisterParams { policy: CheckPolicy::Lenient, ..params(&pair, Method::Hyperbolic) };
     let h = register(&pair.source, &pair.target, &lenient).unwrap();
     eprintln!("hyperbolic: {}", summary(&h));
@@ -123,4 +127,96 @@ fn unpaired_landmarks_and_different_topology_are_typed_errors() {
         Err(RegisterError::TopologyMismatch(d)) => assert!(d.contains("genus"), "{d}"),
         other => panic!("expected TopologyMismatch, got {:?}", other.map(|r| summary(&r))),
     }
+}
+
+/// The cut source surface of the 4.4k-vertex pair (face.off midpoint-subdivided once, 3 slits):
+/// ears trimmed, cut along the landmarks, with its Euclidean lengths.
+fn cut_4k() -> (conformal::topology::landmark_cut::LandmarkCut, conformal::metric::EdgeLengths) {
+    use conformal::topology::landmark_cut::{cut_along_landmarks, trim_boundary_ears};
+    let base = conformal::mesh::generate::midpoint_subdivide(&read("face.off")).unwrap();
+    let pair = landmarked_pair(&base, &PairParams::default()).unwrap();
+    let trim = trim_boundary_ears(&pair.source).unwrap();
+    let lm = trim.landmarks_to_trimmed(&pair.landmarks_src).unwrap();
+    let h0 = conformal::HalfEdgeMesh::new(&trim.mesh).unwrap();
+    let cut = cut_along_landmarks(&h0, &lm).unwrap();
+    let l0 = conformal::metric::EdgeLengths::from_positions(&h0, trim.mesh.positions()).unwrap();
+    (cut, l0)
+}
+
+/// Issue 12 at a real size: the landmarked pair at 4.4k source vertices (face.off subdivided
+/// once; last round it failed the cut surfaces' `layout_edge_length_mismatch`, 2.5e-8 relative
+/// on a hyperbolic side of 9e-7) passes every gated check, with the map certified.
+#[test]
+fn landmarked_pair_at_4k_vertices_is_certified() {
+    let base = conformal::mesh::generate::midpoint_subdivide(&read("face.off")).unwrap();
+    let (pair, h, e) = run_both_on(&base, &PairParams::default());
+    assert!(pair.source.n_vertices() >= 4000, "{}", pair.source.n_vertices());
+    assert_certified(&pair, &h, &e);
+}
+
+/// The cause of last round's slowness: on the cut 4.4k surface the inversive-distance flow
+/// crawled (3.1 -> 1.1 rad in 121 damped iterations, 12 s) before failing and falling back to
+/// Thurston's model (6 iterations). The probe abandons it after `PROBE_ITERATIONS`; the flow's
+/// whole iteration count (probe + fallback) is bounded accordingly, and the layout check
+/// passes on the resolved figure while the raw relative figure is far above 1e-9 (the short
+/// sides are real: the metric shrinks a boundary peninsula by 1e-5).
+#[test]
+fn cut_4k_surface_abandons_the_crawling_flow_and_resolves_its_short_sides() {
+    use conformal::report::Report;
+    use conformal::ricci::uniformize::{UniformizeParams, PROBE_ITERATIONS};
+    use conformal::topology::landmark_cut::{hyperbolic_metric, HyperbolicMetricParams};
+    let (cut, l0) = cut_4k();
+    let hp = HyperbolicMetricParams { uniformize: UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() }, policy: CheckPolicy::Lenient };
+    let (u, rep) = hyperbolic_metric(&cut, &l0, &hp).unwrap();
+    assert!(rep.all_passed(), "{:?}", rep.failed_checks());
+    fn find<'a>(r: &'a Report, name: &str) -> Option<&'a Report> {
+        if r.algorithm.starts_with(name) {
+            return Some(r);
+        }
+        r.stages.iter().find_map(|s| find(s, name))
+    }
+    let flow = &u.ricci.report;
+    let probe_note = flow.notes.iter().any(|n| n.contains("recomputed with the Thurston model") && n.contains(&format!("probe: not converged after {PROBE_ITERATIONS} iterations")));
+    assert!(probe_note, "{:?}", flow.notes);
+    assert!(flow.iterations <= PROBE_ITERATIONS + 20, "flow iterations {} (probe + fallback)", flow.iterations);
+    let lay_rep = find(&rep, "layout").expect("layout stage");
+    let m = |n: &str| lay_rep.measurements.iter().find(|x| x.name == n).unwrap_or_else(|| panic!("{n}")).value;
+    assert!(m("layout_placement_frame_rel_length_mismatch") > 1e-9, "the raw figure should exceed 1e-9 here");
+    assert!(m("layout_resolved_rel_length_mismatch") <= 1e-9);
+    // planted defect: the shortest side's end point moved by 10 allowances (still far below
+    // the side's own length) fails the resolved check
+    let lay = u.layout.as_ref().unwrap();
+    let tris = lay.triangles();
+    let fl: Vec<[f64; 3]> = (0..tris.len())
+        .map(|f| {
+            let e = |k: usize| lay.mesh.edge(conformal::HalfedgeId((3 * f + k) as u32)).idx();
+            [lay.lengths[e(1)], lay.lengths[e(2)], lay.lengths[e(0)]]
+        })
+        .collect();
+    let (mut fw, mut kw) = (0, 0);
+    for f in 0..tris.len() {
+        for k in 0..3 {
+            if fl[f][k] < fl[fw][kw] {
+                (fw, kw) = (f, k);
+            }
+        }
+    }
+    let pc = &lay.placed_coords;
+    // the allowance the layout uses, at the largest depth for every vertex (an upper bound)
+    let depth = m("layout_max_depth");
+    let allowance = conformal::ricci::layout::LAYOUT_RESOLUTION_ULPS + conformal::ricci::layout::LAYOUT_FRAME_ULPS_PER_STEP * depth;
+    let ulps = vec![allowance; pc.len()];
+    let ok = verify::layout::edge_length_mismatch_resolved(verify::layout::Placement::Disk(pc), tris, &fl, &ulps);
+    assert!(ok.check(1e-9).pass, "{ok:?}");
+    // (along the side, away from its other end point: it lengthens by 10 × allowance × ε sinh r)
+    let (v, w) = (tris[fw][(kw + 1) % 3] as usize, tris[fw][(kw + 2) % 3] as usize);
+    let mut moved = pc.clone();
+    let (z, y) = (moved[v], moved[w]);
+    let (dx, dy) = (z[0] - y[0], z[1] - y[1]);
+    let dl = dx.hypot(dy);
+    let step = 10.0 * allowance * f64::EPSILON * z[0].hypot(z[1]);
+    assert!(2.0 * step / (1.0 - z[0].hypot(z[1]).powi(2)) < 1e-2 * fl[fw][kw], "the planted move should be small against the side");
+    moved[v] = [z[0] + step * dx / dl, z[1] + step * dy / dl];
+    let bad = verify::layout::edge_length_mismatch_resolved(verify::layout::Placement::Disk(&moved), tris, &fl, &ulps);
+    assert!(!bad.check(1e-9).pass, "side {} of face {fw} (length {:.3e}): {bad:?}", kw, fl[fw][kw]);
 }

@@ -353,10 +353,12 @@ pub enum FuchsianError {
     #[error("layout is inconsistent: {0}")]
     Inconsistent(String),
     /// Two copies of a cut-graph vertex coincide, so a side pairing is undetermined.
-    #[error("branch {branch} of the cut graph has coincident endpoint copies; its side pairing is undetermined")]
+    #[error("branch {branch} of the cut graph: {detail}; its side pairing is undetermined")]
     DegeneratePairing {
         /// The branch.
         branch: usize,
+        /// Which step failed (coincident copies, the two-point map, its rounding to f64).
+        detail: String,
     },
 }
 
@@ -816,7 +818,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             }
         }
         if !(dm > 0.0) || dist(pb[0], pb[jm]) == 0.0 {
-            return Err(FuchsianError::DegeneratePairing { branch: bi });
+            return Err(FuchsianError::DegeneratePairing { branch: bi, detail: format!("coincident endpoint copies (baseline {dm:e})") });
         }
         let map = match g {
             Geometry::Hyperbolic => {
@@ -842,14 +844,21 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                     }
                     None => disk_two_point_hp(pa[0], pa[jm], pb[0], pb[jm]),
                 }
-                .ok_or(FuchsianError::DegeneratePairing { branch: bi })?;
+                .ok_or_else(|| FuchsianError::DegeneratePairing { branch: bi, detail: "the two-point map of its end copies is undetermined".into() })?;
                 let m = hp_round(&h).and_then(|m| su11_projection(&m));
+                if m.is_none() {
+                    let big = h.iter().map(|z| z.real().to_f64().abs().max(z.imag().to_f64().abs())).fold(0.0f64, f64::max);
+                    return Err(FuchsianError::DegeneratePairing {
+                        branch: bi,
+                        detail: format!("its {HP_BITS}-bit pairing (largest entry {big:.3e}) has no f64 SU(1,1) rounding (|a|^2 - |b|^2 = 1 cancels in f64 once the entries pass ~1e8: the pairing moves the root frame's far copies too far)"),
+                    });
+                }
                 hp_pairings.push(h);
                 m
             }
             _ => plane_two_point(pa[0], pa[jm], pb[0], pb[jm]),
         }
-        .ok_or(FuchsianError::DegeneratePairing { branch: bi })?;
+        .ok_or_else(|| FuchsianError::DegeneratePairing { branch: bi, detail: "the two-point map of its end copies is undetermined".into() })?;
         pairings.push(SidePairing { path: path.clone(), side_a, side_b, map });
     }
     // layout consistency (verify)

@@ -124,6 +124,29 @@ pub enum LayoutError {
     NotReached(usize),
 }
 
+/// The rounding allowance of the H² edge-length check for a vertex placed from a face at
+/// breadth-first depth `D`: `LAYOUT_RESOLUTION_ULPS + LAYOUT_FRAME_ULPS_PER_STEP × D` ulps of
+/// its chart, i.e. `|d − l| ≤ 1e-9 l + ε (u_a sinh r_a + u_b sinh r_b)` per side (`r` the
+/// hyperbolic distance of an end point from the chart origin,
+/// [`verify::layout::disk_resolution`]): a relative rounding `δ` of a point at distance `r`
+/// moves it by `δ·sinh r` of hyperbolic length, and so does a rigid frame error `δ` (a
+/// rotation about the origin moves it by `δ sinh r`, a translation of size `δ` by at most
+/// `δ cosh r`). Per end point: storing `z` (≤ 1 ulp), evaluating the face frame's Möbius map
+/// (≈ 8 flops), the check's own `|z − w|` (cancellation, ≤ 2): 16; and each of the `D` frame
+/// products along the breadth-first chain (two complex products and a renormalisation, ≤ 4
+/// relative roundings of the frame, first order). Measured, in units of
+/// `ε (sinh r_a + sinh r_b)`: 8.8 / 15.4 / 27 on face.off with 3 slits at 4.4k / 16.7k and the
+/// cut conte69 cortex at 29k (`layout_mismatch_in_resolution_units`). On a side of ordinary
+/// length (≥ 1e-3) the allowance changes the relative figure by < 1e-9 only for `D·sinh r`
+/// above 1e3; a point moved by more than its allowance still fails. Surfaces whose conformal
+/// factor varies over many orders (a narrow peninsula of the boundary is shrunk exponentially
+/// by a hyperbolic metric with geodesic boundary) have sides of 1e-7–1e-6 far out in the
+/// chart: no f64 chart resolves them to 1e-9 relative.
+pub const LAYOUT_RESOLUTION_ULPS: f64 = 16.0;
+
+/// Per breadth-first step of the frame chain (see [`LAYOUT_RESOLUTION_ULPS`]).
+pub const LAYOUT_FRAME_ULPS_PER_STEP: f64 = 4.0;
+
 /// Parameters of [`layout`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LayoutParams {
@@ -503,6 +526,8 @@ pub fn layout(
     let mut p2 = Vec::new();
     let mut placed_coords = Vec::new();
     let mut placed_frame = None;
+    // per sliced vertex: the breadth-first depth of the face it was placed from (E², H²)
+    let mut vdepth: Vec<u32> = Vec::new();
     let (first, k0) = if geometry == Geometry::Spherical {
         p3 = vec![[0.0f64; 3]; nv];
         let mut placed = vec![false; nv];
@@ -554,6 +579,7 @@ pub fn layout(
         let mut entry_corner = vec![0u8; nf];
         entry_corner[first.idx()] = k0 as u8;
         let mut source: Vec<Option<Source>> = vec![None; nv];
+        let mut depth = vec![0u32; nf];
         // the frame of the half-edge of face f leaving corner i
         let halfedge_frame = |entry: &[Frame], entry_corner: &[u8], f: usize, i: usize| -> Frame {
             let mut fr = entry[f];
@@ -591,6 +617,7 @@ pub fn layout(
                 // the twin's frame: along h by its length, then turn around
                 let fh = halfedge_frame(&entry, &entry_corner, f, k);
                 entry[gi] = fh.compose(Frame::step(face_l[f][(k + 2) % 3], REVERSE, hyperbolic), hyperbolic);
+                depth[gi] = depth[f] + 1;
                 let j = t.idx() - 3 * gi;
                 entry_corner[gi] = j as u8;
                 let cv = sm.head(sm.next(t));
@@ -622,6 +649,10 @@ pub fn layout(
         };
         p2 = vec![C64::ZERO; nv];
         let keep_placed = hyperbolic && normalise.is_some();
+        // the output frame adds the chain to the root face (the checked frame is the
+        // placement frame when kept, else the output one)
+        let extra = if normalise.is_some() && !keep_placed { depth[out_first.0.idx()] } else { 0 };
+        vdepth = source.iter().map(|s| s.map(|s| depth[s.face as usize] + extra).unwrap_or(0)).collect();
         let mut placed_p = if keep_placed { vec![C64::ZERO; nv] } else { Vec::new() };
         for (v, s) in source.iter().enumerate() {
             let Some(s) = s else { continue };
@@ -683,13 +714,39 @@ pub fn layout(
     } else {
         None
     };
-    let checked = placed_mm.as_ref().unwrap_or(&mm);
+    // the checked figure: each side's mismatch beyond the f64 resolution of its end points
+    // (`LAYOUT_RESOLUTION_ULPS`), relative to the side — see the constant
+    let resolved = if hyperbolic {
+        let pc: &[[f64; 2]] = if placed_mm.is_some() { &placed_coords } else { &coords };
+        let ulps: Vec<f64> = vdepth.iter().map(|&d| LAYOUT_RESOLUTION_ULPS + LAYOUT_FRAME_ULPS_PER_STEP * d as f64).collect();
+        let r = verify::layout::edge_length_mismatch_resolved(verify::layout::Placement::Disk(pc), &sliced.triangles, &face_l, &ulps);
+        report.measure("layout_resolved_rel_length_mismatch", r.max_rel, "max over face sides of max(0, |d - l| - eps (u_a sinh r_a + u_b sinh r_b)) / l in the checked frame, u = 16 + 4 x breadth-first depth (the checked figure)");
+        report.measure("layout_max_depth", vdepth.iter().copied().max().unwrap_or(0) as f64, "largest breadth-first depth of a vertex's placing face (frame chain length)");
+        // the same sides in units of the allowance's scale, eps (sinh r_a + sinh r_b)
+        let mut units = 0.0f64;
+        for (t, l) in sliced.triangles.iter().zip(&face_l) {
+            for k in 0..3 {
+                let (a, b) = (pc[t[(k + 1) % 3] as usize], pc[t[(k + 2) % 3] as usize]);
+                let s = f64::EPSILON * (verify::layout::disk_resolution(a) + verify::layout::disk_resolution(b));
+                let x = (verify::layout::disk_distance(a, b) - l[k]).abs() / s;
+                if x.is_finite() && s > 0.0 {
+                    units = units.max(x);
+                }
+            }
+        }
+        report.measure("layout_mismatch_in_resolution_units", units, "max over face sides of |d - l| / (eps (sinh r_a + sinh r_b)) in the checked frame (the allowance is 16 + 4 x depth per end point)");
+        Some(r)
+    } else {
+        None
+    };
+    let checked = resolved.as_ref().or(placed_mm.as_ref()).unwrap_or(&mm);
     report.push_check(checked.check(params.length_tolerance).because(
         "f64 frames: each face frame is its parent's times one exact local isometry, so the rounding \
          (~1e-16 per step) only adds up along the breadth-first chain, felt at distance r by at most sinh r; \
          measured 1.8e-11 / 4.7e-11 / 1.6e-10 relative on eight.off refined to 49k / 196k / 786k vertices \
          and 3.8e-10 on the genus-3 surface at 110k; 1e-9 relative is the accuracy the layout promises at any size \
-         (H²: measured in the placement frame, central face at the origin)",
+         (H²: measured in the placement frame, central face at the origin, each side's mismatch beyond 16 eps (sinh r_a + sinh r_b), \
+         the f64 resolution of its end points: a side of 1e-6 at |z| = 0.98 cannot be resolved to 1e-9 relative by any f64 chart)",
     ));
     if let Some(pm) = &placed_mm {
         report.measure("layout_root_frame_rel_length_mismatch", mm.max_rel, "max |d - l| / l of the root-frame (output) coordinates");

@@ -358,7 +358,27 @@ fn root_candidates(mesh: &HalfEdgeMesh, l: &[f64], root0: VertexId, k: usize) ->
     out
 }
 
+/// Newton iterations the inversive-distance flow gets to reach [`PROBE_TOL`] before
+/// [`uniformize`] abandons it for the fallback model (see [`flow_with_fallback`]).
+pub const PROBE_ITERATIONS: usize = 5;
+
+/// Curvature error (radians) the inversive-distance flow must reach within
+/// [`PROBE_ITERATIONS`] Newton iterations.
+pub const PROBE_TOL: f64 = 0.1;
+
 /// [`ricci_flow`], retried once with `fallback` when the inversive-distance flow fails.
+///
+/// With a fallback, the inversive-distance flow is first run as a *probe* (at most
+/// [`PROBE_ITERATIONS`] Newton iterations to [`PROBE_TOL`]), then continued from the probe's
+/// conformal factors to the caller's tolerance with the rest of the iteration budget
+/// ([`super::flow::ricci_flow_packing`], same weights: the same Newton iterates as one run).
+/// A probe that does not get there is pressed against the inadmissible metrics (every step cut
+/// by the triangle inequality): on face.off with 3 slits (4.4k vertices, a boundary peninsula
+/// whose hyperbolic metric shrinks by 1e-5) the inversive-distance flow crawled from 3.1 to
+/// 1.1 rad in 121 iterations (11.6 s; 2.3 rad after 5) before failing, where Thurston's model converges in 6
+/// (0.23 s). Such a flow goes to the fallback at once (noted). A flow that would have
+/// converged only after more than [`PROBE_ITERATIONS`] damped iterations also gets the
+/// fallback model (the result's `model` says which).
 fn flow_with_fallback(
     mesh: &HalfEdgeMesh,
     lengths: &EdgeLengths,
@@ -366,8 +386,11 @@ fn flow_with_fallback(
     params: &RicciParams,
     fallback: Option<PackingScheme>,
 ) -> Result<RicciResult, RicciError> {
-    let first = ricci_flow(mesh, lengths, targets, params);
+    let can_fall_back = matches!(fallback, Some(m) if params.model == PackingScheme::InversiveDistance && m != params.model);
+    let probing = can_fall_back && params.method == Method::Newton && params.tol < PROBE_TOL && params.max_iterations > PROBE_ITERATIONS;
+    let first = if probing { probe_then_continue(mesh, lengths, targets, params) } else { ricci_flow(mesh, lengths, targets, params) };
     let failure = match &first {
+        Err(e @ RicciError::NotConverged { tol, .. }) if probing && *tol == PROBE_TOL => format!("probe: {e}"),
         Err(e @ (RicciError::Degenerate { .. }
         | RicciError::LineSearch { .. }
         | RicciError::NotConverged { .. }
@@ -375,13 +398,37 @@ fn flow_with_fallback(
         _ => return first,
     };
     match fallback {
-        Some(model) if params.model == PackingScheme::InversiveDistance && model != params.model => {
+        Some(model) if can_fall_back => {
             let mut res = ricci_flow(mesh, lengths, targets, &RicciParams { model, ..*params })?;
             res.report.note(format!("the inversive-distance flow failed ({failure}); recomputed with the {model:?} model"));
             Ok(res)
         }
         _ => first,
     }
+}
+
+/// The probe of [`flow_with_fallback`] and its continuation.
+fn probe_then_continue(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, targets: &Targets, params: &RicciParams) -> Result<RicciResult, RicciError> {
+    let pp = RicciParams { tol: PROBE_TOL, max_iterations: PROBE_ITERATIONS, policy: crate::report::CheckPolicy::Lenient, ..*params };
+    let q = match ricci_flow(mesh, lengths, targets, &pp) {
+        Ok(q) => q,
+        Err(e) => return Err(e),
+    };
+    let done = q.report.iterations;
+    let cp = RicciParams { model: q.model, max_iterations: params.max_iterations.saturating_sub(done).max(1), ..*params };
+    let mut r = super::flow::ricci_flow_packing(mesh, &q.eta, &q.u, targets, &cp)?;
+    let mut residuals = q.report.residuals.clone();
+    residuals.extend(r.report.residuals.iter().skip(1));
+    let mut notes = q.report.notes.clone();
+    notes.push(format!("probe: {done} Newton iteration(s) to {PROBE_TOL:e} rad, then continued from its conformal factors"));
+    notes.append(&mut r.report.notes);
+    r.report.notes = notes;
+    r.report.residuals = residuals;
+    r.report.iterations += done;
+    r.report.algorithm = q.report.algorithm.clone();
+    r.input_scale = q.input_scale;
+    r.initial_length_error = q.initial_length_error;
+    Ok(r)
 }
 
 /// Curvature residual below which a metric is left as it is before its layout.

@@ -110,6 +110,39 @@ impl LengthMismatch {
 /// Never panics: an out-of-range index, a count mismatch, a non-positive target or a disk
 /// point not strictly inside gives `error` / an unbounded value naming the face.
 pub fn edge_length_mismatch(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[[f64; 3]]) -> LengthMismatch {
+    mismatch_beyond(placement, triangles, lengths, &[])
+}
+
+/// `sinh r` of a Poincaré-disk point at hyperbolic distance `r` from the origin,
+/// `2|z| / ((1 − |z|)(1 + |z|))`: the hyperbolic displacement of `z` moved by a relative
+/// rounding `δ` (`|Δz| = δ|z|`) is `δ·sinh r` to first order — the f64 resolution of a point
+/// stored (or evaluated from a frame) in that chart, in units of `ε`. Infinite on or outside
+/// the unit circle.
+pub fn disk_resolution(z: [f64; 2]) -> f64 {
+    let r = z[0].hypot(z[1]);
+    if r < 1.0 {
+        2.0 * r / ((1.0 - r) * (1.0 + r))
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// [`edge_length_mismatch`] for H², with each side's mismatch taken *beyond the f64
+/// resolution of its two end points*: `max(0, |d − l| − ε·(u_a sinh r_a + u_b sinh r_b)) / l`
+/// ([`disk_resolution`]; `u_v = ulps[v]` the rounding allowance of vertex `v` in ulps of its
+/// chart, e.g. a few per arithmetic step that produced it; missing entries count 0), so that a side far shorter than what f64 coordinates resolve where
+/// it lies (a side of 1e-6 at `|z| = 0.98`, where one ulp of `z` is 1e-14 of hyperbolic
+/// length) is held to the arithmetic's own bound instead of a relative figure no chart of f64
+/// points can meet. `max_abs` stays the raw `|d − l|`. For the plane and the sphere it is
+/// [`edge_length_mismatch`]. A point moved by more than its allowance still fails.
+pub fn edge_length_mismatch_resolved(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[[f64; 3]], ulps: &[f64]) -> LengthMismatch {
+    match placement {
+        Placement::Disk(_) => mismatch_beyond(placement, triangles, lengths, ulps),
+        _ => mismatch_beyond(placement, triangles, lengths, &[]),
+    }
+}
+
+fn mismatch_beyond(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[[f64; 3]], ulps: &[f64]) -> LengthMismatch {
     let bad = |e: String| LengthMismatch {
         sides: 3 * triangles.len(),
         max_abs: crate::UNBOUNDED,
@@ -131,9 +164,19 @@ pub fn edge_length_mismatch(placement: Placement<'_>, triangles: &[[u32; 3]], le
             if !(target.is_finite() && target > 0.0) {
                 return bad(format!("face {f}: target length {target} opposite corner {k} is not finite and > 0"));
             }
-            let d = placement.distance(t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+            let (a, b) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+            let d = placement.distance(a, b);
             let abs = (d - target).abs();
-            let rel = abs / target;
+            let rel = if !ulps.is_empty() {
+                let u = |v: usize| ulps.get(v).copied().filter(|x| x.is_finite() && *x > 0.0).unwrap_or(0.0);
+                let floor = match placement {
+                    Placement::Disk(p) => f64::EPSILON * (u(a) * disk_resolution(p[a]) + u(b) * disk_resolution(p[b])),
+                    _ => 0.0,
+                };
+                (abs - floor).max(0.0) / target
+            } else {
+                abs / target
+            };
             if worse(abs, out.max_abs) {
                 out.max_abs = abs;
             }
@@ -157,6 +200,28 @@ pub fn edge_length_mismatch(placement: Placement<'_>, triangles: &[[u32; 3]], le
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn resolved_mismatch_forgives_rounding_only() {
+        // a side of hyperbolic length 1e-6 far out (|z| = 0.98): the exact points rounded to
+        // f64 leave a relative mismatch far above 1e-9, the resolved one is 0; the same point
+        // moved by 1e-12 (≈ 50 ulps there, 5e-11 of hyperbolic length) still fails
+        let r0: f64 = 0.98;
+        let d0 = 2.0 * r0.atanh();
+        let l = 1e-6;
+        let r1 = (0.5 * (d0 + l)).tanh();
+        let p = [[r0, 0.0], [r1, 0.0], [r0, 1e-3]];
+        let t = [[0u32, 1, 2]];
+        let third = [disk_distance(p[1], p[2]), disk_distance(p[2], p[0])];
+        let ls = [[third[0], third[1], l]];
+        let raw = edge_length_mismatch(Placement::Disk(&p), &t, &ls);
+        let res = edge_length_mismatch_resolved(Placement::Disk(&p), &t, &ls, &[16.0; 3]);
+        assert!(res.max_rel <= 1e-9 && res.check(1e-9).pass, "{res:?} raw {raw:?}");
+        let q = [[r0, 0.0], [r1 + 1e-12, 0.0], [r0, 1e-3]];
+        let moved = edge_length_mismatch_resolved(Placement::Disk(&q), &t, &ls, &[16.0; 3]);
+        assert!(!moved.check(1e-9).pass && moved.max_rel > 1e-6, "{moved:?}");
+        assert!(disk_resolution([1.0, 0.0]).is_infinite());
+    }
 
     #[test]
     fn exact_triangles_pass_and_a_moved_vertex_fails() {
