@@ -312,7 +312,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let max_steps = 4 * ht.n_faces() + 100;
     let mut cut_face = Vec::with_capacity(hs.n_vertices());
     let mut cut_bary = Vec::with_capacity(hs.n_vertices());
-    let (mut locate_res, mut locate_at) = (0.0f64, 0usize);
+    let (mut locate_res, mut locate_at, mut locate_delta) = (0.0f64, 0usize, 1.0f64);
     for (v, &p) in d.f.iter().enumerate() {
         if let Role::Landmark { h, s } = roles[v] {
             let (face, k) = (h.idx() / 3, h.idx() % 3);
@@ -328,19 +328,31 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             stage: "locate",
             source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
         })?;
-        let z = chart.inverse().apply_c64(p);
-        let corners = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+        let z0 = chart.inverse().apply_c64(p);
+        let corners0 = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+        // the weights are Klein barycentrics in the face's chart *moved so that the corners'
+        // centroid is at the origin*: near the unit circle the Klein model resolves a point only
+        // to ε/δ_K, δ_K = 1 − |k| = (1 − |z|)²/(1 + |z|²) (conte69's cut cortex: an image 1.75e-7
+        // from the point its unmoved Klein weights reconstructed), while near the origin the
+        // two models agree to first order; the move costs the Poincaré chart's own ε/δ
+        let centre = (corners0[0] + corners0[1] + corners0[2]).scale(1.0 / 3.0);
+        let (corners, z) = match Mobius::disk_automorphism(0.0, centre) {
+            Ok(m) => (corners0.map(|w| m.apply_c64(w)), m.apply_c64(z0)),
+            Err(_) => (corners0, z0),
+        };
         let kc = corners.map(to_klein);
         let b = barycentric(kc, to_klein(z));
         // the point the (face, weights) reconstructs, against the image
         let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
         let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
         let r = distance(zr, z);
-        let res = (1e-7f64).max(1e3 * f64::EPSILON / (1.0 - z.abs()).max(f64::MIN_POSITIVE));
+        let delta = 1.0 - z0.abs();
+        let res = (1e-7f64).max(1e3 * f64::EPSILON / delta.max(f64::MIN_POSITIVE));
         let r = if r.is_finite() { r / res } else { f64::INFINITY };
         if !(r <= locate_res) {
             locate_res = r;
             locate_at = v;
+            locate_delta = delta;
         }
         cut_face.push(face);
         cut_bary.push(b);
@@ -350,7 +362,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             "registration_locate_residual",
             locate_res,
             1.0,
-            format!("max over located images of (hyperbolic distance to the point its (face, Klein weights) reconstructs) / max(1e-7, 1e3 ε/δ), δ = 1 − |z| in the face's chart; worst source cut vertex {locate_at}"),
+            format!("max over located images of (hyperbolic distance to the point its (face, Klein weights) reconstructs) / max(1e-7, 1e3 ε/δ), δ = 1 − |z| in the face's chart; worst source cut vertex {locate_at} (δ = {locate_delta:.3e}); weights: Klein barycentrics in the face's chart moved to its corners' centroid"),
         )
         .because("the face is found by exact orientation, so only the clamping of the weights of a point on a side remains (rounding, ε/δ near the circle); the bound is far below an edge and catches a point located outside its face"),
     );
