@@ -54,7 +54,12 @@
 //! (`u` the unit tangent at `a` towards `b`), first face at the north pole.
 //!
 //! The report's `layout_edge_length_mismatch` is the largest `|d(layout) − l| / l` over every
-//! face side, measured by the independent `verify::layout` (its own distance formulas).
+//! face side, measured by the independent `verify::layout` (its own distance formulas); in H²
+//! each side's mismatch is taken beyond the rounding allowance of its two end points
+//! (`verify::layout::edge_length_mismatch_resolved`, see [`LAYOUT_RESOLUTION_ULPS`]), since a
+//! side far shorter than the f64 resolution where it lies (1e-6 at |z| = 0.98, on surfaces
+//! whose conformal factor spans many orders) cannot meet 1e-9 relative in any f64 chart; the
+//! raw relative figures stay measurements.
 use super::fuchsian::{from_c, to_c, C64};
 use crate::hyperbolic::cosine_law::{angles_from_lengths, CosineLawError, Geometry};
 use crate::report::{Check, CheckPolicy, Report};
