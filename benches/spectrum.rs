@@ -77,7 +77,7 @@ fn run(name: &str, mesh: &Mesh, off: &Path, repeat: usize) -> Option<Row> {
         best_solve = best_solve.min(stage("factor") + stage("lanczos") + stage("inertia"));
         let meas = |m: &str| s.report.measurements.iter().find(|x| x.name == m).map(|x| x.value).unwrap_or(f64::NAN);
         eprintln!(
-            "  {name}: factor {:.3}s (nnz {}), lanczos {:.3}s ({} operator applications, {} restarts, {} deflations, {} threads; {}), inertia {:.3}s, checks {:.3}s",
+            "  {name}: factor {:.3}s (nnz {}), lanczos {:.3}s ({} operator applications, {} restarts, {} deflations, {} threads; {}), reorthogonalisation full/skipped/second {}/{}/{}, M-orthonormality {:.1e}, inertia {:.3}s (+ {:.3}s beside the back-transformation), checks {:.3}s",
             stage("factor"),
             meas("factor_nnz"),
             stage("lanczos"),
@@ -86,7 +86,12 @@ fn run(name: &str, mesh: &Mesh, off: &Path, repeat: usize) -> Option<Row> {
             meas("deflations"),
             meas("threads"),
             s.report.timings.iter().filter(|x| x.stage.starts_with("lanczos.")).map(|x| format!("{} {:.3}s", &x.stage[8..], x.seconds)).collect::<Vec<_>>().join(", "),
+            meas("reorth_full"),
+            meas("reorth_skipped"),
+            meas("reorth_second"),
+            meas("m_orthonormality"),
             stage("inertia"),
+            meas("inertia_overlapped_seconds"),
             stage("checks")
         );
         best_total = best_total.min(total);

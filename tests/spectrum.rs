@@ -416,3 +416,39 @@ fn inertia_count_reusing_the_factor_analysis_matches_a_fresh_one() {
         assert!(moved.below > ic.expected, "{mass:?}: threshold past lambda_9 must count more than 9, got {}", moved.below);
     }
 }
+
+/// The reorthogonalisation skips the full Gram–Schmidt pass for a block whose measured overlap
+/// with the basis (after the three-term pass and Cholesky QR) is at most 1e-12; the basis, and so
+/// the returned vectors, must stay M-orthonormal far below the 1e-8 gate (at the 1e-10 level
+/// the skip rule guarantees), with both paths exercised, every check passing and the sphere's
+/// l(l+1) clusters intact. A planted loss of orthogonality of the size a skipped pass would leave
+/// if the rule were wrong (1e-7 between two returned vectors) must fail the gate.
+#[test]
+fn skipped_reorthogonalisation_keeps_m_orthonormality() {
+    let (he, len) = load(&icosphere(5).unwrap());
+    let s = lbo_spectrum(&he, &len, &SpectrumParams { k: 50, ..Default::default() }).unwrap();
+    assert!(s.report.all_passed());
+    let meas = |m: &str| s.report.measurements.iter().find(|x| x.name == m).map(|x| x.value).unwrap();
+    let (skipped, full) = (meas("reorth_skipped"), meas("reorth_full"));
+    eprintln!("reorthogonalisation: {full} full passes, {skipped} skipped, {} second; M-orthonormality {:e}", meas("reorth_second"), meas("m_orthonormality"));
+    assert!(skipped > 0.0 && full > 0.0, "both paths must run: {skipped} skipped, {full} full");
+    assert!(meas("m_orthonormality") <= 1e-10, "M-orthonormality {:e}", meas("m_orthonormality"));
+    // l = 0..6: multiplicities 1, 3, 5, 7, 9, 11, 13 (49 values), the 50th starts l = 7
+    let mut start = 0;
+    for l in 0..7usize {
+        let c = &s.eigenvalues[start..start + 2 * l + 1];
+        let spread = (c[c.len() - 1] - c[0]) / c[c.len() - 1].max(1.0);
+        let next_gap = (s.eigenvalues[start + 2 * l + 1] - c[c.len() - 1]) / c[c.len() - 1].max(1.0);
+        assert!(spread < 0.02 && next_gap > 0.05, "l = {l}: spread {spread:e}, gap to the next {next_gap:e}");
+        start += 2 * l + 1;
+    }
+    // planted: two returned vectors with an M-inner product of 1e-7
+    let p = pencil(&he, &len, MassMatrix::Lumped).unwrap();
+    let (lt, mt) = (p.l_triplets(), p.m_triplets());
+    let tol = verify::spectrum::SpectrumTolerances::default();
+    let mut w = s.eigenvectors.clone();
+    let mixed: Vec<f64> = w[3].iter().zip(&w[7]).map(|(a, b)| a + 1e-7 * b).collect();
+    w[3] = mixed;
+    let r = verify::spectrum::check_eigenpairs(he.n_vertices(), &lt, mt.as_deref(), &s.eigenvalues, &w, true, &tol);
+    assert!(r.checks.iter().any(|c| c.name == "eigen_m_orthonormality" && !c.pass), "a 1e-7 loss of M-orthogonality passed the gate");
+}

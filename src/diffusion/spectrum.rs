@@ -253,6 +253,7 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     report.time("factor", pairs.factor_seconds);
     report.time("lanczos", pairs.solve_seconds);
     report.time("inertia", pairs.inertia_seconds);
+    report.measure("inertia_overlapped_seconds", pairs.inertia_overlapped_seconds, "seconds of the first inertia count, run beside the back-transformation (inside the lanczos stage)");
     let ph = pairs.phases;
     for (name, secs) in [
         ("lanczos.solves", ph.solves),
@@ -307,6 +308,9 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     report.measure("deflations", pairs.deflations as f64, "deflated Lanczos runs that recovered eigenvalues the inertia count showed missing");
     report.measure("restarts", pairs.restarts as f64, "thick restarts of the Lanczos iteration");
     report.measure("factor_nnz", pairs.factor_nnz as f64, "nonzeros of the Cholesky factor");
+    report.measure("reorth_skipped", pairs.phases.reorth_skipped as f64, "Lanczos blocks accepted after the local pass (overlap with the basis <= 1e-12, measured): no full Gram-Schmidt pass");
+    report.measure("reorth_full", pairs.phases.reorth_full as f64, "Lanczos blocks that needed the full block Gram-Schmidt pass");
+    report.measure("reorth_second", pairs.phases.reorth_second as f64, "Lanczos blocks that needed a second full pass (DGKS)");
     report.measure("threads", pairs.threads as f64, "threads of the Lanczos iteration (the result does not depend on it)");
     let spectrum = Spectrum {
         eigenvalues: pairs.values,

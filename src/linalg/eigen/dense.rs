@@ -61,6 +61,7 @@ pub(super) fn dense_pairs(lc: &Csc, mrep: &MassRep, want: usize) -> Result<Eigen
         factor_seconds: 0.0,
         solve_seconds: t0.elapsed().as_secs_f64(),
         inertia_seconds: 0.0,
+        inertia_overlapped_seconds: 0.0,
         inertia_count: None,
         deflations: 0,
         phases: EigenPhases::default(),

@@ -90,8 +90,27 @@ pub(super) fn chol_qr2(w: &mut Mat<f64>, scale: f64) -> Option<Mat<f64>> {
     Some(rtot)
 }
 
-/// Block thick-restart Lanczos (Wu & Simon 2000, with blocks of `bs` vectors) with full
-/// reorthogonalisation (two passes of block classical Gram–Schmidt, as ARPACK's DGKS step) for
+/// The largest overlap `|vᵢᵀ q|` of a new Lanczos block `Q` with the basis that is accepted
+/// without a full Gram–Schmidt pass (see `thick_restart_lanczos`). The returned vectors'
+/// M-orthonormality is gated at `1e-8`; an overlap bound of `1e-12` per basis vector keeps
+/// `VᵀV − I` (and hence the Ritz vectors' Gram matrix) below `m · 1e-12 ≈ 1e-10` even in the
+/// worst case, and the projected matrix's error (`≈ 1e-12 θ`) two orders below the Ritz
+/// tolerance `1e-10 θ`.
+pub(super) const REORTH_OVERLAP: f64 = 1e-12;
+
+/// How often each reorthogonalisation path ran.
+#[derive(Debug, Default, Clone, Copy)]
+pub(super) struct ReorthCounts {
+    /// Blocks accepted after the local pass (every overlap with the basis within [`REORTH_OVERLAP`]).
+    pub(super) skipped: usize,
+    /// Blocks that needed the full classical Gram–Schmidt pass.
+    pub(super) full: usize,
+    /// ... and a second one (DGKS).
+    pub(super) second: usize,
+}
+
+/// Block thick-restart Lanczos (Wu & Simon 2000, with blocks of `bs` vectors) with
+/// measured full reorthogonalisation for
 /// the `want` largest eigenvalues of the symmetric positive definite operator `op`
 /// (dimension `n`), subspace dimension about `m`.
 ///
@@ -101,7 +120,13 @@ pub(super) fn chol_qr2(w: &mut Mat<f64>, scale: f64) -> Option<Mat<f64>> {
 /// `‖R y_i[last bs rows]‖`. A pair counts as converged when that residual is at most
 /// `tol · θ_i`. If the `want` largest have not all converged, the best `p ≥ want` Ritz vectors
 /// are kept, `T` becomes `diag(θ)` (its border is recomputed by the next step's projection),
-/// `V₊` moves to columns `p..p+bs` and the iteration continues. A rank-deficient block (an
+/// `V₊` moves to columns `p..p+bs` and the iteration continues. Reorthogonalisation of each
+/// new block `w`: a classical Gram–Schmidt pass against the two blocks it couples to (the
+/// whole basis after a restart), then the Gram product `h = Vᵀw` with the whole basis and
+/// Cholesky QR `w = Q R`: when every overlap `|(h R⁻¹)ᵢⱼ| = |vᵢᵀ qⱼ|` is at most
+/// [`REORTH_OVERLAP`] the block is kept (the basis is orthonormal to that level, measured, not
+/// estimated); otherwise the full pass `w ← w − V h` runs, and a second one where it cancelled
+/// (DGKS, as ARPACK's `dsaitr`). A rank-deficient block (an
 /// invariant subspace) is completed with random vectors orthogonal to the basis, so the
 /// other members of a multiple eigenvalue can still enter. Vectors in `locked` are projected
 /// out of every block (deflation).
@@ -165,32 +190,46 @@ pub(super) fn thick_restart_lanczos(
     // Gram-Schmidt with reorthogonalisation, column by column); returns R (w = V h + Q R);
     // rank-deficient columns are replaced by random vectors with zero coupling
     let mut theta_scale = 0.0f64;
-    let orthonormalise = |w: &mut Mat<f64>, v: &Mat<f64>, cols: usize, local_from: usize, rng: &mut rand_chacha::ChaCha8Rng, hsum: Option<&mut Mat<f64>>, theta_scale: f64| -> Result<Mat<f64>, LinalgError> {
+    let orthonormalise = |w: &mut Mat<f64>, v: &Mat<f64>, cols: usize, local_from: usize, rng: &mut rand_chacha::ChaCha8Rng, hsum: Option<&mut Mat<f64>>, theta_scale: f64, stats: &mut ReorthCounts| -> Result<Mat<f64>, LinalgError> {
         let b = w.ncols();
         let mut hs = Mat::<f64>::zeros(cols, b);
         if cols > 0 {
             let basis = v.as_ref().get(.., 0..cols);
             let norms = |w: &Mat<f64>| -> Vec<f64> { (0..b).map(|c| w.col(c).norm_l2()).collect() };
-            let mut before = norms(w);
-            if local_from > 0 {
-                // the three-term part: in exact arithmetic K v_j only couples to the blocks
-                // v_{j-1}, v_j (local_from..cols); the full pass below then removes what
-                // rounding left along the rest of the basis
-                let hh = project_out(w.as_mut(), v.as_ref().get(.., local_from..cols));
-                let mut sub = hs.as_mut().get_mut(local_from..cols, ..);
-                sub += &hh;
-                before = norms(w);
-            }
-            for pass in 0..2 {
-                if pass == 1 {
-                    // DGKS: a second full pass only where the first one cancelled (norm
-                    // dropped below 1/sqrt(2) of what it was), as ARPACK's dsaitr does
-                    let cancelled = (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * before[c]);
-                    if !cancelled {
-                        break;
+            // the first projection: in exact arithmetic K v_j only couples to the blocks
+            // v_{j-1}, v_j (local_from..cols); the first block of a cycle couples to the
+            // whole basis (the thick restart's arrowhead)
+            let from = local_from.min(cols);
+            let hh = project_out(w.as_mut(), v.as_ref().get(.., from..cols));
+            hs.as_mut().get_mut(from..cols, ..).copy_from(hh.as_ref());
+            // what rounding left along the whole basis, measured exactly: the Gram matrix
+            // h = Vᵀw (one pass over the basis); the block is accepted as it is when, after
+            // Cholesky QR (w = Q R), every overlap |Vᵀ Q| = |h R⁻¹| is at most
+            // REORTH_OVERLAP, so the basis stays orthonormal to that level and the projected
+            // matrix T exact to it relative to θ; otherwise the full classical Gram–Schmidt
+            // pass w -= V h runs (and a second one where it cancelled: DGKS, as ARPACK's dsaitr)
+            let before = norms(w);
+            let h = gram_tn(basis, w.as_ref());
+            let w_keep = w.clone();
+            if let Some(r) = chol_qr2(w, theta_scale) {
+                let mut rinv = Mat::<f64>::identity(b, b);
+                faer::linalg::triangular_solve::solve_upper_triangular_in_place(r.as_ref(), rinv.as_mut(), Par::Seq);
+                let overlap = &h * &rinv;
+                let worst = (0..b).flat_map(|c| (0..cols).map(move |i| (i, c))).map(|(i, c)| overlap[(i, c)].abs()).fold(0.0f64, f64::max);
+                if worst <= REORTH_OVERLAP && worst.is_finite() {
+                    stats.skipped += 1;
+                    if let Some(hsum) = hsum {
+                        hsum.as_mut().get_mut(0..cols, 0..b).copy_from(hs.as_ref());
                     }
-                    before = norms(w);
+                    return Ok(r);
                 }
+                *w = w_keep;
+            }
+            stats.full += 1;
+            mul_rows(w.as_mut(), basis, h.as_ref(), -1.0, true);
+            hs += &h;
+            if (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * before[c]) {
+                stats.second += 1;
                 let hh = project_out(w.as_mut(), basis);
                 hs += &hh;
             }
@@ -251,13 +290,14 @@ pub(super) fn thick_restart_lanczos(
         }
         Ok(r)
     };
+    let mut counts = ReorthCounts::default();
     for c in 0..bs {
         for i in 0..n {
             w[(i, c)] = rng.random::<f64>() - 0.5;
         }
     }
     deflate(w.as_mut());
-    orthonormalise(&mut w, &v, 0, 0, &mut rng, None, 0.0)?;
+    orthonormalise(&mut w, &v, 0, 0, &mut rng, None, 0.0, &mut counts)?;
     v.as_mut().get_mut(.., 0..bs).copy_from(w.as_ref());
     let mut j0 = 0usize;
     let mut restarts = 0usize;
@@ -269,7 +309,7 @@ pub(super) fn thick_restart_lanczos(
             deflate(w.as_mut());
             // the first block of a cycle couples to the whole basis (the thick restart's arrowhead)
             let local_from = if j == j0 { 0 } else { j - bs };
-            let r = orthonormalise(&mut w, &v, j + bs, local_from, &mut rng, Some(&mut h), theta_scale)?;
+            let r = orthonormalise(&mut w, &v, j + bs, local_from, &mut rng, Some(&mut h), theta_scale, &mut counts)?;
             phases.orthogonalisation += to.elapsed().as_secs_f64();
             for c in 0..bs {
                 for i in 0..j + bs {
@@ -322,6 +362,9 @@ pub(super) fn thick_restart_lanczos(
             mul_rows(x.as_mut(), v.as_ref().get(.., 0..m), yk.as_ref(), 1.0, false);
             let theta: Vec<f64> = (0..want).map(|c| s[idx[c]]).collect();
             phases.back_transform += tb.elapsed().as_secs_f64();
+            phases.reorth_skipped += counts.skipped;
+            phases.reorth_full += counts.full;
+            phases.reorth_second += counts.second;
             return Ok((theta, x, conv, restarts));
         }
         let tr = std::time::Instant::now();

@@ -42,13 +42,18 @@
 //! the public types and the driver [`smallest_eigenpairs`].
 //!
 //! # Cost and threads
-//! Per block step: one application of `K` (two triangular solves on the block, in fixed groups
-//! of 4 columns run in parallel), a local Gram–Schmidt pass against the two blocks the
-//! three-term recurrence couples (the whole basis for the first block after a restart), one full
-//! block classical Gram–Schmidt pass against the basis (a second one only where DGKS asks), and
-//! Cholesky QR twice within the block. The dense products run over row chunks whose size depends
-//! on the shapes only, summed in chunk order, so the result is bit-identical for any number of
-//! threads ([`EigenOptions::threads`]); [`EigenPairs::phases`] times each part.
+//! Per block step: one application of `K` (the two triangular solves on the block: for a
+//! supernodal factor on a column-compressed copy of `R` made once after the factorization, so
+//! faer's simplicial kernel sweeps the factor once per four columns instead of calling the
+//! dense kernels once per small supernode; groups of 4 columns), a local Gram–Schmidt pass
+//! against the two blocks the three-term recurrence couples (the whole basis for the first
+//! block after a restart), one Gram product `Vᵀw` with the whole basis that measures what
+//! rounding left (the full classical Gram–Schmidt update, and a DGKS second pass, run only
+//! when an overlap of the orthonormalised block exceeds `1e-12`), and Cholesky QR twice
+//! within the block. The dense products run over row chunks whose size depends on the shapes
+//! only, summed in chunk order, so the result is bit-identical for any number of threads
+//! ([`EigenOptions::threads`]); [`EigenPairs::phases`] times each part and counts the
+//! reorthogonalisation paths. The first inertia count runs beside the back-transformation.
 //!
 //! Small problems (`n ≤` [`EigenOptions::dense_below`]) are solved densely (faer's
 //! self-adjoint eigendecomposition of `R_M⁻¹ L R_M⁻ᵀ`, `M = R_M R_Mᵀ`).
@@ -184,6 +189,14 @@ pub struct EigenPhases {
     pub rayleigh_ritz: f64,
     /// The final Ritz vectors, the back-transformation `x = C⁻ᵀ y` and the Rayleigh quotients.
     pub back_transform: f64,
+    /// Blocks whose overlap with the basis after the local (three-term) pass was already within
+    /// rounding (`1e-12` per basis vector, measured by one Gram product): no full
+    /// Gram–Schmidt pass.
+    pub reorth_skipped: usize,
+    /// Blocks that needed the full block Gram–Schmidt pass against the basis.
+    pub reorth_full: usize,
+    /// Blocks that needed a second full pass (DGKS: the first one cancelled).
+    pub reorth_second: usize,
 }
 
 /// The computed smallest eigenpairs.
@@ -215,8 +228,14 @@ pub struct EigenPairs {
     /// Seconds in the Lanczos iteration (or the dense eigendecomposition) and the Rayleigh
     /// quotients.
     pub solve_seconds: f64,
-    /// Seconds in the inertia count.
+    /// Seconds in the inertia counts outside [`EigenPairs::solve_seconds`] (the dense path's
+    /// count, and those after a deflated recovery run); the first count of the Lanczos path runs
+    /// beside the back-transformation, inside `solve_seconds` (its own duration:
+    /// [`EigenPairs::inertia_overlapped_seconds`]).
     pub inertia_seconds: f64,
+    /// Seconds of the inertia count that ran beside the back-transformation (inside
+    /// `solve_seconds`, on the other thread; 0 on the dense path).
+    pub inertia_overlapped_seconds: f64,
     /// The inertia count, when [`EigenOptions::inertia_check`] was on and a gap existed.
     pub inertia_count: Option<InertiaCount>,
     /// Seconds per phase of the Lanczos iteration (their sum is about `solve_seconds`).
@@ -275,6 +294,7 @@ pub fn smallest_eigenpairs(
             factor_seconds: 0.0,
             solve_seconds: 0.0,
             inertia_seconds: 0.0,
+            inertia_overlapped_seconds: 0.0,
             inertia_count: None,
             deflations: 0,
             phases: EigenPhases::default(),
@@ -380,8 +400,9 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     let t1 = std::time::Instant::now();
     let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0), solve_ns: AtomicU64::new(0), mass_ns: AtomicU64::new(0) };
     let mut phases = EigenPhases::default();
-    let bs = opts.block.clamp(1, 16);
-    let max_dim = (2 * want).max(want + 32);
+    let knob = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<usize>().ok());
+    let bs = knob("XEIG_BS").unwrap_or(opts.block).clamp(1, 16);
+    let max_dim = knob("XEIG_MDIM").unwrap_or((2 * want).max(want + 32));
     let (theta, y, mut converged, mut restarts) =
         thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, k, opts.max_restarts, opts.seed, None, &mut phases)?;
     let mut ys = y;
@@ -398,23 +419,59 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
         }
         Ok(())
     };
+    // the back-transformation of the first run and its inertia count run side by side (two
+    // threads): the count's threshold is placed from the Ritz values `1/θ − σ` (the strict
+    // pairs converged to `tol`, the guards to `√tol`: far more accurate than the gap it sits
+    // in), and the count it must equal is recounted from the final Rayleigh quotients
+    let ritz: Vec<f64> = {
+        let mut r: Vec<f64> = theta.iter().map(|&t| 1.0 / t - sigma).collect();
+        r.sort_by(f64::total_cmp);
+        r
+    };
+    let reuse = Some((&factor.symbolic, a_cp.as_slice(), a_ri.as_slice()));
     let tb = std::time::Instant::now();
-    to_x(&ys, 0, &mut pairs)?;
-    phases.back_transform += tb.elapsed().as_secs_f64();
-    let _ = theta;
+    let (first, ic_first) = rayon::join(
+        || {
+            let mut p = Vec::with_capacity(want);
+            to_x(&ys, 0, &mut p).map(|_| (p, tb.elapsed().as_secs_f64()))
+        },
+        || {
+            let ti = std::time::Instant::now();
+            if opts.inertia_check {
+                inertia_for_reusing(&ritz, k, lc, mrep, reuse).map(|ic| (ic, ti.elapsed().as_secs_f64()))
+            } else {
+                Ok((None, 0.0))
+            }
+        },
+    );
+    let (first, back_secs) = first?;
+    let (ic_first, inertia_first_secs) = ic_first?;
+    pairs.extend(first);
+    phases.back_transform += back_secs;
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let solve_seconds_first = t1.elapsed().as_secs_f64();
     // completeness by Sylvester inertia; a missed member of a cluster is recovered by a
     // Lanczos run deflated against every vector found so far (at most 3 rounds)
     let mut inertia_count = None;
     let mut inertia_seconds = 0.0;
     let mut deflations = 0usize;
     if opts.inertia_check {
+        let mut pending = Some((ic_first, inertia_first_secs));
         loop {
-            let ti = std::time::Instant::now();
-            let vals: Vec<f64> = pairs.iter().map(|p| p.0).collect();
-            let ic = inertia_for_reusing(&vals, k, lc, mrep, Some((&factor.symbolic, &a_cp, &a_ri)))?;
-            inertia_seconds += ti.elapsed().as_secs_f64();
+            let ic = match pending.take() {
+                Some((ic, _)) => {
+                    ic.map(|mut c| {
+                        c.expected = pairs.iter().filter(|p| p.0 < c.threshold).count();
+                        c
+                    })
+                }
+                None => {
+                    let ti = std::time::Instant::now();
+                    let vals: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+                    let ic = inertia_for_reusing(&vals, k, lc, mrep, reuse)?;
+                    inertia_seconds += ti.elapsed().as_secs_f64();
+                    ic
+                }
+            };
             inertia_count = ic;
             let Some(c) = ic else { break };
             if c.below <= c.expected || deflations >= 3 {
@@ -453,8 +510,9 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
             pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
     }
+    // the first inertia count ran beside the back-transformation: only the later ones are
+    // outside the Lanczos wall time
     let solve_seconds = t1.elapsed().as_secs_f64() - inertia_seconds;
-    let _ = solve_seconds_first;
     let (values, vectors): (Vec<f64>, Vec<Vec<f64>>) = pairs.into_iter().unzip();
     Ok(EigenPairs {
         values,
@@ -469,6 +527,7 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
         factor_seconds,
         solve_seconds,
         inertia_seconds,
+        inertia_overlapped_seconds: if opts.inertia_check { inertia_first_secs } else { 0.0 },
         inertia_count,
         deflations,
         phases: EigenPhases {

@@ -15,6 +15,48 @@ pub(super) struct Factor {
     pub(super) symbolic: SymbolicCholesky<usize>,
     pub(super) values: Vec<f64>,
     pub(super) n: usize,
+    /// A column-compressed copy of a supernodal factor's `R` (diagonal first in each column,
+    /// 32-bit indices), built once, so the block solves run faer's simplicial multi-column
+    /// kernel (`sparse::linalg::triangular_solve`, four columns per sweep of the factor)
+    /// instead of the supernodal solve, whose per-supernode dense-kernel calls dominate for
+    /// the small supernodes of a surface mesh's factor. `None` for a simplicial factor (already
+    /// column-compressed) or when the factor does not fit 32-bit indices.
+    pub(super) csc: Option<SparseColMat<u32, f64>>,
+}
+
+/// The supernodal factor `R` as a compressed sparse column matrix with 32-bit indices, the
+/// diagonal entry first in every column (what faer's simplicial triangular solves assume);
+/// `None` when `nnz(R)` or `n` exceed `u32`.
+fn supernodal_to_csc(s: &faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky<usize>, values: &[f64], n: usize) -> Option<SparseColMat<u32, f64>> {
+    use faer::sparse::SymbolicSparseColMat;
+    let llt = supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, values);
+    let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
+    let mut row_idx: Vec<u32> = Vec::new();
+    let mut val: Vec<f64> = Vec::new();
+    col_ptr.push(0);
+    for sn in 0..s.n_supernodes() {
+        let node = llt.supernode(sn);
+        let start = node.start();
+        let m = node.val();
+        let ncols = m.ncols();
+        let pattern = node.pattern();
+        for jj in 0..ncols {
+            for r in jj..ncols {
+                row_idx.push(u32::try_from(start + r).ok()?);
+                val.push(m[(r, jj)]);
+            }
+            for (pr, &row) in pattern.iter().enumerate() {
+                row_idx.push(u32::try_from(row).ok()?);
+                val.push(m[(ncols + pr, jj)]);
+            }
+            col_ptr.push(u32::try_from(row_idx.len()).ok()?);
+        }
+    }
+    if col_ptr.len() != n + 1 {
+        return None;
+    }
+    let sym = SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, row_idx);
+    Some(SparseColMat::new(sym, val))
 }
 
 impl Factor {
@@ -45,7 +87,18 @@ impl Factor {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(LinalgError::NonFinite("the Cholesky factor of L + σM is not finite".into()));
         }
-        Ok(Factor { symbolic, values, n })
+        let csc = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => supernodal_to_csc(s, &values, n),
+            SymbolicCholeskyRaw::Simplicial(_) => None,
+        };
+        Ok(Factor { symbolic, values, n, csc })
+    }
+
+    /// Whether the solves run column by column with no dependence on how the columns are
+    /// grouped (faer's simplicial kernel treats each column with the same operations whatever
+    /// the number of columns per call; the supernodal kernel's rounding depends on it).
+    pub(super) fn grouping_free(&self) -> bool {
+        self.csc.is_some() || matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_))
     }
 
     pub(super) fn scratch_cols(&self, cols: usize) -> faer::dyn_stack::StackReq {
@@ -54,6 +107,10 @@ impl Factor {
 
     /// `x ← R⁻¹ x` (in permuted coordinates).
     pub(super) fn l_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        if let Some(c) = &self.csc {
+            triangular_solve::solve_lower_triangular_in_place(c.as_ref(), Conj::No, x, Par::Seq);
+            return;
+        }
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => {
                 let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
@@ -67,6 +124,10 @@ impl Factor {
 
     /// `x ← R⁻ᵀ x` (in permuted coordinates).
     pub(super) fn lt_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        if let Some(c) = &self.csc {
+            triangular_solve::solve_lower_triangular_transpose_in_place(c.as_ref(), Conj::No, x, Par::Seq);
+            return;
+        }
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => {
                 let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
@@ -147,6 +208,22 @@ impl std::fmt::Debug for ShiftInvert<'_> {
 }
 
 impl ShiftInvert<'_> {
+    /// Columns per parallel group of [`ShiftInvert::apply_block`]. With a grouping-free factor
+    /// (see [`Factor::grouping_free`]) the block is split evenly over the threads (the result
+    /// is the same bits for any split); otherwise fixed groups of 4 (the supernodal kernel's
+    /// rounding depends on the columns per call). `CONFORMAL_EIGEN_SOLVE_GROUP` overrides it
+    /// (an experiment knob of the bench; the result does not change with it on the grouping-free path).
+    pub(super) fn group(&self, b: usize) -> usize {
+        if !self.factor.grouping_free() {
+            return 4;
+        }
+        if let Some(g) = std::env::var("CONFORMAL_EIGEN_SOLVE_GROUP").ok().and_then(|v| v.parse::<usize>().ok()).filter(|&g| g > 0) {
+            return g;
+        }
+        let _ = b;
+        4
+    }
+
     /// `out ← K rhs` for a block of columns; the columns are split into one contiguous group
     /// per thread (each group's triangular solves read the factor once for all its columns;
     /// columns are independent, so the result does not depend on the grouping).
@@ -161,7 +238,7 @@ impl ShiftInvert<'_> {
         // its per-supernode overhead per call whatever the column count
         let mut out = out;
         out.copy_from(rhs);
-        let per = 4;
+        let per = self.group(b);
         out.par_col_chunks_mut(per).for_each(|mut part| {
             let cols = part.ncols();
             let mut buf = MemBuffer::new(self.factor.scratch_cols(cols));
