@@ -400,9 +400,11 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     let t1 = std::time::Instant::now();
     let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0), solve_ns: AtomicU64::new(0), mass_ns: AtomicU64::new(0) };
     let mut phases = EigenPhases::default();
-    let knob = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<usize>().ok());
-    let bs = knob("XEIG_BS").unwrap_or(opts.block).clamp(1, 16);
-    let max_dim = knob("XEIG_MDIM").unwrap_or((2 * want).max(want + 32));
+    let bs = opts.block.clamp(1, 16);
+    // subspace 2(k + guard): measured on the 28k torus (load average 7, one command) 184
+    // operator applications and Lanczos 1.45-1.52 s; 100 columns: 200 and 1.62-2.01 s;
+    // 140: 180 and 1.46-1.78 s
+    let max_dim = (2 * want).max(want + 32);
     let (theta, y, mut converged, mut restarts) =
         thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, k, opts.max_restarts, opts.seed, None, &mut phases)?;
     let mut ys = y;

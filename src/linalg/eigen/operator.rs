@@ -94,13 +94,6 @@ impl Factor {
         Ok(Factor { symbolic, values, n, csc })
     }
 
-    /// Whether the solves run column by column with no dependence on how the columns are
-    /// grouped (faer's simplicial kernel treats each column with the same operations whatever
-    /// the number of columns per call; the supernodal kernel's rounding depends on it).
-    pub(super) fn grouping_free(&self) -> bool {
-        self.csc.is_some() || matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_))
-    }
-
     pub(super) fn scratch_cols(&self, cols: usize) -> faer::dyn_stack::StackReq {
         self.symbolic.solve_in_place_scratch::<f64>(cols.max(1), Par::Seq)
     }
@@ -208,19 +201,14 @@ impl std::fmt::Debug for ShiftInvert<'_> {
 }
 
 impl ShiftInvert<'_> {
-    /// Columns per parallel group of [`ShiftInvert::apply_block`]. With a grouping-free factor
-    /// (see [`Factor::grouping_free`]) the block is split evenly over the threads (the result
-    /// is the same bits for any split); otherwise fixed groups of 4 (the supernodal kernel's
-    /// rounding depends on the columns per call). `CONFORMAL_EIGEN_SOLVE_GROUP` overrides it
-    /// (an experiment knob of the bench; the result does not change with it on the grouping-free path).
-    pub(super) fn group(&self, b: usize) -> usize {
-        if !self.factor.grouping_free() {
-            return 4;
-        }
-        if let Some(g) = std::env::var("CONFORMAL_EIGEN_SOLVE_GROUP").ok().and_then(|v| v.parse::<usize>().ok()).filter(|&g| g > 0) {
-            return g;
-        }
-        let _ = b;
+    /// Columns per parallel group of [`ShiftInvert::apply_block`]: 4, the width of faer's
+    /// simplicial kernel (one sweep of the factor per four columns) and a group size fixed by
+    /// the shapes, so the supernodal kernel's rounding (which depends on the columns per call)
+    /// is the same for any thread count too. On the column-compressed copy the grouping does not
+    /// change the result; splitting a block of 4 into two groups of 2 on the 2 cores was slower
+    /// on the 28k torus (Lanczos 1.93-2.17 s vs 1.45-1.52 s, load average 7, same command):
+    /// each group sweeps the whole factor.
+    pub(super) fn group(&self, _b: usize) -> usize {
         4
     }
 
@@ -231,11 +219,7 @@ impl ShiftInvert<'_> {
         use rayon::prelude::*;
         let b = rhs.ncols();
         self.applications.fetch_add(b, Ordering::Relaxed);
-        // fixed groups of 4 columns (not one per thread): the solve kernels' rounding depends
-        // on the number of columns per call, the result must not depend on the thread count.
-        // Groups of 2 (a block of 4 on both cores) were slower on the 28k torus (Lanczos 3.9-4.4 s
-        // vs 3.2-3.4 s, 2 threads, load average 7 on 2 cores): faer's supernodal solve pays
-        // its per-supernode overhead per call whatever the column count
+        // fixed groups of 4 columns (see `group`)
         let mut out = out;
         out.copy_from(rhs);
         let per = self.group(b);
