@@ -15,6 +15,48 @@ pub(super) struct Factor {
     pub(super) symbolic: SymbolicCholesky<usize>,
     pub(super) values: Vec<f64>,
     pub(super) n: usize,
+    /// A column-compressed copy of a supernodal factor's `R` (diagonal first in each column,
+    /// 32-bit indices), built once, so the block solves run faer's simplicial multi-column
+    /// kernel (`sparse::linalg::triangular_solve`, four columns per sweep of the factor)
+    /// instead of the supernodal solve, whose per-supernode dense-kernel calls dominate for
+    /// the small supernodes of a surface mesh's factor. `None` for a simplicial factor (already
+    /// column-compressed) or when the factor does not fit 32-bit indices.
+    pub(super) csc: Option<SparseColMat<u32, f64>>,
+}
+
+/// The supernodal factor `R` as a compressed sparse column matrix with 32-bit indices, the
+/// diagonal entry first in every column (what faer's simplicial triangular solves assume);
+/// `None` when `nnz(R)` or `n` exceed `u32`.
+fn supernodal_to_csc(s: &faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky<usize>, values: &[f64], n: usize) -> Option<SparseColMat<u32, f64>> {
+    use faer::sparse::SymbolicSparseColMat;
+    let llt = supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, values);
+    let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
+    let mut row_idx: Vec<u32> = Vec::new();
+    let mut val: Vec<f64> = Vec::new();
+    col_ptr.push(0);
+    for sn in 0..s.n_supernodes() {
+        let node = llt.supernode(sn);
+        let start = node.start();
+        let m = node.val();
+        let ncols = m.ncols();
+        let pattern = node.pattern();
+        for jj in 0..ncols {
+            for r in jj..ncols {
+                row_idx.push(u32::try_from(start + r).ok()?);
+                val.push(m[(r, jj)]);
+            }
+            for (pr, &row) in pattern.iter().enumerate() {
+                row_idx.push(u32::try_from(row).ok()?);
+                val.push(m[(ncols + pr, jj)]);
+            }
+            col_ptr.push(u32::try_from(row_idx.len()).ok()?);
+        }
+    }
+    if col_ptr.len() != n + 1 {
+        return None;
+    }
+    let sym = SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, row_idx);
+    Some(SparseColMat::new(sym, val))
 }
 
 impl Factor {
@@ -45,7 +87,11 @@ impl Factor {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(LinalgError::NonFinite("the Cholesky factor of L + σM is not finite".into()));
         }
-        Ok(Factor { symbolic, values, n })
+        let csc = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => supernodal_to_csc(s, &values, n),
+            SymbolicCholeskyRaw::Simplicial(_) => None,
+        };
+        Ok(Factor { symbolic, values, n, csc })
     }
 
     pub(super) fn scratch_cols(&self, cols: usize) -> faer::dyn_stack::StackReq {
@@ -54,6 +100,10 @@ impl Factor {
 
     /// `x ← R⁻¹ x` (in permuted coordinates).
     pub(super) fn l_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        if let Some(c) = &self.csc {
+            triangular_solve::solve_lower_triangular_in_place(c.as_ref(), Conj::No, x, Par::Seq);
+            return;
+        }
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => {
                 let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
@@ -67,6 +117,10 @@ impl Factor {
 
     /// `x ← R⁻ᵀ x` (in permuted coordinates).
     pub(super) fn lt_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
+        if let Some(c) = &self.csc {
+            triangular_solve::solve_lower_triangular_transpose_in_place(c.as_ref(), Conj::No, x, Par::Seq);
+            return;
+        }
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => {
                 let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
@@ -147,6 +201,17 @@ impl std::fmt::Debug for ShiftInvert<'_> {
 }
 
 impl ShiftInvert<'_> {
+    /// Columns per parallel group of [`ShiftInvert::apply_block`]: 4, the width of faer's
+    /// simplicial kernel (one sweep of the factor per four columns) and a group size fixed by
+    /// the shapes, so the supernodal kernel's rounding (which depends on the columns per call)
+    /// is the same for any thread count too. On the column-compressed copy the grouping does not
+    /// change the result; splitting a block of 4 into two groups of 2 on the 2 cores was slower
+    /// on the 28k torus (Lanczos 1.93-2.17 s vs 1.45-1.52 s, load average 7, same command):
+    /// each group sweeps the whole factor.
+    pub(super) fn group(&self, _b: usize) -> usize {
+        4
+    }
+
     /// `out ← K rhs` for a block of columns; the columns are split into one contiguous group
     /// per thread (each group's triangular solves read the factor once for all its columns;
     /// columns are independent, so the result does not depend on the grouping).
@@ -154,14 +219,10 @@ impl ShiftInvert<'_> {
         use rayon::prelude::*;
         let b = rhs.ncols();
         self.applications.fetch_add(b, Ordering::Relaxed);
-        // fixed groups of 4 columns (not one per thread): the solve kernels' rounding depends
-        // on the number of columns per call, the result must not depend on the thread count.
-        // Groups of 2 (a block of 4 on both cores) were slower on the 28k torus (Lanczos 3.9-4.4 s
-        // vs 3.2-3.4 s, 2 threads, load average 7 on 2 cores): faer's supernodal solve pays
-        // its per-supernode overhead per call whatever the column count
+        // fixed groups of 4 columns (see `group`)
         let mut out = out;
         out.copy_from(rhs);
-        let per = 4;
+        let per = self.group(b);
         out.par_col_chunks_mut(per).for_each(|mut part| {
             let cols = part.ncols();
             let mut buf = MemBuffer::new(self.factor.scratch_cols(cols));
