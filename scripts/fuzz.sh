@@ -18,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
-ALL=(read_obj read_off read_ply build_mesh ricci flatten verify landmarks)
+ALL=(read_obj read_off read_ply build_mesh ricci flatten verify landmarks register)
 target=${1:-all}
 seconds=${2:-600}
 case "$seconds" in

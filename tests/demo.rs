@@ -31,7 +31,17 @@ fn demo_passes_every_check_it_runs() {
         }
     }
     assert_eq!(j["n_checks"].as_u64(), Some(n as u64));
-    for png in ["disk_map.png", "torus_flat.png", "annulus.png", "slit_map.png"] {
+    for png in ["disk_map.png", "torus_flat.png", "annulus.png", "slit_map.png", "registration_hyperbolic.png", "registration_landmarked.png"] {
         assert!(std::fs::metadata(out.join(png)).map(|m| m.len() > 100).unwrap_or(false), "{png} missing");
     }
+    // the registration section: the landmarked pair with both methods, their flip counts in
+    // the summary, the two-row picture (800 × 800: one 400 px row per method)
+    for m in ["hyperbolic", "euclidean"] {
+        assert!(cases.iter().any(|c| c["case"].as_str().is_some_and(|s| s.contains("landmark curves displaced") && s.ends_with(&format!("{m} map")))), "no landmarked {m} case");
+    }
+    assert!(md.contains("**Hyperbolic** (Alg. 3, 8 with landmarks): 0 flipped faces"), "the hyperbolic flip count is not in the summary");
+    assert!(md.contains("**Euclidean baseline** (§4.4.6): "), "the Euclidean flip count is not in the summary");
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(out.join("registration_landmarked.png")).unwrap()));
+    let info = dec.read_info().unwrap();
+    assert_eq!((info.info().width, info.info().height), (800, 800));
 }

@@ -286,16 +286,102 @@ fn verify_findings_stay_fixed() {
 #[path = "../fuzz/register_check.rs"]
 mod register_check;
 
-/// Replays `fuzz/corpus/register/` through the `register` target's checks; the corpus reaches
-/// both a computed registration and typed errors.
+/// Replays `fuzz/corpus/register/` (and `fuzz/regressions/register/`) through the `register`
+/// target's checks, both methods on every input; the corpus reaches a computed registration
+/// of each method, the landmarked hyperbolic path (`ok_landmarked`: a certified map with
+/// landmarks) and the typed refusals (unpaired or malformed landmarks, different topology,
+/// the Euclidean baseline on a closed surface).
 #[test]
 fn corpus_register() {
-    let mut seen = std::collections::BTreeMap::new();
+    let mut seen = [std::collections::BTreeMap::new(), std::collections::BTreeMap::new()];
     for (path, bytes) in corpus("register") {
         let r = std::panic::catch_unwind(|| register_check::check_register(&bytes));
         let outcome = r.unwrap_or_else(|_| panic!("register: {} panicked", path.display()));
-        *seen.entry(outcome).or_insert(0usize) += 1;
+        for k in 0..2 {
+            *seen[k].entry(outcome[k]).or_insert(0usize) += 1;
+        }
     }
-    eprintln!("register corpus outcomes: {seen:?}");
-    assert!(seen.contains_key("ok") && seen.contains_key("Landmark") && seen.contains_key("TopologyMismatch"), "{seen:?}");
+    eprintln!("register corpus outcomes: euclidean {:?}, hyperbolic {:?}", seen[0], seen[1]);
+    let [eu, hy] = &seen;
+    for key in ["ok", "Landmark", "TopologyMismatch", "Unsupported"] {
+        assert!(eu.contains_key(key), "euclidean never {key}: {eu:?}");
+    }
+    for key in ["ok", "ok_landmarked", "Landmark", "TopologyMismatch"] {
+        assert!(hy.contains_key(key), "hyperbolic never {key}: {hy:?}");
+    }
+}
+
+/// Planted defects: the `register` harness's validity check catches a NaN in the MAP, a
+/// target face out of range, weights not summing to 1, and a map claimed bijective with a
+/// flip, in an otherwise valid registration (the generated landmarked pair's Euclidean map).
+#[test]
+fn register_harness_catches_planted_defects() {
+    use conformal::registration::{register, Method, RegisterParams};
+    let (src, tgt, ls, lt) = register_check::pair(8, 2).expect("the generated pair");
+    let good = register(&src, &tgt, &RegisterParams { method: Method::Euclidean, landmarks_src: ls, landmarks_tgt: lt, ..Default::default() }).expect("the Euclidean map of the pair");
+    assert!(!panics(|| register_check::assert_valid(&good, &src, &tgt)));
+    let mut nan = good.clone();
+    nan.map.barycentric[3] = [f64::NAN, 0.5, 0.5];
+    let mut out_of_range = good.clone();
+    out_of_range.map.target_face[0] = tgt.n_faces() as u32;
+    let mut not_affine = good.clone();
+    not_affine.map.barycentric[1] = [0.5, 0.5, 0.5];
+    let mut claimed = good.clone();
+    claimed.flipped_faces = 1;
+    claimed.bijective = true;
+    for (what, bad) in [("NaN", nan), ("face out of range", out_of_range), ("weights", not_affine), ("bijective with a flip", claimed)] {
+        assert!(panics(|| register_check::assert_valid(&bad, &src, &tgt)), "{what} not caught");
+    }
+}
+
+/// A mutation campaign of the `register` target without cargo-fuzz (not run by default:
+/// `cargo test --test fuzz_corpus -- --ignored register_mutation_campaign`): each case takes a
+/// corpus file and mutates it (random bytes overwritten, inserted or dropped, xorshift seeded
+/// by `CONFORMAL_FUZZ_SEED`, default 1), then runs both methods. A panic prints the input
+/// bytes (write them to `fuzz/regressions/register/`) and fails. `CONFORMAL_FUZZ_CASES`
+/// (default 300) cases.
+#[test]
+#[ignore]
+fn register_mutation_campaign() {
+    let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    let mut state = env("CONFORMAL_FUZZ_SEED", 1).max(1);
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let seeds = corpus("register");
+    let mut seen = std::collections::BTreeMap::new();
+    let mut panicked = Vec::new();
+    let prev = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    for _ in 0..env("CONFORMAL_FUZZ_CASES", 300) {
+        let mut b = seeds[(next() % seeds.len() as u64) as usize].1.clone();
+        for _ in 0..1 + next() % 4 {
+            let r = next();
+            let at = if b.is_empty() { 0 } else { (r >> 8) as usize % b.len() };
+            match r % 4 {
+                0 | 1 if !b.is_empty() => b[at] = (r >> 32) as u8,
+                2 => b.insert(at, (r >> 32) as u8),
+                _ if b.len() > 5 => {
+                    b.remove(at);
+                }
+                _ => b.push((r >> 32) as u8),
+            }
+        }
+        match std::panic::catch_unwind(|| register_check::check_register(&b)) {
+            Ok(o) => *seen.entry(o).or_insert(0usize) += 1,
+            Err(p) => {
+                let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+                panicked.push((b, msg));
+            }
+        }
+    }
+    std::panic::set_hook(prev);
+    eprintln!("register campaign outcomes [euclidean, hyperbolic]: {seen:?}");
+    for (b, msg) in &panicked {
+        eprintln!("PANIC on {b:?}: {msg}");
+    }
+    assert!(panicked.is_empty(), "{} inputs panicked", panicked.len());
 }

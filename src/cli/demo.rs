@@ -470,28 +470,18 @@ fn pants_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
 
 /// Surface registration (ch. 4): the hyperbolic harmonic map of a genus-2 surface onto its
 /// moved midpoint subdivision (the isometry: each image is compared with its true point), and
-/// the Euclidean baseline on a bent, stretched disk with 3 landmark curves (exact, then
-/// displaced so that it folds).
+/// the landmarked pair — `face.off` (or the built-in `disk(14)` when the shared meshes are not
+/// there) bent and stretched with 3 landmark curves displaced on the target — with both
+/// methods side by side: the hyperbolic map (certified, 0 flips) and the Euclidean baseline
+/// (§4.4.6, its folds counted and drawn red).
 fn registration_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, String> {
+    use super::register_picture::{picture, run_method, source_checker, Row};
     use conformal::registration::synthetic::{landmarked_pair, PairParams};
-    use conformal::registration::{register, Method, RegisterError, RegisterParams, Registration};
-    use conformal::render::registration::{checker_colors, registration_picture};
+    use conformal::registration::{Method, RegisterParams};
     let _ = writeln!(md, "## Surface registration (ch. 4: Alg. 3, 8, §4.4.5–4.4.6)\n");
-    let run = |src: &Mesh, tgt: &Mesh, p: &RegisterParams, name: &str| -> Result<Registration, String> {
-        match register(src, tgt, p) {
-            Ok(r) => Ok(r),
-            Err(RegisterError::CheckFailed(f)) => f.into_result::<Registration>().ok_or_else(|| format!("{name}: check failure without a result")),
-            Err(e) => Err(format!("{name}: {e}")),
-        }
-    };
-    let picture = |src: &Mesh, tgt: &Mesh, r: &Registration, file: &str| -> Result<(), String> {
-        let uv: Vec<[f64; 2]> = src.positions().iter().map(|q| [q[0], q[1]]).collect();
-        let colors = checker_colors(src.triangles(), &uv, 12);
-        let image = r.map.image_positions(tgt.positions(), tgt.triangles());
+    let write = |cv: conformal::render::png::Canvas, file: &str| -> Result<(), String> {
         let png = out.join(file);
-        registration_picture(src.triangles(), src.positions(), &image, &colors, &[], 400)
-            .write_png(&png)
-            .map_err(|e| format!("{}: {e}", png.display()))
+        cv.write_png(&png).map_err(|e| format!("{}: {e}", png.display()))
     };
     // hyperbolic: genus_surface(2, 8) onto its midpoint subdivision, rotated, scaled, moved
     let name = "genus_surface(2, 8)";
@@ -502,8 +492,7 @@ fn registration_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<
     let (c, s) = (0.7f64.cos(), 0.7f64.sin());
     let moved: Vec<[f64; 3]> = fine.positions().iter().map(|p| [2.5 * (c * p[0] - s * p[1]) + 1.0, 2.5 * (s * p[0] + c * p[1]) - 2.0, 2.5 * p[2] + 3.0]).collect();
     let tgt = Mesh::new(moved, fine.triangles().to_vec()).map_err(|e| e.to_string())?;
-    let lenient = RegisterParams { policy: lenient(), ..Default::default() };
-    let r = run(&src, &tgt, &RegisterParams { method: Method::Hyperbolic, ..lenient.clone() }, name)?;
+    let (r, _) = run_method(&src, &tgt, &RegisterParams::default(), Method::Hyperbolic).map_err(|e| format!("{name}: {e}"))?;
     v.record(&format!("{name} onto its moved midpoint subdivision: hyperbolic harmonic map"), &r.report);
     // the true image of source vertex i is target vertex i (the subdivision keeps them first)
     let image = r.map.image_positions(tgt.positions(), tgt.triangles());
@@ -522,13 +511,17 @@ fn registration_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<
         .fold(0.0, f64::max)
         / diag;
     let iso_ok = v.compare(worst < 0.01, format!("{name}: worst image {:.3} % of the diagonal from its true point (bound 1 %)", 100.0 * worst));
-    picture(&src, &tgt, &r, "registration_hyperbolic.png")?;
-    let hyp_ok = r.report.all_passed() && iso_ok;
+    let (colors, _) = source_checker(&src);
+    let row = Row::of(&src, &tgt, &r, None);
+    let marks_ok = v.compare(row.n_marked() == r.flipped_faces, format!("{name}: {} faces drawn red, {} flipped faces certified", row.n_marked(), r.flipped_faces));
+    write(picture(&src, &colors, std::slice::from_ref(&row), 400), "registration_hyperbolic.png")?;
+    let hyp_ok = r.report.all_passed() && iso_ok && marks_ok;
     let _ = writeln!(
         md,
         "{name}, bent asymmetrically ({} vertices), onto its midpoint subdivision ({} vertices), rotated, scaled 2.5× and moved: \
          the hyperbolic harmonic map in {} Newton sweeps (energy {}), {} flipped faces, bijective: {}, every \
-         image within {:.3} % of the bounding-box diagonal of its true point; checks {}.\n\n\
+         image within {:.3} % of the bounding-box diagonal of its true point; checks {}. Left: the source with a 3D \
+         checkerboard of its positions; right: the target textured through the map.\n\n\
          ![hyperbolic registration](registration_hyperbolic.png)\n",
         src.n_vertices(),
         tgt.n_vertices(),
@@ -539,35 +532,57 @@ fn registration_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<
         100.0 * worst,
         if hyp_ok { "pass" } else { "FAIL" }
     );
-    // Euclidean baseline on a landmarked disk pair, exact and displaced landmarks
-    let base = generate::disk(14).map_err(|e| e.to_string())?;
+    // the landmarked pair, both methods
+    let face = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/face.off"));
+    let (base, base_name) = match conformal::mesh::io::read(face) {
+        Ok(m) => (m, "face.off"),
+        Err(_) => (generate::disk(14).map_err(|e| e.to_string())?, "disk(14) (face.off not found)"),
+    };
+    let disp = 0.5;
+    let pair = landmarked_pair(&base, &PairParams { displacement: disp, ..Default::default() }).map_err(|e| format!("landmarked pair: {e}"))?;
+    let params = RegisterParams { landmarks_src: pair.landmarks_src.clone(), landmarks_tgt: pair.landmarks_tgt.clone(), ..Default::default() };
     let mut ok = hyp_ok;
-    for (disp, file) in [(0.0, "registration_euclidean.png"), (0.6, "registration_euclidean_displaced.png")] {
-        let pair = landmarked_pair(&base, &PairParams { displacement: disp, ..Default::default() }).map_err(|e| format!("landmarked pair: {e}"))?;
-        let p = RegisterParams {
-            method: Method::Euclidean,
-            landmarks_src: pair.landmarks_src.clone(),
-            landmarks_tgt: pair.landmarks_tgt.clone(),
-            ..lenient.clone()
-        };
-        let case = format!("disk(14) bent and stretched, 3 landmark curves displaced by {disp} rad: Euclidean baseline");
-        let r = run(&pair.source, &pair.target, &p, &case)?;
+    let mut rows = Vec::new();
+    for method in [Method::Hyperbolic, Method::Euclidean] {
+        let case = format!("{base_name} bent and stretched, 3 landmark curves displaced by {disp} rad: {} map", method.name());
+        let (r, disks) = run_method(&pair.source, &pair.target, &params, method).map_err(|e| format!("{case}: {e}"))?;
         v.record(&case, &r.report);
-        picture(&pair.source, &pair.target, &r, file)?;
-        let pass = r.report.all_passed();
-        ok &= pass;
-        let _ = writeln!(
-            md,
-            "Euclidean baseline (§4.4.6), disk(14) ({} vertices) onto its bend + stretch, 3 landmark curves{}: \
-             {} flipped faces (flipped area {:.4} %), landmark mismatch {:.1e}; checks {}.\n\n![euclidean]({file})\n",
-            pair.source.n_vertices(),
-            if disp > 0.0 { format!(" displaced by {disp} rad on the target") } else { String::new() },
-            r.flipped_faces,
-            100.0 * r.flipped_area_ratio,
-            r.landmark_mismatch,
-            if pass { "pass" } else { "FAIL" }
-        );
+        ok &= r.report.all_passed();
+        let row = Row::of(&pair.source, &pair.target, &r, disks.as_ref());
+        if method == Method::Euclidean {
+            // the same chart as its count: exactly its flipped faces are red
+            ok &= v.compare(row.n_marked() == r.flipped_faces, format!("{case}: {} faces drawn red, {} flipped faces", row.n_marked(), r.flipped_faces));
+        }
+        rows.push((row, r));
     }
+    let (h, e) = (&rows[0].1, &rows[1].1);
+    ok &= v.compare(h.flipped_faces == 0 && h.bijective, format!("landmarked pair: the hyperbolic map has {} flips, bijective {}", h.flipped_faces, h.bijective));
+    let (colors, checker) = source_checker(&pair.source);
+    let drawn: Vec<Row> = rows.iter().map(|(row, _)| row.clone()).collect();
+    write(picture(&pair.source, &colors, &drawn, 400), "registration_landmarked.png")?;
+    let _ = writeln!(
+        md,
+        "Landmarked pair: {base_name} ({} vertices) onto its bend + stretch, 3 landmark curves displaced by {disp} rad on the \
+         target (`registration::synthetic::landmarked_pair`). **Hyperbolic** (Alg. 3, 8 with landmarks): {} flipped faces, \
+         bijective: {}, landmark mismatch {:.1e}, {} sweeps; drawn red: {} faces whose piecewise-linear image is not positively \
+         oriented in 3D (`render::registration::image_flips`), {} of them boundary ears outside the certificate (trimmed before \
+         the hyperbolic metric; their vertices keep the Euclidean image). **Euclidean baseline** (§4.4.6): {} flipped faces (flipped area \
+         {:.3} %), bijective: {}, landmark mismatch {:.1e}. Checks {}. Rows: hyperbolic (top), Euclidean (bottom); left the \
+         source with a checkerboard of its {checker} coordinates, right the target textured through the map, flipped faces \
+         red.\n\n![landmarked registration, both methods](registration_landmarked.png)\n",
+        pair.source.n_vertices(),
+        h.flipped_faces,
+        h.bijective,
+        h.landmark_mismatch,
+        h.sweeps,
+        rows[0].0.n_marked(),
+        rows[0].0.n_marked_outside(),
+        e.flipped_faces,
+        100.0 * e.flipped_area_ratio,
+        e.bijective,
+        e.landmark_mismatch,
+        if ok { "pass" } else { "FAIL" }
+    );
     Ok(ok)
 }
 

@@ -11,6 +11,7 @@ pub mod locate;
 pub mod pants;
 pub mod pants_report;
 pub mod register;
+pub mod register_picture;
 pub mod spectrum;
 pub mod uniformize;
 pub mod verdict;

@@ -1,6 +1,6 @@
 //! `conformal register SRC TGT [--landmarks-src A.txt --landmarks-tgt B.txt] [--loops-src L
 //! --loops-tgt M] -o MAP.tsv [--report R.json] [--png P.png] [--hist H.png]
-//! [--method hyperbolic|euclidean] [--lenient]`.
+//! [--compare C.png] [--method hyperbolic|euclidean] [--lenient]`.
 //!
 //! Registers the source surface onto the target ([`conformal::registration::register`]:
 //! the hyperbolic harmonic map, or the Euclidean baseline of §4.4.6 with `--method
@@ -17,8 +17,17 @@
 //!   stages under `register_stages`), `histograms` (`area_log_ratio`: `bin_edges`, `counts`,
 //!   quantiles; `angle_distortion`), the method's `report` (checks, measurements, notes,
 //!   stages) and `all_checks_passed` / `lenient` ([`super::verdict::finish`]).
-//! * `--png P.png`: the source with a checkerboard of its own disk coordinates (of its 3D
-//!   x/y when it is not a disk) beside the target textured through the map, flipped faces red.
+//! * `--png P.png`: the source with a checkerboard of its own disk coordinates (a 3D
+//!   checkerboard of its positions when it is not a disk) beside the target textured through
+//!   the map (each source face's checker drawn at its image), flipped faces red and drawn over
+//!   the others; the method and its flip count written on the picture (1000 × 500 pixels).
+//!   Which faces are red: [`super::register_picture`].
+//! * `--compare C.png`: runs the *other* method too (same landmarks) and draws both, one row
+//!   each (hyperbolic on top, euclidean below; 1000 × 1000 pixels), each row labelled with its
+//!   method's flip count and flipped area (or its error, when that method gives no map: e.g.
+//!   the Euclidean baseline on a closed surface). The report gains `compare`: per method
+//!   `flipped_faces`, `flipped_area_ratio`, `marked_faces` (faces drawn red), `error`. The exit
+//!   status and every other report field are those of `--method`'s run.
 //! * `--hist H.png`: the area-distortion histogram of the method run.
 //!
 //! Every output is written even when a check fails. Exit status 0 when every check passed
@@ -26,10 +35,10 @@
 //! (a bad mesh or landmark file: a typed error naming the file and line, nothing written),
 //! 2 on a bad command line.
 use clap::{Args, ValueEnum};
-use conformal::maps::harmonic::{disk_harmonic_map, DiskMapOptions};
-use conformal::registration::euclidean::{map_distortion, register_euclidean_with_disks};
-use conformal::registration::{register, Method, RegisterError, RegisterParams, Registration};
-use conformal::render::registration::{checker_colors, distortion_histograms, registration_picture};
+use super::register_picture::{picture, run_method, source_checker, Row};
+use conformal::registration::euclidean::map_distortion;
+use conformal::registration::{Method, RegisterParams};
+use conformal::render::registration::distortion_histograms;
 use conformal::report::CheckPolicy;
 use conformal::topology::landmarks::read_landmarks;
 use serde_json::json;
@@ -73,6 +82,9 @@ pub struct RegisterArgs {
     /// Write the checkerboard picture here.
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Run both methods and write their pictures here, one row each (hyperbolic, euclidean).
+    #[arg(long)]
+    pub compare: Option<PathBuf>,
     /// Write the area-distortion histogram here.
     #[arg(long)]
     pub hist: Option<PathBuf>,
@@ -92,7 +104,7 @@ fn err(path: &Path, e: impl std::fmt::Display) -> String {
 pub fn run(args: RegisterArgs) -> Result<i32, String> {
     let t_total = std::time::Instant::now();
     let t = std::time::Instant::now();
-    let (src, he_s, ls) = super::read_mesh_metric(&args.source)?;
+    let (src, he_s, _) = super::read_mesh_metric(&args.source)?;
     let (tgt, he_t, _) = super::read_mesh_metric(&args.target)?;
     let read_pair = |a: &Option<PathBuf>, b: &Option<PathBuf>| -> Result<(Vec<_>, Vec<_>), String> {
         match (a, b) {
@@ -118,37 +130,44 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
     };
     let t = std::time::Instant::now();
     // the Euclidean method also hands back its disk images (the flipped faces to mark)
-    let result = match method {
-        Method::Euclidean => register_euclidean_with_disks(&src, &tgt, &params).map(|(r, d)| (r, Some(d))),
-        Method::Hyperbolic => register(&src, &tgt, &params).map(|r| (r, None)),
-    };
-    let (reg, disks) = match result {
+    let outcome = run_method(&src, &tgt, &params, method);
+    let (reg, disks) = match outcome {
         Ok(r) => r,
-        Err(RegisterError::CheckFailed(f)) => (f.into_result::<Registration>().ok_or("check failure without a registration")?, None),
         Err(e) => return Err(format!("{} -> {}: {e}", args.source.display(), args.target.display())),
     };
     let t_reg = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     let (area, angle) = map_distortion(&src, &tgt, &reg.map, 20).map_err(|e| e.to_string())?;
     std::fs::write(&args.output, reg.map.to_tsv()).map_err(|e| err(&args.output, e))?;
-    if let Some(p) = &args.png {
-        // the source's own checkerboard: its disk coordinates when it is a disk
-        let uv: Vec<[f64; 2]> = match disk_harmonic_map(&he_s, &ls, &DiskMapOptions { policy: CheckPolicy::Lenient, ..Default::default() }) {
-            Ok((d, _)) => d.uv,
-            Err(_) => src.positions().iter().map(|q| [q[0], q[1]]).collect(),
-        };
-        let colors = checker_colors(src.triangles(), &uv, 12);
-        // flipped faces: exact orientation of the images in the target's disk chart (the
-        // Euclidean method's disk images); the hyperbolic method reports its count only
-        let mut mark = vec![false; src.n_faces()];
-        if let Some(d) = &disks {
-            let (flipped, zero) = conformal::maps::harmonic::exact_orientation(src.triangles(), &d.source_uv);
-            for f in flipped.iter().chain(&zero) {
-                mark[f.idx()] = true;
-            }
+    let mut pictures = serde_json::Map::new();
+    if args.png.is_some() || args.compare.is_some() {
+        let (colors, checker) = source_checker(&src);
+        pictures.insert("checker".into(), json!(checker));
+        let row = Row::of(&src, &tgt, &reg, disks.as_ref());
+        if let Some(p) = &args.png {
+            picture(&src, &colors, std::slice::from_ref(&row), 500).write_png(p).map_err(|e| err(p, e))?;
+            pictures.insert("png".into(), row.json());
         }
-        let image = reg.map.image_positions(tgt.positions(), tgt.triangles());
-        registration_picture(src.triangles(), src.positions(), &image, &colors, &mark, 500).write_png(p).map_err(|e| err(p, e))?;
+        if let Some(p) = &args.compare {
+            let other = match method {
+                Method::Hyperbolic => Method::Euclidean,
+                Method::Euclidean => Method::Hyperbolic,
+            };
+            let t_other = std::time::Instant::now();
+            let other_row = Row::new(&src, &tgt, other, &run_method(&src, &tgt, &params, other));
+            let t_other = t_other.elapsed().as_secs_f64();
+            let rows = match method {
+                Method::Hyperbolic => vec![row, other_row],
+                Method::Euclidean => vec![other_row, row],
+            };
+            picture(&src, &colors, &rows, 500).write_png(p).map_err(|e| err(p, e))?;
+            let mut c = serde_json::Map::new();
+            for r in &rows {
+                c.insert(r.method.into(), r.json());
+            }
+            c.insert("other_method_seconds".into(), json!(t_other));
+            pictures.insert("compare".into(), serde_json::Value::Object(c.clone()));
+        }
     }
     if let Some(p) = &args.hist {
         distortion_histograms(&[(method.name(), &area)], 600, 300).write_png(p).map_err(|e| err(p, e))?;
@@ -172,6 +191,12 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
         },
         "report": reg.report,
     });
+    if let Some(c) = pictures.remove("compare") {
+        report["compare"] = c;
+    }
+    if !pictures.is_empty() {
+        report["picture"] = serde_json::Value::Object(pictures);
+    }
     report["timings"] = json!({
         "read": t_read,
         "register": t_reg,

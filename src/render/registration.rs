@@ -1,15 +1,24 @@
 //! Pictures of a registration (issue 12): the source with a checkerboard of its own
-//! coordinates beside the target textured through the map (every source triangle drawn at the
-//! images of its corners on the target, with the same checkerboard), flipped faces in red; and
-//! the area-distortion histograms of one or more methods.
+//! coordinates ([`checker_colors`] of a 2D parameterisation, [`checker_colors_3d`] of its 3D
+//! positions) beside the target textured through the map (every source triangle drawn at the
+//! images of its corners on the target, with the same checkerboard), flipped faces in red
+//! ([`registration_picture`]; [`comparison_picture`] stacks one such row per method, each
+//! labelled); the per-face flip marks of a map without a chart of its own ([`image_flips`]);
+//! and the area-distortion histograms of one or more methods.
 use super::png::{Canvas, View};
 use super::Rgb;
 
 /// Colour of a flipped (or zero-area) face.
 pub const FLIPPED: Rgb = [220, 30, 30];
 
+/// The two checkerboard colours (light, dark).
+pub const CHECKER: [Rgb; 2] = [[245, 200, 90], [60, 90, 160]];
+
+/// Colour of a face whose checker cell is undefined (non-finite coordinates).
+const UNDEFINED: Rgb = [128, 128, 128];
+
 /// Per-face checkerboard colours from per-vertex coordinates `uv` (the face's centroid;
-/// `cells` squares across the coordinates' bounding box).
+/// `cells` squares across the larger side of the coordinates' bounding box).
 pub fn checker_colors(triangles: &[[u32; 3]], uv: &[[f64; 2]], cells: usize) -> Vec<Rgb> {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in uv.iter().filter(|p| p[0].is_finite() && p[1].is_finite()) {
@@ -26,23 +35,112 @@ pub fn checker_colors(triangles: &[[u32; 3]], uv: &[[f64; 2]], cells: usize) -> 
             let g = |k: usize| t.iter().map(|&v| uv.get(v as usize).map_or(f64::NAN, |p| p[k])).sum::<f64>() / 3.0;
             let (x, y) = (g(0), g(1));
             if !(x.is_finite() && y.is_finite()) {
-                return [128, 128, 128];
+                return UNDEFINED;
             }
             let (i, j) = (((x - lo[0]) / cell).floor() as i64, ((y - lo[1]) / cell).floor() as i64);
-            if (i + j).rem_euclid(2) == 0 {
-                [245, 200, 90]
-            } else {
-                [60, 90, 160]
-            }
+            CHECKER[(i + j).rem_euclid(2) as usize]
         })
         .collect()
 }
 
-/// The source (left) and the target textured through the map (right), both seen along the
-/// same view direction (the target's least principal axis is not computed: both are drawn in
-/// their own coordinates, fitted to their panel). `image` holds the source vertices' images
-/// on the target (`SurfaceMap::image_positions`); `flipped[f]` marks source face `f` red in
-/// both panels.
+/// Per-face colours of a 3D checkerboard of the source's own positions: cubes of side
+/// `diagonal / cells` (the bounding-box diagonal), the colour of the cube holding the face's
+/// centroid (`(i + j + k) mod 2`). The source parameterisation of closed surfaces (no disk
+/// coordinates).
+pub fn checker_colors_3d(triangles: &[[u32; 3]], positions: &[[f64; 3]], cells: usize) -> Vec<Rgb> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in positions.iter().filter(|p| p.iter().all(|x| x.is_finite())) {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let diag = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt().max(1e-300);
+    let cell = diag / cells.max(1) as f64;
+    triangles
+        .iter()
+        .map(|t| {
+            let g = |k: usize| t.iter().map(|&v| positions.get(v as usize).map_or(f64::NAN, |p| p[k])).sum::<f64>() / 3.0;
+            let c = [g(0), g(1), g(2)];
+            if !c.iter().all(|x| x.is_finite()) {
+                return UNDEFINED;
+            }
+            let s: i64 = (0..3).map(|k| ((c[k] - lo[k]) / cell).floor() as i64).sum();
+            CHECKER[s.rem_euclid(2) as usize]
+        })
+        .collect()
+}
+
+/// Which source faces the picture marks as flipped when the method gives no chart of its own
+/// (the hyperbolic method reports its certified count, not a per-face list): the image
+/// triangle `image[t[0]], image[t[1]], image[t[2]]` is projected on the plane of each target
+/// face holding one of its corners' images (`target_face[v]`, the MAP's face; an orthonormal
+/// frame in which that target face is positively oriented) and its orientation there is
+/// decided exactly ([`crate::exact::orient2d`]; the projection is an f64 construction). A face
+/// is marked when it is not positively oriented in at least two of its three corners' frames
+/// (a degenerate target face or an index out of range counts as not positive). On a flat
+/// target this is exactly the orientation of the image in the plane.
+pub fn image_flips(
+    source_triangles: &[[u32; 3]],
+    target_face: &[u32],
+    image: &[[f64; 3]],
+    target_positions: &[[f64; 3]],
+    target_triangles: &[[u32; 3]],
+) -> Vec<bool> {
+    use crate::exact::{orient2d, Sign};
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let unit = |a: [f64; 3]| {
+        let n = dot(a, a).sqrt();
+        (n > 0.0 && n.is_finite()).then(|| [a[0] / n, a[1] / n, a[2] / n])
+    };
+    // per target face: origin and orthonormal frame (e1, e2) with the face positively oriented
+    let frame = |f: u32| -> Option<([f64; 3], [f64; 3], [f64; 3])> {
+        let t = target_triangles.get(f as usize)?;
+        let q = |k: usize| target_positions.get(t[k] as usize).copied();
+        let (q0, q1, q2) = (q(0)?, q(1)?, q(2)?);
+        let e1 = unit(sub(q1, q0))?;
+        let n = unit(cross(sub(q1, q0), sub(q2, q0)))?;
+        Some((q0, e1, cross(n, e1)))
+    };
+    source_triangles
+        .iter()
+        .map(|t| {
+            let p: Option<Vec<[f64; 3]>> = t.iter().map(|&v| image.get(v as usize).copied().filter(|p| p.iter().all(|x| x.is_finite()))).collect();
+            let Some(p) = p else { return true };
+            let bad = t
+                .iter()
+                .filter(|&&v| {
+                    let Some((o, e1, e2)) = target_face.get(v as usize).and_then(|&f| frame(f)) else { return true };
+                    let pr = |x: [f64; 3]| [dot(sub(x, o), e1), dot(sub(x, o), e2)];
+                    orient2d(pr(p[0]), pr(p[1]), pr(p[2])) != Sign::Positive
+                })
+                .count();
+            bad >= 2
+        })
+        .collect()
+}
+
+/// One row of a registration picture: a label (method, flip count) and the source vertices'
+/// images on the target (`SurfaceMap::image_positions`), `flipped[f]` marking source face `f`.
+#[derive(Debug, Clone)]
+pub struct PictureRow<'a> {
+    /// Written at the row's top left (ASCII; empty: none).
+    pub label: String,
+    /// Per source vertex, its image on the target (empty: the method gave no map; the right
+    /// panel stays blank).
+    pub image: &'a [[f64; 3]],
+    /// Per source face: drawn red in both panels (missing entries: not flipped).
+    pub flipped: &'a [bool],
+}
+
+/// The source (left) and the target textured through the map (right): every source face
+/// drawn with its checker colour `colors[f]` at the images of its corners on the target, so
+/// the right panel is the target carrying the source's checkerboard. Both are seen
+/// orthographically along −z in their own coordinates, each fitted to its square panel of
+/// side `size`; `flipped[f]` marks source face `f` red in both panels, drawn over the others
+/// so that a fold hidden under other image triangles still shows. `2·size × size` pixels.
 pub fn registration_picture(
     source_triangles: &[[u32; 3]],
     source_positions: &[[f64; 3]],
@@ -51,26 +149,63 @@ pub fn registration_picture(
     flipped: &[bool],
     size: usize,
 ) -> Canvas {
-    let mut cv = Canvas::new(2 * size, size, [255, 255, 255]);
-    let col: Vec<Rgb> = colors.iter().enumerate().map(|(f, &c)| if flipped.get(f).copied().unwrap_or(false) { FLIPPED } else { c }).collect();
-    paint_surface(&mut cv, 0, size, source_triangles, source_positions, &col);
-    paint_surface(&mut cv, size, size, source_triangles, image, &col);
+    comparison_picture(source_triangles, source_positions, colors, &[PictureRow { label: String::new(), image, flipped }], size)
+}
+
+/// [`registration_picture`] for several maps of the same source (e.g. both methods): one row
+/// per map (source left, target textured through that map right), the row's label written
+/// at its top left. `2·size × rows·size` pixels.
+pub fn comparison_picture(source_triangles: &[[u32; 3]], source_positions: &[[f64; 3]], colors: &[Rgb], rows: &[PictureRow], size: usize) -> Canvas {
+    let mut cv = Canvas::new(2 * size, size * rows.len().max(1), [255, 255, 255]);
+    for (r, row) in rows.iter().enumerate() {
+        let y0 = r * size;
+        let marked = |f: usize| row.flipped.get(f).copied().unwrap_or(false);
+        paint_surface(&mut cv, [0, y0], size, source_triangles, source_positions, colors, &marked);
+        if !row.image.is_empty() {
+            paint_surface(&mut cv, [size, y0], size, source_triangles, row.image, colors, &marked);
+        }
+        if r > 0 {
+            cv.line([0.0, y0 as f64], [2.0 * size as f64, y0 as f64], [160, 160, 160]);
+        }
+        if !row.label.is_empty() {
+            super::plot::text(&mut cv, 6, y0 + 6, &row.label, [0, 0, 0]);
+        }
+    }
     cv
 }
 
 /// Draw a surface orthographically (along −z, two-sided Lambert shading) into the square
-/// panel of side `size` starting at pixel column `x0`.
-fn paint_surface(cv: &mut Canvas, x0: usize, size: usize, triangles: &[[u32; 3]], positions: &[[f64; 3]], colors: &[Rgb]) {
+/// panel of side `size` with top-left pixel `origin`; faces with `marked(f)` red, drawn last
+/// in front of everything.
+fn paint_surface(
+    cv: &mut Canvas,
+    origin: [usize; 2],
+    size: usize,
+    triangles: &[[u32; 3]],
+    positions: &[[f64; 3]],
+    colors: &[Rgb],
+    marked: &dyn Fn(usize) -> bool,
+) {
     let pts: Vec<[f64; 2]> = positions.iter().map(|p| [p[0], p[1]]).collect();
     let finite: Vec<[f64; 2]> = pts.iter().copied().filter(|p| p[0].is_finite() && p[1].is_finite()).collect();
     if finite.is_empty() {
         return;
     }
     let view = View::fit_points(&finite, size, size, 10.0);
+    let px = |p: &[f64; 3]| {
+        let q = view.px([p[0], p[1]]);
+        [q[0] + origin[0] as f64, q[1] + origin[1] as f64]
+    };
+    let corners = |t: &[u32; 3]| -> Option<[[f64; 3]; 3]> {
+        Some([*positions.get(t[0] as usize)?, *positions.get(t[1] as usize)?, *positions.get(t[2] as usize)?])
+    };
+    let mut front = Vec::new();
     for (f, t) in triangles.iter().enumerate() {
-        let (Some(a), Some(b), Some(c)) = (positions.get(t[0] as usize), positions.get(t[1] as usize), positions.get(t[2] as usize)) else {
+        let Some([a, b, c]) = corners(t) else { continue };
+        if marked(f) {
+            front.push([a, b, c]);
             continue;
-        };
+        }
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
         let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
@@ -81,11 +216,15 @@ fn paint_surface(cv: &mut Canvas, x0: usize, size: usize, triangles: &[[u32; 3]]
         let shade = 0.35 + 0.65 * (n[2] / nn).abs();
         let base = colors.get(f).copied().unwrap_or([200, 200, 200]);
         let c3 = base.map(|x| (x as f64 * shade) as u8);
-        let px = |p: &[f64; 3]| {
-            let q = view.px([p[0], p[1]]);
-            [q[0] + x0 as f64, q[1]]
-        };
-        cv.fill_triangle([px(a), px(b), px(c)], [-a[2], -b[2], -c[2]], c3);
+        cv.fill_triangle([px(&a), px(&b), px(&c)], [-a[2], -b[2], -c[2]], c3);
+    }
+    // flipped faces over everything (unshaded, so the red is exact), their outline too so a
+    // sliver or a zero-area image still shows
+    for [a, b, c] in front {
+        cv.fill_triangle([px(&a), px(&b), px(&c)], [-1e300; 3], FLIPPED);
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            cv.line(px(&p), px(&q), FLIPPED);
+        }
     }
 }
 
