@@ -18,7 +18,7 @@ def curve_bytes(n=40):
     return [random.randrange(256) for _ in range(n)]
 
 # [source mesh, target mesh, flags, jitter, n_curves, curve bytes...]
-# mesh 7 and 7: the generated pair of disk(6) with 1 + n % 3 curves; jitter = bend (low 4 bits),
+# mesh 7 and 7: the generated pair of disk(8) with 1 + n % 3 curves; jitter = bend (low 4 bits),
 # stretch (bits 4-5), displacement (bits 6-7, x 0.2 rad)
 put("pair-2-curves", [7, 7, 0, 8, 1])
 put("pair-3-curves", [7, 7, 0, 8, 2])

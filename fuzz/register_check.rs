@@ -6,7 +6,7 @@
 //!
 //! * **Meshes** (byte `% 8`): small built-ins (disks of 2, 3, 4 and 6 rings, the target
 //!   optionally bumped in z by the jitter byte, an annulus, an icosphere), or (`7`) a generated
-//!   landmarked pair (`registration::synthetic::landmarked_pair` of `disk(6)`, bent and
+//!   landmarked pair (`registration::synthetic::landmarked_pair` of `disk(8)`, bent and
 //!   stretched by the jitter byte, `1 + n_curves % 3` curves, their end points displaced by
 //!   the jitter byte's high bits) whose well-formed curves reach the landmarked hyperbolic path
 //!   (`registration::landmarked`); the pair is used when **both** mesh bytes are 7, and its
@@ -59,10 +59,10 @@ pub fn mesh(k: u8, jitter: u8) -> Option<Mesh> {
     Mesh::new(pos, m.triangles().to_vec()).ok()
 }
 
-/// The generated landmarked pair of `disk(6)`: bend `(jitter & 15) / 8`, stretch from bits
+/// The generated landmarked pair of `disk(8)` (the smallest built-in disk on which 3 curves fit): bend `(jitter & 15) / 8`, stretch from bits
 /// 4–5, displacement from bits 6–7 (0, 0.2, 0.4, 0.6 rad).
 pub fn pair(jitter: u8, curves: usize) -> Option<(Mesh, Mesh, Vec<Landmark>, Vec<Landmark>)> {
-    let base = generate::disk(6).ok()?;
+    let base = generate::disk(8).ok()?;
     let pp = PairParams {
         bend: (jitter & 15) as f64 / 8.0,
         stretch: [1.0 + ((jitter >> 4) & 3) as f64 * 0.15, 0.8],

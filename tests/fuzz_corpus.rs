@@ -288,7 +288,7 @@ mod register_check;
 
 /// Replays `fuzz/corpus/register/` (and `fuzz/regressions/register/`) through the `register`
 /// target's checks, both methods on every input; the corpus reaches a computed registration
-/// of each method, the landmarked hyperbolic path (`ok_landmarked`: a certified map with
+/// of each method (the Euclidean `ok`), the landmarked hyperbolic path (`ok_landmarked`: a certified map with
 /// landmarks) and the typed refusals (unpaired or malformed landmarks, different topology,
 /// the Euclidean baseline on a closed surface).
 #[test]
@@ -306,7 +306,9 @@ fn corpus_register() {
     for key in ["ok", "Landmark", "TopologyMismatch", "Unsupported"] {
         assert!(eu.contains_key(key), "euclidean never {key}: {eu:?}");
     }
-    for key in ["ok", "ok_landmarked", "Landmark", "TopologyMismatch"] {
+    // (the target's meshes have no closed surface of genus >= 2, so the hyperbolic method's
+    // maps are all landmarked ones; its closed path is tests/register_hyperbolic.rs's)
+    for key in ["ok_landmarked", "Landmark", "TopologyMismatch", "Unsupported"] {
         assert!(hy.contains_key(key), "hyperbolic never {key}: {hy:?}");
     }
 }
