@@ -137,9 +137,9 @@ pub struct PictureRow<'a> {
 
 /// The source (left) and the target textured through the map (right): every source face
 /// drawn with its checker colour `colors[f]` at the images of its corners on the target, so
-/// the right panel is the target carrying the source's checkerboard. Both are seen
-/// orthographically along −z in their own coordinates, each fitted to its square panel of
-/// side `size`; `flipped[f]` marks source face `f` red in both panels, drawn over the others
+/// the right panel is the target carrying the source's checkerboard. Each is seen
+/// orthographically along its own least principal axis ([`view_frame`]: a surface in any pose
+/// is seen face on), fitted to its square panel of side `size`; `flipped[f]` marks source face `f` red in both panels, drawn over the others
 /// so that a fold hidden under other image triangles still shows. `2·size × size` pixels.
 pub fn registration_picture(
     source_triangles: &[[u32; 3]],
@@ -174,9 +174,84 @@ pub fn comparison_picture(source_triangles: &[[u32; 3]], source_positions: &[[f6
     cv
 }
 
-/// Draw a surface orthographically (along −z, two-sided Lambert shading) into the square
-/// panel of side `size` with top-left pixel `origin`; faces with `marked(f)` red, drawn last
-/// in front of everything.
+/// The view of a panel: a rotation `[e1, e2, e3]` (right-handed) with `e3` the least
+/// principal axis of the finite points (the direction the surface is thinnest along, so a
+/// surface in any pose is seen face on), signed towards +z (+y, then +x, when it is normal to
+/// z), and `e1` world x
+/// projected off `e3` (world y when x is nearly parallel to it). A flat surface in the xy
+/// plane is seen exactly as before: along −z with x right and y up.
+pub fn view_frame(points: &[[f64; 3]]) -> [[f64; 3]; 3] {
+    let finite: Vec<&[f64; 3]> = points.iter().filter(|p| p.iter().all(|x| x.is_finite())).collect();
+    let n = finite.len().max(1) as f64;
+    let mut c = [0.0; 3];
+    for p in &finite {
+        for k in 0..3 {
+            c[k] += p[k] / n;
+        }
+    }
+    let mut a = [[0.0; 3]; 3];
+    for p in &finite {
+        let d = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+        for i in 0..3 {
+            for j in 0..3 {
+                a[i][j] += d[i] * d[j] / n;
+            }
+        }
+    }
+    let e3 = least_eigenvector(a);
+    let e3 = if !e3.iter().all(|x| x.is_finite()) || e3.iter().all(|x| *x == 0.0) { [0.0, 0.0, 1.0] } else { e3 };
+    let first = e3.iter().copied().rev().find(|x| x.abs() > 1e-12).unwrap_or(1.0);
+    let e3 = if first < 0.0 { e3.map(|x| -x) } else { e3 };
+    let off = |v: [f64; 3]| {
+        let t = v[0] * e3[0] + v[1] * e3[1] + v[2] * e3[2];
+        [v[0] - t * e3[0], v[1] - t * e3[1], v[2] - t * e3[2]]
+    };
+    let len = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let x = off([1.0, 0.0, 0.0]);
+    let e1 = if len(x) > 0.1 { x } else { off([0.0, 1.0, 0.0]) };
+    let l = len(e1);
+    let e1 = [e1[0] / l, e1[1] / l, e1[2] / l];
+    let e2 = [e3[1] * e1[2] - e3[2] * e1[1], e3[2] * e1[0] - e3[0] * e1[2], e3[0] * e1[1] - e3[1] * e1[0]];
+    [e1, e2, e3]
+}
+
+/// Unit eigenvector of the smallest eigenvalue of a symmetric 3 × 3 matrix (cyclic Jacobi
+/// rotations, a fixed number of sweeps: deterministic).
+fn least_eigenvector(mut a: [[f64; 3]; 3]) -> [f64; 3] {
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _ in 0..32 {
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q].abs() <= 1e-300 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let (cs, sn) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
+            for k in 0..3 {
+                let (akp, akq) = (a[k][p], a[k][q]);
+                a[k][p] = cs * akp - sn * akq;
+                a[k][q] = sn * akp + cs * akq;
+            }
+            for k in 0..3 {
+                let (apk, aqk) = (a[p][k], a[q][k]);
+                a[p][k] = cs * apk - sn * aqk;
+                a[q][k] = sn * apk + cs * aqk;
+            }
+            for row in v.iter_mut() {
+                let (vp, vq) = (row[p], row[q]);
+                row[p] = cs * vp - sn * vq;
+                row[q] = sn * vp + cs * vq;
+            }
+        }
+    }
+    let k = (0..3).min_by(|&i, &j| a[i][i].total_cmp(&a[j][j])).unwrap_or(2);
+    [v[0][k], v[1][k], v[2][k]]
+}
+
+/// Draw a surface orthographically (along −`e3` of its [`view_frame`], two-sided Lambert
+/// shading) into the square panel of side `size` with top-left pixel `origin`; faces with
+/// `marked(f)` red, drawn last in front of everything.
 fn paint_surface(
     cv: &mut Canvas,
     origin: [usize; 2],
@@ -186,6 +261,10 @@ fn paint_surface(
     colors: &[Rgb],
     marked: &dyn Fn(usize) -> bool,
 ) {
+    let frame = view_frame(positions);
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let positions: Vec<[f64; 3]> = positions.iter().map(|p| [dot(p, &frame[0]), dot(p, &frame[1]), dot(p, &frame[2])]).collect();
+    let positions = &positions[..];
     let pts: Vec<[f64; 2]> = positions.iter().map(|p| [p[0], p[1]]).collect();
     let finite: Vec<[f64; 2]> = pts.iter().copied().filter(|p| p[0].is_finite() && p[1].is_finite()).collect();
     if finite.is_empty() {
