@@ -170,7 +170,7 @@ fn hyperbolic_on_the_landmarked_pair() {
     pair(&d, 0.5);
     let (png, cmp) = (d.join("p.png"), d.join("c.png"));
     let (a, b, la, lb, map, rep) = (d.join("source.off"), d.join("target.off"), d.join("landmarks_src.txt"), d.join("landmarks_tgt.txt"), d.join("map.tsv"), d.join("report.json"));
-    let out = run(&[s(&a), s(&b), "--landmarks-src", s(&la), "--landmarks-tgt", s(&lb), "-o", s(&map), "--report", s(&rep), "--method", "hyperbolic", "--png", s(&png), "--compare", s(&cmp)]);
+    let out = run(&[s(&a), s(&b), "--landmarks-src", s(&la), "--landmarks-tgt", s(&lb), "-o", s(&map), "--report", s(&rep), "--method", "hyperbolic", "--png", s(&png), "--compare", s(&cmp), "--hist", s(&d.join("h.png"))]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let r = report(&d);
     assert_eq!(r["method"], "hyperbolic");
@@ -201,6 +201,12 @@ fn hyperbolic_on_the_landmarked_pair() {
     assert!(eu > 0, "the baseline folds with displaced landmarks: {c}");
     assert_eq!(marked("euclidean"), eu, "every counted fold drawn red, nothing else");
     assert_eq!(c["euclidean"]["marked_outside_certificate"], 0);
+    // both methods' distortion histograms in the report (and in --hist)
+    for m in ["hyperbolic", "euclidean"] {
+        assert_eq!(c[m]["histograms"]["area_log_ratio"]["counts"].as_array().map(|a| a.len()), Some(20), "{m}");
+    }
+    assert_eq!(c["hyperbolic"]["histograms"], r["histograms"], "the --method run's histograms");
+    assert_eq!(&std::fs::read(d.join("h.png")).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
     let both = decode_png(&cmp);
     assert_eq!((both.width, both.height), (1000, 1000));
     assert!(red(&both, 500, 1000, 500, 1000) > 0, "no red in the Euclidean row's target panel");

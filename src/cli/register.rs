@@ -26,9 +26,13 @@
 //!   each (hyperbolic on top, euclidean below; 1000 × 1000 pixels), each row labelled with its
 //!   method's flip count and flipped area (or its error, when that method gives no map: e.g.
 //!   the Euclidean baseline on a closed surface). The report gains `compare`: per method
-//!   `flipped_faces`, `flipped_area_ratio`, `marked_faces` (faces drawn red), `error`. The exit
-//!   status and every other report field are those of `--method`'s run.
-//! * `--hist H.png`: the area-distortion histogram of the method run.
+//!   `flipped_faces`, `flipped_area_ratio`, `marked_faces` (faces drawn red),
+//!   `marked_outside_certificate`, `error`, `histograms` (`area_log_ratio`,
+//!   `angle_distortion`), and `other_method_seconds`; `--hist` then draws both methods'
+//!   histograms on one axis. The exit status and every other report field are those of
+//!   `--method`'s run.
+//! * `--hist H.png`: the area-distortion histogram of the method run (of both with
+//!   `--compare`, when the other method gives a map).
 //!
 //! Every output is written even when a check fails. Exit status 0 when every check passed
 //! (or `--lenient`), 3 when a check failed (one stderr line per failed check), 1 on an error
@@ -140,6 +144,8 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
     let (area, angle) = map_distortion(&src, &tgt, &reg.map, 20).map_err(|e| e.to_string())?;
     std::fs::write(&args.output, reg.map.to_tsv()).map_err(|e| err(&args.output, e))?;
     let mut pictures = serde_json::Map::new();
+    // the other method's distortion (with --compare): drawn beside in --hist
+    let mut other_area = None;
     if args.png.is_some() || args.compare.is_some() {
         let (colors, checker) = source_checker(&src);
         pictures.insert("checker".into(), json!(checker));
@@ -154,23 +160,39 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
                 Method::Euclidean => Method::Hyperbolic,
             };
             let t_other = std::time::Instant::now();
-            let other_row = Row::new(&src, &tgt, other, &run_method(&src, &tgt, &params, other));
+            let outcome = run_method(&src, &tgt, &params, other);
             let t_other = t_other.elapsed().as_secs_f64();
+            let other_row = Row::new(&src, &tgt, other, &outcome);
+            let mut c = serde_json::Map::new();
+            c.insert(row.method.into(), json!({"histograms": {"area_log_ratio": area, "angle_distortion": angle}}));
+            if let Ok((r, _)) = &outcome {
+                if let Ok((a, g)) = map_distortion(&src, &tgt, &r.map, 20) {
+                    c.insert(other.name().into(), json!({"histograms": {"area_log_ratio": a, "angle_distortion": g}}));
+                    other_area = Some((other, a));
+                }
+            }
             let rows = match method {
                 Method::Hyperbolic => vec![row, other_row],
                 Method::Euclidean => vec![other_row, row],
             };
             picture(&src, &colors, &rows, 500).write_png(p).map_err(|e| err(p, e))?;
-            let mut c = serde_json::Map::new();
             for r in &rows {
-                c.insert(r.method.into(), r.json());
+                let mut j = r.json();
+                if let Some(h) = c.get(r.method).and_then(|x| x.get("histograms")) {
+                    j["histograms"] = h.clone();
+                }
+                c.insert(r.method.into(), j);
             }
             c.insert("other_method_seconds".into(), json!(t_other));
-            pictures.insert("compare".into(), serde_json::Value::Object(c.clone()));
+            pictures.insert("compare".into(), serde_json::Value::Object(c));
         }
     }
     if let Some(p) = &args.hist {
-        distortion_histograms(&[(method.name(), &area)], 600, 300).write_png(p).map_err(|e| err(p, e))?;
+        let mut series = vec![(method.name(), &area)];
+        if let Some((m, a)) = &other_area {
+            series.push((m.name(), a));
+        }
+        distortion_histograms(&series, 600, 300).write_png(p).map_err(|e| err(p, e))?;
     }
     let mut report = json!({
         "source": args.source.display().to_string(),
