@@ -161,18 +161,19 @@ fn eight_and_its_midpoint_subdivision_agree_along_the_same_classes() {
     assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
 }
 
-/// genus_surface(3, 16) (1980 vertices): 4 pants, 6 curves, 8 hexagons, every check
-/// passing (gated run): the walks and the hexagons work in each face's own frame with side
-/// pairings built from face frames (`Charts::face_frame_hp`), so the charts far from the root
-/// no longer lose `ε/(1 − |z|)`. The hexagon *meshes* (seams traced on the mesh) are left
-/// out here (`hexagon_meshes: false`): on this exactly symmetric mesh the seams pass within
-/// rounding of mesh vertices and their checks fail (a known limitation, README; tests/seams.rs
-/// runs them leniently and prints the figures).
+/// genus_surface(3, 16) (1980 vertices): 4 pants, 6 curves, 8 hexagons and their 8 hexagon
+/// meshes, every check passing (gated run): the walks and the hexagons work in each face's own
+/// frame with side pairings built from face frames (`Charts::face_frame_hp`), so the charts far
+/// from the root no longer lose `ε/(1 − |z|)`; on this exactly symmetric mesh the seams pass
+/// through mesh vertices up to rounding, and their crossings there are snapped to the vertices
+/// (`registration::seams::SEAM_SNAP_TOLERANCE`). Planted defect: the same decomposition with
+/// snapping off (`seam_snap_tolerance: 0`, only exact zeros snapped) fails a hexagon-mesh
+/// check.
 #[test]
 fn genus3_four_pants_six_curves_eight_hexagons() {
     let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");
     let u = uniformized(&m);
-    let d = expect_ok(decompose(&u, Some(m.positions()), &PantsParams { hexagon_meshes: false, ..Default::default() }));
+    let d = expect_ok(decompose(&u, Some(m.positions()), &PantsParams::default()));
     for c in d.report.all_checks() {
         eprintln!("{} {:.3e} <= {:.1e} {}", c.name, c.value, c.tolerance, c.pass);
     }
@@ -180,6 +181,13 @@ fn genus3_four_pants_six_curves_eight_hexagons() {
     assert_eq!(d.pants.len(), 4);
     assert_eq!(d.curves.len(), 6);
     assert_eq!(d.pants.iter().map(|p| p.hexagons.hexagons.len()).sum::<usize>(), 8);
+    let meshes: usize = d.pants.iter().map(|p| p.hexagons.seams.as_ref().expect("seams traced and cut").meshes.len()).sum();
+    assert_eq!(meshes, 8);
+    let all = d.report.all_checks();
+    assert_eq!(all.iter().filter(|c| c.name.contains("_hexmesh") && c.name.ends_with("_layout")).count(), 8);
+    let snapped: usize = d.pants.iter().map(|p| p.hexagons.seams.as_ref().unwrap().snapped).sum();
+    eprintln!("snapped crossings: {snapped}");
+    assert!(snapped > 0, "the symmetric mesh's seams pass through vertices: some crossings are snapped");
     for p in &d.pants {
         for (h, r) in p.hexagons.hexagons.iter().zip(&p.hexagons.reports) {
             assert!(h.angles.iter().all(|a| (a - PI / 2.0).abs() < 1e-8), "{:?}", h.angles);
@@ -191,6 +199,11 @@ fn genus3_four_pants_six_curves_eight_hexagons() {
     for n in &d.report.notes {
         eprintln!("note: {n}");
     }
+    // planted defect: no snapping
+    let d0 = expect_ok(decompose(&u, Some(m.positions()), &PantsParams { seam_snap_tolerance: 0.0, policy: conformal::report::CheckPolicy::Lenient, ..Default::default() }));
+    let failed: Vec<String> = d0.report.failed_checks().iter().map(|c| c.name.clone()).collect();
+    eprintln!("without snapping: failed {failed:?}");
+    assert!(failed.iter().any(|n| n.contains("_hexmesh") || n.ends_with("_seams")), "{failed:?}");
 }
 
 /// The crossing fractions of `gd` recomputed the way the walk decided them before the face

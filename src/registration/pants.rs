@@ -89,10 +89,14 @@ pub struct PantsParams {
     pub placement_frame: bool,
     /// Trace the three seams of every pants on the mesh and cut it into its two hexagon meshes
     /// ([`super::seams`], default `true`; their checks gate). `false` keeps the hexagons
-    /// computed from the lifted axes only (and their checks) — e.g. on the exactly symmetric
-    /// built-in `genus_surface` meshes, where seams pass within rounding of mesh vertices and the
-    /// hexagon-mesh checks fail (README, Known limitations).
+    /// computed from the lifted axes only (and their checks).
     pub hexagon_meshes: bool,
+    /// A mesh vertex within this (relative to its face's size) of a seam's chord counts as ON
+    /// the seam, which then crosses at the vertex (default
+    /// [`super::seams::SEAM_SNAP_TOLERANCE`] = 1e-7; a vertex exactly on the chord always
+    /// does). 0 snaps only exact ones: on the exactly symmetric `genus_surface` meshes the
+    /// seams then cut slivers and the hexagon-mesh checks fail.
+    pub seam_snap_tolerance: f64,
     /// What a failed check does.
     pub policy: CheckPolicy,
 }
@@ -109,6 +113,7 @@ impl Default for PantsParams {
             law_tolerance: 1e-8,
             placement_frame: false,
             hexagon_meshes: true,
+            seam_snap_tolerance: super::seams::SEAM_SNAP_TOLERANCE,
             policy: CheckPolicy::Gate,
         }
     }
@@ -564,10 +569,14 @@ pub fn decompose(
             }))
             .collect();
         let th = std::time::Instant::now();
-        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, params.seam_snap_tolerance).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
         hex_secs += th.elapsed().as_secs_f64();
         for c in hex.checks(p, params) {
             report.push_check(c);
+        }
+        if let Ok(s) = &hex.seams {
+            report.measure(&format!("pants{p}_seams_snapped"), s.snapped as f64, format!("seam crossings AT a mesh vertex (within {:e} of the chord relative to the face size, or exactly on it); {} seam segments run along mesh edges; {} vertices merged by tiny-edge collapses in the hexagon meshes", params.seam_snap_tolerance, s.edge_segments, s.collapsed_vertices));
+            report.measure(&format!("pants{p}_seams_max_snap_fraction"), s.max_snap_fraction, "largest distance to its chord of a vertex taken as ON a seam, relative to its face's Klein size");
         }
         pants_out.push(Pants { boundaries, faces: faces.clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex });
     }

@@ -12,14 +12,20 @@
 //! the seam's midpoint, then along the seam's line in both directions until the walk leaves
 //! the pants through a boundary side: there are its two feet. Exit sides are decided as in
 //! [`super::geodesics`]: **exact orientation** (`crate::exact::orient2d`) of the face corners
-//! relative to the chord in the Klein model, a corner on the chord counting as left, the two
-//! signs of the entered side carried over from the previous face. Each crossing is stored as
-//! (pants face, side, hyperbolic fraction) and as (edge of the pants mesh, fraction from its
-//! first vertex).
+//! relative to the chord in the Klein model, each pants vertex classified once per walk as
+//! right, left or ON the chord (exactly, or within [`SEAM_SNAP_TOLERANCE`] of it): the chord
+//! leaves a face through its side from a right to a left corner, or through a corner ON it
+//! ahead; at such a vertex the walk turns through the vertex's one-ring to the face it goes on
+//! into ([`SeamWalk::pivot`]), so a seam through a vertex crosses AT the vertex and a seam
+//! along an edge runs along it, with no sliver. Each crossing is stored as (pants face, side,
+//! hyperbolic fraction) and as (edge of the pants mesh, fraction from its first vertex), a
+//! crossing at a vertex also as that vertex.
 //!
 //! **Cut.** Every face crossed by a seam is split along its chords (straight in the face's
 //! Klein chart) into convex pieces, each triangulated from its Klein centroid, crossing
-//! points shared by the two faces of their side (one vertex per crossing), as
+//! points shared by the two faces of their side (one vertex per crossing, the mesh vertex for a
+//! crossing at a vertex; a seam segment along an edge splits nothing and its two faces take
+//! the sides of the seam their orientation gives), as
 //! [`super::pants`] splits faces along the cutting geodesics; sub-sides get the fraction of
 //! the side length, chords and spokes the hyperbolic distance in the face's own layout. The
 //! pieces left of a seam (walked from `H₁`'s vertex `2j+1` to `2j+2`) are `H₁`'s, those right
@@ -35,7 +41,7 @@ use crate::hyperbolic::cosine_law::{angles_from_lengths, Geometry};
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::C64;
 use crate::{HalfEdgeMesh, HalfedgeId};
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 
 /// One crossing of a seam with a side of the pants mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,7 +56,25 @@ pub struct SeamCrossing {
     pub edge: usize,
     /// Hyperbolic fraction from the edge's first vertex (`edge_vertices(edge)[0]`).
     pub t: f64,
+    /// A crossing AT a mesh vertex (ON the chord, see [`SEAM_SNAP_TOLERANCE`]): that vertex of
+    /// the pants mesh; `face`, `side` are then a side starting or ending at it and `s` (and
+    /// `t`) exactly 0 or 1.
+    pub vertex: Option<u32>,
 }
+
+/// Snap tolerance of a seam walk: a pants vertex whose (Klein) distance to the seam's chord is
+/// at most this times the largest Klein side of the face where the walk first meets it — or
+/// which lies exactly ON the chord (exact orientation zero) — counts as ON the chord, and the
+/// seam crosses AT it: the walk continues from the vertex into the face of its one-ring it
+/// leaves through (exact orientation of the ring vertices), and a seam along a mesh edge runs
+/// along it. Each vertex is classified once per walk, so the two faces of a side always agree.
+/// A crossing `s·L` from a vertex would otherwise cut a sliver whose angles from lengths lose
+/// about `ε/s` (right corners off by 1e-5 on the symmetric `genus_surface` meshes, whose seams
+/// run through vertices and along edges up to rounding); with the snap no crossing is closer
+/// than about `1e-7·h` to a vertex, and the snap moves the seam by at most `1e-7·h` (a foot's
+/// corner angle by about 1e-7 at worst, only where a generic mesh has a vertex that close to a
+/// seam).
+pub const SEAM_SNAP_TOLERANCE: f64 = 1e-7;
 
 /// A seam traced on the pants mesh.
 #[derive(Debug, Clone)]
@@ -99,6 +123,15 @@ pub struct PantsSeams {
     pub meshes: Vec<HexagonMesh>,
     /// Number of pants faces split by the seams.
     pub split_faces: usize,
+    /// Crossings AT a vertex ([`SEAM_SNAP_TOLERANCE`]) over the three seams.
+    pub snapped: usize,
+    /// The largest distance to its chord of a vertex classified ON it, relative to the Klein
+    /// size of its face (0 when every one lay exactly on the chord).
+    pub max_snap_fraction: f64,
+    /// Seam segments running along a mesh edge (both ends snapped to its vertices).
+    pub edge_segments: usize,
+    /// Vertices merged away in the two hexagon meshes by [`TINY_EDGE`] collapses.
+    pub collapsed_vertices: usize,
 }
 
 /// The pants mesh as [`trace_and_cut`] needs it.
@@ -203,6 +236,143 @@ impl<'m> Walk<'m> {
         (0..3).find(|&k| !self.left[k] && self.left[(k + 1) % 3])
     }
 
+    /// Is the Klein point `q` in the current face (exact orientation, closed)?
+    fn contains(&self, q: [f64; 2]) -> bool {
+        (0..3).all(|i| orient2d(self.k[i], self.k[(i + 1) % 3], q) != Sign::Negative)
+    }
+
+    /// The neighbour across side `k` developed (its face, the twin side, its corners), `None`
+    /// at the pants boundary.
+    fn neighbour(&self, k: usize) -> Result<Option<(usize, usize, [C64; 3])>, String> {
+        let h = HalfedgeId::from_idx(3 * self.face + k);
+        let t = self.mesh.twin(h);
+        let Some(g) = self.mesh.face(t) else { return Ok(None) };
+        let g = g.idx();
+        let kt = t.idx() - 3 * g;
+        let mut z = [C64::ZERO; 3];
+        z[kt] = self.z[(k + 1) % 3];
+        z[(kt + 1) % 3] = self.z[k];
+        z[(kt + 2) % 3] = place_third(z[kt], z[(kt + 1) % 3], rotated(self.lengths[g], kt)).map_err(|e| format!("pants face {g}: {e}"))?;
+        Ok(Some((g, kt, z)))
+    }
+
+    /// Cross side `k`; `Ok(false)` at the pants boundary (the walk stays).
+    fn cross(&mut self, k: usize) -> Result<bool, String> {
+        let Some((g, kt, z)) = self.neighbour(k)? else { return Ok(false) };
+        let mut left = [true; 3];
+        left[kt] = true;
+        left[(kt + 1) % 3] = false;
+        let kk = z.map(klein);
+        left[(kt + 2) % 3] = sign_left(orient2d(self.a, self.b, kk[(kt + 2) % 3]));
+        self.face = g;
+        self.z = z;
+        self.k = kk;
+        self.left = left;
+        Ok(true)
+    }
+
+}
+
+/// Where a pants vertex lies relative to a seam's chord ([`SeamWalk`]).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum St {
+    Right,
+    Left,
+    /// On the chord: exactly (exact orientation zero) or within the snap tolerance.
+    On,
+}
+
+/// How the chord leaves the current face.
+#[derive(Clone, Copy, Debug)]
+enum Exit {
+    /// Through the inside of side `k` (corner `k` right of the chord, corner `k + 1` left).
+    Side(usize),
+    /// Through corner `c` (a vertex on the chord).
+    Corner(usize),
+    /// Out of the pants at the vertex: a boundary side (face, side) at it.
+    Foot(usize, usize),
+}
+
+/// A seam walk along the Klein chord `a → b` (ideal end points, hexagon frame): as [`Walk`],
+/// with each pants vertex classified once (right, left, or ON the chord: exact orientation
+/// zero, or within [`SEAM_SNAP_TOLERANCE`] `×` the Klein size of the face where it is first
+/// met), so that a seam through a vertex, or along an edge, crosses AT the vertices and
+/// never cuts a sliver.
+struct SeamWalk<'m> {
+    mesh: &'m HalfEdgeMesh,
+    lengths: &'m [[f64; 3]],
+    tris: &'m [[u32; 3]],
+    a: [f64; 2],
+    b: [f64; 2],
+    tol: f64,
+    cache: HashMap<u32, St>,
+    /// Largest distance of a vertex classified ON the chord, relative to its face's size.
+    max_on: f64,
+    face: usize,
+    z: [C64; 3],
+    k: [[f64; 2]; 3],
+    st: [St; 3],
+}
+
+impl<'m> SeamWalk<'m> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(mesh: &'m HalfEdgeMesh, lengths: &'m [[f64; 3]], tris: &'m [[u32; 3]], a: [f64; 2], b: [f64; 2], tol: f64, face: usize, z: [C64; 3]) -> SeamWalk<'m> {
+        let mut w = SeamWalk { mesh, lengths, tris, a, b, tol, cache: HashMap::new(), max_on: 0.0, face, z, k: [[0.0; 2]; 3], st: [St::Left; 3] };
+        w.set_face(face, z);
+        w
+    }
+
+    /// Move to face `g` with corners `z`; its corners classified (once per vertex).
+    fn set_face(&mut self, g: usize, z: [C64; 3]) {
+        self.face = g;
+        self.z = z;
+        self.k = z.map(klein);
+        let k = self.k;
+        let side = |i: usize, j: usize| ((k[i][0] - k[j][0]).powi(2) + (k[i][1] - k[j][1]).powi(2)).sqrt();
+        let h = side(0, 1).max(side(1, 2)).max(side(2, 0));
+        let n = ((self.b[0] - self.a[0]).powi(2) + (self.b[1] - self.a[1]).powi(2)).sqrt();
+        for i in 0..3 {
+            let v = self.tris[g][i];
+            let st = match self.cache.get(&v) {
+                Some(&s) => s,
+                None => {
+                    let o = orient2d(self.a, self.b, k[i]);
+                    let d = orient_value(self.a, self.b, k[i]).abs() / n;
+                    let s = if o == Sign::Zero || d <= self.tol * h {
+                        self.max_on = self.max_on.max(if o == Sign::Zero { 0.0 } else { d / h });
+                        St::On
+                    } else if o == Sign::Positive {
+                        St::Left
+                    } else {
+                        St::Right
+                    };
+                    self.cache.insert(v, s);
+                    s
+                }
+            };
+            self.st[i] = st;
+        }
+    }
+
+    /// How far `q` lies ahead of `p` along the chord (Klein, unnormalised).
+    fn ahead(&self, p: [f64; 2], q: [f64; 2]) -> f64 {
+        (q[0] - p[0]) * (self.b[0] - self.a[0]) + (q[1] - p[1]) * (self.b[1] - self.a[1])
+    }
+
+    /// The exit of the current face entered at Klein point `q`: the side from a right to a
+    /// left corner (a line leaves a counter-clockwise triangle through it), else the nearest
+    /// corner ON the chord ahead of `q`.
+    fn face_exit(&self, q: [f64; 2]) -> Option<Exit> {
+        if let Some(k) = (0..3).find(|&k| self.st[k] == St::Right && self.st[(k + 1) % 3] == St::Left) {
+            return Some(Exit::Side(k));
+        }
+        (0..3)
+            .filter(|&c| self.st[c] == St::On && self.ahead(q, self.k[c]) > 0.0)
+            .min_by(|&x, &y| self.ahead(q, self.k[x]).total_cmp(&self.ahead(q, self.k[y])))
+            .map(Exit::Corner)
+    }
+
+    /// The hyperbolic fraction along side `k` where the chord crosses it.
     fn fraction(&self, k: usize) -> f64 {
         let (ka, kb) = (self.k[k], self.k[(k + 1) % 3]);
         let (oa, ob) = (orient_value(self.a, self.b, ka), orient_value(self.a, self.b, kb));
@@ -217,34 +387,79 @@ impl<'m> Walk<'m> {
         (distance(pa, p) / d).clamp(0.0, 1.0)
     }
 
-    /// Is the Klein point `q` in the current face (exact orientation, closed)?
-    fn contains(&self, q: [f64; 2]) -> bool {
-        (0..3).all(|i| orient2d(self.k[i], self.k[(i + 1) % 3], q) != Sign::Negative)
-    }
-
-    /// Cross side `k`; `Ok(false)` at the pants boundary (the walk stays).
-    fn cross(&mut self, k: usize) -> Result<bool, String> {
+    /// The neighbour across side `k` developed (its face, the twin side, its corners), `None`
+    /// at the pants boundary.
+    fn neighbour(&self, k: usize) -> Result<Option<(usize, usize, [C64; 3])>, String> {
         let h = HalfedgeId::from_idx(3 * self.face + k);
         let t = self.mesh.twin(h);
-        let Some(g) = self.mesh.face(t) else { return Ok(false) };
+        let Some(g) = self.mesh.face(t) else { return Ok(None) };
         let g = g.idx();
         let kt = t.idx() - 3 * g;
         let mut z = [C64::ZERO; 3];
         z[kt] = self.z[(k + 1) % 3];
         z[(kt + 1) % 3] = self.z[k];
         z[(kt + 2) % 3] = place_third(z[kt], z[(kt + 1) % 3], rotated(self.lengths[g], kt)).map_err(|e| format!("pants face {g}: {e}"))?;
-        let mut left = [true; 3];
-        left[kt] = true;
-        left[(kt + 1) % 3] = false;
-        let kk = z.map(klein);
-        left[(kt + 2) % 3] = sign_left(orient2d(self.a, self.b, kk[(kt + 2) % 3]));
-        self.face = g;
-        self.z = z;
-        self.k = kk;
-        self.left = left;
-        Ok(true)
+        Ok(Some((g, kt, z)))
+    }
+
+    /// The walk reached corner `c` of its face (vertex `v`, ON the chord): turn around `v`
+    /// through its one-ring (faces developed across the sides at `v`) to the face the chord
+    /// goes on into — counter-clockwise around `v` the ring vertices go from right of the
+    /// chord to left of it where the chord leaves `v` forward: a face whose corner after `v`
+    /// is right and the next left (exit through the side opposite `v`), or a ring vertex ON
+    /// the chord ahead of `v` (the seam runs along that edge). The walk moves to that face;
+    /// at an open ring (a boundary vertex) where none qualifies, the chord leaves the pants
+    /// at `v`: `Exit::Foot` with a boundary side at `v`.
+    fn pivot(&mut self, c0: usize, visit: &mut dyn FnMut(usize, [C64; 3])) -> Result<Exit, String> {
+        let (f0, z0) = (self.face, self.z);
+        let kv = self.k[c0];
+        let check = |w: &SeamWalk, c: usize| -> Option<Exit> {
+            let (i, j) = ((c + 1) % 3, (c + 2) % 3);
+            if w.st[i] == St::Right && w.st[j] == St::Left {
+                return Some(Exit::Side(i));
+            }
+            [i, j].into_iter().find(|&x| w.st[x] == St::On && w.ahead(kv, w.k[x]) > 0.0).map(Exit::Corner)
+        };
+        if let Some(e) = check(self, c0) {
+            return Ok(e);
+        }
+        let mut foot = None;
+        for dir in 0..2 {
+            if dir == 1 {
+                self.set_face(f0, z0);
+            }
+            let mut c = c0;
+            for _ in 0..MAX_RING {
+                // clockwise: across the side v -> corner c+1 (v is the head of the twin); back:
+                // across corner c+2 -> v (v the tail)
+                let k = if dir == 0 { c } else { (c + 2) % 3 };
+                let Some((g, kt, z)) = self.neighbour(k)? else {
+                    foot = Some(Exit::Foot(self.face, k));
+                    break;
+                };
+                if g == f0 {
+                    return Err(format!("the chord leaves no face of the one-ring of a vertex of pants face {f0} (corner {c0})"));
+                }
+                self.set_face(g, z);
+                visit(g, z);
+                c = if dir == 0 { (kt + 1) % 3 } else { kt };
+                if let Some(e) = check(self, c) {
+                    return Ok(e);
+                }
+            }
+        }
+        self.set_face(f0, z0);
+        foot.ok_or_else(|| format!("the one-ring of a vertex of pants face {f0} has more than {MAX_RING} faces"))
     }
 }
+
+/// A piece of a split face is fanned from its Klein centroid unless a fan triangle's signed
+/// area over its longest side squared (Klein, the face's own layout) is below this; then from
+/// the polygon vertex with the best worst triangle.
+const FLAT_PIECE: f64 = 1e-6;
+
+/// Most faces turned through around one vertex ([`SeamWalk::pivot`]).
+const MAX_RING: usize = 10_000;
 
 /// A point on a side: (face, side, fraction from the side's first corner).
 #[derive(Debug, Clone, Copy)]
@@ -252,6 +467,17 @@ struct SidePt {
     face: usize,
     side: usize,
     s: f64,
+    /// Snapped to this pants vertex (an end of the side; `s` is then 0 or 1).
+    vertex: Option<u32>,
+}
+
+/// A crossing of a walk: the point, its place in the hexagon frame, and the face of the
+/// segment that leads to it.
+#[derive(Debug, Clone, Copy)]
+struct WalkPt {
+    p: SidePt,
+    z: C64,
+    face: usize,
 }
 
 /// Trace the three seams of `h1` (hexagon frame) on the pants mesh and cut it into the two
@@ -264,8 +490,11 @@ pub(crate) fn trace_and_cut(
     h2: &Hexagon,
     mirror_seam: usize,
     boundary_of: &dyn Fn(usize, usize) -> Option<usize>,
+    snap_tol: f64,
 ) -> Result<PantsSeams, String> {
     let nf = pm.triangles.len();
+    let (mut n_snapped, mut max_snap_fraction) = (0usize, 0.0f64);
+    let (snapped, max_snap) = (&mut n_snapped, &mut max_snap_fraction);
     let mesh = HalfEdgeMesh::from_triangles(pm.n_vertices, pm.triangles).map_err(|e| format!("pants mesh: {e}"))?;
     let max_steps = 4 * nf + 100;
     let (f0, z0) = start;
@@ -305,50 +534,97 @@ pub(crate) fn trace_and_cut(
         let (mf, mz) = (w.face, w.z);
         let (u, e) = chord_ends(klein(v1), klein(v2)).ok_or_else(|| format!("seam {j}: degenerate line"))?;
         // forward (towards v2) and backward (towards v1)
-        let mut walk_dir = |a: [f64; 2], b: [f64; 2]| -> Result<Vec<(SidePt, [C64; 3])>, String> {
-            let mut w = Walk::start(&mesh, pm.face_lengths, mf, mz, a, b);
-            let mut out = Vec::new();
+        let mut walk_dir = |a: [f64; 2], b: [f64; 2]| -> Result<Vec<WalkPt>, String> {
+            let mut w = SeamWalk::new(&mesh, pm.face_lengths, pm.triangles, a, b, snap_tol, mf, mz);
+            let mut out: Vec<WalkPt> = Vec::new();
+            // no exit: the midpoint is at a corner ON the chord (a symmetric mesh's seam through
+            // a vertex at its middle); both walks start there (one copy kept below)
+            let mut exit = match w.face_exit(km) {
+                Some(e) => e,
+                None => (0..3)
+                    .filter(|&c| w.st[c] == St::On)
+                    .min_by(|&x, &y| w.ahead(km, w.k[x]).abs().total_cmp(&w.ahead(km, w.k[y]).abs()))
+                    .map(Exit::Corner)
+                    .ok_or_else(|| format!("seam {j}: no exit from its midpoint face {mf}"))?,
+            };
             for _ in 0..max_steps {
-                let k = w.exit_side().ok_or_else(|| format!("seam {j}: no exit side in pants face {}", w.face))?;
-                out.push((SidePt { face: w.face, side: k, s: w.fraction(k) }, w.z));
-                if !w.cross(k)? {
-                    return Ok(out);
+                match exit {
+                    Exit::Side(k) => {
+                        let s = w.fraction(k);
+                        let zp = point_at(w.z[k], w.z[(k + 1) % 3], s);
+                        out.push(WalkPt { p: SidePt { face: w.face, side: k, s, vertex: None }, z: zp, face: w.face });
+                        let Some((g, _, z)) = w.neighbour(k)? else {
+                            // the foot, on a boundary side
+                            *max_snap = max_snap.max(w.max_on);
+                            return Ok(out);
+                        };
+                        w.set_face(g, z);
+                        frames.entry(g).or_insert(z);
+                        exit = w.face_exit(klein(zp)).ok_or_else(|| format!("seam {j}: no exit side in pants face {g}"))?;
+                    }
+                    Exit::Corner(c) => {
+                        let v = pm.triangles[w.face][c];
+                        let (seg_face, zv) = (w.face, w.z[c]);
+                        *snapped += 1;
+                        exit = w.pivot(c, &mut |g, z| {
+                            frames.entry(g).or_insert(z);
+                        })?;
+                        if let Exit::Foot(bf, bk) = exit {
+                            let sb = if pm.triangles[bf][bk] == v { 0.0 } else { 1.0 };
+                            out.push(WalkPt { p: SidePt { face: bf, side: bk, s: sb, vertex: Some(v) }, z: zv, face: seg_face });
+                            *max_snap = max_snap.max(w.max_on);
+                            return Ok(out);
+                        }
+                        out.push(WalkPt { p: SidePt { face: seg_face, side: c, s: 0.0, vertex: Some(v) }, z: zv, face: seg_face });
+                    }
+                    Exit::Foot(..) => return Err(format!("seam {j}: a foot without a vertex")),
                 }
-                frames.entry(w.face).or_insert(w.z);
             }
             Err(format!("seam {j}: the boundary not reached in {max_steps} steps"))
         };
         let fwd = walk_dir(u, e)?;
         let bwd = walk_dir(e, u)?;
-        if fwd[0].0.side == bwd[0].0.side {
-            return Err(format!("seam {j}: enters and leaves face {mf} through one side"));
+        let same = |x: &SidePt, y: &SidePt| match (x.vertex, y.vertex) {
+            (Some(a), Some(b)) => a == b,
+            (None, None) => x.face == y.face && x.side == y.side,
+            _ => false,
+        };
+        let mut bwd = bwd;
+        if same(&fwd[0].p, &bwd[0].p) {
+            if fwd[0].p.vertex.is_none() || bwd.len() < 2 {
+                return Err(format!("seam {j}: enters and leaves face {mf} through one side"));
+            }
+            // both walks started at the vertex of the midpoint: keep one
+            bwd.remove(0);
         }
         let n_bwd = bwd.len();
-        let mut pts: Vec<(SidePt, [C64; 3])> = bwd.into_iter().rev().collect();
+        let mut pts: Vec<WalkPt> = bwd.into_iter().rev().collect();
         pts.extend(fwd);
-        let sp: Vec<SidePt> = pts.iter().map(|p| p.0).collect();
+        let sp: Vec<SidePt> = pts.iter().map(|p| p.p).collect();
         // faces of the segments: segment t runs from point t to point t + 1 in face F_t (the
-        // points up to the midpoint face are exits of the backward walk, those after it of
-        // the forward walk)
+        // face leading to a point of the backward walk up to the midpoint face, the face
+        // leading to the next point after it)
         let r = n_bwd - 1;
-        let faces: Vec<usize> = (0..sp.len() - 1).map(|t| if t <= r { sp[t].face } else { sp[t + 1].face }).collect();
+        let faces: Vec<usize> = (0..sp.len() - 1).map(|t| if t <= r { pts[t].face } else { pts[t + 1].face }).collect();
         let pos3 = |p: &SidePt| -> Option<[f64; 3]> {
             if pm.positions.is_empty() {
                 return None;
+            }
+            if let Some(v) = p.vertex {
+                return Some(pm.positions[v as usize]);
             }
             let t = pm.triangles[p.face];
             let (x, y) = (pm.positions[t[p.side] as usize], pm.positions[t[(p.side + 1) % 3] as usize]);
             Some([0, 1, 2].map(|i| x[i] + p.s * (y[i] - x[i])))
         };
-        let zpt = |p: &(SidePt, [C64; 3])| point_at(p.1[p.0.side], p.1[(p.0.side + 1) % 3], p.0.s);
-        let length: f64 = pts.windows(2).map(|q| distance(zpt(&q[0]), zpt(&q[1]))).sum();
+        let length: f64 = pts.windows(2).map(|q| distance(q[0].z, q[1].z)).sum();
         let crossings = sp
             .iter()
             .map(|p| {
                 let h = HalfedgeId::from_idx(3 * p.face + p.side);
                 let e = mesh.edge(h);
                 let t = if mesh.tail(h) == mesh.edge_vertices(e)[0] { p.s } else { 1.0 - p.s };
-                SeamCrossing { face: p.face, side: p.side, s: p.s, edge: e.idx(), t }
+                SeamCrossing { face: p.face, side: p.side, s: p.s, edge: e.idx(), t, vertex: p.vertex }
             })
             .collect();
         let ends = [boundary_of(sp[0].face, sp[0].side), boundary_of(sp[sp.len() - 1].face, sp[sp.len() - 1].side)];
@@ -366,7 +642,10 @@ pub(crate) fn trace_and_cut(
         points.push(sp);
         seam_faces.push(faces);
     }
-    cut_hexagons(pm, &mesh, &points, &seam_faces, &frames, seams, h1, h2, mirror_seam)
+    let mut out = cut_hexagons(pm, &mesh, &points, &seam_faces, &frames, seams, h1, h2, mirror_seam)?;
+    out.snapped = n_snapped;
+    out.max_snap_fraction = max_snap_fraction;
+    Ok(out)
 }
 
 /// A point of the boundary of a face being split: vertex id and position `k + s`.
@@ -405,11 +684,15 @@ fn cut_hexagons(
     let mut next = nv;
     let mut pos: Vec<[f64; 3]> = pm.positions.to_vec();
     let has_pos = !pm.positions.is_empty();
-    // vertex of every seam point
+    // vertex of every seam point (a snapped crossing is its mesh vertex)
     let mut pid: Vec<Vec<u32>> = Vec::new();
     for sp in points {
         let mut ids = Vec::with_capacity(sp.len());
         for p in sp {
+            if let Some(v) = p.vertex {
+                ids.push(v);
+                continue;
+            }
             ids.push(next);
             next += 1;
             if has_pos {
@@ -420,19 +703,42 @@ fn cut_hexagons(
         }
         pid.push(ids);
     }
-    // chords per face: (entry, exit, seam)
+    // chords per face: (entry, exit, seam); a segment along a mesh edge (both ends vertices)
+    // splits no face: its edge is a seam edge, the faces on its two sides vote by orientation
     let mut chords: HashMap<usize, Vec<(PolyV, PolyV, usize)>> = HashMap::new();
+    let mut seam_edges: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    // directed edge (walk order) -> seam: the face holding it is left of the seam (H1), the
+    // face holding its reverse right (H2)
+    let mut edge_votes: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut edge_segments = 0usize;
     for (j, sp) in points.iter().enumerate() {
         for (t, &f) in seam_faces[j].iter().enumerate() {
-            let pa = pos_in(mesh, f, sp[t]).ok_or_else(|| format!("seam {j}: point {t} not on face {f}"))?;
-            let pb = pos_in(mesh, f, sp[t + 1]).ok_or_else(|| format!("seam {j}: point {} not on face {f}", t + 1))?;
-            for x in [pa, pb] {
+            let place = |i: usize| -> Result<f64, String> {
+                let p = sp[i];
+                if let Some(v) = p.vertex {
+                    let k = pm.triangles[f].iter().position(|&x| x == v).ok_or_else(|| format!("seam {j}: vertex {v} (point {i}) is not a corner of pants face {f}"))?;
+                    return Ok(k as f64);
+                }
+                let x = pos_in(mesh, f, p).ok_or_else(|| format!("seam {j}: point {i} not on face {f}"))?;
                 let s = x - x.floor();
                 if s < 1e-12 || s > 1.0 - 1e-12 {
-                    return Err(format!("seam {j} passes within 1e-12 of a vertex of pants face {f} (fraction {s:e})"));
+                    return Err(format!("seam {j} passes within 1e-12 of a vertex of pants face {f} (fraction {s:e}) unsnapped"));
                 }
+                Ok(x)
+            };
+            let (pa, pb) = (place(t)?, place(t + 1)?);
+            let (ia, ib) = (pid[j][t], pid[j][t + 1]);
+            if ia == ib {
+                return Err(format!("seam {j}: points {t} and {} are one vertex", t + 1));
             }
-            chords.entry(f).or_default().push((PolyV { id: pid[j][t], pos: pa }, PolyV { id: pid[j][t + 1], pos: pb }, j));
+            if sp[t].vertex.is_some() && sp[t + 1].vertex.is_some() {
+                seam_edges.insert((ia.min(ib), ia.max(ib)));
+                edge_votes.insert((ia, ib), j);
+                edge_segments += 1;
+                continue;
+            }
+            seam_edges.insert((ia.min(ib), ia.max(ib)));
+            chords.entry(f).or_default().push((PolyV { id: ia, pos: pa }, PolyV { id: ib, pos: pb }, j));
         }
     }
     let mut tris: Vec<[u32; 3]> = Vec::new();
@@ -442,7 +748,8 @@ fn cut_hexagons(
     let mut votes: Vec<Option<u8>> = Vec::new();
     // the seam of the chord that split off each piece
     let mut vote_seam: Vec<Option<usize>> = Vec::new();
-    let mut seam_edges: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    // triangles that are whole pants faces (their local layout computed only if they vote)
+    let mut whole: Vec<bool> = Vec::new();
     for f in 0..pm.triangles.len() {
         let tv = pm.triangles[f];
         let l = pm.face_lengths[f];
@@ -454,15 +761,19 @@ fn cut_hexagons(
             local.push([C64::ZERO; 3]);
             votes.push(None);
             vote_seam.push(None);
+            whole.push(true);
             continue;
         };
         let zl = local_layout(l).map_err(|e| format!("pants face {f}: {e}"))?;
         let side_len = [l[2], l[0], l[1]];
         let mut ring: Vec<PolyV> = (0..3).map(|k| PolyV { id: tv[k], pos: k as f64 }).collect();
         for c in chs {
-            ring.push(c.0);
-            ring.push(c.1);
-            seam_edges.insert((c.0.id.min(c.1.id), c.0.id.max(c.1.id)));
+            for x in [c.0, c.1] {
+                // a snapped end is a corner, already on the ring
+                if !ring.iter().any(|r| r.id == x.id) {
+                    ring.push(x);
+                }
+            }
         }
         ring.sort_by(|a, b| a.pos.total_cmp(&b.pos));
         let mut polys: Vec<(Vec<PolyV>, Option<u8>, Option<usize>)> = vec![(ring, None, None)];
@@ -512,14 +823,62 @@ fn cut_hexagons(
                 None
             }
         };
+        // hyperbolic length between two points of the face: along a side, its fraction of the
+        // side's length (what the neighbour across it uses); else in this face's layout
+        let len_between = |a: &PolyV, b: &PolyV, za: C64, zb: C64| -> f64 {
+            let along = |a: &PolyV, b: &PolyV| side_of(a, b).map(|k| ((if b.pos == 0.0 { 3.0 } else { b.pos }) - a.pos) * side_len[k]);
+            along(a, b).or_else(|| along(b, a)).unwrap_or_else(|| distance(za, zb))
+        };
         for (p, vote, vseam) in &polys {
+            let n = p.len();
             let zs: Vec<C64> = p.iter().map(zc).collect();
+            let kl: Vec<C64> = zs.iter().map(|&z| to_klein(z)).collect();
             let mut m = C64::ZERO;
-            for z in &zs {
-                m += to_klein(*z);
+            for k in &kl {
+                m += *k;
             }
-            let m = m.scale(1.0 / zs.len() as f64);
+            let m = m.scale(1.0 / n as f64);
             let zcen = m.scale(1.0 / (1.0 + (1.0 - m.norm_sqr()).max(0.0).sqrt()));
+            // the fan: from the Klein centroid, unless one of its triangles is flat (a sliver
+            // piece, e.g. of a needle face the cutting curves left), then from the polygon
+            // vertex whose fan has the best worst triangle (no Steiner point, no flat triangle
+            // unless three corners are collinear)
+            let apex = {
+                let quality = |x: C64, y: C64, w: C64| -> f64 {
+                    let l2 = (y - x).norm_sqr().max((w - y).norm_sqr()).max((x - w).norm_sqr());
+                    if l2 > 0.0 {
+                        (y - x).cross(w - x) / l2
+                    } else {
+                        0.0
+                    }
+                };
+                let qc = (0..n).map(|i| quality(m, kl[i], kl[(i + 1) % n])).fold(f64::INFINITY, f64::min);
+                if qc >= FLAT_PIECE {
+                    None
+                } else {
+                    let fan = |i: usize| (1..n - 1).map(|d| quality(kl[i], kl[(i + d) % n], kl[(i + d + 1) % n])).fold(f64::INFINITY, f64::min);
+                    let (bi, bq) = (0..n).map(|i| (i, fan(i))).fold((0, f64::NEG_INFINITY), |b, x| if x.1 > b.1 { x } else { b });
+                    if bq > qc {
+                        Some(bi)
+                    } else {
+                        None
+                    }
+                }
+            };
+            if let Some(i) = apex {
+                for d in 1..n - 1 {
+                    let (x, y, w) = (i, (i + d) % n, (i + d + 1) % n);
+                    let (px, py, pw) = (&p[x], &p[y], &p[w]);
+                    tris.push([px.id, py.id, pw.id]);
+                    flen.push([len_between(py, pw, zs[y], zs[w]), len_between(pw, px, zs[w], zs[x]), len_between(px, py, zs[x], zs[y])]);
+                    origin.push(f);
+                    local.push([zs[x], zs[y], zs[w]]);
+                    votes.push(*vote);
+                    vote_seam.push(*vseam);
+                    whole.push(false);
+                }
+                continue;
+            }
             let cid = next;
             next += 1;
             if has_pos {
@@ -527,14 +886,14 @@ fn cut_hexagons(
                 for v in p {
                     let q = pos[v.id as usize];
                     for k in 0..3 {
-                        c[k] += q[k] / p.len() as f64;
+                        c[k] += q[k] / n as f64;
                     }
                 }
                 pos.push(c);
             }
-            for i in 0..p.len() {
-                let (a, b) = (&p[i], &p[(i + 1) % p.len()]);
-                let (za, zb) = (zs[i], zs[(i + 1) % p.len()]);
+            for i in 0..n {
+                let (a, b) = (&p[i], &p[(i + 1) % n]);
+                let (za, zb) = (zs[i], zs[(i + 1) % n]);
                 let lab = match side_of(a, b) {
                     Some(k) => {
                         let sb = if b.pos == 0.0 { 3.0 } else { b.pos };
@@ -548,6 +907,31 @@ fn cut_hexagons(
                 local.push([zcen, za, zb]);
                 votes.push(*vote);
                 vote_seam.push(*vseam);
+                whole.push(false);
+            }
+        }
+    }
+    // the faces along seam segments on mesh edges vote by the orientation of that edge
+    if !edge_votes.is_empty() {
+        for f in 0..tris.len() {
+            let t = tris[f];
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let (x, j) = if let Some(&j) = edge_votes.get(&(a, b)) {
+                    (0u8, j)
+                } else if let Some(&j) = edge_votes.get(&(b, a)) {
+                    (1u8, j)
+                } else {
+                    continue;
+                };
+                if votes[f].is_some_and(|y| y != x) {
+                    return Err(format!("pants face {}: a face lies left of one seam and right of another", origin[f]));
+                }
+                votes[f] = Some(x);
+                vote_seam[f] = Some(j);
+                if whole[f] {
+                    local[f] = local_layout(flen[f]).map_err(|e| format!("pants face {}: {e}", origin[f]))?;
+                }
             }
         }
     }
@@ -561,19 +945,17 @@ fn cut_hexagons(
         }
         x
     }
-    let mut by_edge: HashMap<(u32, u32), usize> = HashMap::new();
+    let he = HalfEdges::new(&tris, next as usize)?;
     for (f, t) in tris.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            let key = (a.min(b), a.max(b));
-            if seam_edges.contains(&key) {
+            // each interior edge once, from its smaller-tail half-edge
+            if a > b || seam_edges.contains(&(a.min(b), a.max(b))) {
                 continue;
             }
-            if let Some(&g) = by_edge.get(&key) {
+            if let Some((g, _)) = he.find(b, a) {
                 let (ra, rb) = (find(&mut parent, f), find(&mut parent, g));
                 parent[ra] = rb;
-            } else {
-                by_edge.insert(key, f);
             }
         }
     }
@@ -605,87 +987,257 @@ fn cut_hexagons(
         c
     };
     let mut meshes = Vec::with_capacity(2);
+    let mut collapsed = 0usize;
     for (hl, hex) in [(0u8, h1), (1u8, h2)] {
-        let mut map: HashMap<u32, u32> = HashMap::new();
+        let mut map: Vec<u32> = vec![u32::MAX; next as usize];
+        let mut n_map = 0u32;
         let mut mt: Vec<[u32; 3]> = Vec::new();
         let mut mp: Vec<[f64; 3]> = Vec::new();
         let mut ml: Vec<[f64; 3]> = Vec::new();
         let mut mo: Vec<usize> = Vec::new();
-        let mut seed: Option<usize> = None;
+        // per face of the mesh: its triangle in the cut, and whether it may seed the layout
+        let mut gf: Vec<usize> = Vec::new();
+        let mut seedable: Vec<bool> = Vec::new();
         for f in (0..nt).filter(|&f| label[f] == hl) {
             let t = tris[f];
             let mut n3 = [0u32; 3];
             for k in 0..3 {
-                let id = map.len() as u32;
-                n3[k] = *map.entry(t[k]).or_insert_with(|| {
+                let m = &mut map[t[k] as usize];
+                if *m == u32::MAX {
+                    *m = n_map;
+                    n_map += 1;
                     if has_pos {
                         mp.push(pos[t[k] as usize]);
                     }
-                    id
-                });
+                }
+                n3[k] = *m;
             }
             // H2 = the mirror of H1 in the seam `mirror_seam` (the common perpendicular of the
             // first two lines): its layout starts from a piece across that seam
             let along = hl == 0 || vote_seam[f] == Some(mirror_seam);
-            if seed.is_none() && votes[f].is_some() && along && frames.contains_key(&origin[f]) {
-                seed = Some(mt.len());
-            }
+            seedable.push(votes[f].is_some() && along && frames.contains_key(&origin[f]));
+            gf.push(f);
             mt.push(n3);
             ml.push(flen[f]);
             mo.push(origin[f]);
         }
-        let corners = feet.map(|v| map.get(&v).copied().unwrap_or(u32::MAX));
+        let mut corners = feet.map(|v| map.get(v as usize).copied().unwrap_or(u32::MAX));
         if corners.contains(&u32::MAX) {
             return Err(format!("hexagon {hl}: a seam foot is not a vertex of its mesh"));
         }
-        let sf = seed.ok_or_else(|| format!("hexagon {hl}: no piece along a seam to start its layout"))?;
+        let (kept, n_mesh) = collapse_tiny_edges(&mut mt, &mut ml, &mut mp, &mut corners, n_map as usize);
+        collapsed += n_map as usize - n_mesh;
+        let gf: Vec<usize> = kept.iter().map(|&i| gf[i]).collect();
+        let seedable: Vec<bool> = kept.iter().map(|&i| seedable[i]).collect();
+        mo = kept.iter().map(|&i| mo[i]).collect();
+        let sf = seedable.iter().position(|&x| x).ok_or_else(|| format!("hexagon {hl}: no piece along a seam to start its layout"))?;
         // the seed's corners in the hexagon frame
-        let global_f = (0..nt).filter(|&f| label[f] == hl).nth(sf).unwrap_or(0);
+        let global_f = gf[sf];
         // the developed corners of its pants face: local_layout(pants face) -> hexagon frame
         let to_frame = local_to_frame(&frames[&origin[global_f]]);
         let zseed = local[global_f].map(&to_frame);
-        let zz = develop(&mt, &ml, map.len(), sf, zseed)?;
+        let zz = develop(&mt, &ml, n_mesh, sf, zseed)?;
         let poincare: Vec<[f64; 2]> = zz.iter().map(|z| [z.re, z.im]).collect();
         let klein_pts: Vec<[f64; 2]> = zz.iter().map(|&z| klein(z)).collect();
         let report = verify::pants::hexagon_mesh(&mt, &ml, &corners, &poincare, &hex.poincare);
         meshes.push(HexagonMesh { triangles: mt, positions: mp, face_lengths: ml, face_origin: mo, corners, poincare, klein: klein_pts, report });
     }
-    Ok(PantsSeams { seams, meshes, split_faces: chords.len() })
+    Ok(PantsSeams { seams, meshes, split_faces: chords.len(), snapped: 0, max_snap_fraction: 0.0, edge_segments, collapsed_vertices: collapsed })
 }
 
-/// Isometric layout of a disk mesh from its face lengths, breadth first from face `seed`
-/// placed at `zseed`.
-fn develop(tris: &[[u32; 3]], lengths: &[[f64; 3]], nv: usize, seed: usize, zseed: [C64; 3]) -> Result<Vec<C64>, String> {
-    let mut he: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
-    for (f, t) in tris.iter().enumerate() {
+/// Edges of a hexagon mesh shorter than this times the mean longest side of its faces are
+/// collapsed ([`collapse_tiny_edges`]).
+pub const TINY_EDGE: f64 = 1e-9;
+
+/// Collapse the edges of a hexagon mesh shorter than [`TINY_EDGE`] times its mean face size:
+/// the cutting curves, where they pass within rounding of a mesh vertex (the symmetric
+/// `genus_surface` meshes: 1e-15 to 1e-11), leave faces of that size, whose layout from lengths
+/// cannot be strictly counter-clockwise in f64. The vertices joined by such edges are merged
+/// (into the smallest id), the faces left with two corners in one cluster dropped (their area
+/// is below `TINY_EDGE²`), the other faces keep their lengths (off by at most the cluster's
+/// size). Vertex ids are compacted, `pos` and `corners` follow. Returns the kept faces (indices
+/// into the input) and the vertex count after.
+fn collapse_tiny_edges(tris: &mut Vec<[u32; 3]>, lengths: &mut Vec<[f64; 3]>, pos: &mut Vec<[f64; 3]>, corners: &mut [u32; 6], nv: usize) -> (Vec<usize>, usize) {
+    let all: Vec<usize> = (0..tris.len()).collect();
+    if tris.is_empty() {
+        return (all, nv);
+    }
+    let mean = lengths.iter().map(|l| l[0].max(l[1]).max(l[2])).sum::<f64>() / lengths.len() as f64;
+    let delta = TINY_EDGE * mean;
+    let mut parent: Vec<usize> = (0..nv).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    let mut any = false;
+    for (t, l) in tris.iter().zip(lengths.iter()) {
         for k in 0..3 {
-            he.insert((t[k], t[(k + 1) % 3]), (f, k));
+            if l[k] < delta {
+                let (ra, rb) = (find(&mut parent, t[(k + 1) % 3] as usize), find(&mut parent, t[(k + 2) % 3] as usize));
+                if ra != rb {
+                    parent[ra.max(rb)] = ra.min(rb);
+                    any = true;
+                }
+            }
         }
     }
+    if !any {
+        return (all, nv);
+    }
+    // the root of a cluster is its smallest vertex: met first in increasing order
+    let mut newid = vec![u32::MAX; nv];
+    let mut n = 0u32;
+    let mut new_pos = Vec::new();
+    for v in 0..nv {
+        let r = find(&mut parent, v);
+        if newid[r] == u32::MAX {
+            newid[r] = n;
+            n += 1;
+            if !pos.is_empty() {
+                new_pos.push(pos[r]);
+            }
+        }
+        newid[v] = newid[r];
+    }
+    let mut kept = Vec::with_capacity(tris.len());
+    let (mut nt, mut nl) = (Vec::with_capacity(tris.len()), Vec::with_capacity(tris.len()));
+    for (i, (t, l)) in tris.iter().zip(lengths.iter()).enumerate() {
+        let m = t.map(|v| newid[v as usize]);
+        if m[0] != m[1] && m[1] != m[2] && m[2] != m[0] {
+            kept.push(i);
+            nt.push(m);
+            nl.push(*l);
+        }
+    }
+    *tris = nt;
+    *lengths = nl;
+    if !pos.is_empty() {
+        *pos = new_pos;
+    }
+    for c in corners.iter_mut() {
+        *c = newid[*c as usize];
+    }
+    (kept, n as usize)
+}
+
+/// Half-edges of a triangle list by tail vertex (compressed rows, built in linear time): the
+/// twin of a side is found among the few half-edges leaving its head.
+struct HalfEdges {
+    /// Row `v`: `start[v]..start[v + 1]`.
+    start: Vec<usize>,
+    /// (head, face, side) of each half-edge.
+    out: Vec<(u32, usize, usize)>,
+}
+
+impl HalfEdges {
+    fn new(tris: &[[u32; 3]], nv: usize) -> Result<HalfEdges, String> {
+        let mut start = vec![0usize; nv + 1];
+        for t in tris {
+            for &v in t {
+                if v as usize >= nv {
+                    return Err(format!("vertex {v} out of range ({nv} vertices)"));
+                }
+                start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..nv {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut out = vec![(0u32, 0usize, 0usize); 3 * tris.len()];
+        for (f, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                let a = t[k] as usize;
+                out[fill[a]] = (t[(k + 1) % 3], f, k);
+                fill[a] += 1;
+            }
+        }
+        Ok(HalfEdges { start, out })
+    }
+
+    /// The (face, side) of the half-edge `a → b`.
+    fn find(&self, a: u32, b: u32) -> Option<(usize, usize)> {
+        let a = a as usize;
+        self.out[self.start[a]..self.start[a + 1]].iter().find(|x| x.0 == b).map(|x| (x.1, x.2))
+    }
+}
+
+/// A vertex to place from a face whose other two corners are placed ([`develop`]).
+#[derive(PartialEq)]
+struct Placement {
+    /// The known side's length over the face's longest side.
+    quality: f64,
+    face: usize,
+    side: usize,
+}
+
+impl Eq for Placement {}
+
+impl PartialOrd for Placement {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Ord for Placement {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.quality.total_cmp(&o.quality).then_with(|| o.face.cmp(&self.face)).then_with(|| o.side.cmp(&self.side))
+    }
+}
+
+/// Isometric layout of a disk mesh from its face lengths, from face `seed` placed at `zseed`:
+/// each vertex is placed from the face, among those with two corners placed, whose known side
+/// is the longest relative to its longest side (best first; ties by face). A vertex placed
+/// across a side `s·L` long from a corner `L` away is off by about `ε L/s` (the angle from
+/// lengths at the side loses `ε/s`): breadth first, the slivers left by cutting curves that
+/// pass within 1e-9 of mesh vertices (the symmetric `genus_surface` meshes) put far vertices
+/// 1e-4 off; across a long side the same sliver costs nothing.
+fn develop(tris: &[[u32; 3]], lengths: &[[f64; 3]], nv: usize, seed: usize, zseed: [C64; 3]) -> Result<Vec<C64>, String> {
+    let he = HalfEdges::new(tris, nv)?;
     let mut z: Vec<Option<C64>> = vec![None; nv];
+    let mut heap: std::collections::BinaryHeap<Placement> = std::collections::BinaryHeap::new();
+    let candidates = |v: usize, z: &[Option<C64>], heap: &mut std::collections::BinaryHeap<Placement>| {
+        for &(_, f, k) in &he.out[he.start[v]..he.start[v + 1]] {
+            let t = tris[f];
+            // the two sides of f at v: k (v -> next) and k + 2 (previous -> v)
+            for side in [k, (k + 2) % 3] {
+                let (p, q, c) = (t[side] as usize, t[(side + 1) % 3] as usize, t[(side + 2) % 3] as usize);
+                if z[p].is_some() && z[q].is_some() && z[c].is_none() {
+                    let l = lengths[f];
+                    let longest = l[0].max(l[1]).max(l[2]);
+                    let quality = if longest > 0.0 { l[(side + 2) % 3] / longest } else { 0.0 };
+                    heap.push(Placement { quality: if quality.is_finite() { quality } else { 0.0 }, face: f, side });
+                }
+            }
+        }
+    };
     for k in 0..3 {
         z[tris[seed][k] as usize] = Some(zseed[k]);
     }
-    let mut seen = vec![false; tris.len()];
-    seen[seed] = true;
-    let mut q = VecDeque::from([seed]);
-    while let Some(f) = q.pop_front() {
-        let t = tris[f];
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            let Some(&(g, kg)) = he.get(&(b, a)) else { continue };
-            if seen[g] {
-                continue;
+    for k in 0..3 {
+        candidates(tris[seed][k] as usize, &z, &mut heap);
+    }
+    let mut last_err = None;
+    while let Some(c) = heap.pop() {
+        let t = tris[c.face];
+        let target = t[(c.side + 2) % 3] as usize;
+        if z[target].is_some() {
+            continue;
+        }
+        let (Some(za), Some(zb)) = (z[t[c.side] as usize], z[t[(c.side + 1) % 3] as usize]) else { continue };
+        match place_third(za, zb, rotated(lengths[c.face], c.side)) {
+            Ok(p) => {
+                z[target] = Some(p);
+                candidates(target, &z, &mut heap);
             }
-            seen[g] = true;
-            let tg = tris[g];
-            let c = tg[(kg + 2) % 3] as usize;
-            if z[c].is_none() {
-                let (zb, za) = (z[b as usize].ok_or("unplaced corner")?, z[a as usize].ok_or("unplaced corner")?);
-                z[c] = Some(place_third(zb, za, rotated(lengths[g], kg)).map_err(|e| format!("hexagon face {g}: {e}"))?);
-            }
-            q.push_back(g);
+            Err(e) => last_err = Some(format!("hexagon face {}: {e}", c.face)),
         }
     }
-    z.into_iter().enumerate().map(|(v, x)| x.ok_or_else(|| format!("vertex {v} not reached by the layout (the mesh is not connected)"))).collect()
+    z.into_iter()
+        .enumerate()
+        .map(|(v, x)| x.ok_or_else(|| format!("vertex {v} not reached by the layout (the mesh is not connected{})", last_err.as_ref().map(|e| format!("; {e}")).unwrap_or_default())))
+        .collect()
 }

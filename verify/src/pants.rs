@@ -10,9 +10,8 @@
 //! hexagon is given by its six vertices counter-clockwise in the Poincaré disk, side `k`
 //! running from vertex `k` to vertex `k + 1`, and its *alternate sides* are sides 0, 2, 4.
 use crate::check::Check;
-use crate::exact::{orient2d_exact, Sign};
+use crate::exact::{orient2d, orient2d_exact, Sign};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 // ---------------------------------------------------------------------------------------
@@ -143,12 +142,12 @@ pub fn total_area(face_lengths: &[[f64; 3]]) -> f64 {
 /// referenced vertices (plain re-derivation: edges by unordered vertex pair, boundary edges
 /// in one face, loops by following boundary edges head to tail, components by union–find).
 pub fn surface_counts(triangles: &[[u32; 3]]) -> (i64, usize, usize) {
-    let mut edges: HashMap<(u32, u32), usize> = HashMap::new();
-    let mut directed: HashMap<u32, Vec<u32>> = HashMap::new();
+    // (sorted vectors instead of hash maps: this runs on every pants and hexagon mesh, 100k+
+    // faces on the benchmark surface)
     let mut verts: Vec<u32> = triangles.iter().flatten().copied().collect();
     verts.sort_unstable();
     verts.dedup();
-    let index: HashMap<u32, usize> = verts.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let index = |v: u32| verts.binary_search(&v).unwrap_or(0);
     let mut parent: Vec<usize> = (0..verts.len()).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
         while p[x] != x {
@@ -157,49 +156,64 @@ pub fn surface_counts(triangles: &[[u32; 3]]) -> (i64, usize, usize) {
         }
         x
     }
+    let key = |a: u32, b: u32| ((a.min(b) as u64) << 32) | a.max(b) as u64;
+    let mut keys: Vec<u64> = Vec::with_capacity(3 * triangles.len());
     for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-            let (ra, rb) = (find(&mut parent, index[&a]), find(&mut parent, index[&b]));
+            keys.push(key(a, b));
+            let (ra, rb) = (find(&mut parent, index(a)), find(&mut parent, index(b)));
             parent[ra] = rb;
         }
     }
+    keys.sort_unstable();
+    // edges by unordered pair; those in one face only are boundary edges
+    let mut n_edges = 0usize;
+    let mut single: Vec<u64> = Vec::new();
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j] == keys[i] {
+            j += 1;
+        }
+        n_edges += 1;
+        if j - i == 1 {
+            single.push(keys[i]);
+        }
+        i = j;
+    }
+    // boundary half-edges of the faces; the boundary runs the other way round: (b -> a)
+    let mut directed: Vec<(u32, u32)> = Vec::with_capacity(single.len());
     for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            if edges[&(a.min(b), a.max(b))] == 1 {
-                // boundary half-edge of the face; the boundary runs the other way round
-                directed.entry(b).or_default().push(a);
+            if single.binary_search(&key(a, b)).is_ok() {
+                directed.push((b, a));
             }
         }
     }
-    let chi = verts.len() as i64 - edges.len() as i64 + triangles.len() as i64;
+    directed.sort_unstable();
+    let chi = verts.len() as i64 - n_edges as i64 + triangles.len() as i64;
     let mut comps: Vec<usize> = (0..verts.len()).map(|i| find(&mut parent, i)).collect();
     comps.sort_unstable();
     comps.dedup();
     // loops: follow successor pointers (a manifold boundary has one successor per vertex)
-    let mut used: HashMap<(u32, u32), bool> = HashMap::new();
+    let mut used = vec![false; directed.len()];
     let mut loops = 0;
-    let mut starts: Vec<(u32, u32)> = directed.iter().flat_map(|(&a, bs)| bs.iter().map(move |&b| (a, b))).collect();
-    starts.sort_unstable();
-    for &(a0, b0) in &starts {
-        if used.contains_key(&(a0, b0)) {
+    for s0 in 0..directed.len() {
+        if used[s0] {
             continue;
         }
         loops += 1;
-        let (mut a, mut b) = (a0, b0);
+        let mut e = s0;
         loop {
-            used.insert((a, b), true);
-            let next = directed.get(&b).and_then(|v| v.iter().find(|&&c| !used.contains_key(&(b, c))).copied());
-            match next {
-                Some(c) => {
-                    a = b;
-                    b = c;
-                }
+            used[e] = true;
+            let b = directed[e].1;
+            let from = directed.partition_point(|x| x.0 < b);
+            match (from..directed.len()).take_while(|&x| directed[x].0 == b).find(|&x| !used[x]) {
+                Some(x) => e = x,
                 None => break,
             }
-            let _ = a;
         }
     }
     (chi, loops, comps.len())
@@ -687,34 +701,39 @@ pub fn hexagon_mesh(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], corners: 
         return rep;
     }
     // corner angles
-    let mut angle_sum: HashMap<u32, f64> = HashMap::new();
+    let mut angle_sum = vec![0.0f64; nv];
     for (t, l) in triangles.iter().zip(face_lengths) {
         for k in 0..3 {
-            *angle_sum.entry(t[k]).or_insert(0.0) += corner_angle(l[k], l[(k + 1) % 3], l[(k + 2) % 3]);
+            angle_sum[t[k] as usize] += corner_angle(l[k], l[(k + 1) % 3], l[(k + 2) % 3]);
         }
     }
     for i in 0..6 {
-        rep.corner_angles[i] = angle_sum.get(&corners[i]).copied().unwrap_or(f64::NAN);
+        rep.corner_angles[i] = angle_sum[corners[i] as usize];
     }
     rep.max_corner_angle_error = rep.corner_angles.iter().map(|a| (a - FRAC_PI_2).abs()).fold(0.0, |m: f64, x| if crate::worse(x, m) { x } else { m });
-    // faces in the Klein model
+    // faces in the Klein model (filtered exact orientation; the points are finite)
     let k: Vec<Z> = poincare.iter().map(|&z| poincare_to_klein(z)).collect();
-    rep.non_positive_faces = triangles.iter().filter(|t| orient2d_exact(k[t[0] as usize], k[t[1] as usize], k[t[2] as usize]) != Sign::Positive).count();
+    rep.non_positive_faces = triangles.iter().filter(|t| orient2d(k[t[0] as usize], k[t[1] as usize], k[t[2] as usize]) != Some(Sign::Positive)).count();
     // the boundary loop, counter-clockwise (face sides in one face, in their face's direction)
-    let mut count: HashMap<(u32, u32), usize> = HashMap::new();
-    for t in triangles {
-        for j in 0..3 {
-            let (a, b) = (t[j], t[(j + 1) % 3]);
-            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-        }
-    }
-    let mut succ: HashMap<u32, (u32, f64)> = HashMap::new();
+    let key = |a: u32, b: u32| ((a.min(b) as u64) << 32) | a.max(b) as u64;
+    let mut keys: Vec<u64> = triangles.iter().flat_map(|t| (0..3).map(move |j| key(t[j], t[(j + 1) % 3]))).collect();
+    keys.sort_unstable();
+    let once = |x: u64| {
+        let i = keys.partition_point(|&y| y < x);
+        i < keys.len() && keys[i] == x && (i + 1 == keys.len() || keys[i + 1] != x)
+    };
+    let mut succ: Vec<Option<(u32, f64)>> = vec![None; nv];
+    let mut n_succ = 0usize;
     for (t, l) in triangles.iter().zip(face_lengths) {
         for j in 0..3 {
             let (a, b) = (t[j], t[(j + 1) % 3]);
-            if count[&(a.min(b), a.max(b))] == 1 && succ.insert(a, (b, l[(j + 2) % 3])).is_some() {
-                rep.problem = Some(format!("vertex {a} starts two boundary sides (not a disk)"));
-                return rep;
+            if once(key(a, b)) {
+                if succ[a as usize].is_some() {
+                    rep.problem = Some(format!("vertex {a} starts two boundary sides (not a disk)"));
+                    return rep;
+                }
+                succ[a as usize] = Some((b, l[(j + 2) % 3]));
+                n_succ += 1;
             }
         }
     }
@@ -722,7 +741,7 @@ pub fn hexagon_mesh(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], corners: 
     let mut cum: Vec<f64> = vec![0.0];
     loop {
         let v = lp[lp.len() - 1];
-        let Some(&(w, l)) = succ.get(&v) else {
+        let Some((w, l)) = succ[v as usize] else {
             rep.problem = Some(format!("corner {} is not on a closed boundary loop (vertex {v})", corners[0]));
             return rep;
         };
@@ -731,7 +750,7 @@ pub fn hexagon_mesh(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], corners: 
             cum.push(c);
             break;
         }
-        if lp.len() > succ.len() {
+        if lp.len() > n_succ {
             rep.problem = Some("the boundary loop does not close".into());
             return rep;
         }
@@ -740,15 +759,18 @@ pub fn hexagon_mesh(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], corners: 
     }
     let total = cum[cum.len() - 1];
     let n = lp.len();
-    let at: HashMap<u32, usize> = lp.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let mut at: Vec<usize> = vec![usize::MAX; nv];
+    for (i, &v) in lp.iter().enumerate() {
+        at[v as usize] = i;
+    }
     let mut idx = [0usize; 6];
     for i in 0..6 {
-        match at.get(&corners[i]) {
-            Some(&x) => idx[i] = x,
-            None => {
+        match at[corners[i] as usize] {
+            usize::MAX => {
                 rep.problem = Some(format!("corner {i} (vertex {}) is not on the boundary loop of corner 0", corners[i]));
                 return rep;
             }
+            x => idx[i] = x,
         }
     }
     let mut sorted = idx;
