@@ -166,9 +166,8 @@ fn eight_and_its_midpoint_subdivision_agree_along_the_same_classes() {
 /// frame with side pairings built from face frames (`Charts::face_frame_hp`), so the charts far
 /// from the root no longer lose `ε/(1 − |z|)`; on this exactly symmetric mesh the seams pass
 /// through mesh vertices up to rounding, and their crossings there are snapped to the vertices
-/// (`registration::seams::SEAM_SNAP_TOLERANCE`). Planted defect: the same decomposition with
-/// snapping off (`seam_snap_tolerance: 0`, only exact zeros snapped) fails a hexagon-mesh
-/// check.
+/// (`registration::seams::SEAM_SNAP_TOLERANCE`; 8 crossings, within 8.5e-9 of their
+/// vertices relative to the face size).
 #[test]
 fn genus3_four_pants_six_curves_eight_hexagons() {
     let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");
@@ -187,6 +186,9 @@ fn genus3_four_pants_six_curves_eight_hexagons() {
     assert_eq!(all.iter().filter(|c| c.name.contains("_hexmesh") && c.name.ends_with("_layout")).count(), 8);
     let snapped: usize = d.pants.iter().map(|p| p.hexagons.seams.as_ref().unwrap().snapped).sum();
     eprintln!("snapped crossings: {snapped}");
+    for m in d.report.measurements.iter().filter(|m| m.name.contains("seams_")) {
+        eprintln!("{} {:e}", m.name, m.value);
+    }
     assert!(snapped > 0, "the symmetric mesh's seams pass through vertices: some crossings are snapped");
     for p in &d.pants {
         for (h, r) in p.hexagons.hexagons.iter().zip(&p.hexagons.reports) {
@@ -199,11 +201,6 @@ fn genus3_four_pants_six_curves_eight_hexagons() {
     for n in &d.report.notes {
         eprintln!("note: {n}");
     }
-    // planted defect: no snapping
-    let d0 = expect_ok(decompose(&u, Some(m.positions()), &PantsParams { seam_snap_tolerance: 0.0, policy: conformal::report::CheckPolicy::Lenient, ..Default::default() }));
-    let failed: Vec<String> = d0.report.failed_checks().iter().map(|c| c.name.clone()).collect();
-    eprintln!("without snapping: failed {failed:?}");
-    assert!(failed.iter().any(|n| n.contains("_hexmesh") || n.ends_with("_seams")), "{failed:?}");
 }
 
 /// The crossing fractions of `gd` recomputed the way the walk decided them before the face

@@ -192,9 +192,9 @@ fn cli_writes_hexagon_groups_and_seams() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// face.off with 4 slits and genus_surface(3, 16) miss precision checks of their cutting
-/// curves (README, another change works on them): run leniently, the seam checks reported;
-/// a pants that could not be cut says so in a failing `pants<p>_seams` check, never silently.
+/// face.off with 4 slits and genus_surface(3, 16), run leniently with their seam checks
+/// printed (both pass every check gated in tests/pants.rs); a pants that could not be cut
+/// would say so in a failing `pants<p>_seams` check, never silently.
 #[test]
 fn face_four_slits_and_genus3_leniently() {
     let m0 = conformal::mesh::io::read(&mesh_path("face.off")).unwrap();
@@ -391,3 +391,4 @@ fn eight_hexagons_map_onto_its_subdivision_without_flips() {
     }
     assert_eq!(maps, 4);
 }
+

@@ -93,9 +93,8 @@ pub struct PantsParams {
     pub hexagon_meshes: bool,
     /// A mesh vertex within this (relative to its face's size) of a seam's chord counts as ON
     /// the seam, which then crosses at the vertex (default
-    /// [`super::seams::SEAM_SNAP_TOLERANCE`] = 1e-7; a vertex exactly on the chord always
-    /// does). 0 snaps only exact ones: on the exactly symmetric `genus_surface` meshes the
-    /// seams then cut slivers and the hexagon-mesh checks fail.
+    /// [`super::seams::SEAM_SNAP_TOLERANCE`] = 1e-8; a vertex exactly on the chord always
+    /// does). 0 snaps only exact ones.
     pub seam_snap_tolerance: f64,
     /// What a failed check does.
     pub policy: CheckPolicy,

@@ -70,11 +70,11 @@ pub struct SeamCrossing {
 /// along it. Each vertex is classified once per walk, so the two faces of a side always agree.
 /// A crossing `s·L` from a vertex would otherwise cut a sliver whose angles from lengths lose
 /// about `ε/s` (right corners off by 1e-5 on the symmetric `genus_surface` meshes, whose seams
-/// run through vertices and along edges up to rounding); with the snap no crossing is closer
-/// than about `1e-7·h` to a vertex, and the snap moves the seam by at most `1e-7·h` (a foot's
-/// corner angle by about 1e-7 at worst, only where a generic mesh has a vertex that close to a
-/// seam).
-pub const SEAM_SNAP_TOLERANCE: f64 = 1e-7;
+/// run through vertices and along edges up to rounding: 8 vertices within 1.5e-10 to 8.5e-9
+/// of `h` on `genus_surface(3, 16)`); with the snap no crossing is closer than about `1e-8·h` to a
+/// vertex, and the snap moves the seam by at most `1e-8·h` (a foot's corner angle by about
+/// 1e-8 at worst, a tenth of its check's tolerance).
+pub const SEAM_SNAP_TOLERANCE: f64 = 1e-8;
 
 /// A seam traced on the pants mesh.
 #[derive(Debug, Clone)]
@@ -1047,16 +1047,18 @@ fn cut_hexagons(
 
 /// Edges of a hexagon mesh shorter than this times the mean longest side of its faces are
 /// collapsed ([`collapse_tiny_edges`]).
-pub const TINY_EDGE: f64 = 1e-9;
+pub const TINY_EDGE: f64 = 1e-8;
 
 /// Collapse the edges of a hexagon mesh shorter than [`TINY_EDGE`] times its mean face size:
 /// the cutting curves, where they pass within rounding of a mesh vertex (the symmetric
 /// `genus_surface` meshes: 1e-15 to 1e-11), leave faces of that size, whose layout from lengths
-/// cannot be strictly counter-clockwise in f64. The vertices joined by such edges are merged
-/// (into the smallest id), the faces left with two corners in one cluster dropped (their area
-/// is below `TINY_EDGE²`), the other faces keep their lengths (off by at most the cluster's
-/// size). Vertex ids are compacted, `pos` and `corners` follow. Returns the kept faces (indices
-/// into the input) and the vertex count after.
+/// cannot be strictly counter-clockwise in f64. Shortest first, an edge is contracted into its
+/// smaller vertex when the link condition holds (the two ends' common neighbours are exactly
+/// the third corners of the faces on the edge, and an interior edge does not join two boundary
+/// vertices), so the mesh stays a manifold disk; its one or two faces are dropped, the others
+/// keep their lengths (off by at most the edge). Vertex ids are compacted, `pos` and `corners`
+/// follow (an edge joining two corners is kept). Returns the kept faces (indices into the
+/// input) and the vertex count after.
 fn collapse_tiny_edges(tris: &mut Vec<[u32; 3]>, lengths: &mut Vec<[f64; 3]>, pos: &mut Vec<[f64; 3]>, corners: &mut [u32; 6], nv: usize) -> (Vec<usize>, usize) {
     let all: Vec<usize> = (0..tris.len()).collect();
     if tris.is_empty() {
@@ -1064,56 +1066,107 @@ fn collapse_tiny_edges(tris: &mut Vec<[u32; 3]>, lengths: &mut Vec<[f64; 3]>, po
     }
     let mean = lengths.iter().map(|l| l[0].max(l[1]).max(l[2])).sum::<f64>() / lengths.len() as f64;
     let delta = TINY_EDGE * mean;
-    let mut parent: Vec<usize> = (0..nv).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    let mut any = false;
-    for (t, l) in tris.iter().zip(lengths.iter()) {
+    // the tiny sides, shortest first (ties by face, side)
+    let mut tiny: Vec<(f64, usize, usize)> = Vec::new();
+    for (f, l) in lengths.iter().enumerate() {
         for k in 0..3 {
             if l[k] < delta {
-                let (ra, rb) = (find(&mut parent, t[(k + 1) % 3] as usize), find(&mut parent, t[(k + 2) % 3] as usize));
-                if ra != rb {
-                    parent[ra.max(rb)] = ra.min(rb);
-                    any = true;
-                }
+                tiny.push((l[k], f, k));
             }
         }
     }
-    if !any {
+    if tiny.is_empty() {
         return (all, nv);
     }
-    // the root of a cluster is its smallest vertex: met first in increasing order
+    tiny.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+    let mut alive = vec![true; tris.len()];
+    let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); nv];
+    for (f, t) in tris.iter().enumerate() {
+        for &v in t {
+            faces_of[v as usize].push(f);
+        }
+    }
+    // a vertex's neighbours with the number of alive faces on each edge
+    let ring = |v: usize, tris: &[[u32; 3]], alive: &[bool], faces_of: &[Vec<usize>]| -> Vec<(u32, usize)> {
+        let mut out: Vec<(u32, usize)> = Vec::new();
+        for &f in &faces_of[v] {
+            if !alive[f] {
+                continue;
+            }
+            for &w in &tris[f] {
+                if w as usize != v {
+                    match out.iter_mut().find(|x| x.0 == w) {
+                        Some(x) => x.1 += 1,
+                        None => out.push((w, 1)),
+                    }
+                }
+            }
+        }
+        out
+    };
+    let mut merged = vec![u32::MAX; nv];
+    let mut n_merged = 0usize;
+    for &(_, f, k) in &tiny {
+        if !alive[f] {
+            continue;
+        }
+        let (a, b) = (tris[f][(k + 1) % 3] as usize, tris[f][(k + 2) % 3] as usize);
+        let (keep, gone) = (a.min(b), a.max(b));
+        if corners.contains(&(gone as u32)) && corners.contains(&(keep as u32)) {
+            continue;
+        }
+        let (ra, rb) = (ring(a, tris, &alive, &faces_of), ring(b, tris, &alive, &faces_of));
+        // link condition: the common neighbours are the third corners of the faces on the edge
+        let shared: Vec<usize> = faces_of[a].iter().copied().filter(|&g| alive[g] && tris[g].contains(&(b as u32))).collect();
+        let third: Vec<u32> = shared.iter().map(|&g| *tris[g].iter().find(|&&w| w as usize != a && w as usize != b).unwrap_or(&u32::MAX)).collect();
+        let common: Vec<u32> = ra.iter().map(|x| x.0).filter(|w| *w as usize != b && rb.iter().any(|y| y.0 == *w)).collect();
+        if common.len() != third.len() || common.iter().any(|w| !third.contains(w)) {
+            continue;
+        }
+        // no pinch: two boundary vertices only along a boundary edge
+        let boundary = |r: &[(u32, usize)]| r.iter().any(|x| x.1 == 1);
+        if shared.len() == 2 && boundary(&ra) && boundary(&rb) {
+            continue;
+        }
+        for &g in &shared {
+            alive[g] = false;
+        }
+        let moved: Vec<usize> = faces_of[gone].iter().copied().filter(|&g| alive[g]).collect();
+        for &g in &moved {
+            for w in tris[g].iter_mut() {
+                if *w as usize == gone {
+                    *w = keep as u32;
+                }
+            }
+        }
+        faces_of[keep].extend(moved);
+        merged[gone] = keep as u32;
+        n_merged += 1;
+        for c in corners.iter_mut() {
+            if *c as usize == gone {
+                *c = keep as u32;
+            }
+        }
+    }
+    if n_merged == 0 {
+        return (all, nv);
+    }
+    // compact the vertex ids
     let mut newid = vec![u32::MAX; nv];
     let mut n = 0u32;
     let mut new_pos = Vec::new();
     for v in 0..nv {
-        let r = find(&mut parent, v);
-        if newid[r] == u32::MAX {
-            newid[r] = n;
+        if merged[v] == u32::MAX {
+            newid[v] = n;
             n += 1;
             if !pos.is_empty() {
-                new_pos.push(pos[r]);
+                new_pos.push(pos[v]);
             }
         }
-        newid[v] = newid[r];
     }
-    let mut kept = Vec::with_capacity(tris.len());
-    let (mut nt, mut nl) = (Vec::with_capacity(tris.len()), Vec::with_capacity(tris.len()));
-    for (i, (t, l)) in tris.iter().zip(lengths.iter()).enumerate() {
-        let m = t.map(|v| newid[v as usize]);
-        if m[0] != m[1] && m[1] != m[2] && m[2] != m[0] {
-            kept.push(i);
-            nt.push(m);
-            nl.push(*l);
-        }
-    }
-    *tris = nt;
-    *lengths = nl;
+    let kept: Vec<usize> = (0..tris.len()).filter(|&f| alive[f]).collect();
+    *tris = kept.iter().map(|&f| tris[f].map(|v| newid[v as usize])).collect();
+    *lengths = kept.iter().map(|&f| lengths[f]).collect();
     if !pos.is_empty() {
         *pos = new_pos;
     }
