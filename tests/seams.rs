@@ -79,7 +79,14 @@ fn assert_cut(d: &PantsDecomposition, hexagons: usize) {
             assert_eq!(m.report.non_convex_corners + m.report.non_positive_faces, 0);
         }
         let split = seen.iter().filter(|&&x| x == 3).count();
-        assert!(seen.iter().all(|&x| x != 0), "a pants face is in no hexagon mesh");
+        // a pants face in no hexagon mesh was dropped by a tiny-edge collapse
+        // (seams::TINY_EDGE): it must be degenerate, a side below 1e-7 of the mean face size
+        let mean = pa.face_lengths.iter().map(|l| l[0].max(l[1]).max(l[2])).sum::<f64>() / pa.face_lengths.len() as f64;
+        for (f, _) in seen.iter().enumerate().filter(|(_, &x)| x == 0) {
+            let l = pa.face_lengths[f];
+            assert!(l[0].min(l[1]).min(l[2]) < 1e-7 * mean, "pants face {f} is in no hexagon mesh but not degenerate: {l:?}");
+            assert!(s.collapsed_vertices > 0);
+        }
         assert_eq!(split, s.split_faces, "faces split between the two hexagons");
     }
     assert_eq!(n, hexagons);
