@@ -79,7 +79,14 @@ fn assert_cut(d: &PantsDecomposition, hexagons: usize) {
             assert_eq!(m.report.non_convex_corners + m.report.non_positive_faces, 0);
         }
         let split = seen.iter().filter(|&&x| x == 3).count();
-        assert!(seen.iter().all(|&x| x != 0), "a pants face is in no hexagon mesh");
+        // a pants face in no hexagon mesh was dropped by a tiny-edge collapse
+        // (seams::TINY_EDGE): it must be degenerate, a side below 1e-7 of the mean face size
+        let mean = pa.face_lengths.iter().map(|l| l[0].max(l[1]).max(l[2])).sum::<f64>() / pa.face_lengths.len() as f64;
+        for (f, _) in seen.iter().enumerate().filter(|(_, &x)| x == 0) {
+            let l = pa.face_lengths[f];
+            assert!(l[0].min(l[1]).min(l[2]) < 1e-7 * mean, "pants face {f} is in no hexagon mesh but not degenerate: {l:?}");
+            assert!(s.collapsed_vertices > 0);
+        }
         assert_eq!(split, s.split_faces, "faces split between the two hexagons");
     }
     assert_eq!(n, hexagons);
@@ -192,9 +199,9 @@ fn cli_writes_hexagon_groups_and_seams() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// face.off with 4 slits and genus_surface(3, 16) miss precision checks of their cutting
-/// curves (README, another change works on them): run leniently, the seam checks reported;
-/// a pants that could not be cut says so in a failing `pants<p>_seams` check, never silently.
+/// face.off with 4 slits and genus_surface(3, 16), run leniently with their seam checks
+/// printed (both pass every check gated in tests/pants.rs); a pants that could not be cut
+/// would say so in a failing `pants<p>_seams` check, never silently.
 #[test]
 fn face_four_slits_and_genus3_leniently() {
     let m0 = conformal::mesh::io::read(&mesh_path("face.off")).unwrap();
@@ -391,3 +398,4 @@ fn eight_hexagons_map_onto_its_subdivision_without_flips() {
     }
     assert_eq!(maps, 4);
 }
+
