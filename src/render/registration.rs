@@ -215,38 +215,14 @@ pub fn view_frame(points: &[[f64; 3]]) -> [[f64; 3]; 3] {
     [e1, e2, e3]
 }
 
-/// Unit eigenvector of the smallest eigenvalue of a symmetric 3 × 3 matrix (cyclic Jacobi
-/// rotations, a fixed number of sweeps: deterministic).
-fn least_eigenvector(mut a: [[f64; 3]; 3]) -> [f64; 3] {
-    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    for _ in 0..32 {
-        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-            if a[p][q].abs() <= 1e-300 {
-                continue;
-            }
-            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let t = if theta == 0.0 { 1.0 } else { t };
-            let (cs, sn) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
-            for k in 0..3 {
-                let (akp, akq) = (a[k][p], a[k][q]);
-                a[k][p] = cs * akp - sn * akq;
-                a[k][q] = sn * akp + cs * akq;
-            }
-            for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
-                a[p][k] = cs * apk - sn * aqk;
-                a[q][k] = sn * apk + cs * aqk;
-            }
-            for row in v.iter_mut() {
-                let (vp, vq) = (row[p], row[q]);
-                row[p] = cs * vp - sn * vq;
-                row[q] = sn * vp + cs * vq;
-            }
-        }
-    }
-    let k = (0..3).min_by(|&i, &j| a[i][i].total_cmp(&a[j][j])).unwrap_or(2);
-    [v[0][k], v[1][k], v[2][k]]
+/// Unit eigenvector of the smallest eigenvalue of a symmetric 3 × 3 matrix (nalgebra's
+/// symmetric eigensolver: deterministic).
+fn least_eigenvector(a: [[f64; 3]; 3]) -> [f64; 3] {
+    let m = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
+    let e = nalgebra::SymmetricEigen::new(m);
+    let k = (0..3).min_by(|&i, &j| e.eigenvalues[i].total_cmp(&e.eigenvalues[j])).unwrap_or(2);
+    let v = e.eigenvectors.column(k);
+    [v[0], v[1], v[2]]
 }
 
 /// Draw a surface orthographically (along −`e3` of its [`view_frame`], two-sided Lambert
