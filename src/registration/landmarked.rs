@@ -70,7 +70,7 @@
 use super::correspondence::{halfedge_transfer, TargetCover};
 use super::geodesics::Charts;
 use super::harmonic::{
-    barycentric, cot_weights, diffuse, diffusion_checks, energy_edges, face_lift, hyperbolic_faces, locate_image, normalised_curvature,
+    barycentric, cot_weights, diffuse_analyzed, diffusion_checks, energy_edges, face_lift, hyperbolic_faces, locate_image, normalised_curvature,
     checked_transfer, project_to_axis, push_evaluation, Slide,
 };
 use super::map::SurfaceMap;
@@ -271,7 +271,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
     let t0 = Instant::now();
-    let d = diffuse(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide)?;
+    let d = diffuse_analyzed(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide, None)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
     report.iterations = d.sweeps;
     report.residuals = d.displacement.clone();

@@ -278,7 +278,7 @@ pub(super) fn project_step(constraints: &[Slide], f: &[C64], delta: &mut [C64]) 
     }
 }
 
-/// The Newton-system terms of edge `e` at the images `f` (see [`diffuse`]).
+/// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_analyzed`]).
 fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
     let (fv, fw) = (f[e.v], f[e.w]);
     let q = e.m.apply_c64(fw);
@@ -363,7 +363,7 @@ pub(super) fn newton_analysis(hs: &HalfEdgeMesh) -> Result<SparseCholesky, Regis
     SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
 }
 
-/// One edge's contribution to the Newton system (see [`diffuse`]): the off-diagonal block,
+/// One edge's contribution to the Newton system (see [`diffuse_analyzed`]): the off-diagonal block,
 /// the curvature parts of the two diagonal blocks (`n n^T` scaled), and the two residuals.
 struct EdgeTerm {
     block: [f64; 4],
@@ -375,21 +375,9 @@ struct EdgeTerm {
 }
 
 /// The Riemannian Newton diffusion (module doc) with per-vertex constraints
-/// (`constraints` empty: every vertex free; else one [`Slide`] per vertex).
-pub(super) fn diffuse(
-    src: &HalfEdgeMesh,
-    tr: &TransferredEdges,
-    edges: &[Edge],
-    f0: Vec<C64>,
-    tol: f64,
-    max_sweeps: usize,
-    constraints: &[Slide],
-) -> Result<Diffusion, RegisterError> {
-    diffuse_analyzed(src, tr, edges, f0, tol, max_sweeps, constraints, None)
-}
-
-/// [`diffuse`] with the Newton matrix's symbolic analysis done beforehand
-/// ([`newton_analysis`] of the same mesh; `None`: analysed at the first factorization).
+/// (`constraints` empty: every vertex free; else one [`Slide`] per vertex), with the Newton
+/// matrix's symbolic analysis done beforehand ([`newton_analysis`] of the same mesh; `None`:
+/// analysed at the first factorization).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn diffuse_analyzed(
     src: &HalfEdgeMesh,
