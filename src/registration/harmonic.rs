@@ -468,29 +468,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("locate", t0.elapsed().as_secs_f64());
     // 6. evaluation (verify)
     let t0 = Instant::now();
-    let lifts: Vec<[[[f64; 2]; 3]; 3]> = {
-        use rayon::prelude::*;
-        (0..hs.n_faces()).into_par_iter().map(|t| [0, 1, 2].map(|k| face_lift(&hs, &tr, &d.f, t, k).map(|z| [z.re, z.im]))).collect()
-    };
-    let weights: Vec<[f64; 3]> = (0..hs.n_faces())
-        .map(|f| {
-            let e = hs.face_edges(FaceId(f as u32));
-            // side opposite corner k is edge e[k+1]; each face carries half of the edge weight
-            [0, 1, 2].map(|k| 0.5 * kw[e[(k + 1) % 3].idx()])
-        })
-        .collect();
-    let target_area: f64 = tareas.iter().sum();
-    let ev = verify::registration::evaluate(&verify::registration::RegistrationInput {
-        triangles: hs.triangles(),
-        n_vertices: hs.n_vertices(),
-        lifts: &lifts,
-        weights: &weights,
-        source_areas: &areas,
-        source_angles: &angles,
-        target_area,
-        boundary: &[],
-    })
-    .map_err(|e| unsupported(format!("evaluation input: {e}")))?;
+    let ev = evaluate_map(&hs, &tr, &d.f, &kw, &areas, &angles, tareas.iter().sum(), false)?;
     push_evaluation(
         &mut report,
         &ev,
@@ -599,6 +577,48 @@ pub(super) fn checked_transfer(hs: &HalfEdgeMesh, phi: &[u32], cover: &TargetCov
         )));
     }
     Ok(tr)
+}
+
+/// The §4.5 evaluation (`verify::registration::evaluate`) of the diffused map `f` of source
+/// `hs` (edge classes `tr`, cot weights `kw` per edge, hyperbolic face areas and angles) onto a
+/// target of hyperbolic area `target_area`; `with_boundary`: the source's boundary vertices are
+/// marked (half-turn test instead of winding 1 there). Shared by the closed and the landmarked
+/// pipelines.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn evaluate_map(
+    hs: &HalfEdgeMesh,
+    tr: &TransferredEdges,
+    f: &[C64],
+    kw: &[f64],
+    areas: &[f64],
+    angles: &[[f64; 3]],
+    target_area: f64,
+    with_boundary: bool,
+) -> Result<verify::registration::RegistrationEvaluation, RegisterError> {
+    let lifts: Vec<[[[f64; 2]; 3]; 3]> = {
+        use rayon::prelude::*;
+        (0..hs.n_faces()).into_par_iter().map(|t| [0, 1, 2].map(|k| face_lift(hs, tr, f, t, k).map(|z| [z.re, z.im]))).collect()
+    };
+    let weights: Vec<[f64; 3]> = (0..hs.n_faces())
+        .map(|face| {
+            let e = hs.face_edges(FaceId(face as u32));
+            // side opposite corner k is edge e[k+1]; each face carries half of the edge weight
+            [0, 1, 2].map(|k| 0.5 * kw[e[(k + 1) % 3].idx()])
+        })
+        .collect();
+    let boundary: Vec<bool> =
+        if with_boundary { (0..hs.n_vertices()).map(|v| hs.is_boundary_vertex(crate::VertexId::from_idx(v))).collect() } else { Vec::new() };
+    verify::registration::evaluate(&verify::registration::RegistrationInput {
+        triangles: hs.triangles(),
+        n_vertices: hs.n_vertices(),
+        lifts: &lifts,
+        weights: &weights,
+        source_areas: areas,
+        source_angles: angles,
+        target_area,
+        boundary: &boundary,
+    })
+    .map_err(|e| RegisterError::Unsupported { method: "hyperbolic", detail: format!("evaluation input: {e}") })
 }
 
 /// The §4.5 evaluation of a located map into `report` (shared by the closed and the

@@ -70,8 +70,8 @@
 use super::correspondence::{halfedge_transfer, TargetCover};
 use super::geodesics::Charts;
 use super::harmonic::{
-    barycentric, cot_weights, diffuse_analyzed, diffusion_checks, energy_edges, face_lift, hyperbolic_faces, locate_image, normalised_curvature,
-    checked_transfer, project_to_axis, push_evaluation, Slide,
+    barycentric, cot_weights, diffuse_analyzed, diffusion_checks, energy_edges, hyperbolic_faces, locate_image, normalised_curvature,
+    checked_transfer, evaluate_map, project_to_axis, push_evaluation, Slide,
 };
 use super::map::SurfaceMap;
 use super::register::{Method, RegisterError, RegisterParams, Registration};
@@ -82,7 +82,7 @@ use crate::report::{Check, CheckPolicy, Report};
 use crate::ricci::uniformize::UniformizeParams;
 use crate::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, trim_boundary_ears, HyperbolicMetricParams, LandmarkCut};
 use crate::topology::landmarks::{arc_length_correspondence, pair_landmarks, Landmark};
-use crate::{FaceId, HalfEdgeMesh, HalfedgeId, Mesh, VertexId};
+use crate::{HalfEdgeMesh, HalfedgeId, Mesh, VertexId};
 use std::time::Instant;
 
 /// Relative `|trace|` gap above which a source boundary's transferred class is refused as not
@@ -369,26 +369,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("locate", t0.elapsed().as_secs_f64());
     // 6. evaluation
     let t0 = Instant::now();
-    let lifts: Vec<[[[f64; 2]; 3]; 3]> = (0..hs.n_faces()).map(|t| [0, 1, 2].map(|k| face_lift(hs, &tr, &d.f, t, k).map(|z| [z.re, z.im]))).collect();
-    let weights: Vec<[f64; 3]> = (0..hs.n_faces())
-        .map(|f| {
-            let e = hs.face_edges(FaceId(f as u32));
-            [0, 1, 2].map(|k| 0.5 * kw[e[(k + 1) % 3].idx()])
-        })
-        .collect();
-    let boundary: Vec<bool> = (0..hs.n_vertices()).map(|v| hs.is_boundary_vertex(VertexId::from_idx(v))).collect();
-    let target_area: f64 = tareas.iter().sum();
-    let ev = verify::registration::evaluate(&verify::registration::RegistrationInput {
-        triangles: hs.triangles(),
-        n_vertices: hs.n_vertices(),
-        lifts: &lifts,
-        weights: &weights,
-        source_areas: &areas,
-        source_angles: &angles,
-        target_area,
-        boundary: &boundary,
-    })
-    .map_err(|e| unsupported(format!("evaluation input: {e}")))?;
+    let ev = evaluate_map(hs, &tr, &d.f, &kw, &areas, &angles, tareas.iter().sum(), true)?;
     push_evaluation(
         &mut report,
         &ev,

@@ -863,18 +863,8 @@ fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], positions: Option<&
             let p = polys.swap_remove(pi);
             let ia = p.iter().position(|v| v.id == c.0.id).unwrap_or(0);
             let ib = p.iter().position(|v| v.id == c.1.id).unwrap_or(0);
-            let n = p.len();
-            let arc = |from: usize, to: usize| -> Vec<PolyVertex> {
-                let mut out = vec![p[from]];
-                let mut i = from;
-                while i != to {
-                    i = (i + 1) % n;
-                    out.push(p[i]);
-                }
-                out
-            };
-            polys.push(arc(ia, ib));
-            polys.push(arc(ib, ia));
+            polys.push(ring_arc(&p, ia, ib));
+            polys.push(ring_arc(&p, ib, ia));
         }
         // chart coordinates of the points in this face
         let zc = |v: &PolyVertex| -> C64 {
@@ -1041,4 +1031,18 @@ pub const PERIPHERAL_TOLERANCE: f64 = 1e-6;
 /// Residual `min ‖M ∓ I‖_F`.
 pub(crate) fn identity_residual(m: &Mobius) -> f64 {
     matrix_distance(m, &Mobius::IDENTITY)
+}
+
+/// The vertices of the closed polygon `p` from index `from` to index `to` (both included),
+/// going forward round the ring: one of the two pieces a chord `from → to` cuts it into
+/// (shared by the face splits along cutting geodesics here and along seams in
+/// [`super::seams`]).
+pub(super) fn ring_arc<T: Copy>(p: &[T], from: usize, to: usize) -> Vec<T> {
+    let mut out = vec![p[from]];
+    let mut i = from;
+    while i != to {
+        i = (i + 1) % p.len();
+        out.push(p[i]);
+    }
+    out
 }

@@ -35,6 +35,7 @@
 //! in the hexagon frame) and converted to the Klein model; `verify::pants::hexagon_mesh`
 //! measures it against the analytic hexagon.
 use super::geodesics::point_at;
+use super::pants::ring_arc;
 use super::hexagons::Hexagon;
 use crate::exact::{orient2d, Sign};
 use crate::hyperbolic::cosine_law::{angles_from_lengths, Geometry};
@@ -482,16 +483,6 @@ fn cut_hexagons(
             let (p, vote, _) = polys.swap_remove(pi);
             let ia = p.iter().position(|v| v.id == c.0.id).unwrap_or(0);
             let ib = p.iter().position(|v| v.id == c.1.id).unwrap_or(0);
-            let n = p.len();
-            let arc = |from: usize, to: usize| -> Vec<PolyV> {
-                let mut out = vec![p[from]];
-                let mut i = from;
-                while i != to {
-                    i = (i + 1) % n;
-                    out.push(p[i]);
-                }
-                out
-            };
             let agree = |v: Option<u8>, x: u8| -> Result<Option<u8>, String> {
                 match v {
                     Some(y) if y != x => Err(format!("pants face {f}: a piece lies left of one seam and right of another")),
@@ -499,8 +490,8 @@ fn cut_hexagons(
                 }
             };
             // arc(a, b) closes with the chord b -> a: right of the walk (H2); arc(b, a) left (H1)
-            polys.push((arc(ia, ib), agree(vote, 1)?, Some(c.2)));
-            polys.push((arc(ib, ia), agree(vote, 0)?, Some(c.2)));
+            polys.push((ring_arc(&p, ia, ib), agree(vote, 1)?, Some(c.2)));
+            polys.push((ring_arc(&p, ib, ia), agree(vote, 0)?, Some(c.2)));
         }
         let zc = |v: &PolyV| -> C64 {
             let k = (v.pos.floor() as usize).min(2);

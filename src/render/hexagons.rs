@@ -56,14 +56,7 @@ pub fn pants_picture(
 ) -> Canvas {
     let mut cv = Canvas::new(3 * size, size, [255, 255, 255]);
     // left: the surface, orthographic view after a fixed rotation
-    let (yaw, pitch) = (0.5f64, 0.6f64);
-    let (sy, cy) = yaw.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let rot = |p: [f64; 3]| -> [f64; 3] {
-        let x = cy * p[0] + sy * p[2];
-        let z = -sy * p[0] + cy * p[2];
-        [x, cp * p[1] - sp * z, sp * p[1] + cp * z]
-    };
+    let rot = surface_view;
     let r: Vec<[f64; 3]> = positions.iter().map(|&p| rot(p)).collect();
     let pts: Vec<[f64; 2]> = r.iter().map(|p| [p[0], p[1]]).collect();
     if !pts.is_empty() {
@@ -126,4 +119,14 @@ pub(crate) fn unit_circle(cv: &mut Canvas, px: &dyn Fn([f64; 2]) -> [f64; 2]) {
         let (a0, a1) = (i as f64 * std::f64::consts::TAU / n as f64, (i + 1) as f64 * std::f64::consts::TAU / n as f64);
         cv.line(px([a0.cos(), a0.sin()]), px([a1.cos(), a1.sin()]), [0, 0, 0]);
     }
+}
+
+/// The fixed orthographic view of the surface panels (yaw 0.5, pitch 0.6 rad): a point
+/// rotated so that its first two coordinates are the picture plane.
+pub(super) fn surface_view(p: [f64; 3]) -> [f64; 3] {
+    let (sy, cy) = 0.5f64.sin_cos();
+    let (sp, cp) = 0.6f64.sin_cos();
+    let x = cy * p[0] + sy * p[2];
+    let z = -sy * p[0] + cy * p[2];
+    [x, cp * p[1] - sp * z, sp * p[1] + cp * z]
 }

@@ -28,14 +28,7 @@ pub fn hexagon_color(h: usize, n: usize) -> Rgb {
 pub fn hexagon_meshes_picture(meshes: &[HexagonMeshPicture], curves: &[Vec<[f64; 3]>], seams: &[Vec<[f64; 3]>], size: usize) -> Canvas {
     let mut cv = Canvas::new(3 * size, size, [255, 255, 255]);
     let n = meshes.len();
-    let (yaw, pitch) = (0.5f64, 0.6f64);
-    let (sy, cy) = yaw.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let rot = |p: [f64; 3]| -> [f64; 3] {
-        let x = cy * p[0] + sy * p[2];
-        let z = -sy * p[0] + cy * p[2];
-        [x, cp * p[1] - sp * z, sp * p[1] + cp * z]
-    };
+    let rot = super::hexagons::surface_view;
     let all: Vec<[f64; 2]> = meshes.iter().flat_map(|m| m.positions.iter().map(|&p| rot(p)).map(|r| [r[0], r[1]])).collect();
     if !all.is_empty() {
         let view = View::fit_points(&all, size, size, 10.0);
