@@ -60,10 +60,11 @@
 use super::LinalgError;
 use faer::sparse::SparseColMat;
 use faer::Mat;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 mod dense;
 mod inertia;
+mod interleaved;
 mod lanczos;
 mod operator;
 mod pencil;
@@ -398,7 +399,7 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     drop(a);
     let factor_seconds = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
-    let op = ShiftInvert { factor: &factor, mass: mrep, applications: AtomicUsize::new(0), solve_ns: AtomicU64::new(0), mass_ns: AtomicU64::new(0) };
+    let op = ShiftInvert::new(&factor, mrep);
     let mut phases = EigenPhases::default();
     let bs = opts.block.clamp(1, 16);
     // subspace 2(k + guard): measured on the 28k torus (load average 7, one command) 184

@@ -9,54 +9,60 @@ use faer::sparse::{SparseColMat, SparseColMatRef};
 use faer::reborrow::ReborrowMut;
 use faer::{Conj, MatMut, MatRef, Par, Side};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use super::interleaved::Lower4;
 use super::pencil::MassRep;
 
 pub(super) struct Factor {
     pub(super) symbolic: SymbolicCholesky<usize>,
     pub(super) values: Vec<f64>,
     pub(super) n: usize,
-    /// A column-compressed copy of a supernodal factor's `R` (diagonal first in each column,
-    /// 32-bit indices), built once, so the block solves run faer's simplicial multi-column
-    /// kernel (`sparse::linalg::triangular_solve`, four columns per sweep of the factor)
-    /// instead of the supernodal solve, whose per-supernode dense-kernel calls dominate for
-    /// the small supernodes of a surface mesh's factor. `None` for a simplicial factor (already
-    /// column-compressed) or when the factor does not fit 32-bit indices.
-    pub(super) csc: Option<SparseColMat<u32, f64>>,
+    /// A copy of `R` for the interleaved four-column substitution sweeps
+    /// ([`Lower4`]: one 32-byte row of the block per unknown, 32-bit row indices), built once
+    /// after the factorization, so a block solve touches one cache line of the right-hand
+    /// sides per stored entry instead of four (faer's simplicial kernel on column-major
+    /// columns) and never calls the supernodal solve, whose per-supernode dense-kernel calls
+    /// dominate for the small supernodes of a surface mesh's factor. `None` when the factor
+    /// does not fit 32-bit indices (faer's own solves are used then).
+    pub(super) tri: Option<Lower4>,
 }
 
-/// The supernodal factor `R` as a compressed sparse column matrix with 32-bit indices, the
-/// diagonal entry first in every column (what faer's simplicial triangular solves assume);
-/// `None` when `nnz(R)` or `n` exceed `u32`.
-fn supernodal_to_csc(s: &faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky<usize>, values: &[f64], n: usize) -> Option<SparseColMat<u32, f64>> {
-    use faer::sparse::SymbolicSparseColMat;
-    let llt = supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, values);
-    let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
-    let mut row_idx: Vec<u32> = Vec::new();
-    let mut val: Vec<f64> = Vec::new();
-    col_ptr.push(0);
-    for sn in 0..s.n_supernodes() {
-        let node = llt.supernode(sn);
-        let start = node.start();
-        let m = node.val();
-        let ncols = m.ncols();
-        let pattern = node.pattern();
-        for jj in 0..ncols {
-            for r in jj..ncols {
-                row_idx.push(u32::try_from(start + r).ok()?);
-                val.push(m[(r, jj)]);
+/// The factor `R` (supernodal or simplicial) as column-compressed arrays with the diagonal entry
+/// first in every column, copied into a [`Lower4`]; `None` when it does not fit.
+fn factor_to_lower4(symbolic: &SymbolicCholesky<usize>, values: &[f64], n: usize) -> Option<Lower4> {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let llt = supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, values);
+            let mut col_ptr: Vec<usize> = Vec::with_capacity(n + 1);
+            let mut row_idx: Vec<usize> = Vec::new();
+            let mut val: Vec<f64> = Vec::new();
+            col_ptr.push(0);
+            for sn in 0..s.n_supernodes() {
+                let node = llt.supernode(sn);
+                let start = node.start();
+                let m = node.val();
+                let ncols = m.ncols();
+                let pattern = node.pattern();
+                for jj in 0..ncols {
+                    for r in jj..ncols {
+                        row_idx.push(start + r);
+                        val.push(m[(r, jj)]);
+                    }
+                    for (pr, &row) in pattern.iter().enumerate() {
+                        row_idx.push(row);
+                        val.push(m[(ncols + pr, jj)]);
+                    }
+                    col_ptr.push(row_idx.len());
+                }
             }
-            for (pr, &row) in pattern.iter().enumerate() {
-                row_idx.push(u32::try_from(row).ok()?);
-                val.push(m[(ncols + pr, jj)]);
-            }
-            col_ptr.push(u32::try_from(row_idx.len()).ok()?);
+            Lower4::new(n, &col_ptr, &row_idx, &val)
+        }
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let f = s.factor();
+            let cp = f.col_ptr();
+            let ri = f.row_idx();
+            Lower4::new(n, cp, ri, values.get(..cp[n])?)
         }
     }
-    if col_ptr.len() != n + 1 {
-        return None;
-    }
-    let sym = SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, row_idx);
-    Some(SparseColMat::new(sym, val))
 }
 
 impl Factor {
@@ -65,14 +71,15 @@ impl Factor {
         let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, Default::default())
             .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
         let mut values = vec![0.0; symbolic.len_val()];
-        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let par = Par::Seq;
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
         let mut buf = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for the Cholesky workspace".into()))?;
         let res = symbolic.factorize_numeric_llt::<f64>(
             &mut values,
             a.as_ref(),
             Side::Lower,
             LltRegularization::default(),
-            Par::Seq,
+            par,
             MemStack::new(&mut buf),
             Default::default(),
         );
@@ -87,11 +94,8 @@ impl Factor {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(LinalgError::NonFinite("the Cholesky factor of L + σM is not finite".into()));
         }
-        let csc = match symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(s) => supernodal_to_csc(s, &values, n),
-            SymbolicCholeskyRaw::Simplicial(_) => None,
-        };
-        Ok(Factor { symbolic, values, n, csc })
+        let tri = factor_to_lower4(&symbolic, &values, n);
+        Ok(Factor { symbolic, values, n, tri })
     }
 
     pub(super) fn scratch_cols(&self, cols: usize) -> faer::dyn_stack::StackReq {
@@ -100,10 +104,6 @@ impl Factor {
 
     /// `x ← R⁻¹ x` (in permuted coordinates).
     pub(super) fn l_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
-        if let Some(c) = &self.csc {
-            triangular_solve::solve_lower_triangular_in_place(c.as_ref(), Conj::No, x, Par::Seq);
-            return;
-        }
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => {
                 let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
@@ -117,10 +117,6 @@ impl Factor {
 
     /// `x ← R⁻ᵀ x` (in permuted coordinates).
     pub(super) fn lt_solve(&self, x: MatMut<'_, f64>, stack: &mut MemStack) {
-        if let Some(c) = &self.csc {
-            triangular_solve::solve_lower_triangular_transpose_in_place(c.as_ref(), Conj::No, x, Par::Seq);
-            return;
-        }
         match self.symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => {
                 let l = SparseColMatRef::<'_, usize, f64>::new(s.factor(), &self.values);
@@ -160,9 +156,30 @@ impl Factor {
     }
 
     /// `x = C⁻ᵀ y = Pᵀ R⁻ᵀ y`.
-    /// Column by column (groups of columns in parallel; columns are independent).
+    /// Groups of four columns in parallel (interleaved sweeps, see [`Lower4`]; columns are
+    /// independent, so the grouping does not change the result).
     pub(super) fn back_block(&self, y: MatRef<'_, f64>) -> Vec<Vec<f64>> {
         use rayon::prelude::*;
+        if let Some(tri) = &self.tri {
+            let starts: Vec<usize> = (0..y.ncols()).step_by(4).collect();
+            let groups: Vec<Vec<Vec<f64>>> = starts
+                .into_par_iter()
+                .map(|c0| {
+                    let part = y.get(.., c0..(c0 + 4).min(y.ncols()));
+                    let mut buf = interleave::<4>(part);
+                    tri.solve_lower_transpose(&mut buf);
+                    (0..part.ncols())
+                        .map(|c| {
+                            let z: Vec<f64> = buf.iter().map(|r| r[c]).collect();
+                            let mut x = vec![0.0; self.n];
+                            self.unpermute(&z, &mut x);
+                            x
+                        })
+                        .collect()
+                })
+                .collect();
+            return groups.into_iter().flatten().collect();
+        }
         const GROUP: usize = 8;
         let mut z = y.to_owned();
         z.as_mut().par_col_chunks_mut(GROUP).for_each(|part| {
@@ -180,6 +197,29 @@ impl Factor {
     }
 }
 
+/// Up to `W` columns as interleaved rows (missing columns zero).
+fn interleave<const W: usize>(cols: MatRef<'_, f64>) -> Vec<[f64; W]> {
+    let n = cols.nrows();
+    let mut buf = vec![[0.0f64; W]; n];
+    for c in 0..cols.ncols().min(W) {
+        let col = cols.col(c);
+        for (i, r) in buf.iter_mut().enumerate() {
+            r[c] = col[i];
+        }
+    }
+    buf
+}
+
+/// The first `out.ncols()` (at most four) lanes of `buf` into the columns of `out`.
+fn deinterleave<const W: usize>(buf: &[[f64; W]], mut out: MatMut<'_, f64>) {
+    for c in 0..out.ncols().min(W) {
+        let mut col = out.rb_mut().col_mut(c);
+        for (i, r) in buf.iter().enumerate() {
+            col[i] = r[c];
+        }
+    }
+}
+
 /// `K = C⁻¹ M C⁻ᵀ` as a faer linear operator.
 pub(super) struct ShiftInvert<'a> {
     pub(super) factor: &'a Factor,
@@ -188,6 +228,9 @@ pub(super) struct ShiftInvert<'a> {
     /// nanoseconds in the triangular solves and in the mass products
     pub(super) solve_ns: AtomicU64,
     pub(super) mass_ns: AtomicU64,
+    /// A diagonal `M` in the factor's permuted coordinates (`P M Pᵀ = diag(m[fwd[i]])`), so the
+    /// operator scales the interleaved block in place; `None` for the identity or a sparse `M`.
+    mass_perm: Option<Vec<f64>>,
 }
 
 pub(super) fn add_ns(a: &AtomicU64, t: std::time::Instant) {
@@ -200,7 +243,19 @@ impl std::fmt::Debug for ShiftInvert<'_> {
     }
 }
 
-impl ShiftInvert<'_> {
+impl<'a> ShiftInvert<'a> {
+    pub(super) fn new(factor: &'a Factor, mass: &'a MassRep) -> ShiftInvert<'a> {
+        let mass_perm = match mass {
+            MassRep::Diagonal(d) => {
+                let mut mp = vec![0.0; factor.n];
+                factor.permute(d, &mut mp);
+                Some(mp)
+            }
+            _ => None,
+        };
+        ShiftInvert { factor, mass, applications: AtomicUsize::new(0), solve_ns: AtomicU64::new(0), mass_ns: AtomicU64::new(0), mass_perm }
+    }
+
     /// Columns per parallel group of [`ShiftInvert::apply_block`]: 4, the width of faer's
     /// simplicial kernel (one sweep of the factor per four columns) and a group size fixed by
     /// the shapes, so the supernodal kernel's rounding (which depends on the columns per call)
@@ -212,6 +267,46 @@ impl ShiftInvert<'_> {
         4
     }
 
+    /// `out ← K rhs` for at most `W` columns, interleaved (see [`Lower4`]).
+    fn apply_group<const W: usize>(&self, tri: &Lower4, part: MatMut<'_, f64>, rhs: MatRef<'_, f64>) {
+        let cols = part.ncols();
+        let mut buf = interleave::<W>(rhs);
+        let t = std::time::Instant::now();
+        tri.solve_lower_transpose(&mut buf);
+        add_ns(&self.solve_ns, t);
+        let t = std::time::Instant::now();
+        match (&self.mass_perm, self.mass) {
+            (Some(mp), _) => {
+                for (r, &m) in buf.iter_mut().zip(mp) {
+                    for v in r.iter_mut() {
+                        *v *= m;
+                    }
+                }
+            }
+            (None, MassRep::Identity) => {}
+            (None, mass) => {
+                let n = self.factor.n;
+                let (mut z, mut u, mut w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                for c in 0..cols {
+                    for (zi, r) in z.iter_mut().zip(&buf) {
+                        *zi = r[c];
+                    }
+                    self.factor.unpermute(&z, &mut u);
+                    mass.mul(&u, &mut w);
+                    self.factor.permute(&w, &mut z);
+                    for (r, zi) in buf.iter_mut().zip(&z) {
+                        r[c] = *zi;
+                    }
+                }
+            }
+        }
+        add_ns(&self.mass_ns, t);
+        let t = std::time::Instant::now();
+        tri.solve_lower(&mut buf);
+        add_ns(&self.solve_ns, t);
+        deinterleave(&buf, part);
+    }
+
     /// `out ← K rhs` for a block of columns; the columns are split into one contiguous group
     /// per thread (each group's triangular solves read the factor once for all its columns;
     /// columns are independent, so the result does not depend on the grouping).
@@ -221,8 +316,15 @@ impl ShiftInvert<'_> {
         self.applications.fetch_add(b, Ordering::Relaxed);
         // fixed groups of 4 columns (see `group`)
         let mut out = out;
-        out.copy_from(rhs);
         let per = self.group(b);
+        if let Some(tri) = &self.factor.tri {
+            out.par_col_chunks_mut(per).enumerate().for_each(|(g, part)| {
+                let r = rhs.get(.., g * per..g * per + part.ncols());
+                self.apply_group::<4>(tri, part, r);
+            });
+            return;
+        }
+        out.copy_from(rhs);
         out.par_col_chunks_mut(per).for_each(|mut part| {
             let cols = part.ncols();
             let mut buf = MemBuffer::new(self.factor.scratch_cols(cols));
@@ -246,5 +348,92 @@ impl ShiftInvert<'_> {
             self.factor.l_solve(part, stack);
             add_ns(&self.solve_ns, t);
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+
+    /// `L + D` of a `g × g` grid (5-point stencil, symmetric weights varying per edge, `D`
+    /// positive): SPD, large enough for faer to choose a supernodal factor.
+    fn grid(g: usize) -> SparseColMat<usize, f64> {
+        let n = g * g;
+        let mut t = crate::linalg::Triplets::with_capacity(n, n, 5 * n);
+        let mut diag = vec![0.0; n];
+        for y in 0..g {
+            for x in 0..g {
+                let i = y * g + x;
+                for j in [if x + 1 < g { Some(i + 1) } else { None }, if y + 1 < g { Some(i + g) } else { None }].into_iter().flatten() {
+                    let w = 1.0 + 0.01 * ((i % 7) as f64);
+                    t.push(i, j, -w);
+                    t.push(j, i, -w);
+                    diag[i] += w;
+                    diag[j] += w;
+                }
+            }
+        }
+        for (i, d) in diag.iter().enumerate() {
+            t.push(i, i, d + 1.0 + 0.05 * ((i % 5) as f64));
+        }
+        t.to_csc().unwrap()
+    }
+
+    /// The interleaved sweeps on the column-compressed copy of the factor agree with faer's own
+    /// solves (simplicial on a small grid, supernodal on a larger one) to rounding; a copy built
+    /// from a factor with one off-diagonal value changed does not.
+    #[test]
+    fn interleaved_sweeps_match_faer_solves() {
+        let mut kinds = vec![];
+        for g in [30, 160] {
+            let a = grid(g);
+            let n = a.nrows();
+            let f = Factor::new(&a).unwrap();
+            kinds.push(matches!(f.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)));
+            let tri = f.tri.as_ref().expect("the factor fits 32-bit indices");
+            let rhs = Mat::<f64>::from_fn(n, 4, |i, c| ((i * 31 + c * 17) % 101) as f64 / 101.0 - 0.4);
+            // faer's solves: R⁻¹ and R⁻ᵀ
+            let mut buf = MemBuffer::new(f.scratch_cols(4));
+            let mut want = rhs.clone();
+            f.l_solve(want.as_mut(), MemStack::new(&mut buf));
+            let mut want_t = rhs.clone();
+            f.lt_solve(want_t.as_mut(), MemStack::new(&mut buf));
+            let run = |tri: &Lower4, transpose: bool| -> Mat<f64> {
+                let mut x = interleave::<4>(rhs.as_ref());
+                if transpose {
+                    tri.solve_lower_transpose(&mut x);
+                } else {
+                    tri.solve_lower(&mut x);
+                }
+                let mut out = Mat::<f64>::zeros(n, 4);
+                deinterleave(&x, out.as_mut());
+                out
+            };
+            for (transpose, reference) in [(false, &want), (true, &want_t)] {
+                let x = run(tri, transpose);
+                let err = (&x - reference).norm_max() / reference.norm_max();
+                assert!(err < 1e-12, "grid {g}: interleaved vs faer solve: {err:e} (transpose {transpose})");
+            }
+            // planted defect: the copy made from a factor with one off-diagonal value changed
+            // (the first stored entry below a diagonal one that is not the diagonal itself)
+            let mut bad = f.values.clone();
+            let at = match f.symbolic.raw() {
+                SymbolicCholeskyRaw::Supernodal(s) => {
+                    let sn = (0..s.n_supernodes()).find(|&k| !s.supernode(k).pattern().is_empty()).unwrap();
+                    s.col_ptr_for_val()[sn] + s.supernode_end()[sn] - s.supernode_begin()[sn]
+                }
+                SymbolicCholeskyRaw::Simplicial(s) => {
+                    let cp = s.factor().col_ptr();
+                    (0..n).find(|&j| cp[j + 1] > cp[j] + 1).map(|j| cp[j] + 1).unwrap()
+                }
+            };
+            bad[at] += 0.1;
+            let tri_bad = factor_to_lower4(&f.symbolic, &bad, n).unwrap();
+            let x_bad = run(&tri_bad, false);
+            let err = (&x_bad - &want).norm_max() / want.norm_max();
+            assert!(err > 1e-6, "grid {g}: a changed factor value went unnoticed ({err:e})");
+        }
+        assert!(kinds.contains(&true), "no supernodal factor was tested ({kinds:?})");
     }
 }
