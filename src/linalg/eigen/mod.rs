@@ -37,15 +37,16 @@
 //!
 //! # Layout
 //! `pencil.rs` (validation, the matrices as held, `L + sM`, Rayleigh quotients), `operator.rs`
-//! (the Cholesky factor and `K`), `lanczos.rs` (the block thick-restart iteration and its dense
+//! (the Cholesky factor and `K`), `interleaved.rs` (its triangular sweeps), `lanczos.rs` (the block thick-restart iteration and its dense
 //! kernels), `inertia.rs` (the Sylvester count), `dense.rs` (small problems); this file holds
 //! the public types and the driver [`smallest_eigenpairs`].
 //!
 //! # Cost and threads
 //! Per block step: one application of `K` (the two triangular solves on the block: for a
-//! supernodal factor on a column-compressed copy of `R` made once after the factorization, so
-//! faer's simplicial kernel sweeps the factor once per four columns instead of calling the
-//! dense kernels once per small supernode; groups of 4 columns), a local Gram–Schmidt pass
+//! column-compressed copy of `R` made once after the factorization, with the four columns
+//! interleaved (`interleaved.rs`: one sweep of the factor per four columns, one 32-byte row of
+//! the block per stored entry, instead of faer's supernodal solve calling the dense kernels once
+//! per small supernode; groups of 4 columns), a local Gram–Schmidt pass
 //! against the two blocks the three-term recurrence couples (the whole basis for the first
 //! block after a restart), one Gram product `Vᵀw` with the whole basis that measures what
 //! rounding left (the full classical Gram–Schmidt update, and a DGKS second pass, run only
