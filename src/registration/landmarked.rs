@@ -273,6 +273,22 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let t0 = Instant::now();
     let d = diffuse_analyzed(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide, None)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
+    {
+        // the conditioning of the edge terms: the largest (det-normalised) holonomy entry and
+        // the largest hyperbolic gap between the plain and the compensated application at the
+        // final images (the rounding floor of one edge term in plain f64)
+        let (mut big, mut gap) = (0.0f64, 0.0f64);
+        for e in &edges {
+            let s = e.m.det().abs().sqrt().max(f64::MIN_POSITIVE);
+            big = big.max(e.m.entries().iter().map(|x| x.abs() / s).fold(0.0, f64::max));
+            let g = distance(e.m.apply_c64(d.f[e.w]), super::newton::apply_compensated(&e.m, d.f[e.w]));
+            if g.is_finite() {
+                gap = gap.max(g);
+            }
+        }
+        report.measure("holonomy_entry_max", big, "largest |entry| of an edge's transferred holonomy (det-normalised)");
+        report.measure("holonomy_apply_rounding", gap, "max hyperbolic distance between an edge's holonomy applied in plain f64 and compensated, at the final images");
+    }
     report.iterations = d.sweeps;
     report.residuals = d.displacement.clone();
     diffusion_checks(&mut report, &d, params.tolerance);

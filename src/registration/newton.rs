@@ -34,6 +34,40 @@ pub(super) fn dist(a: C64, b: C64) -> f64 {
     crate::hyperbolic::poincare::distance(a, b)
 }
 
+/// `m(z) = (a z + b)/(c z + d)` with the numerator and denominator formed as compensated dot
+/// products (Ogita–Rump–Oishi `Dot2`: error-free products by FMA and sums, as if in twice the
+/// working precision), then one rounded division. The plain f64 formula loses `ε·max|entry|`
+/// relative in `c z + d` when the entries are large and the sum is not (a deck element or
+/// transferred holonomy carrying a point near the circle to another near it: conte69's cut
+/// cortex has entries ~1e5), i.e. a hyperbolic error `ε·max|entry|/δ` (`δ = 1 − |m(z)|`)
+/// that is not a smooth function of `z`; here the image carries only the rounding of the
+/// stored entries and of one division.
+#[inline]
+pub(super) fn apply_compensated(m: &Mobius, z: C64) -> C64 {
+    #[inline]
+    fn two_sum(a: f64, b: f64) -> (f64, f64) {
+        let s = a + b;
+        let bb = s - a;
+        (s, (a - (s - bb)) + (b - bb))
+    }
+    // Σ x_i y_i + c, compensated
+    #[inline]
+    fn dot2(terms: [(f64, f64); 2], c: f64) -> f64 {
+        let (mut s, mut err) = (c, 0.0f64);
+        for (x, y) in terms {
+            let p = x * y;
+            let e = x.mul_add(y, -p);
+            let (s2, q) = two_sum(s, p);
+            s = s2;
+            err += q + e;
+        }
+        s + err
+    }
+    let [a, b, c, d] = m.entries();
+    let cplx = |u: C64, w: C64| C64::new(dot2([(u.re, z.re), (-u.im, z.im)], w.re), dot2([(u.re, z.im), (u.im, z.re)], w.im));
+    cplx(a, b) / cplx(c, d)
+}
+
 /// One source edge of the energy: endpoints, weight, target holonomy.
 #[derive(Clone, Copy)]
 pub(super) struct Edge {
@@ -52,7 +86,7 @@ pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
         .map(|c| {
             c.iter()
                 .map(|e| {
-                    let d = dist(f[e.v], e.m.apply_c64(f[e.w]));
+                    let d = dist(f[e.v], apply_compensated(&e.m, f[e.w]));
                     0.5 * e.k * d * d
                 })
                 .sum::<f64>()
@@ -76,7 +110,7 @@ pub(super) fn face_lift(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64], fa
     let vs = src.face_vertices(fid);
     let k1 = halfedge_transfer(src, tr, src.face_halfedge(fid, k));
     let k2 = halfedge_transfer(src, tr, src.face_halfedge(fid, (k + 2) % 3)).inverse();
-    [f[vs[k].idx()], k1.apply_c64(f[vs[(k + 1) % 3].idx()]), k2.apply_c64(f[vs[(k + 2) % 3].idx()])]
+    [f[vs[k].idx()], apply_compensated(&k1, f[vs[(k + 1) % 3].idx()]), apply_compensated(&k2, f[vs[(k + 2) % 3].idx()])]
 }
 
 pub(super) fn count_flips(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64]) -> usize {
@@ -281,8 +315,10 @@ pub(super) fn project_step(constraints: &[Slide], f: &[C64], delta: &mut [C64]) 
 /// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_analyzed`]).
 fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
     let (fv, fw) = (f[e.v], f[e.w]);
-    let q = e.m.apply_c64(fw);
-    let qw = e.minv.apply_c64(fv);
+    // compensated: the plain formula's rounding floor is far above the tolerance when the
+    // holonomy is large ([`apply_compensated`])
+    let q = apply_compensated(&e.m, fw);
+    let qw = apply_compensated(&e.minv, fv);
     let lv = log0(to_origin(fv, q)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
     let lw = log0(to_origin(fw, qw)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
     // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
@@ -531,12 +567,15 @@ pub(super) fn diffuse_analyzed(
                 }
             }
             None => {
-                // no step decreases E: at the rounding floor of the energy
+                // no step decreases E visibly (at the rounding floor of the energy): the images
+                // stay; converged when the full Newton step itself is below the tolerance (the
+                // fixed point is within it). The record's last displacement is that step's, so
+                // the check names it (it used to read 0 and accept any step below 1e-7).
                 out.energy.push(e_cur);
-                out.displacement.push(0.0);
+                out.displacement.push(dmax);
                 out.step.push(0.0);
                 out.flips.push(*out.flips.last().unwrap_or(&0));
-                out.converged = dmax < tol.max(1e-7);
+                out.converged = dmax < tol;
                 break;
             }
         }
@@ -545,3 +584,48 @@ pub(super) fn diffuse_analyzed(
     Ok(out)
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hyperbolic translation of length `L` (entries `cosh(L/2)`, `sinh(L/2)` ≈ 2.2e4, as
+    /// conte69's largest transferred holonomy) and a point `z` at `δ = 1 − |z|` from the circle
+    /// where `|K'| = 1` (`cos θ = −tanh(L/2)`), so `K(z)` is as near the circle and `s z + c`
+    /// is ≈ 1 from entries ≈ 2.2e4: the cancellation of the diffusion's edge terms. The stored
+    /// inverse `[c, −s; −s, c]` is the exact inverse map of the stored entries, so a round trip
+    /// must return `z` up to the rounding of the two applications only.
+    fn round_trip(apply: fn(&Mobius, C64) -> C64, delta: f64) -> f64 {
+        let half = (2.2e4f64).ln() + std::f64::consts::LN_2;
+        let (c, s) = (half.cosh(), half.sinh());
+        let k = Mobius::new(C64::new(c, 0.0), C64::new(s, 0.0), C64::new(s, 0.0), C64::new(c, 0.0)).unwrap();
+        let kinv = Mobius::new(C64::new(c, 0.0), C64::new(-s, 0.0), C64::new(-s, 0.0), C64::new(c, 0.0)).unwrap();
+        let theta = (-(s / c)).acos();
+        let mut worst = 0.0f64;
+        for j in 0..64 {
+            // a few points around the |K'| = 1 direction, all at distance δ from the circle
+            let th = theta + (j as f64 - 32.0) * 1e-6;
+            let z = C64::new(th.cos(), th.sin()).scale(1.0 - delta);
+            let w = apply(&k, z);
+            assert!((1.0 - w.abs()) > 0.1 * delta && (1.0 - w.abs()) < 10.0 * delta, "K(z) is not near the circle: {}", 1.0 - w.abs());
+            worst = worst.max(dist(z, apply(&kinv, w)));
+        }
+        worst
+    }
+
+    #[test]
+    fn compensated_application_reaches_the_coordinate_resolution() {
+        let delta = 1e-4;
+        // two applications, each rounded once in the division and once per coordinate:
+        // a few ε relative in the disk coordinates, i.e. a hyperbolic ε/δ each; 64 ε/δ is
+        // that with a wide margin and still 1e-10, far below the diffusion's tolerance 1e-9
+        let bound = 64.0 * f64::EPSILON / delta;
+        let good = round_trip(apply_compensated, delta);
+        assert!(good <= bound, "compensated round trip {good:.3e} > {bound:.3e}");
+        // planted defect: the plain f64 formula (the diffusion's edge terms before) loses
+        // ε·|entry| in s z + c, a hyperbolic ε·|entry|/δ ≈ 5e-8: it fails the same bound
+        let plain = round_trip(|m, z| m.apply_c64(z), delta);
+        assert!(plain > bound, "plain round trip {plain:.3e} unexpectedly within {bound:.3e}");
+        eprintln!("round trip at δ = {delta:e}: compensated {good:.3e}, plain {plain:.3e}, bound {bound:.3e}");
+    }
+}
