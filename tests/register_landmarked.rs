@@ -220,3 +220,39 @@ fn cut_4k_surface_abandons_the_crawling_flow_and_resolves_its_short_sides() {
     let bad = verify::layout::edge_length_mismatch_resolved(verify::layout::Placement::Disk(&moved), tris, &fl, &ulps);
     assert!(!bad.check(1e-9).pass, "side {} of face {fw} (length {:.3e}): {bad:?}", kw, fl[fw][kw]);
 }
+
+/// Issue 12 (ear folds): the source's boundary ears are trimmed before the hyperbolic metric;
+/// their vertices used to keep the Euclidean baseline's image and 63 ear faces folded in the
+/// written MAP. Now the whole MAP, ear faces included, has no face marked flipped by the
+/// pictures' rule (`render::registration::image_flips`: exact orientation of the
+/// piecewise-linear image in the target face planes), and the report's ear check passes.
+/// Planted: the ear vertices put back at the Euclidean baseline's image fold faces again.
+#[test]
+fn whole_map_with_ear_faces_has_no_fold() {
+    use conformal::render::registration::image_flips;
+    use conformal::topology::landmark_cut::trim_boundary_ears;
+    let (pair, h, e) = run_both(&PairParams::default());
+    let (src, tgt) = (&pair.source, &pair.target);
+    let folds = |m: &conformal::registration::SurfaceMap| {
+        let img = m.image_positions(tgt.positions(), tgt.triangles());
+        image_flips(src.triangles(), &m.target_face, &img, tgt.positions(), tgt.triangles()).iter().filter(|&&b| b).count()
+    };
+    let trim = trim_boundary_ears(src).unwrap();
+    assert!(!trim.removed_faces.is_empty(), "face.off should have ears");
+    let ear_check = h.report.checks.iter().find(|c| c.name == "registration_ear_faces_oriented").expect("ear check");
+    assert!(ear_check.pass, "{:?}", ear_check.detail);
+    assert_eq!(folds(&h.map), 0, "{}", summary(&h));
+    // planted: the old ear images (the Euclidean baseline's)
+    let mut kept = vec![false; src.n_vertices()];
+    for v in &trim.to_original {
+        kept[v.idx()] = true;
+    }
+    let mut old = h.map.clone();
+    for v in (0..src.n_vertices()).filter(|&v| !kept[v]) {
+        old.target_face[v] = e.map.target_face[v];
+        old.barycentric[v] = e.map.barycentric[v];
+    }
+    let n_old = folds(&old);
+    eprintln!("ear faces {}, folds with the Euclidean ear images {n_old}, now 0", trim.removed_faces.len());
+    assert!(n_old > 0, "the Euclidean ear images should fold some ear faces");
+}

@@ -167,7 +167,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_t.original_boundaries.len()
         )));
     }
-    report.measure("ear_vertices", (source.n_vertices() - trim_s.mesh.n_vertices()) as f64, "source ear vertices (boundary vertices in one face) left out of the hyperbolic domain; their MAP image is the Euclidean baseline's");
+    report.measure("ear_vertices", (source.n_vertices() - trim_s.mesh.n_vertices()) as f64, "source ear vertices (boundary vertices in one face) left out of the hyperbolic domain; their MAP image is placed so their face is positively oriented (registration_ear_faces_oriented)");
     let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
     let ls0 = EdgeLengths::from_positions(&hs0, trim_s.mesh.positions()).map_err(|e| RegisterError::stage("source lengths", e))?;
     let lt0 = EdgeLengths::from_positions(&ht0, trim_t.mesh.positions()).map_err(|e| RegisterError::stage("target lengths", e))?;
@@ -416,6 +416,24 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             }
         }
     }
+    // ear vertices: an image orienting their face (module doc of [`super::ears`]), checked
+    let has_image: Vec<bool> = first_copy.iter().map(|&c| c != usize::MAX).collect();
+    let ears = super::ears::place_ear_images(source.triangles(), &trim_s.removed_faces, &has_image, &mut target_face, &mut bary, target.positions(), target.triangles());
+    report.push_check(
+        Check::at_most(
+            "registration_ear_faces_oriented",
+            ears.flipped as f64,
+            0.0,
+            format!(
+                "{} trimmed source ear faces; {} ear vertices placed, {} kept at the Euclidean image; first non-positive ear face {:?}",
+                trim_s.removed_faces.len(),
+                ears.placed,
+                ears.kept_euclidean,
+                ears.first_flipped
+            ),
+        )
+        .because("the ear faces are outside the hyperbolic certificate; each ear vertex's image is chosen so that its face's piecewise-linear image is positively oriented in the target face planes (exact orient2d), so any non-positive ear face is a fold of the written MAP"),
+    );
     // landmark mismatch (3D) and copies agreeing
     let tp = target.positions();
     let ttri = target.triangles();
@@ -471,7 +489,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         method: Method::Hyperbolic,
         energy: d.energy,
         sweeps: d.sweeps,
-        flipped_faces: ev.flipped_faces,
+        // the certificate's flips and the ear faces not positively oriented
+        flipped_faces: ev.flipped_faces + ears.flipped,
         flipped_area_ratio: ev.flipped_area_ratio,
         landmark_mismatch: lm_mismatch,
         bijective: ev.bijective_with_boundary(),

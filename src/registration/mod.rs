@@ -21,6 +21,7 @@
 use thiserror::Error;
 
 pub mod correspondence;
+pub mod ears;
 pub mod euclidean;
 pub mod geodesics;
 pub mod harmonic;

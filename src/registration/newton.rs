@@ -96,6 +96,41 @@ pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
         .sum::<f64>()
 }
 
+/// Per edge the hyperbolic length `ρ(f(v), K f(w))` of its image (the energy's terms).
+pub(super) fn edge_distances(edges: &[Edge], f: &[C64]) -> Vec<f64> {
+    use rayon::prelude::*;
+    edges.par_iter().with_min_len(4096).map(|e| dist(f[e.v], apply_compensated(&e.m, f[e.w]))).collect()
+}
+
+/// The energy change `E(g) − E(f) = Σ_e ½ k_e (ρ_e(g) − ρ_e(f))(ρ_e(g) + ρ_e(f))` of a step,
+/// given `rho_old[e] = ρ_e(f)` ([`edge_distances`]): each edge's difference is formed on its
+/// own and the differences are summed with Neumaier's compensation (fixed chunks, combined in
+/// order: deterministic). Comparing two totals `E(g) ≤ E(f)` cannot see a change below the
+/// rounding of a sum of ~1e5 terms of size `E/n` (≈ ε·E, 7e-15 on the face.off pair) — a
+/// Newton step of 1e-9 near the fixed point changes `E` by ~1e-16 — while here each term's
+/// rounding is relative to its own (small) difference plus the rounding of its two lengths.
+pub(super) fn energy_change(edges: &[Edge], rho_old: &[f64], g: &[C64]) -> f64 {
+    use rayon::prelude::*;
+    fn neumaier(acc: (f64, f64), x: f64) -> (f64, f64) {
+        let (s, c) = acc;
+        let t = s + x;
+        let c = if s.abs() >= x.abs() { c + ((s - t) + x) } else { c + ((x - t) + s) };
+        (t, c)
+    }
+    let parts: Vec<(f64, f64)> = edges
+        .par_chunks(4096)
+        .zip(rho_old.par_chunks(4096))
+        .map(|(es, ro)| {
+            es.iter().zip(ro).fold((0.0, 0.0), |acc, (e, &r0)| {
+                let r1 = dist(g[e.v], apply_compensated(&e.m, g[e.w]));
+                neumaier(acc, 0.5 * e.k * (r1 - r0) * (r1 + r0))
+            })
+        })
+        .collect();
+    let (s, c) = parts.iter().fold((0.0, 0.0), |acc, &(s, c)| neumaier(neumaier(acc, s), c));
+    s + c
+}
+
 /// Orientation sign of the image of face `t` (corners' lifts `p0, p1, p2`), decided exactly
 /// in the Klein model of the chart centred at `p0`.
 pub(super) fn image_orientation(p: [C64; 3]) -> Sign {
@@ -528,18 +563,20 @@ pub(super) fn diffuse_analyzed(
         let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
         out.secs[1] += tf.elapsed().as_secs_f64();
         let tl = Instant::now();
-        // backtracking on E
+        // backtracking on E, a step accepted by the sign of its energy change summed edge by
+        // edge ([`energy_change`]; the record E stays monotone: E_prev + ΔE with ΔE ≤ 0)
         let mut t = 1.0;
         let mut accepted = None;
+        let rho_old = edge_distances(edges, &f);
         for _ in 0..40 {
             let g: Vec<C64> = {
                 use rayon::prelude::*;
                 (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect()
             };
             if g.iter().all(|z| z.norm_sqr() < 1.0) {
-                let e_new = energy(edges, &g);
-                if e_new <= e_cur {
-                    accepted = Some((g, e_new));
+                let de = energy_change(edges, &rho_old, &g);
+                if de <= 0.0 {
+                    accepted = Some((g, e_cur + de));
                     break;
                 }
             }
@@ -627,5 +664,64 @@ mod tests {
         let plain = round_trip(|m, z| m.apply_c64(z), delta);
         assert!(plain > bound, "plain round trip {plain:.3e} unexpectedly within {bound:.3e}");
         eprintln!("round trip at δ = {delta:e}: compensated {good:.3e}, plain {plain:.3e}, bound {bound:.3e}");
+    }
+
+    /// Lead (a) of issue 12: a step whose energy change is below the rounding of the total.
+    /// 2000 edges (a quarter with negative weights, some with a holonomy) between 300 points
+    /// spread over the disk give `E` ≈ 1e3, whose ulp is 1.1e-13; moving one vertex by 1e-13
+    /// along its negative gradient changes `E` by ≈ −1e-13·|∇_v E| (first order; the second
+    /// order is ~1e-26). [`energy_change`] must match that prediction to 1 %, while the
+    /// difference of the two totals (the former acceptance test, the planted defect) is off by
+    /// more than that: it can only take multiples of the total's rounding.
+    #[test]
+    fn per_edge_energy_change_resolves_what_the_totals_cannot() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 300;
+        let f: Vec<C64> = (0..n)
+            .map(|_| {
+                let (r, a) = (0.9 * rnd().sqrt(), 2.0 * PI * rnd());
+                C64::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let edges: Vec<Edge> = (0..2000)
+            .map(|i| {
+                let v = (rnd() * n as f64) as usize % n;
+                let w = (v + 1 + (rnd() * (n - 1) as f64) as usize) % n;
+                let k = if i % 4 == 0 { -0.3 * rnd() } else { rnd() };
+                let m = if i % 3 == 0 { Mobius::disk_automorphism(rnd(), C64::new(0.3 * rnd(), 0.2 * rnd())).unwrap() } else { Mobius::IDENTITY };
+                Edge { v, w, k, m, minv: m.inverse() }
+            })
+            .collect();
+        let e0 = energy(&edges, &f);
+        assert!(e0 > 500.0, "E = {e0}");
+        // gradient at the most connected vertex: −Σ k log (the edge term's residuals)
+        let v0 = (0..n).max_by_key(|&v| edges.iter().filter(|e| e.v == v || e.w == v).count()).unwrap();
+        let mut r = C64::ZERO;
+        for e in &edges {
+            let t = edge_term(e, &f).unwrap();
+            if e.v == v0 {
+                r = r + t.rv;
+            }
+            if e.w == v0 {
+                r = r + t.rw;
+            }
+        }
+        // the step along r (= −∇E in the chart at f(v0)), length h
+        let h = 1e-13;
+        let step = r.scale(h / r.abs());
+        let mut g = f.clone();
+        g[v0] = from_origin(f[v0], exp0(step));
+        let predicted = -h * r.abs();
+        let de = energy_change(&edges, &edge_distances(&edges, &f), &g);
+        let totals = energy(&edges, &g) - e0;
+        eprintln!("E {e0:.6e}: predicted {predicted:.6e}, per edge {de:.6e}, totals {totals:.6e}");
+        assert!((de - predicted).abs() <= 0.01 * predicted.abs(), "per-edge change {de:e} vs first order {predicted:e}");
+        assert!((totals - predicted).abs() > 0.01 * predicted.abs(), "the totals resolved it: {totals:e} vs {predicted:e}");
     }
 }
