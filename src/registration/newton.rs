@@ -3,6 +3,15 @@
 //! `E(f) = ½ Σ k_vw ρ²(f(v), K_vw f(w))`, its exact Hessian in per-vertex charts, the sliding
 //! and fixed boundary constraints ([`Slide`]) of the landmarked case ([`super::landmarked`]),
 //! the monotone line search, and the per-sweep record ([`Diffusion`]) with its checks.
+//!
+//! **Arithmetic of the line search** (issue 12, conte69): the holonomies are applied
+//! compensated ([`apply_compensated`]; the plain formula's rounding, ε·|entry|/δ, was a 1.2e-7
+//! hyperbolic noise floor on the cut cortex, whose entries reach 2.2e4); a step is accepted by
+//! the sign of its energy change summed edge by edge ([`energy_change`]), the record being
+//! `E_prev + ΔE`; a full Newton step whose model change `−g·δ` is below the rounding bound of
+//! that sum ([`energy_change_resolution`]) is taken untested (counted); when no step of a
+//! direction decreases E, the diffusion has converged only if every vertex's step is below
+//! the tolerance or the f64 resolution `1e3·ε/δ` of its image ([`STEP_RESOLUTION`]).
 //! Shared by the closed ([`super::harmonic::register_hyperbolic`]) and the landmarked pipelines.
 use super::correspondence::{halfedge_transfer, TransferredEdges};
 use super::register::RegisterError;
@@ -131,6 +140,15 @@ pub(super) fn energy_change(edges: &[Edge], rho_old: &[f64], g: &[C64]) -> f64 {
     s + c
 }
 
+/// A bound on the rounding of [`energy_change`]: each length carries a relative error of a few
+/// ulps (`RHO_ULPS`, the distance formula and the compensated holonomy), so each edge's term
+/// `½ k (ρ₁ − ρ₀)(ρ₁ + ρ₀)` is off by at most `½|k|(ρ₀ + ρ₁)·2·RHO_ULPS·ε·ρ`, i.e. in total
+/// `≈ 4·RHO_ULPS·ε·Σ ½|k|ρ²`.
+pub(super) fn energy_change_resolution(edges: &[Edge], rho: &[f64]) -> f64 {
+    const RHO_ULPS: f64 = 8.0;
+    4.0 * RHO_ULPS * f64::EPSILON * edges.iter().zip(rho).map(|(e, &r)| 0.5 * e.k.abs() * r * r).sum::<f64>()
+}
+
 /// Orientation sign of the image of face `t` (corners' lifts `p0, p1, p2`), decided exactly
 /// in the Klein model of the chart centred at `p0`.
 pub(super) fn image_orientation(p: [C64; 3]) -> Sign {
@@ -214,18 +232,38 @@ pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f6
             "registration_converged",
             if d.converged { 0.0 } else { 1.0 },
             0.0,
-            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {tolerance:.1e})", d.sweeps),
+            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {tolerance:.1e}){}", d.sweeps, d.stop.as_deref().map(|s| format!("; {s}")).unwrap_or_default()),
         )
-        .because("the diffusion must reach the displacement tolerance within max_sweeps"),
+        .because("the diffusion must reach the displacement tolerance within max_sweeps (a last Newton step that no line-search step can decrease E with converges only if every vertex's step is below the tolerance or the f64 resolution 1e3 ε/δ of its image)"),
     );
     report.measure(
         "sweeps",
         d.sweeps as f64,
         format!(
-            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift",
-            d.displacement, d.step, d.flips, d.factorizations, d.shifts
+            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift; {} full step(s) taken untested (model change below the rounding of the edge-by-edge energy change)",
+            d.displacement, d.step, d.flips, d.factorizations, d.shifts, d.unresolved_steps
         ),
     );
+}
+
+/// The resolution of an image near the unit circle, in units of `ε/δ` (`δ = 1 − |z|`): the
+/// disk coordinates resolve a hyperbolic distance of only `~2ε/δ` there, and the gradient
+/// built from them carries that noise, so a Newton step below `STEP_RESOLUTION·ε/δ` is not
+/// resolved. The same `1e3` as the boundary-on-axis and locate checks.
+pub(super) const STEP_RESOLUTION: f64 = 1e3;
+
+/// `max_v |δ_v| / max(tol, STEP_RESOLUTION·ε/δ_v)` and the vertex attaining it: below 1, every
+/// vertex's Newton step is within the tolerance or below the f64 resolution of its image.
+fn step_resolution_ratio(f: &[C64], delta: &[C64], tol: f64) -> (f64, usize) {
+    let mut worst = (0.0f64, 0usize);
+    for (v, (z, d)) in f.iter().zip(delta).enumerate() {
+        let res = tol.max(STEP_RESOLUTION * f64::EPSILON / (1.0 - z.abs()).max(f64::MIN_POSITIVE));
+        let r = d.abs() / res;
+        if !(r <= worst.0) {
+            worst = (r, v);
+        }
+    }
+    worst
 }
 
 /// Outcome of the Gauss–Newton diffusion.
@@ -243,6 +281,11 @@ pub(super) struct Diffusion {
     pub(super) secs: [f64; 3],
     /// Numeric factorizations (sweeps near the fixed point reuse the last one).
     pub(super) factorizations: usize,
+    /// Full Newton steps taken untested because their model change was below the rounding of
+    /// the edge-by-edge energy change ([`energy_change_resolution`]).
+    pub(super) unresolved_steps: usize,
+    /// How the last sweep ended when no step decreased E (the resolution test), if so.
+    pub(super) stop: Option<String>,
 }
 
 /// How a vertex's image may move in the diffusion (surfaces with boundary,
@@ -476,6 +519,8 @@ pub(super) fn diffuse_analyzed(
         shifts: 0,
         secs: [0.0; 3],
         factorizations: 0,
+        stop: None,
+        unresolved_steps: 0,
     };
     let mut diag = vec![[0.0; 3]; n];
     let mut vals = vec![[0.0; 4]; edges.len()];
@@ -568,7 +613,25 @@ pub(super) fn diffuse_analyzed(
         let mut t = 1.0;
         let mut accepted = None;
         let rho_old = edge_distances(edges, &f);
+        // the model's first-order change −g·δ = −rhs·δ against the rounding bound of the
+        // edge-by-edge change: below it no evaluation of E can tell the sign of a decrease
+        // (at a 1e-9 Newton step near the fixed point the decrease is ~1e-18), and the full
+        // Newton step of the (positive definite) model is taken untested (module doc)
+        let lin: f64 = (0..n).map(|v| rhs[2 * v] * delta[v].re + rhs[2 * v + 1] * delta[v].im).sum();
+        if lin > 0.0 && lin < energy_change_resolution(edges, &rho_old) {
+            let g: Vec<C64> = {
+                use rayon::prelude::*;
+                (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v]))).collect()
+            };
+            if g.iter().all(|z| z.norm_sqr() < 1.0) {
+                out.unresolved_steps += 1;
+                accepted = Some((g, e_cur));
+            }
+        }
         for _ in 0..40 {
+            if accepted.is_some() {
+                break;
+            }
             let g: Vec<C64> = {
                 use rayon::prelude::*;
                 (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect()
@@ -612,7 +675,12 @@ pub(super) fn diffuse_analyzed(
                 out.displacement.push(dmax);
                 out.step.push(0.0);
                 out.flips.push(*out.flips.last().unwrap_or(&0));
-                out.converged = dmax < tol;
+                let (ratio, at) = step_resolution_ratio(&f, &delta, tol);
+                out.converged = ratio < 1.0;
+                out.stop = Some(format!(
+                    "no step of the last Newton direction decreases E (edge by edge); its largest step / max(tolerance, {STEP_RESOLUTION:e} ε/δ_v) = {ratio:.3e} at vertex {at} (δ_v = {:.3e})",
+                    1.0 - f.get(at).map(|z| z.abs()).unwrap_or(0.0)
+                ));
                 break;
             }
         }
