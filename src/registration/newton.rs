@@ -3,6 +3,15 @@
 //! `E(f) = ½ Σ k_vw ρ²(f(v), K_vw f(w))`, its exact Hessian in per-vertex charts, the sliding
 //! and fixed boundary constraints ([`Slide`]) of the landmarked case ([`super::landmarked`]),
 //! the monotone line search, and the per-sweep record ([`Diffusion`]) with its checks.
+//!
+//! **Arithmetic of the line search** (issue 12, conte69): the holonomies are applied
+//! compensated ([`apply_compensated`]; the plain formula's rounding, ε·|entry|/δ, was a 1.2e-7
+//! hyperbolic noise floor on the cut cortex, whose entries reach 2.2e4); a step is accepted by
+//! the sign of its energy change summed edge by edge ([`energy_change`]), the record being
+//! `E_prev + ΔE`; a full Newton step whose model change `−g·δ` is below the rounding bound of
+//! that sum ([`energy_change_resolution`]) is taken untested (counted); when no step of a
+//! direction decreases E, the diffusion has converged only if every vertex's step is below
+//! the tolerance or the f64 resolution `1e3·ε/δ` of its image ([`STEP_RESOLUTION`]).
 //! Shared by the closed ([`super::harmonic::register_hyperbolic`]) and the landmarked pipelines.
 use super::correspondence::{halfedge_transfer, TransferredEdges};
 use super::register::RegisterError;
@@ -34,6 +43,40 @@ pub(super) fn dist(a: C64, b: C64) -> f64 {
     crate::hyperbolic::poincare::distance(a, b)
 }
 
+/// `m(z) = (a z + b)/(c z + d)` with the numerator and denominator formed as compensated dot
+/// products (Ogita–Rump–Oishi `Dot2`: error-free products by FMA and sums, as if in twice the
+/// working precision), then one rounded division. The plain f64 formula loses `ε·max|entry|`
+/// relative in `c z + d` when the entries are large and the sum is not (a deck element or
+/// transferred holonomy carrying a point near the circle to another near it: conte69's cut
+/// cortex has entries ~1e5), i.e. a hyperbolic error `ε·max|entry|/δ` (`δ = 1 − |m(z)|`)
+/// that is not a smooth function of `z`; here the image carries only the rounding of the
+/// stored entries and of one division.
+#[inline]
+pub(super) fn apply_compensated(m: &Mobius, z: C64) -> C64 {
+    #[inline]
+    fn two_sum(a: f64, b: f64) -> (f64, f64) {
+        let s = a + b;
+        let bb = s - a;
+        (s, (a - (s - bb)) + (b - bb))
+    }
+    // Σ x_i y_i + c, compensated
+    #[inline]
+    fn dot2(terms: [(f64, f64); 2], c: f64) -> f64 {
+        let (mut s, mut err) = (c, 0.0f64);
+        for (x, y) in terms {
+            let p = x * y;
+            let e = x.mul_add(y, -p);
+            let (s2, q) = two_sum(s, p);
+            s = s2;
+            err += q + e;
+        }
+        s + err
+    }
+    let [a, b, c, d] = m.entries();
+    let cplx = |u: C64, w: C64| C64::new(dot2([(u.re, z.re), (-u.im, z.im)], w.re), dot2([(u.re, z.im), (u.im, z.re)], w.im));
+    cplx(a, b) / cplx(c, d)
+}
+
 /// One source edge of the energy: endpoints, weight, target holonomy.
 #[derive(Clone, Copy)]
 pub(super) struct Edge {
@@ -52,7 +95,7 @@ pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
         .map(|c| {
             c.iter()
                 .map(|e| {
-                    let d = dist(f[e.v], e.m.apply_c64(f[e.w]));
+                    let d = dist(f[e.v], apply_compensated(&e.m, f[e.w]));
                     0.5 * e.k * d * d
                 })
                 .sum::<f64>()
@@ -60,6 +103,50 @@ pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
         .collect::<Vec<f64>>()
         .iter()
         .sum::<f64>()
+}
+
+/// Per edge the hyperbolic length `ρ(f(v), K f(w))` of its image (the energy's terms).
+pub(super) fn edge_distances(edges: &[Edge], f: &[C64]) -> Vec<f64> {
+    use rayon::prelude::*;
+    edges.par_iter().with_min_len(4096).map(|e| dist(f[e.v], apply_compensated(&e.m, f[e.w]))).collect()
+}
+
+/// The energy change `E(g) − E(f) = Σ_e ½ k_e (ρ_e(g) − ρ_e(f))(ρ_e(g) + ρ_e(f))` of a step,
+/// given `rho_old[e] = ρ_e(f)` ([`edge_distances`]): each edge's difference is formed on its
+/// own and the differences are summed with Neumaier's compensation (fixed chunks, combined in
+/// order: deterministic). Comparing two totals `E(g) ≤ E(f)` cannot see a change below the
+/// rounding of a sum of ~1e5 terms of size `E/n` (≈ ε·E, 7e-15 on the face.off pair) — a
+/// Newton step of 1e-9 near the fixed point changes `E` by ~1e-16 — while here each term's
+/// rounding is relative to its own (small) difference plus the rounding of its two lengths.
+pub(super) fn energy_change(edges: &[Edge], rho_old: &[f64], g: &[C64]) -> f64 {
+    use rayon::prelude::*;
+    fn neumaier(acc: (f64, f64), x: f64) -> (f64, f64) {
+        let (s, c) = acc;
+        let t = s + x;
+        let c = if s.abs() >= x.abs() { c + ((s - t) + x) } else { c + ((x - t) + s) };
+        (t, c)
+    }
+    let parts: Vec<(f64, f64)> = edges
+        .par_chunks(4096)
+        .zip(rho_old.par_chunks(4096))
+        .map(|(es, ro)| {
+            es.iter().zip(ro).fold((0.0, 0.0), |acc, (e, &r0)| {
+                let r1 = dist(g[e.v], apply_compensated(&e.m, g[e.w]));
+                neumaier(acc, 0.5 * e.k * (r1 - r0) * (r1 + r0))
+            })
+        })
+        .collect();
+    let (s, c) = parts.iter().fold((0.0, 0.0), |acc, &(s, c)| neumaier(neumaier(acc, s), c));
+    s + c
+}
+
+/// A bound on the rounding of [`energy_change`]: each length carries a relative error of a few
+/// ulps (`RHO_ULPS`, the distance formula and the compensated holonomy), so each edge's term
+/// `½ k (ρ₁ − ρ₀)(ρ₁ + ρ₀)` is off by at most `½|k|(ρ₀ + ρ₁)·2·RHO_ULPS·ε·ρ`, i.e. in total
+/// `≈ 4·RHO_ULPS·ε·Σ ½|k|ρ²`.
+pub(super) fn energy_change_resolution(edges: &[Edge], rho: &[f64]) -> f64 {
+    const RHO_ULPS: f64 = 8.0;
+    4.0 * RHO_ULPS * f64::EPSILON * edges.iter().zip(rho).map(|(e, &r)| 0.5 * e.k.abs() * r * r).sum::<f64>()
 }
 
 /// Orientation sign of the image of face `t` (corners' lifts `p0, p1, p2`), decided exactly
@@ -76,7 +163,7 @@ pub(super) fn face_lift(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64], fa
     let vs = src.face_vertices(fid);
     let k1 = halfedge_transfer(src, tr, src.face_halfedge(fid, k));
     let k2 = halfedge_transfer(src, tr, src.face_halfedge(fid, (k + 2) % 3)).inverse();
-    [f[vs[k].idx()], k1.apply_c64(f[vs[(k + 1) % 3].idx()]), k2.apply_c64(f[vs[(k + 2) % 3].idx()])]
+    [f[vs[k].idx()], apply_compensated(&k1, f[vs[(k + 1) % 3].idx()]), apply_compensated(&k2, f[vs[(k + 2) % 3].idx()])]
 }
 
 pub(super) fn count_flips(src: &HalfEdgeMesh, tr: &TransferredEdges, f: &[C64]) -> usize {
@@ -145,18 +232,38 @@ pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f6
             "registration_converged",
             if d.converged { 0.0 } else { 1.0 },
             0.0,
-            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {tolerance:.1e})", d.sweeps),
+            format!("{} sweeps, last max displacement {last_disp:.3e} (tolerance {tolerance:.1e}){}", d.sweeps, d.stop.as_deref().map(|s| format!("; {s}")).unwrap_or_default()),
         )
-        .because("the diffusion must reach the displacement tolerance within max_sweeps"),
+        .because("the diffusion must reach the displacement tolerance within max_sweeps (a last Newton step that no line-search step can decrease E with converges only if every vertex's step is below the tolerance or the f64 resolution 1e3 ε/δ of its image)"),
     );
     report.measure(
         "sweeps",
         d.sweeps as f64,
         format!(
-            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift",
-            d.displacement, d.step, d.flips, d.factorizations, d.shifts
+            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift; {} full step(s) taken untested (model change below the rounding of the edge-by-edge energy change)",
+            d.displacement, d.step, d.flips, d.factorizations, d.shifts, d.unresolved_steps
         ),
     );
+}
+
+/// The resolution of an image near the unit circle, in units of `ε/δ` (`δ = 1 − |z|`): the
+/// disk coordinates resolve a hyperbolic distance of only `~2ε/δ` there, and the gradient
+/// built from them carries that noise, so a Newton step below `STEP_RESOLUTION·ε/δ` is not
+/// resolved. The same `1e3` as the boundary-on-axis and locate checks.
+pub(super) const STEP_RESOLUTION: f64 = 1e3;
+
+/// `max_v |δ_v| / max(tol, STEP_RESOLUTION·ε/δ_v)` and the vertex attaining it: below 1, every
+/// vertex's Newton step is within the tolerance or below the f64 resolution of its image.
+fn step_resolution_ratio(f: &[C64], delta: &[C64], tol: f64) -> (f64, usize) {
+    let mut worst = (0.0f64, 0usize);
+    for (v, (z, d)) in f.iter().zip(delta).enumerate() {
+        let res = tol.max(STEP_RESOLUTION * f64::EPSILON / (1.0 - z.abs()).max(f64::MIN_POSITIVE));
+        let r = d.abs() / res;
+        if !(r <= worst.0) {
+            worst = (r, v);
+        }
+    }
+    worst
 }
 
 /// Outcome of the Gauss–Newton diffusion.
@@ -174,6 +281,11 @@ pub(super) struct Diffusion {
     pub(super) secs: [f64; 3],
     /// Numeric factorizations (sweeps near the fixed point reuse the last one).
     pub(super) factorizations: usize,
+    /// Full Newton steps taken untested because their model change was below the rounding of
+    /// the edge-by-edge energy change ([`energy_change_resolution`]).
+    pub(super) unresolved_steps: usize,
+    /// How the last sweep ended when no step decreased E (the resolution test), if so.
+    pub(super) stop: Option<String>,
 }
 
 /// How a vertex's image may move in the diffusion (surfaces with boundary,
@@ -281,8 +393,10 @@ pub(super) fn project_step(constraints: &[Slide], f: &[C64], delta: &mut [C64]) 
 /// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_analyzed`]).
 fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
     let (fv, fw) = (f[e.v], f[e.w]);
-    let q = e.m.apply_c64(fw);
-    let qw = e.minv.apply_c64(fv);
+    // compensated: the plain formula's rounding floor is far above the tolerance when the
+    // holonomy is large ([`apply_compensated`])
+    let q = apply_compensated(&e.m, fw);
+    let qw = apply_compensated(&e.minv, fv);
     let lv = log0(to_origin(fv, q)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
     let lw = log0(to_origin(fw, qw)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
     // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
@@ -405,6 +519,8 @@ pub(super) fn diffuse_analyzed(
         shifts: 0,
         secs: [0.0; 3],
         factorizations: 0,
+        stop: None,
+        unresolved_steps: 0,
     };
     let mut diag = vec![[0.0; 3]; n];
     let mut vals = vec![[0.0; 4]; edges.len()];
@@ -492,18 +608,38 @@ pub(super) fn diffuse_analyzed(
         let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
         out.secs[1] += tf.elapsed().as_secs_f64();
         let tl = Instant::now();
-        // backtracking on E
+        // backtracking on E, a step accepted by the sign of its energy change summed edge by
+        // edge ([`energy_change`]; the record E stays monotone: E_prev + ΔE with ΔE ≤ 0)
         let mut t = 1.0;
         let mut accepted = None;
+        let rho_old = edge_distances(edges, &f);
+        // the model's first-order change −g·δ = −rhs·δ against the rounding bound of the
+        // edge-by-edge change: below it no evaluation of E can tell the sign of a decrease
+        // (at a 1e-9 Newton step near the fixed point the decrease is ~1e-18), and the full
+        // Newton step of the (positive definite) model is taken untested (module doc)
+        let lin: f64 = (0..n).map(|v| rhs[2 * v] * delta[v].re + rhs[2 * v + 1] * delta[v].im).sum();
+        if lin > 0.0 && lin < energy_change_resolution(edges, &rho_old) {
+            let g: Vec<C64> = {
+                use rayon::prelude::*;
+                (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v]))).collect()
+            };
+            if g.iter().all(|z| z.norm_sqr() < 1.0) {
+                out.unresolved_steps += 1;
+                accepted = Some((g, e_cur));
+            }
+        }
         for _ in 0..40 {
+            if accepted.is_some() {
+                break;
+            }
             let g: Vec<C64> = {
                 use rayon::prelude::*;
                 (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect()
             };
             if g.iter().all(|z| z.norm_sqr() < 1.0) {
-                let e_new = energy(edges, &g);
-                if e_new <= e_cur {
-                    accepted = Some((g, e_new));
+                let de = energy_change(edges, &rho_old, &g);
+                if de <= 0.0 {
+                    accepted = Some((g, e_cur + de));
                     break;
                 }
             }
@@ -531,12 +667,20 @@ pub(super) fn diffuse_analyzed(
                 }
             }
             None => {
-                // no step decreases E: at the rounding floor of the energy
+                // no step decreases E visibly (at the rounding floor of the energy): the images
+                // stay; converged when the full Newton step itself is below the tolerance (the
+                // fixed point is within it). The record's last displacement is that step's, so
+                // the check names it (it used to read 0 and accept any step below 1e-7).
                 out.energy.push(e_cur);
-                out.displacement.push(0.0);
+                out.displacement.push(dmax);
                 out.step.push(0.0);
                 out.flips.push(*out.flips.last().unwrap_or(&0));
-                out.converged = dmax < tol.max(1e-7);
+                let (ratio, at) = step_resolution_ratio(&f, &delta, tol);
+                out.converged = ratio < 1.0;
+                out.stop = Some(format!(
+                    "no step of the last Newton direction decreases E (edge by edge); its largest step / max(tolerance, {STEP_RESOLUTION:e} ε/δ_v) = {ratio:.3e} at vertex {at} (δ_v = {:.3e})",
+                    1.0 - f.get(at).map(|z| z.abs()).unwrap_or(0.0)
+                ));
                 break;
             }
         }
@@ -545,3 +689,107 @@ pub(super) fn diffuse_analyzed(
     Ok(out)
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hyperbolic translation of length `L` (entries `cosh(L/2)`, `sinh(L/2)` ≈ 2.2e4, as
+    /// conte69's largest transferred holonomy) and a point `z` at `δ = 1 − |z|` from the circle
+    /// where `|K'| = 1` (`cos θ = −tanh(L/2)`), so `K(z)` is as near the circle and `s z + c`
+    /// is ≈ 1 from entries ≈ 2.2e4: the cancellation of the diffusion's edge terms. The stored
+    /// inverse `[c, −s; −s, c]` is the exact inverse map of the stored entries, so a round trip
+    /// must return `z` up to the rounding of the two applications only.
+    fn round_trip(apply: fn(&Mobius, C64) -> C64, delta: f64) -> f64 {
+        let half = (2.2e4f64).ln() + std::f64::consts::LN_2;
+        let (c, s) = (half.cosh(), half.sinh());
+        let k = Mobius::new(C64::new(c, 0.0), C64::new(s, 0.0), C64::new(s, 0.0), C64::new(c, 0.0)).unwrap();
+        let kinv = Mobius::new(C64::new(c, 0.0), C64::new(-s, 0.0), C64::new(-s, 0.0), C64::new(c, 0.0)).unwrap();
+        let theta = (-(s / c)).acos();
+        let mut worst = 0.0f64;
+        for j in 0..64 {
+            // a few points around the |K'| = 1 direction, all at distance δ from the circle
+            let th = theta + (j as f64 - 32.0) * 1e-6;
+            let z = C64::new(th.cos(), th.sin()).scale(1.0 - delta);
+            let w = apply(&k, z);
+            assert!((1.0 - w.abs()) > 0.1 * delta && (1.0 - w.abs()) < 10.0 * delta, "K(z) is not near the circle: {}", 1.0 - w.abs());
+            worst = worst.max(dist(z, apply(&kinv, w)));
+        }
+        worst
+    }
+
+    #[test]
+    fn compensated_application_reaches_the_coordinate_resolution() {
+        let delta = 1e-4;
+        // two applications, each rounded once in the division and once per coordinate:
+        // a few ε relative in the disk coordinates, i.e. a hyperbolic ε/δ each; 64 ε/δ is
+        // that with a wide margin and still 1e-10, far below the diffusion's tolerance 1e-9
+        let bound = 64.0 * f64::EPSILON / delta;
+        let good = round_trip(apply_compensated, delta);
+        assert!(good <= bound, "compensated round trip {good:.3e} > {bound:.3e}");
+        // planted defect: the plain f64 formula (the diffusion's edge terms before) loses
+        // ε·|entry| in s z + c, a hyperbolic ε·|entry|/δ ≈ 5e-8: it fails the same bound
+        let plain = round_trip(|m, z| m.apply_c64(z), delta);
+        assert!(plain > bound, "plain round trip {plain:.3e} unexpectedly within {bound:.3e}");
+        eprintln!("round trip at δ = {delta:e}: compensated {good:.3e}, plain {plain:.3e}, bound {bound:.3e}");
+    }
+
+    /// Lead (a) of issue 12: a step whose energy change is below the rounding of the total.
+    /// 2000 edges (a quarter with negative weights, some with a holonomy) between 300 points
+    /// spread over the disk give `E` ≈ 1e3, whose ulp is 1.1e-13; moving one vertex by 1e-13
+    /// along its negative gradient changes `E` by ≈ −1e-13·|∇_v E| (first order; the second
+    /// order is ~1e-26). [`energy_change`] must match that prediction to 1 %, while the
+    /// difference of the two totals (the former acceptance test, the planted defect) is off by
+    /// more than that: it can only take multiples of the total's rounding.
+    #[test]
+    fn per_edge_energy_change_resolves_what_the_totals_cannot() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 300;
+        let f: Vec<C64> = (0..n)
+            .map(|_| {
+                let (r, a) = (0.9 * rnd().sqrt(), 2.0 * PI * rnd());
+                C64::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let edges: Vec<Edge> = (0..2000)
+            .map(|i| {
+                let v = (rnd() * n as f64) as usize % n;
+                let w = (v + 1 + (rnd() * (n - 1) as f64) as usize) % n;
+                let k = if i % 4 == 0 { -0.3 * rnd() } else { rnd() };
+                let m = if i % 3 == 0 { Mobius::disk_automorphism(rnd(), C64::new(0.3 * rnd(), 0.2 * rnd())).unwrap() } else { Mobius::IDENTITY };
+                Edge { v, w, k, m, minv: m.inverse() }
+            })
+            .collect();
+        let e0 = energy(&edges, &f);
+        assert!(e0 > 500.0, "E = {e0}");
+        // gradient at the most connected vertex: −Σ k log (the edge term's residuals)
+        let v0 = (0..n).max_by_key(|&v| edges.iter().filter(|e| e.v == v || e.w == v).count()).unwrap();
+        let mut r = C64::ZERO;
+        for e in &edges {
+            let t = edge_term(e, &f).unwrap();
+            if e.v == v0 {
+                r = r + t.rv;
+            }
+            if e.w == v0 {
+                r = r + t.rw;
+            }
+        }
+        // the step along r (= −∇E in the chart at f(v0)), length h
+        let h = 1e-13;
+        let step = r.scale(h / r.abs());
+        let mut g = f.clone();
+        g[v0] = from_origin(f[v0], exp0(step));
+        let predicted = -h * r.abs();
+        let de = energy_change(&edges, &edge_distances(&edges, &f), &g);
+        let totals = energy(&edges, &g) - e0;
+        eprintln!("E {e0:.6e}: predicted {predicted:.6e}, per edge {de:.6e}, totals {totals:.6e}");
+        assert!((de - predicted).abs() <= 0.01 * predicted.abs(), "per-edge change {de:e} vs first order {predicted:e}");
+        assert!((totals - predicted).abs() > 0.01 * predicted.abs(), "the totals resolved it: {totals:e} vs {predicted:e}");
+    }
+}
