@@ -380,6 +380,8 @@ struct Invalid {
     n_vertices: usize,
     n_faces: usize,
     reason: Option<String>,
+    /// Only the Hessian failed (a non-finite entry): the lengths and angles are valid.
+    hessian_only: bool,
 }
 
 impl Invalid {
@@ -653,6 +655,7 @@ impl<'a> Evaluator<'a> {
         if hessian {
             if let Some(p) = self.val.iter().position(|v| !v.is_finite()) {
                 bad.reason = Some(format!("Hessian entry {p} is not finite"));
+                bad.hessian_only = true;
                 return Err(bad);
             }
         }
@@ -1104,6 +1107,10 @@ impl<'a> Flow<'a> {
         let mut iteration = 0usize;
         let mut stalled = 0usize;
         let ls = self.params.line_search;
+        // Newton: each trial is evaluated with its Hessian, so an accepted one needs no second
+        // evaluation at the next iteration (the angles do not depend on the Hessian flag)
+        let trial_hessian = matches!(self.params.method, Method::Newton);
+        let mut hessian_at_u = false;
         while !(residual < self.params.tol && total_error < sum_tol) {
             if iteration >= self.params.max_iterations {
                 report.iterations = iteration;
@@ -1118,9 +1125,13 @@ impl<'a> Flow<'a> {
             // ---- search direction
             match self.params.method {
                 Method::Newton => {
-                    if let Err(bad) = self.ev.evaluate(&u, true) {
-                        // cannot happen at an accepted iterate; report rather than panic
-                        return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+                    // the accepted trial of the last line search was evaluated with its
+                    // Hessian (the same lengths and angles): the buffers already hold `u`'s
+                    if !hessian_at_u {
+                        if let Err(bad) = self.ev.evaluate(&u, true) {
+                            // cannot happen at an accepted iterate; report rather than panic
+                            return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+                        }
                     }
                     if self.held.iter().any(|&h| h) {
                         self.ev.hold_rows(&self.held);
@@ -1208,11 +1219,21 @@ impl<'a> Flow<'a> {
             let mut first_invalid: Option<Invalid> = None;
             let (mut n_invalid, mut n_no_decrease) = (0usize, 0usize);
             let mut new_residual = residual;
+            let mut trial_has_hessian = false;
             for _ in 0..=ls.max_backtracks {
                 for i in 0..n {
                     trial[i] = u[i] + t * delta[i];
                 }
-                match self.ev.evaluate(&trial, false) {
+                let mut evaluated = self.ev.evaluate(&trial, trial_hessian);
+                trial_has_hessian = trial_hessian;
+                if evaluated.as_ref().is_err_and(|bad| bad.hessian_only) {
+                    // the metric is valid: judge it without the Hessian (a non-finite
+                    // Hessian entry is the next iteration's failure, as it was before the
+                    // evaluations were shared)
+                    evaluated = Ok(());
+                    trial_has_hessian = false;
+                }
+                match evaluated {
                     Err(bad) => {
                         n_invalid += 1;
                         if first_invalid.is_none() {
@@ -1285,6 +1306,7 @@ impl<'a> Flow<'a> {
                     return Err(degenerate(bad, t, report));
                 }
             }
+            hessian_at_u = trial_has_hessian;
             std::mem::swap(&mut u, &mut trial);
             std::mem::swap(&mut k, &mut k_trial);
             std::mem::swap(&mut grad, &mut g_trial);

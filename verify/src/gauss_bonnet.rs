@@ -320,19 +320,34 @@ pub fn angle_deficits(triangles: &[[u32; 3]], corner_angles: &[[f64; 3]]) -> Res
 
 fn deficits(triangles: &[[u32; 3]], angles: &[[f64; 3]], boundary: &[bool]) -> Vec<f64> {
     let n = boundary.len();
-    let mut sums: Vec<Vec<f64>> = vec![Vec::new(); n];
+    // each vertex's corner angles in face order (one flat array by vertex, the same order
+    // per vertex as pushing them face by face)
+    let mut start = vec![0usize; n + 1];
+    for t in triangles {
+        for &v in t {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..n {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut flat = vec![0.0f64; start[n]];
     for (t, a) in triangles.iter().zip(angles) {
         for k in 0..3 {
-            sums[t[k] as usize].push(a[k]);
+            let v = t[k] as usize;
+            flat[fill[v]] = a[k];
+            fill[v] += 1;
         }
     }
     (0..n)
         .map(|v| {
-            if sums[v].is_empty() {
+            let s = &flat[start[v]..start[v + 1]];
+            if s.is_empty() {
                 0.0
             } else {
                 let base = if boundary[v] { PI } else { 2.0 * PI };
-                base - neumaier_sum(sums[v].iter().copied())
+                base - neumaier_sum(s.iter().copied())
             }
         })
         .collect()
@@ -347,9 +362,10 @@ fn finish(
     tolerance: f64,
 ) -> GaussBonnetReport {
     let n = vertex_extent(triangles);
-    let is_boundary = boundary_vertices(triangles, n);
+    let edges = crate::lengths::undirected_edges(triangles);
+    let is_boundary = crate::lengths::boundary_vertices_of(&edges, n);
     let curvature = deficits(triangles, angles, &is_boundary);
-    let counts = euler_counts(triangles);
+    let counts = crate::lengths::euler_counts_of(triangles, &edges);
     let total = neumaier_sum(curvature.iter().copied());
     let chi = counts.euler_characteristic;
     let residual = if invalid_faces.is_empty() {

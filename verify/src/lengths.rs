@@ -162,16 +162,30 @@ pub fn boundary_components(triangles: &[[u32; 3]], n: usize) -> usize {
 /// `(min vertex, max vertex)`: `(a, b, faces)` with `a < b`. Faces with a repeated vertex
 /// contribute only their proper sides.
 pub fn undirected_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32, Vec<usize>)> {
-    let mut map: BTreeMap<(u32, u32), Vec<usize>> = BTreeMap::new();
+    // every proper side as (min vertex, max vertex, face), sorted: the edges come out in
+    // (a, b) order with their faces ascending (a face with a repeated side lists it twice)
+    let mut sides: Vec<(u64, usize)> = Vec::with_capacity(3 * triangles.len());
     for (f, t) in triangles.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
             if a != b {
-                map.entry((a.min(b), a.max(b))).or_default().push(f);
+                sides.push(((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), f));
             }
         }
     }
-    map.into_iter().map(|((a, b), fs)| (a, b, fs)).collect()
+    sides.sort_unstable();
+    let mut out = Vec::with_capacity(sides.len() / 2 + 1);
+    let mut i = 0;
+    while i < sides.len() {
+        let key = sides[i].0;
+        let mut j = i + 1;
+        while j < sides.len() && sides[j].0 == key {
+            j += 1;
+        }
+        out.push(((key >> 32) as u32, key as u32, sides[i..j].iter().map(|s| s.1).collect()));
+        i = j;
+    }
+    out
 }
 
 /// Vertex counts and Euler characteristic `χ = V − E + F` of a triangle list, with V the
@@ -196,7 +210,11 @@ pub struct EulerCounts {
 /// Count V, E, F, boundary and non-manifold edges, and χ of a triangle list (see
 /// [`EulerCounts`]).
 pub fn euler_counts(triangles: &[[u32; 3]]) -> EulerCounts {
-    let edges = undirected_edges(triangles);
+    euler_counts_of(triangles, &undirected_edges(triangles))
+}
+
+/// [`euler_counts`] with the triangle list's [`undirected_edges`] already built.
+pub(crate) fn euler_counts_of(triangles: &[[u32; 3]], edges: &[(u32, u32, Vec<usize>)]) -> EulerCounts {
     let mut verts: Vec<u32> = triangles.iter().flat_map(|t| t.iter().copied()).collect();
     verts.sort_unstable();
     verts.dedup();
@@ -216,8 +234,14 @@ pub fn euler_counts(triangles: &[[u32; 3]]) -> EulerCounts {
 /// Per-vertex flag (indexed `0..n`): does the vertex lie on a boundary edge (an edge with
 /// exactly one incident face)?
 pub fn boundary_vertices(triangles: &[[u32; 3]], n: usize) -> Vec<bool> {
+    boundary_vertices_of(&undirected_edges(triangles), n)
+}
+
+/// [`boundary_vertices`] from a triangle list's [`undirected_edges`].
+pub(crate) fn boundary_vertices_of(edges: &[(u32, u32, Vec<usize>)], n: usize) -> Vec<bool> {
     let mut out = vec![false; n];
-    for (a, b, fs) in undirected_edges(triangles) {
+    for (a, b, fs) in edges {
+        let (a, b) = (*a, *b);
         if fs.len() == 1 {
             if let Some(x) = out.get_mut(a as usize) {
                 *x = true;

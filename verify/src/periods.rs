@@ -618,7 +618,8 @@ pub fn modular_reduction_check(tau0: [f64; 2], tau: [f64; 2], matrix: [[i64; 2];
 /// Boundary loops of a triangle list (chains of boundary edges), its connected components
 /// (through shared vertices) and χ.
 fn disk_counts(triangles: &[[u32; 3]]) -> (i64, usize, usize) {
-    let ec = euler_counts(triangles);
+    let edges = undirected_edges(triangles);
+    let ec = crate::lengths::euler_counts_of(triangles, &edges);
     let n = crate::lengths::vertex_extent(triangles);
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
@@ -644,10 +645,10 @@ fn disk_counts(triangles: &[[u32; 3]]) -> (i64, usize, usize) {
     // boundary loops: components of the graph of boundary edges
     let mut bparent: Vec<usize> = (0..n).collect();
     let mut bverts = Vec::new();
-    for (a, b, fs) in undirected_edges(triangles) {
+    for (a, b, fs) in &edges {
         if fs.len() == 1 {
-            union(&mut bparent, a as usize, b as usize);
-            bverts.push(a as usize);
+            union(&mut bparent, *a as usize, *b as usize);
+            bverts.push(*a as usize);
         }
     }
     let mut broots: Vec<usize> = bverts.iter().map(|&v| find(&mut bparent, v)).collect();
