@@ -347,6 +347,94 @@ pub(super) fn newton_matrix(
     t.to_csc().map_err(|e| RegisterError::stage("diffusion matrix", e))
 }
 
+/// The compressed pattern of [`newton_matrix`] with, per triplet in its push order (the
+/// four diagonal-block entries of each vertex, then the eight entries of each edge's two
+/// blocks), the position of its value: refilling the values gives the matrix `to_csc` would
+/// build from the same triplets, bit for bit (the first triplet at a position is stored, later
+/// ones added in push order), without sorting a million triplets at every factorization.
+struct NewtonPattern {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// Value position of each triplet, in push order.
+    pos: Vec<u32>,
+    /// Whether the triplet is the first (in push order) at its position.
+    first: Vec<bool>,
+}
+
+impl NewtonPattern {
+    fn new(a: &faer::sparse::SparseColMat<usize, f64>, n: usize, ends: impl Fn(usize) -> (usize, usize), n_edges: usize) -> Option<NewtonPattern> {
+        let (col_ptr, row_idx, _) = crate::linalg::sparse::compressed_parts(a);
+        let nnz = row_idx.len();
+        let mut pos = Vec::with_capacity(4 * n + 8 * n_edges);
+        let mut find = |i: usize, j: usize| -> Option<()> {
+            let s = row_idx.get(col_ptr[j]..col_ptr[j + 1])?;
+            let k = s.binary_search(&i).ok()?;
+            pos.push(u32::try_from(col_ptr[j] + k).ok()?);
+            Some(())
+        };
+        for v in 0..n {
+            for (i, j) in [(2 * v, 2 * v), (2 * v, 2 * v + 1), (2 * v + 1, 2 * v), (2 * v + 1, 2 * v + 1)] {
+                find(i, j)?;
+            }
+        }
+        for e in 0..n_edges {
+            let (v, w) = ends(e);
+            for (i, j) in [
+                (2 * v, 2 * w),
+                (2 * v, 2 * w + 1),
+                (2 * v + 1, 2 * w),
+                (2 * v + 1, 2 * w + 1),
+                (2 * w, 2 * v),
+                (2 * w, 2 * v + 1),
+                (2 * w + 1, 2 * v),
+                (2 * w + 1, 2 * v + 1),
+            ] {
+                find(i, j)?;
+            }
+        }
+        let mut seen = vec![false; nnz];
+        let first = pos.iter().map(|&p| !std::mem::replace(&mut seen[p as usize], true)).collect();
+        Some(NewtonPattern { n, col_ptr, row_idx, pos, first })
+    }
+
+    /// The Newton matrix of `blocks`, `diag` (as [`newton_matrix`]); `None` when a value is
+    /// not finite (the caller then builds it by [`newton_matrix`], whose error names the entry).
+    fn fill(&self, blocks: &[[f64; 4]], diag: &[[f64; 3]]) -> Option<faer::sparse::SparseColMat<usize, f64>> {
+        let mut val = vec![0.0f64; self.row_idx.len()];
+        let mut k = 0usize;
+        let mut put = |x: f64| {
+            let p = self.pos[k] as usize;
+            if self.first[k] {
+                val[p] = x;
+            } else {
+                val[p] += x;
+            }
+            k += 1;
+        };
+        for d in diag {
+            put(d[0]);
+            put(d[1]);
+            put(d[1]);
+            put(d[2]);
+        }
+        for b in blocks {
+            put(b[0]);
+            put(b[1]);
+            put(b[2]);
+            put(b[3]);
+            put(b[0]);
+            put(b[2]);
+            put(b[1]);
+            put(b[3]);
+        }
+        if k != self.pos.len() || !val.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        Some(crate::linalg::sparse::csc_from_parts(2 * self.n, 2 * self.n, self.col_ptr.clone(), self.row_idx.clone(), val))
+    }
+}
+
 /// The symbolic analysis (ordering, elimination tree) of the diffusion's Newton matrix on the
 /// edges of `hs` in [`energy_edges`]' order: it depends on the connectivity only, so the
 /// closed pipeline runs it beside the target's uniformization. The values used are a
@@ -360,7 +448,21 @@ pub(super) fn newton_analysis(hs: &HalfEdgeMesh) -> Result<SparseCholesky, Regis
         })
         .collect();
     let a = newton_matrix(n, |i| ends[i], &vec![[0.0; 4]; ends.len()], &vec![[1.0, 0.0, 1.0]; n])?;
-    SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
+    // the ordering: AMD of the vertex graph (a quarter of the entries), each vertex's two
+    // unknowns kept together — the Newton matrix is that graph's 2×2 blow-up
+    let mut t = Triplets::with_capacity(n, n, n + 2 * ends.len());
+    for v in 0..n {
+        t.push(v, v, 1.0);
+    }
+    for &(v, w) in &ends {
+        t.push(v, w, 1.0);
+        t.push(w, v, 1.0);
+    }
+    let g = t.to_csc().map_err(|e| RegisterError::stage("diffusion: vertex graph", e))?;
+    let (p, pinv) = crate::linalg::amd_ordering(&g).map_err(|e| RegisterError::stage("diffusion: ordering", e))?;
+    let fwd: Vec<usize> = p.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
+    let inv: Vec<usize> = pinv.iter().flat_map(|&i| [2 * i, 2 * i + 1]).collect();
+    SparseCholesky::analyze_with_ordering(&a, Default::default(), &fwd, &inv).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
 }
 
 /// One edge's contribution to the Newton system (see [`diffuse_analyzed`]): the off-diagonal block,
@@ -391,7 +493,19 @@ pub(super) fn diffuse_analyzed(
 ) -> Result<Diffusion, RegisterError> {
     let n = f0.len();
     let mut f = f0;
-    let build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| newton_matrix(n, |i| (edges[i].v, edges[i].w), blocks, diag);
+    let ends = |i: usize| (edges[i].v, edges[i].w);
+    // the first matrix through the triplets, later ones refilled into its pattern (same bits)
+    let mut pattern: Option<NewtonPattern> = None;
+    let mut build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<faer::sparse::SparseColMat<usize, f64>, RegisterError> {
+        if let Some(a) = pattern.as_ref().and_then(|p| p.fill(blocks, diag)) {
+            return Ok(a);
+        }
+        let a = newton_matrix(n, ends, blocks, diag)?;
+        if pattern.is_none() {
+            pattern = NewtonPattern::new(&a, n, ends, edges.len());
+        }
+        Ok(a)
+    };
     let mut chol: Option<SparseCholesky> = analysis;
     let mut e_cur = energy(edges, &f);
     let mut out = Diffusion {
@@ -545,3 +659,38 @@ pub(super) fn diffuse_analyzed(
     Ok(out)
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bits(a: &faer::sparse::SparseColMat<usize, f64>) -> (Vec<usize>, Vec<usize>, Vec<u64>) {
+        let (c, r, v) = crate::linalg::sparse::compressed_parts(a);
+        (c, r, v.iter().map(|x| x.to_bits()).collect())
+    }
+
+    /// The refilled pattern gives `newton_matrix`'s matrix bit for bit, on a graph with a
+    /// repeated edge (two triplets summed at one position) and values including −0.0; a
+    /// non-finite value is refused (the caller then reports it through `newton_matrix`).
+    /// Planted: one block entry moved by one ulp changes the bits.
+    #[test]
+    fn pattern_fill_matches_the_triplet_assembly() {
+        let n = 5;
+        let ends = [(0usize, 1usize), (1, 2), (2, 3), (3, 4), (4, 0), (1, 3), (1, 2)];
+        let e = |i: usize| ends[i];
+        let blocks: Vec<[f64; 4]> = (0..ends.len()).map(|i| [0.1 * i as f64 - 0.3, -0.0, 1e-17 * i as f64, -(i as f64) / 7.0]).collect();
+        let diag: Vec<[f64; 3]> = (0..n).map(|v| [3.0 + v as f64, 0.01 * v as f64 - 0.0, 2.5]).collect();
+        let a0 = newton_matrix(n, e, &vec![[0.0; 4]; ends.len()], &vec![[1.0, 0.0, 1.0]; n]).expect("matrix");
+        let pat = NewtonPattern::new(&a0, n, e, ends.len()).expect("pattern");
+        let want = newton_matrix(n, e, &blocks, &diag).expect("matrix");
+        let got = pat.fill(&blocks, &diag).expect("fill");
+        assert_eq!(bits(&got), bits(&want));
+        let mut planted = blocks.clone();
+        planted[6][2] = f64::from_bits(planted[6][2].to_bits() + 1);
+        assert_ne!(bits(&pat.fill(&planted, &diag).expect("fill")), bits(&want), "a one-ulp change must show");
+        let mut bad = blocks.clone();
+        bad[2][0] = f64::NAN;
+        assert!(pat.fill(&bad, &diag).is_none());
+        assert!(newton_matrix(n, e, &bad, &diag).is_err());
+    }
+}
