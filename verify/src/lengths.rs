@@ -269,4 +269,46 @@ mod tests {
         assert_eq!(super::boundary_components(&[[0, 1, 2], [3, 4, 5]], 6), 2);
         assert_eq!(super::boundary_components(&[[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]], 4), 0);
     }
+
+    /// The map-based definition: each proper side under its sorted key, faces pushed in order.
+    fn reference(triangles: &[[u32; 3]]) -> Vec<(u32, u32, Vec<usize>)> {
+        let mut map: std::collections::BTreeMap<(u32, u32), Vec<usize>> = std::collections::BTreeMap::new();
+        for (f, t) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if a != b {
+                    map.entry((a.min(b), a.max(b))).or_default().push(f);
+                }
+            }
+        }
+        map.into_iter().map(|((a, b), fs)| (a, b, fs)).collect()
+    }
+
+    /// `undirected_edges` (one sort) equals the map definition on random triangle lists with
+    /// repeated vertices, repeated sides and non-manifold edges, and on the empty list; the
+    /// Euler counts and boundary flags built from one edge list equal the standalone ones.
+    /// Planted: a list with one face dropped gives a different result.
+    #[test]
+    fn undirected_edges_match_the_map_definition() {
+        assert!(super::undirected_edges(&[]).is_empty());
+        let mut state = 0x2545f4914f6cdd1du64;
+        let mut next = |m: u32| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % u64::from(m)) as u32
+        };
+        for round in 0..50 {
+            let nv = 3 + next(40);
+            let tris: Vec<[u32; 3]> = (0..1 + next(200)).map(|_| [next(nv), next(nv), next(nv)]).collect();
+            let got = super::undirected_edges(&tris);
+            assert_eq!(got, reference(&tris), "round {round}");
+            let n = super::vertex_extent(&tris);
+            assert_eq!(super::boundary_vertices_of(&got, n), super::boundary_vertices(&tris, n));
+            assert_eq!(super::euler_counts_of(&tris, &got), super::euler_counts(&tris));
+            if tris.len() > 1 {
+                assert_ne!(super::undirected_edges(&tris[1..]), reference(&tris), "round {round}: a dropped face must show");
+            }
+        }
+    }
 }
