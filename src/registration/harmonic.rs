@@ -398,6 +398,23 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         );
     }
     report.time("correspondence", t0.elapsed().as_secs_f64());
+    // the Newton start: the nearest-point map above, or Alg. 6's glued hexagon map
+    let (tr, hex_f0) = match params.initial {
+        super::register::Initial::NearestPoint => (tr, None),
+        initial => {
+            let t0 = Instant::now();
+            let defect = match initial {
+                super::register::Initial::HexagonsPlanted(d) => Some(d),
+                _ => None,
+            };
+            let input = super::initial_hexagons::HexagonStartInput { source: &hs, source_positions: source.positions(), source_uni: &us, target_positions: target.positions(), target_uni: &ut, cover: &cover, rho: &rho, policy: params.policy, defect };
+            let h = super::initial_hexagons::hexagon_start(&input)?;
+            report.push_stage(h.report);
+            report.time("initial_hexagons", t0.elapsed().as_secs_f64());
+            (h.transfer, Some(h.f0))
+        }
+    };
+    report.note(format!("initial map: {}", params.initial.name()));
     // 3. weights (computed in the source arm) and the initial map
     let t0 = Instant::now();
     let mean_w = kw.iter().map(|x| x.abs()).sum::<f64>() / kw.len().max(1) as f64;
@@ -407,7 +424,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     let min_w = kw.iter().copied().fold(f64::INFINITY, f64::min);
     report.measure("negative_weights", negative as f64, format!("source edges with a negative cot weight, kept as they are (Eq. 4.10; the Newton matrix is shifted if it does not factor); {small} below 1e-3 × the mean |weight| ({floor:.3e}); smallest weight {min_w:.3e}"));
     let edges = energy_edges(&hs, &tr, &kw);
-    let f0: Vec<C64> = init.target_vertex.iter().map(|&u| cover.rep_position(u)).collect();
+    let f0: Vec<C64> = hex_f0.unwrap_or_else(|| init.target_vertex.iter().map(|&u| cover.rep_position(u)).collect());
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
     let t0 = Instant::now();

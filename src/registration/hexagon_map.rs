@@ -7,6 +7,10 @@
 //! target segment between their images, proportionally to hyperbolic arc length (the sum of
 //! the source's boundary side lengths). A seam shared by the two hexagon meshes of a pants has
 //! the same vertices and side lengths in both, so both sides get the same parameterisation.
+//! The fraction is placed by hyperbolic length along the target side
+//! ([`klein_geodesic_point`]), not linearly in Klein coordinates: the two hexagons of a pants
+//! (and the two pants along a cutting curve) live in target frames an isometry apart, which
+//! keeps hyperbolic fractions and moves Klein-linear ones.
 //!
 //! **Interior.** The discrete harmonic map with **uniform (Tutte) weights** `w_ij = 1`: every
 //! interior vertex is the average of its neighbours, `L_II x_I = −L_IB x_B` (`L` the graph
@@ -45,6 +49,11 @@ pub enum HexagonMapError {
 pub struct HexagonMapParams {
     /// What a failed check does.
     pub policy: CheckPolicy,
+    /// Test hook (a planted defect): the boundary arc starting at this corner label gets the
+    /// parameterisation `t ↦ t²` instead of arc length, so a seam shared with the other hexagon
+    /// mesh of its pants is parameterised differently on its two sides. `None` (default).
+    #[doc(hidden)]
+    pub warp_arc: Option<usize>,
 }
 
 /// The image of every source vertex in the target polygon.
@@ -72,45 +81,7 @@ pub fn hexagon_map(source: &HexagonMesh, target: &[[f64; 2]; 6], params: &Hexago
     if let Some(i) = target.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
         return Err(bad(format!("target vertex {i} is not finite")));
     }
-    // boundary sides (in one face), counter-clockwise successor and length
-    let mut count: HashMap<(u32, u32), usize> = HashMap::new();
-    for t in tris {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-        }
-    }
-    let mut succ: HashMap<u32, (u32, f64)> = HashMap::new();
-    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); nv];
-    for (t, l) in tris.iter().zip(&source.face_lengths) {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            if count[&(a.min(b), a.max(b))] == 1 && succ.insert(a, (b, l[(k + 2) % 3])).is_some() {
-                return Err(bad(format!("vertex {a} starts two boundary sides (not a disk)")));
-            }
-            if !nbrs[a as usize].contains(&b) {
-                nbrs[a as usize].push(b);
-            }
-            if !nbrs[b as usize].contains(&a) {
-                nbrs[b as usize].push(a);
-            }
-        }
-    }
-    let c0 = source.corners[0];
-    let mut lp = vec![c0];
-    let mut seg = Vec::new();
-    loop {
-        let v = lp[lp.len() - 1];
-        let &(w, l) = succ.get(&v).ok_or_else(|| bad(format!("corner vertex {v} is not on a closed boundary loop")))?;
-        seg.push(l);
-        if w == c0 {
-            break;
-        }
-        if lp.len() > succ.len() {
-            return Err(bad("the boundary loop does not close".into()));
-        }
-        lp.push(w);
-    }
+    let (lp, seg, nbrs) = boundary_loop(source)?;
     let label: HashMap<u32, usize> = source.corners.iter().enumerate().map(|(i, &v)| (v, i)).collect();
     let mut fixed: Vec<Option<[f64; 2]>> = vec![None; nv];
     let n = lp.len();
@@ -128,9 +99,10 @@ pub fn hexagon_map(source: &HexagonMesh, target: &[[f64; 2]; 6], params: &Hexago
             return Err(bad(format!("boundary arc from corner {} has length {total}", label[&lp[i0]])));
         }
         let mut acc = 0.0;
+        let warp = params.warp_arc == Some(label[&lp[i0]]);
         for k in 0..m {
-            let t = acc / total;
-            fixed[lp[(i0 + k) % n] as usize] = Some([pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])]);
+            let t = if warp { (acc / total).powi(2) } else { acc / total };
+            fixed[lp[(i0 + k) % n] as usize] = Some(klein_geodesic_point(pa, pb, t));
             acc += seg[(i0 + k) % n];
         }
     }
@@ -182,4 +154,117 @@ pub fn hexagon_map(source: &HexagonMesh, target: &[[f64; 2]; 6], params: &Hexago
     report.time("total", t0.elapsed().as_secs_f64());
     let out = HexagonMap { image, report };
     out.report.clone().gate(out, params.policy).map_err(HexagonMapError::CheckFailed)
+}
+
+/// The point at the fraction `t` of the **hyperbolic** length of the geodesic from `a` to `b`
+/// (Klein model; on the straight chord between them): in the hyperboloid model
+/// `(sinh((1 − t)d) X + sinh(t d) Y) / sinh d`, `d` the distance. Invariant under isometries,
+/// so a side mapped from two hexagon frames (an isometry apart) lands on the same points.
+fn klein_geodesic_point(a: [f64; 2], b: [f64; 2], t: f64) -> [f64; 2] {
+    let lift = |p: [f64; 2]| {
+        let w = 1.0 / (1.0 - p[0] * p[0] - p[1] * p[1]).max(f64::MIN_POSITIVE).sqrt();
+        [w, w * p[0], w * p[1]]
+    };
+    let (x, y) = (lift(a), lift(b));
+    let cosh_d = (x[0] * y[0] - x[1] * y[1] - x[2] * y[2]).max(1.0);
+    let d = cosh_d.acosh();
+    if !(d > 1e-300) || t <= 0.0 {
+        return if t <= 0.0 || !(d > 1e-300) { [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])] } else { b };
+    }
+    let (sa, sb) = (((1.0 - t) * d).sinh() / d.sinh(), (t * d).sinh() / d.sinh());
+    let z = [0, 1, 2].map(|k| sa * x[k] + sb * y[k]);
+    [z[1] / z[0], z[2] / z[0]]
+}
+
+/// The boundary loop of a hexagon mesh, counter-clockwise from `corners[0]` (vertices, and per
+/// step the side length), and the vertex neighbours.
+#[allow(clippy::type_complexity)]
+fn boundary_loop(source: &HexagonMesh) -> Result<(Vec<u32>, Vec<f64>, Vec<Vec<u32>>), HexagonMapError> {
+    let bad = HexagonMapError::BadInput;
+    let tris = &source.triangles;
+    let nv = source.poincare.len();
+    if let Some(f) = tris.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
+        return Err(bad(format!("face {f} names a vertex out of range ({nv} vertices)")));
+    }
+    if source.face_lengths.len() != tris.len() {
+        return Err(bad(format!("{} faces, {} face lengths", tris.len(), source.face_lengths.len())));
+    }
+    // boundary sides (in one face), counter-clockwise successor and length
+    let mut count: HashMap<(u32, u32), usize> = HashMap::new();
+    for t in tris {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let mut succ: HashMap<u32, (u32, f64)> = HashMap::new();
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); nv];
+    for (t, l) in tris.iter().zip(&source.face_lengths) {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if count[&(a.min(b), a.max(b))] == 1 && succ.insert(a, (b, l[(k + 2) % 3])).is_some() {
+                return Err(bad(format!("vertex {a} starts two boundary sides (not a disk)")));
+            }
+            if !nbrs[a as usize].contains(&b) {
+                nbrs[a as usize].push(b);
+            }
+            if !nbrs[b as usize].contains(&a) {
+                nbrs[b as usize].push(a);
+            }
+        }
+    }
+    let c0 = source.corners[0];
+    let mut lp = vec![c0];
+    let mut seg = Vec::new();
+    loop {
+        let v = lp[lp.len() - 1];
+        let &(w, l) = succ.get(&v).ok_or_else(|| bad(format!("corner vertex {v} is not on a closed boundary loop")))?;
+        seg.push(l);
+        if w == c0 {
+            break;
+        }
+        if lp.len() > succ.len() {
+            return Err(bad("the boundary loop does not close".into()));
+        }
+        lp.push(w);
+    }
+    Ok((lp, seg, nbrs))
+}
+
+/// The corner labels (indices into `source.corners`) in the order the counter-clockwise
+/// boundary loop meets them, starting at label 0. A target polygon for [`hexagon_map`] must be
+/// strictly convex and counter-clockwise in this order.
+pub fn corner_cycle(source: &HexagonMesh) -> Result<[usize; 6], HexagonMapError> {
+    let (lp, _, _) = boundary_loop(source)?;
+    let label: HashMap<u32, usize> = source.corners.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let seen: Vec<usize> = lp.iter().filter_map(|v| label.get(v).copied()).collect();
+    if seen.len() != 6 {
+        return Err(HexagonMapError::BadInput(format!("{} of the six corners lie on the boundary loop", seen.len())));
+    }
+    Ok([seen[0], seen[1], seen[2], seen[3], seen[4], seen[5]])
+}
+
+/// Per vertex of a hexagon mesh, the side of the hexagon it lies on, in `H₁`'s labelling (side
+/// `k` joins corners `k` and `k + 1`: odd sides are seams, even ones halves of pants
+/// boundaries); corners get the seam they end (odd), interior vertices `None`.
+pub fn vertex_sides(source: &HexagonMesh) -> Result<Vec<Option<usize>>, HexagonMapError> {
+    let (lp, _, _) = boundary_loop(source)?;
+    let label: HashMap<u32, usize> = source.corners.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let mut out = vec![None; source.poincare.len()];
+    let n = lp.len();
+    let starts: Vec<usize> = (0..n).filter(|&i| label.contains_key(&lp[i])).collect();
+    if starts.len() != 6 {
+        return Err(HexagonMapError::BadInput(format!("{} of the six corners lie on the boundary loop", starts.len())));
+    }
+    for (s, &i0) in starts.iter().enumerate() {
+        let i1 = starts[(s + 1) % 6];
+        let (a, b) = (label[&lp[i0]], label[&lp[i1]]);
+        let side = if (a + 1) % 6 == b { a } else { b };
+        let m = (i1 + n - i0) % n;
+        for k in 0..if m == 0 { n } else { m } {
+            let v = lp[(i0 + k) % n] as usize;
+            out[v] = if k == 0 { Some(if a % 2 == 1 { a } else { (a + 5) % 6 }) } else { Some(side) };
+        }
+    }
+    Ok(out)
 }

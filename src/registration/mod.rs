@@ -26,6 +26,7 @@ pub mod geodesics;
 pub mod harmonic;
 pub mod hexagon_map;
 pub mod hexagons;
+pub mod initial_hexagons;
 pub mod landmarked;
 pub mod map;
 pub(crate) mod newton;
@@ -36,7 +37,7 @@ pub mod synthetic;
 
 pub use map::{MapFileError, SurfaceMap};
 pub use pants::{decompose, PantsDecomposition, PantsParams};
-pub use register::{register, Method, RegisterError, RegisterParams, Registration};
+pub use register::{register, Initial, Method, RegisterError, RegisterParams, Registration};
 
 /// Why a pants decomposition failed (each variant names the element).
 #[derive(Debug, Error)]

@@ -38,6 +38,32 @@ impl Method {
     }
 }
 
+/// The start of the closed pipeline's Newton diffusion ([`RegisterParams::initial`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Initial {
+    /// The nearest-point correspondence after normalisation
+    /// ([`super::correspondence::initial_correspondence`]): each source vertex at its nearest
+    /// target vertex.
+    #[default]
+    NearestPoint,
+    /// Alg. 6 ([`super::initial_hexagons`]): corresponding pants decompositions, per hexagon
+    /// pair the Tutte map onto the target's Klein hexagon, glued.
+    Hexagons,
+    /// Test hook: [`Initial::Hexagons`] with a planted defect.
+    #[doc(hidden)]
+    HexagonsPlanted(super::initial_hexagons::PlantedDefect),
+}
+
+impl Initial {
+    /// `"nearest"` / `"hexagons"` (the CLI's `--initial` and the report's `initial` note).
+    pub fn name(self) -> &'static str {
+        match self {
+            Initial::NearestPoint => "nearest",
+            Initial::Hexagons | Initial::HexagonsPlanted(_) => "hexagons",
+        }
+    }
+}
+
 /// Parameters of [`register`].
 #[derive(Clone, Debug)]
 pub struct RegisterParams {
@@ -60,6 +86,9 @@ pub struct RegisterParams {
     pub max_sweeps: usize,
     /// Gate (default): a failed check is [`RegisterError::CheckFailed`]; lenient: `Ok`.
     pub policy: CheckPolicy,
+    /// The Newton start of the closed pipeline (default [`Initial::NearestPoint`]; the
+    /// landmarked pipeline ignores it).
+    pub initial: Initial,
 }
 
 impl Default for RegisterParams {
@@ -73,6 +102,7 @@ impl Default for RegisterParams {
             tolerance: 1e-9,
             max_sweeps: 200,
             policy: CheckPolicy::Gate,
+            initial: Initial::NearestPoint,
         }
     }
 }
