@@ -83,11 +83,128 @@ fn subdivided() -> &'static Pair {
     })
 }
 
+fn diag(m: &Mesh) -> f64 {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in m.positions() {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt()
+}
+
+/// The glued hexagon map of eight.off onto its moved subdivision: every piece and the glued
+/// map free of flips (exact counts), every seam vertex imaged alike by both hexagons of its
+/// pants; the Newton diffusion from it is certified.
 #[test]
-fn explore() {
+fn eight_to_subdivision_hexagon_start_is_flip_free_and_glues_on_every_seam() {
     let p = subdivided();
-    dump(hex_stage(&p.hexagons.report), 0);
-    eprintln!("sweeps nearest {} hexagons {}", p.nearest.sweeps, p.hexagons.sweeps);
-    eprintln!("energy nearest {:?}\nenergy hexagons {:?}", p.nearest.energy, p.hexagons.energy);
-    let _ = &p.target;
+    let h = hex_stage(&p.hexagons.report);
+    dump(h, 0);
+    for name in ["hexagon_pieces_flips", "hexagon_start_flips"] {
+        let c = h.check(name).unwrap_or_else(|| panic!("{name}"));
+        assert!(c.pass && c.value == 0.0, "{c:?}");
+    }
+    let g = h.check("hexagon_seam_gluing").expect("gluing check");
+    assert!(g.pass && g.value <= 1e-8, "{g:?}");
+    // the seams were really compared (both hexagons of both pants share three seams each)
+    assert!(g.detail.contains("shared vertices") && !g.detail.contains("over 0 shared"), "{}", g.detail);
+    assert_eq!(p.hexagons.flipped_faces, 0);
+    assert!(p.hexagons.bijective && p.hexagons.report.all_passed());
+    assert!(p.hexagons.report.notes.iter().any(|n| n == "initial map: hexagons"));
+    assert!(p.nearest.report.notes.iter().any(|n| n == "initial map: nearest"));
+}
+
+/// Newton from the hexagon start reaches the map from the default start: every source
+/// vertex's image (3D point of the target through its face and barycentric weights) within
+/// 1e-6 of the bounding-box diagonal, the same final energy; sweeps compared (see the README:
+/// the hexagon start takes one sweep more here).
+#[test]
+fn newton_from_the_hexagon_start_reaches_the_default_map() {
+    let p = subdivided();
+    let (a, b) = (&p.nearest, &p.hexagons);
+    let ia = a.map.image_positions(p.target.positions(), p.target.triangles());
+    let ib = b.map.image_positions(p.target.positions(), p.target.triangles());
+    let d = diag(&p.target);
+    let worst = ia.iter().zip(&ib).map(|(x, y)| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt() / d).fold(0.0f64, f64::max);
+    let (ea, eb) = (*a.energy.last().unwrap(), *b.energy.last().unwrap());
+    eprintln!("worst image difference / diagonal {worst:.3e}; energies {ea} {eb}; sweeps nearest {} hexagons {}", a.sweeps, b.sweeps);
+    assert!(worst <= 1e-6, "{worst}");
+    assert!((ea - eb).abs() <= 1e-9 * ea, "{ea} vs {eb}");
+    // the hexagon start is further from the fixed point (Tutte interior) than the
+    // nearest-point start on this isometric pair: its first energy is higher
+    assert!(b.energy[0] > a.energy[0]);
+    assert!(b.sweeps <= a.sweeps + 1, "{} vs {}", b.sweeps, a.sweeps);
+}
+
+/// Planted defect: one seam parameterised by t² on one side only: the gluing check fails.
+#[test]
+fn a_seam_parameterised_differently_on_its_two_sides_fails_the_gluing_check() {
+    let src = read(EIGHT);
+    let tgt = moved(&midpoint_subdivide(&src).expect("subdivide"));
+    match run(&src, &tgt, Initial::HexagonsPlanted(PlantedDefect::SeamReparameterised), CheckPolicy::Gate) {
+        Err(RegisterError::CheckFailed(f)) => {
+            let failed: Vec<&str> = f.failed().iter().map(|c| c.name.as_str()).collect();
+            eprintln!("failed: {failed:?}");
+            assert!(failed.contains(&"hexagon_seam_gluing"), "{failed:?}");
+            assert!(f.report.check("hexagon_seam_gluing").is_some_and(|c| c.value > 1e-4));
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("a reparameterised seam passed"),
+    }
+}
+
+/// Planted defect: one piece's target polygon in reversed (clockwise) order: the pieces'
+/// flip check fails (the pipeline stops there, before the glued map's transfer).
+#[test]
+fn a_reversed_piece_fails_the_flip_check() {
+    let src = read(EIGHT);
+    let tgt = moved(&midpoint_subdivide(&src).expect("subdivide"));
+    match run(&src, &tgt, Initial::HexagonsPlanted(PlantedDefect::ReversedPiece), CheckPolicy::Gate) {
+        Err(RegisterError::CheckFailed(f)) => {
+            let failed: Vec<&str> = f.failed().iter().map(|c| c.name.as_str()).collect();
+            eprintln!("failed: {failed:?}");
+            assert!(failed.contains(&"hexagon_pieces_flips"), "{failed:?}");
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("a reversed piece passed"),
+    }
+}
+
+/// eight.off → eight.nf7k.off (another genus-2 shape and pose) with the hexagon start. The
+/// target decomposes along the transferred classes, but one of its traced curves misses the
+/// pants module's length check by a hair (`curve2_length` 1.3e-8 > 1e-8: the words are taken
+/// in ρ of the generators, products of transferred holonomies): gated, that is the typed
+/// stage error naming it; lenient, everything else passes, the glued start has no flip, and
+/// Newton reaches the map of the default start.
+#[test]
+fn eight_to_nf7k_with_the_hexagon_start() {
+    let (src, tgt) = (read(EIGHT), read(NF7K));
+    match run(&src, &tgt, Initial::Hexagons, CheckPolicy::Gate) {
+        Err(RegisterError::Stage { stage, source }) => {
+            assert_eq!(stage, "target pants decomposition");
+            assert!(source.to_string().contains("_length"), "{source}");
+        }
+        Err(e) => panic!("{e}"),
+        Ok(r) => assert!(r.report.all_passed()),
+    }
+    let r = run(&src, &tgt, Initial::Hexagons, CheckPolicy::Lenient).unwrap_or_else(|e| panic!("{e}"));
+    let failed: Vec<String> = r.report.failed_checks().iter().map(|c| c.name.clone()).collect();
+    eprintln!("failed (lenient): {failed:?}");
+    assert!(failed.iter().all(|n| n.starts_with("curve") && n.ends_with("_length")), "{failed:?}");
+    let h = hex_stage(&r.report);
+    dump(h, 0);
+    assert!(h.checks.iter().all(|c| c.pass), "{:?}", h.checks);
+    assert_eq!(h.check("hexagon_start_flips").map(|c| c.value), Some(0.0));
+    assert_eq!(r.flipped_faces, 0);
+    assert!(r.bijective);
+    let n = run(&src, &tgt, Initial::NearestPoint, CheckPolicy::Gate).unwrap_or_else(|e| panic!("{e}"));
+    let ia = n.map.image_positions(tgt.positions(), tgt.triangles());
+    let ib = r.map.image_positions(tgt.positions(), tgt.triangles());
+    let worst = ia.iter().zip(&ib).map(|(x, y)| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt()).fold(0.0f64, f64::max) / diag(&tgt);
+    let (ea, eb) = (*n.energy.last().unwrap(), *r.energy.last().unwrap());
+    eprintln!("nf7k: sweeps nearest {} hexagons {}; energies {ea} {eb}; worst image difference / diagonal {worst:.3e}", n.sweeps, r.sweeps);
+    assert!(worst <= 1e-6, "{worst}");
+    assert!((ea - eb).abs() <= 1e-9 * ea, "{ea} vs {eb}");
 }

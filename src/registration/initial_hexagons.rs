@@ -345,6 +345,11 @@ pub fn hexagon_start(input: &HexagonStartInput) -> Result<HexagonStart, Register
         curve_gap,
         format!("max hyperbolic distance between the two pants' images of a cutting-curve vertex, over {curve_n} shared vertices (the twist is not matched: module doc)"),
     );
+    // the pieces are the glued map's premise: a failed piece or seam check stops here (the
+    // transfer of a folded map would fail on its classes first and hide the reason)
+    if !report.all_passed() && input.policy == CheckPolicy::Gate {
+        return Err(RegisterError::CheckFailed(Box::new(crate::report::CheckFailure::new(report.clone(), ()))));
+    }
     // source vertices in no piece (merged away by a tiny-edge collapse): a neighbour's image
     let mut unplaced = 0usize;
     for v in 0..n {
