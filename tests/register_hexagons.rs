@@ -208,3 +208,39 @@ fn eight_to_nf7k_with_the_hexagon_start() {
     assert!(worst <= 1e-6, "{worst}");
     assert!((ea - eb).abs() <= 1e-9 * ea, "{ea} vs {eb}");
 }
+
+/// `conformal register --initial hexagons`: exit 0, the report names the start, the hexagon
+/// stage's checks are in it and pass; `--initial nearest` (the default) says so; a bad value
+/// exits 2.
+#[test]
+fn cli_initial_flag() {
+    let d = std::env::temp_dir().join(format!("conformal_register_hexagons_cli_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let tgt = d.join("target.off");
+    conformal::mesh::io::write(&tgt, &moved(&midpoint_subdivide(&read(EIGHT)).unwrap()), None).unwrap();
+    let run = |initial: &str| {
+        let rep = d.join(format!("r_{initial}.json"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_conformal"))
+            .args(["register", EIGHT, tgt.to_str().unwrap(), "-o", d.join("m.tsv").to_str().unwrap(), "--report", rep.to_str().unwrap(), "--initial", initial])
+            .output()
+            .unwrap();
+        (out, rep)
+    };
+    let (out, rep) = run("hexagons");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    assert_eq!(r["initial"], "hexagons");
+    assert_eq!(r["flipped_faces"], 0);
+    let text = r.to_string();
+    for name in ["hexagon_start_flips", "hexagon_seam_gluing", "hexagon_pieces_flips"] {
+        assert!(text.contains(name), "{name} not in the report");
+    }
+    let (out, rep) = run("nearest");
+    assert_eq!(out.status.code(), Some(0));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&rep).unwrap()).unwrap();
+    assert_eq!(r["initial"], "nearest");
+    assert!(!r.to_string().contains("hexagon_start_flips"));
+    let (out, _) = run("tutte");
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -1,6 +1,9 @@
 //! `conformal register SRC TGT [--landmarks-src A.txt --landmarks-tgt B.txt] [--loops-src L
 //! --loops-tgt M] -o MAP.tsv [--report R.json] [--png P.png] [--hist H.png]
-//! [--compare C.png] [--method hyperbolic|euclidean] [--lenient]`.
+//! [--compare C.png] [--method hyperbolic|euclidean] [--initial nearest|hexagons] [--lenient]`.
+//! `--initial hexagons` starts the closed pipeline's Newton diffusion from Alg. 6's glued
+//! hexagon map (`registration::initial_hexagons`) instead of the nearest-point map; the report
+//! gains `initial`.
 //!
 //! Registers the source surface onto the target ([`conformal::registration::register`]:
 //! the hyperbolic harmonic map, or the Euclidean baseline of §4.4.6 with `--method
@@ -41,7 +44,7 @@
 use clap::{Args, ValueEnum};
 use super::register_picture::{picture, run_method, source_checker, Row};
 use conformal::registration::euclidean::map_distortion;
-use conformal::registration::{Method, RegisterParams};
+use conformal::registration::{Initial, Method, RegisterParams};
 use conformal::render::registration::distortion_histograms;
 use conformal::report::CheckPolicy;
 use conformal::topology::landmarks::read_landmarks;
@@ -56,6 +59,16 @@ pub enum MethodArg {
     /// The Euclidean baseline (§4.4.6): disk harmonic maps with the landmarks as hard
     /// constraints; flips counted, not prevented.
     Euclidean,
+}
+
+/// `--initial`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum InitialArg {
+    /// Nearest point after normalisation (the default).
+    Nearest,
+    /// Alg. 6: corresponding pants decompositions, per hexagon pair a Tutte map, glued
+    /// (closed pairs; the landmarked pipeline ignores it).
+    Hexagons,
 }
 
 /// Arguments of `conformal register`.
@@ -95,6 +108,9 @@ pub struct RegisterArgs {
     /// The method.
     #[arg(long, value_enum, default_value = "hyperbolic")]
     pub method: MethodArg,
+    /// The Newton start of the closed hyperbolic pipeline.
+    #[arg(long, value_enum, default_value = "nearest")]
+    pub initial: InitialArg,
     /// Exit 0 even when a check fails (the report says `"lenient": true`).
     #[arg(long)]
     pub lenient: bool,
@@ -130,6 +146,10 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
         loops_src,
         loops_tgt,
         policy: CheckPolicy::Lenient,
+        initial: match args.initial {
+            InitialArg::Nearest => Initial::NearestPoint,
+            InitialArg::Hexagons => Initial::Hexagons,
+        },
         ..Default::default()
     };
     let t = std::time::Instant::now();
@@ -200,6 +220,7 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
         "source_vertices": src.n_vertices(),
         "target_faces": tgt.n_faces(),
         "method": reg.method.name(),
+        "initial": params.initial.name(),
         "flipped_faces": reg.flipped_faces,
         "flipped_area_ratio": reg.flipped_area_ratio,
         "landmark_mismatch": reg.landmark_mismatch,
