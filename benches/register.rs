@@ -28,9 +28,15 @@
 //! units, mm) of each image from its reference point, the pipeline's seconds and its stages.
 //! It reads the directory in `CONFORMAL_CONTE69` (the script's OUTDIR) and is skipped with a
 //! message when that is not set.
+//!
+//! `REGISTER_INITIAL=hexagons` runs the closed rows from Alg. 6's glued hexagon map
+//! (`registration::initial_hexagons`) instead of the nearest-point start, `REGISTER_INITIAL=both`
+//! runs each closed row with both starts (the hexagon row labelled `k/hexagons`; its
+//! `correspondence_s` column does not include the hexagon start, which is the `initial_hexagons`
+//! stage of the `#   stages` line).
 use conformal::mesh::generate::midpoint_subdivide;
 use conformal::metric::EdgeLengths;
-use conformal::registration::{register, RegisterParams};
+use conformal::registration::{register, Initial, RegisterParams};
 use conformal::report::CheckPolicy;
 use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 use conformal::{HalfEdgeMesh, Mesh};
@@ -82,55 +88,65 @@ fn main() {
         let t = Instant::now();
         let _u = uniformize(&he, &l, &UniformizeParams { with_layout: false, policy: CheckPolicy::Lenient, ..Default::default() }).expect("flow");
         let flow = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let r = register(&src, &tgt, &RegisterParams { policy: CheckPolicy::Lenient, landmarks_src: landmarks.0, landmarks_tgt: landmarks.1, ..Default::default() });
-        let secs = t.elapsed().as_secs_f64();
-        let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default().split_whitespace().take(3).collect::<Vec<_>>().join(" ");
-        match r {
-            Ok(r) => {
-                let st = |n: &str| r.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
-                println!(
-                    "{k}\t{}\t{}\t{flow:.3}\t{secs:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{}\t{:.2}\t{}\t{load}",
-                    src.n_vertices(),
-                    tgt.n_vertices(),
-                    st("uniformize_source") + st("uniformize_target"),
-                    st("correspondence"),
-                    st("diffusion"),
-                    st("locate"),
-                    st("verify"),
-                    r.sweeps,
-                    secs / flow,
-                    r.report.all_passed(),
-                );
-                // a hash of the map's bits (faces, weights, cross ratios, energies): equal
-                // across thread counts and across refactorings that keep the arithmetic
-                let mut hash = 0xcbf2_9ce4_8422_2325u64;
-                let mut eat = |x: u64| hash = (hash ^ x).wrapping_mul(0x0100_0000_01b3);
-                r.map.target_face.iter().for_each(|&f| eat(f as u64));
-                r.map.barycentric.iter().flatten().for_each(|b| eat(b.to_bits()));
-                r.map.cross_ratio.iter().flatten().for_each(|z| {
-                    eat(z.re.to_bits());
-                    eat(z.im.to_bits())
-                });
-                r.energy.iter().for_each(|e| eat(e.to_bits()));
-                println!("#   map_hash {hash:016x}, energy {:?}, threads {}", r.energy, rayon::current_num_threads());
-                if let Some(m) = r.report.measurements.iter().find(|m| m.name == "sweeps") {
-                    println!("#   sweeps: {}", m.detail);
-                }
-                println!("#   stages: {}", r.report.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
-                // the nested stages (the two uniformizations: flow, layout, deck group, ...)
-                fn nested(r: &conformal::report::Report, depth: usize) {
-                    for s in &r.stages {
-                        println!("#   {}{}: {}", "  ".repeat(depth), s.algorithm, s.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
-                        nested(s, depth + 1);
+        // the closed rows with each start named in REGISTER_INITIAL (module doc); the
+        // landmarked rows ignore it
+        let starts: Vec<Initial> = match std::env::var("REGISTER_INITIAL").as_deref() {
+            Ok("hexagons") if landmarks.0.is_empty() => vec![Initial::Hexagons],
+            Ok("both") if landmarks.0.is_empty() => vec![Initial::NearestPoint, Initial::Hexagons],
+            _ => vec![Initial::NearestPoint],
+        };
+        for initial in starts {
+            let k = if initial == Initial::NearestPoint { k.clone() } else { format!("{k}/{}", initial.name()) };
+            let t = Instant::now();
+            let r = register(&src, &tgt, &RegisterParams { policy: CheckPolicy::Lenient, landmarks_src: landmarks.0.clone(), landmarks_tgt: landmarks.1.clone(), initial, ..Default::default() });
+            let secs = t.elapsed().as_secs_f64();
+            let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default().split_whitespace().take(3).collect::<Vec<_>>().join(" ");
+            match r {
+                Ok(r) => {
+                    let st = |n: &str| r.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
+                    println!(
+                        "{k}\t{}\t{}\t{flow:.3}\t{secs:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{}\t{:.2}\t{}\t{load}",
+                        src.n_vertices(),
+                        tgt.n_vertices(),
+                        st("uniformize_source") + st("uniformize_target"),
+                        st("correspondence"),
+                        st("diffusion"),
+                        st("locate"),
+                        st("verify"),
+                        r.sweeps,
+                        secs / flow,
+                        r.report.all_passed(),
+                    );
+                    // a hash of the map's bits (faces, weights, cross ratios, energies): equal
+                    // across thread counts and across refactorings that keep the arithmetic
+                    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+                    let mut eat = |x: u64| hash = (hash ^ x).wrapping_mul(0x0100_0000_01b3);
+                    r.map.target_face.iter().for_each(|&f| eat(f as u64));
+                    r.map.barycentric.iter().flatten().for_each(|b| eat(b.to_bits()));
+                    r.map.cross_ratio.iter().flatten().for_each(|z| {
+                        eat(z.re.to_bits());
+                        eat(z.im.to_bits())
+                    });
+                    r.energy.iter().for_each(|e| eat(e.to_bits()));
+                    println!("#   map_hash {hash:016x}, energy {:?}, threads {}", r.energy, rayon::current_num_threads());
+                    if let Some(m) = r.report.measurements.iter().find(|m| m.name == "sweeps") {
+                        println!("#   sweeps: {}", m.detail);
+                    }
+                    println!("#   stages: {}", r.report.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
+                    // the nested stages (the two uniformizations: flow, layout, deck group, ...)
+                    fn nested(r: &conformal::report::Report, depth: usize) {
+                        for s in &r.stages {
+                            println!("#   {}{}: {}", "  ".repeat(depth), s.algorithm, s.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
+                            nested(s, depth + 1);
+                        }
+                    }
+                    nested(&r.report, 0);
+                    for c in r.report.failed_checks() {
+                        println!("#   {}", conformal::report::failed_check_line(c));
                     }
                 }
-                nested(&r.report, 0);
-                for c in r.report.failed_checks() {
-                    println!("#   {}", conformal::report::failed_check_line(c));
-                }
+                Err(e) => println!("{k}\t{}\t{}\t{flow:.3}\t{secs:.3}\terror: {e}\t{load}", src.n_vertices(), tgt.n_vertices()),
             }
-            Err(e) => println!("{k}\t{}\t{}\t{flow:.3}\t{secs:.3}\terror: {e}\t{load}", src.n_vertices(), tgt.n_vertices()),
         }
     }
 }
