@@ -118,8 +118,7 @@ fn eight_to_subdivision_hexagon_start_is_flip_free_and_glues_on_every_seam() {
 
 /// Newton from the hexagon start reaches the map from the default start: every source
 /// vertex's image (3D point of the target through its face and barycentric weights) within
-/// 1e-6 of the bounding-box diagonal, the same final energy; sweeps compared (see the README:
-/// the hexagon start takes one sweep more here).
+/// 1e-6 of the bounding-box diagonal, the same final energy, in no more sweeps.
 #[test]
 fn newton_from_the_hexagon_start_reaches_the_default_map() {
     let p = subdivided();
@@ -132,10 +131,8 @@ fn newton_from_the_hexagon_start_reaches_the_default_map() {
     eprintln!("worst image difference / diagonal {worst:.3e}; energies {ea} {eb}; sweeps nearest {} hexagons {}", a.sweeps, b.sweeps);
     assert!(worst <= 1e-6, "{worst}");
     assert!((ea - eb).abs() <= 1e-9 * ea, "{ea} vs {eb}");
-    // the hexagon start is further from the fixed point (Tutte interior) than the
-    // nearest-point start on this isometric pair: its first energy is higher
-    assert!(b.energy[0] > a.energy[0]);
-    assert!(b.sweeps <= a.sweeps + 1, "{} vs {}", b.sweeps, a.sweeps);
+    eprintln!("first energies: nearest {} hexagons {}", a.energy[0], b.energy[0]);
+    assert!(b.sweeps <= a.sweeps, "{} vs {}", b.sweeps, a.sweeps);
 }
 
 /// Planted defect: one seam parameterised by t² on one side only: the gluing check fails.
@@ -243,4 +240,37 @@ fn cli_initial_flag() {
     assert!(!r.to_string().contains("hexagon_start_flips"));
     let (out, _) = run("tutte");
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// The piece maps' mean-value weights have linear precision: each of eight.off's hexagon meshes
+/// mapped onto its own Klein hexagon (its layout's corners) is its layout, to rounding; uniform
+/// (Tutte) weights move the interior (the planted contrast: they are not the identity).
+#[test]
+fn mean_value_pieces_reproduce_their_own_layout() {
+    use conformal::metric::EdgeLengths;
+    use conformal::registration::hexagon_map::{hexagon_map, HexagonMapParams, HexagonWeights};
+    use conformal::registration::{decompose, PantsParams};
+    use conformal::ricci::uniformize::{uniformize, UniformizeParams};
+    let mesh = read(EIGHT);
+    let he = conformal::HalfEdgeMesh::new(&mesh).unwrap();
+    let l = EdgeLengths::from_positions(&he, mesh.positions()).unwrap();
+    let u = uniformize(&he, &l, &UniformizeParams::default()).unwrap();
+    let d = decompose(&u, Some(mesh.positions()), &PantsParams::default()).unwrap();
+    let mut pieces = 0;
+    for pa in &d.pants {
+        for m in &pa.hexagons.seams.as_ref().unwrap().meshes {
+            let own = m.corners.map(|c| m.klein[c as usize]);
+            let dev = |w: HexagonWeights| {
+                let r = hexagon_map(m, &own, &HexagonMapParams { weights: w, ..Default::default() }).unwrap();
+                r.image.iter().zip(&m.klein).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0f64, f64::max)
+            };
+            let (mv, uni) = (dev(HexagonWeights::MeanValue), dev(HexagonWeights::Uniform));
+            eprintln!("hexagon mesh of {} faces: mean-value {mv:.2e}, uniform {uni:.2e} from its own layout (Klein units)", m.triangles.len());
+            // the layout itself carries ~1e-10 of rounding (seams check `hexmesh_layout`)
+            assert!(mv <= 1e-8, "{mv}");
+            assert!(uni > 1e-3, "{uni}");
+            pieces += 1;
+        }
+    }
+    assert_eq!(pieces, 4);
 }

@@ -66,7 +66,7 @@ pub enum MethodArg {
 pub enum InitialArg {
     /// Nearest point after normalisation (the default).
     Nearest,
-    /// Alg. 6: corresponding pants decompositions, per hexagon pair a Tutte map, glued
+    /// Alg. 6: corresponding pants decompositions, per hexagon pair a mean-value-weight map, glued
     /// (closed pairs; the landmarked pipeline ignores it).
     Hexagons,
 }

@@ -44,11 +44,28 @@ pub enum HexagonMapError {
     Solve(String),
 }
 
+/// The interior weights of [`hexagon_map`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum HexagonWeights {
+    /// `w_ij = 1` (Tutte; symmetric, Cholesky).
+    #[default]
+    Uniform,
+    /// Floater's mean-value weights of the source's own Klein layout,
+    /// `w_ij = (tan(α/2) + tan(β/2)) / |k_i − k_j|` (`α`, `β` the Klein-layout angles at `i`
+    /// beside edge `ij`): positive for every non-degenerate counter-clockwise layout (so the
+    /// embedding theorem holds), and with linear precision: a source hexagon mapped onto its own
+    /// Klein hexagon is the identity of the layout (an isometric pair starts at the isometry).
+    /// Not symmetric: sparse LU.
+    MeanValue,
+}
+
 /// Parameters of [`hexagon_map`].
 #[derive(Debug, Clone, Copy, Default)]
 pub struct HexagonMapParams {
     /// What a failed check does.
     pub policy: CheckPolicy,
+    /// Interior weights (default uniform).
+    pub weights: HexagonWeights,
     /// Test hook (a planted defect): the boundary arc starting at this corner label gets the
     /// parameterisation `t ↦ t²` instead of arc length, so a seam shared with the other hexagon
     /// mesh of its pants is parameterised differently on its two sides. `None` (default).
@@ -106,7 +123,11 @@ pub fn hexagon_map(source: &HexagonMesh, target: &[[f64; 2]; 6], params: &Hexago
             acc += seg[(i0 + k) % n];
         }
     }
-    // interior: uniform weights
+    // interior weights: per vertex (neighbour, weight)
+    let wts: Vec<Vec<(u32, f64)>> = match params.weights {
+        HexagonWeights::Uniform => nbrs.iter().map(|ns| ns.iter().map(|&w| (w, 1.0)).collect()).collect(),
+        HexagonWeights::MeanValue => mean_value_weights(source)?,
+    };
     let interior: Vec<usize> = (0..nv).filter(|&v| fixed[v].is_none()).collect();
     let index: HashMap<usize, usize> = interior.iter().enumerate().map(|(i, &v)| (v, i)).collect();
     let ni = interior.len();
@@ -115,21 +136,31 @@ pub fn hexagon_map(source: &HexagonMesh, target: &[[f64; 2]; 6], params: &Hexago
         let mut trip = Vec::new();
         let mut rhs = vec![0.0; 2 * ni];
         for (i, &v) in interior.iter().enumerate() {
-            trip.push(faer::sparse::Triplet::new(i, i, nbrs[v].len() as f64));
-            for &w in &nbrs[v] {
+            trip.push(faer::sparse::Triplet::new(i, i, wts[v].iter().map(|x| x.1).sum::<f64>()));
+            for &(w, k) in &wts[v] {
                 match index.get(&(w as usize)) {
-                    Some(&j) => trip.push(faer::sparse::Triplet::new(i, j, -1.0)),
+                    Some(&j) => trip.push(faer::sparse::Triplet::new(i, j, -k)),
                     None => {
                         let p = fixed[w as usize].unwrap_or([0.0, 0.0]);
-                        rhs[i] += p[0];
-                        rhs[ni + i] += p[1];
+                        rhs[i] += k * p[0];
+                        rhs[ni + i] += k * p[1];
                     }
                 }
             }
         }
         let a = faer::sparse::SparseColMat::<usize, f64>::try_new_from_triplets(ni, ni, &trip).map_err(|e| HexagonMapError::Solve(format!("assembly: {e:?}")))?;
-        let chol = crate::linalg::SparseCholesky::new(&a).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
-        chol.solve_block_in_place(&mut rhs, 2).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
+        match params.weights {
+            HexagonWeights::Uniform => {
+                let chol = crate::linalg::SparseCholesky::new(&a).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
+                chol.solve_block_in_place(&mut rhs, 2).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
+            }
+            HexagonWeights::MeanValue => {
+                let lu = crate::linalg::SparseLu::new(&a).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
+                let sol = lu.solve_many(&[rhs[..ni].to_vec(), rhs[ni..].to_vec()]).map_err(|e| HexagonMapError::Solve(e.to_string()))?;
+                rhs[..ni].copy_from_slice(&sol[0].x);
+                rhs[ni..].copy_from_slice(&sol[1].x);
+            }
+        }
         for (i, &v) in interior.iter().enumerate() {
             image[v] = [rhs[i], rhs[ni + i]];
         }
@@ -139,12 +170,12 @@ pub fn hexagon_map(source: &HexagonMesh, target: &[[f64; 2]; 6], params: &Hexago
     let residual = interior
         .iter()
         .map(|&v| {
-            let k = nbrs[v].len() as f64;
-            let (sx, sy) = nbrs[v].iter().fold((0.0, 0.0), |s, &w| (s.0 + image[w as usize][0], s.1 + image[w as usize][1]));
+            let k: f64 = wts[v].iter().map(|x| x.1).sum();
+            let (sx, sy) = wts[v].iter().fold((0.0, 0.0), |s, &(w, c)| (s.0 + c * image[w as usize][0], s.1 + c * image[w as usize][1]));
             ((image[v][0] - sx / k).powi(2) + (image[v][1] - sy / k).powi(2)).sqrt()
         })
         .fold(0.0, f64::max);
-    report.measure("mean_value_residual", residual, "max |x_v - mean of its neighbours| over interior vertices (target units)");
+    report.measure("mean_value_residual", residual, format!("max |x_v - weighted mean of its neighbours| over interior vertices (target units; {:?} weights)", params.weights));
     report.measure("interior_vertices", ni as f64, "vertices solved for");
     let flips = verify::pants::non_positive_triangles(tris, &image);
     report.push_check(
@@ -267,4 +298,33 @@ pub fn vertex_sides(source: &HexagonMesh) -> Result<Vec<Option<usize>>, HexagonM
         }
     }
     Ok(out)
+}
+
+/// Floater's mean-value weights of the source's Klein layout (see [`HexagonWeights::MeanValue`]);
+/// `BadInput` naming the face when a layout angle is not in `(0, π)`.
+fn mean_value_weights(source: &HexagonMesh) -> Result<Vec<Vec<(u32, f64)>>, HexagonMapError> {
+    let k = &source.klein;
+    let mut w: Vec<HashMap<u32, f64>> = vec![HashMap::new(); k.len()];
+    for (f, t) in source.triangles.iter().enumerate() {
+        for c in 0..3 {
+            let (a, b, d) = (t[c] as usize, t[(c + 1) % 3] as usize, t[(c + 2) % 3] as usize);
+            let u = [k[b][0] - k[a][0], k[b][1] - k[a][1]];
+            let v = [k[d][0] - k[a][0], k[d][1] - k[a][1]];
+            let (lu, lv) = (u[0].hypot(u[1]), v[0].hypot(v[1]));
+            let theta = (u[0] * v[1] - u[1] * v[0]).atan2(u[0] * v[0] + u[1] * v[1]);
+            if !(theta > 0.0 && theta < std::f64::consts::PI && lu > 0.0 && lv > 0.0) {
+                return Err(HexagonMapError::BadInput(format!("face {f}: Klein layout angle {theta} at vertex {a} (mean-value weights need a counter-clockwise layout)")));
+            }
+            let h = (0.5 * theta).tan();
+            *w[a].entry(b as u32).or_insert(0.0) += h / lu;
+            *w[a].entry(d as u32).or_insert(0.0) += h / lv;
+        }
+    }
+    Ok(w.into_iter()
+        .map(|m| {
+            let mut v: Vec<(u32, f64)> = m.into_iter().collect();
+            v.sort_by_key(|x| x.0);
+            v
+        })
+        .collect())
 }

@@ -1,6 +1,6 @@
 //! The initial map of Alg. 6 for a closed pair (dissertation §4.4.4, issue 12 Deliver 1 + 2):
 //! corresponding pants decompositions of source and target, per pair of corresponding
-//! hexagons the Tutte map of [`super::hexagon_map`], glued into a map source → target that
+//! hexagons the map of [`super::hexagon_map`] with mean-value weights, glued into a map source → target that
 //! starts the Newton diffusion ([`super::register::Initial::Hexagons`]).
 //!
 //! # Construction ([`hexagon_start`])
@@ -19,7 +19,10 @@
 //!    hexagon meshes, the one whose corners, read in the source mesh's counter-clockwise corner
 //!    order ([`corner_cycle`]), form a strictly convex counter-clockwise Klein polygon (exact
 //!    orientation) is the partner (none: [`RegisterError::Correspondence`]). The source mesh goes
-//!    onto it by [`hexagon_map`] (arc length on each side, Tutte weights inside): a seam
+//!    onto it by [`hexagon_map`] (hyperbolic arc length on each side; inside, Floater's
+//!    mean-value weights of the source hexagon's own Klein layout, positive so the piece is an
+//!    embedding, with linear precision so that an isometric pair starts at the isometry, where
+//!    uniform Tutte weights start one Newton sweep further away on eight.off): a seam
 //!    shared by the two hexagon meshes of a pants has the same vertices and lengths in both and
 //!    gets the same parameterisation on both sides.
 //! 3. **Into the target's cover.** Every target hexagon mesh is laid out isometrically in its
@@ -55,7 +58,7 @@
 //! flip, which `hexagon_start_flips` counts.
 use super::correspondence::{TargetCover, TransferredEdges};
 use super::harmonic::{checked_transfer, locate_image};
-use super::hexagon_map::{corner_cycle, hexagon_map, vertex_sides, HexagonMapParams};
+use super::hexagon_map::{corner_cycle, hexagon_map, vertex_sides, HexagonMapParams, HexagonWeights};
 use super::pants::{decompose, PantsDecomposition, PantsParams, Side};
 use super::register::RegisterError;
 use super::seams::HexagonMesh;
@@ -224,7 +227,7 @@ pub fn hexagon_start(input: &HexagonStartInput) -> Result<HexagonStart, Register
                 poly.reverse();
             }
             let warp = (planted && input.defect == Some(PlantedDefect::SeamReparameterised)).then_some(1);
-            let m = hexagon_map(src, &poly, &HexagonMapParams { policy: CheckPolicy::Lenient, warp_arc: warp })
+            let m = hexagon_map(src, &poly, &HexagonMapParams { policy: CheckPolicy::Lenient, weights: HexagonWeights::MeanValue, warp_arc: warp })
                 .map_err(|e| RegisterError::Unsupported { method: "hyperbolic", detail: format!("hexagon map of source pants {p} hexagon {h}: {e}") })?;
             piece_flips += m.report.checks.iter().filter(|c| c.name == "hexagon_map_flips").map(|c| c.value as usize).sum::<usize>();
             piece_faces += src.triangles.len();
@@ -253,10 +256,10 @@ pub fn hexagon_start(input: &HexagonStartInput) -> Result<HexagonStart, Register
     }
     report.time("pieces", t0.elapsed().as_secs_f64());
     report.measure("hexagon_frame_residual", frame_residual, "max hyperbolic distance of the third corner of each target hexagon mesh's reference face from its target chart position after the two-corner isometry (layout consistency)");
-    report.measure("hexagon_mean_value_residual", mv, "max over the pieces of the Tutte mean-value residual (Klein units)");
+    report.measure("hexagon_mean_value_residual", mv, "max over the pieces of the weighted mean-value residual of the piece maps (Klein units)");
     report.push_check(
         Check::at_most("hexagon_pieces_flips", piece_flips as f64, 0.0, format!("{piece_flips} of {piece_faces} piece image triangles not strictly counter-clockwise (exact orientation, target Klein hexagons)"))
-            .because("Tutte weights onto a convex polygon embed each hexagon mesh (Tutte, Floater): no flip, a count"),
+            .because("positive (mean-value) weights onto a convex polygon embed each hexagon mesh (Tutte; Floater 2003): no flip, a count"),
     );
     // 3. locate every piece vertex that matters: original source vertices and shared ones
     let t0 = Instant::now();

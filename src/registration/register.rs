@@ -47,7 +47,7 @@ pub enum Initial {
     #[default]
     NearestPoint,
     /// Alg. 6 ([`super::initial_hexagons`]): corresponding pants decompositions, per hexagon
-    /// pair the Tutte map onto the target's Klein hexagon, glued.
+    /// pair the mean-value-weight map onto the target's Klein hexagon, glued.
     Hexagons,
     /// Test hook: [`Initial::Hexagons`] with a planted defect.
     #[doc(hidden)]
