@@ -125,6 +125,7 @@ pub fn register<'py>(
             tolerance,
             max_sweeps,
             policy: CheckPolicy::Lenient,
+            initial: Default::default(),
         };
         pair_landmarks(&params.landmarks_src, &params.landmarks_tgt).map_err(|e| lib(e.into()))?;
         pair_landmarks(&params.loops_src, &params.loops_tgt).map_err(|e| lib(e.into()))?;
