@@ -354,12 +354,7 @@ pub fn hexagon_start(input: &HexagonStartInput) -> Result<HexagonStart, Register
         return Err(RegisterError::CheckFailed(Box::new(crate::report::CheckFailure::new(report.clone(), ()))));
     }
     // source vertices in no piece (merged away by a tiny-edge collapse): a neighbour's image
-    let mut unplaced = 0usize;
-    for v in 0..n {
-        if image[v].is_none() {
-            unplaced += 1;
-        }
-    }
+    let unplaced = image.iter().filter(|x| x.is_none()).count();
     for _ in 0..n {
         let missing: Vec<usize> = (0..n).filter(|&v| image[v].is_none()).collect();
         if missing.is_empty() {
