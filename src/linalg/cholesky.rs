@@ -189,19 +189,19 @@ impl SparseCholesky {
         if a.ncols() != n {
             return Err(LinalgError::Dimension(format!("matrix is {}x{}, not square", n, a.ncols())));
         }
+        SparseCholesky::analyzed(a, opts, SymmetricOrdering::Amd)
+    }
+
+    /// The symbolic analysis of `a`'s pattern with `ordering`, and `a` stored (square checked by the callers).
+    fn analyzed(a: &SparseColMat<usize, f64>, opts: SolveOptions, ordering: SymmetricOrdering<'_, usize>) -> Result<SparseCholesky, LinalgError> {
         let (col_ptr, row_idx, val) = compressed_parts(a);
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
+        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, ordering, Default::default())
+            .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
         let l_values = vec![0.0; symbolic.len_val()];
         Ok(SparseCholesky {
             symbolic,
             l_values,
-            stored: Stored { n, col_ptr, row_idx, val },
+            stored: Stored { n: a.nrows(), col_ptr, row_idx, val },
             factored: false,
             n_factorizations: 0,
             scratch: None,
@@ -234,20 +234,8 @@ impl SparseCholesky {
         if let Some(i) = (0..n).find(|&i| perm_fwd[i] >= n || perm_inv[perm_fwd[i]] != i) {
             return Err(LinalgError::Solver(format!("ordering entry {i} is not a permutation with the given inverse")));
         }
-        let (col_ptr, row_idx, val) = compressed_parts(a);
         let perm = faer::perm::PermRef::new_checked(perm_fwd, perm_inv, n);
-        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Custom(perm), Default::default())
-            .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
-        let l_values = vec![0.0; symbolic.len_val()];
-        Ok(SparseCholesky {
-            symbolic,
-            l_values,
-            stored: Stored { n, col_ptr, row_idx, val },
-            factored: false,
-            n_factorizations: 0,
-            scratch: None,
-            opts,
-        })
+        SparseCholesky::analyzed(a, opts, SymmetricOrdering::Custom(perm))
     }
 
     /// Analyze and factor in one call.

@@ -87,37 +87,14 @@ pub fn image_flips(
     target_positions: &[[f64; 3]],
     target_triangles: &[[u32; 3]],
 ) -> Vec<bool> {
-    use crate::exact::{orient2d, Sign};
-    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-    let unit = |a: [f64; 3]| {
-        let n = dot(a, a).sqrt();
-        (n > 0.0 && n.is_finite()).then(|| [a[0] / n, a[1] / n, a[2] / n])
-    };
-    // per target face: origin and orthonormal frame (e1, e2) with the face positively oriented
-    let frame = |f: u32| -> Option<([f64; 3], [f64; 3], [f64; 3])> {
-        let t = target_triangles.get(f as usize)?;
-        let q = |k: usize| target_positions.get(t[k] as usize).copied();
-        let (q0, q1, q2) = (q(0)?, q(1)?, q(2)?);
-        let e1 = unit(sub(q1, q0))?;
-        let n = unit(cross(sub(q1, q0), sub(q2, q0)))?;
-        Some((q0, e1, cross(n, e1)))
-    };
     source_triangles
         .iter()
         .map(|t| {
-            let p: Option<Vec<[f64; 3]>> = t.iter().map(|&v| image.get(v as usize).copied().filter(|p| p.iter().all(|x| x.is_finite()))).collect();
+            let p: Option<Vec<[f64; 3]>> = t.iter().map(|&v| image.get(v as usize).copied()).collect();
             let Some(p) = p else { return true };
-            let bad = t
-                .iter()
-                .filter(|&&v| {
-                    let Some((o, e1, e2)) = target_face.get(v as usize).and_then(|&f| frame(f)) else { return true };
-                    let pr = |x: [f64; 3]| [dot(sub(x, o), e1), dot(sub(x, o), e2)];
-                    orient2d(pr(p[0]), pr(p[1]), pr(p[2])) != Sign::Positive
-                })
-                .count();
-            bad >= 2
+            // a corner without a target face: an id no face has, which the rule counts as not positive
+            let faces = t.map(|v| target_face.get(v as usize).copied().unwrap_or(u32::MAX));
+            !crate::registration::ears::pl_face_positive([p[0], p[1], p[2]], faces, target_positions, target_triangles)
         })
         .collect()
 }
