@@ -585,3 +585,54 @@ fn cli_landmarks_sphere_with_three_slits_and_a_separating_loop() {
     assert!(!r2.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// genus_surface(2, 40) (exactly symmetric, 3.2k vertices) and its uniformization.
+fn genus2_r40() -> &'static (conformal::Mesh, Uniformization) {
+    static C: OnceLock<(conformal::Mesh, Uniformization)> = OnceLock::new();
+    C.get_or_init(|| {
+        let m = conformal::mesh::generate::genus_surface(2, 40).expect("genus 2");
+        let u = uniformized(&m);
+        (m, u)
+    })
+}
+
+/// genus_surface(2, 40): 2 pants, 3 curves, 4 hexagons and their 4 hexagon meshes, every
+/// check passing (gated run). Its seams pass a few 1e-9 from mesh vertices (relative 6e-7 of
+/// the face size, above the snap tolerance), cutting off corners whose crossings are 4.5e-9
+/// apart; the crossings are re-solved in one face chart (`seam_local_crossings`), so the
+/// right corners at the seam feet hold to 1e-7.
+#[test]
+fn genus2_r40_symmetric_all_checks_pass_with_hexagon_meshes() {
+    let (m, u) = genus2_r40();
+    let d = expect_ok(decompose(u, Some(m.positions()), &PantsParams::default()));
+    for c in d.report.all_checks().iter().filter(|c| c.name.contains("right_corners") || c.name.contains("klein_faces")) {
+        eprintln!("{} {:.3e} <= {:.1e} {}", c.name, c.value, c.tolerance, c.pass);
+    }
+    for x in d.report.measurements.iter().filter(|x| x.name.contains("seams_")) {
+        eprintln!("{} {:e} {}", x.name, x.value, x.detail);
+    }
+    assert!(d.report.all_passed());
+    assert_eq!((d.pants.len(), d.curves.len()), (2, 3));
+    let meshes: usize = d.pants.iter().map(|p| p.hexagons.seams.as_ref().expect("seams traced and cut").meshes.len()).sum();
+    assert_eq!(meshes, 4);
+    let resolved: usize = d.pants.iter().map(|p| p.hexagons.seams.as_ref().unwrap().resolved).sum();
+    assert!(resolved > 0);
+    let total: f64 = d.pants.iter().map(|p| p.area).sum();
+    assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total} vs 4 pi");
+}
+
+/// Planted defect: the same surface with the walk's crossing fractions kept
+/// (`seam_local_crossings: false`) fails a hexagon mesh's right-corner check.
+#[test]
+fn genus2_r40_without_local_crossings_fails_the_right_corners() {
+    let (m, u) = genus2_r40();
+    let params = PantsParams { seam_local_crossings: false, policy: conformal::report::CheckPolicy::Lenient, ..Default::default() };
+    let d = match decompose(u, Some(m.positions()), &params) {
+        Ok(d) => d,
+        Err(PantsError::CheckFailed(f)) => f.into_result::<PantsDecomposition>().expect("result"),
+        Err(e) => panic!("{e}"),
+    };
+    let failed: Vec<String> = d.report.all_checks().iter().filter(|c| !c.pass).map(|c| format!("{} {:.3e}", c.name, c.value)).collect();
+    eprintln!("failed without local crossings: {failed:?}");
+    assert!(failed.iter().any(|n| n.contains("_right_corners")), "{failed:?}");
+}

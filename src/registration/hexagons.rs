@@ -268,7 +268,7 @@ pub(crate) fn pants_hexagons(
     p: usize,
     boundaries: &[PantsBoundary],
     hexagon_meshes: bool,
-    snap_tol: f64,
+    seam_opts: super::seams::SeamOptions,
 ) -> Result<PantsHexagons, String> {
     if boundaries.len() != 3 {
         return Err(format!("{} boundaries (a pants has 3)", boundaries.len()));
@@ -431,7 +431,7 @@ pub(crate) fn pants_hexagons(
     let t_seams = std::time::Instant::now();
     let seams = match mirror {
         _ if !hexagon_meshes => Err("not requested (PantsParams::hexagon_meshes = false)".to_string()),
-        Some(m) => pants_seams(charts, cut, p, boundaries, &chart, &order, &frame, &h1, &h2, m, snap_tol),
+        Some(m) => pants_seams(charts, cut, p, boundaries, &chart, &order, &frame, &h1, &h2, m, seam_opts),
         None => Err("no seam of H1 joins the first two lifted boundaries".to_string()),
     };
     Ok(PantsHexagons { hexagons: [h1, h2], relation_residual, order: ord, reports: [r1, r2], boundary_lengths: lengths, seams, seams_requested: hexagon_meshes, seams_seconds: t_seams.elapsed().as_secs_f64() })
@@ -451,7 +451,7 @@ fn pants_seams(
     h1: &Hexagon,
     h2: &Hexagon,
     mirror_seam: usize,
-    snap_tol: f64,
+    seam_opts: super::seams::SeamOptions,
 ) -> Result<PantsSeams, String> {
     let faces = &cut.pants_faces[p];
     let (tris, pos, fl, n_pants_vertices) = cut.pants_mesh(p);
@@ -477,6 +477,6 @@ fn pants_seams(
         boundaries.iter().position(|b| b.surface_boundary && b.curve == j)
     };
     let pm = PantsMeshRef { triangles: &tris, face_lengths: &fl, positions: &pos, n_vertices: n_pants_vertices };
-    trace_and_cut(&pm, (local_of[&f0], z0), h1, h2, mirror_seam, &boundary_of, snap_tol)
+    trace_and_cut(&pm, (local_of[&f0], z0), h1, h2, mirror_seam, &boundary_of, seam_opts)
 }
 

@@ -96,6 +96,13 @@ pub struct PantsParams {
     /// [`super::seams::SEAM_SNAP_TOLERANCE`] = 1e-8; a vertex exactly on the chord always
     /// does). 0 snaps only exact ones.
     pub seam_snap_tolerance: f64,
+    /// Re-solve each seam crossing in the own chart of the face of its shorter adjacent seam
+    /// segment (default `true`; see [`super::seams::SeamOptions`]): the two crossings of a
+    /// short segment then lie on one line in one frame, and the angles of the pieces it cuts
+    /// are those of that line. `false` keeps the walk's fractions (decided in the developed
+    /// hexagon frame), whose rounding turns a 4.5e-9 segment by 1e-5 rad on
+    /// `genus_surface(2, 40)`.
+    pub seam_local_crossings: bool,
     /// What a failed check does.
     pub policy: CheckPolicy,
 }
@@ -113,6 +120,7 @@ impl Default for PantsParams {
             placement_frame: false,
             hexagon_meshes: true,
             seam_snap_tolerance: super::seams::SEAM_SNAP_TOLERANCE,
+            seam_local_crossings: true,
             policy: CheckPolicy::Gate,
         }
     }
@@ -568,13 +576,14 @@ pub fn decompose(
             }))
             .collect();
         let th = std::time::Instant::now();
-        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, params.seam_snap_tolerance).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, super::seams::SeamOptions { snap_tol: params.seam_snap_tolerance, local_crossings: params.seam_local_crossings }).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
         hex_secs += th.elapsed().as_secs_f64();
         for c in hex.checks(p, params) {
             report.push_check(c);
         }
         if let Ok(s) = &hex.seams {
             report.measure(&format!("pants{p}_seams_snapped"), s.snapped as f64, format!("seam crossings AT a mesh vertex (within {:e} of the chord relative to the face size, or exactly on it); {} seam segments run along mesh edges; {} vertices merged by tiny-edge collapses in the hexagon meshes", params.seam_snap_tolerance, s.edge_segments, s.collapsed_vertices));
+            report.measure(&format!("pants{p}_seams_resolved"), s.resolved as f64, format!("seam crossings re-solved in the own chart of the face of their shorter adjacent segment; largest move {:.3e} (hyperbolic), shortest seam segment {:.3e}", s.max_resolve_shift, s.min_segment));
             report.measure(&format!("pants{p}_seams_max_snap_fraction"), s.max_snap_fraction, "largest distance to its chord of a vertex taken as ON a seam, relative to its face's Klein size");
         }
         pants_out.push(Pants { boundaries, faces: faces.clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex });

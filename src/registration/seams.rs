@@ -77,6 +77,29 @@ pub struct SeamCrossing {
 /// 1e-8 at worst, a tenth of its check's tolerance).
 pub const SEAM_SNAP_TOLERANCE: f64 = 1e-8;
 
+/// How [`trace_and_cut`] places the seam crossings.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SeamOptions {
+    /// [`SEAM_SNAP_TOLERANCE`] (`PantsParams::seam_snap_tolerance`).
+    pub snap_tol: f64,
+    /// Re-solve each crossing in one face chart (`PantsParams::seam_local_crossings`): the
+    /// walk decides its crossings in the developed hexagon frame, where a face lies far from
+    /// the origin and each fraction carries a rounding of about `ε·e^{2r}` in Klein units —
+    /// independent for the two ends of a segment. A segment of length `δ` (the seam passing
+    /// `δ` from a vertex, e.g. 4.5e-9 on `genus_surface(2, 40)`, face size 7.2e-3) then turns
+    /// by that rounding over `δ` (1e-5 rad measured), and with it the angle the seam makes with
+    /// the boundary at a foot. With this option each crossing is recomputed in the own layout
+    /// ([`local_layout`], the chart the cut measures the piece lengths in) of the face of its
+    /// **shorter** adjacent segment, from the seam's line pulled back into that chart and
+    /// written as a point near the face (the chord's midpoint) and a direction: the two ends of
+    /// a short segment lie on one line in one frame, so the segment turns by the line's error
+    /// (≈ ε), not by the rounding of its ends over its length. The crossing stays one point of
+    /// its side shared by both faces (a single fraction); which side of it each vertex lies
+    /// on is still the walk's exact decision (a re-solved fraction outside (0, 1) keeps the
+    /// walk's).
+    pub local_crossings: bool,
+}
+
 /// A seam traced on the pants mesh.
 #[derive(Debug, Clone)]
 pub struct Seam {
@@ -133,6 +156,12 @@ pub struct PantsSeams {
     pub edge_segments: usize,
     /// Vertices merged away in the two hexagon meshes by [`TINY_EDGE`] collapses.
     pub collapsed_vertices: usize,
+    /// Crossings re-solved in one face chart (`PantsParams::seam_local_crossings`).
+    pub resolved: usize,
+    /// The largest move of a re-solved crossing along its side (hyperbolic length).
+    pub max_resolve_shift: f64,
+    /// The shortest seam segment (hyperbolic length, in the walk's frame).
+    pub min_segment: f64,
 }
 
 /// The pants mesh as [`trace_and_cut`] needs it.
@@ -188,8 +217,10 @@ pub(crate) fn trace_and_cut(
     h2: &Hexagon,
     mirror_seam: usize,
     boundary_of: &dyn Fn(usize, usize) -> Option<usize>,
-    snap_tol: f64,
+    opts: SeamOptions,
 ) -> Result<PantsSeams, String> {
+    let snap_tol = opts.snap_tol;
+    let (mut resolved, mut max_resolve_shift, mut min_segment) = (0usize, 0.0f64, f64::INFINITY);
     let nf = pm.triangles.len();
     let (mut n_snapped, mut max_snap_fraction) = (0usize, 0.0f64);
     let (snapped, max_snap) = (&mut n_snapped, &mut max_snap_fraction);
@@ -298,12 +329,34 @@ pub(crate) fn trace_and_cut(
         let n_bwd = bwd.len();
         let mut pts: Vec<WalkPt> = bwd.into_iter().rev().collect();
         pts.extend(fwd);
-        let sp: Vec<SidePt> = pts.iter().map(|p| p.p).collect();
         // faces of the segments: segment t runs from point t to point t + 1 in face F_t (the
         // face leading to a point of the backward walk up to the midpoint face, the face
         // leading to the next point after it)
         let r = n_bwd - 1;
-        let faces: Vec<usize> = (0..sp.len() - 1).map(|t| if t <= r { pts[t].face } else { pts[t + 1].face }).collect();
+        let faces: Vec<usize> = (0..pts.len() - 1).map(|t| if t <= r { pts[t].face } else { pts[t + 1].face }).collect();
+        let seg_len: Vec<f64> = pts.windows(2).map(|q| distance(q[0].z, q[1].z)).collect();
+        min_segment = seg_len.iter().copied().fold(min_segment, f64::min);
+        if opts.local_crossings {
+            for i in 0..pts.len() {
+                if pts[i].p.vertex.is_some() {
+                    continue;
+                }
+                // the shorter adjacent segment's face
+                let Some(t) = [i.wrapping_sub(1), i].into_iter().filter(|&t| t < seg_len.len()).min_by(|&x, &y| seg_len[x].total_cmp(&seg_len[y])) else {
+                    continue;
+                };
+                let f = faces[t];
+                let (Some(x), Some(zf)) = (pos_in(&mesh, f, pts[i].p), frames.get(&f)) else { continue };
+                let k = (x.floor() as usize).min(2);
+                if let Some(s) = local_fraction(pm.face_lengths[f], zf, (u, e), k) {
+                    let side_len = pm.face_lengths[f][(k + 2) % 3];
+                    max_resolve_shift = max_resolve_shift.max((s - (x - k as f64)).abs() * side_len);
+                    pts[i].p = SidePt { face: f, side: k, s, vertex: None };
+                    resolved += 1;
+                }
+            }
+        }
+        let sp: Vec<SidePt> = pts.iter().map(|p| p.p).collect();
         let pos3 = |p: &SidePt| -> Option<[f64; 3]> {
             if pm.positions.is_empty() {
                 return None;
@@ -343,7 +396,39 @@ pub(crate) fn trace_and_cut(
     let mut out = cut_hexagons(pm, &mesh, &points, &seam_faces, &frames, seams, h1, h2, mirror_seam)?;
     out.snapped = n_snapped;
     out.max_snap_fraction = max_snap_fraction;
+    out.resolved = resolved;
+    out.max_resolve_shift = max_resolve_shift;
+    out.min_segment = min_segment;
     Ok(out)
+}
+
+/// The hyperbolic fraction (from corner `k`) where the seam line with Klein ideal end points
+/// `ends` (hexagon frame) crosses side `k` of a face with lengths `l` developed at corners `zf`
+/// (hexagon frame), solved in the face's own layout ([`local_layout`]; see
+/// [`SeamOptions::local_crossings`]). `None` when the line misses the side's inside there.
+fn local_fraction(l: [f64; 3], zf: &[C64; 3], ends: ([f64; 2], [f64; 2]), k: usize) -> Option<f64> {
+    let zl = local_layout(l).ok()?;
+    // the inverse of local_to_frame(zf): w = conj(rot) · to_origin(z0, z)
+    let rot = to_origin(zf[0], zf[1]).unit();
+    let back = |p: [f64; 2]| (rot.conj() * to_origin(zf[0], C64::new(p[0], p[1]))).unit();
+    let (a, b) = (back(ends.0), back(ends.1));
+    // the line as a point near the face (the chord's midpoint) and a direction
+    let (p0, d) = ((a + b).scale(0.5), b - a);
+    let kl = zl.map(klein);
+    let o = |c: [f64; 2]| d.re * (c[1] - p0.im) - d.im * (c[0] - p0.re);
+    let (pa, pb) = (kl[k], kl[(k + 1) % 3]);
+    let (oa, ob) = (o(pa), o(pb));
+    if !(oa != ob) {
+        return None;
+    }
+    let t = oa / (oa - ob);
+    if !(t > 0.0 && t < 1.0) {
+        return None;
+    }
+    let x = [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])];
+    let dk = distance(zl[k], zl[(k + 1) % 3]);
+    let s = distance(zl[k], kpoint_to_poincare(x)) / dk;
+    (s > 0.0 && s < 1.0).then_some(s)
 }
 
 /// A point of the boundary of a face being split: vertex id and position `k + s`.
@@ -730,5 +815,5 @@ fn cut_hexagons(
         let report = verify::pants::hexagon_mesh(&mt, &ml, &corners, &poincare, &hex.poincare);
         meshes.push(HexagonMesh { triangles: mt, positions: mp, face_lengths: ml, face_origin: mo, corners, poincare, klein: klein_pts, report });
     }
-    Ok(PantsSeams { seams, meshes, split_faces: chords.len(), snapped: 0, max_snap_fraction: 0.0, edge_segments, collapsed_vertices: collapsed })
+    Ok(PantsSeams { seams, meshes, split_faces: chords.len(), snapped: 0, max_snap_fraction: 0.0, edge_segments, collapsed_vertices: collapsed, resolved: 0, max_resolve_shift: 0.0, min_segment: 0.0 })
 }
