@@ -52,8 +52,47 @@ fn landmark_case(k: u32) {
     }
 }
 
+/// `diag`: for each hexagon mesh corner off π/2 by more than 1e-7, the faces at it (lengths,
+/// angle there, pants face), and every face not strictly counter-clockwise in the Klein layout.
+fn diagnose(d: &conformal::registration::pants::PantsDecomposition) {
+    use conformal::hyperbolic::cosine_law::{angles_from_lengths, Geometry};
+    for (p, pa) in d.pants.iter().enumerate() {
+        let Ok(s) = &pa.hexagons.seams else { continue };
+        for (j, seam) in s.seams.iter().enumerate() {
+            let c = &seam.crossings;
+            let show = |i: usize| format!("f{} k{} s{:.17e} v{:?}", c[i].face, c[i].side, c[i].s, c[i].vertex);
+            println!("  pants{p} seam{j}: {} crossings; first {} | {} ; last {} | {}", c.len(), show(0), show(1), show(c.len() - 1), show(c.len() - 2));
+        }
+        for (h, m) in s.meshes.iter().enumerate() {
+            for (ci, &cv) in m.corners.iter().enumerate() {
+                let err = (m.report.corner_angles[ci] - std::f64::consts::FRAC_PI_2).abs();
+                if err <= 1e-7 {
+                    continue;
+                }
+                println!("  pants{p} hexmesh{h} corner{ci} (vertex {cv}) off {err:.3e}:");
+                for (f, t) in m.triangles.iter().enumerate() {
+                    if let Some(k) = t.iter().position(|&v| v == cv) {
+                        let l = m.face_lengths[f];
+                        let a = angles_from_lengths(Geometry::Hyperbolic, l).map(|a| a[k]).unwrap_or(f64::NAN);
+                        let o = m.face_origin[f];
+                        println!("    face {f} {t:?} corner {k} angle {a:.17e} lengths {l:?} pants face {o} {:?} lengths {:?}", pa.triangles[o], pa.face_lengths[o]);
+                    }
+                }
+            }
+            for (f, t) in m.triangles.iter().enumerate() {
+                let k = t.map(|v| m.klein[v as usize]);
+                let o = (k[1][0] - k[0][0]) * (k[2][1] - k[0][1]) - (k[1][1] - k[0][1]) * (k[2][0] - k[0][0]);
+                if !(o > 0.0) {
+                    println!("  pants{p} hexmesh{h} face {f} {t:?} Klein orientation {o:e} lengths {:?} pants face {}", m.face_lengths[f], m.face_origin[f]);
+                }
+            }
+        }
+    }
+}
+
 fn main() {
     let ico: u32 = std::env::args().skip(1).find_map(|a| a.strip_prefix("ico=").and_then(|x| x.parse().ok())).unwrap_or(5);
+    let diag = std::env::args().skip(1).any(|a| a == "diag");
     let res: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let res = if res.is_empty() { vec![70, 140] } else { res };
     println!("size\tvertices\tflow_s\tlayout_group_s\tpants_s\tcurves_s\tcut_s\tseams_s\tratio_pants_over_flow\tall_checks_passed\thexagon_meshes");
@@ -86,6 +125,9 @@ fn main() {
                 println!("  stages: charts {:.3} s, curves {:.3} s, cut {:.3} s, pants checks {:.3} s, hexagons {:.3} s", st("charts"), st("curves"), st("cut"), st("pants_checks"), st("hexagons"));
                 for c in d.report.failed_checks() {
                     println!("  failed: {}", conformal::report::failed_check_line(c));
+                }
+                if diag {
+                    diagnose(&d);
                 }
             }
             Err(e) => println!("genus_surface(2,{r})\t{}\t{flow:.3}\t-\t{secs:.3}\t-\t-\t-\terror: {e}", he.n_vertices()),
