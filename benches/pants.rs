@@ -93,6 +93,9 @@ fn diagnose(d: &conformal::registration::pants::PantsDecomposition) {
 fn main() {
     let ico: u32 = std::env::args().skip(1).find_map(|a| a.strip_prefix("ico=").and_then(|x| x.parse().ok())).unwrap_or(5);
     let diag = std::env::args().skip(1).any(|a| a == "diag");
+    // experiment knobs: snap=TOL (PantsParams::seam_snap_tolerance), nolocal (seam_local_crossings off)
+    let snap: Option<f64> = std::env::args().skip(1).find_map(|a| a.strip_prefix("snap=").and_then(|x| x.parse().ok()));
+    let nolocal = std::env::args().skip(1).any(|a| a == "nolocal");
     let res: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let res = if res.is_empty() { vec![70, 140] } else { res };
     println!("size\tvertices\tflow_s\tlayout_group_s\tpants_s\tcurves_s\tcut_s\tseams_s\tratio_pants_over_flow\tall_checks_passed\thexagon_meshes");
@@ -105,7 +108,11 @@ fn main() {
         let stage = |n: &str| u.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
         let flow = stage("flow");
         let t = Instant::now();
-        let p = PantsParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        let mut p = PantsParams { policy: CheckPolicy::Lenient, ..Default::default() };
+        if let Some(t) = snap {
+            p.seam_snap_tolerance = t;
+        }
+        p.seam_local_crossings = !nolocal;
         let d = decompose(&u, Some(m.positions()), &p);
         let secs = t.elapsed().as_secs_f64();
         match d {

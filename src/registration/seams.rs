@@ -337,22 +337,75 @@ pub(crate) fn trace_and_cut(
         let seg_len: Vec<f64> = pts.windows(2).map(|q| distance(q[0].z, q[1].z)).collect();
         min_segment = seg_len.iter().copied().fold(min_segment, f64::min);
         if opts.local_crossings {
-            for i in 0..pts.len() {
-                if pts[i].p.vertex.is_some() {
+            let size = |f: usize| pm.face_lengths[f][0].max(pm.face_lengths[f][1]).max(pm.face_lengths[f][2]);
+            let nseg = seg_len.len();
+            let short: Vec<bool> = (0..nseg).map(|t| seg_len[t] < SHORT_SEGMENT * size(faces[t])).collect();
+            let mut done = vec![false; pts.len()];
+            let mut record = |pts: &mut Vec<WalkPt>, i: usize, f: usize, k: usize, s: f64, x: f64| {
+                let side_len = pm.face_lengths[f][(k + 2) % 3];
+                max_resolve_shift = max_resolve_shift.max((s - (x - k as f64)).abs() * side_len);
+                pts[i].p = SidePt { face: f, side: k, s, vertex: None };
+                resolved += 1;
+            };
+            // runs of short segments: every crossing of a run (its two ends included) solved in
+            // the own layout of the face of its shortest segment, the run's other faces
+            // developed into that layout across the crossed sides
+            let mut t = 0;
+            while t < nseg {
+                if !short[t] {
+                    t += 1;
                     continue;
                 }
-                // the shorter adjacent segment's face
-                let Some(t) = [i.wrapping_sub(1), i].into_iter().filter(|&t| t < seg_len.len()).min_by(|&x, &y| seg_len[x].total_cmp(&seg_len[y])) else {
+                let t0 = t;
+                while t < nseg && short[t] {
+                    t += 1;
+                }
+                let t1 = t;
+                let ta = (t0..t1).min_by(|&x, &y| seg_len[x].total_cmp(&seg_len[y])).unwrap_or(t0);
+                let fa = faces[ta];
+                let (Some(zf), Ok(za)) = (frames.get(&fa), local_layout(pm.face_lengths[fa])) else { continue };
+                let line = local_line(zf, (u, e));
+                for fwd in [true, false] {
+                    let (mut f, mut z, mut seg) = (fa, za, ta);
+                    loop {
+                        let i = if fwd { seg + 1 } else { seg };
+                        if pts[i].p.vertex.is_some() {
+                            break;
+                        }
+                        let Some(x) = pos_in(&mesh, f, pts[i].p) else { break };
+                        let k = (x.floor() as usize).min(2);
+                        if !done[i] {
+                            if let Some(s) = line_fraction(&z, line, k) {
+                                record(&mut pts, i, f, k, s, x);
+                                done[i] = true;
+                            }
+                        }
+                        let next = if fwd { seg + 1 } else { seg.wrapping_sub(1) };
+                        if next < t0 || next >= t1 {
+                            break;
+                        }
+                        let Ok(Some((g, _, zg))) = develop_neighbour(&mesh, pm.face_lengths, f, &z, k) else { break };
+                        if g != faces[next] {
+                            break;
+                        }
+                        (f, z, seg) = (g, zg, next);
+                    }
+                }
+            }
+            // the other crossings: in the face of their shorter adjacent segment
+            for i in 0..pts.len() {
+                if done[i] || pts[i].p.vertex.is_some() {
+                    continue;
+                }
+                let Some(t) = [i.wrapping_sub(1), i].into_iter().filter(|&t| t < nseg).min_by(|&x, &y| seg_len[x].total_cmp(&seg_len[y])) else {
                     continue;
                 };
                 let f = faces[t];
                 let (Some(x), Some(zf)) = (pos_in(&mesh, f, pts[i].p), frames.get(&f)) else { continue };
                 let k = (x.floor() as usize).min(2);
-                if let Some(s) = local_fraction(pm.face_lengths[f], zf, (u, e), k) {
-                    let side_len = pm.face_lengths[f][(k + 2) % 3];
-                    max_resolve_shift = max_resolve_shift.max((s - (x - k as f64)).abs() * side_len);
-                    pts[i].p = SidePt { face: f, side: k, s, vertex: None };
-                    resolved += 1;
+                let Ok(zl) = local_layout(pm.face_lengths[f]) else { continue };
+                if let Some(s) = line_fraction(&zl, local_line(zf, (u, e)), k) {
+                    record(&mut pts, i, f, k, s, x);
                 }
             }
         }
@@ -402,19 +455,27 @@ pub(crate) fn trace_and_cut(
     Ok(out)
 }
 
-/// The hyperbolic fraction (from corner `k`) where the seam line with Klein ideal end points
-/// `ends` (hexagon frame) crosses side `k` of a face with lengths `l` developed at corners `zf`
-/// (hexagon frame), solved in the face's own layout ([`local_layout`]; see
-/// [`SeamOptions::local_crossings`]). `None` when the line misses the side's inside there.
-fn local_fraction(l: [f64; 3], zf: &[C64; 3], ends: ([f64; 2], [f64; 2]), k: usize) -> Option<f64> {
-    let zl = local_layout(l).ok()?;
+/// A seam segment shorter than this times its face's longest side is solved with its
+/// neighbours in one face layout ([`SeamOptions::local_crossings`]).
+const SHORT_SEGMENT: f64 = 1e-3;
+
+/// The seam line with Klein ideal end points `ends` (hexagon frame) in the own layout
+/// ([`local_layout`]) of a face developed at corners `zf` (hexagon frame), as a point near the
+/// face (the chord's midpoint, Klein) and a direction (see [`SeamOptions::local_crossings`]).
+fn local_line(zf: &[C64; 3], ends: ([f64; 2], [f64; 2])) -> (C64, C64) {
     // the inverse of local_to_frame(zf): w = conj(rot) · to_origin(z0, z)
     let rot = to_origin(zf[0], zf[1]).unit();
     let back = |p: [f64; 2]| (rot.conj() * to_origin(zf[0], C64::new(p[0], p[1]))).unit();
     let (a, b) = (back(ends.0), back(ends.1));
-    // the line as a point near the face (the chord's midpoint) and a direction
-    let (p0, d) = ((a + b).scale(0.5), b - a);
-    let kl = zl.map(klein);
+    ((a + b).scale(0.5), b - a)
+}
+
+/// The hyperbolic fraction (from corner `k`) where `line` ([`local_line`]) crosses side `k`
+/// of the face with corners `z` (Poincaré, the same layout); `None` when it misses the side's
+/// inside there.
+fn line_fraction(z: &[C64; 3], line: (C64, C64), k: usize) -> Option<f64> {
+    let (p0, d) = line;
+    let kl = z.map(klein);
     let o = |c: [f64; 2]| d.re * (c[1] - p0.im) - d.im * (c[0] - p0.re);
     let (pa, pb) = (kl[k], kl[(k + 1) % 3]);
     let (oa, ob) = (o(pa), o(pb));
@@ -426,8 +487,8 @@ fn local_fraction(l: [f64; 3], zf: &[C64; 3], ends: ([f64; 2], [f64; 2]), k: usi
         return None;
     }
     let x = [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])];
-    let dk = distance(zl[k], zl[(k + 1) % 3]);
-    let s = distance(zl[k], kpoint_to_poincare(x)) / dk;
+    let dk = distance(z[k], z[(k + 1) % 3]);
+    let s = distance(z[k], kpoint_to_poincare(x)) / dk;
     (s > 0.0 && s < 1.0).then_some(s)
 }
 

@@ -71,7 +71,7 @@ pub(super) fn sign_left(s: Sign) -> bool {
 
 /// The neighbour of `face` (corners `z` in the walk's frame) across its side `k`, developed
 /// from its lengths: its face, the twin side, its corners; `None` at the pants boundary.
-fn develop_neighbour(mesh: &HalfEdgeMesh, lengths: &[[f64; 3]], face: usize, z0: &[C64; 3], k: usize) -> Result<Option<(usize, usize, [C64; 3])>, String> {
+pub(super) fn develop_neighbour(mesh: &HalfEdgeMesh, lengths: &[[f64; 3]], face: usize, z0: &[C64; 3], k: usize) -> Result<Option<(usize, usize, [C64; 3])>, String> {
     let h = HalfedgeId::from_idx(3 * face + k);
     let t = mesh.twin(h);
     let Some(g) = mesh.face(t) else { return Ok(None) };
