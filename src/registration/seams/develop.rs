@@ -2,9 +2,9 @@
 //! (best-conditioned vertex first), for [`super`].
 use super::*;
 
-/// Edges of a hexagon mesh shorter than this times the mean longest side of its faces, and
-/// than this times the longest side of every (not tiny) face at their ends, are collapsed
-/// ([`collapse_tiny_edges`]).
+/// Edges of a hexagon mesh shorter than this times the mean longest side of its faces (and,
+/// at one of its six corners, than this times the longest side of every face at their ends
+/// that is not tiny itself) are collapsed ([`collapse_tiny_edges`]).
 pub const TINY_EDGE: f64 = 1e-8;
 
 /// Collapse the edges of a hexagon mesh shorter than [`TINY_EDGE`] times its mean face size:
@@ -69,17 +69,22 @@ pub(super) fn collapse_tiny_edges(tris: &mut Vec<[u32; 3]>, lengths: &mut Vec<[f
             continue;
         }
         let (a, b) = (tris[f][(k + 1) % 3] as usize, tris[f][(k + 2) % 3] as usize);
-        // tiny also against the faces at its ends (those that are not tiny themselves): the
-        // faces moved keep their lengths, so their angles at the merged vertex move by about
-        // the edge over their size (a 4e-11 edge beside the 1e-5 pieces a seam cuts at a foot
-        // turned a right corner by 5e-6)
-        let local = faces_of[a]
+        // at a corner (a seam foot), tiny also against the faces at its ends (those that are
+        // not tiny themselves): the faces moved keep their lengths, so their angles at the
+        // merged vertex move by about the edge over their size (a 2.8e-11 edge beside the 1e-5
+        // pieces a seam cuts at a foot turned a right corner by 5e-6 on genus_surface(2, 140))
+        let at_corner = corners.contains(&(a as u32)) || corners.contains(&(b as u32));
+        let local = if !at_corner {
+            f64::INFINITY
+        } else {
+            faces_of[a]
             .iter()
             .chain(faces_of[b].iter())
             .filter(|&&g| alive[g])
             .map(|&g| lengths[g][0].max(lengths[g][1]).max(lengths[g][2]))
             .filter(|&m| m >= delta)
-            .fold(f64::INFINITY, f64::min);
+            .fold(f64::INFINITY, f64::min)
+        };
         if len > TINY_EDGE * local {
             continue;
         }
