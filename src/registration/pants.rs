@@ -583,7 +583,7 @@ pub fn decompose(
         }
         if let Ok(s) = &hex.seams {
             report.measure(&format!("pants{p}_seams_snapped"), s.snapped as f64, format!("seam crossings AT a mesh vertex (within {:e} of the chord relative to the face size, or exactly on it); {} seam segments run along mesh edges; {} vertices merged by tiny-edge collapses in the hexagon meshes", params.seam_snap_tolerance, s.edge_segments, s.collapsed_vertices));
-            report.measure(&format!("pants{p}_seams_resolved"), s.resolved as f64, format!("seam crossings re-solved in the own chart of the face of their shorter adjacent segment; largest move {:.3e} (hyperbolic), shortest seam segment {:.3e}", s.max_resolve_shift, s.min_segment));
+            report.measure(&format!("pants{p}_seams_resolved"), s.resolved as f64, format!("seam crossings re-solved in one face layout (a run of segments shorter than 1e-3 of their faces together, in the layout of its shortest segment's face; others in that of their shorter adjacent segment); largest move {:.3e} (hyperbolic), shortest seam segment {:.3e}", s.max_resolve_shift, s.min_segment));
             report.measure(&format!("pants{p}_seams_max_snap_fraction"), s.max_snap_fraction, "largest distance to its chord of a vertex taken as ON a seam, relative to its face's Klein size");
         }
         pants_out.push(Pants { boundaries, faces: faces.clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex });

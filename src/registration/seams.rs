@@ -87,13 +87,18 @@ pub(crate) struct SeamOptions {
     /// the origin and each fraction carries a rounding of about `ε·e^{2r}` in Klein units —
     /// independent for the two ends of a segment. A segment of length `δ` (the seam passing
     /// `δ` from a vertex, e.g. 4.5e-9 on `genus_surface(2, 40)`, face size 7.2e-3) then turns
-    /// by that rounding over `δ` (1e-5 rad measured), and with it the angle the seam makes with
-    /// the boundary at a foot. With this option each crossing is recomputed in the own layout
+    /// by that rounding over `δ`, and with it the angle the seam makes with the boundary at a
+    /// foot (without this option: right corners 1.0–1.2e-7 off at r = 40, tolerance 1e-7). With this option each crossing is recomputed in the own layout
     /// ([`local_layout`], the chart the cut measures the piece lengths in) of the face of its
     /// **shorter** adjacent segment, from the seam's line pulled back into that chart and
     /// written as a point near the face (the chord's midpoint) and a direction: the two ends of
     /// a short segment lie on one line in one frame, so the segment turns by the line's error
-    /// (≈ ε), not by the rounding of its ends over its length. The crossing stays one point of
+    /// (≈ ε), not by the rounding of its ends over its length. Where the seam passes near a
+    /// vertex of several faces (a run of consecutive segments shorter than `SHORT_SEGMENT` =
+    /// 1e-3 of their faces: on `genus_surface(2, 140)` a 2.8e-11 segment in a cutting-curve
+    /// needle next to a 1e-14 one in its sliver), the whole run is solved in the layout of the
+    /// face of its shortest segment, the run's other faces developed into it across the
+    /// crossed sides (`develop_neighbour`). The crossing stays one point of
     /// its side shared by both faces (a single fraction); which side of it each vertex lies
     /// on is still the walk's exact decision (a re-solved fraction outside (0, 1) keeps the
     /// walk's).
