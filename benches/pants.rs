@@ -83,7 +83,17 @@ fn diagnose(d: &conformal::registration::pants::PantsDecomposition) {
                 let k = t.map(|v| m.klein[v as usize]);
                 let o = (k[1][0] - k[0][0]) * (k[2][1] - k[0][1]) - (k[1][1] - k[0][1]) * (k[2][0] - k[0][0]);
                 if !(o > 0.0) {
-                    println!("  pants{p} hexmesh{h} face {f} {t:?} Klein orientation {o:e} lengths {:?} pants face {}", m.face_lengths[f], m.face_origin[f]);
+                    // per side: the neighbour across it (None: boundary) and its lengths
+                    let nb: Vec<String> = (0..3)
+                        .map(|s| {
+                            let (a, b) = (t[(s + 1) % 3], t[(s + 2) % 3]);
+                            match m.triangles.iter().position(|u| (0..3).any(|i| u[i] == b && u[(i + 1) % 3] == a)) {
+                                Some(g) => format!("side {s}: face {g} {:?} {:?}", m.triangles[g], m.face_lengths[g]),
+                                None => format!("side {s}: boundary"),
+                            }
+                        })
+                        .collect();
+                    println!("  pants{p} hexmesh{h} face {f} {t:?} Klein orientation {o:e} lengths {:?} pants face {}; {}", m.face_lengths[f], m.face_origin[f], nb.join("; "));
                 }
             }
         }
@@ -93,9 +103,10 @@ fn diagnose(d: &conformal::registration::pants::PantsDecomposition) {
 fn main() {
     let ico: u32 = std::env::args().skip(1).find_map(|a| a.strip_prefix("ico=").and_then(|x| x.parse().ok())).unwrap_or(5);
     let diag = std::env::args().skip(1).any(|a| a == "diag");
-    // experiment knobs: snap=TOL (PantsParams::seam_snap_tolerance), nolocal (seam_local_crossings off)
+    // experiment knobs: snap=TOL (PantsParams::seam_snap_tolerance), nolocal (seam_local_crossings off), noflip (seam_flip_flat off)
     let snap: Option<f64> = std::env::args().skip(1).find_map(|a| a.strip_prefix("snap=").and_then(|x| x.parse().ok()));
     let nolocal = std::env::args().skip(1).any(|a| a == "nolocal");
+    let noflip = std::env::args().skip(1).any(|a| a == "noflip");
     let res: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let res = if res.is_empty() { vec![70, 140] } else { res };
     println!("size\tvertices\tflow_s\tlayout_group_s\tpants_s\tcurves_s\tcut_s\tseams_s\tratio_pants_over_flow\tall_checks_passed\thexagon_meshes");
@@ -113,6 +124,7 @@ fn main() {
             p.seam_snap_tolerance = t;
         }
         p.seam_local_crossings = !nolocal;
+        p.seam_flip_flat = !noflip;
         let d = decompose(&u, Some(m.positions()), &p);
         let secs = t.elapsed().as_secs_f64();
         match d {

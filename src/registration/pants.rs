@@ -103,6 +103,11 @@ pub struct PantsParams {
     /// hexagon frame), whose rounding turns a 4.5e-9 segment by 1e-5 rad on
     /// `genus_surface(2, 40)`.
     pub seam_local_crossings: bool,
+    /// Flip the side opposite the ≈π corner of each flat hexagon-mesh face (altitude below
+    /// [`super::seams::FLAT_FACE`] = 1e-8 of the mean face size), intrinsically (default
+    /// `true`): such faces (a seam crossing within ~1e-9 of a cutting-curve needle's corner on
+    /// `genus_surface(2, 70)`) are laid out clockwise by rounding. `false` leaves them.
+    pub seam_flip_flat: bool,
     /// What a failed check does.
     pub policy: CheckPolicy,
 }
@@ -121,6 +126,7 @@ impl Default for PantsParams {
             hexagon_meshes: true,
             seam_snap_tolerance: super::seams::SEAM_SNAP_TOLERANCE,
             seam_local_crossings: true,
+            seam_flip_flat: true,
             policy: CheckPolicy::Gate,
         }
     }
@@ -576,13 +582,13 @@ pub fn decompose(
             }))
             .collect();
         let th = std::time::Instant::now();
-        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, super::seams::SeamOptions { snap_tol: params.seam_snap_tolerance, local_crossings: params.seam_local_crossings }).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, super::seams::SeamOptions { snap_tol: params.seam_snap_tolerance, local_crossings: params.seam_local_crossings, flip_flat: params.seam_flip_flat }).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
         hex_secs += th.elapsed().as_secs_f64();
         for c in hex.checks(p, params) {
             report.push_check(c);
         }
         if let Ok(s) = &hex.seams {
-            report.measure(&format!("pants{p}_seams_snapped"), s.snapped as f64, format!("seam crossings AT a mesh vertex (within {:e} of the chord relative to the face size, or exactly on it); {} seam segments run along mesh edges; {} vertices merged by tiny-edge collapses in the hexagon meshes", params.seam_snap_tolerance, s.edge_segments, s.collapsed_vertices));
+            report.measure(&format!("pants{p}_seams_snapped"), s.snapped as f64, format!("seam crossings AT a mesh vertex (within {:e} of the chord relative to the face size, or exactly on it); {} seam segments run along mesh edges; {} vertices merged by tiny-edge collapses in the hexagon meshes; {} flat faces flipped, {} on the boundary removed ({} left)", params.seam_snap_tolerance, s.edge_segments, s.collapsed_vertices, s.flipped_edges, s.flat_faces_removed, s.flat_faces_left));
             report.measure(&format!("pants{p}_seams_resolved"), s.resolved as f64, format!("seam crossings re-solved in one face layout (a run of segments shorter than 1e-3 of their faces together, in the layout of its shortest segment's face; others in that of their shorter adjacent segment); largest move {:.3e} (hyperbolic), shortest seam segment {:.3e}", s.max_resolve_shift, s.min_segment));
             report.measure(&format!("pants{p}_seams_max_snap_fraction"), s.max_snap_fraction, "largest distance to its chord of a vertex taken as ON a seam, relative to its face's Klein size");
         }

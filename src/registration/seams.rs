@@ -103,6 +103,10 @@ pub(crate) struct SeamOptions {
     /// on is still the walk's exact decision (a re-solved fraction outside (0, 1) keeps the
     /// walk's).
     pub local_crossings: bool,
+    /// Flip the side opposite the ≈π corner of each flat hexagon-mesh face
+    /// (`PantsParams::seam_flip_flat`; [`flip::flip_flat_faces`], altitude below
+    /// [`flip::FLAT_FACE`] of the mean face size).
+    pub flip_flat: bool,
 }
 
 /// A seam traced on the pants mesh.
@@ -167,6 +171,13 @@ pub struct PantsSeams {
     pub max_resolve_shift: f64,
     /// The shortest seam segment (hyperbolic length, in the walk's frame).
     pub min_segment: f64,
+    /// Intrinsic flips of flat faces ([`flip::FLAT_FACE`]) in the two hexagon meshes.
+    pub flipped_edges: usize,
+    /// Flat faces on the boundary removed (their flat corner joins the boundary).
+    pub flat_faces_removed: usize,
+    /// Flat faces left in the two hexagon meshes (their long side on the boundary, or not
+    /// flippable): 0 on every tested case.
+    pub flat_faces_left: usize,
 }
 
 /// The pants mesh as [`trace_and_cut`] needs it.
@@ -180,7 +191,9 @@ pub(crate) struct PantsMeshRef<'a> {
 use super::geodesics::{klein_of as klein, kpoint_to_poincare, orient_value};
 
 mod develop;
+mod flip;
 mod walk;
+pub use flip::FLAT_FACE;
 pub use develop::TINY_EDGE;
 use develop::*;
 use walk::*;
@@ -451,7 +464,7 @@ pub(crate) fn trace_and_cut(
         points.push(sp);
         seam_faces.push(faces);
     }
-    let mut out = cut_hexagons(pm, &mesh, &points, &seam_faces, &frames, seams, h1, h2, mirror_seam)?;
+    let mut out = cut_hexagons(pm, &mesh, &points, &seam_faces, &frames, seams, h1, h2, mirror_seam, opts.flip_flat)?;
     out.snapped = n_snapped;
     out.max_snap_fraction = max_snap_fraction;
     out.resolved = resolved;
@@ -528,6 +541,7 @@ fn cut_hexagons(
     h1: &Hexagon,
     h2: &Hexagon,
     mirror_seam: usize,
+    flip_flat: bool,
 ) -> Result<PantsSeams, String> {
     let nv = pm.n_vertices as u32;
     let mut next = nv;
@@ -827,6 +841,7 @@ fn cut_hexagons(
     };
     let mut meshes = Vec::with_capacity(2);
     let mut collapsed = 0usize;
+    let (mut flipped, mut flat_removed, mut flat_left) = (0usize, 0usize, 0usize);
     for (hl, hex) in [(0u8, h1), (1u8, h2)] {
         let mut map: Vec<u32> = vec![u32::MAX; next as usize];
         let mut n_map = 0u32;
@@ -869,6 +884,19 @@ fn cut_hexagons(
         let gf: Vec<usize> = kept.iter().map(|&i| gf[i]).collect();
         let seedable: Vec<bool> = kept.iter().map(|&i| seedable[i]).collect();
         mo = kept.iter().map(|&i| mo[i]).collect();
+        // flat faces: their side opposite the ≈π corner flipped (intrinsic, metric unchanged);
+        // a flipped face no longer is its piece, so it does not seed the layout
+        let mut touched = vec![false; mt.len()];
+        let mut removed = vec![false; mt.len()];
+        let (nf, nr, left) = flip::flip_flat_faces(&mut mt, &mut ml, &mut touched, &mut removed, flip_flat);
+        flipped += nf;
+        flat_removed += nr;
+        flat_left += left;
+        let keep_f: Vec<usize> = (0..mt.len()).filter(|&i| !removed[i]).collect();
+        let (mt, ml) = (keep_f.iter().map(|&i| mt[i]).collect::<Vec<_>>(), keep_f.iter().map(|&i| ml[i]).collect::<Vec<_>>());
+        let mo: Vec<usize> = keep_f.iter().map(|&i| mo[i]).collect();
+        let gf: Vec<usize> = keep_f.iter().map(|&i| gf[i]).collect();
+        let seedable: Vec<bool> = keep_f.iter().map(|&i| seedable[i] && !touched[i]).collect();
         let sf = seedable.iter().position(|&x| x).ok_or_else(|| format!("hexagon {hl}: no piece along a seam to start its layout"))?;
         // the seed's corners in the hexagon frame
         let global_f = gf[sf];
@@ -881,5 +909,5 @@ fn cut_hexagons(
         let report = verify::pants::hexagon_mesh(&mt, &ml, &corners, &poincare, &hex.poincare);
         meshes.push(HexagonMesh { triangles: mt, positions: mp, face_lengths: ml, face_origin: mo, corners, poincare, klein: klein_pts, report });
     }
-    Ok(PantsSeams { seams, meshes, split_faces: chords.len(), snapped: 0, max_snap_fraction: 0.0, edge_segments, collapsed_vertices: collapsed, resolved: 0, max_resolve_shift: 0.0, min_segment: 0.0 })
+    Ok(PantsSeams { seams, meshes, split_faces: chords.len(), snapped: 0, max_snap_fraction: 0.0, edge_segments, collapsed_vertices: collapsed, resolved: 0, max_resolve_shift: 0.0, min_segment: 0.0, flipped_edges: flipped, flat_faces_removed: flat_removed, flat_faces_left: flat_left })
 }
