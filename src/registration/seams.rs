@@ -888,7 +888,7 @@ fn cut_hexagons(
         // a flipped face no longer is its piece, so it does not seed the layout
         let mut touched = vec![false; mt.len()];
         let mut removed = vec![false; mt.len()];
-        let (nf, nr, left) = flip::flip_flat_faces(&mut mt, &mut ml, &mut touched, &mut removed, flip_flat);
+        let (nf, nr, left) = flip::flip_flat_faces(&mut mt, &mut ml, &mut touched, &mut removed, &corners, flip_flat);
         flipped += nf;
         flat_removed += nr;
         flat_left += left;

@@ -80,11 +80,12 @@ fn third_side(x: f64, y: f64, g: f64) -> f64 {
 /// flipped face overlaps it and its neighbour's); `touched[f]` is set on the faces flipped. Returns (flips, flat faces left).
 ///
 /// A flat face whose long side `pq` is on the boundary (a seam or pants boundary side: no
-/// neighbour to flip with) and whose flat corner `c` is interior is removed instead
+/// neighbour to flip with), whose flat corner `c` is interior and whose ends `p`, `q` are not
+/// among the six `corners` is removed instead
 /// (`removed[f]`): `c` joins the boundary between `p` and `q`, which then turns by `π − C`
 /// (≤ about `2·FLAT_ANGLE`) at `c` and moves by at most the face's altitude (< `FLAT_FACE` of
 /// the mean face size); the mesh stays a disk. Returns (flips, removals, flat faces left).
-pub(super) fn flip_flat_faces(tris: &mut [[u32; 3]], lengths: &mut [[f64; 3]], touched: &mut [bool], removed: &mut [bool], enabled: bool) -> (usize, usize, usize) {
+pub(super) fn flip_flat_faces(tris: &mut [[u32; 3]], lengths: &mut [[f64; 3]], touched: &mut [bool], removed: &mut [bool], corners: &[u32; 6], enabled: bool) -> (usize, usize, usize) {
     if tris.is_empty() {
         return (0, 0, 0);
     }
@@ -122,7 +123,10 @@ pub(super) fn flip_flat_faces(tris: &mut [[u32; 3]], lengths: &mut [[f64; 3]], t
                 let (x, y) = (u[(i + 1) % 3], u[(i + 2) % 3]);
                 side.contains_key(&(x, c)) && side.contains_key(&(c, y))
             });
-            if interior {
+            // not at a corner: the face's angles at p and q leave their angle sums (≈ the
+            // altitude over b, c: a removal beside a seam foot turned the right corners of
+            // genus_surface(2, 70) by 1.0e-5)
+            if interior && !corners.contains(&p) && !corners.contains(&q) {
                 for e in [(p, q), (q, c), (c, p)] {
                     side.remove(&e);
                 }
@@ -190,19 +194,22 @@ mod tests {
         assert_eq!(flat_corner(l[0], 1e-8 * 0.008), Some(0));
         assert_eq!(flat_corner(l[1], 1e-8 * 0.008), None);
         let mut touched = vec![false; 2];
-        let (n0, _, left0) = flip_flat_faces(&mut tris.clone(), &mut l.clone(), &mut touched.clone(), &mut [false; 2], false);
+        let (n0, _, left0) = flip_flat_faces(&mut tris.clone(), &mut l.clone(), &mut touched.clone(), &mut [false; 2], &[9; 6], false);
         assert_eq!((n0, left0), (0, 1));
-        let (n, r, left) = flip_flat_faces(&mut tris, &mut l, &mut touched, &mut [false; 2], true);
+        let (n, r, left) = flip_flat_faces(&mut tris, &mut l, &mut touched, &mut [false; 2], &[9; 6], true);
         assert_eq!((n, r, left), (1, 0, 0));
         assert_eq!(tris, vec![[0, 1, 3], [0, 3, 2]]);
+        // the flat face fixes its angle at p (≈ 2.5e-10) from its rounded lengths only to about
+        // sqrt(ulp(|pq|)/|pc|) ≈ 1e-8 rad, so |cd| to about |pc|·1e-8 ≈ 2e-13 (1e-11 relative)
         let cd = len(zc, zd);
-        assert!((l[0][1] - cd).abs() <= 1e-12 * cd, "{} vs {cd}", l[0][1]);
+        assert!((l[0][1] - cd).abs() <= 2e-13, "{} vs {cd}", l[0][1]);
         assert_eq!(l[1][2], l[0][1]);
         assert_eq!(touched, vec![true, true]);
         // the flip keeps the metric: the flipped faces laid out from the new lengths put q
         // where it was
         let z = super::super::develop::develop(&tris, &l, 4, 0, [zc, zp, zd]).expect("layout");
-        assert!((z[2] - zq).abs() <= 1e-14, "q at {:?}, was {zq:?}", z[2]);
+        // (to the same 2e-13 as |cd|)
+        assert!((z[2] - zq).abs() <= 2e-13, "q at {:?}, was {zq:?}", z[2]);
     }
 
     /// A needle (sides 1.09e-5, 1.09e-5 + 1.4e-16, 2.8e-11: angles ≈ π/2, π/2, 0, as beside a
@@ -220,7 +227,7 @@ mod tests {
         let l = [0.01, 0.006, 0.004];
         let mut tris = vec![[0u32, 1, 2]];
         let mut ls = vec![l];
-        let (n, r, left) = flip_flat_faces(&mut tris, &mut ls, &mut [false], &mut [false], true);
+        let (n, r, left) = flip_flat_faces(&mut tris, &mut ls, &mut [false], &mut [false], &[9; 6], true);
         assert_eq!((n, r, left), (0, 0, 1));
         assert_eq!(tris, vec![[0, 1, 2]]);
     }
@@ -237,11 +244,14 @@ mod tests {
         let tris = vec![[0u32, 1, 2], [0, 2, 3], [0, 3, 1]];
         let l = vec![f(zc, zp, zq), f(zc, zq, zx), f(zc, zx, zp)];
         let mut removed = vec![false; 3];
-        let (n, r, left) = flip_flat_faces(&mut tris.clone(), &mut l.clone(), &mut [false; 3], &mut removed, true);
+        let (n, r, left) = flip_flat_faces(&mut tris.clone(), &mut l.clone(), &mut [false; 3], &mut removed, &[9; 6], true);
         assert_eq!((n, r, left), (0, 1, 0));
         assert_eq!(removed, vec![true, false, false]);
         let mut removed = vec![false; 3];
-        let (_, r0, left0) = flip_flat_faces(&mut tris.clone(), &mut l.clone(), &mut [false; 3], &mut removed, false);
+        let (_, r0, left0) = flip_flat_faces(&mut tris.clone(), &mut l.clone(), &mut [false; 3], &mut removed, &[9; 6], false);
         assert_eq!((r0, left0), (0, 1));
+        // p a hexagon corner: kept (its angle at p is part of the corner's sum)
+        let (_, r1, left1) = flip_flat_faces(&mut tris.clone(), &mut l.clone(), &mut [false; 3], &mut [false; 3], &[1, 9, 9, 9, 9, 9], true);
+        assert_eq!((r1, left1), (0, 1));
     }
 }
