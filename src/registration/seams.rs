@@ -77,6 +77,38 @@ pub struct SeamCrossing {
 /// 1e-8 at worst, a tenth of its check's tolerance).
 pub const SEAM_SNAP_TOLERANCE: f64 = 1e-8;
 
+/// How [`trace_and_cut`] places the seam crossings.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SeamOptions {
+    /// [`SEAM_SNAP_TOLERANCE`] (`PantsParams::seam_snap_tolerance`).
+    pub snap_tol: f64,
+    /// Re-solve each crossing in one face chart (`PantsParams::seam_local_crossings`): the
+    /// walk decides its crossings in the developed hexagon frame, where a face lies far from
+    /// the origin and each fraction carries a rounding of about `ε·e^{2r}` in Klein units —
+    /// independent for the two ends of a segment. A segment of length `δ` (the seam passing
+    /// `δ` from a vertex, e.g. 4.5e-9 on `genus_surface(2, 40)`, face size 7.2e-3) then turns
+    /// by that rounding over `δ`, and with it the angle the seam makes with the boundary at a
+    /// foot (without this option: right corners 1.0–1.2e-7 off at r = 40, tolerance 1e-7). With this option each crossing is recomputed in the own layout
+    /// ([`local_layout`], the chart the cut measures the piece lengths in) of the face of its
+    /// **shorter** adjacent segment, from the seam's line pulled back into that chart and
+    /// written as a point near the face (the chord's midpoint) and a direction: the two ends of
+    /// a short segment lie on one line in one frame, so the segment turns by the line's error
+    /// (≈ ε), not by the rounding of its ends over its length. Where the seam passes near a
+    /// vertex of several faces (a run of consecutive segments shorter than `SHORT_SEGMENT` =
+    /// 1e-3 of their faces: on `genus_surface(2, 140)` a 2.8e-11 segment in a cutting-curve
+    /// needle next to a 1e-14 one in its sliver), the whole run is solved in the layout of the
+    /// face of its shortest segment, the run's other faces developed into it across the
+    /// crossed sides (`develop_neighbour`). The crossing stays one point of
+    /// its side shared by both faces (a single fraction); which side of it each vertex lies
+    /// on is still the walk's exact decision (a re-solved fraction outside (0, 1) keeps the
+    /// walk's).
+    pub local_crossings: bool,
+    /// Flip the side opposite the ≈π corner of each flat hexagon-mesh face
+    /// (`PantsParams::seam_flip_flat`; [`flip::flip_flat_faces`], altitude below
+    /// [`flip::FLAT_FACE`] of the mean face size).
+    pub flip_flat: bool,
+}
+
 /// A seam traced on the pants mesh.
 #[derive(Debug, Clone)]
 pub struct Seam {
@@ -133,6 +165,19 @@ pub struct PantsSeams {
     pub edge_segments: usize,
     /// Vertices merged away in the two hexagon meshes by [`TINY_EDGE`] collapses.
     pub collapsed_vertices: usize,
+    /// Crossings re-solved in one face chart (`PantsParams::seam_local_crossings`).
+    pub resolved: usize,
+    /// The largest move of a re-solved crossing along its side (hyperbolic length).
+    pub max_resolve_shift: f64,
+    /// The shortest seam segment (hyperbolic length, in the walk's frame).
+    pub min_segment: f64,
+    /// Intrinsic flips of flat faces ([`flip::FLAT_FACE`]) in the two hexagon meshes.
+    pub flipped_edges: usize,
+    /// Flat faces on the boundary removed (their flat corner joins the boundary).
+    pub flat_faces_removed: usize,
+    /// Flat faces left in the two hexagon meshes (their long side on the boundary, or not
+    /// flippable): 0 on every tested case.
+    pub flat_faces_left: usize,
 }
 
 /// The pants mesh as [`trace_and_cut`] needs it.
@@ -146,7 +191,9 @@ pub(crate) struct PantsMeshRef<'a> {
 use super::geodesics::{klein_of as klein, kpoint_to_poincare, orient_value};
 
 mod develop;
+mod flip;
 mod walk;
+pub use flip::FLAT_FACE;
 pub use develop::TINY_EDGE;
 use develop::*;
 use walk::*;
@@ -188,8 +235,10 @@ pub(crate) fn trace_and_cut(
     h2: &Hexagon,
     mirror_seam: usize,
     boundary_of: &dyn Fn(usize, usize) -> Option<usize>,
-    snap_tol: f64,
+    opts: SeamOptions,
 ) -> Result<PantsSeams, String> {
+    let snap_tol = opts.snap_tol;
+    let (mut resolved, mut max_resolve_shift, mut min_segment) = (0usize, 0.0f64, f64::INFINITY);
     let nf = pm.triangles.len();
     let (mut n_snapped, mut max_snap_fraction) = (0usize, 0.0f64);
     let (snapped, max_snap) = (&mut n_snapped, &mut max_snap_fraction);
@@ -298,12 +347,87 @@ pub(crate) fn trace_and_cut(
         let n_bwd = bwd.len();
         let mut pts: Vec<WalkPt> = bwd.into_iter().rev().collect();
         pts.extend(fwd);
-        let sp: Vec<SidePt> = pts.iter().map(|p| p.p).collect();
         // faces of the segments: segment t runs from point t to point t + 1 in face F_t (the
         // face leading to a point of the backward walk up to the midpoint face, the face
         // leading to the next point after it)
         let r = n_bwd - 1;
-        let faces: Vec<usize> = (0..sp.len() - 1).map(|t| if t <= r { pts[t].face } else { pts[t + 1].face }).collect();
+        let faces: Vec<usize> = (0..pts.len() - 1).map(|t| if t <= r { pts[t].face } else { pts[t + 1].face }).collect();
+        let seg_len: Vec<f64> = pts.windows(2).map(|q| distance(q[0].z, q[1].z)).collect();
+        min_segment = seg_len.iter().copied().fold(min_segment, f64::min);
+        if opts.local_crossings {
+            let size = |f: usize| pm.face_lengths[f][0].max(pm.face_lengths[f][1]).max(pm.face_lengths[f][2]);
+            let nseg = seg_len.len();
+            let short: Vec<bool> = (0..nseg).map(|t| seg_len[t] < SHORT_SEGMENT * size(faces[t])).collect();
+            let mut done = vec![false; pts.len()];
+            let mut record = |pts: &mut Vec<WalkPt>, i: usize, f: usize, k: usize, s: f64, x: f64| {
+                let side_len = pm.face_lengths[f][(k + 2) % 3];
+                max_resolve_shift = max_resolve_shift.max((s - (x - k as f64)).abs() * side_len);
+                pts[i].p = SidePt { face: f, side: k, s, vertex: None };
+                resolved += 1;
+            };
+            // runs of short segments: every crossing of a run (its two ends included) solved in
+            // the own layout of the face of its shortest segment, the run's other faces
+            // developed into that layout across the crossed sides
+            let mut t = 0;
+            while t < nseg {
+                if !short[t] {
+                    t += 1;
+                    continue;
+                }
+                let t0 = t;
+                while t < nseg && short[t] {
+                    t += 1;
+                }
+                let t1 = t;
+                let ta = (t0..t1).min_by(|&x, &y| seg_len[x].total_cmp(&seg_len[y])).unwrap_or(t0);
+                let fa = faces[ta];
+                let (Some(zf), Ok(za)) = (frames.get(&fa), local_layout(pm.face_lengths[fa])) else { continue };
+                let line = local_line(zf, (u, e));
+                for fwd in [true, false] {
+                    let (mut f, mut z, mut seg) = (fa, za, ta);
+                    loop {
+                        let i = if fwd { seg + 1 } else { seg };
+                        if pts[i].p.vertex.is_some() {
+                            break;
+                        }
+                        let Some(x) = pos_in(&mesh, f, pts[i].p) else { break };
+                        let k = (x.floor() as usize).min(2);
+                        if !done[i] {
+                            if let Some(s) = line_fraction(&z, line, k) {
+                                record(&mut pts, i, f, k, s, x);
+                                done[i] = true;
+                            }
+                        }
+                        let next = if fwd { seg + 1 } else { seg.wrapping_sub(1) };
+                        if next < t0 || next >= t1 {
+                            break;
+                        }
+                        let Ok(Some((g, _, zg))) = develop_neighbour(&mesh, pm.face_lengths, f, &z, k) else { break };
+                        if g != faces[next] {
+                            break;
+                        }
+                        (f, z, seg) = (g, zg, next);
+                    }
+                }
+            }
+            // the other crossings: in the face of their shorter adjacent segment
+            for i in 0..pts.len() {
+                if done[i] || pts[i].p.vertex.is_some() {
+                    continue;
+                }
+                let Some(t) = [i.wrapping_sub(1), i].into_iter().filter(|&t| t < nseg).min_by(|&x, &y| seg_len[x].total_cmp(&seg_len[y])) else {
+                    continue;
+                };
+                let f = faces[t];
+                let (Some(x), Some(zf)) = (pos_in(&mesh, f, pts[i].p), frames.get(&f)) else { continue };
+                let k = (x.floor() as usize).min(2);
+                let Ok(zl) = local_layout(pm.face_lengths[f]) else { continue };
+                if let Some(s) = line_fraction(&zl, local_line(zf, (u, e)), k) {
+                    record(&mut pts, i, f, k, s, x);
+                }
+            }
+        }
+        let sp: Vec<SidePt> = pts.iter().map(|p| p.p).collect();
         let pos3 = |p: &SidePt| -> Option<[f64; 3]> {
             if pm.positions.is_empty() {
                 return None;
@@ -340,10 +464,50 @@ pub(crate) fn trace_and_cut(
         points.push(sp);
         seam_faces.push(faces);
     }
-    let mut out = cut_hexagons(pm, &mesh, &points, &seam_faces, &frames, seams, h1, h2, mirror_seam)?;
+    let mut out = cut_hexagons(pm, &mesh, &points, &seam_faces, &frames, seams, h1, h2, mirror_seam, opts.flip_flat)?;
     out.snapped = n_snapped;
     out.max_snap_fraction = max_snap_fraction;
+    out.resolved = resolved;
+    out.max_resolve_shift = max_resolve_shift;
+    out.min_segment = min_segment;
     Ok(out)
+}
+
+/// A seam segment shorter than this times its face's longest side is solved with its
+/// neighbours in one face layout ([`SeamOptions::local_crossings`]).
+const SHORT_SEGMENT: f64 = 1e-3;
+
+/// The seam line with Klein ideal end points `ends` (hexagon frame) in the own layout
+/// ([`local_layout`]) of a face developed at corners `zf` (hexagon frame), as a point near the
+/// face (the chord's midpoint, Klein) and a direction (see [`SeamOptions::local_crossings`]).
+fn local_line(zf: &[C64; 3], ends: ([f64; 2], [f64; 2])) -> (C64, C64) {
+    // the inverse of local_to_frame(zf): w = conj(rot) · to_origin(z0, z)
+    let rot = to_origin(zf[0], zf[1]).unit();
+    let back = |p: [f64; 2]| (rot.conj() * to_origin(zf[0], C64::new(p[0], p[1]))).unit();
+    let (a, b) = (back(ends.0), back(ends.1));
+    ((a + b).scale(0.5), b - a)
+}
+
+/// The hyperbolic fraction (from corner `k`) where `line` ([`local_line`]) crosses side `k`
+/// of the face with corners `z` (Poincaré, the same layout); `None` when it misses the side's
+/// inside there.
+fn line_fraction(z: &[C64; 3], line: (C64, C64), k: usize) -> Option<f64> {
+    let (p0, d) = line;
+    let kl = z.map(klein);
+    let o = |c: [f64; 2]| d.re * (c[1] - p0.im) - d.im * (c[0] - p0.re);
+    let (pa, pb) = (kl[k], kl[(k + 1) % 3]);
+    let (oa, ob) = (o(pa), o(pb));
+    if !(oa != ob) {
+        return None;
+    }
+    let t = oa / (oa - ob);
+    if !(t > 0.0 && t < 1.0) {
+        return None;
+    }
+    let x = [pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])];
+    let dk = distance(z[k], z[(k + 1) % 3]);
+    let s = distance(z[k], kpoint_to_poincare(x)) / dk;
+    (s > 0.0 && s < 1.0).then_some(s)
 }
 
 /// A point of the boundary of a face being split: vertex id and position `k + s`.
@@ -377,6 +541,7 @@ fn cut_hexagons(
     h1: &Hexagon,
     h2: &Hexagon,
     mirror_seam: usize,
+    flip_flat: bool,
 ) -> Result<PantsSeams, String> {
     let nv = pm.n_vertices as u32;
     let mut next = nv;
@@ -676,6 +841,7 @@ fn cut_hexagons(
     };
     let mut meshes = Vec::with_capacity(2);
     let mut collapsed = 0usize;
+    let (mut flipped, mut flat_removed, mut flat_left) = (0usize, 0usize, 0usize);
     for (hl, hex) in [(0u8, h1), (1u8, h2)] {
         let mut map: Vec<u32> = vec![u32::MAX; next as usize];
         let mut n_map = 0u32;
@@ -718,6 +884,19 @@ fn cut_hexagons(
         let gf: Vec<usize> = kept.iter().map(|&i| gf[i]).collect();
         let seedable: Vec<bool> = kept.iter().map(|&i| seedable[i]).collect();
         mo = kept.iter().map(|&i| mo[i]).collect();
+        // flat faces: their side opposite the ≈π corner flipped (intrinsic, metric unchanged);
+        // a flipped face no longer is its piece, so it does not seed the layout
+        let mut touched = vec![false; mt.len()];
+        let mut removed = vec![false; mt.len()];
+        let (nf, nr, left) = flip::flip_flat_faces(&mut mt, &mut ml, &mut touched, &mut removed, &corners, flip_flat);
+        flipped += nf;
+        flat_removed += nr;
+        flat_left += left;
+        let keep_f: Vec<usize> = (0..mt.len()).filter(|&i| !removed[i]).collect();
+        let (mt, ml) = (keep_f.iter().map(|&i| mt[i]).collect::<Vec<_>>(), keep_f.iter().map(|&i| ml[i]).collect::<Vec<_>>());
+        let mo: Vec<usize> = keep_f.iter().map(|&i| mo[i]).collect();
+        let gf: Vec<usize> = keep_f.iter().map(|&i| gf[i]).collect();
+        let seedable: Vec<bool> = keep_f.iter().map(|&i| seedable[i] && !touched[i]).collect();
         let sf = seedable.iter().position(|&x| x).ok_or_else(|| format!("hexagon {hl}: no piece along a seam to start its layout"))?;
         // the seed's corners in the hexagon frame
         let global_f = gf[sf];
@@ -730,5 +909,5 @@ fn cut_hexagons(
         let report = verify::pants::hexagon_mesh(&mt, &ml, &corners, &poincare, &hex.poincare);
         meshes.push(HexagonMesh { triangles: mt, positions: mp, face_lengths: ml, face_origin: mo, corners, poincare, klein: klein_pts, report });
     }
-    Ok(PantsSeams { seams, meshes, split_faces: chords.len(), snapped: 0, max_snap_fraction: 0.0, edge_segments, collapsed_vertices: collapsed })
+    Ok(PantsSeams { seams, meshes, split_faces: chords.len(), snapped: 0, max_snap_fraction: 0.0, edge_segments, collapsed_vertices: collapsed, resolved: 0, max_resolve_shift: 0.0, min_segment: 0.0, flipped_edges: flipped, flat_faces_removed: flat_removed, flat_faces_left: flat_left })
 }
