@@ -562,21 +562,10 @@ pub(super) fn newton_analysis(hs: &HalfEdgeMesh) -> Result<SparseCholesky, Regis
         })
         .collect();
     let a = newton_matrix(n, |i| ends[i], &vec![[0.0; 4]; ends.len()], &vec![[1.0, 0.0, 1.0]; n])?;
-    // the ordering: AMD of the vertex graph (a quarter of the entries), each vertex's two
-    // unknowns kept together — the Newton matrix is that graph's 2×2 blow-up
-    let mut t = Triplets::with_capacity(n, n, n + 2 * ends.len());
-    for v in 0..n {
-        t.push(v, v, 1.0);
-    }
-    for &(v, w) in &ends {
-        t.push(v, w, 1.0);
-        t.push(w, v, 1.0);
-    }
-    let g = t.to_csc().map_err(|e| RegisterError::stage("diffusion: vertex graph", e))?;
-    let (p, pinv) = crate::linalg::amd_ordering(&g).map_err(|e| RegisterError::stage("diffusion: ordering", e))?;
-    let fwd: Vec<usize> = p.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
-    let inv: Vec<usize> = pinv.iter().flat_map(|&i| [2 * i, 2 * i + 1]).collect();
-    SparseCholesky::analyze_with_ordering(&a, Default::default(), &fwd, &inv).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
+    // AMD of the full 2n pattern: AMD of the vertex graph blown up to 2×2 blocks
+    // (`linalg::amd_ordering` + `analyze_with_ordering`) was tried and measured slower at 144k
+    // (diffusion 5.4–5.9 s vs 4.5–4.8 s, same command) and equal at 36k
+    SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
 }
 
 /// One edge's contribution to the Newton system (see [`diffuse_analyzed`]): the off-diagonal block,
