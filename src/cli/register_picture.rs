@@ -12,9 +12,11 @@
 //!   images ([`image_flips`], exact signs on projected coordinates). That is the orientation
 //!   of the piecewise-linear MAP in 3D, not the hyperbolic certificate (geodesic triangles in
 //!   the target's hyperbolic charts), so the two can differ: the row counts the red faces
-//!   that lie outside the certificate (the boundary ears the landmarked pipeline trims,
-//!   `topology::landmark_cut::trim_boundary_ears`, whose vertices keep the Euclidean
-//!   baseline's image) apart, and the label states both numbers when they differ.
+//!   that lie outside the hyperbolic certificate (the boundary ears the landmarked pipeline
+//!   trims, `topology::landmark_cut::trim_boundary_ears`; their vertices are placed by
+//!   `registration::ears` so that this same piecewise-linear rule orients them, checked by
+//!   `registration_ear_faces_oriented`, so the count is 0 when that check passes) apart, and
+//!   the label states both numbers when they differ.
 use conformal::maps::harmonic::{disk_harmonic_map, exact_orientation, DiskMapOptions};
 use conformal::mesh::Mesh;
 use conformal::metric::EdgeLengths;
@@ -159,7 +161,7 @@ impl Row {
                 let drawn = match (m == n, o) {
                     (true, _) => String::new(),
                     (false, 0) => format!(", {m} red"),
-                    (false, o) => format!(", {m} red ({o} uncertified ears)"),
+                    (false, o) => format!(", {m} red ({o} of them ears)"),
                 };
                 format!("{}: {n} flipped faces ({:.3} % of the area){drawn}", self.method, 100.0 * a)
             }
