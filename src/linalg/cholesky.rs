@@ -130,23 +130,6 @@ fn solve_refined(
     Ok(Solved { x, residual: res, refinement_steps: steps })
 }
 
-/// The approximate-minimum-degree ordering (faer's AMD, default control) of the symmetric
-/// pattern of `a` (values ignored; both triangles given): `(perm_fwd, perm_inv)` as
-/// [`SparseCholesky::analyze_with_ordering`] takes them.
-pub fn amd_ordering(a: &SparseColMat<usize, f64>) -> Result<(Vec<usize>, Vec<usize>), LinalgError> {
-    let n = a.nrows();
-    if a.ncols() != n {
-        return Err(LinalgError::Dimension(format!("matrix is {}x{}, not square", n, a.ncols())));
-    }
-    let (mut fwd, mut inv) = (vec![0usize; n], vec![0usize; n]);
-    let nnz = a.symbolic().row_idx().len();
-    let req = faer::sparse::linalg::amd::order_maybe_unsorted_scratch::<usize>(n, nnz);
-    let mut buf = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for the AMD workspace".into()))?;
-    faer::sparse::linalg::amd::order_maybe_unsorted(&mut fwd, &mut inv, a.symbolic(), Default::default(), MemStack::new(&mut buf))
-        .map_err(|e| LinalgError::Solver(format!("AMD ordering failed: {e:?}")))?;
-    Ok((fwd, inv))
-}
-
 /// Sparse Cholesky factorization `P A Pᵀ = L Lᵀ` of a symmetric positive definite matrix,
 /// with the symbolic analysis (AMD ordering, elimination tree, supernodal structure) done
 /// once by [`SparseCholesky::analyze`] and reused by every [`SparseCholesky::factor`] call on a
@@ -189,53 +172,24 @@ impl SparseCholesky {
         if a.ncols() != n {
             return Err(LinalgError::Dimension(format!("matrix is {}x{}, not square", n, a.ncols())));
         }
-        SparseCholesky::analyzed(a, opts, SymmetricOrdering::Amd)
-    }
-
-    /// The symbolic analysis of `a`'s pattern with `ordering`, and `a` stored (square checked by the callers).
-    fn analyzed(a: &SparseColMat<usize, f64>, opts: SolveOptions, ordering: SymmetricOrdering<'_, usize>) -> Result<SparseCholesky, LinalgError> {
         let (col_ptr, row_idx, val) = compressed_parts(a);
-        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, ordering, Default::default())
-            .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
         let l_values = vec![0.0; symbolic.len_val()];
         Ok(SparseCholesky {
             symbolic,
             l_values,
-            stored: Stored { n: a.nrows(), col_ptr, row_idx, val },
+            stored: Stored { n, col_ptr, row_idx, val },
             factored: false,
             n_factorizations: 0,
             scratch: None,
             opts,
         })
-    }
-
-    /// [`SparseCholesky::analyze_with`] with a given fill-reducing ordering instead of AMD of
-    /// `a`: `perm_fwd[i]` is the original index eliminated `i`-th, `perm_inv` its inverse
-    /// (e.g. an ordering of a smaller graph that `a`'s pattern is a blow-up of, see
-    /// [`amd_ordering`]). Fails (never panics) when the two are not mutually inverse
-    /// permutations of `0..n`.
-    pub fn analyze_with_ordering(
-        a: &SparseColMat<usize, f64>,
-        opts: SolveOptions,
-        perm_fwd: &[usize],
-        perm_inv: &[usize],
-    ) -> Result<SparseCholesky, LinalgError> {
-        let n = a.nrows();
-        if a.ncols() != n {
-            return Err(LinalgError::Dimension(format!("matrix is {}x{}, not square", n, a.ncols())));
-        }
-        if perm_fwd.len() != n || perm_inv.len() != n {
-            return Err(LinalgError::Dimension(format!(
-                "ordering has {} / {} entries for a {n}x{n} matrix",
-                perm_fwd.len(),
-                perm_inv.len()
-            )));
-        }
-        if let Some(i) = (0..n).find(|&i| perm_fwd[i] >= n || perm_inv[perm_fwd[i]] != i) {
-            return Err(LinalgError::Solver(format!("ordering entry {i} is not a permutation with the given inverse")));
-        }
-        let perm = faer::perm::PermRef::new_checked(perm_fwd, perm_inv, n);
-        SparseCholesky::analyzed(a, opts, SymmetricOrdering::Custom(perm))
     }
 
     /// Analyze and factor in one call.

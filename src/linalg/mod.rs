@@ -21,7 +21,7 @@ pub mod dirichlet;
 pub mod neumann;
 pub mod eigen;
 
-pub use cholesky::{amd_ordering, SolveOptions, SparseCholesky, SparseLu};
+pub use cholesky::{SolveOptions, SparseCholesky, SparseLu};
 pub use dirichlet::{dirichlet_solve, dirichlet_solve_many, dirichlet_solve_masked, DirichletSolver, SolverKind};
 pub use neumann::{neumann_solve, neumann_solve_with, NeumannOptions, NeumannSolution, NeumannSolver};
 pub use sparse::{check_symmetric, matvec, residual_norm, Triplets};

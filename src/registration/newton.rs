@@ -562,10 +562,10 @@ pub(super) fn newton_analysis(hs: &HalfEdgeMesh) -> Result<SparseCholesky, Regis
         })
         .collect();
     let a = newton_matrix(n, |i| ends[i], &vec![[0.0; 4]; ends.len()], &vec![[1.0, 0.0, 1.0]; n])?;
-    // AMD of the full 2n pattern. AMD of the vertex graph blown up to 2×2 blocks
-    // (`linalg::amd_ordering` + `analyze_with_ordering`) was tried: slower at 144k in one
-    // alternating A/B command under load (diffusion 5.4–5.9 s vs 4.5–4.8 s), faster in single
-    // quiet runs (5.0 vs 5.8 s), equal at 36k — no consistent difference, so this one stays
+    // AMD of the full 2n pattern. AMD of the vertex graph blown up to 2×2 blocks was tried:
+    // slower at 144k in one alternating A/B command under load (diffusion 5.4–5.9 s vs
+    // 4.5–4.8 s), faster in single quiet runs (5.0 vs 5.8 s), equal at 36k — no consistent
+    // difference, so this one stays (and the custom-ordering API was removed again)
     SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
 }
 
