@@ -137,6 +137,12 @@ fn main() {
                     fn nested(r: &conformal::report::Report, depth: usize) {
                         for s in &r.stages {
                             println!("#   {}{}: {}", "  ".repeat(depth), s.algorithm, s.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
+                            if s.iterations > 0 {
+                                println!("#   {}  iterations {}, residuals {}", "  ".repeat(depth), s.iterations, s.residuals.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>().join(" "));
+                            }
+                            if std::env::var("REGISTER_NOTES").is_ok() {
+                                s.notes.iter().for_each(|n| println!("#   {}  note: {n}", "  ".repeat(depth)));
+                            }
                             nested(s, depth + 1);
                         }
                     }

@@ -789,6 +789,24 @@ pub fn ricci_flow(
     targets: &Targets,
     params: &RicciParams,
 ) -> Result<RicciResult, RicciError> {
+    let (scale, u0, eta, fit_err) = initial_metric(mesh, lengths, targets, params)?;
+    let mut res = ricci_flow_packing(mesh, &eta, &u0, targets, params)?;
+    res.input_scale = scale;
+    res.initial_length_error = fit_err;
+    res.report.note(initial_packing_note(params, scale, fit_err));
+    Ok(res)
+}
+
+fn initial_packing_note(params: &RicciParams, scale: f64, fit_err: f64) -> String {
+    format!(
+        "initial packing: model {:?}, input lengths scaled by {scale:.17e}, max relative length error of the initial packing {fit_err:.3e}",
+        params.model
+    )
+}
+
+/// The checks and the initial packing of [`ricci_flow`]: input scale, `u0`, `η`, and the
+/// packing's largest relative length error.
+fn initial_metric(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, targets: &Targets, params: &RicciParams) -> Result<(f64, Vec<f64>, Vec<f64>, f64), RicciError> {
     lengths.check_mesh(mesh)?;
     check_params(params)?;
     check_targets(mesh, params.geometry, targets, params.tol)?;
@@ -834,14 +852,49 @@ pub fn ricci_flow(
             (p.u, p.eta, p.max_relative_length_error)
         }
     };
-    let mut res = ricci_flow_packing(mesh, &eta, &u0, targets, params)?;
-    res.input_scale = scale;
-    res.initial_length_error = fit_err;
-    res.report.note(format!(
-        "initial packing: model {:?}, input lengths scaled by {scale:.17e}, max relative length error of the initial packing {fit_err:.3e}",
-        params.model
-    ));
-    Ok(res)
+    Ok((scale, u0, eta, fit_err))
+}
+
+/// [`ricci_flow`] in two stages on one Newton solver: a *probe* to `probe_tol` within
+/// `probe_iterations` iterations (`probe` = the probe's parameters: its tolerance, iteration
+/// cap and policy), then continued to `params.tol` with the rest of `params.max_iterations`
+/// (at least one more). The iterates are those of a probe run by [`ricci_flow`] followed by
+/// [`ricci_flow_packing`] from its conformal factors and weights (the caller
+/// `ricci::uniformize`'s probe used to be exactly that), bit for bit, without a second
+/// symbolic analysis, evaluator set-up, evaluation of the same iterate, or the probe's final
+/// checks. A probe that does not reach `probe_tol` is [`RicciError::NotConverged`] with
+/// `tol = probe_tol`; the report's residuals and iterations cover both stages, its notes
+/// are the probe's, the initial packing's, `probe_note(probe iterations)` and the
+/// continuation's.
+pub(crate) fn ricci_flow_probed(
+    mesh: &HalfEdgeMesh,
+    lengths: &EdgeLengths,
+    targets: &Targets,
+    params: &RicciParams,
+    probe: &RicciParams,
+    probe_note: impl Fn(usize) -> String,
+) -> Result<RicciResult, RicciError> {
+    let (scale, u0, eta, fit_err) = initial_metric(mesh, lengths, targets, probe)?;
+    if let Some(e) = eta.iter().position(|x| !(x.is_finite() && *x >= -1.0)) {
+        return Err(RicciError::Packing(CirclePackingError::InvalidEta { value: eta[e] }));
+    }
+    let mut flow = Flow::new(mesh, &eta, targets, params);
+    let mut report = flow.new_report(&u0);
+    let mut st = flow.start(&u0, &mut report)?;
+    let mut report = flow.iterate(&mut st, probe.tol, probe.max_iterations, report)?;
+    let done = st.iteration;
+    report.note(initial_packing_note(params, scale, fit_err));
+    report.note(probe_note(done));
+    // the continuation's own checks (those of `ricci_flow_packing`)
+    check_params(params)?;
+    check_targets(mesh, params.geometry, targets, params.tol)?;
+    let cap = done + params.max_iterations.saturating_sub(done).max(1);
+    let mut report = flow.iterate(&mut st, params.tol, cap, report)?;
+    flow.cholesky_note(&st, &mut report);
+    let mut r = flow.finish(st, report)?;
+    r.input_scale = scale;
+    r.initial_length_error = fit_err;
+    Ok(r)
 }
 
 /// [`ricci_flow`] from an explicit circle packing: weights `eta` per edge and initial
@@ -1009,6 +1062,23 @@ enum Solver {
     Lu(SparseLu),
 }
 
+/// The iterate of a [`Flow`] and what its iterations reuse (the Newton matrix and its
+/// factorization: one symbolic analysis for the whole flow, whatever its stages).
+struct FlowState {
+    u: Vec<f64>,
+    k: Vec<f64>,
+    grad: Vec<f64>,
+    residual: f64,
+    solver: Option<Solver>,
+    matrix: Option<SparseColMat<usize, f64>>,
+    /// Iterations done since the flow's start.
+    iteration: usize,
+    /// The evaluator's Hessian is that of `u`.
+    hessian_at_u: bool,
+    /// The evaluator's lengths and angles are those of `u`.
+    evaluated_at_u: bool,
+}
+
 struct Flow<'a> {
     mesh: &'a HalfEdgeMesh,
     ev: Evaluator<'a>,
@@ -1074,7 +1144,15 @@ impl<'a> Flow<'a> {
     }
 
     fn run(mut self, u0: &[f64]) -> Result<RicciResult, RicciError> {
-        let n = self.mesh.n_vertices();
+        let mut report = self.new_report(u0);
+        let mut st = self.start(u0, &mut report)?;
+        let (tol, cap) = (self.params.tol, self.params.max_iterations);
+        let mut report = self.iterate(&mut st, tol, cap, report)?;
+        self.cholesky_note(&st, &mut report);
+        self.finish(st, report)
+    }
+
+    fn new_report(&self, u0: &[f64]) -> Report {
         let mut report = Report::new(&self.algorithm_name());
         if let Some(p) = self.pin {
             report.note(format!(
@@ -1082,43 +1160,73 @@ impl<'a> Flow<'a> {
                 u0.iter().sum::<f64>()
             ));
         }
-        let mut u = u0.to_vec();
+        report
+    }
+
+    /// Evaluate the start `u0` (its residual is the report's first).
+    fn start(&mut self, u0: &[f64], report: &mut Report) -> Result<FlowState, RicciError> {
+        let n = self.mesh.n_vertices();
+        let u = u0.to_vec();
         let mut k = vec![0.0; n];
         let mut grad = vec![0.0; n];
         if let Err(bad) = self.ev.evaluate(&u, false) {
             return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
         }
         self.ev.curvature_into(&mut k);
-        let mut residual = self.gradient(&k, &mut grad);
+        let residual = self.gradient(&k, &mut grad);
+        report.residuals.push(residual);
+        Ok(FlowState { u, k, grad, residual, solver: None, matrix: None, iteration: 0, hessian_at_u: false, evaluated_at_u: true })
+    }
+
+    fn cholesky_note(&self, st: &FlowState, report: &mut Report) {
+        if let Some(Solver::Cholesky(c)) = &st.solver {
+            report.note(format!(
+                "sparse Cholesky: one symbolic analysis, {} numeric factorizations, {} nonzeros in L",
+                c.n_factorizations(),
+                c.nnz_factor()
+            ));
+        }
+    }
+
+    /// Newton / gradient iterations from `st` until the curvature error is below `tol` (and
+    /// its sum below `tol·√n`), at most until iteration `max_iterations` (counted from the
+    /// flow's start). The solver (symbolic analysis, pattern) and the evaluation at the
+    /// iterate stay in `st`, so a later call continues exactly as one run would.
+    fn iterate(&mut self, st: &mut FlowState, tol: f64, max_iterations: usize, mut report: Report) -> Result<Report, RicciError> {
+        let n = self.mesh.n_vertices();
+        // the state's parts as locals (put back at the end; an error ends the flow)
+        let mut u = std::mem::take(&mut st.u);
+        let mut k = std::mem::take(&mut st.k);
+        let mut grad = std::mem::take(&mut st.grad);
+        let mut residual = st.residual;
+        let mut solver = st.solver.take();
+        let mut matrix = st.matrix.take();
+        let mut iteration = st.iteration;
+        let mut hessian_at_u = st.hessian_at_u;
         // Also require the *sum* of the errors to be small: by Gauss–Bonnet it is the error of
         // the total area (H², S²), and the last Newton step can leave a smooth residual whose
         // maximum is below `tol` but whose sum grows with the number of vertices.
         let n_active = self.active.iter().filter(|&&a| a).count().max(1);
-        let sum_tol = self.params.tol * (n_active as f64).sqrt();
+        let sum_tol = tol * (n_active as f64).sqrt();
         let sum_error = |g: &[f64]| crate::metric::curvature::total_curvature(g).abs();
         let mut total_error = sum_error(&grad);
-        report.residuals.push(residual);
-        let mut solver: Option<Solver> = None;
-        let mut matrix: Option<SparseColMat<usize, f64>> = None;
         let mut delta = vec![0.0; n];
         let mut trial = vec![0.0; n];
         let mut k_trial = vec![0.0; n];
         let mut g_trial = vec![0.0; n];
-        let mut iteration = 0usize;
         let mut stalled = 0usize;
         let ls = self.params.line_search;
         // Newton: each trial is evaluated with its Hessian, so an accepted one needs no second
         // evaluation at the next iteration (the angles do not depend on the Hessian flag)
         let trial_hessian = matches!(self.params.method, Method::Newton);
-        let mut hessian_at_u = false;
-        while !(residual < self.params.tol && total_error < sum_tol) {
-            if iteration >= self.params.max_iterations {
+        while !(residual < tol && total_error < sum_tol) {
+            if iteration >= max_iterations {
                 report.iterations = iteration;
                 return Err(RicciError::NotConverged {
                     iterations: iteration,
                     residual,
                     total_error,
-                    tol: self.params.tol,
+                    tol,
                     report: Box::new(report),
                 });
             }
@@ -1316,20 +1424,20 @@ impl<'a> Flow<'a> {
             iteration += 1;
         }
         report.iterations = iteration;
-        if let Some(Solver::Cholesky(c)) = &solver {
-            report.note(format!(
-                "sparse Cholesky: one symbolic analysis, {} numeric factorizations, {} nonzeros in L",
-                c.n_factorizations(),
-                c.nnz_factor()
-            ));
-        }
-        self.finish(u, k, report)
+        // the evaluator's buffers hold the last evaluation: the accepted trial, now `u` (or
+        // the start's, with no iteration)
+        *st = FlowState { u, k, grad, residual, solver, matrix, iteration, hessian_at_u, evaluated_at_u: true };
+        Ok(report)
     }
 
     /// Final lengths, area and the independent checks.
-    fn finish(mut self, u: Vec<f64>, k: Vec<f64>, mut report: Report) -> Result<RicciResult, RicciError> {
-        if let Err(bad) = self.ev.evaluate(&u, false) {
-            return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+    fn finish(mut self, st: FlowState, mut report: Report) -> Result<RicciResult, RicciError> {
+        let FlowState { u, k, evaluated_at_u, .. } = st;
+        // the lengths and radii of `u` (the iterations leave its evaluation in the buffers)
+        if !evaluated_at_u {
+            if let Err(bad) = self.ev.evaluate(&u, false) {
+                return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+            }
         }
         let g = self.params.geometry;
         let mesh = self.mesh;

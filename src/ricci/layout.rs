@@ -707,42 +707,34 @@ pub fn layout(
         Geometry::Hyperbolic => verify::layout::Placement::Disk(&coords),
         Geometry::Spherical => verify::layout::Placement::Sphere(&p3),
     };
-    let mm = verify::layout::edge_length_mismatch(placement, &sliced.triangles, &face_l);
+    let mm = match geometry {
+        // the same figure, each point's radius computed once
+        Geometry::Hyperbolic => verify::layout::disk_edge_length_mismatches(&coords, &sliced.triangles, &face_l, &[]).raw,
+        _ => verify::layout::edge_length_mismatch(placement, &sliced.triangles, &face_l),
+    };
     // H² placed from a central face: the layout's accuracy is that of the placement frame; the
     // root frame is the same face frames moved by one isometry before evaluation, but its f64
     // points far from the root (the far side of a long domain, e.g. a disk with 4 slits, within
     // 1e-5 of the circle) resolve a short side only to ε/(1 − |z|) (3.3e-9 relative on a
     // 0.016-long side of face.off with 4 slits, 5e-11 absolute), whatever the frames' accuracy;
     // that figure is a measurement, the check is the placement frame's
-    let placed_mm = if hyperbolic && placed_coords.len() == coords.len() {
-        Some(verify::layout::edge_length_mismatch(verify::layout::Placement::Disk(&placed_coords), &sliced.triangles, &face_l))
-    } else {
-        None
-    };
     // the checked figure: each side's mismatch beyond the f64 resolution of its end points
-    // (`LAYOUT_RESOLUTION_ULPS`), relative to the side — see the constant
-    let resolved = if hyperbolic {
-        let pc: &[[f64; 2]] = if placed_mm.is_some() { &placed_coords } else { &coords };
+    // (`LAYOUT_RESOLUTION_ULPS`), relative to the side — see the constant. verify measures the
+    // checked frame's raw and resolved mismatch and the worst side in units of the allowance's
+    // scale in one pass over the sides
+    let (placed_mm, resolved) = if hyperbolic {
+        let placed = placed_coords.len() == coords.len();
+        let pc: &[[f64; 2]] = if placed { &placed_coords } else { &coords };
         let ulps: Vec<f64> = vdepth.iter().map(|&d| LAYOUT_RESOLUTION_ULPS + LAYOUT_FRAME_ULPS_PER_STEP * d as f64).collect();
-        let r = verify::layout::edge_length_mismatch_resolved(verify::layout::Placement::Disk(pc), &sliced.triangles, &face_l, &ulps);
+        let dm = verify::layout::disk_edge_length_mismatches(pc, &sliced.triangles, &face_l, &ulps);
+        let r = dm.resolved;
         report.measure("layout_resolved_rel_length_mismatch", r.max_rel, "max over face sides of max(0, |d - l| - eps (u_a sinh r_a + u_b sinh r_b)) / l in the checked frame, u = 16 + 4 x breadth-first depth (the checked figure)");
         report.measure("layout_max_depth", vdepth.iter().copied().max().unwrap_or(0) as f64, "largest breadth-first depth of a vertex's placing face (frame chain length)");
         // the same sides in units of the allowance's scale, eps (sinh r_a + sinh r_b)
-        let mut units = 0.0f64;
-        for (t, l) in sliced.triangles.iter().zip(&face_l) {
-            for k in 0..3 {
-                let (a, b) = (pc[t[(k + 1) % 3] as usize], pc[t[(k + 2) % 3] as usize]);
-                let s = f64::EPSILON * (verify::layout::disk_resolution(a) + verify::layout::disk_resolution(b));
-                let x = (verify::layout::disk_distance(a, b) - l[k]).abs() / s;
-                if x.is_finite() && s > 0.0 {
-                    units = units.max(x);
-                }
-            }
-        }
-        report.measure("layout_mismatch_in_resolution_units", units, "max over face sides of |d - l| / (eps (sinh r_a + sinh r_b)) in the checked frame (the allowance is 16 + 4 x depth per end point)");
-        Some(r)
+        report.measure("layout_mismatch_in_resolution_units", dm.max_units, "max over face sides of |d - l| / (eps (sinh r_a + sinh r_b)) in the checked frame (the allowance is 16 + 4 x depth per end point)");
+        (placed.then_some(dm.raw), Some(r))
     } else {
-        None
+        (None, None)
     };
     let checked = resolved.as_ref().or(placed_mm.as_ref()).unwrap_or(&mm);
     report.push_check(checked.check(params.length_tolerance).because(

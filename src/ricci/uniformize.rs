@@ -410,25 +410,11 @@ fn flow_with_fallback(
 /// The probe of [`flow_with_fallback`] and its continuation.
 fn probe_then_continue(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, targets: &Targets, params: &RicciParams) -> Result<RicciResult, RicciError> {
     let pp = RicciParams { tol: PROBE_TOL, max_iterations: PROBE_ITERATIONS, policy: crate::report::CheckPolicy::Lenient, ..*params };
-    let q = match ricci_flow(mesh, lengths, targets, &pp) {
-        Ok(q) => q,
-        Err(e) => return Err(e),
-    };
-    let done = q.report.iterations;
-    let cp = RicciParams { model: q.model, max_iterations: params.max_iterations.saturating_sub(done).max(1), ..*params };
-    let mut r = super::flow::ricci_flow_packing(mesh, &q.eta, &q.u, targets, &cp)?;
-    let mut residuals = q.report.residuals.clone();
-    residuals.extend(r.report.residuals.iter().skip(1));
-    let mut notes = q.report.notes.clone();
-    notes.push(format!("probe: {done} Newton iteration(s) to {PROBE_TOL:e} rad, then continued from its conformal factors"));
-    notes.append(&mut r.report.notes);
-    r.report.notes = notes;
-    r.report.residuals = residuals;
-    r.report.iterations += done;
-    r.report.algorithm = q.report.algorithm.clone();
-    r.input_scale = q.input_scale;
-    r.initial_length_error = q.initial_length_error;
-    Ok(r)
+    // one flow, two stages: the same iterates as the probe run by `ricci_flow` then continued
+    // by `ricci_flow_packing` from its conformal factors, with one symbolic analysis
+    super::flow::ricci_flow_probed(mesh, lengths, targets, params, &pp, |done| {
+        format!("probe: {done} Newton iteration(s) to {PROBE_TOL:e} rad, then continued from its conformal factors")
+    })
 }
 
 /// Curvature residual below which a metric is left as it is before its layout.

@@ -142,6 +142,86 @@ pub fn edge_length_mismatch_resolved(placement: Placement<'_>, triangles: &[[u32
     }
 }
 
+/// The H² figures of a layout in one pass over its sides: [`edge_length_mismatch`]
+/// (`raw`), [`edge_length_mismatch_resolved`] with `ulps` (`resolved`), and `max_units`, the
+/// largest `|d − l| / (ε (sinh r_a + sinh r_b))` over the sides where it is finite and the
+/// scale positive (the worst side in units of the allowance's scale; 0 when there is none).
+/// Each figure is the one its own function gives, bit for bit: the same distance and
+/// resolution formulas ([`disk_distance`], [`disk_resolution`]), with each point's radius
+/// computed once instead of once per side.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiskMismatches {
+    /// [`edge_length_mismatch`] of the points.
+    pub raw: LengthMismatch,
+    /// [`edge_length_mismatch_resolved`] of the points.
+    pub resolved: LengthMismatch,
+    /// Largest mismatch in units of `ε (sinh r_a + sinh r_b)`.
+    pub max_units: f64,
+}
+
+/// [`DiskMismatches`] of Poincaré-disk points (see there).
+pub fn disk_edge_length_mismatches(points: &[[f64; 2]], triangles: &[[u32; 3]], lengths: &[[f64; 3]], ulps: &[f64]) -> DiskMismatches {
+    let bad = |e: String| LengthMismatch { sides: 3 * triangles.len(), max_abs: crate::UNBOUNDED, max_rel: crate::UNBOUNDED, worst: (0, 0), error: Some(e) };
+    let fail = |e: String| DiskMismatches { raw: bad(e.clone()), resolved: bad(e), max_units: 0.0 };
+    if lengths.len() != triangles.len() {
+        return fail(format!("{} face length triples for {} triangles", lengths.len(), triangles.len()));
+    }
+    let n = points.len();
+    // per point: |z| (as disk_distance computes it) and sinh r (disk_resolution)
+    let radius: Vec<f64> = points.iter().map(|z| z[0].hypot(z[1])).collect();
+    let resolution: Vec<f64> = radius.iter().map(|&r| if r < 1.0 { 2.0 * r / ((1.0 - r) * (1.0 + r)) } else { f64::INFINITY }).collect();
+    let u = |v: usize| ulps.get(v).copied().filter(|x| x.is_finite() && *x > 0.0).unwrap_or(0.0);
+    let fresh = || LengthMismatch { sides: 3 * triangles.len(), max_abs: 0.0, max_rel: 0.0, worst: (0, 0), error: None };
+    let (mut raw, mut resolved, mut units) = (fresh(), fresh(), 0.0f64);
+    for (f, (t, l)) in triangles.iter().zip(lengths).enumerate() {
+        if let Some(k) = (0..3).find(|&k| t[k] as usize >= n) {
+            return fail(format!("face {f} corner {k}: vertex {} out of range ({n} placed)", t[k]));
+        }
+        for k in 0..3 {
+            let target = l[k];
+            if !(target.is_finite() && target > 0.0) {
+                return fail(format!("face {f}: target length {target} opposite corner {k} is not finite and > 0"));
+            }
+            let (a, b) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+            let (rz, rw) = (radius[a], radius[b]);
+            let d = if !(rz < 1.0 && rw < 1.0) {
+                f64::NAN
+            } else {
+                let den = ((1.0 - rz) * (1.0 + rz) * (1.0 - rw) * (1.0 + rw)).sqrt();
+                2.0 * (crate::lengths::distance(points[a], points[b]) / den).asinh()
+            };
+            let abs = (d - target).abs();
+            let rel_raw = abs / target;
+            let rel_res = if !ulps.is_empty() { (abs - f64::EPSILON * (u(a) * resolution[a] + u(b) * resolution[b])).max(0.0) / target } else { rel_raw };
+            for (out, rel) in [(&mut raw, rel_raw), (&mut resolved, rel_res)] {
+                if worse(abs, out.max_abs) {
+                    out.max_abs = abs;
+                }
+                if worse(rel, out.max_rel) {
+                    out.max_rel = rel;
+                    out.worst = (f, k);
+                }
+            }
+            let scale = f64::EPSILON * (resolution[a] + resolution[b]);
+            let x = abs / scale;
+            if x.is_finite() && scale > 0.0 {
+                units = units.max(x);
+            }
+        }
+    }
+    for out in [&mut raw, &mut resolved] {
+        if out.max_rel.is_nan() {
+            out.max_rel = crate::UNBOUNDED;
+            out.max_abs = crate::UNBOUNDED;
+            out.error = Some(format!(
+                "face {}: a side could not be measured (a disk point not strictly inside, or a non-finite coordinate)",
+                out.worst.0
+            ));
+        }
+    }
+    DiskMismatches { raw, resolved, max_units: units }
+}
+
 fn mismatch_beyond(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[[f64; 3]], ulps: &[f64]) -> LengthMismatch {
     let bad = |e: String| LengthMismatch {
         sides: 3 * triangles.len(),
@@ -200,6 +280,66 @@ fn mismatch_beyond(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_pass_disk_mismatches_equal_the_separate_figures() {
+        // bit patterns (a NaN figure compares equal to itself)
+        let bits = |m: &LengthMismatch| (m.sides, m.max_abs.to_bits(), m.max_rel.to_bits(), m.worst, m.error.clone());
+        // points spread over the disk up to |z| = 0.995, a strip of faces, target lengths the
+        // true distances times 1 ± 1e-9 ... 1e-6 (deterministic), ulps varying per point
+        let pts: Vec<[f64; 2]> = (0..40)
+            .map(|i| {
+                let r = 0.995 * ((i as f64 * 0.37).sin().abs());
+                let a = i as f64 * 2.399;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let tris: Vec<[u32; 3]> = (0..38).map(|i| [i as u32, i as u32 + 1, i as u32 + 2]).collect();
+        let lens: Vec<[f64; 3]> = tris
+            .iter()
+            .enumerate()
+            .map(|(f, t)| {
+                let mut l = [0.0; 3];
+                for k in 0..3 {
+                    let d = disk_distance(pts[t[(k + 1) % 3] as usize], pts[t[(k + 2) % 3] as usize]);
+                    l[k] = d * (1.0 + 10f64.powi(-9 + ((f + k) % 4) as i32) * if (f + k) % 2 == 0 { 1.0 } else { -1.0 });
+                }
+                l
+            })
+            .collect();
+        let ulps: Vec<f64> = (0..40).map(|i| 16.0 + 4.0 * (i % 7) as f64).collect();
+        let dm = disk_edge_length_mismatches(&pts, &tris, &lens, &ulps);
+        assert_eq!(bits(&dm.raw), bits(&edge_length_mismatch(Placement::Disk(&pts), &tris, &lens)));
+        assert_eq!(bits(&dm.resolved), bits(&edge_length_mismatch_resolved(Placement::Disk(&pts), &tris, &lens, &ulps)));
+        let mut units = 0.0f64;
+        for (t, l) in tris.iter().zip(&lens) {
+            for k in 0..3 {
+                let (a, b) = (pts[t[(k + 1) % 3] as usize], pts[t[(k + 2) % 3] as usize]);
+                let s = f64::EPSILON * (disk_resolution(a) + disk_resolution(b));
+                let x = (disk_distance(a, b) - l[k]).abs() / s;
+                if x.is_finite() && s > 0.0 {
+                    units = units.max(x);
+                }
+            }
+        }
+        assert_eq!(dm.max_units.to_bits(), units.to_bits());
+        assert!(dm.raw.max_rel > 1e-7 && dm.resolved.max_rel > 0.0 && dm.max_units > 1.0, "{dm:?}");
+        // planted: one point moved by 1e-6 raises both figures, in both implementations alike
+        let mut moved = pts.clone();
+        moved[20][0] += 1e-6;
+        let dm2 = disk_edge_length_mismatches(&moved, &tris, &lens, &ulps);
+        assert!(dm2.raw.max_rel > dm.raw.max_rel && dm2.resolved.max_rel > dm.resolved.max_rel);
+        assert_eq!(bits(&dm2.resolved), bits(&edge_length_mismatch_resolved(Placement::Disk(&moved), &tris, &lens, &ulps)));
+        // a point outside the disk and an out-of-range index: the separate functions' errors
+        moved[3] = [1.0, 0.0];
+        let dm3 = disk_edge_length_mismatches(&moved, &tris, &lens, &ulps);
+        assert_eq!(bits(&dm3.raw), bits(&edge_length_mismatch(Placement::Disk(&moved), &tris, &lens)));
+        assert_eq!(bits(&dm3.resolved), bits(&edge_length_mismatch_resolved(Placement::Disk(&moved), &tris, &lens, &ulps)));
+        assert!(dm3.raw.error.is_some());
+        let far = vec![[0u32, 1, 99]];
+        let dm4 = disk_edge_length_mismatches(&pts, &far, &lens[..1], &ulps);
+        assert_eq!(bits(&dm4.resolved), bits(&edge_length_mismatch_resolved(Placement::Disk(&pts), &far, &lens[..1], &ulps)));
+    }
 
     #[test]
     fn resolved_mismatch_forgives_rounding_only() {
