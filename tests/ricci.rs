@@ -507,3 +507,58 @@ fn flow_checks_fail_on_a_planted_defect() {
         other => panic!("expected CheckFailed, got {:?}", other.map(|_| ())),
     }
 }
+
+/// `ricci::uniformize`'s probed flow (one Newton solver in two stages,
+/// `ricci::flow::ricci_flow_probed`) against what it did before: the probe by `ricci_flow`
+/// (5 iterations to 0.1 rad, lenient), then `ricci_flow_packing` from the probe's conformal
+/// factors and weights with the rest of the iteration budget. The same iterates bit for bit
+/// (conformal factors, radii, lengths, curvature, area, residuals) and the same checks; the
+/// continuation from a start one ulp away (planted) gives other bits, so the comparison
+/// resolves one ulp.
+#[test]
+fn probed_flow_is_the_probe_then_its_continuation_bit_for_bit() {
+    let (_, he, l) = built(generate::genus_surface(2, 14).unwrap());
+    let up = UniformizeParams { with_layout: false, ..Default::default() };
+    let u = uniformize(&he, &l, &up).unwrap();
+    let p = &u.ricci;
+    let params = RicciParams {
+        geometry: Geometry::Hyperbolic,
+        model: up.model,
+        method: Method::Newton,
+        tol: up.tol,
+        max_iterations: up.max_iterations,
+        line_search: up.line_search,
+        initial_scale: InitialScale::MatchTargetArea,
+        policy: CheckPolicy::Gate,
+    };
+    let probe = RicciParams { tol: 0.1, max_iterations: 5, policy: CheckPolicy::Lenient, ..params };
+    let targets = closed_zero(&he);
+    let q = ricci_flow(&he, &l, &targets, &probe).unwrap();
+    let done = q.report.iterations;
+    let r = ricci_flow_packing(&he, &q.eta, &q.u, &targets, &RicciParams { max_iterations: params.max_iterations - done, ..params }).unwrap();
+    assert!(done >= 1 && r.report.iterations >= 2, "both stages iterate: {done} + {}", r.report.iterations);
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&p.u), bits(&r.u));
+    assert_eq!(bits(&p.radii), bits(&r.radii));
+    assert_eq!(bits(p.lengths.as_slice()), bits(r.lengths.as_slice()));
+    assert_eq!(bits(&p.curvature), bits(&r.curvature));
+    assert_eq!(p.total_area.to_bits(), r.total_area.to_bits());
+    assert_eq!((p.input_scale.to_bits(), p.initial_length_error.to_bits()), (q.input_scale.to_bits(), q.initial_length_error.to_bits()));
+    let mut res = q.report.residuals.clone();
+    res.extend(r.report.residuals.iter().skip(1));
+    assert_eq!(bits(&p.report.residuals), bits(&res));
+    assert_eq!(p.report.iterations, done + r.report.iterations);
+    let vals = |rep: &conformal::report::Report| rep.checks.iter().map(|c| (c.name.clone(), c.value.to_bits(), c.pass)).collect::<Vec<_>>();
+    assert_eq!(vals(&p.report), vals(&r.report));
+    assert!(p.report.all_passed());
+    assert!(p.report.notes.iter().any(|n| n.starts_with(&format!("probe: {done} Newton iteration(s)"))), "{:?}", p.report.notes);
+    // one symbolic analysis served every factorization of both stages
+    let chol: Vec<&String> = p.report.notes.iter().filter(|n| n.starts_with("sparse Cholesky")).collect();
+    assert_eq!(chol.len(), 1, "{chol:?}");
+    assert!(chol[0].contains(&format!("{} numeric factorizations", p.report.iterations)), "{chol:?}");
+    // planted: the continuation from the probe's factors with one of them an ulp off
+    let mut u1 = q.u.clone();
+    u1[0] = f64::from_bits(u1[0].to_bits() + 1);
+    let r1 = ricci_flow_packing(&he, &q.eta, &u1, &targets, &params).unwrap();
+    assert_ne!(bits(&r1.u), bits(&p.u));
+}
