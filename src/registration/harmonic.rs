@@ -281,7 +281,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("uniformize_target", tt_s);
     report.time("source_preparation", tsp_s);
     let (src_side, (ut, tareas)) = (src_side?, tgt_side?);
-    let SourceSide { uni: us, init, generator_products, angles, areas, kw, analysis } = src_side;
+    let SourceSide { uni: us, init, generator_products, angles, areas, kw, analysis, pattern } = src_side;
     let (Some(lt), Some(gt)) = (&ut.layout, &ut.group) else {
         return Err(unsupported("the target uniformization has no layout / deck group".into()));
     };
@@ -428,7 +428,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
     let t0 = Instant::now();
-    let d = diffuse_analyzed(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &[], Some(analysis))?;
+    let d = diffuse_prepared(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &[], Some(analysis), pattern)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
     report.time("diffusion_assembly", d.secs[0]);
     report.time("diffusion_factor_solve", d.secs[1]);
@@ -548,6 +548,9 @@ struct SourceSide {
     kw: Vec<f64>,
     /// The symbolic analysis of the diffusion's Newton matrix (pattern: the source's edges).
     analysis: crate::linalg::SparseCholesky,
+    /// That matrix's compressed pattern with its value positions (the diffusion fills its
+    /// first matrix into it).
+    pattern: Option<super::newton::NewtonPattern>,
 }
 
 fn source_side(hs: &HalfEdgeMesh, src_pos: &[[f64; 3]], tgt_pos: &[[f64; 3]], us: Uniformization) -> Result<SourceSide, RegisterError> {
@@ -567,10 +570,11 @@ fn source_side(hs: &HalfEdgeMesh, src_pos: &[[f64; 3]], tgt_pos: &[[f64; 3]], us
             let kw = cot_weights(hs, &angles);
             Ok((init, generator_products, angles, areas, kw))
         },
-        || newton_analysis(hs),
+        || newton_analysis_with_pattern(hs),
     );
     let (init, generator_products, angles, areas, kw) = rest?;
-    Ok(SourceSide { uni: us, init, generator_products, angles, areas, kw, analysis: analysis? })
+    let (analysis, pattern) = analysis?;
+    Ok(SourceSide { uni: us, init, generator_products, angles, areas, kw, analysis, pattern })
 }
 
 /// The edge-by-edge transfer of the homotopy classes through the vertex correspondence `phi`

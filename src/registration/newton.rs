@@ -466,8 +466,10 @@ pub(super) fn newton_matrix(
 /// blocks), the position of its value: refilling the values gives the matrix `to_csc` would
 /// build from the same triplets, bit for bit (the first triplet at a position is stored, later
 /// ones added in push order), without sorting a million triplets at every factorization.
-struct NewtonPattern {
+pub(super) struct NewtonPattern {
     n: usize,
+    /// The end points of each edge block, in push order (the pattern serves only these).
+    ends: Vec<(u32, u32)>,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
     /// Value position of each triplet, in push order.
@@ -509,7 +511,13 @@ impl NewtonPattern {
         }
         let mut seen = vec![false; nnz];
         let first = pos.iter().map(|&p| !std::mem::replace(&mut seen[p as usize], true)).collect();
-        Some(NewtonPattern { n, col_ptr, row_idx, pos, first })
+        let ends = (0..n_edges).map(|e| ends(e)).map(|(v, w)| Some((u32::try_from(v).ok()?, u32::try_from(w).ok()?))).collect::<Option<Vec<_>>>()?;
+        Some(NewtonPattern { n, ends, col_ptr, row_idx, pos, first })
+    }
+
+    /// Whether this pattern was built for `n` vertices and exactly these edges' end points.
+    fn serves(&self, n: usize, edges: &[Edge]) -> bool {
+        self.n == n && self.ends.len() == edges.len() && self.ends.iter().zip(edges).all(|(&(v, w), e)| (v as usize, w as usize) == (e.v, e.w))
     }
 
     /// The Newton matrix of `blocks`, `diag` (as [`newton_matrix`]); `None` when a value is
@@ -553,7 +561,12 @@ impl NewtonPattern {
 /// edges of `hs` in [`energy_edges`]' order: it depends on the connectivity only, so the
 /// closed pipeline runs it beside the target's uniformization. The values used are a
 /// placeholder (identity diagonal, zero blocks); [`diffuse_analyzed`] factors the real ones.
-pub(super) fn newton_analysis(hs: &HalfEdgeMesh) -> Result<SparseCholesky, RegisterError> {
+///
+/// Also returns the compressed pattern of the same matrix with its value positions (`None` if
+/// it could not be indexed), so that [`diffuse_prepared`] fills even its first Newton matrix
+/// into it instead of sorting the triplets (the same bits: the fill is the triplet
+/// assembly's, `pattern_fill_matches_the_triplet_assembly`).
+pub(super) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh) -> Result<(SparseCholesky, Option<NewtonPattern>), RegisterError> {
     let n = hs.n_vertices();
     let ends: Vec<(usize, usize)> = (0..hs.n_edges())
         .map(|e| {
@@ -566,7 +579,8 @@ pub(super) fn newton_analysis(hs: &HalfEdgeMesh) -> Result<SparseCholesky, Regis
     // slower at 144k in one alternating A/B command under load (diffusion 5.4–5.9 s vs
     // 4.5–4.8 s), faster in single quiet runs (5.0 vs 5.8 s), equal at 36k — no consistent
     // difference, so this one stays (and the custom-ordering API was removed again)
-    SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
+    let c = SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?;
+    Ok((c, NewtonPattern::new(&a, n, |i| ends[i], ends.len())))
 }
 
 /// One edge's contribution to the Newton system (see [`diffuse_analyzed`]): the off-diagonal block,
@@ -582,7 +596,7 @@ struct EdgeTerm {
 
 /// The Riemannian Newton diffusion (module doc) with per-vertex constraints
 /// (`constraints` empty: every vertex free; else one [`Slide`] per vertex), with the Newton
-/// matrix's symbolic analysis done beforehand ([`newton_analysis`] of the same mesh; `None`:
+/// matrix's symbolic analysis done beforehand ([`newton_analysis_with_pattern`] of the same mesh; `None`:
 /// analysed at the first factorization).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn diffuse_analyzed(
@@ -595,11 +609,30 @@ pub(super) fn diffuse_analyzed(
     constraints: &[Slide],
     analysis: Option<SparseCholesky>,
 ) -> Result<Diffusion, RegisterError> {
+    diffuse_prepared(src, tr, edges, f0, tol, max_sweeps, constraints, analysis, None)
+}
+
+/// [`diffuse_analyzed`] with the Newton matrix's pattern prepared beforehand as well
+/// ([`newton_analysis_with_pattern`]; used only if it was built for these edges, else the
+/// first matrix is assembled from its triplets as without it). The same iterates either way.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn diffuse_prepared(
+    src: &HalfEdgeMesh,
+    tr: &TransferredEdges,
+    edges: &[Edge],
+    f0: Vec<C64>,
+    tol: f64,
+    max_sweeps: usize,
+    constraints: &[Slide],
+    analysis: Option<SparseCholesky>,
+    prepared: Option<NewtonPattern>,
+) -> Result<Diffusion, RegisterError> {
     let n = f0.len();
     let mut f = f0;
     let ends = |i: usize| (edges[i].v, edges[i].w);
-    // the first matrix through the triplets, later ones refilled into its pattern (same bits)
-    let mut pattern: Option<NewtonPattern> = None;
+    // the first matrix through the triplets (unless prepared), later ones refilled into its
+    // pattern (same bits)
+    let mut pattern: Option<NewtonPattern> = prepared.filter(|p| p.serves(n, edges));
     let mut build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<faer::sparse::SparseColMat<usize, f64>, RegisterError> {
         if let Some(a) = pattern.as_ref().and_then(|p| p.fill(blocks, diag)) {
             return Ok(a);

@@ -370,8 +370,9 @@ pub const PROBE_TOL: f64 = 0.1;
 ///
 /// With a fallback, the inversive-distance flow is first run as a *probe* (at most
 /// [`PROBE_ITERATIONS`] Newton iterations to [`PROBE_TOL`]), then continued from the probe's
-/// conformal factors to the caller's tolerance with the rest of the iteration budget
-/// ([`super::flow::ricci_flow_packing`], same weights: the same Newton iterates as one run).
+/// conformal factors to the caller's tolerance with the rest of the iteration budget (same
+/// weights; one Newton solver for both stages, `super::flow::ricci_flow_probed`: one symbolic
+/// analysis, the same iterates as a second flow started from the probe's factors).
 /// A probe that does not get there is pressed against the inadmissible metrics (every step cut
 /// by the triangle inequality): on face.off with 3 slits (4.4k vertices, a boundary peninsula
 /// whose hyperbolic metric shrinks by 1e-5) the inversive-distance flow crawled from 3.1 to
