@@ -126,6 +126,7 @@ pub fn register<'py>(
             max_sweeps,
             policy: CheckPolicy::Lenient,
             initial: Default::default(),
+            landmark_mode: Default::default(),
         };
         pair_landmarks(&params.landmarks_src, &params.landmarks_tgt).map_err(|e| lib(e.into()))?;
         pair_landmarks(&params.loops_src, &params.loops_tgt).map_err(|e| lib(e.into()))?;

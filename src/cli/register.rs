@@ -1,6 +1,9 @@
 //! `conformal register SRC TGT [--landmarks-src A.txt --landmarks-tgt B.txt] [--loops-src L
 //! --loops-tgt M] -o MAP.tsv [--report R.json] [--png P.png] [--hist H.png]
-//! [--compare C.png] [--method hyperbolic|euclidean] [--initial nearest|hexagons] [--lenient]`.
+//! [--compare C.png] [--method hyperbolic|euclidean] [--initial nearest|hexagons]
+//! [--landmarks-fixed] [--lenient]`. `--landmarks-fixed` keeps every landmark vertex at its
+//! arc-length partner (default: interior landmark vertices slide along the target landmark, both
+//! cut copies together); the report gains `landmarks` (`"sliding"` / `"fixed"`).
 //! `--initial hexagons` starts the closed pipeline's Newton diffusion from Alg. 6's glued
 //! hexagon map (`registration::initial_hexagons`) instead of the nearest-point map; the report
 //! gains `initial`.
@@ -44,7 +47,7 @@
 use clap::{Args, ValueEnum};
 use super::register_picture::{picture, run_method, source_checker, Row};
 use conformal::registration::euclidean::map_distortion;
-use conformal::registration::{Initial, Method, RegisterParams};
+use conformal::registration::{Initial, LandmarkMode, Method, RegisterParams};
 use conformal::render::registration::distortion_histograms;
 use conformal::report::CheckPolicy;
 use conformal::topology::landmarks::read_landmarks;
@@ -111,6 +114,11 @@ pub struct RegisterArgs {
     /// The Newton start of the closed hyperbolic pipeline.
     #[arg(long, value_enum, default_value = "nearest")]
     pub initial: InitialArg,
+    /// Keep every landmark vertex fixed at its arc-length partner on the target landmark
+    /// (default: interior landmark vertices slide along the target landmark, both cut copies
+    /// together; `registration::LandmarkMode`). The report gains `landmarks` ("sliding"/"fixed").
+    #[arg(long)]
+    pub landmarks_fixed: bool,
     /// Exit 0 even when a check fails (the report says `"lenient": true`).
     #[arg(long)]
     pub lenient: bool,
@@ -150,6 +158,7 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
             InitialArg::Nearest => Initial::NearestPoint,
             InitialArg::Hexagons => Initial::Hexagons,
         },
+        landmark_mode: if args.landmarks_fixed { LandmarkMode::Fixed } else { LandmarkMode::Sliding },
         ..Default::default()
     };
     let t = std::time::Instant::now();
@@ -221,6 +230,7 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
         "target_faces": tgt.n_faces(),
         "method": reg.method.name(),
         "initial": params.initial.name(),
+        "landmarks": if params.landmark_mode == LandmarkMode::Fixed { "fixed" } else { "sliding" },
         "flipped_faces": reg.flipped_faces,
         "flipped_area_ratio": reg.flipped_area_ratio,
         "landmark_mismatch": reg.landmark_mismatch,

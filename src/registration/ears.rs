@@ -10,8 +10,8 @@
 //! images of its other two corners, that makes the face's piecewise-linear image positively
 //! oriented ([`pl_face_positive`], decided by exact `orient2d`), the nearest such candidate to
 //! the Euclidean baseline's image (the former choice); when none is, the Euclidean image
-//! stays and the face is counted. Candidates: the corners, side midpoints and centroid of
-//! every target face touching a corner of the target faces that hold the two placed images
+//! stays and the face is counted. Candidates: the centroid and the points of weights in
+//! eighths (corners, sides, interior) of every target face touching a corner of the target faces that hold the two placed images
 //! (the target's own ear region included, where the target has one there) and of the
 //! Euclidean image's face.
 use crate::exact::{orient2d, Sign};
@@ -93,6 +93,16 @@ pub fn place_ear_images(
             }
         }
     }
+    // candidate weights per face: the centroid and the grid of eighths (corners, side points
+    // at 1/8 … 7/8, interior points): an ear whose two placed corners lie on one target side
+    // needs a point close to that side (a coarser grid of corners, midpoints and centroid left
+    // one face.off ear folded once the landmark vertices slide)
+    let mut weights: Vec<[f64; 3]> = vec![[1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0]];
+    for i in 0..=8u32 {
+        for j in 0..=(8 - i) {
+            weights.push([i as f64 / 8.0, j as f64 / 8.0, (8 - i - j) as f64 / 8.0]);
+        }
+    }
     let valid = |f: u32| (f as usize) < tt.len() && tt[f as usize].iter().all(|&v| (v as usize) < tp.len());
     let mut done: Vec<bool> = has_image.to_vec();
     let mut out = EarImages { placed: 0, kept_euclidean: 0, flipped: 0, first_flipped: None };
@@ -125,18 +135,9 @@ pub fn place_ear_images(
         }
         cand_faces.sort_unstable();
         cand_faces.dedup();
-        const WEIGHTS: [[f64; 3]; 7] = [
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            [0.5, 0.5, 0.0],
-            [0.0, 0.5, 0.5],
-            [0.5, 0.0, 0.5],
-            [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
-        ];
         let mut best: Option<(f64, u32, [f64; 3])> = None;
         for &g in &cand_faces {
-            for b in WEIGHTS {
+            for &b in &weights {
                 let q = point(b, tt[g as usize], tp);
                 let mut p = [[0.0; 3]; 3];
                 let mut fs = [0u32; 3];

@@ -70,11 +70,11 @@
 use super::correspondence::{halfedge_transfer, TargetCover};
 use super::geodesics::Charts;
 use super::harmonic::{
-    barycentric, cot_weights, diffuse_analyzed, diffusion_checks, energy_edges, hyperbolic_faces, locate_image, normalised_curvature,
-    checked_transfer, evaluate_map, project_to_axis, push_evaluation, Slide,
+    barycentric, cot_weights, diffusion_checks, energy_edges, hyperbolic_faces, locate_image, normalised_curvature,
+    checked_transfer, diffuse_tied, evaluate_map, project_to_axis, push_evaluation, LandmarkLine, Slide,
 };
 use super::map::SurfaceMap;
-use super::register::{Method, RegisterError, RegisterParams, Registration};
+use super::register::{LandmarkMode, Method, RegisterError, RegisterParams, Registration};
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::{FixedPoints, Mobius, Point, C64};
 use crate::metric::EdgeLengths;
@@ -192,7 +192,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let ht = &cut_t.mesh;
     // 3. φ and the roles
     let t0 = Instant::now();
-    let roles = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
+    let (mut roles, sigma0) = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
     let phi = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
@@ -214,7 +214,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
                 "source boundary {name} (boundary loop {bs}): its transferred class (|trace| {a:.9}) is not the paired target boundary's (loop {bt}, |trace| {b:.9}); the initial correspondence does not carry it there"
             )));
         }
-        if *original {
+        if *original || params.landmark_mode != LandmarkMode::Fixed {
             let ends = axis_ends(&a0).ok_or_else(|| RegisterError::Correspondence(format!("source boundary {name}: its transferred class is not hyperbolic")))?;
             let mut p = Mobius::IDENTITY;
             for &h in lp_s {
@@ -240,7 +240,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let sliced = &lt.sliced;
     // the domain copy of target vertex u in face F
     let copy_in = |face: usize, u: usize| -> Option<u32> { sliced.triangles[face].iter().copied().find(|&s| sliced.to_original[s as usize].idx() == u) };
-    let mut f0 = Vec::with_capacity(hs.n_vertices());
+    let mut f0: Vec<C64> = Vec::with_capacity(hs.n_vertices());
     let mut slide = Vec::with_capacity(hs.n_vertices());
     let mut init_axis_gap = 0.0f64;
     for v in 0..hs.n_vertices() {
@@ -267,11 +267,68 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             }
         }
     }
+    // sliding landmark lines (module doc, step 4): interior vertices of slit landmarks
+    let mut lines: Vec<LandmarkLine> = Vec::new();
+    let mut line_of: Vec<usize> = Vec::new();
+    let mut lm_axis_gap = 0.0f64;
+    if params.landmark_mode != LandmarkMode::Fixed {
+        for (i, (ss, st)) in cut_s.landmarks.iter().zip(&cut_t.landmarks).enumerate() {
+            let sig = &sigma0[i];
+            let nv = ss.left_vertices.len();
+            if !matches!(ss.kind, crate::topology::landmarks::LandmarkKind::Slit) || nv < 3 || sig.windows(2).any(|w| !(w[1] > w[0])) {
+                continue;
+            }
+            let len: Vec<[f64; 2]> = st.left.iter().zip(&st.right).map(|(&l, &r)| [ut.ricci.lengths.get(ht.edge(l)), ut.ricci.lengths.get(ht.edge(r))]).collect();
+            if len.iter().any(|l| !(l[0] > 0.0 && l[1] > 0.0 && l[0].is_finite() && l[1].is_finite())) {
+                return Err(unsupported(format!("landmark {}: a target landmark edge has a non-positive hyperbolic length", lm_s[i].label())));
+            }
+            let copies: Vec<[usize; 2]> = ss.left_vertices.iter().zip(&ss.right_vertices).map(|(l, r)| [l.idx(), r.idx()]).collect();
+            let k = lines.len();
+            for at in 1..nv - 1 {
+                for side in 0..2 {
+                    let c = copies[at][side];
+                    let axis = axes[c].ok_or_else(|| unsupported(format!("landmark copy {c} has no axis (not on a paired boundary loop)")))?;
+                    // start on the axis (the target point is on the lifted landmark geodesic
+                    // up to the layout's rounding: measured)
+                    let q = project_to_axis(project_to_axis(f0[c], axis), axis);
+                    lm_axis_gap = lm_axis_gap.max(distance(f0[c], q));
+                    f0[c] = q;
+                    // orientation: the neighbour at the next larger σ, brought into this copy's
+                    // frame along their source boundary edge, lies towards increasing σ
+                    let hside = if side == 0 { ss.left.get(at) } else { ss.right.get(at) };
+                    let nb = copies[at + 1][side];
+                    let e = hside.map(|&h| &edges[hs.edge(h).idx()]).filter(|e| (e.v == c && e.w == nb) || (e.w == c && e.v == nb));
+                    let Some(e) = e else {
+                        return Err(unsupported(format!("landmark copy {c}: no source edge to its neighbour {nb} on the landmark side")));
+                    };
+                    let q = if e.v == c { super::newton::apply_compensated(&e.m, f0[nb]) } else { super::newton::apply_compensated(&e.minv, f0[nb]) };
+                    let dir = super::newton::to_origin(f0[c], q);
+                    let u = super::newton::axis_tangent(f0[c], axis);
+                    let dot = dir.re * u.re + dir.im * u.im;
+                    if !(dot.abs() > 0.0) {
+                        return Err(unsupported(format!("landmark copy {c}: its neighbour's image is not along its axis (orientation undecided)")));
+                    }
+                    let sign = dot.signum();
+                    slide[c] = Slide::Landmark { line: k, at, side, axis, sign };
+                }
+            }
+            lines.push(LandmarkLine { len, sigma: sig.clone(), copies, seg: vec![None; nv] });
+            line_of.push(i);
+        }
+        report.measure("landmark_initial_axis_gap", lm_axis_gap, "max hyperbolic distance of a sliding landmark copy's start (its arc-length partner in the target's charts) from the axis of its transferred landmark boundary class (it starts at its projection)");
+    }
     report.measure("initial_axis_gap", init_axis_gap, "max hyperbolic distance of a sliding boundary vertex's initial lift rep(φ(v)) from the axis of its transferred boundary class (it starts at its projection)");
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
     let t0 = Instant::now();
-    let d = diffuse_analyzed(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide, None)?;
+    let f_start = f0.clone();
+    let mut lines_run = if params.landmark_mode == LandmarkMode::Sliding { lines.clone() } else { Vec::new() };
+    // (the planted defect: each copy slides on its own axis, untied)
+    let slide_run: Vec<Slide> = match params.landmark_mode {
+        LandmarkMode::UntiedPlanted => slide.iter().map(|s| if let Slide::Landmark { axis, .. } = *s { Slide::Axis(axis) } else { *s }).collect(),
+        _ => slide.clone(),
+    };
+    let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, None)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
     {
         // the conditioning of the edge terms: the largest (det-normalised) holonomy entry and
@@ -296,7 +353,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // within δ = 1 − |z| of the unit circle carries a hyperbolic rounding ~ε/δ
     let (mut axis_ratio, mut axis_gap, mut axis_at) = (0.0f64, 0.0f64, 0usize);
     for v in 0..hs.n_vertices() {
-        if let Slide::Axis(e) = slide[v] {
+        if let Slide::Axis(e) | Slide::Landmark { axis: e, .. } = slide[v] {
             let g = distance(d.f[v], project_to_axis(d.f[v], e));
             let res = (1e-9f64).max(1e3 * f64::EPSILON / (1.0 - d.f[v].abs()));
             let r = if g.is_finite() { g / res } else { f64::INFINITY };
@@ -310,10 +367,13 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             "registration_boundary_on_axis",
             axis_ratio,
             1.0,
-            format!("max over sliding boundary vertices of (hyperbolic distance from the axis of its target boundary class) / max(1e-9, 1e3 ε/δ), δ = 1 − |f(v)|; worst vertex {axis_at}: distance {axis_gap:.3e}"),
+            format!("max over sliding boundary vertices and landmark copies of (hyperbolic distance from the axis of its target boundary class) / max(1e-9, 1e3 ε/δ), δ = 1 − |f(v)|; worst vertex {axis_at}: distance {axis_gap:.3e}"),
         )
         .because("each update is exp along the axis tangent, so the image stays on the geodesic up to rounding; near the circle the disk coordinates resolve ε/δ only, so the bound is 1e3 × that resolution (floor 1e-9), far below an edge (≥ 1e-3 hyperbolic)"),
     );
+    if !lines.is_empty() {
+        landmark_slide_checks(&mut report, &cut_t, &line_of, &lines, &lines_run, &slide, &edges, &f_start, &d.f, &mut roles, params)?;
+    }
     // 5. locate
     let t0 = Instant::now();
     let mut rep_face = vec![usize::MAX; ht.n_vertices()];
@@ -499,6 +559,98 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.gate(reg, params.policy).map_err(RegisterError::CheckFailed)
 }
 
+/// Hyperbolic arclength of side `side` (0 left, 1 right) of a landmark line at `σ`, from the
+/// tip `σ = 0` ([`LandmarkLine`]: piecewise linear, slope `len[j][side]` on target edge `j`).
+fn arclength(line: &LandmarkLine, side: usize, sigma: f64) -> f64 {
+    let j = line.edge_of(sigma);
+    line.len[..j].iter().map(|l| l[side]).sum::<f64>() + (sigma - j as f64) * line.len[j][side]
+}
+
+/// The inverse of [`arclength`] (clamped to `[0, m]`).
+fn sigma_of(line: &LandmarkLine, side: usize, a: f64) -> f64 {
+    let mut acc = 0.0;
+    for (j, l) in line.len.iter().enumerate() {
+        if a <= acc + l[side] || j + 1 == line.len.len() {
+            return (j as f64 + (a - acc) / l[side]).clamp(0.0, line.len.len() as f64);
+        }
+        acc += l[side];
+    }
+    0.0
+}
+
+/// The landmark slide's checks (module doc, step 4) and the final target point of each sliding
+/// copy into `roles` (half-edge of the cut target's landmark side and fraction from its tail):
+/// * `registration_landmark_on_parameter`: per sliding copy, its signed hyperbolic
+///   displacement along its axis from its start against the arclength change `a(σ) − a(σ₀)`
+///   its line's `σ` says (the image is where its (edge, fraction) puts it);
+/// * `registration_landmark_slide_stationary` ([`verify::registration::landmark_slide_check`]).
+///
+/// With [`LandmarkMode::UntiedPlanted`] (`lines_run` empty) each copy's `σ` is read back from
+/// its own displacement (the planted defect: the copies then disagree).
+#[allow(clippy::too_many_arguments)]
+fn landmark_slide_checks(
+    report: &mut Report,
+    cut_t: &LandmarkCut,
+    line_of: &[usize],
+    lines0: &[LandmarkLine],
+    lines_run: &[LandmarkLine],
+    slide: &[Slide],
+    edges: &[super::newton::Edge],
+    f_start: &[C64],
+    f: &[C64],
+    roles: &mut [Role],
+    params: &RegisterParams,
+) -> Result<(), RegisterError> {
+    let (mut worst, mut worst_gap, mut worst_at) = (0.0f64, 0.0f64, 0usize);
+    let mut moved = 0.0f64;
+    for (k, ln0) in lines0.iter().enumerate() {
+        let st = &cut_t.landmarks[line_of[k]];
+        for at in 1..ln0.sigma.len() - 1 {
+            for side in 0..2 {
+                let c = ln0.copies[at][side];
+                let Slide::Landmark { axis, sign, .. } = slide[c] else { continue };
+                let u = super::newton::axis_tangent(f_start[c], axis).scale(sign);
+                let w = super::newton::to_origin(f_start[c], f[c]);
+                let disp = distance(f_start[c], f[c]) * if w.re * u.re + w.im * u.im < 0.0 { -1.0 } else { 1.0 };
+                let a0 = arclength(ln0, side, ln0.sigma[at]);
+                let sigma = match lines_run.get(k) {
+                    Some(ln) => {
+                        let want = arclength(ln, side, ln.sigma[at]) - a0;
+                        let res = (1e-9f64).max(1e3 * f64::EPSILON / (1.0 - f[c].abs()).max(f64::MIN_POSITIVE));
+                        let gap = (disp - want).abs();
+                        let r = if gap.is_finite() { gap / res } else { f64::INFINITY };
+                        if !(r <= worst) {
+                            (worst, worst_gap, worst_at) = (r, gap, c);
+                        }
+                        ln.sigma[at]
+                    }
+                    None => sigma_of(ln0, side, a0 + disp),
+                };
+                moved = moved.max((sigma - ln0.sigma[at]).abs());
+                let j = ln0.edge_of(sigma);
+                let lam = sigma - j as f64;
+                roles[c] = if side == 0 { Role::Landmark { h: st.left[j], s: lam } } else { Role::Landmark { h: st.right[j], s: 1.0 - lam } };
+            }
+        }
+    }
+    report.measure("landmark_slide_max", moved, "largest |σ − σ₀| of a sliding landmark vertex from its arc-length partner, in target landmark edges");
+    if lines_run.is_empty() {
+        return Ok(());
+    }
+    report.push_check(
+        Check::at_most(
+            "registration_landmark_on_parameter",
+            worst,
+            1.0,
+            format!("max over sliding landmark copies of |signed displacement along its axis − (a(σ) − a(σ₀))| / max(1e-9, 1e3 ε/δ); worst copy {worst_at}: {worst_gap:.3e}"),
+        )
+        .because("each accepted step moves both copies along their axes by exactly the arclength change of their σ (exp along the tangent), so the image is at the target point its (edge, fraction) names up to rounding; 1e3 × the disk's resolution ε/δ, far below an edge"),
+    );
+    let rows = super::newton::landmark_stationarity(edges, f, slide, lines_run)?;
+    report.push_check(verify::registration::landmark_slide_check(&rows, 4.0 * params.tolerance.max(1e-11)));
+    Ok(())
+}
+
 fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -554,11 +706,13 @@ fn source_roles(
     ht0: &HalfEdgeMesh,
     ls0: &EdgeLengths,
     lt0: &EdgeLengths,
-) -> Result<Vec<Role>, RegisterError> {
+) -> Result<(Vec<Role>, Vec<Vec<f64>>), RegisterError> {
     let hs = &cut_s.mesh;
+    let mut sigma = Vec::with_capacity(cut_s.landmarks.len());
     let mut roles: Vec<Role> = (0..hs.n_vertices()).map(|v| if hs.is_boundary_vertex(VertexId::from_idx(v)) { Role::Boundary } else { Role::Interior }).collect();
     for (i, (ss, st)) in cut_s.landmarks.iter().zip(&cut_t.landmarks).enumerate() {
         let corr = arc_length_correspondence(&lm_s[i], hs0, ls0, &lm_t[i], ht0, lt0)?;
+        sigma.push(corr.iter().map(|cp| cp.segment as f64 + cp.t).collect());
         for (j, cp) in corr.iter().enumerate() {
             let seg = cp.segment;
             let (hl, hr) = match (st.left.get(seg), st.right.get(seg)) {
@@ -572,7 +726,7 @@ fn source_roles(
             }
         }
     }
-    Ok(roles)
+    Ok((roles, sigma))
 }
 
 /// `φ`: per source cut vertex a target cut vertex (module doc, step 3).

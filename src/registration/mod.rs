@@ -38,7 +38,7 @@ pub mod synthetic;
 
 pub use map::{MapFileError, SurfaceMap};
 pub use pants::{decompose, PantsDecomposition, PantsParams};
-pub use register::{register, Initial, Method, RegisterError, RegisterParams, Registration};
+pub use register::{register, Initial, LandmarkMode, Method, RegisterError, RegisterParams, Registration};
 
 /// Why a pants decomposition failed (each variant names the element).
 #[derive(Debug, Error)]

@@ -89,6 +89,25 @@ pub struct RegisterParams {
     /// The Newton start of the closed pipeline (default [`Initial::NearestPoint`]; the
     /// landmarked pipeline ignores it).
     pub initial: Initial,
+    /// How landmark vertices move in the landmarked hyperbolic pipeline (default
+    /// [`LandmarkMode::Sliding`]; the CLI's `--landmarks-fixed` is [`LandmarkMode::Fixed`]).
+    pub landmark_mode: LandmarkMode,
+}
+
+/// How the two cut copies of a source landmark vertex move in the landmarked hyperbolic
+/// pipeline ([`super::landmarked`], step 4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LandmarkMode {
+    /// Interior vertices of a slit landmark slide along the target landmark, both copies
+    /// together (one degree of freedom per vertex: the target point, written as target edge
+    /// and fraction), the tips fixed; closed landmark loops stay fixed.
+    #[default]
+    Sliding,
+    /// Every landmark copy fixed at the target point at the same normalised arc length.
+    Fixed,
+    /// Test hook (planted defect): each copy slides on its own axis, untied.
+    #[doc(hidden)]
+    UntiedPlanted,
 }
 
 impl Default for RegisterParams {
@@ -103,6 +122,7 @@ impl Default for RegisterParams {
             max_sweeps: 200,
             policy: CheckPolicy::Gate,
             initial: Initial::NearestPoint,
+            landmark_mode: LandmarkMode::Sliding,
         }
     }
 }

@@ -353,9 +353,55 @@ pub fn landmark_check(mismatch: &[f64], tol: f64) -> Check {
         .because("landmarks are hard constraints: matched exactly up to rounding")
 }
 
+/// The stationarity violation of one vertex sliding along a landmark polyline from its
+/// one-sided derivatives `dE/dσ` (normalised to a length by the caller): inside a segment
+/// (`backward` `None`) the derivative itself, `|forward|`; at a polyline vertex (a kink of
+/// the piecewise-linear parameterisation) a minimum needs `forward ≥ 0` and `backward ≤ 0`,
+/// so the violation is `max(0, −forward, backward)`.
+pub fn slide_violation(forward: f64, backward: Option<f64>) -> f64 {
+    match backward {
+        None => crate::finite_or_unbounded(forward.abs()),
+        Some(b) => crate::finite_or_unbounded(0.0f64.max(-forward).max(b)),
+    }
+}
+
+/// `registration_landmark_slide_stationary` ≤ `tol`: the mean-value property of the vertices
+/// sliding along their landmarks, restricted to their one allowed direction (the gradient
+/// projected on the tied direction of the two copies, one-sided at a polyline vertex:
+/// [`slide_violation`]); `rows[i] = (forward, backward)`.
+pub fn landmark_slide_check(rows: &[(f64, Option<f64>)], tol: f64) -> Check {
+    let (mut worst, mut at, mut kinks) = (0.0f64, 0usize, 0usize);
+    for (i, &(f, b)) in rows.iter().enumerate() {
+        kinks += b.is_some() as usize;
+        let x = slide_violation(f, b);
+        if crate::worse(x, worst) {
+            worst = x;
+            at = i;
+        }
+    }
+    Check::at_most("registration_landmark_slide_stationary", worst, tol, format!("{} sliding landmark vertices ({kinks} at a target landmark vertex); worst {at}", rows.len()))
+        .because("at the harmonic map with the landmark vertices free along the landmark, the energy is stationary along each vertex's tied direction (one-sided at a kink): at a Newton fixed point the residual is bounded by the last steps, as the mean-value residual")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Inside a segment the derivative must vanish; at a kink it may be one-sided-positive
+    /// both ways (a V-shaped minimum) but not descending on either side. Planted: a descending
+    /// side at a kink, and a non-zero derivative inside a segment, fail.
+    #[test]
+    fn slide_stationarity_one_sided_at_kinks() {
+        let ok = landmark_slide_check(&[(1e-13, None), (0.3, Some(-0.2)), (0.0, Some(0.0))], 1e-9);
+        assert!(ok.pass, "{ok:?}");
+        let bad = landmark_slide_check(&[(1e-13, None), (-0.3, Some(-0.4))], 1e-9);
+        assert!(!bad.pass && bad.detail.contains("worst 1"), "{bad:?}");
+        let bad = landmark_slide_check(&[(0.3, Some(0.2))], 1e-9);
+        assert!(!bad.pass);
+        let bad = landmark_slide_check(&[(-1e-6, None)], 1e-9);
+        assert!(!bad.pass && (bad.value - 1e-6).abs() < 1e-18);
+        assert!(!landmark_slide_check(&[(f64::NAN, None)], 1e-9).pass);
+    }
 
     /// A hexagon fan around one interior vertex (the ring is boundary): flips, the centre's
     /// winding and mean value, the degree against the fan's own area.

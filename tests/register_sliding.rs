@@ -1,0 +1,154 @@
+//! Issue 12, Deliver 4: "boundary vertices slide along their boundary geodesic (landmarks stay
+//! matched exactly)" for landmark vertices (`registration::LandmarkMode::Sliding`, the
+//! default): the two cut copies of each interior landmark vertex slide *together* along the
+//! target landmark (one parameter: target edge and fraction), the tips fixed. On the generated
+//! face.off pair (`registration::synthetic`, vertex-index truth) against the fixed run
+//! (`LandmarkMode::Fixed`), and the planted defect of untied copies.
+use conformal::registration::synthetic::{landmarked_pair, LandmarkedPair, PairParams};
+use conformal::registration::{register, LandmarkMode, Method, RegisterParams, Registration};
+use conformal::report::CheckPolicy;
+use conformal::Mesh;
+
+fn read(name: &str) -> Mesh {
+    conformal::mesh::io::read(std::path::Path::new(&format!("../shared/meshes/{name}"))).unwrap()
+}
+
+fn run(pair: &LandmarkedPair, mode: LandmarkMode) -> Registration {
+    let p = RegisterParams {
+        method: Method::Hyperbolic,
+        landmarks_src: pair.landmarks_src.clone(),
+        landmarks_tgt: pair.landmarks_tgt.clone(),
+        landmark_mode: mode,
+        policy: CheckPolicy::Lenient,
+        ..Default::default()
+    };
+    register(&pair.source, &pair.target, &p).unwrap()
+}
+
+fn check<'a>(r: &'a Registration, name: &str) -> &'a conformal::report::Check {
+    r.report.checks.iter().find(|c| c.name == name).unwrap_or_else(|| panic!("no check {name}"))
+}
+
+fn measure(r: &Registration, name: &str) -> f64 {
+    r.report.measurements.iter().find(|m| m.name == name).unwrap_or_else(|| panic!("no measurement {name}")).value
+}
+
+fn failed(r: &Registration) -> Vec<String> {
+    r.report.checks.iter().filter(|c| !c.pass).map(|c| format!("{}={:.3e} ({})", c.name, c.value, c.detail)).collect()
+}
+
+/// (median, 95th percentile) distance of each source vertex's image from its true partner
+/// (same index), over the target's bounding-box diagonal.
+fn truth_error(pair: &LandmarkedPair, r: &Registration) -> (f64, f64) {
+    let (tp, tt) = (pair.target.positions(), pair.target.triangles());
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in tp {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
+    let mut e: Vec<f64> = (0..tp.len())
+        .map(|v| {
+            let (t, b) = (tt[r.map.target_face[v] as usize], r.map.barycentric[v]);
+            let q: Vec<f64> = (0..3).map(|i| b[0] * tp[t[0] as usize][i] + b[1] * tp[t[1] as usize][i] + b[2] * tp[t[2] as usize][i]).collect();
+            ((q[0] - tp[v][0]).powi(2) + (q[1] - tp[v][1]).powi(2) + (q[2] - tp[v][2]).powi(2)).sqrt() / diag
+        })
+        .collect();
+    e.sort_by(f64::total_cmp);
+    (e[e.len() / 2], e[(e.len() - 1) * 95 / 100])
+}
+
+fn compare(base: &Mesh, pp: &PairParams) -> (LandmarkedPair, Registration, Registration) {
+    let pair = landmarked_pair(base, pp).unwrap();
+    let s = run(&pair, LandmarkMode::Sliding);
+    let f = run(&pair, LandmarkMode::Fixed);
+    let (es, ef) = (s.energy.last().copied().unwrap(), f.energy.last().copied().unwrap());
+    let (ts, tf) = (truth_error(&pair, &s), truth_error(&pair, &f));
+    eprintln!(
+        "{} source vertices: energy sliding {es:.9e} fixed {ef:.9e}; truth (median, p95) sliding {:.4e}/{:.4e} fixed {:.4e}/{:.4e}; sweeps {} vs {}; slide max {:.3e} edges; landmark axis gap {:.3e}",
+        pair.source.n_vertices(),
+        ts.0,
+        ts.1,
+        tf.0,
+        tf.1,
+        s.sweeps,
+        f.sweeps,
+        measure(&s, "landmark_slide_max"),
+        measure(&s, "landmark_initial_axis_gap")
+    );
+    for c in ["registration_landmark_on_parameter", "registration_landmark_slide_stationary", "registration_landmark_copies_agree", "registration_boundary_on_axis"] {
+        let k = check(&s, c);
+        eprintln!("  {c} = {:.3e} ({})", k.value, k.detail);
+    }
+    (pair, s, f)
+}
+
+fn assert_sliding_certified(s: &Registration, f: &Registration) {
+    assert!(s.report.checks.iter().all(|c| c.pass), "sliding failed {:?}", failed(s));
+    assert!(f.report.checks.iter().all(|c| c.pass), "fixed failed {:?}", failed(f));
+    assert_eq!(s.flipped_faces, 0);
+    assert!(s.bijective);
+    assert!(s.landmark_mismatch <= 1e-9, "{}", s.landmark_mismatch);
+    // the sliding run's checks include the new ones
+    for c in ["registration_landmark_on_parameter", "registration_landmark_slide_stationary"] {
+        assert!(check(s, c).pass, "{c}");
+    }
+    // copies of each landmark vertex coincide in 3D within the existing tolerance
+    assert!(check(s, "registration_landmark_copies_agree").value <= 1e-9);
+    // energy monotone per sweep
+    assert!(s.energy.windows(2).all(|w| w[1] <= w[0]), "{:?}", s.energy);
+    // more freedom, same functional: the minimum is not above the fixed one (the fixed map
+    // is a feasible point of the sliding problem)
+    let (es, ef) = (s.energy.last().copied().unwrap(), f.energy.last().copied().unwrap());
+    assert!(es <= ef, "sliding energy {es:e} above fixed {ef:e}");
+    // the landmark vertices really moved (else the test would not exercise the slide)
+    assert!(measure(s, "landmark_slide_max") > 1e-3, "{}", measure(s, "landmark_slide_max"));
+}
+
+#[test]
+fn sliding_landmarks_on_the_face_pair_pass_every_check_below_the_fixed_energy() {
+    let (_, s, f) = compare(&read("face.off"), &PairParams::default());
+    assert_sliding_certified(&s, &f);
+}
+
+#[test]
+fn sliding_landmarks_on_the_4k_face_pair_pass_every_check() {
+    let base = conformal::mesh::generate::midpoint_subdivide(&read("face.off")).unwrap();
+    let (pair, s, f) = compare(&base, &PairParams::default());
+    assert!(pair.source.n_vertices() >= 4000);
+    assert_sliding_certified(&s, &f);
+}
+
+/// Planted defect: the two copies of each landmark vertex slide each on its own boundary
+/// geodesic (untied): they end on different target points and the copies-agree check fails.
+#[test]
+fn untied_copies_fail_the_copies_agree_check() {
+    let pair = landmarked_pair(&read("face.off"), &PairParams::default()).unwrap();
+    let u = run(&pair, LandmarkMode::UntiedPlanted);
+    let c = check(&u, "registration_landmark_copies_agree");
+    eprintln!("untied: copies gap {:.3e} ({}), failed {:?}", c.value, c.detail, failed(&u));
+    assert!(!c.pass, "untied copies should disagree: {:.3e}", c.value);
+    let s = run(&pair, LandmarkMode::Sliding);
+    assert!(check(&s, "registration_landmark_copies_agree").pass);
+}
+
+#[test]
+#[ignore]
+fn debug_ear() {
+    let pair = landmarked_pair(&read("face.off"), &PairParams::default()).unwrap();
+    let t = pair.source.triangles()[1977];
+    eprintln!("face 1977 {:?}", t);
+    for l in &pair.landmarks_src {
+        let vs: Vec<u32> = l.vertices.iter().map(|v| v.0).collect();
+        eprintln!("landmark {:?}", vs);
+    }
+    for mode in [LandmarkMode::Sliding, LandmarkMode::Fixed] {
+        let r = run(&pair, mode);
+        for &v in &t {
+            eprintln!("{mode:?} v {v}: face {} b {:?}", r.map.target_face[v as usize], r.map.barycentric[v as usize]);
+        }
+    }
+}
