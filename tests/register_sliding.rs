@@ -135,20 +135,31 @@ fn untied_copies_fail_the_copies_agree_check() {
     assert!(check(&s, "registration_landmark_copies_agree").pass);
 }
 
+/// Planted defect for the stationarity check: the same sliding run stopped after one sweep
+/// (lenient) is not stationary along the landmarks, and the check says so; the converged run
+/// passes it (the test above).
 #[test]
-#[ignore]
-fn debug_ear() {
+fn stopped_slide_fails_the_stationarity_check() {
     let pair = landmarked_pair(&read("face.off"), &PairParams::default()).unwrap();
-    let t = pair.source.triangles()[1977];
-    eprintln!("face 1977 {:?}", t);
-    for l in &pair.landmarks_src {
-        let vs: Vec<u32> = l.vertices.iter().map(|v| v.0).collect();
-        eprintln!("landmark {:?}", vs);
-    }
-    for mode in [LandmarkMode::Sliding, LandmarkMode::Fixed] {
-        let r = run(&pair, mode);
-        for &v in &t {
-            eprintln!("{mode:?} v {v}: face {} b {:?}", r.map.target_face[v as usize], r.map.barycentric[v as usize]);
-        }
-    }
+    let p = RegisterParams {
+        method: Method::Hyperbolic,
+        landmarks_src: pair.landmarks_src.clone(),
+        landmarks_tgt: pair.landmarks_tgt.clone(),
+        max_sweeps: 1,
+        policy: CheckPolicy::Lenient,
+        ..Default::default()
+    };
+    let r = register(&pair.source, &pair.target, &p).unwrap();
+    let c = check(&r, "registration_landmark_slide_stationary");
+    eprintln!("one sweep: {:.3e} ({})", c.value, c.detail);
+    assert!(!c.pass, "{c:?}");
+}
+
+/// The third generated size (face.off subdivided twice, 16.7k source vertices).
+#[test]
+fn sliding_landmarks_on_the_16k_face_pair_pass_every_check() {
+    let base = conformal::mesh::generate::midpoint_subdivide(&conformal::mesh::generate::midpoint_subdivide(&read("face.off")).unwrap()).unwrap();
+    let (pair, s, f) = compare(&base, &PairParams::default());
+    assert!(pair.source.n_vertices() >= 16000);
+    assert_sliding_certified(&s, &f);
 }
