@@ -163,3 +163,34 @@ fn sliding_landmarks_on_the_16k_face_pair_pass_every_check() {
     assert!(pair.source.n_vertices() >= 16000);
     assert_sliding_certified(&s, &f);
 }
+
+/// The CLI: sliding by default, `--landmarks-fixed` selects the fixed landmarks; the report
+/// says which (`landmark_mode`), both pass every check, and the sliding energy is not above the
+/// fixed one.
+#[test]
+fn cli_landmarks_fixed_flag() {
+    use std::process::Command;
+    let d = std::env::temp_dir().join(format!("conformal_register_sliding_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    landmarked_pair(&read("face.off"), &PairParams::default()).unwrap().write(&d).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let run = |extra: &[&str], rep: &str| -> serde_json::Value {
+        let mut a = vec![s(&d.join("source.off")), s(&d.join("target.off")), "--landmarks-src".into(), s(&d.join("landmarks_src.txt")), "--landmarks-tgt".into(), s(&d.join("landmarks_tgt.txt"))];
+        a.extend(["-o".into(), s(&d.join(format!("{rep}.tsv"))), "--report".into(), s(&d.join(format!("{rep}.json")))]);
+        a.extend(extra.iter().map(|x| x.to_string()));
+        let out = Command::new(env!("CARGO_BIN_EXE_conformal")).arg("register").args(&a).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_str(&std::fs::read_to_string(d.join(format!("{rep}.json"))).unwrap()).unwrap()
+    };
+    let sl = run(&[], "sliding");
+    let fx = run(&["--landmarks-fixed"], "fixed");
+    assert_eq!(sl["landmark_mode"], "sliding");
+    assert_eq!(fx["landmark_mode"], "fixed");
+    assert_eq!(sl["all_checks_passed"], true);
+    assert_eq!(fx["all_checks_passed"], true);
+    let last = |r: &serde_json::Value| r["energy"].as_array().unwrap().last().unwrap().as_f64().unwrap();
+    assert!(last(&sl) <= last(&fx), "{} > {}", last(&sl), last(&fx));
+    assert!(sl.to_string().contains("registration_landmark_slide_stationary"));
+    assert!(!fx.to_string().contains("registration_landmark_slide_stationary"));
+}

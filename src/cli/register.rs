@@ -3,7 +3,7 @@
 //! [--compare C.png] [--method hyperbolic|euclidean] [--initial nearest|hexagons]
 //! [--landmarks-fixed] [--lenient]`. `--landmarks-fixed` keeps every landmark vertex at its
 //! arc-length partner (default: interior landmark vertices slide along the target landmark, both
-//! cut copies together); the report gains `landmarks` (`"sliding"` / `"fixed"`).
+//! cut copies together); the report gains `landmark_mode` (`"sliding"` / `"fixed"`).
 //! `--initial hexagons` starts the closed pipeline's Newton diffusion from Alg. 6's glued
 //! hexagon map (`registration::initial_hexagons`) instead of the nearest-point map; the report
 //! gains `initial`.
@@ -116,7 +116,7 @@ pub struct RegisterArgs {
     pub initial: InitialArg,
     /// Keep every landmark vertex fixed at its arc-length partner on the target landmark
     /// (default: interior landmark vertices slide along the target landmark, both cut copies
-    /// together; `registration::LandmarkMode`). The report gains `landmarks` ("sliding"/"fixed").
+    /// together; `registration::LandmarkMode`). The report gains `landmark_mode` ("sliding"/"fixed").
     #[arg(long)]
     pub landmarks_fixed: bool,
     /// Exit 0 even when a check fails (the report says `"lenient": true`).
@@ -230,7 +230,7 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
         "target_faces": tgt.n_faces(),
         "method": reg.method.name(),
         "initial": params.initial.name(),
-        "landmarks": if params.landmark_mode == LandmarkMode::Fixed { "fixed" } else { "sliding" },
+        "landmark_mode": if params.landmark_mode == LandmarkMode::Fixed { "fixed" } else { "sliding" },
         "flipped_faces": reg.flipped_faces,
         "flipped_area_ratio": reg.flipped_area_ratio,
         "landmark_mismatch": reg.landmark_mismatch,
