@@ -37,20 +37,42 @@
 //!      `f(v)` is constrained to the axis of `A_v` (one degree of freedom: the Newton system is
 //!      projected on the axis tangent, and the update `exp` along the tangent keeps the image
 //!      on the geodesic; the distance to it is checked, `registration_boundary_on_axis`);
-//!    * a **landmark vertex is Dirichlet data**: each copy is fixed at the target point at the
-//!      same normalised arc length ([`crate::topology::landmarks::arc_length_correspondence`]),
-//!      on the target side (left/right) of the same name, at the hyperbolic fraction of the
-//!      target boundary edge. *Deviation from the brief, documented:* letting landmark copies
-//!      slide independently on their target boundary geodesic would send the two copies of one
-//!      source landmark vertex (left and right of the slit) to different points of the target
-//!      landmark, since the two sides of a slit have different hyperbolic lengths; fixing both
-//!      copies at the arc-length partner makes the two copies agree and the landmarks match
-//!      exactly (the "landmarks stay matched exactly"), at the price of the tangential
-//!      freedom along the landmark;
+//!    * **landmark vertices slide along the target landmark, both cut copies together**
+//!      ([`LandmarkMode::Sliding`], the default): a point of the target landmark is
+//!      `σ = j + λ` (target landmark edge `j`, fraction `λ`: the MAP's weights `(1 − λ, λ)` of
+//!      that edge), its left and right copies lie on the lifted axes of the landmark boundary's
+//!      transferred class (computed as for original boundary loops) at the hyperbolic arclengths
+//!      `a_L(σ)`, `a_R(σ)` — piecewise linear, slopes the two hyperbolic lengths of edge `j`'s
+//!      copies ([`LandmarkLine`]). Each interior vertex of a slit landmark has the one unknown
+//!      `σ` (starting at its arc-length partner, [`crate::topology::landmarks::arc_length_correspondence`]),
+//!      the tips are fixed. The Newton system is reduced exactly to these motions
+//!      ([`super::newton::constrain_system`]: `δ_L = τ u_L`, `δ_R = (ℓ_R/ℓ_L) τ u_R`, so the
+//!      reduced Hessian merges the two copies' rows and columns; the matrix pattern couples the
+//!      right copy's edges to the left copy, analysed once); a step moves `σ` within the
+//!      target edge of the Newton system's slopes (clamped at a target vertex: at a kink the
+//!      next sweep takes the descending side's slopes, or keeps the vertex when neither side
+//!      descends), both images move along their axes by exactly the arclength change, and a
+//!      step that would let a vertex reach or pass its neighbour on the landmark is not
+//!      feasible (the line search shortens it). So both copies always land on the same target
+//!      point of the landmark and the landmarks match exactly. Checks:
+//!      `registration_landmark_on_parameter` (each copy's displacement along its axis equals its
+//!      `σ`'s arclength change), `registration_landmark_slide_stationary`
+//!      ([`verify::registration::landmark_slide_check`]: the energy's derivative along the tied
+//!      direction vanishes, one-sided at a target vertex), `registration_landmark_copies_agree`
+//!      and the on-axis check as for boundary vertices. Closed landmark loops stay fixed;
+//!    * with [`LandmarkMode::Fixed`] (CLI `--landmarks-fixed`) a **landmark vertex is Dirichlet
+//!      data**: each copy is fixed at the target point at the same normalised arc length, on
+//!      the target side (left/right) of the same name, at the hyperbolic fraction of the target
+//!      boundary edge (both copies agree; no tangential freedom along the landmark). (Letting
+//!      the copies slide *independently* on their boundary geodesics would send the two copies
+//!      of one source landmark vertex to different target points, since the two sides of a
+//!      slit have different hyperbolic lengths: the planted defect
+//!      `LandmarkMode::UntiedPlanted`, caught by `registration_landmark_copies_agree`);
 //!    * interior vertices as for closed surfaces. The energy is monotone by construction
 //!      (checked), the sweeps bounded by `params.max_sweeps`.
-//! 5. **Locate** (§4.4.5) each free or sliding image in the target's charts (the visibility walk
-//!    stops at a boundary side); fixed landmark images are given on their target edge directly.
+//! 5. **Locate** (§4.4.5) each free or sliding boundary image in the target's charts (the
+//!    visibility walk stops at a boundary side); landmark images are given on their target edge
+//!    directly (fixed: the arc-length partner; sliding: the final `σ`).
 //!    The distance between each image and the point its (face, barycentric) reconstructs is
 //!    checked (`registration_locate_residual`).
 //! 6. **Evaluation** (`verify::registration`, gating): exact flips, the bijectivity certificate
