@@ -297,7 +297,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         for (i, (ss, st)) in cut_s.landmarks.iter().zip(&cut_t.landmarks).enumerate() {
             let sig = &sigma0[i];
             let nv = ss.left_vertices.len();
-            if !matches!(ss.kind, crate::topology::landmarks::LandmarkKind::Slit) || nv < 3 || sig.windows(2).any(|w| !(w[1] > w[0])) {
+            if !matches!(ss.kind, crate::topology::landmarks::LandmarkKind::Slit) || nv < 3 || st.left.is_empty() || st.left.len() != st.right.len() || sig.len() != nv || sig.windows(2).any(|w| !(w[1] > w[0])) {
                 continue;
             }
             let len: Vec<[f64; 2]> = st.left.iter().zip(&st.right).map(|(&l, &r)| [ut.ricci.lengths.get(ht.edge(l)), ut.ricci.lengths.get(ht.edge(r))]).collect();

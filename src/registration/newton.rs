@@ -1171,6 +1171,150 @@ mod tests {
         assert!((totals - predicted).abs() > 0.01 * predicted.abs(), "the totals resolved it: {totals:e} vs {predicted:e}");
     }
 
+    fn dense(a: &faer::sparse::SparseColMat<usize, f64>) -> Vec<Vec<f64>> {
+        let (c, r, v) = crate::linalg::sparse::compressed_parts(a);
+        let n = c.len() - 1;
+        let mut m = vec![vec![0.0; n]; n];
+        for j in 0..n {
+            for k in c[j]..c[j + 1] {
+                m[r[k]][j] += v[k];
+            }
+        }
+        m
+    }
+
+    /// Dense Gaussian elimination with partial pivoting (test sizes only).
+    fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+        let n = b.len();
+        for i in 0..n {
+            let p = (i..n).max_by(|&x, &y| a[x][i].abs().total_cmp(&a[y][i].abs())).unwrap();
+            a.swap(i, p);
+            b.swap(i, p);
+            for r in i + 1..n {
+                let f = a[r][i] / a[i][i];
+                for c in i..n {
+                    a[r][c] -= f * a[i][c];
+                }
+                b[r] -= f * b[i];
+            }
+        }
+        let mut x = vec![0.0; n];
+        for i in (0..n).rev() {
+            x[i] = (b[i] - (i + 1..n).map(|c| a[i][c] * x[c]).sum::<f64>()) / a[i][i];
+        }
+        x
+    }
+
+    /// The tied reduction is exact: on a small system with a free vertex, a fixed one, a
+    /// boundary vertex on an axis and a landmark vertex's two copies tied (an edge between the
+    /// copies, and edges from the right copy to vertices the left copy does not touch: new
+    /// couplings), [`constrain_system`] + the master-mapped pattern + [`project_step`] give the
+    /// step `T y` of the dense reference `(Tᵀ H T) y = Tᵀ r` with `T`'s columns the allowed
+    /// motions (`[u_L; (ℓ_R/ℓ_L) u_R]` for the tie) to 1e-9. Planted: the reference with the
+    /// slope ratio 1 (the copies moved by equal arclengths, untied lengths) differs.
+    #[test]
+    fn tied_reduction_matches_the_dense_restricted_newton_step() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 8;
+        let mut f: Vec<C64> = (0..n).map(|_| C64::new(0.6 * rnd() - 0.3, 0.6 * rnd() - 0.3)).collect();
+        let ends = [(0usize, 1usize), (0, 2), (0, 4), (1, 5), (1, 6), (2, 3), (3, 4), (4, 5), (5, 6), (6, 7), (7, 2), (1, 7), (3, 6)];
+        let edges: Vec<Edge> = ends
+            .iter()
+            .enumerate()
+            .map(|(i, &(v, w))| {
+                let m = if i % 3 == 0 { Mobius::disk_automorphism(rnd(), C64::new(0.2 * rnd(), 0.1 * rnd())).unwrap() } else { Mobius::IDENTITY };
+                Edge { v, w, k: 0.5 + rnd(), m, minv: m.inverse() }
+            })
+            .collect();
+        let unit = |a: f64| C64::new(a.cos(), a.sin());
+        let (ax0, ax1, ax2) = ([unit(0.3), unit(2.9)], [unit(-1.0), unit(1.7)], [unit(4.0), unit(0.9)]);
+        f[0] = project_to_axis(project_to_axis(f[0], ax0), ax0);
+        f[1] = project_to_axis(project_to_axis(f[1], ax1), ax1);
+        f[2] = project_to_axis(project_to_axis(f[2], ax2), ax2);
+        let mut constraints = vec![Slide::Free; n];
+        constraints[0] = Slide::Landmark { line: 0, at: 1, side: 0, axis: ax0, sign: 1.0 };
+        constraints[1] = Slide::Landmark { line: 0, at: 1, side: 1, axis: ax1, sign: -1.0 };
+        constraints[2] = Slide::Axis(ax2);
+        constraints[3] = Slide::Fixed;
+        let mut lines = vec![LandmarkLine { len: vec![[0.3, 0.5], [0.2, 0.7]], sigma: vec![0.0, 0.4, 2.0], copies: vec![[4, 4], [0, 1], [5, 5]], seg: vec![None; 3] }];
+        // the unconstrained assembly (as in diffuse_tied)
+        let mut diag = vec![[0.0; 3]; n];
+        let mut vals = vec![[0.0; 4]; edges.len()];
+        let mut rhs = vec![0.0; 2 * n];
+        for (i, e) in edges.iter().enumerate() {
+            let t = edge_term(e, &f).unwrap();
+            vals[i] = t.block;
+            let add = |d: &mut [f64; 3], m: C64, c: f64| {
+                d[0] += c * m.re * m.re;
+                d[1] += c * m.re * m.im;
+                d[2] += c * m.im * m.im;
+            };
+            for (v, nn) in [(e.v, t.nv), (e.w, t.nw)] {
+                diag[v][0] += e.k;
+                diag[v][2] += e.k;
+                add(&mut diag[v], nn, t.c1k);
+            }
+            rhs[2 * e.v] += t.rv.re;
+            rhs[2 * e.v + 1] += t.rv.im;
+            rhs[2 * e.w] += t.rw.re;
+            rhs[2 * e.w + 1] += t.rw.im;
+        }
+        let h = dense(&newton_matrix(n, |i| ends[i], &vals, &diag).unwrap());
+        let g = rhs.clone();
+        // the code's reduced step
+        let (mut vals_c, mut diag_c, mut rhs_c) = (vals.clone(), diag.clone(), rhs.clone());
+        constrain_system(&constraints, &mut lines, &f, &edges, &mut vals_c, &mut diag_c, &mut rhs_c);
+        assert_eq!(lines[0].seg[1], Some(0));
+        let master = masters(&constraints, &lines);
+        assert_eq!(master[1], 0);
+        let a = dense(&newton_matrix(n, |i| (master[ends[i].0], master[ends[i].1]), &vals_c, &diag_c).unwrap());
+        let y = dense_solve(a, rhs_c);
+        let mut delta: Vec<C64> = (0..n).map(|v| C64::new(y[2 * v], y[2 * v + 1])).collect();
+        project_step(&constraints, &lines, &f, &mut delta);
+        // the dense reference: T's columns are the allowed motions
+        let reference = |ratio: f64| -> Vec<C64> {
+            let ul = axis_tangent(f[0], ax0);
+            let ur = axis_tangent(f[1], ax1).scale(-1.0);
+            let ub = axis_tangent(f[2], ax2);
+            let mut cols: Vec<Vec<f64>> = Vec::new();
+            let mut col = |pairs: &[(usize, C64)]| {
+                let mut c = vec![0.0; 2 * n];
+                for &(v, d) in pairs {
+                    c[2 * v] = d.re;
+                    c[2 * v + 1] = d.im;
+                }
+                cols.push(c);
+            };
+            col(&[(0, ul), (1, ur.scale(ratio))]);
+            col(&[(2, ub)]);
+            for v in 4..n {
+                col(&[(v, C64::ONE)]);
+                col(&[(v, C64::new(0.0, 1.0))]);
+            }
+            let k = cols.len();
+            let hr: Vec<Vec<f64>> = (0..k).map(|i| (0..k).map(|j| (0..2 * n).map(|r| cols[i][r] * (0..2 * n).map(|c| h[r][c] * cols[j][c]).sum::<f64>()).sum()).collect()).collect();
+            let gr: Vec<f64> = (0..k).map(|i| (0..2 * n).map(|r| cols[i][r] * g[r]).sum()).collect();
+            let yr = dense_solve(hr, gr);
+            (0..n).map(|v| C64::new((0..k).map(|i| cols[i][2 * v] * yr[i]).sum(), (0..k).map(|i| cols[i][2 * v + 1] * yr[i]).sum())).collect()
+        };
+        let want = reference(0.5 / 0.3);
+        let scale = want.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
+        let err = delta.iter().zip(&want).map(|(a, b)| (*a - *b).abs()).fold(0.0f64, f64::max);
+        eprintln!("tied step: |δ| {scale:.3e}, reduction vs dense reference {err:.3e}");
+        assert!(scale > 1e-3 && err <= 1e-9 * scale, "reduced step off by {err:e} (|δ| {scale:e})");
+        assert_eq!(delta[3], C64::ZERO);
+        // planted: equal arclengths for the two copies (ratio 1) is a different step
+        let planted = reference(1.0);
+        let off = delta.iter().zip(&planted).map(|(a, b)| (*a - *b).abs()).fold(0.0f64, f64::max);
+        assert!(off > 1e-6 * scale, "the ratio-1 reference should differ: {off:e}");
+    }
+
     fn bits(a: &faer::sparse::SparseColMat<usize, f64>) -> (Vec<usize>, Vec<usize>, Vec<u64>) {
         let (c, r, v) = crate::linalg::sparse::compressed_parts(a);
         (c, r, v.iter().map(|x| x.to_bits()).collect())
