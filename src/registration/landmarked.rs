@@ -46,7 +46,7 @@
 //!      copies ([`LandmarkLine`]). Each interior vertex of a slit landmark has the one unknown
 //!      `σ` (starting at its arc-length partner, [`crate::topology::landmarks::arc_length_correspondence`]),
 //!      the tips are fixed. The Newton system is reduced exactly to these motions
-//!      ([`super::newton::constrain_system`]: `δ_L = τ u_L`, `δ_R = (ℓ_R/ℓ_L) τ u_R`, so the
+//!      ([`super::slide::constrain_system`]: `δ_L = τ u_L`, `δ_R = (ℓ_R/ℓ_L) τ u_R`, so the
 //!      reduced Hessian merges the two copies' rows and columns; the matrix pattern couples the
 //!      right copy's edges to the left copy, analysed once); a step moves `σ` within the
 //!      target edge of the Newton system's slopes (clamped at a target vertex: at a kink the

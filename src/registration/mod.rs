@@ -31,6 +31,7 @@ pub mod initial_hexagons;
 pub mod landmarked;
 pub mod map;
 pub(crate) mod newton;
+pub(crate) mod slide;
 pub mod pants;
 pub mod register;
 pub mod seams;
