@@ -23,6 +23,9 @@ use crate::linalg::{SparseCholesky, Triplets};
 use crate::metric::EdgeLengths;
 use crate::report::{Check, Report};
 use crate::{FaceId, HalfEdgeMesh};
+// the constraints (boundary and landmark sliding) live in [`super::slide`]
+pub(super) use super::slide::{axis_tangent, constrain_system, masters, project_step, project_to_axis, tie_trial, LandmarkLine, Slide};
+use super::slide::{oriented_tangent, sigma_derivative};
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -288,106 +291,62 @@ pub(super) struct Diffusion {
     pub(super) stop: Option<String>,
 }
 
-/// How a vertex's image may move in the diffusion (surfaces with boundary,
-/// [`super::landmarked`]): freely (2 degrees of freedom), not at all (Dirichlet data: a landmark
-/// point), or along a geodesic of the disk given by its two ideal end points (a boundary vertex
-/// sliding on the lifted axis of its target boundary class, 1 degree of freedom).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) enum Slide {
-    /// Two degrees of freedom.
-    Free,
-    /// Fixed image.
-    Fixed,
-    /// On the geodesic with these ideal end points (the image must lie on it).
-    Axis([C64; 2]),
-}
-
-/// Unit tangent at `z` of the geodesic with ideal end points `e` (`z` on it), in the chart
-/// `T_z` centring `z`: the recentred end points are antipodal, the direction of the first.
-pub(super) fn axis_tangent(z: C64, e: [C64; 2]) -> C64 {
-    let a = to_origin(z, e[0]);
-    let b = to_origin(z, e[1]);
-    // antipodal up to rounding: average the two estimates of the direction
-    let d = a - b;
-    let r = d.abs();
-    if r > 0.0 && r.is_finite() {
-        d.scale(1.0 / r)
-    } else {
-        C64::ONE
+/// Per sliding landmark vertex (lines in order, interior vertices in order) its stationarity
+/// along the landmark at the images `f`: `(forward, backward)` = the one-sided derivatives
+/// `dE/dσ` on the target edges after and (at a target vertex) before `σ`, each divided by
+/// `ℓ_L² Σk_L + ℓ_R² Σk_R` (the flat part of the second derivative in `σ`: a `σ`-step) and
+/// multiplied by `(ℓ_L + ℓ_R)/2` (a hyperbolic length, the analogue of the mean-value
+/// residual `|r_v|/Σk`): the figure `verify::registration::landmark_slide_check` bounds.
+pub(super) fn landmark_stationarity(edges: &[Edge], f: &[C64], constraints: &[Slide], lines: &[LandmarkLine]) -> Result<Vec<(f64, Option<f64>)>, RegisterError> {
+    let n = f.len();
+    let mut want = vec![false; n];
+    for ln in lines {
+        for c in &ln.copies {
+            want[c[0]] = true;
+            want[c[1]] = true;
+        }
     }
-}
-
-/// The closest point to `p` of the geodesic with ideal end points `e`: in the chart centring
-/// `p` the geodesic is the circle orthogonal to the unit circle through the recentred end
-/// points `a, b` (half-angle `θ/2` between them, `sin(θ/2) = |a − b|/2`,
-/// `cos(θ/2) = |a + b|/2`); its point nearest the origin lies in the direction of `a + b` at
-/// Euclidean radius `(1 − sin(θ/2))/cos(θ/2) = |a + b|/(2 + |a − b|)`, i.e. at
-/// `(a + b)/(2 + |a − b|)` — free of cancellation (an `acos` of the cosine resolves only
-/// `√ε` near `θ = π`, which measured 2e-8).
-pub(super) fn project_to_axis(p: C64, e: [C64; 2]) -> C64 {
-    let a = to_origin(p, e[0]);
-    let b = to_origin(p, e[1]);
-    let (a, b) = (a.scale(1.0 / a.abs()), b.scale(1.0 / b.abs()));
-    let q = (a + b).scale(1.0 / (2.0 + (a - b).abs()));
-    if !(q.re.is_finite() && q.im.is_finite()) {
-        return p;
-    }
-    from_origin(p, q)
-}
-
-/// Apply the constraints to the assembled Newton system (frame of each vertex at its image):
-/// with `P_v` the orthogonal projector onto the allowed directions (identity, zero, or
-/// `u uᵀ` for the axis tangent `u`), blocks become `P_v B P_w`, the diagonal
-/// `P_v D P_v + (I − P_v)` and the residual `P_v r_v`: the solution has no component out of
-/// the allowed directions, and the pattern (hence the symbolic factorization) is unchanged.
-pub(super) fn constrain_system(constraints: &[Slide], f: &[C64], edges: &[Edge], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) {
-    if constraints.is_empty() {
-        return;
-    }
-    let proj: Vec<Option<[f64; 4]>> = constraints
-        .iter()
-        .zip(f)
-        .map(|(c, &z)| match *c {
-            Slide::Free => None,
-            Slide::Fixed => Some([0.0; 4]),
-            Slide::Axis(e) => {
-                let u = axis_tangent(z, e);
-                Some([u.re * u.re, u.re * u.im, u.im * u.re, u.im * u.im])
-            }
-        })
-        .collect();
-    let mul = |a: [f64; 4], b: [f64; 4]| [a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]];
-    const I: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
-    for (e, b) in edges.iter().zip(vals.iter_mut()) {
-        let (pv, pw) = (proj[e.v], proj[e.w]);
-        if pv.is_none() && pw.is_none() {
+    let mut res = vec![C64::ZERO; n];
+    let mut ksum = vec![0.0f64; n];
+    for e in edges {
+        if !(want[e.v] || want[e.w]) {
             continue;
         }
-        *b = mul(mul(pv.unwrap_or(I), *b), pw.unwrap_or(I));
+        let term = edge_term(e, f)?;
+        res[e.v] = res[e.v] + term.rv;
+        res[e.w] = res[e.w] + term.rw;
+        ksum[e.v] += e.k;
+        ksum[e.w] += e.k;
     }
-    for (v, p) in proj.iter().enumerate() {
-        let Some(p) = *p else { continue };
-        let d = [diag[v][0], diag[v][1], diag[v][1], diag[v][2]];
-        let m = mul(mul(p, d), p);
-        diag[v] = [m[0] + 1.0 - p[0], m[1] - p[1], m[3] + 1.0 - p[3]];
-        let r = [rhs[2 * v], rhs[2 * v + 1]];
-        rhs[2 * v] = p[0] * r[0] + p[1] * r[1];
-        rhs[2 * v + 1] = p[2] * r[0] + p[3] * r[1];
-    }
-}
-
-/// `δ_v ← P_v δ_v` for every constrained vertex (see [`constrain_system`]).
-pub(super) fn project_step(constraints: &[Slide], f: &[C64], delta: &mut [C64]) {
-    for ((c, &z), d) in constraints.iter().zip(f).zip(delta.iter_mut()) {
-        match *c {
-            Slide::Free => {}
-            Slide::Fixed => *d = C64::ZERO,
-            Slide::Axis(e) => {
-                let u = axis_tangent(z, e);
-                *d = u.scale(d.re * u.re + d.im * u.im);
+    let mut out = Vec::new();
+    for ln in lines {
+        let m = ln.len.len();
+        for i in 1..ln.sigma.len().saturating_sub(1) {
+            let [l, r] = ln.copies[i];
+            let tang = |c: usize| match constraints[c] {
+                Slide::Landmark { axis, sign, .. } => oriented_tangent(f[c], axis, sign),
+                _ => C64::ZERO,
+            };
+            let u = [tang(l), tang(r)];
+            let rr = [res[l], res[r]];
+            let norm = |j: usize| {
+                let [a, b] = ln.len[j];
+                let h = a * a * ksum[l] + b * b * ksum[r];
+                let h = if h > 0.0 { h } else { a * a * ksum[l].abs() + b * b * ksum[r].abs() };
+                // dE/dσ / (ℓ² Σk) is a σ-step; × the mean side length, a hyperbolic length
+                sigma_derivative(ln.len[j], u, rr) / h.max(f64::MIN_POSITIVE) * 0.5 * (a + b)
+            };
+            let s = ln.sigma[i];
+            let k = s.round();
+            let at_kink = s == k && k >= 1.0 && (k as usize) < m;
+            if at_kink {
+                out.push((norm(k as usize), Some(norm(k as usize - 1))));
+            } else {
+                out.push((norm(ln.edge_of(s)), None));
             }
         }
     }
+    Ok(out)
 }
 
 /// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_analyzed`]).
@@ -609,7 +568,7 @@ pub(super) fn diffuse_analyzed(
     constraints: &[Slide],
     analysis: Option<SparseCholesky>,
 ) -> Result<Diffusion, RegisterError> {
-    diffuse_prepared(src, tr, edges, f0, tol, max_sweeps, constraints, analysis, None)
+    diffuse_tied(src, tr, edges, f0, tol, max_sweeps, constraints, &mut [], analysis, None)
 }
 
 /// [`diffuse_analyzed`] with the Newton matrix's pattern prepared beforehand as well
@@ -627,9 +586,32 @@ pub(super) fn diffuse_prepared(
     analysis: Option<SparseCholesky>,
     prepared: Option<NewtonPattern>,
 ) -> Result<Diffusion, RegisterError> {
+    diffuse_tied(src, tr, edges, f0, tol, max_sweeps, constraints, &mut [], analysis, prepared)
+}
+
+/// [`diffuse_analyzed`] with sliding landmark lines ([`Slide::Landmark`], [`LandmarkLine`]:
+/// their `σ` are updated in place). With lines, the Newton matrix couples each right copy's
+/// edges to its left copy ([`masters`]), a different pattern than [`newton_analysis`]'s: a
+/// given analysis or prepared pattern is then not used (the first factorization analyses the
+/// tied pattern once).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn diffuse_tied(
+    src: &HalfEdgeMesh,
+    tr: &TransferredEdges,
+    edges: &[Edge],
+    f0: Vec<C64>,
+    tol: f64,
+    max_sweeps: usize,
+    constraints: &[Slide],
+    lines: &mut [LandmarkLine],
+    analysis: Option<SparseCholesky>,
+    prepared: Option<NewtonPattern>,
+) -> Result<Diffusion, RegisterError> {
     let n = f0.len();
     let mut f = f0;
-    let ends = |i: usize| (edges[i].v, edges[i].w);
+    let master: Vec<usize> = if lines.is_empty() { Vec::new() } else { masters(constraints, lines) };
+    let (analysis, prepared) = if lines.is_empty() { (analysis, prepared) } else { (None, None) };
+    let ends = |i: usize| if master.is_empty() { (edges[i].v, edges[i].w) } else { (master[edges[i].v], master[edges[i].w]) };
     // the first matrix through the triplets (unless prepared), later ones refilled into its
     // pattern (same bits)
     let mut pattern: Option<NewtonPattern> = prepared.filter(|p| p.serves(n, edges));
@@ -692,7 +674,7 @@ pub(super) fn diffuse_prepared(
             rhs[2 * e.w] += term.rw.re;
             rhs[2 * e.w + 1] += term.rw.im;
         }
-        constrain_system(constraints, &f, edges, &mut vals, &mut diag, &mut rhs);
+        constrain_system(constraints, lines, &f, edges, &mut vals, &mut diag, &mut rhs);
         // near the fixed point (last step full, displacement < 1e-4) the Hessian barely
         // changes: reuse the last factorization (a modified Newton step, still a descent
         // direction for the line search); otherwise assemble and factor
@@ -741,7 +723,7 @@ pub(super) fn diffuse_prepared(
         // a reused factorization was projected with the tangents of an earlier sweep: project
         // the step on the current allowed directions (a fixed image stays, a sliding one moves
         // along its axis exactly)
-        project_step(constraints, &f, &mut delta);
+        project_step(constraints, lines, &f, &mut delta);
         let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
         out.secs[1] += tf.elapsed().as_secs_f64();
         let tl = Instant::now();
@@ -755,12 +737,15 @@ pub(super) fn diffuse_prepared(
         // (at a 1e-9 Newton step near the fixed point the decrease is ~1e-18), and the full
         // Newton step of the (positive definite) model is taken untested (module doc)
         let lin: f64 = (0..n).map(|v| rhs[2 * v] * delta[v].re + rhs[2 * v + 1] * delta[v].im).sum();
+        // (sliding landmark copies: their exact images on the landmark and the trial σ)
+        let mut trial_sigma = None;
         if lin > 0.0 && lin < energy_change_resolution(edges, &rho_old) {
-            let g: Vec<C64> = {
+            let mut g: Vec<C64> = {
                 use rayon::prelude::*;
                 (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v]))).collect()
             };
-            if g.iter().all(|z| z.norm_sqr() < 1.0) {
+            trial_sigma = tie_trial(constraints, lines, &f, &delta, 1.0, &mut g);
+            if trial_sigma.is_some() && g.iter().all(|z| z.norm_sqr() < 1.0) {
                 out.unresolved_steps += 1;
                 accepted = Some((g, e_cur));
             }
@@ -769,11 +754,12 @@ pub(super) fn diffuse_prepared(
             if accepted.is_some() {
                 break;
             }
-            let g: Vec<C64> = {
+            let mut g: Vec<C64> = {
                 use rayon::prelude::*;
                 (0..n).into_par_iter().map(|v| from_origin(f[v], exp0(delta[v].scale(t)))).collect()
             };
-            if g.iter().all(|z| z.norm_sqr() < 1.0) {
+            trial_sigma = tie_trial(constraints, lines, &f, &delta, t, &mut g);
+            if trial_sigma.is_some() && g.iter().all(|z| z.norm_sqr() < 1.0) {
                 let de = energy_change(edges, &rho_old, &g);
                 if de <= 0.0 {
                     accepted = Some((g, e_cur + de));
@@ -793,6 +779,9 @@ pub(super) fn diffuse_prepared(
         match accepted {
             Some((g, e_new)) => {
                 f = g;
+                for (ln, sig) in lines.iter_mut().zip(trial_sigma.unwrap_or_default()) {
+                    ln.sigma = sig;
+                }
                 e_cur = e_new;
                 out.energy.push(e_cur);
                 out.displacement.push(t * dmax);
@@ -928,6 +917,150 @@ mod tests {
         eprintln!("E {e0:.6e}: predicted {predicted:.6e}, per edge {de:.6e}, totals {totals:.6e}");
         assert!((de - predicted).abs() <= 0.01 * predicted.abs(), "per-edge change {de:e} vs first order {predicted:e}");
         assert!((totals - predicted).abs() > 0.01 * predicted.abs(), "the totals resolved it: {totals:e} vs {predicted:e}");
+    }
+
+    fn dense(a: &faer::sparse::SparseColMat<usize, f64>) -> Vec<Vec<f64>> {
+        let (c, r, v) = crate::linalg::sparse::compressed_parts(a);
+        let n = c.len() - 1;
+        let mut m = vec![vec![0.0; n]; n];
+        for j in 0..n {
+            for k in c[j]..c[j + 1] {
+                m[r[k]][j] += v[k];
+            }
+        }
+        m
+    }
+
+    /// Dense Gaussian elimination with partial pivoting (test sizes only).
+    fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+        let n = b.len();
+        for i in 0..n {
+            let p = (i..n).max_by(|&x, &y| a[x][i].abs().total_cmp(&a[y][i].abs())).unwrap();
+            a.swap(i, p);
+            b.swap(i, p);
+            for r in i + 1..n {
+                let f = a[r][i] / a[i][i];
+                for c in i..n {
+                    a[r][c] -= f * a[i][c];
+                }
+                b[r] -= f * b[i];
+            }
+        }
+        let mut x = vec![0.0; n];
+        for i in (0..n).rev() {
+            x[i] = (b[i] - (i + 1..n).map(|c| a[i][c] * x[c]).sum::<f64>()) / a[i][i];
+        }
+        x
+    }
+
+    /// The tied reduction is exact: on a small system with a free vertex, a fixed one, a
+    /// boundary vertex on an axis and a landmark vertex's two copies tied (an edge between the
+    /// copies, and edges from the right copy to vertices the left copy does not touch: new
+    /// couplings), [`constrain_system`] + the master-mapped pattern + [`project_step`] give the
+    /// step `T y` of the dense reference `(Tᵀ H T) y = Tᵀ r` with `T`'s columns the allowed
+    /// motions (`[u_L; (ℓ_R/ℓ_L) u_R]` for the tie) to 1e-9. Planted: the reference with the
+    /// slope ratio 1 (the copies moved by equal arclengths, untied lengths) differs.
+    #[test]
+    fn tied_reduction_matches_the_dense_restricted_newton_step() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 8;
+        let mut f: Vec<C64> = (0..n).map(|_| C64::new(0.6 * rnd() - 0.3, 0.6 * rnd() - 0.3)).collect();
+        let ends = [(0usize, 1usize), (0, 2), (0, 4), (1, 5), (1, 6), (2, 3), (3, 4), (4, 5), (5, 6), (6, 7), (7, 2), (1, 7), (3, 6)];
+        let edges: Vec<Edge> = ends
+            .iter()
+            .enumerate()
+            .map(|(i, &(v, w))| {
+                let m = if i % 3 == 0 { Mobius::disk_automorphism(rnd(), C64::new(0.2 * rnd(), 0.1 * rnd())).unwrap() } else { Mobius::IDENTITY };
+                Edge { v, w, k: 0.5 + rnd(), m, minv: m.inverse() }
+            })
+            .collect();
+        let unit = |a: f64| C64::new(a.cos(), a.sin());
+        let (ax0, ax1, ax2) = ([unit(0.3), unit(2.9)], [unit(-1.0), unit(1.7)], [unit(4.0), unit(0.9)]);
+        f[0] = project_to_axis(project_to_axis(f[0], ax0), ax0);
+        f[1] = project_to_axis(project_to_axis(f[1], ax1), ax1);
+        f[2] = project_to_axis(project_to_axis(f[2], ax2), ax2);
+        let mut constraints = vec![Slide::Free; n];
+        constraints[0] = Slide::Landmark { line: 0, at: 1, side: 0, axis: ax0, sign: 1.0 };
+        constraints[1] = Slide::Landmark { line: 0, at: 1, side: 1, axis: ax1, sign: -1.0 };
+        constraints[2] = Slide::Axis(ax2);
+        constraints[3] = Slide::Fixed;
+        let mut lines = vec![LandmarkLine { len: vec![[0.3, 0.5], [0.2, 0.7]], sigma: vec![0.0, 0.4, 2.0], copies: vec![[4, 4], [0, 1], [5, 5]], seg: vec![None; 3] }];
+        // the unconstrained assembly (as in diffuse_tied)
+        let mut diag = vec![[0.0; 3]; n];
+        let mut vals = vec![[0.0; 4]; edges.len()];
+        let mut rhs = vec![0.0; 2 * n];
+        for (i, e) in edges.iter().enumerate() {
+            let t = edge_term(e, &f).unwrap();
+            vals[i] = t.block;
+            let add = |d: &mut [f64; 3], m: C64, c: f64| {
+                d[0] += c * m.re * m.re;
+                d[1] += c * m.re * m.im;
+                d[2] += c * m.im * m.im;
+            };
+            for (v, nn) in [(e.v, t.nv), (e.w, t.nw)] {
+                diag[v][0] += e.k;
+                diag[v][2] += e.k;
+                add(&mut diag[v], nn, t.c1k);
+            }
+            rhs[2 * e.v] += t.rv.re;
+            rhs[2 * e.v + 1] += t.rv.im;
+            rhs[2 * e.w] += t.rw.re;
+            rhs[2 * e.w + 1] += t.rw.im;
+        }
+        let h = dense(&newton_matrix(n, |i| ends[i], &vals, &diag).unwrap());
+        let g = rhs.clone();
+        // the code's reduced step
+        let (mut vals_c, mut diag_c, mut rhs_c) = (vals.clone(), diag.clone(), rhs.clone());
+        constrain_system(&constraints, &mut lines, &f, &edges, &mut vals_c, &mut diag_c, &mut rhs_c);
+        assert_eq!(lines[0].seg[1], Some(0));
+        let master = masters(&constraints, &lines);
+        assert_eq!(master[1], 0);
+        let a = dense(&newton_matrix(n, |i| (master[ends[i].0], master[ends[i].1]), &vals_c, &diag_c).unwrap());
+        let y = dense_solve(a, rhs_c);
+        let mut delta: Vec<C64> = (0..n).map(|v| C64::new(y[2 * v], y[2 * v + 1])).collect();
+        project_step(&constraints, &lines, &f, &mut delta);
+        // the dense reference: T's columns are the allowed motions
+        let reference = |ratio: f64| -> Vec<C64> {
+            let ul = axis_tangent(f[0], ax0);
+            let ur = axis_tangent(f[1], ax1).scale(-1.0);
+            let ub = axis_tangent(f[2], ax2);
+            let mut cols: Vec<Vec<f64>> = Vec::new();
+            let mut col = |pairs: &[(usize, C64)]| {
+                let mut c = vec![0.0; 2 * n];
+                for &(v, d) in pairs {
+                    c[2 * v] = d.re;
+                    c[2 * v + 1] = d.im;
+                }
+                cols.push(c);
+            };
+            col(&[(0, ul), (1, ur.scale(ratio))]);
+            col(&[(2, ub)]);
+            for v in 4..n {
+                col(&[(v, C64::ONE)]);
+                col(&[(v, C64::new(0.0, 1.0))]);
+            }
+            let k = cols.len();
+            let hr: Vec<Vec<f64>> = (0..k).map(|i| (0..k).map(|j| (0..2 * n).map(|r| cols[i][r] * (0..2 * n).map(|c| h[r][c] * cols[j][c]).sum::<f64>()).sum()).collect()).collect();
+            let gr: Vec<f64> = (0..k).map(|i| (0..2 * n).map(|r| cols[i][r] * g[r]).sum()).collect();
+            let yr = dense_solve(hr, gr);
+            (0..n).map(|v| C64::new((0..k).map(|i| cols[i][2 * v] * yr[i]).sum(), (0..k).map(|i| cols[i][2 * v + 1] * yr[i]).sum())).collect()
+        };
+        let want = reference(0.5 / 0.3);
+        let scale = want.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
+        let err = delta.iter().zip(&want).map(|(a, b)| (*a - *b).abs()).fold(0.0f64, f64::max);
+        eprintln!("tied step: |δ| {scale:.3e}, reduction vs dense reference {err:.3e}");
+        assert!(scale > 1e-3 && err <= 1e-9 * scale, "reduced step off by {err:e} (|δ| {scale:e})");
+        assert_eq!(delta[3], C64::ZERO);
+        // planted: equal arclengths for the two copies (ratio 1) is a different step
+        let planted = reference(1.0);
+        let off = delta.iter().zip(&planted).map(|(a, b)| (*a - *b).abs()).fold(0.0f64, f64::max);
+        assert!(off > 1e-6 * scale, "the ratio-1 reference should differ: {off:e}");
     }
 
     fn bits(a: &faer::sparse::SparseColMat<usize, f64>) -> (Vec<usize>, Vec<usize>, Vec<u64>) {
