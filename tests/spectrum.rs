@@ -452,3 +452,55 @@ fn skipped_reorthogonalisation_keeps_m_orthonormality() {
     let r = verify::spectrum::check_eigenpairs(he.n_vertices(), &lt, mt.as_deref(), &s.eigenvalues, &w, true, &tol);
     assert!(r.checks.iter().any(|c| c.name == "eigen_m_orthonormality" && !c.pass), "a 1e-7 loss of M-orthogonality passed the gate");
 }
+
+/// An update projects out only the basis vectors whose measured overlap with the new block
+/// exceeds half of `reorth_overlap` (1e-12): on the clustered icosphere(5) spectrum (k = 50,
+/// multiplicities 1 … 13) fewer columns than the whole basis are streamed, the returned vectors
+/// stay M-orthonormal to 1e-10 and every check passes; the first inertia count, started beside
+/// the last Lanczos cycles from the Ritz values at a restart, is kept only when it equals the
+/// pairs found below its threshold (above the k-th), and equals a fresh count there. Planted
+/// defect: `reorth_overlap = 1.0` (never reorthogonalise beyond the three-term pass) must be
+/// caught: the solver fails, or the M-orthonormality gate does.
+#[test]
+fn selective_reorthogonalisation_and_early_inertia_on_a_clustered_spectrum() {
+    let (he, len) = load(&icosphere(5).unwrap());
+    let p = pencil(&he, &len, MassMatrix::Lumped).unwrap();
+    let out = smallest_eigenpairs(&p.l, p.mass_view(), 50, &EigenOptions::default()).unwrap();
+    assert_eq!(out.method, EigenMethod::ShiftInvertLanczos);
+    let ph = out.phases;
+    eprintln!(
+        "icosphere(5) k = 50: full/skipped {}/{}, columns {}/{}, restarts {}, inertia early {}",
+        ph.reorth_full, ph.reorth_skipped, ph.reorth_columns, ph.reorth_columns_possible, out.restarts, out.inertia_early
+    );
+    assert!(ph.reorth_full > 0 && ph.reorth_columns > 0 && ph.reorth_columns < ph.reorth_columns_possible, "{ph:?}");
+    let (lt, mt) = (p.l_triplets(), p.m_triplets());
+    let tol = verify::spectrum::SpectrumTolerances::default();
+    let r = verify::spectrum::check_eigenpairs(he.n_vertices(), &lt, mt.as_deref(), &out.values, &out.vectors, true, &tol);
+    assert!(r.checks.iter().all(|c| c.pass), "{:?}", r.checks);
+    assert!(r.orthonormality <= 1e-10, "M-orthonormality {:e}", r.orthonormality);
+    let ic = out.inertia_count.expect("an inertia count");
+    assert!(ic.expected >= 50 && ic.below == ic.expected, "{ic:?}");
+    let fresh = inertia_below_pencil(&p.l, p.mass_view(), ic.threshold).unwrap();
+    assert_eq!(fresh.below, ic.below);
+    // the early count on the bench's torus x1/4 (7k V, k = 50): started at a restart, kept, equal
+    // to a fresh count at its threshold, which lies in the widest gap after the 50th
+    let (ht, lent) = load(&conformal::mesh::generate::torus(1.0, 0.35, 140, 50).unwrap());
+    let pt = pencil(&ht, &lent, MassMatrix::Lumped).unwrap();
+    let ot = smallest_eigenpairs(&pt.l, pt.mass_view(), 50, &EigenOptions::default()).unwrap();
+    let it = ot.inertia_count.expect("an inertia count");
+    eprintln!("torus 7k k = 50: restarts {}, inertia early {}, {it:?}", ot.restarts, ot.inertia_early);
+    assert!(ot.restarts > 0 && ot.inertia_early, "the count should start beside the last cycles (restarts {})", ot.restarts);
+    assert!(it.expected >= 50 && it.below == it.expected, "{it:?}");
+    assert_eq!(inertia_below_pencil(&pt.l, pt.mass_view(), it.threshold).unwrap().below, it.below);
+    // planted: no reorthogonalisation beyond the three-term pass
+    let bad = smallest_eigenpairs(&p.l, p.mass_view(), 50, &EigenOptions { reorth_overlap: 1.0, ..Default::default() });
+    match bad {
+        Err(e) => eprintln!("reorth_overlap = 1: solver error {e}"),
+        Ok(b) => {
+            let rb = verify::spectrum::check_eigenpairs(he.n_vertices(), &lt, mt.as_deref(), &b.values, &b.vectors, true, &tol);
+            let failed: Vec<&str> = rb.checks.iter().filter(|c| !c.pass).map(|c| c.name.as_str()).collect();
+            eprintln!("reorth_overlap = 1: failed checks {failed:?}, M-orthonormality {:e}", rb.orthonormality);
+            assert!(failed.contains(&"eigen_m_orthonormality"), "a basis never reorthogonalised passed the gate: {:?}", rb.checks);
+        }
+    }
+}

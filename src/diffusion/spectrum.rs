@@ -253,7 +253,8 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     report.time("factor", pairs.factor_seconds);
     report.time("lanczos", pairs.solve_seconds);
     report.time("inertia", pairs.inertia_seconds);
-    report.measure("inertia_overlapped_seconds", pairs.inertia_overlapped_seconds, "seconds of the first inertia count, run beside the back-transformation (inside the lanczos stage)");
+    report.measure("inertia_overlapped_seconds", pairs.inertia_overlapped_seconds, "seconds of the first inertia count, run beside the last Lanczos cycles or the back-transformation (inside the lanczos stage)");
+    report.measure("inertia_early", if pairs.inertia_early { 1.0 } else { 0.0 }, "1: the inertia count was started beside the last Lanczos cycles (threshold from the Ritz values at a restart, confirmed by the final pairs)");
     let ph = pairs.phases;
     for (name, secs) in [
         ("lanczos.solves", ph.solves),
@@ -311,6 +312,8 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     report.measure("reorth_skipped", pairs.phases.reorth_skipped as f64, "Lanczos blocks accepted after the local pass (overlap with the basis <= 1e-12, measured): no full Gram-Schmidt pass");
     report.measure("reorth_full", pairs.phases.reorth_full as f64, "Lanczos blocks that needed the full block Gram-Schmidt pass");
     report.measure("reorth_second", pairs.phases.reorth_second as f64, "Lanczos blocks that needed a second full pass (DGKS)");
+    report.measure("reorth_columns", pairs.phases.reorth_columns as f64, "basis vectors the updated blocks were projected against (those with an overlap above 0.5e-12), summed over the blocks of reorth_full");
+    report.measure("reorth_columns_possible", pairs.phases.reorth_columns_possible as f64, "the basis sizes at the updated blocks, summed (what full updates would stream)");
     report.measure("threads", pairs.threads as f64, "threads of the Lanczos iteration (the result does not depend on it)");
     let spectrum = Spectrum {
         eigenvalues: pairs.values,

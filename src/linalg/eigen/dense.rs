@@ -62,6 +62,7 @@ pub(super) fn dense_pairs(lc: &Csc, mrep: &MassRep, want: usize) -> Result<Eigen
         solve_seconds: t0.elapsed().as_secs_f64(),
         inertia_seconds: 0.0,
         inertia_overlapped_seconds: 0.0,
+        inertia_early: false,
         inertia_count: None,
         deflations: 0,
         phases: EigenPhases::default(),

@@ -49,6 +49,46 @@ pub(super) fn mul_rows(w: MatMut<'_, f64>, a: MatRef<'_, f64>, h: MatRef<'_, f64
     });
 }
 
+/// `w ← w − B_S h_S`: the classical Gram–Schmidt update with only the basis columns `sel`
+/// (ascending) and the matching rows of `h` (`h`: `B.ncols() × w.ncols()`), streaming just those
+/// columns of `B`. Row chunks of fixed size run in parallel; within a row every column of `sel` is
+/// subtracted in the order given, so the result is bit-identical for any thread count.
+pub(super) fn sub_selected(w: MatMut<'_, f64>, basis: MatRef<'_, f64>, sel: &[usize], h: MatRef<'_, f64>) {
+    use rayon::prelude::*;
+    const ROWS: usize = 1024;
+    let b = w.ncols();
+    if w.row_stride() != 1 || basis.row_stride() != 1 {
+        // not column-major (never for the solver's own matrices): the same update as a product
+        let hs = Mat::<f64>::from_fn(basis.ncols(), b, |i, c| if sel.binary_search(&i).is_ok() { h[(i, c)] } else { 0.0 });
+        mul_rows(w, basis, hs.as_ref(), -1.0, true);
+        return;
+    }
+    w.par_row_chunks_mut(ROWS).zip(basis.par_row_chunks(ROWS)).for_each(|(mut wc, bc)| {
+        let col = |i: usize| bc.col(i).try_as_col_major().map(|c| c.as_slice()).unwrap_or(&[]);
+        for c in 0..b {
+            let Some(wcol) = wc.rb_mut().col_mut(c).try_as_col_major_mut() else { continue };
+            let wcol = wcol.as_slice_mut();
+            let len = wcol.len();
+            for grp in sel.chunks(4) {
+                if let [i0, i1, i2, i3] = *grp {
+                    let (v0, v1, v2, v3) = (&col(i0)[..len], &col(i1)[..len], &col(i2)[..len], &col(i3)[..len]);
+                    let (h0, h1, h2, h3) = (h[(i0, c)], h[(i1, c)], h[(i2, c)], h[(i3, c)]);
+                    for r in 0..len {
+                        wcol[r] = wcol[r] - v0[r] * h0 - v1[r] * h1 - v2[r] * h2 - v3[r] * h3;
+                    }
+                } else {
+                    for &i in grp {
+                        let (vi, hi) = (&col(i)[..len], h[(i, c)]);
+                        for r in 0..len {
+                            wcol[r] -= vi[r] * hi;
+                        }
+                    }
+                }
+            }
+        }
+    });
+}
+
 /// One classical Gram–Schmidt pass against the orthonormal columns of `basis`:
 /// `w ← w − B (Bᵀ w)`, returning `Bᵀ w`.
 pub(super) fn project_out(w: MatMut<'_, f64>, basis: MatRef<'_, f64>) -> Mat<f64> {
@@ -107,6 +147,10 @@ pub(super) struct ReorthCounts {
     pub(super) full: usize,
     /// ... and a second one (DGKS).
     pub(super) second: usize,
+    /// Basis vectors the updates were projected against, summed over the updated blocks.
+    pub(super) columns: usize,
+    /// ... and the basis size at those blocks, summed (what full updates would stream).
+    pub(super) columns_possible: usize,
 }
 
 /// Block thick-restart Lanczos (Wu & Simon 2000, with blocks of `bs` vectors) with
@@ -152,11 +196,13 @@ pub(super) fn thick_restart_lanczos(
     m: usize,
     bs: usize,
     tol: f64,
+    reorth_overlap: f64,
     strict: usize,
     max_restarts: usize,
     seed: u64,
     locked: Option<MatRef<'_, f64>>,
     phases: &mut EigenPhases,
+    on_restart: &mut dyn FnMut(&[f64], &[f64]),
 ) -> Result<(Vec<f64>, Mat<f64>, usize, usize), LinalgError> {
     let nlocked = locked.map(|l| l.ncols()).unwrap_or(0);
     let avail = n.saturating_sub(nlocked);
@@ -211,12 +257,13 @@ pub(super) fn thick_restart_lanczos(
             let before = norms(w);
             let h = gram_tn(basis, w.as_ref());
             let w_keep = w.clone();
+            let mut sel: Option<Vec<usize>> = None;
             if let Some(r) = chol_qr2(w, theta_scale) {
                 let mut rinv = Mat::<f64>::identity(b, b);
                 faer::linalg::triangular_solve::solve_upper_triangular_in_place(r.as_ref(), rinv.as_mut(), Par::Seq);
                 let overlap = &h * &rinv;
                 let worst = (0..b).flat_map(|c| (0..cols).map(move |i| (i, c))).map(|(i, c)| overlap[(i, c)].abs()).fold(0.0f64, f64::max);
-                if worst <= REORTH_OVERLAP && worst.is_finite() {
+                if worst <= reorth_overlap && worst.is_finite() {
                     stats.skipped += 1;
                     if let Some(hsum) = hsum {
                         hsum.as_mut().get_mut(0..cols, 0..b).copy_from(hs.as_ref());
@@ -224,10 +271,33 @@ pub(super) fn thick_restart_lanczos(
                     return Ok(r);
                 }
                 *w = w_keep;
+                if worst.is_finite() {
+                    // only the basis vectors with an overlap above half the accepted one are
+                    // projected out (half: the slightly smaller norm of the updated block cannot
+                    // lift a left-out overlap above `reorth_overlap`): every other overlap stays
+                    // at most that (measured), as in the skipped case, and its coefficient stays
+                    // out of T as there
+                    sel = Some((0..cols).filter(|&i| (0..b).any(|c| overlap[(i, c)].abs() > 0.5 * reorth_overlap)).collect());
+                }
             }
             stats.full += 1;
-            mul_rows(w.as_mut(), basis, h.as_ref(), -1.0, true);
-            hs += &h;
+            stats.columns_possible += cols;
+            match &sel {
+                Some(sel) => {
+                    stats.columns += sel.len();
+                    sub_selected(w.as_mut(), basis, sel, h.as_ref());
+                    for &i in sel {
+                        for c in 0..b {
+                            hs[(i, c)] += h[(i, c)];
+                        }
+                    }
+                }
+                None => {
+                    stats.columns += cols;
+                    mul_rows(w.as_mut(), basis, h.as_ref(), -1.0, true);
+                    hs += &h;
+                }
+            }
             if (0..b).any(|c| w.col(c).norm_l2() < std::f64::consts::FRAC_1_SQRT_2 * before[c]) {
                 stats.second += 1;
                 let hh = project_out(w.as_mut(), basis);
@@ -365,7 +435,16 @@ pub(super) fn thick_restart_lanczos(
             phases.reorth_skipped += counts.skipped;
             phases.reorth_full += counts.full;
             phases.reorth_second += counts.second;
+            phases.reorth_columns += counts.columns;
+            phases.reorth_columns_possible += counts.columns_possible;
             return Ok((theta, x, conv, restarts));
+        }
+        // the caller sees the Ritz values (descending) and relative residuals of the wanted
+        // pairs before each restart (the spectrum driver starts its inertia count early)
+        {
+            let th: Vec<f64> = (0..want).map(|c| s[idx[c]]).collect();
+            let rel: Vec<f64> = (0..want).map(|c| res[c] / s[idx[c]].abs().max(f64::MIN_POSITIVE)).collect();
+            on_restart(&th, &rel);
         }
         let tr = std::time::Instant::now();
         restarts += 1;

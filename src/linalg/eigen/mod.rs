@@ -129,6 +129,14 @@ pub struct EigenOptions {
     /// Run the inertia count of [`EigenPairs::inertia_count`] (one extra `L D Lᵀ`
     /// factorization).
     pub inertia_check: bool,
+    /// The largest overlap `|vᵢᵀ qⱼ|` of a new (orthonormalised) Lanczos block with the basis
+    /// that is left in it (measured every step by the Gram product `Vᵀw`): a block within it
+    /// skips the update, and an update projects out only the basis vectors with an overlap above
+    /// half of it. Default `1e-12` (keeps the returned vectors M-orthonormal to about `1e-10`
+    /// in the worst case, `m · 1e-12`); larger values trade orthogonality for fewer passes over
+    /// the basis, and the `eigen_m_orthonormality` gate (`1e-8`) catches what is lost (`1.0`
+    /// never reorthogonalises beyond the three-term pass: duplicated pairs).
+    pub reorth_overlap: f64,
     /// Threads of the Lanczos iteration (the row-chunked block Gram–Schmidt and restart
     /// products, the column groups of the triangular solves): 0 = rayon's global pool
     /// (`RAYON_NUM_THREADS`, else one per core). The result is bit-identical for every thread
@@ -147,6 +155,7 @@ impl Default for EigenOptions {
             dense_below: 300,
             block: 4,
             inertia_check: true,
+            reorth_overlap: lanczos::REORTH_OVERLAP,
             threads: 0,
         }
     }
@@ -199,6 +208,11 @@ pub struct EigenPhases {
     pub reorth_full: usize,
     /// Blocks that needed a second full pass (DGKS: the first one cancelled).
     pub reorth_second: usize,
+    /// Basis vectors the updated blocks were projected against (only those with an overlap
+    /// above `0.5e-12`), summed over the blocks of [`EigenPhases::reorth_full`].
+    pub reorth_columns: usize,
+    /// The basis sizes at those blocks, summed (the columns full updates would have streamed).
+    pub reorth_columns_possible: usize,
 }
 
 /// The computed smallest eigenpairs.
@@ -238,6 +252,11 @@ pub struct EigenPairs {
     /// Seconds of the inertia count that ran beside the back-transformation (inside
     /// `solve_seconds`, on the other thread; 0 on the dense path).
     pub inertia_overlapped_seconds: f64,
+    /// Whether the inertia count in [`EigenPairs::inertia_count`] is the one started beside the
+    /// last Lanczos cycles (from the Ritz values at a restart; kept only when its threshold lies
+    /// in the gap the final values place it in, at or after the `k`-th, and it equals the pairs
+    /// found below it; otherwise the count is redone from the final values).
+    pub inertia_early: bool,
     /// The inertia count, when [`EigenOptions::inertia_check`] was on and a gap existed.
     pub inertia_count: Option<InertiaCount>,
     /// Seconds per phase of the Lanczos iteration (their sum is about `solve_seconds`).
@@ -297,6 +316,7 @@ pub fn smallest_eigenpairs(
             solve_seconds: 0.0,
             inertia_seconds: 0.0,
             inertia_overlapped_seconds: 0.0,
+            inertia_early: false,
             inertia_count: None,
             deflations: 0,
             phases: EigenPhases::default(),
@@ -305,6 +325,9 @@ pub fn smallest_eigenpairs(
     }
     if !(opts.tol.is_finite() && opts.tol > 0.0) {
         return Err(LinalgError::Solver(format!("tolerance must be positive and finite, got {}", opts.tol)));
+    }
+    if !(opts.reorth_overlap.is_finite() && opts.reorth_overlap > 0.0) {
+        return Err(LinalgError::Solver(format!("reorth_overlap must be positive and finite, got {}", opts.reorth_overlap)));
     }
     let guard = opts.guard.unwrap_or((k / 5).max(8));
     let want = (k + guard).min(n);
@@ -346,16 +369,11 @@ fn inertia_for(values: &[f64], k: usize, lc: &Csc, mrep: &MassRep) -> Result<Opt
     inertia_for_reusing(values, k, lc, mrep, None)
 }
 
-/// As [`inertia_for`], reusing the factor's symbolic analysis where the patterns agree.
-fn inertia_for_reusing(
-    values: &[f64],
-    k: usize,
-    lc: &Csc,
-    mrep: &MassRep,
-    reuse: Option<(&faer::sparse::linalg::cholesky::SymbolicCholesky<usize>, &[usize], &[usize])>,
-) -> Result<Option<InertiaCount>, LinalgError> {
+/// The index `j ≥ k − 1` of the widest relative gap `(v[j+1] − v[j]) / |v[j+1]|` of the
+/// ascending `values` (where the inertia threshold goes), `None` when there is none.
+fn widest_gap(values: &[f64], k: usize) -> Option<usize> {
     if k == 0 || values.len() <= k {
-        return Ok(None);
+        return None;
     }
     let mut best: Option<(usize, f64)> = None;
     for j in (k - 1)..(values.len() - 1) {
@@ -364,14 +382,58 @@ fn inertia_for_reusing(
             best = Some((j, g));
         }
     }
-    match best {
-        Some((j, _)) => {
+    best.map(|(j, _)| j)
+}
+
+/// As [`inertia_for`], reusing the factor's symbolic analysis where the patterns agree.
+fn inertia_for_reusing(
+    values: &[f64],
+    k: usize,
+    lc: &Csc,
+    mrep: &MassRep,
+    reuse: Option<(&faer::sparse::linalg::cholesky::SymbolicCholesky<usize>, &[usize], &[usize])>,
+) -> Result<Option<InertiaCount>, LinalgError> {
+    match widest_gap(values, k) {
+        Some(j) => {
             let mut ic = inertia_below_reusing(lc, mrep, 0.5 * (values[j] + values[j + 1]), reuse)?;
             ic.expected = j + 1;
             Ok(Some(ic))
         }
         None => Ok(None),
     }
+}
+
+/// The largest relative Ritz residual of every wanted pair at which the first inertia count
+/// starts beside the remaining Lanczos cycles: the Ritz values then err by about the residual
+/// squared over the gap (1e-4 of a relative gap of 1e-2 at worst; on the 28k torus the second
+/// restart, at 4.8e-4, starts it). A threshold placed from poor values costs only a recount.
+const EARLY_INERTIA_RESIDUAL: f64 = 1e-2;
+
+/// An inertia count, its seconds, and whether it was started early.
+type Counted = (Result<Option<InertiaCount>, LinalgError>, f64, bool);
+
+/// Spawn the inertia count at the threshold placed from the Ritz values `th` (of `K`) on the scope.
+#[allow(clippy::too_many_arguments)]
+fn spawn_count<'s>(
+    s: &rayon::Scope<'s>,
+    counted: &'s std::sync::Mutex<Option<Counted>>,
+    th: &[f64],
+    sigma: f64,
+    k: usize,
+    lc: &'s Csc,
+    mrep: &'s MassRep,
+    reuse: Option<(&'s faer::sparse::linalg::cholesky::SymbolicCholesky<usize>, &'s [usize], &'s [usize])>,
+    early: bool,
+) {
+    let mut ritz: Vec<f64> = th.iter().map(|&t| 1.0 / t - sigma).collect();
+    ritz.sort_by(f64::total_cmp);
+    s.spawn(move |_| {
+        let ti = std::time::Instant::now();
+        let ic = inertia_for_reusing(&ritz, k, lc, mrep, reuse);
+        if let Ok(mut g) = counted.lock() {
+            *g = Some((ic, ti.elapsed().as_secs_f64(), early));
+        }
+    });
 }
 
 fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOptions) -> Result<EigenPairs, LinalgError> {
@@ -407,10 +469,6 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     // operator applications and Lanczos 1.45-1.52 s; 100 columns: 200 and 1.62-2.01 s;
     // 140: 180 and 1.46-1.78 s
     let max_dim = (2 * want).max(want + 32);
-    let (theta, y, mut converged, mut restarts) =
-        thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, k, opts.max_restarts, opts.seed, None, &mut phases)?;
-    let mut ys = y;
-    let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(want);
     let to_x = |ycols: &Mat<f64>, c0: usize, pairs: &mut Vec<(f64, Vec<f64>)>| -> Result<(), LinalgError> {
         use rayon::prelude::*;
         let xs = factor.back_block(ycols.as_ref().get(.., c0..));
@@ -423,34 +481,69 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
         }
         Ok(())
     };
-    // the back-transformation of the first run and its inertia count run side by side (two
-    // threads): the count's threshold is placed from the Ritz values `1/θ − σ` (the strict
-    // pairs converged to `tol`, the guards to `√tol`: far more accurate than the gap it sits
-    // in), and the count it must equal is recounted from the final Rayleigh quotients
-    let ritz: Vec<f64> = {
-        let mut r: Vec<f64> = theta.iter().map(|&t| 1.0 / t - sigma).collect();
-        r.sort_by(f64::total_cmp);
-        r
-    };
     let reuse = Some((&factor.symbolic, a_cp.as_slice(), a_ri.as_slice()));
-    let tb = std::time::Instant::now();
-    let (first, ic_first) = rayon::join(
-        || {
-            let mut p = Vec::with_capacity(want);
-            to_x(&ys, 0, &mut p).map(|_| (p, tb.elapsed().as_secs_f64()))
-        },
-        || {
-            let ti = std::time::Instant::now();
-            if opts.inertia_check {
-                inertia_for_reusing(&ritz, k, lc, mrep, reuse).map(|ic| (ic, ti.elapsed().as_secs_f64()))
-            } else {
-                Ok((None, 0.0))
-            }
-        },
-    );
-    let (first, back_secs) = first?;
-    let (ic_first, inertia_first_secs) = ic_first?;
+    // The first inertia count runs as a task beside the Lanczos iteration: it starts at the
+    // first restart where every wanted Ritz pair has a relative residual of at most
+    // EARLY_INERTIA_RESIDUAL (its Ritz value then errs by about the residual squared over the
+    // gap, far less than the gap the threshold is placed in), so it runs while the iteration
+    // finishes (on the thread the sequential triangular solves leave idle), or else beside the
+    // back-transformation from the final Ritz values. The count is certain at any threshold; it
+    // is used only if the threshold lies in the gap the final values place it in (the widest
+    // relative gap at or after the k-th) and the count equals the computed pairs below it,
+    // otherwise it is recounted at the threshold from the final values.
+    let counted: std::sync::Mutex<Option<Counted>> = std::sync::Mutex::new(None);
+    let mut run: Option<Result<(Vec<f64>, Mat<f64>, usize, usize), LinalgError>> = None;
+    let mut first: Option<Result<(Vec<(f64, Vec<f64>)>, Vec<(f64, usize)>), LinalgError>> = None;
+    let mut tb: Option<std::time::Instant> = None;
+    rayon::scope(|s| {
+        let mut spawned = false;
+        {
+            let mut on_restart = |th: &[f64], rel: &[f64]| {
+                if !spawned && opts.inertia_check && th.len() > k && rel.iter().all(|&r| r <= EARLY_INERTIA_RESIDUAL) {
+                    spawned = true;
+                    spawn_count(s, &counted, th, sigma, k, lc, mrep, reuse, true);
+                }
+            };
+            run = Some(thick_restart_lanczos(&op, n, want, max_dim, bs, opts.tol, opts.reorth_overlap, k, opts.max_restarts, opts.seed, None, &mut phases, &mut on_restart));
+        }
+        let Some(Ok((theta, ys, _, _))) = &run else { return };
+        if !spawned && opts.inertia_check {
+            spawn_count(s, &counted, theta, sigma, k, lc, mrep, reuse, false);
+        }
+        tb = Some(std::time::Instant::now());
+        // only the pairs converged to `tol` (the first k, and any guard within 1e-3 of the k-th
+        // in θ, as the convergence test treats them) are back-transformed; the other guards are
+        // never returned and keep their Ritz values `1/θ − σ` (upper bounds of their
+        // eigenvalues, as the Rayleigh quotients are), which only place the inertia threshold
+        // and `next_value`
+        let theta_k = theta[k.min(theta.len()) - 1];
+        let nstrict = (0..theta.len()).take_while(|&i| i < k || theta[i] >= theta_k * (1.0 - 1e-3)).count();
+        let guards: Vec<(f64, usize)> = (nstrict..theta.len()).map(|c| (1.0 / theta[c] - sigma, c)).collect();
+        let mut p = Vec::with_capacity(want);
+        first = Some(to_x(&ys.as_ref().get(.., 0..nstrict).to_owned(), 0, &mut p).map(|_| (p, guards)));
+    });
+    // the back-transformation, and the wait for an inertia count still running at its end
+    let back_secs = tb.map(|t| t.elapsed().as_secs_f64()).unwrap_or(0.0);
+    let (_theta, y, mut converged, mut restarts) = run.unwrap_or_else(|| Err(LinalgError::Solver("the Lanczos iteration did not run".into())))?;
+    let (first, guards) = first.unwrap_or_else(|| Err(LinalgError::Solver("the back-transformation did not run".into())))?;
+    let mut ys = y;
+    let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(want);
+    let (ic_first, inertia_first_secs, early_count) = match counted.into_inner().ok().flatten() {
+        Some((ic, secs, early)) => (ic?, secs, early),
+        None => (None, 0.0, false),
+    };
     pairs.extend(first);
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // a guard whose Ritz value falls among the k smallest (never seen: the guards lie 1e-3 beyond
+    // the k-th in θ) is back-transformed after all, so the k returned pairs are Rayleigh quotients
+    // of converged vectors
+    let kth = pairs.get(k.min(pairs.len()).saturating_sub(1)).map(|p| p.0).unwrap_or(f64::INFINITY);
+    let (late, guards): (Vec<(f64, usize)>, Vec<(f64, usize)>) = guards.into_iter().partition(|g| pairs.len() < k || g.0 <= kth);
+    if !late.is_empty() {
+        let cols = Mat::<f64>::from_fn(n, late.len(), |r, c| ys[(r, late[c].1)]);
+        to_x(&cols, 0, &mut pairs)?;
+    }
+    pairs.extend(guards.iter().map(|g| (g.0, Vec::new())));
     phases.back_transform += back_secs;
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     // completeness by Sylvester inertia; a missed member of a cluster is recovered by a
@@ -458,8 +551,21 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
     let mut inertia_count = None;
     let mut inertia_seconds = 0.0;
     let mut deflations = 0usize;
+    let mut early_used = false;
     if opts.inertia_check {
-        let mut pending = Some((ic_first, inertia_first_secs));
+        // an early count is kept only if its threshold lies above the k-th returned eigenvalue
+        // and it equals the pairs found below it; otherwise recount from the final values
+        let vals: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+        let gap = widest_gap(&vals, k);
+        let early_ok = ic_first.is_some_and(|c| {
+            let found = pairs.iter().filter(|p| p.0 < c.threshold).count();
+            // in the gap the final values place the threshold in, so the count certifies the
+            // same pairs as a recount would
+            let in_gap = gap.is_some_and(|j| vals[j] < c.threshold && c.threshold < vals[j + 1]);
+            in_gap && found >= k && found == c.below
+        });
+        early_used = early_count && early_ok;
+        let mut pending = if early_count && !early_ok { None } else { Some((ic_first, inertia_first_secs)) };
         loop {
             let ic = match pending.take() {
                 Some((ic, _)) => {
@@ -495,11 +601,13 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
                 m2,
                 bs,
                 opts.tol,
+                opts.reorth_overlap,
                 want2,
                 opts.max_restarts,
                 opts.seed.wrapping_add(deflations as u64),
                 Some(ys.as_ref()),
                 &mut phases,
+                &mut |_, _| {},
             )?;
             restarts += r2;
             converged += conv2.min(want2);
@@ -532,6 +640,7 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
         solve_seconds,
         inertia_seconds,
         inertia_overlapped_seconds: if opts.inertia_check { inertia_first_secs } else { 0.0 },
+        inertia_early: early_used,
         inertia_count,
         deflations,
         phases: EigenPhases {
