@@ -169,7 +169,9 @@ pub(super) struct ReorthCounts {
 /// whole basis after a restart), then the Gram product `h = Vᵀw` with the whole basis and
 /// Cholesky QR `w = Q R`: when every overlap `|(h R⁻¹)ᵢⱼ| = |vᵢᵀ qⱼ|` is at most
 /// [`REORTH_OVERLAP`] the block is kept (the basis is orthonormal to that level, measured, not
-/// estimated); otherwise the full pass `w ← w − V h` runs, and a second one where it cancelled
+/// estimated); otherwise the update `w ← w − V_S h_S` runs with only the basis vectors `S` whose
+/// overlap exceeds `reorth_overlap / 2` (the others stay within the accepted level, measured, and
+/// their coefficients stay out of `T` as in the skipped case), and a full second one where it cancelled
 /// (DGKS, as ARPACK's `dsaitr`). A rank-deficient block (an
 /// invariant subspace) is completed with random vectors orthogonal to the basis, so the
 /// other members of a multiple eigenvalue can still enter. Vectors in `locked` are projected

@@ -49,12 +49,16 @@
 //! per small supernode; groups of 4 columns), a local Gram–Schmidt pass
 //! against the two blocks the three-term recurrence couples (the whole basis for the first
 //! block after a restart), one Gram product `Vᵀw` with the whole basis that measures what
-//! rounding left (the full classical Gram–Schmidt update, and a DGKS second pass, run only
-//! when an overlap of the orthonormalised block exceeds `1e-12`), and Cholesky QR twice
+//! rounding left (the classical Gram–Schmidt update runs only when an overlap of the
+//! orthonormalised block exceeds `1e-12`, and then only against the basis vectors whose overlap
+//! exceeds `0.5e-12`; a DGKS second pass where it cancelled), and Cholesky QR twice
 //! within the block. The dense products run over row chunks whose size depends on the shapes
 //! only, summed in chunk order, so the result is bit-identical for any number of threads
 //! ([`EigenOptions::threads`]); [`EigenPairs::phases`] times each part and counts the
-//! reorthogonalisation paths. The first inertia count runs beside the back-transformation.
+//! reorthogonalisation paths. The first inertia count starts beside the last Lanczos cycles (at
+//! the first restart where every wanted Ritz residual is below `1e-2`; kept only if its
+//! threshold lies in the gap the final values place it in), else beside the back-transformation;
+//! only the pairs converged to `tol` are back-transformed (the guards keep their Ritz values).
 //!
 //! Small problems (`n ≤` [`EigenOptions::dense_below`]) are solved densely (faer's
 //! self-adjoint eigendecomposition of `R_M⁻¹ L R_M⁻ᵀ`, `M = R_M R_Mᵀ`).
