@@ -166,11 +166,12 @@ impl Factor {
                 .into_par_iter()
                 .map(|c0| {
                     let part = y.get(.., c0..(c0 + 4).min(y.ncols()));
-                    let mut buf = interleave::<4>(part);
+                    let mut buf = tri.load::<4>(part);
                     tri.solve_lower_transpose(&mut buf);
                     (0..part.ncols())
                         .map(|c| {
-                            let z: Vec<f64> = buf.iter().map(|r| r[c]).collect();
+                            let mut z = vec![0.0; self.n];
+                            tri.store_lane(&buf, c, &mut z);
                             let mut x = vec![0.0; self.n];
                             self.unpermute(&z, &mut x);
                             x
@@ -194,29 +195,6 @@ impl Factor {
                 x
             })
             .collect()
-    }
-}
-
-/// Up to `W` columns as interleaved rows (missing columns zero).
-fn interleave<const W: usize>(cols: MatRef<'_, f64>) -> Vec<[f64; W]> {
-    let n = cols.nrows();
-    let mut buf = vec![[0.0f64; W]; n];
-    for c in 0..cols.ncols().min(W) {
-        let col = cols.col(c);
-        for (i, r) in buf.iter_mut().enumerate() {
-            r[c] = col[i];
-        }
-    }
-    buf
-}
-
-/// The first `out.ncols()` (at most four) lanes of `buf` into the columns of `out`.
-fn deinterleave<const W: usize>(buf: &[[f64; W]], mut out: MatMut<'_, f64>) {
-    for c in 0..out.ncols().min(W) {
-        let mut col = out.rb_mut().col_mut(c);
-        for (i, r) in buf.iter().enumerate() {
-            col[i] = r[c];
-        }
     }
 }
 
@@ -249,7 +227,11 @@ impl<'a> ShiftInvert<'a> {
             MassRep::Diagonal(d) => {
                 let mut mp = vec![0.0; factor.n];
                 factor.permute(d, &mut mp);
-                Some(mp)
+                // in the sweeps' relabelled order (see `Lower4`)
+                Some(match &factor.tri {
+                    Some(t) => t.relabel(&mp),
+                    None => mp,
+                })
             }
             _ => None,
         };
@@ -270,7 +252,7 @@ impl<'a> ShiftInvert<'a> {
     /// `out ← K rhs` for at most `W` columns, interleaved (see [`Lower4`]).
     fn apply_group<const W: usize>(&self, tri: &Lower4, part: MatMut<'_, f64>, rhs: MatRef<'_, f64>) {
         let cols = part.ncols();
-        let mut buf = interleave::<W>(rhs);
+        let mut buf = tri.load::<W>(rhs);
         let t = std::time::Instant::now();
         tri.solve_lower_transpose(&mut buf);
         add_ns(&self.solve_ns, t);
@@ -288,15 +270,11 @@ impl<'a> ShiftInvert<'a> {
                 let n = self.factor.n;
                 let (mut z, mut u, mut w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                 for c in 0..cols {
-                    for (zi, r) in z.iter_mut().zip(&buf) {
-                        *zi = r[c];
-                    }
+                    tri.store_lane(&buf, c, &mut z);
                     self.factor.unpermute(&z, &mut u);
                     mass.mul(&u, &mut w);
                     self.factor.permute(&w, &mut z);
-                    for (r, zi) in buf.iter_mut().zip(&z) {
-                        r[c] = *zi;
-                    }
+                    tri.load_lane(&mut buf, c, &z);
                 }
             }
         }
@@ -304,7 +282,7 @@ impl<'a> ShiftInvert<'a> {
         let t = std::time::Instant::now();
         tri.solve_lower(&mut buf);
         add_ns(&self.solve_ns, t);
-        deinterleave(&buf, part);
+        tri.store(&buf, part);
     }
 
     /// `out ← K rhs` for a block of columns; the columns are split into one contiguous group
@@ -354,6 +332,7 @@ impl<'a> ShiftInvert<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use super::super::interleaved::TOP;
     use faer::Mat;
 
     /// `L + D` of a `g × g` grid (5-point stencil, symmetric weights varying per edge, `D`
@@ -400,14 +379,14 @@ mod tests {
             let mut want_t = rhs.clone();
             f.lt_solve(want_t.as_mut(), MemStack::new(&mut buf));
             let run = |tri: &Lower4, transpose: bool| -> Mat<f64> {
-                let mut x = interleave::<4>(rhs.as_ref());
+                let mut x = tri.load::<4>(rhs.as_ref());
                 if transpose {
                     tri.solve_lower_transpose(&mut x);
                 } else {
                     tri.solve_lower(&mut x);
                 }
                 let mut out = Mat::<f64>::zeros(n, 4);
-                deinterleave(&x, out.as_mut());
+                tri.store(&x, out.as_mut());
                 out
             };
             for (transpose, reference) in [(false, &want), (true, &want_t)] {
@@ -435,5 +414,90 @@ mod tests {
             assert!(err > 1e-6, "grid {g}: a changed factor value went unnoticed ({err:e})");
         }
         assert!(kinds.contains(&true), "no supernodal factor was tested ({kinds:?})");
+    }
+
+    /// The elimination-tree partitioned sweeps on a real factor (a 160 × 160 grid, 25 600
+    /// unknowns, supernodal): the partition splits the work (a top part and two bins within 10 %), the results equal the same sweeps with every column in one bin (serial
+    /// order) to rounding and are bit-identical on 1 and 2 threads. Planted defects: skipping
+    /// the bins' contributions to the top rows breaks the forward sweep; a partition with a
+    /// column moved into the other bin, or a top column that a column of bin 1 writes to moved into
+    /// bin 0, is refused.
+    #[test]
+    fn partitioned_sweeps_match_serial_and_any_thread_count() {
+        let a = grid(160);
+        let n = a.nrows();
+        let f = Factor::new(&a).unwrap();
+        let tri = f.tri.as_ref().unwrap();
+        let (cp, ri, va) = lower_parts(&f);
+        let (top_share, bin_share) = tri.work_split();
+        assert!(top_share > 0.0 && top_share < 0.5, "top share {top_share}");
+        assert!(bin_share <= 1.1 * (1.0 - top_share) / 2.0 + 1e-12, "heaviest bin {bin_share}, top {top_share}");
+        let serial = Lower4::with_owner(n, &cp, &ri, &va, &vec![0; n]).unwrap();
+        let rhs = Mat::<f64>::from_fn(n, 4, |i, c| ((i * 31 + c * 17) % 101) as f64 / 101.0 - 0.4);
+        let run = |t: &Lower4, transpose: bool, threads: usize| -> Mat<f64> {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut x = t.load::<4>(rhs.as_ref());
+                if transpose {
+                    t.solve_lower_transpose(&mut x);
+                } else {
+                    t.solve_lower(&mut x);
+                }
+                let mut out = Mat::<f64>::zeros(n, 4);
+                t.store(&x, out.as_mut());
+                out
+            })
+        };
+        for transpose in [false, true] {
+            let want = run(&serial, transpose, 1);
+            let one = run(tri, transpose, 1);
+            let two = run(tri, transpose, 2);
+            let err = (&one - &want).norm_max() / want.norm_max();
+            assert!(err < 1e-12, "partitioned vs serial sweep: {err:e} (transpose {transpose})");
+            assert!(one == two, "1 and 2 threads differ (transpose {transpose})");
+        }
+        // planted defect: the top rows miss the bins' contributions
+        let mut bad = Lower4::new(n, &cp, &ri, &va).unwrap();
+        bad.skip_combine = true;
+        let err = (&run(&bad, false, 2) - &run(&serial, false, 1)).norm_max();
+        assert!(err > 1e-6, "a skipped top-part combine went unnoticed ({err:e})");
+        // planted defect: a column of bin 0 (with a parent in bin 0) put into bin 1, and a top
+        // column put into bin 0, are refused
+        let owner = tri.owner_of_factor_columns();
+        let mut parent = vec![usize::MAX; n];
+        for j in 0..n {
+            parent[j] = ri[cp[j] + 1..cp[j + 1]].iter().copied().min().unwrap_or(usize::MAX);
+        }
+        let j = (0..n).find(|&j| owner[j] == 0 && parent[j] != usize::MAX && owner[parent[j]] == 0).unwrap();
+        let mut wrong = owner.clone();
+        wrong[j] = 1;
+        assert!(Lower4::with_owner(n, &cp, &ri, &va, &wrong).is_none(), "a column in the wrong bin was accepted");
+        let j1 = (0..n).find(|&j| owner[j] == 1 && parent[j] != usize::MAX && owner[parent[j]] == TOP).unwrap();
+        let mut wrong = owner.clone();
+        wrong[parent[j1]] = 0;
+        assert!(Lower4::with_owner(n, &cp, &ri, &va, &wrong).is_none(), "a top column in a bin was accepted");
+    }
+
+    /// The factor as column-compressed arrays, diagonal first (as given to [`Lower4::new`]).
+    fn lower_parts(f: &Factor) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+        let SymbolicCholeskyRaw::Supernodal(s) = f.symbolic.raw() else { panic!("expected a supernodal factor") };
+        let llt = supernodal::SupernodalLltRef::<'_, usize, f64>::new(s, &f.values);
+        let (mut cp, mut ri, mut va) = (vec![0usize], vec![], vec![]);
+        for sn in 0..s.n_supernodes() {
+            let node = llt.supernode(sn);
+            let m = node.val();
+            for jj in 0..m.ncols() {
+                for r in jj..m.ncols() {
+                    ri.push(node.start() + r);
+                    va.push(m[(r, jj)]);
+                }
+                for (pr, &row) in node.pattern().iter().enumerate() {
+                    ri.push(row);
+                    va.push(m[(m.ncols() + pr, jj)]);
+                }
+                cp.push(ri.len());
+            }
+        }
+        (cp, ri, va)
     }
 }
