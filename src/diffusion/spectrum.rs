@@ -308,6 +308,8 @@ pub fn lbo_spectrum(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, params: &Spectru
     report.measure("deflations", pairs.deflations as f64, "deflated Lanczos runs that recovered eigenvalues the inertia count showed missing");
     report.measure("restarts", pairs.restarts as f64, "thick restarts of the Lanczos iteration");
     report.measure("factor_nnz", pairs.factor_nnz as f64, "nonzeros of the Cholesky factor");
+    report.measure("sweep_top_share", pairs.sweep_split.0, "share of the triangular sweeps' entries in the serial top part of the elimination tree");
+    report.measure("sweep_bin_share", pairs.sweep_split.1, "share of the triangular sweeps' entries in the heaviest parallel subtree bin");
     report.measure("reorth_skipped", pairs.phases.reorth_skipped as f64, "Lanczos blocks accepted after the local pass (overlap with the basis <= 1e-12, measured): no full Gram-Schmidt pass");
     report.measure("reorth_full", pairs.phases.reorth_full as f64, "Lanczos blocks that needed the full block Gram-Schmidt pass");
     report.measure("reorth_second", pairs.phases.reorth_second as f64, "Lanczos blocks that needed a second full pass (DGKS)");

@@ -58,6 +58,7 @@ pub(super) fn dense_pairs(lc: &Csc, mrep: &MassRep, want: usize) -> Result<Eigen
         restarts: 0,
         converged: want,
         factor_nnz: 0,
+        sweep_split: (0.0, 0.0),
         factor_seconds: 0.0,
         solve_seconds: t0.elapsed().as_secs_f64(),
         inertia_seconds: 0.0,

@@ -44,6 +44,13 @@ const BALANCE: f64 = 1.1;
 /// Which part of the relabelled factor a column belongs to: a bin `0..BINS`, or [`TOP`].
 pub(super) const TOP: u32 = u32::MAX;
 
+/// `CONFORMAL_SERIAL_SWEEPS` set (read once per process): every column in bin 0, i.e. the
+/// unpartitioned serial sweeps, for before/after measurements in one command.
+fn serial_sweeps() -> bool {
+    static SERIAL: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *SERIAL.get_or_init(|| std::env::var_os("CONFORMAL_SERIAL_SWEEPS").is_some())
+}
+
 /// The owner (bin or [`TOP`]) of every column of a lower triangular factor given its
 /// elimination tree (`parent[j] > j`, or `usize::MAX` for a root) and the stored entries per
 /// column: starting from the roots, the heaviest subtree root is moved into the top set
@@ -165,7 +172,7 @@ impl Lower4 {
             }
             col_work[j] = e - s;
         }
-        let owner = partition(&parent, &col_work, BINS);
+        let owner = if serial_sweeps() { vec![0; n] } else { partition(&parent, &col_work, BINS) };
         Lower4::with_owner(n, col_ptr, row_idx, val, &owner)
     }
 

@@ -225,6 +225,10 @@ pub struct EigenPairs {
     pub deflations: usize,
     /// Number of nonzeros of the Cholesky factor (0 for the dense path).
     pub factor_nnz: usize,
+    /// Shares of the triangular sweeps' stored entries in the serial top part and in the
+    /// heaviest of the elimination-tree bins run in parallel (`interleaved.rs`; `(0, 0)` on
+    /// the dense path or without the 32-bit copy of the factor).
+    pub sweep_split: (f64, f64),
     /// Seconds in the (symbolic + numeric) factorization.
     pub factor_seconds: f64,
     /// Seconds in the Lanczos iteration (or the dense eigendecomposition) and the Rayleigh
@@ -293,6 +297,7 @@ pub fn smallest_eigenpairs(
             restarts: 0,
             converged: 0,
             factor_nnz: 0,
+            sweep_split: (0.0, 0.0),
             factor_seconds: 0.0,
             solve_seconds: 0.0,
             inertia_seconds: 0.0,
@@ -528,6 +533,7 @@ fn lanczos_pairs(lc: &Csc, mrep: &MassRep, k: usize, want: usize, opts: &EigenOp
         restarts,
         converged,
         factor_nnz: factor.values.len(),
+        sweep_split: factor.tri.as_ref().map_or((0.0, 0.0), |t| t.work_split()),
         factor_seconds,
         solve_seconds,
         inertia_seconds,
