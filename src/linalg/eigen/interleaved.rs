@@ -54,9 +54,12 @@ fn serial_sweeps() -> bool {
 /// The owner (bin or [`TOP`]) of every column of a lower triangular factor given its
 /// elimination tree (`parent[j] > j`, or `usize::MAX` for a root) and the stored entries per
 /// column: starting from the roots, the heaviest subtree root is moved into the top set
-/// (its children join the frontier) until the frontier subtrees pack into `bins` bins (largest
-/// first onto the lightest bin, ties by index) with the heaviest bin at most [`BALANCE`] times
-/// the mean. Deterministic, from the structure only. When no packing saves at least a tenth of
+/// (its children join the frontier), one root at a time; at each step where the frontier
+/// subtrees pack into `bins` bins (largest first onto the lightest bin, ties by index) with
+/// the heaviest bin at most [`BALANCE`] times the mean, the packing is a candidate, and the
+/// candidate with the least critical-path work (top part + heaviest bin) is kept (the search
+/// ends once `top + frontier / bins`, which only grows, reaches it). Deterministic, from the
+/// structure only. When no packing saves at least a tenth of
 /// the serial work (a chain-like tree), every column goes to bin 0 (the serial sweeps).
 pub(super) fn partition(parent: &[usize], col_work: &[usize], bins: usize) -> Vec<u32> {
     let n = parent.len();
@@ -77,12 +80,20 @@ pub(super) fn partition(parent: &[usize], col_work: &[usize], bins: usize) -> Ve
     let total: usize = col_work.iter().sum();
     let mut heap: BinaryHeap<(usize, Reverse<usize>)> = (0..n).filter(|&j| parent[j] == usize::MAX).map(|j| (work[j], Reverse(j))).collect();
     let mut frontier_work: usize = heap.iter().map(|e| e.0).sum();
-    let mut is_top = vec![false; n];
     let mut top_work = 0usize;
-    let packing = loop {
-        let Some(&(heaviest, Reverse(root))) = heap.peek() else { return serial };
+    let mut popped: Vec<usize> = Vec::new();
+    // the best packing so far: (critical-path work top + heaviest bin, roots moved to the top
+    // set, (subtree root, bin) pairs)
+    let mut best: Option<(usize, usize, Vec<(usize, u32)>)> = None;
+    loop {
+        let Some(&(heaviest, Reverse(root))) = heap.peek() else { break };
         let mean = frontier_work as f64 / bins as f64;
-        if heaviest as f64 <= BALANCE * mean {
+        let bound = top_work + heaviest.max(frontier_work.div_ceil(bins));
+        // top + frontier/bins only grows as roots move up: no later packing can beat `best`
+        if best.as_ref().is_some_and(|b| top_work + frontier_work / bins >= b.0) {
+            break;
+        }
+        if heaviest as f64 <= BALANCE * mean && best.as_ref().is_none_or(|b| bound < b.0) {
             // largest first onto the lightest bin
             let mut roots: Vec<(usize, Reverse<usize>)> = heap.clone().into_sorted_vec();
             roots.reverse();
@@ -94,25 +105,30 @@ pub(super) fn partition(parent: &[usize], col_work: &[usize], bins: usize) -> Ve
                 bin_of.push((r, b as u32));
             }
             let max = load.iter().copied().max().unwrap_or(0);
-            if max as f64 <= BALANCE * mean {
-                if ((top_work + max) as f64) > 0.9 * total as f64 {
-                    return serial;
-                }
-                break bin_of;
+            if max as f64 <= BALANCE * mean && best.as_ref().is_none_or(|b| top_work + max < b.0) {
+                best = Some((top_work + max, popped.len(), bin_of));
             }
         }
         // move the heaviest root into the top set
         heap.pop();
-        is_top[root] = true;
+        popped.push(root);
         top_work += col_work[root];
         frontier_work -= col_work[root];
         for &c in &children[root] {
             heap.push((work[c], Reverse(c)));
         }
         if top_work as f64 > 0.9 * total as f64 {
-            return serial;
+            break;
         }
-    };
+    }
+    let Some((cost, moved, packing)) = best else { return serial };
+    if cost as f64 > 0.9 * total as f64 {
+        return serial;
+    }
+    let mut is_top = vec![false; n];
+    for &r in &popped[..moved] {
+        is_top[r] = true;
+    }
     let mut owner = vec![TOP; n];
     for (r, b) in packing {
         owner[r] = b;
