@@ -429,13 +429,8 @@ mod tests {
         let f = Factor::new(&a).unwrap();
         let tri = f.tri.as_ref().unwrap();
         let (cp, ri, va) = lower_parts(&f);
-        let t0 = std::time::Instant::now();
-        let _ = Lower4::new(n, &cp, &ri, &va).unwrap();
         let (top_share, bin_share) = tri.work_split();
-        let dt = t0.elapsed();
-        let t0 = std::time::Instant::now();
-        let _ = Lower4::with_owner(n, &cp, &ri, &va, &vec![0; n]).unwrap();
-        eprintln!("grid 160: top share {top_share:.4}, heaviest bin {bin_share:.4}, copy + partition {dt:?}, copy alone {:?}", t0.elapsed());
+        eprintln!("grid 160: top share {top_share:.4}, heaviest bin {bin_share:.4}");
         assert!(top_share > 0.0 && top_share < 0.5, "top share {top_share}");
         assert!(bin_share <= 1.1 * (1.0 - top_share) / 2.0 + 1e-12, "heaviest bin {bin_share}, top {top_share}");
         let serial = Lower4::with_owner(n, &cp, &ri, &va, &vec![0; n]).unwrap();
