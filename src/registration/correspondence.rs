@@ -401,6 +401,16 @@ pub struct TransferredEdges {
 pub fn transfer_edges(src: &HalfEdgeMesh, phi: &[u32], cover: &TargetCover, max_visits: usize) -> Result<TransferredEdges, String> {
     let tmesh = &cover.charts.layout.mesh;
     let h_of: Vec<Mobius> = (0..tmesh.n_halfedges()).map(|i| cover.halfedge_holonomy(HalfedgeId::from_idx(i))).collect();
+    transfer_edges_with(src, phi, tmesh, &h_of, max_visits)
+}
+
+/// [`transfer_edges`] with the per-target-half-edge holonomies `h_of` given (e.g. the
+/// chart transitions of [`super::atlas::TargetAtlas`], a gauge in which every source vertex's
+/// lift sits at the centre of its image vertex's chart).
+pub fn transfer_edges_with(src: &HalfEdgeMesh, phi: &[u32], tmesh: &HalfEdgeMesh, h_of: &[Mobius], max_visits: usize) -> Result<TransferredEdges, String> {
+    if let Some((v, &u)) = phi.iter().enumerate().find(|&(_, &u)| u as usize >= tmesh.n_vertices()) {
+        return Err(format!("source vertex {v}: φ = {u} is not a target vertex ({} of them)", tmesh.n_vertices()));
+    }
     // each edge's breadth-first search depends on its two end points only: fixed chunks of
     // edges searched in parallel (one search state per chunk) give the same holonomies as the
     // serial loop, and the first failing edge is reported (chunks in order)
@@ -415,7 +425,7 @@ pub fn transfer_edges(src: &HalfEdgeMesh, phi: &[u32], cover: &TargetCover, max_
                 .map(|e| {
                     let [v, w] = src.edge_vertices(crate::EdgeId(e as u32));
                     let (a, b) = (phi[v.idx()], phi[w.idx()]);
-                    search.holonomy(tmesh, &h_of, a, b, max_visits).ok_or_else(|| {
+                    search.holonomy(tmesh, h_of, a, b, max_visits).ok_or_else(|| {
                         format!("source edge {e} ({} – {}): target vertices {a} and {b} are not joined within {max_visits} vertices", v.idx(), w.idx())
                     })
                 })

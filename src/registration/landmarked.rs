@@ -67,11 +67,12 @@
 //!
 //! Not supported (typed errors): paired cutting loops together with landmarks, pairs the
 //! Euclidean baseline cannot initialise (it needs topological disks), separating loops.
+use super::atlas::{checked_transfer_atlas, TargetAtlas};
 use super::correspondence::{halfedge_transfer, TargetCover};
 use super::geodesics::Charts;
 use super::harmonic::{
     barycentric, cot_weights, diffuse_analyzed, diffusion_checks, energy_edges, hyperbolic_faces, locate_image, normalised_curvature,
-    checked_transfer, evaluate_map, project_to_axis, push_evaluation, Slide,
+    evaluate_map, project_to_axis, push_evaluation, Slide,
 };
 use super::map::SurfaceMap;
 use super::register::{Method, RegisterError, RegisterParams, Registration};
@@ -196,7 +197,11 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let phi = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
-    let tr = checked_transfer(hs, &phi, &cover, &mut report)?;
+    // the one-ring chart atlas of the target (§4.4.5): every source vertex's lift sits at the
+    // centre of its image vertex's chart, the edge classes are products of moderate chart
+    // transitions (module doc of [`super::atlas`])
+    let atlas = TargetAtlas::new(&cover).map_err(|d| RegisterError::Correspondence(format!("target atlas: {d}")))?;
+    let tr = checked_transfer_atlas(hs, &phi, &atlas, ht, &mut report)?;
     // boundary classes: source loop k ↔ target loop k (landmark sides, then original loops)
     let bpairs = boundary_pairs(&cut_s, &cut_t);
     let mut gap_max = 0.0f64;
@@ -205,7 +210,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         let lp_s = &hs.boundary_loops()[*bs];
         let lp_t = &ht.boundary_loops()[*bt];
         let a0 = lp_s.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&halfedge_transfer(hs, &tr, h)));
-        let at = lp_t.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&cover.halfedge_holonomy(h)));
+        let at = lp_t.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&atlas.halfedge_transition(h)));
         let (a, b) = (a0.trace().abs(), at.trace().abs());
         let gap = (a - b).abs() / a.max(b).max(2.0);
         gap_max = gap_max.max(gap);
@@ -244,7 +249,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let mut slide = Vec::with_capacity(hs.n_vertices());
     let mut init_axis_gap = 0.0f64;
     for v in 0..hs.n_vertices() {
-        let rep = cover.rep_position(phi[v]);
+        // in the atlas gauge the representative of φ(v) is its chart's origin
+        let rep = C64::ZERO;
         match roles[v] {
             Role::Interior => {
                 f0.push(rep);
@@ -262,7 +268,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
                 let face = h.idx() / 3;
                 let q = charts.side_point(h, s);
                 let c = copy_in(face, phi[v] as usize).ok_or_else(|| unsupported(format!("source landmark copy {v}: its φ is not a corner of target face {face}")))?;
-                f0.push(cover.copy_deck[c as usize].inverse().apply_c64(q));
+                f0.push(atlas.copy_point_to_chart(phi[v], c, q));
                 slide.push(Slide::Fixed);
             }
         }
@@ -329,7 +335,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let mut cut_face = Vec::with_capacity(hs.n_vertices());
     let mut cut_bary = Vec::with_capacity(hs.n_vertices());
     let (mut locate_res, mut locate_at, mut locate_delta) = (0.0f64, 0usize, 1.0f64);
-    for (v, &p) in d.f.iter().enumerate() {
+    for (v, &g) in d.f.iter().enumerate() {
         if let Role::Landmark { h, s } = roles[v] {
             let (face, k) = (h.idx() / 3, h.idx() % 3);
             let mut b = [0.0; 3];
@@ -339,6 +345,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_bary.push(b);
             continue;
         }
+        // the image in the root frame (the charts' frame)
+        let p = atlas.from_chart(phi[v], g);
         let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
         let ((face, chart), _) = locate_image(&charts, start, p, max_steps).map_err(|e| RegisterError::Stage {
             stage: "locate",

@@ -20,6 +20,7 @@
 //! This layer stands above `ricci` / `hyperbolic` / `topology`; nothing below imports it.
 use thiserror::Error;
 
+pub mod atlas;
 pub mod correspondence;
 pub mod ears;
 pub mod euclidean;
