@@ -198,6 +198,62 @@ impl TargetAtlas {
     pub fn halfedge_transition(&self, h: HalfedgeId) -> Mobius {
         self.transition[h.idx()]
     }
+
+    /// A target face containing the point `g` of chart `u`, with its corners in chart `u`
+    /// (Poincaré): a visibility walk from a face at `u` whose faces are placed in chart `u` by
+    /// the transitions (a face's corner charts are the products of the transitions from `u`
+    /// along the walk, so no root-frame coordinate enters), exits decided by exact orientation
+    /// ([`crate::exact::orient2d`]) of the Klein images; an interior side first, and the walk
+    /// stops at a boundary side (as [`super::harmonic`]'s walk: beyond a boundary side only
+    /// by rounding). `None` when it does not end within `max_steps` faces.
+    pub fn locate_in_chart(&self, mesh: &HalfEdgeMesh, u: u32, g: C64, max_steps: usize) -> Option<(usize, [C64; 3])> {
+        use crate::exact::{orient2d, Sign};
+        use crate::hyperbolic::poincare::to_klein;
+        let tr = |h: HalfedgeId| self.transition[h.idx()];
+        // chart of corner `j` of face `f` → chart of its corner 0: H′ along j → j+1 → … → 0
+        let to_corner0 = |f: usize, j: usize| -> Mobius {
+            let mut m = Mobius::IDENTITY;
+            for i in j..3 {
+                if j == 0 {
+                    break;
+                }
+                m = m.compose(&tr(mesh.face_halfedge(FaceId(f as u32), i)));
+            }
+            m
+        };
+        let h0 = mesh.outgoing(VertexId(u)).find(|&h| mesh.face(h).is_some())?;
+        let mut f = mesh.face(h0)?.idx();
+        // A: chart of face f's corner 0 → chart u
+        let mut a = to_corner0(f, h0.idx() % 3);
+        let kq = {
+            let q = to_klein(g);
+            [q.re, q.im]
+        };
+        for _ in 0..max_steps {
+            let c1 = a.compose(&tr(mesh.face_halfedge(FaceId(f as u32), 0)));
+            let c2 = c1.compose(&tr(mesh.face_halfedge(FaceId(f as u32), 1)));
+            let cs = [a, c1, c2];
+            let z = cs.map(|m| m.apply_c64(C64::ZERO));
+            let k = z.map(|w| {
+                let q = to_klein(w);
+                [q.re, q.im]
+            });
+            let outside = |j: usize| orient2d(k[j], k[(j + 1) % 3], kq) == Sign::Negative;
+            let interior = |j: usize| mesh.face(mesh.twin(mesh.face_halfedge(FaceId(f as u32), j))).is_some();
+            match (0..3).find(|&j| outside(j) && interior(j)) {
+                None => return Some((f, z)),
+                Some(j) => {
+                    let t = mesh.twin(mesh.face_halfedge(FaceId(f as u32), j));
+                    let gf = mesh.face(t)?.idx();
+                    // tail(t) is corner j+1 of f, corner t%3 of the next face
+                    let m = cs[(j + 1) % 3].compose(&to_corner0(gf, t.idx() % 3));
+                    a = su11_projection(&m).unwrap_or(m);
+                    f = gf;
+                }
+            }
+        }
+        None
+    }
 }
 
 /// Transfer every source edge in the atlas gauge ([`transfer_edges_with`] with the atlas

@@ -345,15 +345,20 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_bary.push(b);
             continue;
         }
-        // the image in the root frame (the charts' frame)
-        let p = atlas.from_chart(phi[v], g);
-        let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
-        let ((face, chart), _) = locate_image(&charts, start, p, max_steps).map_err(|e| RegisterError::Stage {
-            stage: "locate",
-            source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
-        })?;
-        let z0 = chart.inverse().apply_c64(p);
-        let corners0 = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+        // in the atlas: a walk from φ(v) with the faces placed in chart φ(v) (module doc of
+        // [`super::atlas`]); else in the root frame (the charts' frame) from the domain
+        let (face, corners0, z0) = match atlas.locate_in_chart(ht, phi[v], g, 2000) {
+            Some((face, c)) => (face, c, g),
+            None => {
+                let p = atlas.from_chart(phi[v], g);
+                let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
+                let ((face, chart), _) = locate_image(&charts, start, p, max_steps).map_err(|e| RegisterError::Stage {
+                    stage: "locate",
+                    source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+                })?;
+                (face, [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)], chart.inverse().apply_c64(p))
+            }
+        };
         // the weights are Klein barycentrics in the face's chart *moved so that the corners'
         // centroid is at the origin*: near the unit circle the Klein model resolves a point only
         // to ε/δ_K, δ_K = 1 − |k| = (1 − |z|)²/(1 + |z|²) (conte69's cut cortex: an image 1.75e-7
