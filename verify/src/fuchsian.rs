@@ -168,10 +168,36 @@ fn frobenius_to_pm_identity(p: &M2) -> f64 {
 }
 
 /// Apply the Möbius map `z ↦ (a z + b)/(c z + d)`.
+///
+/// The numerator `az + b` and denominator `cz + d` are compensated dot products (Dot2 with
+/// FMA error-free products, Ogita–Rump–Oishi): a map with entries `E` carrying a point near
+/// the circle to near the circle cancels `ε E |z|` in `cz + d`, which the plain formula keeps
+/// (conte69 cut with 10 slits: a side pairing applied in plain f64 missed its copy by 9.3e-9
+/// hyperbolic where 256-bit arithmetic on the same f64 inputs gives 1.1e-10); compensated,
+/// each is as accurate as if computed in twice the working precision, then rounded.
 pub fn apply(m: &Mobius, z: [f64; 2]) -> [f64; 2] {
     let x = to_m2(m);
     let z = Complex::from_pair(z);
-    x[0].mul(z).add(x[1]).div(x[2].mul(z).add(x[3])).pair()
+    let affine = |a: Complex, b: Complex| -> Complex {
+        Complex::new(dot2(&[(a.re, z.re), (-a.im, z.im), (b.re, 1.0)]), dot2(&[(a.re, z.im), (a.im, z.re), (b.im, 1.0)]))
+    };
+    affine(x[0], x[1]).div(affine(x[2], x[3])).pair()
+}
+
+/// `Σ x_i y_i` by Dot2 (error-free products by FMA, error-free sums, compensation added
+/// once): the result is as accurate as the sum evaluated in twice the precision, then rounded.
+fn dot2(terms: &[(f64, f64)]) -> f64 {
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for &(a, b) in terms {
+        let p = a * b;
+        let ep = a.mul_add(b, -p);
+        let t = s + p;
+        let bb = t - s;
+        let es = (s - (t - bb)) + (p - bb);
+        s = t;
+        c += ep + es;
+    }
+    s + c
 }
 
 /// Hyperbolic distance in the Poincaré disk of curvature −1: `2·atanh|(z − w)/(1 − z̄ w)|`
@@ -396,4 +422,52 @@ pub fn layout_consistency(copies: &[CutCopy], transforms: Transformations<'_>, t
         }
     }
     Check::at_most(name, finite_or_unbounded(worst), tolerance, format!("{} copies, worst copy {at}", copies.len()))
+}
+
+#[cfg(test)]
+mod compensated_apply_tests {
+    use super::*;
+
+    /// `m(z)` in 512-bit arithmetic from the same f64 inputs, rounded once.
+    fn reference(m: &Mobius, z: [f64; 2]) -> [f64; 2] {
+        use rug::Complex as C;
+        let c = |p: [f64; 2]| C::with_val(512, (p[0], p[1]));
+        let zz = c(z);
+        let num = C::with_val(512, &c(m[0]) * &zz) + c(m[1]);
+        let den = C::with_val(512, &c(m[2]) * &zz) + c(m[3]);
+        let w = C::with_val(512, num / den);
+        [w.real().to_f64(), w.imag().to_f64()]
+    }
+
+    /// A translation along the real axis by 32 (entries cosh 16 ≈ 4.4e6) carries a point at
+    /// δ = 1 − |z| ≈ 2.3e-7 on one side of the circle to the other: the compensated apply is
+    /// within 8 ε/δ (hyperbolic; the image's own rounding is about ε/δ) of the 512-bit image of the same f64 inputs, the plain formula
+    /// (planted) is not; and layout_consistency passes the true copy at 1e-9 and fails it moved
+    /// by 1e-8 along the axis.
+    #[test]
+    fn compensated_apply_resolves_a_far_translation_and_the_check_catches_a_moved_copy() {
+        let (ch, sh) = (16f64.cosh(), 16f64.sinh());
+        let m: Mobius = [[ch, 0.0], [sh, 0.0], [sh, 0.0], [ch, 0.0]];
+        // a point off the axis too, so the imaginary parts take part
+        let z = [-(8f64.tanh()) * 1e-8f64.cos(), 8f64.tanh() * 1e-8f64.sin()];
+        let r = reference(&m, z);
+        let delta = 1.0 - (r[0] * r[0] + r[1] * r[1]).sqrt();
+        let bound = 8.0 * f64::EPSILON / delta;
+        let comp = poincare_distance(apply(&m, z), r).unwrap();
+        let x = to_m2(&m);
+        let zc = Complex::from_pair(z);
+        let plain = poincare_distance(x[0].mul(zc).add(x[1]).div(x[2].mul(zc).add(x[3])).pair(), r).unwrap_or(f64::INFINITY);
+        eprintln!("delta {delta:.3e}: compensated {comp:.3e}, plain {plain:.3e}, bound {bound:.3e}");
+        assert!(delta < 1e-6, "{delta:e}");
+        assert!(comp <= bound, "compensated {comp:e} > {bound:e}");
+        assert!(plain > 10.0 * bound, "the plain formula should miss: {plain:e} vs {bound:e}");
+        let ok = layout_consistency(&[CutCopy { source: z, image: r, generator: 0, inverse: false }], Transformations::Disk(&[m]), 1e-9);
+        assert!(ok.pass, "{}", ok.value);
+        // the image moved by 1e-8 hyperbolic towards the origin along its radius
+        let rr = (r[0] * r[0] + r[1] * r[1]).sqrt();
+        let t = (rr.atanh() - 0.5e-8).tanh() / rr;
+        let moved = [r[0] * t, r[1] * t];
+        let bad = layout_consistency(&[CutCopy { source: z, image: moved, generator: 0, inverse: false }], Transformations::Disk(&[m]), 1e-9);
+        assert!(!bad.pass, "a copy moved by 1e-8 passed: {}", bad.value);
+    }
 }
