@@ -395,9 +395,13 @@ pub fn layout_consistency(copies: &[CutCopy], transforms: Transformations<'_>, t
                 let Some(m) = ms.get(cc.generator) else {
                     return failed(name, tolerance, format!("copy {i} names missing generator {}", cc.generator));
                 };
-                let Some(n) = normalize(m) else {
+                if normalize(m).is_none() {
                     return failed(name, tolerance, format!("generator {} is singular or not finite", cc.generator));
-                };
+                }
+                // the action is scale invariant: the entries as given (normalising by √det would
+                // round each entry again, an ε·|entry| perturbation the compensated `apply`
+                // would then faithfully evaluate), the inverse as the adjugate
+                let n = to_m2(m);
                 let n = if cc.inverse { sl_inverse(&n) } else { n };
                 let nm: Mobius = [n[0].pair(), n[1].pair(), n[2].pair(), n[3].pair()];
                 let g = apply(&nm, cc.source);
