@@ -63,11 +63,12 @@ fn atlas_transitions_are_the_edges_and_close_up_with_planted_defects_caught() {
         atlas.transition_entry_max, atlas.deck_entry_max
     );
     // the layout places each face from its edge lengths (its own checks bound the layout's edge
-    // mismatch at 1e-9 relative), the pairings are fitted to those copies: 1e-8 absolute on
-    // lengths ≤ 1 leaves margin and catches any transition that is not the edge's isometry
-    assert!(len_err <= 1e-8, "{len_err:e}");
-    assert!(twin_err <= 1e-8, "{twin_err:e}");
-    assert!(face_err <= 1e-8, "{face_err:e}");
+    // mismatch at 1e-9 relative, measured here 9.2e-13 absolute), the pairings are fitted to
+    // those copies (twin 2.8e-14, faces 1.3e-15 measured): 1e-10 absolute leaves a margin of
+    // 100 and catches any transition that is not the edge's isometry
+    assert!(len_err <= 1e-10, "{len_err:e}");
+    assert!(twin_err <= 1e-10, "{twin_err:e}");
+    assert!(face_err <= 1e-10, "{face_err:e}");
     // moderate transitions: the longest edge's cosh(ℓ/2) (det 1), with a factor 2
     let lmax = lengths.iter().copied().fold(0.0, f64::max);
     assert!(atlas.transition_entry_max <= 2.0 * (0.5 * lmax).cosh() + 1.0, "{}", atlas.transition_entry_max);
@@ -82,7 +83,9 @@ fn atlas_transitions_are_the_edges_and_close_up_with_planted_defects_caught() {
         gap = gap.max(distance(via_atlas, via_cover));
     }
     eprintln!("atlas vs root-frame cover: {gap:.3e}");
-    assert!(gap <= 1e-6, "{gap:e}");
+    // (the cover's f64 root-frame products resolve these copies to about ε·E², E ≈ 7e2: 1e-10
+    // measured; 1e-8 leaves a margin of 100)
+    assert!(gap <= 1e-8, "{gap:e}");
     // planted defects: a cut half-edge whose pairing is forgotten (its transition as if not
     // cut), and one transition rotated by 1e-6 rad
     let cut_h = (0..mesh.n_halfedges()).map(HalfedgeId::from_idx).find(|&h| charts.pairing(h).is_some() && mesh.face(h).is_some()).unwrap();
@@ -93,11 +96,11 @@ fn atlas_transitions_are_the_edges_and_close_up_with_planted_defects_caught() {
     atlas.transition[cut_h.idx()] = ta.compose(&tb.inverse());
     let (l1, t1, f1) = atlas_errors(&atlas, mesh, &lengths);
     eprintln!("forgotten pairing: len {l1:.3e} twin {t1:.3e} face {f1:.3e}");
-    assert!(t1 > 1e-8 && f1 > 1e-8, "a forgotten pairing must break the twin and face relations");
+    assert!(t1 > 1e-10 && f1 > 1e-10, "a forgotten pairing must break the twin and face relations");
     atlas.transition[cut_h.idx()] = good.compose(&Mobius::disk_automorphism(1e-6, C64::ZERO).unwrap());
     let (_, t2, f2) = atlas_errors(&atlas, mesh, &lengths);
     eprintln!("rotated transition: twin {t2:.3e} face {f2:.3e}");
-    assert!(t2 > 1e-8 && f2 > 1e-8);
+    assert!(t2 > 1e-10 && f2 > 1e-10);
     atlas.transition[cut_h.idx()] = good;
     assert_eq!(atlas_errors(&atlas, mesh, &lengths), (len_err, twin_err, face_err));
 }
