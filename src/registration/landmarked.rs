@@ -345,39 +345,52 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_bary.push(b);
             continue;
         }
-        // in the atlas: a walk from φ(v) with the faces placed in chart φ(v) (module doc of
-        // [`super::atlas`]); else in the root frame (the charts' frame) from the domain
-        let (face, corners0, z0) = match atlas.locate_in_chart(ht, phi[v], g, 2000) {
-            Some((face, c)) => (face, c, g),
-            None => {
-                let p = atlas.from_chart(phi[v], g);
-                let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
-                let ((face, chart), _) = locate_image(&charts, start, p, max_steps).map_err(|e| RegisterError::Stage {
-                    stage: "locate",
-                    source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
-                })?;
-                (face, [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)], chart.inverse().apply_c64(p))
-            }
-        };
         // the weights are Klein barycentrics in the face's chart *moved so that the corners'
         // centroid is at the origin*: near the unit circle the Klein model resolves a point only
         // to ε/δ_K, δ_K = 1 − |k| = (1 − |z|)²/(1 + |z|²) (conte69's cut cortex: an image 1.75e-7
         // from the point its unmoved Klein weights reconstructed), while near the origin the
-        // two models agree to first order; the move costs the Poincaré chart's own ε/δ
-        let centre = (corners0[0] + corners0[1] + corners0[2]).scale(1.0 / 3.0);
-        let (corners, z) = match Mobius::disk_automorphism(0.0, centre) {
-            Ok(m) => (corners0.map(|w| m.apply_c64(w)), m.apply_c64(z0)),
-            Err(_) => (corners0, z0),
+        // two models agree to first order; the move costs the Poincaré chart's own ε/δ.
+        // Returns the weights, the residual in units of its bound, and δ.
+        let weigh = |corners0: [C64; 3], z0: C64| -> ([f64; 3], f64, f64) {
+            let centre = (corners0[0] + corners0[1] + corners0[2]).scale(1.0 / 3.0);
+            let (corners, z) = match Mobius::disk_automorphism(0.0, centre) {
+                Ok(m) => (corners0.map(|w| m.apply_c64(w)), m.apply_c64(z0)),
+                Err(_) => (corners0, z0),
+            };
+            let kc = corners.map(to_klein);
+            let b = barycentric(kc, to_klein(z));
+            // the point the (face, weights) reconstructs, against the image
+            let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
+            let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
+            let r = distance(zr, z);
+            let delta = 1.0 - z0.abs();
+            let res = (1e-7f64).max(1e3 * f64::EPSILON / delta.max(f64::MIN_POSITIVE));
+            (b, if r.is_finite() { r / res } else { f64::INFINITY }, delta)
         };
-        let kc = corners.map(to_klein);
-        let b = barycentric(kc, to_klein(z));
-        // the point the (face, weights) reconstructs, against the image
-        let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
-        let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
-        let r = distance(zr, z);
-        let delta = 1.0 - z0.abs();
-        let res = (1e-7f64).max(1e3 * f64::EPSILON / delta.max(f64::MIN_POSITIVE));
-        let r = if r.is_finite() { r / res } else { f64::INFINITY };
+        // in the root frame (the charts' frame) from the domain, as for closed surfaces; where
+        // that chart does not resolve the point (its residual over the bound: root-frame
+        // charts with entries ~1e6 near the circle, conte69 with 10 slits), in the atlas: a walk
+        // from φ(v) with the faces placed in chart φ(v) (module doc of [`super::atlas`]), kept
+        // when its residual is smaller
+        let p = atlas.from_chart(phi[v], g);
+        let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
+        let root = locate_image(&charts, start, p, max_steps).map(|((face, chart), _)| {
+            let corners0 = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+            let z0 = chart.inverse().apply_c64(p);
+            (face, weigh(corners0, z0))
+        });
+        let in_atlas = || atlas.locate_in_chart(ht, phi[v], g, 2000).map(|(face, c)| (face, weigh(c, g)));
+        let (face, (b, r, delta)) = match root {
+            Ok(x) if x.1 .1 <= 1.0 => x,
+            Ok(x) => match in_atlas() {
+                Some(y) if y.1 .1 < x.1 .1 => y,
+                _ => x,
+            },
+            Err(e) => in_atlas().ok_or_else(|| RegisterError::Stage {
+                stage: "locate",
+                source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+            })?,
+        };
         if !(r <= locate_res) {
             locate_res = r;
             locate_at = v;
