@@ -22,8 +22,10 @@
 //!    vertex goes to the corner of its Euclidean image face with the largest barycentric weight
 //!    (a source vertex of the original boundary to the largest boundary corner), a landmark
 //!    vertex copy to the copy on the *same side* of the nearer end of its arc-length partner
-//!    segment. Edges are transferred as for closed surfaces
-//!    ([`super::correspondence::transfer_edges`]) and checked the same way: every source face's
+//!    segment. Edges are transferred as for closed surfaces, but in the gauge of the target's
+//!    one-ring chart atlas ([`super::atlas`]: 256-bit chart transitions rounded once; the
+//!    root-frame products cancelled ε·E² with deck entries E up to 2.5e6 on conte69 with 10
+//!    slits), and checked the same way: every source face's
 //!    `K_01 K_12 K_20 = I`, else [`RegisterError::Correspondence`] naming the face. Then every
 //!    source boundary loop (a landmark side, or an original boundary loop, paired by order)
 //!    must be carried to its paired target boundary's class: the product of the transferred
@@ -50,7 +52,9 @@
 //!    * interior vertices as for closed surfaces. The energy is monotone by construction
 //!      (checked), the sweeps bounded by `params.max_sweeps`.
 //! 5. **Locate** (§4.4.5) each free or sliding image in the target's charts (the visibility walk
-//!    stops at a boundary side); fixed landmark images are given on their target edge directly.
+//!    stops at a boundary side; where the root-frame chart does not resolve the image, the walk
+//!    of [`super::atlas::TargetAtlas::locate_in_chart`] in chart φ(v)); fixed landmark images
+//!    are given on their target edge directly.
 //!    The distance between each image and the point its (face, barycentric) reconstructs is
 //!    checked (`registration_locate_residual`).
 //! 6. **Evaluation** (`verify::registration`, gating): exact flips, the bijectivity certificate
