@@ -22,8 +22,10 @@
 //!    vertex goes to the corner of its Euclidean image face with the largest barycentric weight
 //!    (a source vertex of the original boundary to the largest boundary corner), a landmark
 //!    vertex copy to the copy on the *same side* of the nearer end of its arc-length partner
-//!    segment. Edges are transferred as for closed surfaces
-//!    ([`super::correspondence::transfer_edges`]) and checked the same way: every source face's
+//!    segment. Edges are transferred as for closed surfaces, but in the gauge of the target's
+//!    one-ring chart atlas ([`super::atlas`]: 256-bit chart transitions rounded once; the
+//!    root-frame products cancelled ε·E² with deck entries E up to 2.5e6 on conte69 with 10
+//!    slits), and checked the same way: every source face's
 //!    `K_01 K_12 K_20 = I`, else [`RegisterError::Correspondence`] naming the face. Then every
 //!    source boundary loop (a landmark side, or an original boundary loop, paired by order)
 //!    must be carried to its paired target boundary's class: the product of the transferred
@@ -71,8 +73,10 @@
 //!    * interior vertices as for closed surfaces. The energy is monotone by construction
 //!      (checked), the sweeps bounded by `params.max_sweeps`.
 //! 5. **Locate** (§4.4.5) each free or sliding boundary image in the target's charts (the
-//!    visibility walk stops at a boundary side); landmark images are given on their target edge
-//!    directly (fixed: the arc-length partner; sliding: the final `σ`).
+//!    visibility walk stops at a boundary side; where the root-frame chart does not resolve the
+//!    image, the walk of [`super::atlas::TargetAtlas::locate_in_chart`] in chart φ(v));
+//!    landmark images are given on their target edge directly (fixed: the arc-length partner;
+//!    sliding: the final `σ`).
 //!    The distance between each image and the point its (face, barycentric) reconstructs is
 //!    checked (`registration_locate_residual`).
 //! 6. **Evaluation** (`verify::registration`, gating): exact flips, the bijectivity certificate
@@ -89,11 +93,12 @@
 //!
 //! Not supported (typed errors): paired cutting loops together with landmarks, pairs the
 //! Euclidean baseline cannot initialise (it needs topological disks), separating loops.
+use super::atlas::{checked_transfer_atlas, TargetAtlas};
 use super::correspondence::{halfedge_transfer, TargetCover};
 use super::geodesics::Charts;
 use super::harmonic::{
-    barycentric, cot_weights, diffusion_checks, energy_edges, hyperbolic_faces, locate_image, normalised_curvature,
-    checked_transfer, diffuse_tied, evaluate_map, project_to_axis, push_evaluation, LandmarkLine, Slide,
+    barycentric, cot_weights, diffuse_tied, diffusion_checks, energy_edges, hyperbolic_faces, locate_image, normalised_curvature,
+    evaluate_map, project_to_axis, push_evaluation, LandmarkLine, Slide,
 };
 use super::map::SurfaceMap;
 use super::register::{LandmarkMode, Method, RegisterError, RegisterParams, Registration};
@@ -218,7 +223,11 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let phi = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
-    let tr = checked_transfer(hs, &phi, &cover, &mut report)?;
+    // the one-ring chart atlas of the target (§4.4.5): every source vertex's lift sits at the
+    // centre of its image vertex's chart, the edge classes are products of moderate chart
+    // transitions (module doc of [`super::atlas`])
+    let atlas = TargetAtlas::new(&cover).map_err(|d| RegisterError::Correspondence(format!("target atlas: {d}")))?;
+    let tr = checked_transfer_atlas(hs, &phi, &atlas, ht, &mut report)?;
     // boundary classes: source loop k ↔ target loop k (landmark sides, then original loops)
     let bpairs = boundary_pairs(&cut_s, &cut_t);
     let mut gap_max = 0.0f64;
@@ -227,7 +236,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         let lp_s = &hs.boundary_loops()[*bs];
         let lp_t = &ht.boundary_loops()[*bt];
         let a0 = lp_s.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&halfedge_transfer(hs, &tr, h)));
-        let at = lp_t.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&cover.halfedge_holonomy(h)));
+        let at = lp_t.iter().fold(Mobius::IDENTITY, |m, &h| m.compose(&atlas.halfedge_transition(h)));
         let (a, b) = (a0.trace().abs(), at.trace().abs());
         let gap = (a - b).abs() / a.max(b).max(2.0);
         gap_max = gap_max.max(gap);
@@ -266,7 +275,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let mut slide = Vec::with_capacity(hs.n_vertices());
     let mut init_axis_gap = 0.0f64;
     for v in 0..hs.n_vertices() {
-        let rep = cover.rep_position(phi[v]);
+        // in the atlas gauge the representative of φ(v) is its chart's origin
+        let rep = C64::ZERO;
         match roles[v] {
             Role::Interior => {
                 f0.push(rep);
@@ -284,7 +294,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
                 let face = h.idx() / 3;
                 let q = charts.side_point(h, s);
                 let c = copy_in(face, phi[v] as usize).ok_or_else(|| unsupported(format!("source landmark copy {v}: its φ is not a corner of target face {face}")))?;
-                f0.push(cover.copy_deck[c as usize].inverse().apply_c64(q));
+                f0.push(atlas.copy_point_to_chart(phi[v], c, q));
                 slide.push(Slide::Fixed);
             }
         }
@@ -411,7 +421,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let mut cut_face = Vec::with_capacity(hs.n_vertices());
     let mut cut_bary = Vec::with_capacity(hs.n_vertices());
     let (mut locate_res, mut locate_at, mut locate_delta) = (0.0f64, 0usize, 1.0f64);
-    for (v, &p) in d.f.iter().enumerate() {
+    for (v, &g) in d.f.iter().enumerate() {
         if let Role::Landmark { h, s } = roles[v] {
             let (face, k) = (h.idx() / 3, h.idx() % 3);
             let mut b = [0.0; 3];
@@ -421,32 +431,52 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_bary.push(b);
             continue;
         }
-        let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
-        let ((face, chart), _) = locate_image(&charts, start, p, max_steps).map_err(|e| RegisterError::Stage {
-            stage: "locate",
-            source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
-        })?;
-        let z0 = chart.inverse().apply_c64(p);
-        let corners0 = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
         // the weights are Klein barycentrics in the face's chart *moved so that the corners'
         // centroid is at the origin*: near the unit circle the Klein model resolves a point only
         // to ε/δ_K, δ_K = 1 − |k| = (1 − |z|)²/(1 + |z|²) (conte69's cut cortex: an image 1.75e-7
         // from the point its unmoved Klein weights reconstructed), while near the origin the
-        // two models agree to first order; the move costs the Poincaré chart's own ε/δ
-        let centre = (corners0[0] + corners0[1] + corners0[2]).scale(1.0 / 3.0);
-        let (corners, z) = match Mobius::disk_automorphism(0.0, centre) {
-            Ok(m) => (corners0.map(|w| m.apply_c64(w)), m.apply_c64(z0)),
-            Err(_) => (corners0, z0),
+        // two models agree to first order; the move costs the Poincaré chart's own ε/δ.
+        // Returns the weights, the residual in units of its bound, and δ.
+        let weigh = |corners0: [C64; 3], z0: C64| -> ([f64; 3], f64, f64) {
+            let centre = (corners0[0] + corners0[1] + corners0[2]).scale(1.0 / 3.0);
+            let (corners, z) = match Mobius::disk_automorphism(0.0, centre) {
+                Ok(m) => (corners0.map(|w| m.apply_c64(w)), m.apply_c64(z0)),
+                Err(_) => (corners0, z0),
+            };
+            let kc = corners.map(to_klein);
+            let b = barycentric(kc, to_klein(z));
+            // the point the (face, weights) reconstructs, against the image
+            let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
+            let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
+            let r = distance(zr, z);
+            let delta = 1.0 - z0.abs();
+            let res = (1e-7f64).max(1e3 * f64::EPSILON / delta.max(f64::MIN_POSITIVE));
+            (b, if r.is_finite() { r / res } else { f64::INFINITY }, delta)
         };
-        let kc = corners.map(to_klein);
-        let b = barycentric(kc, to_klein(z));
-        // the point the (face, weights) reconstructs, against the image
-        let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
-        let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
-        let r = distance(zr, z);
-        let delta = 1.0 - z0.abs();
-        let res = (1e-7f64).max(1e3 * f64::EPSILON / delta.max(f64::MIN_POSITIVE));
-        let r = if r.is_finite() { r / res } else { f64::INFINITY };
+        // in the root frame (the charts' frame) from the domain, as for closed surfaces; where
+        // that chart does not resolve the point (its residual over the bound: root-frame
+        // charts with entries ~1e6 near the circle, conte69 with 10 slits), in the atlas: a walk
+        // from φ(v) with the faces placed in chart φ(v) (module doc of [`super::atlas`]), kept
+        // when its residual is smaller
+        let p = atlas.from_chart(phi[v], g);
+        let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
+        let root = locate_image(&charts, start, p, max_steps).map(|((face, chart), _)| {
+            let corners0 = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+            let z0 = chart.inverse().apply_c64(p);
+            (face, weigh(corners0, z0))
+        });
+        let in_atlas = || atlas.locate_in_chart(ht, phi[v], g, 2000).map(|(face, c)| (face, weigh(c, g)));
+        let (face, (b, r, delta)) = match root {
+            Ok(x) if x.1 .1 <= 1.0 => x,
+            Ok(x) => match in_atlas() {
+                Some(y) if y.1 .1 < x.1 .1 => y,
+                _ => x,
+            },
+            Err(e) => in_atlas().ok_or_else(|| RegisterError::Stage {
+                stage: "locate",
+                source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+            })?,
+        };
         if !(r <= locate_res) {
             locate_res = r;
             locate_at = v;

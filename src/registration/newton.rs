@@ -349,7 +349,7 @@ pub(super) fn landmark_stationarity(edges: &[Edge], f: &[C64], constraints: &[Sl
     Ok(out)
 }
 
-/// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_analyzed`]).
+/// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_tied`]).
 fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
     let (fv, fw) = (f[e.v], f[e.w]);
     // compensated: the plain formula's rounding floor is far above the tolerance when the
@@ -519,7 +519,7 @@ impl NewtonPattern {
 /// The symbolic analysis (ordering, elimination tree) of the diffusion's Newton matrix on the
 /// edges of `hs` in [`energy_edges`]' order: it depends on the connectivity only, so the
 /// closed pipeline runs it beside the target's uniformization. The values used are a
-/// placeholder (identity diagonal, zero blocks); [`diffuse_analyzed`] factors the real ones.
+/// placeholder (identity diagonal, zero blocks); [`diffuse_tied`] factors the real ones.
 ///
 /// Also returns the compressed pattern of the same matrix with its value positions (`None` if
 /// it could not be indexed), so that [`diffuse_prepared`] fills even its first Newton matrix
@@ -542,7 +542,7 @@ pub(super) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh) -> Result<(SparseC
     Ok((c, NewtonPattern::new(&a, n, |i| ends[i], ends.len())))
 }
 
-/// One edge's contribution to the Newton system (see [`diffuse_analyzed`]): the off-diagonal block,
+/// One edge's contribution to the Newton system (see [`diffuse_tied`]): the off-diagonal block,
 /// the curvature parts of the two diagonal blocks (`n n^T` scaled), and the two residuals.
 struct EdgeTerm {
     block: [f64; 4],
@@ -555,25 +555,9 @@ struct EdgeTerm {
 
 /// The Riemannian Newton diffusion (module doc) with per-vertex constraints
 /// (`constraints` empty: every vertex free; else one [`Slide`] per vertex), with the Newton
-/// matrix's symbolic analysis done beforehand ([`newton_analysis_with_pattern`] of the same mesh; `None`:
-/// analysed at the first factorization).
-#[allow(clippy::too_many_arguments)]
-pub(super) fn diffuse_analyzed(
-    src: &HalfEdgeMesh,
-    tr: &TransferredEdges,
-    edges: &[Edge],
-    f0: Vec<C64>,
-    tol: f64,
-    max_sweeps: usize,
-    constraints: &[Slide],
-    analysis: Option<SparseCholesky>,
-) -> Result<Diffusion, RegisterError> {
-    diffuse_tied(src, tr, edges, f0, tol, max_sweeps, constraints, &mut [], analysis, None)
-}
-
-/// [`diffuse_analyzed`] with the Newton matrix's pattern prepared beforehand as well
-/// ([`newton_analysis_with_pattern`]; used only if it was built for these edges, else the
-/// first matrix is assembled from its triplets as without it). The same iterates either way.
+/// matrix's symbolic analysis (`None`: analysed at the first factorization) and its pattern
+/// prepared beforehand ([`newton_analysis_with_pattern`]; used only if it was built for these
+/// edges, else the first matrix is assembled from its triplets). The same iterates either way.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn diffuse_prepared(
     src: &HalfEdgeMesh,
@@ -589,7 +573,7 @@ pub(super) fn diffuse_prepared(
     diffuse_tied(src, tr, edges, f0, tol, max_sweeps, constraints, &mut [], analysis, prepared)
 }
 
-/// [`diffuse_analyzed`] with sliding landmark lines ([`Slide::Landmark`], [`LandmarkLine`]:
+/// [`diffuse_prepared`] with sliding landmark lines ([`Slide::Landmark`], [`LandmarkLine`]:
 /// their `σ` are updated in place). With lines, the Newton matrix couples each right copy's
 /// edges to its left copy ([`masters`]), a different pattern than [`newton_analysis`]'s: a
 /// given analysis or prepared pattern is then not used (the first factorization analyses the
