@@ -220,6 +220,24 @@ pub fn hp_round(x: &HpMatrix) -> Option<Mobius> {
     Mobius::new(f(&x[0]), f(&x[1]), f(&x[2]), f(&x[3])).ok()
 }
 
+/// The entries of `x` rounded to double-double (`[hi, lo]`, `hi + lo` per real and imaginary
+/// part; `None` if one is not finite), for verify's double-double consistency check.
+pub fn hp_round_dd(x: &HpMatrix) -> Option<[[[f64; 2]; 4]; 2]> {
+    let split = |v: &rug::Float| -> [f64; 2] {
+        let hi = v.to_f64();
+        let lo = rug::Float::with_val(HP_BITS, v - hi).to_f64();
+        [hi, lo]
+    };
+    let mut hi = [[0.0f64; 2]; 4];
+    let mut lo = [[0.0f64; 2]; 4];
+    for (k, z) in x.iter().enumerate() {
+        let (re, im) = (split(z.real()), split(z.imag()));
+        hi[k] = [re[0], im[0]];
+        lo[k] = [re[1], im[1]];
+    }
+    hi.iter().chain(&lo).flatten().all(|v| v.is_finite()).then_some([hi, lo])
+}
+
 /// `min(‖M − I‖_F, ‖M + I‖_F)` evaluated in [`HP_BITS`]-bit arithmetic, rounded to f64.
 pub fn hp_distance_to_identity(x: &HpMatrix) -> f64 {
     let fro = |s: i32| {
@@ -783,6 +801,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     // H² placed from a central face: every pairing in the placement frame (rounded to f64) and
     // the cut-vertex copies there, for verify's independent f64 consistency check
     let mut placed_maps: Vec<Option<Mobius>> = Vec::new();
+    let mut placed_maps_dd: Vec<Option<[[[f64; 2]; 4]; 2]>> = Vec::new();
     let mut placed_copies: Vec<(usize, [f64; 2], [f64; 2])> = Vec::new();
     // the normalising move of an H² layout placed from a central face, `T` and `T⁻¹`
     let frame = match (g, layout.placed_frame) {
@@ -839,6 +858,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                                 }
                             }
                             placed_maps.push(hp_round(&m).and_then(|m| su11_projection(&m)));
+                            placed_maps_dd.push(hp_round_dd(&m));
                             hp_mul(&hp_mul(t, &m), ti)
                         })
                     }
@@ -900,16 +920,28 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     // accuracy; that value is reported as a note.
     let placed_maps: Option<Vec<[[f64; 2]; 4]>> =
         placed_maps.iter().map(|m| m.as_ref().map(to_pairs)).collect::<Option<Vec<_>>>().filter(|m| m.len() == pairings.len());
-    let consistency_check = match (&frame, &placed_maps) {
-        (Some(_), Some(pm)) => {
+    let placed_maps_dd: Option<Vec<[[[f64; 2]; 4]; 2]>> = placed_maps_dd.into_iter().collect::<Option<Vec<_>>>().filter(|m| m.len() == pairings.len());
+    let consistency_check = match (&frame, &placed_maps, &placed_maps_dd) {
+        (Some(_), Some(pm), Some(pdd)) => {
             let pc: Vec<verify::fuchsian::CutCopy> = placed_copies
                 .iter()
                 .map(|&(bi, a, b)| verify::fuchsian::CutCopy { source: a, image: b, generator: bi, inverse: false })
                 .collect();
-            let c = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), consistency_tol);
+            // the gate: verify with the pairings in double-double, so it measures the layout,
+            // not the f64 rounding of pairings whose entries reach ~1e6 on long domains (conte69
+            // cut along 10 landmarks: 6.1e-9 with f64 pairings, 1.1e-10 in 256-bit); the f64
+            // figure stays a measurement
+            let c = verify::fuchsian::layout_consistency_disk_dd(&pc, pdd, consistency_tol);
+            let c64 = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), consistency_tol);
+            report.measure(
+                "layout_consistency_f64_pairings",
+                c64.value,
+                "verify's placement-frame consistency with the side pairings rounded to f64 (the gate uses them in double-double): the pairings' own rounding, ε·|entry|² near the circle",
+            );
             report.note(format!(
-                "layout consistency in the placement frame: f64 (verify) {:.3e}, 256-bit {placed_worst:.3e}; in the root frame (f64) {:.3e}",
+                "layout consistency in the placement frame: double-double (verify) {:.3e}, f64 (verify) {:.3e}, 256-bit {placed_worst:.3e}; in the root frame (f64) {:.3e}",
                 c.value,
+                c64.value,
                 root_frame_check.value.max(own_worst)
             ));
             c

@@ -428,6 +428,130 @@ pub fn layout_consistency(copies: &[CutCopy], transforms: Transformations<'_>, t
     Check::at_most(name, finite_or_unbounded(worst), tolerance, format!("{} copies, worst copy {at}", copies.len()))
 }
 
+/// A disk automorphism with **double-double** entries: `[hi, lo]`, each entry `hi + lo` (the
+/// 256-bit side pairings of a large domain rounded twice), so the map carries no rounding of
+/// its own at the level of the f64 points it acts on.
+pub type MobiusDd = [Mobius; 2];
+
+/// `m(z)` for a double-double map: numerator and denominator are Dot2 sums over the `hi` and
+/// `lo` parts (error-free products by FMA), then one f64 division — as accurate as if the
+/// entries were exact and the affine parts evaluated in twice the working precision.
+pub fn apply_dd(m: &MobiusDd, z: [f64; 2]) -> [f64; 2] {
+    let (h, l) = (&m[0], &m[1]);
+    let affine = |i: usize, j: usize| -> Complex {
+        Complex::new(
+            dot2(&[(h[i][0], z[0]), (l[i][0], z[0]), (-h[i][1], z[1]), (-l[i][1], z[1]), (h[j][0], 1.0), (l[j][0], 1.0)]),
+            dot2(&[(h[i][0], z[1]), (l[i][0], z[1]), (h[i][1], z[0]), (l[i][1], z[0]), (h[j][1], 1.0), (l[j][1], 1.0)]),
+        )
+    };
+    affine(0, 1).div(affine(2, 3)).pair()
+}
+
+/// [`layout_consistency`] in the Poincaré disk with double-double side pairings
+/// ([`MobiusDd`]; an inverse is the adjugate, exact in double-double): the hyperbolic distance
+/// between `P(source)` and `image` for every cut copy. With f64 pairings whose entries reach
+/// `E` the check measures the pairings' own rounding (`ε E²` per copy near the circle: 6e-9 on
+/// conte69 cut along 10 landmarks, where the layout itself is consistent to 1e-10); with
+/// double-double entries only the layout's points and one rounding of the image remain.
+pub fn layout_consistency_disk_dd(copies: &[CutCopy], maps: &[MobiusDd], tolerance: f64) -> Check {
+    let name = "layout_consistency";
+    let (mut worst, mut at) = (0.0f64, 0usize);
+    for (i, cc) in copies.iter().enumerate() {
+        let Some(m) = maps.get(cc.generator) else {
+            return failed(name, tolerance, format!("copy {i} names missing generator {}", cc.generator));
+        };
+        if !m.iter().flatten().flatten().all(|x| x.is_finite()) || normalize(&m[0]).is_none() {
+            return failed(name, tolerance, format!("generator {} is singular or not finite", cc.generator));
+        }
+        let m = if cc.inverse {
+            let neg = |p: [f64; 2]| [-p[0], -p[1]];
+            let adj = |x: &Mobius| -> Mobius { [x[3], neg(x[1]), neg(x[2]), x[0]] };
+            [adj(&m[0]), adj(&m[1])]
+        } else {
+            *m
+        };
+        for (what, p) in [("source", cc.source), ("image", cc.image)] {
+            if unit_circle_side(p) != Some(Sign::Negative) {
+                return failed(name, tolerance, format!("copy {i}: {what} {p:?} is not inside the unit disk"));
+            }
+        }
+        let g = apply_dd(&m, cc.source);
+        let d = match poincare_distance(g, cc.image) {
+            Some(d) => d,
+            None => return failed(name, tolerance, format!("copy {i}: g(source) = {g:?} left the disk")),
+        };
+        if crate::worse(d, worst) {
+            worst = d;
+            at = i;
+        }
+    }
+    Check::at_most(name, finite_or_unbounded(worst), tolerance, format!("{} copies, worst copy {at} (double-double pairings)", copies.len()))
+}
+
+#[cfg(test)]
+mod double_double_tests {
+    use super::*;
+
+    /// A translation by 28 along an axis through `0.3 i` (entries ≈ 6e5): its f64 rounding
+    /// moves a copy near the circle by far more than 1e-9, the double-double map (the exact
+    /// product rounded twice, computed here in 512-bit) does not; a copy moved by 1e-8 fails
+    /// both; the inverse flag uses the adjugate.
+    #[test]
+    fn double_double_pairings_remove_the_pairings_rounding_and_still_catch_a_moved_copy() {
+        use rug::{Complex as C, Float};
+        let prec = 512;
+        // M = R T R⁻¹ with T the translation by 2t along the real axis, R the move 0 → 0.3 i
+        let t = Float::with_val(prec, 14);
+        let (ch, sh) = (Float::with_val(prec, t.cosh_ref()), Float::with_val(prec, t.sinh_ref()));
+        let tr = [C::with_val(prec, &ch), C::with_val(prec, &sh), C::with_val(prec, &sh), C::with_val(prec, &ch)];
+        let p = C::with_val(prec, (0.0, 0.3));
+        let pc = C::with_val(prec, p.conj_ref());
+        let r = [C::with_val(prec, 1), p.clone(), pc.clone(), C::with_val(prec, 1)];
+        let ri = [C::with_val(prec, 1), C::with_val(prec, -&p), C::with_val(prec, -&pc), C::with_val(prec, 1)];
+        let mul = |x: &[C; 4], y: &[C; 4]| -> [C; 4] {
+            [
+                C::with_val(prec, &x[0] * &y[0]) + C::with_val(prec, &x[1] * &y[2]),
+                C::with_val(prec, &x[0] * &y[1]) + C::with_val(prec, &x[1] * &y[3]),
+                C::with_val(prec, &x[2] * &y[0]) + C::with_val(prec, &x[3] * &y[2]),
+                C::with_val(prec, &x[2] * &y[1]) + C::with_val(prec, &x[3] * &y[3]),
+            ]
+        };
+        let m = mul(&mul(&r, &tr), &ri);
+        let hi: Mobius = std::array::from_fn(|k| [m[k].real().to_f64(), m[k].imag().to_f64()]);
+        let lo: Mobius = std::array::from_fn(|k| {
+            [Float::with_val(prec, m[k].real() - hi[k][0]).to_f64(), Float::with_val(prec, m[k].imag() - hi[k][1]).to_f64()]
+        });
+        let big = hi.iter().flatten().fold(0.0f64, |a, &x| a.max(x.abs()));
+        // a source near the circle on the repelling side (R of a point at distance 14 from
+        // the origin, 1e-7 rad off the axis, ≈ 0.06 from it), rounded to f64, and its exact image (at distance
+        // ≈ 14 on the other side: δ ≈ 1.7e-6)
+        let x0 = C::with_val(prec, (-(7f64.tanh()) * 1e-7f64.cos(), 7f64.tanh() * 1e-7f64.sin()));
+        let s0 = C::with_val(prec, C::with_val(prec, &r[0] * &x0) + &r[1]) / C::with_val(prec, C::with_val(prec, &r[2] * &x0) + &r[3]);
+        let z = [s0.real().to_f64(), s0.imag().to_f64()];
+        let zc = C::with_val(prec, (z[0], z[1]));
+        let w = C::with_val(prec, C::with_val(prec, &m[0] * &zc) + &m[1]) / C::with_val(prec, C::with_val(prec, &m[2] * &zc) + &m[3]);
+        let image = [w.real().to_f64(), w.imag().to_f64()];
+        let copy = CutCopy { source: z, image, generator: 0, inverse: false };
+        let f64_check = layout_consistency(&[copy], Transformations::Disk(&[hi]), 1e-9);
+        let dd_check = layout_consistency_disk_dd(&[copy], &[[hi, lo]], 1e-9);
+        eprintln!("entries {big:.3e}: f64 pairing {:.3e}, double-double {:.3e}", f64_check.value, dd_check.value);
+        assert!(big > 1e5, "{big:e}");
+        assert!(!f64_check.pass, "the f64 rounding of the pairing should show: {}", f64_check.value);
+        assert!(dd_check.pass && dd_check.value < 1e-10, "{}", dd_check.value);
+        // the inverse direction (adjugate) from the image back to the source
+        let back = layout_consistency_disk_dd(&[CutCopy { source: image, image: z, generator: 0, inverse: true }], &[[hi, lo]], 1e-9);
+        assert!(back.pass, "inverse: {}", back.value);
+        // planted: the image moved by 1e-8 hyperbolic along its radius
+        let rr = (image[0] * image[0] + image[1] * image[1]).sqrt();
+        let s = (rr.atanh() - 0.5e-8).tanh() / rr;
+        let moved = CutCopy { image: [image[0] * s, image[1] * s], ..copy };
+        let bad = layout_consistency_disk_dd(&[moved], &[[hi, lo]], 1e-9);
+        assert!(!bad.pass, "a copy moved by 1e-8 passed: {}", bad.value);
+        // a missing generator is a failed check, not a panic
+        assert!(!layout_consistency_disk_dd(&[CutCopy { generator: 3, ..copy }], &[[hi, lo]], 1e-9).pass);
+    }
+}
+
 #[cfg(test)]
 mod compensated_apply_tests {
     use super::*;
