@@ -2,6 +2,8 @@
 //! on the generated landmarked pairs of `registration::synthetic` (face.off bent and stretched,
 //! 3 slit landmarks; the vertex index is the true correspondence), with the Euclidean baseline
 //! beside it, and the typed refusals.
+mod support_register;
+use support_register::truth_error;
 use conformal::registration::synthetic::{landmarked_pair, LandmarkedPair, PairParams};
 use conformal::registration::{register, Method, RegisterError, RegisterParams, Registration};
 use conformal::report::CheckPolicy;
@@ -24,29 +26,6 @@ fn measure(r: &Registration, name: &str) -> f64 {
     r.report.measurements.iter().find(|m| m.name == name).unwrap_or_else(|| panic!("no measurement {name}")).value
 }
 
-/// Median distance of each source vertex's image from its true partner (the same vertex index
-/// on the target) over the target's bounding-box diagonal.
-fn median_truth_error(pair: &LandmarkedPair, r: &Registration) -> f64 {
-    let (tp, tt) = (pair.target.positions(), pair.target.triangles());
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in tp {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
-    let mut e: Vec<f64> = (0..tp.len())
-        .map(|v| {
-            let (t, b) = (tt[r.map.target_face[v] as usize], r.map.barycentric[v]);
-            let q: Vec<f64> = (0..3).map(|i| b[0] * tp[t[0] as usize][i] + b[1] * tp[t[1] as usize][i] + b[2] * tp[t[2] as usize][i]).collect();
-            ((q[0] - tp[v][0]).powi(2) + (q[1] - tp[v][1]).powi(2) + (q[2] - tp[v][2]).powi(2)).sqrt() / diag
-        })
-        .collect();
-    e.sort_by(f64::total_cmp);
-    e[e.len() / 2]
-}
 
 fn run_both(pp: &PairParams) -> (LandmarkedPair, Registration, Registration) {
     run_both_on(&read("face.off"), pp)
@@ -63,7 +42,7 @@ fn run_both_on(base: &Mesh, pp: &PairParams) -> (LandmarkedPair, Registration, R
     eprintln!("  timings {:?}", h.report.timings);
     let e = register(&pair.source, &pair.target, &RegisterParams { policy: CheckPolicy::Lenient, ..params(&pair, Method::Euclidean) }).unwrap();
     eprintln!("euclidean: flips {} ratio {:.3e}", e.flipped_faces, e.flipped_area_ratio);
-    eprintln!("median truth error: hyperbolic {:.4e}, euclidean {:.4e}", median_truth_error(&pair, &h), median_truth_error(&pair, &e));
+    eprintln!("median truth error: hyperbolic {:.4e}, euclidean {:.4e}", truth_error(&pair, &h).0, truth_error(&pair, &e).0);
     (pair, h, e)
 }
 

@@ -4,6 +4,8 @@
 //! target landmark (one parameter: target edge and fraction), the tips fixed. On the generated
 //! face.off pair (`registration::synthetic`, vertex-index truth) against the fixed run
 //! (`LandmarkMode::Fixed`), and the planted defect of untied copies.
+mod support_register;
+use support_register::truth_error;
 use conformal::registration::synthetic::{landmarked_pair, LandmarkedPair, PairParams};
 use conformal::registration::{register, LandmarkMode, Method, RegisterParams, Registration};
 use conformal::report::CheckPolicy;
@@ -37,29 +39,6 @@ fn failed(r: &Registration) -> Vec<String> {
     r.report.checks.iter().filter(|c| !c.pass).map(|c| format!("{}={:.3e} ({})", c.name, c.value, c.detail)).collect()
 }
 
-/// (median, 95th percentile) distance of each source vertex's image from its true partner
-/// (same index), over the target's bounding-box diagonal.
-fn truth_error(pair: &LandmarkedPair, r: &Registration) -> (f64, f64) {
-    let (tp, tt) = (pair.target.positions(), pair.target.triangles());
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in tp {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
-    let mut e: Vec<f64> = (0..tp.len())
-        .map(|v| {
-            let (t, b) = (tt[r.map.target_face[v] as usize], r.map.barycentric[v]);
-            let q: Vec<f64> = (0..3).map(|i| b[0] * tp[t[0] as usize][i] + b[1] * tp[t[1] as usize][i] + b[2] * tp[t[2] as usize][i]).collect();
-            ((q[0] - tp[v][0]).powi(2) + (q[1] - tp[v][1]).powi(2) + (q[2] - tp[v][2]).powi(2)).sqrt() / diag
-        })
-        .collect();
-    e.sort_by(f64::total_cmp);
-    (e[e.len() / 2], e[(e.len() - 1) * 95 / 100])
-}
 
 fn compare(base: &Mesh, pp: &PairParams) -> (LandmarkedPair, Registration, Registration) {
     let pair = landmarked_pair(base, pp).unwrap();

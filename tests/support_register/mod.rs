@@ -29,3 +29,27 @@ pub fn moved(m: &Mesh) -> Mesh {
         .collect();
     Mesh::new(pos, m.triangles().to_vec()).expect("mesh")
 }
+
+/// (median, 95th percentile) distance of each source vertex's image from its true partner
+/// (same index), over the target's bounding-box diagonal.
+pub fn truth_error(pair: &conformal::registration::synthetic::LandmarkedPair, r: &conformal::registration::Registration) -> (f64, f64) {
+    let (tp, tt) = (pair.target.positions(), pair.target.triangles());
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in tp {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
+    let mut e: Vec<f64> = (0..tp.len())
+        .map(|v| {
+            let (t, b) = (tt[r.map.target_face[v] as usize], r.map.barycentric[v]);
+            let q: Vec<f64> = (0..3).map(|i| b[0] * tp[t[0] as usize][i] + b[1] * tp[t[1] as usize][i] + b[2] * tp[t[2] as usize][i]).collect();
+            ((q[0] - tp[v][0]).powi(2) + (q[1] - tp[v][1]).powi(2) + (q[2] - tp[v][2]).powi(2)).sqrt() / diag
+        })
+        .collect();
+    e.sort_by(f64::total_cmp);
+    (e[e.len() / 2], e[(e.len() - 1) * 95 / 100])
+}
