@@ -931,7 +931,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
             // not the f64 rounding of pairings whose entries reach ~1e6 on long domains (conte69
             // cut along 10 landmarks: 6.1e-9 with f64 pairings, 1.1e-10 in 256-bit); the f64
             // figure stays a measurement
-            let c = verify::fuchsian::layout_consistency_disk_dd(&pc, pdd, consistency_tol);
+            let c = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::DiskDd(pdd), consistency_tol);
             let c64 = verify::fuchsian::layout_consistency(&pc, verify::fuchsian::Transformations::Disk(pm), consistency_tol);
             report.measure(
                 "layout_consistency_f64_pairings",

@@ -176,12 +176,8 @@ fn frobenius_to_pm_identity(p: &M2) -> f64 {
 /// hyperbolic where 256-bit arithmetic on the same f64 inputs gives 1.1e-10); compensated,
 /// each is as accurate as if computed in twice the working precision, then rounded.
 pub fn apply(m: &Mobius, z: [f64; 2]) -> [f64; 2] {
-    let x = to_m2(m);
-    let z = Complex::from_pair(z);
-    let affine = |a: Complex, b: Complex| -> Complex {
-        Complex::new(dot2(&[(a.re, z.re), (-a.im, z.im), (b.re, 1.0)]), dot2(&[(a.re, z.im), (a.im, z.re), (b.im, 1.0)]))
-    };
-    affine(x[0], x[1]).div(affine(x[2], x[3])).pair()
+    // the zero `lo` parts add exact zeros to every Dot2 sum: the same bits as the f64 formula
+    apply_dd(&[*m, [[0.0; 2]; 4]], z)
 }
 
 /// `Σ x_i y_i` by Dot2 (error-free products by FMA, error-free sums, compensation added
@@ -354,6 +350,9 @@ pub fn disk_automorphism_residual(ms: &[Mobius], tolerance: f64) -> Check {
 pub enum Transformations<'a> {
     /// Möbius maps of the Poincaré disk (H², curvature −1); mismatch = hyperbolic distance.
     Disk(&'a [Mobius]),
+    /// Möbius maps of the Poincaré disk with double-double entries ([`MobiusDd`]: 256-bit
+    /// pairings of a large domain rounded twice); mismatch = hyperbolic distance.
+    DiskDd(&'a [MobiusDd]),
     /// Möbius maps of the plane; mismatch = Euclidean distance.
     Plane(&'a [Mobius]),
     /// Translations `z ↦ z + t` of the plane (E², `t = [dx, dy]`); mismatch = Euclidean distance.
@@ -391,21 +390,36 @@ pub fn layout_consistency(copies: &[CutCopy], transforms: Transformations<'_>, t
                 let g = [cc.source[0] + s * t[0], cc.source[1] + s * t[1]];
                 crate::lengths::distance(g, cc.image)
             }
-            Transformations::Disk(ms) | Transformations::Plane(ms) => {
-                let Some(m) = ms.get(cc.generator) else {
+            Transformations::Disk(_) | Transformations::DiskDd(_) | Transformations::Plane(_) => {
+                // f64 maps as double-double ones with zero `lo` parts (the same bits)
+                let m: Option<MobiusDd> = match transforms {
+                    Transformations::Disk(ms) | Transformations::Plane(ms) => ms.get(cc.generator).map(|m| [*m, [[0.0; 2]; 4]]),
+                    Transformations::DiskDd(ms) => ms.get(cc.generator).copied(),
+                    Transformations::Translations(_) => None,
+                };
+                let Some(m) = m else {
                     return failed(name, tolerance, format!("copy {i} names missing generator {}", cc.generator));
                 };
-                if normalize(m).is_none() {
+                if !m[1].iter().flatten().all(|x| x.is_finite()) || normalize(&m[0]).is_none() {
                     return failed(name, tolerance, format!("generator {} is singular or not finite", cc.generator));
                 }
                 // the action is scale invariant: the entries as given (normalising by √det would
                 // round each entry again, an ε·|entry| perturbation the compensated `apply`
-                // would then faithfully evaluate), the inverse as the adjugate
-                let n = to_m2(m);
-                let n = if cc.inverse { sl_inverse(&n) } else { n };
-                let nm: Mobius = [n[0].pair(), n[1].pair(), n[2].pair(), n[3].pair()];
-                let g = apply(&nm, cc.source);
-                if let Transformations::Disk(_) = transforms {
+                // would then faithfully evaluate), the inverse as the adjugate (exact, also in
+                // double-double)
+                let m = if cc.inverse {
+                    let adj = |x: &Mobius| -> Mobius {
+                        let n = sl_inverse(&to_m2(x));
+                        [n[0].pair(), n[1].pair(), n[2].pair(), n[3].pair()]
+                    };
+                    [adj(&m[0]), adj(&m[1])]
+                } else {
+                    m
+                };
+                let g = apply_dd(&m, cc.source);
+                if let Transformations::Plane(_) = transforms {
+                    crate::lengths::distance(g, cc.image)
+                } else {
                     for (what, p) in [("source", cc.source), ("image", cc.image)] {
                         if unit_circle_side(p) != Some(Sign::Negative) {
                             return failed(name, tolerance, format!("copy {i}: {what} {p:?} is not inside the unit disk"));
@@ -415,8 +429,6 @@ pub fn layout_consistency(copies: &[CutCopy], transforms: Transformations<'_>, t
                         Some(d) => d,
                         None => return failed(name, tolerance, format!("copy {i}: g(source) = {g:?} left the disk")),
                     }
-                } else {
-                    crate::lengths::distance(g, cc.image)
                 }
             }
         };
@@ -425,7 +437,8 @@ pub fn layout_consistency(copies: &[CutCopy], transforms: Transformations<'_>, t
             at = i;
         }
     }
-    Check::at_most(name, finite_or_unbounded(worst), tolerance, format!("{} copies, worst copy {at}", copies.len()))
+    let pairings = if let Transformations::DiskDd(_) = transforms { " (double-double pairings)" } else { "" };
+    Check::at_most(name, finite_or_unbounded(worst), tolerance, format!("{} copies, worst copy {at}{pairings}", copies.len()))
 }
 
 /// A disk automorphism with **double-double** entries: `[hi, lo]`, each entry `hi + lo` (the
@@ -445,47 +458,6 @@ pub fn apply_dd(m: &MobiusDd, z: [f64; 2]) -> [f64; 2] {
         )
     };
     affine(0, 1).div(affine(2, 3)).pair()
-}
-
-/// [`layout_consistency`] in the Poincaré disk with double-double side pairings
-/// ([`MobiusDd`]; an inverse is the adjugate, exact in double-double): the hyperbolic distance
-/// between `P(source)` and `image` for every cut copy. With f64 pairings whose entries reach
-/// `E` the check measures the pairings' own rounding (`ε E²` per copy near the circle: 6e-9 on
-/// conte69 cut along 10 landmarks, where the layout itself is consistent to 1e-10); with
-/// double-double entries only the layout's points and one rounding of the image remain.
-pub fn layout_consistency_disk_dd(copies: &[CutCopy], maps: &[MobiusDd], tolerance: f64) -> Check {
-    let name = "layout_consistency";
-    let (mut worst, mut at) = (0.0f64, 0usize);
-    for (i, cc) in copies.iter().enumerate() {
-        let Some(m) = maps.get(cc.generator) else {
-            return failed(name, tolerance, format!("copy {i} names missing generator {}", cc.generator));
-        };
-        if !m.iter().flatten().flatten().all(|x| x.is_finite()) || normalize(&m[0]).is_none() {
-            return failed(name, tolerance, format!("generator {} is singular or not finite", cc.generator));
-        }
-        let m = if cc.inverse {
-            let neg = |p: [f64; 2]| [-p[0], -p[1]];
-            let adj = |x: &Mobius| -> Mobius { [x[3], neg(x[1]), neg(x[2]), x[0]] };
-            [adj(&m[0]), adj(&m[1])]
-        } else {
-            *m
-        };
-        for (what, p) in [("source", cc.source), ("image", cc.image)] {
-            if unit_circle_side(p) != Some(Sign::Negative) {
-                return failed(name, tolerance, format!("copy {i}: {what} {p:?} is not inside the unit disk"));
-            }
-        }
-        let g = apply_dd(&m, cc.source);
-        let d = match poincare_distance(g, cc.image) {
-            Some(d) => d,
-            None => return failed(name, tolerance, format!("copy {i}: g(source) = {g:?} left the disk")),
-        };
-        if crate::worse(d, worst) {
-            worst = d;
-            at = i;
-        }
-    }
-    Check::at_most(name, finite_or_unbounded(worst), tolerance, format!("{} copies, worst copy {at} (double-double pairings)", copies.len()))
 }
 
 #[cfg(test)]
@@ -533,22 +505,22 @@ mod double_double_tests {
         let image = [w.real().to_f64(), w.imag().to_f64()];
         let copy = CutCopy { source: z, image, generator: 0, inverse: false };
         let f64_check = layout_consistency(&[copy], Transformations::Disk(&[hi]), 1e-9);
-        let dd_check = layout_consistency_disk_dd(&[copy], &[[hi, lo]], 1e-9);
+        let dd_check = layout_consistency(&[copy], Transformations::DiskDd(&[[hi, lo]]), 1e-9);
         eprintln!("entries {big:.3e}: f64 pairing {:.3e}, double-double {:.3e}", f64_check.value, dd_check.value);
         assert!(big > 1e5, "{big:e}");
         assert!(!f64_check.pass, "the f64 rounding of the pairing should show: {}", f64_check.value);
         assert!(dd_check.pass && dd_check.value < 1e-10, "{}", dd_check.value);
         // the inverse direction (adjugate) from the image back to the source
-        let back = layout_consistency_disk_dd(&[CutCopy { source: image, image: z, generator: 0, inverse: true }], &[[hi, lo]], 1e-9);
+        let back = layout_consistency(&[CutCopy { source: image, image: z, generator: 0, inverse: true }], Transformations::DiskDd(&[[hi, lo]]), 1e-9);
         assert!(back.pass, "inverse: {}", back.value);
         // planted: the image moved by 1e-8 hyperbolic along its radius
         let rr = (image[0] * image[0] + image[1] * image[1]).sqrt();
         let s = (rr.atanh() - 0.5e-8).tanh() / rr;
         let moved = CutCopy { image: [image[0] * s, image[1] * s], ..copy };
-        let bad = layout_consistency_disk_dd(&[moved], &[[hi, lo]], 1e-9);
+        let bad = layout_consistency(&[moved], Transformations::DiskDd(&[[hi, lo]]), 1e-9);
         assert!(!bad.pass, "a copy moved by 1e-8 passed: {}", bad.value);
         // a missing generator is a failed check, not a panic
-        assert!(!layout_consistency_disk_dd(&[CutCopy { generator: 3, ..copy }], &[[hi, lo]], 1e-9).pass);
+        assert!(!layout_consistency(&[CutCopy { generator: 3, ..copy }], Transformations::DiskDd(&[[hi, lo]]), 1e-9).pass);
     }
 }
 
