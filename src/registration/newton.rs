@@ -542,6 +542,41 @@ pub(super) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh) -> Result<(SparseC
     Ok((c, NewtonPattern::new(&a, n, |i| ends[i], ends.len())))
 }
 
+/// The unconstrained Newton system at the images `f` (see [`diffuse_tied`]): per edge its
+/// off-diagonal block into `vals`, the diagonal blocks `diag` and the residual `rhs` summed in
+/// edge order (both reset first).
+fn assemble_system(edges: &[Edge], f: &[C64], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) -> Result<(), RegisterError> {
+    diag.iter_mut().for_each(|d| *d = [0.0; 3]);
+    rhs.iter_mut().for_each(|r| *r = 0.0);
+    // per-edge terms in parallel (each depends on its edge only: the same bits with any
+    // number of threads), then accumulated in edge order
+    let terms: Vec<Result<EdgeTerm, RegisterError>> = {
+        use rayon::prelude::*;
+        edges.par_iter().with_min_len(1024).map(|e| edge_term(e, f)).collect()
+    };
+    for (i, (e, term)) in edges.iter().zip(terms).enumerate() {
+        let term = term?;
+        vals[i] = term.block;
+        let add = |d: &mut [f64; 3], m: C64, c: f64| {
+            d[0] += c * m.re * m.re;
+            d[1] += c * m.re * m.im;
+            d[2] += c * m.im * m.im;
+        };
+        let k = e.k;
+        diag[e.v][0] += k;
+        diag[e.v][2] += k;
+        diag[e.w][0] += k;
+        diag[e.w][2] += k;
+        add(&mut diag[e.v], term.nv, term.c1k);
+        add(&mut diag[e.w], term.nw, term.c1k);
+        rhs[2 * e.v] += term.rv.re;
+        rhs[2 * e.v + 1] += term.rv.im;
+        rhs[2 * e.w] += term.rw.re;
+        rhs[2 * e.w + 1] += term.rw.im;
+    }
+    Ok(())
+}
+
 /// One edge's contribution to the Newton system (see [`diffuse_tied`]): the off-diagonal block,
 /// the curvature parts of the two diagonal blocks (`n n^T` scaled), and the two residuals.
 struct EdgeTerm {
@@ -575,7 +610,7 @@ pub(super) fn diffuse_prepared(
 
 /// [`diffuse_prepared`] with sliding landmark lines ([`Slide::Landmark`], [`LandmarkLine`]:
 /// their `σ` are updated in place). With lines, the Newton matrix couples each right copy's
-/// edges to its left copy ([`masters`]), a different pattern than [`newton_analysis`]'s: a
+/// edges to its left copy ([`masters`]), a different pattern than [`newton_analysis_with_pattern`]'s: a
 /// given analysis or prepared pattern is then not used (the first factorization analyses the
 /// tied pattern once).
 #[allow(clippy::too_many_arguments)]
@@ -630,34 +665,7 @@ pub(super) fn diffuse_tied(
     let mut rhs = vec![0.0; 2 * n];
     for _sweep in 0..max_sweeps {
         let ta = Instant::now();
-        diag.iter_mut().for_each(|d| *d = [0.0; 3]);
-        rhs.iter_mut().for_each(|r| *r = 0.0);
-        // per-edge terms in parallel (each depends on its edge only: the same bits with any
-        // number of threads), then accumulated in edge order
-        let terms: Vec<Result<EdgeTerm, RegisterError>> = {
-            use rayon::prelude::*;
-            edges.par_iter().with_min_len(1024).map(|e| edge_term(e, &f)).collect()
-        };
-        for (i, (e, term)) in edges.iter().zip(terms).enumerate() {
-            let term = term?;
-            vals[i] = term.block;
-            let add = |d: &mut [f64; 3], m: C64, c: f64| {
-                d[0] += c * m.re * m.re;
-                d[1] += c * m.re * m.im;
-                d[2] += c * m.im * m.im;
-            };
-            let k = e.k;
-            diag[e.v][0] += k;
-            diag[e.v][2] += k;
-            diag[e.w][0] += k;
-            diag[e.w][2] += k;
-            add(&mut diag[e.v], term.nv, term.c1k);
-            add(&mut diag[e.w], term.nw, term.c1k);
-            rhs[2 * e.v] += term.rv.re;
-            rhs[2 * e.v + 1] += term.rv.im;
-            rhs[2 * e.w] += term.rw.re;
-            rhs[2 * e.w + 1] += term.rw.im;
-        }
+        assemble_system(edges, &f, &mut vals, &mut diag, &mut rhs)?;
         constrain_system(constraints, lines, &f, edges, &mut vals, &mut diag, &mut rhs);
         // near the fixed point (last step full, displacement < 1e-4) the Hessian barely
         // changes: reuse the last factorization (a modified Newton step, still a descent
@@ -979,24 +987,7 @@ mod tests {
         let mut diag = vec![[0.0; 3]; n];
         let mut vals = vec![[0.0; 4]; edges.len()];
         let mut rhs = vec![0.0; 2 * n];
-        for (i, e) in edges.iter().enumerate() {
-            let t = edge_term(e, &f).unwrap();
-            vals[i] = t.block;
-            let add = |d: &mut [f64; 3], m: C64, c: f64| {
-                d[0] += c * m.re * m.re;
-                d[1] += c * m.re * m.im;
-                d[2] += c * m.im * m.im;
-            };
-            for (v, nn) in [(e.v, t.nv), (e.w, t.nw)] {
-                diag[v][0] += e.k;
-                diag[v][2] += e.k;
-                add(&mut diag[v], nn, t.c1k);
-            }
-            rhs[2 * e.v] += t.rv.re;
-            rhs[2 * e.v + 1] += t.rv.im;
-            rhs[2 * e.w] += t.rw.re;
-            rhs[2 * e.w + 1] += t.rw.im;
-        }
+        assemble_system(&edges, &f, &mut vals, &mut diag, &mut rhs).unwrap();
         let h = dense(&newton_matrix(n, |i| ends[i], &vals, &diag).unwrap());
         let g = rhs.clone();
         // the code's reduced step
