@@ -25,7 +25,7 @@ use crate::report::{Check, Report};
 use crate::{FaceId, HalfEdgeMesh};
 // the constraints (boundary and landmark sliding) live in [`super::slide`]
 pub(super) use super::slide::{axis_tangent, constrain_system, masters, project_step, project_to_axis, tie_trial, LandmarkLine, Slide};
-use super::slide::{oriented_tangent, sigma_derivative};
+use super::slide::{landmark_tangent, sigma_derivative};
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -320,14 +320,9 @@ pub(super) fn landmark_stationarity(edges: &[Edge], f: &[C64], constraints: &[Sl
     }
     let mut out = Vec::new();
     for ln in lines {
-        let m = ln.len.len();
         for i in 1..ln.sigma.len().saturating_sub(1) {
             let [l, r] = ln.copies[i];
-            let tang = |c: usize| match constraints[c] {
-                Slide::Landmark { axis, sign, .. } => oriented_tangent(f[c], axis, sign),
-                _ => C64::ZERO,
-            };
-            let u = [tang(l), tang(r)];
+            let u = [landmark_tangent(constraints, f, l), landmark_tangent(constraints, f, r)];
             let rr = [res[l], res[r]];
             let norm = |j: usize| {
                 let [a, b] = ln.len[j];
@@ -337,12 +332,9 @@ pub(super) fn landmark_stationarity(edges: &[Edge], f: &[C64], constraints: &[Sl
                 sigma_derivative(ln.len[j], u, rr) / h.max(f64::MIN_POSITIVE) * 0.5 * (a + b)
             };
             let s = ln.sigma[i];
-            let k = s.round();
-            let at_kink = s == k && k >= 1.0 && (k as usize) < m;
-            if at_kink {
-                out.push((norm(k as usize), Some(norm(k as usize - 1))));
-            } else {
-                out.push((norm(ln.edge_of(s)), None));
+            match ln.kink_at(s) {
+                Some(k) => out.push((norm(k), Some(norm(k - 1)))),
+                None => out.push((norm(ln.edge_of(s)), None)),
             }
         }
     }

@@ -59,6 +59,13 @@ impl LandmarkLine {
         let m = self.len.len();
         (sigma.floor().max(0.0) as usize).min(m.saturating_sub(1))
     }
+
+    /// The interior target vertex `k` (a kink of the piecewise-linear arclengths) that `σ`
+    /// sits exactly on, if any.
+    pub(super) fn kink_at(&self, sigma: f64) -> Option<usize> {
+        let k = sigma.round();
+        (sigma == k && k >= 1.0 && (k as usize) < self.len.len()).then_some(k as usize)
+    }
 }
 
 /// Unit tangent at `z` of the geodesic with ideal end points `e` (`z` on it), in the chart
@@ -114,6 +121,15 @@ pub(super) fn oriented_tangent(z: C64, axis: [C64; 2], sign: f64) -> C64 {
     axis_tangent(z, axis).scale(sign)
 }
 
+/// [`oriented_tangent`] of vertex `c` at its image `f[c]` when it is a sliding landmark copy,
+/// else zero.
+pub(super) fn landmark_tangent(constraints: &[Slide], f: &[C64], c: usize) -> C64 {
+    match constraints[c] {
+        Slide::Landmark { axis, sign, .. } => oriented_tangent(f[c], axis, sign),
+        _ => C64::ZERO,
+    }
+}
+
 /// The one-sided derivatives `dE/dσ` of a sliding landmark vertex on target edge `j`, given
 /// the residuals `r = −∇E` at its two copies (frames at their images) and the copies' oriented
 /// tangents: `−(ℓ_L u_L·r_L + ℓ_R u_R·r_R)`.
@@ -127,7 +143,6 @@ pub(super) fn sigma_derivative(len: [f64; 2], u: [C64; 2], r: [C64; 2]) -> f64 {
 /// `k − 1` when `dE/dσ⁻ > 0`, else none (stationary at the kink: kept this sweep).
 fn choose_segments(constraints: &[Slide], lines: &mut [LandmarkLine], f: &[C64], rhs: &[f64]) {
     for line in lines.iter_mut() {
-        let m = line.len.len();
         let n = line.sigma.len();
         for i in 0..n {
             if i == 0 || i + 1 == n {
@@ -135,26 +150,14 @@ fn choose_segments(constraints: &[Slide], lines: &mut [LandmarkLine], f: &[C64],
                 continue;
             }
             let [l, r] = line.copies[i];
-            let tang = |c: usize| match constraints[c] {
-                Slide::Landmark { axis, sign, .. } => oriented_tangent(f[c], axis, sign),
-                _ => C64::ZERO,
-            };
-            let u = [tang(l), tang(r)];
+            let u = [landmark_tangent(constraints, f, l), landmark_tangent(constraints, f, r)];
             let res = [C64::new(rhs[2 * l], rhs[2 * l + 1]), C64::new(rhs[2 * r], rhs[2 * r + 1])];
             let s = line.sigma[i];
-            let k = s.round();
-            let at_kink = s == k && k >= 1.0 && (k as usize) < m;
-            line.seg[i] = if !at_kink {
-                Some(line.edge_of(s))
-            } else {
-                let k = k as usize;
-                if sigma_derivative(line.len[k], u, res) < 0.0 {
-                    Some(k)
-                } else if sigma_derivative(line.len[k - 1], u, res) > 0.0 {
-                    Some(k - 1)
-                } else {
-                    None
-                }
+            line.seg[i] = match line.kink_at(s) {
+                None => Some(line.edge_of(s)),
+                Some(k) if sigma_derivative(line.len[k], u, res) < 0.0 => Some(k),
+                Some(k) if sigma_derivative(line.len[k - 1], u, res) > 0.0 => Some(k - 1),
+                Some(_) => None,
             };
         }
     }
@@ -183,11 +186,7 @@ fn tangent_maps(constraints: &[Slide], lines: &[LandmarkLine], f: &[C64]) -> Vec
                     Some(outer(u, u, 1.0))
                 } else {
                     // δ_R = (ℓ_R/ℓ_L) τ u_R with τ = u_L·y_L
-                    let l = ln.copies[at][0];
-                    let ul = match constraints[l] {
-                        Slide::Landmark { axis, sign, .. } => oriented_tangent(f[l], axis, sign),
-                        _ => C64::ZERO,
-                    };
+                    let ul = landmark_tangent(constraints, f, ln.copies[at][0]);
                     Some(outer(u, ul, ln.len[j][1] / ln.len[j][0]))
                 }
             }
