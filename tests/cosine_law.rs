@@ -2,6 +2,7 @@
 //! round trips, analytic values, angle sums and areas, MPFR oracles (512+ bits) for the
 //! certified triangle inequality and for needle / cap angles, Jacobians against central
 //! differences.
+mod support_seed;
 use conformal::hyperbolic::cosine_law::{
     angle_length_derivatives, angles_from_lengths, check_lengths, lengths_from_angles, triangle_area,
     triangle_inequality, CosineLawError, Geometry,
@@ -256,29 +257,42 @@ fn needles_and_caps_few_ulps() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(128))]
+    #![proptest_config(support_seed::proptest_cfg(128, 0xc05_0001))]
 
     #[test]
     fn random_needles_and_caps_vs_mpfr(
         gi in 0usize..3, a in 0.3f64..1.2, k in 3i32..14, w in -0.9f64..0.9, cap in any::<bool>(), perm in 0usize..3
     ) {
-        let g = GEOMS[gi];
-        let eps = 10f64.powi(-k);
-        let l0 = if cap {
-            let b = a * (1.0 + w.abs());
-            [a, b, (a + b) * (1.0 - eps)]
-        } else {
-            let c = a * eps;
-            [a, a + c * w, c]
-        };
-        let l = [l0[perm], l0[(perm + 1) % 3], l0[(perm + 2) % 3]];
-        prop_assume!(oracle_triangle(g, l));
-        let got = angles_from_lengths(g, l).unwrap();
-        let want = mp_angles(g, l);
-        for i in 0..3 {
-            prop_assert!(ulps(got[i], want[i]) <= 6, "{:?} {:?} corner {}: {} vs {} ({} ulps)", g, l, i, got[i], want[i], ulps(got[i], want[i]));
-        }
+        needle_or_cap_vs_mpfr(gi, a, k, w, cap, perm)?;
     }
+}
+
+/// A needle (`cap = false`: one side `a·10⁻ᵏ`) or a cap (`cap = true`: one side `10⁻ᵏ` short of
+/// the sum of the others), its angles within 6 ulps of the MPFR oracle's.
+fn needle_or_cap_vs_mpfr(gi: usize, a: f64, k: i32, w: f64, cap: bool, perm: usize) -> Result<(), TestCaseError> {
+    let g = GEOMS[gi];
+    let eps = 10f64.powi(-k);
+    let l0 = if cap {
+        let b = a * (1.0 + w.abs());
+        [a, b, (a + b) * (1.0 - eps)]
+    } else {
+        let c = a * eps;
+        [a, a + c * w, c]
+    };
+    let l = [l0[perm], l0[(perm + 1) % 3], l0[(perm + 2) % 3]];
+    prop_assume!(oracle_triangle(g, l));
+    let got = angles_from_lengths(g, l).unwrap();
+    let want = mp_angles(g, l);
+    for i in 0..3 {
+        prop_assert!(ulps(got[i], want[i]) <= 6, "{:?} {:?} corner {}: {} vs {} ({} ulps)", g, l, i, got[i], want[i], ulps(got[i], want[i]));
+    }
+    Ok(())
+}
+
+/// A case proptest once shrank to (kept when its failure file was replaced by fixed seeds).
+#[test]
+fn hyperbolic_needle_regression() {
+    needle_or_cap_vs_mpfr(1, 1.1540446944940734, 10, 0.5416228999146052, false, 0).unwrap();
 }
 
 // ------------------------------------------------------------------------------------------
@@ -377,7 +391,7 @@ fn qc_boundary(gi: u8, a: f64, b: f64, k: i8) -> bool {
 
 #[test]
 fn quickcheck_predicate_matches_oracle() {
-    quickcheck::QuickCheck::new().tests(300).quickcheck(qc_boundary as fn(u8, f64, f64, i8) -> bool);
+    support_seed::quickcheck(300, 10_000, 0xc05_0004).quickcheck(qc_boundary as fn(u8, f64, f64, i8) -> bool);
 }
 
 #[test]
@@ -426,7 +440,7 @@ fn scale_for(g: Geometry, x: f64, y: f64, z: f64, s: f64) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(support_seed::proptest_cfg(256, 0xc05_0002))]
 
     #[test]
     fn lengths_angles_lengths_round_trip(gi in 0usize..3, x in 0.2f64..1.0, y in 0.2f64..1.0, z in 0.2f64..1.0, s in 0.01f64..1.0) {
@@ -524,8 +538,17 @@ proptest! {
 // ------------------------------------------------------------------------------------------
 // derivatives
 
+/// The fourth-order central difference (f(−2h) − 8f(−h) + 8f(h) − f(2h)) / 12h of a
+/// vector function at 0. Truncation O(h⁴): the second-order quotient at h = 1e-5 missed a
+/// spherical inversive-distance Jacobian entry of 46.88 by 1.4e-4 (its third derivative is
+/// large near angles of 3 rad), while this one is within 1e-8 there.
+fn central_difference(h: f64, f: impl Fn(f64) -> [f64; 3]) -> [f64; 3] {
+    let (m2, m1, p1, p2) = (f(-2.0 * h), f(-h), f(h), f(2.0 * h));
+    std::array::from_fn(|i| (m2[i] - 8.0 * m1[i] + 8.0 * p1[i] - p2[i]) / (12.0 * h))
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(128))]
+    #![proptest_config(support_seed::proptest_cfg(128, 0xc05_0003))]
 
     #[test]
     fn angle_length_derivatives_match_central_differences(gi in 0usize..3, x in 0.1f64..1.0, y in 0.1f64..1.0, z in 0.1f64..1.0, s in 0.05f64..0.9) {
@@ -533,16 +556,14 @@ proptest! {
         let l = from_tangent(x, y, z, scale_for(g, x, y, z, s));
         let d = angle_length_derivatives(g, l).unwrap();
         for j in 0..3 {
-            let h = 1e-6 * l[j];
-            let mut lp = l;
-            let mut lm = l;
-            lp[j] += h;
-            lm[j] -= h;
-            let tp = angles_from_lengths(g, lp).unwrap();
-            let tm = angles_from_lengths(g, lm).unwrap();
+            let h = 1e-5 * l[j];
+            let fd = central_difference(h, |t| {
+                let mut lt = l;
+                lt[j] += t;
+                angles_from_lengths(g, lt).unwrap()
+            });
             for i in 0..3 {
-                let fd = (tp[i] - tm[i]) / (lp[j] - lm[j]);
-                prop_assert!((fd - d[i][j]).abs() <= 1e-6 * (1.0 + d[i][j].abs()), "{:?} {:?} d{}/dl{}: {} vs fd {}", g, l, i, j, d[i][j], fd);
+                prop_assert!((fd[i] - d[i][j]).abs() <= 1e-6 * (1.0 + d[i][j].abs()), "{:?} {:?} d{}/dl{}: {} vs fd {}", g, l, i, j, d[i][j], fd[i]);
             }
         }
     }
@@ -553,69 +574,81 @@ proptest! {
         r0 in 0.1f64..1.0, r1 in 0.1f64..1.0, r2 in 0.1f64..1.0,
         e0 in 0.0f64..1.0, e1 in 0.0f64..1.0, e2 in 0.0f64..1.0,
     ) {
-        let g = GEOMS[gi];
         let scheme = SCHEMES[si];
-        let r = [r0, r1, r2];
         // Tangential: η = 1; Thurston: η = cos Φ ∈ [0, 1]; inversive distance: η ∈ [−0.5, 2.5].
         let eta = match scheme {
             PackingScheme::Tangential => [1.0; 3],
             PackingScheme::Thurston => [e0, e1, e2],
             PackingScheme::InversiveDistance => [3.0 * e0 - 0.5, 3.0 * e1 - 0.5, 3.0 * e2 - 0.5],
         };
-        let res = triangle_angles_and_jacobian(g, r, eta);
-        prop_assume!(res.is_ok());
-        let p = res.unwrap();
-        // Skip nearly degenerate packings (their derivatives are huge and FD meaningless).
-        prop_assume!(p.angles.iter().all(|&t| t > 0.05 && t < PI - 0.05));
-        let u: Vec<f64> = r.iter().map(|&x| u_from_radius(g, x).unwrap()).collect();
-        let h = 1e-5;
-        let mut fd = [[0.0; 3]; 3];
-        for j in 0..3 {
-            let mut up = [u[0], u[1], u[2]];
-            let mut um = up;
-            up[j] += h;
-            um[j] -= h;
-            let rp = up.map(|v| radius_from_u(g, v).unwrap());
-            let rm = um.map(|v| radius_from_u(g, v).unwrap());
-            let tp = triangle_angles_and_jacobian(g, rp, eta).unwrap().angles;
-            let tm = triangle_angles_and_jacobian(g, rm, eta).unwrap().angles;
-            for i in 0..3 {
-                fd[i][j] = (tp[i] - tm[i]) / (2.0 * h);
-            }
-        }
-        let jac = p.jacobian;
-        prop_assert_eq!(jac, angle_jacobian(g, r, eta).unwrap());
+        jacobian_vs_differences(GEOMS[gi], scheme, [r0, r1, r2], eta)?;
+    }
+}
+
+/// The packing Jacobian ∂θ/∂u of one face against fourth-order central differences in u, its
+/// symmetry, the Euclidean zero row sums, the M-matrix sign pattern and the hyperbolic
+/// diagonal dominance.
+fn jacobian_vs_differences(g: Geometry, scheme: PackingScheme, r: [f64; 3], eta: [f64; 3]) -> Result<(), TestCaseError> {
+    let res = triangle_angles_and_jacobian(g, r, eta);
+    prop_assume!(res.is_ok());
+    let p = res.unwrap();
+    // Skip nearly degenerate packings (their derivatives are huge and FD meaningless).
+    prop_assume!(p.angles.iter().all(|&t| t > 0.05 && t < PI - 0.05));
+    let u: Vec<f64> = r.iter().map(|&x| u_from_radius(g, x).unwrap()).collect();
+    let h = 1e-5;
+    let mut fd = [[0.0; 3]; 3];
+    for j in 0..3 {
+        let col = central_difference(h, |t| {
+            let mut ut = [u[0], u[1], u[2]];
+            ut[j] += t;
+            triangle_angles_and_jacobian(g, ut.map(|v| radius_from_u(g, v).unwrap()), eta).unwrap().angles
+        });
         for i in 0..3 {
+            fd[i][j] = col[i];
+        }
+    }
+    let jac = p.jacobian;
+    prop_assert_eq!(jac, angle_jacobian(g, r, eta).unwrap());
+    for i in 0..3 {
+        for j in 0..3 {
+            let tol = 1e-6 * (1.0 + jac[i][j].abs());
+            prop_assert!((fd[i][j] - jac[i][j]).abs() <= tol, "{:?} {:?} r={:?} η={:?} J[{}][{}] = {} vs fd {}", g, scheme, r, eta, i, j, jac[i][j], fd[i][j]);
+            // The finite-difference matrix itself is symmetric: the u-convention is right.
+            prop_assert!((fd[i][j] - fd[j][i]).abs() <= tol, "{:?} fd not symmetric: {:?}", g, fd);
+        }
+        if g == Geometry::Euclidean {
+            let row: f64 = fd[i].iter().sum();
+            prop_assert!(row.abs() <= 1e-6, "E² FD row {} sums to {}", i, row);
+            prop_assert!(jac[i].iter().sum::<f64>().abs() <= 1e-12 * (1.0 + jac[i][i].abs()));
+        }
+        // Off-diagonals are ≥ 0 for η ∈ [0, 1] in E² and H² (M-matrix Hessian).
+        if g != Geometry::Spherical && scheme != PackingScheme::InversiveDistance {
             for j in 0..3 {
-                let tol = 1e-6 * (1.0 + jac[i][j].abs());
-                prop_assert!((fd[i][j] - jac[i][j]).abs() <= tol, "{:?} {:?} r={:?} η={:?} J[{}][{}] = {} vs fd {}", g, scheme, r, eta, i, j, jac[i][j], fd[i][j]);
-                // The finite-difference matrix itself is symmetric: the u-convention is right.
-                prop_assert!((fd[i][j] - fd[j][i]).abs() <= tol, "{:?} fd not symmetric: {:?}", g, fd);
-            }
-            if g == Geometry::Euclidean {
-                let row: f64 = fd[i].iter().sum();
-                prop_assert!(row.abs() <= 1e-6, "E² FD row {} sums to {}", i, row);
-                prop_assert!(jac[i].iter().sum::<f64>().abs() <= 1e-12 * (1.0 + jac[i][i].abs()));
-            }
-            // Off-diagonals are ≥ 0 for η ∈ [0, 1] in E² and H² (M-matrix Hessian).
-            if g != Geometry::Spherical && scheme != PackingScheme::InversiveDistance {
-                for j in 0..3 {
-                    if i != j {
-                        prop_assert!(jac[i][j] >= -1e-12, "{:?} {:?} J[{}][{}] = {}", g, scheme, i, j, jac[i][j]);
-                    }
+                if i != j {
+                    prop_assert!(jac[i][j] >= -1e-12, "{:?} {:?} J[{}][{}] = {}", g, scheme, i, j, jac[i][j]);
                 }
             }
         }
-        // Hyperbolic: rows of J sum to −∂Area/∂u_i < 0 (Σθ = π − Area, J symmetric), so the
-        // face's Newton block −J is strictly diagonally dominant, i.e. positive definite.
-        if g == Geometry::Hyperbolic && scheme != PackingScheme::InversiveDistance {
-            for i in 0..3 {
-                let row: f64 = jac[i].iter().sum();
-                let fd_row: f64 = fd[i].iter().sum();
-                prop_assert!(row < 0.0 && fd_row < 0.0, "H² row {} sums to {} (fd {})", i, row, fd_row);
-            }
+    }
+    // Hyperbolic: rows of J sum to −∂Area/∂u_i < 0 (Σθ = π − Area, J symmetric), so the
+    // face's Newton block −J is strictly diagonally dominant, i.e. positive definite.
+    if g == Geometry::Hyperbolic && scheme != PackingScheme::InversiveDistance {
+        for i in 0..3 {
+            let row: f64 = jac[i].iter().sum();
+            let fd_row: f64 = fd[i].iter().sum();
+            prop_assert!(row < 0.0 && fd_row < 0.0, "H² row {} sums to {} (fd {})", i, row, fd_row);
         }
     }
+    Ok(())
+}
+
+/// The case CI's unseeded proptest drew on 2026-12-24: angles near 3 rad, where the
+/// second-order difference quotient was 1.4e-4 off an exact Jacobian entry of 46.88.
+#[test]
+fn spherical_inversive_distance_jacobian_regression() {
+    let r = [0.8216195866366214, 0.8540790047151836, 0.9162412280083406];
+    let eta = [1.4999686706420747, 0.4546703836817787, 2.4939221550085096];
+    jacobian_vs_differences(Geometry::Spherical, PackingScheme::InversiveDistance, r, eta).unwrap();
 }
 
 // ------------------------------------------------------------------------------------------
@@ -692,7 +725,7 @@ fn qc_eta_round_trip(gi: u8, a: f64, b: f64, e: f64) -> bool {
 
 #[test]
 fn quickcheck_edge_length_eta_round_trip() {
-    quickcheck::QuickCheck::new().tests(500).quickcheck(qc_eta_round_trip as fn(u8, f64, f64, f64) -> bool);
+    support_seed::quickcheck(500, 10_000, 0xc05_0005).quickcheck(qc_eta_round_trip as fn(u8, f64, f64, f64) -> bool);
 }
 
 proptest! {

@@ -2,13 +2,13 @@
 //!
 //! Properties are checked with both proptest (seeded) and quickcheck (seeded); decisions are
 //! compared with an MPFR oracle at ≥ 512 bits.
+mod support_seed;
 use conformal::exact::mpfr::{certified_sign, mpfr_sign, ErrF64, MpInterval, PRECISIONS};
 use conformal::exact::{Sign, Stage};
 use conformal::hyperbolic::cross_ratio::{cross_ratio_ball, cross_ratio_c64, point_from_cross_ratio};
 use conformal::hyperbolic::poincare::{checked_distance, exp0, log0, one_minus_norm_sqr};
 use conformal::hyperbolic::*;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
 use quickcheck::{Arbitrary, Gen, QuickCheck, TestResult};
 use rug::float::Round;
 use rug::{Complex, Float};
@@ -19,16 +19,11 @@ use std::f64::consts::PI;
 // ------------------------------------------------------------------------------------------
 
 fn cfg(cases: u32, seed: u64) -> ProptestConfig {
-    ProptestConfig {
-        cases,
-        rng_seed: RngSeed::Fixed(seed),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
+    support_seed::proptest_cfg(cases, seed)
 }
 
 fn qc(tests: u64, seed: u64) -> QuickCheck {
-    QuickCheck::new().tests(tests).max_tests(tests * 20).rng(Gen::from_size_and_seed(100, seed))
+    support_seed::quickcheck(tests, tests * 20, seed)
 }
 
 fn c(re: f64, im: f64) -> C64 {

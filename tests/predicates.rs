@@ -5,6 +5,7 @@
 //! configurations (collinear / coplanar / cocircular points rounded to f64 and then moved by a
 //! few ulps, points on lines with huge or tiny coordinates, mixed magnitudes). Every property
 //! asserts zero wrong signs.
+mod support_seed;
 use conformal::exact::{
     self, det2_sign, incircle, incircle_checked, incircle_staged, orient2d, orient2d_checked,
     orient2d_staged, orient3d, orient3d_checked, orient3d_staged, sign_norm2_minus_one,
@@ -14,7 +15,7 @@ use conformal::exact::{
 use num_rational::BigRational;
 use num_traits::{Signed, Zero};
 use proptest::prelude::*;
-use quickcheck::{Arbitrary, Gen, QuickCheck};
+use quickcheck::{Arbitrary, Gen};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -454,7 +455,7 @@ fn case_tri(kind: u8, rng: &mut ChaCha8Rng) -> (P3, P3, P3) {
 // ---------------------------------------------------------------------------------------
 
 fn cfg() -> ProptestConfig {
-    ProptestConfig { cases: CASES, failure_persistence: None, ..ProptestConfig::default() }
+    support_seed::proptest_cfg(CASES, 0x9ed_0001)
 }
 
 proptest! {
@@ -561,7 +562,7 @@ impl Arbitrary for Seeded {
 }
 
 fn qc(f: fn(Seeded) -> bool) {
-    QuickCheck::new().tests(CASES as u64).max_tests(CASES as u64 * 2).quickcheck(f);
+    support_seed::quickcheck(CASES as u64, CASES as u64 * 2, 0x9ed_0002).quickcheck(f);
 }
 
 #[test]
