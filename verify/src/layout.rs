@@ -192,7 +192,7 @@ pub fn disk_edge_length_mismatches(points: &[[f64; 2]], triangles: &[[u32; 3]], 
             };
             let abs = (d - target).abs();
             let rel_raw = abs / target;
-            let rel_res = if !ulps.is_empty() { (abs - f64::EPSILON * (u(a) * resolution[a] + u(b) * resolution[b])).max(0.0) / target } else { rel_raw };
+            let rel_res = if !ulps.is_empty() { beyond(abs, f64::EPSILON * (u(a) * resolution[a] + u(b) * resolution[b]), target) } else { rel_raw };
             for (out, rel) in [(&mut raw, rel_raw), (&mut resolved, rel_res)] {
                 if worse(abs, out.max_abs) {
                     out.max_abs = abs;
@@ -220,6 +220,18 @@ pub fn disk_edge_length_mismatches(points: &[[f64; 2]], triangles: &[[u32; 3]], 
         }
     }
     DiskMismatches { raw, resolved, max_units: units }
+}
+
+/// `max(|d − l| − floor, 0) / l`, NaN where `|d − l|` or the floor is (a side that could not be
+/// measured, or a point on or outside the circle, whose allowance is `0 · ∞`): `f64::max`
+/// would turn such a NaN into 0, a pass.
+fn beyond(abs: f64, floor: f64, target: f64) -> f64 {
+    let x = abs - floor;
+    if x.is_nan() {
+        f64::NAN
+    } else {
+        x.max(0.0) / target
+    }
 }
 
 fn mismatch_beyond(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[[f64; 3]], ulps: &[f64]) -> LengthMismatch {
@@ -253,7 +265,7 @@ fn mismatch_beyond(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[
                     Placement::Disk(p) => f64::EPSILON * (u(a) * disk_resolution(p[a]) + u(b) * disk_resolution(p[b])),
                     _ => 0.0,
                 };
-                (abs - floor).max(0.0) / target
+                beyond(abs, floor, target)
             } else {
                 abs / target
             };
@@ -336,9 +348,32 @@ mod tests {
         assert_eq!(bits(&dm3.raw), bits(&edge_length_mismatch(Placement::Disk(&moved), &tris, &lens)));
         assert_eq!(bits(&dm3.resolved), bits(&edge_length_mismatch_resolved(Placement::Disk(&moved), &tris, &lens, &ulps)));
         assert!(dm3.raw.error.is_some());
+        assert!(dm3.resolved.error.is_some(), "a point on the circle passed the resolved figure: {:?}", dm3.resolved);
         let far = vec![[0u32, 1, 99]];
         let dm4 = disk_edge_length_mismatches(&pts, &far, &lens[..1], &ulps);
         assert_eq!(bits(&dm4.resolved), bits(&edge_length_mismatch_resolved(Placement::Disk(&pts), &far, &lens[..1], &ulps)));
+    }
+
+    #[test]
+    fn resolved_mismatch_fails_a_side_it_cannot_measure() {
+        // A NaN coordinate or a point on the circle makes the side's distance NaN or ∞ and its
+        // allowance 0·∞: the resolved figure must fail there, as the raw one does (f64::max
+        // once turned that NaN into 0, a pass).
+        let good = [[0.1, 0.0], [0.0, 0.1], [-0.1, 0.0]];
+        let t = [[0u32, 1, 2]];
+        let ls = [[disk_distance(good[1], good[2]), disk_distance(good[2], good[0]), disk_distance(good[0], good[1])]];
+        let ok = edge_length_mismatch_resolved(Placement::Disk(&good), &t, &ls, &[16.0; 3]);
+        assert!(ok.error.is_none() && ok.max_rel < 1e-14, "{ok:?}");
+        for bad in [[f64::NAN, 0.0], [1.0, 0.0], [0.0, -2.0]] {
+            let mut p = good;
+            p[1] = bad;
+            for ulps in [&[16.0; 3][..], &[0.0; 3][..]] {
+                let one = edge_length_mismatch_resolved(Placement::Disk(&p), &t, &ls, ulps);
+                assert!(one.error.is_some() && one.max_rel == crate::UNBOUNDED, "{bad:?} ulps {ulps:?}: {one:?}");
+                let both = disk_edge_length_mismatches(&p, &t, &ls, ulps);
+                assert!(both.resolved.error.is_some() && both.raw.error.is_some(), "{bad:?}: {both:?}");
+            }
+        }
     }
 
     #[test]
