@@ -220,6 +220,66 @@ pub fn hp_round(x: &HpMatrix) -> Option<Mobius> {
     Mobius::new(f(&x[0]), f(&x[1]), f(&x[2]), f(&x[3])).ok()
 }
 
+/// The SU(1,1) form `[[α, β], [β̄, ᾱ]]/√(|α|² − |β|²)` of an approximate disk automorphism
+/// (as [`su11_projection`], sign fixed first), formed and normalised in [`HP_BITS`]-bit
+/// arithmetic: returns the normalised 256-bit matrix and its f64 rounding (α and β correctly
+/// rounded, stored in exact SU(1,1) form). [`su11_projection`] of the f64-rounded matrix would
+/// instead cancel `ε·E²` in `|α|² − |β|²` for entries `E` (2.6e-3 at `E` = 4.9e6, a boundary
+/// class of length 25.5 read 25.5076 for 25.5114), and fails once `E` passes ~1e8. `None`
+/// unless `|α| > |β|` in 256-bit.
+pub fn hp_su11(x: &HpMatrix) -> Option<(HpMatrix, Mobius)> {
+    let c = |z: &rug::Complex| rug::Complex::with_val(HP_BITS, z);
+    let conj = |z: &rug::Complex| rug::Complex::with_val(HP_BITS, z.conj_ref());
+    let (mut a, mut b, mut cc, mut d) = (c(&x[0]), c(&x[1]), c(&x[2]), c(&x[3]));
+    let plus = rug::Complex::with_val(HP_BITS, &d + &conj(&a));
+    let minus = rug::Complex::with_val(HP_BITS, &d - &conj(&a));
+    if rug::Float::with_val(HP_BITS, plus.abs_ref()) < rug::Float::with_val(HP_BITS, minus.abs_ref()) {
+        a = -a;
+        b = -b;
+        cc = -cc;
+        d = -d;
+    }
+    let al = rug::Complex::with_val(HP_BITS, &a + &conj(&d)) / 2u32;
+    let be = rug::Complex::with_val(HP_BITS, &b + &conj(&cc)) / 2u32;
+    // `norm` is |z|², so q = |α|² − |β|²
+    let q = rug::Float::with_val(HP_BITS, al.norm_ref()) - rug::Float::with_val(HP_BITS, be.norm_ref());
+    if !(q.is_finite() && q > 0) {
+        return None;
+    }
+    let k = q.sqrt().recip();
+    let al = rug::Complex::with_val(HP_BITS, &al * &k);
+    let be = rug::Complex::with_val(HP_BITS, &be * &k);
+    let f = |z: &rug::Complex| C64::new(z.real().to_f64(), z.imag().to_f64());
+    let (fa, fb) = (f(&al), f(&be));
+    if !(fa.re.is_finite() && fa.im.is_finite() && fb.re.is_finite() && fb.im.is_finite()) {
+        return None;
+    }
+    let hm = [c(&al), c(&be), conj(&be), conj(&al)];
+    Some((hm, Mobius::from_normalized_unchecked(fa, fb, fb.conj(), fa.conj())))
+}
+
+/// A hyperbolic deck generator from its normalised 256-bit SU(1,1) matrix `h` (see
+/// [`hp_su11`]): the trace `2 Re α` and the translation length `2 acosh(|tr|/2)` from the
+/// 256-bit entries, the certified type and the axis of the f64 rounding `map`.
+fn analyse_hp(k: usize, h: &HpMatrix, map: Mobius) -> DeckGenerator {
+    let tr = rug::Float::with_val(HP_BITS, h[0].real() * 2u32);
+    let t = tr.to_f64();
+    let half = rug::Float::with_val(HP_BITS, tr.abs_ref()) / 2u32;
+    let len = if half > 1 { rug::Float::with_val(HP_BITS, half.acosh_ref()).to_f64() * 2.0 } else { 0.0 };
+    let kind = map.classify().kind;
+    DeckGenerator {
+        loop_index: k,
+        map,
+        trace: t,
+        trace_imag: 0.0,
+        kind,
+        translation_length: if kind == MobiusKind::Hyperbolic { len } else { 0.0 },
+        translation: [0.0, 0.0],
+        rotation: 0.0,
+        axis: axis(&map),
+    }
+}
+
 /// The entries of `x` rounded to double-double (`[hi, lo]`, `hi + lo` per real and imaginary
 /// part; `None` if one is not finite), for verify's double-double consistency check.
 pub fn hp_round_dd(x: &HpMatrix) -> Option<[[[f64; 2]; 4]; 2]> {
@@ -1009,6 +1069,7 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
     let mut boundary_lengths = Vec::new();
     if g == Geometry::Hyperbolic && !layout.generators.boundary_loops.is_empty() {
         let tree = &layout.generators.tree;
+        let mut boundary_dd: Vec<[[[f64; 2]; 4]; 2]> = Vec::new();
         for (j, bl) in layout.generators.boundary_loops.iter().enumerate() {
             if bl.is_empty() || bl.iter().any(|h| h.idx() >= mesh.n_halfedges()) {
                 return Err(FuchsianError::Inconsistent(format!("boundary loop {j} is empty or out of range")));
@@ -1030,21 +1091,42 @@ pub fn deck_group(layout: &Layout, params: &FuchsianParams) -> Result<(DeckGroup
                 for x in xs {
                     d = hp_mul(&d, &hp_pairing(x)?);
                 }
-                hp_round(&d)
+                Some(d)
             });
             let Some(d) = d else {
                 return Err(FuchsianError::Inconsistent(format!("boundary loop {j} does not give a closed loop at the root")));
             };
-            let Some(x) = analyse(j, d, g, params.rotation_tolerance) else {
+            // normalised to SU(1,1) in 256-bit, then rounded once: a long boundary's class has
+            // entries ≥ cosh(L/2) (and e^R more for an axis at distance R), and an f64
+            // projection would cancel ε·E² of its determinant
+            let Some((dh, dm)) = hp_su11(&d) else {
                 return Err(FuchsianError::Inconsistent(format!("boundary generator {j} is not an isometry")));
             };
+            let x = analyse_hp(j, &dh, dm);
+            let Some(dd) = hp_round_dd(&dh) else {
+                return Err(FuchsianError::Inconsistent(format!("boundary generator {j} is not finite")));
+            };
+            boundary_dd.push(dd);
             boundary_lengths.push(bl.iter().map(|&h| layout.lengths.get(mesh.edge(h).idx()).copied().unwrap_or(f64::NAN)).sum::<f64>());
             boundary_generators.push(x);
             boundary_lassos.push(lp);
         }
         let bm: Vec<[[f64; 2]; 4]> = boundary_generators.iter().map(|x| to_pairs(&x.map)).collect();
+        // the gate on the double-double generators (the 256-bit products rounded twice): the
+        // f64 ones are correctly rounded, but their determinant is then 1 ± ε·E², which the
+        // check's normalisation would read as length; the f64 figure stays a measurement
         report.push_check(
-            verify::pants::boundary_holonomy_lengths(&bm, &boundary_lengths, BOUNDARY_HOLONOMY_TOLERANCE).because(BOUNDARY_HOLONOMY_REASON),
+            verify::pants::boundary_holonomy_lengths_dd(&boundary_dd, &boundary_lengths, BOUNDARY_HOLONOMY_TOLERANCE).because(BOUNDARY_HOLONOMY_REASON),
+        );
+        report.measure(
+            "boundary_holonomy_length_f64",
+            verify::pants::boundary_holonomy_lengths(&bm, &boundary_lengths, BOUNDARY_HOLONOMY_TOLERANCE).value,
+            "the same check on the boundary generators rounded to f64 (the gate uses double-double): their rounding, ε·E² of the determinant",
+        );
+        report.measure(
+            "boundary_generator_entry_max",
+            bm.iter().flatten().map(|z| z[0].abs().max(z[1].abs())).fold(0.0f64, f64::max),
+            "largest entry of a boundary generator in the root frame (at least cosh(L/2) for a boundary of length L)",
         );
         let mut hc = verify::fuchsian::generators_hyperbolic(&bm).because(
             "the class of a geodesic boundary loop of a hyperbolic surface is hyperbolic (exact decision, count must be 0)",

@@ -64,7 +64,7 @@ use super::fuchsian::{from_c, to_c, C64};
 use crate::hyperbolic::cosine_law::{angles_from_lengths, CosineLawError, Geometry};
 use crate::report::{Check, CheckPolicy, Report};
 use crate::topology::cut::{fundamental_domain_from, Sliced};
-use crate::topology::tree_cotree::{generators, Generators};
+use crate::topology::tree_cotree::{generators_with, Generators};
 use crate::topology::TopologyError;
 use crate::{FaceId, HalfEdgeMesh, HalfedgeId, VertexId};
 use std::collections::VecDeque;
@@ -170,11 +170,30 @@ pub struct LayoutParams {
     pub length_tolerance: f64,
     /// What a failed check does (see [`crate::report`]).
     pub policy: CheckPolicy,
+    /// How a genus-0 surface with several boundary loops is cut open (default
+    /// [`DomainCut::Comb`]; closed surfaces and genus ≥ 1 are cut the same way by both).
+    pub cut: DomainCut,
+}
+
+/// The cut graph of a genus-0 surface with `b ≥ 2` boundary loops (see
+/// [`crate::topology::cut::cut_graph`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DomainCut {
+    /// Every loop joined to the longest by its shortest interior path
+    /// ([`crate::topology::tree_cotree::boundary_comb`]): the root stays inside the domain,
+    /// which is compact around it (conte69 cut along 20 landmarks: root frame reaches 9.0 in
+    /// hyperbolic distance, side pairings ≤ 2.6e3).
+    #[default]
+    Comb,
+    /// The tree paths joining every loop through the root (the construction before the comb,
+    /// kept to measure it): the root sits at a corner of the domain and its far copies lie
+    /// beyond whole subtrees of loops (conte69, 20 landmarks: 23.2, side pairings 4e9).
+    TreePaths,
 }
 
 impl Default for LayoutParams {
     fn default() -> Self {
-        LayoutParams { first_face: None, root: None, length_tolerance: 1e-9, policy: CheckPolicy::Gate }
+        LayoutParams { first_face: None, root: None, length_tolerance: 1e-9, policy: CheckPolicy::Gate, cut: DomainCut::Comb }
     }
 }
 
@@ -495,7 +514,7 @@ pub fn layout(
         face_t.push(t);
     }
     let t_angles = lap();
-    let gens = generators(mesh, lengths, params.root)?;
+    let gens = generators_with(mesh, lengths, params.root, params.cut == DomainCut::Comb)?;
     let t_generators = lap();
     let sliced = fundamental_domain_from(mesh, &gens)?;
     let t_cut = lap();

@@ -233,7 +233,9 @@ pub fn uniformize(
         // run leniently: their checks are gated below, with the flow's, by the caller's policy
         let lp = |root| LayoutParams { root: Some(root), policy: crate::report::CheckPolicy::Lenient, ..Default::default() };
         let fp = FuchsianParams { policy: crate::report::CheckPolicy::Lenient, ..Default::default() };
-        let root0 = crate::topology::tree_cotree::central_root(mesh);
+        // genus 0 with several boundary loops: central in the (comb-cut) domain for the final
+        // metric; every other surface: `central_root` as before
+        let root0 = crate::topology::tree_cotree::central_root_in(mesh, ricci.lengths.as_slice());
         let (lay, lrep) = report.timed("layout", || layout(mesh, ricci.lengths.as_slice(), geometry, &lp(root0)))?;
         let (grp, grep) = report.timed("deck_group", || deck_group(&lay, &fp))?;
         let mut best = (lay, lrep, grp, grep);

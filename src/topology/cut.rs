@@ -189,6 +189,10 @@ pub fn slice_along_loops(mesh: &HalfEdgeMesh, loops: &[Vec<HalfedgeId>]) -> Resu
 /// * Closed surfaces of genus ≥ 1: exactly the union of the edges of the `2g` genus loops
 ///   (stems to the root included), so each generator and its inverse lie on the boundary
 ///   of the fundamental domain.
+/// * Genus 0 with several boundary loops: the comb [`Generators::boundary_cuts`] (every loop
+///   joined to the longest by its shortest interior path,
+///   [`super::tree_cotree::boundary_comb`]), not paths through the root: the root stays
+///   inside the domain, which is then compact around it (when no comb exists, as below).
 /// * Surfaces with boundary: the genus loops plus tree paths joining every boundary loop to
 ///   the rest. If a genus loop cannot be cut without disconnecting the domain (it touches
 ///   a boundary loop at two separate places), some of its edges stay uncut; the count is
@@ -219,6 +223,25 @@ pub fn cut_graph_with_report(mesh: &HalfEdgeMesh, gens: &Generators) -> Result<(
     }
     for h in gens.tree.parent.iter().flatten() {
         check_ids(mesh, &[*h])?;
+    }
+    // genus 0 with several boundary loops: the comb of shortest interior paths to the base
+    // loop (see `tree_cotree::boundary_comb`), so the domain is compact around its root
+    if gens.genus_loops.is_empty() && !gens.boundary_cuts.is_empty() {
+        let mut cutset = Vec::new();
+        for p in &gens.boundary_cuts {
+            check_ids(mesh, p)?;
+            cutset.extend(p.iter().map(|&h| mesh.edge(h)).filter(|&e| !mesh.is_boundary_edge(e)));
+        }
+        cutset.sort_unstable();
+        cutset.dedup();
+        let mut report = Report::new("cut_graph");
+        report.note(format!(
+            "{} interior edges in the cut graph: the comb of {} paths to boundary loop {}",
+            cutset.len(),
+            gens.boundary_cuts.len(),
+            gens.comb_base.map(|b| b.to_string()).unwrap_or_else(|| "?".into())
+        ));
+        return Ok((cutset, report));
     }
     let in_tree = gens.tree.edge_mask(mesh);
     // class 0: neither tree nor loop; 1: tree, not loop (deepest first); 2: loop

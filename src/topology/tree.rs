@@ -123,10 +123,70 @@ pub fn shortest_path_tree_with(
     root: VertexId,
     opts: &TreeOptions,
 ) -> Result<SpanningTree, TopologyError> {
+    let f = shortest_path_forest_with(mesh, lengths, &[root], opts)?;
+    Ok(SpanningTree { root, parent: f.parent, dist: f.dist, order: f.order })
+}
+
+/// A shortest-path forest grown from several sources at once (each at distance 0): for every
+/// reached vertex the half-edge from its parent, its distance to the nearest source, and the
+/// number of boundary vertices its path passes through (with [`TreeOptions::avoid_boundary`];
+/// the sources and the path's end do not count).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShortestPathForest {
+    /// The sources (distance 0, no parent), as given.
+    pub sources: Vec<VertexId>,
+    /// For each vertex, the half-edge from its parent to it; `None` for the sources and for
+    /// unreached vertices.
+    pub parent: Vec<Option<HalfedgeId>>,
+    /// Length of each vertex's forest path to its source (`f64::INFINITY` when not reached).
+    pub dist: Vec<f64>,
+    /// Boundary vertices each vertex's path passes through (the first key of the
+    /// lexicographic cost; always 0 without `avoid_boundary`); `u32::MAX` when not reached.
+    pub through_boundary: Vec<u32>,
+    /// The reached vertices in the order they were settled.
+    pub order: Vec<VertexId>,
+}
+
+impl ShortestPathForest {
+    /// The half-edges of the forest path from `v` to its source, consecutive head to tail
+    /// (`tail(first) == v`, `head(last)` a source). Empty for a source or an unreached vertex.
+    pub fn path_to_source(&self, mesh: &HalfEdgeMesh, v: VertexId) -> Vec<HalfedgeId> {
+        let mut out = Vec::new();
+        let mut cur = v;
+        for _ in 0..self.parent.len() {
+            match self.parent.get(cur.idx()) {
+                Some(Some(h)) if h.idx() < mesh.n_halfedges() => {
+                    out.push(mesh.twin(*h));
+                    cur = mesh.tail(*h);
+                }
+                _ => break,
+            }
+        }
+        if !self.sources.contains(&cur) {
+            out.clear();
+        }
+        out
+    }
+}
+
+/// [`shortest_path_tree_with`] from several sources (Dijkstra with every source at distance
+/// 0: the forest of shortest paths to the nearest source). With one source it is exactly
+/// [`shortest_path_tree_with`] (same parents, distances and order). Deterministic as that one;
+/// duplicate sources are ignored.
+pub fn shortest_path_forest_with(
+    mesh: &HalfEdgeMesh,
+    lengths: &[f64],
+    sources: &[VertexId],
+    opts: &TreeOptions,
+) -> Result<ShortestPathForest, TopologyError> {
     check_lengths(mesh, lengths)?;
     let n = mesh.n_vertices();
-    if root.idx() >= n {
-        return Err(TopologyError::InvalidVertex { vertex: root.idx(), n_vertices: n });
+    let mut is_source = vec![false; n];
+    for &s in sources {
+        if s.idx() >= n {
+            return Err(TopologyError::InvalidVertex { vertex: s.idx(), n_vertices: n });
+        }
+        is_source[s.idx()] = true;
     }
     let mut hops = vec![u32::MAX; n];
     let mut dist = vec![f64::INFINITY; n];
@@ -134,9 +194,14 @@ pub fn shortest_path_tree_with(
     let mut done = vec![false; n];
     let mut order = Vec::with_capacity(n);
     let mut heap = BinaryHeap::new();
-    hops[root.idx()] = 0;
-    dist[root.idx()] = 0.0;
-    heap.push(Key { hops: 0, dist: 0.0, v: root.0 });
+    for &s in sources {
+        if hops[s.idx()] == 0 {
+            continue;
+        }
+        hops[s.idx()] = 0;
+        dist[s.idx()] = 0.0;
+        heap.push(Key { hops: 0, dist: 0.0, v: s.0 });
+    }
     while let Some(Key { hops: ku, dist: du, v }) = heap.pop() {
         let u = v as usize;
         if done[u] || ku != hops[u] || du != dist[u] {
@@ -145,7 +210,7 @@ pub fn shortest_path_tree_with(
         done[u] = true;
         order.push(VertexId(v));
         let uv = VertexId(v);
-        let through = u32::from(opts.avoid_boundary && uv != root && mesh.is_boundary_vertex(uv));
+        let through = u32::from(opts.avoid_boundary && !is_source[u] && mesh.is_boundary_vertex(uv));
         // all outgoing half-edges, the boundary one of a boundary vertex included
         let mut out: Vec<HalfedgeId> = mesh.outgoing(uv).collect();
         if mesh.is_boundary_vertex(uv) {
@@ -177,5 +242,5 @@ pub fn shortest_path_tree_with(
             }
         }
     }
-    Ok(SpanningTree { root, parent, dist, order })
+    Ok(ShortestPathForest { sources: sources.to_vec(), parent, dist, through_boundary: hops, order })
 }

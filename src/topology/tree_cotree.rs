@@ -21,7 +21,7 @@
 //! vertex are taken into `T*` first, so generators leave the boundary only where the
 //! interior cannot close them.
 use super::loops::{check_loop, integer_determinant, intersection_matrix, simple_cycle};
-use super::tree::{shortest_path_tree_with, SpanningTree, TreeOptions};
+use super::tree::{shortest_path_forest_with, shortest_path_tree_with, SpanningTree, TreeOptions};
 use super::{check_lengths, TopologyError};
 use crate::report::{Check, Report};
 use crate::{EdgeId, HalfEdgeMesh, HalfedgeId, VertexId};
@@ -48,6 +48,15 @@ pub struct Generators {
     pub boundary_loops: Vec<Vec<HalfedgeId>>,
     /// The primal spanning tree `T`.
     pub tree: SpanningTree,
+    /// Genus 0 with `b ≥ 2` boundary loops: the *comb* that [`crate::topology::cut::cut_graph`]
+    /// cuts along instead of tree paths through the root ([`boundary_comb`]): for every
+    /// boundary loop but the base one, the shortest path through the interior from it to the
+    /// base loop, as half-edges from the loop's vertex to the base loop. Empty otherwise (and
+    /// when no such comb exists; then the cut graph is the tree paths, see there).
+    pub boundary_cuts: Vec<Vec<HalfedgeId>>,
+    /// The base boundary loop of [`Generators::boundary_cuts`] (index into
+    /// [`Generators::boundary_loops`]); `None` when there is no comb.
+    pub comb_base: Option<usize>,
     /// Checks: loop count = 2g, every loop closed, intersection form of the loops
     /// unimodular (`|det| = 1`, i.e. the loops are a basis of `H₁`; run for `2g ≤ 64`).
     pub report: Report,
@@ -146,6 +155,88 @@ pub fn central_root(mesh: &HalfEdgeMesh) -> VertexId {
     order_m.into_iter().find(|&v| !mesh.is_boundary_vertex(v)).unwrap_or(mid)
 }
 
+/// Sweeps of the centre refinement of [`central_root_in`] (each: two shortest-path searches).
+pub const CENTRE_SWEEPS: usize = 6;
+
+/// A tree–cotree root central in the *fundamental domain* for the metric `lengths`, where
+/// that domain does not depend on the root: a genus-0 surface with `b ≥ 2` boundary loops,
+/// cut along its [`boundary_comb`]. The root is the interior vertex of the domain (off the
+/// comb and the boundary) of smallest eccentricity found by refining a far-point set (start at
+/// [`central_root`]; repeatedly add the vertex farthest from the current centre to the set
+/// and move the centre to the vertex minimising its largest distance to the set; keep the
+/// centre of smallest eccentricity seen; [`CENTRE_SWEEPS`] sweeps), in the domain's own path
+/// metric (shortest paths that do not cross the comb). The deck group's side pairings are
+/// evaluated in the root's frame, with entries ~`e^R/4` for copies at distance `R` from the
+/// root: a central root keeps `R` near the domain's radius.
+///
+/// Every other surface (closed, genus ≥ 1, a disk, no comb, bad lengths): exactly
+/// [`central_root`] (combinatorial), so their results do not change. Deterministic.
+pub fn central_root_in(mesh: &HalfEdgeMesh, lengths: &[f64]) -> VertexId {
+    central_root_in_with(mesh, lengths, CENTRE_SWEEPS).0
+}
+
+/// [`central_root_in`] with `sweeps` refinement sweeps (0: the copy of [`central_root`] when
+/// it is inside the domain); also returns the root's eccentricity in the domain's path metric
+/// (`NaN` where [`central_root`] is returned unchanged).
+pub fn central_root_in_with(mesh: &HalfEdgeMesh, lengths: &[f64], sweeps: usize) -> (VertexId, f64) {
+    let hop = central_root(mesh);
+    let hop_nan = (hop, f64::NAN);
+    if mesh.genus() != Some(0) || mesh.boundary_loops().len() < 2 || check_lengths(mesh, lengths).is_err() {
+        return hop_nan;
+    }
+    let Ok(Some(comb)) = boundary_comb(mesh, lengths) else { return hop_nan };
+    let mut edges: Vec<EdgeId> = comb.paths.iter().flatten().map(|&h| mesh.edge(h)).collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let Ok(sl) = super::cut::slice(mesh, &edges) else { return hop_nan };
+    let sm = &sl.mesh;
+    let sll: Vec<f64> = sl.edge_to_original.iter().map(|e| lengths[e.idx()]).collect();
+    let n = sm.n_vertices();
+    let interior: Vec<bool> = (0..n).map(|v| !sm.is_boundary_vertex(VertexId::from_idx(v))).collect();
+    let dist = |s: usize| -> Option<Vec<f64>> {
+        super::tree::shortest_path_forest_with(sm, &sll, &[VertexId::from_idx(s)], &TreeOptions::default()).ok().map(|f| f.dist)
+    };
+    let farthest = |d: &[f64]| -> (usize, f64) {
+        let mut best = (0usize, f64::NEG_INFINITY);
+        for (v, &x) in d.iter().enumerate() {
+            if x > best.1 {
+                best = (v, x);
+            }
+        }
+        best
+    };
+    let Some(mut c) = (0..n).find(|&v| sl.to_original[v] == hop && interior[v]).or_else(|| interior.iter().position(|&b| b)) else {
+        return hop_nan;
+    };
+    let mut far_max = vec![0.0f64; n];
+    let mut set: Vec<usize> = Vec::new();
+    let mut best = (f64::INFINITY, c);
+    for _ in 0..=sweeps {
+        let Some(dc) = dist(c) else { return hop_nan };
+        let (f, ecc) = farthest(&dc);
+        if !ecc.is_finite() {
+            return hop_nan;
+        }
+        if ecc < best.0 {
+            best = (ecc, c);
+        }
+        if set.contains(&f) || set.len() == sweeps {
+            break;
+        }
+        set.push(f);
+        let Some(df) = dist(f) else { return hop_nan };
+        for (m, &x) in far_max.iter_mut().zip(&df) {
+            *m = m.max(x);
+        }
+        let next = (0..n).filter(|&v| interior[v]).min_by(|&a, &b| far_max[a].total_cmp(&far_max[b]).then(a.cmp(&b)));
+        match next {
+            Some(v) => c = v,
+            None => break,
+        }
+    }
+    (sl.to_original[best.1], best.0)
+}
+
 /// Map each boundary half-edge (no face) to the index of its boundary loop.
 pub(crate) fn boundary_loop_of(mesh: &HalfEdgeMesh) -> Vec<u32> {
     let nint = mesh.n_interior_halfedges();
@@ -172,6 +263,13 @@ pub(crate) fn boundary_loop_of(mesh: &HalfEdgeMesh) -> Vec<u32> {
 /// Deterministic: Kruskal sorts dual edges by (touches boundary, weight) descending, ties
 /// by edge id.
 pub fn generators(mesh: &HalfEdgeMesh, lengths: &[f64], root: Option<VertexId>) -> Result<Generators, TopologyError> {
+    generators_with(mesh, lengths, root, true)
+}
+
+/// [`generators`], with the genus-0 [`boundary_comb`] only when `comb` is true (false: no
+/// [`Generators::boundary_cuts`], so the cut graph joins the boundary loops by tree paths
+/// through the root, the construction before the comb).
+pub fn generators_with(mesh: &HalfEdgeMesh, lengths: &[f64], root: Option<VertexId>, comb: bool) -> Result<Generators, TopologyError> {
     if mesh.n_components() != 1 {
         return Err(TopologyError::NotConnected(mesh.n_components()));
     }
@@ -264,6 +362,24 @@ pub fn generators(mesh: &HalfEdgeMesh, lengths: &[f64], root: Option<VertexId>) 
         "root {root}, genus {g}, {nb} boundary loops, tree {}",
         if has_boundary { "avoiding boundary vertices" } else { "of shortest paths" }
     ));
+    let (comb_base, boundary_cuts) = if comb && g == 0 && nb >= 2 {
+        match boundary_comb(mesh, lengths)? {
+            Some(c) => {
+                report.note(format!(
+                    "genus 0 with {nb} boundary loops: cut along the comb of {} shortest interior paths to boundary loop {} (the longest)",
+                    c.paths.len(),
+                    c.base
+                ));
+                (Some(c.base), c.paths)
+            }
+            None => {
+                report.note("genus 0: no comb of disjoint interior paths to the longest boundary loop; cut along tree paths");
+                (None, Vec::new())
+            }
+        }
+    } else {
+        (None, Vec::new())
+    };
     Ok(Generators {
         root,
         genus_loops,
@@ -271,6 +387,81 @@ pub fn generators(mesh: &HalfEdgeMesh, lengths: &[f64], root: Option<VertexId>) 
         generator_edges,
         boundary_loops: mesh.boundary_loops().to_vec(),
         tree,
+        boundary_cuts,
+        comb_base,
         report,
     })
+}
+
+/// The comb of [`boundary_comb`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundaryComb {
+    /// The base loop (index into [`HalfEdgeMesh::boundary_loops`]).
+    pub base: usize,
+    /// One path per other boundary loop, in loop order: half-edges from the loop's vertex
+    /// nearest the base loop to a base-loop vertex, through interior vertices only.
+    pub paths: Vec<Vec<HalfedgeId>>,
+    /// The length of each path in the given metric.
+    pub lengths: Vec<f64>,
+}
+
+/// The cut of a genus-0 surface with `b ≥ 2` boundary loops used for its fundamental domain:
+/// the base loop is the longest (in `lengths`; ties: the first), and every other loop is
+/// joined to it by its shortest path through the interior (a multi-source shortest-path
+/// forest grown from the base loop's vertices, [`TreeOptions::avoid_boundary`], from the
+/// loop's vertex nearest the base loop, ties by vertex id). The paths lie in one forest, so
+/// they never cross (they may merge), and the surface cut along them is a disk whose side
+/// pairings each go round the loops beyond one path (one loop where the paths do not merge).
+///
+/// Why not tree paths through the root (the cut of surfaces of genus ≥ 1): those join every
+/// loop through the root, which then sits at a corner of the domain, and the domain's far
+/// side lies beyond whole subtrees of loops: on conte69 cut along 20 landmarks the root
+/// frame's farthest copy was at hyperbolic distance 23.2 (side pairings with entries 4e9,
+/// beyond f64's SU(1,1) rounding); with the comb and a central root 10–11.
+///
+/// `None` when some loop cannot be joined without passing through a vertex of a third loop
+/// (or is not reached): the paths would then not cut the surface into a disk.
+pub fn boundary_comb(mesh: &HalfEdgeMesh, lengths: &[f64]) -> Result<Option<BoundaryComb>, TopologyError> {
+    check_lengths(mesh, lengths)?;
+    let loops = mesh.boundary_loops();
+    if loops.len() < 2 {
+        return Ok(None);
+    }
+    let len = |bl: &[HalfedgeId]| -> f64 { bl.iter().map(|&h| lengths[mesh.edge(h).idx()]).sum() };
+    let mut base = 0usize;
+    let mut best = len(&loops[0]);
+    for (i, bl) in loops.iter().enumerate().skip(1) {
+        let l = len(bl);
+        if l > best {
+            best = l;
+            base = i;
+        }
+    }
+    let sources: Vec<VertexId> = loops[base].iter().map(|&h| mesh.tail(h)).collect();
+    let forest = shortest_path_forest_with(mesh, lengths, &sources, &TreeOptions { avoid_boundary: true })?;
+    let mut paths = Vec::with_capacity(loops.len() - 1);
+    let mut plen = Vec::with_capacity(loops.len() - 1);
+    for (i, bl) in loops.iter().enumerate() {
+        if i == base {
+            continue;
+        }
+        let start = bl
+            .iter()
+            .map(|&h| mesh.tail(h))
+            .min_by(|a, b| {
+                let (ka, kb) = ((forest.through_boundary[a.idx()], forest.dist[a.idx()]), (forest.through_boundary[b.idx()], forest.dist[b.idx()]));
+                ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(a.cmp(b))
+            });
+        let Some(v) = start else { return Ok(None) };
+        if forest.through_boundary[v.idx()] != 0 || !forest.dist[v.idx()].is_finite() {
+            return Ok(None);
+        }
+        let p = forest.path_to_source(mesh, v);
+        if p.is_empty() {
+            return Ok(None);
+        }
+        plen.push(p.iter().map(|&h| lengths[mesh.edge(h).idx()]).sum());
+        paths.push(p);
+    }
+    Ok(Some(BoundaryComb { base, paths, lengths: plen }))
 }

@@ -182,7 +182,7 @@ pub fn apply(m: &Mobius, z: [f64; 2]) -> [f64; 2] {
 
 /// `Σ x_i y_i` by Dot2 (error-free products by FMA, error-free sums, compensation added
 /// once): the result is as accurate as the sum evaluated in twice the precision, then rounded.
-fn dot2(terms: &[(f64, f64)]) -> f64 {
+pub(crate) fn dot2(terms: &[(f64, f64)]) -> f64 {
     let (mut s, mut c) = (0.0f64, 0.0f64);
     for &(a, b) in terms {
         let p = a * b;

@@ -482,6 +482,16 @@ pub fn congruence(name: &str, a: &[f64; 6], b: &[f64; 6], tol: f64) -> Check {
 /// not hyperbolic (`|tr| ≤ 2`), a non-finite entry or length, or a count mismatch gives
 /// [`crate::UNBOUNDED`].
 pub fn boundary_holonomy_lengths(maps: &[[[f64; 2]; 4]], lengths: &[f64], tol: f64) -> Check {
+    let dd: Vec<[[[f64; 2]; 4]; 2]> = maps.iter().map(|m| [*m, [[0.0; 2]; 4]]).collect();
+    boundary_holonomy_lengths_dd(&dd, lengths, tol)
+}
+
+/// [`boundary_holonomy_lengths`] for classes with **double-double** entries `[hi, lo]` (each
+/// entry `hi + lo`; f64 classes are those with zero `lo`, the same bits): trace and
+/// determinant are Dot2 sums over both parts, so a class with entries `E` (a long boundary:
+/// `E ≥ cosh(L/2)`) keeps its translation length to ~ε where the f64 rounding of its entries
+/// moves the determinant by ε·E² (1.5e-4 of relative length at `E` ≈ 5e6).
+pub fn boundary_holonomy_lengths_dd(maps: &[[[[f64; 2]; 4]; 2]], lengths: &[f64], tol: f64) -> Check {
     let mut worst = 0.0f64;
     let mut which = String::new();
     if maps.len() != lengths.len() {
@@ -489,9 +499,20 @@ pub fn boundary_holonomy_lengths(maps: &[[[f64; 2]; 4]], lengths: &[f64], tol: f
         which = format!("{} classes for {} boundary lengths", maps.len(), lengths.len());
     }
     for (j, (m, &l)) in maps.iter().zip(lengths).enumerate() {
-        let [a, b, c, d] = *m;
-        let det = sub(mul(a, d), mul(b, c));
-        let tr = add(a, d);
+        let ([a, b, c, d], [al, bl, cl, dl]) = (m[0], m[1]);
+        // ad − bc by Dot2 over the hi and lo parts (lo·lo below ε² of the products is left out)
+        let prod = |x: [f64; 2], xl: [f64; 2], y: [f64; 2], yl: [f64; 2], s: f64| -> [[(f64, f64); 6]; 2] {
+            [
+                [(s * x[0], y[0]), (-s * x[1], y[1]), (s * xl[0], y[0]), (-s * xl[1], y[1]), (s * x[0], yl[0]), (-s * x[1], yl[1])],
+                [(s * x[0], y[1]), (s * x[1], y[0]), (s * xl[0], y[1]), (s * xl[1], y[0]), (s * x[0], yl[1]), (s * x[1], yl[0])],
+            ]
+        };
+        let (p, q) = (prod(a, al, d, dl, 1.0), prod(b, bl, c, cl, -1.0));
+        let det = [
+            crate::fuchsian::dot2(&[p[0], q[0]].concat()),
+            crate::fuchsian::dot2(&[p[1], q[1]].concat()),
+        ];
+        let tr = [(a[0] + d[0]) + (al[0] + dl[0]), (a[1] + d[1]) + (al[1] + dl[1])];
         // |tr| / sqrt|det|, the trace of the det-1 representative up to sign
         let t = norm2(tr).sqrt() / norm2(det).sqrt().sqrt();
         let r = if !(t.is_finite() && l.is_finite() && l > 0.0) || t <= 2.0 {
