@@ -96,7 +96,7 @@ fn many_slits_overflow_f64_through_the_root_and_not_along_the_comb() {
 
 /// The comb cuts the surface into a disk (the domain's topology check passes) with one path per
 /// non-base loop, each from a vertex of its loop to the base loop through interior vertices;
-/// planted: dropping one path leaves an annulus, and the domain check fails.
+/// planted: dropping one path leaves an annulus, refused as not a disk (χ 0, 2 boundary loops).
 #[test]
 fn the_comb_is_a_disk_and_a_missing_path_is_caught() {
     let (mesh, hl) = slit_disk();
@@ -128,16 +128,19 @@ fn the_comb_is_a_disk_and_a_missing_path_is_caught() {
     // planted: one path fewer
     let mut broken = gens.clone();
     broken.boundary_cuts.pop();
-    let dom = conformal::topology::cut::fundamental_domain_from(&mesh, &broken).unwrap();
-    assert!(!dom.report.all_passed(), "a comb without one path still passed the disk check");
+    match conformal::topology::cut::fundamental_domain_from(&mesh, &broken) {
+        Err(conformal::topology::TopologyError::NotADisk { chi, boundaries, .. }) => assert_eq!((chi, boundaries), (0, 2)),
+        Ok(dom) => assert!(!dom.report.all_passed(), "a comb without one path still passed the disk check"),
+        Err(e) => panic!("unexpected error {e}"),
+    }
     // the refined root is no less central than the combinatorial one (domain path metric)
     let (_, e0) = conformal::topology::tree_cotree::central_root_in_with(&mesh, &hl, 0);
     let (_, e) = conformal::topology::tree_cotree::central_root_in_with(&mesh, &hl, conformal::topology::tree_cotree::CENTRE_SWEEPS);
     assert!(e <= e0, "{e} > {e0}");
 }
 
-/// A boundary class of length 25.5 with its axis at distance ~3.7 from the origin (entries
-/// ~5e6): normalised to SU(1,1) in 256-bit and checked in double-double it keeps its length to
+/// A boundary class of length 25.5 with its axis at distance ~5.3 from the origin (entries
+/// > 1e6): normalised to SU(1,1) in 256-bit and checked in double-double it keeps its length to
 /// 1e-12; planted: the f64 projection of its rounding (the path before) fails the 1e-8 check.
 #[test]
 fn a_long_boundary_class_keeps_its_length_only_when_normalised_in_256_bit() {
@@ -147,7 +150,7 @@ fn a_long_boundary_class_keeps_its_length_only_when_normalised_in_256_bit() {
     let (ch, sh) = (rug::Float::with_val(HP_BITS, half.cosh_ref()), rug::Float::with_val(HP_BITS, half.sinh_ref()));
     let c = |x: &rug::Float| rug::Complex::with_val(HP_BITS, (x, 0));
     let t = [c(&ch), c(&sh), c(&sh), c(&ch)];
-    let (f, fi) = hp_frame(C64::new(0.95, 0.1), C64::new(1.0, 0.0)).unwrap();
+    let (f, fi) = hp_frame(C64::new(0.985, 0.1), C64::new(1.0, 0.0)).unwrap();
     let m = hp_mul(&hp_mul(&fi, &t), &f);
     let big = m.iter().map(|z| z.real().to_f64().abs().max(z.imag().to_f64().abs())).fold(0.0f64, f64::max);
     assert!(big > 1e6, "{big}");
@@ -155,6 +158,8 @@ fn a_long_boundary_class_keeps_its_length_only_when_normalised_in_256_bit() {
     let dd = hp_round_dd(&h).unwrap();
     let ok = verify::pants::boundary_holonomy_lengths_dd(&[dd], &[len], 1e-8);
     assert!(ok.pass && ok.value < 1e-12, "{ok:?}");
+    // and the double-double check still sees a wrong length (planted: 1e-6 relative)
+    assert!(!verify::pants::boundary_holonomy_lengths_dd(&[dd], &[len * (1.0 + 1e-6)], 1e-8).pass);
     // the f64 rounding of the same class, read as f64, is off by its determinant's rounding
     let f64_read = verify::pants::boundary_holonomy_lengths(&[to_pairs(&m64)], &[len], 1e-8);
     eprintln!("entries {big:.3e}: double-double {:.3e}, f64 rounding {:.3e}", ok.value, f64_read.value);

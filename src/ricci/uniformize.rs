@@ -68,7 +68,9 @@ pub struct UniformizeParams {
     /// group (nested stages of [`Uniformization::report`]).
     pub policy: crate::report::CheckPolicy,
     /// Surfaces other than genus 0: lay out the fundamental domain
-    /// ([`crate::ricci::layout::layout`], tree root [`crate::topology::tree_cotree::central_root`])
+    /// ([`crate::ricci::layout::layout`], tree root [`crate::topology::tree_cotree::central_root_in`]:
+    /// [`crate::topology::tree_cotree::central_root`], or on a genus-0 surface with several
+    /// boundary loops the centre of its comb-cut domain, stage `root_choice` in the timings)
     /// and build its deck group ([`crate::ricci::fuchsian::deck_group`]) after the flow
     /// (default `true`). Their checks gate the result like the flow's. H²: when the relation's
     /// condition exceeds [`ROOT_SEARCH_CONDITION`], [`ROOT_CANDIDATES`] more base points are
@@ -235,7 +237,7 @@ pub fn uniformize(
         let fp = FuchsianParams { policy: crate::report::CheckPolicy::Lenient, ..Default::default() };
         // genus 0 with several boundary loops: central in the (comb-cut) domain for the final
         // metric; every other surface: `central_root` as before
-        let root0 = crate::topology::tree_cotree::central_root_in(mesh, ricci.lengths.as_slice());
+        let root0 = report.timed("root_choice", || crate::topology::tree_cotree::central_root_in(mesh, ricci.lengths.as_slice()));
         let (lay, lrep) = report.timed("layout", || layout(mesh, ricci.lengths.as_slice(), geometry, &lp(root0)))?;
         let (grp, grep) = report.timed("deck_group", || deck_group(&lay, &fp))?;
         let mut best = (lay, lrep, grp, grep);
