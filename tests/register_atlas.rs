@@ -63,8 +63,8 @@ fn atlas_transitions_are_the_edges_and_close_up_with_planted_defects_caught() {
         atlas.transition_entry_max, atlas.deck_entry_max
     );
     // the layout places each face from its edge lengths (its own checks bound the layout's edge
-    // mismatch at 1e-9 relative, measured here 9.2e-13 absolute), the pairings are fitted to
-    // those copies (twin 2.8e-14, faces 1.3e-15 measured): 1e-10 absolute leaves a margin of
+    // mismatch at 1e-9 relative, measured here 2.7e-14 absolute; 9.2e-13 with the tree-path cut),
+    // the pairings are fitted to those copies (twin 9.4e-16, faces 9.5e-16 measured): 1e-10 absolute leaves a margin of
     // 100 and catches any transition that is not the edge's isometry
     assert!(len_err <= 1e-10, "{len_err:e}");
     assert!(twin_err <= 1e-10, "{twin_err:e}");
@@ -83,17 +83,30 @@ fn atlas_transitions_are_the_edges_and_close_up_with_planted_defects_caught() {
         gap = gap.max(distance(via_atlas, via_cover));
     }
     eprintln!("atlas vs root-frame cover: {gap:.3e}");
-    // (the cover's f64 root-frame products resolve these copies to about ε·E², E ≈ 7e2: 1e-10
+    // (the cover's f64 root-frame products resolve these copies to about ε·E², E ≈ 4.5 along the comb, 7e2 with the
+    // tree-path cut: 1.4e-14 / 1e-10
     // measured; 1e-8 leaves a margin of 100)
     assert!(gap <= 1e-8, "{gap:e}");
     // planted defects: a cut half-edge whose pairing is forgotten (its transition as if not
     // cut), and one transition rotated by 1e-6 rad
-    let cut_h = (0..mesh.n_halfedges()).map(HalfedgeId::from_idx).find(|&h| charts.pairing(h).is_some() && mesh.face(h).is_some()).unwrap();
-    let good = atlas.transition[cut_h.idx()];
     // the transition between the two chart centres with no deck element
-    let ta = Mobius::disk_automorphism(0.0, cover.rep_position(mesh.tail(cut_h).0)).unwrap();
-    let tb = Mobius::disk_automorphism(0.0, cover.rep_position(mesh.head(cut_h).0)).unwrap();
-    atlas.transition[cut_h.idx()] = ta.compose(&tb.inverse());
+    let forgotten = |h: HalfedgeId| {
+        let ta = Mobius::disk_automorphism(0.0, cover.rep_position(mesh.tail(h).0)).unwrap();
+        let tb = Mobius::disk_automorphism(0.0, cover.rep_position(mesh.head(h).0)).unwrap();
+        ta.compose(&tb.inverse())
+    };
+    // a cut half-edge whose transition carries a deck element (along a cut edge both end
+    // copies may lie on one side, where the transition has none and forgetting changes nothing)
+    let cut_h = (0..mesh.n_halfedges())
+        .map(HalfedgeId::from_idx)
+        .find(|&h| {
+            charts.pairing(h).is_some()
+                && mesh.face(h).is_some()
+                && distance(atlas.transition[h.idx()].apply_c64(C64::new(0.5, 0.0)), forgotten(h).apply_c64(C64::new(0.5, 0.0))) > 1e-3
+        })
+        .unwrap();
+    let good = atlas.transition[cut_h.idx()];
+    atlas.transition[cut_h.idx()] = forgotten(cut_h);
     let (l1, t1, f1) = atlas_errors(&atlas, mesh, &lengths);
     eprintln!("forgotten pairing: len {l1:.3e} twin {t1:.3e} face {f1:.3e}");
     assert!(t1 > 1e-10 && f1 > 1e-10, "a forgotten pairing must break the twin and face relations");

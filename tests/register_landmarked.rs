@@ -160,8 +160,36 @@ fn cut_4k_surface_abandons_the_crawling_flow_and_resolves_its_short_sides() {
     assert!(flow.iterations <= PROBE_ITERATIONS + 20, "flow iterations {} (probe + fallback)", flow.iterations);
     let lay_rep = find(&rep, "layout").expect("layout stage");
     let m = |n: &str| lay_rep.measurements.iter().find(|x| x.name == n).unwrap_or_else(|| panic!("{n}")).value;
-    assert!(m("layout_placement_frame_rel_length_mismatch") > 1e-9, "the raw figure should exceed 1e-9 here");
+    // the default cut (the comb of `tree_cotree::boundary_comb` around a central root) keeps
+    // this domain compact (placement frame |z| ≤ 0.870), so its short sides are resolved to
+    // below 1e-9 even raw (8.6e-10); with the cut through the root (the construction before)
+    // the domain reaches |z| = 0.989 and the raw figure is 2.5e-8: only the resolved one meets 1e-9
+    eprintln!(
+        "comb: raw {:.3e} resolved {:.3e} max |z| {:.4}",
+        m("layout_placement_frame_rel_length_mismatch"),
+        m("layout_resolved_rel_length_mismatch"),
+        m("layout_placement_max_abs_z")
+    );
     assert!(m("layout_resolved_rel_length_mismatch") <= 1e-9);
+    {
+        use conformal::ricci::layout::{layout, DomainCut, LayoutParams};
+        let lp = LayoutParams {
+            root: Some(conformal::topology::tree_cotree::central_root(&cut.mesh)),
+            cut: DomainCut::TreePaths,
+            policy: CheckPolicy::Lenient,
+            ..Default::default()
+        };
+        let (_, old) = layout(&cut.mesh, u.ricci.lengths.as_slice(), conformal::hyperbolic::cosine_law::Geometry::Hyperbolic, &lp).unwrap();
+        let mo = |n: &str| old.measurements.iter().find(|x| x.name == n).unwrap_or_else(|| panic!("{n}")).value;
+        eprintln!(
+            "tree paths: raw {:.3e} resolved {:.3e} max |z| {:.4}",
+            mo("layout_placement_frame_rel_length_mismatch"),
+            mo("layout_resolved_rel_length_mismatch"),
+            mo("layout_placement_max_abs_z")
+        );
+        assert!(mo("layout_placement_frame_rel_length_mismatch") > 1e-9, "the raw figure should exceed 1e-9 with the tree-path cut");
+        assert!(mo("layout_resolved_rel_length_mismatch") <= 1e-9);
+    }
     // planted defect: the shortest side's end point moved by 10 allowances (still far below
     // the side's own length) fails the resolved check
     let lay = u.layout.as_ref().unwrap();
