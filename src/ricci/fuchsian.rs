@@ -38,7 +38,10 @@
 //! small: pairings are built ([`disk_two_point_hp`]) and multiplied in [`HP_BITS`]-bit
 //! arithmetic, from the layout's placement-frame coordinates when it has them
 //! ([`Layout::placed_coords`], moved into the root frame by `placed_frame`), and only the
-//! generators are rounded to f64.
+//! generators are rounded to f64. Boundary classes (surfaces with boundary) are normalised to
+//! SU(1,1) and classified in 256-bit ([`hp_su11`]) and their length check is gated on their
+//! double-double rounding: a long boundary's class has entries ≥ cosh(L/2), whose f64
+//! rounding moves the determinant by ε·E².
 //!
 //! Maps are [`crate::hyperbolic::Mobius`] (PSL(2, C), det 1): disk automorphisms for H²
 //! (curvature −1, Poincaré disk), stored exactly in SU(1,1) form `[[α, β], [β̄, ᾱ]]`

@@ -20,6 +20,12 @@
 //! primal tree uses [`TreeOptions::avoid_boundary`] and dual edges touching a boundary
 //! vertex are taken into `T*` first, so generators leave the boundary only where the
 //! interior cannot close them.
+//!
+//! Genus 0 with `b ≥ 2` boundary loops: [`Generators::boundary_cuts`] holds the *comb*
+//! ([`boundary_comb`]: every loop joined to the longest by its shortest interior path), which
+//! [`crate::topology::cut::cut_graph`] cuts along instead of tree paths through the root, and
+//! [`central_root_in`] picks a root at the centre of that domain: the side pairings of the
+//! fundamental domain then each go round one loop and stay small in the root's frame.
 use super::loops::{check_loop, integer_determinant, intersection_matrix, simple_cycle};
 use super::tree::{shortest_path_forest_with, shortest_path_tree_with, SpanningTree, TreeOptions};
 use super::{check_lengths, TopologyError};
