@@ -66,6 +66,7 @@ use crate::maps::harmonic::{
     check_disk, circle_boundary, describe_topology, disk_harmonic_map, exact_orientation, harmonic_functions_with,
     planar_quality, BoundarySpacing, DiskMapOptions,
 };
+use crate::maps::weights::WeightKind;
 use crate::maps::MapError;
 use crate::metric::EdgeLengths;
 use crate::report::{Check, CheckPolicy, Report};
@@ -214,10 +215,26 @@ pub fn register_euclidean_with_disks(
     let ls = EdgeLengths::from_positions(&he_s, source.positions()).map_err(|e| RegisterError::stage("source lengths", e))?;
     let lt = EdgeLengths::from_positions(&he_t, target.positions()).map_err(|e| RegisterError::stage("target lengths", e))?;
 
-    // 1. target disk map (gated through the stage's checks below)
+    // 1. target disk map (gated through the stage's checks below); beside it (two cores) the
+    // source's boundary on the circle and, when landmarks are given, its free disk map with
+    // the first weight kind the target tries (step 3 uses the kind the target's map ended
+    // with: recomputed there when the target fell back to another)
     let t = std::time::Instant::now();
     let opts = DiskMapOptions { policy: CheckPolicy::Lenient, ..Default::default() };
-    let (tmap, trep) = disk_harmonic_map(&he_t, &lt, &opts).map_err(|e| RegisterError::stage("target disk map", e))?;
+    let to_xy = |pts: &[[f64; 2]]| -> Vec<Vec<f64>> { vec![pts.iter().map(|p| p[0]).collect(), pts.iter().map(|p| p[1]).collect()] };
+    let free_map = |kind: WeightKind, bverts: &[VertexId], bpts: &[[f64; 2]]| harmonic_functions_with(&he_s, &ls, kind, bverts, &to_xy(bpts), CheckPolicy::Lenient);
+    let (tdisk, (boundary_s, free_s)) = rayon::join(
+        || disk_harmonic_map(&he_t, &lt, &opts),
+        || {
+            let b = circle_boundary(&he_s, &ls, None, BoundarySpacing::ArcLength);
+            let free = match &b {
+                Ok((bverts, bpts)) if !params.landmarks_src.is_empty() => Some(free_map(opts.weights, bverts, bpts)),
+                _ => None,
+            };
+            (b, free)
+        },
+    );
+    let (tmap, trep) = tdisk.map_err(|e| RegisterError::stage("target disk map", e))?;
     report.time("target_disk_map", t.elapsed().as_secs_f64());
     let kind = tmap.weights;
     let uv_t = tmap.uv.clone();
@@ -242,14 +259,15 @@ pub fn register_euclidean_with_disks(
 
     // 3. source boundary on the circle, rotated to best match the constraints
     let t = std::time::Instant::now();
-    let (bverts, bpts) =
-        circle_boundary(&he_s, &ls, None, BoundarySpacing::ArcLength).map_err(|e| RegisterError::stage("source boundary", e))?;
-    let to_xy = |pts: &[[f64; 2]]| -> Vec<Vec<f64>> { vec![pts.iter().map(|p| p[0]).collect(), pts.iter().map(|p| p[1]).collect()] };
+    let (bverts, bpts) = boundary_s.map_err(|e| RegisterError::stage("source boundary", e))?;
     let stage_map = |stage: &'static str| move |e: MapError| RegisterError::stage(stage, e);
     let (mut c, mut s) = (1.0, 0.0);
     if !lm_vertices.is_empty() {
-        let (free, _) = harmonic_functions_with(&he_s, &ls, kind, &bverts, &to_xy(&bpts), CheckPolicy::Lenient)
-            .map_err(stage_map("source free disk map"))?;
+        let free = match free_s {
+            Some(f) if kind == opts.weights => f,
+            _ => free_map(kind, &bverts, &bpts),
+        };
+        let (free, _) = free.map_err(stage_map("source free disk map"))?;
         let (mut re, mut im) = (0.0, 0.0);
         for (v, q) in lm_vertices.iter().zip(&lm_disk) {
             let p = [free[0][v.idx()], free[1][v.idx()]];

@@ -143,6 +143,60 @@ enum Role {
     Landmark { h: HalfedgeId, s: f64 },
 }
 
+/// Steps of [`prepare_side`], in the order the sequential pipeline took them (errors are
+/// reported in this order, source before target within a step).
+const STEP_TRIM: u8 = 0;
+const STEP_LANDMARKS: u8 = 1;
+const STEP_CONNECTIVITY: u8 = 2;
+const STEP_CUT: u8 = 3;
+const STEP_LENGTHS: u8 = 5;
+const STEP_METRIC: u8 = 6;
+
+/// The lengths, the hyperbolic metric and their seconds, or the failed step.
+type Rest = Result<(EdgeLengths, (crate::ricci::uniformize::Uniformization, Report), f64, f64), (u8, RegisterError)>;
+
+/// One surface trimmed and cut along its landmarks; `rest` its lengths and hyperbolic metric
+/// (computed before the topology check of the pair, reported after it).
+struct Side {
+    trim: crate::topology::landmark_cut::TrimmedEars,
+    lm: Vec<Landmark>,
+    h0: HalfEdgeMesh,
+    cut: LandmarkCut,
+    rest: Rest,
+    /// Seconds for ears, landmarks, connectivity and cut.
+    t_trim: f64,
+}
+
+/// Steps 1–2 of the module doc for one surface (`which`: "source" or "target"): ears trimmed,
+/// the landmarks moved to the trimmed mesh (and put in pairing order by `order`), cut along
+/// them, the lengths and the hyperbolic metric with geodesic boundary, layout and deck group.
+/// A failure is returned with its step.
+fn prepare_side(
+    mesh: &Mesh,
+    landmarks: &[Landmark],
+    order: &(dyn Fn(Vec<Landmark>) -> Vec<Landmark> + Sync),
+    which: &'static str,
+    hp: &HyperbolicMetricParams,
+) -> Result<Side, (u8, RegisterError)> {
+    let st = |s: &'static str, t: &'static str| if which == "source" { s } else { t };
+    let t = Instant::now();
+    let trim = trim_boundary_ears(mesh).map_err(|e| (STEP_TRIM, RegisterError::stage(st("trim source ears", "trim target ears"), e)))?;
+    let lm = order(trim.landmarks_to_trimmed(landmarks).map_err(|e| (STEP_LANDMARKS, e.into()))?);
+    let h0 = HalfEdgeMesh::new(&trim.mesh).map_err(|e| (STEP_CONNECTIVITY, RegisterError::stage(st("source connectivity", "target connectivity"), e)))?;
+    let cut = cut_along_landmarks(&h0, &lm).map_err(|e| (STEP_CUT, RegisterError::stage(st("cut source", "cut target"), e)))?;
+    let t_trim = t.elapsed().as_secs_f64();
+    let rest = (|| {
+        let t = Instant::now();
+        let l0 = EdgeLengths::from_positions(&h0, trim.mesh.positions()).map_err(|e| (STEP_LENGTHS, RegisterError::stage(st("source lengths", "target lengths"), e)))?;
+        let tl = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let metric = hyperbolic_metric(&cut, &l0, hp)
+            .map_err(|e| (STEP_METRIC, RegisterError::stage(st("hyperbolic metric of the cut source", "hyperbolic metric of the cut target"), e)))?;
+        Ok((l0, metric, tl, t.elapsed().as_secs_f64()))
+    })();
+    Ok(Side { trim, lm, h0, cut, rest, t_trim })
+}
+
 /// The hyperbolic registration of surfaces with boundary and/or landmarks (module doc).
 pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
     let mut report = Report::new("register_hyperbolic_landmarked");
@@ -163,27 +217,41 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             detail: format!("{} target landmarks for {} source landmarks", params.landmarks_tgt.len(), pairs.len()),
         }));
     }
-    // 0. the initial correspondence φ: the Euclidean baseline (also reported beside)
-    let t0 = Instant::now();
+    // 0.–2. independent work side by side (two cores): the Euclidean baseline (the initial
+    // correspondence φ, also reported beside) and, per surface, ears, cut and hyperbolic metric
+    // (each a sequential computation, so the bits do not depend on the thread count). Errors
+    // are reported in the order of the sequential pipeline: the baseline's, then each step's
+    // (source before target), the topology check, then the metrics'.
     let ep = RegisterParams { method: Method::Euclidean, policy: CheckPolicy::Lenient, ..params.clone() };
-    let eu = super::euclidean::register_euclidean(source, target, &ep).map_err(|e| match e {
+    let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
+    let lm_tgt_paired = |all: Vec<Landmark>| -> Vec<Landmark> { pairs.iter().map(|&(_, j)| all[j].clone()).collect() };
+    let (eu_timed, (side_s, side_t)) = rayon::join(
+        || {
+            let t = Instant::now();
+            (super::euclidean::register_euclidean(source, target, &ep), t.elapsed().as_secs_f64())
+        },
+        || {
+            rayon::join(
+                || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp),
+                || prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp),
+            )
+        },
+    );
+    let eu = eu_timed.0.map_err(|e| match e {
         RegisterError::Unsupported { detail, .. } => unsupported(format!("the initial correspondence (Euclidean baseline) is not available: {detail}")),
         other => other,
     })?;
     report.measure("euclidean_flipped_faces", eu.flipped_faces as f64, "flipped faces of the Euclidean baseline (§4.4.6) on the same pair, counted not prevented");
     report.measure("euclidean_flipped_area_ratio", eu.flipped_area_ratio, "source area of the Euclidean baseline's flipped faces / total");
-    report.time("initial_euclidean", t0.elapsed().as_secs_f64());
-    // 1. ears, 2. cut, metrics
-    let t0 = Instant::now();
-    let trim_s = trim_boundary_ears(source).map_err(|e| RegisterError::stage("trim source ears", e))?;
-    let trim_t = trim_boundary_ears(target).map_err(|e| RegisterError::stage("trim target ears", e))?;
-    let lm_s = trim_s.landmarks_to_trimmed(&params.landmarks_src)?;
-    let lm_t_all = trim_t.landmarks_to_trimmed(&params.landmarks_tgt)?;
-    let lm_t: Vec<Landmark> = pairs.iter().map(|&(_, j)| lm_t_all[j].clone()).collect();
-    let hs0 = HalfEdgeMesh::new(&trim_s.mesh).map_err(|e| RegisterError::stage("source connectivity", e))?;
-    let ht0 = HalfEdgeMesh::new(&trim_t.mesh).map_err(|e| RegisterError::stage("target connectivity", e))?;
-    let cut_s = cut_along_landmarks(&hs0, &lm_s).map_err(|e| RegisterError::stage("cut source", e))?;
-    let cut_t = cut_along_landmarks(&ht0, &lm_t).map_err(|e| RegisterError::stage("cut target", e))?;
+    report.time("initial_euclidean", eu_timed.1);
+    // errors in the sequential pipeline's order: each step source before target, up to the
+    // cut; the topology check; lengths and metrics
+    let (side_s, side_t) = match (side_s, side_t) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err((ka, ea)), Err((kb, eb))) => return Err(if ka <= kb { ea } else { eb }),
+        (Err((_, e)), Ok(_)) | (Ok(_), Err((_, e))) => return Err(e),
+    };
+    let (cut_s, cut_t) = (&side_s.cut, &side_t.cut);
     let (nb_s, nb_t) = (cut_s.mesh.boundary_loops().len(), cut_t.mesh.boundary_loops().len());
     if cut_s.euler_characteristic != cut_t.euler_characteristic || nb_s != nb_t || cut_s.original_boundaries.len() != cut_t.original_boundaries.len() {
         return Err(RegisterError::TopologyMismatch(format!(
@@ -194,22 +262,17 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_t.original_boundaries.len()
         )));
     }
+    let Side { trim: trim_s, lm: lm_s, h0: hs0, cut: cut_s, rest: rest_s, t_trim: tc_s } = side_s;
+    let Side { trim: trim_t, lm: lm_t, h0: ht0, cut: cut_t, rest: rest_t, t_trim: tc_t } = side_t;
+    let (rest_s, rest_t) = match (rest_s, rest_t) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err((ka, ea)), Err((kb, eb))) => return Err(if ka <= kb { ea } else { eb }),
+        (Err((_, e)), Ok(_)) | (Ok(_), Err((_, e))) => return Err(e),
+    };
+    let (ls0, (us, rep_s), tl_s, ts_s) = rest_s;
+    let (lt0, (ut, rep_t), tl_t, tt_s) = rest_t;
     report.measure("ear_vertices", (source.n_vertices() - trim_s.mesh.n_vertices()) as f64, "source ear vertices (boundary vertices in one face) left out of the hyperbolic domain; their MAP image is placed so their face is positively oriented (registration_ear_faces_oriented)");
-    let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
-    let ls0 = EdgeLengths::from_positions(&hs0, trim_s.mesh.positions()).map_err(|e| RegisterError::stage("source lengths", e))?;
-    let lt0 = EdgeLengths::from_positions(&ht0, trim_t.mesh.positions()).map_err(|e| RegisterError::stage("target lengths", e))?;
-    report.time("trim_cut", t0.elapsed().as_secs_f64());
-    let ((ms, ts_s), (mt, tt_s)) = rayon::join(
-        || {
-            let t = Instant::now();
-            (hyperbolic_metric(&cut_s, &ls0, &hp).map_err(|e| RegisterError::stage("hyperbolic metric of the cut source", e)), t.elapsed().as_secs_f64())
-        },
-        || {
-            let t = Instant::now();
-            (hyperbolic_metric(&cut_t, &lt0, &hp).map_err(|e| RegisterError::stage("hyperbolic metric of the cut target", e)), t.elapsed().as_secs_f64())
-        },
-    );
-    let ((us, rep_s), (ut, rep_t)) = (ms?, mt?);
+    report.time("trim_cut", tc_s + tc_t + tl_s + tl_t);
     report.time("uniformize_source", ts_s);
     report.time("uniformize_target", tt_s);
     let (Some(lt), Some(gt)) = (&ut.layout, &ut.group) else {
