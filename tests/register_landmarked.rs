@@ -247,3 +247,38 @@ fn ear_faces_of_the_map_do_not_fold() {
     assert_eq!(rest, rest_before, "the ear placement must only move ear vertices");
     assert!(before > 0, "the Euclidean ear images should fold some ear faces");
 }
+
+/// The map's bits: faces, weights, cross ratios (none here), energies, and every check value.
+fn landmarked_bits(r: &Registration) -> Vec<u64> {
+    let mut out: Vec<u64> = r.map.target_face.iter().map(|&f| f as u64).collect();
+    out.extend(r.map.barycentric.iter().flat_map(|b| b.iter().map(|x| x.to_bits())));
+    r.map.cross_ratio.iter().flatten().for_each(|z| out.extend([z.re.to_bits(), z.im.to_bits()]));
+    out.extend(r.energy.iter().map(|e| e.to_bits()));
+    out.extend(r.report.checks.iter().map(|c| c.value.to_bits()));
+    out
+}
+
+/// Determinism across thread counts on a landmarked pair: the Euclidean baseline, both
+/// surfaces' ears/cut/hyperbolic metric and the target's chart atlas run side by side
+/// (`rayon::join`), the target disk map beside the source's free disk map; one and two rayon
+/// threads give the same bits (map, energies, check values). Planted: one weight one ulp off
+/// is told apart by the same comparison.
+#[test]
+fn one_and_two_threads_give_identical_bits_on_a_landmarked_pair() {
+    let pair = landmarked_pair(&read("face.off"), &PairParams::default()).unwrap();
+    let p = params(&pair, Method::Hyperbolic);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| register(&pair.source, &pair.target, &p)).expect("registration")
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.report.checks.iter().all(|c| c.pass), "{}", summary(&a));
+    assert_eq!(a.sweeps, b.sweeps);
+    let (ba, bb) = (landmarked_bits(&a), landmarked_bits(&b));
+    assert_eq!(ba.len(), bb.len());
+    let differing = ba.iter().zip(&bb).filter(|(x, y)| x != y).count();
+    assert_eq!(differing, 0, "{differing} words differ between 1 and 2 threads");
+    let mut c = b.clone();
+    c.map.barycentric[17][1] = f64::from_bits(c.map.barycentric[17][1].to_bits() + 1);
+    assert_ne!(landmarked_bits(&c), ba, "the bit comparison must see a one-ulp change");
+}

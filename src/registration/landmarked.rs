@@ -225,7 +225,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let ep = RegisterParams { method: Method::Euclidean, policy: CheckPolicy::Lenient, ..params.clone() };
     let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
     let lm_tgt_paired = |all: Vec<Landmark>| -> Vec<Landmark> { pairs.iter().map(|&(_, j)| all[j].clone()).collect() };
-    let (eu_timed, (side_s, side_t)) = rayon::join(
+    let (eu_timed, (side_s, (side_t, atlas_pre, t_atlas_pre))) = rayon::join(
         || {
             let t = Instant::now();
             (super::euclidean::register_euclidean(source, target, &ep), t.elapsed().as_secs_f64())
@@ -233,7 +233,19 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         || {
             rayon::join(
                 || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp),
-                || prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp),
+                || {
+                    // the target's one-ring chart atlas (step 3) depends on the target alone:
+                    // built here, beside the source's metric (a failure is left to step 3, which
+                    // builds it again and reports it in the sequential order)
+                    let side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp);
+                    let t = Instant::now();
+                    let atlas = side.as_ref().ok().and_then(|s| s.rest.as_ref().ok()).and_then(|(_, (ut, _), _, _)| {
+                        let charts = Charts::new(ut.layout.as_ref()?, ut.group.as_ref()?).ok()?;
+                        let cover = TargetCover::new(&charts).ok()?;
+                        TargetAtlas::new(&cover).ok()
+                    });
+                    (side, atlas, t.elapsed().as_secs_f64())
+                },
             )
         },
     );
@@ -284,13 +296,23 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let t0 = Instant::now();
     let (mut roles, sigma0) = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
     let phi = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
+    let t_phi = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
+    let t_charts = t1.elapsed().as_secs_f64();
     // the one-ring chart atlas of the target (§4.4.5): every source vertex's lift sits at the
     // centre of its image vertex's chart, the edge classes are products of moderate chart
     // transitions (module doc of [`super::atlas`])
-    let atlas = TargetAtlas::new(&cover).map_err(|d| RegisterError::Correspondence(format!("target atlas: {d}")))?;
+    let t1 = Instant::now();
+    let atlas = match atlas_pre {
+        Some(a) => a,
+        None => TargetAtlas::new(&cover).map_err(|d| RegisterError::Correspondence(format!("target atlas: {d}")))?,
+    };
+    let t_atlas = t_atlas_pre + t1.elapsed().as_secs_f64();
+    let t1 = Instant::now();
     let tr = checked_transfer_atlas(hs, &phi, &atlas, ht, &mut report)?;
+    let t_transfer = t1.elapsed().as_secs_f64();
     // boundary classes: source loop k ↔ target loop k (landmark sides, then original loops)
     let bpairs = boundary_pairs(&cut_s, &cut_t);
     let mut gap_max = 0.0f64;
@@ -324,6 +346,9 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     report.measure("boundary_class_trace_gap", gap_max, format!("max relative |trace| gap between each of the {} source boundary loops' transferred class and its paired target boundary's (refused above {BOUNDARY_CLASS_TOLERANCE:e})", bpairs.len()));
     report.time("correspondence", t0.elapsed().as_secs_f64());
+    for (stage, secs) in [("correspondence_phi", t_phi), ("correspondence_charts", t_charts), ("correspondence_atlas", t_atlas), ("correspondence_transfer", t_transfer)] {
+        report.time(stage, secs);
+    }
     // 4. weights, initial map, constraints
     let t0 = Instant::now();
     let (angles, areas) = hyperbolic_faces(hs, &us.ricci.lengths).map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
@@ -425,6 +450,9 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     };
     let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, None, None)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
+    report.time("diffusion_assembly", d.secs[0]);
+    report.time("diffusion_factor_solve", d.secs[1]);
+    report.time("diffusion_line_search", d.secs[2]);
     {
         // the conditioning of the edge terms: the largest (det-normalised) holonomy entry and
         // the largest hyperbolic gap between the plain and the compensated application at the
