@@ -25,7 +25,11 @@
 //! hemisphere without the medial wall, 29k vertices, to the x-mirrored right one; the vertex
 //! index is the fs_LR reference correspondence) with 5, 10 and 20 landmark curves, both
 //! methods: flips, bijectivity, landmark mismatch, median / 95th-percentile distance (mesh
-//! units, mm) of each image from its reference point, the pipeline's seconds and its stages.
+//! units, mm) of each image from its reference point, the pipeline's seconds and its stages,
+//! its ratio to one Ricci flow of the source (`uniformize` of lh.off without layout, in the same
+//! run), and a `c69stages` row per landmark count with the hyperbolic pipeline's stage seconds
+//! (the Euclidean baseline, each surface's trim/cut/metric and the target's chart atlas run side
+//! by side on two threads, so those stages overlap).
 //! It reads the directory in `CONFORMAL_CONTE69` (the script's OUTDIR) and is skipped with a
 //! message when that is not set.
 //!
@@ -171,7 +175,15 @@ fn conte69() {
     };
     let (hs, ht) = (HalfEdgeMesh::new(&src).expect("lh"), HalfEdgeMesh::new(&tgt).expect("rh"));
     let (tp, tt) = (tgt.positions(), tgt.triangles());
-    println!("c69\tcurves\tmethod\tsrc_vertices\tpipeline_s\tflipped_faces\tbijective\tlandmark_mismatch\tmedian_mm\tp95_mm\tsweeps\tall_checks_passed\tloadavg");
+    // one Ricci flow of the source (as the closed and fK rows: `uniformize` without layout)
+    let flow = {
+        let l = EdgeLengths::from_positions(&hs, src.positions()).expect("lengths");
+        let t = Instant::now();
+        let _u = uniformize(&hs, &l, &UniformizeParams { with_layout: false, policy: CheckPolicy::Lenient, ..Default::default() }).expect("flow");
+        t.elapsed().as_secs_f64()
+    };
+    println!("c69\tcurves\tmethod\tsrc_vertices\tpipeline_s\tflipped_faces\tbijective\tlandmark_mismatch\tmedian_mm\tp95_mm\tsweeps\tall_checks_passed\tloadavg\tflow_s\tratio_pipeline_over_flow");
+    println!("c69stages\tcurves\tinitial_euclidean_s\ttrim_cut_s\tuniformize_source_s\tuniformize_target_s\tatlas_s\tcorrespondence_s\tinitial_s\tdiffusion_s\tlocate_s\tverify_s\ttotal_s\tthreads");
     for n in [5, 10, 20] {
         let path = dir.join(format!("landmarks_{n}.txt"));
         let (Ok(ls), Ok(lt)) = (conformal::topology::landmarks::read_landmarks(&path, &hs), conformal::topology::landmarks::read_landmarks(&path, &ht)) else {
@@ -195,7 +207,7 @@ fn conte69() {
                     d.sort_by(f64::total_cmp);
                     let pct = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
                     println!(
-                        "c69\t{n}\t{method:?}\t{}\t{secs:.3}\t{}\t{}\t{:.2e}\t{:.3}\t{:.3}\t{}\t{}\t{load}",
+                        "c69\t{n}\t{method:?}\t{}\t{secs:.3}\t{}\t{}\t{:.2e}\t{:.3}\t{:.3}\t{}\t{}\t{load}\t{flow:.3}\t{:.2}",
                         src.n_vertices(),
                         r.flipped_faces,
                         r.bijective,
@@ -203,8 +215,20 @@ fn conte69() {
                         pct(0.5),
                         pct(0.95),
                         r.sweeps,
-                        r.report.all_passed()
+                        r.report.all_passed(),
+                        secs / flow
                     );
+                    if method == Method::Hyperbolic {
+                        // the per-stage row (stages of one branch of a rayon::join overlap the
+                        // other branch's: the baseline | source trim/cut/metric | target
+                        // trim/cut/metric and chart atlas)
+                        let st = |n: &str| r.report.timings.iter().filter(|x| x.stage == n).map(|x| x.seconds).sum::<f64>();
+                        let cols: Vec<String> = ["initial_euclidean", "trim_cut", "uniformize_source", "uniformize_target", "correspondence_atlas", "correspondence", "initial", "diffusion", "locate", "verify", "total"]
+                            .iter()
+                            .map(|n| format!("{:.3}", st(n)))
+                            .collect();
+                        println!("c69stages\t{n}\t{}\t{}", cols.join("\t"), rayon::current_num_threads());
+                    }
                     println!("#   stages: {}", r.report.timings.iter().map(|t| format!("{} {:.3}", t.stage, t.seconds)).collect::<Vec<_>>().join(", "));
                     for c in r.report.failed_checks() {
                         println!("#   {}", conformal::report::failed_check_line(c));
