@@ -225,26 +225,28 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let ep = RegisterParams { method: Method::Euclidean, policy: CheckPolicy::Lenient, ..params.clone() };
     let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
     let lm_tgt_paired = |all: Vec<Landmark>| -> Vec<Landmark> { pairs.iter().map(|&(_, j)| all[j].clone()).collect() };
-    let (eu_timed, (side_s, (side_t, atlas_pre, t_atlas_pre))) = rayon::join(
+    // (the longest branch, the target's with the atlas, on one thread; the source's and the
+    // baseline on the other: about 1.3 s against 1.4 s of one-thread work on conte69)
+    let ((side_t, atlas_pre, t_atlas_pre), (side_s, eu_timed)) = rayon::join(
         || {
+            // the target's one-ring chart atlas (step 3) depends on the target alone: built
+            // here, beside the source's metric (a failure is left to step 3, which builds it
+            // again and reports it in the sequential order)
+            let side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp);
             let t = Instant::now();
-            (super::euclidean::register_euclidean(source, target, &ep), t.elapsed().as_secs_f64())
+            let atlas = side.as_ref().ok().and_then(|s| s.rest.as_ref().ok()).and_then(|(_, (ut, _), _, _)| {
+                let charts = Charts::new(ut.layout.as_ref()?, ut.group.as_ref()?).ok()?;
+                let cover = TargetCover::new(&charts).ok()?;
+                TargetAtlas::new(&cover).ok()
+            });
+            (side, atlas, t.elapsed().as_secs_f64())
         },
         || {
             rayon::join(
                 || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp),
                 || {
-                    // the target's one-ring chart atlas (step 3) depends on the target alone:
-                    // built here, beside the source's metric (a failure is left to step 3, which
-                    // builds it again and reports it in the sequential order)
-                    let side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp);
                     let t = Instant::now();
-                    let atlas = side.as_ref().ok().and_then(|s| s.rest.as_ref().ok()).and_then(|(_, (ut, _), _, _)| {
-                        let charts = Charts::new(ut.layout.as_ref()?, ut.group.as_ref()?).ok()?;
-                        let cover = TargetCover::new(&charts).ok()?;
-                        TargetAtlas::new(&cover).ok()
-                    });
-                    (side, atlas, t.elapsed().as_secs_f64())
+                    (super::euclidean::register_euclidean(source, target, &ep), t.elapsed().as_secs_f64())
                 },
             )
         },
