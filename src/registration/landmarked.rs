@@ -144,7 +144,8 @@ enum Role {
 }
 
 /// Steps of [`prepare_side`], in the order the sequential pipeline took them (errors are
-/// reported in this order, source before target within a step).
+/// reported in this order, source before target within a step; step 4 is the pair's topology
+/// check between the cuts and the lengths).
 const STEP_TRIM: u8 = 0;
 const STEP_LANDMARKS: u8 = 1;
 const STEP_CONNECTIVITY: u8 = 2;
