@@ -747,7 +747,7 @@ fn landmark_slide_checks(
     roles: &mut [Role],
     params: &RegisterParams,
 ) -> Result<(), RegisterError> {
-    let (mut worst, mut worst_gap, mut worst_at) = (0.0f64, 0.0f64, 0usize);
+    let mut rows = Vec::new();
     let mut moved = 0.0f64;
     for (k, ln0) in lines0.iter().enumerate() {
         let st = &cut_t.landmarks[line_of[k]];
@@ -763,11 +763,7 @@ fn landmark_slide_checks(
                     Some(ln) => {
                         let want = arclength(ln, side, ln.sigma[at]) - a0;
                         let res = (1e-9f64).max(1e3 * f64::EPSILON / (1.0 - f[c].abs()).max(f64::MIN_POSITIVE));
-                        let gap = (disp - want).abs();
-                        let r = if gap.is_finite() { gap / res } else { f64::INFINITY };
-                        if !(r <= worst) {
-                            (worst, worst_gap, worst_at) = (r, gap, c);
-                        }
+                        rows.push(verify::registration::LandmarkParameterRow { copy: c, displacement: disp, arclength_change: want, resolution: res });
                         ln.sigma[at]
                     }
                     None => sigma_of(ln0, side, a0 + disp),
@@ -783,17 +779,9 @@ fn landmark_slide_checks(
     if lines_run.is_empty() {
         return Ok(());
     }
-    report.push_check(
-        Check::at_most(
-            "registration_landmark_on_parameter",
-            worst,
-            1.0,
-            format!("max over sliding landmark copies of |signed displacement along its axis − (a(σ) − a(σ₀))| / max(1e-9, 1e3 ε/δ); worst copy {worst_at}: {worst_gap:.3e}"),
-        )
-        .because("each accepted step moves both copies along their axes by exactly the arclength change of their σ (exp along the tangent), so the image is at the target point its (edge, fraction) names up to rounding; 1e3 × the disk's resolution ε/δ, far below an edge"),
-    );
-    let rows = super::newton::landmark_stationarity(edges, f, slide, lines_run)?;
-    report.push_check(verify::registration::landmark_slide_check(&rows, 4.0 * params.tolerance.max(1e-11)));
+    report.push_check(verify::registration::landmark_parameter_check(&rows));
+    let stationarity = super::newton::landmark_stationarity(edges, f, slide, lines_run)?;
+    report.push_check(verify::registration::landmark_slide_check(&stationarity, 4.0 * params.tolerance.max(1e-11)));
     Ok(())
 }
 

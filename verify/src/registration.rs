@@ -353,6 +353,43 @@ pub fn landmark_check(mismatch: &[f64], tol: f64) -> Check {
         .because("landmarks are hard constraints: matched exactly up to rounding")
 }
 
+/// One sliding landmark copy for [`landmark_parameter_check`]: its signed hyperbolic
+/// displacement along its boundary axis from its start, the arclength change `a(σ) − a(σ₀)`
+/// its parameter `σ` names, and the resolution the comparison is held to (the caller's
+/// `max(1e-9, 1e3 ε/δ)`, δ = 1 − |z| of the image).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandmarkParameterRow {
+    /// Index of the copy (a cut-surface vertex), named in the detail.
+    pub copy: usize,
+    /// Signed hyperbolic displacement along the axis.
+    pub displacement: f64,
+    /// `a(σ) − a(σ₀)`, the arclength change the parameter says.
+    pub arclength_change: f64,
+    /// The resolution the two are compared at (> 0).
+    pub resolution: f64,
+}
+
+/// `registration_landmark_on_parameter` ≤ 1: per sliding landmark copy,
+/// `|displacement − arclength_change| / resolution` ([`LandmarkParameterRow`]): the image sits at
+/// the target point its (edge, fraction) names. A NaN, infinite or non-positive entry fails.
+pub fn landmark_parameter_check(rows: &[LandmarkParameterRow]) -> Check {
+    let (mut worst, mut gap, mut at) = (0.0f64, 0.0f64, 0usize);
+    for r in rows {
+        let g = (r.displacement - r.arclength_change).abs();
+        let x = if r.resolution > 0.0 && r.resolution.is_finite() { g / r.resolution } else { f64::NAN };
+        if crate::worse(x, worst) {
+            (worst, gap, at) = (x, g, r.copy);
+        }
+    }
+    Check::at_most(
+        "registration_landmark_on_parameter",
+        crate::finite_or_unbounded(worst),
+        1.0,
+        format!("max over {} sliding landmark copies of |signed displacement along its axis − (a(σ) − a(σ₀))| / max(1e-9, 1e3 ε/δ); worst copy {at}: {gap:.3e}", rows.len()),
+    )
+    .because("each accepted step moves both copies along their axes by exactly the arclength change of their σ (exp along the tangent), so the image is at the target point its (edge, fraction) names up to rounding; 1e3 × the disk's resolution ε/δ, far below an edge")
+}
+
 /// The stationarity violation of one vertex sliding along a landmark polyline from its
 /// one-sided derivatives `dE/dσ` (normalised to a length by the caller): inside a segment
 /// (`backward` `None`) the derivative itself, `|forward|`; at a polyline vertex (a kink of
@@ -401,6 +438,21 @@ mod tests {
         let bad = landmark_slide_check(&[(-1e-6, None)], 1e-9);
         assert!(!bad.pass && (bad.value - 1e-6).abs() < 1e-18);
         assert!(!landmark_slide_check(&[(f64::NAN, None)], 1e-9).pass);
+    }
+
+    /// A copy on its parameter passes; planted: one copy moved along its axis by twice its
+    /// resolution without its σ (the image no longer at the point its (edge, fraction) names),
+    /// a NaN displacement and a zero resolution fail, naming the copy.
+    #[test]
+    fn landmark_parameter_check_fails_a_copy_off_its_parameter() {
+        let row = |copy, displacement: f64, arclength_change: f64| LandmarkParameterRow { copy, displacement, arclength_change, resolution: 1e-9 };
+        let ok = landmark_parameter_check(&[row(3, 0.25, 0.25 + 4e-10), row(7, -0.1, -0.1)]);
+        assert!(ok.pass && ok.value < 0.5, "{ok:?}");
+        let bad = landmark_parameter_check(&[row(3, 0.25, 0.25), row(7, -0.1 + 2e-9, -0.1)]);
+        assert!(!bad.pass && bad.detail.contains("worst copy 7") && (bad.value - 2.0).abs() < 1e-3, "{bad:?}");
+        assert!(!landmark_parameter_check(&[row(1, f64::NAN, 0.0)]).pass);
+        assert!(!landmark_parameter_check(&[LandmarkParameterRow { resolution: 0.0, ..row(1, 0.0, 0.0) }]).pass);
+        assert!(landmark_parameter_check(&[]).pass);
     }
 
     /// A hexagon fan around one interior vertex (the ring is boundary): flips, the centre's
