@@ -515,6 +515,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let mut cut_face = Vec::with_capacity(hs.n_vertices());
     let mut cut_bary = Vec::with_capacity(hs.n_vertices());
     let (mut locate_res, mut locate_at, mut locate_delta) = (0.0f64, 0usize, 1.0f64);
+    let mut agreement = Vec::with_capacity(hs.n_vertices());
     for (v, &g) in d.f.iter().enumerate() {
         if let Role::Landmark { h, s } = roles[v] {
             let (face, k) = (h.idx() / 3, h.idx() % 3);
@@ -559,18 +560,25 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             let z0 = chart.inverse().apply_c64(p);
             (face, weigh(corners0, z0))
         });
-        let in_atlas = || atlas.locate_in_chart(ht, phi[v], g, 2000).map(|(face, c)| (face, weigh(c, g)));
+        // the walk in chart φ(v) always runs: it is the fallback, and the independent
+        // second locate of `registration_locate_chart_agreement`
+        let in_atlas = atlas.locate_in_chart(ht, phi[v], g, 2000).map(|(face, c)| (face, weigh(c, g)));
         let (face, (b, r, delta)) = match root {
             Ok(x) if x.1 .1 <= 1.0 => x,
-            Ok(x) => match in_atlas() {
+            Ok(x) => match in_atlas {
                 Some(y) if y.1 .1 < x.1 .1 => y,
                 _ => x,
             },
-            Err(e) => in_atlas().ok_or_else(|| RegisterError::Stage {
+            Err(e) => in_atlas.ok_or_else(|| RegisterError::Stage {
                 stage: "locate",
                 source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
             })?,
         };
+        agreement.push(verify::registration::LocateAgreementRow {
+            vertex: v,
+            located_face: face,
+            chart_face: in_atlas.map(|(f2, (b2, _, _))| (f2, b2[0].min(b2[1]).min(b2[2]))),
+        });
         if !(r <= locate_res) {
             locate_res = r;
             locate_at = v;
@@ -588,6 +596,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         )
         .because("the face is found by exact orientation, so only the clamping of the weights of a point on a side remains (rounding, ε/δ near the circle); the bound is far below an edge and catches a point located outside its face"),
     );
+    report.push_check(verify::registration::locate_agreement_check(&agreement));
     report.time("locate", t0.elapsed().as_secs_f64());
     // 6. evaluation
     let t0 = Instant::now();

@@ -390,6 +390,51 @@ pub fn landmark_parameter_check(rows: &[LandmarkParameterRow]) -> Check {
     .because("each accepted step moves both copies along their axes by exactly the arclength change of their σ (exp along the tangent), so the image is at the target point its (edge, fraction) names up to rounding; 1e3 × the disk's resolution ε/δ, far below an edge")
 }
 
+/// One located image for [`locate_agreement_check`]: the face the map's locate chose, and the
+/// face a second, independent walk found in the image's own chart with the image's smallest
+/// barycentric weight there (`None` where that walk did not end).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocateAgreementRow {
+    /// The source vertex (named in the detail).
+    pub vertex: usize,
+    /// The target face the map gives it.
+    pub located_face: usize,
+    /// The target face containing the image in its own chart, and the image's smallest
+    /// weight in that face.
+    pub chart_face: Option<(usize, f64)>,
+}
+
+/// Smallest weight at which an image counts as strictly inside its chart face: 1e-6 of the
+/// face, far above the rounding of weights computed in a one-ring chart (≤ 1e-12 there) and
+/// far below a face.
+pub const LOCATE_INSIDE_WEIGHT: f64 = 1e-6;
+
+/// `registration_locate_chart_agreement` = 0: the number of images that lie strictly inside
+/// (smallest weight > [`LOCATE_INSIDE_WEIGHT`]) a face of their own chart other than the face
+/// the map gives them. An image within that margin of a side may be given either face of the
+/// side. Rows without a chart face are counted in the detail, not as failures.
+pub fn locate_agreement_check(rows: &[LocateAgreementRow]) -> Check {
+    let (mut wrong, mut unchecked, mut first) = (0usize, 0usize, None);
+    for r in rows {
+        match r.chart_face {
+            None => unchecked += 1,
+            Some((f, w)) => {
+                if f != r.located_face && !(w <= LOCATE_INSIDE_WEIGHT) {
+                    wrong += 1;
+                    first.get_or_insert((r.vertex, r.located_face, f, w));
+                }
+            }
+        }
+    }
+    let detail = match first {
+        Some((v, a, b, w)) => format!("{wrong} of {} images lie inside another face of their chart; first: source vertex {v} given face {a}, inside face {b} (smallest weight {w:.3e}); {unchecked} not walked in their chart", rows.len()),
+        None => format!("{} images, each in the face of its own chart or within {LOCATE_INSIDE_WEIGHT:e} of its side; {unchecked} not walked in their chart", rows.len()),
+    };
+    Check::at_most("registration_locate_chart_agreement", wrong as f64, 0.0, detail).because(
+        "the map's (face, weights) must name the face that holds the image: located a second time in the image's own well-conditioned chart, away from a side only that face can; a locate through an ill-conditioned frame (deck entries ~1e6) once gave 7 conte69 vertices faces 4–5 mm away with every other check passing",
+    )
+}
+
 /// The stationarity violation of one vertex sliding along a landmark polyline from its
 /// one-sided derivatives `dE/dσ` (normalised to a length by the caller): inside a segment
 /// (`backward` `None`) the derivative itself, `|forward|`; at a polyline vertex (a kink of
@@ -453,6 +498,19 @@ mod tests {
         assert!(!landmark_parameter_check(&[row(1, f64::NAN, 0.0)]).pass);
         assert!(!landmark_parameter_check(&[LandmarkParameterRow { resolution: 0.0, ..row(1, 0.0, 0.0) }]).pass);
         assert!(landmark_parameter_check(&[]).pass);
+    }
+
+    /// Same face, or another face with the image on their common side, pass; planted: an image
+    /// well inside another face of its chart fails and is named; an unwalked image is counted,
+    /// not failed; a NaN weight fails.
+    #[test]
+    fn locate_agreement_fails_an_image_given_the_wrong_face() {
+        let row = |vertex, located_face, chart_face| LocateAgreementRow { vertex, located_face, chart_face };
+        let ok = locate_agreement_check(&[row(0, 5, Some((5, 0.2))), row(1, 6, Some((7, 1e-9))), row(2, 8, None)]);
+        assert!(ok.pass && ok.detail.contains("1 not walked"), "{ok:?}");
+        let bad = locate_agreement_check(&[row(0, 5, Some((5, 0.2))), row(9, 6, Some((7, 0.1)))]);
+        assert!(!bad.pass && bad.value == 1.0 && bad.detail.contains("source vertex 9 given face 6, inside face 7"), "{bad:?}");
+        assert!(!locate_agreement_check(&[row(3, 1, Some((2, f64::NAN)))]).pass);
     }
 
     /// A hexagon fan around one interior vertex (the ring is boundary): flips, the centre's
