@@ -42,19 +42,8 @@ impl SpanningTree {
     /// (`tail(first) == v`, `head(last) == root`). Empty for the root, for unreached
     /// vertices and for ids out of range.
     pub fn path_to_root(&self, mesh: &HalfEdgeMesh, v: VertexId) -> Vec<HalfedgeId> {
-        let mut out = Vec::new();
-        let mut cur = v;
-        // at most one step per vertex: guards against a corrupted parent array
-        for _ in 0..self.parent.len() {
-            match self.parent.get(cur.idx()) {
-                Some(Some(h)) if h.idx() < mesh.n_halfedges() => {
-                    out.push(mesh.twin(*h));
-                    cur = mesh.tail(*h);
-                }
-                _ => break,
-            }
-        }
-        if cur != self.root {
+        let (mut out, end) = walk_parents(&self.parent, mesh, v);
+        if end != self.root {
             out.clear();
         }
         out
@@ -151,22 +140,30 @@ impl ShortestPathForest {
     /// The half-edges of the forest path from `v` to its source, consecutive head to tail
     /// (`tail(first) == v`, `head(last)` a source). Empty for a source or an unreached vertex.
     pub fn path_to_source(&self, mesh: &HalfEdgeMesh, v: VertexId) -> Vec<HalfedgeId> {
-        let mut out = Vec::new();
-        let mut cur = v;
-        for _ in 0..self.parent.len() {
-            match self.parent.get(cur.idx()) {
-                Some(Some(h)) if h.idx() < mesh.n_halfedges() => {
-                    out.push(mesh.twin(*h));
-                    cur = mesh.tail(*h);
-                }
-                _ => break,
-            }
-        }
-        if !self.sources.contains(&cur) {
+        let (mut out, end) = walk_parents(&self.parent, mesh, v);
+        if !self.sources.contains(&end) {
             out.clear();
         }
         out
     }
+}
+
+/// The half-edges from `v` up its parents (consecutive head to tail) and the vertex where the
+/// walk stops (no parent, or an out-of-range one). At most one step per vertex: guards against
+/// a corrupted parent array.
+fn walk_parents(parent: &[Option<HalfedgeId>], mesh: &HalfEdgeMesh, v: VertexId) -> (Vec<HalfedgeId>, VertexId) {
+    let mut out = Vec::new();
+    let mut cur = v;
+    for _ in 0..parent.len() {
+        match parent.get(cur.idx()) {
+            Some(Some(h)) if h.idx() < mesh.n_halfedges() => {
+                out.push(mesh.twin(*h));
+                cur = mesh.tail(*h);
+            }
+            _ => break,
+        }
+    }
+    (out, cur)
 }
 
 /// [`shortest_path_tree_with`] from several sources (Dijkstra with every source at distance
