@@ -88,6 +88,40 @@ pub struct LengthMismatch {
 }
 
 impl LengthMismatch {
+    /// No side measured yet, for `sides` sides.
+    fn empty(sides: usize) -> Self {
+        LengthMismatch { sides, max_abs: 0.0, max_rel: 0.0, worst: (0, 0), error: None }
+    }
+
+    /// An input that could not be measured: unbounded values and the reason.
+    fn unmeasured(sides: usize, error: String) -> Self {
+        LengthMismatch { sides, max_abs: crate::UNBOUNDED, max_rel: crate::UNBOUNDED, worst: (0, 0), error: Some(error) }
+    }
+
+    /// Record one side's `|d − l|` and relative figure (a NaN is worse than anything).
+    fn record(&mut self, abs: f64, rel: f64, side: (usize, usize)) {
+        if worse(abs, self.max_abs) {
+            self.max_abs = abs;
+        }
+        if worse(rel, self.max_rel) {
+            self.max_rel = rel;
+            self.worst = side;
+        }
+    }
+
+    /// A NaN relative figure (a side that could not be measured) becomes an error.
+    fn finish(mut self) -> Self {
+        if self.max_rel.is_nan() {
+            self.max_rel = crate::UNBOUNDED;
+            self.max_abs = crate::UNBOUNDED;
+            self.error = Some(format!(
+                "face {}: a side could not be measured (a disk point not strictly inside, or a non-finite coordinate)",
+                self.worst.0
+            ));
+        }
+        self
+    }
+
     /// The check `layout_edge_length_mismatch`: `max |d − l| / l ≤ rel_tolerance`.
     pub fn check(&self, rel_tolerance: f64) -> Check {
         let name = "layout_edge_length_mismatch";
@@ -104,6 +138,22 @@ impl LengthMismatch {
             ),
         )
     }
+}
+
+/// Why face `f` (corners `t`, target side lengths `l`, `n` points placed) cannot be measured:
+/// a corner out of range, or a target length not finite and > 0.
+fn face_input_error(f: usize, t: &[u32; 3], l: &[f64; 3], n: usize) -> Option<String> {
+    if let Some(k) = (0..3).find(|&k| t[k] as usize >= n) {
+        return Some(format!("face {f} corner {k}: vertex {} out of range ({n} placed)", t[k]));
+    }
+    (0..3)
+        .find(|&k| !(l[k].is_finite() && l[k] > 0.0))
+        .map(|k| format!("face {f}: target length {} opposite corner {k} is not finite and > 0", l[k]))
+}
+
+/// The rounding allowance of point `v` in ulps; missing or non-positive entries count 0.
+fn ulps_of(ulps: &[f64], v: usize) -> f64 {
+    ulps.get(v).copied().filter(|x| x.is_finite() && *x > 0.0).unwrap_or(0.0)
 }
 
 /// Measure every face side of a layout against its target length (see the module doc).
@@ -161,8 +211,8 @@ pub struct DiskMismatches {
 
 /// [`DiskMismatches`] of Poincaré-disk points (see there).
 pub fn disk_edge_length_mismatches(points: &[[f64; 2]], triangles: &[[u32; 3]], lengths: &[[f64; 3]], ulps: &[f64]) -> DiskMismatches {
-    let bad = |e: String| LengthMismatch { sides: 3 * triangles.len(), max_abs: crate::UNBOUNDED, max_rel: crate::UNBOUNDED, worst: (0, 0), error: Some(e) };
-    let fail = |e: String| DiskMismatches { raw: bad(e.clone()), resolved: bad(e), max_units: 0.0 };
+    let sides = 3 * triangles.len();
+    let fail = |e: String| DiskMismatches { raw: LengthMismatch::unmeasured(sides, e.clone()), resolved: LengthMismatch::unmeasured(sides, e), max_units: 0.0 };
     if lengths.len() != triangles.len() {
         return fail(format!("{} face length triples for {} triangles", lengths.len(), triangles.len()));
     }
@@ -170,18 +220,14 @@ pub fn disk_edge_length_mismatches(points: &[[f64; 2]], triangles: &[[u32; 3]], 
     // per point: |z| (as disk_distance computes it) and sinh r (disk_resolution)
     let radius: Vec<f64> = points.iter().map(|z| z[0].hypot(z[1])).collect();
     let resolution: Vec<f64> = radius.iter().map(|&r| if r < 1.0 { 2.0 * r / ((1.0 - r) * (1.0 + r)) } else { f64::INFINITY }).collect();
-    let u = |v: usize| ulps.get(v).copied().filter(|x| x.is_finite() && *x > 0.0).unwrap_or(0.0);
-    let fresh = || LengthMismatch { sides: 3 * triangles.len(), max_abs: 0.0, max_rel: 0.0, worst: (0, 0), error: None };
-    let (mut raw, mut resolved, mut units) = (fresh(), fresh(), 0.0f64);
+    let u = |v: usize| ulps_of(ulps, v);
+    let (mut raw, mut resolved, mut units) = (LengthMismatch::empty(sides), LengthMismatch::empty(sides), 0.0f64);
     for (f, (t, l)) in triangles.iter().zip(lengths).enumerate() {
-        if let Some(k) = (0..3).find(|&k| t[k] as usize >= n) {
-            return fail(format!("face {f} corner {k}: vertex {} out of range ({n} placed)", t[k]));
+        if let Some(e) = face_input_error(f, t, l, n) {
+            return fail(e);
         }
         for k in 0..3 {
             let target = l[k];
-            if !(target.is_finite() && target > 0.0) {
-                return fail(format!("face {f}: target length {target} opposite corner {k} is not finite and > 0"));
-            }
             let (a, b) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
             let (rz, rw) = (radius[a], radius[b]);
             let d = if !(rz < 1.0 && rw < 1.0) {
@@ -193,15 +239,8 @@ pub fn disk_edge_length_mismatches(points: &[[f64; 2]], triangles: &[[u32; 3]], 
             let abs = (d - target).abs();
             let rel_raw = abs / target;
             let rel_res = if !ulps.is_empty() { beyond(abs, f64::EPSILON * (u(a) * resolution[a] + u(b) * resolution[b]), target) } else { rel_raw };
-            for (out, rel) in [(&mut raw, rel_raw), (&mut resolved, rel_res)] {
-                if worse(abs, out.max_abs) {
-                    out.max_abs = abs;
-                }
-                if worse(rel, out.max_rel) {
-                    out.max_rel = rel;
-                    out.worst = (f, k);
-                }
-            }
+            raw.record(abs, rel_raw, (f, k));
+            resolved.record(abs, rel_res, (f, k));
             let scale = f64::EPSILON * (resolution[a] + resolution[b]);
             let x = abs / scale;
             if x.is_finite() && scale > 0.0 {
@@ -209,16 +248,7 @@ pub fn disk_edge_length_mismatches(points: &[[f64; 2]], triangles: &[[u32; 3]], 
             }
         }
     }
-    for out in [&mut raw, &mut resolved] {
-        if out.max_rel.is_nan() {
-            out.max_rel = crate::UNBOUNDED;
-            out.max_abs = crate::UNBOUNDED;
-            out.error = Some(format!(
-                "face {}: a side could not be measured (a disk point not strictly inside, or a non-finite coordinate)",
-                out.worst.0
-            ));
-        }
-    }
+    let (raw, resolved) = (raw.finish(), resolved.finish());
     DiskMismatches { raw, resolved, max_units: units }
 }
 
@@ -235,58 +265,34 @@ fn beyond(abs: f64, floor: f64, target: f64) -> f64 {
 }
 
 fn mismatch_beyond(placement: Placement<'_>, triangles: &[[u32; 3]], lengths: &[[f64; 3]], ulps: &[f64]) -> LengthMismatch {
-    let bad = |e: String| LengthMismatch {
-        sides: 3 * triangles.len(),
-        max_abs: crate::UNBOUNDED,
-        max_rel: crate::UNBOUNDED,
-        worst: (0, 0),
-        error: Some(e),
-    };
+    let sides = 3 * triangles.len();
     if lengths.len() != triangles.len() {
-        return bad(format!("{} face length triples for {} triangles", lengths.len(), triangles.len()));
+        return LengthMismatch::unmeasured(sides, format!("{} face length triples for {} triangles", lengths.len(), triangles.len()));
     }
     let n = placement.len();
-    let mut out = LengthMismatch { sides: 3 * triangles.len(), max_abs: 0.0, max_rel: 0.0, worst: (0, 0), error: None };
+    let mut out = LengthMismatch::empty(sides);
     for (f, (t, l)) in triangles.iter().zip(lengths).enumerate() {
-        if let Some(k) = (0..3).find(|&k| t[k] as usize >= n) {
-            return bad(format!("face {f} corner {k}: vertex {} out of range ({n} placed)", t[k]));
+        if let Some(e) = face_input_error(f, t, l, n) {
+            return LengthMismatch::unmeasured(sides, e);
         }
         for k in 0..3 {
             let target = l[k];
-            if !(target.is_finite() && target > 0.0) {
-                return bad(format!("face {f}: target length {target} opposite corner {k} is not finite and > 0"));
-            }
             let (a, b) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
             let d = placement.distance(a, b);
             let abs = (d - target).abs();
             let rel = if !ulps.is_empty() {
-                let u = |v: usize| ulps.get(v).copied().filter(|x| x.is_finite() && *x > 0.0).unwrap_or(0.0);
                 let floor = match placement {
-                    Placement::Disk(p) => f64::EPSILON * (u(a) * disk_resolution(p[a]) + u(b) * disk_resolution(p[b])),
+                    Placement::Disk(p) => f64::EPSILON * (ulps_of(ulps, a) * disk_resolution(p[a]) + ulps_of(ulps, b) * disk_resolution(p[b])),
                     _ => 0.0,
                 };
                 beyond(abs, floor, target)
             } else {
                 abs / target
             };
-            if worse(abs, out.max_abs) {
-                out.max_abs = abs;
-            }
-            if worse(rel, out.max_rel) {
-                out.max_rel = rel;
-                out.worst = (f, k);
-            }
+            out.record(abs, rel, (f, k));
         }
     }
-    if out.max_rel.is_nan() {
-        out.max_rel = crate::UNBOUNDED;
-        out.max_abs = crate::UNBOUNDED;
-        out.error = Some(format!(
-            "face {}: a side could not be measured (a disk point not strictly inside, or a non-finite coordinate)",
-            out.worst.0
-        ));
-    }
-    out
+    out.finish()
 }
 
 #[cfg(test)]
