@@ -198,6 +198,16 @@ fn prepare_side(
     Ok(Side { trim, lm, h0, cut, rest, t_trim })
 }
 
+/// Both sides' results, or the error of the earlier failed step (the source's on a tie), as
+/// the sequential pipeline would have reported it.
+fn first_failed_step<A, B>(source: Result<A, (u8, RegisterError)>, target: Result<B, (u8, RegisterError)>) -> Result<(A, B), RegisterError> {
+    match (source, target) {
+        (Ok(a), Ok(b)) => Ok((a, b)),
+        (Err((ka, ea)), Err((kb, eb))) => Err(if ka <= kb { ea } else { eb }),
+        (Err((_, e)), Ok(_)) | (Ok(_), Err((_, e))) => Err(e),
+    }
+}
+
 /// The hyperbolic registration of surfaces with boundary and/or landmarks (module doc).
 pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
     let mut report = Report::new("register_hyperbolic_landmarked");
@@ -261,11 +271,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("initial_euclidean", eu_timed.1);
     // errors in the sequential pipeline's order: each step source before target, up to the
     // cut; the topology check; lengths and metrics
-    let (side_s, side_t) = match (side_s, side_t) {
-        (Ok(a), Ok(b)) => (a, b),
-        (Err((ka, ea)), Err((kb, eb))) => return Err(if ka <= kb { ea } else { eb }),
-        (Err((_, e)), Ok(_)) | (Ok(_), Err((_, e))) => return Err(e),
-    };
+    let (side_s, side_t) = first_failed_step(side_s, side_t)?;
     let (cut_s, cut_t) = (&side_s.cut, &side_t.cut);
     let (nb_s, nb_t) = (cut_s.mesh.boundary_loops().len(), cut_t.mesh.boundary_loops().len());
     if cut_s.euler_characteristic != cut_t.euler_characteristic || nb_s != nb_t || cut_s.original_boundaries.len() != cut_t.original_boundaries.len() {
@@ -279,11 +285,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     let Side { trim: trim_s, lm: lm_s, h0: hs0, cut: cut_s, rest: rest_s, t_trim: tc_s } = side_s;
     let Side { trim: trim_t, lm: lm_t, h0: ht0, cut: cut_t, rest: rest_t, t_trim: tc_t } = side_t;
-    let (rest_s, rest_t) = match (rest_s, rest_t) {
-        (Ok(a), Ok(b)) => (a, b),
-        (Err((ka, ea)), Err((kb, eb))) => return Err(if ka <= kb { ea } else { eb }),
-        (Err((_, e)), Ok(_)) | (Ok(_), Err((_, e))) => return Err(e),
-    };
+    let (rest_s, rest_t) = first_failed_step(rest_s, rest_t)?;
     let (ls0, (us, rep_s), tl_s, ts_s) = rest_s;
     let (lt0, (ut, rep_t), tl_t, tt_s) = rest_t;
     report.measure("ear_vertices", (source.n_vertices() - trim_s.mesh.n_vertices()) as f64, "source ear vertices (boundary vertices in one face) left out of the hyperbolic domain; their MAP image is placed so their face is positively oriented (registration_ear_faces_oriented)");

@@ -804,6 +804,16 @@ pub(super) fn diffuse_tied(
 mod tests {
     use super::*;
 
+    /// A deterministic xorshift64 stream of uniforms in [0, 1) (53-bit) from `seed`.
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// A hyperbolic translation of length `L` (entries `cosh(L/2)`, `sinh(L/2)` ≈ 2.2e4, as
     /// conte69's largest transferred holonomy) and a point `z` at `δ = 1 − |z|` from the circle
     /// where `|K'| = 1` (`cos θ = −tanh(L/2)`), so `K(z)` is as near the circle and `s z + c`
@@ -853,13 +863,7 @@ mod tests {
     /// more than that: it can only take multiples of the total's rounding.
     #[test]
     fn per_edge_energy_change_resolves_what_the_totals_cannot() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(0x2545_f491_4f6c_dd1du64);
         let n = 300;
         let f: Vec<C64> = (0..n)
             .map(|_| {
@@ -946,13 +950,7 @@ mod tests {
     /// slope ratio 1 (the copies moved by equal arclengths, untied lengths) differs.
     #[test]
     fn tied_reduction_matches_the_dense_restricted_newton_step() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(0x9e37_79b9_7f4a_7c15u64);
         let n = 8;
         let mut f: Vec<C64> = (0..n).map(|_| C64::new(0.6 * rnd() - 0.3, 0.6 * rnd() - 0.3)).collect();
         let ends = [(0usize, 1usize), (0, 2), (0, 4), (1, 5), (1, 6), (2, 3), (3, 4), (4, 5), (5, 6), (6, 7), (7, 2), (1, 7), (3, 6)];
