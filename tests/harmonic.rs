@@ -509,3 +509,41 @@ fn quadrilateral_snapshot() {
         insta::assert_json_snapshot!("harmonic_quad_face.off", v);
     });
 }
+
+/// `dirichlet_energy` is `planar_quality`'s `harmonic_energy` bit for bit (the Euclidean
+/// baseline uses it instead of the whole quality analysis), and `harmonic_functions_on` with
+/// a Laplacian built once gives `harmonic_functions_with`'s functions, residuals and checks bit
+/// for bit; planted: a moved vertex changes the energy, another Laplacian changes the functions.
+#[test]
+fn energy_and_shared_laplacian_paths_match_the_full_ones() {
+    let (m, he, l) = load("face.off");
+    let (d, _) = disk_harmonic_map(&he, &l, &DiskMapOptions::default()).unwrap();
+    let (q, _) = planar_quality(&he, &l, &d.uv).unwrap();
+    let e = dirichlet_energy(&he, &l, &d.uv).unwrap();
+    assert_eq!(e.to_bits(), q.harmonic_energy.to_bits());
+    let mut moved = d.uv.clone();
+    let v = (0..m.n_vertices()).find(|&v| !he.is_boundary_vertex(VertexId::from_idx(v))).unwrap();
+    moved[v][0] += 1e-3;
+    assert!(dirichlet_energy(&he, &l, &moved).unwrap() > e, "a harmonic map minimises the energy");
+    assert!(dirichlet_energy(&he, &l, &d.uv[1..]).is_err());
+    // boundary and a few interior vertices fixed, two data sets
+    let mut fixed = he.boundary_loop_vertices(0);
+    fixed.extend((0..m.n_vertices()).map(VertexId::from_idx).filter(|&v| !he.is_boundary_vertex(v)).step_by(97));
+    let data: Vec<Vec<f64>> = (0..2).map(|c| fixed.iter().map(|v| m.positions()[v.idx()][c]).collect()).collect();
+    for kind in [WeightKind::Cotangent, WeightKind::MeanValue] {
+        let (a, ra) = harmonic_functions_with(&he, &l, kind, &fixed, &data, conformal::report::CheckPolicy::Gate).unwrap();
+        let lap = laplacian(&he, &l, kind).unwrap();
+        let (b, rb) = harmonic_functions_on(&he, &lap, &fixed, &data, conformal::report::CheckPolicy::Gate).unwrap();
+        let bits = |f: &Vec<Vec<f64>>| f.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b), "{kind}");
+        assert_eq!(ra.residuals, rb.residuals);
+        assert_eq!(ra.checks, rb.checks);
+        let other = laplacian(&he, &l, if kind == WeightKind::Cotangent { WeightKind::Tutte } else { WeightKind::Cotangent }).unwrap();
+        let (c, _) = harmonic_functions_on(&he, &other, &fixed, &data, conformal::report::CheckPolicy::Gate).unwrap();
+        assert_ne!(bits(&a), bits(&c));
+    }
+    // a Laplacian of another mesh is refused, not used
+    let (_, he2, l2) = prepare(generate::disk(3).unwrap());
+    let small = laplacian(&he2, &l2, WeightKind::Cotangent).unwrap();
+    assert!(matches!(harmonic_functions_on(&he, &small, &fixed, &data, conformal::report::CheckPolicy::Gate), Err(MapError::InvalidParameter(_))));
+}

@@ -485,6 +485,41 @@ fn hyperbolic_checks_catch_planted_defects() {
     assert!(verify_hyperbolic_metric(&cut.mesh, u, tol, CheckPolicy::Gate).is_ok());
 }
 
+/// `verify_hyperbolic_metric` reuses the flow's own `verify` Gauss–Bonnet pass when the metric
+/// is bit for bit the flow's: its checks equal those recomputed from scratch by
+/// `hyperbolic_checks` (same values, bits); a metric changed after the flow in one length by
+/// 1e-6 is evaluated afresh and fails (planted defect: a stale reuse would pass it).
+#[test]
+fn verify_hyperbolic_metric_reuses_the_flow_evaluation_only_for_the_same_metric() {
+    let (m, he) = ico(3);
+    let lms = parse_landmarks(&spread_slits(&m, &he, 3, 3), &he).unwrap();
+    let cut = cut_along_landmarks(&he, &lms).unwrap();
+    let l = EdgeLengths::from_positions(&he, m.positions()).unwrap();
+    let (u, rep) = hyperbolic_metric(&cut, &l, &HyperbolicMetricParams::default()).unwrap();
+    let tol = HyperbolicMetricParams::default().uniformize.tol;
+    let (fresh, area) = hyperbolic_checks(&cut.mesh, &u.ricci.lengths, tol);
+    for c in &fresh {
+        let r = rep.checks.iter().find(|x| x.name == c.name).unwrap_or_else(|| panic!("{}", c.name));
+        assert_eq!(r.value.to_bits(), c.value.to_bits(), "{}: {} vs {}", c.name, r.value, c.value);
+        assert_eq!(r.detail, c.detail);
+    }
+    let m_area = rep.measurements.iter().find(|x| x.name == "area").unwrap().value;
+    assert_eq!(m_area.to_bits(), area.to_bits());
+    let e = (0..cut.mesh.n_edges())
+        .find(|&e| cut.mesh.edge_vertices(conformal::EdgeId::from_idx(e)).iter().all(|&v| !cut.mesh.is_boundary_vertex(v)))
+        .unwrap();
+    let mut v = u.ricci.lengths.as_slice().to_vec();
+    v[e] *= 1.0 + 1e-6;
+    let mut bad = u.clone();
+    bad.ricci.lengths = EdgeLengths::new_unchecked(&cut.mesh, v).unwrap();
+    match verify_hyperbolic_metric(&cut.mesh, bad, tol, CheckPolicy::Gate) {
+        Err(LandmarkCutError::CheckFailed(f)) => {
+            assert!(f.report.failed_checks().iter().any(|c| c.name == "hyperbolic_interior_curvature"), "{:?}", f.report.failed_checks());
+        }
+        other => panic!("expected CheckFailed, got {:?}", other.map(|_| ())),
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // correspondence
 

@@ -126,6 +126,57 @@ fn cholesky_matches_dense_solve_after_refactoring() {
     assert_eq!(chol.n_factorizations(), 4);
 }
 
+/// The by-value refactorization (`factor_values`, for a matrix symmetric by construction,
+/// values in the analyzed pattern's storage order) gives the factor of `factor` on the same
+/// matrix: solutions equal bit for bit, on two different value sets of one pattern. Its
+/// guards: a wrong number of values, a non-finite value and an indefinite matrix are typed
+/// errors; `has_pattern` tells the analyzed pattern from another. Planted: one diagonal value
+/// moved by 1e-9 relative changes the solution's bits (the comparison sees a wrong value).
+#[test]
+fn cholesky_factor_values_matches_factor_bit_for_bit() {
+    let mut m = icosphere(3);
+    jitter_radial(&mut m, 0.2, 11);
+    let (_, a) = screened(&m, 1.0);
+    let mut m2 = icosphere(3);
+    jitter_radial(&mut m2, 0.3, 12);
+    let (_, a2) = screened(&m2, 2.5);
+    let n = a.nrows();
+    let mut r = rng(13);
+    let b: Vec<f64> = (0..n).map(|_| r.random::<f64>() - 0.5).collect();
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    let (cp, ri) = (a.symbolic().col_ptr().to_vec(), a.symbolic().row_idx().to_vec());
+    let mut by_matrix = SparseCholesky::analyze(&a).unwrap();
+    let mut by_values = SparseCholesky::analyze(&a).unwrap();
+    assert!(by_values.has_pattern(&cp, &ri));
+    for mat in [&a2, &a] {
+        assert!(mat.symbolic().col_ptr() == cp.as_slice() && mat.symbolic().row_idx() == ri.as_slice());
+        by_matrix.factor(mat).unwrap();
+        by_values.factor_values(mat.val().to_vec()).unwrap();
+        let (x, y) = (by_matrix.solve(&b).unwrap(), by_values.solve(&b).unwrap());
+        assert!(y.residual < 1e-12, "residual {}", y.residual);
+        assert_eq!(bits(&x.x), bits(&y.x), "factor_values differs from factor");
+    }
+    assert_eq!(by_values.n_factorizations(), 2);
+    // planted: a one-entry change is seen by the same comparison
+    let mut planted = a.val().to_vec();
+    let d0 = (cp[0]..cp[1]).find(|&p| ri[p] == 0).unwrap();
+    planted[d0] *= 1.0 + 1e-9;
+    by_values.factor_values(planted).unwrap();
+    assert_ne!(bits(&by_values.solve(&b).unwrap().x), bits(&by_matrix.solve(&b).unwrap().x));
+    // guards
+    assert!(matches!(by_values.factor_values(vec![1.0; 3]), Err(LinalgError::PatternMismatch(_))));
+    assert!(!by_values.is_factored());
+    let mut nan = a.val().to_vec();
+    nan[d0] = f64::NAN;
+    assert!(matches!(by_values.factor_values(nan), Err(LinalgError::NonFinite(_))));
+    let neg: Vec<f64> = a.val().iter().map(|v| -v).collect();
+    assert!(matches!(by_values.factor_values(neg), Err(LinalgError::NotPositiveDefinite(_))));
+    assert!(by_values.solve(&b).is_err(), "a failed factorization must not be used");
+    let other = icosphere(2);
+    let (_, a3) = screened(&other, 1.0);
+    assert!(!by_values.has_pattern(a3.symbolic().col_ptr(), a3.symbolic().row_idx()));
+}
+
 #[test]
 fn cholesky_errors() {
     let m = icosphere(1);

@@ -11,34 +11,19 @@
 //!
 //! The synthetic case: the unit disk (`generate::disk(24)`, 1801 vertices) with 20 slits of 3
 //! edges on five rings, which reproduces the failure with the old cut.
+mod support_register;
 use conformal::hyperbolic::cosine_law::Geometry;
 use conformal::hyperbolic::C64;
 use conformal::report::CheckPolicy;
 use conformal::ricci::fuchsian::{deck_group, FuchsianError, FuchsianParams};
 use conformal::ricci::layout::{disk_distance, layout, DomainCut, Layout, LayoutParams};
 use conformal::ricci::uniformize::{uniformize, UniformizeParams};
-use conformal::topology::landmark_cut::cut_along_landmarks;
-use conformal::topology::landmarks::{Landmark, LandmarkKind};
 use conformal::{HalfEdgeMesh, VertexId};
 
 /// The disk with 20 slits (rings 5, 9, 13, 17, 21 carry 2, 3, 4, 5, 6 slits of 4 vertices),
 /// cut open along them, with its hyperbolic metric (geodesic boundary).
 fn slit_disk() -> (HalfEdgeMesh, Vec<f64>) {
-    let rings = 24;
-    let m = conformal::mesh::generate::disk(rings).unwrap();
-    let h = HalfEdgeMesh::new(&m).unwrap();
-    let mut lms = vec![];
-    for (ri, &(k, c)) in [(5usize, 2usize), (9, 3), (13, 4), (17, 5), (21, 6)].iter().enumerate() {
-        let (n, start) = (6 * k, 1 + 3 * k * (k - 1));
-        for i in 0..c {
-            let j0 = (i * n / c + ri * n / 7) % n;
-            let vertices: Vec<VertexId> = (0..4).map(|t| VertexId::from_idx(start + (j0 + t) % n)).collect();
-            lms.push(Landmark { name: None, kind: LandmarkKind::Slit, vertices, line: lms.len() + 1 });
-        }
-    }
-    let cut = cut_along_landmarks(&h, &lms).unwrap();
-    let l0 = conformal::metric::EdgeLengths::from_positions(&h, m.positions()).unwrap();
-    let l = cut.lengths(&l0).unwrap();
+    let (cut, l) = support_register::slit_disk_cut();
     let up = UniformizeParams { with_layout: false, ..Default::default() };
     let u = uniformize(&cut.mesh, &l, &up).unwrap();
     assert_eq!(cut.mesh.boundary_loops().len(), 21);

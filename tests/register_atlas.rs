@@ -4,6 +4,7 @@
 //! edge's hyperbolic length, transitions of the two half-edges of an edge are inverse (across
 //! the cut: two different copies' deck elements), every face's transitions close up, and the
 //! atlas agrees with the root-frame cover it replaces. Planted defects show each check firing.
+mod support_register;
 use conformal::hyperbolic::poincare::distance;
 use conformal::hyperbolic::{Mobius, C64};
 use conformal::registration::atlas::TargetAtlas;
@@ -116,4 +117,121 @@ fn atlas_transitions_are_the_edges_and_close_up_with_planted_defects_caught() {
     assert!(t2 > 1e-10 && f2 > 1e-10);
     atlas.transition[cut_h.idx()] = good;
     assert_eq!(atlas_errors(&atlas, mesh, &lengths), (len_err, twin_err, face_err));
+}
+
+/// The disk with 20 slits of `tests/many_slits.rs` (1801 vertices, five rings of 2…6 slits),
+/// cut open, with its hyperbolic metric, layout and deck group (the comb: root frame reaching
+/// 8.2, far from the root's chart).
+fn slit_disk() -> Uniformization {
+    let (cut, l) = support_register::slit_disk_cut();
+    let up = UniformizeParams { with_layout: true, ..Default::default() };
+    conformal::ricci::uniformize::uniformize(&cut.mesh, &l, &up).unwrap()
+}
+
+fn bits(m: &Mobius) -> [u64; 8] {
+    let e = m.entries();
+    [e[0].re, e[0].im, e[1].re, e[1].im, e[2].re, e[2].im, e[3].re, e[3].im].map(f64::to_bits)
+}
+
+/// Transitions (and the chart-to-root map at each neighbour's centre) that differ from the
+/// reference's bits: (count, largest matrix distance).
+fn differences(atlas: &TargetAtlas, reference: &TargetAtlas, mesh: &conformal::HalfEdgeMesh) -> (usize, f64) {
+    let (mut n, mut worst) = (0usize, 0.0f64);
+    for i in 0..mesh.n_halfedges() {
+        let h = HalfedgeId::from_idx(i);
+        let (a, b) = (atlas.halfedge_transition(h), reference.halfedge_transition(h));
+        if bits(&a) != bits(&b) {
+            n += 1;
+            worst = worst.max(matrix_distance(&a, &b));
+        }
+        let g = b.apply_c64(C64::ZERO);
+        let u = mesh.tail(h).0;
+        let (p, q) = (atlas.from_chart(u, g), reference.from_chart_reference(u, g));
+        if [p.re.to_bits(), p.im.to_bits()] != [q.re.to_bits(), q.im.to_bits()] {
+            n += 1;
+            worst = worst.max((p - q).abs());
+        }
+    }
+    (n, worst)
+}
+
+/// The double-word transitions between representative copies (`TargetAtlas::new`) are the
+/// 256-bit ones (`TargetAtlas::new_reference`) bit for bit, on the cut face.off (3 slits) and
+/// the disk with 20 slits (far from the root: frame scales ~1e2); almost every interior
+/// half-edge takes the fast path, its certified bounds are the arithmetic's (≤ 32·REL·k²_max),
+/// and `from_chart` agrees too. Planted: one fast transition off by one ulp (the cross-check
+/// sees it; the atlas's 1e-10 relations do not), rotated by 1e-6 (the atlas's twin and face
+/// relations see it), and the fast path in plain f64 (`T_u ∘ T_w⁻¹` composed in f64: the
+/// cross-check sees it beyond the certified bound).
+#[test]
+fn fast_transitions_are_the_256_bit_ones_bit_for_bit_with_planted_defects_caught() {
+    let (cut, face_u) = cut_face();
+    let slits = slit_disk();
+    for (name, u, lengths) in [("face.off 3 slits", &face_u, face_u.ricci.lengths.as_slice().to_vec()), ("disk 20 slits", &slits, slits.ricci.lengths.as_slice().to_vec())] {
+        let (layout, group) = (u.layout.as_ref().unwrap(), u.group.as_ref().unwrap());
+        let mesh = &layout.mesh;
+        let charts = Charts::new(layout, group).unwrap();
+        let cover = TargetCover::new(&charts).unwrap();
+        let mut atlas = TargetAtlas::new(&cover).unwrap();
+        let reference = TargetAtlas::new_reference(&cover).unwrap();
+        let s = atlas.stats;
+        eprintln!("{name}: {s:?}; reference {:?}", reference.stats);
+        assert_eq!(reference.stats.fast + reference.stats.fast_refused, 0);
+        assert_eq!(s.fast + s.fast_refused + s.hp, 3 * mesh.n_faces());
+        assert!(s.fast >= 3 * mesh.n_faces() / 2, "{s:?}");
+        assert!(s.fast_refused * 100 <= s.fast, "{s:?}");
+        // derived bound (module dd): ≤ 16·REL·(k_u² + k_w²)
+        assert!(s.fast_bound_max > 0.0 && s.fast_bound_max <= 32.0 * conformal::registration::atlas::DOUBLE_WORD_REL * s.frame_scale_max.powi(2), "{s:?}");
+        assert!(s.hp_frames < mesh.n_vertices(), "{s:?}");
+        assert_eq!((atlas.deck_entry_max, atlas.transition_entry_max), (reference.deck_entry_max, reference.transition_entry_max));
+        assert_eq!(differences(&atlas, &reference, mesh), (0, 0.0), "{name}");
+        let errs = atlas_errors(&atlas, mesh, &lengths);
+        assert!(errs.0 <= 1e-10 && errs.1 <= 1e-10 && errs.2 <= 1e-10, "{errs:?}");
+        // a fast half-edge: both ends representative copies, interior
+        let sl = &layout.sliced;
+        let rep = |s: u32| cover.rep[sl.to_original[s as usize].idx()] == s;
+        let fh = (0..mesh.n_faces())
+            .flat_map(|f| (0..3).map(move |k| (f, k)))
+            .find(|&(f, k)| {
+                let tri = sl.triangles[f];
+                let h = mesh.face_halfedge(FaceId(f as u32), k);
+                rep(tri[k]) && rep(tri[(k + 1) % 3]) && mesh.face(mesh.twin(h)).is_some()
+            })
+            .map(|(f, k)| mesh.face_halfedge(FaceId(f as u32), k))
+            .unwrap();
+        let good = atlas.transition[fh.idx()];
+        // planted: one ulp on one entry
+        let e = good.entries();
+        let up = |x: f64| f64::from_bits(x.to_bits() + 1);
+        atlas.transition[fh.idx()] = Mobius::new(C64::new(up(e[0].re), e[0].im), e[1], e[2], e[3]).unwrap();
+        let (n1, d1) = differences(&atlas, &reference, mesh);
+        let e1 = atlas_errors(&atlas, mesh, &lengths);
+        eprintln!("{name}: one ulp: {n1} differences (≤ {d1:.1e}); relations {e1:?}");
+        assert!(n1 >= 1 && d1 > 0.0);
+        assert!(e1.1 <= 1e-10 && e1.2 <= 1e-10, "one ulp was expected below the atlas's own relations: {e1:?}");
+        // planted: rotated by 1e-6
+        atlas.transition[fh.idx()] = good.compose(&Mobius::disk_automorphism(1e-6, C64::ZERO).unwrap());
+        let e2 = atlas_errors(&atlas, mesh, &lengths);
+        assert!(e2.1 > 1e-10 && e2.2 > 1e-10, "{e2:?}");
+        atlas.transition[fh.idx()] = good;
+        // planted: the fast path in plain f64
+        let t = |v: u32| Mobius::disk_automorphism(0.0, cover.rep_position(v)).unwrap();
+        let mut plain = 0usize;
+        for f in 0..mesh.n_faces() {
+            let tri = sl.triangles[f];
+            for k in 0..3 {
+                if rep(tri[k]) && rep(tri[(k + 1) % 3]) {
+                    let h = mesh.face_halfedge(FaceId(f as u32), k);
+                    let m = t(mesh.tail(h).0).compose(&t(mesh.head(h).0).inverse());
+                    atlas.transition[h.idx()] = conformal::ricci::fuchsian::su11_projection(&m).unwrap_or(m);
+                    plain += 1;
+                }
+            }
+        }
+        let (n3, d3) = differences(&atlas, &reference, mesh);
+        eprintln!("{name}: plain f64 on {plain} half-edges: {n3} differ, by up to {d3:.2e} (certified bound {:.2e})", s.fast_bound_max);
+        assert!(n3 * 20 >= plain, "{n3} of {plain}");
+        assert!(d3 > s.fast_bound_max * 100.0, "{d3:e}");
+    }
+    drop(cut);
 }

@@ -232,3 +232,28 @@ fn the_generator_is_deterministic_and_its_files_read_back() {
     assert!(max_ratio > 1.1, "{max_ratio}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `register_euclidean_initial` (the hyperbolic pipeline's φ) is the full baseline without the
+/// distortion measurements: the same map bits, flips, checks and every other measurement, on a
+/// folding pair; planted: a different pair's map is not the same.
+#[test]
+fn the_initial_correspondence_variant_is_the_baseline_without_distortion() {
+    use conformal::registration::euclidean::{register_euclidean, register_euclidean_initial};
+    let pair = landmarked_pair(&read("face.off"), &PairParams { displacement: 0.6, ..Default::default() }).unwrap();
+    let p = params(&pair);
+    let full = register_euclidean(&pair.source, &pair.target, &p).unwrap();
+    let init = register_euclidean_initial(&pair.source, &pair.target, &p).unwrap();
+    let bits = |r: &Registration| (r.map.target_face.clone(), r.map.barycentric.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(bits(&full), bits(&init));
+    assert!(full.flipped_faces > 0);
+    assert_eq!((full.flipped_faces, full.flipped_area_ratio.to_bits(), full.bijective), (init.flipped_faces, init.flipped_area_ratio.to_bits(), init.bijective));
+    assert_eq!(full.energy, init.energy);
+    assert_eq!(full.report.checks, init.report.checks);
+    let distortion = |n: &str| n.starts_with("area_") || n.starts_with("angle_distortion");
+    let kept: Vec<_> = full.report.measurements.iter().filter(|m| !distortion(&m.name)).cloned().collect();
+    assert!(kept.len() < full.report.measurements.len());
+    assert_eq!(kept, init.report.measurements);
+    let other = landmarked_pair(&read("face.off"), &PairParams::default()).unwrap();
+    let o = register_euclidean_initial(&other.source, &other.target, &params(&other)).unwrap();
+    assert_ne!(bits(&o), bits(&full));
+}

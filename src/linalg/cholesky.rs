@@ -230,6 +230,41 @@ impl SparseCholesky {
         check_values_finite(&val, &row_idx, &col_ptr)?;
         super::sparse::check_symmetric(a, self.opts.symmetry_tol)?;
         self.stored.val = val;
+        self.factor_stored()
+    }
+
+    /// Whether the analyzed pattern is exactly `(col_ptr, row_idx)` (compressed CSC, sorted
+    /// rows): the precondition of [`SparseCholesky::factor_values`].
+    pub fn has_pattern(&self, col_ptr: &[usize], row_idx: &[usize]) -> bool {
+        self.stored.col_ptr == col_ptr && self.stored.row_idx == row_idx
+    }
+
+    /// [`SparseCholesky::factor`] of the matrix with the analyzed pattern (see
+    /// [`SparseCholesky::has_pattern`]) and the values `val` in its storage order, for a caller
+    /// whose matrix is **symmetric by construction** (each off-diagonal value written at both
+    /// of its positions from one number, e.g. a block and its transpose): the symmetry check
+    /// of [`SparseCholesky::factor`] and its copies of the pattern (to compare it) are
+    /// skipped; finiteness is still checked. The factor is the one [`SparseCholesky::factor`]
+    /// computes from the same matrix, bit for bit (the same faer call on the same values,
+    /// `Par::Seq`).
+    pub fn factor_values(&mut self, val: Vec<f64>) -> Result<(), LinalgError> {
+        self.factored = false;
+        if val.len() != self.stored.row_idx.len() {
+            return Err(LinalgError::PatternMismatch(format!(
+                "{} values for an analyzed pattern of {} entries",
+                val.len(),
+                self.stored.row_idx.len()
+            )));
+        }
+        check_values_finite(&val, &self.stored.row_idx, &self.stored.col_ptr)?;
+        self.stored.val = val;
+        self.factor_stored()
+    }
+
+    /// The numeric factorization of `self.stored` (pattern, finiteness and symmetry checked by
+    /// the caller).
+    fn factor_stored(&mut self) -> Result<(), LinalgError> {
+        let n = self.stored.n;
         let par = Par::Seq;
         if self.scratch.is_none() {
             let req = self.symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
@@ -240,9 +275,11 @@ impl SparseCholesky {
         let Some(buf) = self.scratch.as_mut() else {
             return Err(LinalgError::Solver("no Cholesky workspace".into()));
         };
+        let sym = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &self.stored.col_ptr, None, &self.stored.row_idx);
+        let a = faer::sparse::SparseColMatRef::new(sym, &self.stored.val);
         let res = self.symbolic.factorize_numeric_llt::<f64>(
             &mut self.l_values,
-            a.as_ref(),
+            a,
             Side::Lower,
             LltRegularization::default(),
             par,

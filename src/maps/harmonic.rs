@@ -271,6 +271,23 @@ pub(crate) fn residual_check(lap: &faer::sparse::SparseColMat<usize, f64>, value
     c
 }
 
+/// The cotangent Dirichlet energy `½ Σ_e w_e |f_a − f_b|²` of a planar map (Eq. 4.10), the
+/// `harmonic_energy` of [`planar_quality`] (the same sum, bit for bit) without its flip and
+/// distortion analysis.
+pub fn dirichlet_energy(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, uv: &[[f64; 2]]) -> Result<f64, MapError> {
+    if uv.len() != mesh.n_vertices() {
+        return Err(MapError::InvalidParameter(format!("{} uv points for {} vertices", uv.len(), mesh.n_vertices())));
+    }
+    let w = cotan_weights(mesh, lengths)?;
+    let mut energy = 0.0;
+    for (e, &we) in w.iter().enumerate() {
+        let [a, c] = mesh.edge_vertices(crate::EdgeId::from_idx(e));
+        let (p, q) = (uv[a.idx()], uv[c.idx()]);
+        energy += we * ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2));
+    }
+    Ok(0.5 * energy)
+}
+
 /// [`planar_quality`] and the `verify` Beltrami report it came from.
 pub(crate) fn planar_quality_full(
     mesh: &HalfEdgeMesh,
@@ -287,9 +304,10 @@ pub(crate) fn planar_quality_full(
     let tris = mesh.triangles();
     let (flipped, zero) = exact_orientation(tris, uv);
     let fl = face_lengths(mesh, lengths);
-    let b = verify::cauchy_riemann::beltrami_lengths(tris, &fl, uv);
+    // the Beltrami report and the corner angle ratios from one angle evaluation
+    let (b, ratios) = verify::cauchy_riemann::beltrami_lengths_with_ratios(tris, &fl, uv);
     let (mut sum_log, mut n_log) = (0.0f64, 0usize);
-    if let Ok(r) = verify::cauchy_riemann::corner_angle_ratios_lengths(tris, &fl, uv) {
+    if let Ok(r) = ratios {
         for x in r.iter().flatten().flatten() {
             let v = x.ln().abs();
             if v.is_finite() {
@@ -298,14 +316,7 @@ pub(crate) fn planar_quality_full(
             }
         }
     }
-    let w = cotan_weights(mesh, lengths)?;
-    let mut energy = 0.0;
-    for (e, &we) in w.iter().enumerate() {
-        let [a, c] = mesh.edge_vertices(crate::EdgeId::from_idx(e));
-        let (p, q) = (uv[a.idx()], uv[c.idx()]);
-        energy += we * ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2));
-    }
-    energy *= 0.5;
+    let energy = dirichlet_energy(mesh, lengths, uv)?;
     let mut area = 0.0;
     for t in tris {
         let (p, q, r) = (uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]);
@@ -435,6 +446,13 @@ pub fn harmonic_functions_with(
     policy: CheckPolicy,
 ) -> Result<(Vec<Vec<f64>>, Report), MapError> {
     lengths.check_mesh(mesh)?;
+    check_data(mesh, fixed, values)?;
+    let lap = laplacian(mesh, lengths, kind)?;
+    solve_harmonic(mesh, &lap, fixed, values, policy)
+}
+
+/// The fixed set and the data sets of a Dirichlet problem are valid (see [`check_fixed`]).
+fn check_data(mesh: &HalfEdgeMesh, fixed: &[VertexId], values: &[Vec<f64>]) -> Result<(), MapError> {
     check_fixed(mesh, fixed)?;
     for (c, v) in values.iter().enumerate() {
         if v.len() != fixed.len() {
@@ -448,7 +466,40 @@ pub fn harmonic_functions_with(
             return Err(MapError::InvalidParameter(format!("data set {c}: value at vertex {} is {}", fixed[k], v[k])));
         }
     }
-    let lap = laplacian(mesh, lengths, kind)?;
+    Ok(())
+}
+
+/// [`harmonic_functions_with`] for a Laplacian built already ([`laplacian`] of the mesh and
+/// its lengths), so that several Dirichlet problems on one mesh share it (the same numbers
+/// as [`harmonic_functions_with`] with `lap.kind`).
+pub fn harmonic_functions_on(
+    mesh: &HalfEdgeMesh,
+    lap: &super::weights::WeightedLaplacian,
+    fixed: &[VertexId],
+    values: &[Vec<f64>],
+    policy: CheckPolicy,
+) -> Result<(Vec<Vec<f64>>, Report), MapError> {
+    if lap.matrix.nrows() != mesh.n_vertices() || lap.matrix.ncols() != mesh.n_vertices() {
+        return Err(MapError::InvalidParameter(format!(
+            "a {}x{} Laplacian for {} vertices",
+            lap.matrix.nrows(),
+            lap.matrix.ncols(),
+            mesh.n_vertices()
+        )));
+    }
+    check_data(mesh, fixed, values)?;
+    solve_harmonic(mesh, lap, fixed, values, policy)
+}
+
+/// The solve and the `solve_residual` check of [`harmonic_functions_with`] (inputs valid).
+fn solve_harmonic(
+    mesh: &HalfEdgeMesh,
+    lap: &super::weights::WeightedLaplacian,
+    fixed: &[VertexId],
+    values: &[Vec<f64>],
+    policy: CheckPolicy,
+) -> Result<(Vec<Vec<f64>>, Report), MapError> {
+    let kind = lap.kind;
     let idx: Vec<usize> = fixed.iter().map(|v| v.idx()).collect();
     let solver = DirichletSolver::new(&lap.matrix, &idx)?;
     let sols = solver.solve_many(values, None)?;

@@ -37,6 +37,43 @@ fn invalid(kind: ProblemKind, element: Element, detail: String) -> MeshError {
     MeshError::Invalid(Problem { kind, element, detail })
 }
 
+/// The interior half-edges `h = 3f + k` (corner `k` to `k + 1` of face `f`) with their
+/// undirected keys `(min end << 32) | max end`, sorted by `(key, h)`: two stable counting sorts
+/// (by the larger end, then by the smaller), the order of a comparison sort in O(V + F).
+/// Indices must be `< n_vertices`.
+fn sorted_by_edge_key(n_vertices: usize, triangles: &[[u32; 3]]) -> Vec<(u64, u32)> {
+    let nh = 3 * triangles.len();
+    let end = |h: usize| -> (u32, u32) {
+        let t = &triangles[h / 3];
+        let (a, b) = (t[h % 3], t[(h % 3 + 1) % 3]);
+        (a.min(b), a.max(b))
+    };
+    let counting_pass = |input: &mut dyn Iterator<Item = u32>, digit: &dyn Fn(usize) -> u32| -> Vec<u32> {
+        let mut start = vec![0usize; n_vertices + 1];
+        for h in 0..nh {
+            start[digit(h) as usize + 1] += 1;
+        }
+        for v in 0..n_vertices {
+            start[v + 1] += start[v];
+        }
+        let mut out = vec![0u32; nh];
+        for h in input {
+            let d = digit(h as usize) as usize;
+            out[start[d]] = h;
+            start[d] += 1;
+        }
+        out
+    };
+    let by_larger = counting_pass(&mut (0..nh as u32), &|h| end(h).1);
+    counting_pass(&mut by_larger.into_iter(), &|h| end(h).0)
+        .into_iter()
+        .map(|h| {
+            let (a, b) = end(h as usize);
+            ((u64::from(a) << 32) | u64::from(b), h)
+        })
+        .collect()
+}
+
 impl HalfEdgeMesh {
     /// Build the connectivity of `mesh`. Fails, naming the element, on a face repeating a
     /// vertex, an edge with more than two faces, inconsistent orientation, a pinch vertex,
@@ -70,33 +107,20 @@ impl HalfEdgeMesh {
             }
         }
         let nh_int = 3 * nf;
-        // Sort directed interior half-edges by undirected key to pair twins.
-        let key = |h: usize| -> u64 {
-            let t = &triangles[h / 3];
-            let a = t[h % 3] as u64;
-            let b = t[(h % 3 + 1) % 3] as u64;
-            if a < b {
-                (a << 32) | b
-            } else {
-                (b << 32) | a
-            }
-        };
-        let mut order: Vec<u32> = (0..nh_int as u32).collect();
-        let keys: Vec<u64> = (0..nh_int).map(key).collect();
-        order.sort_unstable_by_key(|&h| (keys[h as usize], h));
+        let sorted = sorted_by_edge_key(n_vertices, triangles);
         let mut he_twin = vec![NONE; nh_int];
         let mut i = 0;
         while i < nh_int {
             let mut j = i + 1;
-            while j < nh_int && keys[order[j] as usize] == keys[order[i] as usize] {
+            while j < nh_int && sorted[j].0 == sorted[i].0 {
                 j += 1;
             }
-            let k = keys[order[i] as usize];
+            let k = sorted[i].0;
             let (a, b) = ((k >> 32) as u32, (k & 0xffff_ffff) as u32);
             match j - i {
                 1 => {}
                 2 => {
-                    let (h0, h1) = (order[i] as usize, order[i + 1] as usize);
+                    let (h0, h1) = (sorted[i].1 as usize, sorted[i + 1].1 as usize);
                     let tail = |h: usize| triangles[h / 3][h % 3];
                     if tail(h0) == tail(h1) {
                         return Err(invalid(
@@ -497,6 +521,37 @@ impl Iterator for Outgoing<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn counting_sort_of_edge_keys_is_the_comparison_sort() {
+        let mut s = 0x1234_5678_9ABC_DEF1u64;
+        let mut next = |m: u64| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s % m
+        };
+        for n in [3u64, 5, 40, 1000] {
+            let tris: Vec<[u32; 3]> = (0..3 * n).map(|_| [next(n) as u32, next(n) as u32, next(n) as u32]).collect();
+            let got = sorted_by_edge_key(n as usize, &tris);
+            // the former implementation: ids sorted by (key, id)
+            let key = |h: usize| {
+                let t = &tris[h / 3];
+                let (a, b) = (t[h % 3] as u64, t[(h % 3 + 1) % 3] as u64);
+                (a.min(b) << 32) | a.max(b)
+            };
+            let mut want: Vec<u32> = (0..3 * tris.len() as u32).collect();
+            want.sort_unstable_by_key(|&h| (key(h as usize), h));
+            let want: Vec<(u64, u32)> = want.into_iter().map(|h| (key(h as usize), h)).collect();
+            assert_eq!(got, want, "n = {n}");
+            // planted: two entries of equal key swapped are not the reference order
+            if let Some(i) = (1..got.len()).find(|&i| got[i].0 == got[i - 1].0) {
+                let mut bad = got.clone();
+                bad.swap(i - 1, i);
+                assert_ne!(bad, want);
+            }
+        }
+    }
 
     fn tet() -> Vec<[u32; 3]> {
         vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]]

@@ -63,10 +63,10 @@
 use super::map::SurfaceMap;
 use super::register::{Method, RegisterError, RegisterParams, Registration};
 use crate::maps::harmonic::{
-    check_disk, circle_boundary, describe_topology, disk_harmonic_map, exact_orientation, harmonic_functions_with,
-    planar_quality, BoundarySpacing, DiskMapOptions,
+    check_disk, circle_boundary, describe_topology, dirichlet_energy, disk_harmonic_map, exact_orientation, harmonic_functions_on,
+    harmonic_functions_with, BoundarySpacing, DiskMapOptions,
 };
-use crate::maps::weights::WeightKind;
+use crate::maps::weights::{laplacian, WeightKind};
 use crate::maps::MapError;
 use crate::metric::EdgeLengths;
 use crate::report::{Check, CheckPolicy, Report};
@@ -185,6 +185,20 @@ pub fn register_euclidean_with_disks(
     target: &Mesh,
     params: &RegisterParams,
 ) -> Result<(Registration, DiskImages), RegisterError> {
+    euclidean(source, target, params, true)
+}
+
+/// [`register_euclidean`] for use as an initial correspondence (the hyperbolic pipeline's φ):
+/// the same map, the same gating checks, flips and every other measurement, without the
+/// area and angle distortion measurements (`area_log_ratio_*`, `angle_distortion_*`:
+/// [`map_distortion`], about 15 % of the baseline's work on conte69), which a caller that
+/// reports the baseline's distortion computes itself (the CLI's histograms do).
+pub fn register_euclidean_initial(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
+    euclidean(source, target, params, false).map(|(r, _)| r)
+}
+
+/// [`register_euclidean_with_disks`], the distortion measurements only when `distortion`.
+fn euclidean(source: &Mesh, target: &Mesh, params: &RegisterParams, distortion: bool) -> Result<(Registration, DiskImages), RegisterError> {
     let t_total = std::time::Instant::now();
     let mut report = Report::new("register_euclidean");
     let he_s = HalfEdgeMesh::new(source).map_err(mesh_stage("source mesh"))?;
@@ -223,19 +237,29 @@ pub fn register_euclidean_with_disks(
     let opts = DiskMapOptions { policy: CheckPolicy::Lenient, ..Default::default() };
     let to_xy = |pts: &[[f64; 2]]| -> Vec<Vec<f64>> { vec![pts.iter().map(|p| p[0]).collect(), pts.iter().map(|p| p[1]).collect()] };
     let free_map = |kind: WeightKind, bverts: &[VertexId], bpts: &[[f64; 2]]| harmonic_functions_with(&he_s, &ls, kind, bverts, &to_xy(bpts), CheckPolicy::Lenient);
-    let (tdisk, (boundary_s, free_s)) = rayon::join(
+    // the source's Laplacian for the first weight kind, built once for the free map (step 3)
+    // and the constrained map (step 4) when the target keeps that kind
+    let (tdisk, source_branch) = rayon::join(
         || disk_harmonic_map(&he_t, &lt, &opts),
         || {
+            let t = std::time::Instant::now();
             let b = circle_boundary(&he_s, &ls, None, BoundarySpacing::ArcLength);
-            let free = match &b {
-                Ok((bverts, bpts)) if !params.landmarks_src.is_empty() => Some(free_map(opts.weights, bverts, bpts)),
+            let lap = laplacian(&he_s, &ls, opts.weights);
+            let free = match (&b, &lap) {
+                (Ok((bverts, bpts)), Ok(lap)) if !params.landmarks_src.is_empty() => {
+                    Some(harmonic_functions_on(&he_s, lap, bverts, &to_xy(bpts), CheckPolicy::Lenient))
+                }
                 _ => None,
             };
-            (b, free)
+            ((b, lap, free), t.elapsed().as_secs_f64())
         },
     );
+    let ((boundary_s, lap_s, free_s), t_source_free) = source_branch;
     let (tmap, trep) = tdisk.map_err(|e| RegisterError::stage("target disk map", e))?;
     report.time("target_disk_map", t.elapsed().as_secs_f64());
+    // the source's boundary, Laplacian and free map ran beside (inside target_disk_map's
+    // seconds on one thread)
+    report.time("source_free_map", t_source_free);
     let kind = tmap.weights;
     let uv_t = tmap.uv.clone();
     report.push_stage(trep);
@@ -288,8 +312,13 @@ pub fn register_euclidean_with_disks(
     fixed.extend(lm_vertices.iter().copied());
     let mut data = rotated.clone();
     data.extend(lm_disk.iter().copied());
-    let (f, srep) =
-        harmonic_functions_with(&he_s, &ls, kind, &fixed, &to_xy(&data), CheckPolicy::Lenient).map_err(stage_map("constrained source map"))?;
+    let constrained = match lap_s {
+        Ok(lap) if kind == opts.weights => harmonic_functions_on(&he_s, &lap, &fixed, &to_xy(&data), CheckPolicy::Lenient),
+        // another kind (the target fell back), or the first kind's Laplacian failed: built
+        // here, errors in the order of harmonic_functions_with
+        _ => harmonic_functions_with(&he_s, &ls, kind, &fixed, &to_xy(&data), CheckPolicy::Lenient),
+    };
+    let (f, srep) = constrained.map_err(stage_map("constrained source map"))?;
     let uv_s: Vec<[f64; 2]> = f[0].iter().zip(&f[1]).map(|(&x, &y)| [x, y]).collect();
     report.push_stage(srep);
     report.time("source_disk_map", t.elapsed().as_secs_f64());
@@ -393,12 +422,14 @@ pub fn register_euclidean_with_disks(
     let winding = (turn / (2.0 * std::f64::consts::PI)).round();
     report.measure("boundary_winding", winding, "turns of the source boundary's image around the disk centre");
     let bijective = flipped.is_empty() && zero.is_empty() && winding == 1.0;
-    let (q_s, _) = planar_quality(&he_s, &ls, &uv_s).map_err(stage_map("source map quality"))?;
-    let energy = vec![tmap.quality.harmonic_energy, q_s.harmonic_energy];
+    let energy_s = dirichlet_energy(&he_s, &ls, &uv_s).map_err(stage_map("source map quality"))?;
+    let energy = vec![tmap.quality.harmonic_energy, energy_s];
     report.measure("energy_target_disk", energy[0], "Dirichlet energy of the target disk map (Eq. 4.10 with cotangent weights)");
     report.measure("energy_source_constrained", energy[1], "Dirichlet energy of the constrained source disk map");
-    let (area, angle) = map_distortion(source, target, &map, 20)?;
-    distortion_measurements(&mut report, &area, &angle);
+    if distortion {
+        let (area, angle) = map_distortion(source, target, &map, 20)?;
+        distortion_measurements(&mut report, &area, &angle);
+    }
     report.time("evaluate", t.elapsed().as_secs_f64());
     report.time("total", t_total.elapsed().as_secs_f64());
     report.iterations = 0;

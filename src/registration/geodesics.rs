@@ -256,6 +256,8 @@ impl<'a> Charts<'a> {
         let mut hp_maps: Vec<HpMatrix> = Vec::with_capacity(2 * nb);
         let mut pairing: Vec<Option<Mobius>> = vec![None; mesh.n_halfedges()];
         let mut maps_hp = Vec::with_capacity(nb);
+        // the face frames of the pairings' faces share the placement tree's upper paths
+        let mut memo = std::collections::HashMap::new();
         for b in 0..nb {
             let p = &self.group.pairings[b];
             let h = *p.path.first().ok_or_else(|| PantsError::Unsupported(format!("side pairing {b}: empty cut path")))?;
@@ -264,7 +266,7 @@ impl<'a> Charts<'a> {
             let t = mesh.twin(h);
             let g = mesh.face(t).ok_or_else(|| bad("cut half-edge without a twin face"))?.idx();
             let m = self.transition_local(f, h.idx() - 3 * f, g, t.idx() - 3 * g).ok_or_else(|| bad("degenerate transition"))?;
-            let (pf, pg) = (self.face_frame_hp(f).ok_or_else(|| bad("no face frame"))?, self.face_frame_hp(g).ok_or_else(|| bad("no face frame"))?);
+            let (pf, pg) = (self.face_frame_hp_memo(f, &mut memo).ok_or_else(|| bad("no face frame"))?, self.face_frame_hp_memo(g, &mut memo).ok_or_else(|| bad("no face frame"))?);
             let map_hp = hp_mul(&hp_mul(&pg, &hp_from(&m.inverse())), &crate::ricci::fuchsian::hp_inverse(&pf));
             // diagnostics: the old pairing felt at face f, the layout coordinates of f and g
             {
@@ -357,43 +359,69 @@ impl<'a> Charts<'a> {
     /// layout's placement tree ([`Layout::entered_by`]) from the tree's first face, whose
     /// frame is fitted to its (accurate, central) placement coordinates.
     pub fn face_frame_hp(&self, f: usize) -> Option<HpMatrix> {
+        self.face_frame_hp_memo(f, &mut std::collections::HashMap::new())
+    }
+
+    /// [`Charts::face_frame_hp`] remembering the frame of every face on the way in `memo` (the
+    /// placement tree's paths share their upper parts; a face's frame is the same product
+    /// whichever request computes it, so the bits are those of the unshared walk).
+    fn face_frame_hp_memo(&self, f: usize, memo: &mut std::collections::HashMap<usize, HpMatrix>) -> Option<HpMatrix> {
         let layout = self.layout;
         let sm = &layout.sliced.mesh;
-        let mut chain: Vec<Mobius> = Vec::new();
+        // (face, local transition entering it), from f up to a remembered face or the root
+        let mut chain: Vec<(usize, Mobius)> = Vec::new();
         let mut g = f;
-        while let Some(t) = *layout.entered_by.get(g)? {
-            let s = sm.twin(t);
-            let p = sm.face(s)?.idx();
-            chain.push(self.transition_local(p, s.idx() - 3 * p, g, t.idx() - 3 * g)?);
-            g = p;
-            if chain.len() > layout.entered_by.len() {
-                return None;
+        let mut m = loop {
+            if let Some(m) = memo.get(&g) {
+                break m.clone();
             }
+            match *layout.entered_by.get(g)? {
+                Some(t) => {
+                    let s = sm.twin(t);
+                    let p = sm.face(s)?.idx();
+                    chain.push((g, self.transition_local(p, s.idx() - 3 * p, g, t.idx() - 3 * g)?));
+                    g = p;
+                    if chain.len() > layout.entered_by.len() {
+                        return None;
+                    }
+                }
+                None => {
+                    let m = self.tree_root_frame_hp(g)?;
+                    memo.insert(g, m.clone());
+                    break m;
+                }
+            }
+        };
+        for (h, t) in chain.iter().rev() {
+            m = hp_mul(&m, &hp_from(t));
+            memo.insert(*h, m.clone());
         }
+        Some(m)
+    }
+
+    /// The frame of the placement tree's first face `g`, fitted to its placement coordinates.
+    fn tree_root_frame_hp(&self, g: usize) -> Option<HpMatrix> {
+        let layout = self.layout;
         let tri = layout.sliced.triangles.get(g)?;
         let lc = self.local[g];
         let placed = layout.placed_frame.filter(|_| layout.placed_coords.len() == layout.coords.len());
-        let mut m = match placed {
+        match placed {
             Some((p, rot)) => {
                 let q = |k: usize| C64::new(layout.placed_coords[tri[k] as usize][0], layout.placed_coords[tri[k] as usize][1]);
                 let fit = crate::ricci::fuchsian::disk_two_point_hp(lc[0], lc[1], q(0), q(1))?;
                 if self.frame != Mobius::IDENTITY {
                     // charts in the placement frame: its coordinates are the chart frame
-                    fit
+                    Some(fit)
                 } else {
                     let (t, _) = crate::ricci::fuchsian::hp_frame(C64::new(p[0], p[1]), C64::new(rot[0], rot[1]))?;
-                    hp_mul(&t, &fit)
+                    Some(hp_mul(&t, &fit))
                 }
             }
             None => {
                 let q = |k: usize| C64::new(layout.coords[tri[k] as usize][0], layout.coords[tri[k] as usize][1]);
-                crate::ricci::fuchsian::disk_two_point_hp(lc[0], lc[1], q(0), q(1))?
+                crate::ricci::fuchsian::disk_two_point_hp(lc[0], lc[1], q(0), q(1))
             }
-        };
-        for t in chain.iter().rev() {
-            m = hp_mul(&m, &hp_from(t));
         }
-        Some(m)
     }
 
     /// The holonomy of `word` in high precision (product of [`Charts::generators`]' high

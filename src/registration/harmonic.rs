@@ -433,6 +433,9 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("diffusion_assembly", d.secs[0]);
     report.time("diffusion_factor_solve", d.secs[1]);
     report.time("diffusion_line_search", d.secs[2]);
+    for (name, secs) in ["diffusion_setup", "diffusion_factor", "diffusion_solve", "diffusion_flips"].into_iter().zip(d.detail_secs) {
+        report.time(name, secs);
+    }
     report.iterations = d.sweeps;
     report.residuals = d.displacement.clone();
     diffusion_checks(&mut report, &d, params.tolerance);

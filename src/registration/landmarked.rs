@@ -170,7 +170,7 @@ struct Side {
 
 /// Steps 1–2 of the module doc for one surface (`which`: "source" or "target"): ears trimmed,
 /// the landmarks moved to the trimmed mesh (and put in pairing order by `order`), cut along
-/// them, the lengths and the hyperbolic metric with geodesic boundary, layout and deck group.
+/// them, the lengths and the hyperbolic metric with geodesic boundary (with layout and deck group when `hp` asks: the target).
 /// A failure is returned with its step.
 fn prepare_side(
     mesh: &Mesh,
@@ -235,6 +235,10 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // (source before target), the topology check, then the metrics'.
     let ep = RegisterParams { method: Method::Euclidean, policy: CheckPolicy::Lenient, ..params.clone() };
     let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
+    // the source side needs its metric only (`us.ricci.lengths`: angles and areas of the
+    // diffusion); its layout, deck group and their root choice (and the pre-layout polish)
+    // fed nothing, so they are not built (the target's feed the charts and the atlas)
+    let hp_s = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: false, ..hp.uniformize }, ..hp };
     let lm_tgt_paired = |all: Vec<Landmark>| -> Vec<Landmark> { pairs.iter().map(|&(_, j)| all[j].clone()).collect() };
     // (the longest branch, the target's with the atlas, on one thread; the source's and the
     // baseline on the other: about 1.3 s against 1.4 s of one-thread work on conte69)
@@ -247,17 +251,19 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             let t = Instant::now();
             let atlas = side.as_ref().ok().and_then(|s| s.rest.as_ref().ok()).and_then(|(_, (ut, _), _, _)| {
                 let charts = Charts::new(ut.layout.as_ref()?, ut.group.as_ref()?).ok()?;
-                let cover = TargetCover::new(&charts).ok()?;
-                TargetAtlas::new(&cover).ok()
+                // (the atlas needs the charts and each vertex's first copy, not the f64 cover)
+                TargetAtlas::from_charts(&charts).ok()
             });
             (side, atlas, t.elapsed().as_secs_f64())
         },
         || {
             rayon::join(
-                || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp),
+                || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp_s),
                 || {
+                    // the baseline's map, flips and checks without its area / angle distortion
+                    // measurements (`--method euclidean` reports those)
                     let t = Instant::now();
-                    (super::euclidean::register_euclidean(source, target, &ep), t.elapsed().as_secs_f64())
+                    (super::euclidean::register_euclidean_initial(source, target, &ep), t.elapsed().as_secs_f64())
                 },
             )
         },
@@ -458,6 +464,9 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("diffusion_assembly", d.secs[0]);
     report.time("diffusion_factor_solve", d.secs[1]);
     report.time("diffusion_line_search", d.secs[2]);
+    for (name, secs) in ["diffusion_setup", "diffusion_factor", "diffusion_solve", "diffusion_flips"].into_iter().zip(d.detail_secs) {
+        report.time(name, secs);
+    }
     {
         // the conditioning of the edge terms: the largest (det-normalised) holonomy entry and
         // the largest hyperbolic gap between the plain and the compensated application at the
@@ -514,77 +523,88 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         }
     }
     let max_steps = 4 * ht.n_faces() + 100;
+    // per vertex (in parallel: each depends on its own image only) its face, weights, residual
+    // over the bound, δ and agreement row; then reduced in vertex order (the first error, the
+    // worst residual): the same result with any number of threads
+    let located: Vec<Result<(usize, [f64; 3], Option<(f64, f64, verify::registration::LocateAgreementRow)>), RegisterError>> = {
+        use rayon::prelude::*;
+        d.f.par_iter().enumerate().with_min_len(256).map(|(v, &g)| -> Result<_, RegisterError> {
+            if let Role::Landmark { h, s } = roles[v] {
+                let (face, k) = (h.idx() / 3, h.idx() % 3);
+                let mut b = [0.0; 3];
+                b[k] = 1.0 - s;
+                b[(k + 1) % 3] = s;
+                return Ok((face, b, None));
+            }
+            // the weights are Klein barycentrics in the face's chart *moved so that the corners'
+            // centroid is at the origin*: near the unit circle the Klein model resolves a point only
+            // to ε/δ_K, δ_K = 1 − |k| = (1 − |z|)²/(1 + |z|²) (conte69's cut cortex: an image 1.75e-7
+            // from the point its unmoved Klein weights reconstructed), while near the origin the
+            // two models agree to first order; the move costs the Poincaré chart's own ε/δ.
+            // Returns the weights, the residual in units of its bound, and δ.
+            let weigh = |corners0: [C64; 3], z0: C64| -> ([f64; 3], f64, f64) {
+                let centre = (corners0[0] + corners0[1] + corners0[2]).scale(1.0 / 3.0);
+                let (corners, z) = match Mobius::disk_automorphism(0.0, centre) {
+                    Ok(m) => (corners0.map(|w| m.apply_c64(w)), m.apply_c64(z0)),
+                    Err(_) => (corners0, z0),
+                };
+                let kc = corners.map(to_klein);
+                let b = barycentric(kc, to_klein(z));
+                // the point the (face, weights) reconstructs, against the image
+                let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
+                let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
+                let r = distance(zr, z);
+                let delta = 1.0 - z0.abs();
+                let res = (1e-7f64).max(1e3 * f64::EPSILON / delta.max(f64::MIN_POSITIVE));
+                (b, if r.is_finite() { r / res } else { f64::INFINITY }, delta)
+            };
+            // in the root frame (the charts' frame) from the domain, as for closed surfaces; where
+            // that chart does not resolve the point (its residual over the bound: root-frame
+            // charts with entries ~1e6 near the circle, conte69 with 10 slits), in the atlas: a walk
+            // from φ(v) with the faces placed in chart φ(v) (module doc of [`super::atlas`]), kept
+            // when its residual is smaller
+            let p = atlas.from_chart(phi[v], g);
+            let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
+            let root = locate_image(&charts, start, p, max_steps).map(|((face, chart), _)| {
+                let corners0 = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
+                let z0 = chart.inverse().apply_c64(p);
+                (face, weigh(corners0, z0))
+            });
+            // the walk in chart φ(v) always runs: it is the fallback, and the independent
+            // second locate of `registration_locate_chart_agreement`
+            let in_atlas = atlas.locate_in_chart(ht, phi[v], g, 2000).map(|(face, c)| (face, weigh(c, g)));
+            let (face, (b, r, delta)) = match root {
+                Ok(x) if x.1 .1 <= 1.0 => x,
+                Ok(x) => match in_atlas {
+                    Some(y) if y.1 .1 < x.1 .1 => y,
+                    _ => x,
+                },
+                Err(e) => in_atlas.ok_or_else(|| RegisterError::Stage {
+                    stage: "locate",
+                    source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
+                })?,
+            };
+            let row = verify::registration::LocateAgreementRow {
+                vertex: v,
+                located_face: face,
+                chart_face: in_atlas.map(|(f2, (b2, _, _))| (f2, b2[0].min(b2[1]).min(b2[2]))),
+            };
+            Ok((face, b, Some((r, delta, row))))
+        }).collect()
+    };
     let mut cut_face = Vec::with_capacity(hs.n_vertices());
     let mut cut_bary = Vec::with_capacity(hs.n_vertices());
     let (mut locate_res, mut locate_at, mut locate_delta) = (0.0f64, 0usize, 1.0f64);
     let mut agreement = Vec::with_capacity(hs.n_vertices());
-    for (v, &g) in d.f.iter().enumerate() {
-        if let Role::Landmark { h, s } = roles[v] {
-            let (face, k) = (h.idx() / 3, h.idx() % 3);
-            let mut b = [0.0; 3];
-            b[k] = 1.0 - s;
-            b[(k + 1) % 3] = s;
-            cut_face.push(face);
-            cut_bary.push(b);
-            continue;
-        }
-        // the weights are Klein barycentrics in the face's chart *moved so that the corners'
-        // centroid is at the origin*: near the unit circle the Klein model resolves a point only
-        // to ε/δ_K, δ_K = 1 − |k| = (1 − |z|)²/(1 + |z|²) (conte69's cut cortex: an image 1.75e-7
-        // from the point its unmoved Klein weights reconstructed), while near the origin the
-        // two models agree to first order; the move costs the Poincaré chart's own ε/δ.
-        // Returns the weights, the residual in units of its bound, and δ.
-        let weigh = |corners0: [C64; 3], z0: C64| -> ([f64; 3], f64, f64) {
-            let centre = (corners0[0] + corners0[1] + corners0[2]).scale(1.0 / 3.0);
-            let (corners, z) = match Mobius::disk_automorphism(0.0, centre) {
-                Ok(m) => (corners0.map(|w| m.apply_c64(w)), m.apply_c64(z0)),
-                Err(_) => (corners0, z0),
-            };
-            let kc = corners.map(to_klein);
-            let b = barycentric(kc, to_klein(z));
-            // the point the (face, weights) reconstructs, against the image
-            let kr = kc[0].scale(b[0]) + kc[1].scale(b[1]) + kc[2].scale(b[2]);
-            let zr = kr.scale(1.0 / (1.0 + (1.0 - kr.norm_sqr()).max(0.0).sqrt()));
-            let r = distance(zr, z);
-            let delta = 1.0 - z0.abs();
-            let res = (1e-7f64).max(1e3 * f64::EPSILON / delta.max(f64::MIN_POSITIVE));
-            (b, if r.is_finite() { r / res } else { f64::INFINITY }, delta)
-        };
-        // in the root frame (the charts' frame) from the domain, as for closed surfaces; where
-        // that chart does not resolve the point (its residual over the bound: root-frame
-        // charts with entries ~1e6 near the circle, conte69 with 10 slits), in the atlas: a walk
-        // from φ(v) with the faces placed in chart φ(v) (module doc of [`super::atlas`]), kept
-        // when its residual is smaller
-        let p = atlas.from_chart(phi[v], g);
-        let start = rep_face.get(phi[v] as usize).copied().filter(|&f| f != usize::MAX);
-        let root = locate_image(&charts, start, p, max_steps).map(|((face, chart), _)| {
-            let corners0 = [charts.poincare(face, 0), charts.poincare(face, 1), charts.poincare(face, 2)];
-            let z0 = chart.inverse().apply_c64(p);
-            (face, weigh(corners0, z0))
-        });
-        // the walk in chart φ(v) always runs: it is the fallback, and the independent
-        // second locate of `registration_locate_chart_agreement`
-        let in_atlas = atlas.locate_in_chart(ht, phi[v], g, 2000).map(|(face, c)| (face, weigh(c, g)));
-        let (face, (b, r, delta)) = match root {
-            Ok(x) if x.1 .1 <= 1.0 => x,
-            Ok(x) => match in_atlas {
-                Some(y) if y.1 .1 < x.1 .1 => y,
-                _ => x,
-            },
-            Err(e) => in_atlas.ok_or_else(|| RegisterError::Stage {
-                stage: "locate",
-                source: Box::new(crate::Error::Register(unsupported(format!("source vertex {v}: {e}")))),
-            })?,
-        };
-        agreement.push(verify::registration::LocateAgreementRow {
-            vertex: v,
-            located_face: face,
-            chart_face: in_atlas.map(|(f2, (b2, _, _))| (f2, b2[0].min(b2[1]).min(b2[2]))),
-        });
-        if !(r <= locate_res) {
-            locate_res = r;
-            locate_at = v;
-            locate_delta = delta;
+    for (v, x) in located.into_iter().enumerate() {
+        let (face, b, rest) = x?;
+        if let Some((r, delta, row)) = rest {
+            agreement.push(row);
+            if !(r <= locate_res) {
+                locate_res = r;
+                locate_at = v;
+                locate_delta = delta;
+            }
         }
         cut_face.push(face);
         cut_bary.push(b);

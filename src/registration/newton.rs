@@ -24,7 +24,7 @@ use crate::metric::EdgeLengths;
 use crate::report::{Check, Report};
 use crate::{FaceId, HalfEdgeMesh};
 // the constraints (boundary and landmark sliding) live in [`super::slide`]
-pub(super) use super::slide::{axis_tangent, constrain_system, masters, project_step, project_to_axis, tie_trial, LandmarkLine, Slide};
+pub(super) use super::slide::{axis_tangent, constrain_rhs, constrain_system, masters, project_step, project_to_axis, tie_trial, LandmarkLine, Slide};
 use super::slide::{landmark_tangent, sigma_derivative};
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -90,6 +90,7 @@ pub(super) struct Edge {
     pub(super) minv: Mobius,
 }
 
+#[cfg(test)]
 pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
     use rayon::prelude::*;
     // fixed chunks summed in order: deterministic
@@ -108,6 +109,19 @@ pub(super) fn energy(edges: &[Edge], f: &[C64]) -> f64 {
         .sum::<f64>()
 }
 
+/// [`energy`] from the lengths `rho` ([`edge_distances`]): the same chunks and sums, so the
+/// same bits as `energy(edges, f)` for `rho = edge_distances(edges, f)`.
+pub(super) fn energy_of_distances(edges: &[Edge], rho: &[f64]) -> f64 {
+    use rayon::prelude::*;
+    edges
+        .par_chunks(4096)
+        .zip(rho.par_chunks(4096))
+        .map(|(c, r)| c.iter().zip(r).map(|(e, &d)| 0.5 * e.k * d * d).sum::<f64>())
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum::<f64>()
+}
+
 /// Per edge the hyperbolic length `ρ(f(v), K f(w))` of its image (the energy's terms).
 pub(super) fn edge_distances(edges: &[Edge], f: &[C64]) -> Vec<f64> {
     use rayon::prelude::*;
@@ -121,7 +135,15 @@ pub(super) fn edge_distances(edges: &[Edge], f: &[C64]) -> Vec<f64> {
 /// rounding of a sum of ~1e5 terms of size `E/n` (≈ ε·E, 7e-15 on the face.off pair) — a
 /// Newton step of 1e-9 near the fixed point changes `E` by ~1e-16 — while here each term's
 /// rounding is relative to its own (small) difference plus the rounding of its two lengths.
+#[cfg(test)]
 pub(super) fn energy_change(edges: &[Edge], rho_old: &[f64], g: &[C64]) -> f64 {
+    energy_change_and_distances(edges, rho_old, g).0
+}
+
+/// [`energy_change`] and the new lengths `ρ_e(g)` it computed (the bits of
+/// [`edge_distances`]`(edges, g)`: the same expression per edge), which serve as the next
+/// sweep's `rho_old` when `g` is accepted.
+pub(super) fn energy_change_and_distances(edges: &[Edge], rho_old: &[f64], g: &[C64]) -> (f64, Vec<f64>) {
     use rayon::prelude::*;
     fn neumaier(acc: (f64, f64), x: f64) -> (f64, f64) {
         let (s, c) = acc;
@@ -129,18 +151,21 @@ pub(super) fn energy_change(edges: &[Edge], rho_old: &[f64], g: &[C64]) -> f64 {
         let c = if s.abs() >= x.abs() { c + ((s - t) + x) } else { c + ((x - t) + s) };
         (t, c)
     }
+    let mut rho_new = vec![0.0f64; edges.len()];
     let parts: Vec<(f64, f64)> = edges
         .par_chunks(4096)
         .zip(rho_old.par_chunks(4096))
-        .map(|(es, ro)| {
-            es.iter().zip(ro).fold((0.0, 0.0), |acc, (e, &r0)| {
+        .zip(rho_new.par_chunks_mut(4096))
+        .map(|((es, ro), rn)| {
+            es.iter().zip(ro).zip(rn.iter_mut()).fold((0.0, 0.0), |acc, ((e, &r0), r1_out)| {
                 let r1 = dist(g[e.v], apply_compensated(&e.m, g[e.w]));
+                *r1_out = r1;
                 neumaier(acc, 0.5 * e.k * (r1 - r0) * (r1 + r0))
             })
         })
         .collect();
     let (s, c) = parts.iter().fold((0.0, 0.0), |acc, &(s, c)| neumaier(neumaier(acc, s), c));
-    s + c
+    (s + c, rho_new)
 }
 
 /// A bound on the rounding of [`energy_change`]: each length carries a relative error of a few
@@ -282,6 +307,10 @@ pub(super) struct Diffusion {
     pub(super) shifts: usize,
     /// Seconds in assembly, numeric factorization + solve, and line search.
     pub(super) secs: [f64; 3],
+    /// Seconds in the setup (pattern; symbolic analysis beside the first energy, flip count
+    /// and assembly, which `secs[0]` then does not include), the numeric factorizations, the
+    /// solves, and the flip counts after each sweep.
+    pub(super) detail_secs: [f64; 4],
     /// Numeric factorizations (sweeps near the fixed point reuse the last one).
     pub(super) factorizations: usize,
     /// Full Newton steps taken untested because their model change was below the rounding of
@@ -341,8 +370,10 @@ pub(super) fn landmark_stationarity(edges: &[Edge], f: &[C64], constraints: &[Sl
     Ok(out)
 }
 
-/// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_tied`]).
-fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
+/// Edge `e`'s image `q = K f(w)` and the logs `(l_v, l_w)` of each end's image towards the
+/// other's, in the charts at `f(v)` and `f(w)` (the residual part of [`edge_term`]).
+#[inline]
+fn edge_logs(e: &Edge, f: &[C64]) -> Result<(C64, C64, C64), RegisterError> {
     let (fv, fw) = (f[e.v], f[e.w]);
     // compensated: the plain formula's rounding floor is far above the tolerance when the
     // holonomy is large ([`apply_compensated`])
@@ -350,6 +381,21 @@ fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
     let qw = apply_compensated(&e.minv, fv);
     let lv = log0(to_origin(fv, q)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
     let lw = log0(to_origin(fw, qw)).map_err(|err| RegisterError::Unsupported { method: "hyperbolic", detail: format!("edge {}–{}: image left the disk: {err}", e.v, e.w) })?;
+    Ok((q, lv, lw))
+}
+
+/// Only the two residuals `(k l_v, k l_w)` of [`edge_term`] (the same bits): what a sweep that
+/// reuses the last factorization needs.
+#[inline]
+fn edge_residuals(e: &Edge, f: &[C64]) -> Result<(C64, C64), RegisterError> {
+    let (_, lv, lw) = edge_logs(e, f)?;
+    Ok((C64::new(e.k * lv.re, e.k * lv.im), C64::new(e.k * lw.re, e.k * lw.im)))
+}
+
+/// The Newton-system terms of edge `e` at the images `f` (see [`diffuse_tied`]).
+fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
+    let (fv, fw) = (f[e.v], f[e.w]);
+    let (q, lv, lw) = edge_logs(e, f)?;
     // P_vw = arg of (T_v ∘ K ∘ T_w⁻¹)'(0) = det K / (c f_w + d)² / (1 − f̄_v q)²
     let [_, _, c, d] = e.m.entries();
     let den1 = c * fw + d;
@@ -378,6 +424,16 @@ fn edge_term(e: &Edge, f: &[C64]) -> Result<EdgeTerm, RegisterError> {
         -k * p.re - k * c2m * nv.im * nw.im,
     ];
     Ok(EdgeTerm { block, nv, nw, c1k: k * c1m, rv: C64::new(e.k * lv.re, e.k * lv.im), rw: C64::new(e.k * lw.re, e.k * lw.im) })
+}
+
+/// The four (row, column) entries of vertex `v`'s 2×2 diagonal block of the Newton matrix.
+fn diagonal_block(v: usize) -> [(usize, usize); 4] {
+    [(2 * v, 2 * v), (2 * v, 2 * v + 1), (2 * v + 1, 2 * v), (2 * v + 1, 2 * v + 1)]
+}
+
+/// The eight (row, column) entries of the two off-diagonal 2×2 blocks of the edge `v–w`.
+fn edge_blocks(v: usize, w: usize) -> [(usize, usize); 8] {
+    [(2 * v, 2 * w), (2 * v, 2 * w + 1), (2 * v + 1, 2 * w), (2 * v + 1, 2 * w + 1), (2 * w, 2 * v), (2 * w, 2 * v + 1), (2 * w + 1, 2 * v), (2 * w + 1, 2 * v + 1)]
 }
 
 /// The Newton matrix of the diffusion (`2n × 2n`, real): per vertex its symmetric 2×2
@@ -441,22 +497,13 @@ impl NewtonPattern {
             Some(())
         };
         for v in 0..n {
-            for (i, j) in [(2 * v, 2 * v), (2 * v, 2 * v + 1), (2 * v + 1, 2 * v), (2 * v + 1, 2 * v + 1)] {
+            for (i, j) in diagonal_block(v) {
                 find(i, j)?;
             }
         }
         for e in 0..n_edges {
             let (v, w) = ends(e);
-            for (i, j) in [
-                (2 * v, 2 * w),
-                (2 * v, 2 * w + 1),
-                (2 * v + 1, 2 * w),
-                (2 * v + 1, 2 * w + 1),
-                (2 * w, 2 * v),
-                (2 * w, 2 * v + 1),
-                (2 * w + 1, 2 * v),
-                (2 * w + 1, 2 * v + 1),
-            ] {
+            for (i, j) in edge_blocks(v, w) {
                 find(i, j)?;
             }
         }
@@ -466,6 +513,85 @@ impl NewtonPattern {
         Some(NewtonPattern { n, ends, col_ptr, row_idx, pos, first })
     }
 
+    /// The same pattern as [`NewtonPattern::new`] of [`newton_matrix`]`(n, ends, ..)`, built
+    /// from the end points directly: per vertex `a` the sorted set of `a` and the other ends of
+    /// its edges gives the rows `2b, 2b + 1` of the columns `2a, 2a + 1` (no sort of the
+    /// triplets, no matrix). `None` if an index does not fit the stored `u32` positions.
+    pub(super) fn from_ends(n: usize, ends: impl Fn(usize) -> (usize, usize), n_edges: usize) -> Option<NewtonPattern> {
+        let ends: Vec<(u32, u32)> = (0..n_edges).map(|e| ends(e)).map(|(v, w)| Some((u32::try_from(v).ok()?, u32::try_from(w).ok()?))).collect::<Option<Vec<_>>>()?;
+        // the vertex graph (both directions, the vertex itself), compressed per vertex
+        let mut deg = vec![1usize; n + 1];
+        for &(v, w) in &ends {
+            if (v as usize) >= n || (w as usize) >= n {
+                return None;
+            }
+            deg[v as usize] += 1;
+            deg[w as usize] += 1;
+        }
+        let mut start = vec![0usize; n + 1];
+        for a in 0..n {
+            start[a + 1] = start[a] + deg[a];
+        }
+        let mut nb = vec![0u32; start[n]];
+        let mut next = start.clone();
+        for a in 0..n {
+            nb[next[a]] = a as u32;
+            next[a] += 1;
+        }
+        for &(v, w) in &ends {
+            nb[next[v as usize]] = w;
+            next[v as usize] += 1;
+            nb[next[w as usize]] = v;
+            next[w as usize] += 1;
+        }
+        let mut col_ptr = Vec::with_capacity(2 * n + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0usize);
+        for a in 0..n {
+            let s = &mut nb[start[a]..start[a + 1]];
+            s.sort_unstable();
+            let mut rows = Vec::with_capacity(2 * s.len());
+            let mut last = u32::MAX;
+            for &b in s.iter() {
+                if b != last {
+                    rows.push(2 * b as usize);
+                    rows.push(2 * b as usize + 1);
+                    last = b;
+                }
+            }
+            for _ in 0..2 {
+                row_idx.extend_from_slice(&rows);
+                col_ptr.push(row_idx.len());
+            }
+        }
+        u32::try_from(row_idx.len()).ok()?;
+        let find = |i: usize, j: usize| -> Option<u32> {
+            let s = row_idx.get(col_ptr[j]..col_ptr[j + 1])?;
+            let k = s.binary_search(&i).ok()?;
+            u32::try_from(col_ptr[j] + k).ok()
+        };
+        let mut pos = Vec::with_capacity(4 * n + 8 * n_edges);
+        for v in 0..n {
+            for (i, j) in diagonal_block(v) {
+                pos.push(find(i, j)?);
+            }
+        }
+        for &(v, w) in &ends {
+            let (v, w) = (v as usize, w as usize);
+            for (i, j) in edge_blocks(v, w) {
+                pos.push(find(i, j)?);
+            }
+        }
+        let mut seen = vec![false; row_idx.len()];
+        let first = pos.iter().map(|&p| !std::mem::replace(&mut seen[p as usize], true)).collect();
+        Some(NewtonPattern { n, ends, col_ptr, row_idx, pos, first })
+    }
+
+    /// The matrix of this pattern with the values `val` (in its storage order).
+    fn matrix(&self, val: Vec<f64>) -> faer::sparse::SparseColMat<usize, f64> {
+        crate::linalg::sparse::csc_from_parts(2 * self.n, 2 * self.n, self.col_ptr.clone(), self.row_idx.clone(), val)
+    }
+
     /// Whether this pattern was built for `n` vertices and exactly these edges' end points.
     fn serves(&self, n: usize, edges: &[Edge]) -> bool {
         self.n == n && self.ends.len() == edges.len() && self.ends.iter().zip(edges).all(|(&(v, w), e)| (v as usize, w as usize) == (e.v, e.w))
@@ -473,7 +599,14 @@ impl NewtonPattern {
 
     /// The Newton matrix of `blocks`, `diag` (as [`newton_matrix`]); `None` when a value is
     /// not finite (the caller then builds it by [`newton_matrix`], whose error names the entry).
+    #[cfg(test)]
     fn fill(&self, blocks: &[[f64; 4]], diag: &[[f64; 3]]) -> Option<faer::sparse::SparseColMat<usize, f64>> {
+        self.fill_values(blocks, diag).map(|val| self.matrix(val))
+    }
+
+    /// The values of [`NewtonPattern::fill`]'s matrix in the pattern's storage order (symmetric
+    /// by construction: each block and its transpose from the same numbers).
+    fn fill_values(&self, blocks: &[[f64; 4]], diag: &[[f64; 3]]) -> Option<Vec<f64>> {
         let mut val = vec![0.0f64; self.row_idx.len()];
         let mut k = 0usize;
         let mut put = |x: f64| {
@@ -504,7 +637,7 @@ impl NewtonPattern {
         if k != self.pos.len() || !val.iter().all(|x| x.is_finite()) {
             return None;
         }
-        Some(crate::linalg::sparse::csc_from_parts(2 * self.n, 2 * self.n, self.col_ptr.clone(), self.row_idx.clone(), val))
+        Some(val)
     }
 }
 
@@ -534,20 +667,106 @@ pub(super) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh) -> Result<(SparseC
     Ok((c, NewtonPattern::new(&a, n, |i| ends[i], ends.len())))
 }
 
+/// Per vertex its incident edges in edge order, with the side (`false`: the vertex is the
+/// edge's `v`, `true`: its `w`): the gather order of [`assemble_system`].
+pub(super) struct Incidence {
+    start: Vec<usize>,
+    /// `2·edge + side`.
+    slot: Vec<u32>,
+}
+
+impl Incidence {
+    pub(super) fn new(n: usize, edges: &[Edge]) -> Incidence {
+        let mut start = vec![0usize; n + 1];
+        for e in edges {
+            start[e.v + 1] += 1;
+            start[e.w + 1] += 1;
+        }
+        for a in 0..n {
+            start[a + 1] += start[a];
+        }
+        let mut next = start.clone();
+        let mut slot = vec![0u32; start[n]];
+        // edges in order: each vertex's list is in edge order (a counting sort)
+        for (i, e) in edges.iter().enumerate() {
+            slot[next[e.v]] = 2 * i as u32;
+            next[e.v] += 1;
+            slot[next[e.w]] = 2 * i as u32 + 1;
+            next[e.w] += 1;
+        }
+        Incidence { start, slot }
+    }
+
+    fn of(&self, v: usize) -> &[u32] {
+        &self.slot[self.start[v]..self.start[v + 1]]
+    }
+}
+
+/// The per-edge terms in parallel (each depends on its edge only: the same bits with any
+/// number of threads); the first error in edge order.
+fn edge_terms<T: Send>(edges: &[Edge], f: &[C64], term: impl Fn(&Edge, &[C64]) -> Result<T, RegisterError> + Sync) -> Result<Vec<T>, RegisterError> {
+    use rayon::prelude::*;
+    let terms: Vec<Result<T, RegisterError>> = edges.par_iter().with_min_len(1024).map(|e| term(e, f)).collect();
+    terms.into_iter().collect()
+}
+
 /// The unconstrained Newton system at the images `f` (see [`diffuse_tied`]): per edge its
 /// off-diagonal block into `vals`, the diagonal blocks `diag` and the residual `rhs` summed in
-/// edge order (both reset first).
-fn assemble_system(edges: &[Edge], f: &[C64], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) -> Result<(), RegisterError> {
+/// edge order (both reset first). Each vertex gathers its incident edges' terms in edge order
+/// ([`Incidence`]; vertices in parallel): the sums of the serial edge-order accumulation, bit
+/// for bit, with any number of threads (`gather_assembly_matches_the_edge_order_sums`).
+fn assemble_system(edges: &[Edge], inc: &Incidence, f: &[C64], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) -> Result<(), RegisterError> {
+    use rayon::prelude::*;
+    let terms = edge_terms(edges, f, edge_term)?;
+    vals.par_iter_mut().zip(terms.par_iter()).with_min_len(4096).for_each(|(b, t)| *b = t.block);
+    diag.par_iter_mut().zip(rhs.par_chunks_mut(2)).enumerate().with_min_len(1024).for_each(|(v, (d, r))| {
+        *d = [0.0; 3];
+        r[0] = 0.0;
+        r[1] = 0.0;
+        for &s in inc.of(v) {
+            let (i, side_w) = ((s >> 1) as usize, s & 1 == 1);
+            let t = &terms[i];
+            let k = edges[i].k;
+            let (m, res) = if side_w { (t.nw, t.rw) } else { (t.nv, t.rv) };
+            // the serial accumulation's sequence per vertex: + k, then the curvature part
+            d[0] += k;
+            d[2] += k;
+            let c = t.c1k;
+            d[0] += c * m.re * m.re;
+            d[1] += c * m.re * m.im;
+            d[2] += c * m.im * m.im;
+            r[0] += res.re;
+            r[1] += res.im;
+        }
+    });
+    Ok(())
+}
+
+/// Only the residual `rhs` of [`assemble_system`] (the same bits): a sweep that reuses the last
+/// factorization needs no new matrix.
+fn assemble_rhs(edges: &[Edge], inc: &Incidence, f: &[C64], rhs: &mut [f64]) -> Result<(), RegisterError> {
+    use rayon::prelude::*;
+    let terms = edge_terms(edges, f, edge_residuals)?;
+    rhs.par_chunks_mut(2).enumerate().with_min_len(1024).for_each(|(v, r)| {
+        r[0] = 0.0;
+        r[1] = 0.0;
+        for &s in inc.of(v) {
+            let (i, side_w) = ((s >> 1) as usize, s & 1 == 1);
+            let res = if side_w { terms[i].1 } else { terms[i].0 };
+            r[0] += res.re;
+            r[1] += res.im;
+        }
+    });
+    Ok(())
+}
+
+/// The serial edge-order accumulation [`assemble_system`] reproduces (test reference).
+#[cfg(test)]
+fn assemble_system_serial(edges: &[Edge], f: &[C64], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) -> Result<(), RegisterError> {
     diag.iter_mut().for_each(|d| *d = [0.0; 3]);
     rhs.iter_mut().for_each(|r| *r = 0.0);
-    // per-edge terms in parallel (each depends on its edge only: the same bits with any
-    // number of threads), then accumulated in edge order
-    let terms: Vec<Result<EdgeTerm, RegisterError>> = {
-        use rayon::prelude::*;
-        edges.par_iter().with_min_len(1024).map(|e| edge_term(e, f)).collect()
-    };
-    for (i, (e, term)) in edges.iter().zip(terms).enumerate() {
-        let term = term?;
+    for (i, e) in edges.iter().enumerate() {
+        let term = edge_term(e, f)?;
         vals[i] = term.block;
         let add = |d: &mut [f64; 3], m: C64, c: f64| {
             d[0] += c * m.re * m.re;
@@ -623,59 +842,106 @@ pub(super) fn diffuse_tied(
     let master: Vec<usize> = if lines.is_empty() { Vec::new() } else { masters(constraints, lines) };
     let (analysis, prepared) = if lines.is_empty() { (analysis, prepared) } else { (None, None) };
     let ends = |i: usize| if master.is_empty() { (edges[i].v, edges[i].w) } else { (master[edges[i].v], master[edges[i].w]) };
-    // the first matrix through the triplets (unless prepared), later ones refilled into its
-    // pattern (same bits)
-    let mut pattern: Option<NewtonPattern> = prepared.filter(|p| p.serves(n, edges));
-    let mut build = |blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<faer::sparse::SparseColMat<usize, f64>, RegisterError> {
-        if let Some(a) = pattern.as_ref().and_then(|p| p.fill(blocks, diag)) {
-            return Ok(a);
-        }
-        let a = newton_matrix(n, ends, blocks, diag)?;
-        if pattern.is_none() {
-            pattern = NewtonPattern::new(&a, n, ends, edges.len());
-        }
-        Ok(a)
+    // the pattern: prepared (closed pipeline), else built from the (master-mapped) end points
+    // directly; every Newton matrix is filled into it (the triplet assembly's bits,
+    // `pattern_fill_matches_the_triplet_assembly`) and factored by value
+    // ([`SparseCholesky::factor_values`]: symmetric by construction). Without a pattern (an
+    // index beyond u32) the matrices go through the triplets.
+    let t_an = Instant::now();
+    let pattern: Option<NewtonPattern> = match prepared.filter(|p| p.serves(n, edges)) {
+        Some(p) => Some(p),
+        None => NewtonPattern::from_ends(n, ends, edges.len()),
     };
-    let mut chol: Option<SparseCholesky> = analysis;
-    let mut e_cur = energy(edges, &f);
+    let inc = Incidence::new(n, edges);
+    // a given analysis serves only its own pattern
+    let analysis = analysis.filter(|c| pattern.as_ref().is_none_or(|p| c.has_pattern(&p.col_ptr, &p.row_idx)));
+    // the symbolic analysis (connectivity only) beside the first energy, flip count and
+    // assembly (the first sweep never reuses a factorization)
+    let mut diag = vec![[0.0; 3]; n];
+    let mut vals = vec![[0.0; 4]; edges.len()];
+    let mut rhs = vec![0.0; 2 * n];
+    let (chol, ((e0, rho0), flips0, first)) = rayon::join(
+        || -> Result<SparseCholesky, RegisterError> {
+            if let Some(c) = analysis {
+                return Ok(c);
+            }
+            let a = match pattern.as_ref() {
+                Some(p) => p.matrix(vec![0.0; p.row_idx.len()]),
+                None => newton_matrix(n, ends, &vec![[0.0; 4]; edges.len()], &vec![[1.0, 0.0, 1.0]; n])?,
+            };
+            SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
+        },
+        || {
+            let first = if max_sweeps > 0 {
+                assemble_system(edges, &inc, &f, &mut vals, &mut diag, &mut rhs).map(|()| constrain_system(constraints, lines, &f, edges, &mut vals, &mut diag, &mut rhs))
+            } else {
+                Ok(())
+            };
+            let rho0 = edge_distances(edges, &f);
+            ((energy_of_distances(edges, &rho0), rho0), count_flips(src, tr, &f), first)
+        },
+    );
+    // the assembly's error first (as when it ran before the analysis)
+    first?;
+    let mut chol = chol?;
+    // factor the Newton matrix of `blocks`, `diag`: Ok(Err(_)) when it is not positive definite
+    let factor = |c: &mut SparseCholesky, blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<Result<(), crate::linalg::LinalgError>, RegisterError> {
+        match pattern.as_ref().and_then(|p| p.fill_values(blocks, diag)) {
+            Some(val) => Ok(c.factor_values(val)),
+            // no pattern, or a non-finite value (whose error the triplets name)
+            None => Ok(c.factor(&newton_matrix(n, ends, blocks, diag)?)),
+        }
+    };
+    let mut e_cur = e0;
     let mut out = Diffusion {
         f: vec![],
         energy: vec![e_cur],
         displacement: vec![],
-        flips: vec![count_flips(src, tr, &f)],
+        flips: vec![flips0],
         step: vec![],
         sweeps: 0,
         converged: false,
         shifts: 0,
         secs: [0.0; 3],
+        detail_secs: [t_an.elapsed().as_secs_f64(), 0.0, 0.0, 0.0],
         factorizations: 0,
         stop: None,
         unresolved_steps: 0,
     };
-    let mut diag = vec![[0.0; 3]; n];
-    let mut vals = vec![[0.0; 4]; edges.len()];
-    let mut rhs = vec![0.0; 2 * n];
-    for _sweep in 0..max_sweeps {
+    // the lengths at the current images when known (the first sweep's from the first energy)
+    let mut rho_next: Option<Vec<f64>> = Some(rho0);
+    // the flip count of the accepted images, counted beside the next numeric factorization
+    let mut flips_pending = false;
+    for sweep in 0..max_sweeps {
         let ta = Instant::now();
-        assemble_system(edges, &f, &mut vals, &mut diag, &mut rhs)?;
-        constrain_system(constraints, lines, &f, edges, &mut vals, &mut diag, &mut rhs);
         // near the fixed point (last step full, displacement < 1e-4) the Hessian barely
         // changes: reuse the last factorization (a modified Newton step, still a descent
-        // direction for the line search); otherwise assemble and factor
-        let reuse =
-            chol.as_ref().is_some_and(|c| c.is_factored()) && out.step.last().is_some_and(|&t| t == 1.0) && out.displacement.last().is_some_and(|&d| d < 1e-4);
+        // direction for the line search) and assemble the residual only; otherwise assemble
+        // and factor
+        // (a chord step from below 3e-2 was tried: conte69 10 curves 2 factorizations and 6
+        // sweeps instead of 3 and 5, but at 20 curves the chord steps stalled — 6.5e-3, then
+        // 4.5e-2 — and took 9 sweeps with 4 factorizations; so it stays at 1e-4)
+        let reuse = chol.is_factored() && out.step.last().is_some_and(|&t| t == 1.0) && out.displacement.last().is_some_and(|&d| d < 1e-4);
+        if sweep == 0 {
+            // assembled beside the analysis
+        } else if reuse {
+            assemble_rhs(edges, &inc, &f, &mut rhs)?;
+            constrain_rhs(constraints, lines, &f, &mut rhs);
+        } else {
+            assemble_system(edges, &inc, &f, &mut vals, &mut diag, &mut rhs)?;
+            constrain_system(constraints, lines, &f, edges, &mut vals, &mut diag, &mut rhs);
+        }
         out.secs[0] += ta.elapsed().as_secs_f64();
         let tf = Instant::now();
         if !reuse {
-            let ta = Instant::now();
-            let a = build(&vals, &diag)?;
-            out.secs[0] += ta.elapsed().as_secs_f64();
             out.factorizations += 1;
-            let c = match chol.as_mut() {
-                Some(c) => c,
-                None => chol.insert(SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?),
-            };
-            if c.factor(&a).is_err() {
+            let c = &mut chol;
+            let (first_try, flips) = rayon::join(|| factor(c, &vals, &diag), || flips_pending.then(|| count_flips(src, tr, &f)));
+            if let Some(k) = flips {
+                out.flips.push(k);
+                flips_pending = false;
+            }
+            if first_try?.is_err() {
                 // not positive definite (negative weights far from the minimum): Levenberg shift
                 // μ·I, μ from 1e-6 to 1e2 × the mean diagonal, until it factors
                 let mean_d = diag.iter().map(|d| d[0] + d[2]).sum::<f64>() / (2 * n).max(1) as f64;
@@ -683,8 +949,7 @@ pub(super) fn diffuse_tied(
                 let mut ok = false;
                 while mu <= 1e2 * mean_d {
                     let shifted: Vec<[f64; 3]> = diag.iter().map(|d| [d[0] + mu, d[1], d[2] + mu]).collect();
-                    let b = build(&vals, &shifted)?;
-                    if c.factor(&b).is_ok() {
+                    if factor(c, &vals, &shifted)?.is_ok() {
                         ok = true;
                         out.shifts += 1;
                         break;
@@ -699,10 +964,15 @@ pub(super) fn diffuse_tied(
                 }
             }
         }
-        let Some(c) = chol.as_ref() else {
-            return Err(RegisterError::stage("diffusion: solve", crate::linalg::LinalgError::Solver("no factorization".into())));
-        };
-        let sol = c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
+        out.detail_secs[1] += tf.elapsed().as_secs_f64();
+        if flips_pending {
+            let tc = Instant::now();
+            out.flips.push(count_flips(src, tr, &f));
+            flips_pending = false;
+            out.detail_secs[3] += tc.elapsed().as_secs_f64();
+        }
+        let ts = Instant::now();
+        let sol = chol.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
         let mut delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
         // a reused factorization was projected with the tangents of an earlier sweep: project
         // the step on the current allowed directions (a fixed image stays, a sliding one moves
@@ -710,12 +980,14 @@ pub(super) fn diffuse_tied(
         project_step(constraints, lines, &f, &mut delta);
         let dmax = delta.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
         out.secs[1] += tf.elapsed().as_secs_f64();
+        out.detail_secs[2] += ts.elapsed().as_secs_f64();
         let tl = Instant::now();
         // backtracking on E, a step accepted by the sign of its energy change summed edge by
         // edge ([`energy_change`]; the record E stays monotone: E_prev + ΔE with ΔE ≤ 0)
         let mut t = 1.0;
         let mut accepted = None;
-        let rho_old = edge_distances(edges, &f);
+        // the lengths at f: kept from the energy change that accepted f, else computed
+        let rho_old = rho_next.take().unwrap_or_else(|| edge_distances(edges, &f));
         // the model's first-order change −g·δ = −rhs·δ against the rounding bound of the
         // edge-by-edge change: below it no evaluation of E can tell the sign of a decrease
         // (at a 1e-9 Newton step near the fixed point the decrease is ~1e-18), and the full
@@ -744,9 +1016,10 @@ pub(super) fn diffuse_tied(
             };
             trial_sigma = tie_trial(constraints, lines, &f, &delta, t, &mut g);
             if trial_sigma.is_some() && g.iter().all(|z| z.norm_sqr() < 1.0) {
-                let de = energy_change(edges, &rho_old, &g);
+                let (de, rho_g) = energy_change_and_distances(edges, &rho_old, &g);
                 if de <= 0.0 {
                     accepted = Some((g, e_cur + de));
+                    rho_next = Some(rho_g);
                     break;
                 }
             }
@@ -770,7 +1043,7 @@ pub(super) fn diffuse_tied(
                 out.energy.push(e_cur);
                 out.displacement.push(t * dmax);
                 out.step.push(t);
-                out.flips.push(count_flips(src, tr, &f));
+                flips_pending = true;
                 if t * dmax < tol {
                     out.converged = true;
                     break;
@@ -794,6 +1067,11 @@ pub(super) fn diffuse_tied(
                 break;
             }
         }
+    }
+    if flips_pending {
+        let tc = Instant::now();
+        out.flips.push(count_flips(src, tr, &f));
+        out.detail_secs[3] += tc.elapsed().as_secs_f64();
     }
     out.f = f;
     Ok(out)
@@ -863,25 +1141,12 @@ mod tests {
     /// more than that: it can only take multiples of the total's rounding.
     #[test]
     fn per_edge_energy_change_resolves_what_the_totals_cannot() {
-        let mut rnd = uniform(0x2545_f491_4f6c_dd1du64);
         let n = 300;
-        let f: Vec<C64> = (0..n)
-            .map(|_| {
-                let (r, a) = (0.9 * rnd().sqrt(), 2.0 * PI * rnd());
-                C64::new(r * a.cos(), r * a.sin())
-            })
-            .collect();
-        let edges: Vec<Edge> = (0..2000)
-            .map(|i| {
-                let v = (rnd() * n as f64) as usize % n;
-                let w = (v + 1 + (rnd() * (n - 1) as f64) as usize) % n;
-                let k = if i % 4 == 0 { -0.3 * rnd() } else { rnd() };
-                let m = if i % 3 == 0 { Mobius::disk_automorphism(rnd(), C64::new(0.3 * rnd(), 0.2 * rnd())).unwrap() } else { Mobius::IDENTITY };
-                Edge { v, w, k, m, minv: m.inverse() }
-            })
-            .collect();
+        let (f, edges) = random_system(0x2545_f491_4f6c_dd1du64, n, 2000);
         let e0 = energy(&edges, &f);
         assert!(e0 > 500.0, "E = {e0}");
+        // the diffusion's first energy, from the lengths: the same bits
+        assert_eq!(energy_of_distances(&edges, &edge_distances(&edges, &f)).to_bits(), e0.to_bits());
         // gradient at the most connected vertex: −Σ k log (the edge term's residuals)
         let v0 = (0..n).max_by_key(|&v| edges.iter().filter(|e| e.v == v || e.w == v).count()).unwrap();
         let mut r = C64::ZERO;
@@ -901,6 +1166,10 @@ mod tests {
         g[v0] = from_origin(f[v0], exp0(step));
         let predicted = -h * r.abs();
         let de = energy_change(&edges, &edge_distances(&edges, &f), &g);
+        // the lengths it returns are the next sweep's `rho_old`: the bits of edge_distances
+        let (de2, rho_g) = energy_change_and_distances(&edges, &edge_distances(&edges, &f), &g);
+        assert_eq!(de2.to_bits(), de.to_bits());
+        assert!(rho_g.iter().map(|x| x.to_bits()).eq(edge_distances(&edges, &g).iter().map(|x| x.to_bits())));
         let totals = energy(&edges, &g) - e0;
         eprintln!("E {e0:.6e}: predicted {predicted:.6e}, per edge {de:.6e}, totals {totals:.6e}");
         assert!((de - predicted).abs() <= 0.01 * predicted.abs(), "per-edge change {de:e} vs first order {predicted:e}");
@@ -977,13 +1246,19 @@ mod tests {
         let mut diag = vec![[0.0; 3]; n];
         let mut vals = vec![[0.0; 4]; edges.len()];
         let mut rhs = vec![0.0; 2 * n];
-        assemble_system(&edges, &f, &mut vals, &mut diag, &mut rhs).unwrap();
+        assemble_system(&edges, &Incidence::new(n, &edges), &f, &mut vals, &mut diag, &mut rhs).unwrap();
         let h = dense(&newton_matrix(n, |i| ends[i], &vals, &diag).unwrap());
         let g = rhs.clone();
         // the code's reduced step
         let (mut vals_c, mut diag_c, mut rhs_c) = (vals.clone(), diag.clone(), rhs.clone());
+        let (mut lines_r, mut rhs_r) = (lines.clone(), rhs.clone());
         constrain_system(&constraints, &mut lines, &f, &edges, &mut vals_c, &mut diag_c, &mut rhs_c);
         assert_eq!(lines[0].seg[1], Some(0));
+        // the residual-only reduction (a sweep reusing the factorization): the same residual
+        // bits and segment choice
+        constrain_rhs(&constraints, &mut lines_r, &f, &mut rhs_r);
+        assert_eq!(rhs_r.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), rhs_c.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(lines_r[0].seg, lines[0].seg);
         let master = masters(&constraints, &lines);
         assert_eq!(master[1], 0);
         let a = dense(&newton_matrix(n, |i| (master[ends[i].0], master[ends[i].1]), &vals_c, &diag_c).unwrap());
@@ -1056,5 +1331,84 @@ mod tests {
         bad[2][0] = f64::NAN;
         assert!(pat.fill(&bad, &diag).is_none());
         assert!(newton_matrix(n, e, &bad, &diag).is_err());
+    }
+
+    /// Random edges between `n` points (some with a holonomy, a quarter with negative weights)
+    /// for the assembly tests.
+    fn random_system(seed: u64, n: usize, m: usize) -> (Vec<C64>, Vec<Edge>) {
+        let mut rnd = uniform(seed);
+        let f: Vec<C64> = (0..n)
+            .map(|_| {
+                let (r, a) = (0.9 * rnd().sqrt(), 2.0 * PI * rnd());
+                C64::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let edges = (0..m)
+            .map(|i| {
+                let v = (rnd() * n as f64) as usize % n;
+                let w = (v + 1 + (rnd() * (n - 1) as f64) as usize) % n;
+                let k = if i % 4 == 0 { -0.3 * rnd() } else { rnd() };
+                let m = if i % 3 == 0 { Mobius::disk_automorphism(rnd(), C64::new(0.3 * rnd(), 0.2 * rnd())).unwrap() } else { Mobius::IDENTITY };
+                Edge { v, w, k, m, minv: m.inverse() }
+            })
+            .collect();
+        (f, edges)
+    }
+
+    /// The per-vertex gather of [`assemble_system`] (vertices in parallel) gives the serial
+    /// edge-order sums bit for bit, with 1 and 3 threads, and [`assemble_rhs`] the same residual;
+    /// each vertex has ~40 incident edges, so a different summation order shows in the bits.
+    /// Planted: the gather in reversed edge order differs.
+    #[test]
+    fn gather_assembly_matches_the_edge_order_sums() {
+        let (n, m) = (200, 4000);
+        let (f, edges) = random_system(0x5851_f42d_4c95_7f2d, n, m);
+        let bits = |d: &[[f64; 3]], r: &[f64], b: &[[f64; 4]]| -> Vec<u64> {
+            d.iter().flatten().chain(r).chain(b.iter().flatten()).map(|x| x.to_bits()).collect()
+        };
+        let (mut d0, mut r0, mut b0) = (vec![[0.0; 3]; n], vec![0.0; 2 * n], vec![[0.0; 4]; m]);
+        assemble_system_serial(&edges, &f, &mut b0, &mut d0, &mut r0).unwrap();
+        let want = bits(&d0, &r0, &b0);
+        let inc = Incidence::new(n, &edges);
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let (mut d, mut r, mut b) = (vec![[9.0; 3]; n], vec![9.0; 2 * n], vec![[9.0; 4]; m]);
+            pool.install(|| assemble_system(&edges, &inc, &f, &mut b, &mut d, &mut r)).unwrap();
+            assert!(bits(&d, &r, &b) == want, "gather assembly differs from the serial sums ({threads} threads)");
+            let mut r2 = vec![9.0; 2 * n];
+            pool.install(|| assemble_rhs(&edges, &inc, &f, &mut r2)).unwrap();
+            assert_eq!(r2.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), r0.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        }
+        // planted: each vertex's edges summed in reverse order
+        let mut rev = Incidence::new(n, &edges);
+        for v in 0..n {
+            rev.slot[rev.start[v]..rev.start[v + 1]].reverse();
+        }
+        let (mut d, mut r, mut b) = (vec![[0.0; 3]; n], vec![0.0; 2 * n], vec![[0.0; 4]; m]);
+        assemble_system(&edges, &rev, &f, &mut b, &mut d, &mut r).unwrap();
+        assert!(bits(&d, &r, &b) != want, "a reversed summation order should change some bits");
+    }
+
+    /// [`NewtonPattern::from_ends`] is the pattern [`NewtonPattern::new`] reads off the
+    /// triplet matrix (column pointers, rows, each triplet's position and first flag), on a
+    /// graph with a repeated edge, an edge both of whose ends map to one master (a tied
+    /// landmark's two copies) and an isolated vertex. Planted: the pattern of all but the last
+    /// three edges differs.
+    #[test]
+    fn pattern_from_ends_matches_the_triplet_pattern() {
+        let n = 7;
+        let ends = [(0usize, 1usize), (1, 2), (2, 3), (3, 4), (4, 0), (1, 3), (1, 2), (5, 5), (0, 5)];
+        let e = |i: usize| ends[i];
+        let a = newton_matrix(n, e, &vec![[0.0; 4]; ends.len()], &vec![[1.0, 0.0, 1.0]; n]).unwrap();
+        let want = NewtonPattern::new(&a, n, e, ends.len()).unwrap();
+        let got = NewtonPattern::from_ends(n, e, ends.len()).unwrap();
+        let key = |p: &NewtonPattern| (p.n, p.ends.clone(), p.col_ptr.clone(), p.row_idx.clone(), p.pos.clone(), p.first.clone());
+        assert!(key(&got) == key(&want), "from_ends differs from the triplet pattern");
+        let short = NewtonPattern::from_ends(n, e, ends.len() - 3).unwrap();
+        let want_short = NewtonPattern::new(&newton_matrix(n, e, &vec![[0.0; 4]; ends.len() - 3], &vec![[1.0, 0.0, 1.0]; n]).unwrap(), n, e, ends.len() - 3).unwrap();
+        assert!(key(&short) == key(&want_short));
+        assert!(key(&short) != key(&want), "a pattern without the last edges must differ");
+        // an end beyond n is refused
+        assert!(NewtonPattern::from_ends(3, e, ends.len()).is_none());
     }
 }

@@ -205,6 +205,16 @@ fn tangent_maps(constraints: &[Slide], lines: &[LandmarkLine], f: &[C64]) -> Vec
 /// directions; a right landmark copy's own variables are all unused: `I`) and the residual
 /// `Σ_{m(v) = a} T_vᵀ r_v`: the solution has no component out of the allowed directions.
 pub(super) fn constrain_system(constraints: &[Slide], lines: &mut [LandmarkLine], f: &[C64], edges: &[Edge], vals: &mut [[f64; 4]], diag: &mut [[f64; 3]], rhs: &mut [f64]) {
+    constrain(constraints, lines, f, edges, Some((vals, diag)), rhs);
+}
+
+/// The residual part of [`constrain_system`] only (the same segment choice and the same `rhs`
+/// bits): for a sweep that reuses the last factorization.
+pub(super) fn constrain_rhs(constraints: &[Slide], lines: &mut [LandmarkLine], f: &[C64], rhs: &mut [f64]) {
+    constrain(constraints, lines, f, &[], None, rhs);
+}
+
+fn constrain(constraints: &[Slide], lines: &mut [LandmarkLine], f: &[C64], edges: &[Edge], mut matrix: Option<(&mut [[f64; 4]], &mut [[f64; 3]])>, rhs: &mut [f64]) {
     if constraints.is_empty() {
         return;
     }
@@ -214,18 +224,30 @@ pub(super) fn constrain_system(constraints: &[Slide], lines: &mut [LandmarkLine]
     let mul = |a: [f64; 4], b: [f64; 4]| [a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]];
     let tr = |a: [f64; 4]| [a[0], a[2], a[1], a[3]];
     const I: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
-    for (e, b) in edges.iter().zip(vals.iter_mut()) {
-        let (tv, tw) = (maps[e.v], maps[e.w]);
-        if tv.is_none() && tw.is_none() {
-            continue;
+    if let Some((vals, _)) = matrix.as_mut() {
+        for (e, b) in edges.iter().zip(vals.iter_mut()) {
+            let (tv, tw) = (maps[e.v], maps[e.w]);
+            if tv.is_none() && tw.is_none() {
+                continue;
+            }
+            *b = mul(mul(tr(tv.unwrap_or(I)), *b), tw.unwrap_or(I));
         }
-        *b = mul(mul(tr(tv.unwrap_or(I)), *b), tw.unwrap_or(I));
     }
     // constrained vertices: their diagonal and residual are rebuilt from the originals
-    let old: Vec<([f64; 3], [f64; 2])> = maps.iter().enumerate().map(|(v, t)| if t.is_some() { (diag[v], [rhs[2 * v], rhs[2 * v + 1]]) } else { ([0.0; 3], [0.0; 2]) }).collect();
+    let old: Vec<([f64; 3], [f64; 2])> = maps
+        .iter()
+        .enumerate()
+        .map(|(v, t)| match (t, matrix.as_ref()) {
+            (Some(_), Some((_, diag))) => (diag[v], [rhs[2 * v], rhs[2 * v + 1]]),
+            (Some(_), None) => ([0.0; 3], [rhs[2 * v], rhs[2 * v + 1]]),
+            (None, _) => ([0.0; 3], [0.0; 2]),
+        })
+        .collect();
     for (v, t) in maps.iter().enumerate() {
         if t.is_some() {
-            diag[v] = [0.0; 3];
+            if let Some((_, diag)) = matrix.as_mut() {
+                diag[v] = [0.0; 3];
+            }
             rhs[2 * v] = 0.0;
             rhs[2 * v + 1] = 0.0;
         }
@@ -234,12 +256,13 @@ pub(super) fn constrain_system(constraints: &[Slide], lines: &mut [LandmarkLine]
         let Some(t) = *t else { continue };
         let (d, r) = old[v];
         let a = master[v];
+        rhs[2 * a] += t[0] * r[0] + t[2] * r[1];
+        rhs[2 * a + 1] += t[1] * r[0] + t[3] * r[1];
+        let Some((_, diag)) = matrix.as_mut() else { continue };
         let m = mul(mul(tr(t), [d[0], d[1], d[1], d[2]]), t);
         diag[a][0] += m[0];
         diag[a][1] += 0.5 * (m[1] + m[2]);
         diag[a][2] += m[3];
-        rhs[2 * a] += t[0] * r[0] + t[2] * r[1];
-        rhs[2 * a + 1] += t[1] * r[0] + t[3] * r[1];
         // the unused directions of v's own variables get the identity
         let p = if a == v { t } else { [0.0; 4] };
         let p = if matches!(constraints[v], Slide::Landmark { side: 1, .. }) { [0.0; 4] } else { p };

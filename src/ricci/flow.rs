@@ -367,6 +367,34 @@ pub struct RicciResult {
     /// iteration), checks (certified triangle inequality, Gauss–Bonnet, curvature error) and
     /// notes.
     pub report: Report,
+    /// The final checks' own `verify` Gauss–Bonnet pass over this metric, with the triangles
+    /// and lengths it was computed for (see [`RicciResult::verified_gauss_bonnet`]).
+    pub(crate) verified: Option<std::sync::Arc<VerifiedMetric>>,
+}
+
+/// `verify::gauss_bonnet::gauss_bonnet` of a final metric (curvature of its geometry,
+/// tolerance `1e-10 + 1e-13·F`) and exactly what it was evaluated on.
+#[derive(Debug)]
+pub(crate) struct VerifiedMetric {
+    geometry: Geometry,
+    triangles: Vec<[u32; 3]>,
+    lengths: Vec<f64>,
+    gauss_bonnet: verify::gauss_bonnet::GaussBonnetReport,
+}
+
+impl RicciResult {
+    /// The final checks' `verify` Gauss–Bonnet evaluation (per-vertex curvature, boundary
+    /// flags, area, χ) when it is the one `verify::gauss_bonnet::gauss_bonnet(mesh.triangles(),
+    /// face lengths of self.lengths, g.curvature(), 1e-10 + 1e-13·F)` would give now: same
+    /// geometry `g`, the same triangles and bit for bit the same lengths (a metric changed
+    /// after the flow, or another mesh, gets `None`: recompute). A later check of the same
+    /// metric reuses it instead of evaluating every face's angles again.
+    pub(crate) fn verified_gauss_bonnet(&self, mesh: &HalfEdgeMesh, g: Geometry) -> Option<&verify::gauss_bonnet::GaussBonnetReport> {
+        let v = self.verified.as_deref()?;
+        let same_lengths = v.lengths.len() == self.lengths.len()
+            && v.lengths.iter().zip(self.lengths.as_slice()).all(|(a, b)| a.to_bits() == b.to_bits());
+        (v.geometry == g && same_lengths && v.triangles.as_slice() == mesh.triangles()).then_some(&v.gauss_bonnet)
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -438,6 +466,9 @@ struct Evaluator<'a> {
     // per edge
     l: Vec<f64>,
     sl: Vec<f64>,
+    /// `∂l_e/∂u_a`, `∂l_e/∂u_b` for the edge `e = (a, b)` of `edge_v` (filled with the
+    /// Hessian: each edge's are shared by its two faces)
+    dl: Vec<[f64; 2]>,
     // per vertex
     angle_sum: Vec<f64>,
     /// Rounding error of `angle_sum` (compensated summation, TwoSum).
@@ -471,26 +502,45 @@ impl<'a> Evaluator<'a> {
             })
             .collect();
         let is_boundary = (0..n).map(|v| mesh.is_boundary_vertex(VertexId::from_idx(v))).collect();
-        // Pattern: vertex adjacency plus diagonal, rows sorted per column.
-        let mut adj: Vec<Vec<usize>> = vec![Vec::new(); n];
+        // Pattern: vertex adjacency plus diagonal, rows sorted per column: per column its
+        // face neighbours (two per incident face) and itself, in one flat buffer (no
+        // per-vertex allocation), sorted and deduplicated.
+        let mut start = vec![0usize; n + 1];
+        for t in &face_v {
+            for &v in t {
+                start[v as usize + 1] += 2;
+            }
+        }
+        for j in 0..n {
+            start[j + 1] += start[j] + 1;
+        }
+        let mut fill: Vec<usize> = start[..n].to_vec();
+        let mut flat = vec![0usize; start[n]];
         for t in &face_v {
             for k in 0..3 {
                 let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
-                adj[a].push(b);
-                adj[b].push(a);
+                flat[fill[a]] = b;
+                fill[a] += 1;
+                flat[fill[b]] = a;
+                fill[b] += 1;
             }
         }
         let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
+        let mut row_idx = Vec::with_capacity(start[n]);
         col_ptr.push(0);
-        for (j, rows) in adj.iter_mut().enumerate() {
-            rows.push(j);
+        for j in 0..n {
+            let rows = &mut flat[start[j]..start[j + 1]];
+            rows[rows.len() - 1] = j;
             rows.sort_unstable();
-            rows.dedup();
-            row_idx.extend_from_slice(rows);
+            let first = row_idx.len();
+            for &i in rows.iter() {
+                if row_idx.len() == first || row_idx[row_idx.len() - 1] != i {
+                    row_idx.push(i);
+                }
+            }
             col_ptr.push(row_idx.len());
         }
-        drop(adj);
+        drop(flat);
         let pos = |i: usize, j: usize| -> u32 {
             let s = &row_idx[col_ptr[j]..col_ptr[j + 1]];
             // (i, j) is in the pattern by construction
@@ -522,6 +572,7 @@ impl<'a> Evaluator<'a> {
             cr: vec![0.0; n],
             l: vec![0.0; ne],
             sl: vec![0.0; ne],
+            dl: vec![[0.0; 2]; ne],
             angle_sum: vec![0.0; n],
             angle_lo: vec![0.0; n],
             col_ptr,
@@ -573,6 +624,10 @@ impl<'a> Evaluator<'a> {
                 Some((l, sl)) => {
                     self.l[e] = l;
                     self.sl[e] = sl;
+                    if hessian {
+                        let eta = self.eta[e];
+                        self.dl[e] = [self.dl_du(a, b, eta, l, sl), self.dl_du(b, a, eta, l, sl)];
+                    }
                 }
                 None => {
                     bad.reason = Some(format!(
@@ -602,6 +657,11 @@ impl<'a> Evaluator<'a> {
                     continue;
                 }
             };
+            if bad.n_faces > 0 {
+                // the evaluation fails: the remaining faces are only counted (same test, same
+                // flag), their angle sums and Hessian entries would be discarded
+                continue;
+            }
             for k in 0..3 {
                 // TwoSum: the rounding of each addition is kept in angle_lo
                 let v = t[k] as usize;
@@ -617,10 +677,17 @@ impl<'a> Evaluator<'a> {
                 let mut m = [[0.0f64; 3]; 3];
                 for k in 0..3 {
                     let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-                    let (va, vb) = (t[a] as usize, t[b] as usize);
                     let e = es[k] as usize;
-                    m[k][a] = self.dl_du(va, vb, self.eta[e], self.l[e], self.sl[e]);
-                    m[k][b] = self.dl_du(vb, va, self.eta[e], self.l[e], self.sl[e]);
+                    // the edge's derivatives in its own vertex order (the same evaluation of
+                    // `dl_du` the face would make)
+                    let [d0, d1] = self.dl[e];
+                    if t[a] == self.edge_v[e][0] {
+                        m[k][a] = d0;
+                        m[k][b] = d1;
+                    } else {
+                        m[k][a] = d1;
+                        m[k][b] = d0;
+                    }
                 }
                 let mut jac = [[0.0f64; 3]; 3];
                 for i in 0..3 {
@@ -1169,13 +1236,24 @@ impl<'a> Flow<'a> {
         let u = u0.to_vec();
         let mut k = vec![0.0; n];
         let mut grad = vec![0.0; n];
-        if let Err(bad) = self.ev.evaluate(&u, false) {
-            return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+        // Newton: the start's Hessian with its angles (the first iteration needs it; the
+        // angles do not depend on the flag). A start whose Hessian is not finite is judged on
+        // its angles (the first iteration evaluates it again and fails as before); one
+        // invalid with the Hessian is evaluated again without it, as before, for the verdict.
+        let mut hessian_at_u = false;
+        let with_hessian = matches!(self.params.method, Method::Newton) && self.ev.evaluate(&u, true).is_ok_and(|()| {
+            hessian_at_u = true;
+            true
+        });
+        if !with_hessian {
+            if let Err(bad) = self.ev.evaluate(&u, false) {
+                return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+            }
         }
         self.ev.curvature_into(&mut k);
         let residual = self.gradient(&k, &mut grad);
         report.residuals.push(residual);
-        Ok(FlowState { u, k, grad, residual, solver: None, matrix: None, iteration: 0, hessian_at_u: false, evaluated_at_u: true })
+        Ok(FlowState { u, k, grad, residual, solver: None, matrix: None, iteration: 0, hessian_at_u, evaluated_at_u: true })
     }
 
     fn cholesky_note(&self, st: &FlowState, report: &mut Report) {
@@ -1444,10 +1522,16 @@ impl<'a> Flow<'a> {
         let lengths = EdgeLengths::new_unchecked(mesh, self.ev.l.clone())?;
         let face_lengths = self.ev.face_lengths();
         let total_area = total_area(g, &face_lengths)?;
-        let checks = final_checks(mesh, g, &face_lengths, &self.targets.curvature, &self.active, self.params.tol);
+        let (checks, gb) = final_checks_with_gb(mesh, g, &face_lengths, &self.targets.curvature, &self.active, self.params.tol);
         for c in checks {
             report.push_check(c);
         }
+        let verified = std::sync::Arc::new(VerifiedMetric {
+            geometry: g,
+            triangles: mesh.triangles().to_vec(),
+            lengths: lengths.as_slice().to_vec(),
+            gauss_bonnet: gb,
+        });
         report.lenient = self.params.policy == crate::report::CheckPolicy::Lenient;
         let radii = std::mem::take(&mut self.ev.r);
         let result = RicciResult {
@@ -1462,6 +1546,7 @@ impl<'a> Flow<'a> {
             input_scale: 1.0,
             initial_length_error: 0.0,
             report,
+            verified: Some(verified),
         };
         let policy = self.params.policy;
         result.report.clone().gate(result, policy).map_err(RicciError::CheckFailed)
@@ -1479,6 +1564,18 @@ pub fn final_checks(
     active: &[bool],
     tol: f64,
 ) -> Vec<Check> {
+    final_checks_with_gb(mesh, g, face_lengths, target, active, tol).0
+}
+
+/// [`final_checks`] and the `verify` Gauss–Bonnet evaluation they were made from.
+fn final_checks_with_gb(
+    mesh: &HalfEdgeMesh,
+    g: Geometry,
+    face_lengths: &[[f64; 3]],
+    target: &[f64],
+    active: &[bool],
+    tol: f64,
+) -> (Vec<Check>, verify::gauss_bonnet::GaussBonnetReport) {
     let vg = match g {
         Geometry::Euclidean => verify::triangle_inequality::Geometry::Euclidean,
         Geometry::Hyperbolic => verify::triangle_inequality::Geometry::Hyperbolic,
@@ -1509,7 +1606,7 @@ pub fn final_checks(
             format!("verify recomputed {} curvatures for {} vertices", gb.curvature.len(), target.len()),
         ).because("the flow's stopping tolerance, plus 1e-13 for two independent f64 evaluations of the same angles"));
     }
-    out
+    (out, gb)
 }
 
 #[cfg(test)]
@@ -1517,6 +1614,34 @@ mod tests {
     use super::*;
     use crate::ricci::circle_packing::triangle_angles_and_jacobian;
     use rand::{Rng, SeedableRng};
+
+    /// The kept `verify` evaluation of a result is offered for exactly its own metric: the
+    /// same triangles and lengths (and geometry); it equals a fresh `verify` call there, and a
+    /// metric changed in one length (planted defect), another geometry or another mesh get
+    /// `None`.
+    #[test]
+    fn verified_gauss_bonnet_is_offered_only_for_the_same_metric() {
+        let m = crate::mesh::generate::disk_with_holes(2, 6).unwrap();
+        let h = HalfEdgeMesh::new(&m).unwrap();
+        let l = EdgeLengths::from_positions(&h, m.positions()).unwrap();
+        let t = Targets::uniform(&h, 0.0, BoundaryTarget::GeodesicCurvature(0.0));
+        let p = RicciParams { geometry: Geometry::Hyperbolic, initial_scale: InitialScale::MatchTargetArea, ..Default::default() };
+        let r = ricci_flow(&h, &l, &t, &p).unwrap();
+        let kept = r.verified_gauss_bonnet(&h, Geometry::Hyperbolic).expect("kept for its own metric");
+        let fl: Vec<[f64; 3]> = (0..h.n_faces()).map(|f| r.lengths.face_lengths(&h, FaceId::from_idx(f))).collect();
+        let fresh = verify::gauss_bonnet::gauss_bonnet(h.triangles(), &fl, -1.0, 1e-10 + 1e-13 * h.n_faces() as f64);
+        assert_eq!(kept.curvature.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), fresh.curvature.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(kept.area.map(f64::to_bits), fresh.area.map(f64::to_bits));
+        assert_eq!((kept.euler_characteristic, &kept.is_boundary, kept.residual.to_bits()), (fresh.euler_characteristic, &fresh.is_boundary, fresh.residual.to_bits()));
+        assert!(r.verified_gauss_bonnet(&h, Geometry::Euclidean).is_none());
+        let mut changed = r.clone();
+        let mut v = r.lengths.as_slice().to_vec();
+        v[0] *= 1.0 + 1e-15;
+        changed.lengths = EdgeLengths::new_unchecked(&h, v).unwrap();
+        assert!(changed.verified_gauss_bonnet(&h, Geometry::Hyperbolic).is_none());
+        let other = HalfEdgeMesh::new(&crate::mesh::generate::disk_with_holes(2, 7).unwrap()).unwrap();
+        assert!(r.verified_gauss_bonnet(&other, Geometry::Hyperbolic).is_none());
+    }
 
     /// The optimized per-face Jacobian of the evaluator equals the reference
     /// `triangle_angles_and_jacobian` (tested against central differences there).

@@ -676,6 +676,7 @@ fn uniformize_sphere(
         input_scale: flat.input_scale,
         initial_length_error: flat.initial_length_error,
         report,
+        verified: None,
     };
     let mut top = Report::new("uniformize");
     top.push_stage(ricci.report.clone());

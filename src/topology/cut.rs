@@ -100,9 +100,11 @@ pub fn slice(mesh: &HalfEdgeMesh, cut_edges: &[EdgeId]) -> Result<Sliced, Topolo
     // corner (interior half-edge) -> new vertex id
     let mut corner = vec![u32::MAX; mesh.n_interior_halfedges()];
     let mut to_original: Vec<VertexId> = Vec::with_capacity(nv);
+    let mut fan: Vec<HalfedgeId> = Vec::new();
     for v in 0..nv {
         let vid = VertexId::from_idx(v);
-        let fan: Vec<HalfedgeId> = mesh.outgoing(vid).collect();
+        fan.clear();
+        fan.extend(mesh.outgoing(vid));
         if fan.is_empty() {
             continue;
         }

@@ -657,15 +657,38 @@ pub fn hyperbolic_metric(
 /// `hyperbolic_boundary_geodesic_curvature`, `hyperbolic_area`. Also returns the area.
 /// Public so that a metric from elsewhere (or a perturbed one) can be checked.
 pub fn hyperbolic_checks(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, flow_tol: f64) -> (Vec<Check>, f64) {
+    hyperbolic_checks_with(mesh, lengths, flow_tol, None)
+}
+
+/// [`hyperbolic_checks`], with `verify`'s Gauss–Bonnet evaluation of exactly these lengths on
+/// these triangles (curvature −1, tolerance `1e-10 + 1e-13·F`) when the caller has it
+/// (the flow's final checks: [`crate::ricci::flow::RicciResult`] keeps it with what it was
+/// computed on); `None` computes it.
+fn hyperbolic_checks_with(
+    mesh: &HalfEdgeMesh,
+    lengths: &EdgeLengths,
+    flow_tol: f64,
+    known: Option<&verify::gauss_bonnet::GaussBonnetReport>,
+) -> (Vec<Check>, f64) {
     let mut out = Vec::new();
     if lengths.check_mesh(mesh).is_err() {
         let c = |n: &str| Check::at_most(n, verify::UNBOUNDED, 0.0, "the metric does not fit the mesh").because("no metric, no check");
         return (vec![c("hyperbolic_interior_curvature"), c("hyperbolic_boundary_geodesic_curvature"), c("hyperbolic_area")], f64::NAN);
     }
-    let face_lengths: Vec<[f64; 3]> = (0..mesh.n_faces()).map(|f| lengths.face_lengths(mesh, FaceId::from_idx(f))).collect();
-    let gb = verify::gauss_bonnet::gauss_bonnet(mesh.triangles(), &face_lengths, -1.0, 1e-10 + 1e-13 * mesh.n_faces() as f64);
+    let computed;
+    let gb = match known {
+        Some(gb) => gb,
+        None => {
+            let face_lengths: Vec<[f64; 3]> = (0..mesh.n_faces()).map(|f| lengths.face_lengths(mesh, FaceId::from_idx(f))).collect();
+            computed = verify::gauss_bonnet::gauss_bonnet(mesh.triangles(), &face_lengths, -1.0, 1e-10 + 1e-13 * mesh.n_faces() as f64);
+            &computed
+        }
+    };
     let tol = flow_tol + 1e-13;
-    let chi = verify::mesh::mesh_summary(&vec![[0.0f64; 3]; mesh.n_vertices()], mesh.triangles()).euler_characteristic;
+    // χ = V − E + F as `verify` counts it from the triangles (the Gauss–Bonnet pass already
+    // built their edges; `mesh_summary`'s full manifold analysis gives the same χ for the
+    // connected meshes this is called on, at several times the cost)
+    let chi = gb.euler_characteristic;
     let (mut worst_i, mut worst_b) = ((0.0f64, None), (0.0f64, None));
     let mut non_finite = None;
     for (v, (&k, &b)) in gb.curvature.iter().zip(&gb.is_boundary).enumerate() {
@@ -775,12 +798,26 @@ pub fn trim_boundary_ears(mesh: &Mesh) -> Result<TrimmedEars, TopologyError> {
     let nv = mesh.n_vertices();
     let mut alive = vec![true; tris.len()];
     let mut count = vec![0u32; nv];
-    let mut incident: Vec<Vec<u32>> = vec![Vec::new(); nv];
-    for (f, t) in tris.iter().enumerate() {
+    for t in tris {
         for &v in t {
             if let Some(c) = count.get_mut(v as usize) {
                 *c += 1;
-                incident[v as usize].push(f as u32);
+            }
+        }
+    }
+    // incident faces of each vertex in face order, compressed rows: vertex v's faces are
+    // incident[start[v]..start[v + 1]]
+    let mut start = vec![0usize; nv + 1];
+    for v in 0..nv {
+        start[v + 1] = start[v] + count[v] as usize;
+    }
+    let mut fill = start.clone();
+    let mut incident = vec![0u32; start[nv]];
+    for (f, t) in tris.iter().enumerate() {
+        for &v in t {
+            if let Some(p) = fill.get_mut(v as usize) {
+                incident[*p] = f as u32;
+                *p += 1;
             }
         }
     }
@@ -797,7 +834,7 @@ pub fn trim_boundary_ears(mesh: &Mesh) -> Result<TrimmedEars, TopologyError> {
             *c -= 1;
             if *c == 1 {
                 // its last face may have become an ear
-                if let Some(&g) = incident[v as usize].iter().find(|&&g| alive[g as usize]) {
+                if let Some(&g) = incident[start[v as usize]..start[v as usize + 1]].iter().find(|&&g| alive[g as usize]) {
                     stack.push(g as usize);
                 }
             }
@@ -884,7 +921,10 @@ pub fn verify_hyperbolic_metric(
     policy: CheckPolicy,
 ) -> Result<(Uniformization, Report), LandmarkCutError> {
     let mut report = Report::new("landmark_hyperbolic_metric");
-    let (checks, area) = hyperbolic_checks(mesh, &u.ricci.lengths, flow_tol);
+    // the flow's final checks evaluated the same metric with the same `verify` call: reused
+    // when it is bit for bit this metric on this mesh
+    let known = u.ricci.verified_gauss_bonnet(mesh, crate::hyperbolic::cosine_law::Geometry::Hyperbolic);
+    let (checks, area) = hyperbolic_checks_with(mesh, &u.ricci.lengths, flow_tol, known);
     report.checks.extend(checks);
     report.measure("area", area, "hyperbolic area of the cut surface");
     report.measure("boundary_loops", mesh.boundary_loops().len() as f64, "boundary loops of the cut surface");

@@ -207,18 +207,12 @@ pub fn shortest_path_forest_with(
         done[u] = true;
         order.push(VertexId(v));
         let uv = VertexId(v);
-        let through = u32::from(opts.avoid_boundary && !is_source[u] && mesh.is_boundary_vertex(uv));
-        // all outgoing half-edges, the boundary one of a boundary vertex included
-        let mut out: Vec<HalfedgeId> = mesh.outgoing(uv).collect();
-        if mesh.is_boundary_vertex(uv) {
-            if let Some(&last) = out.last() {
-                out.push(mesh.twin(mesh.prev(last)));
-            }
-        }
-        for h in out {
+        let on_boundary = mesh.is_boundary_vertex(uv);
+        let through = u32::from(opts.avoid_boundary && !is_source[u] && on_boundary);
+        let mut relax = |h: HalfedgeId| {
             let w = mesh.head(h).idx();
             if done[w] {
-                continue;
+                return;
             }
             let nh = ku.saturating_add(through);
             let nd = du + lengths[mesh.edge(h).idx()];
@@ -236,6 +230,18 @@ pub fn shortest_path_forest_with(
                 if improved {
                     heap.push(Key { hops: nh, dist: nd, v: w as u32 });
                 }
+            }
+        };
+        // all outgoing half-edges, then the boundary one of a boundary vertex (the order of
+        // before, without collecting them)
+        let mut last = None;
+        for h in mesh.outgoing(uv) {
+            relax(h);
+            last = Some(h);
+        }
+        if on_boundary {
+            if let Some(last) = last {
+                relax(mesh.twin(mesh.prev(last)));
             }
         }
     }

@@ -53,3 +53,26 @@ pub fn truth_error(pair: &conformal::registration::synthetic::LandmarkedPair, r:
     e.sort_by(f64::total_cmp);
     (e[e.len() / 2], e[(e.len() - 1) * 95 / 100])
 }
+
+/// The unit disk `generate::disk(24)` (1801 vertices) with 20 slits of 4 vertices on five
+/// rings (rings 5, 9, 13, 17, 21 carry 2, 3, 4, 5, 6 slits), cut open along them, and the cut
+/// surface's Euclidean lengths.
+pub fn slit_disk_cut() -> (conformal::topology::landmark_cut::LandmarkCut, conformal::metric::EdgeLengths) {
+    use conformal::topology::landmarks::{Landmark, LandmarkKind};
+    use conformal::VertexId;
+    let m = conformal::mesh::generate::disk(24).unwrap();
+    let h = conformal::HalfEdgeMesh::new(&m).unwrap();
+    let mut lms = vec![];
+    for (ri, &(k, c)) in [(5usize, 2usize), (9, 3), (13, 4), (17, 5), (21, 6)].iter().enumerate() {
+        let (n, start) = (6 * k, 1 + 3 * k * (k - 1));
+        for i in 0..c {
+            let j0 = (i * n / c + ri * n / 7) % n;
+            let vertices: Vec<VertexId> = (0..4).map(|t| VertexId::from_idx(start + (j0 + t) % n)).collect();
+            lms.push(Landmark { name: None, kind: LandmarkKind::Slit, vertices, line: lms.len() + 1 });
+        }
+    }
+    let cut = conformal::topology::landmark_cut::cut_along_landmarks(&h, &lms).unwrap();
+    let l0 = conformal::metric::EdgeLengths::from_positions(&h, m.positions()).unwrap();
+    let l = cut.lengths(&l0).unwrap();
+    (cut, l)
+}

@@ -240,9 +240,30 @@ pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &
         Ok(r) => r,
         Err(e) => return error_report(e),
     };
-    aggregate(triangles, face_lengths, ratios, |_, t, l| {
+    aggregate(triangles, face_lengths, &ratios, |_, t, l| {
         face_beltrami(*l, [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]])
     })
+}
+
+/// [`beltrami_lengths`] together with [`corner_angle_ratios_lengths`] of the same map (the
+/// report is computed from those ratios: one angle evaluation serves both), each exactly
+/// what the two functions return when called one after the other.
+pub fn beltrami_lengths_with_ratios(
+    triangles: &[[u32; 3]],
+    face_lengths: &[[f64; 3]],
+    uv: &[[f64; 2]],
+) -> (BeltramiReport, Result<Vec<Option<[f64; 3]>>, InputError>) {
+    if let Err(e) = check_indices(triangles, uv.len()) {
+        return (error_report(e), corner_angle_ratios_lengths(triangles, face_lengths, uv));
+    }
+    let ratios = match corner_angle_ratios_lengths(triangles, face_lengths, uv) {
+        Ok(r) => r,
+        Err(e) => return (error_report(e.clone()), Err(e)),
+    };
+    let report = aggregate(triangles, face_lengths, &ratios, |_, t, l| {
+        face_beltrami(*l, [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]])
+    });
+    (report, Ok(ratios))
 }
 
 /// Beltrami coefficients of a map into 3-space, e.g. onto the unit sphere: each face goes to
@@ -274,7 +295,7 @@ pub fn beltrami_chordal(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], point
             Some([b[0] / a[0], b[1] / a[1], b[2] / a[2]])
         })
         .collect();
-    aggregate(triangles, face_lengths, ratios, |f, _, l| {
+    aggregate(triangles, face_lengths, &ratios, |f, _, l| {
         let m = image[f];
         let b = euclidean_angles(m)?;
         face_beltrami(*l, [[0.0, 0.0], [m[2], 0.0], [m[1] * b[0].cos(), m[1] * b[0].sin()]])
@@ -285,7 +306,7 @@ pub fn beltrami_chordal(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], point
 fn aggregate(
     triangles: &[[u32; 3]],
     face_lengths: &[[f64; 3]],
-    ratios: Vec<Option<[f64; 3]>>,
+    ratios: &[Option<[f64; 3]>],
     face: impl Fn(usize, &[u32; 3], &[f64; 3]) -> Option<FaceBeltrami>,
 ) -> BeltramiReport {
     let mut faces = Vec::with_capacity(triangles.len());
@@ -300,7 +321,8 @@ fn aggregate(
     for (f, (t, l)) in triangles.iter().zip(face_lengths).enumerate() {
         let ls = [sc.apply(l[0]), sc.apply(l[1]), sc.apply(l[2])];
         side_sum += ls[0] + ls[1] + ls[2];
-        area_sum += crate::gauss_bonnet::heron_area(ls).unwrap_or(0.0);
+        let area = crate::gauss_bonnet::heron_area(ls).unwrap_or(0.0);
+        area_sum += area;
         let fb = face(f, t, l);
         match fb {
             Some(b) => {
@@ -313,7 +335,6 @@ fn aggregate(
                 }
                 sum += b.abs_mu;
                 n += 1;
-                let area = crate::gauss_bonnet::heron_area(ls).unwrap_or(0.0);
                 wsum += area * b.abs_mu;
                 wtot += area;
                 pairs.push((b.abs_mu, area));

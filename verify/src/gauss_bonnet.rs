@@ -86,28 +86,32 @@ pub fn euclidean_angles(l: [f64; 3]) -> Option<[f64; 3]> {
 }
 
 /// `x = m · 2^e` with `m ∈ [1, 2)` for finite `x > 0` (subnormals included); `(0, 0)` for 0.
+/// Read off the bits (exact: `m` is `x`'s significand, `e` its exponent; a subnormal is first
+/// scaled by the exact `2^64`).
 fn split_pow2(x: f64) -> (f64, i32) {
     if !(x.is_finite() && x > 0.0) {
         return (if x.is_finite() { 0.0 } else { x }, 0);
     }
-    let mut e = x.log2().floor() as i32;
-    if pow2(e) > x {
-        e -= 1;
-    } else if pow2(e + 1) <= x {
-        e += 1;
-    }
-    let h = -e / 2;
-    (x * pow2(h) * pow2(-e - h), e)
+    let (y, shift) = if x < f64::MIN_POSITIVE { (x * TWO_POW_64, 64) } else { (x, 0) };
+    let bits = y.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i32 - 1023 - shift;
+    (f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52)), e)
 }
 
-/// `2^e` saturating to 0 / infinity outside the f64 range (exact inside it, subnormals too).
+/// `2^64`, exact.
+const TWO_POW_64: f64 = 18_446_744_073_709_551_616.0;
+
+/// `2^e` saturating to 0 / infinity outside the f64 range (exact inside it, subnormals too),
+/// built from the bits.
 fn pow2(e: i32) -> f64 {
-    if e >= 0 {
-        2f64.powi(e.min(1024))
+    if e > 1023 {
+        f64::INFINITY
     } else if e >= -1022 {
-        2f64.powi(e)
+        f64::from_bits(((e + 1023) as u64) << 52)
+    } else if e >= -1074 {
+        f64::from_bits(1u64 << (e + 1074))
     } else {
-        2f64.powi(-1022) * 2f64.powi((e + 1022).max(-60))
+        0.0
     }
 }
 
@@ -525,6 +529,59 @@ pub fn curvature_error_masked(measured: &[f64], target: &[f64], mask: Option<&[b
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The former `split_pow2` (log2 and `powi`), the reference of the bit-level one.
+    fn split_pow2_reference(x: f64) -> (f64, i32) {
+        if !(x.is_finite() && x > 0.0) {
+            return (if x.is_finite() { 0.0 } else { x }, 0);
+        }
+        let mut e = x.log2().floor() as i32;
+        if pow2_reference(e) > x {
+            e -= 1;
+        } else if pow2_reference(e + 1) <= x {
+            e += 1;
+        }
+        let h = -e / 2;
+        (x * pow2_reference(h) * pow2_reference(-e - h), e)
+    }
+
+    /// The former `pow2` (`powi`), the reference of the bit-level one.
+    fn pow2_reference(e: i32) -> f64 {
+        if e >= 0 {
+            2f64.powi(e.min(1024))
+        } else if e >= -1022 {
+            2f64.powi(e)
+        } else {
+            2f64.powi(-1022) * 2f64.powi((e + 1022).max(-60))
+        }
+    }
+
+    #[test]
+    fn bit_level_pow2_and_split_match_the_reference() {
+        for e in -1200..=1200 {
+            assert_eq!(pow2(e).to_bits(), pow2_reference(e).to_bits(), "2^{e}");
+        }
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut xs = vec![0.0, -0.0, 1.0, 2.0, 0.5, f64::MIN_POSITIVE, f64::MAX, 5e-324, 1e-310, f64::INFINITY, f64::NAN, -1.0, 1.5, 3.0];
+        for e in -1074..=1023 {
+            xs.push(pow2_reference(e));
+            xs.push(pow2_reference(e) * 1.75);
+            xs.push(f64::from_bits(pow2_reference(e).to_bits().wrapping_sub(1)));
+        }
+        for _ in 0..200_000 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            xs.push(f64::from_bits(s >> 1));
+        }
+        for x in xs {
+            let (a, b) = (split_pow2(x), split_pow2_reference(x));
+            assert!(a.0.to_bits() == b.0.to_bits() && a.1 == b.1, "{x:e}: {a:?} vs {b:?}");
+        }
+        // planted: an exponent off by one is not the reference
+        let (m, e) = split_pow2(3.0);
+        assert_ne!((m, e + 1), split_pow2_reference(3.0));
+    }
 
     #[test]
     fn euclidean_angles_known() {

@@ -978,3 +978,27 @@ fn euclidean_rotation_of_deck_transformations() {
     let c = euclidean_rotation(&[mobius], 1e-8);
     assert!(!c.pass && c.value == verify::UNBOUNDED, "{c:?}");
 }
+
+/// `beltrami_lengths_with_ratios` returns exactly `beltrami_lengths` and
+/// `corner_angle_ratios_lengths` of the same map (one angle evaluation for both), also on
+/// bad input; planted: the ratios of another map differ.
+#[test]
+fn beltrami_with_ratios_is_the_two_calls() {
+    use verify::cauchy_riemann::{beltrami_lengths, beltrami_lengths_with_ratios, corner_angle_ratios_lengths};
+    let (p, t, _) = grid(9, 0.3);
+    let fl = face_lengths_from_positions(&p, &t).unwrap();
+    let uv: Vec<[f64; 2]> = p.iter().map(|q| [q[0] + 0.2 * q[1] * q[1], q[1] - 0.1 * q[0]]).collect();
+    let (b, r) = beltrami_lengths_with_ratios(&t, &fl, &uv);
+    assert_eq!(b, beltrami_lengths(&t, &fl, &uv));
+    let bits = |r: &Vec<Option<[f64; 3]>>| r.iter().map(|x| x.map(|y| y.map(f64::to_bits))).collect::<Vec<_>>();
+    let direct = corner_angle_ratios_lengths(&t, &fl, &uv).unwrap();
+    assert_eq!(bits(r.as_ref().unwrap()), bits(&direct));
+    let other: Vec<[f64; 2]> = uv.iter().map(|q| [q[0] * 1.3, q[1]]).collect();
+    assert_ne!(bits(&beltrami_lengths_with_ratios(&t, &fl, &other).1.unwrap()), bits(&direct));
+    // bad input: the same error report and the same error
+    let short = &uv[..uv.len() - 1];
+    let (b, r) = beltrami_lengths_with_ratios(&t, &fl, short);
+    assert_eq!(b, beltrami_lengths(&t, &fl, short));
+    assert_eq!(r, corner_angle_ratios_lengths(&t, &fl, short));
+    assert!(r.is_err() && b.input_error.is_some());
+}
