@@ -1,0 +1,495 @@
+//! The evaluator of one Ricci flow (module doc of [`super`]): for conformal factors `u`, the
+//! circle-packing edge lengths `l(u)` (Eq. 3.16's cosine laws in E², H², S²), the corner
+//! angles, the angle sums (compensated) and the Hessian `H = ∂K/∂u` in a fixed CSC pattern,
+//! with the certified triangle inequality deciding whether `u` is admissible.
+use super::super::circle_packing::radius_from_u;
+use super::{Geometry, MAX_NAMED, PI_LO};
+use crate::hyperbolic::cosine_law::{self, check_lengths};
+use crate::linalg::sparse::csc_from_parts;
+use crate::{EdgeId, FaceId, HalfEdgeMesh, VertexId};
+use faer::sparse::SparseColMat;
+use std::f64::consts::PI;
+
+// ---------------------------------------------------------------------------------------------
+// the evaluator: lengths, angles, curvature and Hessian for given u
+
+/// Why an evaluation at some `u` failed.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Invalid {
+    pub(super) vertices: Vec<usize>,
+    pub(super) faces: Vec<usize>,
+    pub(super) n_vertices: usize,
+    pub(super) n_faces: usize,
+    pub(super) reason: Option<String>,
+    /// Only the Hessian failed (a non-finite entry): the lengths and angles are valid.
+    pub(super) hessian_only: bool,
+}
+
+impl Invalid {
+    pub(super) fn describe(&self, faces_v: &[[u32; 3]]) -> String {
+        let mut s = String::new();
+        if self.n_faces > 0 {
+            let named: Vec<String> = self
+                .faces
+                .iter()
+                .map(|&f| {
+                    let t = faces_v[f];
+                    format!("face {f} (vertices {}, {}, {})", t[0], t[1], t[2])
+                })
+                .collect();
+            s.push_str(&format!(
+                "{} face(s) violate the certified triangle inequality, e.g. {}",
+                self.n_faces,
+                named.join(", ")
+            ));
+        }
+        if self.n_vertices > 0 {
+            if !s.is_empty() {
+                s.push_str("; ");
+            }
+            s.push_str(&format!(
+                "{} vertex/vertices leave the admissible conformal factors, e.g. {:?}",
+                self.n_vertices, self.vertices
+            ));
+        }
+        if let Some(r) = &self.reason {
+            if !s.is_empty() {
+                s.push_str("; ");
+            }
+            s.push_str(r);
+        }
+        s
+    }
+}
+
+/// Precomputed connectivity and buffers of one flow.
+pub(super) struct Evaluator<'a> {
+    pub(super) g: Geometry,
+    pub(super) eta: &'a [f64],
+    pub(super) n: usize,
+    pub(super) face_v: Vec<[u32; 3]>,
+    /// Edge opposite corner k.
+    pub(super) face_e: Vec<[u32; 3]>,
+    pub(super) edge_v: Vec<[u32; 2]>,
+    pub(super) is_boundary: Vec<bool>,
+    // per vertex
+    pub(super) r: Vec<f64>,
+    pub(super) sr: Vec<f64>,
+    pub(super) cr: Vec<f64>,
+    // per edge
+    pub(super) l: Vec<f64>,
+    pub(super) sl: Vec<f64>,
+    /// `∂l_e/∂u_a`, `∂l_e/∂u_b` for the edge `e = (a, b)` of `edge_v` (filled with the
+    /// Hessian: each edge's are shared by its two faces)
+    pub(super) dl: Vec<[f64; 2]>,
+    // per vertex
+    pub(super) angle_sum: Vec<f64>,
+    /// Rounding error of `angle_sum` (compensated summation, TwoSum).
+    pub(super) angle_lo: Vec<f64>,
+    // Hessian H = ∂K/∂u in CSC with a fixed pattern
+    pub(super) col_ptr: Vec<usize>,
+    pub(super) row_idx: Vec<usize>,
+    pub(super) val: Vec<f64>,
+    pub(super) face_pos: Vec<[u32; 9]>,
+}
+
+impl<'a> Evaluator<'a> {
+    pub(super) fn new(mesh: &HalfEdgeMesh, g: Geometry, eta: &'a [f64]) -> Evaluator<'a> {
+        let n = mesh.n_vertices();
+        let nf = mesh.n_faces();
+        let ne = mesh.n_edges();
+        let mut face_v = Vec::with_capacity(nf);
+        let mut face_e = Vec::with_capacity(nf);
+        for f in 0..nf {
+            let fid = FaceId::from_idx(f);
+            let vs = mesh.face_vertices(fid);
+            let es = mesh.face_edges(fid);
+            face_v.push([vs[0].0, vs[1].0, vs[2].0]);
+            // face_edges[k] joins corners k, k+1: opposite corner k+2.
+            face_e.push([es[1].0, es[2].0, es[0].0]);
+        }
+        let edge_v = (0..ne)
+            .map(|e| {
+                let [a, b] = mesh.edge_vertices(EdgeId::from_idx(e));
+                [a.0, b.0]
+            })
+            .collect();
+        let is_boundary = (0..n).map(|v| mesh.is_boundary_vertex(VertexId::from_idx(v))).collect();
+        // Pattern: vertex adjacency plus diagonal, rows sorted per column: per column its
+        // face neighbours (two per incident face) and itself, in one flat buffer (no
+        // per-vertex allocation), sorted and deduplicated.
+        let mut start = vec![0usize; n + 1];
+        for t in &face_v {
+            for &v in t {
+                start[v as usize + 1] += 2;
+            }
+        }
+        for j in 0..n {
+            start[j + 1] += start[j] + 1;
+        }
+        let mut fill: Vec<usize> = start[..n].to_vec();
+        let mut flat = vec![0usize; start[n]];
+        for t in &face_v {
+            for k in 0..3 {
+                let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                flat[fill[a]] = b;
+                fill[a] += 1;
+                flat[fill[b]] = a;
+                fill[b] += 1;
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(start[n]);
+        col_ptr.push(0);
+        for j in 0..n {
+            let rows = &mut flat[start[j]..start[j + 1]];
+            rows[rows.len() - 1] = j;
+            rows.sort_unstable();
+            let first = row_idx.len();
+            for &i in rows.iter() {
+                if row_idx.len() == first || row_idx[row_idx.len() - 1] != i {
+                    row_idx.push(i);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        drop(flat);
+        let pos = |i: usize, j: usize| -> u32 {
+            let s = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+            // (i, j) is in the pattern by construction
+            (col_ptr[j] + s.binary_search(&i).unwrap_or(0)) as u32
+        };
+        let face_pos = face_v
+            .iter()
+            .map(|t| {
+                let mut p = [0u32; 9];
+                for a in 0..3 {
+                    for b in 0..3 {
+                        p[3 * a + b] = pos(t[a] as usize, t[b] as usize);
+                    }
+                }
+                p
+            })
+            .collect();
+        let nnz = row_idx.len();
+        Evaluator {
+            g,
+            eta,
+            n,
+            face_v,
+            face_e,
+            edge_v,
+            is_boundary,
+            r: vec![0.0; n],
+            sr: vec![0.0; n],
+            cr: vec![0.0; n],
+            l: vec![0.0; ne],
+            sl: vec![0.0; ne],
+            dl: vec![[0.0; 2]; ne],
+            angle_sum: vec![0.0; n],
+            angle_lo: vec![0.0; n],
+            col_ptr,
+            row_idx,
+            val: vec![0.0; nnz],
+            face_pos,
+        }
+    }
+
+    /// Lengths, angles and curvature at `u` (and the Hessian when `hessian`). On failure the
+    /// buffers hold garbage and the failing elements are returned.
+    pub(super) fn evaluate(&mut self, u: &[f64], hessian: bool) -> Result<(), Invalid> {
+        let g = self.g;
+        let mut bad = Invalid::default();
+        for (i, &ui) in u.iter().enumerate() {
+            match radius_from_u(g, ui) {
+                Ok(r) => {
+                    self.r[i] = r;
+                    match g {
+                        Geometry::Euclidean => {
+                            self.sr[i] = r;
+                            self.cr[i] = 1.0;
+                        }
+                        Geometry::Hyperbolic => {
+                            self.sr[i] = r.sinh();
+                            self.cr[i] = r.cosh();
+                        }
+                        Geometry::Spherical => {
+                            let (s, c) = r.sin_cos();
+                            self.sr[i] = s;
+                            self.cr[i] = c;
+                        }
+                    }
+                }
+                Err(_) => {
+                    bad.n_vertices += 1;
+                    if bad.vertices.len() < MAX_NAMED {
+                        bad.vertices.push(i);
+                    }
+                }
+            }
+        }
+        if bad.n_vertices > 0 {
+            return Err(bad);
+        }
+        for (e, &[a, b]) in self.edge_v.iter().enumerate() {
+            let (a, b) = (a as usize, b as usize);
+            match edge_length(g, self.r[a], self.r[b], self.sr[a], self.sr[b], self.eta[e]) {
+                Some((l, sl)) => {
+                    self.l[e] = l;
+                    self.sl[e] = sl;
+                    if hessian {
+                        let eta = self.eta[e];
+                        self.dl[e] = [self.dl_du(a, b, eta, l, sl), self.dl_du(b, a, eta, l, sl)];
+                    }
+                }
+                None => {
+                    bad.reason = Some(format!(
+                        "edge {e} (vertices {a}-{b}) has no length for radii {}, {} and weight {}",
+                        self.r[a], self.r[b], self.eta[e]
+                    ));
+                    return Err(bad);
+                }
+            }
+        }
+        self.angle_sum.iter_mut().for_each(|x| *x = 0.0);
+        self.angle_lo.iter_mut().for_each(|x| *x = 0.0);
+        if hessian {
+            self.val.iter_mut().for_each(|x| *x = 0.0);
+        }
+        for f in 0..self.face_v.len() {
+            let t = self.face_v[f];
+            let es = self.face_e[f];
+            let l = [self.l[es[0] as usize], self.l[es[1] as usize], self.l[es[2] as usize]];
+            let data = match check_lengths(g, l).and_then(|_| cosine_law::angle_data_unchecked(g, l, hessian)) {
+                Ok(d) => d,
+                Err(_) => {
+                    bad.n_faces += 1;
+                    if bad.faces.len() < MAX_NAMED {
+                        bad.faces.push(f);
+                    }
+                    continue;
+                }
+            };
+            if bad.n_faces > 0 {
+                // the evaluation fails: the remaining faces are only counted (same test, same
+                // flag), their angle sums and Hessian entries would be discarded
+                continue;
+            }
+            for k in 0..3 {
+                // TwoSum: the rounding of each addition is kept in angle_lo
+                let v = t[k] as usize;
+                let (a, b) = (self.angle_sum[v], data.theta[k]);
+                let s = a + b;
+                let bb = s - a;
+                self.angle_lo[v] += (a - (s - bb)) + (b - bb);
+                self.angle_sum[v] = s;
+            }
+            if hessian {
+                let d = cosine_law::derivatives_from_data(&data);
+                // M[m][c] = ∂l_m/∂u_c for the edge m opposite corner m (zero for c = m).
+                let mut m = [[0.0f64; 3]; 3];
+                for k in 0..3 {
+                    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                    let e = es[k] as usize;
+                    // the edge's derivatives in its own vertex order (the same evaluation of
+                    // `dl_du` the face would make)
+                    let [d0, d1] = self.dl[e];
+                    if t[a] == self.edge_v[e][0] {
+                        m[k][a] = d0;
+                        m[k][b] = d1;
+                    } else {
+                        m[k][a] = d1;
+                        m[k][b] = d0;
+                    }
+                }
+                let mut jac = [[0.0f64; 3]; 3];
+                for i in 0..3 {
+                    for c in 0..3 {
+                        jac[i][c] = d[i][0] * m[0][c] + d[i][1] * m[1][c] + d[i][2] * m[2][c];
+                    }
+                }
+                for i in 0..3 {
+                    for c in (i + 1)..3 {
+                        let s = 0.5 * (jac[i][c] + jac[c][i]);
+                        jac[i][c] = s;
+                        jac[c][i] = s;
+                    }
+                }
+                if g == Geometry::Euclidean {
+                    for i in 0..3 {
+                        jac[i][i] = -(jac[i][(i + 1) % 3] + jac[i][(i + 2) % 3]);
+                    }
+                }
+                let p = &self.face_pos[f];
+                for a in 0..3 {
+                    for b in 0..3 {
+                        // H = ∂K/∂u = −Σ ∂θ/∂u
+                        self.val[p[3 * a + b] as usize] -= jac[a][b];
+                    }
+                }
+            }
+        }
+        if bad.n_faces > 0 {
+            return Err(bad);
+        }
+        if hessian {
+            if let Some(p) = self.val.iter().position(|v| !v.is_finite()) {
+                bad.reason = Some(format!("Hessian entry {p} is not finite"));
+                bad.hessian_only = true;
+                return Err(bad);
+            }
+        }
+        Ok(())
+    }
+
+    /// `∂l/∂u_a` for the edge `(a, b)` with weight `eta`, length `l`, `S(l)` = `sl`.
+    #[inline(always)]
+    pub(super) fn dl_du(&self, a: usize, b: usize, eta: f64, l: f64, sl: f64) -> f64 {
+        let (ra, rb) = (self.r[a], self.r[b]);
+        match self.g {
+            // l ∂l/∂r_a = r_a + r_b η, ∂r/∂u = r.
+            Geometry::Euclidean => ra * (ra + rb * eta) / l,
+            // sinh l ∂l/∂r_a = sinh r_a cosh r_b + cosh r_a sinh r_b η, ∂r/∂u = sinh r.
+            Geometry::Hyperbolic => {
+                let num = if eta < 0.0 {
+                    (ra - rb).sinh() + self.cr[a] * self.sr[b] * (1.0 + eta)
+                } else {
+                    self.sr[a] * self.cr[b] + self.cr[a] * self.sr[b] * eta
+                };
+                self.sr[a] * num / sl
+            }
+            // sin l ∂l/∂r_a = sin r_a cos r_b + cos r_a sin r_b η, ∂r/∂u = sin r.
+            Geometry::Spherical => {
+                let num = if eta < 0.0 {
+                    (ra - rb).sin() + self.cr[a] * self.sr[b] * (1.0 + eta)
+                } else {
+                    self.sr[a] * self.cr[b] + self.cr[a] * self.sr[b] * eta
+                };
+                self.sr[a] * num / sl
+            }
+        }
+    }
+
+    /// Curvature `K_i` from the current angle sums.
+    /// `K_i = 2π − Σθ` (π at boundary vertices), evaluated without the two systematic
+    /// roundings of a naive f64 evaluation: the angle sum is compensated (TwoSum) and the
+    /// rounding of `2π` itself (`2π − fl(2π) ≈ 2.4e-16`) is added back. Without the latter
+    /// every converged vertex is left with a true curvature of +2.4e-16, which sums to
+    /// `V·2.4e-16` over the surface (1.9e-10 at 786k vertices) and shows as a relation
+    /// residual of the Fuchsian group growing linearly with the mesh size.
+    pub(super) fn curvature_into(&self, k: &mut [f64]) {
+        for i in 0..self.n {
+            let (full, lo) = if self.is_boundary[i] { (PI, PI_LO) } else { (2.0 * PI, 2.0 * PI_LO) };
+            k[i] = ((full - self.angle_sum[i]) - self.angle_lo[i]) + lo;
+        }
+    }
+
+    pub(super) fn face_lengths(&self) -> Vec<[f64; 3]> {
+        self.face_e
+            .iter()
+            .map(|es| [self.l[es[0] as usize], self.l[es[1] as usize], self.l[es[2] as usize]])
+            .collect()
+    }
+
+    pub(super) fn matrix(&self) -> SparseColMat<usize, f64> {
+        csc_from_parts(self.n, self.n, self.col_ptr.clone(), self.row_idx.clone(), self.val.clone())
+    }
+
+    /// Replace the rows and columns of `held` vertices by the identity.
+    pub(super) fn hold_rows(&mut self, held: &[bool]) {
+        for j in 0..self.n {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[p];
+                if held[i] || held[j] {
+                    self.val[p] = if i == j { 1.0 } else { 0.0 };
+                }
+            }
+        }
+    }
+}
+
+/// Circle-packing edge length and `S(l)` (`l`, `sinh l`, `sin l`) from radii `r` and their
+/// `S(r)` (the same cancellation-free forms as [`super::circle_packing::edge_length`]).
+#[inline(always)]
+pub(super) fn edge_length(g: Geometry, ra: f64, rb: f64, sa: f64, sb: f64, eta: f64) -> Option<(f64, f64)> {
+    if !(eta.is_finite() && eta >= -1.0) {
+        return None;
+    }
+    let p = 1.0 + eta;
+    let (l, sl) = match g {
+        Geometry::Euclidean => {
+            let d = ra - rb;
+            let l = (d * d + 2.0 * ra * rb * p).sqrt();
+            (l, l)
+        }
+        Geometry::Hyperbolic => {
+            let h = (0.5 * (ra - rb)).sinh();
+            let s = h * h + 0.5 * sa * sb * p;
+            let q = s.sqrt();
+            // sinh l = 2 sinh(l/2) cosh(l/2) = 2 q sqrt(1 + q²)
+            (2.0 * q.asinh(), 2.0 * q * (1.0 + s).sqrt())
+        }
+        Geometry::Spherical => {
+            let h = (0.5 * (ra - rb)).sin();
+            let prod = 0.5 * sa * sb;
+            let s = h * h + prod * p;
+            let c0 = (0.5 * (ra + rb)).cos();
+            let c = c0 * c0 + prod * (1.0 - eta);
+            if c < 0.0 {
+                return None;
+            }
+            let l = 2.0 * s.sqrt().atan2(c.sqrt());
+            (l, l.sin())
+        }
+    };
+    (l.is_finite() && l > 0.0 && sl.is_finite()).then_some((l, sl))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ricci::circle_packing::{triangle_angles_and_jacobian, u_from_radius};
+    use rand::{Rng, SeedableRng};
+
+    /// The optimized per-face Jacobian of the evaluator equals the reference
+    /// `triangle_angles_and_jacobian` (tested against central differences there).
+    #[test]
+    fn evaluator_hessian_matches_reference_jacobian() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mesh = HalfEdgeMesh::from_triangles(3, &[[0, 1, 2]]).unwrap();
+        for g in [Geometry::Euclidean, Geometry::Hyperbolic, Geometry::Spherical] {
+            let mut tested = 0;
+            while tested < 200 {
+                let r: [f64; 3] = std::array::from_fn(|_| rng.random_range(0.05..1.2));
+                let eta_f: [f64; 3] = std::array::from_fn(|_| rng.random_range(-0.5..2.0));
+                let Ok(reference) = triangle_angles_and_jacobian(g, r, eta_f) else { continue };
+                // eta per EdgeId: edge of face_edges[k] joins corners k, k+1 (opposite k+2)
+                let es = mesh.face_edges(FaceId::from_idx(0));
+                let mut eta = vec![0.0; 3];
+                for k in 0..3 {
+                    eta[es[k].idx()] = eta_f[(k + 2) % 3];
+                }
+                let u: Vec<f64> = r.iter().map(|&ri| u_from_radius(g, ri).unwrap()).collect();
+                let mut ev = Evaluator::new(&mesh, g, &eta);
+                ev.evaluate(&u, true).unwrap();
+                let h = ev.matrix();
+                for a in 0..3 {
+                    assert!((ev.angle_sum[a] - reference.angles[a]).abs() <= 1e-15 * 4.0, "{g:?}");
+                    for b in 0..3 {
+                        let got = {
+                            let col = &ev.row_idx[ev.col_ptr[b]..ev.col_ptr[b + 1]];
+                            let p = ev.col_ptr[b] + col.iter().position(|&i| i == a).unwrap();
+                            h.val()[p]
+                        };
+                        let want = -reference.jacobian[a][b];
+                        assert!(
+                            (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                            "{g:?} r {r:?} eta {eta_f:?} ({a},{b}): {got} vs {want}"
+                        );
+                    }
+                }
+                tested += 1;
+            }
+        }
+    }
+}

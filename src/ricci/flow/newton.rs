@@ -1,0 +1,467 @@
+//! The Newton (and gradient) iterations of one Ricci flow (module doc of [`super`]): solve
+//! `H δ = K̄ − K` with one symbolic Cholesky analysis for the whole flow (LU in S² or when `H`
+//! stops being positive definite), backtracking on `‖K − K̄‖₂` with only certified-valid
+//! trial metrics accepted, then the final lengths and the independent `verify` checks.
+use super::evaluator::{Evaluator, Invalid};
+use super::{final_checks_with_gb, total_area, Method, RicciError, RicciParams, RicciResult, Targets, VerifiedMetric, STALL_ITERATIONS, STALL_STEP};
+use super::Geometry;
+use crate::linalg::{LinalgError, SparseCholesky, SparseLu};
+use crate::metric::EdgeLengths;
+use crate::report::Report;
+use crate::HalfEdgeMesh;
+use faer::sparse::SparseColMat;
+use std::time::Instant;
+
+pub(super) enum Solver {
+    Cholesky(SparseCholesky),
+    Lu(SparseLu),
+}
+
+/// The iterate of a [`Flow`] and what its iterations reuse (the Newton matrix and its
+/// factorization: one symbolic analysis for the whole flow, whatever its stages).
+pub(super) struct FlowState {
+    pub(super) u: Vec<f64>,
+    pub(super) k: Vec<f64>,
+    pub(super) grad: Vec<f64>,
+    pub(super) residual: f64,
+    pub(super) solver: Option<Solver>,
+    pub(super) matrix: Option<SparseColMat<usize, f64>>,
+    /// Iterations done since the flow's start.
+    pub(super) iteration: usize,
+    /// The evaluator's Hessian is that of `u`.
+    pub(super) hessian_at_u: bool,
+    /// The evaluator's lengths and angles are those of `u`.
+    pub(super) evaluated_at_u: bool,
+}
+
+pub(super) struct Flow<'a> {
+    pub(super) mesh: &'a HalfEdgeMesh,
+    pub(super) ev: Evaluator<'a>,
+    pub(super) targets: &'a Targets,
+    pub(super) params: RicciParams,
+    /// Vertices held in the linear system: fixed ones plus the Euclidean pin.
+    pub(super) held: Vec<bool>,
+    /// Vertices whose curvature is enforced.
+    pub(super) active: Vec<bool>,
+    /// Euclidean flow without fixed vertices: gauge-fix Σδ = 0.
+    pub(super) gauge: bool,
+    pub(super) pin: Option<usize>,
+    /// Seconds spent in the Newton iterations (reported as `newton_*` timings):
+    /// the Newton matrix's evaluation, its factorization, the solve and the line search.
+    pub(super) secs: FlowSecs,
+}
+
+/// Seconds per part of the iterations ([`Flow::secs`]).
+#[derive(Default, Clone, Copy)]
+pub(super) struct FlowSecs {
+    hessian: f64,
+    factor: f64,
+    solve: f64,
+    line_search: f64,
+}
+
+fn norm2(x: &[f64]) -> f64 {
+    let m = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * x.iter().map(|v| (v / m) * (v / m)).sum::<f64>().sqrt()
+}
+
+impl<'a> Flow<'a> {
+    pub(super) fn new(mesh: &'a HalfEdgeMesh, eta: &'a [f64], targets: &'a Targets, params: &RicciParams) -> Flow<'a> {
+        let ev = Evaluator::new(mesh, params.geometry, eta);
+        let n = mesh.n_vertices();
+        let active: Vec<bool> = targets.fixed.iter().map(|&f| !f).collect();
+        let mut held = targets.fixed.clone();
+        let gauge = params.geometry == Geometry::Euclidean && !held.iter().any(|&h| h);
+        let pin = if gauge && n > 0 { Some(0) } else { None };
+        if let Some(p) = pin {
+            held[p] = true;
+        }
+        Flow { mesh, ev, targets, params: *params, held, active, gauge, pin, secs: FlowSecs::default() }
+    }
+
+    /// `g = K − K̄` on active vertices (0 elsewhere) and the max curvature error.
+    pub(super) fn gradient(&self, k: &[f64], out: &mut [f64]) -> f64 {
+        let mut worst = 0.0f64;
+        for i in 0..k.len() {
+            if self.active[i] {
+                let d = k[i] - self.targets.curvature[i];
+                out[i] = d;
+                worst = worst.max(d.abs());
+            } else {
+                out[i] = 0.0;
+            }
+        }
+        worst
+    }
+
+    pub(super) fn algorithm_name(&self) -> String {
+        let m = match self.params.method {
+            Method::Newton => "newton",
+            Method::Gradient { .. } => "gradient",
+        };
+        let g = match self.params.geometry {
+            Geometry::Euclidean => "euclidean",
+            Geometry::Hyperbolic => "hyperbolic",
+            Geometry::Spherical => "spherical",
+        };
+        format!("ricci_flow_{m}_{g}")
+    }
+
+    pub(super) fn run(mut self, u0: &[f64]) -> Result<RicciResult, RicciError> {
+        let mut report = self.new_report(u0);
+        let mut st = self.start(u0, &mut report)?;
+        let (tol, cap) = (self.params.tol, self.params.max_iterations);
+        let mut report = self.iterate(&mut st, tol, cap, report)?;
+        self.cholesky_note(&st, &mut report);
+        self.finish(st, report)
+    }
+
+    pub(super) fn new_report(&self, u0: &[f64]) -> Report {
+        let mut report = Report::new(&self.algorithm_name());
+        if let Some(p) = self.pin {
+            report.note(format!(
+                "Euclidean gauge: vertex {p} pinned in the Newton system, steps shifted to sum(du) = 0 (sum u stays {:.17e})",
+                u0.iter().sum::<f64>()
+            ));
+        }
+        report
+    }
+
+    /// Evaluate the start `u0` (its residual is the report's first).
+    pub(super) fn start(&mut self, u0: &[f64], report: &mut Report) -> Result<FlowState, RicciError> {
+        let n = self.mesh.n_vertices();
+        let u = u0.to_vec();
+        let mut k = vec![0.0; n];
+        let mut grad = vec![0.0; n];
+        // Newton: the start's Hessian with its angles (the first iteration needs it; the
+        // angles do not depend on the flag). A start whose Hessian is not finite is judged on
+        // its angles (the first iteration evaluates it again and fails as before); one
+        // invalid with the Hessian is evaluated again without it, as before, for the verdict.
+        let mut hessian_at_u = false;
+        let with_hessian = matches!(self.params.method, Method::Newton) && self.ev.evaluate(&u, true).is_ok_and(|()| {
+            hessian_at_u = true;
+            true
+        });
+        if !with_hessian {
+            if let Err(bad) = self.ev.evaluate(&u, false) {
+                return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+            }
+        }
+        self.ev.curvature_into(&mut k);
+        let residual = self.gradient(&k, &mut grad);
+        report.residuals.push(residual);
+        Ok(FlowState { u, k, grad, residual, solver: None, matrix: None, iteration: 0, hessian_at_u, evaluated_at_u: true })
+    }
+
+    pub(super) fn cholesky_note(&self, st: &FlowState, report: &mut Report) {
+        if let Some(Solver::Cholesky(c)) = &st.solver {
+            report.note(format!(
+                "sparse Cholesky: one symbolic analysis, {} numeric factorizations, {} nonzeros in L",
+                c.n_factorizations(),
+                c.nnz_factor()
+            ));
+        }
+    }
+
+    /// Newton / gradient iterations from `st` until the curvature error is below `tol` (and
+    /// its sum below `tol·√n`), at most until iteration `max_iterations` (counted from the
+    /// flow's start). The solver (symbolic analysis, pattern) and the evaluation at the
+    /// iterate stay in `st`, so a later call continues exactly as one run would.
+    pub(super) fn iterate(&mut self, st: &mut FlowState, tol: f64, max_iterations: usize, mut report: Report) -> Result<Report, RicciError> {
+        let n = self.mesh.n_vertices();
+        // the state's parts as locals (put back at the end; an error ends the flow)
+        let mut u = std::mem::take(&mut st.u);
+        let mut k = std::mem::take(&mut st.k);
+        let mut grad = std::mem::take(&mut st.grad);
+        let mut residual = st.residual;
+        let mut solver = st.solver.take();
+        let mut matrix = st.matrix.take();
+        let mut iteration = st.iteration;
+        let mut hessian_at_u = st.hessian_at_u;
+        // Also require the *sum* of the errors to be small: by Gauss–Bonnet it is the error of
+        // the total area (H², S²), and the last Newton step can leave a smooth residual whose
+        // maximum is below `tol` but whose sum grows with the number of vertices.
+        let n_active = self.active.iter().filter(|&&a| a).count().max(1);
+        let sum_tol = tol * (n_active as f64).sqrt();
+        let sum_error = |g: &[f64]| crate::metric::curvature::total_curvature(g).abs();
+        let mut total_error = sum_error(&grad);
+        let mut delta = vec![0.0; n];
+        let mut trial = vec![0.0; n];
+        let mut k_trial = vec![0.0; n];
+        let mut g_trial = vec![0.0; n];
+        let mut stalled = 0usize;
+        let ls = self.params.line_search;
+        // Newton: each trial is evaluated with its Hessian, so an accepted one needs no second
+        // evaluation at the next iteration (the angles do not depend on the Hessian flag)
+        let trial_hessian = matches!(self.params.method, Method::Newton);
+        while !(residual < tol && total_error < sum_tol) {
+            if iteration >= max_iterations {
+                report.iterations = iteration;
+                return Err(RicciError::NotConverged {
+                    iterations: iteration,
+                    residual,
+                    total_error,
+                    tol,
+                    report: Box::new(report),
+                });
+            }
+            // ---- search direction
+            match self.params.method {
+                Method::Newton => {
+                    // the accepted trial of the last line search was evaluated with its
+                    // Hessian (the same lengths and angles): the buffers already hold `u`'s
+                    let t_h = Instant::now();
+                    if !hessian_at_u {
+                        if let Err(bad) = self.ev.evaluate(&u, true) {
+                            // cannot happen at an accepted iterate; report rather than panic
+                            return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+                        }
+                    }
+                    if self.held.iter().any(|&h| h) {
+                        self.ev.hold_rows(&self.held);
+                    }
+                    let mat = match matrix.as_mut() {
+                        Some(m) => {
+                            m.val_mut().copy_from_slice(&self.ev.val);
+                            m
+                        }
+                        None => matrix.insert(self.ev.matrix()),
+                    };
+                    let lin = |source| RicciError::Linalg { iteration, source };
+                    let t_f = Instant::now();
+                    self.secs.hessian += (t_f - t_h).as_secs_f64();
+                    // Cholesky in E² and H² (positive definite Hessian); LU in S², and from the
+                    // first iteration whose Hessian is not positive definite (inversive distances
+                    // far from 1 can make the energy non-convex): Newton's direction still
+                    // decreases the merit ‖K − K̄‖ whenever H is nonsingular.
+                    let chol_failed = match solver.as_mut() {
+                        None if self.params.geometry == Geometry::Spherical => {
+                            solver = Some(Solver::Lu(SparseLu::new(mat).map_err(lin)?));
+                            None
+                        }
+                        None => {
+                            let mut c = SparseCholesky::analyze(mat).map_err(lin)?;
+                            match c.factor(mat) {
+                                Ok(()) => {
+                                    solver = Some(Solver::Cholesky(c));
+                                    None
+                                }
+                                Err(LinalgError::NotPositiveDefinite(msg)) => Some(msg),
+                                Err(e) => return Err(lin(e)),
+                            }
+                        }
+                        Some(Solver::Cholesky(c)) => match c.factor(mat) {
+                            Ok(()) => None,
+                            Err(LinalgError::NotPositiveDefinite(msg)) => Some(msg),
+                            Err(e) => return Err(lin(e)),
+                        },
+                        Some(Solver::Lu(l)) => {
+                            l.refactor(mat).map_err(lin)?;
+                            None
+                        }
+                    };
+                    if let Some(msg) = chol_failed {
+                        report.note(format!(
+                            "iteration {iteration}: the Hessian is not positive definite ({msg}); Newton steps use sparse LU from here on"
+                        ));
+                        solver = Some(Solver::Lu(SparseLu::new(mat).map_err(lin)?));
+                    }
+                    let t_s = Instant::now();
+                    self.secs.factor += (t_s - t_f).as_secs_f64();
+                    let rhs: Vec<f64> = (0..n).map(|i| if self.held[i] { 0.0 } else { -grad[i] }).collect();
+                    let solved = match solver.as_ref() {
+                        Some(Solver::Cholesky(c)) => c.solve(&rhs),
+                        Some(Solver::Lu(l)) => l.solve(&rhs),
+                        None => Err(LinalgError::Solver("no factorization".into())),
+                    }
+                    .map_err(lin)?;
+                    if solved.residual > 1e-8 {
+                        report.note(format!(
+                            "iteration {iteration}: Newton system solved to relative residual {:.3e}",
+                            solved.residual
+                        ));
+                    }
+                    delta.copy_from_slice(&solved.x);
+                    self.secs.solve += t_s.elapsed().as_secs_f64();
+                }
+                Method::Gradient { step } => {
+                    for i in 0..n {
+                        delta[i] = -step * grad[i];
+                    }
+                }
+            }
+            for i in 0..n {
+                if self.targets.fixed[i] {
+                    delta[i] = 0.0;
+                }
+            }
+            if self.gauge {
+                let mean = delta.iter().sum::<f64>() / n as f64;
+                delta.iter_mut().for_each(|d| *d -= mean);
+            }
+            // ---- line search
+            let t_ls = Instant::now();
+            let g0 = norm2(&grad);
+            let slope0: f64 = grad.iter().zip(&delta).map(|(a, b)| a * b).sum();
+            let mut t = 1.0f64;
+            let mut accepted = false;
+            let mut last_invalid: Option<Invalid> = None;
+            let mut first_invalid: Option<Invalid> = None;
+            let (mut n_invalid, mut n_no_decrease) = (0usize, 0usize);
+            let mut new_residual = residual;
+            let mut trial_has_hessian = false;
+            for _ in 0..=ls.max_backtracks {
+                for i in 0..n {
+                    trial[i] = u[i] + t * delta[i];
+                }
+                let mut evaluated = self.ev.evaluate(&trial, trial_hessian);
+                trial_has_hessian = trial_hessian;
+                if evaluated.as_ref().is_err_and(|bad| bad.hessian_only) {
+                    // the metric is valid: judge it without the Hessian (a non-finite
+                    // Hessian entry is the next iteration's failure, as it was before the
+                    // evaluations were shared)
+                    evaluated = Ok(());
+                    trial_has_hessian = false;
+                }
+                match evaluated {
+                    Err(bad) => {
+                        n_invalid += 1;
+                        if first_invalid.is_none() {
+                            first_invalid = Some(bad.clone());
+                        }
+                        last_invalid = Some(bad);
+                    }
+                    Ok(()) => {
+                        last_invalid = None;
+                        self.ev.curvature_into(&mut k_trial);
+                        let r = self.gradient(&k_trial, &mut g_trial);
+                        let ok = match self.params.method {
+                            Method::Newton => norm2(&g_trial) <= (1.0 - ls.sufficient_decrease * t) * g0,
+                            Method::Gradient { .. } => {
+                                let slope: f64 = g_trial.iter().zip(&delta).map(|(a, b)| a * b).sum();
+                                slope <= (1.0 - 2.0 * ls.sufficient_decrease) * slope0.abs()
+                            }
+                        };
+                        if ok && r.is_finite() {
+                            accepted = true;
+                            new_residual = r;
+                            break;
+                        }
+                        n_no_decrease += 1;
+                    }
+                }
+                t *= ls.shrink;
+            }
+            self.secs.line_search += t_ls.elapsed().as_secs_f64();
+            let degenerate = |bad: Invalid, step: f64, report: Report| {
+                let detail = bad.describe(&self.ev.face_v);
+                let face_vertices = bad.faces.iter().map(|&f| self.ev.face_v[f].map(|v| v as usize)).collect();
+                RicciError::Degenerate {
+                    iteration,
+                    faces: bad.faces,
+                    face_vertices,
+                    vertices: bad.vertices,
+                    step,
+                    detail,
+                    report: Box::new(report),
+                }
+            };
+            if !accepted {
+                report.iterations = iteration;
+                let tried = t / ls.shrink;
+                return Err(match last_invalid {
+                    Some(bad) => degenerate(bad, tried, report),
+                    None => RicciError::LineSearch { iteration, residual, report: Box::new(report) },
+                });
+            }
+            if t < 1.0 {
+                let mut msg = format!(
+                    "iteration {iteration}: step length {t:e} after {} rejected trial(s): {n_invalid} with an invalid metric, {n_no_decrease} without sufficient decrease",
+                    n_invalid + n_no_decrease
+                );
+                if let Some(bad) = &first_invalid {
+                    msg.push_str(&format!(" (first invalid: {})", bad.describe(&self.ev.face_v)));
+                }
+                report.note(msg);
+            }
+            // Stall: the line search keeps the metric valid only with vanishing steps, i.e. the
+            // iterates press against the boundary of the admissible metrics.
+            if t < STALL_STEP {
+                stalled += 1;
+            } else {
+                stalled = 0;
+            }
+            if stalled >= STALL_ITERATIONS {
+                if let Some(bad) = first_invalid {
+                    report.iterations = iteration;
+                    return Err(degenerate(bad, t, report));
+                }
+            }
+            hessian_at_u = trial_has_hessian;
+            std::mem::swap(&mut u, &mut trial);
+            std::mem::swap(&mut k, &mut k_trial);
+            std::mem::swap(&mut grad, &mut g_trial);
+            residual = new_residual;
+            total_error = sum_error(&grad);
+            report.residuals.push(residual);
+            iteration += 1;
+        }
+        report.iterations = iteration;
+        // the evaluator's buffers hold the last evaluation: the accepted trial, now `u` (or
+        // the start's, with no iteration)
+        *st = FlowState { u, k, grad, residual, solver, matrix, iteration, hessian_at_u, evaluated_at_u: true };
+        Ok(report)
+    }
+
+    /// Final lengths, area and the independent checks.
+    pub(super) fn finish(mut self, st: FlowState, mut report: Report) -> Result<RicciResult, RicciError> {
+        let FlowState { u, k, evaluated_at_u, .. } = st;
+        // the lengths and radii of `u` (the iterations leave its evaluation in the buffers)
+        if !evaluated_at_u {
+            if let Err(bad) = self.ev.evaluate(&u, false) {
+                return Err(RicciError::InvalidInitialMetric { detail: bad.describe(&self.ev.face_v) });
+            }
+        }
+        let g = self.params.geometry;
+        let mesh = self.mesh;
+        let lengths = EdgeLengths::new_unchecked(mesh, self.ev.l.clone())?;
+        let face_lengths = self.ev.face_lengths();
+        let total_area = total_area(g, &face_lengths)?;
+        let t_c = Instant::now();
+        let (checks, gb) = final_checks_with_gb(mesh, g, &face_lengths, &self.targets.curvature, &self.active, self.params.tol);
+        let s = self.secs;
+        for (name, secs) in [("newton_hessian", s.hessian), ("newton_factor", s.factor), ("newton_solve", s.solve), ("line_search", s.line_search), ("checks", t_c.elapsed().as_secs_f64())] {
+            report.time(name, secs);
+        }
+        for c in checks {
+            report.push_check(c);
+        }
+        let verified = std::sync::Arc::new(VerifiedMetric {
+            geometry: g,
+            triangles: mesh.triangles().to_vec(),
+            lengths: lengths.as_slice().to_vec(),
+            gauss_bonnet: gb,
+        });
+        report.lenient = self.params.policy == crate::report::CheckPolicy::Lenient;
+        let radii = std::mem::take(&mut self.ev.r);
+        let result = RicciResult {
+            geometry: g,
+            model: self.params.model,
+            u,
+            radii,
+            eta: self.ev.eta.to_vec(),
+            lengths,
+            curvature: k,
+            total_area,
+            input_scale: 1.0,
+            initial_length_error: 0.0,
+            report,
+            verified: Some(verified),
+        };
+        let policy = self.params.policy;
+        result.report.clone().gate(result, policy).map_err(RicciError::CheckFailed)
+    }
+}
