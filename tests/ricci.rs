@@ -99,6 +99,11 @@ fn eight_converges_to_hyperbolic_metric_quadratically() {
     // the circle radii are hyperbolic (u < 0) and every final length is positive
     assert!(r.u.iter().all(|&u| u < 0.0));
     assert!(r.lengths.as_slice().iter().all(|&x| x > 0.0 && x.is_finite()));
+    // the report times the parts of the Newton iterations, each once, finite and ≥ 0
+    for part in ["newton_hessian", "newton_factor", "newton_solve", "line_search", "checks"] {
+        let t: Vec<f64> = r.report.timings.iter().filter(|t| t.stage == part).map(|t| t.seconds).collect();
+        assert!(t.len() == 1 && t[0].is_finite() && t[0] >= 0.0, "{part}: {t:?}");
+    }
 }
 
 #[test]
