@@ -9,6 +9,7 @@
 //! * edges are numbered in order of their first interior half-edge;
 //! * a boundary vertex's [`HalfEdgeMesh::vertex_halfedge`] is its clockwise-most outgoing
 //!   interior half-edge, so [`HalfEdgeMesh::outgoing`] walks its whole fan counter-clockwise.
+use super::buckets::Buckets;
 use super::validate::{Element, Problem, ProblemKind};
 use super::{EdgeId, FaceId, HalfedgeId, Mesh, MeshError, VertexId};
 
@@ -48,24 +49,9 @@ fn sorted_by_edge_key(n_vertices: usize, triangles: &[[u32; 3]]) -> Vec<(u64, u3
         let (a, b) = (t[h % 3], t[(h % 3 + 1) % 3]);
         (a.min(b), a.max(b))
     };
-    let counting_pass = |input: &mut dyn Iterator<Item = u32>, digit: &dyn Fn(usize) -> u32| -> Vec<u32> {
-        let mut start = vec![0usize; n_vertices + 1];
-        for h in 0..nh {
-            start[digit(h) as usize + 1] += 1;
-        }
-        for v in 0..n_vertices {
-            start[v + 1] += start[v];
-        }
-        let mut out = vec![0u32; nh];
-        for h in input {
-            let d = digit(h as usize) as usize;
-            out[start[d]] = h;
-            start[d] += 1;
-        }
-        out
-    };
-    let by_larger = counting_pass(&mut (0..nh as u32), &|h| end(h).1);
-    counting_pass(&mut by_larger.into_iter(), &|h| end(h).0)
+    let by_larger = Buckets::new(n_vertices, (0..nh as u32).map(|h| (end(h as usize).1 as usize, h))).items;
+    Buckets::new(n_vertices, by_larger.iter().map(|&h| (end(h as usize).0 as usize, h)))
+        .items
         .into_iter()
         .map(|h| {
             let (a, b) = end(h as usize);

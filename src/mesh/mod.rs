@@ -7,6 +7,7 @@ pub mod validate;
 pub mod repair;
 pub mod halfedge;
 pub mod generate;
+pub(crate) mod buckets;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;

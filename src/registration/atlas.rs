@@ -137,17 +137,7 @@ impl TargetAtlas {
     /// [`TargetAtlas::new`] from the charts alone (the representative of a vertex is its first
     /// copy, as in [`TargetCover::new`], whose f64 deck elements the atlas does not use).
     pub fn from_charts(charts: &Charts) -> Result<TargetAtlas, String> {
-        let sl = &charts.layout.sliced;
-        let mut rep = vec![u32::MAX; charts.layout.mesh.n_vertices()];
-        for (s, v) in sl.to_original.iter().enumerate() {
-            if rep[v.idx()] == u32::MAX {
-                rep[v.idx()] = s as u32;
-            }
-        }
-        if let Some(v) = rep.iter().position(|&r| r == u32::MAX) {
-            return Err(format!("target vertex {v} has no copy in the fundamental domain"));
-        }
-        TargetAtlas::build(charts, &rep, true)
+        TargetAtlas::build(charts, &super::correspondence::representative_copies(charts)?, true)
     }
 
     /// [`TargetAtlas::new`] with every transition and frame in 256-bit arithmetic (the

@@ -246,6 +246,22 @@ pub struct TargetCover<'c, 'a> {
     pub pairing_mismatch: f64,
 }
 
+/// Per target vertex its representative copy in the fundamental domain: its first copy in
+/// the sliced mesh. `Err` names a vertex without a copy.
+pub(super) fn representative_copies(charts: &Charts) -> Result<Vec<u32>, String> {
+    let sl = &charts.layout.sliced;
+    let mut rep = vec![u32::MAX; charts.layout.mesh.n_vertices()];
+    for (s, v) in sl.to_original.iter().enumerate() {
+        if rep[v.idx()] == u32::MAX {
+            rep[v.idx()] = s as u32;
+        }
+    }
+    if let Some(v) = rep.iter().position(|&r| r == u32::MAX) {
+        return Err(format!("target vertex {v} has no copy in the fundamental domain"));
+    }
+    Ok(rep)
+}
+
 impl<'c, 'a> TargetCover<'c, 'a> {
     /// Build the cover data; `Err` names a vertex copy the side pairings do not reach.
     pub fn new(charts: &'c Charts<'a>) -> Result<TargetCover<'c, 'a>, String> {
@@ -253,16 +269,7 @@ impl<'c, 'a> TargetCover<'c, 'a> {
         let mesh = &layout.mesh;
         let sl = &layout.sliced;
         let ns = sl.to_original.len();
-        let n = mesh.n_vertices();
-        let mut rep = vec![u32::MAX; n];
-        for (s, v) in sl.to_original.iter().enumerate() {
-            if rep[v.idx()] == u32::MAX {
-                rep[v.idx()] = s as u32;
-            }
-        }
-        if let Some(v) = rep.iter().position(|&r| r == u32::MAX) {
-            return Err(format!("target vertex {v} has no copy in the fundamental domain"));
-        }
+        let rep = representative_copies(charts)?;
         // adjacency: (neighbour copy, map) with D_self = map · D_neighbour
         let mut adj: Vec<Vec<(u32, Mobius)>> = vec![Vec::new(); ns];
         let mut mismatch: f64 = 0.0;

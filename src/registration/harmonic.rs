@@ -430,12 +430,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     let t0 = Instant::now();
     let d = diffuse_prepared(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &[], Some(analysis), pattern)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
-    report.time("diffusion_assembly", d.secs[0]);
-    report.time("diffusion_factor_solve", d.secs[1]);
-    report.time("diffusion_line_search", d.secs[2]);
-    for (name, secs) in ["diffusion_setup", "diffusion_factor", "diffusion_solve", "diffusion_flips"].into_iter().zip(d.detail_secs) {
-        report.time(name, secs);
-    }
+    d.push_timings(&mut report);
     report.iterations = d.sweeps;
     report.residuals = d.displacement.clone();
     diffusion_checks(&mut report, &d, params.tolerance);

@@ -461,12 +461,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     };
     let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, None, None)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
-    report.time("diffusion_assembly", d.secs[0]);
-    report.time("diffusion_factor_solve", d.secs[1]);
-    report.time("diffusion_line_search", d.secs[2]);
-    for (name, secs) in ["diffusion_setup", "diffusion_factor", "diffusion_solve", "diffusion_flips"].into_iter().zip(d.detail_secs) {
-        report.time(name, secs);
-    }
+    d.push_timings(&mut report);
     {
         // the conditioning of the edge terms: the largest (det-normalised) holonomy entry and
         // the largest hyperbolic gap between the plain and the compensated application at the

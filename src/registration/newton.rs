@@ -324,6 +324,18 @@ pub(super) struct Diffusion {
     pub(super) stop: Option<String>,
 }
 
+impl Diffusion {
+    /// The diffusion's part timings in `report` (`diffusion_assembly`, `_factor_solve`,
+    /// `_line_search`, and within them `_setup`, `_factor`, `_solve`, `_flips`).
+    pub(super) fn push_timings(&self, report: &mut Report) {
+        let names = ["diffusion_assembly", "diffusion_factor_solve", "diffusion_line_search"];
+        let detail = ["diffusion_setup", "diffusion_factor", "diffusion_solve", "diffusion_flips"];
+        for (name, secs) in names.into_iter().zip(self.secs).chain(detail.into_iter().zip(self.detail_secs)) {
+            report.time(name, secs);
+        }
+    }
+}
+
 /// Per sliding landmark vertex (lines in order, interior vertices in order) its stationarity
 /// along the landmark at the images `f`: `(forward, backward)` = the one-sided derivatives
 /// `dE/dσ` on the target edges after and (at a target vertex) before `σ`, each divided by

@@ -797,30 +797,13 @@ pub fn trim_boundary_ears(mesh: &Mesh) -> Result<TrimmedEars, TopologyError> {
     let tris = mesh.triangles();
     let nv = mesh.n_vertices();
     let mut alive = vec![true; tris.len()];
-    let mut count = vec![0u32; nv];
-    for t in tris {
-        for &v in t {
-            if let Some(c) = count.get_mut(v as usize) {
-                *c += 1;
-            }
-        }
-    }
-    // incident faces of each vertex in face order, compressed rows: vertex v's faces are
-    // incident[start[v]..start[v + 1]]
-    let mut start = vec![0usize; nv + 1];
-    for v in 0..nv {
-        start[v + 1] = start[v] + count[v] as usize;
-    }
-    let mut fill = start.clone();
-    let mut incident = vec![0u32; start[nv]];
-    for (f, t) in tris.iter().enumerate() {
-        for &v in t {
-            if let Some(p) = fill.get_mut(v as usize) {
-                incident[*p] = f as u32;
-                *p += 1;
-            }
-        }
-    }
+    // incident faces of each vertex in face order (out-of-range indices left out: the
+    // connectivity built at the end names them); `count` the alive ones
+    let incident = crate::mesh::buckets::Buckets::new(
+        nv,
+        tris.iter().enumerate().flat_map(|(f, t)| t.iter().filter(|&&v| (v as usize) < nv).map(move |&v| (v as usize, f as u32))),
+    );
+    let mut count: Vec<u32> = (0..nv).map(|v| incident.of(v).len() as u32).collect();
     let mut removed = Vec::new();
     let mut stack: Vec<usize> = (0..tris.len()).filter(|&f| tris[f].iter().any(|&v| count.get(v as usize) == Some(&1))).collect();
     while let Some(f) = stack.pop() {
@@ -834,7 +817,7 @@ pub fn trim_boundary_ears(mesh: &Mesh) -> Result<TrimmedEars, TopologyError> {
             *c -= 1;
             if *c == 1 {
                 // its last face may have become an ear
-                if let Some(&g) = incident[start[v as usize]..start[v as usize + 1]].iter().find(|&&g| alive[g as usize]) {
+                if let Some(&g) = incident.of(v as usize).iter().find(|&&g| alive[g as usize]) {
                     stack.push(g as usize);
                 }
             }

@@ -233,16 +233,7 @@ pub fn corner_angle_ratios(
 /// Beltrami coefficients of the map `uv` on a surface with per-face side lengths
 /// `face_lengths` (`l[k]` opposite corner k; any metric, e.g. a Ricci-flow metric).
 pub fn beltrami_lengths(triangles: &[[u32; 3]], face_lengths: &[[f64; 3]], uv: &[[f64; 2]]) -> BeltramiReport {
-    if let Err(e) = check_indices(triangles, uv.len()) {
-        return error_report(e);
-    }
-    let ratios = match corner_angle_ratios_lengths(triangles, face_lengths, uv) {
-        Ok(r) => r,
-        Err(e) => return error_report(e),
-    };
-    aggregate(triangles, face_lengths, &ratios, |_, t, l| {
-        face_beltrami(*l, [uv[t[0] as usize], uv[t[1] as usize], uv[t[2] as usize]])
-    })
+    beltrami_lengths_with_ratios(triangles, face_lengths, uv).0
 }
 
 /// [`beltrami_lengths`] together with [`corner_angle_ratios_lengths`] of the same map (the

@@ -8,6 +8,7 @@ use super::{apply_compensated, to_origin, Edge};
 use crate::hyperbolic::poincare::log0;
 use crate::hyperbolic::C64;
 use crate::linalg::{SparseCholesky, Triplets};
+use crate::mesh::buckets::Buckets;
 use crate::HalfEdgeMesh;
 
 /// Edge `e`'s image `q = K f(w)` and the logs `(l_v, l_w)` of each end's image towards the
@@ -310,35 +311,18 @@ pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh) -
 /// Per vertex its incident edges in edge order, with the side (`false`: the vertex is the
 /// edge's `v`, `true`: its `w`): the gather order of [`assemble_system`].
 pub(in crate::registration) struct Incidence {
-    start: Vec<usize>,
-    /// `2·edge + side`.
-    slot: Vec<u32>,
+    /// Per vertex `2·edge + side`.
+    slots: Buckets<u32>,
 }
 
 impl Incidence {
     pub(in crate::registration) fn new(n: usize, edges: &[Edge]) -> Incidence {
-        let mut start = vec![0usize; n + 1];
-        for e in edges {
-            start[e.v + 1] += 1;
-            start[e.w + 1] += 1;
-        }
-        for a in 0..n {
-            start[a + 1] += start[a];
-        }
-        let mut next = start.clone();
-        let mut slot = vec![0u32; start[n]];
-        // edges in order: each vertex's list is in edge order (a counting sort)
-        for (i, e) in edges.iter().enumerate() {
-            slot[next[e.v]] = 2 * i as u32;
-            next[e.v] += 1;
-            slot[next[e.w]] = 2 * i as u32 + 1;
-            next[e.w] += 1;
-        }
-        Incidence { start, slot }
+        // edges in order: each vertex's list is in edge order
+        Incidence { slots: Buckets::new(n, edges.iter().enumerate().flat_map(|(i, e)| [(e.v, 2 * i as u32), (e.w, 2 * i as u32 + 1)])) }
     }
 
     pub(super) fn of(&self, v: usize) -> &[u32] {
-        &self.slot[self.start[v]..self.start[v + 1]]
+        self.slots.of(v)
     }
 }
 
@@ -629,7 +613,8 @@ mod tests {
         // planted: each vertex's edges summed in reverse order
         let mut rev = Incidence::new(n, &edges);
         for v in 0..n {
-            rev.slot[rev.start[v]..rev.start[v + 1]].reverse();
+            let (s, e) = (rev.slots.start[v], rev.slots.start[v + 1]);
+            rev.slots.items[s..e].reverse();
         }
         let (mut d, mut r, mut b) = (vec![[0.0; 3]; n], vec![0.0; 2 * n], vec![[0.0; 4]; m]);
         assemble_system(&edges, &rev, &f, &mut b, &mut d, &mut r).unwrap();

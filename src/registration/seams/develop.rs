@@ -1,6 +1,7 @@
 //! The hexagon meshes' tiny-edge collapse and their isometric layout from face lengths
 //! (best-conditioned vertex first), for [`super`].
 use super::*;
+use crate::mesh::buckets::Buckets;
 
 /// Edges of a hexagon mesh shorter than this times the mean longest side of its faces (and,
 /// at one of its six corners, than this times the longest side of every face at their ends
@@ -156,42 +157,22 @@ pub(super) fn collapse_tiny_edges(tris: &mut Vec<[u32; 3]>, lengths: &mut Vec<[f
 /// Half-edges of a triangle list by tail vertex (compressed rows, built in linear time): the
 /// twin of a side is found among the few half-edges leaving its head.
 pub(super) struct HalfEdges {
-    /// Row `v`: `start[v]..start[v + 1]`.
-    pub(super) start: Vec<usize>,
-    /// (head, face, side) of each half-edge.
-    pub(super) out: Vec<(u32, usize, usize)>,
+    /// Per tail vertex the (head, face, side) of its half-edges.
+    rows: Buckets<(u32, usize, usize)>,
 }
 
 impl HalfEdges {
     pub(super) fn new(tris: &[[u32; 3]], nv: usize) -> Result<HalfEdges, String> {
-        let mut start = vec![0usize; nv + 1];
-        for t in tris {
-            for &v in t {
-                if v as usize >= nv {
-                    return Err(format!("vertex {v} out of range ({nv} vertices)"));
-                }
-                start[v as usize + 1] += 1;
-            }
+        if let Some(&v) = tris.iter().flatten().find(|&&v| v as usize >= nv) {
+            return Err(format!("vertex {v} out of range ({nv} vertices)"));
         }
-        for v in 0..nv {
-            start[v + 1] += start[v];
-        }
-        let mut fill = start.clone();
-        let mut out = vec![(0u32, 0usize, 0usize); 3 * tris.len()];
-        for (f, t) in tris.iter().enumerate() {
-            for k in 0..3 {
-                let a = t[k] as usize;
-                out[fill[a]] = (t[(k + 1) % 3], f, k);
-                fill[a] += 1;
-            }
-        }
-        Ok(HalfEdges { start, out })
+        Ok(HalfEdges { rows: Buckets::new(nv, tris.iter().enumerate().flat_map(|(f, t)| (0..3).map(move |k| (t[k] as usize, (t[(k + 1) % 3], f, k))))) })
     }
 
     /// The (face, side) of the half-edge `a → b`.
     pub(super) fn find(&self, a: u32, b: u32) -> Option<(usize, usize)> {
         let a = a as usize;
-        self.out[self.start[a]..self.start[a + 1]].iter().find(|x| x.0 == b).map(|x| (x.1, x.2))
+        self.rows.of(a).iter().find(|x| x.0 == b).map(|x| (x.1, x.2))
     }
 }
 
@@ -230,7 +211,7 @@ pub(super) fn develop(tris: &[[u32; 3]], lengths: &[[f64; 3]], nv: usize, seed: 
     let mut z: Vec<Option<C64>> = vec![None; nv];
     let mut heap: std::collections::BinaryHeap<Placement> = std::collections::BinaryHeap::new();
     let candidates = |v: usize, z: &[Option<C64>], heap: &mut std::collections::BinaryHeap<Placement>| {
-        for &(_, f, k) in &he.out[he.start[v]..he.start[v + 1]] {
+        for &(_, f, k) in he.rows.of(v) {
             let t = tris[f];
             // the two sides of f at v: k (v -> next) and k + 2 (previous -> v)
             for side in [k, (k + 2) % 3] {
