@@ -234,7 +234,11 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // are reported in the order of the sequential pipeline: the baseline's, then each step's
     // (source before target), the topology check, then the metrics'.
     let ep = RegisterParams { method: Method::Euclidean, policy: CheckPolicy::Lenient, ..params.clone() };
-    let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, ..UniformizeParams::default() }, policy: params.policy };
+    // the cut surfaces' first Newton steps are cut by a few faces near the slit ends, often
+    // well above ½: the line search steps to those faces' admissible limit (conte69 at 10
+    // curves: 6 + 6 Newton iterations instead of 8 + 7; `LineSearch::step_from_faces`)
+    let line_search = crate::ricci::flow::LineSearch { step_from_faces: true, ..Default::default() };
+    let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, line_search, ..UniformizeParams::default() }, policy: params.policy };
     // the source side needs its metric only (`us.ricci.lengths`: angles and areas of the
     // diffusion); its layout, deck group and their root choice (and the pre-layout polish)
     // fed nothing, so they are not built (the target's feed the charts and the atlas)

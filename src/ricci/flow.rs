@@ -55,6 +55,13 @@ use thiserror::Error;
 
 /// How many failing elements an error names at most.
 const MAX_NAMED: usize = 8;
+/// A line-search trial rejected by at most this many inadmissible faces (and no vertex) is
+/// followed by a step found from those faces alone ([`newton`]'s line search).
+const MAX_STEP_FACES: usize = 4096;
+/// Halvings of the bisection for the largest step at which those faces are admissible.
+const STEP_BISECTIONS: usize = 24;
+/// The next trial's fraction of that largest step (a margin from degenerate triangles).
+const STEP_MARGIN: f64 = 0.9;
 /// An accepted step shorter than this counts as a stalled iteration ...
 const STALL_STEP: f64 = 1e-6;
 /// ... and this many stalled iterations in a row, each limited by an invalid metric, end the
@@ -92,11 +99,20 @@ pub struct LineSearch {
     pub sufficient_decrease: f64,
     /// Rejected trial steps allowed per iteration before giving up.
     pub max_backtracks: usize,
+    /// After a trial rejected by at most a few thousand inadmissible faces (and no vertex),
+    /// try next 0.9 × the largest step at which those faces are admissible (a bisection by
+    /// the same certified test), instead of `shrink` × the step; `false` (the default):
+    /// always `shrink`. The landmarked registration turns it on for its cut surfaces (fewer
+    /// Newton iterations there). Not the default: the pants decomposition of face.off with 4
+    /// slits (`tests/pants.rs`, `tests/seams.rs`) fails on the metric it reaches ("pants 0: 4
+    /// boundaries"), the same minimiser to the flow's tolerance — a fragility of the
+    /// decomposition, not of the metric (README, Known limitations).
+    pub step_from_faces: bool,
 }
 
 impl Default for LineSearch {
     fn default() -> Self {
-        LineSearch { shrink: 0.5, sufficient_decrease: 1e-4, max_backtracks: 50 }
+        LineSearch { shrink: 0.5, sufficient_decrease: 1e-4, max_backtracks: 50, step_from_faces: false }
     }
 }
 

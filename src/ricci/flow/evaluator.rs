@@ -3,7 +3,7 @@
 //! angles, the angle sums (compensated) and the Hessian `H = ∂K/∂u` in a fixed CSC pattern,
 //! with the certified triangle inequality deciding whether `u` is admissible.
 use super::super::circle_packing::radius_from_u;
-use super::{Geometry, MAX_NAMED, PI_LO};
+use super::{Geometry, MAX_NAMED, MAX_STEP_FACES, PI_LO};
 use crate::hyperbolic::cosine_law::{self, check_lengths};
 use crate::linalg::sparse::csc_from_parts;
 use crate::{EdgeId, FaceId, HalfEdgeMesh, VertexId};
@@ -20,6 +20,9 @@ pub(super) struct Invalid {
     pub(super) faces: Vec<usize>,
     pub(super) n_vertices: usize,
     pub(super) n_faces: usize,
+    /// Every inadmissible face while there are at most [`MAX_STEP_FACES`] (empty beyond):
+    /// the line search finds its next step from them.
+    pub(super) step_faces: Vec<usize>,
     pub(super) reason: Option<String>,
     /// Only the Hessian failed (a non-finite entry): the lengths and angles are valid.
     pub(super) hessian_only: bool,
@@ -267,6 +270,11 @@ impl<'a> Evaluator<'a> {
                     if bad.faces.len() < MAX_NAMED {
                         bad.faces.push(f);
                     }
+                    if bad.n_faces <= MAX_STEP_FACES {
+                        bad.step_faces.push(f);
+                    } else {
+                        bad.step_faces.clear();
+                    }
                     continue;
                 }
             };
@@ -340,6 +348,36 @@ impl<'a> Evaluator<'a> {
             }
         }
         Ok(())
+    }
+
+    /// Whether each of `faces` is admissible at `u` by the test of [`Self::evaluate`] (the
+    /// certified triangle inequality, then the angles), computing only their corners' radii
+    /// and their edges' lengths, bit for bit as `evaluate` does. The buffers are untouched.
+    pub(super) fn faces_admissible(&self, u: &[f64], faces: &[usize]) -> bool {
+        let g = self.g;
+        let radius = |v: usize| -> Option<(f64, f64)> {
+            let r = radius_from_u(g, u[v]).ok()?;
+            Some(match g {
+                Geometry::Euclidean => (r, r),
+                Geometry::Hyperbolic => (r, r.sinh()),
+                Geometry::Spherical => (r, r.sin()),
+            })
+        };
+        faces.iter().all(|&f| {
+            let mut l = [0.0; 3];
+            for (k, &e) in self.face_e[f].iter().enumerate() {
+                let e = e as usize;
+                let [a, b] = self.edge_v[e];
+                let (Some((ra, sa)), Some((rb, sb))) = (radius(a as usize), radius(b as usize)) else {
+                    return false;
+                };
+                match edge_length(g, ra, rb, sa, sb, self.eta[e]) {
+                    Some((le, _)) => l[k] = le,
+                    None => return false,
+                }
+            }
+            check_lengths(g, l).and_then(|_| cosine_law::angle_data_unchecked(g, l, false)).is_ok()
+        })
     }
 
     /// `∂l/∂u_a` for the edge `(a, b)` with weight `eta`, length `l`, `S(l)` = `sl`.
@@ -491,5 +529,60 @@ mod tests {
                 tested += 1;
             }
         }
+    }
+
+    /// `faces_admissible` decides each face as `evaluate` does, bit for bit: on random radii
+    /// and weights of a strip of triangles (admissible and not, in all three geometries), a
+    /// face is admissible alone exactly when `evaluate` does not name it, and `evaluate`
+    /// records every failing face in `step_faces`. Planted: the weight of one edge of an
+    /// admissible face moved below −1 makes that face inadmissible for both.
+    #[test]
+    fn faces_admissible_agrees_with_the_evaluation() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        // a strip of 8 triangles over 10 vertices
+        let tris: Vec<[u32; 3]> = (0..8u32).map(|i| if i % 2 == 0 { [i, i + 1, i + 2] } else { [i + 1, i, i + 2] }).collect();
+        let mesh = HalfEdgeMesh::from_triangles(10, &tris).unwrap();
+        let (mut seen_bad, mut seen_good) = (0, 0);
+        for g in [Geometry::Euclidean, Geometry::Hyperbolic, Geometry::Spherical] {
+            for _ in 0..300 {
+                let r: Vec<f64> = (0..10).map(|_| rng.random_range(0.05..1.2)).collect();
+                let mut eta: Vec<f64> = (0..mesh.n_edges()).map(|_| rng.random_range(-0.95..3.0)).collect();
+                let u: Vec<f64> = r.iter().map(|&ri| u_from_radius(g, ri).unwrap()).collect();
+                let all: Vec<usize> = (0..mesh.n_faces()).collect();
+                let bad_faces = {
+                    let mut ev = Evaluator::new(&mesh, g, &eta);
+                    match ev.evaluate(&u, false) {
+                        Ok(()) => vec![],
+                        Err(bad) if bad.reason.is_some() => {
+                            // an edge without a length (S²) ends the evaluation before the
+                            // faces: no face list, and the faces together are not admissible
+                            assert!(bad.step_faces.is_empty() && !ev.faces_admissible(&u, &all), "{g:?}");
+                            continue;
+                        }
+                        Err(bad) => {
+                            assert_eq!(bad.step_faces.len(), bad.n_faces, "{g:?}");
+                            bad.step_faces
+                        }
+                    }
+                };
+                let ev = Evaluator::new(&mesh, g, &eta);
+                for f in 0..mesh.n_faces() {
+                    let alone = ev.faces_admissible(&u, &[f]);
+                    assert_eq!(alone, !bad_faces.contains(&f), "{g:?} face {f}");
+                    if alone { seen_good += 1 } else { seen_bad += 1 }
+                }
+                assert_eq!(ev.faces_admissible(&u, &all), bad_faces.is_empty());
+                // planted: one edge of an admissible face gets an impossible weight
+                if let Some(f) = (0..mesh.n_faces()).find(|f| !bad_faces.contains(f)) {
+                    let e = ev.face_e[f][0] as usize;
+                    eta[e] = -1.5;
+                    let planted = Evaluator::new(&mesh, g, &eta);
+                    assert!(!planted.faces_admissible(&u, &[f]), "{g:?}: a weight below -1 passed");
+                    let mut ev2 = Evaluator::new(&mesh, g, &eta);
+                    assert!(ev2.evaluate(&u, false).is_err_and(|b| b.step_faces.contains(&f) || b.reason.is_some()));
+                }
+            }
+        }
+        assert!(seen_bad > 100 && seen_good > 100, "both verdicts exercised: {seen_bad} inadmissible, {seen_good} admissible");
     }
 }
