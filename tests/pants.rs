@@ -382,11 +382,18 @@ mod with_boundary {
 
     /// Cut `m` along `text`, hyperbolic metric with layout and deck group, decompose.
     pub(super) fn cut_and_decompose(m: &Mesh, lms: &[conformal::topology::landmarks::Landmark], params: &PantsParams) -> (BCase, Result<PantsDecomposition, PantsError>) {
+        cut_and_decompose_with(m, lms, params, false)
+    }
+
+    /// [`cut_and_decompose`], the Ricci flow's line search stepping to the failing faces'
+    /// admissible limit when `step_from_faces` (`ricci::flow::LineSearch::step_from_faces`).
+    pub(super) fn cut_and_decompose_with(m: &Mesh, lms: &[conformal::topology::landmarks::Landmark], params: &PantsParams, step_from_faces: bool) -> (BCase, Result<PantsDecomposition, PantsError>) {
         let he = HalfEdgeMesh::new(m).unwrap();
         let cut = cut_along_landmarks(&he, lms).unwrap();
         let l = EdgeLengths::from_positions(&he, m.positions()).unwrap();
         let mut hp = HyperbolicMetricParams::default();
         hp.uniformize.with_layout = true;
+        hp.uniformize.line_search.step_from_faces = step_from_faces;
         let (u, rep) = hyperbolic_metric(&cut, &l, &hp).unwrap();
         assert!(rep.all_passed(), "{:?}", rep.failed_checks());
         if std::env::var("PANTS_DEBUG").is_ok() {
@@ -427,15 +434,22 @@ mod with_boundary {
     pub(super) fn face4() -> &'static BCase {
         static C: OnceLock<BCase> = OnceLock::new();
         C.get_or_init(|| {
-            let m0 = conformal::mesh::io::read(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/face.off"))).unwrap();
-            let he0 = HalfEdgeMesh::new(&m0).unwrap();
-            let lms0 = read_landmarks(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/face.4slits.landmarks")), &he0).unwrap();
-            let trim = trim_boundary_ears(&m0).unwrap();
-            let lms = trim.landmarks_to_trimmed(&lms0).unwrap();
-            let (c, r) = cut_and_decompose(&trim.mesh, &lms, &PantsParams::default());
+            let (c, r) = face4_with(false, &PantsParams::default());
             assert!(r.is_ok(), "face.off with 4 slits: a check failed (printed above)");
             c
         })
+    }
+
+    /// face.off with 4 slits decomposed (`params`) on the metric of the flow that halves a
+    /// rejected step (`step_from_faces` false, the default) or steps to the failing faces'
+    /// admissible limit.
+    pub(super) fn face4_with(step_from_faces: bool, params: &PantsParams) -> (BCase, Result<PantsDecomposition, PantsError>) {
+        let m0 = conformal::mesh::io::read(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/face.off"))).unwrap();
+        let he0 = HalfEdgeMesh::new(&m0).unwrap();
+        let lms0 = read_landmarks(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/face.4slits.landmarks")), &he0).unwrap();
+        let trim = trim_boundary_ears(&m0).unwrap();
+        let lms = trim.landmarks_to_trimmed(&lms0).unwrap();
+        cut_and_decompose_with(&trim.mesh, &lms, params, step_from_faces)
     }
 
     pub(super) fn assert_all_pants_checks(c: &BCase, pants: usize, curves: usize, chi: i64) {
@@ -511,6 +525,49 @@ mod with_boundary {
             }
         }
         assert_eq!(seen, vec![1; 5]);
+    }
+
+    /// A peripheral class is recognised by its 256-bit length. On face.off with 4 slits the
+    /// 4-letter class `g1 g4 g2 g3` is the boundary of length 4.1056: as an f64 word product its
+    /// length is ≥ 1e-5 relative off (6e-5 here), beyond `PERIPHERAL_TOLERANCE` (planted: the
+    /// f64 test lets it through), as a 256-bit product it agrees to 1e-12, and the
+    /// decomposition drops it as peripheral (10 peripheral candidates) instead of tracing it.
+    /// On the metric of the flow that steps to the failing faces' limit (another path to the
+    /// same minimiser) the f64 length is off by 1.2e-4 and the trace along the boundary does not
+    /// touch it, so the f64 test kept it as a cutting curve and left a pants with 4 boundaries;
+    /// now the decomposition is the same as on the default metric: 3 pants, the same 2 curves.
+    /// (Its three hexagon-precision checks read 1.016e-6 there against 1e-6: the face.off
+    /// margin of Known limitations, reported, not asserted.)
+    #[test]
+    fn a_peripheral_class_is_dropped_by_its_256_bit_length() {
+        use conformal::registration::geodesics::{hp_translation_length, word_holonomy_of, Charts};
+        let a = face4();
+        let charts = Charts::new(a.u.layout.as_ref().unwrap(), a.u.group.as_ref().unwrap()).unwrap();
+        let bl: Vec<f64> = a.u.group.as_ref().unwrap().boundary_generators.iter().map(|g| g.translation_length).collect();
+        let w = [1, 4, 2, 3];
+        let f64_len = word_holonomy_of(&charts.generators, &w).unwrap().translation_length().unwrap();
+        let hp_len = hp_translation_length(&charts.word_holonomy_hp(&w).unwrap().unwrap()).unwrap();
+        let gap = |l: f64| bl.iter().map(|&b| ((l - b) / b).abs()).fold(f64::INFINITY, f64::min);
+        eprintln!("g1 g4 g2 g3: f64 length {f64_len} (gap {:.2e}), 256-bit {hp_len} (gap {:.2e}), boundaries {bl:?}", gap(f64_len), gap(hp_len));
+        assert!(gap(f64_len) > 1e-5 && gap(f64_len) > conformal::registration::pants::PERIPHERAL_TOLERANCE, "planted: the f64 length passes the peripheral test");
+        assert!(gap(hp_len) < 1e-12);
+        let peripheral = |d: &PantsDecomposition| d.report.measurements.iter().find(|m| m.name == "peripheral_candidates").map(|m| m.value);
+        assert_eq!(peripheral(&a.d), Some(10.0));
+        assert!(!a.d.report.notes.iter().any(|n| n.contains("g1 g4 g2 g3")), "{:?}", a.d.report.notes);
+        let lenient = PantsParams { policy: conformal::report::CheckPolicy::Lenient, ..Default::default() };
+        let (b, r) = face4_with(true, &lenient);
+        let failed: Vec<String> = b.d.report.all_checks().iter().filter(|c| !c.pass).map(|c| format!("{} {:.3e}", c.name, c.value)).collect();
+        eprintln!("on the faces-step metric: {} pants, {} curves, failing {failed:?}", b.d.pants.len(), b.d.curves.len());
+        assert!(matches!(r, Ok(_) | Err(PantsError::CheckFailed(_))), "a structural error on the faces-step metric");
+        assert_eq!((b.d.pants.len(), b.d.curves.len()), (3, 2));
+        let lengths = |c: &BCase| {
+            let mut l: Vec<f64> = c.d.curves.iter().map(|x| x.length).collect();
+            l.sort_by(f64::total_cmp);
+            l
+        };
+        let (la, lb) = (lengths(a), lengths(&b));
+        assert!(la.iter().zip(&lb).all(|(x, y)| (x - y).abs() <= 1e-8 * x), "{la:?} vs {lb:?}");
+        assert_eq!(peripheral(&b.d), Some(10.0));
     }
 
     /// Planted precision loss: the crossings of face.off's longest cutting curve decided in

@@ -434,6 +434,14 @@ pub fn trace_holonomy(charts: &Charts, holonomy: Mobius, word: &[i32]) -> Result
 /// the axis of `C_start Λ C_start⁻¹`, `Λ` the product of the local transitions of the loop of
 /// faces just walked (the metric's holonomy of that loop), and the repeat is kept when it
 /// closes at least as well. [`TracedGeodesic::holonomy`] and `length` stay the word's.
+/// The translation length `2·acosh(|tr|/2)` of a 256-bit holonomy, its trace summed in 256
+/// bits and rounded once (`None` when `|tr| ≤ 2`: not hyperbolic).
+pub fn hp_translation_length(holonomy_hp: &HpMatrix) -> Option<f64> {
+    let tr = crate::ricci::fuchsian::hp_to_c64(&rug::Complex::with_val(crate::ricci::fuchsian::HP_BITS, &holonomy_hp[0] + &holonomy_hp[3]));
+    let x = 0.5 * tr.abs();
+    (x > 1.0).then(|| 2.0 * x.acosh())
+}
+
 pub fn trace_holonomy_hp(charts: &Charts, holonomy_hp: &HpMatrix, word: &[i32]) -> Result<TracedGeodesic, PantsError> {
     let err = |detail: String| PantsError::Trace { word: word.to_vec(), detail };
     let holonomy = hp_round(holonomy_hp)
@@ -443,15 +451,7 @@ pub fn trace_holonomy_hp(charts: &Charts, holonomy_hp: &HpMatrix, word: &[i32]) 
         return Err(PantsError::NotHyperbolic { word: word.to_vec(), trace: holonomy.trace().re });
     }
     let (uh, vh) = crate::ricci::fuchsian::hp_axis(holonomy_hp).ok_or_else(|| err("the holonomy has no axis".into()))?;
-    let length = {
-        let tr = crate::ricci::fuchsian::hp_to_c64(&rug::Complex::with_val(crate::ricci::fuchsian::HP_BITS, &holonomy_hp[0] + &holonomy_hp[3]));
-        let x = 0.5 * tr.abs();
-        if x > 1.0 {
-            2.0 * x.acosh()
-        } else {
-            holonomy.translation_length().unwrap_or(0.0)
-        }
-    };
+    let length = hp_translation_length(holonomy_hp).unwrap_or_else(|| holonomy.translation_length().unwrap_or(0.0));
     let (u, v) = (crate::ricci::fuchsian::hp_to_c64(&uh).unit(), crate::ricci::fuchsian::hp_to_c64(&vh).unit());
     // the axis point closest to the origin: Klein midpoint of the chord
     let mid = [(u.re + v.re) / 2.0, (u.im + v.im) / 2.0];

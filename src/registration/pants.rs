@@ -48,7 +48,7 @@
 //!
 //! **Limits.** The seams are not traced on the mesh (the hexagons come from the lifted
 //! boundary axes, [`super::hexagons`]).
-use super::geodesics::{matrix_distance, trace_holonomy, trace_holonomy_hp, word_holonomy_of, Charts, TracedGeodesic};
+use super::geodesics::{hp_translation_length, matrix_distance, trace_holonomy, trace_holonomy_hp, word_holonomy_of, Charts, TracedGeodesic};
 use super::hexagons::{pants_hexagons, PantsHexagons};
 use super::PantsError;
 use crate::hyperbolic::cosine_law::{triangle_area, Geometry};
@@ -426,8 +426,20 @@ pub fn decompose(
             if m.classify().kind == crate::hyperbolic::MobiusKind::Hyperbolic {
                 let l = m.translation_length().unwrap_or(f64::INFINITY);
                 // a class of the length of a boundary loop is (for a generic metric) that
-                // boundary: peripheral, not a cutting curve
-                if boundary_lengths.iter().any(|&b| (l - b).abs() <= PERIPHERAL_TOLERANCE * b) {
+                // boundary: peripheral, not a cutting curve. Decided on the 256-bit holonomy
+                // where the charts have one: the f64 product of far deck elements loses digits
+                // (face.off with 4 slits: a 4-letter peripheral word 6e-5 to 1.2e-4 off its
+                // boundary's length in f64, exact in 256 bits), and a peripheral class let
+                // through is then rejected or kept by whether its trace, along the boundary
+                // itself, happens to touch it
+                let l_peripheral = match (&params.generators, nb > 0) {
+                    (None, true) => match charts.word_holonomy_hp(&w) {
+                        Some(h) => hp_translation_length(&h?).unwrap_or(l),
+                        None => l,
+                    },
+                    _ => l,
+                };
+                if boundary_lengths.iter().any(|&b| (l_peripheral - b).abs() <= PERIPHERAL_TOLERANCE * b) {
                     peripheral += 1;
                     continue;
                 }

@@ -103,10 +103,9 @@ pub struct LineSearch {
     /// try next 0.9 × the largest step at which those faces are admissible (a bisection by
     /// the same certified test), instead of `shrink` × the step; `false` (the default):
     /// always `shrink`. The landmarked registration turns it on for its cut surfaces (fewer
-    /// Newton iterations there). Not the default: the pants decomposition of face.off with 4
-    /// slits (`tests/pants.rs`, `tests/seams.rs`) fails on the metric it reaches ("pants 0: 4
-    /// boundaries"), the same minimiser to the flow's tolerance — a fragility of the
-    /// decomposition, not of the metric (README, Known limitations).
+    /// Newton iterations there). Not the default: on the metric it reaches on face.off with 4
+    /// slits (the same minimiser to the flow's tolerance) the pants decomposition's
+    /// hexagon-precision checks read 1.016e-6 against 1e-6 (README, Known limitations).
     pub step_from_faces: bool,
 }
 
