@@ -9,28 +9,24 @@ use conformal::report::Report;
 use conformal::ricci::flow::LineSearch;
 use conformal::ricci::uniformize::{uniformize, UniformizeParams};
 
-/// The step lengths of the flow's notes "iteration i: step length s after k rejected trial(s)".
-fn cut_steps(r: &Report) -> Vec<f64> {
-    fn walk(r: &Report, out: &mut Vec<f64>) {
-        for n in &r.notes {
-            if let Some(s) = n.split("step length ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok()) {
-                out.push(s);
-            }
-        }
-        for s in &r.stages {
-            walk(s, out);
-        }
-    }
-    let mut out = vec![];
-    walk(r, &mut out);
+/// The Ricci flow reports among `r` and its stages.
+fn flow_reports(r: &Report) -> Vec<&Report> {
+    let mut out: Vec<&Report> = if r.algorithm.starts_with("ricci_flow") { vec![r] } else { vec![] };
+    out.extend(r.stages.iter().flat_map(flow_reports));
     out
 }
 
+/// The step lengths of the flows' notes "iteration i: step length s after k rejected trial(s)".
+fn cut_steps(r: &Report) -> Vec<f64> {
+    flow_reports(r)
+        .iter()
+        .flat_map(|f| &f.notes)
+        .filter_map(|n| n.split("step length ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok()))
+        .collect()
+}
+
 fn iterations(r: &Report) -> usize {
-    fn walk(r: &Report) -> usize {
-        (if r.algorithm.starts_with("ricci_flow") { r.iterations } else { 0 }) + r.stages.iter().map(walk).sum::<usize>()
-    }
-    walk(r)
+    flow_reports(r).iter().map(|f| f.iterations).sum()
 }
 
 /// The generated face.off pair's source cut along its 3 slits, uniformized with geodesic

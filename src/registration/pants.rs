@@ -264,6 +264,15 @@ fn side_pos(h: HalfedgeId, s: f64) -> f64 {
     (h.idx() % 3) as f64 + s
 }
 
+/// The side `k` of a face that holds both boundary positions `a` < `b` (positions as
+/// [`side_pos`]: side `k` spans `[k, k + 1]`; `b` = 0 is corner 0 reached as position 3, the
+/// end of side 2), or `None` when they are not on one side.
+pub(crate) fn shared_side(a: f64, b: f64) -> Option<usize> {
+    let ka = a.floor() as usize;
+    let b_end = if b == 0.0 { 3.0 } else { b };
+    (ka < 3 && b_end <= ka as f64 + 1.0 && b_end > a).then_some(ka)
+}
+
 /// Chords of a traced geodesic per face: face → list of (entry pos, exit pos, segment).
 fn chords(g: &TracedGeodesic) -> HashMap<usize, Vec<((f64, f64), usize)>> {
     let mut m: HashMap<usize, Vec<((f64, f64), usize)>> = HashMap::new();

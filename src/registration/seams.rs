@@ -35,7 +35,7 @@
 //! in the hexagon frame) and converted to the Klein model; `verify::pants::hexagon_mesh`
 //! measures it against the analytic hexagon.
 use super::geodesics::point_at;
-use super::pants::ring_arc;
+use super::pants::{ring_arc, shared_side};
 use super::hexagons::Hexagon;
 use crate::exact::{orient2d, Sign};
 use crate::hyperbolic::cosine_law::{angles_from_lengths, Geometry};
@@ -667,15 +667,7 @@ fn cut_hexagons(
                 point_at(zl[k], zl[(k + 1) % 3], s)
             }
         };
-        let side_of = |a: &PolyV, b: &PolyV| -> Option<usize> {
-            let ka = a.pos.floor() as usize;
-            let kb_end = if b.pos == 0.0 { 3.0 } else { b.pos };
-            if ka < 3 && kb_end <= ka as f64 + 1.0 && kb_end > a.pos {
-                Some(ka)
-            } else {
-                None
-            }
-        };
+        let side_of = |a: &PolyV, b: &PolyV| shared_side(a.pos, b.pos);
         // hyperbolic length between two points of the face: along a side, its fraction of the
         // side's length (what the neighbour across it uses); else in this face's layout
         let len_between = |a: &PolyV, b: &PolyV, za: C64, zb: C64| -> f64 {

@@ -3,7 +3,7 @@
 //! and sliced along them into the pants' meshes ([`Cut`]).
 use super::super::geodesics::{Charts, TracedGeodesic};
 use super::super::PantsError;
-use super::{ring_arc, side_pos, Side};
+use super::{ring_arc, shared_side, side_pos, Side};
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::C64;
 use crate::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId};
@@ -176,16 +176,8 @@ pub(super) fn refine_and_cut(charts: &Charts, geos: &[&TracedGeodesic], position
                 charts.local_side_point(HalfedgeId::from_idx(3 * f + k.min(2)), s)
             }
         };
-        let side_of = |a: &PolyVertex, b: &PolyVertex| -> Option<usize> {
-            // both on side k (b may be the corner k+1 at pos k+1)
-            let ka = a.pos.floor() as usize;
-            let kb_end = if b.pos == 0.0 { 3.0 } else { b.pos };
-            if ka < 3 && kb_end <= ka as f64 + 1.0 && kb_end > a.pos {
-                Some(ka)
-            } else {
-                None
-            }
-        };
+        // both on side k (b may be the corner k+1 at pos k+1)
+        let side_of = |a: &PolyVertex, b: &PolyVertex| shared_side(a.pos, b.pos);
         let es = mesh.face_edges(FaceId::from_idx(f));
         for p in &polys {
             let zs: Vec<C64> = p.iter().map(zc).collect();

@@ -204,26 +204,13 @@ impl<'a> Evaluator<'a> {
         let g = self.g;
         let mut bad = Invalid::default();
         for (i, &ui) in u.iter().enumerate() {
-            match radius_from_u(g, ui) {
-                Ok(r) => {
+            match vertex_radius(g, ui) {
+                Some((r, s, c)) => {
                     self.r[i] = r;
-                    match g {
-                        Geometry::Euclidean => {
-                            self.sr[i] = r;
-                            self.cr[i] = 1.0;
-                        }
-                        Geometry::Hyperbolic => {
-                            self.sr[i] = r.sinh();
-                            self.cr[i] = r.cosh();
-                        }
-                        Geometry::Spherical => {
-                            let (s, c) = r.sin_cos();
-                            self.sr[i] = s;
-                            self.cr[i] = c;
-                        }
-                    }
+                    self.sr[i] = s;
+                    self.cr[i] = c;
                 }
-                Err(_) => {
+                None => {
                     bad.n_vertices += 1;
                     if bad.vertices.len() < MAX_NAMED {
                         bad.vertices.push(i);
@@ -355,14 +342,7 @@ impl<'a> Evaluator<'a> {
     /// and their edges' lengths, bit for bit as `evaluate` does. The buffers are untouched.
     pub(super) fn faces_admissible(&self, u: &[f64], faces: &[usize]) -> bool {
         let g = self.g;
-        let radius = |v: usize| -> Option<(f64, f64)> {
-            let r = radius_from_u(g, u[v]).ok()?;
-            Some(match g {
-                Geometry::Euclidean => (r, r),
-                Geometry::Hyperbolic => (r, r.sinh()),
-                Geometry::Spherical => (r, r.sin()),
-            })
-        };
+        let radius = |v: usize| vertex_radius(g, u[v]).map(|(r, s, _)| (r, s));
         faces.iter().all(|&f| {
             let mut l = [0.0; 3];
             for (k, &e) in self.face_e[f].iter().enumerate() {
@@ -444,6 +424,21 @@ impl<'a> Evaluator<'a> {
             }
         }
     }
+}
+
+/// The circle radius `r` of conformal factor `u` and its `S(r)`, `C(r)` (E²: `r`, 1; H²:
+/// sinh, cosh; S²: sin, cos), or `None` where `u` is not admissible.
+#[inline(always)]
+fn vertex_radius(g: Geometry, u: f64) -> Option<(f64, f64, f64)> {
+    let r = radius_from_u(g, u).ok()?;
+    Some(match g {
+        Geometry::Euclidean => (r, r, 1.0),
+        Geometry::Hyperbolic => (r, r.sinh(), r.cosh()),
+        Geometry::Spherical => {
+            let (s, c) = r.sin_cos();
+            (r, s, c)
+        }
+    })
 }
 
 /// Circle-packing edge length and `S(l)` (`l`, `sinh l`, `sin l`) from radii `r` and their
