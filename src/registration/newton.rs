@@ -16,7 +16,7 @@
 use super::correspondence::{halfedge_transfer, TransferredEdges};
 use super::register::RegisterError;
 use crate::exact::{orient2d, Sign};
-use crate::hyperbolic::cosine_law::{angles_from_lengths, Geometry};
+use crate::hyperbolic::cosine_law::{angles_from_lengths, triangle_area, Geometry};
 use crate::hyperbolic::poincare::{exp0, to_klein};
 use crate::hyperbolic::{Mobius, C64};
 use crate::linalg::SparseCholesky;
@@ -26,7 +26,6 @@ use crate::{FaceId, HalfEdgeMesh};
 // the constraints (boundary and landmark sliding) live in [`super::slide`]
 pub(super) use super::slide::{axis_tangent, constrain_rhs, constrain_system, masters, project_step, project_to_axis, tie_trial, LandmarkLine, Slide};
 use super::slide::{landmark_tangent, sigma_derivative};
-use std::f64::consts::PI;
 use std::time::Instant;
 
 mod system;
@@ -208,6 +207,10 @@ pub(super) fn topology(m: &HalfEdgeMesh) -> (usize, usize, Option<usize>) {
 }
 
 /// Per face the hyperbolic corner angles and area of a metric (`l[k]` opposite corner `k`).
+/// The area is the angle defect `π − Σθ` evaluated by the hyperbolic L'Huilier formula
+/// ([`triangle_area`]): written as `π − Σθ` it cancels to 0 or below for faces with sides
+/// near 1e-8 (true area ~1e-16), which the Ricci flow produces beside slit tips on 259k-vertex
+/// cut surfaces.
 pub(super) fn hyperbolic_faces(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Result<(Vec<[f64; 3]>, Vec<f64>), String> {
     let mut angles = Vec::with_capacity(mesh.n_faces());
     let mut areas = Vec::with_capacity(mesh.n_faces());
@@ -215,7 +218,7 @@ pub(super) fn hyperbolic_faces(mesh: &HalfEdgeMesh, lengths: &EdgeLengths) -> Re
         let e = mesh.face_edges(FaceId(f as u32));
         let l = [lengths.get(e[1]), lengths.get(e[2]), lengths.get(e[0])];
         let a = angles_from_lengths(Geometry::Hyperbolic, l).map_err(|err| format!("face {f}: {err}"))?;
-        areas.push(PI - a[0] - a[1] - a[2]);
+        areas.push(triangle_area(Geometry::Hyperbolic, l).map_err(|err| format!("face {f}: {err}"))?);
         angles.push(a);
     }
     Ok((angles, areas))
@@ -668,6 +671,40 @@ pub(super) fn diffuse_tied(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
+
+    /// The source face of the landmarked face.off pair at 259k vertices (face 42047, sides near
+    /// 2e-8 beside a slit tip): its hyperbolic area is ~2e-16, where `π − Σθ` reads exactly 0
+    /// (planted below). The L'Huilier area must be positive and agree with Heron's Euclidean
+    /// area of the same sides (hyperbolic and Euclidean areas differ by O(area · l²) at this
+    /// size), and on a unit-size face it must agree with the angle defect.
+    #[test]
+    fn hyperbolic_face_areas_of_tiny_faces_are_positive() {
+        let mesh = HalfEdgeMesh::from_triangles(3, &[[0, 1, 2]]).unwrap();
+        let edge_of = |a: u32, b: u32| {
+            (0..mesh.n_edges()).find(|&e| {
+                let [v, w] = mesh.edge_vertices(crate::EdgeId(e as u32));
+                (v.idx() as u32, w.idx() as u32) == (a, b) || (w.idx() as u32, v.idx() as u32) == (a, b)
+            })
+        };
+        let faces = |l: [f64; 3]| {
+            // l[k] is opposite corner k: corner 0 faces edge 1-2, and so on
+            let mut lens = vec![0.0; 3];
+            lens[edge_of(1, 2).unwrap()] = l[0];
+            lens[edge_of(2, 0).unwrap()] = l[1];
+            lens[edge_of(0, 1).unwrap()] = l[2];
+            hyperbolic_faces(&mesh, &EdgeLengths::new(&mesh, lens).unwrap()).unwrap()
+        };
+        let tiny = [1.8757655573129833e-8, 3.0921672702444064e-8, 2.3943575677878356e-8];
+        let (angles, areas) = faces(tiny);
+        let defect = PI - angles[0][0] - angles[0][1] - angles[0][2];
+        assert!(!(defect > 0.0), "planted: the angle defect of this face cancels to {defect:e}");
+        let heron = crate::hyperbolic::cosine_law::triangle_area(Geometry::Euclidean, tiny).unwrap();
+        assert!(areas[0] > 0.0 && ((areas[0] - heron) / heron).abs() < 1e-9, "area {:e} against Heron {heron:e}", areas[0]);
+        let (angles, areas) = faces([0.9, 1.1, 1.3]);
+        let defect = PI - angles[0][0] - angles[0][1] - angles[0][2];
+        assert!((areas[0] - defect).abs() < 1e-14, "area {} against the defect {defect}", areas[0]);
+    }
 
     /// A deterministic xorshift64 stream of uniforms in [0, 1) (53-bit) from `seed`.
     pub(super) fn uniform(mut state: u64) -> impl FnMut() -> f64 {
