@@ -135,14 +135,16 @@ fn landmarked_pair_at_4k_vertices_is_certified() {
 
 /// The cause of last round's slowness: on the cut 4.4k surface the inversive-distance flow
 /// crawled (3.1 -> 1.1 rad in 121 damped iterations, 12 s) before failing and falling back to
-/// Thurston's model (6 iterations). The probe abandons it after `PROBE_ITERATIONS`; the flow's
-/// whole iteration count (probe + fallback) is bounded accordingly, and the layout check
+/// Thurston's model (6 iterations). The probe abandons it at its first step shorter than
+/// `PROBE_CRAWL_STEP` after the first iteration (here the third iteration's, 0.063–0.083),
+/// before `PROBE_ITERATIONS`; the flow's whole iteration count (probe + fallback) is bounded
+/// accordingly, and the layout check
 /// passes on the resolved figure while the raw relative figure is far above 1e-9 (the short
 /// sides are real: the metric shrinks a boundary peninsula by 1e-5).
 #[test]
 fn cut_4k_surface_abandons_the_crawling_flow_and_resolves_its_short_sides() {
     use conformal::report::Report;
-    use conformal::ricci::uniformize::{UniformizeParams, PROBE_ITERATIONS};
+    use conformal::ricci::uniformize::{UniformizeParams, PROBE_CRAWL_STEP, PROBE_ITERATIONS};
     use conformal::topology::landmark_cut::{hyperbolic_metric, HyperbolicMetricParams};
     let (cut, l0) = cut_4k();
     let hp = HyperbolicMetricParams { uniformize: UniformizeParams { policy: CheckPolicy::Lenient, ..Default::default() }, policy: CheckPolicy::Lenient };
@@ -155,8 +157,11 @@ fn cut_4k_surface_abandons_the_crawling_flow_and_resolves_its_short_sides() {
         r.stages.iter().find_map(|s| find(s, name))
     }
     let flow = &u.ricci.report;
-    let probe_note = flow.notes.iter().any(|n| n.contains("recomputed with the Thurston model") && n.contains(&format!("probe: not converged after {PROBE_ITERATIONS} iterations")));
-    assert!(probe_note, "{:?}", flow.notes);
+    let probe_note = flow.notes.iter().find(|n| n.contains("recomputed with the Thurston model")).unwrap_or_else(|| panic!("{:?}", flow.notes));
+    // abandoned at its crawl, before the iteration cap
+    assert!(probe_note.contains("probe abandoned at iteration") && probe_note.contains(&format!("below {PROBE_CRAWL_STEP:e}")), "{probe_note}");
+    let done: usize = probe_note.split("probe: not converged after ").nth(1).and_then(|r| r.split(' ').next()).and_then(|k| k.parse().ok()).unwrap_or(usize::MAX);
+    assert!(done < PROBE_ITERATIONS, "the probe ran {done} iterations: {probe_note}");
     assert!(flow.iterations <= PROBE_ITERATIONS + 20, "flow iterations {} (probe + fallback)", flow.iterations);
     let lay_rep = find(&rep, "layout").expect("layout stage");
     let m = |n: &str| lay_rep.measurements.iter().find(|x| x.name == n).unwrap_or_else(|| panic!("{n}")).value;

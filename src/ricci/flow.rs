@@ -512,7 +512,9 @@ fn initial_metric(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, targets: &Targets,
 /// [`ricci_flow_packing`] from its conformal factors and weights (the caller
 /// `ricci::uniformize`'s probe used to be exactly that), bit for bit, without a second
 /// symbolic analysis, evaluator set-up, evaluation of the same iterate, or the probe's final
-/// checks. A probe that does not reach `probe_tol` is [`RicciError::NotConverged`] with
+/// checks. With `abandon_below`, a probe iteration after the first whose accepted step is
+/// shorter than it ends the probe at once (noted in the report). A probe that does not reach
+/// `probe_tol` (or is abandoned) is [`RicciError::NotConverged`] with
 /// `tol = probe_tol`; the report's residuals and iterations cover both stages, its notes
 /// are the probe's, the initial packing's, `probe_note(probe iterations)` and the
 /// continuation's.
@@ -522,6 +524,7 @@ pub(crate) fn ricci_flow_probed(
     targets: &Targets,
     params: &RicciParams,
     probe: &RicciParams,
+    abandon_below: Option<f64>,
     probe_note: impl Fn(usize) -> String,
 ) -> Result<RicciResult, RicciError> {
     let (scale, u0, eta, fit_err) = initial_metric(mesh, lengths, targets, probe)?;
@@ -531,7 +534,9 @@ pub(crate) fn ricci_flow_probed(
     let mut flow = Flow::new(mesh, &eta, targets, params);
     let mut report = flow.new_report(&u0);
     let mut st = flow.start(&u0, &mut report)?;
+    flow.abandon_below = abandon_below;
     let mut report = flow.iterate(&mut st, probe.tol, probe.max_iterations, report)?;
+    flow.abandon_below = None;
     let done = st.iteration;
     report.note(initial_packing_note(params, scale, fit_err));
     report.note(probe_note(done));

@@ -370,6 +370,15 @@ pub const PROBE_ITERATIONS: usize = 5;
 /// [`PROBE_ITERATIONS`] Newton iterations.
 pub const PROBE_TOL: f64 = 0.1;
 
+/// A probe iteration after the first whose accepted step is shorter than this abandons the
+/// probe at once (for the fallback model). Measured on every probe of the test suite and the
+/// registration benches: each that took such a step failed after its [`PROBE_ITERATIONS`]
+/// (face.off cut along its landmarks, 4.3k–259k vertices: steps 0.3, 0.1–0.2, 0.03–0.08, …,
+/// each cut by the triangle inequality), while converging probes step 0.5–1 (conte69's cut
+/// cortex: 0.55, 0.81, then 1). Abandoning at the third iteration instead of after the fifth
+/// saves 2 of the probe's 5 factorizations and evaluations.
+pub const PROBE_CRAWL_STEP: f64 = 0.1;
+
 /// [`ricci_flow`], retried once with `fallback` when the inversive-distance flow fails.
 ///
 /// With a fallback, the inversive-distance flow is first run as a *probe* (at most
@@ -381,7 +390,8 @@ pub const PROBE_TOL: f64 = 0.1;
 /// by the triangle inequality): on face.off with 3 slits (4.4k vertices, a boundary peninsula
 /// whose hyperbolic metric shrinks by 1e-5) the inversive-distance flow crawled from 3.1 to
 /// 1.1 rad in 121 iterations (11.6 s; 2.3 rad after 5) before failing, where Thurston's model converges in 6
-/// (0.23 s). Such a flow goes to the fallback at once (noted). A flow that would have
+/// (0.23 s). Such a flow goes to the fallback at once (noted), already at its first step
+/// shorter than [`PROBE_CRAWL_STEP`] after the first iteration. A flow that would have
 /// converged only after more than [`PROBE_ITERATIONS`] damped iterations also gets the
 /// fallback model (the result's `model` says which).
 fn flow_with_fallback(
@@ -395,7 +405,12 @@ fn flow_with_fallback(
     let probing = can_fall_back && params.method == Method::Newton && params.tol < PROBE_TOL && params.max_iterations > PROBE_ITERATIONS;
     let first = if probing { probe_then_continue(mesh, lengths, targets, params) } else { ricci_flow(mesh, lengths, targets, params) };
     let failure = match &first {
-        Err(e @ RicciError::NotConverged { tol, .. }) if probing && *tol == PROBE_TOL => format!("probe: {e}"),
+        Err(e @ RicciError::NotConverged { tol, report, .. }) if probing && *tol == PROBE_TOL => {
+            match report.notes.iter().rev().find(|n| n.starts_with("probe abandoned")) {
+                Some(why) => format!("{why}; probe: {e}"),
+                None => format!("probe: {e}"),
+            }
+        }
         Err(e @ (RicciError::Degenerate { .. }
         | RicciError::LineSearch { .. }
         | RicciError::NotConverged { .. }
@@ -417,7 +432,7 @@ fn probe_then_continue(mesh: &HalfEdgeMesh, lengths: &EdgeLengths, targets: &Tar
     let pp = RicciParams { tol: PROBE_TOL, max_iterations: PROBE_ITERATIONS, policy: crate::report::CheckPolicy::Lenient, ..*params };
     // one flow, two stages: the same iterates as the probe run by `ricci_flow` then continued
     // by `ricci_flow_packing` from its conformal factors, with one symbolic analysis
-    super::flow::ricci_flow_probed(mesh, lengths, targets, params, &pp, |done| {
+    super::flow::ricci_flow_probed(mesh, lengths, targets, params, &pp, Some(PROBE_CRAWL_STEP), |done| {
         format!("probe: {done} Newton iteration(s) to {PROBE_TOL:e} rad, then continued from its conformal factors")
     })
 }

@@ -49,6 +49,11 @@ pub(super) struct Flow<'a> {
     /// Seconds spent in the Newton iterations (reported as `newton_*` timings):
     /// the Newton matrix's evaluation, its factorization, the solve and the line search.
     pub(super) secs: FlowSecs,
+    /// While set (a probe stage of [`super::ricci_flow_probed`]): an accepted step shorter
+    /// than this after the first iteration ends the iterations as
+    /// [`RicciError::NotConverged`] (with a note), the flow being pressed against the
+    /// inadmissible metrics.
+    pub(super) abandon_below: Option<f64>,
 }
 
 /// Seconds per part of the iterations ([`Flow::secs`]).
@@ -79,7 +84,7 @@ impl<'a> Flow<'a> {
         if let Some(p) = pin {
             held[p] = true;
         }
-        Flow { mesh, ev, targets, params: *params, held, active, gauge, pin, secs: FlowSecs::default() }
+        Flow { mesh, ev, targets, params: *params, held, active, gauge, pin, secs: FlowSecs::default(), abandon_below: None }
     }
 
     /// `g = K − K̄` on active vertices (0 elsewhere) and the max curvature error.
@@ -404,6 +409,20 @@ impl<'a> Flow<'a> {
                     report.iterations = iteration;
                     return Err(degenerate(bad, t, report));
                 }
+            }
+            if let Some(min) = self.abandon_below.filter(|&m| iteration >= 1 && t < m) {
+                report.note(format!(
+                    "probe abandoned at iteration {iteration}: step length {t:e} below {min:e} (the iterates press against the inadmissible metrics; curvature error {residual:e} before the step)"
+                ));
+                report.residuals.push(new_residual);
+                report.iterations = iteration + 1;
+                return Err(RicciError::NotConverged {
+                    iterations: iteration + 1,
+                    residual: new_residual,
+                    total_error: sum_error(&g_trial),
+                    tol,
+                    report: Box::new(report),
+                });
             }
             hessian_at_u = trial_has_hessian;
             std::mem::swap(&mut u, &mut trial);
