@@ -423,6 +423,22 @@ impl TargetAtlas {
         self.transition[h.idx()]
     }
 
+    /// The corners of target face `f` in the chart of its corner `j` (Poincaré; corner `j`
+    /// at the origin up to rounding): the transitions along the face's half-edges from `j`,
+    /// as [`TargetAtlas::locate_in_chart`] places its first face.
+    pub fn face_in_corner_chart(&self, mesh: &HalfEdgeMesh, f: usize, j: usize) -> [C64; 3] {
+        let tr = |i: usize| self.transition[mesh.face_halfedge(FaceId(f as u32), i).idx()];
+        let mut a = Mobius::IDENTITY;
+        if j > 0 {
+            for i in j..3 {
+                a = a.compose(&tr(i));
+            }
+        }
+        let c1 = a.compose(&tr(0));
+        let c2 = c1.compose(&tr(1));
+        [a, c1, c2].map(|m| m.apply_c64(C64::ZERO))
+    }
+
     /// A target face containing the point `g` of chart `u`, with its corners in chart `u`
     /// (Poincaré): a visibility walk from a face at `u` whose faces are placed in chart `u` by
     /// the transitions (a face's corner charts are the products of the transitions from `u`

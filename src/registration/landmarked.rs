@@ -32,7 +32,12 @@
 //!    holonomies around it must have the `|trace|` of the target loop's holonomy (relative
 //!    1e-6; a necessary condition of conjugacy, and boundary lengths of a generic metric are
 //!    distinct) — else [`RegisterError::Correspondence`] naming the boundary.
-//! 4. **Newton diffusion with boundary conditions** (the core of [`super::harmonic`], shared):
+//! 4. **Newton diffusion with boundary conditions** (the core of [`super::harmonic`], shared),
+//!    started from the Euclidean baseline itself: an interior vertex starts at its Euclidean
+//!    image point (the image face's corners placed in the chart of `φ(v)`, one of them, by
+//!    [`super::atlas::TargetAtlas::face_in_corner_chart`]; the barycentric weights applied in
+//!    the Klein model), not at `φ(v)` (conte69, 10 curves: 32 flipped faces at the start
+//!    instead of 5716, 4 sweeps instead of 5, the same fixed point):
 //!    * a vertex of an **original boundary loop slides** along the lifted axis of its target
 //!      boundary class: with `A_v` the transferred class of the loop based at `v` (`A_{v_j} =
 //!      P_j⁻¹ A_{v_0} P_j`, `P_j` the transferred holonomy from `v_0` to `v_j` along the loop),
@@ -310,7 +315,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // 3. φ and the roles
     let t0 = Instant::now();
     let (mut roles, sigma0) = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
-    let phi = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
+    let (phi, eu_point) = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
     let t_phi = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
@@ -382,7 +387,20 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         let rep = C64::ZERO;
         match roles[v] {
             Role::Interior => {
-                f0.push(rep);
+                // the Euclidean baseline's image point (its face and weights), placed in the
+                // chart of φ(v), a corner of that face: Klein-linear in the face's corners
+                let q = match eu_point[v] {
+                    Some((face, k, b)) => {
+                        let z = atlas.face_in_corner_chart(ht, face as usize, k as usize).map(crate::hyperbolic::poincare::to_klein);
+                        let kq = C64::new((0..3).map(|i| b[i] * z[i].re).sum(), (0..3).map(|i| b[i] * z[i].im).sum());
+                        match crate::hyperbolic::poincare::from_klein(kq) {
+                            Ok(p) if p.norm_sqr() < 1.0 && p.re.is_finite() && p.im.is_finite() => p,
+                            _ => rep,
+                        }
+                    }
+                    None => rep,
+                };
+                f0.push(q);
                 slide.push(Slide::Free);
             }
             Role::Boundary => {
@@ -903,7 +921,7 @@ fn initial_phi(
     roles: &[Role],
     target_tris: &[[u32; 3]],
     target_pos: &[[f64; 3]],
-) -> Result<Vec<u32>, RegisterError> {
+) -> Result<(Vec<u32>, Vec<Option<(u32, u8, [f64; 3])>>), RegisterError> {
     let ht = &cut_t.mesh;
     // original target face → trimmed (= cut) face; trimmed target vertex → its first cut copy
     let nf0 = trim_t.faces.iter().map(|f| f.idx() + 1).max().unwrap_or(0).max(trim_t.removed_faces.iter().map(|f| f.idx() + 1).max().unwrap_or(0));
@@ -932,6 +950,7 @@ fn initial_phi(
         b
     };
     let mut phi = Vec::with_capacity(cut_s.mesh.n_vertices());
+    let mut point = vec![None; cut_s.mesh.n_vertices()];
     for (c, role) in roles.iter().enumerate() {
         if let Role::Landmark { h, s } = *role {
             phi.push(if s < 0.5 { ht.tail(h).0 } else { ht.head(h).0 });
@@ -946,7 +965,9 @@ fn initial_phi(
                 let mut order = [0usize, 1, 2];
                 order.sort_by(|&a, &b2| b[b2].total_cmp(&b[a]));
                 let best = if want_boundary { order.iter().copied().find(|&k| t_original_boundary[tri[k] as usize]) } else { None };
-                tri[best.unwrap_or(order[0])]
+                let k = best.unwrap_or(order[0]);
+                point[c] = Some((f as u32, k as u8, b));
+                tri[k]
             }
             None => {
                 // an ear face of the target: its kept corner of largest weight (never a
@@ -969,5 +990,5 @@ fn initial_phi(
         };
         phi.push(pick);
     }
-    Ok(phi)
+    Ok((phi, point))
 }
