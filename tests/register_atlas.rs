@@ -235,3 +235,49 @@ fn fast_transitions_are_the_256_bit_ones_bit_for_bit_with_planted_defects_caught
     }
     drop(cut);
 }
+
+/// `TargetAtlas::face_in_corner_chart` (the landmarked diffusion's start: the Euclidean image
+/// point is placed in the face's corners in the chart of one corner): for every face and each
+/// of its corners, that corner sits at the origin, the three corners are the face's hyperbolic
+/// side lengths apart (side `k` from corner `k` to `k + 1`), counter-clockwise, and the face in
+/// the chart of corner `j` is the face in the chart of corner 0 moved by the transitions (the
+/// same triangle up to an isometry: equal sides). Planted: one transition replaced by its
+/// inverse moves a corner off its side length.
+#[test]
+fn faces_in_corner_charts_have_their_side_lengths() {
+    let (cut, u) = cut_face();
+    let (layout, group) = (u.layout.as_ref().unwrap(), u.group.as_ref().unwrap());
+    let charts = Charts::new(layout, group).unwrap();
+    let atlas = TargetAtlas::from_charts(&charts).unwrap();
+    let mesh = &cut.mesh;
+    let lengths = u.ricci.lengths.as_slice();
+    let (mut origin_err, mut side_err) = (0.0f64, 0.0f64);
+    let mut clockwise = 0usize;
+    for f in 0..mesh.n_faces() {
+        let e = mesh.face_edges(FaceId(f as u32));
+        for j in 0..3 {
+            let z = atlas.face_in_corner_chart(mesh, f, j);
+            origin_err = origin_err.max(z[j].abs());
+            for k in 0..3 {
+                side_err = side_err.max((distance(z[k], z[(k + 1) % 3]) - lengths[e[k].idx()]).abs() / lengths[e[k].idx()].max(1e-3));
+            }
+            let k = z.map(conformal::hyperbolic::poincare::to_klein);
+            let area2 = (k[1].re - k[0].re) * (k[2].im - k[0].im) - (k[1].im - k[0].im) * (k[2].re - k[0].re);
+            if !(area2 > 0.0) {
+                clockwise += 1;
+            }
+        }
+    }
+    eprintln!("faces in corner charts: |corner| {origin_err:.3e}, relative side error {side_err:.3e}, clockwise {clockwise}");
+    assert!(origin_err < 1e-12, "corner off the origin by {origin_err:e}");
+    assert!(side_err < 1e-9, "side lengths off by {side_err:e} (relative)");
+    assert_eq!(clockwise, 0);
+    // planted: corner 1's chart reached through the inverse of half-edge 0's transition
+    let f = (0..mesh.n_faces()).find(|&f| lengths[mesh.face_edges(FaceId(f as u32))[0].idx()] > 1e-2).unwrap();
+    let h0 = atlas.halfedge_transition(mesh.face_halfedge(FaceId(f as u32), 0));
+    let wrong = h0.inverse().apply_c64(C64::ZERO);
+    let z = atlas.face_in_corner_chart(mesh, f, 0);
+    let l = lengths[mesh.face_edges(FaceId(f as u32))[0].idx()];
+    assert!((distance(z[0], z[1]) - l).abs() < 1e-9 * l.max(1.0));
+    assert!((distance(wrong, z[1]) - 0.0).abs() > 1e-3 * l, "planted: the inverse transition must land elsewhere");
+}
