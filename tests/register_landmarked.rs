@@ -66,6 +66,13 @@ fn assert_certified(pair: &LandmarkedPair, h: &Registration, e: &Registration) {
 fn landmarked_pair_is_certified_with_the_euclidean_baseline_beside() {
     let (pair, h, e) = run_both(&PairParams::default());
     assert_certified(&pair, &h, &e);
+    // the tied diffusion's symbolic analysis was built from the source cut beside the flows
+    // and served (its tie map was the diffusion's); with fixed landmarks there are no ties and
+    // none is built
+    assert_eq!(measure(&h, "diffusion_prepared_analysis"), 1.0);
+    let fixed = RegisterParams { policy: CheckPolicy::Lenient, landmark_mode: conformal::registration::LandmarkMode::Fixed, ..params(&pair, Method::Hyperbolic) };
+    let hf = register(&pair.source, &pair.target, &fixed).unwrap();
+    assert_eq!(measure(&hf, "diffusion_prepared_analysis"), 0.0);
 }
 
 #[test]

@@ -106,6 +106,8 @@ use super::harmonic::{
     evaluate_map, project_to_axis, push_evaluation, LandmarkLine, Slide,
 };
 use super::map::SurfaceMap;
+use super::newton::{tied_analysis_with_pattern, NewtonPattern};
+use crate::linalg::SparseCholesky;
 use super::register::{LandmarkMode, Method, RegisterError, RegisterParams, Registration};
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::{FixedPoints, Mobius, Point, C64};
@@ -171,6 +173,28 @@ struct Side {
     rest: Rest,
     /// Seconds for ears, landmarks, connectivity and cut.
     t_trim: f64,
+    /// The source's tied diffusion analysis ([`tied_analysis_with_pattern`] of
+    /// [`expected_ties`]), built beside its metric (`None` on the target and with fixed
+    /// landmarks; an error is left to the diffusion, which then analyses its own pattern).
+    tied: Option<(SparseCholesky, NewtonPattern)>,
+}
+
+/// The tie map the sliding diffusion will use on the source cut `cut` if every slit landmark
+/// with at least 3 vertices gets a [`LandmarkLine`] (the usual case: the diffusion compares the
+/// patterns and ignores a prepared analysis that does not match): each interior landmark
+/// vertex's right copy onto its left copy, every other vertex onto itself.
+fn expected_ties(cut: &LandmarkCut) -> Vec<usize> {
+    let mut master: Vec<usize> = (0..cut.mesh.n_vertices()).collect();
+    for ss in &cut.landmarks {
+        let nv = ss.left_vertices.len();
+        if !matches!(ss.kind, crate::topology::landmarks::LandmarkKind::Slit) || nv < 3 || ss.right_vertices.len() != nv {
+            continue;
+        }
+        for at in 1..nv - 1 {
+            master[ss.right_vertices[at].idx()] = ss.left_vertices[at].idx();
+        }
+    }
+    master
 }
 
 /// Steps 1–2 of the module doc for one surface (`which`: "source" or "target"): ears trimmed,
@@ -183,6 +207,7 @@ fn prepare_side(
     order: &(dyn Fn(Vec<Landmark>) -> Vec<Landmark> + Sync),
     which: &'static str,
     hp: &HyperbolicMetricParams,
+    tie: bool,
 ) -> Result<Side, (u8, RegisterError)> {
     let st = |s: &'static str, t: &'static str| if which == "source" { s } else { t };
     let t = Instant::now();
@@ -191,7 +216,8 @@ fn prepare_side(
     let h0 = HalfEdgeMesh::new(&trim.mesh).map_err(|e| (STEP_CONNECTIVITY, RegisterError::stage(st("source connectivity", "target connectivity"), e)))?;
     let cut = cut_along_landmarks(&h0, &lm).map_err(|e| (STEP_CUT, RegisterError::stage(st("cut source", "cut target"), e)))?;
     let t_trim = t.elapsed().as_secs_f64();
-    let rest = (|| {
+    let (rest, tied) = rayon::join(
+        || {
         let t = Instant::now();
         let l0 = EdgeLengths::from_positions(&h0, trim.mesh.positions()).map_err(|e| (STEP_LENGTHS, RegisterError::stage(st("source lengths", "target lengths"), e)))?;
         let tl = t.elapsed().as_secs_f64();
@@ -199,8 +225,11 @@ fn prepare_side(
         let metric = hyperbolic_metric(&cut, &l0, hp)
             .map_err(|e| (STEP_METRIC, RegisterError::stage(st("hyperbolic metric of the cut source", "hyperbolic metric of the cut target"), e)))?;
         Ok((l0, metric, tl, t.elapsed().as_secs_f64()))
-    })();
-    Ok(Side { trim, lm, h0, cut, rest, t_trim })
+        },
+        // (connectivity only: beside the flow, so the serial diffusion does not wait for it)
+        || tie.then(|| tied_analysis_with_pattern(&cut.mesh, &expected_ties(&cut)).ok()).flatten(),
+    );
+    Ok(Side { trim, lm, h0, cut, rest, t_trim, tied })
 }
 
 /// Both sides' results, or the error of the earlier failed step (the source's on a tie), as
@@ -256,7 +285,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             // the target's one-ring chart atlas (step 3) depends on the target alone: built
             // here, beside the source's metric (a failure is left to step 3, which builds it
             // again and reports it in the sequential order)
-            let side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp);
+            let side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp, false);
             let t = Instant::now();
             let atlas = side.as_ref().ok().and_then(|s| s.rest.as_ref().ok()).and_then(|(_, (ut, _), _, _)| {
                 let charts = Charts::new(ut.layout.as_ref()?, ut.group.as_ref()?).ok()?;
@@ -267,7 +296,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         },
         || {
             rayon::join(
-                || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp_s),
+                || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp_s, params.landmark_mode == LandmarkMode::Sliding),
                 || {
                     // the baseline's map, flips and checks without its area / angle distortion
                     // measurements (`--method euclidean` reports those)
@@ -298,8 +327,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_t.original_boundaries.len()
         )));
     }
-    let Side { trim: trim_s, lm: lm_s, h0: hs0, cut: cut_s, rest: rest_s, t_trim: tc_s } = side_s;
-    let Side { trim: trim_t, lm: lm_t, h0: ht0, cut: cut_t, rest: rest_t, t_trim: tc_t } = side_t;
+    let Side { trim: trim_s, lm: lm_s, h0: hs0, cut: cut_s, rest: rest_s, t_trim: tc_s, tied } = side_s;
+    let Side { trim: trim_t, lm: lm_t, h0: ht0, cut: cut_t, rest: rest_t, t_trim: tc_t, .. } = side_t;
     let (rest_s, rest_t) = first_failed_step(rest_s, rest_t)?;
     let (ls0, (us, rep_s), tl_s, ts_s) = rest_s;
     let (lt0, (ut, rep_t), tl_t, tt_s) = rest_t;
@@ -481,9 +510,18 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         LandmarkMode::UntiedPlanted => slide.iter().map(|s| if let Slide::Landmark { axis, .. } = *s { Slide::Axis(axis) } else { *s }).collect(),
         _ => slide.clone(),
     };
-    let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, None, None)?;
+    let (tied_analysis, tied_pattern) = match tied {
+        Some((c, p)) => (Some(c), Some(p)),
+        None => (None, None),
+    };
+    let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, tied_analysis, tied_pattern)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
     d.push_timings(&mut report);
+    report.measure(
+        "diffusion_prepared_analysis",
+        if d.prepared_analysis { 1.0 } else { 0.0 },
+        "1 when the tied Newton pattern's symbolic analysis built from the source cut beside the flows served the diffusion (its tie map was the diffusion's), 0 when the diffusion analysed its own",
+    );
     {
         // the conditioning of the edge terms: the largest (det-normalised) holonomy entry and
         // the largest hyperbolic gap between the plain and the compensated application at the

@@ -29,7 +29,7 @@ use super::slide::{landmark_tangent, sigma_derivative};
 use std::time::Instant;
 
 mod system;
-pub(super) use system::{newton_analysis_with_pattern, newton_matrix, Incidence, NewtonPattern};
+pub(super) use system::{newton_analysis_with_pattern, newton_matrix, tied_analysis_with_pattern, Incidence, NewtonPattern};
 use system::{assemble_rhs, assemble_system, edge_term};
 
 /// `(z − a)/(1 − ā z)`.
@@ -325,6 +325,8 @@ pub(super) struct Diffusion {
     pub(super) unresolved_steps: usize,
     /// How the last sweep ended when no step decreased E (the resolution test), if so.
     pub(super) stop: Option<String>,
+    /// Whether a given symbolic analysis served (its pattern was this diffusion's).
+    pub(super) prepared_analysis: bool,
 }
 
 impl Diffusion {
@@ -430,7 +432,6 @@ pub(super) fn diffuse_tied(
     let n = f0.len();
     let mut f = f0;
     let master: Vec<usize> = if lines.is_empty() { Vec::new() } else { masters(constraints, lines) };
-    let (analysis, prepared) = if lines.is_empty() { (analysis, prepared) } else { (None, None) };
     let ends = |i: usize| if master.is_empty() { (edges[i].v, edges[i].w) } else { (master[edges[i].v], master[edges[i].w]) };
     // the pattern: prepared (closed pipeline), else built from the (master-mapped) end points
     // directly; every Newton matrix is filled into it (the triplet assembly's bits,
@@ -438,13 +439,15 @@ pub(super) fn diffuse_tied(
     // ([`SparseCholesky::factor_values`]: symmetric by construction). Without a pattern (an
     // index beyond u32) the matrices go through the triplets.
     let t_an = Instant::now();
-    let pattern: Option<NewtonPattern> = match prepared.filter(|p| p.serves(n, edges)) {
+    // a prepared pattern serves only these (master-mapped) ends; the analysis only its pattern
+    let pattern: Option<NewtonPattern> = match prepared.filter(|p| p.serves(n, ends, edges.len())) {
         Some(p) => Some(p),
         None => NewtonPattern::from_ends(n, ends, edges.len()),
     };
     let inc = Incidence::new(n, edges);
     // a given analysis serves only its own pattern
     let analysis = analysis.filter(|c| pattern.as_ref().is_none_or(|p| c.has_pattern(&p.col_ptr, &p.row_idx)));
+    let prepared_analysis = analysis.is_some();
     // the symbolic analysis (connectivity only) beside the first energy, flip count and
     // assembly (the first sweep never reuses a factorization)
     let mut diag = vec![[0.0; 3]; n];
@@ -497,6 +500,7 @@ pub(super) fn diffuse_tied(
         factorizations: 0,
         stop: None,
         unresolved_steps: 0,
+        prepared_analysis,
     };
     // the lengths at the current images when known (the first sweep's from the first energy)
     let mut rho_next: Option<Vec<f64>> = Some(rho0);

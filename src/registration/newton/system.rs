@@ -233,9 +233,10 @@ impl NewtonPattern {
         crate::linalg::sparse::csc_from_parts(2 * self.n, 2 * self.n, self.col_ptr.clone(), self.row_idx.clone(), val)
     }
 
-    /// Whether this pattern was built for `n` vertices and exactly these edges' end points.
-    pub(super) fn serves(&self, n: usize, edges: &[Edge]) -> bool {
-        self.n == n && self.ends.len() == edges.len() && self.ends.iter().zip(edges).all(|(&(v, w), e)| (v as usize, w as usize) == (e.v, e.w))
+    /// Whether this pattern was built for `n` vertices and exactly the end points `ends(i)`
+    /// of the `n_edges` edges.
+    pub(super) fn serves(&self, n: usize, ends: impl Fn(usize) -> (usize, usize), n_edges: usize) -> bool {
+        self.n == n && self.ends.len() == n_edges && self.ends.iter().enumerate().all(|(i, &(v, w))| (v as usize, w as usize) == ends(i))
     }
 
     /// The Newton matrix of `blocks`, `diag` (as [`newton_matrix`]); `None` when a value is
@@ -306,6 +307,27 @@ pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh) -
     // difference, so this one stays (and the custom-ordering API was removed again)
     let c = SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?;
     Ok((c, NewtonPattern::new(&a, n, |i| ends[i], ends.len())))
+}
+
+/// [`newton_analysis_with_pattern`] of the *tied* Newton matrix of the landmarked diffusion:
+/// the edges of `hs` in [`energy_edges`]' order with their end points mapped by `master` (a
+/// sliding landmark's right copy onto its left copy), the pattern built from the ends
+/// ([`NewtonPattern::from_ends`], as [`diffuse_tied`] builds it). It depends on the source
+/// cut alone, so the landmarked pipeline runs it beside the flows; [`diffuse_tied`] uses it
+/// only when its own master map gives exactly this pattern (else it analyses its own).
+pub(in crate::registration) fn tied_analysis_with_pattern(hs: &HalfEdgeMesh, master: &[usize]) -> Result<(SparseCholesky, NewtonPattern), RegisterError> {
+    let n = hs.n_vertices();
+    if master.len() != n || master.iter().any(|&m| m >= n) {
+        return Err(RegisterError::Unsupported { method: "hyperbolic", detail: format!("tie map of {} entries for {n} vertices", master.len()) });
+    }
+    let ends = |e: usize| {
+        let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
+        (master[v.idx()], master[w.idx()])
+    };
+    let p = NewtonPattern::from_ends(n, ends, hs.n_edges())
+        .ok_or_else(|| RegisterError::Unsupported { method: "hyperbolic", detail: "the tied Newton pattern does not fit u32 indices".into() })?;
+    let c = SparseCholesky::analyze(&p.matrix(vec![0.0; p.row_idx.len()])).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?;
+    Ok((c, p))
 }
 
 /// Per vertex its incident edges in edge order, with the side (`false`: the vertex is the
