@@ -427,16 +427,28 @@ impl TargetAtlas {
     /// at the origin up to rounding): the transitions along the face's half-edges from `j`,
     /// as [`TargetAtlas::locate_in_chart`] places its first face.
     pub fn face_in_corner_chart(&self, mesh: &HalfEdgeMesh, f: usize, j: usize) -> [C64; 3] {
-        let tr = |i: usize| self.transition[mesh.face_halfedge(FaceId(f as u32), i).idx()];
-        let mut a = Mobius::IDENTITY;
+        self.corner_charts(mesh, f, self.corner0_chart(mesh, f, j)).map(|m| m.apply_c64(C64::ZERO))
+    }
+
+    /// Face `f`'s corner-0 chart into the chart of its corner `j`: the transitions along its
+    /// half-edges `j → j+1 → … → 0` (the identity for `j = 0`).
+    fn corner0_chart(&self, mesh: &HalfEdgeMesh, f: usize, j: usize) -> Mobius {
+        let mut m = Mobius::IDENTITY;
         if j > 0 {
             for i in j..3 {
-                a = a.compose(&tr(i));
+                m = m.compose(&self.transition[mesh.face_halfedge(FaceId(f as u32), i).idx()]);
             }
         }
+        m
+    }
+
+    /// The charts of face `f`'s three corners moved by `a` (the chart of its corner 0 into the
+    /// chart at hand): `[a, a H′(h_0), a H′(h_0) H′(h_1)]`, each corner at its chart's origin.
+    fn corner_charts(&self, mesh: &HalfEdgeMesh, f: usize, a: Mobius) -> [Mobius; 3] {
+        let tr = |i: usize| self.transition[mesh.face_halfedge(FaceId(f as u32), i).idx()];
         let c1 = a.compose(&tr(0));
         let c2 = c1.compose(&tr(1));
-        [a, c1, c2].map(|m| m.apply_c64(C64::ZERO))
+        [a, c1, c2]
     }
 
     /// A target face containing the point `g` of chart `u`, with its corners in chart `u`
@@ -449,30 +461,16 @@ impl TargetAtlas {
     pub fn locate_in_chart(&self, mesh: &HalfEdgeMesh, u: u32, g: C64, max_steps: usize) -> Option<(usize, [C64; 3])> {
         use crate::exact::{orient2d, Sign};
         use crate::hyperbolic::poincare::to_klein;
-        let tr = |h: HalfedgeId| self.transition[h.idx()];
-        // chart of corner `j` of face `f` → chart of its corner 0: H′ along j → j+1 → … → 0
-        let to_corner0 = |f: usize, j: usize| -> Mobius {
-            let mut m = Mobius::IDENTITY;
-            for i in j..3 {
-                if j == 0 {
-                    break;
-                }
-                m = m.compose(&tr(mesh.face_halfedge(FaceId(f as u32), i)));
-            }
-            m
-        };
         let h0 = mesh.outgoing(VertexId(u)).find(|&h| mesh.face(h).is_some())?;
         let mut f = mesh.face(h0)?.idx();
         // A: chart of face f's corner 0 → chart u
-        let mut a = to_corner0(f, h0.idx() % 3);
+        let mut a = self.corner0_chart(mesh, f, h0.idx() % 3);
         let kq = {
             let q = to_klein(g);
             [q.re, q.im]
         };
         for _ in 0..max_steps {
-            let c1 = a.compose(&tr(mesh.face_halfedge(FaceId(f as u32), 0)));
-            let c2 = c1.compose(&tr(mesh.face_halfedge(FaceId(f as u32), 1)));
-            let cs = [a, c1, c2];
+            let cs = self.corner_charts(mesh, f, a);
             let z = cs.map(|m| m.apply_c64(C64::ZERO));
             let k = z.map(|w| {
                 let q = to_klein(w);
@@ -486,7 +484,7 @@ impl TargetAtlas {
                     let t = mesh.twin(mesh.face_halfedge(FaceId(f as u32), j));
                     let gf = mesh.face(t)?.idx();
                     // tail(t) is corner j+1 of f, corner t%3 of the next face
-                    let m = cs[(j + 1) % 3].compose(&to_corner0(gf, t.idx() % 3));
+                    let m = cs[(j + 1) % 3].compose(&self.corner0_chart(mesh, gf, t.idx() % 3));
                     a = su11_projection(&m).unwrap_or(m);
                     f = gf;
                 }

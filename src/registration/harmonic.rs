@@ -568,7 +568,7 @@ fn source_side(hs: &HalfEdgeMesh, src_pos: &[[f64; 3]], tgt_pos: &[[f64; 3]], us
             let kw = cot_weights(hs, &angles);
             Ok((init, generator_products, angles, areas, kw))
         },
-        || newton_analysis_with_pattern(hs),
+        || newton_analysis_with_pattern(hs, &[]),
     );
     let (init, generator_products, angles, areas, kw) = rest?;
     let (analysis, pattern) = analysis?;

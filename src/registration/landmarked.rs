@@ -106,7 +106,7 @@ use super::harmonic::{
     evaluate_map, project_to_axis, push_evaluation, LandmarkLine, Slide,
 };
 use super::map::SurfaceMap;
-use super::newton::{tied_analysis_with_pattern, NewtonPattern};
+use super::newton::{newton_analysis_with_pattern, NewtonPattern};
 use crate::linalg::SparseCholesky;
 use super::register::{LandmarkMode, Method, RegisterError, RegisterParams, Registration};
 use crate::hyperbolic::poincare::{distance, to_klein};
@@ -173,10 +173,10 @@ struct Side {
     rest: Rest,
     /// Seconds for ears, landmarks, connectivity and cut.
     t_trim: f64,
-    /// The source's tied diffusion analysis ([`tied_analysis_with_pattern`] of
-    /// [`expected_ties`]), built beside its metric (`None` on the target and with fixed
+    /// The source's tied diffusion analysis and pattern ([`newton_analysis_with_pattern`]
+    /// of [`expected_ties`]), built beside its metric (`None` on the target and with fixed
     /// landmarks; an error is left to the diffusion, which then analyses its own pattern).
-    tied: Option<(SparseCholesky, NewtonPattern)>,
+    tied: Option<(SparseCholesky, Option<NewtonPattern>)>,
 }
 
 /// The tie map the sliding diffusion will use on the source cut `cut` if every slit landmark
@@ -227,7 +227,7 @@ fn prepare_side(
         Ok((l0, metric, tl, t.elapsed().as_secs_f64()))
         },
         // (connectivity only: beside the flow, so the serial diffusion does not wait for it)
-        || tie.then(|| tied_analysis_with_pattern(&cut.mesh, &expected_ties(&cut)).ok()).flatten(),
+        || tie.then(|| newton_analysis_with_pattern(&cut.mesh, &expected_ties(&cut)).ok()).flatten(),
     );
     Ok(Side { trim, lm, h0, cut, rest, t_trim, tied })
 }
@@ -511,7 +511,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         _ => slide.clone(),
     };
     let (tied_analysis, tied_pattern) = match tied {
-        Some((c, p)) => (Some(c), Some(p)),
+        Some((c, p)) => (Some(c), p),
         None => (None, None),
     };
     let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, tied_analysis, tied_pattern)?;

@@ -29,7 +29,7 @@ use super::slide::{landmark_tangent, sigma_derivative};
 use std::time::Instant;
 
 mod system;
-pub(super) use system::{newton_analysis_with_pattern, newton_matrix, tied_analysis_with_pattern, Incidence, NewtonPattern};
+pub(super) use system::{analyze_newton_pattern, newton_analysis_with_pattern, newton_matrix, Incidence, NewtonPattern};
 use system::{assemble_rhs, assemble_system, edge_term};
 
 /// `(z − a)/(1 − ā z)`.
@@ -455,14 +455,10 @@ pub(super) fn diffuse_tied(
     let mut rhs = vec![0.0; 2 * n];
     let (chol, ((e0, rho0), flips0, first)) = rayon::join(
         || -> Result<SparseCholesky, RegisterError> {
-            if let Some(c) = analysis {
-                return Ok(c);
+            match analysis {
+                Some(c) => Ok(c),
+                None => analyze_newton_pattern(pattern.as_ref(), n, ends, edges.len()),
             }
-            let a = match pattern.as_ref() {
-                Some(p) => p.matrix(vec![0.0; p.row_idx.len()]),
-                None => newton_matrix(n, ends, &vec![[0.0; 4]; edges.len()], &vec![[1.0, 0.0, 1.0]; n])?,
-            };
-            SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
         },
         || {
             let first = if max_sweeps > 0 {

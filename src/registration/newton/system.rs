@@ -127,6 +127,9 @@ pub(in crate::registration) struct NewtonPattern {
 }
 
 impl NewtonPattern {
+    /// The pattern read off the triplet matrix `a` (the reference [`NewtonPattern::from_ends`]
+    /// is tested against).
+    #[cfg(test)]
     pub(super) fn new(a: &faer::sparse::SparseColMat<usize, f64>, n: usize, ends: impl Fn(usize) -> (usize, usize), n_edges: usize) -> Option<NewtonPattern> {
         let (col_ptr, row_idx, _) = crate::linalg::sparse::compressed_parts(a);
         let nnz = row_idx.len();
@@ -154,7 +157,7 @@ impl NewtonPattern {
         Some(NewtonPattern { n, ends, col_ptr, row_idx, pos, first })
     }
 
-    /// The same pattern as [`NewtonPattern::new`] of [`newton_matrix`]`(n, ends, ..)`, built
+    /// The same pattern as the test reference `NewtonPattern::new` of [`newton_matrix`]`(n, ends, ..)`, built
     /// from the end points directly: per vertex `a` the sorted set of `a` and the other ends of
     /// its edges gives the rows `2b, 2b + 1` of the columns `2a, 2a + 1` (no sort of the
     /// triplets, no matrix). `None` if an index does not fit the stored `u32` positions.
@@ -283,51 +286,53 @@ impl NewtonPattern {
     }
 }
 
-/// The symbolic analysis (ordering, elimination tree) of the diffusion's Newton matrix on the
-/// edges of `hs` in [`energy_edges`]' order: it depends on the connectivity only, so the
-/// closed pipeline runs it beside the target's uniformization. The values used are a
-/// placeholder (identity diagonal, zero blocks); [`diffuse_tied`] factors the real ones.
-///
-/// Also returns the compressed pattern of the same matrix with its value positions (`None` if
-/// it could not be indexed), so that [`diffuse_prepared`] fills even its first Newton matrix
-/// into it instead of sorting the triplets (the same bits: the fill is the triplet
-/// assembly's, `pattern_fill_matches_the_triplet_assembly`).
-pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh) -> Result<(SparseCholesky, Option<NewtonPattern>), RegisterError> {
-    let n = hs.n_vertices();
-    let ends: Vec<(usize, usize)> = (0..hs.n_edges())
-        .map(|e| {
-            let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
-            (v.idx(), w.idx())
-        })
-        .collect();
-    let a = newton_matrix(n, |i| ends[i], &vec![[0.0; 4]; ends.len()], &vec![[1.0, 0.0, 1.0]; n])?;
-    // AMD of the full 2n pattern. AMD of the vertex graph blown up to 2×2 blocks was tried:
-    // slower at 144k in one alternating A/B command under load (diffusion 5.4–5.9 s vs
-    // 4.5–4.8 s), faster in single quiet runs (5.0 vs 5.8 s), equal at 36k — no consistent
-    // difference, so this one stays (and the custom-ordering API was removed again)
-    let c = SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?;
-    Ok((c, NewtonPattern::new(&a, n, |i| ends[i], ends.len())))
+/// The symbolic analysis (ordering, elimination tree) of the Newton matrix on the edges with
+/// end points `ends(i)`: of `pattern` when there is one, else of the triplet matrix. Values
+/// are a placeholder (zero blocks; the triplet matrix gets an identity diagonal); the
+/// factorizations fill in the real ones. AMD of the full 2n pattern. AMD of the vertex graph
+/// blown up to 2×2 blocks was tried: slower at 144k in one alternating A/B command under load
+/// (diffusion 5.4–5.9 s vs 4.5–4.8 s), faster in single quiet runs (5.0 vs 5.8 s), equal at
+/// 36k — no consistent difference, so this one stays (and the custom-ordering API was removed
+/// again).
+pub(in crate::registration) fn analyze_newton_pattern(
+    pattern: Option<&NewtonPattern>,
+    n: usize,
+    ends: impl Fn(usize) -> (usize, usize),
+    n_edges: usize,
+) -> Result<SparseCholesky, RegisterError> {
+    let a = match pattern {
+        Some(p) => p.matrix(vec![0.0; p.row_idx.len()]),
+        None => newton_matrix(n, ends, &vec![[0.0; 4]; n_edges], &vec![[1.0, 0.0, 1.0]; n])?,
+    };
+    SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
 }
 
-/// [`newton_analysis_with_pattern`] of the *tied* Newton matrix of the landmarked diffusion:
-/// the edges of `hs` in [`energy_edges`]' order with their end points mapped by `master` (a
-/// sliding landmark's right copy onto its left copy), the pattern built from the ends
-/// ([`NewtonPattern::from_ends`], as [`diffuse_tied`] builds it). It depends on the source
-/// cut alone, so the landmarked pipeline runs it beside the flows; [`diffuse_tied`] uses it
-/// only when its own master map gives exactly this pattern (else it analyses its own).
-pub(in crate::registration) fn tied_analysis_with_pattern(hs: &HalfEdgeMesh, master: &[usize]) -> Result<(SparseCholesky, NewtonPattern), RegisterError> {
+/// The symbolic analysis of the diffusion's Newton matrix on the edges of `hs` in
+/// [`energy_edges`]' order, their end points mapped by `master` (empty: the identity; the
+/// landmarked diffusion ties a sliding landmark's right copy onto its left copy,
+/// [`super::masters`]), and its compressed pattern with the value positions
+/// ([`NewtonPattern::from_ends`], `None` if it could not be indexed). It depends on the
+/// connectivity only, so the closed pipeline runs it beside the target's uniformization and
+/// the landmarked one beside the source's flow; [`diffuse_tied`] uses a prepared pattern and
+/// analysis only when they are its own (same end points), and fills even its first Newton
+/// matrix into the pattern instead of sorting the triplets (the same bits: the fill is the
+/// triplet assembly's, `pattern_fill_matches_the_triplet_assembly`; the pattern the triplet
+/// matrix's, `pattern_from_ends_matches_the_triplet_pattern`).
+pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh, master: &[usize]) -> Result<(SparseCholesky, Option<NewtonPattern>), RegisterError> {
     let n = hs.n_vertices();
-    if master.len() != n || master.iter().any(|&m| m >= n) {
+    if !master.is_empty() && (master.len() != n || master.iter().any(|&m| m >= n)) {
         return Err(RegisterError::Unsupported { method: "hyperbolic", detail: format!("tie map of {} entries for {n} vertices", master.len()) });
     }
     let ends = |e: usize| {
         let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
-        (master[v.idx()], master[w.idx()])
+        if master.is_empty() {
+            (v.idx(), w.idx())
+        } else {
+            (master[v.idx()], master[w.idx()])
+        }
     };
-    let p = NewtonPattern::from_ends(n, ends, hs.n_edges())
-        .ok_or_else(|| RegisterError::Unsupported { method: "hyperbolic", detail: "the tied Newton pattern does not fit u32 indices".into() })?;
-    let c = SparseCholesky::analyze(&p.matrix(vec![0.0; p.row_idx.len()])).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))?;
-    Ok((c, p))
+    let p = NewtonPattern::from_ends(n, ends, hs.n_edges());
+    Ok((analyze_newton_pattern(p.as_ref(), n, ends, hs.n_edges())?, p))
 }
 
 /// Per vertex its incident edges in edge order, with the side (`false`: the vertex is the
