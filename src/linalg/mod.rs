@@ -17,11 +17,13 @@ use thiserror::Error;
 
 pub mod sparse;
 pub mod cholesky;
+pub mod hermitian;
 pub mod dirichlet;
 pub mod neumann;
 pub mod eigen;
 
 pub use cholesky::{SolveOptions, SparseCholesky, SparseLu};
+pub use hermitian::HermitianCholesky;
 pub use dirichlet::{dirichlet_solve, dirichlet_solve_many, dirichlet_solve_masked, DirichletSolver, SolverKind};
 pub use neumann::{neumann_solve, neumann_solve_with, NeumannOptions, NeumannSolution, NeumannSolver};
 pub use sparse::{check_symmetric, matvec, residual_norm, Triplets};

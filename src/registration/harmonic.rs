@@ -544,8 +544,9 @@ struct SourceSide {
     angles: Vec<[f64; 3]>,
     areas: Vec<f64>,
     kw: Vec<f64>,
-    /// The symbolic analysis of the diffusion's Newton matrix (pattern: the source's edges).
-    analysis: crate::linalg::SparseCholesky,
+    /// The symbolic analysis of the diffusion's Newton matrix (pattern: the source's edges;
+    /// of its complex-linear part, the preconditioner of the diffusion's solves).
+    analysis: super::newton::NewtonAnalysis,
     /// That matrix's compressed pattern with its value positions (the diffusion fills its
     /// first matrix into it).
     pattern: Option<super::newton::NewtonPattern>,
@@ -568,7 +569,7 @@ fn source_side(hs: &HalfEdgeMesh, src_pos: &[[f64; 3]], tgt_pos: &[[f64; 3]], us
             let kw = cot_weights(hs, &angles);
             Ok((init, generator_products, angles, areas, kw))
         },
-        || newton_analysis_with_pattern(hs, &[]),
+        || complex_newton_with_pattern(hs),
     );
     let (init, generator_products, angles, areas, kw) = rest?;
     let (analysis, pattern) = analysis?;

@@ -511,7 +511,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         _ => slide.clone(),
     };
     let (tied_analysis, tied_pattern) = match tied {
-        Some((c, p)) => (Some(c), p),
+        Some((c, p)) => (Some(super::newton::NewtonAnalysis::Real(c)), p),
         None => (None, None),
     };
     let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, tied_analysis, tied_pattern)?;

@@ -28,8 +28,9 @@ pub(super) use super::slide::{axis_tangent, constrain_rhs, constrain_system, mas
 use super::slide::{landmark_tangent, sigma_derivative};
 use std::time::Instant;
 
+mod pcg;
 mod system;
-pub(super) use system::{analyze_newton_pattern, newton_analysis_with_pattern, newton_matrix, Incidence, NewtonPattern};
+pub(super) use system::{analyze_newton_pattern, complex_newton_with_pattern, newton_analysis_with_pattern, newton_matrix, Incidence, NewtonPattern};
 use system::{assemble_rhs, assemble_system, edge_term};
 
 /// `(z − a)/(1 − ā z)`.
@@ -271,12 +272,23 @@ pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f6
         )
         .because("the diffusion must reach the displacement tolerance within max_sweeps (a last Newton step that no line-search step can decrease E with converges only if every vertex's step is below the tolerance or the f64 resolution 1e3 ε/δ of its image)"),
     );
+    if !d.pcg_iterations.is_empty() {
+        report.measure(
+            "diffusion_pcg_iterations",
+            d.pcg_iterations.iter().copied().max().unwrap_or(0) as f64,
+            format!(
+                "largest number of conjugate-gradient iterations of a Newton solve preconditioned with the complex-linear factor (per solve {:?}; to relative residual {:e}, else the real factorization)",
+                d.pcg_iterations,
+                pcg::PCG_TOLERANCE
+            ),
+        );
+    }
     report.measure(
         "sweeps",
         d.sweeps as f64,
         format!(
-            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift; {} full step(s) taken untested (model change below the rounding of the edge-by-edge energy change)",
-            d.displacement, d.step, d.flips, d.factorizations, d.shifts, d.unresolved_steps
+            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift; {} full step(s) taken untested (model change below the rounding of the edge-by-edge energy change); conjugate-gradient iterations per preconditioned solve {:?}",
+            d.displacement, d.step, d.flips, d.factorizations, d.shifts, d.unresolved_steps, d.pcg_iterations
         ),
     );
 }
@@ -299,6 +311,14 @@ fn step_resolution_ratio(f: &[C64], delta: &[C64], tol: f64) -> (f64, usize) {
         }
     }
     worst
+}
+
+/// A symbolic analysis prepared for a diffusion ([`diffuse_tied`] uses it only if it was built
+/// for its pattern): of the real `2n × 2n` Newton matrix, or of its complex-linear part
+/// ([`pcg`], a diffusion without constraints).
+pub(in crate::registration) enum NewtonAnalysis {
+    Real(SparseCholesky),
+    Complex(pcg::ComplexNewton),
 }
 
 /// Outcome of the Gauss–Newton diffusion.
@@ -327,6 +347,8 @@ pub(super) struct Diffusion {
     pub(super) stop: Option<String>,
     /// Whether a given symbolic analysis served (its pattern was this diffusion's).
     pub(super) prepared_analysis: bool,
+    /// Per solve by preconditioned conjugate gradients ([`pcg`]), its iterations.
+    pub(super) pcg_iterations: Vec<usize>,
 }
 
 impl Diffusion {
@@ -405,7 +427,7 @@ pub(super) fn diffuse_prepared(
     tol: f64,
     max_sweeps: usize,
     constraints: &[Slide],
-    analysis: Option<SparseCholesky>,
+    analysis: Option<NewtonAnalysis>,
     prepared: Option<NewtonPattern>,
 ) -> Result<Diffusion, RegisterError> {
     diffuse_tied(src, tr, edges, f0, tol, max_sweeps, constraints, &mut [], analysis, prepared)
@@ -426,7 +448,7 @@ pub(super) fn diffuse_tied(
     max_sweeps: usize,
     constraints: &[Slide],
     lines: &mut [LandmarkLine],
-    analysis: Option<SparseCholesky>,
+    analysis: Option<NewtonAnalysis>,
     prepared: Option<NewtonPattern>,
 ) -> Result<Diffusion, RegisterError> {
     let n = f0.len();
@@ -445,19 +467,35 @@ pub(super) fn diffuse_tied(
         None => NewtonPattern::from_ends(n, ends, edges.len()),
     };
     let inc = Incidence::new(n, edges);
-    // a given analysis serves only its own pattern
-    let analysis = analysis.filter(|c| pattern.as_ref().is_none_or(|p| c.has_pattern(&p.col_ptr, &p.row_idx)));
-    let prepared_analysis = analysis.is_some();
+    // without constraints (the closed pipeline) the systems are solved by conjugate gradients
+    // preconditioned with their complex-linear part ([`pcg`]); the real factorization serves
+    // only a sweep where that fails (analysed then)
+    let complex = constraints.is_empty() && lines.is_empty();
+    // a given analysis serves only its own pattern (the complex one: a closed diffusion's)
+    let (analysis, cx_given) = match analysis {
+        Some(NewtonAnalysis::Real(c)) => (Some(c).filter(|c| pattern.as_ref().is_none_or(|p| c.has_pattern(&p.col_ptr, &p.row_idx))), None),
+        Some(NewtonAnalysis::Complex(c)) => (None, Some(c).filter(|c| complex && pattern.as_ref().is_some_and(|p| c.serves(p)))),
+        None => (None, None),
+    };
+    let prepared_analysis = analysis.is_some() || cx_given.is_some();
     // the symbolic analysis (connectivity only) beside the first energy, flip count and
     // assembly (the first sweep never reuses a factorization)
     let mut diag = vec![[0.0; 3]; n];
     let mut vals = vec![[0.0; 4]; edges.len()];
     let mut rhs = vec![0.0; 2 * n];
-    let (chol, ((e0, rho0), flips0, first)) = rayon::join(
-        || -> Result<SparseCholesky, RegisterError> {
+    let (solvers, ((e0, rho0), flips0, first)) = rayon::join(
+        || -> Result<(Option<SparseCholesky>, Option<pcg::ComplexNewton>), RegisterError> {
+            if let Some(c) = cx_given {
+                return Ok((analysis, Some(c)));
+            }
+            if complex {
+                if let Some(Ok(c)) = pattern.as_ref().and_then(pcg::ComplexNewton::new) {
+                    return Ok((analysis, Some(c)));
+                }
+            }
             match analysis {
-                Some(c) => Ok(c),
-                None => analyze_newton_pattern(pattern.as_ref(), n, ends, edges.len()),
+                Some(c) => Ok((Some(c), None)),
+                None => analyze_newton_pattern(pattern.as_ref(), n, ends, edges.len()).map(|c| (Some(c), None)),
             }
         },
         || {
@@ -472,7 +510,9 @@ pub(super) fn diffuse_tied(
     );
     // the assembly's error first (as when it ran before the analysis)
     first?;
-    let mut chol = chol?;
+    let (mut chol_slot, mut cx) = solvers?;
+    // which factorization is current: the complex preconditioner's (`true`) or the real one's
+    let mut complex_current = false;
     // factor the Newton matrix of `blocks`, `diag`: Ok(Err(_)) when it is not positive definite
     let factor = |c: &mut SparseCholesky, blocks: &[[f64; 4]], diag: &[[f64; 3]]| -> Result<Result<(), crate::linalg::LinalgError>, RegisterError> {
         match pattern.as_ref().and_then(|p| p.fill_values(blocks, diag)) {
@@ -497,6 +537,7 @@ pub(super) fn diffuse_tied(
         stop: None,
         unresolved_steps: 0,
         prepared_analysis,
+        pcg_iterations: Vec::new(),
     };
     // the lengths at the current images when known (the first sweep's from the first energy)
     let mut rho_next: Option<Vec<f64>> = Some(rho0);
@@ -511,7 +552,8 @@ pub(super) fn diffuse_tied(
         // (a chord step from below 3e-2 was tried: conte69 10 curves 2 factorizations and 6
         // sweeps instead of 3 and 5, but at 20 curves the chord steps stalled — 6.5e-3, then
         // 4.5e-2 — and took 9 sweeps with 4 factorizations; so it stays at 1e-4)
-        let reuse = chol.is_factored() && out.step.last().is_some_and(|&t| t == 1.0) && out.displacement.last().is_some_and(|&d| d < 1e-4);
+        let factored = if complex_current { cx.as_ref().is_some_and(|c| c.is_factored()) } else { chol_slot.as_ref().is_some_and(|c| c.is_factored()) };
+        let reuse = factored && out.step.last().is_some_and(|&t| t == 1.0) && out.displacement.last().is_some_and(|&d| d < 1e-4);
         if sweep == 0 {
             // assembled beside the analysis
         } else if reuse {
@@ -523,13 +565,16 @@ pub(super) fn diffuse_tied(
         }
         out.secs[0] += ta.elapsed().as_secs_f64();
         let tf = Instant::now();
-        if !reuse {
-            out.factorizations += 1;
-            let c = &mut chol;
+        // the real factorization of the current (vals, diag), analysed on first use
+        let real_factor = |slot: &mut Option<SparseCholesky>, flips_pending: &mut bool, out: &mut Diffusion| -> Result<(), RegisterError> {
+            let c = match slot {
+                Some(c) => c,
+                None => slot.insert(analyze_newton_pattern(pattern.as_ref(), n, ends, edges.len())?),
+            };
             let (first_try, flips) = rayon::join(|| factor(c, &vals, &diag), || flips_pending.then(|| count_flips(src, tr, &f)));
             if let Some(k) = flips {
                 out.flips.push(k);
-                flips_pending = false;
+                *flips_pending = false;
             }
             if first_try?.is_err() {
                 // not positive definite (negative weights far from the minimum): Levenberg shift
@@ -553,6 +598,24 @@ pub(super) fn diffuse_tied(
                     ));
                 }
             }
+            Ok(())
+        };
+        if !reuse {
+            out.factorizations += 1;
+            complex_current = false;
+            if let Some(c) = cx.as_mut() {
+                if let Some(val) = pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag)) {
+                    let (done, flips) = rayon::join(|| c.factor(val), || flips_pending.then(|| count_flips(src, tr, &f)));
+                    if let Some(k) = flips {
+                        out.flips.push(k);
+                        flips_pending = false;
+                    }
+                    complex_current = done.is_ok();
+                }
+            }
+            if !complex_current {
+                real_factor(&mut chol_slot, &mut flips_pending, &mut out)?;
+            }
         }
         out.detail_secs[1] += tf.elapsed().as_secs_f64();
         if flips_pending {
@@ -562,8 +625,33 @@ pub(super) fn diffuse_tied(
             out.detail_secs[3] += tc.elapsed().as_secs_f64();
         }
         let ts = Instant::now();
-        let sol = chol.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?;
-        let mut delta: Vec<C64> = (0..n).map(|v| C64::new(sol.x[2 * v], sol.x[2 * v + 1])).collect();
+        let mut x = None;
+        if complex_current {
+            if let Some(c) = cx.as_ref() {
+                match c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: preconditioned solve", e))? {
+                    Some(s) => {
+                        out.pcg_iterations.push(s.iterations);
+                        x = Some(s.x);
+                    }
+                    None => {
+                        // not positive definite or too slow: the real factorization of the
+                        // same matrix (the last factored (vals, diag): a reused sweep did not
+                        // reassemble them)
+                        complex_current = false;
+                        out.factorizations += 1;
+                        real_factor(&mut chol_slot, &mut flips_pending, &mut out)?;
+                    }
+                }
+            }
+        }
+        let x = match x {
+            Some(x) => x,
+            None => {
+                let c = chol_slot.as_ref().ok_or_else(|| RegisterError::stage("diffusion: solve", crate::linalg::LinalgError::Solver("no factorization".into())))?;
+                c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: solve", e))?.x
+            }
+        };
+        let mut delta: Vec<C64> = (0..n).map(|v| C64::new(x[2 * v], x[2 * v + 1])).collect();
         // a reused factorization was projected with the tangents of an earlier sweep: project
         // the step on the current allowed directions (a fixed image stays, a sliding one moves
         // along its axis exactly)

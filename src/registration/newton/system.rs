@@ -335,6 +335,21 @@ pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh, m
     Ok((analyze_newton_pattern(p.as_ref(), n, ends, hs.n_edges())?, p))
 }
 
+/// The closed pipeline's [`newton_analysis_with_pattern`] (no ties): the symbolic analysis of
+/// the Newton matrix's complex-linear part ([`super::pcg`]) when its pattern could be indexed,
+/// else of the real matrix.
+pub(in crate::registration) fn complex_newton_with_pattern(hs: &HalfEdgeMesh) -> Result<(super::NewtonAnalysis, Option<NewtonPattern>), RegisterError> {
+    let ends = |e: usize| {
+        let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
+        (v.idx(), w.idx())
+    };
+    let p = NewtonPattern::from_ends(hs.n_vertices(), ends, hs.n_edges());
+    if let Some(Ok(c)) = p.as_ref().and_then(super::pcg::ComplexNewton::new) {
+        return Ok((super::NewtonAnalysis::Complex(c), p));
+    }
+    Ok((super::NewtonAnalysis::Real(analyze_newton_pattern(p.as_ref(), hs.n_vertices(), ends, hs.n_edges())?), p))
+}
+
 /// Per vertex its incident edges in edge order, with the side (`false`: the vertex is the
 /// edge's `v`, `true`: its `w`): the gather order of [`assemble_system`].
 pub(in crate::registration) struct Incidence {
