@@ -37,9 +37,12 @@
 //!    Gauss–Newton part alone (the connection Laplacian `|x − y|²`, tried first) converged
 //!    in 13 sweeps with clamped weights and not in 200 with the true ones: its lowest modes are
 //!    set by the curvature terms it leaves out. The `2n × 2n` real symmetric system is solved
-//!    with faer's sparse Cholesky ([`crate::linalg::SparseCholesky`]: symbolic analysis once,
-//!    numeric factorization per sweep; a matrix that does not factor gets a Levenberg shift,
-//!    counted in the report). The update `f(v) ← exp_{f(v)}(t δ_v)` takes the largest
+//!    by conjugate gradients preconditioned with the sparse Cholesky factor of its
+//!    complex-linear part (`newton::pcg`, [`crate::linalg::HermitianCholesky`]: the blocks are
+//!    complex multiplications up to O(ρ²) curvature terms; symbolic analysis once, numeric
+//!    factorization per sweep); where that part does not factor or the iterations do not
+//!    converge, with faer's real sparse Cholesky ([`crate::linalg::SparseCholesky`]; a matrix
+//!    that does not factor gets a Levenberg shift, counted in the report). The update `f(v) ← exp_{f(v)}(t δ_v)` takes the largest
 //!    `t ∈ {1, ½, ¼, …}` with `E` not increasing (so the energy is monotone by construction,
 //!    and checked). The sweeps stop when the largest geodesic displacement is below
 //!    `params.tolerance`.

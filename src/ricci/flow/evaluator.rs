@@ -94,6 +94,19 @@ pub(super) struct Evaluator<'a> {
     pub(super) row_idx: Vec<usize>,
     pub(super) val: Vec<f64>,
     pub(super) face_pos: Vec<[u32; 9]>,
+    /// Per face its terms of the last evaluation (buffer of [`Self::evaluate`]).
+    face_terms: Vec<FaceTerms>,
+}
+
+/// Elements per parallel task of [`Evaluator::evaluate`].
+const PAR_CHUNK: usize = 2048;
+
+/// One face's part of an evaluation.
+#[derive(Clone, Copy, Default)]
+struct FaceTerms {
+    ok: bool,
+    theta: [f64; 3],
+    jac: [[f64; 3]; 3],
 }
 
 impl<'a> Evaluator<'a> {
@@ -195,135 +208,145 @@ impl<'a> Evaluator<'a> {
             row_idx,
             val: vec![0.0; nnz],
             face_pos,
+            face_terms: Vec::new(),
         }
     }
 
     /// Lengths, angles and curvature at `u` (and the Hessian when `hessian`). On failure the
     /// buffers hold garbage and the failing elements are returned.
+    ///
+    /// The radii, the edge lengths and each face's angles and angle derivatives are computed
+    /// element by element in parallel (each a function of its own inputs only); the angle sums
+    /// (compensated) and the Hessian entries are then accumulated serially in face order, and
+    /// the failures are named in element order: the same bits and the same verdict as the
+    /// serial loops on any number of threads (`evaluation_is_the_same_on_any_thread_count`).
     pub(super) fn evaluate(&mut self, u: &[f64], hessian: bool) -> Result<(), Invalid> {
+        use rayon::prelude::*;
         let g = self.g;
         let mut bad = Invalid::default();
-        for (i, &ui) in u.iter().enumerate() {
-            match vertex_radius(g, ui) {
-                Some((r, s, c)) => {
-                    self.r[i] = r;
-                    self.sr[i] = s;
-                    self.cr[i] = c;
+        let vertex_ok = self
+            .r
+            .par_iter_mut()
+            .zip(self.sr.par_iter_mut())
+            .zip(self.cr.par_iter_mut())
+            .zip(u.par_iter())
+            .with_min_len(PAR_CHUNK)
+            .map(|(((r, sr), cr), &ui)| match vertex_radius(g, ui) {
+                Some((a, b, c)) => {
+                    (*r, *sr, *cr) = (a, b, c);
+                    true
                 }
-                None => {
+                None => false,
+            })
+            .fold(|| true, |a, b| a & b)
+            .reduce(|| true, |a, b| a & b);
+        if !vertex_ok {
+            for (i, &ui) in u.iter().enumerate() {
+                if vertex_radius(g, ui).is_none() {
                     bad.n_vertices += 1;
                     if bad.vertices.len() < MAX_NAMED {
                         bad.vertices.push(i);
                     }
                 }
             }
-        }
-        if bad.n_vertices > 0 {
             return Err(bad);
         }
-        for (e, &[a, b]) in self.edge_v.iter().enumerate() {
-            let (a, b) = (a as usize, b as usize);
-            match edge_length(g, self.r[a], self.r[b], self.sr[a], self.sr[b], self.eta[e]) {
-                Some((l, sl)) => {
-                    self.l[e] = l;
-                    self.sl[e] = sl;
-                    if hessian {
-                        let eta = self.eta[e];
-                        self.dl[e] = [self.dl_du(a, b, eta, l, sl), self.dl_du(b, a, eta, l, sl)];
+        {
+            let mut l = std::mem::take(&mut self.l);
+            let mut sl = std::mem::take(&mut self.sl);
+            let mut dl = std::mem::take(&mut self.dl);
+            let this = &*self;
+            let (r, sr, eta, edge_v) = (&this.r, &this.sr, this.eta, &this.edge_v);
+            let edges_ok = l
+                .par_iter_mut()
+                .zip(sl.par_iter_mut())
+                .zip(dl.par_iter_mut())
+                .enumerate()
+                .with_min_len(PAR_CHUNK)
+                .map(|(e, ((le, sle), dle))| {
+                    let [a, b] = edge_v[e];
+                    let (a, b) = (a as usize, b as usize);
+                    match edge_length(g, r[a], r[b], sr[a], sr[b], eta[e]) {
+                        Some((x, sx)) => {
+                            *le = x;
+                            *sle = sx;
+                            if hessian {
+                                *dle = [this.dl_du(a, b, eta[e], x, sx), this.dl_du(b, a, eta[e], x, sx)];
+                            }
+                            true
+                        }
+                        None => false,
+                    }
+                })
+                .fold(|| true, |a, b| a & b)
+                .reduce(|| true, |a, b| a & b);
+            self.l = l;
+            self.sl = sl;
+            self.dl = dl;
+            if !edges_ok {
+                for (e, &[a, b]) in self.edge_v.iter().enumerate() {
+                    let (a, b) = (a as usize, b as usize);
+                    if edge_length(g, self.r[a], self.r[b], self.sr[a], self.sr[b], self.eta[e]).is_none() {
+                        bad.reason = Some(format!(
+                            "edge {e} (vertices {a}-{b}) has no length for radii {}, {} and weight {}",
+                            self.r[a], self.r[b], self.eta[e]
+                        ));
+                        return Err(bad);
                     }
                 }
-                None => {
-                    bad.reason = Some(format!(
-                        "edge {e} (vertices {a}-{b}) has no length for radii {}, {} and weight {}",
-                        self.r[a], self.r[b], self.eta[e]
-                    ));
-                    return Err(bad);
-                }
             }
+        }
+        // per face: its angles and (with the Hessian) its symmetrized angle Jacobian
+        let mut terms = std::mem::take(&mut self.face_terms);
+        terms.resize(self.face_v.len(), FaceTerms::default());
+        {
+            let this = &*self;
+            terms.par_iter_mut().enumerate().with_min_len(PAR_CHUNK).for_each(|(f, out)| *out = this.face_terms(f, hessian));
         }
         self.angle_sum.iter_mut().for_each(|x| *x = 0.0);
         self.angle_lo.iter_mut().for_each(|x| *x = 0.0);
         if hessian {
             self.val.iter_mut().for_each(|x| *x = 0.0);
         }
-        for f in 0..self.face_v.len() {
-            let t = self.face_v[f];
-            let es = self.face_e[f];
-            let l = [self.l[es[0] as usize], self.l[es[1] as usize], self.l[es[2] as usize]];
-            let data = match check_lengths(g, l).and_then(|_| cosine_law::angle_data_unchecked(g, l, hessian)) {
-                Ok(d) => d,
-                Err(_) => {
-                    bad.n_faces += 1;
-                    if bad.faces.len() < MAX_NAMED {
-                        bad.faces.push(f);
-                    }
-                    if bad.n_faces <= MAX_STEP_FACES {
-                        bad.step_faces.push(f);
-                    } else {
-                        bad.step_faces.clear();
-                    }
-                    continue;
+        for (f, term) in terms.iter().enumerate() {
+            if !term.ok {
+                bad.n_faces += 1;
+                if bad.faces.len() < MAX_NAMED {
+                    bad.faces.push(f);
                 }
-            };
+                if bad.n_faces <= MAX_STEP_FACES {
+                    bad.step_faces.push(f);
+                } else {
+                    bad.step_faces.clear();
+                }
+                continue;
+            }
             if bad.n_faces > 0 {
                 // the evaluation fails: the remaining faces are only counted (same test, same
                 // flag), their angle sums and Hessian entries would be discarded
                 continue;
             }
+            let t = self.face_v[f];
             for k in 0..3 {
                 // TwoSum: the rounding of each addition is kept in angle_lo
                 let v = t[k] as usize;
-                let (a, b) = (self.angle_sum[v], data.theta[k]);
+                let (a, b) = (self.angle_sum[v], term.theta[k]);
                 let s = a + b;
                 let bb = s - a;
                 self.angle_lo[v] += (a - (s - bb)) + (b - bb);
                 self.angle_sum[v] = s;
             }
             if hessian {
-                let d = cosine_law::derivatives_from_data(&data);
-                // M[m][c] = ∂l_m/∂u_c for the edge m opposite corner m (zero for c = m).
-                let mut m = [[0.0f64; 3]; 3];
-                for k in 0..3 {
-                    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-                    let e = es[k] as usize;
-                    // the edge's derivatives in its own vertex order (the same evaluation of
-                    // `dl_du` the face would make)
-                    let [d0, d1] = self.dl[e];
-                    if t[a] == self.edge_v[e][0] {
-                        m[k][a] = d0;
-                        m[k][b] = d1;
-                    } else {
-                        m[k][a] = d1;
-                        m[k][b] = d0;
-                    }
-                }
-                let mut jac = [[0.0f64; 3]; 3];
-                for i in 0..3 {
-                    for c in 0..3 {
-                        jac[i][c] = d[i][0] * m[0][c] + d[i][1] * m[1][c] + d[i][2] * m[2][c];
-                    }
-                }
-                for i in 0..3 {
-                    for c in (i + 1)..3 {
-                        let s = 0.5 * (jac[i][c] + jac[c][i]);
-                        jac[i][c] = s;
-                        jac[c][i] = s;
-                    }
-                }
-                if g == Geometry::Euclidean {
-                    for i in 0..3 {
-                        jac[i][i] = -(jac[i][(i + 1) % 3] + jac[i][(i + 2) % 3]);
-                    }
-                }
                 let p = &self.face_pos[f];
                 for a in 0..3 {
                     for b in 0..3 {
                         // H = ∂K/∂u = −Σ ∂θ/∂u
-                        self.val[p[3 * a + b] as usize] -= jac[a][b];
+                        self.val[p[3 * a + b] as usize] -= term.jac[a][b];
                     }
                 }
             }
         }
+        self.face_terms = terms;
         if bad.n_faces > 0 {
             return Err(bad);
         }
@@ -335,6 +358,57 @@ impl<'a> Evaluator<'a> {
             }
         }
         Ok(())
+    }
+
+    /// Face `f`'s angles and (with `hessian`) its symmetrized Jacobian `∂θ/∂u` from the current
+    /// lengths and their derivatives; `ok: false` where the certified triangle inequality or
+    /// the angles fail.
+    fn face_terms(&self, f: usize, hessian: bool) -> FaceTerms {
+        let g = self.g;
+        let t = self.face_v[f];
+        let es = self.face_e[f];
+        let l = [self.l[es[0] as usize], self.l[es[1] as usize], self.l[es[2] as usize]];
+        let Ok(data) = check_lengths(g, l).and_then(|_| cosine_law::angle_data_unchecked(g, l, hessian)) else {
+            return FaceTerms::default();
+        };
+        let mut jac = [[0.0f64; 3]; 3];
+        if hessian {
+            let d = cosine_law::derivatives_from_data(&data);
+            // M[m][c] = ∂l_m/∂u_c for the edge m opposite corner m (zero for c = m).
+            let mut m = [[0.0f64; 3]; 3];
+            for k in 0..3 {
+                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                let e = es[k] as usize;
+                // the edge's derivatives in its own vertex order (the same evaluation of
+                // `dl_du` the face would make)
+                let [d0, d1] = self.dl[e];
+                if t[a] == self.edge_v[e][0] {
+                    m[k][a] = d0;
+                    m[k][b] = d1;
+                } else {
+                    m[k][a] = d1;
+                    m[k][b] = d0;
+                }
+            }
+            for i in 0..3 {
+                for c in 0..3 {
+                    jac[i][c] = d[i][0] * m[0][c] + d[i][1] * m[1][c] + d[i][2] * m[2][c];
+                }
+            }
+            for i in 0..3 {
+                for c in (i + 1)..3 {
+                    let s = 0.5 * (jac[i][c] + jac[c][i]);
+                    jac[i][c] = s;
+                    jac[c][i] = s;
+                }
+            }
+            if g == Geometry::Euclidean {
+                for i in 0..3 {
+                    jac[i][i] = -(jac[i][(i + 1) % 3] + jac[i][(i + 2) % 3]);
+                }
+            }
+        }
+        FaceTerms { ok: true, theta: data.theta, jac }
     }
 
     /// Whether each of `faces` is admissible at `u` by the test of [`Self::evaluate`] (the
@@ -483,6 +557,58 @@ mod tests {
     use super::*;
     use crate::ricci::circle_packing::{triangle_angles_and_jacobian, u_from_radius};
     use rand::{Rng, SeedableRng};
+
+    /// The parallel evaluation gives the serial one's bits (lengths, angle sums and their
+    /// roundings, Hessian values) and the same verdict (failing faces named in face order) on
+    /// 1 and 3 threads, on a 60×60 grid (7k faces: several parallel tasks) in H² with random
+    /// radii and inversive distances. Planted: the angle sums accumulated in reversed face
+    /// order differ in the bits, so an order change of the accumulation would show.
+    #[test]
+    fn evaluation_is_the_same_on_any_thread_count() {
+        let s = 60u32;
+        let mut tris = Vec::new();
+        for i in 0..s - 1 {
+            for j in 0..s - 1 {
+                let v = i * s + j;
+                tris.push([v, v + 1, v + s + 1]);
+                tris.push([v, v + s + 1, v + s]);
+            }
+        }
+        let mesh = HalfEdgeMesh::from_triangles((s * s) as usize, &tris).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let eta: Vec<f64> = (0..mesh.n_edges()).map(|_| rng.random_range(1.0..2.0)).collect();
+        let u: Vec<f64> = (0..mesh.n_vertices()).map(|_| u_from_radius(Geometry::Hyperbolic, rng.random_range(0.1..0.15)).unwrap()).collect();
+        // an inadmissible u: adjacent huge circles among small ones break their faces' inequality
+        let mut u_bad = u.clone();
+        for v in [70usize, 71, 131, 1801, 1802, 1862, 3000, 3001, 3061] {
+            u_bad[v] = u_from_radius(Geometry::Hyperbolic, 6.0).unwrap();
+        }
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut ev = Evaluator::new(&mesh, Geometry::Hyperbolic, &eta);
+                ev.evaluate(&u, true).unwrap();
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                let good = (bits(&ev.l), bits(&ev.angle_sum), bits(&ev.angle_lo), bits(&ev.val));
+                let bad = ev.evaluate(&u_bad, true).unwrap_err();
+                ev.evaluate(&u, true).unwrap();
+                (good, (bad.n_faces, bad.faces, bad.step_faces, bad.n_vertices), ev)
+            })
+        };
+        let (g1, b1, ev) = run(1);
+        let (g3, b3, _) = run(3);
+        assert!(b1.0 > 0, "the planted circles must break faces");
+        assert!(g1 == g3, "evaluation bits differ between 1 and 3 threads");
+        assert_eq!(b1, b3);
+        // planted: reversed accumulation order
+        let mut sum = vec![0.0f64; mesh.n_vertices()];
+        for (f, t) in ev.face_terms.iter().enumerate().rev() {
+            for k in 0..3 {
+                sum[ev.face_v[f][k] as usize] += t.theta[k];
+            }
+        }
+        assert!(sum.iter().zip(&ev.angle_sum).any(|(a, b)| a.to_bits() != b.to_bits()), "a reversed order must show in the bits");
+    }
 
     /// The optimized per-face Jacobian of the evaluator equals the reference
     /// `triangle_angles_and_jacobian` (tested against central differences there).
