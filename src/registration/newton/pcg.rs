@@ -258,8 +258,9 @@ mod tests {
 
     /// On the rotated grid the preconditioned conjugate gradients reach [`PCG_TOLERANCE`] in a
     /// few iterations (the anisotropic rest is O(ρ²)), their step is the direct real
-    /// Cholesky solve's to 1e-8 relative, and its true residual is within 10× the tolerance.
-    /// Planted: the preconditioner with the conjugate transitions (`M₁₀ ↔ M₀₁`, the sign of
+    /// Cholesky solve's to 1e-8 relative, and its true residual is within 10× the tolerance;
+    /// on an indefinite matrix whose complex-linear part is positive definite they give up
+    /// (the caller's fallback to the real factorization). Planted: the preconditioner with the conjugate transitions (`M₁₀ ↔ M₀₁`, the sign of
     /// `c`'s imaginary part) — a complex structure wrong on every edge across the rotated
     /// charts — needs several times the iterations or does not converge.
     #[test]
@@ -283,6 +284,25 @@ mod tests {
         assert!(s.iterations <= 8, "{} iterations", s.iterations);
         assert!(err < 1e-8, "PCG step differs from the direct solve by {err:e} (relative)");
         assert!(true_res < 10.0 * PCG_TOLERANCE, "true residual {true_res:e}");
+        // an indefinite matrix whose complex-linear part stays positive definite (an
+        // anisotropic diagonal block [[d + a, 0], [0, d − a]], a = 100 d, at one vertex): the
+        // iterations meet non-positive curvature and give up, so the caller factors the real
+        // matrix (with its Levenberg shift) instead of taking a step of an indefinite model
+        {
+            let v = 465usize;
+            let (d0, d1) = (p.col_ptr[2 * v], p.col_ptr[2 * v + 1]);
+            let px = d0 + p.row_idx[d0..d1].binary_search(&(2 * v)).unwrap();
+            let py = d1 + p.row_idx[d1..p.col_ptr[2 * v + 2]].binary_search(&(2 * v + 1)).unwrap();
+            let mut ind = val.clone();
+            let a = 100.0 * ind[px];
+            ind[px] += a;
+            ind[py] -= a;
+            let mut cx = ComplexNewton::new(&p).unwrap().unwrap();
+            cx.factor(ind).unwrap();
+            let mut b = vec![0.0; rhs.len()];
+            b[2 * v + 1] = 1.0;
+            assert!(cx.solve(&b).unwrap().is_none(), "an indefinite direction must end the iterations");
+        }
         // planted: conjugate transitions
         let mut bad = ComplexNewton::new(&p).unwrap().unwrap();
         bad.quad.iter_mut().for_each(|q| q.swap(1, 2));
