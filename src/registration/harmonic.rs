@@ -572,7 +572,7 @@ fn source_side(hs: &HalfEdgeMesh, src_pos: &[[f64; 3]], tgt_pos: &[[f64; 3]], us
             let kw = cot_weights(hs, &angles);
             Ok((init, generator_products, angles, areas, kw))
         },
-        || complex_newton_with_pattern(hs),
+        || newton_analysis_with_pattern(hs, &[]),
     );
     let (init, generator_products, angles, areas, kw) = rest?;
     let (analysis, pattern) = analysis?;

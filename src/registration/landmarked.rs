@@ -106,8 +106,7 @@ use super::harmonic::{
     evaluate_map, project_to_axis, push_evaluation, LandmarkLine, Slide,
 };
 use super::map::SurfaceMap;
-use super::newton::{newton_analysis_with_pattern, NewtonPattern};
-use crate::linalg::SparseCholesky;
+use super::newton::{newton_analysis_with_pattern, NewtonAnalysis, NewtonPattern};
 use super::register::{LandmarkMode, Method, RegisterError, RegisterParams, Registration};
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::{FixedPoints, Mobius, Point, C64};
@@ -176,7 +175,7 @@ struct Side {
     /// The source's tied diffusion analysis and pattern ([`newton_analysis_with_pattern`]
     /// of [`expected_ties`]), built beside its metric (`None` on the target and with fixed
     /// landmarks; an error is left to the diffusion, which then analyses its own pattern).
-    tied: Option<(SparseCholesky, Option<NewtonPattern>)>,
+    tied: Option<(NewtonAnalysis, Option<NewtonPattern>)>,
 }
 
 /// The tie map the sliding diffusion will use on the source cut `cut` if every slit landmark
@@ -510,10 +509,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         LandmarkMode::UntiedPlanted => slide.iter().map(|s| if let Slide::Landmark { axis, .. } = *s { Slide::Axis(axis) } else { *s }).collect(),
         _ => slide.clone(),
     };
-    let (tied_analysis, tied_pattern) = match tied {
-        Some((c, p)) => (Some(super::newton::NewtonAnalysis::Real(c)), p),
-        None => (None, None),
-    };
+    let (tied_analysis, tied_pattern) = tied.map_or((None, None), |(a, p)| (Some(a), p));
     let d = diffuse_tied(hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &slide_run, &mut lines_run, tied_analysis, tied_pattern)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
     d.push_timings(&mut report);

@@ -30,7 +30,7 @@ use std::time::Instant;
 
 mod pcg;
 mod system;
-pub(super) use system::{analyze_newton_pattern, complex_newton_with_pattern, newton_analysis_with_pattern, newton_matrix, Incidence, NewtonPattern};
+pub(super) use system::{analyze_newton_pattern, newton_analysis_with_pattern, newton_matrix, Incidence, NewtonPattern};
 use system::{assemble_rhs, assemble_system, edge_term};
 
 /// `(z − a)/(1 − ā z)`.

@@ -311,14 +311,17 @@ pub(in crate::registration) fn analyze_newton_pattern(
 /// [`energy_edges`]' order, their end points mapped by `master` (empty: the identity; the
 /// landmarked diffusion ties a sliding landmark's right copy onto its left copy,
 /// [`super::masters`]), and its compressed pattern with the value positions
-/// ([`NewtonPattern::from_ends`], `None` if it could not be indexed). It depends on the
-/// connectivity only, so the closed pipeline runs it beside the target's uniformization and
-/// the landmarked one beside the source's flow; [`diffuse_tied`] uses a prepared pattern and
-/// analysis only when they are its own (same end points), and fills even its first Newton
-/// matrix into the pattern instead of sorting the triplets (the same bits: the fill is the
-/// triplet assembly's, `pattern_fill_matches_the_triplet_assembly`; the pattern the triplet
-/// matrix's, `pattern_from_ends_matches_the_triplet_pattern`).
-pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh, master: &[usize]) -> Result<(SparseCholesky, Option<NewtonPattern>), RegisterError> {
+/// ([`NewtonPattern::from_ends`], `None` if it could not be indexed). Without ties (the closed
+/// pipeline, whose diffusion has no constraints) the analysis is that of the matrix's
+/// complex-linear part, the preconditioner of its solves ([`super::pcg`]), when its pattern
+/// could be indexed; else, and with ties, of the real matrix. It depends on the connectivity
+/// only, so the closed pipeline runs it beside the target's uniformization and the landmarked
+/// one beside the source's flow; [`diffuse_tied`] uses a prepared pattern and analysis only
+/// when they are its own (same end points), and fills even its first Newton matrix into the
+/// pattern instead of sorting the triplets (the same bits: the fill is the triplet assembly's,
+/// `pattern_fill_matches_the_triplet_assembly`; the pattern the triplet matrix's,
+/// `pattern_from_ends_matches_the_triplet_pattern`).
+pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh, master: &[usize]) -> Result<(super::NewtonAnalysis, Option<NewtonPattern>), RegisterError> {
     let n = hs.n_vertices();
     if !master.is_empty() && (master.len() != n || master.iter().any(|&m| m >= n)) {
         return Err(RegisterError::Unsupported { method: "hyperbolic", detail: format!("tie map of {} entries for {n} vertices", master.len()) });
@@ -332,22 +335,12 @@ pub(in crate::registration) fn newton_analysis_with_pattern(hs: &HalfEdgeMesh, m
         }
     };
     let p = NewtonPattern::from_ends(n, ends, hs.n_edges());
-    Ok((analyze_newton_pattern(p.as_ref(), n, ends, hs.n_edges())?, p))
-}
-
-/// The closed pipeline's [`newton_analysis_with_pattern`] (no ties): the symbolic analysis of
-/// the Newton matrix's complex-linear part ([`super::pcg`]) when its pattern could be indexed,
-/// else of the real matrix.
-pub(in crate::registration) fn complex_newton_with_pattern(hs: &HalfEdgeMesh) -> Result<(super::NewtonAnalysis, Option<NewtonPattern>), RegisterError> {
-    let ends = |e: usize| {
-        let [v, w] = hs.edge_vertices(crate::EdgeId(e as u32));
-        (v.idx(), w.idx())
-    };
-    let p = NewtonPattern::from_ends(hs.n_vertices(), ends, hs.n_edges());
-    if let Some(Ok(c)) = p.as_ref().and_then(super::pcg::ComplexNewton::new) {
-        return Ok((super::NewtonAnalysis::Complex(c), p));
+    if master.is_empty() {
+        if let Some(Ok(c)) = p.as_ref().and_then(super::pcg::ComplexNewton::new) {
+            return Ok((super::NewtonAnalysis::Complex(c), p));
+        }
     }
-    Ok((super::NewtonAnalysis::Real(analyze_newton_pattern(p.as_ref(), hs.n_vertices(), ends, hs.n_edges())?), p))
+    Ok((super::NewtonAnalysis::Real(analyze_newton_pattern(p.as_ref(), n, ends, hs.n_edges())?), p))
 }
 
 /// Per vertex its incident edges in edge order, with the side (`false`: the vertex is the

@@ -231,15 +231,13 @@ impl<'a> Evaluator<'a> {
             .zip(self.cr.par_iter_mut())
             .zip(u.par_iter())
             .with_min_len(PAR_CHUNK)
-            .map(|(((r, sr), cr), &ui)| match vertex_radius(g, ui) {
+            .all(|(((r, sr), cr), &ui)| match vertex_radius(g, ui) {
                 Some((a, b, c)) => {
                     (*r, *sr, *cr) = (a, b, c);
                     true
                 }
                 None => false,
-            })
-            .fold(|| true, |a, b| a & b)
-            .reduce(|| true, |a, b| a & b);
+            });
         if !vertex_ok {
             for (i, &ui) in u.iter().enumerate() {
                 if vertex_radius(g, ui).is_none() {
@@ -263,7 +261,7 @@ impl<'a> Evaluator<'a> {
                 .zip(dl.par_iter_mut())
                 .enumerate()
                 .with_min_len(PAR_CHUNK)
-                .map(|(e, ((le, sle), dle))| {
+                .all(|(e, ((le, sle), dle))| {
                     let [a, b] = edge_v[e];
                     let (a, b) = (a as usize, b as usize);
                     match edge_length(g, r[a], r[b], sr[a], sr[b], eta[e]) {
@@ -277,9 +275,7 @@ impl<'a> Evaluator<'a> {
                         }
                         None => false,
                     }
-                })
-                .fold(|| true, |a, b| a & b)
-                .reduce(|| true, |a, b| a & b);
+                });
             self.l = l;
             self.sl = sl;
             self.dl = dl;
