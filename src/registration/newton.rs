@@ -272,14 +272,25 @@ pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f6
         )
         .because("the diffusion must reach the displacement tolerance within max_sweeps (a last Newton step that no line-search step can decrease E with converges only if every vertex's step is below the tolerance or the f64 resolution 1e3 ε/δ of its image)"),
     );
+    if !d.stale_factor_iterations.is_empty() {
+        report.measure(
+            "diffusion_stale_factor_iterations",
+            d.stale_factor_iterations.iter().copied().max().unwrap_or(0) as f64,
+            format!(
+                "largest number of conjugate-gradient iterations of a Newton solve preconditioned with the last real factorization instead of a new one (per such sweep {:?}; at most {STALE_FACTOR_MAX_ITERATIONS}, else factored)",
+                d.stale_factor_iterations
+            ),
+        );
+    }
     if !d.pcg_iterations.is_empty() {
         report.measure(
             "diffusion_pcg_iterations",
             d.pcg_iterations.iter().copied().max().unwrap_or(0) as f64,
             format!(
-                "largest number of conjugate-gradient iterations of a Newton solve preconditioned with the complex-linear factor (per solve {:?}; to relative residual {:e}, else the real factorization)",
+                "largest number of conjugate-gradient iterations of a Newton solve preconditioned with the complex-linear factor (per solve {:?}; to relative residual {:e} or an estimated step error below {:e} × max(tolerance, C·d²), else the real factorization)",
                 d.pcg_iterations,
-                pcg::PCG_TOLERANCE
+                pcg::PCG_TOLERANCE,
+                pcg::PCG_ERROR_SHARE
             ),
         );
     }
@@ -287,8 +298,8 @@ pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f6
         "sweeps",
         d.sweeps as f64,
         format!(
-            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift; {} full step(s) taken untested (model change below the rounding of the edge-by-edge energy change); conjugate-gradient iterations per preconditioned solve {:?}",
-            d.displacement, d.step, d.flips, d.factorizations, d.shifts, d.unresolved_steps, d.pcg_iterations
+            "per sweep: displacement {:?}, step {:?}, flips {:?}; {} numeric factorization(s), {} with a Levenberg shift; {} full step(s) taken untested (model change below the rounding of the edge-by-edge energy change); conjugate-gradient iterations per preconditioned solve {:?}, per solve preconditioned with the last factorization {:?}",
+            d.displacement, d.step, d.flips, d.factorizations, d.shifts, d.unresolved_steps, d.pcg_iterations, d.stale_factor_iterations
         ),
     );
 }
@@ -349,6 +360,39 @@ pub(super) struct Diffusion {
     pub(super) prepared_analysis: bool,
     /// Per solve by preconditioned conjugate gradients ([`pcg`]), its iterations.
     pub(super) pcg_iterations: Vec<usize>,
+    /// Per sweep of the real path that solved its new Newton matrix by conjugate gradients
+    /// preconditioned with the last real factorization instead of factoring it
+    /// ([`STALE_FACTOR_BELOW`]), its iterations.
+    pub(super) stale_factor_iterations: Vec<usize>,
+}
+
+/// Below this last displacement (after a full step) the real path solves the new Newton
+/// matrix by conjugate gradients preconditioned with the last real factorization instead of
+/// factoring it: the Hessian has moved by about that much, so each iteration divides the
+/// error by ~1/that (conte69 at 10 curves: the third matrix, 1.8e-2 after the second, in 3
+/// iterations against a numeric factorization of about 7 triangular solves' time). From
+/// [`REUSE_BELOW`] down the step reuses the factorization itself.
+pub(super) const STALE_FACTOR_BELOW: f64 = 3e-2;
+
+/// At most this many iterations preconditioned with a stale factorization (each costs one
+/// pair of triangular solves and a product; a numeric factorization about 7 on conte69): more
+/// would cost as much as factoring, which then follows.
+pub(super) const STALE_FACTOR_MAX_ITERATIONS: usize = 4;
+
+/// Below this last displacement (after a full step) a sweep reuses the last factorization
+/// (a modified Newton step) and assembles only the residual.
+pub(super) const REUSE_BELOW: f64 = 1e-4;
+
+/// The quadratic convergence constant `C` of the diffusion so far (`d_k ≈ C d_{k−1}²` over
+/// its last pair of full steps, at most 1), else [`pcg::QUADRATIC_CONSTANT_DEFAULT`].
+fn quadratic_constant(out: &Diffusion) -> f64 {
+    let (d, t) = (&out.displacement, &out.step);
+    let k = d.len();
+    if k >= 2 && t[k - 1] == 1.0 && t[k - 2] == 1.0 && d[k - 2] > 0.0 {
+        (d[k - 1] / (d[k - 2] * d[k - 2])).min(1.0)
+    } else {
+        pcg::QUADRATIC_CONSTANT_DEFAULT
+    }
 }
 
 impl Diffusion {
@@ -538,6 +582,7 @@ pub(super) fn diffuse_tied(
         unresolved_steps: 0,
         prepared_analysis,
         pcg_iterations: Vec::new(),
+        stale_factor_iterations: Vec::new(),
     };
     // the lengths at the current images when known (the first sweep's from the first energy)
     let mut rho_next: Option<Vec<f64>> = Some(rho0);
@@ -551,9 +596,21 @@ pub(super) fn diffuse_tied(
         // and factor
         // (a chord step from below 3e-2 was tried: conte69 10 curves 2 factorizations and 6
         // sweeps instead of 3 and 5, but at 20 curves the chord steps stalled — 6.5e-3, then
-        // 4.5e-2 — and took 9 sweeps with 4 factorizations; so it stays at 1e-4)
+        // 4.5e-2 — and took 9 sweeps with 4 factorizations; so it stays at 1e-4). Between
+        // 1e-4 and 3e-2 the real path instead solves the *new* matrix by conjugate gradients
+        // preconditioned with the last factorization (the exact Newton step to the accuracy
+        // the iteration needs, not a chord step), factoring only when they are slow
         let factored = if complex_current { cx.as_ref().is_some_and(|c| c.is_factored()) } else { chol_slot.as_ref().is_some_and(|c| c.is_factored()) };
-        let reuse = factored && out.step.last().is_some_and(|&t| t == 1.0) && out.displacement.last().is_some_and(|&d| d < 1e-4);
+        let last_full = out.step.last().is_some_and(|&t| t == 1.0);
+        let reuse = factored && last_full && out.displacement.last().is_some_and(|&d| d < REUSE_BELOW);
+        // the real path near the fixed point: the new matrix by conjugate gradients
+        // preconditioned with the last factorization
+        let stale = !complex_current
+            && !reuse
+            && last_full
+            && chol_slot.as_ref().is_some_and(|c| c.is_factored())
+            && out.displacement.last().is_some_and(|&d| d < STALE_FACTOR_BELOW);
+        let stop = pcg::PcgStop { tolerance: tol, quadratic: quadratic_constant(&out), give_up_when_slow: stale };
         if sweep == 0 {
             // assembled beside the analysis
         } else if reuse {
@@ -600,7 +657,42 @@ pub(super) fn diffuse_tied(
             }
             Ok(())
         };
-        if !reuse {
+        let mut x = None;
+        let t_stale = Instant::now();
+        if stale {
+            let solved = match (pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag).map(|v| (p, v))), chol_slot.as_ref()) {
+                (Some((p, val)), Some(c)) => {
+                    let (solved, flips) = rayon::join(
+                        || {
+                            pcg::conjugate_gradients(
+                                |x, y| pcg::apply_symmetric(&p.col_ptr, &p.row_idx, &val, x, y),
+                                |r, z| {
+                                    z.copy_from_slice(r);
+                                    c.solve_block_in_place(z, 1)
+                                },
+                                &rhs,
+                                STALE_FACTOR_MAX_ITERATIONS,
+                                &stop,
+                            )
+                        },
+                        || flips_pending.then(|| count_flips(src, tr, &f)),
+                    );
+                    if let Some(k) = flips {
+                        out.flips.push(k);
+                        flips_pending = false;
+                    }
+                    solved.map_err(|e| RegisterError::stage("diffusion: solve preconditioned with the last factorization", e))?
+                }
+                _ => None,
+            };
+            if let Some(s) = solved {
+                out.stale_factor_iterations.push(s.iterations);
+                x = Some(s.x);
+            }
+        }
+        let stale_secs = t_stale.elapsed().as_secs_f64();
+        out.detail_secs[2] += stale_secs;
+        if !reuse && x.is_none() {
             out.factorizations += 1;
             complex_current = false;
             if let Some(c) = cx.as_mut() {
@@ -617,7 +709,7 @@ pub(super) fn diffuse_tied(
                 real_factor(&mut chol_slot, &mut flips_pending, &mut out)?;
             }
         }
-        out.detail_secs[1] += tf.elapsed().as_secs_f64();
+        out.detail_secs[1] += tf.elapsed().as_secs_f64() - stale_secs;
         if flips_pending {
             let tc = Instant::now();
             out.flips.push(count_flips(src, tr, &f));
@@ -625,10 +717,9 @@ pub(super) fn diffuse_tied(
             out.detail_secs[3] += tc.elapsed().as_secs_f64();
         }
         let ts = Instant::now();
-        let mut x = None;
         if complex_current {
             if let Some(c) = cx.as_ref() {
-                match c.solve(&rhs).map_err(|e| RegisterError::stage("diffusion: preconditioned solve", e))? {
+                match c.solve(&rhs, &stop).map_err(|e| RegisterError::stage("diffusion: preconditioned solve", e))? {
                     Some(s) => {
                         out.pcg_iterations.push(s.iterations);
                         x = Some(s.x);

@@ -13,16 +13,23 @@
 //! [`PCG_TOLERANCE`] in a few iterations, and `C`'s factor has a quarter of the entries of
 //! `H`'s (measured on the conte69 cortex, 29k vertices: 1.67M complex against 6.23M real
 //! entries, numeric factorization 0.06–0.08 s against 0.16–0.23 s).
+//!
+//! The same iterations ([`conjugate_gradients`]) serve the real path of the landmarked
+//! diffusion near its fixed point, preconditioned with the last *real* factorization instead
+//! of a new one (`super::STALE_FACTOR_BELOW`). Both stop as soon as the step is as accurate as
+//! the Newton iteration needs ([`PcgStop`]): well below its own quadratic error early, well
+//! below the diffusion's tolerance late (36k closed pair: 2, 3, 1 iterations against 4, 4, 4
+//! to the residual floor).
 use super::system::NewtonPattern;
 use crate::linalg::{HermitianCholesky, LinalgError};
 use faer::c64;
 
-/// Relative residual `‖H δ − g‖₂ / ‖g‖₂` the conjugate gradients stop at. An inexact Newton
-/// step with relative residual `η` converges as the exact one while `η` is below the step's
-/// own quadratic error: on the closed 36k pair the steps are 3.3e-2, 9.1e-5, 5.7e-10 with
-/// relative errors of order `η·√κ(H)` (κ ≤ ~1e6 for these Laplacians: ≤ 1e-7), far below
-/// the next step's size. Measured: each iteration divides the residual by ~300 (1e-12 took 4–5
-/// iterations, 1e-10 takes 4), so the tolerance costs little.
+/// Relative residual `‖H δ − g‖₂ / ‖g‖₂` at which the conjugate gradients always stop (the
+/// floor; [`PcgStop`] usually stops them earlier). An inexact Newton step with relative
+/// residual `η` converges as the exact one while `η` is below the step's own quadratic error:
+/// on the closed 36k pair the steps are 3.3e-2, 9.1e-5, 5.7e-10 with relative errors of order
+/// `η·√κ(H)` (κ ≤ ~1e6 for these Laplacians: ≤ 1e-7), far below the next step's size.
+/// Measured: each iteration divides the residual by ~300 (1e-10 takes 4).
 pub(super) const PCG_TOLERANCE: f64 = 1e-10;
 
 /// Iterations after which the conjugate gradients give up (the caller then factors `H`).
@@ -117,15 +124,7 @@ impl ComplexNewton {
 
     /// `y = H x` (symmetric, both triangles stored: row `i` is column `i`).
     fn apply(&self, x: &[f64], y: &mut [f64]) {
-        use rayon::prelude::*;
-        let (cp, ri, val) = (&self.col_ptr, &self.row_idx, &self.val);
-        y.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, yi)| {
-            let mut s = 0.0;
-            for p in cp[i]..cp[i + 1] {
-                s += val[p] * x[ri[p]];
-            }
-            *yi = s;
-        });
+        apply_symmetric(&self.col_ptr, &self.row_idx, &self.val, x, y);
     }
 
     /// `z = C⁻¹ r` (real layout `[re, im]` per vertex).
@@ -143,57 +142,153 @@ impl ComplexNewton {
     }
 
     /// Conjugate gradients on `H x = b` (`H` the last factored real matrix) preconditioned
-    /// by `C⁻¹`, from `x = 0`, to the relative residual [`PCG_TOLERANCE`]. `Ok(None)` when they
+    /// by `C⁻¹`, from `x = 0`, until `stop` ([`conjugate_gradients`]). `Ok(None)` when they
     /// do not get there in [`PCG_MAX_ITERATIONS`] or meet a direction of non-positive
-    /// curvature (`H` not positive definite): the caller factors `H` instead. Every sum runs
-    /// in index order (the same bits on any thread count).
-    pub(super) fn solve(&self, b: &[f64]) -> Result<Option<PcgSolve>, LinalgError> {
-        let m = b.len();
-        let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
-        let nb = dot(b, b).sqrt();
-        let mut x = vec![0.0; m];
-        if nb == 0.0 {
-            return Ok(Some(PcgSolve { x, iterations: 0, residual: 0.0 }));
-        }
-        let mut r = b.to_vec();
-        let mut z = vec![0.0; m];
-        self.precondition(&r, &mut z)?;
-        let mut p = z.clone();
-        let mut q = vec![0.0; m];
-        let mut rz = dot(&r, &z);
-        for it in 1..=PCG_MAX_ITERATIONS {
-            self.apply(&p, &mut q);
-            let pq = dot(&p, &q);
-            if !(pq > 0.0) {
-                return Ok(None);
-            }
-            let alpha = rz / pq;
-            for i in 0..m {
-                x[i] += alpha * p[i];
-                r[i] -= alpha * q[i];
-            }
-            let res = dot(&r, &r).sqrt() / nb;
-            if !res.is_finite() {
-                return Ok(None);
-            }
-            if res <= PCG_TOLERANCE {
-                return Ok(Some(PcgSolve { x, iterations: it, residual: res }));
-            }
-            self.precondition(&r, &mut z)?;
-            let rz_new = dot(&r, &z);
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for i in 0..m {
-                p[i] = z[i] + beta * p[i];
-            }
-        }
-        Ok(None)
+    /// curvature (`H` not positive definite): the caller factors `H` instead.
+    pub(super) fn solve(&self, b: &[f64], stop: &PcgStop) -> Result<Option<PcgSolve>, LinalgError> {
+        conjugate_gradients(|x, y| self.apply(x, y), |r, z| self.precondition(r, z), b, PCG_MAX_ITERATIONS, stop)
     }
+}
+
+/// `y = A x` for a symmetric matrix stored with both triangles in compressed columns (row `i`
+/// is column `i`), rows in parallel, each row's sum in storage order (the same bits on any
+/// thread count).
+pub(super) fn apply_symmetric(col_ptr: &[usize], row_idx: &[usize], val: &[f64], x: &[f64], y: &mut [f64]) {
+    use rayon::prelude::*;
+    y.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, yi)| {
+        let mut s = 0.0;
+        for p in col_ptr[i]..col_ptr[i + 1] {
+            s += val[p] * x[row_idx[p]];
+        }
+        *yi = s;
+    });
+}
+
+/// When the conjugate gradients of a Newton solve stop (besides the relative residual
+/// [`PCG_TOLERANCE`], which always suffices).
+///
+/// An inexact Newton step whose error is well below the step's own quadratic error `C·d²`
+/// (`d` its largest per-vertex length) converges as the exact one; near the end, an error
+/// well below the diffusion's tolerance changes neither the stopping decision nor the fixed
+/// point beyond it. So the iterations stop once the estimated error of the step, in the
+/// largest per-vertex length, is below `ERROR_SHARE · max(tolerance, C·d²)`: the relative
+/// error is estimated in the energy norm, `‖x − x_i‖_H / ‖x‖_H ≈ √(r_iᵀ M⁻¹ r_i / bᵀx_i)`
+/// (exact when the preconditioner `M` is `H`; CG keeps `bᵀx_i > 0`), times `max_v |x_i,v|`.
+/// `ERROR_SHARE` = [`PCG_ERROR_SHARE`] leaves a factor 10 below the 0.1 at which the inexactness
+/// would start to show in the next step, for the gap between the energy norm and the largest
+/// per-vertex length.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PcgStop {
+    /// The diffusion's displacement tolerance.
+    pub(super) tolerance: f64,
+    /// The quadratic convergence constant `C` (next step ≈ `C·d²`; from the diffusion's
+    /// last two full steps, else [`QUADRATIC_CONSTANT_DEFAULT`]); 0: no quadratic allowance.
+    pub(super) quadratic: f64,
+    /// Give up as soon as the error's decrease per iteration so far (geometric) predicts more
+    /// than one iteration beyond the limit (a preconditioner far from the matrix: the caller's
+    /// factorization is then cheaper than the iterations that would precede it).
+    pub(super) give_up_when_slow: bool,
+}
+
+/// The share of `max(tolerance, C·d²)` a solve's estimated step error may reach ([`PcgStop`]).
+pub(super) const PCG_ERROR_SHARE: f64 = 1e-2;
+
+/// `C` before the diffusion has measured one (next step ≈ `C·d²`): measured 0.07–0.17 on
+/// conte69 and 0.08 on the 36k closed pair, so 0.05 undershoots them (a tighter stop).
+pub(super) const QUADRATIC_CONSTANT_DEFAULT: f64 = 0.05;
+
+impl PcgStop {
+    /// Only the relative residual [`PCG_TOLERANCE`] stops the iterations.
+    #[cfg(test)]
+    pub(super) const RESIDUAL_ONLY: PcgStop = PcgStop { tolerance: 0.0, quadratic: 0.0, give_up_when_slow: false };
+
+    /// For the iterate `x` (real layout `[re, im]` per vertex) with `r·z = rz`, `b·x = bx`: the
+    /// estimated relative error (energy norm) and the relative error [`PcgStop`] allows.
+    fn estimate(&self, x: &[f64], rz: f64, bx: f64) -> (f64, f64) {
+        if !(bx > 0.0) || !(rz >= 0.0) {
+            return (f64::INFINITY, 0.0);
+        }
+        let d = x.chunks_exact(2).map(|c| c[0].hypot(c[1])).fold(0.0f64, f64::max);
+        ((rz / bx).sqrt(), PCG_ERROR_SHARE * self.tolerance.max(self.quadratic * d * d) / d)
+    }
+}
+
+/// Preconditioned conjugate gradients on `A x = b` (`apply`: `y ← A x`, `precondition`:
+/// `z ← M⁻¹ r`, both symmetric positive definite), from `x = 0`, until the relative residual
+/// `‖r‖₂/‖b‖₂` is at most [`PCG_TOLERANCE`] or `stop` is met ([`PcgStop`]). `Ok(None)` after
+/// `max_iterations` without either, or at a direction of non-positive curvature (`A` not
+/// positive definite) or a non-finite residual. Every sum runs in index order (the same bits
+/// on any thread count).
+pub(super) fn conjugate_gradients(
+    apply: impl Fn(&[f64], &mut [f64]),
+    precondition: impl Fn(&[f64], &mut [f64]) -> Result<(), LinalgError>,
+    b: &[f64],
+    max_iterations: usize,
+    stop: &PcgStop,
+) -> Result<Option<PcgSolve>, LinalgError> {
+    let m = b.len();
+    let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
+    let nb = dot(b, b).sqrt();
+    let mut x = vec![0.0; m];
+    if nb == 0.0 {
+        return Ok(Some(PcgSolve { x, iterations: 0, residual: 0.0 }));
+    }
+    let mut r = b.to_vec();
+    let mut z = vec![0.0; m];
+    precondition(&r, &mut z)?;
+    let mut p = z.clone();
+    let mut q = vec![0.0; m];
+    let mut rz = dot(&r, &z);
+    // the estimated relative error of the last iterate (x = 0: 1)
+    let mut err_prev = 1.0f64;
+    for it in 1..=max_iterations {
+        apply(&p, &mut q);
+        let pq = dot(&p, &q);
+        if !(pq > 0.0) {
+            return Ok(None);
+        }
+        let alpha = rz / pq;
+        for i in 0..m {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+        }
+        let res = dot(&r, &r).sqrt() / nb;
+        if !res.is_finite() {
+            return Ok(None);
+        }
+        if res <= PCG_TOLERANCE {
+            return Ok(Some(PcgSolve { x, iterations: it, residual: res }));
+        }
+        precondition(&r, &mut z)?;
+        let rz_new = dot(&r, &z);
+        let (err, allowed) = stop.estimate(&x, rz_new, dot(b, &x));
+        if err <= allowed {
+            return Ok(Some(PcgSolve { x, iterations: it, residual: res }));
+        }
+        if it == max_iterations {
+            break;
+        }
+        if stop.give_up_when_slow {
+            // the decrease of this iteration, geometric from here on
+            let q = err / err_prev;
+            let more = (allowed / err).ln() / q.ln();
+            if !(q < 1.0) || !(it as f64 + more <= (max_iterations + 1) as f64) {
+                return Ok(None);
+            }
+        }
+        err_prev = err;
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for i in 0..m {
+            p[i] = z[i] + beta * p[i];
+        }
+    }
+    Ok(None)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::system::{assemble_system_serial, newton_matrix, NewtonPattern};
+    use super::super::system::{assemble_system_serial, NewtonPattern};
     use super::super::Edge;
     use super::*;
     use crate::hyperbolic::{Mobius, C64};
@@ -203,15 +298,16 @@ mod tests {
     /// half is stored in charts rotated by `θ` (its edges to the left half carry the rotation as
     /// their holonomy, as the transitions of a cover do), three anchor vertices with an extra
     /// identity diagonal (the positive definite part a fixed image gives), and the Newton
-    /// system there: `(pattern, real values, rhs)`.
-    fn grid_system(s: usize, theta: f64) -> (NewtonPattern, Vec<f64>, Vec<f64>) {
+    /// system there: `(pattern, real values, rhs)`. `wiggle`: the amplitude of the images'
+    /// sine displacement (0.003 for the tests of one matrix).
+    fn grid_system_at(s: usize, theta: f64, wiggle: f64) -> (NewtonPattern, Vec<f64>, Vec<f64>) {
         let n = s * s;
         let id = |i: usize, j: usize| i * s + j;
         let rot = Mobius::disk_automorphism(theta, C64::ZERO).unwrap();
         let right = |v: usize| v % s >= s / 2;
         let f: Vec<C64> = (0..n)
             .map(|v| {
-                let p = C64::new(0.01 * (v % s) as f64 - 0.1, 0.01 * (v / s) as f64 - 0.1 + 0.003 * ((v % s) as f64 * 0.7).sin());
+                let p = C64::new(0.01 * (v % s) as f64 - 0.1, 0.01 * (v / s) as f64 - 0.1 + wiggle * ((v % s) as f64 * 0.7).sin());
                 // a right-half image in its own chart: rot⁻¹ of its grid point
                 if right(v) {
                     rot.inverse().apply_c64(p)
@@ -256,6 +352,90 @@ mod tests {
         (p, val, rhs)
     }
 
+    fn grid_system(s: usize, theta: f64) -> (NewtonPattern, Vec<f64>, Vec<f64>) {
+        grid_system_at(s, theta, 0.003)
+    }
+
+    fn direct_solve(p: &NewtonPattern, val: &[f64], rhs: &[f64]) -> Vec<f64> {
+        SparseCholesky::new(&p.matrix(val.to_vec())).unwrap().solve(rhs).unwrap().x
+    }
+
+    /// Largest per-vertex length of `x` and of `x − y` (real layout `[re, im]` per vertex).
+    fn vertex_max(x: &[f64], y: &[f64]) -> (f64, f64) {
+        let d = x.chunks_exact(2).map(|c| c[0].hypot(c[1])).fold(0.0f64, f64::max);
+        let e = x.chunks_exact(2).zip(y.chunks_exact(2)).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0f64, f64::max);
+        (d, e)
+    }
+
+    /// The error-target stop ([`PcgStop`]) ends the iterations before the residual floor and
+    /// the step then errs, in its largest per-vertex length, by at most 10× the allowed
+    /// `PCG_ERROR_SHARE · max(tolerance, C·d²)` (the factor-10 gap `PCG_ERROR_SHARE` leaves for
+    /// the energy norm against the largest per-vertex length), for a quadratic allowance and
+    /// for a tolerance allowance. Checked by hand on a planted defect: with the estimate's
+    /// square root left out (`rz / bx`), the solve stops after 1 iteration with an error 74×
+    /// the allowance.
+    #[test]
+    fn error_target_stops_early_within_its_bound() {
+        let (p, val, rhs) = grid_system(30, 1.1);
+        let direct = direct_solve(&p, &val, &rhs);
+        let mut cx = ComplexNewton::new(&p).unwrap().unwrap();
+        cx.factor(val).unwrap();
+        let full = cx.solve(&rhs, &PcgStop::RESIDUAL_ONLY).unwrap().expect("converges");
+        let (d, _) = vertex_max(&direct, &direct);
+        for (tolerance, quadratic) in [(1e-9, QUADRATIC_CONSTANT_DEFAULT), (1e-3 * d, 0.0)] {
+            let stop = PcgStop { tolerance, quadratic, give_up_when_slow: false };
+            let s = cx.solve(&rhs, &stop).unwrap().expect("converges");
+            let (_, err) = vertex_max(&s.x, &direct);
+            let allowed = PCG_ERROR_SHARE * tolerance.max(quadratic * d * d);
+            assert!(s.iterations < full.iterations, "{} iterations with the error target against {} to the residual floor", s.iterations, full.iterations);
+            assert!(err <= 10.0 * allowed, "step error {err:e} against the allowed {allowed:e} (tolerance {tolerance:e}, C {quadratic})");
+        }
+    }
+
+    /// The Newton matrix at moved images solved by conjugate gradients preconditioned with the
+    /// factor of the matrix before the move ([`super::super::STALE_FACTOR_BELOW`]): within 4
+    /// iterations, the step within 10× the allowed error of the direct solve of the new
+    /// matrix. Planted: the factor of another gauge's matrix (charts rotated by 0.2 instead
+    /// of 1.1 rad) makes the iterations give up at once (`give_up_when_slow`), after at most
+    /// two preconditioner applications, rather than spend the iterations a factorization
+    /// would cost.
+    #[test]
+    fn stale_factor_preconditions_the_moved_matrix_or_gives_up() {
+        let (p, val0, _) = grid_system_at(30, 1.1, 0.003);
+        let (p1, val1, rhs1) = grid_system_at(30, 1.1, 0.0033);
+        assert!(p1.col_ptr == p.col_ptr && p1.row_idx == p.row_idx);
+        let direct = direct_solve(&p, &val1, &rhs1);
+        let (d, _) = vertex_max(&direct, &direct);
+        // the allowance of a step near the tolerance: 1e-7 of the step
+        let stop = PcgStop { tolerance: 1e-5 * d, quadratic: 0.0, give_up_when_slow: true };
+        let allowed = PCG_ERROR_SHARE * stop.tolerance;
+        let run = |pre: &SparseCholesky, calls: &std::cell::Cell<usize>| {
+            conjugate_gradients(
+                |x, y| apply_symmetric(&p.col_ptr, &p.row_idx, &val1, x, y),
+                |r, z| {
+                    calls.set(calls.get() + 1);
+                    z.copy_from_slice(r);
+                    pre.solve_block_in_place(z, 1)
+                },
+                &rhs1,
+                4,
+                &stop,
+            )
+            .unwrap()
+        };
+        let stale = SparseCholesky::new(&p.matrix(val0)).unwrap();
+        let calls = std::cell::Cell::new(0);
+        let s = run(&stale, &calls).expect("the factor before the move preconditions the moved matrix");
+        let (_, err) = vertex_max(&s.x, &direct);
+        assert!(s.iterations <= 4 && err <= 10.0 * allowed, "{} iterations, step error {err:e} against the allowed {allowed:e}", s.iterations);
+        // planted: another gauge's factor
+        let (_, val_g, _) = grid_system_at(30, 0.2, 0.003);
+        let other = SparseCholesky::new(&p.matrix(val_g)).unwrap();
+        let calls = std::cell::Cell::new(0);
+        assert!(run(&other, &calls).is_none(), "another gauge's factor must not serve");
+        assert!(calls.get() <= 2, "{} preconditioner applications before giving up", calls.get());
+    }
+
     /// On the rotated grid the preconditioned conjugate gradients reach [`PCG_TOLERANCE`] in a
     /// few iterations (the anisotropic rest is O(ρ²)), their step is the direct real
     /// Cholesky solve's to 1e-8 relative, and its true residual is within 10× the tolerance;
@@ -274,7 +454,7 @@ mod tests {
         let mut cx = ComplexNewton::new(&p).unwrap().unwrap();
         assert!(cx.serves(&p));
         cx.factor(val.clone()).unwrap();
-        let s = cx.solve(&rhs).unwrap().expect("converges");
+        let s = cx.solve(&rhs, &PcgStop::RESIDUAL_ONLY).unwrap().expect("converges");
         let scale = direct.iter().map(|x| x.abs()).fold(0.0f64, f64::max);
         let err = s.x.iter().zip(&direct).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max) / scale;
         let mut hx = vec![0.0; rhs.len()];
@@ -301,13 +481,13 @@ mod tests {
             cx.factor(ind).unwrap();
             let mut b = vec![0.0; rhs.len()];
             b[2 * v + 1] = 1.0;
-            assert!(cx.solve(&b).unwrap().is_none(), "an indefinite direction must end the iterations");
+            assert!(cx.solve(&b, &PcgStop::RESIDUAL_ONLY).unwrap().is_none(), "an indefinite direction must end the iterations");
         }
         // planted: conjugate transitions
         let mut bad = ComplexNewton::new(&p).unwrap().unwrap();
         bad.quad.iter_mut().for_each(|q| q.swap(1, 2));
         bad.factor(val).unwrap();
-        match bad.solve(&rhs).unwrap() {
+        match bad.solve(&rhs, &PcgStop::RESIDUAL_ONLY).unwrap() {
             None => {}
             Some(b) => assert!(b.iterations >= 3 * s.iterations, "the conjugated preconditioner converged in {} iterations against {}", b.iterations, s.iterations),
         }
