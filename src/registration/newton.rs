@@ -277,7 +277,7 @@ pub(super) fn diffusion_checks(report: &mut Report, d: &Diffusion, tolerance: f6
             "diffusion_stale_factor_iterations",
             d.stale_factor_iterations.iter().copied().max().unwrap_or(0) as f64,
             format!(
-                "largest number of conjugate-gradient iterations of a Newton solve preconditioned with the last real factorization instead of a new one (per such sweep {:?}; at most {STALE_FACTOR_MAX_ITERATIONS}, else factored)",
+                "largest number of conjugate-gradient iterations of a Newton solve preconditioned with the last factorization (real, or complex-linear in a closed diffusion) instead of a new one (per such sweep {:?}; at most {STALE_FACTOR_MAX_ITERATIONS} / {STALE_COMPLEX_MAX_ITERATIONS}, else factored)",
                 d.stale_factor_iterations
             ),
         );
@@ -360,9 +360,9 @@ pub(super) struct Diffusion {
     pub(super) prepared_analysis: bool,
     /// Per solve by preconditioned conjugate gradients ([`pcg`]), its iterations.
     pub(super) pcg_iterations: Vec<usize>,
-    /// Per sweep of the real path that solved its new Newton matrix by conjugate gradients
-    /// preconditioned with the last real factorization instead of factoring it
-    /// ([`STALE_FACTOR_BELOW`]), its iterations.
+    /// Per sweep that solved its new Newton matrix by conjugate gradients preconditioned with
+    /// the last factorization instead of factoring it (real: [`STALE_FACTOR_BELOW`];
+    /// complex-linear: [`STALE_COMPLEX_BELOW`]), its iterations.
     pub(super) stale_factor_iterations: Vec<usize>,
 }
 
@@ -378,6 +378,15 @@ pub(super) const STALE_FACTOR_BELOW: f64 = 3e-2;
 /// pair of triangular solves and a product; a numeric factorization about 7 on conte69): more
 /// would cost as much as factoring, which then follows.
 pub(super) const STALE_FACTOR_MAX_ITERATIONS: usize = 4;
+
+/// [`STALE_FACTOR_BELOW`] for the complex-linear preconditioner of the closed diffusion (36k
+/// closed pair: its second matrix, 3.3e-2 after the first, in 7 iterations instead of a
+/// factorization and 3 iterations; 144k: 6).
+pub(super) const STALE_COMPLEX_BELOW: f64 = 5e-2;
+
+/// [`STALE_FACTOR_MAX_ITERATIONS`] for the complex-linear preconditioner (a numeric
+/// factorization of `C` costs about 6 iterations, and the fresh factor's solve 3 more).
+pub(super) const STALE_COMPLEX_MAX_ITERATIONS: usize = 8;
 
 /// Below this last displacement (after a full step) a sweep reuses the last factorization
 /// (a modified Newton step) and assembles only the residual.
@@ -610,7 +619,13 @@ pub(super) fn diffuse_tied(
             && last_full
             && chol_slot.as_ref().is_some_and(|c| c.is_factored())
             && out.displacement.last().is_some_and(|&d| d < STALE_FACTOR_BELOW);
-        let stop = pcg::PcgStop { tolerance: tol, quadratic: quadratic_constant(&out), give_up_when_slow: stale };
+        let stale_complex = complex_current
+            && !reuse
+            && last_full
+            && cx.as_ref().is_some_and(|c| c.is_factored())
+            && out.displacement.last().is_some_and(|&d| d < STALE_COMPLEX_BELOW);
+        let stop = pcg::PcgStop { tolerance: tol, quadratic: quadratic_constant(&out), give_up_when_slow: false };
+        let stale_stop = pcg::PcgStop { give_up_when_slow: true, ..stop };
         if sweep == 0 {
             // assembled beside the analysis
         } else if reuse {
@@ -672,7 +687,7 @@ pub(super) fn diffuse_tied(
                                 },
                                 &rhs,
                                 STALE_FACTOR_MAX_ITERATIONS,
-                                &stop,
+                                &stale_stop,
                             )
                         },
                         || flips_pending.then(|| count_flips(src, tr, &f)),
@@ -682,6 +697,25 @@ pub(super) fn diffuse_tied(
                         flips_pending = false;
                     }
                     solved.map_err(|e| RegisterError::stage("diffusion: solve preconditioned with the last factorization", e))?
+                }
+                _ => None,
+            };
+            if let Some(s) = solved {
+                out.stale_factor_iterations.push(s.iterations);
+                x = Some(s.x);
+            }
+        } else if stale_complex {
+            let solved = match (pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag)), cx.as_ref()) {
+                (Some(val), Some(c)) => {
+                    let (solved, flips) = rayon::join(
+                        || c.solve_other(&val, &rhs, STALE_COMPLEX_MAX_ITERATIONS, &stale_stop),
+                        || flips_pending.then(|| count_flips(src, tr, &f)),
+                    );
+                    if let Some(k) = flips {
+                        out.flips.push(k);
+                        flips_pending = false;
+                    }
+                    solved.map_err(|e| RegisterError::stage("diffusion: solve preconditioned with the last complex-linear factorization", e))?
                 }
                 _ => None,
             };
@@ -717,7 +751,7 @@ pub(super) fn diffuse_tied(
             out.detail_secs[3] += tc.elapsed().as_secs_f64();
         }
         let ts = Instant::now();
-        if complex_current {
+        if complex_current && x.is_none() {
             if let Some(c) = cx.as_ref() {
                 match c.solve(&rhs, &stop).map_err(|e| RegisterError::stage("diffusion: preconditioned solve", e))? {
                     Some(s) => {

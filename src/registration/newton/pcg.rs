@@ -47,7 +47,7 @@ pub(in crate::registration) struct ComplexNewton {
     /// The real values of the last factored matrix.
     val: Vec<f64>,
     /// Preconditioner buffer.
-    z: std::cell::RefCell<Vec<c64>>,
+    z: std::sync::Mutex<Vec<c64>>,
 }
 
 /// A solve by [`ComplexNewton::solve`].
@@ -92,7 +92,7 @@ impl ComplexNewton {
             col_ptr: p.col_ptr.clone(),
             row_idx: p.row_idx.clone(),
             val: Vec::new(),
-            z: std::cell::RefCell::new(vec![c64::new(0.0, 0.0); n]),
+            z: std::sync::Mutex::new(vec![c64::new(0.0, 0.0); n]),
         }))
     }
 
@@ -129,7 +129,8 @@ impl ComplexNewton {
 
     /// `z = C⁻¹ r` (real layout `[re, im]` per vertex).
     fn precondition(&self, r: &[f64], out: &mut [f64]) -> Result<(), LinalgError> {
-        let mut z = self.z.borrow_mut();
+        // (a poisoned buffer is only scratch: overwritten below)
+        let mut z = self.z.lock().unwrap_or_else(|e| e.into_inner());
         for (v, zv) in z.iter_mut().enumerate() {
             *zv = c64::new(r[2 * v], r[2 * v + 1]);
         }
@@ -147,6 +148,13 @@ impl ComplexNewton {
     /// curvature (`H` not positive definite): the caller factors `H` instead.
     pub(super) fn solve(&self, b: &[f64], stop: &PcgStop) -> Result<Option<PcgSolve>, LinalgError> {
         conjugate_gradients(|x, y| self.apply(x, y), |r, z| self.precondition(r, z), b, PCG_MAX_ITERATIONS, stop)
+    }
+
+    /// [`ComplexNewton::solve`] for another real matrix of the same pattern (values `val`, e.g.
+    /// the next sweep's) with this factorization as the preconditioner, at most
+    /// `max_iterations`. The operator of later [`ComplexNewton::solve`]s stays the factored one.
+    pub(super) fn solve_other(&self, val: &[f64], b: &[f64], max_iterations: usize, stop: &PcgStop) -> Result<Option<PcgSolve>, LinalgError> {
+        conjugate_gradients(|x, y| apply_symmetric(&self.col_ptr, &self.row_idx, val, x, y), |r, z| self.precondition(r, z), b, max_iterations, stop)
     }
 }
 
@@ -395,7 +403,7 @@ mod tests {
     /// The Newton matrix at moved images solved by conjugate gradients preconditioned with the
     /// factor of the matrix before the move ([`super::super::STALE_FACTOR_BELOW`]): within 4
     /// iterations, the step within 10× the allowed error of the direct solve of the new
-    /// matrix. Planted: the factor of another gauge's matrix (charts rotated by 0.2 instead
+    /// matrix; likewise with the complex-linear factor before the move (within 8). Planted: the factor of another gauge's matrix (charts rotated by 0.2 instead
     /// of 1.1 rad) makes the iterations give up at once (`give_up_when_slow`), after at most
     /// two preconditioner applications, rather than spend the iterations a factorization
     /// would cost.
@@ -434,6 +442,16 @@ mod tests {
         let calls = std::cell::Cell::new(0);
         assert!(run(&other, &calls).is_none(), "another gauge's factor must not serve");
         assert!(calls.get() <= 2, "{} preconditioner applications before giving up", calls.get());
+        // the complex-linear factor before the move (the closed diffusion's stale solve,
+        // `super::super::STALE_COMPLEX_MAX_ITERATIONS`), and another gauge's
+        let mut cx = ComplexNewton::new(&p).unwrap().unwrap();
+        cx.factor(grid_system_at(30, 1.1, 0.003).1).unwrap();
+        let s = cx.solve_other(&val1, &rhs1, 8, &stop).unwrap().expect("the complex factor before the move preconditions the moved matrix");
+        let (_, err) = vertex_max(&s.x, &direct);
+        assert!(err <= 10.0 * allowed, "{} iterations, step error {err:e} against the allowed {allowed:e}", s.iterations);
+        let mut cg = ComplexNewton::new(&p).unwrap().unwrap();
+        cg.factor(grid_system_at(30, 0.2, 0.003).1).unwrap();
+        assert!(cg.solve_other(&val1, &rhs1, 8, &stop).unwrap().is_none(), "another gauge's complex factor must not serve");
     }
 
     /// On the rotated grid the preconditioned conjugate gradients reach [`PCG_TOLERANCE`] in a
