@@ -674,52 +674,29 @@ pub(super) fn diffuse_tied(
         };
         let mut x = None;
         let t_stale = Instant::now();
-        if stale {
-            let solved = match (pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag).map(|v| (p, v))), chol_slot.as_ref()) {
-                (Some((p, val)), Some(c)) => {
-                    let (solved, flips) = rayon::join(
-                        || {
-                            pcg::conjugate_gradients(
-                                |x, y| pcg::apply_symmetric(&p.col_ptr, &p.row_idx, &val, x, y),
-                                |r, z| {
-                                    z.copy_from_slice(r);
-                                    c.solve_block_in_place(z, 1)
-                                },
-                                &rhs,
-                                STALE_FACTOR_MAX_ITERATIONS,
-                                &stale_stop,
-                            )
-                        },
-                        || flips_pending.then(|| count_flips(src, tr, &f)),
-                    );
-                    if let Some(k) = flips {
-                        out.flips.push(k);
-                        flips_pending = false;
-                    }
-                    solved.map_err(|e| RegisterError::stage("diffusion: solve preconditioned with the last factorization", e))?
-                }
-                _ => None,
+        if let (true, Some((p, val))) = (stale || stale_complex, pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag).map(|v| (p, v)))) {
+            // the new matrix `val`, preconditioned with the last factorization: the complex-
+            // linear one (closed diffusion) or the real one
+            let solve = || match (stale_complex, cx.as_ref(), chol_slot.as_ref()) {
+                (true, Some(c), _) => c.solve_other(&val, &rhs, STALE_COMPLEX_MAX_ITERATIONS, &stale_stop),
+                (false, _, Some(c)) => pcg::conjugate_gradients(
+                    |x, y| pcg::apply_symmetric(&p.col_ptr, &p.row_idx, &val, x, y),
+                    |r, z| {
+                        z.copy_from_slice(r);
+                        c.solve_block_in_place(z, 1)
+                    },
+                    &rhs,
+                    STALE_FACTOR_MAX_ITERATIONS,
+                    &stale_stop,
+                ),
+                _ => Ok(None),
             };
-            if let Some(s) = solved {
-                out.stale_factor_iterations.push(s.iterations);
-                x = Some(s.x);
+            let (solved, flips) = rayon::join(solve, || flips_pending.then(|| count_flips(src, tr, &f)));
+            if let Some(k) = flips {
+                out.flips.push(k);
+                flips_pending = false;
             }
-        } else if stale_complex {
-            let solved = match (pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag)), cx.as_ref()) {
-                (Some(val), Some(c)) => {
-                    let (solved, flips) = rayon::join(
-                        || c.solve_other(&val, &rhs, STALE_COMPLEX_MAX_ITERATIONS, &stale_stop),
-                        || flips_pending.then(|| count_flips(src, tr, &f)),
-                    );
-                    if let Some(k) = flips {
-                        out.flips.push(k);
-                        flips_pending = false;
-                    }
-                    solved.map_err(|e| RegisterError::stage("diffusion: solve preconditioned with the last complex-linear factorization", e))?
-                }
-                _ => None,
-            };
-            if let Some(s) = solved {
+            if let Some(s) = solved.map_err(|e| RegisterError::stage("diffusion: solve preconditioned with the last factorization", e))? {
                 out.stale_factor_iterations.push(s.iterations);
                 x = Some(s.x);
             }
