@@ -20,6 +20,10 @@
 //! `2·atanh|(z1−z2)/(1−z̄1 z2)|` in the Poincaré disk); the cotangent Laplacian is positive
 //! semi-definite with `L_ij = −½(cot α_ij + cot β_ij)`; faces are counter-clockwise.
 
+// Tolerances are tested in the negated form `!(x <= tol)` on purpose: it is true for NaN, so
+// a non-finite value fails the check or takes the error path instead of passing it silently.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod error;
 pub mod mesh;
 pub mod topology;

@@ -694,8 +694,8 @@ fn ricci_section(out: &Path, md: &mut String, v: &mut Verdict) -> Result<bool, S
                 let (Some(lay), Some(grp)) = (uni.layout.as_ref(), uni.group.as_ref()) else {
                     return Err(format!("{name}: uniformize returned no layout or deck group"));
                 };
-                let tiles = universal_cover(&lay, &grp, &CoverParams::default());
-                let pics = cover_pictures(&lay, &grp, &tiles, 520);
+                let tiles = universal_cover(lay, grp, &CoverParams::default());
+                let pics = cover_pictures(lay, grp, &tiles, 520);
                 pics.png.write_png(&out.join(&png)).map_err(|e| e.to_string())?;
                 if let Some(svg) = &pics.svg {
                     let svg_name = png.replace(".png", ".svg");

@@ -25,7 +25,7 @@ use super::Sign;
 /// Unit roundoff `u = 2^-53`.
 pub const U: f64 = 1.1102230246251565e-16;
 /// Smallest positive subnormal `μ = 2^-1074`.
-pub const MU: f64 = 4.9406564584124654e-324;
+pub const MU: f64 = 5e-324;
 /// `2^-1020`, a *normal* number used for the constant part of the underflow terms instead of
 /// the required few `μ` (a larger term keeps the bound valid). Arithmetic with subnormal
 /// operands or results costs ~100 cycles on common x86 cores, so no subnormal constant appears

@@ -774,7 +774,7 @@ pub fn global_parameterization(
     // Σ_v (index_v − 1) = 2g − 2 − flipped: vertex and face zeros together have order 2g − 2
     // (re-derived by verify from the per-edge form and the layout)
     report.push_check(
-        verify::periods::zero_order_check(&mesh.triangles().to_vec(), &edge_list(mesh), &re, &im, &sliced.triangles, &uv, 0.0)
+        verify::periods::zero_order_check(mesh.triangles(), &edge_list(mesh), &re, &im, &sliced.triangles, &uv, 0.0)
             .because("an identity of angle sums (Poincare-Hopf for a holomorphic 1-form): integers, so any deviation is a wrong form or a zero-area image face"),
     );
     let constant = params.conformality_constant.unwrap_or(GLOBAL_CONFORMALITY_CONSTANT);

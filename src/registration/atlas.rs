@@ -208,7 +208,7 @@ impl TargetAtlas {
         if let Some(s) = reached.iter().position(|&r| !r) {
             return Err(format!("copy {s} of target vertex {} is not reached through the side pairings", sl.to_original[s].idx()));
         }
-        let has_rep = deck_of.iter().any(|&j| j == u32::MAX);
+        let has_rep = deck_of.contains(&u32::MAX);
         let deck_entry_max = decks.iter().map(hp_entry_max).fold(if has_rep { 1.0 } else { 0.0 }, f64::max);
         let t_deck = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();

@@ -415,7 +415,7 @@ pub(crate) fn pants_hexagons(
             let w = phi(z);
             [w.re, w.im]
         });
-        let kz = pz.map(|z| verify::pants::poincare_to_klein(z));
+        let kz = pz.map(verify::pants::poincare_to_klein);
         let rep = verify::pants::hexagon(&pz, [lengths[lab[0]], lengths[lab[1]], lengths[lab[2]]]);
         (Hexagon { poincare: pz, klein: kz, boundary: lab, angles: rep.angles, sides: rep.sides }, rep)
     };

@@ -438,8 +438,8 @@ pub(super) fn landmark_stationarity(edges: &[Edge], f: &[C64], constraints: &[Sl
             continue;
         }
         let term = edge_term(e, f)?;
-        res[e.v] = res[e.v] + term.rv;
-        res[e.w] = res[e.w] + term.rw;
+        res[e.v] += term.rv;
+        res[e.w] += term.rw;
         ksum[e.v] += e.k;
         ksum[e.w] += e.k;
     }

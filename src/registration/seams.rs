@@ -584,6 +584,7 @@ fn cut_hexagons(
                 }
                 let x = pos_in(mesh, f, p).ok_or_else(|| format!("seam {j}: point {i} not on face {f}"))?;
                 let s = x - x.floor();
+                #[allow(clippy::manual_range_contains)] // (NaN: neither, as before)
                 if s < 1e-12 || s > 1.0 - 1e-12 {
                     return Err(format!("seam {j} passes within 1e-12 of a vertex of pants face {f} (fraction {s:e}) unsnapped"));
                 }

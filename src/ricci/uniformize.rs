@@ -465,7 +465,7 @@ fn polish(mesh: &HalfEdgeMesh, r: RicciResult, targets: &Targets, params: &Ricci
                 q.report.residuals.last().copied().unwrap_or(last)
             ));
             let mut notes = r.report.notes.clone();
-            notes.extend(q.report.notes.drain(..));
+            notes.append(&mut q.report.notes);
             q.report.notes = notes;
             q.report.iterations += r.report.iterations;
             q.report.residuals = residuals;

@@ -181,7 +181,7 @@ impl Network {
             }
         }
         // sum per edge before validating signs (a Delaunay edge may have one negative cotangent)
-        edges.sort_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)));
+        edges.sort_by_key(|x| (x.0, x.1));
         let mut merged: Vec<(usize, usize, f64)> = Vec::with_capacity(edges.len());
         for e in edges {
             match merged.last_mut() {
@@ -285,7 +285,7 @@ fn udg_edges(points: &[[f64; 3]], r: f64) -> Result<Vec<(usize, usize, f64)>, Wa
             }
         }
     }
-    edges.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    edges.sort_by_key(|a| (a.0, a.1));
     Ok(edges)
 }
 

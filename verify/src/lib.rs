@@ -18,6 +18,10 @@
 //! * an edge list `&[[u32;2]]` is oriented tail → head, and a 1-form value on it is the
 //!   integral from tail to head.
 
+// Tolerances are tested in the negated form `!(x <= tol)` on purpose: it is true for NaN, so
+// a non-finite value fails the check or takes the error path instead of passing it silently.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod check;
 pub mod error;
 pub mod exact;

@@ -39,8 +39,8 @@ pub fn read_obj(bytes: &[u8]) -> Result<Mesh, IoError> {
 
 /// Calls `f(line_number, statement_tokens)` for every logical line (continuations joined,
 /// comments removed) that has at least one token.
-fn for_each_statement<'a>(
-    bytes: &'a [u8],
+fn for_each_statement(
+    bytes: &[u8],
     mut f: impl FnMut(usize, &mut dyn Iterator<Item = &[u8]>) -> Result<(), IoError>,
 ) -> Result<(), IoError> {
     let mut lines = Lines::new(bytes);

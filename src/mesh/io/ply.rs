@@ -535,7 +535,7 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PlyData, IoError> {
                         if n < 3 {
                             return Err(perr(format!("{loc}: face {i} has {n} vertices")));
                         }
-                        let need = n.checked_mul(item.size() as u64).unwrap_or(u64::MAX);
+                        let need = n.saturating_mul(item.size() as u64);
                         if need > data.remaining() as u64 {
                             return Err(perr(format!(
                                 "{loc}: face {i} declares {n} vertices but the file ends before them"
@@ -562,7 +562,7 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PlyData, IoError> {
                     (_, Kind::List { count, item }) => {
                         let loc = data.loc();
                         let n = data.read_len(count, &what)?;
-                        let need = n.checked_mul(item.size() as u64).unwrap_or(u64::MAX);
+                        let need = n.saturating_mul(item.size() as u64);
                         if need > data.remaining() as u64 {
                             return Err(perr(format!("{loc}: {} declares {n} items but the file ends before them", what())));
                         }

@@ -36,7 +36,7 @@ const SLACK: f64 = 1.0 + 16.0 * U;
 /// of the terms it sums (a few roundings of `2⁻²⁵⁶` each; module doc).
 const HP_MARGIN: f64 = 5.663216564269485e-73;
 /// Smallest nonzero input magnitude whose products cannot underflow (`2⁻⁴⁸⁰`).
-const TINY: f64 = 3.2060901540428055e-145;
+const TINY: f64 = 3.206_090_154_042_805e-145;
 
 /// A double word `hi + lo` (`|lo| ≤ ulp(hi)/2`) with a bound `err` on its distance to the
 /// exact quantity it stands for.

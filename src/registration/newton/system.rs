@@ -162,7 +162,7 @@ impl NewtonPattern {
     /// its edges gives the rows `2b, 2b + 1` of the columns `2a, 2a + 1` (no sort of the
     /// triplets, no matrix). `None` if an index does not fit the stored `u32` positions.
     pub(in crate::registration) fn from_ends(n: usize, ends: impl Fn(usize) -> (usize, usize), n_edges: usize) -> Option<NewtonPattern> {
-        let ends: Vec<(u32, u32)> = (0..n_edges).map(|e| ends(e)).map(|(v, w)| Some((u32::try_from(v).ok()?, u32::try_from(w).ok()?))).collect::<Option<Vec<_>>>()?;
+        let ends: Vec<(u32, u32)> = (0..n_edges).map(ends).map(|(v, w)| Some((u32::try_from(v).ok()?, u32::try_from(w).ok()?))).collect::<Option<Vec<_>>>()?;
         // the vertex graph (both directions, the vertex itself), compressed per vertex
         let mut deg = vec![1usize; n + 1];
         for &(v, w) in &ends {
