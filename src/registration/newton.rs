@@ -612,18 +612,10 @@ pub(super) fn diffuse_tied(
         let factored = if complex_current { cx.as_ref().is_some_and(|c| c.is_factored()) } else { chol_slot.as_ref().is_some_and(|c| c.is_factored()) };
         let last_full = out.step.last().is_some_and(|&t| t == 1.0);
         let reuse = factored && last_full && out.displacement.last().is_some_and(|&d| d < REUSE_BELOW);
-        // the real path near the fixed point: the new matrix by conjugate gradients
-        // preconditioned with the last factorization
-        let stale = !complex_current
-            && !reuse
-            && last_full
-            && chol_slot.as_ref().is_some_and(|c| c.is_factored())
-            && out.displacement.last().is_some_and(|&d| d < STALE_FACTOR_BELOW);
-        let stale_complex = complex_current
-            && !reuse
-            && last_full
-            && cx.as_ref().is_some_and(|c| c.is_factored())
-            && out.displacement.last().is_some_and(|&d| d < STALE_COMPLEX_BELOW);
+        // near the fixed point: the new matrix by conjugate gradients preconditioned with the
+        // current (last) factorization, complex-linear or real
+        let stale_below = if complex_current { STALE_COMPLEX_BELOW } else { STALE_FACTOR_BELOW };
+        let stale = factored && !reuse && last_full && out.displacement.last().is_some_and(|&d| d < stale_below);
         let stop = pcg::PcgStop { tolerance: tol, quadratic: quadratic_constant(&out), give_up_when_slow: false };
         let stale_stop = pcg::PcgStop { give_up_when_slow: true, ..stop };
         if sweep == 0 {
@@ -674,10 +666,10 @@ pub(super) fn diffuse_tied(
         };
         let mut x = None;
         let t_stale = Instant::now();
-        if let (true, Some((p, val))) = (stale || stale_complex, pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag).map(|v| (p, v)))) {
+        if let (true, Some((p, val))) = (stale, pattern.as_ref().and_then(|p| p.fill_values(&vals, &diag).map(|v| (p, v)))) {
             // the new matrix `val`, preconditioned with the last factorization: the complex-
             // linear one (closed diffusion) or the real one
-            let solve = || match (stale_complex, cx.as_ref(), chol_slot.as_ref()) {
+            let solve = || match (complex_current, cx.as_ref(), chol_slot.as_ref()) {
                 (true, Some(c), _) => c.solve_other(&val, &rhs, STALE_COMPLEX_MAX_ITERATIONS, &stale_stop),
                 (false, _, Some(c)) => pcg::conjugate_gradients(
                     |x, y| pcg::apply_symmetric(&p.col_ptr, &p.row_idx, &val, x, y),

@@ -122,11 +122,6 @@ impl ComplexNewton {
         self.chol.factor_values(&c)
     }
 
-    /// `y = H x` (symmetric, both triangles stored: row `i` is column `i`).
-    fn apply(&self, x: &[f64], y: &mut [f64]) {
-        apply_symmetric(&self.col_ptr, &self.row_idx, &self.val, x, y);
-    }
-
     /// `z = C⁻¹ r` (real layout `[re, im]` per vertex).
     fn precondition(&self, r: &[f64], out: &mut [f64]) -> Result<(), LinalgError> {
         // (a poisoned buffer is only scratch: overwritten below)
@@ -147,7 +142,7 @@ impl ComplexNewton {
     /// do not get there in [`PCG_MAX_ITERATIONS`] or meet a direction of non-positive
     /// curvature (`H` not positive definite): the caller factors `H` instead.
     pub(super) fn solve(&self, b: &[f64], stop: &PcgStop) -> Result<Option<PcgSolve>, LinalgError> {
-        conjugate_gradients(|x, y| self.apply(x, y), |r, z| self.precondition(r, z), b, PCG_MAX_ITERATIONS, stop)
+        self.solve_other(&self.val, b, PCG_MAX_ITERATIONS, stop)
     }
 
     /// [`ComplexNewton::solve`] for another real matrix of the same pattern (values `val`, e.g.
@@ -198,6 +193,11 @@ pub(super) struct PcgStop {
     pub(super) give_up_when_slow: bool,
 }
 
+/// The largest per-vertex length of `x` (real layout `[re, im]` per vertex): a step's `d`.
+pub(super) fn largest_vertex_length(x: &[f64]) -> f64 {
+    x.chunks_exact(2).map(|c| c[0].hypot(c[1])).fold(0.0f64, f64::max)
+}
+
 /// The share of `max(tolerance, C·d²)` a solve's estimated step error may reach ([`PcgStop`]).
 pub(super) const PCG_ERROR_SHARE: f64 = 1e-2;
 
@@ -216,7 +216,7 @@ impl PcgStop {
         if !(bx > 0.0) || !(rz >= 0.0) {
             return (f64::INFINITY, 0.0);
         }
-        let d = x.chunks_exact(2).map(|c| c[0].hypot(c[1])).fold(0.0f64, f64::max);
+        let d = largest_vertex_length(x);
         ((rz / bx).sqrt(), PCG_ERROR_SHARE * self.tolerance.max(self.quadratic * d * d) / d)
     }
 }
@@ -370,9 +370,8 @@ mod tests {
 
     /// Largest per-vertex length of `x` and of `x − y` (real layout `[re, im]` per vertex).
     fn vertex_max(x: &[f64], y: &[f64]) -> (f64, f64) {
-        let d = x.chunks_exact(2).map(|c| c[0].hypot(c[1])).fold(0.0f64, f64::max);
-        let e = x.chunks_exact(2).zip(y.chunks_exact(2)).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0f64, f64::max);
-        (d, e)
+        let diff: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - b).collect();
+        (largest_vertex_length(x), largest_vertex_length(&diff))
     }
 
     /// The error-target stop ([`PcgStop`]) ends the iterations before the residual floor and
@@ -476,7 +475,7 @@ mod tests {
         let scale = direct.iter().map(|x| x.abs()).fold(0.0f64, f64::max);
         let err = s.x.iter().zip(&direct).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max) / scale;
         let mut hx = vec![0.0; rhs.len()];
-        cx.apply(&s.x, &mut hx);
+        apply_symmetric(&cx.col_ptr, &cx.row_idx, &cx.val, &s.x, &mut hx);
         let nb = rhs.iter().map(|x| x * x).sum::<f64>().sqrt();
         let true_res = hx.iter().zip(&rhs).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt() / nb;
         assert!(s.iterations <= 8, "{} iterations", s.iterations);
