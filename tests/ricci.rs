@@ -520,10 +520,17 @@ fn flow_checks_fail_on_a_planted_defect() {
 /// (conformal factors, radii, lengths, curvature, area, residuals) and the same checks; the
 /// continuation from a start one ulp away (planted) gives other bits, so the comparison
 /// resolves one ulp.
+/// With the stale-factor solves (`stale_factor_solves`) the same holds: they start afresh in
+/// each stage, and factorizations plus stale solves are the iterations.
 #[test]
 fn probed_flow_is_the_probe_then_its_continuation_bit_for_bit() {
+    probed_flow_case(false);
+    probed_flow_case(true);
+}
+
+fn probed_flow_case(stale: bool) {
     let (_, he, l) = built(generate::genus_surface(2, 14).unwrap());
-    let up = UniformizeParams { with_layout: false, ..Default::default() };
+    let up = UniformizeParams { with_layout: false, stale_factor_solves: stale, ..Default::default() };
     let u = uniformize(&he, &l, &up).unwrap();
     let p = &u.ricci;
     let params = RicciParams {
@@ -535,6 +542,7 @@ fn probed_flow_is_the_probe_then_its_continuation_bit_for_bit() {
         line_search: up.line_search,
         initial_scale: InitialScale::MatchTargetArea,
         policy: CheckPolicy::Gate,
+        stale_factor_solves: up.stale_factor_solves,
     };
     let probe = RicciParams { tol: 0.1, max_iterations: 5, policy: CheckPolicy::Lenient, ..params };
     let targets = closed_zero(&he);
@@ -560,7 +568,13 @@ fn probed_flow_is_the_probe_then_its_continuation_bit_for_bit() {
     // one symbolic analysis served every factorization of both stages
     let chol: Vec<&String> = p.report.notes.iter().filter(|n| n.starts_with("sparse Cholesky")).collect();
     assert_eq!(chol.len(), 1, "{chol:?}");
-    assert!(chol[0].contains(&format!("{} numeric factorizations", p.report.iterations)), "{chol:?}");
+    let count = |what: &str| -> usize {
+        let before = chol[0].split(what).next().unwrap_or("");
+        before.trim_end().rsplit([' ', ';', ',']).next().and_then(|w| w.parse().ok()).unwrap_or(usize::MAX)
+    };
+    let (factored, stale_solved) = (count(" numeric factorizations"), count(" Newton systems solved"));
+    assert_eq!(factored + stale_solved, p.report.iterations, "{chol:?}");
+    assert_eq!(stale_solved > 0, stale, "{chol:?}");
     // planted: the continuation from the probe's factors with one of them an ulp off
     let mut u1 = q.u.clone();
     u1[0] = f64::from_bits(u1[0].to_bits() + 1);

@@ -21,6 +21,7 @@ pub mod hermitian;
 pub mod dirichlet;
 pub mod neumann;
 pub mod eigen;
+pub(crate) mod pcg;
 
 pub use cholesky::{SolveOptions, SparseCholesky, SparseLu};
 pub use hermitian::HermitianCholesky;

@@ -257,7 +257,10 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     // edge graph), the target arm the target's face areas: the target is usually the larger
     // mesh, so this fills the source arm's wait. Each arm computes exactly what the serial
     // order did, so the results are bit-identical with any number of threads.
-    let up = UniformizeParams { policy: params.policy, ..UniformizeParams::default() };
+    // the flows' Newton matrices near the solution by conjugate gradients on the last
+    // factorization (36k pair: 3 numeric factorizations per flow instead of 5; the map, the
+    // diffusion and every check read the metric at its tolerance, not below)
+    let up = UniformizeParams { policy: params.policy, stale_factor_solves: true, ..UniformizeParams::default() };
     let uni = |m: &HalfEdgeMesh, pos: &[[f64; 3]], stage: &'static str| -> Result<Uniformization, RegisterError> {
         let l0 = EdgeLengths::from_positions(m, pos).map_err(|e| RegisterError::stage(stage, e))?;
         uniformize(m, &l0, &up).map_err(|e| RegisterError::stage(stage, e))

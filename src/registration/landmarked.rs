@@ -271,7 +271,13 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // well above ½: the line search steps to those faces' admissible limit (conte69 at 10
     // curves: 6 + 6 Newton iterations instead of 8 + 7; `LineSearch::step_from_faces`)
     let line_search = crate::ricci::flow::LineSearch { step_from_faces: true, ..Default::default() };
-    let hp = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: true, policy: params.policy, line_search, ..UniformizeParams::default() }, policy: params.policy };
+    // (and near the solution the flows' Newton matrices by conjugate gradients on the last
+    // factorization: `RicciParams::stale_factor_solves`; conte69 4 numeric factorizations per
+    // flow instead of 6)
+    let hp = HyperbolicMetricParams {
+        uniformize: UniformizeParams { with_layout: true, policy: params.policy, line_search, stale_factor_solves: true, ..UniformizeParams::default() },
+        policy: params.policy,
+    };
     // the source side needs its metric only (`us.ricci.lengths`: angles and areas of the
     // diffusion); its layout, deck group and their root choice (and the pre-layout polish)
     // fed nothing, so they are not built (the target's feed the charts and the atlas)

@@ -67,6 +67,26 @@ const STALL_STEP: f64 = 1e-6;
 /// ... and this many stalled iterations in a row, each limited by an invalid metric, end the
 /// flow with [`RicciError::Degenerate`].
 const STALL_ITERATIONS: usize = 5;
+/// When the last factored Newton matrix was that of an iterate with a curvature error (max
+/// over the vertices, radians) below this, a Newton iteration first solves its new matrix by
+/// conjugate gradients preconditioned with that factorization ([`newton`]'s stale-factor
+/// solve: the matrix has moved by about the steps since, each of the order of the error
+/// then, so each iteration divides the error by about that much), and factors it only when
+/// they are slow.
+const STALE_FACTOR_BELOW: f64 = 5e-2;
+/// At most this many such iterations (each one pair of triangular solves and a product; a
+/// numeric factorization costs about 8 on the conte69 cortex, 29k vertices, and the direct
+/// solve after it 2 more).
+const STALE_FACTOR_MAX_ITERATIONS: usize = 5;
+/// The factor `γ` of the stale-factor solve's forcing term `γ·ρ^φ` (relative linear residual;
+/// Eisenstat and Walker suggest 0.9; a tenth of that keeps the exact iteration's curvature
+/// errors to a few percent on the cortex and the closed pairs).
+const STALE_FORCING: f64 = 0.1;
+/// The share of the tolerance (and of the sum criterion's) the stale-factor solve's linear
+/// residual may reach at the end: to first order the residual `b − H δ` is the curvature error
+/// the inexact step adds to the next iterate, so a last step leaves a hundredth of the
+/// tolerance.
+const STALE_ERROR_SHARE: f64 = 1e-2;
 
 mod evaluator;
 mod newton;
@@ -148,6 +168,15 @@ pub struct RicciParams {
     /// What a failed final check does (see [`crate::report`]): an error (default) or,
     /// lenient, `Ok` with the report marked.
     pub policy: crate::report::CheckPolicy,
+    /// Newton only (Cholesky): near the solution, solve each new Newton matrix by conjugate
+    /// gradients preconditioned with the last factorization, factoring only when they are
+    /// slow (`STALE_FACTOR_BELOW` in the source; default `false`). The iterations and their
+    /// curvature errors are those of the exact steps to a few percent and the result meets
+    /// the same tolerance, but its conformal factors differ from the exact steps' in the
+    /// last digits the tolerance leaves free (1e-12 where those reach 1e-14): callers whose
+    /// later stages read the metric below its tolerance (the pants decomposition of
+    /// symmetric meshes) keep it off.
+    pub stale_factor_solves: bool,
 }
 
 impl Default for RicciParams {
@@ -161,6 +190,7 @@ impl Default for RicciParams {
             line_search: LineSearch::default(),
             initial_scale: InitialScale::Input,
             policy: crate::report::CheckPolicy::Gate,
+            stale_factor_solves: false,
         }
     }
 }
@@ -799,6 +829,51 @@ mod tests {
         assert!(changed.verified_gauss_bonnet(&h, Geometry::Hyperbolic).is_none());
         let other = HalfEdgeMesh::new(&crate::mesh::generate::disk_with_holes(2, 7).unwrap()).unwrap();
         assert!(r.verified_gauss_bonnet(&other, Geometry::Hyperbolic).is_none());
+    }
+
+    /// Cross-check of the stale-factor solves ([`STALE_FACTOR_BELOW`]): the hyperbolic flow of
+    /// a genus-2 surface with them and with every Newton matrix factored (`stale_below` 0)
+    /// takes the same iterations, the same curvature errors per iteration within 10 % (the
+    /// forcing term keeps the superlinear rate), a final error within a hundredth of the
+    /// tolerance of the exact one's, and the same conformal factors within 1e-10; the stale
+    /// path factors fewer matrices (2 factorizations and 3 stale solves against 5 on 2.9k
+    /// vertices). Planted by hand: with the forcing factor 10 instead of 0.1 an iteration more
+    /// is taken (4 stale solves); with the final share 0.5 instead of 1e-2 the final error is
+    /// 1.6e-12 against 3.6e-14 (the factors still agree within 1e-10); with 1e2 two more
+    /// iterations are taken. Each fails the test.
+    #[test]
+    fn stale_factor_solves_keep_the_newton_iterates() {
+        let m = crate::mesh::generate::genus_surface(2, 24).unwrap();
+        let h = HalfEdgeMesh::new(&m).unwrap();
+        let l = EdgeLengths::from_positions(&h, m.positions()).unwrap();
+        let t = Targets::uniform(&h, 0.0, BoundaryTarget::GeodesicCurvature(0.0));
+        let p = RicciParams { geometry: Geometry::Hyperbolic, initial_scale: InitialScale::MatchTargetArea, stale_factor_solves: true, ..Default::default() };
+        let (_, u0, eta, _) = initial_metric(&h, &l, &t, &p).unwrap();
+        let run = |stale_below: f64| {
+            let mut flow = Flow::new(&h, &eta, &t, &p);
+            flow.stale_below = stale_below;
+            let mut report = flow.new_report(&u0);
+            let mut st = flow.start(&u0, &mut report).unwrap();
+            let report = flow.iterate(&mut st, p.tol, p.max_iterations, report).unwrap();
+            let factorizations = match &st.solver {
+                Some(newton::Solver::Cholesky(c)) => c.n_factorizations(),
+                _ => panic!("the hyperbolic flow factors by Cholesky"),
+            };
+            (st.u.clone(), report.residuals.clone(), factorizations, flow.stale_iterations.clone())
+        };
+        let (u_exact, res_exact, f_exact, stale_exact) = run(0.0);
+        let (u_stale, res_stale, f_stale, stale) = run(STALE_FACTOR_BELOW);
+        assert!(stale_exact.is_empty());
+        assert!(!stale.is_empty() && f_stale + stale.len() == f_exact, "factorizations {f_stale} + stale solves {stale:?} against {f_exact}");
+        assert_eq!(res_stale.len(), res_exact.len(), "iterations: {res_stale:?} against {res_exact:?}");
+        for (a, b) in res_stale.iter().zip(&res_exact) {
+            assert!(*a <= p.tol || (a / b - 1.0).abs() <= 0.1, "curvature errors {res_stale:?} against {res_exact:?}");
+        }
+        // the last inexact step leaves at most a hundredth of the tolerance (2× margin)
+        let (last, last_exact) = (res_stale[res_stale.len() - 1], res_exact[res_exact.len() - 1]);
+        assert!(last <= last_exact + 2.0 * 1e-2 * p.tol, "final curvature error {last:e} against {last_exact:e} (tolerance {:e})", p.tol);
+        let gap = u_stale.iter().zip(&u_exact).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(gap <= 1e-10, "conformal factors differ by {gap:e}");
     }
 
 }

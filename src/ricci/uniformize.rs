@@ -77,6 +77,8 @@ pub struct UniformizeParams {
     /// tried (stage `root_search` in the timings, noted in the report) and the layout with the
     /// smallest first-order error bound `condition × edge mismatch` is kept.
     pub with_layout: bool,
+    /// [`RicciParams::stale_factor_solves`] for the flows (default `false`).
+    pub stale_factor_solves: bool,
 }
 
 impl Default for UniformizeParams {
@@ -91,6 +93,7 @@ impl Default for UniformizeParams {
             fallback_model: Some(PackingScheme::Thurston),
             policy: crate::report::CheckPolicy::Gate,
             with_layout: true,
+            stale_factor_solves: false,
         }
     }
 }
@@ -198,6 +201,7 @@ pub fn uniformize(
         line_search: params.line_search,
         initial_scale: InitialScale::MatchTargetArea,
         policy: params.policy,
+        stale_factor_solves: params.stale_factor_solves,
     };
     let (geometry, targets) = if b == 0 {
         match genus {

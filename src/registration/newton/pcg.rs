@@ -21,16 +21,9 @@
 //! below the diffusion's tolerance late (36k closed pair: 2, 3, 1 iterations against 4, 4, 4
 //! to the residual floor).
 use super::system::NewtonPattern;
+pub(super) use crate::linalg::pcg::{apply_symmetric, conjugate_gradients, PcgSolve, PCG_TOLERANCE};
 use crate::linalg::{HermitianCholesky, LinalgError};
 use faer::c64;
-
-/// Relative residual `‖H δ − g‖₂ / ‖g‖₂` at which the conjugate gradients always stop (the
-/// floor; [`PcgStop`] usually stops them earlier). An inexact Newton step with relative
-/// residual `η` converges as the exact one while `η` is below the step's own quadratic error:
-/// on the closed 36k pair the steps are 3.3e-2, 9.1e-5, 5.7e-10 with relative errors of order
-/// `η·√κ(H)` (κ ≤ ~1e6 for these Laplacians: ≤ 1e-7), far below the next step's size.
-/// Measured: each iteration divides the residual by ~300 (1e-10 takes 4).
-pub(super) const PCG_TOLERANCE: f64 = 1e-10;
 
 /// Iterations after which the conjugate gradients give up (the caller then factors `H`).
 pub(super) const PCG_MAX_ITERATIONS: usize = 60;
@@ -48,14 +41,6 @@ pub(in crate::registration) struct ComplexNewton {
     val: Vec<f64>,
     /// Preconditioner buffer.
     z: std::sync::Mutex<Vec<c64>>,
-}
-
-/// A solve by [`ComplexNewton::solve`].
-pub(super) struct PcgSolve {
-    pub(super) x: Vec<f64>,
-    pub(super) iterations: usize,
-    #[allow(dead_code)]
-    pub(super) residual: f64,
 }
 
 impl ComplexNewton {
@@ -153,20 +138,6 @@ impl ComplexNewton {
     }
 }
 
-/// `y = A x` for a symmetric matrix stored with both triangles in compressed columns (row `i`
-/// is column `i`), rows in parallel, each row's sum in storage order (the same bits on any
-/// thread count).
-pub(super) fn apply_symmetric(col_ptr: &[usize], row_idx: &[usize], val: &[f64], x: &[f64], y: &mut [f64]) {
-    use rayon::prelude::*;
-    y.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, yi)| {
-        let mut s = 0.0;
-        for p in col_ptr[i]..col_ptr[i + 1] {
-            s += val[p] * x[row_idx[p]];
-        }
-        *yi = s;
-    });
-}
-
 /// When the conjugate gradients of a Newton solve stop (besides the relative residual
 /// [`PCG_TOLERANCE`], which always suffices).
 ///
@@ -209,89 +180,23 @@ impl PcgStop {
     /// Only the relative residual [`PCG_TOLERANCE`] stops the iterations.
     #[cfg(test)]
     pub(super) const RESIDUAL_ONLY: PcgStop = PcgStop { tolerance: 0.0, quadratic: 0.0, give_up_when_slow: false };
+}
 
+impl crate::linalg::pcg::PcgStop for PcgStop {
     /// For the iterate `x` (real layout `[re, im]` per vertex) with `r·z = rz`, `b·x = bx`: the
-    /// estimated relative error (energy norm) and the relative error [`PcgStop`] allows.
-    fn estimate(&self, x: &[f64], rz: f64, bx: f64) -> (f64, f64) {
+    /// estimated relative error (energy norm; 1 at `x = 0`) and the relative error [`PcgStop`]
+    /// allows.
+    fn estimate(&self, x: &[f64], _r: &[f64], rz: f64, bx: f64) -> (f64, f64) {
         if !(bx > 0.0) || !(rz >= 0.0) {
             return (f64::INFINITY, 0.0);
         }
         let d = largest_vertex_length(x);
         ((rz / bx).sqrt(), PCG_ERROR_SHARE * self.tolerance.max(self.quadratic * d * d) / d)
     }
-}
 
-/// Preconditioned conjugate gradients on `A x = b` (`apply`: `y ← A x`, `precondition`:
-/// `z ← M⁻¹ r`, both symmetric positive definite), from `x = 0`, until the relative residual
-/// `‖r‖₂/‖b‖₂` is at most [`PCG_TOLERANCE`] or `stop` is met ([`PcgStop`]). `Ok(None)` after
-/// `max_iterations` without either, or at a direction of non-positive curvature (`A` not
-/// positive definite) or a non-finite residual. Every sum runs in index order (the same bits
-/// on any thread count).
-pub(super) fn conjugate_gradients(
-    apply: impl Fn(&[f64], &mut [f64]),
-    precondition: impl Fn(&[f64], &mut [f64]) -> Result<(), LinalgError>,
-    b: &[f64],
-    max_iterations: usize,
-    stop: &PcgStop,
-) -> Result<Option<PcgSolve>, LinalgError> {
-    let m = b.len();
-    let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
-    let nb = dot(b, b).sqrt();
-    let mut x = vec![0.0; m];
-    if nb == 0.0 {
-        return Ok(Some(PcgSolve { x, iterations: 0, residual: 0.0 }));
+    fn give_up_when_slow(&self) -> bool {
+        self.give_up_when_slow
     }
-    let mut r = b.to_vec();
-    let mut z = vec![0.0; m];
-    precondition(&r, &mut z)?;
-    let mut p = z.clone();
-    let mut q = vec![0.0; m];
-    let mut rz = dot(&r, &z);
-    // the estimated relative error of the last iterate (x = 0: 1)
-    let mut err_prev = 1.0f64;
-    for it in 1..=max_iterations {
-        apply(&p, &mut q);
-        let pq = dot(&p, &q);
-        if !(pq > 0.0) {
-            return Ok(None);
-        }
-        let alpha = rz / pq;
-        for i in 0..m {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
-        }
-        let res = dot(&r, &r).sqrt() / nb;
-        if !res.is_finite() {
-            return Ok(None);
-        }
-        if res <= PCG_TOLERANCE {
-            return Ok(Some(PcgSolve { x, iterations: it, residual: res }));
-        }
-        precondition(&r, &mut z)?;
-        let rz_new = dot(&r, &z);
-        let (err, allowed) = stop.estimate(&x, rz_new, dot(b, &x));
-        if err <= allowed {
-            return Ok(Some(PcgSolve { x, iterations: it, residual: res }));
-        }
-        if it == max_iterations {
-            break;
-        }
-        if stop.give_up_when_slow {
-            // the decrease of this iteration, geometric from here on
-            let q = err / err_prev;
-            let more = (allowed / err).ln() / q.ln();
-            if !(q < 1.0) || !(it as f64 + more <= (max_iterations + 1) as f64) {
-                return Ok(None);
-            }
-        }
-        err_prev = err;
-        let beta = rz_new / rz;
-        rz = rz_new;
-        for i in 0..m {
-            p[i] = z[i] + beta * p[i];
-        }
-    }
-    Ok(None)
 }
 
 #[cfg(test)]

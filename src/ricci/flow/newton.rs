@@ -3,8 +3,12 @@
 //! stops being positive definite), backtracking on `‖K − K̄‖₂` with only certified-valid
 //! trial metrics accepted, then the final lengths and the independent `verify` checks.
 use super::evaluator::{Evaluator, Invalid};
-use super::{final_checks_with_gb, total_area, Method, RicciError, RicciParams, RicciResult, Targets, VerifiedMetric, STALL_ITERATIONS, STALL_STEP, STEP_BISECTIONS, STEP_MARGIN};
+use super::{
+    final_checks_with_gb, total_area, Method, RicciError, RicciParams, RicciResult, Targets, VerifiedMetric, STALE_ERROR_SHARE, STALE_FACTOR_BELOW, STALE_FORCING,
+    STALE_FACTOR_MAX_ITERATIONS, STALL_ITERATIONS, STALL_STEP, STEP_BISECTIONS, STEP_MARGIN,
+};
 use super::Geometry;
+use crate::linalg::pcg::{apply_symmetric, conjugate_gradients, PcgStop};
 use crate::linalg::{LinalgError, SparseCholesky, SparseLu};
 use crate::metric::EdgeLengths;
 use crate::report::Report;
@@ -49,11 +53,60 @@ pub(super) struct Flow<'a> {
     /// Seconds spent in the Newton iterations (reported as `newton_*` timings):
     /// the Newton matrix's evaluation, its factorization, the solve and the line search.
     pub(super) secs: FlowSecs,
+    /// Per Newton iteration solved with the last factorization as the preconditioner
+    /// ([`STALE_FACTOR_BELOW`]), its conjugate-gradient iterations.
+    pub(super) stale_iterations: Vec<usize>,
+    /// [`STALE_FACTOR_BELOW`] with [`RicciParams::stale_factor_solves`], else 0 (every
+    /// Newton matrix is factored).
+    pub(super) stale_below: f64,
+    /// The curvature error of the iterate whose Newton matrix was factored last (Cholesky).
+    pub(super) factored_at: Option<f64>,
+    /// The last accepted step's curvature error after / before.
+    pub(super) last_contraction: Option<f64>,
     /// While set (a probe stage of [`super::ricci_flow_probed`]): an accepted step shorter
     /// than this after the first iteration ends the iterations as
     /// [`RicciError::NotConverged`] (with a note), the flow being pressed against the
     /// inadmissible metrics.
     pub(super) abandon_below: Option<f64>,
+}
+
+/// `φ = (1 + √5)/2`, the exponent of the forcing term ([`Flow::stale_solve`]).
+const GOLDEN_RATIO: f64 = 1.618_033_988_749_895;
+
+/// The stop of [`Flow::stale_solve`]: the linear residual's largest entry within
+/// `allow_inf` and its sum within `allow_sum`, as one estimate, `max(‖r‖∞, w·|Σr|)` with
+/// `w = allow_inf / allow_sum`, relative to its value at `x = 0` (`r = b`).
+struct CurvatureStop {
+    w: f64,
+    scale: f64,
+    allowed: f64,
+}
+
+impl CurvatureStop {
+    fn new(b: &[f64], allow_inf: f64, allow_sum: f64) -> CurvatureStop {
+        let w = allow_inf / allow_sum;
+        let scale = CurvatureStop::size(b, w);
+        CurvatureStop { w, scale, allowed: allow_inf / scale }
+    }
+
+    fn size(r: &[f64], w: f64) -> f64 {
+        let (mut m, mut sum) = (0.0f64, 0.0f64);
+        for &v in r {
+            m = m.max(v.abs());
+            sum += v;
+        }
+        m.max(w * sum.abs())
+    }
+}
+
+impl PcgStop for CurvatureStop {
+    fn estimate(&self, _x: &[f64], r: &[f64], _rz: f64, _bx: f64) -> (f64, f64) {
+        (CurvatureStop::size(r, self.w) / self.scale, self.allowed)
+    }
+
+    fn give_up_when_slow(&self) -> bool {
+        true
+    }
 }
 
 /// Seconds per part of the iterations ([`Flow::secs`]).
@@ -84,7 +137,7 @@ impl<'a> Flow<'a> {
         if let Some(p) = pin {
             held[p] = true;
         }
-        Flow { mesh, ev, targets, params: *params, held, active, gauge, pin, secs: FlowSecs::default(), abandon_below: None }
+        Flow { mesh, ev, targets, params: *params, held, active, gauge, pin, secs: FlowSecs::default(), stale_iterations: Vec::new(), stale_below: if params.stale_factor_solves { STALE_FACTOR_BELOW } else { 0.0 }, factored_at: None, last_contraction: None, abandon_below: None }
     }
 
     /// `g = K − K̄` on active vertices (0 elsewhere) and the max curvature error.
@@ -164,9 +217,11 @@ impl<'a> Flow<'a> {
     pub(super) fn cholesky_note(&self, st: &FlowState, report: &mut Report) {
         if let Some(Solver::Cholesky(c)) = &st.solver {
             report.note(format!(
-                "sparse Cholesky: one symbolic analysis, {} numeric factorizations, {} nonzeros in L",
+                "sparse Cholesky: one symbolic analysis, {} numeric factorizations, {} nonzeros in L; {} Newton systems solved by conjugate gradients preconditioned with the last factorization instead (iterations {:?})",
                 c.n_factorizations(),
-                c.nnz_factor()
+                c.nnz_factor(),
+                self.stale_iterations.len(),
+                self.stale_iterations
             ));
         }
     }
@@ -186,6 +241,9 @@ impl<'a> Flow<'a> {
         let mut matrix = st.matrix.take();
         let mut iteration = st.iteration;
         let mut hessian_at_u = st.hessian_at_u;
+        // the stale-factor solves start afresh in each call (a probe's continuation iterates as
+        // a new flow from the probe's factors would, bit for bit)
+        (self.factored_at, self.last_contraction) = (None, None);
         // Also require the *sum* of the errors to be small: by Gauss–Bonnet it is the error of
         // the total area (H², S²), and the last Newton step can leave a smooth residual whose
         // maximum is below `tol` but whose sum grows with the number of vertices.
@@ -228,69 +286,84 @@ impl<'a> Flow<'a> {
                     if self.held.iter().any(|&h| h) {
                         self.ev.hold_rows(&self.held);
                     }
-                    let mat = match matrix.as_mut() {
-                        Some(m) => {
-                            m.val_mut().copy_from_slice(&self.ev.val);
-                            m
-                        }
-                        None => matrix.insert(self.ev.matrix()),
-                    };
-                    let lin = |source| RicciError::Linalg { iteration, source };
+                    // near the solution: the new Hessian by conjugate gradients preconditioned
+                    // with the last factorization, to the accuracy the iteration needs
                     let t_f = Instant::now();
-                    self.secs.hessian += (t_f - t_h).as_secs_f64();
-                    // Cholesky in E² and H² (positive definite Hessian); LU in S², and from the
-                    // first iteration whose Hessian is not positive definite (inversive distances
-                    // far from 1 can make the energy non-convex): Newton's direction still
-                    // decreases the merit ‖K − K̄‖ whenever H is nonsingular.
-                    let chol_failed = match solver.as_mut() {
-                        None if self.params.geometry == Geometry::Spherical => {
-                            solver = Some(Solver::Lu(SparseLu::new(mat).map_err(lin)?));
-                            None
+                    let stale = match (&solver, self.factored_at, self.last_contraction) {
+                        (Some(Solver::Cholesky(c)), Some(at), Some(rho)) if c.is_factored() && at < self.stale_below => {
+                            self.stale_solve(c, &grad, residual, rho, tol, sum_tol).map_err(|source| RicciError::Linalg { iteration, source })?
                         }
-                        None => {
-                            let mut c = SparseCholesky::analyze(mat).map_err(lin)?;
-                            match c.factor(mat) {
-                                Ok(()) => {
-                                    solver = Some(Solver::Cholesky(c));
-                                    None
+                        _ => None,
+                    };
+                    self.secs.hessian += (t_f - t_h).as_secs_f64();
+                    self.secs.solve += t_f.elapsed().as_secs_f64();
+                    if let Some(x) = stale {
+                        delta.copy_from_slice(&x);
+                    } else {
+                        let mat = match matrix.as_mut() {
+                            Some(m) => {
+                                m.val_mut().copy_from_slice(&self.ev.val);
+                                m
+                            }
+                            None => matrix.insert(self.ev.matrix()),
+                        };
+                        let lin = |source| RicciError::Linalg { iteration, source };
+                        let t_f = Instant::now();
+                        // Cholesky in E² and H² (positive definite Hessian); LU in S², and from the
+                        // first iteration whose Hessian is not positive definite (inversive distances
+                        // far from 1 can make the energy non-convex): Newton's direction still
+                        // decreases the merit ‖K − K̄‖ whenever H is nonsingular.
+                        let chol_failed = match solver.as_mut() {
+                            None if self.params.geometry == Geometry::Spherical => {
+                                solver = Some(Solver::Lu(SparseLu::new(mat).map_err(lin)?));
+                                None
+                            }
+                            None => {
+                                let mut c = SparseCholesky::analyze(mat).map_err(lin)?;
+                                match c.factor(mat) {
+                                    Ok(()) => {
+                                        solver = Some(Solver::Cholesky(c));
+                                        None
+                                    }
+                                    Err(LinalgError::NotPositiveDefinite(msg)) => Some(msg),
+                                    Err(e) => return Err(lin(e)),
                                 }
+                            }
+                            Some(Solver::Cholesky(c)) => match c.factor(mat) {
+                                Ok(()) => None,
                                 Err(LinalgError::NotPositiveDefinite(msg)) => Some(msg),
                                 Err(e) => return Err(lin(e)),
+                            },
+                            Some(Solver::Lu(l)) => {
+                                l.refactor(mat).map_err(lin)?;
+                                None
                             }
+                        };
+                        if let Some(msg) = chol_failed {
+                            report.note(format!(
+                                "iteration {iteration}: the Hessian is not positive definite ({msg}); Newton steps use sparse LU from here on"
+                            ));
+                            solver = Some(Solver::Lu(SparseLu::new(mat).map_err(lin)?));
                         }
-                        Some(Solver::Cholesky(c)) => match c.factor(mat) {
-                            Ok(()) => None,
-                            Err(LinalgError::NotPositiveDefinite(msg)) => Some(msg),
-                            Err(e) => return Err(lin(e)),
-                        },
-                        Some(Solver::Lu(l)) => {
-                            l.refactor(mat).map_err(lin)?;
-                            None
+                        self.factored_at = matches!(solver, Some(Solver::Cholesky(_))).then_some(residual);
+                        let t_s = Instant::now();
+                        self.secs.factor += (t_s - t_f).as_secs_f64();
+                        let rhs: Vec<f64> = (0..n).map(|i| if self.held[i] { 0.0 } else { -grad[i] }).collect();
+                        let solved = match solver.as_ref() {
+                            Some(Solver::Cholesky(c)) => c.solve(&rhs),
+                            Some(Solver::Lu(l)) => l.solve(&rhs),
+                            None => Err(LinalgError::Solver("no factorization".into())),
                         }
-                    };
-                    if let Some(msg) = chol_failed {
-                        report.note(format!(
-                            "iteration {iteration}: the Hessian is not positive definite ({msg}); Newton steps use sparse LU from here on"
-                        ));
-                        solver = Some(Solver::Lu(SparseLu::new(mat).map_err(lin)?));
+                        .map_err(lin)?;
+                        if solved.residual > 1e-8 {
+                            report.note(format!(
+                                "iteration {iteration}: Newton system solved to relative residual {:.3e}",
+                                solved.residual
+                            ));
+                        }
+                        delta.copy_from_slice(&solved.x);
+                        self.secs.solve += t_s.elapsed().as_secs_f64();
                     }
-                    let t_s = Instant::now();
-                    self.secs.factor += (t_s - t_f).as_secs_f64();
-                    let rhs: Vec<f64> = (0..n).map(|i| if self.held[i] { 0.0 } else { -grad[i] }).collect();
-                    let solved = match solver.as_ref() {
-                        Some(Solver::Cholesky(c)) => c.solve(&rhs),
-                        Some(Solver::Lu(l)) => l.solve(&rhs),
-                        None => Err(LinalgError::Solver("no factorization".into())),
-                    }
-                    .map_err(lin)?;
-                    if solved.residual > 1e-8 {
-                        report.note(format!(
-                            "iteration {iteration}: Newton system solved to relative residual {:.3e}",
-                            solved.residual
-                        ));
-                    }
-                    delta.copy_from_slice(&solved.x);
-                    self.secs.solve += t_s.elapsed().as_secs_f64();
                 }
                 Method::Gradient { step } => {
                     for i in 0..n {
@@ -424,6 +497,7 @@ impl<'a> Flow<'a> {
                     report: Box::new(report),
                 });
             }
+            self.last_contraction = Some(new_residual / residual);
             hessian_at_u = trial_has_hessian;
             std::mem::swap(&mut u, &mut trial);
             std::mem::swap(&mut k, &mut k_trial);
@@ -438,6 +512,40 @@ impl<'a> Flow<'a> {
         // the start's, with no iteration)
         *st = FlowState { u, k, grad, residual, solver, matrix, iteration, hessian_at_u, evaluated_at_u: true };
         Ok(report)
+    }
+
+    /// The Newton step of the current Hessian (`self.ev.val`, held rows included) by conjugate
+    /// gradients preconditioned with the last factorization `c`, or `None` when they are slow
+    /// (the caller factors). The linear residual `r = −g − H δ` is, to first order, the
+    /// curvature error the inexact step adds to the next iterate; the iterations stop once it
+    /// is below the forcing term of Eisenstat and Walker (1996, choice 2) `η = γ·ρ^φ` times the
+    /// curvature error `e` now (`ρ` the last step's contraction `e_after / e_before`, `φ` the
+    /// golden ratio, `γ` = [`STALE_FORCING`]: the iteration's superlinear rate is kept), or
+    /// below [`STALE_ERROR_SHARE`] × the tolerance once that is larger; likewise its sum
+    /// against the flow's sum criterion (`× √n`).
+    fn stale_solve(&mut self, c: &SparseCholesky, grad: &[f64], residual: f64, rho: f64, tol: f64, sum_tol: f64) -> Result<Option<Vec<f64>>, LinalgError> {
+        let n = grad.len();
+        let rhs: Vec<f64> = (0..n).map(|i| if self.held[i] { 0.0 } else { -grad[i] }).collect();
+        let forcing = STALE_FORCING * rho.min(1.0).powf(GOLDEN_RATIO);
+        let n_active = self.active.iter().filter(|&&a| a).count().max(1) as f64;
+        let allow_inf = (STALE_ERROR_SHARE * tol).max(forcing * residual);
+        let allow_sum = (STALE_ERROR_SHARE * sum_tol).max(forcing * residual * n_active.sqrt());
+        let stop = CurvatureStop::new(&rhs, allow_inf, allow_sum);
+        let ev = &self.ev;
+        let solved = conjugate_gradients(
+            |x, y| apply_symmetric(&ev.col_ptr, &ev.row_idx, &ev.val, x, y),
+            |r, z| {
+                z.copy_from_slice(r);
+                c.solve_block_in_place(z, 1)
+            },
+            &rhs,
+            STALE_FACTOR_MAX_ITERATIONS,
+            &stop,
+        )?;
+        Ok(solved.map(|s| {
+            self.stale_iterations.push(s.iterations);
+            s.x
+        }))
     }
 
     /// The next line-search step after the trial `u + t·delta` was rejected as inadmissible
