@@ -575,6 +575,8 @@ fn probed_flow_case(stale: bool) {
     let (factored, stale_solved) = (count(" numeric factorizations"), count(" Newton systems solved"));
     assert_eq!(factored + stale_solved, p.report.iterations, "{chol:?}");
     assert_eq!(stale_solved > 0, stale, "{chol:?}");
+    let measured = p.report.measurements.iter().find(|m| m.name == "newton_stale_factor_solves").map(|m| m.value);
+    assert_eq!(measured, stale.then_some(stale_solved as f64), "{:?}", p.report.measurements);
     // planted: the continuation from the probe's factors with one of them an ulp off
     let mut u1 = q.u.clone();
     u1[0] = f64::from_bits(u1[0].to_bits() + 1);

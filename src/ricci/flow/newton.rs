@@ -224,6 +224,16 @@ impl<'a> Flow<'a> {
                 self.stale_iterations
             ));
         }
+        if self.stale_below > 0.0 {
+            report.measure(
+                "newton_stale_factor_solves",
+                self.stale_iterations.len() as f64,
+                format!(
+                    "Newton systems solved by conjugate gradients preconditioned with the last factorization instead of a new one (iterations {:?}; at most {STALE_FACTOR_MAX_ITERATIONS} each, else factored)",
+                    self.stale_iterations
+                ),
+            );
+        }
     }
 
     /// Newton / gradient iterations from `st` until the curvature error is below `tol` (and
