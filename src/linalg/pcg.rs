@@ -7,8 +7,11 @@
 use super::LinalgError;
 
 /// Relative residual `‖A x − b‖₂ / ‖b‖₂` at which [`conjugate_gradients`] always stops (the
-/// floor; a [`PcgStop`] usually stops them earlier): far below what any Newton step of this
-/// crate needs (the diffusion's steps have relative errors of order `1e-10·√κ ≤ 1e-7`).
+/// floor; a [`PcgStop`] usually stops them earlier). An inexact Newton step with relative
+/// residual `η` converges as the exact one while `η` is below the step's own quadratic error:
+/// on the registration's closed 36k pair the steps are 3.3e-2, 9.1e-5, 5.7e-10 with relative
+/// errors of order `η·√κ(H)` (κ ≤ ~1e6 for these Laplacians: ≤ 1e-7), far below the next
+/// step's size. Measured there: each iteration divides the residual by ~300 (1e-10 takes 4).
 pub(crate) const PCG_TOLERANCE: f64 = 1e-10;
 
 /// A solve by [`conjugate_gradients`].

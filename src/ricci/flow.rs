@@ -832,7 +832,7 @@ mod tests {
     }
 
     /// Cross-check of the stale-factor solves ([`STALE_FACTOR_BELOW`]): the hyperbolic flow of
-    /// a genus-2 surface with them and with every Newton matrix factored (`stale_below` 0)
+    /// a genus-2 surface with them and with every Newton matrix factored (`stale_factor_solves` off)
     /// takes the same iterations, the same curvature errors per iteration within 10 % (the
     /// forcing term keeps the superlinear rate), a final error within a hundredth of the
     /// tolerance of the exact one's, and the same conformal factors within 1e-10; the stale
@@ -849,9 +849,9 @@ mod tests {
         let t = Targets::uniform(&h, 0.0, BoundaryTarget::GeodesicCurvature(0.0));
         let p = RicciParams { geometry: Geometry::Hyperbolic, initial_scale: InitialScale::MatchTargetArea, stale_factor_solves: true, ..Default::default() };
         let (_, u0, eta, _) = initial_metric(&h, &l, &t, &p).unwrap();
-        let run = |stale_below: f64| {
+        let run = |stale_factor_solves: bool| {
+            let p = RicciParams { stale_factor_solves, ..p };
             let mut flow = Flow::new(&h, &eta, &t, &p);
-            flow.stale_below = stale_below;
             let mut report = flow.new_report(&u0);
             let mut st = flow.start(&u0, &mut report).unwrap();
             let report = flow.iterate(&mut st, p.tol, p.max_iterations, report).unwrap();
@@ -861,8 +861,8 @@ mod tests {
             };
             (st.u.clone(), report.residuals.clone(), factorizations, flow.stale_iterations.clone())
         };
-        let (u_exact, res_exact, f_exact, stale_exact) = run(0.0);
-        let (u_stale, res_stale, f_stale, stale) = run(STALE_FACTOR_BELOW);
+        let (u_exact, res_exact, f_exact, stale_exact) = run(false);
+        let (u_stale, res_stale, f_stale, stale) = run(true);
         assert!(stale_exact.is_empty());
         assert!(!stale.is_empty() && f_stale + stale.len() == f_exact, "factorizations {f_stale} + stale solves {stale:?} against {f_exact}");
         assert_eq!(res_stale.len(), res_exact.len(), "iterations: {res_stale:?} against {res_exact:?}");

@@ -56,9 +56,6 @@ pub(super) struct Flow<'a> {
     /// Per Newton iteration solved with the last factorization as the preconditioner
     /// ([`STALE_FACTOR_BELOW`]), its conjugate-gradient iterations.
     pub(super) stale_iterations: Vec<usize>,
-    /// [`STALE_FACTOR_BELOW`] with [`RicciParams::stale_factor_solves`], else 0 (every
-    /// Newton matrix is factored).
-    pub(super) stale_below: f64,
     /// The curvature error of the iterate whose Newton matrix was factored last (Cholesky).
     pub(super) factored_at: Option<f64>,
     /// The last accepted step's curvature error after / before.
@@ -137,7 +134,7 @@ impl<'a> Flow<'a> {
         if let Some(p) = pin {
             held[p] = true;
         }
-        Flow { mesh, ev, targets, params: *params, held, active, gauge, pin, secs: FlowSecs::default(), stale_iterations: Vec::new(), stale_below: if params.stale_factor_solves { STALE_FACTOR_BELOW } else { 0.0 }, factored_at: None, last_contraction: None, abandon_below: None }
+        Flow { mesh, ev, targets, params: *params, held, active, gauge, pin, secs: FlowSecs::default(), stale_iterations: Vec::new(), factored_at: None, last_contraction: None, abandon_below: None }
     }
 
     /// `g = K − K̄` on active vertices (0 elsewhere) and the max curvature error.
@@ -224,7 +221,7 @@ impl<'a> Flow<'a> {
                 self.stale_iterations
             ));
         }
-        if self.stale_below > 0.0 {
+        if self.params.stale_factor_solves {
             report.measure(
                 "newton_stale_factor_solves",
                 self.stale_iterations.len() as f64,
@@ -299,9 +296,10 @@ impl<'a> Flow<'a> {
                     // near the solution: the new Hessian by conjugate gradients preconditioned
                     // with the last factorization, to the accuracy the iteration needs
                     let t_f = Instant::now();
+                    let rhs: Vec<f64> = (0..n).map(|i| if self.held[i] { 0.0 } else { -grad[i] }).collect();
                     let stale = match (&solver, self.factored_at, self.last_contraction) {
-                        (Some(Solver::Cholesky(c)), Some(at), Some(rho)) if c.is_factored() && at < self.stale_below => {
-                            self.stale_solve(c, &grad, residual, rho, tol, sum_tol).map_err(|source| RicciError::Linalg { iteration, source })?
+                        (Some(Solver::Cholesky(c)), Some(at), Some(rho)) if self.params.stale_factor_solves && c.is_factored() && at < STALE_FACTOR_BELOW => {
+                            self.stale_solve(c, &rhs, residual, rho, tol, (n_active as f64).sqrt()).map_err(|source| RicciError::Linalg { iteration, source })?
                         }
                         _ => None,
                     };
@@ -358,7 +356,6 @@ impl<'a> Flow<'a> {
                         self.factored_at = matches!(solver, Some(Solver::Cholesky(_))).then_some(residual);
                         let t_s = Instant::now();
                         self.secs.factor += (t_s - t_f).as_secs_f64();
-                        let rhs: Vec<f64> = (0..n).map(|i| if self.held[i] { 0.0 } else { -grad[i] }).collect();
                         let solved = match solver.as_ref() {
                             Some(Solver::Cholesky(c)) => c.solve(&rhs),
                             Some(Solver::Lu(l)) => l.solve(&rhs),
@@ -524,23 +521,21 @@ impl<'a> Flow<'a> {
         Ok(report)
     }
 
-    /// The Newton step of the current Hessian (`self.ev.val`, held rows included) by conjugate
-    /// gradients preconditioned with the last factorization `c`, or `None` when they are slow
-    /// (the caller factors). The linear residual `r = −g − H δ` is, to first order, the
+    /// The Newton step `H δ = rhs` of the current Hessian (`self.ev.val`, held rows included;
+    /// `rhs = −g`, 0 on held rows) by conjugate gradients preconditioned with the last
+    /// factorization `c`, or `None` when they are slow (the caller factors). The linear residual `r = −g − H δ` is, to first order, the
     /// curvature error the inexact step adds to the next iterate; the iterations stop once it
     /// is below the forcing term of Eisenstat and Walker (1996, choice 2) `η = γ·ρ^φ` times the
     /// curvature error `e` now (`ρ` the last step's contraction `e_after / e_before`, `φ` the
     /// golden ratio, `γ` = [`STALE_FORCING`]: the iteration's superlinear rate is kept), or
     /// below [`STALE_ERROR_SHARE`] × the tolerance once that is larger; likewise its sum
     /// against the flow's sum criterion (`× √n`).
-    fn stale_solve(&mut self, c: &SparseCholesky, grad: &[f64], residual: f64, rho: f64, tol: f64, sum_tol: f64) -> Result<Option<Vec<f64>>, LinalgError> {
-        let n = grad.len();
-        let rhs: Vec<f64> = (0..n).map(|i| if self.held[i] { 0.0 } else { -grad[i] }).collect();
+    fn stale_solve(&mut self, c: &SparseCholesky, rhs: &[f64], residual: f64, rho: f64, tol: f64, sqrt_active: f64) -> Result<Option<Vec<f64>>, LinalgError> {
         let forcing = STALE_FORCING * rho.min(1.0).powf(GOLDEN_RATIO);
-        let n_active = self.active.iter().filter(|&&a| a).count().max(1) as f64;
         let allow_inf = (STALE_ERROR_SHARE * tol).max(forcing * residual);
-        let allow_sum = (STALE_ERROR_SHARE * sum_tol).max(forcing * residual * n_active.sqrt());
-        let stop = CurvatureStop::new(&rhs, allow_inf, allow_sum);
+        // (the flow's sum criterion is `tol·√n` over the n active vertices)
+        let allow_sum = (STALE_ERROR_SHARE * (tol * sqrt_active)).max(forcing * residual * sqrt_active);
+        let stop = CurvatureStop::new(rhs, allow_inf, allow_sum);
         let ev = &self.ev;
         let solved = conjugate_gradients(
             |x, y| apply_symmetric(&ev.col_ptr, &ev.row_idx, &ev.val, x, y),
@@ -548,7 +543,7 @@ impl<'a> Flow<'a> {
                 z.copy_from_slice(r);
                 c.solve_block_in_place(z, 1)
             },
-            &rhs,
+            rhs,
             STALE_FACTOR_MAX_ITERATIONS,
             &stop,
         )?;
