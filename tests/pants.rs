@@ -71,12 +71,13 @@ fn eight_two_pants_three_geodesics_four_hexagons() {
     assert!((total - 4.0 * PI).abs() < 1e-8, "total area {total}");
     // the README's figures for eight.off, asserted at most 2x above them
     let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
-    // (walks in face frames: relation 7.4e-11 and congruence 6.7e-9, up from 1.3e-11 and
-    // 1.1e-9 with the root-frame walk; angles, law, area and lengths down)
-    assert!(worst("_angles") < 8.8e-14, "angles {}", worst("_angles"));
-    assert!(worst("_law") < 4.1e-14, "law {}", worst("_law"));
-    assert!(worst("_relation") < 1.5e-10, "relation {}", worst("_relation"));
-    assert!(worst("_congruence") < 1.35e-8, "congruence {}", worst("_congruence"));
+    // (lifts conjugated with 256-bit products of the pairings and the walk's own loop
+    // holonomy: relation 1.5e-14 and congruence 7.5e-13, down from 7.4e-11 and 6.7e-9 with
+    // f64 deck charts and the word's holonomy, which fail these bounds)
+    assert!(worst("_angles") < 1.2e-13, "angles {}", worst("_angles"));
+    assert!(worst("_law") < 5e-14, "law {}", worst("_law"));
+    assert!(worst("_relation") < 3e-14, "relation {}", worst("_relation"));
+    assert!(worst("_congruence") < 1.5e-12, "congruence {}", worst("_congruence"));
     assert!(worst("total_area") < 7.2e-15, "total area {}", worst("total_area"));
     assert!(worst("_length") < 4e-13, "traced lengths {}", worst("_length"));
     for cv in &d.curves {
@@ -198,9 +199,44 @@ fn genus3_four_pants_six_curves_eight_hexagons() {
     }
     let total: f64 = d.pants.iter().map(|p| p.area).sum();
     assert!((total - 8.0 * PI).abs() < 1e-8, "total area {total} vs 8 pi");
+    // the README's figures, at most 2x above them (with f64 deck charts and the word's
+    // holonomy in the lifts: relation 1.1e-9, congruence 1.1e-7)
+    let worst = |suffix: &str| all.iter().filter(|c| c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
+    assert!(worst("_relation") < 9.3e-13, "relation {}", worst("_relation"));
+    assert!(worst("_hexagon_congruence") < 2.1e-9, "congruence {}", worst("_hexagon_congruence"));
     for n in &d.report.notes {
         eprintln!("note: {n}");
     }
+}
+
+/// The pants of `genus_surface(3, 16)` do not depend on the metric's digits below the flow's
+/// tolerance: the metric of the flow with stale-factor solves
+/// (`RicciParams::stale_factor_solves`: the same Newton iterations, conformal factors within
+/// ~1e-12) passes every check too (gated), and the 48 hexagon sides of the two decompositions
+/// agree to 1e-9 (sorted: the tied curves may come in another order). With the lifts built
+/// from f64 deck charts and the word's holonomy (before the 256-bit pairing products and the
+/// walk's loop holonomy, `registration::hexagons`) that metric failed 21 checks, from
+/// `pants2_relation` 4.0e-8 (against 6.7e-12 on the default metric) to hexagon half-lengths
+/// 1.3e-4 off, and the sides differed by 1.8e-4.
+#[test]
+fn genus3_pants_do_not_depend_on_the_metric_below_the_flow_tolerance() {
+    let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");
+    let he = HalfEdgeMesh::new(&m).expect("connectivity");
+    let l0 = EdgeLengths::from_positions(&he, m.positions()).expect("lengths");
+    let sides = |stale_factor_solves: bool| {
+        let u = uniformize(&he, &l0, &UniformizeParams { stale_factor_solves, ..Default::default() }).expect("hyperbolic uniformization");
+        let d = expect_ok(decompose(&u, Some(m.positions()), &PantsParams::default()));
+        assert!(d.report.all_passed());
+        assert_eq!((d.pants.len(), d.curves.len()), (4, 6));
+        let mut s: Vec<f64> = d.pants.iter().flat_map(|p| p.hexagons.hexagons.iter().flat_map(|h| h.sides)).collect();
+        s.sort_by(f64::total_cmp);
+        s
+    };
+    let (a, b) = (sides(false), sides(true));
+    assert_eq!(a.len(), 48);
+    let gap = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    eprintln!("hexagon sides on the two metrics: max difference {gap:.3e}");
+    assert!(gap < 1e-9, "hexagon sides differ by {gap}");
 }
 
 /// The crossing fractions of `gd` recomputed the way the walk decided them before the face

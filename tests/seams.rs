@@ -102,9 +102,12 @@ fn eight_four_hexagon_meshes_all_checks_pass() {
     let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.contains("hexmesh") && c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
     let seam_side = d.report.all_checks().iter().filter(|c| c.name.contains("_seam") && c.name.ends_with("_side")).map(|c| c.value).fold(0.0, f64::max);
     eprintln!("FIGURES corners {:.2e} layout {:.2e} sides {:.2e} area {:.2e} seam_side {:.2e}", worst("_right_corners"), worst("_layout"), worst("_sides"), worst("_area"), seam_side);
-    assert!(worst("_right_corners") < 9.6e-10, "corner angles {}", worst("_right_corners"));
-    assert!(worst("_layout") < 2.3e-8, "layout {}", worst("_layout"));
+    // (with f64 deck charts and the word's holonomy in the pants lifts: corners 4.8e-10,
+    // layout 1.1e-8, seam sides 4.8e-10)
+    assert!(worst("_right_corners") < 2.2e-12, "corner angles {}", worst("_right_corners"));
+    assert!(worst("_layout") < 2.6e-12, "layout {}", worst("_layout"));
     assert!(worst("_sides") < 1.8e-9, "congruence {}", worst("_sides"));
+    assert!(seam_side < 8.8e-14, "seam sides {seam_side}");
 }
 
 #[test]
@@ -117,8 +120,11 @@ fn eight_nf7k_four_hexagon_meshes_all_checks_pass() {
     let worst = |suffix: &str| d.report.all_checks().iter().filter(|c| c.name.contains("hexmesh") && c.name.ends_with(suffix)).map(|c| c.value).fold(0.0, f64::max);
     let seam_side = d.report.all_checks().iter().filter(|c| c.name.contains("_seam") && c.name.ends_with("_side")).map(|c| c.value).fold(0.0, f64::max);
     eprintln!("FIGURES corners {:.2e} layout {:.2e} sides {:.2e} area {:.2e} seam_side {:.2e}", worst("_right_corners"), worst("_layout"), worst("_sides"), worst("_area"), seam_side);
-    assert!(worst("_right_corners") < 2.1e-8, "corner angles {}", worst("_right_corners"));
-    assert!(worst("_layout") < 5e-7, "layout {}", worst("_layout"));
+    // (with f64 deck charts and the word's holonomy in the pants lifts: corners 1.0e-8,
+    // layout 2.5e-7, sides 1.9e-8)
+    assert!(worst("_right_corners") < 1.4e-12, "corner angles {}", worst("_right_corners"));
+    assert!(worst("_layout") < 6.8e-12, "layout {}", worst("_layout"));
+    assert!(worst("_sides") < 8.8e-13, "congruence {}", worst("_sides"));
 }
 
 fn cut_and_decompose(m: &conformal::Mesh, lms: &[conformal::topology::landmarks::Landmark]) -> PantsDecomposition {

@@ -135,6 +135,10 @@ pub struct TracedGeodesic {
     pub segment_deck: Vec<u32>,
     /// The deck chart of the start face (before the first segment).
     pub chart_closure_start: Mobius,
+    /// The side pairings the walk crossed in one period, multiplied unrounded and moved to
+    /// the start's deck chart: `Λ = S_end · S_start⁻¹` (the word's holonomy up to the cycle
+    /// relations of the pairings; [`TracedGeodesic::local_loop_holonomy_hp`]).
+    pub loop_deck_hp: HpMatrix,
 }
 
 impl TracedGeodesic {
@@ -164,6 +168,19 @@ impl TracedGeodesic {
         match self.segment_deck.get(i).and_then(|&j| self.deck_hp.get(j as usize)) {
             Some(t) => hp_mul(&hp_mul(&crate::ricci::fuchsian::hp_inverse(t), &self.holonomy_hp), t),
             None => hp_from(&self.local_holonomy(i)),
+        }
+    }
+
+    /// The walk's own loop `Λ` ([`TracedGeodesic::loop_deck_hp`]) in the domain coordinates
+    /// of segment `i`'s face, unrounded: `S_i⁻¹ Λ S_i`, a product of the side pairings alone.
+    /// A pants lift whose charts are products of the same pairings
+    /// ([`super::hexagons`]) then meets the relation `A_a A_b A_c = ±I` to the pairings'
+    /// cycle relations, where the word's holonomy ([`TracedGeodesic::local_holonomy_hp`])
+    /// differs from the pairings' product by their rounding amplified along the word.
+    pub fn local_loop_holonomy_hp(&self, i: usize) -> HpMatrix {
+        match self.segment_deck.get(i).and_then(|&j| self.deck_hp.get(j as usize)) {
+            Some(t) => hp_mul(&hp_mul(&crate::ricci::fuchsian::hp_inverse(t), &self.loop_deck_hp), t),
+            None => self.local_holonomy_hp(i),
         }
     }
 
@@ -337,7 +354,14 @@ impl<'c, 'a> LineWalk<'c, 'a> {
         self.cover = hp_mul(&self.cover, &hp_from(&m));
         if !self.charts.has_hp() {
             self.chart = self.charts.cross(&self.chart, h);
-            self.chart_hp = hp_from(&self.chart);
+            // the deck chart also unrounded, the pairings crossed multiplied in high precision
+            // (at the cut only): the pants lifts conjugate with it (`hexagons`). Its f64
+            // product drifts from the word's holonomy by ε·|T|² per pairing: on the symmetric
+            // `genus_surface(3, 16)` chart closures of 1e-8..2e-7, and a pants relation
+            // of 4e-8 after the metric changed by 1e-12
+            if self.charts.pairing(h).is_some() {
+                self.chart_hp = self.charts.cross_hp(&self.chart_hp, h);
+            }
         } else if self.charts.pairing(h).is_some() {
             self.chart_hp = self.charts.cross_hp(&self.chart_hp, h);
             self.chart = hp_round(&self.chart_hp).and_then(|m| crate::ricci::fuchsian::su11_projection(&m)).unwrap_or_else(|| self.charts.cross(&self.chart, h));
@@ -530,6 +554,7 @@ fn walk_period(
     let h0 = HalfedgeId::from_idx(3 * f + k0);
     let s0 = w.crossing_fraction(k0);
     let chart0 = w.chart;
+    let chart0_hp = w.chart_hp.clone();
     let mut prev_s = s0;
     let mut segments: Vec<TracedSegment> = Vec::new();
     let mut deck_hp: Vec<HpMatrix> = Vec::new();
@@ -574,6 +599,7 @@ fn walk_period(
                     deck_hp,
                     segment_deck,
                     chart_closure_start: chart0,
+                    loop_deck_hp: hp_mul(&w.chart_hp, &crate::ricci::fuchsian::hp_inverse(&chart0_hp)),
                 },
                 w.cover,
             ));

@@ -4,7 +4,13 @@
 //! walk inside `P`, charts composed with the side pairings crossed), each boundary `γ_i` has
 //! the lift adjacent to the first face of `P` along it; its deck element is
 //! `A_i = T_f · A_F · T_f⁻¹` (`A_F` the holonomy in the domain coordinates of that face, see
-//! [`super::geodesics::TracedGeodesic::local_holonomy`]), oriented with `P` on its left. Tree
+//! [`super::geodesics::TracedGeodesic::local_holonomy`]), oriented with `P` on its left. On a
+//! closed surface all three factors are 256-bit products of the side pairings: `T_f` the
+//! pairings crossed on the tree path to `f` (`tree_chart_hp`), `A_F` the walk's own loop
+//! ([`super::geodesics::TracedGeodesic::local_loop_holonomy_hp`]) rather than the word's
+//! holonomy, whose product of generators differs from the pairings' by their roundings
+//! amplified along the word (with f64 charts and the word's holonomy `genus_surface(3, 16)`
+//! read relations of 1.1e-9, and 4.0e-8 on a metric changed by 1e-12). Tree
 //! paths from the base face do not cross, so the three lollipops satisfy `A_a A_b A_c = ±I`
 //! for one of the two cyclic orders — the order is the one with the smaller residual, and the
 //! residual is a gating check (`pants{p}_relation`).
@@ -249,6 +255,22 @@ fn ccw_hexagon(lines: [&Line; 3], labels: [usize; 3]) -> Result<([C64; 6], [usiz
     Ok((v, [labels[0], labels[2], labels[1]]))
 }
 
+/// The high-precision deck chart of face `f` of a pants lift: the pairings crossed on the
+/// breadth-first tree path from `f0` (`parent`: each face's parent and the half-edge crossed)
+/// multiplied unrounded, in the order the f64 charts were.
+fn tree_chart_hp(charts: &Charts, parent: &std::collections::HashMap<usize, (usize, Option<HalfedgeId>)>, f0: usize, f: usize) -> Result<HpMatrix, String> {
+    let mut crossed = Vec::new();
+    let mut g = f;
+    while g != f0 {
+        let &(up, h) = parent.get(&g).ok_or("a pants face outside the breadth-first tree")?;
+        if let Some(h) = h.filter(|&h| charts.pairing(h).is_some()) {
+            crossed.push(h);
+        }
+        g = up;
+    }
+    Ok(crossed.iter().rev().fold(crate::ricci::fuchsian::hp_identity(), |t, &h| charts.cross_hp(&t, h)))
+}
+
 /// `t · m · t⁻¹` in high precision, not rounded.
 fn conjugate_hp_exact(t: &HpMatrix, m: &HpMatrix) -> HpMatrix {
     hp_mul(&hp_mul(t, m), &hp_inverse(t))
@@ -284,9 +306,13 @@ pub(crate) fn pants_hexagons(
     chart_hp.insert(f0, crate::ricci::fuchsian::hp_identity());
     let mut order = vec![f0];
     let mut q = VecDeque::from([f0]);
-    // high-precision charts only where they are used (Charts::has_hp): a 256-bit matrix per
-    // face is most of this function's time on a 100k-vertex closed surface
+    // high-precision charts per face only where they are used (Charts::has_hp): a 256-bit
+    // matrix per face is most of this function's time on a 100k-vertex closed surface. A
+    // closed surface's lifts take the high-precision chart of their three faces from the
+    // breadth-first tree instead (`tree_chart_hp`): the pairings crossed on the way
+    // multiplied unrounded, as the walks' deck charts are (`geodesics`)
     let hp = charts.has_hp();
+    let mut parent: std::collections::HashMap<usize, (usize, Option<HalfedgeId>)> = std::collections::HashMap::new();
     while let Some(f) = q.pop_front() {
         let t = if hp { chart_hp.get(&f).cloned() } else { None };
         for k in 0..3 {
@@ -306,6 +332,9 @@ pub(crate) fn pants_hexagons(
                 (None, _) => (t.clone(), chart[&f]),
             };
             chart.insert(g.idx(), tr);
+            if !hp {
+                parent.insert(g.idx(), (f, cut.face_sides[f][k]));
+            }
             if let Some(tg) = tg {
                 chart_hp.insert(g.idx(), tg);
             }
@@ -360,8 +389,7 @@ pub(crate) fn pants_hexagons(
         let a = if charts.has_hp() {
             conjugate_hp_exact(chart_hp.get(&f).ok_or("no high-precision pants chart")?, &geos[b.curve].local_holonomy_hp(si))
         } else {
-            let t = chart[&f];
-            hp_from(&t.compose(&geos[b.curve].local_holonomy(si)).compose(&t.inverse()))
+            conjugate_hp_exact(&tree_chart_hp(charts, &parent, f0, f)?, &geos[b.curve].local_loop_holonomy_hp(si))
         };
         lifts_hp.push(if b.side == Side::Left { a } else { hp_inverse(&a) });
     }

@@ -581,7 +581,32 @@ pub fn decompose(
     }
     // ---- per pants: topology, area, hexagons
     let t2 = std::time::Instant::now();
-    let mut hex_secs = 0.0;
+    let pants_boundaries = |p: usize| -> Vec<PantsBoundary> {
+        cut.pants_boundaries[p]
+            .iter()
+            .map(|&(c, side)| PantsBoundary { curve: c, side, length: geos[c].length, surface_boundary: false })
+            .chain(cut.pants_surface_boundaries[p].iter().map(|&j| PantsBoundary {
+                curve: j,
+                side: Side::Left,
+                length: boundary_lengths[j],
+                surface_boundary: true,
+            }))
+            .collect()
+    };
+    // the pants' hexagons (and their seams and hexagon meshes, most of this stage) are
+    // independent of each other: built in parallel, each with the same bits as alone, and
+    // reported in pants order below (the first failing pants is the error)
+    let seam_opts = super::seams::SeamOptions { snap_tol: params.seam_snap_tolerance, local_crossings: params.seam_local_crossings, flip_flat: params.seam_flip_flat };
+    let th = std::time::Instant::now();
+    let hexes: Vec<Result<PantsHexagons, PantsError>> = {
+        use rayon::prelude::*;
+        (0..cut.pants_faces.len())
+            .into_par_iter()
+            .map(|p| pants_hexagons(&charts, geos.as_slice(), &cut, p, &pants_boundaries(p), params.hexagon_meshes, seam_opts).map_err(|detail| PantsError::Hexagon { pants: p, detail }))
+            .collect()
+    };
+    let hex_secs = th.elapsed().as_secs_f64();
+    let mut hexes = hexes.into_iter();
     let mut pants_out: Vec<Pants> = Vec::new();
     let mut total_area = 0.0;
     let area_tol = 1e-9 + 1e-11 * nv as f64;
@@ -595,19 +620,8 @@ pub fn decompose(
             Check::at_most(&format!("pants{p}_area"), (area - 2.0 * PI).abs(), area_tol, format!("area {area:.15} (verify; library {own:.15}) vs 2 pi"))
                 .because("Gauss-Bonnet: a pants with geodesic boundary has area -2 pi chi = 2 pi; tolerance 1e-9 plus 1e-11 per vertex of the flow's curvature residual"),
         );
-        let boundaries: Vec<PantsBoundary> = cut.pants_boundaries[p]
-            .iter()
-            .map(|&(c, side)| PantsBoundary { curve: c, side, length: geos[c].length, surface_boundary: false })
-            .chain(cut.pants_surface_boundaries[p].iter().map(|&j| PantsBoundary {
-                curve: j,
-                side: Side::Left,
-                length: boundary_lengths[j],
-                surface_boundary: true,
-            }))
-            .collect();
-        let th = std::time::Instant::now();
-        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, super::seams::SeamOptions { snap_tol: params.seam_snap_tolerance, local_crossings: params.seam_local_crossings, flip_flat: params.seam_flip_flat }).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
-        hex_secs += th.elapsed().as_secs_f64();
+        let boundaries = pants_boundaries(p);
+        let hex = hexes.next().ok_or(PantsError::Hexagon { pants: p, detail: "no hexagons built".into() })??;
         for c in hex.checks(p, params) {
             report.push_check(c);
         }
