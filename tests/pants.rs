@@ -218,6 +218,28 @@ fn genus3_four_pants_six_curves_eight_hexagons() {
 /// walk's loop holonomy, `registration::hexagons`) that metric failed 21 checks, from
 /// `pants2_relation` 4.0e-8 (against 6.7e-12 on the default metric) to hexagon half-lengths
 /// 1.3e-4 off, and the sides differed by 1.8e-4.
+/// The pants' hexagons are built in parallel (one pants per thread): on one thread and on the
+/// default pool the decomposition is the same, bit for bit, in the same report order.
+#[test]
+fn eight_pants_are_the_same_on_one_thread() {
+    let c = eight();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("one-thread pool");
+    let d1 = pool.install(|| expect_ok(decompose(&c.u, Some(c.mesh.positions()), &PantsParams::default())));
+    let names = |d: &PantsDecomposition| d.report.checks.iter().map(|k| (k.name.clone(), k.value.to_bits())).collect::<Vec<_>>();
+    assert_eq!(names(&d1), names(&c.d), "checks (names, values) differ between one thread and the pool");
+    assert_eq!(d1.pants.len(), c.d.pants.len());
+    for (a, b) in d1.pants.iter().zip(&c.d.pants) {
+        assert_eq!(format!("{:?}", a.hexagons.hexagons), format!("{:?}", b.hexagons.hexagons));
+        let (sa, sb) = (a.hexagons.seams.as_ref().expect("seams"), b.hexagons.seams.as_ref().expect("seams"));
+        assert_eq!(sa.meshes.len(), 2);
+        for (ma, mb) in sa.meshes.iter().zip(&sb.meshes) {
+            assert_eq!(ma.triangles, mb.triangles);
+            let bits = |m: &conformal::registration::seams::HexagonMesh| m.klein.iter().flat_map(|p| p.map(f64::to_bits)).collect::<Vec<u64>>();
+            assert_eq!(bits(ma), bits(mb), "hexagon mesh Klein positions differ");
+        }
+    }
+}
+
 #[test]
 fn genus3_pants_do_not_depend_on_the_metric_below_the_flow_tolerance() {
     let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");
