@@ -593,45 +593,57 @@ pub fn decompose(
             }))
             .collect()
     };
-    // the pants' hexagons (and their seams and hexagon meshes, most of this stage) are
-    // independent of each other: built in parallel, each with the same bits as alone, and
-    // reported in pants order below (the first failing pants is the error)
+    // the pants are independent of each other: each one's mesh, checks and hexagons (with
+    // their seams and hexagon meshes, most of this stage) are built in parallel, each with the
+    // same bits as alone, and reported in pants order below (the first failing pants is the
+    // error)
     let seam_opts = super::seams::SeamOptions { snap_tol: params.seam_snap_tolerance, local_crossings: params.seam_local_crossings, flip_flat: params.seam_flip_flat };
-    let th = std::time::Instant::now();
-    let hexes: Vec<Result<PantsHexagons, PantsError>> = {
-        use rayon::prelude::*;
-        (0..cut.pants_faces.len())
-            .into_par_iter()
-            .map(|p| pants_hexagons(&charts, geos.as_slice(), &cut, p, &pants_boundaries(p), params.hexagon_meshes, seam_opts).map_err(|detail| PantsError::Hexagon { pants: p, detail }))
-            .collect()
-    };
-    let hex_secs = th.elapsed().as_secs_f64();
-    let mut hexes = hexes.into_iter();
-    let mut pants_out: Vec<Pants> = Vec::new();
-    let mut total_area = 0.0;
     let area_tol = 1e-9 + 1e-11 * nv as f64;
-    for (p, faces) in cut.pants_faces.iter().enumerate() {
+    struct PantsPart {
+        checks: Vec<Check>,
+        measures: Vec<(String, f64, String)>,
+        pants: Pants,
+    }
+    let one_pants = |p: usize| -> Result<PantsPart, PantsError> {
         let (tris, pos, fl, _) = cut.pants_mesh(p);
-        report.push_check(verify::pants::pants_topology(&format!("pants{p}_topology"), &tris));
+        let mut checks = vec![verify::pants::pants_topology(&format!("pants{p}_topology"), &tris)];
         let area = verify::pants::total_area(&fl);
         let own: f64 = fl.iter().map(|&l| triangle_area(Geometry::Hyperbolic, l).unwrap_or(f64::NAN)).sum();
-        total_area += area;
-        report.push_check(
+        checks.push(
             Check::at_most(&format!("pants{p}_area"), (area - 2.0 * PI).abs(), area_tol, format!("area {area:.15} (verify; library {own:.15}) vs 2 pi"))
                 .because("Gauss-Bonnet: a pants with geodesic boundary has area -2 pi chi = 2 pi; tolerance 1e-9 plus 1e-11 per vertex of the flow's curvature residual"),
         );
         let boundaries = pants_boundaries(p);
-        let hex = hexes.next().ok_or(PantsError::Hexagon { pants: p, detail: "no hexagons built".into() })??;
-        for c in hex.checks(p, params) {
+        let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, seam_opts).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
+        checks.extend(hex.checks(p, params));
+        let mut measures = Vec::new();
+        if let Ok(s) = &hex.seams {
+            measures.push((format!("pants{p}_seams_snapped"), s.snapped as f64, format!("seam crossings AT a mesh vertex (within {:e} of the chord relative to the face size, or exactly on it); {} seam segments run along mesh edges; {} vertices merged by tiny-edge collapses in the hexagon meshes; {} flat faces flipped, {} on the boundary removed ({} left)", params.seam_snap_tolerance, s.edge_segments, s.collapsed_vertices, s.flipped_edges, s.flat_faces_removed, s.flat_faces_left)));
+            measures.push((format!("pants{p}_seams_resolved"), s.resolved as f64, format!("seam crossings re-solved in one face layout (a run of segments shorter than 1e-3 of their faces together, in the layout of its shortest segment's face; others in that of their shorter adjacent segment); largest move {:.3e} (hyperbolic), shortest seam segment {:.3e}", s.max_resolve_shift, s.min_segment)));
+            measures.push((format!("pants{p}_seams_max_snap_fraction"), s.max_snap_fraction, "largest distance to its chord of a vertex taken as ON a seam, relative to its face's Klein size".to_string()));
+        }
+        Ok(PantsPart { checks, measures, pants: Pants { boundaries, faces: cut.pants_faces[p].clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex } })
+    };
+    let parts: Vec<Result<PantsPart, PantsError>> = {
+        use rayon::prelude::*;
+        (0..cut.pants_faces.len()).into_par_iter().map(one_pants).collect()
+    };
+    let hex_secs = t2.elapsed().as_secs_f64();
+    let mut pants_out: Vec<Pants> = Vec::new();
+    let mut total_area = 0.0;
+    for part in parts {
+        let part = part?;
+        for c in part.checks {
             report.push_check(c);
         }
-        if let Ok(s) = &hex.seams {
-            report.measure(&format!("pants{p}_seams_snapped"), s.snapped as f64, format!("seam crossings AT a mesh vertex (within {:e} of the chord relative to the face size, or exactly on it); {} seam segments run along mesh edges; {} vertices merged by tiny-edge collapses in the hexagon meshes; {} flat faces flipped, {} on the boundary removed ({} left)", params.seam_snap_tolerance, s.edge_segments, s.collapsed_vertices, s.flipped_edges, s.flat_faces_removed, s.flat_faces_left));
-            report.measure(&format!("pants{p}_seams_resolved"), s.resolved as f64, format!("seam crossings re-solved in one face layout (a run of segments shorter than 1e-3 of their faces together, in the layout of its shortest segment's face; others in that of their shorter adjacent segment); largest move {:.3e} (hyperbolic), shortest seam segment {:.3e}", s.max_resolve_shift, s.min_segment));
-            report.measure(&format!("pants{p}_seams_max_snap_fraction"), s.max_snap_fraction, "largest distance to its chord of a vertex taken as ON a seam, relative to its face's Klein size");
+        for (name, value, detail) in part.measures {
+            report.measure(&name, value, detail);
         }
-        pants_out.push(Pants { boundaries, faces: faces.clone(), area, triangles: tris, positions: pos, face_lengths: fl, hexagons: hex });
+        total_area += part.pants.area;
+        pants_out.push(part.pants);
     }
+    // `hexagons`: the parallel part (each pants' mesh, topology and area checks, hexagons,
+    // seams, hexagon meshes and their checks); `pants_checks`: the rest
     report.time("hexagons", hex_secs);
     report.time("pants_checks", t2.elapsed().as_secs_f64() - hex_secs);
     let chi = mesh.euler_characteristic() as f64;
