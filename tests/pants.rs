@@ -209,17 +209,9 @@ fn genus3_four_pants_six_curves_eight_hexagons() {
     }
 }
 
-/// The pants of `genus_surface(3, 16)` do not depend on the metric's digits below the flow's
-/// tolerance: the metric of the flow with stale-factor solves
-/// (`RicciParams::stale_factor_solves`: the same Newton iterations, conformal factors within
-/// ~1e-12) passes every check too (gated), and the 48 hexagon sides of the two decompositions
-/// agree to 1e-9 (sorted: the tied curves may come in another order). With the lifts built
-/// from f64 deck charts and the word's holonomy (before the 256-bit pairing products and the
-/// walk's loop holonomy, `registration::hexagons`) that metric failed 21 checks, from
-/// `pants2_relation` 4.0e-8 (against 6.7e-12 on the default metric) to hexagon half-lengths
-/// 1.3e-4 off, and the sides differed by 1.8e-4.
-/// The pants' hexagons are built in parallel (one pants per thread): on one thread and on the
-/// default pool the decomposition is the same, bit for bit, in the same report order.
+/// Each pants' mesh, checks and hexagons are built in parallel (one pants per thread): on one
+/// thread and on the default pool the decomposition is the same, bit for bit, in the same
+/// report order.
 #[test]
 fn eight_pants_are_the_same_on_one_thread() {
     let c = eight();
@@ -240,6 +232,15 @@ fn eight_pants_are_the_same_on_one_thread() {
     }
 }
 
+/// The pants of `genus_surface(3, 16)` do not depend on the metric's digits below the flow's
+/// tolerance: the metric of the flow with stale-factor solves
+/// (`RicciParams::stale_factor_solves`: the same Newton iterations, conformal factors within
+/// ~1e-12) passes every check too (gated), and the 48 hexagon sides of the two decompositions
+/// agree to 1e-9 (sorted: the tied curves may come in another order). With the lifts built
+/// from f64 deck charts and the word's holonomy (before the 256-bit pairing products and the
+/// walk's loop holonomy, `registration::hexagons`) that metric failed 21 checks, from
+/// `pants2_relation` 4.0e-8 (against 6.7e-12 on the default metric) to hexagon half-lengths
+/// 1.3e-4 off, and the sides differed by 1.8e-4.
 #[test]
 fn genus3_pants_do_not_depend_on_the_metric_below_the_flow_tolerance() {
     let m = conformal::mesh::generate::genus_surface(3, 16).expect("genus 3");

@@ -352,18 +352,19 @@ impl<'c, 'a> LineWalk<'c, 'a> {
         let kt = t.idx() - 3 * g;
         let m = self.charts.transition_local(self.face, k, g, kt)?;
         self.cover = hp_mul(&self.cover, &hp_from(&m));
+        // the deck chart unrounded: the pairings crossed (at the cut only) multiplied in high
+        // precision; the pants lifts conjugate with it (`hexagons`). Without per-face 256-bit
+        // charts the f64 chart is composed on its own, and its product drifts from the
+        // pairings' by ε·|T|² per pairing: on the symmetric `genus_surface(3, 16)` chart
+        // closures of 1e-8..2e-7, and a pants relation of 4e-8 after the metric changed by
+        // 1e-12; with them it is the rounding of the high-precision one
+        let paired = self.charts.pairing(h).is_some();
+        if paired {
+            self.chart_hp = self.charts.cross_hp(&self.chart_hp, h);
+        }
         if !self.charts.has_hp() {
             self.chart = self.charts.cross(&self.chart, h);
-            // the deck chart also unrounded, the pairings crossed multiplied in high precision
-            // (at the cut only): the pants lifts conjugate with it (`hexagons`). Its f64
-            // product drifts from the word's holonomy by ε·|T|² per pairing: on the symmetric
-            // `genus_surface(3, 16)` chart closures of 1e-8..2e-7, and a pants relation
-            // of 4e-8 after the metric changed by 1e-12
-            if self.charts.pairing(h).is_some() {
-                self.chart_hp = self.charts.cross_hp(&self.chart_hp, h);
-            }
-        } else if self.charts.pairing(h).is_some() {
-            self.chart_hp = self.charts.cross_hp(&self.chart_hp, h);
+        } else if paired {
             self.chart = hp_round(&self.chart_hp).and_then(|m| crate::ricci::fuchsian::su11_projection(&m)).unwrap_or_else(|| self.charts.cross(&self.chart, h));
         }
         self.set_face(g);

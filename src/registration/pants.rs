@@ -581,18 +581,6 @@ pub fn decompose(
     }
     // ---- per pants: topology, area, hexagons
     let t2 = std::time::Instant::now();
-    let pants_boundaries = |p: usize| -> Vec<PantsBoundary> {
-        cut.pants_boundaries[p]
-            .iter()
-            .map(|&(c, side)| PantsBoundary { curve: c, side, length: geos[c].length, surface_boundary: false })
-            .chain(cut.pants_surface_boundaries[p].iter().map(|&j| PantsBoundary {
-                curve: j,
-                side: Side::Left,
-                length: boundary_lengths[j],
-                surface_boundary: true,
-            }))
-            .collect()
-    };
     // the pants are independent of each other: each one's mesh, checks and hexagons (with
     // their seams and hexagon meshes, most of this stage) are built in parallel, each with the
     // same bits as alone, and reported in pants order below (the first failing pants is the
@@ -613,7 +601,16 @@ pub fn decompose(
             Check::at_most(&format!("pants{p}_area"), (area - 2.0 * PI).abs(), area_tol, format!("area {area:.15} (verify; library {own:.15}) vs 2 pi"))
                 .because("Gauss-Bonnet: a pants with geodesic boundary has area -2 pi chi = 2 pi; tolerance 1e-9 plus 1e-11 per vertex of the flow's curvature residual"),
         );
-        let boundaries = pants_boundaries(p);
+        let boundaries: Vec<PantsBoundary> = cut.pants_boundaries[p]
+            .iter()
+            .map(|&(c, side)| PantsBoundary { curve: c, side, length: geos[c].length, surface_boundary: false })
+            .chain(cut.pants_surface_boundaries[p].iter().map(|&j| PantsBoundary {
+                curve: j,
+                side: Side::Left,
+                length: boundary_lengths[j],
+                surface_boundary: true,
+            }))
+            .collect();
         let hex = pants_hexagons(&charts, geos.as_slice(), &cut, p, &boundaries, params.hexagon_meshes, seam_opts).map_err(|detail| PantsError::Hexagon { pants: p, detail })?;
         checks.extend(hex.checks(p, params));
         let mut measures = Vec::new();

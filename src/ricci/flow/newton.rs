@@ -523,13 +523,14 @@ impl<'a> Flow<'a> {
 
     /// The Newton step `H δ = rhs` of the current Hessian (`self.ev.val`, held rows included;
     /// `rhs = −g`, 0 on held rows) by conjugate gradients preconditioned with the last
-    /// factorization `c`, or `None` when they are slow (the caller factors). The linear residual `r = −g − H δ` is, to first order, the
-    /// curvature error the inexact step adds to the next iterate; the iterations stop once it
-    /// is below the forcing term of Eisenstat and Walker (1996, choice 2) `η = γ·ρ^φ` times the
-    /// curvature error `e` now (`ρ` the last step's contraction `e_after / e_before`, `φ` the
-    /// golden ratio, `γ` = [`STALE_FORCING`]: the iteration's superlinear rate is kept), or
-    /// below [`STALE_ERROR_SHARE`] × the tolerance once that is larger; likewise its sum
-    /// against the flow's sum criterion (`× √n`).
+    /// factorization `c`, or `None` when they are slow (the caller factors). The linear
+    /// residual `r = −g − H δ` is, to first order, the curvature error the inexact step adds to
+    /// the next iterate; the iterations stop once it is below the forcing term of Eisenstat
+    /// and Walker (1996, choice 2) `η = γ·ρ^φ` times the curvature error `e` now (`ρ` the last
+    /// step's contraction `e_after / e_before`, `φ` the golden ratio, `γ` = [`STALE_FORCING`]:
+    /// the iteration's superlinear rate is kept), or below [`STALE_ERROR_SHARE`] × the
+    /// tolerance once that is larger; likewise its sum against the flow's sum criterion
+    /// (`× √n`, `sqrt_active` = √n over the active vertices).
     fn stale_solve(&mut self, c: &SparseCholesky, rhs: &[f64], residual: f64, rho: f64, tol: f64, sqrt_active: f64) -> Result<Option<Vec<f64>>, LinalgError> {
         let forcing = STALE_FORCING * rho.min(1.0).powf(GOLDEN_RATIO);
         let allow_inf = (STALE_ERROR_SHARE * tol).max(forcing * residual);
