@@ -180,14 +180,22 @@ impl SparseCholesky {
             Default::default(),
         )
         .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
-        let l_values = vec![0.0; symbolic.len_val()];
+        // the factor's storage and the numeric workspace, written once here: an analysis done
+        // ahead of its first factorization (the registration's tied Newton pattern, beside the
+        // flows) takes their first-touch page faults with it (conte69's diffusion factor:
+        // 51 MB, about a quarter of its first factorization's time)
+        let mut l_values = Vec::new();
+        l_values.resize(symbolic.len_val(), 0.0);
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut scratch = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for Cholesky workspace".into()))?;
+        scratch.iter_mut().for_each(|b| *b = std::mem::MaybeUninit::new(0));
         Ok(SparseCholesky {
             symbolic,
             l_values,
             stored: Stored { n, col_ptr, row_idx, val },
             factored: false,
             n_factorizations: 0,
-            scratch: None,
+            scratch: Some(scratch),
             opts,
         })
     }

@@ -165,10 +165,14 @@ impl TracedGeodesic {
     /// segment's deck chart `T` and the holonomy `A` both unrounded (a lift far from the root
     /// has entries `~e^d`; rounding them first would cost `ε·e^{2d}`).
     pub fn local_holonomy_hp(&self, i: usize) -> HpMatrix {
-        match self.segment_deck.get(i).and_then(|&j| self.deck_hp.get(j as usize)) {
-            Some(t) => hp_mul(&hp_mul(&crate::ricci::fuchsian::hp_inverse(t), &self.holonomy_hp), t),
-            None => hp_from(&self.local_holonomy(i)),
-        }
+        self.in_segment_frame_hp(i, &self.holonomy_hp).unwrap_or_else(|| hp_from(&self.local_holonomy(i)))
+    }
+
+    /// `S_i⁻¹ · m · S_i`, `S_i` segment `i`'s 256-bit deck chart, unrounded (`None` where the
+    /// walk kept none for it).
+    fn in_segment_frame_hp(&self, i: usize, m: &HpMatrix) -> Option<HpMatrix> {
+        let t = self.segment_deck.get(i).and_then(|&j| self.deck_hp.get(j as usize))?;
+        Some(hp_mul(&hp_mul(&crate::ricci::fuchsian::hp_inverse(t), m), t))
     }
 
     /// The walk's own loop `Λ` ([`TracedGeodesic::loop_deck_hp`]) in the domain coordinates
@@ -178,10 +182,7 @@ impl TracedGeodesic {
     /// cycle relations, where the word's holonomy ([`TracedGeodesic::local_holonomy_hp`])
     /// differs from the pairings' product by their rounding amplified along the word.
     pub fn local_loop_holonomy_hp(&self, i: usize) -> HpMatrix {
-        match self.segment_deck.get(i).and_then(|&j| self.deck_hp.get(j as usize)) {
-            Some(t) => hp_mul(&hp_mul(&crate::ricci::fuchsian::hp_inverse(t), &self.loop_deck_hp), t),
-            None => self.local_holonomy_hp(i),
-        }
+        self.in_segment_frame_hp(i, &self.loop_deck_hp).unwrap_or_else(|| self.local_holonomy_hp(i))
     }
 
     /// 3D polyline of the crossing points (linear interpolation of the side end points by the

@@ -352,7 +352,17 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let (phi, eu_point) = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
     let t_phi = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
+    // the charts (again: the target's branch built them for the atlas and could not hand them
+    // over, they borrow its layout) beside the faces' hyperbolic angles and areas of step 4,
+    // which need the metrics only (their errors are reported there, in the sequential order)
+    let (charts, (faces_s, faces_t, t_faces)) = rayon::join(
+        || Charts::new(lt, gt),
+        || {
+            let t = Instant::now();
+            (hyperbolic_faces(hs, &us.ricci.lengths), hyperbolic_faces(ht, &ut.ricci.lengths), t.elapsed().as_secs_f64())
+        },
+    );
+    let charts = charts.map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
     let t_charts = t1.elapsed().as_secs_f64();
     // the one-ring chart atlas of the target (§4.4.5): every source vertex's lift sits at the
@@ -405,8 +415,9 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     // 4. weights, initial map, constraints
     let t0 = Instant::now();
-    let (angles, areas) = hyperbolic_faces(hs, &us.ricci.lengths).map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
-    let (_, tareas) = hyperbolic_faces(ht, &ut.ricci.lengths).map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
+    let (angles, areas) = faces_s.map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
+    let (_, tareas) = faces_t.map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
+    report.time("initial_faces", t_faces);
     let kw = cot_weights(hs, &angles);
     report.measure("negative_weights", kw.iter().filter(|&&x| x < 0.0).count() as f64, "source edges with a negative cot weight, kept (Eq. 4.10)");
     let edges = energy_edges(hs, &tr, &kw);

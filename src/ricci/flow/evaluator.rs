@@ -29,6 +29,20 @@ pub(super) struct Invalid {
 }
 
 impl Invalid {
+    /// Count the inadmissible face `f` (faces in increasing order): named while fewer than
+    /// [`MAX_NAMED`], kept for the step while there are at most [`MAX_STEP_FACES`].
+    fn count_face(&mut self, f: usize) {
+        self.n_faces += 1;
+        if self.faces.len() < MAX_NAMED {
+            self.faces.push(f);
+        }
+        if self.n_faces <= MAX_STEP_FACES {
+            self.step_faces.push(f);
+        } else {
+            self.step_faces.clear();
+        }
+    }
+
     pub(super) fn describe(&self, faces_v: &[[u32; 3]]) -> String {
         let mut s = String::new();
         if self.n_faces > 0 {
@@ -292,6 +306,23 @@ impl<'a> Evaluator<'a> {
                 }
             }
         }
+        // the certified triangle inequality of every face first (the lengths only): a trial
+        // step that breaks it (the flows' first full Newton steps on cut surfaces) is rejected
+        // without the angles and the Hessian, about half of an evaluation (conte69's cut
+        // cortex: 2 such trials per flow). Its failing faces are named in face order, as the
+        // serial loop below names them.
+        let lengths_ok = {
+            let this = &*self;
+            (0..this.face_v.len()).into_par_iter().with_min_len(PAR_CHUNK).all(|f| this.face_lengths_ok(f))
+        };
+        if !lengths_ok {
+            for f in 0..self.face_v.len() {
+                if !self.face_lengths_ok(f) {
+                    bad.count_face(f);
+                }
+            }
+            return Err(bad);
+        }
         // per face: its angles and (with the Hessian) its symmetrized angle Jacobian
         let mut terms = std::mem::take(&mut self.face_terms);
         terms.resize(self.face_v.len(), FaceTerms::default());
@@ -306,15 +337,7 @@ impl<'a> Evaluator<'a> {
         }
         for (f, term) in terms.iter().enumerate() {
             if !term.ok {
-                bad.n_faces += 1;
-                if bad.faces.len() < MAX_NAMED {
-                    bad.faces.push(f);
-                }
-                if bad.n_faces <= MAX_STEP_FACES {
-                    bad.step_faces.push(f);
-                } else {
-                    bad.step_faces.clear();
-                }
+                bad.count_face(f);
                 continue;
             }
             if bad.n_faces > 0 {
@@ -356,15 +379,22 @@ impl<'a> Evaluator<'a> {
         Ok(())
     }
 
+    /// Whether face `f`'s current lengths pass the certified triangle inequality
+    /// ([`check_lengths`]).
+    fn face_lengths_ok(&self, f: usize) -> bool {
+        let es = self.face_e[f];
+        check_lengths(self.g, [self.l[es[0] as usize], self.l[es[1] as usize], self.l[es[2] as usize]]).is_ok()
+    }
+
     /// Face `f`'s angles and (with `hessian`) its symmetrized Jacobian `∂θ/∂u` from the current
-    /// lengths and their derivatives; `ok: false` where the certified triangle inequality or
-    /// the angles fail.
+    /// lengths (which passed [`Self::face_lengths_ok`]) and their derivatives; `ok: false`
+    /// where the angles fail.
     fn face_terms(&self, f: usize, hessian: bool) -> FaceTerms {
         let g = self.g;
         let t = self.face_v[f];
         let es = self.face_e[f];
         let l = [self.l[es[0] as usize], self.l[es[1] as usize], self.l[es[2] as usize]];
-        let Ok(data) = check_lengths(g, l).and_then(|_| cosine_law::angle_data_unchecked(g, l, hessian)) else {
+        let Ok(data) = cosine_law::angle_data_unchecked(g, l, hessian) else {
             return FaceTerms::default();
         };
         let mut jac = [[0.0f64; 3]; 3];
@@ -651,7 +681,9 @@ mod tests {
     /// `faces_admissible` decides each face as `evaluate` does, bit for bit: on random radii
     /// and weights of a strip of triangles (admissible and not, in all three geometries), a
     /// face is admissible alone exactly when `evaluate` does not name it, and `evaluate`
-    /// records every failing face in `step_faces`. Planted: the weight of one edge of an
+    /// records every failing face in `step_faces` (`evaluate` names the faces failing the
+    /// triangle inequality first, without computing angles; a face whose angles alone fail,
+    /// non-finite by overflow, is named once every inequality holds — none in these samples). Planted: the weight of one edge of an
     /// admissible face moved below −1 makes that face inadmissible for both.
     #[test]
     fn faces_admissible_agrees_with_the_evaluation() {
