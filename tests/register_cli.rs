@@ -161,7 +161,7 @@ fn a_bad_command_line_exits_2() {
 /// `--method hyperbolic` on the landmarked pair with displaced landmarks (surfaces with
 /// boundary and landmarks, `registration::landmarked`): exit 0, the contract fields, 0 flips,
 /// bijective, landmarks exact, the Euclidean baseline's flips beside it in the report, a valid
-/// MAP.tsv; `--png` one row with nothing red; `--compare` both methods, one row each: the
+/// MAP.tsv, no spinner output on the captured stderr; `--png` one row with nothing red; `--compare` both methods, one row each: the
 /// hyperbolic row without red, the Euclidean row with its folds red, as many faces as it
 /// counts.
 #[test]
@@ -172,6 +172,10 @@ fn hyperbolic_on_the_landmarked_pair() {
     let (a, b, la, lb, map, rep) = (d.join("source.off"), d.join("target.off"), d.join("landmarks_src.txt"), d.join("landmarks_tgt.txt"), d.join("map.tsv"), d.join("report.json"));
     let out = run(&[s(&a), s(&b), "--landmarks-src", s(&la), "--landmarks-tgt", s(&lb), "-o", s(&map), "--report", s(&rep), "--method", "hyperbolic", "--png", s(&png), "--compare", s(&cmp), "--hist", s(&d.join("h.png"))]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    // the progress spinner draws only on a terminal: a script capturing stderr sees no
+    // carriage returns or escape sequences (planted by hand: the stage records written to
+    // stderr directly fail here)
+    assert!(!out.stderr.iter().any(|&c| c == b'\r' || c == 0x1b), "spinner output on a non-terminal stderr: {:?}", String::from_utf8_lossy(&out.stderr));
     let r = report(&d);
     assert_eq!(r["method"], "hyperbolic");
     assert_eq!(r["flipped_faces"], 0);

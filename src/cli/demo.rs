@@ -59,6 +59,7 @@ impl Verdict {
     fn exit_code(&self) -> i32 {
         let lines = self.failed_lines();
         for l in &lines {
+            super::progress::clear();
             eprintln!("{l}");
         }
         if lines.is_empty() {
@@ -118,9 +119,11 @@ pub fn run(args: DemoArgs) -> Result<i32, String> {
     let jpath = args.out.join("checks.json");
     let json = serde_json::to_string_pretty(&v.json()).map_err(|e| e.to_string())?;
     std::fs::write(&jpath, json).map_err(|e| format!("{}: {e}", jpath.display()))?;
+    super::progress::clear();
     println!("wrote {} and {}", path.display(), jpath.display());
     let code = v.exit_code();
     if code != 0 {
+        super::progress::clear();
         eprintln!("demo: {} checks did not pass; they are listed in {}", failed.len(), path.display());
     }
     Ok(code)

@@ -10,6 +10,7 @@ pub mod info;
 pub mod locate;
 pub mod pants;
 pub mod pants_report;
+pub mod progress;
 pub mod register;
 pub mod register_picture;
 pub mod spectrum;
@@ -26,6 +27,7 @@ pub(crate) fn finish_and_write(
     path: Option<&std::path::Path>,
     print: bool,
 ) -> Result<i32, String> {
+    progress::clear();
     let code = verdict::finish(report, lenient);
     let text = serde_json::to_string_pretty(report).map_err(|e| e.to_string())?;
     if let Some(p) = path {
@@ -104,6 +106,26 @@ pub fn run() -> i32 {
             return code;
         }
     };
+    // a spinner with the library's latest stage on stderr (hidden when stderr is not a
+    // terminal); `walks` draws its own bar, `info` is instant
+    progress::install();
+    let name = match &cli.command {
+        Command::Info(_) | Command::Walks(_) => None,
+        Command::Demo(_) => Some("demo"),
+        Command::Flatten(_) => Some("flatten"),
+        Command::Uniformize(_) => Some("uniformize"),
+        Command::Verify(_) => Some("verify"),
+        Command::Locate(_) => Some("locate"),
+        Command::Pants(_) => Some("pants"),
+        Command::Register(_) => Some("register"),
+        Command::Hdd(_) => Some("hdd"),
+        Command::Handles(_) => Some("handles"),
+        Command::Colon(_) => Some("colon"),
+        Command::Spectrum(_) => Some("spectrum"),
+    };
+    if let Some(name) = name {
+        progress::start(name);
+    }
     let result = match cli.command {
         Command::Info(a) => info::run(a),
         Command::Demo(a) => demo::run(a),
@@ -119,6 +141,7 @@ pub fn run() -> i32 {
         Command::Colon(a) => colon::run(a),
         Command::Spectrum(a) => spectrum::run(a),
     };
+    progress::clear();
     match result {
         Ok(code) => code,
         Err(msg) => {

@@ -57,6 +57,7 @@ pub fn finish(report: &mut Value, lenient: bool) -> i32 {
         .map(failed_line)
         .collect();
     for l in &failed {
+        super::progress::clear();
         eprintln!("{l}");
     }
     if let Value::Object(m) = report {

@@ -250,6 +250,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     if !(params.tolerance > 0.0 && params.tolerance.is_finite()) {
         return Err(unsupported(format!("tolerance {} must be finite and positive", params.tolerance)));
     }
+    log::info!("register: uniformizing both surfaces side by side ({} + {} vertices)", source.n_vertices(), target.n_vertices());
     // 1. uniformize. The two uniformizations are independent: run them side by side. The
     // source arm also does the work that needs only the source (the positions-only initial
     // correspondence, the source's charts and generator products, its hyperbolic faces and
@@ -295,6 +296,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
         return Err(unsupported("the source uniformization has no layout / deck group".into()));
     };
     // 2. correspondence
+    log::info!("register: correspondence and target atlas");
     let t0 = Instant::now();
     let charts = Charts::new(lt, gt).map_err(|e| RegisterError::stage("target charts", e))?;
     let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
@@ -433,6 +435,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     let f0: Vec<C64> = hex_f0.unwrap_or_else(|| init.target_vertex.iter().map(|&u| cover.rep_position(u)).collect());
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
+    log::info!("register: harmonic map diffusion (Alg. 8)");
     let t0 = Instant::now();
     let d = diffuse_prepared(&hs, &tr, &edges, f0, params.tolerance, params.max_sweeps, &[], Some(analysis), pattern)?;
     report.time("diffusion", t0.elapsed().as_secs_f64());
@@ -441,6 +444,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.residuals = d.displacement.clone();
     diffusion_checks(&mut report, &d, params.tolerance);
     // 5. locate
+    log::info!("register: locating the images, certificates");
     let t0 = Instant::now();
     let mut target_face = Vec::with_capacity(d.f.len());
     let mut bary = Vec::with_capacity(d.f.len());

@@ -285,6 +285,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let lm_tgt_paired = |all: Vec<Landmark>| -> Vec<Landmark> { pairs.iter().map(|&(_, j)| all[j].clone()).collect() };
     // (the longest branch, the target's with the atlas, on one thread; the source's and the
     // baseline on the other: about 1.3 s against 1.4 s of one-thread work on conte69)
+    log::info!("register: cut along the landmarks, hyperbolic metrics of both sides ({} + {} vertices), Euclidean baseline beside", source.n_vertices(), target.n_vertices());
     let ((side_t, atlas_pre, t_atlas_pre), (side_s, eu_timed)) = rayon::join(
         || {
             // the target's one-ring chart atlas (step 3) depends on the target alone: built
@@ -347,6 +348,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let hs = &cut_s.mesh;
     let ht = &cut_t.mesh;
     // 3. φ and the roles
+    log::info!("register: correspondence and target atlas");
     let t0 = Instant::now();
     let (mut roles, sigma0) = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
     let (phi, eu_point) = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
@@ -518,6 +520,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.measure("initial_axis_gap", init_axis_gap, "max hyperbolic distance of a sliding boundary vertex's initial lift rep(φ(v)) from the axis of its transferred boundary class (it starts at its projection)");
     report.time("initial", t0.elapsed().as_secs_f64());
     // 4. diffusion
+    log::info!("register: harmonic map diffusion (Alg. 8)");
     let t0 = Instant::now();
     let f_start = f0.clone();
     let mut lines_run = if params.landmark_mode == LandmarkMode::Sliding { lines.clone() } else { Vec::new() };
@@ -580,6 +583,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
         landmark_slide_checks(&mut report, &cut_t, &line_of, &lines, &lines_run, &slide, &edges, &f_start, &d.f, &mut roles, params)?;
     }
     // 5. locate
+    log::info!("register: locating the images, certificates");
     let t0 = Instant::now();
     let mut rep_face = vec![usize::MAX; ht.n_vertices()];
     for (f, tri) in sliced.triangles.iter().enumerate() {

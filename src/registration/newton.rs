@@ -815,6 +815,7 @@ pub(super) fn diffuse_tied(
                 out.energy.push(e_cur);
                 out.displacement.push(t * dmax);
                 out.step.push(t);
+                log::info!("diffusion ({n} vertices): sweep {}, max displacement {:.2e}, energy {e_cur:.6e}", out.sweeps, t * dmax);
                 flips_pending = true;
                 if t * dmax < tol {
                     out.converged = true;
@@ -828,6 +829,7 @@ pub(super) fn diffuse_tied(
                 // the check names it (it used to read 0 and accept any step below 1e-7).
                 out.energy.push(e_cur);
                 out.displacement.push(dmax);
+                log::info!("diffusion ({n} vertices): sweep {}, no step decreases E (Newton step {dmax:.2e})", out.sweeps);
                 out.step.push(0.0);
                 out.flips.push(*out.flips.last().unwrap_or(&0));
                 let (ratio, at) = step_resolution_ratio(&f, &delta, tol);

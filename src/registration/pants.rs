@@ -410,6 +410,7 @@ pub fn decompose(
     let needed = 3 * g + nb - 3;
     let n_pants_expected = 2 * g + nb - 2;
     let boundary_lengths: Vec<f64> = group.boundary_generators.iter().map(|x| x.translation_length).collect();
+    log::info!("pants: tracing cutting geodesics ({} vertices, {needed} curves needed)", mesh.n_vertices());
     let tc = std::time::Instant::now();
     let charts = Charts::with_frame(layout, group, params.placement_frame)?;
     let mut report = Report::new("pants");
@@ -527,6 +528,7 @@ pub fn decompose(
         return Err(PantsError::NotEnoughCurves { found: kept.len(), needed, tried, max_len: params.max_word_length });
     }
     // ---- refine and cut
+    log::info!("pants: cutting along {} geodesics, then the hexagons of {n_pants_expected} pants", kept.len());
     let t1 = std::time::Instant::now();
     let geos: Vec<&TracedGeodesic> = kept.iter().map(|k| &k.0).collect();
     let cut = refine_and_cut(&charts, &geos, positions)?;

@@ -241,6 +241,7 @@ pub fn uniformize(
         let fp = FuchsianParams { policy: crate::report::CheckPolicy::Lenient, ..Default::default() };
         // genus 0 with several boundary loops: central in the (comb-cut) domain for the final
         // metric; every other surface: `central_root` as before
+        log::info!("uniformize: layout of the fundamental domain and deck group ({} vertices)", mesh.n_vertices());
         let root0 = report.timed("root_choice", || crate::topology::tree_cotree::central_root_in(mesh, ricci.lengths.as_slice()));
         let (lay, lrep) = report.timed("layout", || layout(mesh, ricci.lengths.as_slice(), geometry, &lp(root0)))?;
         let (grp, grep) = report.timed("deck_group", || deck_group(&lay, &fp))?;

@@ -513,6 +513,7 @@ impl<'a> Flow<'a> {
             total_error = sum_error(&grad);
             report.residuals.push(residual);
             iteration += 1;
+            log::info!("ricci flow ({:?}, {n} vertices): iteration {iteration}, curvature error {residual:.2e}", self.params.geometry);
         }
         report.iterations = iteration;
         // the evaluator's buffers hold the last evaluation: the accepted trial, now `u` (or
