@@ -450,6 +450,7 @@ pub(super) fn thick_restart_lanczos(
         }
         let tr = std::time::Instant::now();
         restarts += 1;
+        log::info!("lanczos ({n} rows, {want} pairs): restart {restarts}, {conv} converged");
         // keep p Ritz vectors, m - p a multiple of bs, p >= want
         let mut p = m - bs * (m - want).div_ceil(2 * bs);
         if p < want {
