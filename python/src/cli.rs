@@ -5,6 +5,11 @@
 #[path = "../../src/cli/verdict.rs"]
 pub mod verdict;
 
+/// The binary's spinner (`src/cli/progress.rs`) has nothing to clear here: Python shows none.
+pub mod progress {
+    pub fn clear() {}
+}
+
 #[path = "../../src/cli/verify.rs"]
 pub mod verify_cmd;
 

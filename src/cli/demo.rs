@@ -31,6 +31,7 @@ struct Verdict {
 
 impl Verdict {
     fn record(&mut self, case: &str, report: &conformal::Report) {
+        log::info!("demo: {case} done ({} cases)", self.cases.len() + 1);
         self.cases.push((case.to_string(), report.clone()));
     }
     /// A comparison of the demo itself (computed vs analytic): passes when `ok`.

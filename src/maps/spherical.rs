@@ -591,6 +591,7 @@ fn tangential_flow(
             *p = *q;
         }
         residuals.push(moved);
+        log::info!("spherical heat flow ({} vertices): step {step}, max motion {moved:.2e}", pts.len());
         last = moved;
         if moved <= opts.flow_tolerance {
             return Ok((step, true, moved));
