@@ -5,7 +5,7 @@
 #[path = "../../src/cli/verdict.rs"]
 pub mod verdict;
 
-/// The binary's spinner (`src/cli/progress.rs`) has nothing to clear here: Python shows none.
+/// `verdict::finish` clears the binary's spinner (`src/cli/progress.rs`); Python shows none.
 pub mod progress {
     pub fn clear() {}
 }

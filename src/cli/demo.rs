@@ -60,7 +60,6 @@ impl Verdict {
     fn exit_code(&self) -> i32 {
         let lines = self.failed_lines();
         for l in &lines {
-            super::progress::clear();
             eprintln!("{l}");
         }
         if lines.is_empty() {
@@ -124,7 +123,6 @@ pub fn run(args: DemoArgs) -> Result<i32, String> {
     println!("wrote {} and {}", path.display(), jpath.display());
     let code = v.exit_code();
     if code != 0 {
-        super::progress::clear();
         eprintln!("demo: {} checks did not pass; they are listed in {}", failed.len(), path.display());
     }
     Ok(code)

@@ -337,7 +337,6 @@ pub fn run(args: FlattenArgs) -> Result<i32, String> {
         std::fs::write(p, s + "\n").map_err(|e| one_line(format!("{}: {e}", p.display())))?;
     }
     if code != 0 {
-        super::progress::clear();
         eprintln!(
             "the {} map failed a check ({} flipped, {} zero-area faces); its outputs were written for inspection",
             report.r.method, report.r.flipped_faces, report.r.zero_area_faces

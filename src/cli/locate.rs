@@ -224,15 +224,12 @@ pub fn run(args: LocateArgs) -> Result<i32, String> {
     let n_msg = out["n_messages"].as_u64().unwrap_or(0);
     let code = super::verdict::finish(&mut out, args.lenient);
     if args.json {
-        super::progress::clear();
         println!("{}", serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?);
     } else {
         for s in &sources {
-            super::progress::clear();
             println!("source {:.6} {:.6} {:.6}", s[0], s[1], s[2]);
         }
         if let Some(c) = crb {
-            super::progress::clear();
             println!("crb_rms {c:.6} ({n_msg} messages)");
         }
     }

@@ -27,7 +27,6 @@ pub(crate) fn finish_and_write(
     path: Option<&std::path::Path>,
     print: bool,
 ) -> Result<i32, String> {
-    progress::clear();
     let code = verdict::finish(report, lenient);
     let text = serde_json::to_string_pretty(report).map_err(|e| e.to_string())?;
     if let Some(p) = path {

@@ -193,7 +193,6 @@ pub fn run(args: PantsArgs) -> Result<i32, String> {
         let text = serde_json::to_string_pretty(&report).map_err(|e| err(p, e))?;
         std::fs::write(p, text + "\n").map_err(|e| err(p, e))?;
     }
-    super::progress::clear();
     println!(
         "{}: genus {}, {} boundaries, {} pants, {} cutting geodesics (lengths {}), {} hexagons{}",
         args.input.display(),

@@ -6,8 +6,9 @@
 //! [`install`] makes this module the process's logger; [`start`] shows an `indicatif` spinner
 //! on stderr whose message is the latest such record. indicatif draws nothing when stderr is
 //! not a terminal, so scripts that capture stderr see only the command's own lines
-//! (`tests/cli_progress.rs`). [`clear`] removes the spinner before a command writes its
-//! results (every command calls it before its first line of output).
+//! (`tests/register_cli.rs`; the records themselves: `tests/progress_log.rs`). [`clear`]
+//! removes the spinner before a command writes its results: `verdict::finish`, where every
+//! subcommand's output starts (the demo before its summary line), and `run` on an error.
 use std::sync::Mutex;
 use std::time::Duration;
 

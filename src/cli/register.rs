@@ -258,7 +258,6 @@ pub fn run(args: RegisterArgs) -> Result<i32, String> {
         "total": t_total.elapsed().as_secs_f64(),
     });
     let code = super::finish_and_write(&mut report, args.lenient, args.report.as_deref(), false)?;
-    super::progress::clear();
     println!(
         "{} -> {}: {} map, {} flipped faces (area ratio {:.3e}), landmark mismatch {:.3e}, bijective {}{}",
         args.source.display(),

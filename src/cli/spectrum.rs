@@ -124,11 +124,9 @@ pub fn run(args: SpectrumArgs) -> Result<i32, String> {
         std::fs::write(p, text.clone() + "\n").map_err(|e| err(p, e))?;
     }
     if args.json {
-        super::progress::clear();
         println!("{text}");
     } else {
         let ev = &sp.eigenvalues;
-        super::progress::clear();
         println!(
             "{}: {} eigenpairs ({:?} mass), lambda_0 = {:.6e}, lambda_{} = {:.6e}{}{}",
             args.input.display(),

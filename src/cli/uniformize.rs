@@ -175,7 +175,6 @@ pub fn run(args: UniformizeArgs) -> Result<i32, String> {
         let text = serde_json::to_string_pretty(&report).map_err(|e| err(p, e))?;
         std::fs::write(p, text + "\n").map_err(|e| err(p, e))?;
     }
-    super::progress::clear();
     println!(
         "{}: {} metric after {} Newton iterations, max curvature error {:.3e}, total area {:.12}; wrote {}{}",
         args.input.display(),

@@ -50,14 +50,15 @@ pub fn failed_line(m: &serde_json::Map<String, Value>) -> String {
 
 /// Apply the verdict to a report: set `all_checks_passed` (and `lenient`) at the top level,
 /// print the failed checks on stderr, and return the exit code (0 clean or lenient, 3 failed).
+/// Every subcommand's output starts here, so the progress spinner is removed first.
 pub fn finish(report: &mut Value, lenient: bool) -> i32 {
+    super::progress::clear();
     let failed: Vec<String> = checks_in(report)
         .into_iter()
         .filter(|m| m.get("pass") == Some(&Value::Bool(false)))
         .map(failed_line)
         .collect();
     for l in &failed {
-        super::progress::clear();
         eprintln!("{l}");
     }
     if let Value::Object(m) = report {

@@ -712,10 +712,8 @@ pub fn run(args: VerifyArgs) -> Result<i32, String> {
     let code = super::verdict::finish(&mut report, args.lenient);
     if args.json {
         let s = serde_json::to_string_pretty(&report).map_err(|e| one_line(format!("cannot encode JSON: {e}")))?;
-        super::progress::clear();
         println!("{s}");
     } else {
-        super::progress::clear();
         println!("{}", summary(&report));
     }
     Ok(code)

@@ -144,7 +144,7 @@ pub struct SparseCholesky {
     stored: Stored,
     factored: bool,
     n_factorizations: usize,
-    scratch: Option<MemBuffer>,
+    scratch: MemBuffer,
     opts: SolveOptions,
 }
 
@@ -195,7 +195,7 @@ impl SparseCholesky {
             stored: Stored { n, col_ptr, row_idx, val },
             factored: false,
             n_factorizations: 0,
-            scratch: Some(scratch),
+            scratch,
             opts,
         })
     }
@@ -274,15 +274,7 @@ impl SparseCholesky {
     fn factor_stored(&mut self) -> Result<(), LinalgError> {
         let n = self.stored.n;
         let par = Par::Seq;
-        if self.scratch.is_none() {
-            let req = self.symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
-            self.scratch = Some(
-                MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for Cholesky workspace".into()))?,
-            );
-        }
-        let Some(buf) = self.scratch.as_mut() else {
-            return Err(LinalgError::Solver("no Cholesky workspace".into()));
-        };
+        let buf = &mut self.scratch;
         let sym = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &self.stored.col_ptr, None, &self.stored.row_idx);
         let a = faer::sparse::SparseColMatRef::new(sym, &self.stored.val);
         let res = self.symbolic.factorize_numeric_llt::<f64>(
