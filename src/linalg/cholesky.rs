@@ -183,7 +183,9 @@ impl SparseCholesky {
         // the factor's storage and the numeric workspace, written once here: an analysis done
         // ahead of its first factorization (the registration's tied Newton pattern, beside the
         // flows) takes their first-touch page faults with it (conte69's diffusion factor:
-        // 51 MB, about a quarter of its first factorization's time)
+        // 51 MB, about a quarter of its first factorization's time). `resize` writes the zeros;
+        // `vec![0.0; n]` would take zeroed pages from the allocator untouched, and the faults
+        // would come back in the first factorization.
         let mut l_values = Vec::new();
         l_values.resize(symbolic.len_val(), 0.0);
         let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
