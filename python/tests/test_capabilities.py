@@ -315,11 +315,14 @@ def test_gil_released(name):
     import threading
     import time
 
+    # Inputs large enough that the call lasts well past the 0.02 s guard below on a fast machine
+    # (kitten 10k vertices ~0.2 s, eight.nf7k ~0.12 s on the CI machine): face.off and eight.off
+    # took 0.017-0.05 s, and a CI run failed the guard without anything being wrong with the GIL.
     if name == "pants":
-        V, F = conformal.read(mesh_path("eight.off"))
+        V, F = conformal.read(mesh_path("eight.nf7k.off"))
         call = lambda: conformal.pants(V, F)
     else:
-        V, F = conformal.read(mesh_path("face.off"))
+        V, F = conformal.read(mesh_path("kitten.nf20k.off"))
         call = (lambda: conformal.spectrum(V, F, k=40)) if name == "spectrum" else (lambda: conformal.hdd(V, F, k=40))
     ticks, stop = [], threading.Event()
 
