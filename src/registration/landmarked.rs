@@ -116,6 +116,10 @@ use crate::ricci::uniformize::UniformizeParams;
 use crate::topology::landmark_cut::{cut_along_landmarks, hyperbolic_metric, trim_boundary_ears, HyperbolicMetricParams, LandmarkCut};
 use crate::topology::landmarks::{arc_length_correspondence, pair_landmarks, Landmark};
 use crate::{HalfEdgeMesh, HalfedgeId, Mesh, VertexId};
+use crate::ricci::fuchsian::DeckGroup;
+use crate::ricci::layout::Layout;
+use super::PantsError;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Relative `|trace|` gap above which a source boundary's transferred class is refused as not
@@ -231,6 +235,22 @@ fn prepare_side(
     Ok(Side { trim, lm, h0, cut, rest, t_trim, tied })
 }
 
+/// The target charts' part of steps 3 and 4, built in the target's branch beside the source's
+/// metric ([`register_landmarked`]); the errors are reported in steps 3 and 4, in the sequential
+/// order.
+struct TargetPre<'c, 'a> {
+    /// `None`: the uniformization has no layout / deck group; `Err`: the charts failed; else
+    /// the charts with their cover and their one-ring chart atlas (an atlas failure is left to
+    /// step 3, which builds it from the cover instead, as the sequential pipeline did).
+    charts: Option<Result<(&'c Charts<'a>, Result<TargetCover<'c, 'a>, String>, Result<TargetAtlas, String>), PantsError>>,
+    /// Seconds of the charts with their cover, and of the atlas.
+    t_charts: f64,
+    t_atlas: f64,
+    /// The target faces' hyperbolic angles and areas (step 4) and their seconds.
+    faces: Result<(Vec<[f64; 3]>, Vec<f64>), String>,
+    t_faces: f64,
+}
+
 /// Both sides' results, or the error of the earlier failed step (the source's on a tie), as
 /// the sequential pipeline would have reported it.
 fn first_failed_step<A, B>(source: Result<A, (u8, RegisterError)>, target: Result<B, (u8, RegisterError)>) -> Result<(A, B), RegisterError> {
@@ -286,19 +306,36 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // (the longest branch, the target's with the atlas, on one thread; the source's and the
     // baseline on the other: about 1.3 s against 1.4 s of one-thread work on conte69)
     log::info!("register: cut along the landmarks, hyperbolic metrics of both sides ({} + {} vertices), Euclidean baseline beside", source.n_vertices(), target.n_vertices());
-    let ((side_t, atlas_pre, t_atlas_pre), (side_s, eu_timed)) = rayon::join(
+    // The target's layout and deck group, moved out of its uniformization by the target's
+    // branch, and the charts of them built there: they outlive the branch, so the charts,
+    // their cover and atlas and the target's face terms are built once, beside the source's
+    // metric, and serve steps 3 and 4.
+    let target_layout: OnceLock<(Layout, DeckGroup)> = OnceLock::new();
+    let target_charts: OnceLock<Charts<'_>> = OnceLock::new();
+    let ((side_t, target_pre), (side_s, eu_timed)) = rayon::join(
         || {
-            // the target's one-ring chart atlas (step 3) depends on the target alone: built
-            // here, beside the source's metric (a failure is left to step 3, which builds it
-            // again and reports it in the sequential order)
-            let side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp, false);
-            let t = Instant::now();
-            let atlas = side.as_ref().ok().and_then(|s| s.rest.as_ref().ok()).and_then(|(_, (ut, _), _, _)| {
-                let charts = Charts::new(ut.layout.as_ref()?, ut.group.as_ref()?).ok()?;
+            let mut side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp, false);
+            let pre = side.as_mut().ok().and_then(|s| {
+                let Side { cut, rest, .. } = s;
+                let (_, (ut, _), _, _) = rest.as_mut().ok()?;
+                let t = Instant::now();
+                let charts = match (ut.layout.take(), ut.group.take()) {
+                    (Some(l), Some(g)) => {
+                        let (l, g) = target_layout.get_or_init(|| (l, g));
+                        Some(Charts::new(l, g).map(|c| target_charts.get_or_init(|| c)).map(|c| (c, TargetCover::new(c))))
+                    }
+                    _ => None,
+                };
+                let t_charts = t.elapsed().as_secs_f64();
+                let t = Instant::now();
                 // (the atlas needs the charts and each vertex's first copy, not the f64 cover)
-                TargetAtlas::from_charts(&charts).ok()
+                let charts = charts.map(|r| r.map(|(c, cover)| (c, cover, TargetAtlas::from_charts(c))));
+                let t_atlas = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let faces = hyperbolic_faces(&cut.mesh, &ut.ricci.lengths);
+                Some(TargetPre { charts, t_charts, t_atlas, faces, t_faces: t.elapsed().as_secs_f64() })
             });
-            (side, atlas, t.elapsed().as_secs_f64())
+            (side, pre)
         },
         || {
             rayon::join(
@@ -342,7 +379,15 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("trim_cut", tc_s + tc_t + tl_s + tl_t);
     report.time("uniformize_source", ts_s);
     report.time("uniformize_target", tt_s);
-    let (Some(lt), Some(gt)) = (&ut.layout, &ut.group) else {
+    // (the target's branch built the charts, their cover and atlas and the target's face
+    // terms when its metric succeeded, as it has here)
+    let Some(TargetPre { charts: pre_charts, t_charts, t_atlas, faces: faces_t, t_faces: t_faces_t }) = target_pre else {
+        return Err(unsupported("the cut target's branch returned no charts".into()));
+    };
+    let Some(pre_charts) = pre_charts else {
+        return Err(unsupported("the cut target's uniformization has no layout / deck group".into()));
+    };
+    let Some((lt, _)) = target_layout.get() else {
         return Err(unsupported("the cut target's uniformization has no layout / deck group".into()));
     };
     let hs = &cut_s.mesh;
@@ -350,35 +395,35 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // 3. φ and the roles
     log::info!("register: correspondence and target atlas");
     let t0 = Instant::now();
-    let (mut roles, sigma0) = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
-    let (phi, eu_point) = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
-    let t_phi = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
-    // the charts (again: the target's branch built them for the atlas and could not hand them
-    // over, they borrow its layout) beside the faces' hyperbolic angles and areas of step 4,
-    // which need the metrics only (their errors are reported there, in the sequential order)
-    let (charts, (faces_s, faces_t, t_faces)) = rayon::join(
-        || Charts::new(lt, gt),
+    // the source faces' hyperbolic angles and areas of step 4 (the metric only; their errors
+    // are reported there, in the sequential order) beside φ, the roles and the transfer
+    let (corr, (faces_s, t_faces_s)) = rayon::join(
+        || -> Result<_, RegisterError> {
+            let (roles, sigma0) = source_roles(&cut_s, &cut_t, &lm_s, &lm_t, &hs0, &ht0, &ls0, &lt0)?;
+            let (phi, eu_point) = initial_phi(&cut_s, &cut_t, &trim_s, &trim_t, &eu.map, &roles, target.triangles(), target.positions())?;
+            let t_phi = t0.elapsed().as_secs_f64();
+            let (charts, cover, atlas_pre) = pre_charts.map_err(|e| RegisterError::stage("target charts", e))?;
+            let cover = cover.map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
+            // the one-ring chart atlas of the target (§4.4.5): every source vertex's lift sits
+            // at the centre of its image vertex's chart, the edge classes are products of
+            // moderate chart transitions (module doc of [`super::atlas`])
+            let t1 = Instant::now();
+            let atlas = match atlas_pre {
+                Ok(a) => a,
+                Err(_) => TargetAtlas::new(&cover).map_err(|d| RegisterError::Correspondence(format!("target atlas: {d}")))?,
+            };
+            let t_atlas_late = t1.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let tr = checked_transfer_atlas(hs, &phi, &atlas, ht, &mut report)?;
+            Ok((roles, sigma0, phi, eu_point, charts, cover, atlas, tr, t_phi, t_atlas_late, t1.elapsed().as_secs_f64()))
+        },
         || {
             let t = Instant::now();
-            (hyperbolic_faces(hs, &us.ricci.lengths), hyperbolic_faces(ht, &ut.ricci.lengths), t.elapsed().as_secs_f64())
+            (hyperbolic_faces(hs, &us.ricci.lengths), t.elapsed().as_secs_f64())
         },
     );
-    let charts = charts.map_err(|e| RegisterError::stage("target charts", e))?;
-    let cover = TargetCover::new(&charts).map_err(|d| RegisterError::Correspondence(format!("target cover: {d}")))?;
-    let t_charts = t1.elapsed().as_secs_f64();
-    // the one-ring chart atlas of the target (§4.4.5): every source vertex's lift sits at the
-    // centre of its image vertex's chart, the edge classes are products of moderate chart
-    // transitions (module doc of [`super::atlas`])
-    let t1 = Instant::now();
-    let atlas = match atlas_pre {
-        Some(a) => a,
-        None => TargetAtlas::new(&cover).map_err(|d| RegisterError::Correspondence(format!("target atlas: {d}")))?,
-    };
-    let t_atlas = t_atlas_pre + t1.elapsed().as_secs_f64();
-    let t1 = Instant::now();
-    let tr = checked_transfer_atlas(hs, &phi, &atlas, ht, &mut report)?;
-    let t_transfer = t1.elapsed().as_secs_f64();
+    let (mut roles, sigma0, phi, eu_point, charts, cover, atlas, tr, t_phi, t_atlas_late, t_transfer) = corr?;
+    let t_atlas = t_atlas + t_atlas_late;
     // boundary classes: source loop k ↔ target loop k (landmark sides, then original loops)
     let bpairs = boundary_pairs(&cut_s, &cut_t);
     let mut gap_max = 0.0f64;
@@ -419,7 +464,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let t0 = Instant::now();
     let (angles, areas) = faces_s.map_err(|d| unsupported(format!("source hyperbolic metric: {d}")))?;
     let (_, tareas) = faces_t.map_err(|d| unsupported(format!("target hyperbolic metric: {d}")))?;
-    report.time("initial_faces", t_faces);
+    report.time("initial_faces", t_faces_s + t_faces_t);
     let kw = cot_weights(hs, &angles);
     report.measure("negative_weights", kw.iter().filter(|&&x| x < 0.0).count() as f64, "source edges with a negative cot weight, kept (Eq. 4.10)");
     let edges = energy_edges(hs, &tr, &kw);
