@@ -249,6 +249,10 @@ struct TargetPre<'c, 'a> {
     /// The target faces' hyperbolic angles and areas (step 4) and their seconds.
     faces: Result<(Vec<[f64; 3]>, Vec<f64>), String>,
     t_faces: f64,
+    /// The normalised curvatures of the source and target meshes (the evaluation's curvature
+    /// difference; they depend on the input meshes alone) and their seconds.
+    curvatures: (Vec<f64>, Vec<f64>),
+    t_curvatures: f64,
 }
 
 /// Both sides' results, or the error of the earlier failed step (the source's on a tie), as
@@ -333,7 +337,10 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
                 let t_atlas = t.elapsed().as_secs_f64();
                 let t = Instant::now();
                 let faces = hyperbolic_faces(&cut.mesh, &ut.ricci.lengths);
-                Some(TargetPre { charts, t_charts, t_atlas, faces, t_faces: t.elapsed().as_secs_f64() })
+                let t_faces = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let curvatures = (normalised_curvature(source), normalised_curvature(target));
+                Some(TargetPre { charts, t_charts, t_atlas, faces, t_faces, curvatures, t_curvatures: t.elapsed().as_secs_f64() })
             });
             (side, pre)
         },
@@ -381,7 +388,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("uniformize_target", tt_s);
     // (the target's branch built the charts, their cover and atlas and the target's face
     // terms when its metric succeeded, as it has here)
-    let Some(TargetPre { charts: pre_charts, t_charts, t_atlas, faces: faces_t, t_faces: t_faces_t }) = target_pre else {
+    let Some(TargetPre { charts: pre_charts, t_charts, t_atlas, faces: faces_t, t_faces: t_faces_t, curvatures: (ks, kt), t_curvatures }) = target_pre else {
         return Err(unsupported("the cut target's branch returned no charts".into()));
     };
     let Some(pre_charts) = pre_charts else {
@@ -815,7 +822,6 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             .because("the cut duplicates each landmark vertex; both copies must land on the same target point (the map is continuous across the landmark): written on the same target edge at the same arc-length fraction, so only rounding remains"),
     );
     report.measure("landmark_mismatch", lm_mismatch, "max distance of a landmark vertex's image from its target landmark polyline / target bbox diagonal");
-    let (ks, kt) = (normalised_curvature(source), normalised_curvature(target));
     let mut dk: Vec<f64> = (0..n0)
         .map(|v| {
             let (t, b) = (ttri[target_face[v] as usize], bary[v]);
@@ -825,6 +831,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     dk.sort_by(f64::total_cmp);
     report.measure("curvature_difference_mean", dk.iter().sum::<f64>() / dk.len().max(1) as f64, "mean |K̂_src(v) − K̂_tgt(f(v))| (3D, normalised)");
     report.time("verify", t0.elapsed().as_secs_f64());
+    // (its curvatures, computed in the target's branch)
+    report.time("verify_curvatures", t_curvatures);
     report.time("total", t_all.elapsed().as_secs_f64());
     let mut r = rep_s;
     r.algorithm = format!("{} (cut source)", r.algorithm);
