@@ -339,7 +339,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
                 let faces = hyperbolic_faces(&cut.mesh, &ut.ricci.lengths);
                 let t_faces = t.elapsed().as_secs_f64();
                 let t = Instant::now();
-                let curvatures = (normalised_curvature(source), normalised_curvature(target));
+                let curvatures = rayon::join(|| normalised_curvature(source), || normalised_curvature(target));
                 Some(TargetPre { charts, t_charts, t_atlas, faces, t_faces, curvatures, t_curvatures: t.elapsed().as_secs_f64() })
             });
             (side, pre)
@@ -394,9 +394,6 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     let Some(pre_charts) = pre_charts else {
         return Err(unsupported("the cut target's uniformization has no layout / deck group".into()));
     };
-    let Some((lt, _)) = target_layout.get() else {
-        return Err(unsupported("the cut target's uniformization has no layout / deck group".into()));
-    };
     let hs = &cut_s.mesh;
     let ht = &cut_t.mesh;
     // 3. φ and the roles
@@ -431,6 +428,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     );
     let (mut roles, sigma0, phi, eu_point, charts, cover, atlas, tr, t_phi, t_atlas_late, t_transfer) = corr?;
     let t_atlas = t_atlas + t_atlas_late;
+    // the target's layout (in `target_layout`, which the charts borrow)
+    let lt = charts.layout;
     // boundary classes: source loop k ↔ target loop k (landmark sides, then original loops)
     let bpairs = boundary_pairs(&cut_s, &cut_t);
     let mut gap_max = 0.0f64;
