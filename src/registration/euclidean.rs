@@ -185,7 +185,7 @@ pub fn register_euclidean_with_disks(
     target: &Mesh,
     params: &RegisterParams,
 ) -> Result<(Registration, DiskImages), RegisterError> {
-    euclidean(source, target, params, true)
+    euclidean(source, target, params, true, None)
 }
 
 /// [`register_euclidean`] for use as an initial correspondence (the hyperbolic pipeline's φ):
@@ -194,15 +194,41 @@ pub fn register_euclidean_with_disks(
 /// [`map_distortion`], about 15 % of the baseline's work on conte69), which a caller that
 /// reports the baseline's distortion computes itself (the CLI's histograms do).
 pub fn register_euclidean_initial(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
-    euclidean(source, target, params, false).map(|(r, _)| r)
+    euclidean(source, target, params, false, None).map(|(r, _)| r)
 }
 
-/// [`register_euclidean_with_disks`], the distortion measurements only when `distortion`.
-fn euclidean(source: &Mesh, target: &Mesh, params: &RegisterParams, distortion: bool) -> Result<(Registration, DiskImages), RegisterError> {
+/// [`register_euclidean_initial`] on the connectivities `he` of `source` and `target` already
+/// built by the caller (the hyperbolic pipeline's).
+pub(super) fn register_euclidean_initial_on(
+    source: &Mesh,
+    target: &Mesh,
+    he: (&HalfEdgeMesh, &HalfEdgeMesh),
+    params: &RegisterParams,
+) -> Result<Registration, RegisterError> {
+    euclidean(source, target, params, false, Some(he)).map(|(r, _)| r)
+}
+
+/// [`register_euclidean_with_disks`], the distortion measurements only when `distortion`; on
+/// the connectivities `he` of `source` and `target` when given, else built here.
+fn euclidean(
+    source: &Mesh,
+    target: &Mesh,
+    params: &RegisterParams,
+    distortion: bool,
+    he: Option<(&HalfEdgeMesh, &HalfEdgeMesh)>,
+) -> Result<(Registration, DiskImages), RegisterError> {
     let t_total = std::time::Instant::now();
     let mut report = Report::new("register_euclidean");
-    let he_s = HalfEdgeMesh::new(source).map_err(mesh_stage("source mesh"))?;
-    let he_t = HalfEdgeMesh::new(target).map_err(mesh_stage("target mesh"))?;
+    let built;
+    let (he_s, he_t) = match he {
+        Some(he) => he,
+        None => {
+            // the two connectivities side by side (errors: the source's first)
+            let (s, t) = rayon::join(|| HalfEdgeMesh::new(source), || HalfEdgeMesh::new(target));
+            built = (s.map_err(mesh_stage("source mesh"))?, t.map_err(mesh_stage("target mesh"))?);
+            (&built.0, &built.1)
+        }
+    };
     let (ds, dt) = (check_disk(&he_s).is_ok(), check_disk(&he_t).is_ok());
     let (top_s, top_t) = (describe_topology(&he_s), describe_topology(&he_t));
     if ds != dt || (!ds && top_s != top_t) {

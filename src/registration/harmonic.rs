@@ -217,9 +217,19 @@ pub(super) fn barycentric(k: [C64; 3], q: C64) -> [f64; 3] {
 pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
     let mut report = Report::new("register_hyperbolic");
     let t_all = Instant::now();
-    let hs = HalfEdgeMesh::new(source).map_err(|e| RegisterError::stage("source connectivity", e))?;
-    let ht = HalfEdgeMesh::new(target).map_err(|e| RegisterError::stage("target connectivity", e))?;
-    let (ts, tt) = (topology(&hs), topology(&ht));
+    // the two connectivities and topologies side by side (errors: the source's first)
+    let (hs, ht) = rayon::join(
+        || HalfEdgeMesh::new(source).map(|h| {
+            let t = topology(&h);
+            (h, t)
+        }),
+        || HalfEdgeMesh::new(target).map(|h| {
+            let t = topology(&h);
+            (h, t)
+        }),
+    );
+    let (hs, ts) = hs.map_err(|e| RegisterError::stage("source connectivity", e))?;
+    let (ht, tt) = ht.map_err(|e| RegisterError::stage("target connectivity", e))?;
     if ts != tt {
         return Err(RegisterError::TopologyMismatch(format!(
             "source: {} component(s), {} boundary loop(s), genus {:?}; target: {} component(s), {} boundary loop(s), genus {:?}",
@@ -228,7 +238,7 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     }
     if ts.1 != 0 || !params.landmarks_src.is_empty() || !params.landmarks_tgt.is_empty() {
         // surfaces with boundary or landmarks: cut along the landmarks, sliding boundary
-        return super::landmarked::register_landmarked(source, target, params);
+        return super::landmarked::register_landmarked_on(source, target, (&hs, &ht), params);
     }
     let unsupported = |d: String| RegisterError::Unsupported { method: "hyperbolic", detail: d };
     if ts.0 != 1 || ts.1 != 0 || ts.2.unwrap_or(0) < 2 {

@@ -106,7 +106,7 @@ use super::harmonic::{
     evaluate_map, project_to_axis, push_evaluation, LandmarkLine, Slide,
 };
 use super::map::SurfaceMap;
-use super::newton::{newton_analysis_with_pattern, NewtonAnalysis, NewtonPattern};
+use super::newton::newton_analysis_with_pattern;
 use super::register::{LandmarkMode, Method, RegisterError, RegisterParams, Registration};
 use crate::hyperbolic::poincare::{distance, to_klein};
 use crate::hyperbolic::{FixedPoints, Mobius, Point, C64};
@@ -176,10 +176,6 @@ struct Side {
     rest: Rest,
     /// Seconds for ears, landmarks, connectivity and cut.
     t_trim: f64,
-    /// The source's tied diffusion analysis and pattern ([`newton_analysis_with_pattern`]
-    /// of [`expected_ties`]), built beside its metric (`None` on the target and with fixed
-    /// landmarks; an error is left to the diffusion, which then analyses its own pattern).
-    tied: Option<(NewtonAnalysis, Option<NewtonPattern>)>,
 }
 
 /// The tie map the sliding diffusion will use on the source cut `cut` if every slit landmark
@@ -204,35 +200,46 @@ fn expected_ties(cut: &LandmarkCut) -> Vec<usize> {
 /// the landmarks moved to the trimmed mesh (and put in pairing order by `order`), cut along
 /// them, the lengths and the hyperbolic metric with geodesic boundary (with layout and deck group when `hp` asks: the target).
 /// A failure is returned with its step.
-fn prepare_side(
+///
+/// `beside` is the branch's other work, given the cut (`None` when a step before it failed:
+/// then it runs alone): it is a job beside the metric, so the thread that finishes its own
+/// work first takes it up (rayon's work stealing) — the source's branch gives it the
+/// Euclidean baseline, the tied analysis and the curvatures ([`register_landmarked`]).
+fn prepare_side<B: Send>(
     mesh: &Mesh,
     landmarks: &[Landmark],
     order: &(dyn Fn(Vec<Landmark>) -> Vec<Landmark> + Sync),
     which: &'static str,
     hp: &HyperbolicMetricParams,
-    tie: bool,
-) -> Result<Side, (u8, RegisterError)> {
+    beside: impl FnOnce(Option<&LandmarkCut>) -> B + Send,
+) -> (Result<Side, (u8, RegisterError)>, B) {
     let st = |s: &'static str, t: &'static str| if which == "source" { s } else { t };
     let t = Instant::now();
-    let trim = trim_boundary_ears(mesh).map_err(|e| (STEP_TRIM, RegisterError::stage(st("trim source ears", "trim target ears"), e)))?;
-    let lm = order(trim.landmarks_to_trimmed(landmarks).map_err(|e| (STEP_LANDMARKS, e.into()))?);
-    let h0 = HalfEdgeMesh::new(&trim.mesh).map_err(|e| (STEP_CONNECTIVITY, RegisterError::stage(st("source connectivity", "target connectivity"), e)))?;
-    let cut = cut_along_landmarks(&h0, &lm).map_err(|e| (STEP_CUT, RegisterError::stage(st("cut source", "cut target"), e)))?;
+    let early = (|| {
+        let trim = trim_boundary_ears(mesh).map_err(|e| (STEP_TRIM, RegisterError::stage(st("trim source ears", "trim target ears"), e)))?;
+        let lm = order(trim.landmarks_to_trimmed(landmarks).map_err(|e| (STEP_LANDMARKS, e.into()))?);
+        let h0 = HalfEdgeMesh::new(&trim.mesh).map_err(|e| (STEP_CONNECTIVITY, RegisterError::stage(st("source connectivity", "target connectivity"), e)))?;
+        let cut = cut_along_landmarks(&h0, &lm).map_err(|e| (STEP_CUT, RegisterError::stage(st("cut source", "cut target"), e)))?;
+        Ok((trim, lm, h0, cut))
+    })();
+    let (trim, lm, h0, cut) = match early {
+        Ok(x) => x,
+        Err(e) => return (Err(e), beside(None)),
+    };
     let t_trim = t.elapsed().as_secs_f64();
-    let (rest, tied) = rayon::join(
+    let (rest, b) = rayon::join(
         || {
-        let t = Instant::now();
-        let l0 = EdgeLengths::from_positions(&h0, trim.mesh.positions()).map_err(|e| (STEP_LENGTHS, RegisterError::stage(st("source lengths", "target lengths"), e)))?;
-        let tl = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let metric = hyperbolic_metric(&cut, &l0, hp)
-            .map_err(|e| (STEP_METRIC, RegisterError::stage(st("hyperbolic metric of the cut source", "hyperbolic metric of the cut target"), e)))?;
-        Ok((l0, metric, tl, t.elapsed().as_secs_f64()))
+            let t = Instant::now();
+            let l0 = EdgeLengths::from_positions(&h0, trim.mesh.positions()).map_err(|e| (STEP_LENGTHS, RegisterError::stage(st("source lengths", "target lengths"), e)))?;
+            let tl = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let metric = hyperbolic_metric(&cut, &l0, hp)
+                .map_err(|e| (STEP_METRIC, RegisterError::stage(st("hyperbolic metric of the cut source", "hyperbolic metric of the cut target"), e)))?;
+            Ok((l0, metric, tl, t.elapsed().as_secs_f64()))
         },
-        // (connectivity only: beside the flow, so the serial diffusion does not wait for it)
-        || tie.then(|| newton_analysis_with_pattern(&cut.mesh, &expected_ties(&cut)).ok()).flatten(),
+        || beside(Some(&cut)),
     );
-    Ok(Side { trim, lm, h0, cut, rest, t_trim, tied })
+    (Ok(Side { trim, lm, h0, cut, rest, t_trim }), b)
 }
 
 /// The target charts' part of steps 3 and 4, built in the target's branch beside the source's
@@ -249,10 +256,6 @@ struct TargetPre<'c, 'a> {
     /// The target faces' hyperbolic angles and areas (step 4) and their seconds.
     faces: Result<(Vec<[f64; 3]>, Vec<f64>), String>,
     t_faces: f64,
-    /// The normalised curvatures of the source and target meshes (the evaluation's curvature
-    /// difference; they depend on the input meshes alone) and their seconds.
-    curvatures: (Vec<f64>, Vec<f64>),
-    t_curvatures: f64,
 }
 
 /// Both sides' results, or the error of the earlier failed step (the source's on a tie), as
@@ -267,6 +270,15 @@ fn first_failed_step<A, B>(source: Result<A, (u8, RegisterError)>, target: Resul
 
 /// The hyperbolic registration of surfaces with boundary and/or landmarks (module doc).
 pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams) -> Result<Registration, RegisterError> {
+    let (hs, ht) = rayon::join(|| HalfEdgeMesh::new(source), || HalfEdgeMesh::new(target));
+    let hs = hs.map_err(|e| RegisterError::stage("source connectivity", e))?;
+    let ht = ht.map_err(|e| RegisterError::stage("target connectivity", e))?;
+    register_landmarked_on(source, target, (&hs, &ht), params)
+}
+
+/// [`register_landmarked`] on the connectivities `he` of `source` and `target` built by the
+/// caller ([`super::harmonic::register_hyperbolic`]; the Euclidean baseline uses them).
+pub(super) fn register_landmarked_on(source: &Mesh, target: &Mesh, he: (&HalfEdgeMesh, &HalfEdgeMesh), params: &RegisterParams) -> Result<Registration, RegisterError> {
     let mut report = Report::new("register_hyperbolic_landmarked");
     let t_all = Instant::now();
     let unsupported = |d: String| RegisterError::Unsupported { method: "hyperbolic", detail: d };
@@ -307,8 +319,10 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // fed nothing, so they are not built (the target's feed the charts and the atlas)
     let hp_s = HyperbolicMetricParams { uniformize: UniformizeParams { with_layout: false, ..hp.uniformize }, ..hp };
     let lm_tgt_paired = |all: Vec<Landmark>| -> Vec<Landmark> { pairs.iter().map(|&(_, j)| all[j].clone()).collect() };
-    // (the longest branch, the target's with the atlas, on one thread; the source's and the
-    // baseline on the other: about 1.3 s against 1.4 s of one-thread work on conte69)
+    // (the target's branch, cut, metric, layout, charts and atlas, is the longest chain; the
+    // source's cut and metric run beside it with the rest — the baseline, the tied analysis,
+    // the curvatures — as jobs the first free thread takes up: conte69 at 10 curves, the
+    // target's chain about 0.7 s of the front half's 1.6 s of one-thread work)
     log::info!("register: cut along the landmarks, hyperbolic metrics of both sides ({} + {} vertices), Euclidean baseline beside", source.n_vertices(), target.n_vertices());
     // The target's layout and deck group, moved out of its uniformization by the target's
     // branch, and the charts of them built there: they outlive the branch, so the charts,
@@ -316,44 +330,68 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     // metric, and serve steps 3 and 4.
     let target_layout: OnceLock<(Layout, DeckGroup)> = OnceLock::new();
     let target_charts: OnceLock<Charts<'_>> = OnceLock::new();
-    let ((side_t, target_pre), (side_s, eu_timed)) = rayon::join(
+    let tie = params.landmark_mode == LandmarkMode::Sliding;
+    let ((side_t, target_pre), (side_s, (eu_timed, (tied, (curvatures, t_curvatures))))) = rayon::join(
         || {
-            let mut side = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp, false);
+            let (mut side, ()) = prepare_side(target, &params.landmarks_tgt, &lm_tgt_paired, "target", &hp, |_| ());
             let pre = side.as_mut().ok().and_then(|s| {
                 let Side { cut, rest, .. } = s;
                 let (_, (ut, _), _, _) = rest.as_mut().ok()?;
-                let t = Instant::now();
-                let charts = match (ut.layout.take(), ut.group.take()) {
-                    (Some(l), Some(g)) => {
-                        let (l, g) = target_layout.get_or_init(|| (l, g));
-                        Some(Charts::new(l, g).map(|c| target_charts.get_or_init(|| c)).map(|c| (c, TargetCover::new(c))))
-                    }
-                    _ => None,
-                };
-                let t_charts = t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                // (the atlas needs the charts and each vertex's first copy, not the f64 cover)
-                let charts = charts.map(|r| r.map(|(c, cover)| (c, cover, TargetAtlas::from_charts(c))));
-                let t_atlas = t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                let faces = hyperbolic_faces(&cut.mesh, &ut.ricci.lengths);
-                let t_faces = t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                let curvatures = rayon::join(|| normalised_curvature(source), || normalised_curvature(target));
-                Some(TargetPre { charts, t_charts, t_atlas, faces, t_faces, curvatures, t_curvatures: t.elapsed().as_secs_f64() })
+                // the face terms (the metric only) a job beside the charts and the atlas
+                let (charts, (faces, t_faces)) = rayon::join(
+                    || {
+                        let t = Instant::now();
+                        let charts = match (ut.layout.take(), ut.group.take()) {
+                            (Some(l), Some(g)) => {
+                                let (l, g) = target_layout.get_or_init(|| (l, g));
+                                Some(Charts::new(l, g).map(|c| target_charts.get_or_init(|| c)).map(|c| (c, TargetCover::new(c))))
+                            }
+                            _ => None,
+                        };
+                        let t_charts = t.elapsed().as_secs_f64();
+                        let t = Instant::now();
+                        // (the atlas needs the charts and each vertex's first copy, not the f64 cover)
+                        let charts = charts.map(|r| r.map(|(c, cover)| (c, cover, TargetAtlas::from_charts(c))));
+                        (charts, t_charts, t.elapsed().as_secs_f64())
+                    },
+                    || {
+                        let t = Instant::now();
+                        (hyperbolic_faces(&cut.mesh, &ut.ricci.lengths), t.elapsed().as_secs_f64())
+                    },
+                );
+                let (charts, t_charts, t_atlas) = charts;
+                Some(TargetPre { charts, t_charts, t_atlas, faces, t_faces })
             });
             (side, pre)
         },
         || {
-            rayon::join(
-                || prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp_s, params.landmark_mode == LandmarkMode::Sliding),
-                || {
-                    // the baseline's map, flips and checks without its area / angle distortion
-                    // measurements (`--method euclidean` reports those)
-                    let t = Instant::now();
-                    (super::euclidean::register_euclidean_initial(source, target, &ep), t.elapsed().as_secs_f64())
-                },
-            )
+            // Beside the source's flow, one job: the Euclidean baseline, and beside it a second
+            // job with the tied Newton analysis of the source cut (connectivity only: the serial
+            // diffusion does not wait for it) and the evaluation's normalised curvatures of the
+            // two meshes (they depend on the input meshes alone). The thread done first takes up
+            // what is left (work stealing: the oldest job first), so the baseline's chain starts
+            // as soon as the source's flow ends, and the analysis goes to the target's thread
+            // when that one is done first; each job is a sequential computation, the bits do not
+            // depend on the thread count.
+            prepare_side(source, &params.landmarks_src, &|l| l, "source", &hp_s, |cut| {
+                rayon::join(
+                    || {
+                        // the baseline's map, flips and checks without its area / angle distortion
+                        // measurements (`--method euclidean` reports those)
+                        let t = Instant::now();
+                        (super::euclidean::register_euclidean_initial_on(source, target, he, &ep), t.elapsed().as_secs_f64())
+                    },
+                    || {
+                        rayon::join(
+                            || cut.filter(|_| tie).and_then(|c| newton_analysis_with_pattern(&c.mesh, &expected_ties(c)).ok()),
+                            || {
+                                let t = Instant::now();
+                                (rayon::join(|| normalised_curvature(source), || normalised_curvature(target)), t.elapsed().as_secs_f64())
+                            },
+                        )
+                    },
+                )
+            })
         },
     );
     let eu = eu_timed.0.map_err(|e| match e {
@@ -377,7 +415,7 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
             cut_t.original_boundaries.len()
         )));
     }
-    let Side { trim: trim_s, lm: lm_s, h0: hs0, cut: cut_s, rest: rest_s, t_trim: tc_s, tied } = side_s;
+    let Side { trim: trim_s, lm: lm_s, h0: hs0, cut: cut_s, rest: rest_s, t_trim: tc_s } = side_s;
     let Side { trim: trim_t, lm: lm_t, h0: ht0, cut: cut_t, rest: rest_t, t_trim: tc_t, .. } = side_t;
     let (rest_s, rest_t) = first_failed_step(rest_s, rest_t)?;
     let (ls0, (us, rep_s), tl_s, ts_s) = rest_s;
@@ -388,7 +426,8 @@ pub fn register_landmarked(source: &Mesh, target: &Mesh, params: &RegisterParams
     report.time("uniformize_target", tt_s);
     // (the target's branch built the charts, their cover and atlas and the target's face
     // terms when its metric succeeded, as it has here)
-    let Some(TargetPre { charts: pre_charts, t_charts, t_atlas, faces: faces_t, t_faces: t_faces_t, curvatures: (ks, kt), t_curvatures }) = target_pre else {
+    let (ks, kt) = curvatures;
+    let Some(TargetPre { charts: pre_charts, t_charts, t_atlas, faces: faces_t, t_faces: t_faces_t }) = target_pre else {
         return Err(unsupported("the cut target's branch returned no charts".into()));
     };
     let Some(pre_charts) = pre_charts else {
