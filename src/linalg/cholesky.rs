@@ -173,21 +173,48 @@ impl SparseCholesky {
             return Err(LinalgError::Dimension(format!("matrix is {}x{}, not square", n, a.ncols())));
         }
         let (col_ptr, row_idx, val) = compressed_parts(a);
-        let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
+        Self::analyze_parts(n, col_ptr, row_idx, val, opts)
+    }
+
+    /// [`SparseCholesky::analyze_with`] of the pattern `(col_ptr, row_idx)` of an `n × n`
+    /// matrix (compressed columns, rows strictly increasing in each column, both triangles),
+    /// taken by value: no matrix, no copy of the pattern (the registration's Newton pattern of
+    /// 0.8M entries). A malformed pattern is a [`LinalgError::Dimension`]. The analysis is the
+    /// one `analyze_with` makes of a matrix with this pattern, bit for bit.
+    pub(crate) fn analyze_pattern(n: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>, opts: SolveOptions) -> Result<SparseCholesky, LinalgError> {
+        let bad = |d: String| Err(LinalgError::Dimension(format!("pattern of a {n}x{n} matrix: {d}")));
+        if col_ptr.len() != n + 1 || col_ptr[0] != 0 || col_ptr[n] != row_idx.len() {
+            return bad(format!("{} column pointers ending at {:?} for {} row indices", col_ptr.len(), col_ptr.last(), row_idx.len()));
+        }
+        for j in 0..n {
+            if col_ptr[j] > col_ptr[j + 1] {
+                return bad(format!("column {j} ends before it starts"));
+            }
+            let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+            if rows.windows(2).any(|w| w[0] >= w[1]) || rows.last().is_some_and(|&r| r >= n) {
+                return bad(format!("rows of column {j} are not strictly increasing below {n}"));
+            }
+        }
+        let val = vec![0.0; row_idx.len()];
+        Self::analyze_parts(n, col_ptr, row_idx, val, opts)
+    }
+
+    /// The symbolic analysis of the checked compressed pattern `(col_ptr, row_idx)` (values
+    /// `val` stored for [`SparseCholesky::factor`]'s comparisons), its factor storage and
+    /// numeric workspace written once.
+    fn analyze_parts(n: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>, val: Vec<f64>, opts: SolveOptions) -> Result<SparseCholesky, LinalgError> {
+        let sym = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(sym, Side::Lower, SymmetricOrdering::Amd, Default::default())
+            .map_err(|e| LinalgError::Solver(format!("symbolic Cholesky failed: {e:?}")))?;
         // the factor's storage and the numeric workspace, written once here: an analysis done
         // ahead of its first factorization (the registration's tied Newton pattern, beside the
         // flows) takes their first-touch page faults with it (conte69's diffusion factor:
-        // 51 MB, about a quarter of its first factorization's time). `resize` writes the zeros;
-        // `vec![0.0; n]` would take zeroed pages from the allocator untouched, and the faults
-        // would come back in the first factorization.
-        let mut l_values = Vec::new();
-        l_values.resize(symbolic.len_val(), 0.0);
+        // 51 MB, about a quarter of its first factorization's time). `vec![0.0; n]` takes
+        // zeroed pages from the allocator untouched (the faults would come back in the first
+        // factorization), so [`touch_pages`] writes into each page, in parallel chunks: the
+        // faults, not the writing, are the cost.
+        let mut l_values = vec![0.0; symbolic.len_val()];
+        touch_pages(&mut l_values);
         let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
         let mut scratch = MemBuffer::try_new(req).map_err(|_| LinalgError::Solver("out of memory for Cholesky workspace".into()))?;
         scratch.iter_mut().for_each(|b| *b = std::mem::MaybeUninit::new(0));
@@ -411,6 +438,19 @@ impl SparseCholesky {
     }
 }
 
+/// Writes a zero into every 4 KiB page of `v` (an opaque zero, `black_box`, so the writes stay
+/// though the values are zero already), in parallel chunks of 256 KiB, so its first-touch page
+/// faults are taken here rather than by the first factorization.
+fn touch_pages(v: &mut [f64]) {
+    use rayon::prelude::*;
+    const PAGE: usize = 4096 / std::mem::size_of::<f64>();
+    v.par_chunks_mut(64 * PAGE).for_each(|c| {
+        for i in (0..c.len()).step_by(PAGE) {
+            c[i] = std::hint::black_box(0.0);
+        }
+    });
+}
+
 /// Sparse LU factorization (faer's supernodal LU with COLAMD ordering and partial pivoting)
 /// for non-symmetric systems, e.g. Tutte or mean-value weight Laplacians. The symbolic
 /// analysis is reused by [`SparseLu::refactor`]. Sequential (`Par::Seq`), reproducible.
@@ -529,5 +569,72 @@ impl SparseLu {
     /// Solve for several right-hand sides with one factorization.
     pub fn solve_many(&self, bs: &[Vec<f64>]) -> Result<Vec<Solved>, LinalgError> {
         bs.iter().map(|b| self.solve(b)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+
+    /// A weighted 5-point Laplacian of an `s × s` grid plus `shift`·I (both triangles; edge
+    /// weights 1–1.06, symmetric).
+    fn grid(s: usize, shift: f64) -> SparseColMat<usize, f64> {
+        let n = s * s;
+        let mut t = Vec::new();
+        let mut diag = vec![shift; n];
+        for v in 0..n {
+            let (i, j) = (v / s, v % s);
+            let right = (j + 1 < s).then(|| v + 1);
+            let down = (i + 1 < s).then(|| v + s);
+            for u in [right, down].into_iter().flatten() {
+                let w = 1.0 + 0.01 * (v % 7) as f64;
+                t.push(Triplet::new(v, u, -w));
+                t.push(Triplet::new(u, v, -w));
+                diag[v] += w;
+                diag[u] += w;
+            }
+        }
+        t.extend(diag.iter().enumerate().map(|(v, &d)| Triplet::new(v, v, d)));
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    /// `analyze_pattern` on the pattern's arrays is the analysis `analyze` makes of the
+    /// matrix: the same factor size and, factored by value, the solution's bits. Planted:
+    /// malformed patterns (a missing column pointer, a pointer past the rows, a decreasing
+    /// pointer, unsorted or repeated rows, a row beyond `n`) are typed errors, not panics.
+    #[test]
+    fn pattern_analysis_is_the_matrix_analysis() {
+        let a = grid(30, 0.1);
+        let n = a.nrows();
+        let (cp, ri, val) = compressed_parts(&a);
+        let mut by_matrix = SparseCholesky::analyze(&a).unwrap();
+        let mut by_pattern = SparseCholesky::analyze_pattern(n, cp.clone(), ri.clone(), SolveOptions::default()).unwrap();
+        assert_eq!(by_matrix.nnz_factor(), by_pattern.nnz_factor());
+        assert!(by_pattern.has_pattern(&cp, &ri));
+        by_matrix.factor(&a).unwrap();
+        by_pattern.factor_values(val).unwrap();
+        let b: Vec<f64> = (0..n).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        let (x, y) = (by_matrix.solve(&b).unwrap(), by_pattern.solve(&b).unwrap());
+        assert!(y.residual < 1e-12, "residual {}", y.residual);
+        assert_eq!(bits(&x.x), bits(&y.x));
+        let bad = |cp: Vec<usize>, ri: Vec<usize>| matches!(SparseCholesky::analyze_pattern(n, cp, ri, SolveOptions::default()), Err(LinalgError::Dimension(_)));
+        assert!(bad(cp[..n].to_vec(), ri.clone()), "a missing column pointer");
+        let mut past = cp.clone();
+        past[n] += 1;
+        assert!(bad(past, ri.clone()), "a pointer past the rows");
+        let mut dec = cp.clone();
+        dec[1] = dec[2] + 1;
+        assert!(bad(dec, ri.clone()), "a decreasing pointer");
+        let mut unsorted = ri.clone();
+        unsorted.swap(cp[3], cp[3] + 1);
+        assert!(bad(cp.clone(), unsorted), "unsorted rows");
+        let mut repeated = ri.clone();
+        repeated[cp[3] + 1] = repeated[cp[3]];
+        assert!(bad(cp.clone(), repeated), "a repeated row");
+        let mut beyond = ri.clone();
+        beyond[cp[n] - 1] = n;
+        assert!(bad(cp.clone(), beyond), "a row beyond n");
     }
 }

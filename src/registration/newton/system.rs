@@ -232,6 +232,7 @@ impl NewtonPattern {
     }
 
     /// The matrix of this pattern with the values `val` (in its storage order).
+    #[cfg(test)]
     pub(super) fn matrix(&self, val: Vec<f64>) -> faer::sparse::SparseColMat<usize, f64> {
         crate::linalg::sparse::csc_from_parts(2 * self.n, 2 * self.n, self.col_ptr.clone(), self.row_idx.clone(), val)
     }
@@ -300,11 +301,12 @@ pub(in crate::registration) fn analyze_newton_pattern(
     ends: impl Fn(usize) -> (usize, usize),
     n_edges: usize,
 ) -> Result<SparseCholesky, RegisterError> {
-    let a = match pattern {
-        Some(p) => p.matrix(vec![0.0; p.row_idx.len()]),
-        None => newton_matrix(n, ends, &vec![[0.0; 4]; n_edges], &vec![[1.0, 0.0, 1.0]; n])?,
+    let analysis = match pattern {
+        // (the pattern's arrays directly: no matrix built for it)
+        Some(p) => SparseCholesky::analyze_pattern(2 * p.n, p.col_ptr.clone(), p.row_idx.clone(), Default::default()),
+        None => SparseCholesky::analyze(&newton_matrix(n, ends, &vec![[0.0; 4]; n_edges], &vec![[1.0, 0.0, 1.0]; n])?),
     };
-    SparseCholesky::analyze(&a).map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
+    analysis.map_err(|e| RegisterError::stage("diffusion: symbolic Cholesky", e))
 }
 
 /// The symbolic analysis of the diffusion's Newton matrix on the edges of `hs` in
