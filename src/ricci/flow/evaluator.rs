@@ -636,6 +636,53 @@ mod tests {
         assert!(sum.iter().zip(&ev.angle_sum).any(|(a, b)| a.to_bits() != b.to_bits()), "a reversed order must show in the bits");
     }
 
+    /// The evaluator's Hessian is symmetric bit for bit (each face's symmetrized Jacobian is
+    /// subtracted at both positions of an entry, in face order), with and without held rows,
+    /// in all three geometries on a 30×30 grid with random radii and inversive distances: the
+    /// premise of the flow's refactorizations by value (`SparseCholesky::factor_values`, no
+    /// symmetry check). Planted: one off-diagonal value moved by one ulp is found.
+    #[test]
+    fn evaluator_hessian_is_symmetric_bit_for_bit() {
+        let s = 30u32;
+        let mut tris = Vec::new();
+        for i in 0..s - 1 {
+            for j in 0..s - 1 {
+                let v = i * s + j;
+                tris.push([v, v + 1, v + s + 1]);
+                tris.push([v, v + s + 1, v + s]);
+            }
+        }
+        let mesh = HalfEdgeMesh::from_triangles((s * s) as usize, &tris).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        // the first (i, j), i ≠ j, whose mirror (j, i) does not hold the same bits
+        let asymmetric = |ev: &Evaluator, val: &[f64]| -> Option<(usize, usize)> {
+            (0..ev.n).find_map(|j| {
+                (ev.col_ptr[j]..ev.col_ptr[j + 1]).find_map(|p| {
+                    let i = ev.row_idx[p];
+                    let col = &ev.row_idx[ev.col_ptr[i]..ev.col_ptr[i + 1]];
+                    let q = ev.col_ptr[i] + col.binary_search(&j).ok()?;
+                    (val[p].to_bits() != val[q].to_bits()).then_some((i, j))
+                })
+            })
+        };
+        for g in [Geometry::Euclidean, Geometry::Hyperbolic, Geometry::Spherical] {
+            let eta: Vec<f64> = (0..mesh.n_edges()).map(|_| rng.random_range(0.3..1.5)).collect();
+            let r = if g == Geometry::Spherical { 0.01..0.02 } else { 0.1..0.15 };
+            let u: Vec<f64> = (0..mesh.n_vertices()).map(|_| u_from_radius(g, rng.random_range(r.clone())).unwrap()).collect();
+            let mut ev = Evaluator::new(&mesh, g, &eta);
+            ev.evaluate(&u, true).unwrap();
+            assert_eq!(asymmetric(&ev, &ev.val), None, "{g:?}");
+            let held: Vec<bool> = (0..ev.n).map(|v| v % 17 == 0).collect();
+            ev.hold_rows(&held);
+            assert_eq!(asymmetric(&ev, &ev.val), None, "{g:?} with held rows");
+            // planted: one ulp off at an off-diagonal entry
+            let p = (ev.col_ptr[40]..ev.col_ptr[41]).find(|&p| ev.row_idx[p] != 40).unwrap();
+            let mut planted = ev.val.clone();
+            planted[p] = f64::from_bits(planted[p].to_bits() + 1);
+            assert!(asymmetric(&ev, &planted).is_some(), "{g:?}: the planted ulp must be found");
+        }
+    }
+
     /// The optimized per-face Jacobian of the evaluator equals the reference
     /// `triangle_angles_and_jacobian` (tested against central differences there).
     #[test]

@@ -337,7 +337,13 @@ impl<'a> Flow<'a> {
                                     Err(e) => return Err(lin(e)),
                                 }
                             }
-                            Some(Solver::Cholesky(c)) => match c.factor(mat) {
+                            // the refactorizations by value: the evaluator's Hessian is
+                            // symmetric by construction (each face's symmetrized Jacobian is
+                            // subtracted at both positions of an entry, in face order;
+                            // `evaluator_hessian_is_symmetric_bit_for_bit`), so the pattern
+                            // copies and the symmetry check of `factor` (run on the first
+                            // matrix) are skipped: the same faer call on the same values
+                            Some(Solver::Cholesky(c)) => match c.factor_values(self.ev.val.clone()) {
                                 Ok(()) => None,
                                 Err(LinalgError::NotPositiveDefinite(msg)) => Some(msg),
                                 Err(e) => return Err(lin(e)),
