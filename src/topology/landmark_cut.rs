@@ -502,11 +502,10 @@ pub fn cut_checks(mesh: &HalfEdgeMesh, landmarks: &[Landmark], cut: &LandmarkCut
     let triangles = &cut.triangles;
     let to_original = &cut.to_original;
     let sides_out = &cut.landmarks;
-    // ---- checks (exact topology)
-    let zeros_o = vec![[0.0f64; 3]; mesh.n_vertices()];
-    let zeros_c = vec![[0.0f64; 3]; cut.mesh.n_vertices()];
-    let so = verify::mesh::mesh_summary(&zeros_o, mesh.triangles());
-    let sc = verify::mesh::mesh_summary(&zeros_c, triangles);
+    // ---- checks (exact topology; χ and the boundary edges counted by `verify` from the
+    // triangles, without its full defect analysis: both meshes are built connectivities)
+    let so = verify::mesh::euler_counts(mesh.n_vertices(), mesh.triangles());
+    let sc = verify::mesh::euler_counts(cut.mesh.n_vertices(), triangles);
     let want_chi = so.euler_characteristic - n_slits as i64;
     out.push(
         Check::at_most(
