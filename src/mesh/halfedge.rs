@@ -437,13 +437,24 @@ impl HalfEdgeMesh {
     /// The neighbours of `v` in counter-clockwise order (for boundary vertices, from one
     /// boundary neighbour to the other, both included).
     pub fn neighbors(&self, v: VertexId) -> Vec<VertexId> {
-        let mut out: Vec<VertexId> = self.outgoing(v).map(|h| self.head(h)).collect();
+        let mut out = Vec::new();
+        self.neighbors_into(v, &mut out);
+        out
+    }
+    /// [`HalfEdgeMesh::neighbors`] of `v` into `out` (cleared first; the same order), for a
+    /// traversal that reuses one buffer.
+    pub fn neighbors_into(&self, v: VertexId, out: &mut Vec<VertexId>) {
+        out.clear();
+        let mut last = None;
+        for h in self.outgoing(v) {
+            out.push(self.head(h));
+            last = Some(h);
+        }
         if self.is_boundary_vertex(v) {
-            if let Some(&last) = self.outgoing(v).collect::<Vec<_>>().last() {
+            if let Some(last) = last {
                 out.push(self.tail(self.prev(last)));
             }
         }
-        out
     }
     /// Number of edges at `v`.
     pub fn valence(&self, v: VertexId) -> usize {

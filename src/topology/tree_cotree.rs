@@ -129,12 +129,13 @@ pub fn central_root(mesh: &HalfEdgeMesh) -> VertexId {
         parent[src.idx()] = src.0;
         order.push(src);
         let mut head = 0;
+        let mut nb = Vec::new();
         while head < order.len() {
             let v = order[head];
             head += 1;
-            let mut nb = mesh.neighbors(v);
+            mesh.neighbors_into(v, &mut nb);
             nb.sort_unstable();
-            for w in nb {
+            for &w in &nb {
                 if parent[w.idx()] == u32::MAX {
                     parent[w.idx()] = v.0;
                     order.push(w);
