@@ -60,6 +60,7 @@
 //!   baseline's expected folds lie at the constrained curves; folds spread over the surface
 //!   mean that the constraints contradict each other (a wrong landmark pairing).
 //! * the stages' checks: the target disk map's and the constrained solve's `solve_residual`.
+use crate::mesh::buckets::Buckets;
 use super::map::SurfaceMap;
 use super::register::{Method, RegisterError, RegisterParams, Registration};
 use crate::maps::harmonic::{
@@ -491,7 +492,8 @@ struct DiskLocator<'a> {
     lo: [f64; 2],
     cell: f64,
     dims: [usize; 2],
-    buckets: Vec<Vec<u32>>,
+    /// Per grid cell the faces whose bounding box meets it, in face order.
+    buckets: Buckets<u32>,
     boundary_faces: Vec<u32>,
 }
 
@@ -548,9 +550,9 @@ impl<'a> DiskLocator<'a> {
         let cell = (area / nf).sqrt().max(1e-12);
         let dim = |k: usize| (((hi[k] - lo[k]) / cell).ceil().max(1.0) as usize).min(4096);
         let dims = [dim(0), dim(1)];
-        let mut buckets = vec![Vec::new(); dims[0] * dims[1]];
-        let cell_of = |x: f64, k: usize| -> usize { (((x - lo[k]) / cell).floor().max(0.0) as usize).min(dims[k] - 1) };
-        for (f, t) in tris.iter().enumerate() {
+        let cell_of = move |x: f64, k: usize| -> usize { (((x - lo[k]) / cell).floor().max(0.0) as usize).min(dims[k] - 1) };
+        // each face into the cells its bounding box meets, in face order (compressed rows)
+        let cells = tris.iter().enumerate().flat_map(move |(f, t)| {
             let (mut a, mut b) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
             for &v in t {
                 let p = uv[v as usize];
@@ -559,15 +561,11 @@ impl<'a> DiskLocator<'a> {
                     b[k] = b[k].max(p[k]);
                 }
             }
-            if !(a[0].is_finite() && a[1].is_finite() && b[0].is_finite() && b[1].is_finite()) {
-                continue;
-            }
-            for i in cell_of(a[0], 0)..=cell_of(b[0], 0) {
-                for j in cell_of(a[1], 1)..=cell_of(b[1], 1) {
-                    buckets[j * dims[0] + i].push(f as u32);
-                }
-            }
-        }
+            let ok = a[0].is_finite() && a[1].is_finite() && b[0].is_finite() && b[1].is_finite();
+            let (i, j) = if ok { ((cell_of(a[0], 0), cell_of(b[0], 0)), (cell_of(a[1], 1), cell_of(b[1], 1))) } else { ((1, 0), (1, 0)) };
+            (i.0..=i.1).flat_map(move |i| (j.0..=j.1).map(move |j| (j * dims[0] + i, f as u32)))
+        });
+        let buckets = Buckets::new(dims[0] * dims[1], cells);
         let boundary_faces = (0..tris.len())
             .filter(|&f| tris[f].iter().any(|&v| he.is_boundary_vertex(VertexId::from_idx(v as usize))))
             .map(|f| f as u32)
@@ -586,7 +584,7 @@ impl<'a> DiskLocator<'a> {
             let i = ((p[0] - self.lo[0]) / self.cell).floor();
             let j = ((p[1] - self.lo[1]) / self.cell).floor();
             if i >= 0.0 && j >= 0.0 && i < self.dims[0] as f64 && j < self.dims[1] as f64 {
-                for &f in &self.buckets[j as usize * self.dims[0] + i as usize] {
+                for &f in self.buckets.of(j as usize * self.dims[0] + i as usize) {
                     if let Some(l) = barycentric(self.corners(f), p) {
                         let m = l[0].min(l[1]).min(l[2]);
                         if best.as_ref().is_none_or(|b| m > b.2) {

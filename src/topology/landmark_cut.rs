@@ -503,9 +503,10 @@ pub fn cut_checks(mesh: &HalfEdgeMesh, landmarks: &[Landmark], cut: &LandmarkCut
     let to_original = &cut.to_original;
     let sides_out = &cut.landmarks;
     // ---- checks (exact topology; χ and the boundary edges counted by `verify` from the
-    // triangles, without its full defect analysis: both meshes are built connectivities)
-    let so = verify::mesh::euler_counts(mesh.n_vertices(), mesh.triangles());
-    let sc = verify::mesh::euler_counts(cut.mesh.n_vertices(), triangles);
+    // triangles, without `mesh_summary`'s defect analysis: both meshes are built
+    // connectivities, so every face is valid and the two counts agree)
+    let so = verify::lengths::euler_counts(mesh.triangles());
+    let sc = verify::lengths::euler_counts(triangles);
     let want_chi = so.euler_characteristic - n_slits as i64;
     out.push(
         Check::at_most(
@@ -516,13 +517,13 @@ pub fn cut_checks(mesh: &HalfEdgeMesh, landmarks: &[Landmark], cut: &LandmarkCut
         )
         .because("topology is exact: cutting a loop adds as many vertices as edges, a slit of n edges adds n - 1 vertices and n edges"),
     );
-    let want_be = so.n_boundary_edges + 2 * curve_edges;
+    let want_be = so.boundary_edges + 2 * curve_edges;
     out.push(
         Check::at_most(
             "landmark_cut_boundary_edges",
-            (sc.n_boundary_edges as i64 - want_be as i64).unsigned_abs() as f64,
+            (sc.boundary_edges as i64 - want_be as i64).unsigned_abs() as f64,
             0.0,
-            format!("cut has {} boundary edges (verify), original {} + 2 x {curve_edges} curve edges = {want_be}", sc.n_boundary_edges, so.n_boundary_edges),
+            format!("cut has {} boundary edges (verify), original {} + 2 x {curve_edges} curve edges = {want_be}", sc.boundary_edges, so.boundary_edges),
         )
         .because("topology is exact: every curve edge opens into two boundary edges and no other edge changes"),
     );

@@ -366,7 +366,7 @@ fn finish(
     tolerance: f64,
 ) -> GaussBonnetReport {
     let n = vertex_extent(triangles);
-    let edges = crate::lengths::undirected_edges(triangles);
+    let edges = crate::lengths::edge_runs(triangles);
     let is_boundary = crate::lengths::boundary_vertices_of(&edges, n);
     let curvature = deficits(triangles, angles, &is_boundary);
     let counts = crate::lengths::euler_counts_of(triangles, &edges);

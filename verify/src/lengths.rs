@@ -146,9 +146,10 @@ pub fn boundary_components(triangles: &[[u32; 3]], n: usize) -> usize {
         r
     }
     let mut on = vec![false; n];
-    for (a, b, fs) in undirected_edges(triangles) {
+    let edges = edge_runs(triangles);
+    for (i, &(a, b)) in edges.ends.iter().enumerate() {
         let (a, b) = (a as usize, b as usize);
-        if fs.len() == 1 && a < n && b < n {
+        if edges.faces_of(i).len() == 1 && a < n && b < n {
             on[a] = true;
             on[b] = true;
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
@@ -162,30 +163,67 @@ pub fn boundary_components(triangles: &[[u32; 3]], n: usize) -> usize {
 /// `(min vertex, max vertex)`: `(a, b, faces)` with `a < b`. Faces with a repeated vertex
 /// contribute only their proper sides.
 pub fn undirected_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32, Vec<usize>)> {
-    // every proper side as (min vertex, max vertex, face), sorted: the edges come out in
-    // (a, b) order with their faces ascending (a face with a repeated side lists it twice)
-    let mut sides: Vec<(u64, usize)> = Vec::with_capacity(3 * triangles.len());
-    for (f, t) in triangles.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            if a != b {
-                sides.push(((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), f));
+    let r = edge_runs(triangles);
+    (0..r.ends.len()).map(|i| (r.ends[i].0, r.ends[i].1, r.faces_of(i).to_vec())).collect()
+}
+
+/// [`undirected_edges`] in compressed rows (no list per edge): edge `i` is `ends[i]`
+/// (`a < b`), its incident faces `faces[start[i]..start[i + 1]]`, ascending (a face with a
+/// repeated side lists it twice); edges in sorted `(a, b)` order.
+pub(crate) struct EdgeRuns {
+    pub(crate) ends: Vec<(u32, u32)>,
+    start: Vec<usize>,
+    faces: Vec<usize>,
+}
+
+impl EdgeRuns {
+    /// The incident faces of edge `i`.
+    pub(crate) fn faces_of(&self, i: usize) -> &[usize] {
+        &self.faces[self.start[i]..self.start[i + 1]]
+    }
+}
+
+/// [`EdgeRuns`] of a triangle list: every proper side as (larger vertex, face), grouped by its
+/// smaller vertex in face order (a counting sort), each group sorted — the order of one sort of
+/// all `(min, max, face)` sides.
+pub(crate) fn edge_runs(triangles: &[[u32; 3]]) -> EdgeRuns {
+    let n = vertex_extent(triangles);
+    let sides = || {
+        triangles.iter().enumerate().flat_map(|(f, t)| {
+            (0..3).filter_map(move |k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                (a != b).then(|| (a.min(b), a.max(b), f))
+            })
+        })
+    };
+    let mut row = vec![0usize; n + 1];
+    for (a, _, _) in sides() {
+        row[a as usize + 1] += 1;
+    }
+    for v in 0..n {
+        row[v + 1] += row[v];
+    }
+    let mut fill = row.clone();
+    let mut grouped = vec![(0u32, 0usize); row[n]];
+    for (a, b, f) in sides() {
+        grouped[fill[a as usize]] = (b, f);
+        fill[a as usize] += 1;
+    }
+    let mut ends = Vec::with_capacity(grouped.len() / 2 + 1);
+    let mut start = Vec::with_capacity(grouped.len() / 2 + 2);
+    for a in 0..n {
+        let g = &mut grouped[row[a]..row[a + 1]];
+        g.sort_unstable();
+        for (i, x) in g.iter().enumerate() {
+            if i == 0 || g[i - 1].0 != x.0 {
+                ends.push((a as u32, x.0));
+                start.push(row[a] + i);
             }
         }
     }
-    sides.sort_unstable();
-    let mut out = Vec::with_capacity(sides.len() / 2 + 1);
-    let mut i = 0;
-    while i < sides.len() {
-        let key = sides[i].0;
-        let mut j = i + 1;
-        while j < sides.len() && sides[j].0 == key {
-            j += 1;
-        }
-        out.push(((key >> 32) as u32, key as u32, sides[i..j].iter().map(|s| s.1).collect()));
-        i = j;
-    }
-    out
+    start.push(grouped.len());
+    let faces = grouped.into_iter().map(|(_, f)| f).collect();
+    EdgeRuns { ends, start, faces }
 }
 
 /// Vertex counts and Euler characteristic `χ = V − E + F` of a triangle list, with V the
@@ -210,17 +248,21 @@ pub struct EulerCounts {
 /// Count V, E, F, boundary and non-manifold edges, and χ of a triangle list (see
 /// [`EulerCounts`]).
 pub fn euler_counts(triangles: &[[u32; 3]]) -> EulerCounts {
-    euler_counts_of(triangles, &undirected_edges(triangles))
+    euler_counts_of(triangles, &edge_runs(triangles))
 }
 
-/// [`euler_counts`] with the triangle list's [`undirected_edges`] already built.
-pub(crate) fn euler_counts_of(triangles: &[[u32; 3]], edges: &[(u32, u32, Vec<usize>)]) -> EulerCounts {
-    let mut verts: Vec<u32> = triangles.iter().flat_map(|t| t.iter().copied()).collect();
-    verts.sort_unstable();
-    verts.dedup();
-    let boundary_edges = edges.iter().filter(|e| e.2.len() == 1).count();
-    let nonmanifold_edges = edges.iter().filter(|e| e.2.len() > 2).count();
-    let (v, e, f) = (verts.len(), edges.len(), triangles.len());
+/// [`euler_counts`] with the triangle list's [`edge_runs`] already built.
+pub(crate) fn euler_counts_of(triangles: &[[u32; 3]], edges: &EdgeRuns) -> EulerCounts {
+    let mut referenced = vec![false; vertex_extent(triangles)];
+    for t in triangles {
+        for &v in t {
+            referenced[v as usize] = true;
+        }
+    }
+    let faces = |i: usize| edges.faces_of(i).len();
+    let boundary_edges = (0..edges.ends.len()).filter(|&i| faces(i) == 1).count();
+    let nonmanifold_edges = (0..edges.ends.len()).filter(|&i| faces(i) > 2).count();
+    let (v, e, f) = (referenced.iter().filter(|&&r| r).count(), edges.ends.len(), triangles.len());
     EulerCounts {
         vertices: v,
         edges: e,
@@ -234,15 +276,14 @@ pub(crate) fn euler_counts_of(triangles: &[[u32; 3]], edges: &[(u32, u32, Vec<us
 /// Per-vertex flag (indexed `0..n`): does the vertex lie on a boundary edge (an edge with
 /// exactly one incident face)?
 pub fn boundary_vertices(triangles: &[[u32; 3]], n: usize) -> Vec<bool> {
-    boundary_vertices_of(&undirected_edges(triangles), n)
+    boundary_vertices_of(&edge_runs(triangles), n)
 }
 
 /// [`boundary_vertices`] from a triangle list's [`undirected_edges`].
-pub(crate) fn boundary_vertices_of(edges: &[(u32, u32, Vec<usize>)], n: usize) -> Vec<bool> {
+pub(crate) fn boundary_vertices_of(edges: &EdgeRuns, n: usize) -> Vec<bool> {
     let mut out = vec![false; n];
-    for (a, b, fs) in edges {
-        let (a, b) = (*a, *b);
-        if fs.len() == 1 {
+    for (i, &(a, b)) in edges.ends.iter().enumerate() {
+        if edges.faces_of(i).len() == 1 {
             if let Some(x) = out.get_mut(a as usize) {
                 *x = true;
             }
@@ -304,8 +345,9 @@ mod tests {
             let got = super::undirected_edges(&tris);
             assert_eq!(got, reference(&tris), "round {round}");
             let n = super::vertex_extent(&tris);
-            assert_eq!(super::boundary_vertices_of(&got, n), super::boundary_vertices(&tris, n));
-            assert_eq!(super::euler_counts_of(&tris, &got), super::euler_counts(&tris));
+            let runs = super::edge_runs(&tris);
+            assert_eq!(super::boundary_vertices_of(&runs, n), super::boundary_vertices(&tris, n));
+            assert_eq!(super::euler_counts_of(&tris, &runs), super::euler_counts(&tris));
             if tris.len() > 1 {
                 assert_ne!(super::undirected_edges(&tris[1..]), reference(&tris), "round {round}: a dropped face must show");
             }

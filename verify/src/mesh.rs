@@ -311,65 +311,6 @@ pub fn mesh_summary(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> MeshSumma
     }
 }
 
-/// The Euler characteristic and edge counts of [`mesh_summary`] alone, without its defect
-/// analysis (duplicates, orientation, fans, components): the same definitions — faces with an
-/// out-of-range index or a repeated vertex left out, `V` the vertices a valid face references,
-/// an edge every distinct undirected vertex pair of a valid face, a boundary edge one in exactly
-/// one face — counted by bucketing the edges by their smaller vertex instead of one sort.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct EulerCounts {
-    /// Distinct undirected edges of the valid faces.
-    pub n_edges: usize,
-    /// Edges in exactly one valid face.
-    pub n_boundary_edges: usize,
-    /// `V − E + F` over the valid faces.
-    pub euler_characteristic: i64,
-}
-
-/// [`EulerCounts`] of `triangles` over `n_vertices` vertices.
-pub fn euler_counts(n_vertices: usize, triangles: &[[u32; 3]]) -> EulerCounts {
-    let nv = n_vertices;
-    let valid = |t: &[u32; 3]| t.iter().all(|&v| (v as usize) < nv) && t[0] != t[1] && t[0] != t[2] && t[1] != t[2];
-    // the larger end of each edge, bucketed by the smaller one (compressed rows)
-    let mut start = vec![0usize; nv + 1];
-    let mut referenced = vec![false; nv];
-    let mut n_faces_valid = 0i64;
-    for t in triangles.iter().filter(|t| valid(t)) {
-        n_faces_valid += 1;
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            start[a.min(b) as usize + 1] += 1;
-            referenced[t[k] as usize] = true;
-        }
-    }
-    for v in 0..nv {
-        start[v + 1] += start[v];
-    }
-    let mut fill = start.clone();
-    let mut other = vec![0u32; start[nv]];
-    for t in triangles.iter().filter(|t| valid(t)) {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            let lo = a.min(b) as usize;
-            other[fill[lo]] = a.max(b);
-            fill[lo] += 1;
-        }
-    }
-    let (mut n_edges, mut n_boundary_edges) = (0usize, 0usize);
-    for v in 0..nv {
-        let row = &mut other[start[v]..start[v + 1]];
-        row.sort_unstable();
-        for run in row.chunk_by(|x, y| x == y) {
-            n_edges += 1;
-            if run.len() == 1 {
-                n_boundary_edges += 1;
-            }
-        }
-    }
-    let n_ref = referenced.iter().filter(|&&r| r).count() as i64;
-    EulerCounts { n_edges, n_boundary_edges, euler_characteristic: n_ref - n_edges as i64 + n_faces_valid }
-}
-
 /// One check of the mesh's structural validity: value = number of problems (tolerance 0);
 /// the detail names counts (V, F, E, boundary edges, isolated vertices, components, χ) and the
 /// first problems.
@@ -386,68 +327,6 @@ mod tests {
             vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
         )
-    }
-
-    /// `euler_counts` gives `mesh_summary`'s χ, edge and boundary-edge counts on 300 random
-    /// soups over 1–40 vertices: grids with faces dropped, duplicated, flipped, glued into
-    /// non-manifold edges, with out-of-range indices, repeated vertices and isolated vertices.
-    /// Planted: with the out-of-range corners clamped into range (so those faces count) the
-    /// counts change on some soup: the inputs exercise the filter.
-    #[test]
-    fn euler_counts_are_the_summary_counts() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = |m: u32| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state % u64::from(m)) as u32
-        };
-        let mut filter_seen = false;
-        for _ in 0..300 {
-            let s = 2 + next(5);
-            let nv = s * s + next(3);
-            let mut t: Vec<[u32; 3]> = Vec::new();
-            for i in 0..s - 1 {
-                for j in 0..s - 1 {
-                    let v = i * s + j;
-                    t.push([v, v + 1, v + s + 1]);
-                    t.push([v, v + s + 1, v + s]);
-                }
-            }
-            for _ in 0..next(6) {
-                match next(6) {
-                    0 if !t.is_empty() => {
-                        let f = next(t.len() as u32) as usize;
-                        t.remove(f);
-                    }
-                    1 if !t.is_empty() => t.push(t[next(t.len() as u32) as usize]),
-                    2 if !t.is_empty() => {
-                        let f = next(t.len() as u32) as usize;
-                        t[f].swap(0, 1);
-                    }
-                    3 => t.push([next(nv), next(nv), next(nv)]),
-                    4 => t.push([next(nv), nv + next(3), next(nv)]),
-                    _ => {
-                        let v = next(nv);
-                        t.push([v, v, next(nv)]);
-                    }
-                }
-            }
-            let p = vec![[0.0f64; 3]; nv as usize];
-            let sm = mesh_summary(&p, &t);
-            let c = euler_counts(nv as usize, &t);
-            assert_eq!(
-                (c.n_edges, c.n_boundary_edges, c.euler_characteristic),
-                (sm.n_edges, sm.n_boundary_edges, sm.euler_characteristic),
-                "soup {t:?} over {nv} vertices"
-            );
-            // planted: the out-of-range corners clamped into range
-            if t.iter().any(|f| f.iter().any(|&v| v >= nv)) {
-                let clamped: Vec<[u32; 3]> = t.iter().map(|f| f.map(|v| v.min(nv - 1))).collect();
-                filter_seen |= euler_counts(nv as usize, &clamped) != c;
-            }
-        }
-        assert!(filter_seen, "the soups must contain faces the filter leaves out");
     }
 
     #[test]

@@ -21,7 +21,7 @@
 //!   topology of a fundamental domain; the **zero count** `2g − 2` of a holomorphic form.
 use crate::check::Check;
 use crate::error::InputError;
-use crate::lengths::{euler_counts, undirected_edges, EdgeIndex};
+use crate::lengths::{euler_counts, EdgeIndex};
 use crate::{failed, finite_or_unbounded, neumaier_sum, UNBOUNDED};
 
 /// Per face, the three edge values `(ω(a→b), ω(b→c), ω(c→a))`.
@@ -618,7 +618,7 @@ pub fn modular_reduction_check(tau0: [f64; 2], tau: [f64; 2], matrix: [[i64; 2];
 /// Boundary loops of a triangle list (chains of boundary edges), its connected components
 /// (through shared vertices) and χ.
 fn disk_counts(triangles: &[[u32; 3]]) -> (i64, usize, usize) {
-    let edges = undirected_edges(triangles);
+    let edges = crate::lengths::edge_runs(triangles);
     let ec = crate::lengths::euler_counts_of(triangles, &edges);
     let n = crate::lengths::vertex_extent(triangles);
     let mut parent: Vec<usize> = (0..n).collect();
@@ -645,10 +645,10 @@ fn disk_counts(triangles: &[[u32; 3]]) -> (i64, usize, usize) {
     // boundary loops: components of the graph of boundary edges
     let mut bparent: Vec<usize> = (0..n).collect();
     let mut bverts = Vec::new();
-    for (a, b, fs) in &edges {
-        if fs.len() == 1 {
-            union(&mut bparent, *a as usize, *b as usize);
-            bverts.push(*a as usize);
+    for (i, &(a, b)) in edges.ends.iter().enumerate() {
+        if edges.faces_of(i).len() == 1 {
+            union(&mut bparent, a as usize, b as usize);
+            bverts.push(a as usize);
         }
     }
     let mut broots: Vec<usize> = bverts.iter().map(|&v| find(&mut bparent, v)).collect();
