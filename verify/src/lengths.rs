@@ -185,7 +185,8 @@ impl EdgeRuns {
 
 /// [`EdgeRuns`] of a triangle list: every proper side as (larger vertex, face), grouped by its
 /// smaller vertex in face order (a counting sort), each group sorted — the order of one sort of
-/// all `(min, max, face)` sides.
+/// all `(min, max, face)` sides. Memory stays linear in the list: where the largest index
+/// exceeds [`dense_extent`], the sides are sorted in one piece instead (the same runs).
 pub(crate) fn edge_runs(triangles: &[[u32; 3]]) -> EdgeRuns {
     let n = vertex_extent(triangles);
     let sides = || {
@@ -196,6 +197,21 @@ pub(crate) fn edge_runs(triangles: &[[u32; 3]]) -> EdgeRuns {
             })
         })
     };
+    if n > dense_extent(triangles) {
+        let mut all: Vec<(u32, u32, usize)> = sides().collect();
+        all.sort_unstable();
+        let mut ends = Vec::new();
+        let mut start = Vec::new();
+        for (i, x) in all.iter().enumerate() {
+            if i == 0 || (all[i - 1].0, all[i - 1].1) != (x.0, x.1) {
+                ends.push((x.0, x.1));
+                start.push(i);
+            }
+        }
+        start.push(all.len());
+        let faces = all.into_iter().map(|x| x.2).collect();
+        return EdgeRuns { ends, start, faces };
+    }
     let mut row = vec![0usize; n + 1];
     for (a, _, _) in sides() {
         row[a as usize + 1] += 1;
@@ -253,16 +269,24 @@ pub fn euler_counts(triangles: &[[u32; 3]]) -> EulerCounts {
 
 /// [`euler_counts`] with the triangle list's [`edge_runs`] already built.
 pub(crate) fn euler_counts_of(triangles: &[[u32; 3]], edges: &EdgeRuns) -> EulerCounts {
-    let mut referenced = vec![false; vertex_extent(triangles)];
-    for t in triangles {
-        for &v in t {
-            referenced[v as usize] = true;
+    let n_referenced = if vertex_extent(triangles) > dense_extent(triangles) {
+        let mut verts: Vec<u32> = triangles.iter().flat_map(|t| t.iter().copied()).collect();
+        verts.sort_unstable();
+        verts.dedup();
+        verts.len()
+    } else {
+        let mut referenced = vec![false; vertex_extent(triangles)];
+        for t in triangles {
+            for &v in t {
+                referenced[v as usize] = true;
+            }
         }
-    }
+        referenced.iter().filter(|&&r| r).count()
+    };
     let faces = |i: usize| edges.faces_of(i).len();
     let boundary_edges = (0..edges.ends.len()).filter(|&i| faces(i) == 1).count();
     let nonmanifold_edges = (0..edges.ends.len()).filter(|&i| faces(i) > 2).count();
-    let (v, e, f) = (referenced.iter().filter(|&&r| r).count(), edges.ends.len(), triangles.len());
+    let (v, e, f) = (n_referenced, edges.ends.len(), triangles.len());
     EulerCounts {
         vertices: v,
         edges: e,
@@ -295,6 +319,13 @@ pub(crate) fn boundary_vertices_of(edges: &EdgeRuns, n: usize) -> Vec<bool> {
     out
 }
 
+/// The largest vertex extent for which [`edge_runs`] and [`euler_counts`] use per-vertex
+/// arrays: a few times the corners, so their memory stays linear in the triangle list
+/// whatever its indices (a stray index near `u32::MAX` sorts instead).
+fn dense_extent(triangles: &[[u32; 3]]) -> usize {
+    4 * 3 * triangles.len() + 1024
+}
+
 /// `1 + max index` over all faces (0 for no faces): the length of per-vertex arrays.
 pub fn vertex_extent(triangles: &[[u32; 3]]) -> usize {
     triangles.iter().flat_map(|t| t.iter()).map(|&v| v as usize + 1).max().unwrap_or(0)
@@ -325,9 +356,11 @@ mod tests {
         map.into_iter().map(|((a, b), fs)| (a, b, fs)).collect()
     }
 
-    /// `undirected_edges` (one sort) equals the map definition on random triangle lists with
-    /// repeated vertices, repeated sides and non-manifold edges, and on the empty list; the
-    /// Euler counts and boundary flags built from one edge list equal the standalone ones.
+    /// `undirected_edges` (compressed rows) equals the map definition on random triangle lists
+    /// with repeated vertices, repeated sides and non-manifold edges, on lists with indices near
+    /// `u32::MAX` (the sorted path, memory linear in the list) and on the empty list; the Euler
+    /// counts equal the map definition's, and those and the boundary flags built from one edge
+    /// list equal the standalone ones.
     /// Planted: a list with one face dropped gives a different result.
     #[test]
     fn undirected_edges_match_the_map_definition() {
@@ -339,15 +372,28 @@ mod tests {
             state ^= state << 17;
             (state % u64::from(m)) as u32
         };
-        for round in 0..50 {
+        for round in 0..60 {
             let nv = 3 + next(40);
-            let tris: Vec<[u32; 3]> = (0..1 + next(200)).map(|_| [next(nv), next(nv), next(nv)]).collect();
+            let mut tris: Vec<[u32; 3]> = (0..1 + next(200)).map(|_| [next(nv), next(nv), next(nv)]).collect();
+            if round >= 50 {
+                // indices far beyond the list (the sorted path; memory linear in the list)
+                for t in tris.iter_mut().step_by(3) {
+                    t[0] = u32::MAX - next(4);
+                }
+            }
             let got = super::undirected_edges(&tris);
             assert_eq!(got, reference(&tris), "round {round}");
-            let n = super::vertex_extent(&tris);
+            let n = super::vertex_extent(&tris).min(64);
             let runs = super::edge_runs(&tris);
             assert_eq!(super::boundary_vertices_of(&runs, n), super::boundary_vertices(&tris, n));
             assert_eq!(super::euler_counts_of(&tris, &runs), super::euler_counts(&tris));
+            // the counts against the map definition's edges and a set of the vertices
+            let want = reference(&tris);
+            let verts: std::collections::BTreeSet<u32> = tris.iter().flatten().copied().collect();
+            let c = super::euler_counts(&tris);
+            assert_eq!((c.vertices, c.edges, c.faces), (verts.len(), want.len(), tris.len()), "round {round}");
+            assert_eq!(c.boundary_edges, want.iter().filter(|e| e.2.len() == 1).count(), "round {round}");
+            assert_eq!(c.nonmanifold_edges, want.iter().filter(|e| e.2.len() > 2).count(), "round {round}");
             if tris.len() > 1 {
                 assert_ne!(super::undirected_edges(&tris[1..]), reference(&tris), "round {round}: a dropped face must show");
             }
