@@ -584,14 +584,9 @@ mod tests {
     use crate::ricci::circle_packing::{triangle_angles_and_jacobian, u_from_radius};
     use rand::{Rng, SeedableRng};
 
-    /// The parallel evaluation gives the serial one's bits (lengths, angle sums and their
-    /// roundings, Hessian values) and the same verdict (failing faces named in face order) on
-    /// 1 and 3 threads, on a 60×60 grid (7k faces: several parallel tasks) in H² with random
-    /// radii and inversive distances. Planted: the angle sums accumulated in reversed face
-    /// order differ in the bits, so an order change of the accumulation would show.
-    #[test]
-    fn evaluation_is_the_same_on_any_thread_count() {
-        let s = 60u32;
+    /// The `s × s` grid of vertices `i·s + j`, each square split along its diagonal
+    /// `v → v + s + 1`.
+    fn grid(s: u32) -> HalfEdgeMesh {
         let mut tris = Vec::new();
         for i in 0..s - 1 {
             for j in 0..s - 1 {
@@ -600,7 +595,17 @@ mod tests {
                 tris.push([v, v + s + 1, v + s]);
             }
         }
-        let mesh = HalfEdgeMesh::from_triangles((s * s) as usize, &tris).unwrap();
+        HalfEdgeMesh::from_triangles((s * s) as usize, &tris).unwrap()
+    }
+
+    /// The parallel evaluation gives the serial one's bits (lengths, angle sums and their
+    /// roundings, Hessian values) and the same verdict (failing faces named in face order) on
+    /// 1 and 3 threads, on a 60×60 grid (7k faces: several parallel tasks) in H² with random
+    /// radii and inversive distances. Planted: the angle sums accumulated in reversed face
+    /// order differ in the bits, so an order change of the accumulation would show.
+    #[test]
+    fn evaluation_is_the_same_on_any_thread_count() {
+        let mesh = grid(60);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let eta: Vec<f64> = (0..mesh.n_edges()).map(|_| rng.random_range(1.0..2.0)).collect();
         let u: Vec<f64> = (0..mesh.n_vertices()).map(|_| u_from_radius(Geometry::Hyperbolic, rng.random_range(0.1..0.15)).unwrap()).collect();
@@ -643,16 +648,7 @@ mod tests {
     /// symmetry check). Planted: one off-diagonal value moved by one ulp is found.
     #[test]
     fn evaluator_hessian_is_symmetric_bit_for_bit() {
-        let s = 30u32;
-        let mut tris = Vec::new();
-        for i in 0..s - 1 {
-            for j in 0..s - 1 {
-                let v = i * s + j;
-                tris.push([v, v + 1, v + s + 1]);
-                tris.push([v, v + s + 1, v + s]);
-            }
-        }
-        let mesh = HalfEdgeMesh::from_triangles((s * s) as usize, &tris).unwrap();
+        let mesh = grid(30);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         // the first (i, j), i ≠ j, whose mirror (j, i) does not hold the same bits
         let asymmetric = |ev: &Evaluator, val: &[f64]| -> Option<(usize, usize)> {
