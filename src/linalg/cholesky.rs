@@ -575,29 +575,7 @@ impl SparseLu {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::sparse::Triplet;
-
-    /// A weighted 5-point Laplacian of an `s × s` grid plus `shift`·I (both triangles; edge
-    /// weights 1–1.06, symmetric).
-    fn grid(s: usize, shift: f64) -> SparseColMat<usize, f64> {
-        let n = s * s;
-        let mut t = Vec::new();
-        let mut diag = vec![shift; n];
-        for v in 0..n {
-            let (i, j) = (v / s, v % s);
-            let right = (j + 1 < s).then(|| v + 1);
-            let down = (i + 1 < s).then(|| v + s);
-            for u in [right, down].into_iter().flatten() {
-                let w = 1.0 + 0.01 * (v % 7) as f64;
-                t.push(Triplet::new(v, u, -w));
-                t.push(Triplet::new(u, v, -w));
-                diag[v] += w;
-                diag[u] += w;
-            }
-        }
-        t.extend(diag.iter().enumerate().map(|(v, &d)| Triplet::new(v, v, d)));
-        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
-    }
+    use crate::linalg::test_matrices::grid;
 
     /// `analyze_pattern` on the pattern's arrays is the analysis `analyze` makes of the
     /// matrix: the same factor size and, factored by value, the solution's bits. Planted:
@@ -605,7 +583,7 @@ mod tests {
     /// pointer, unsorted or repeated rows, a row beyond `n`) are typed errors, not panics.
     #[test]
     fn pattern_analysis_is_the_matrix_analysis() {
-        let a = grid(30, 0.1);
+        let a = grid(30);
         let n = a.nrows();
         let (cp, ri, val) = compressed_parts(&a);
         let mut by_matrix = SparseCholesky::analyze(&a).unwrap();

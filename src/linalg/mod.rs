@@ -23,6 +23,36 @@ pub mod neumann;
 pub mod eigen;
 pub(crate) mod pcg;
 
+/// Test matrices shared by the solvers' unit tests.
+#[cfg(test)]
+pub(crate) mod test_matrices {
+    use faer::sparse::SparseColMat;
+
+    /// `L + D` of a `g × g` grid (5-point stencil, symmetric weights varying per edge, `D`
+    /// positive): SPD, large enough for faer to choose a supernodal factor.
+    pub(crate) fn grid(g: usize) -> SparseColMat<usize, f64> {
+        let n = g * g;
+        let mut t = crate::linalg::Triplets::with_capacity(n, n, 5 * n);
+        let mut diag = vec![0.0; n];
+        for y in 0..g {
+            for x in 0..g {
+                let i = y * g + x;
+                for j in [if x + 1 < g { Some(i + 1) } else { None }, if y + 1 < g { Some(i + g) } else { None }].into_iter().flatten() {
+                    let w = 1.0 + 0.01 * ((i % 7) as f64);
+                    t.push(i, j, -w);
+                    t.push(j, i, -w);
+                    diag[i] += w;
+                    diag[j] += w;
+                }
+            }
+        }
+        for (i, d) in diag.iter().enumerate() {
+            t.push(i, i, d + 1.0 + 0.05 * ((i % 5) as f64));
+        }
+        t.to_csc().unwrap()
+    }
+}
+
 pub use cholesky::{SolveOptions, SparseCholesky, SparseLu};
 pub use hermitian::HermitianCholesky;
 pub use dirichlet::{dirichlet_solve, dirichlet_solve_many, dirichlet_solve_masked, DirichletSolver, SolverKind};

@@ -218,16 +218,11 @@ pub fn register_hyperbolic(source: &Mesh, target: &Mesh, params: &RegisterParams
     let mut report = Report::new("register_hyperbolic");
     let t_all = Instant::now();
     // the two connectivities and topologies side by side (errors: the source's first)
-    let (hs, ht) = rayon::join(
-        || HalfEdgeMesh::new(source).map(|h| {
-            let t = topology(&h);
-            (h, t)
-        }),
-        || HalfEdgeMesh::new(target).map(|h| {
-            let t = topology(&h);
-            (h, t)
-        }),
-    );
+    let connect = |m: &Mesh| HalfEdgeMesh::new(m).map(|h| {
+        let t = topology(&h);
+        (h, t)
+    });
+    let (hs, ht) = rayon::join(|| connect(source), || connect(target));
     let (hs, ts) = hs.map_err(|e| RegisterError::stage("source connectivity", e))?;
     let (ht, tt) = ht.map_err(|e| RegisterError::stage("target connectivity", e))?;
     if ts != tt {

@@ -335,29 +335,7 @@ mod tests {
     use super::super::interleaved::TOP;
     use faer::Mat;
 
-    /// `L + D` of a `g × g` grid (5-point stencil, symmetric weights varying per edge, `D`
-    /// positive): SPD, large enough for faer to choose a supernodal factor.
-    fn grid(g: usize) -> SparseColMat<usize, f64> {
-        let n = g * g;
-        let mut t = crate::linalg::Triplets::with_capacity(n, n, 5 * n);
-        let mut diag = vec![0.0; n];
-        for y in 0..g {
-            for x in 0..g {
-                let i = y * g + x;
-                for j in [if x + 1 < g { Some(i + 1) } else { None }, if y + 1 < g { Some(i + g) } else { None }].into_iter().flatten() {
-                    let w = 1.0 + 0.01 * ((i % 7) as f64);
-                    t.push(i, j, -w);
-                    t.push(j, i, -w);
-                    diag[i] += w;
-                    diag[j] += w;
-                }
-            }
-        }
-        for (i, d) in diag.iter().enumerate() {
-            t.push(i, i, d + 1.0 + 0.05 * ((i % 5) as f64));
-        }
-        t.to_csc().unwrap()
-    }
+    use crate::linalg::test_matrices::grid;
 
     /// The interleaved sweeps on the column-compressed copy of the factor agree with faer's own
     /// solves (simplicial on a small grid, supernodal on a larger one) to rounding; a copy built
