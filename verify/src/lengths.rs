@@ -197,48 +197,40 @@ pub(crate) fn edge_runs(triangles: &[[u32; 3]]) -> EdgeRuns {
             })
         })
     };
-    if n > dense_extent(triangles) {
+    // every side (a, b, face), sorted
+    let sorted: Vec<(u32, u32, usize)> = if n > dense_extent(triangles) {
         let mut all: Vec<(u32, u32, usize)> = sides().collect();
         all.sort_unstable();
-        let mut ends = Vec::new();
-        let mut start = Vec::new();
-        for (i, x) in all.iter().enumerate() {
-            if i == 0 || (all[i - 1].0, all[i - 1].1) != (x.0, x.1) {
-                ends.push((x.0, x.1));
-                start.push(i);
-            }
+        all
+    } else {
+        let mut row = vec![0usize; n + 1];
+        for (a, _, _) in sides() {
+            row[a as usize + 1] += 1;
         }
-        start.push(all.len());
-        let faces = all.into_iter().map(|x| x.2).collect();
-        return EdgeRuns { ends, start, faces };
-    }
-    let mut row = vec![0usize; n + 1];
-    for (a, _, _) in sides() {
-        row[a as usize + 1] += 1;
-    }
-    for v in 0..n {
-        row[v + 1] += row[v];
-    }
-    let mut fill = row.clone();
-    let mut grouped = vec![(0u32, 0usize); row[n]];
-    for (a, b, f) in sides() {
-        grouped[fill[a as usize]] = (b, f);
-        fill[a as usize] += 1;
-    }
-    let mut ends = Vec::with_capacity(grouped.len() / 2 + 1);
-    let mut start = Vec::with_capacity(grouped.len() / 2 + 2);
-    for a in 0..n {
-        let g = &mut grouped[row[a]..row[a + 1]];
-        g.sort_unstable();
-        for (i, x) in g.iter().enumerate() {
-            if i == 0 || g[i - 1].0 != x.0 {
-                ends.push((a as u32, x.0));
-                start.push(row[a] + i);
-            }
+        for v in 0..n {
+            row[v + 1] += row[v];
+        }
+        let mut fill = row.clone();
+        let mut grouped = vec![(0u32, 0u32, 0usize); row[n]];
+        for x in sides() {
+            grouped[fill[x.0 as usize]] = x;
+            fill[x.0 as usize] += 1;
+        }
+        for a in 0..n {
+            grouped[row[a]..row[a + 1]].sort_unstable();
+        }
+        grouped
+    };
+    let mut ends = Vec::with_capacity(sorted.len() / 2 + 1);
+    let mut start = Vec::with_capacity(sorted.len() / 2 + 2);
+    for (i, x) in sorted.iter().enumerate() {
+        if i == 0 || (sorted[i - 1].0, sorted[i - 1].1) != (x.0, x.1) {
+            ends.push((x.0, x.1));
+            start.push(i);
         }
     }
-    start.push(grouped.len());
-    let faces = grouped.into_iter().map(|(_, f)| f).collect();
+    start.push(sorted.len());
+    let faces = sorted.into_iter().map(|x| x.2).collect();
     EdgeRuns { ends, start, faces }
 }
 
